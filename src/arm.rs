@@ -1,0 +1,193 @@
+//! The immutable arm model: link lengths d1..d4 and optional joint limits.
+
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// Link lengths of the arm, in millimetres (SPEC.md §1):
+/// d1 = |OS|, d2 = |SA|, d3 = |AE|, d4 = |EW|.
+///
+/// Construct with [`Geometry::new`], which checks that each length is finite and > 0.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Geometry {
+    d: [f64; 4],
+}
+
+impl Geometry {
+    /// The paper's simulation geometry: d1 = 10, d2 = 20, d3 = 30, d4 = 20 mm.
+    pub const PAPER: Geometry = Geometry {
+        d: [10.0, 20.0, 30.0, 20.0],
+    };
+
+    /// Checked constructor: each length finite and strictly positive.
+    ///
+    /// ```
+    /// use redres::Geometry;
+    /// assert!(Geometry::new(10.0, 20.0, 30.0, 20.0).is_ok());
+    /// assert!(Geometry::new(10.0, -1.0, 30.0, 20.0).is_err());
+    /// assert!(Geometry::new(10.0, 20.0, f64::NAN, 20.0).is_err());
+    /// ```
+    pub fn new(d1: f64, d2: f64, d3: f64, d4: f64) -> Result<Self> {
+        let d = [d1, d2, d3, d4];
+        for (i, &v) in d.iter().enumerate() {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::InvalidGeometry {
+                    index: i + 1,
+                    value: v,
+                });
+            }
+        }
+        Ok(Geometry { d })
+    }
+
+    /// From a slice of exactly four lengths.
+    pub fn from_slice(d: &[f64]) -> Result<Self> {
+        match d {
+            [d1, d2, d3, d4] => Self::new(*d1, *d2, *d3, *d4),
+            _ => Err(Error::WrongCount {
+                what: "geometry",
+                expected: "4 (d1,d2,d3,d4)",
+                got: d.len(),
+            }),
+        }
+    }
+
+    /// d1 = |OS|, base to shoulder.
+    #[must_use]
+    pub fn d1(&self) -> f64 {
+        self.d[0]
+    }
+    /// d2 = |SA|, shoulder to A.
+    #[must_use]
+    pub fn d2(&self) -> f64 {
+        self.d[1]
+    }
+    /// d3 = |AE|, A to elbow.
+    #[must_use]
+    pub fn d3(&self) -> f64 {
+        self.d[2]
+    }
+    /// d4 = |EW|, elbow to wrist centre.
+    #[must_use]
+    pub fn d4(&self) -> f64 {
+        self.d[3]
+    }
+    /// All four as an array `[d1, d2, d3, d4]`.
+    #[must_use]
+    pub fn as_array(&self) -> [f64; 4] {
+        self.d
+    }
+}
+
+impl Default for Geometry {
+    fn default() -> Self {
+        Self::PAPER
+    }
+}
+
+impl<'de> Deserialize<'de> for Geometry {
+    fn deserialize<D: serde::Deserializer<'de>>(de: D) -> std::result::Result<Self, D::Error> {
+        let d = <[f64; 4]>::deserialize(de)?;
+        Geometry::new(d[0], d[1], d[2], d[3]).map_err(serde::de::Error::custom)
+    }
+}
+
+/// A closed interval `[min, max]` of one joint's angle, in radians.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct JointLimit {
+    min: f64,
+    max: f64,
+}
+
+impl JointLimit {
+    /// Checked constructor: finite and `min ≤ max`. `joint` (1-based) is used in the error.
+    pub fn new(joint: usize, min: f64, max: f64) -> Result<Self> {
+        if min.is_finite() && max.is_finite() && min <= max {
+            Ok(JointLimit { min, max })
+        } else {
+            Err(Error::InvalidLimits { joint, min, max })
+        }
+    }
+    /// No limit: the whole circle (−π, π].
+    pub const FREE: JointLimit = JointLimit {
+        min: -std::f64::consts::PI,
+        max: std::f64::consts::PI,
+    };
+    /// Lower bound, rad.
+    #[must_use]
+    pub fn min(&self) -> f64 {
+        self.min
+    }
+    /// Upper bound, rad.
+    #[must_use]
+    pub fn max(&self) -> f64 {
+        self.max
+    }
+    /// Whether `q` (already wrapped to (−π, π]) lies in the interval.
+    #[must_use]
+    pub fn contains(&self, q: f64) -> bool {
+        q >= self.min && q <= self.max
+    }
+}
+
+/// The arm: geometry plus joint limits (all free by default).
+///
+/// Immutable and `Send + Sync`; every algorithm is a pure function of `&Arm`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Arm {
+    geometry: Geometry,
+    limits: [JointLimit; 7],
+}
+
+impl Arm {
+    /// The arm with the paper's geometry and no joint limits.
+    #[must_use]
+    pub fn paper() -> Self {
+        Self::new(Geometry::PAPER)
+    }
+
+    /// An arm with the given geometry and no joint limits.
+    #[must_use]
+    pub fn new(geometry: Geometry) -> Self {
+        Arm {
+            geometry,
+            limits: [JointLimit::FREE; 7],
+        }
+    }
+
+    /// The same arm with joint limits.
+    #[must_use]
+    pub fn with_limits(mut self, limits: [JointLimit; 7]) -> Self {
+        self.limits = limits;
+        self
+    }
+
+    /// Link lengths.
+    #[must_use]
+    pub fn geometry(&self) -> &Geometry {
+        &self.geometry
+    }
+
+    /// Joint limits θ1..θ7.
+    #[must_use]
+    pub fn limits(&self) -> &[JointLimit; 7] {
+        &self.limits
+    }
+
+    /// Whether every joint of `q` is within its limit.
+    #[must_use]
+    pub fn within_limits(&self, q: &crate::Joints) -> bool {
+        self.first_limit_violation(q).is_none()
+    }
+
+    /// The 0-based index of the first joint outside its limit, if any.
+    #[must_use]
+    pub fn first_limit_violation(&self, q: &crate::Joints) -> Option<usize> {
+        (0..7).find(|&j| !self.limits[j].contains(q.get(j)))
+    }
+}
+
+impl Default for Arm {
+    fn default() -> Self {
+        Self::paper()
+    }
+}

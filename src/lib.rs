@@ -1,0 +1,32 @@
+//! # redres
+//!
+//! Kinematics, singularity analysis and optimisation-based redundancy resolution for the
+//! 7-DOF arm of Shi et al., *Kinematics and Singularity Analysis of a 7-DOF Redundant
+//! Manipulator* (Sensors 2021): seven revolute joints, joints 2-3-4 parallel, a spherical
+//! wrist 5-6-7, link lengths d1..d4.
+//!
+//! Conventions (millimetres, radians, modified D-H, RPY, the meaning of φ and of the
+//! branches) are those of the project's SPEC.md; each module states the ones it uses.
+//!
+//! - [`fk`]: forward kinematics and the named points S, A, E, W;
+//! - [`jacobian`]: geometric Jacobian, ω = √det(JJᵀ), λ = 1/(ω+1), σ_min;
+//! - [`ik`]: closed-form IK for (pose, φ, branch), the feasible φ set, and the way back.
+//!
+//! The library never panics on bad input; it returns an [`Error`] saying what and where.
+
+#![deny(missing_docs)]
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+
+pub mod arm;
+pub mod error;
+pub mod fk;
+pub mod ik;
+pub mod jacobian;
+pub mod joints;
+pub mod pose;
+
+pub use arm::{Arm, Geometry, JointLimit};
+pub use error::{Error, Result};
+pub use ik::{Branch, Sign};
+pub use joints::{wrap_to_pi, Joints};
+pub use pose::{Pose, Rpy};
