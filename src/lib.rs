@@ -15,7 +15,10 @@
 //! The library never panics on bad input; it returns an [`Error`] saying what and where.
 
 #![deny(missing_docs)]
-#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 
 pub mod arm;
 pub mod error;

@@ -1,1 +1,6 @@
+//! The one integration-test binary (one link instead of N on two cores).
 
+mod util;
+
+mod cli;
+mod kinematics;

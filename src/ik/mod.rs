@@ -167,7 +167,8 @@ impl IkProblem {
                 feasible: format!("{} (A coincides with W here)", self.feasible),
             });
         }
-        let cos_psi = ((d3 * d3 + aw_len * aw_len - d4 * d4) / (2.0 * d3 * aw_len)).clamp(-1.0, 1.0);
+        let cos_psi =
+            ((d3 * d3 + aw_len * aw_len - d4 * d4) / (2.0 * d3 * aw_len)).clamp(-1.0, 1.0);
         let sin_psi = (1.0 - cos_psi * cos_psi).max(0.0).sqrt();
         Ok(Planar {
             a,

@@ -1,0 +1,58 @@
+//! Shared helpers: seeded random inputs.
+
+#![allow(dead_code)]
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use redres::{fk, ik, Arm, Branch, Joints, Pose};
+use std::f64::consts::PI;
+
+pub fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+pub fn random_joints(rng: &mut ChaCha8Rng) -> Joints {
+    let mut q = [0.0; 7];
+    for v in &mut q {
+        *v = rng.gen_range(-PI..PI);
+    }
+    Joints::try_new(q).unwrap()
+}
+
+/// A random reachable pose: position from FK of random joints, independent random RPY.
+pub fn random_reachable_pose(arm: &Arm, rng: &mut ChaCha8Rng) -> Pose {
+    loop {
+        let q = random_joints(rng);
+        let p = *fk::fk(arm, &q).position();
+        if p.x.hypot(p.y) < 1e-3 {
+            continue;
+        }
+        return Pose::from_xyz_rpy([
+            p.x,
+            p.y,
+            p.z,
+            rng.gen_range(-PI..PI),
+            rng.gen_range(-PI / 2.0..PI / 2.0),
+            rng.gen_range(-PI..PI),
+        ])
+        .unwrap();
+    }
+}
+
+/// A random φ in the feasible set (uniform over its measure).
+pub fn random_feasible_phi(f: &ik::FeasiblePhi, rng: &mut ChaCha8Rng) -> f64 {
+    let mag = rng.gen_range(f.lo()..=f.hi());
+    if rng.gen_bool(0.5) {
+        mag
+    } else {
+        -mag
+    }
+}
+
+pub fn random_branch(rng: &mut ChaCha8Rng) -> Branch {
+    Branch::ALL[rng.gen_range(0..8)]
+}
+
+pub fn paper_x_e2() -> Pose {
+    Pose::from_xyz_rpy([30.0, 0.0, 10.0, 0.2, 0.3, 0.5]).unwrap()
+}
