@@ -117,3 +117,67 @@ pub fn dexterity(arm: &Arm, q: &Joints) -> Dexterity {
         sigma_min: sigma_min_of(&j),
     }
 }
+
+/// ω from the planar geometry and the wrist angles — the closed form behind
+/// [`manipulability_closed_form`]. Arguments are plane-P vectors (h, v) in mm:
+/// `sa` = SA, `ae` = AE, `ew` = EW; `r` = horizontal reach of W (mm); and the squared sines
+/// and cosines of θ5 and θ6.
+#[inline]
+#[must_use]
+pub(crate) fn omega_planar(
+    r: f64,
+    sa: [f64; 2],
+    ae: [f64; 2],
+    ew: [f64; 2],
+    s5_sq: f64,
+    c5_sq: f64,
+    s6_sq: f64,
+    c6_sq: f64,
+) -> f64 {
+    let cross = |a: [f64; 2], b: [f64; 2]| a[0] * b[1] - a[1] * b[0];
+    let aw = [ae[0] + ew[0], ae[1] + ew[1]];
+    let sw = [sa[0] + aw[0], sa[1] + aw[1]];
+    let (x1, x2, x3) = (cross(sw, aw), cross(sw, ew), cross(aw, ew));
+    let d_l = x1 * x1 + x2 * x2 + x3 * x3;
+    let t = cross(sa, ae);
+    let wrist = s5_sq * (1.0 + c6_sq) + s6_sq * c5_sq;
+    let w2 = r * r * (s6_sq * d_l + t * t * wrist);
+    w2.max(0.0).sqrt()
+}
+
+/// Manipulability ω in closed form, from the joint angles (no Jacobian, no determinant).
+///
+/// Writing J in the basis (u, z₀, k) of plane P — u towards W, k = u × z₀ — and expanding
+/// det(JJᵀ) by Cauchy–Binet (the only linear velocity normal to P is joint 1's, −r·k; the
+/// wrist columns have no linear part) gives
+///
+/// ω² = r² · [ s6² · D + (d2·d3·s3)² · (s5²·(1 + c6²) + s6²·c5²) ],
+///
+/// with r = |d2·c2 + d3·c23 + d4·s234| the horizontal reach of W and
+/// D = Σ_{i<j} (p_i × p_j)² over p ∈ {SW, AW, EW} (in-plane cross products). It vanishes
+/// exactly on the paper's four conditions: r = 0 (3); s6 = 0 with s3 = 0 (1) or s5 = 0 (2);
+/// D = 0, i.e. S, A, E, W collinear (4). Tested against [`manipulability`].
+///
+/// ```
+/// use redres::{Arm, Joints, jacobian};
+/// let arm = Arm::paper();
+/// let q = Joints::try_new([0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]).unwrap();
+/// let a = jacobian::manipulability_closed_form(&arm, &q);
+/// let b = jacobian::manipulability(&arm, &q);
+/// assert!((a - b).abs() < 1e-9 * b);
+/// ```
+#[must_use]
+pub fn manipulability_closed_form(arm: &Arm, q: &Joints) -> f64 {
+    let g = arm.geometry();
+    let (t2, t3, t4) = (q.get(1), q.get(2), q.get(3));
+    let (s2, c2) = t2.sin_cos();
+    let (s23, c23) = (t2 + t3).sin_cos();
+    let (s234, c234) = (t2 + t3 + t4).sin_cos();
+    let sa = [g.d2() * c2, g.d2() * s2];
+    let ae = [g.d3() * c23, g.d3() * s23];
+    let ew = [g.d4() * s234, -g.d4() * c234];
+    let r = sa[0] + ae[0] + ew[0];
+    let (s5, c5) = q.get(4).sin_cos();
+    let (s6, c6) = q.get(5).sin_cos();
+    omega_planar(r, sa, ae, ew, s5 * s5, c5 * c5, s6 * s6, c6 * c6)
+}

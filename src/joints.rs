@@ -19,6 +19,13 @@ pub fn wrap_to_pi(a: f64) -> f64 {
     if a > -PI && a <= PI {
         return a;
     }
+    // One turn off (the common case after adding two wrapped angles): no fmod.
+    if a > PI && a <= 3.0 * PI {
+        return a - 2.0 * PI;
+    }
+    if a <= -PI && a > -3.0 * PI {
+        return a + 2.0 * PI;
+    }
     let mut w = a % (2.0 * PI); // in (-2π, 2π)
     if w <= -PI {
         w += 2.0 * PI;

@@ -22,6 +22,7 @@
 
 pub mod arm;
 pub mod error;
+mod fastmath;
 pub mod fk;
 pub mod ik;
 pub mod jacobian;
@@ -33,3 +34,8 @@ pub use error::{Error, Result};
 pub use ik::{Branch, Sign};
 pub use joints::{wrap_to_pi, Joints};
 pub use pose::{Pose, Rpy};
+
+/// The README's Rust examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -1,1 +1,17 @@
-fn main() {}
+//! The `redres` command line: a thin layer over the library (parse, call, format).
+
+mod cli;
+
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    match cli::run() {
+        Ok(code) => code,
+        Err(e) => {
+            // One line, no backtrace (SPEC.md §7).
+            let msg = e.to_string().replace('\n', " ");
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+    }
+}

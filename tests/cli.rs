@@ -1,1 +1,210 @@
+//! The `redres` binary: SPEC.md §7 contract, negative numbers, one-line errors.
 
+use serde_json::Value;
+use std::process::{Command, Output};
+
+pub fn redres(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_redres"))
+        .args(args)
+        .output()
+        .expect("run redres")
+}
+
+pub fn json_of(out: &Output) -> Value {
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("valid JSON")
+}
+
+/// Assert a failure with exit code 2 and exactly one stderr line starting `error: `.
+pub fn assert_one_line_error(out: &Output, needle: &str) {
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "stdout: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "stderr: {err}");
+    assert!(lines[0].starts_with("error: "), "stderr: {err}");
+    assert!(lines[0].contains(needle), "expected {needle:?} in {err}");
+    assert!(!err.contains("panicked") && !err.contains("backtrace"));
+}
+
+fn nums(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn ik_all_branches_feed_back_through_fk() {
+    let out = redres(&[
+        "ik",
+        "--pose",
+        "30,0,10,0.2,0.3,0.5",
+        "--phi",
+        "0.5",
+        "--branch",
+        "all",
+        "--json",
+    ]);
+    let v = json_of(&out);
+    let sols = v["solutions"].as_array().unwrap();
+    assert_eq!(sols.len(), 8);
+    assert_eq!(v["phi_range"].as_array().unwrap().len(), 1);
+    let target = redres::Pose::from_xyz_rpy([30.0, 0.0, 10.0, 0.2, 0.3, 0.5]).unwrap();
+    for s in sols {
+        let q: Vec<String> = nums(&s["joints"])
+            .iter()
+            .map(|x| format!("{x:.17e}"))
+            .collect();
+        let f = json_of(&redres(&["fk", "--joints", &q.join(","), "--json"]));
+        let p = nums(&f["position"]);
+        let rows: Vec<f64> = f["rotation"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(nums)
+            .collect();
+        let pose = redres::Pose::from_slice(&[rows, p].concat()).unwrap();
+        assert!(pose.position_error(&target) < 1e-9);
+        assert!(pose.rotation_error(&target) < 1e-9);
+        assert!((f["phi"].as_f64().unwrap() - 0.5).abs() < 1e-9);
+        assert_eq!(f["branch"], s["branch"]);
+        assert_eq!(f["jacobian"].as_array().unwrap().len(), 6);
+        let w = f["manipulability"].as_f64().unwrap();
+        assert!((f["singular_index"].as_f64().unwrap() - 1.0 / (w + 1.0)).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn negative_numbers_as_typed() {
+    for args in [
+        vec![
+            "ik",
+            "--pose",
+            "-30,-10,10,0,0,0",
+            "--phi",
+            "-0.5",
+            "--branch",
+            "1,-1,1",
+            "--json",
+        ],
+        vec![
+            "ik",
+            "--pose=-30,-10,10,0,0,0",
+            "--phi=-0.5",
+            "--branch=1,-1,1",
+            "--json",
+        ],
+    ] {
+        let v = json_of(&redres(&args));
+        assert_eq!(v["phi"].as_f64().unwrap(), -0.5);
+        assert_eq!(v["solutions"].as_array().unwrap().len(), 1);
+        assert!(v["solutions"][0]["joints"].is_array());
+    }
+}
+
+#[test]
+fn ik_accepts_twelve_number_pose() {
+    let v = json_of(&redres(&[
+        "ik",
+        "--pose",
+        "1,0,0,0,1,0,0,0,1,40,10,10",
+        "--phi",
+        "-0.3",
+        "--json",
+    ]));
+    assert_eq!(v["solutions"].as_array().unwrap().len(), 8);
+}
+
+#[test]
+fn bad_input_is_one_line_exit_2() {
+    assert_one_line_error(
+        &redres(&["fk", "--joints", "0,1"]),
+        "expected 7 numbers, got 2",
+    );
+    assert_one_line_error(
+        &redres(&["fk", "--joints", "0,0,0,nan,0,0,0"]),
+        "joints[3] is not finite",
+    );
+    assert_one_line_error(
+        &redres(&["ik", "--pose", "1,2,3", "--phi", "0"]),
+        "pose: expected 6",
+    );
+    assert_one_line_error(
+        &redres(&["ik", "--pose", "30,0,10,0,0,0", "--phi", "abc"]),
+        "--phi",
+    );
+    assert_one_line_error(&redres(&["ik", "--pose", "30,0,10,0,0,0"]), "--phi");
+    assert_one_line_error(
+        &redres(&["ik", "--pose", "0,0,40,0,0,0", "--phi", "0"]),
+        "joint-1 axis",
+    );
+    assert_one_line_error(
+        &redres(&["ik", "--pose", "90,0,10,0,0,0", "--phi", "0"]),
+        "unreachable",
+    );
+    assert_one_line_error(
+        &redres(&["ik", "--pose", "1,0.1,0,0,1,0,0,0,1,40,10,10", "--phi", "0"]),
+        "not a proper rotation",
+    );
+    assert_one_line_error(
+        &redres(&[
+            "ik",
+            "--pose",
+            "30,0,10,0,0,0",
+            "--phi",
+            "0",
+            "--branch",
+            "1,0,1",
+        ]),
+        "--branch",
+    );
+    assert_one_line_error(
+        &redres(&[
+            "fk",
+            "--joints",
+            "0,0,0,0,0,0,0",
+            "--geometry",
+            "10,20,-30,20",
+        ]),
+        "d3",
+    );
+    assert_one_line_error(&redres(&["frobnicate"]), "unrecognized subcommand");
+}
+
+#[test]
+fn phi_outside_range_is_reported_per_branch() {
+    let v = json_of(&redres(&[
+        "ik",
+        "--pose",
+        "30,10,10,0,0,0",
+        "--phi",
+        "3.0",
+        "--branch",
+        "all",
+        "--json",
+    ]));
+    for s in v["solutions"].as_array().unwrap() {
+        assert!(s["error"]
+            .as_str()
+            .unwrap()
+            .contains("outside the feasible set"));
+    }
+}
+
+#[test]
+fn help_teaches_with_an_example() {
+    let out = redres(&["ik", "--help"]);
+    assert!(out.status.success());
+    let s = String::from_utf8_lossy(&out.stdout);
+    assert!(s.contains("redres ik --pose 30,0,10,0.2,0.3,0.5 --phi 0.5"));
+}

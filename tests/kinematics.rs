@@ -14,7 +14,7 @@ fn fk_ik_round_trip_all_branches_10k() {
     for _ in 0..10_000 {
         let pose = random_reachable_pose(&arm, &mut rng);
         let prob = ik::IkProblem::new(&arm, &pose).unwrap();
-        let phi = random_feasible_phi(prob.feasible(), &mut rng);
+        let phi = random_feasible_phi(&prob.feasible(), &mut rng);
         let all = prob.solve_all(phi).unwrap();
         for (b, sol) in Branch::ALL.iter().zip(all.iter()) {
             let back = fk::fk(&arm, &sol.joints);
@@ -60,7 +60,7 @@ fn point_a_is_branch_independent() {
     for _ in 0..2000 {
         let pose = random_reachable_pose(&arm, &mut rng);
         let prob = ik::IkProblem::new(&arm, &pose).unwrap();
-        let phi = random_feasible_phi(prob.feasible(), &mut rng);
+        let phi = random_feasible_phi(&prob.feasible(), &mut rng);
         let a_expected = prob.point_a(phi).unwrap();
         for sol in prob.solve_all(phi).unwrap() {
             let a = fk::points(&arm, &sol.joints).a;
@@ -82,7 +82,7 @@ fn branch_pairs_share_manipulability_and_elbow() {
     for _ in 0..500 {
         let pose = random_reachable_pose(&arm, &mut rng);
         let prob = ik::IkProblem::new(&arm, &pose).unwrap();
-        let phi = random_feasible_phi(prob.feasible(), &mut rng);
+        let phi = random_feasible_phi(&prob.feasible(), &mut rng);
         let all = prob.solve_all(phi).unwrap();
         for b in Branch::ALL {
             let twin = Branch::new(b.gk1.flip(), b.gk2.flip(), b.gk3);
@@ -109,7 +109,7 @@ fn s5_s6_equals_gk1_a_dot_k() {
     for _ in 0..1000 {
         let pose = random_reachable_pose(&arm, &mut rng);
         let prob = ik::IkProblem::new(&arm, &pose).unwrap();
-        let phi = random_feasible_phi(prob.feasible(), &mut rng);
+        let phi = random_feasible_phi(&prob.feasible(), &mut rng);
         let p = pose.position();
         let r = p.x.hypot(p.y);
         let k = Vector3::new(p.y / r, -p.x / r, 0.0);
@@ -393,5 +393,46 @@ proptest! {
             prop_assert!(back.position_error(&pose) < 1e-9);
             prop_assert!(back.rotation_error(&pose) < 1e-9);
         }
+    }
+}
+
+#[test]
+fn closed_form_manipulability_matches_jacobian() {
+    let arm = Arm::new(Geometry::new(11.0, 19.0, 31.0, 17.0).unwrap());
+    let mut rng = rng(9);
+    for _ in 0..5000 {
+        let q = random_joints(&mut rng);
+        let a = jacobian::manipulability_closed_form(&arm, &q);
+        let b = jacobian::manipulability(&arm, &q);
+        assert!((a - b).abs() <= 1e-9 * b.max(1.0), "{a} vs {b} at {q:?}");
+    }
+    // On the singular sets both vanish.
+    for q in [
+        [0.3, 0.2, 0.0, 0.5, 0.7, 0.0, 0.1],      // condition 1
+        [0.3, 0.2, 0.9, 0.5, 0.0, 0.0, 0.1],      // condition 2
+        [0.3, 0.2, 0.0, PI / 2.0, 0.7, 1.0, 0.1], // condition 4
+    ] {
+        let q = Joints::try_new(q).unwrap();
+        assert!(jacobian::manipulability_closed_form(&arm, &q) < 1e-9);
+        assert!(jacobian::sigma_min(&arm, &q) < 1e-9);
+    }
+}
+
+#[test]
+fn solve_with_manipulability_matches() {
+    let arm = Arm::paper();
+    let mut rng = rng(10);
+    for _ in 0..2000 {
+        let pose = random_reachable_pose(&arm, &mut rng);
+        let prob = ik::IkProblem::new(&arm, &pose).unwrap();
+        let phi = random_feasible_phi(&prob.feasible(), &mut rng);
+        let b = random_branch(&mut rng);
+        let (sol, w) = prob.solve_with_manipulability(phi, b).unwrap();
+        assert_eq!(sol, prob.solve(phi, b).unwrap());
+        let expect = jacobian::manipulability(&arm, &sol.joints);
+        assert!(
+            (w - expect).abs() <= 1e-9 * expect.max(1.0),
+            "{w} vs {expect}"
+        );
     }
 }

@@ -13,7 +13,9 @@
 //!    (R⁴₆)ᵀ·R⁴₇ = RotX(π/2)·RotZ(θ7).
 //!
 //! Steps 2-4 are done in the coordinates (h, v) of plane P, h along u = (p_x, p_y, 0)/r and
-//! v along z₀, where a rotation about k is a plain counter-clockwise rotation.
+//! v along z₀, where a rotation about k is a plain counter-clockwise rotation. Everything is
+//! computed for GK1 = +1 and mapped to GK1 = −1 by the mirror symmetry of the plane
+//! (θ2 → π − θ2 ... see `assemble`), so a solution costs five atan2 and one sin/cos.
 //!
 //! Step 5 does not use the paper's θ7 = atan2(o_y/s6, −n_y/s6): computing θ7 from the
 //! rotation left after θ5 and θ6 cancels the error of θ5, so the pose is matched to
@@ -26,11 +28,12 @@ mod phi;
 mod recover;
 
 pub use branch::{Branch, Sign};
-pub use phi::{reach, FeasiblePhi, PHI_TOLERANCE};
+pub use phi::{reach, FeasiblePhi, COS_TOLERANCE};
 pub use recover::{recover, Recovered};
 
 use crate::arm::Arm;
 use crate::error::{check_finite, Error, Result};
+use crate::fastmath::atan2;
 use crate::joints::{wrap_to_pi, Joints};
 use crate::pose::Pose;
 use nalgebra::{Matrix3, Vector3};
@@ -53,6 +56,15 @@ pub struct IkSolution {
     pub wrist_aligned: bool,
 }
 
+/// One column of R (n, o or a) split along the frame of plane P for GK1 = +1:
+/// its components along u = (p_x, p_y, 0)/r, along z₀, and along z₂ = k.
+#[derive(Debug, Clone, Copy)]
+struct SplitColumn {
+    u: f64,
+    z: f64,
+    k: f64,
+}
+
 /// A pose prepared for repeated IK (branch- and φ-independent work done once).
 ///
 /// ```
@@ -69,27 +81,55 @@ pub struct IkSolution {
 #[derive(Debug, Clone, Copy)]
 pub struct IkProblem {
     geometry: crate::Geometry,
-    rotation: Matrix3<f64>,
     /// Unit horizontal direction of W, (p_x, p_y)/r.
     u: [f64; 2],
-    /// atan2(p_y, p_x).
-    azimuth: f64,
-    /// SW in plane coordinates (h, v).
+    /// θ1 for GK1 = +1 and −1.
+    theta1: [f64; 2],
+    /// φ_SM for GK1 = +1 (for −1 it is π − this).
+    phi_sm: f64,
+    /// SW in plane coordinates (h, v) and its length.
     sw: [f64; 2],
     sw_len: f64,
-    feasible: FeasiblePhi,
+    bounds: phi::CosBounds,
+    /// n, o, a split along (u, z₀, k).
+    cols: [SplitColumn; 3],
     theta7_ref: f64,
 }
 
-/// Planar (φ-dependent, branch-independent) part of a solution.
+/// Planar (φ-dependent, branch-independent) part of a solution, plane coordinates (h, v).
 #[derive(Debug, Clone, Copy)]
 struct Planar {
     a: [f64; 2],
     aw: [f64; 2],
     aw_len: f64,
+    phi: f64,
     /// cos and sin of |ψ|.
     cos_psi: f64,
     sin_psi: f64,
+}
+
+/// Joints 3, 4 and the frame-4 angle for GK1 = +1 on one elbow side.
+#[derive(Debug, Clone, Copy)]
+struct Elbow {
+    theta3: f64,
+    theta4: f64,
+    c234: f64,
+    s234: f64,
+    /// AE and EW in plane coordinates.
+    ae: [f64; 2],
+    ew: [f64; 2],
+    /// The approach vector in frame 4 (GK1 = +1): (c5·s6, c6, s5·s6).
+    a47: [f64; 3],
+}
+
+#[inline]
+fn cross2(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+
+#[inline]
+fn dot2(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
 }
 
 impl IkProblem {
@@ -97,21 +137,30 @@ impl IkProblem {
     pub fn new(arm: &Arm, pose: &Pose) -> Result<Self> {
         let g = *arm.geometry();
         let p = pose.position();
-        let r = p.x.hypot(p.y);
+        let r = (p.x * p.x + p.y * p.y).sqrt();
         if !(r > AXIS_TOLERANCE) {
             return Err(Error::OnJoint1Axis { radius: r });
         }
         let sw = [r, p.z - g.d1()];
-        let sw_len = sw[0].hypot(sw[1]);
-        let feasible = FeasiblePhi::for_distance(&g, sw_len)?;
+        let sw_len = (sw[0] * sw[0] + sw[1] * sw[1]).sqrt();
+        let bounds = phi::CosBounds::new(&g, sw_len)?;
+        let u = [p.x / r, p.y / r];
+        let azimuth = p.y.atan2(p.x);
+        let m: &Matrix3<f64> = pose.rotation();
+        let split = |j: usize| SplitColumn {
+            u: u[0] * m[(0, j)] + u[1] * m[(1, j)],
+            z: m[(2, j)],
+            k: u[1] * m[(0, j)] - u[0] * m[(1, j)],
+        };
         Ok(IkProblem {
             geometry: g,
-            rotation: *pose.rotation(),
-            u: [p.x / r, p.y / r],
-            azimuth: p.y.atan2(p.x),
+            u,
+            theta1: [azimuth, wrap_to_pi(azimuth + PI)],
+            phi_sm: sw[1].atan2(sw[0]),
             sw,
             sw_len,
-            feasible,
+            bounds,
+            cols: [split(0), split(1), split(2)],
             theta7_ref: 0.0,
         })
     }
@@ -124,8 +173,8 @@ impl IkProblem {
 
     /// The feasible φ set of this pose.
     #[must_use]
-    pub fn feasible(&self) -> &FeasiblePhi {
-        &self.feasible
+    pub fn feasible(&self) -> FeasiblePhi {
+        self.bounds.to_feasible()
     }
 
     /// |SW|, mm.
@@ -137,35 +186,36 @@ impl IkProblem {
     /// Point A for this φ (the same for all 8 branches), base frame.
     pub fn point_a(&self, phi: f64) -> Result<Vector3<f64>> {
         let pl = self.planar(phi)?;
-        Ok(self.to_base(pl.a) + Vector3::new(0.0, 0.0, self.geometry.d1()))
+        Ok(Vector3::new(
+            pl.a[0] * self.u[0],
+            pl.a[0] * self.u[1],
+            pl.a[1] + self.geometry.d1(),
+        ))
     }
 
-    fn to_base(&self, hv: [f64; 2]) -> Vector3<f64> {
-        Vector3::new(hv[0] * self.u[0], hv[0] * self.u[1], hv[1])
+    fn out_of_range(&self, phi: f64, note: &str) -> Error {
+        Error::PhiOutOfRange {
+            phi: wrap_to_pi(phi),
+            feasible: format!("{}{note}", self.feasible()),
+        }
     }
 
     fn planar(&self, phi: f64) -> Result<Planar> {
         let phi = check_finite("phi", phi)?;
-        if !self.feasible.contains(phi) {
-            return Err(Error::PhiOutOfRange {
-                phi: wrap_to_pi(phi),
-                feasible: self.feasible.to_string(),
-            });
+        let (s, c) = phi.sin_cos();
+        if !self.bounds.admits(c) {
+            return Err(self.out_of_range(phi, ""));
         }
         let g = &self.geometry;
         let (d2, d3, d4) = (g.d2(), g.d3(), g.d4());
-        let (s, c) = phi.sin_cos();
         let k = d2 / self.sw_len;
         let [h, v] = self.sw;
         let a = [k * (c * h - s * v), k * (s * h + c * v)];
         let aw = [h - a[0], v - a[1]];
-        let aw_len = aw[0].hypot(aw[1]);
+        let aw_len = (aw[0] * aw[0] + aw[1] * aw[1]).sqrt();
         if !(aw_len > 0.0) {
             // Only possible when d3 = d4 and A = W: the elbow is then anywhere on a circle.
-            return Err(Error::PhiOutOfRange {
-                phi: wrap_to_pi(phi),
-                feasible: format!("{} (A coincides with W here)", self.feasible),
-            });
+            return Err(self.out_of_range(phi, " (A coincides with W here)"));
         }
         let cos_psi =
             ((d3 * d3 + aw_len * aw_len - d4 * d4) / (2.0 * d3 * aw_len)).clamp(-1.0, 1.0);
@@ -174,120 +224,210 @@ impl IkProblem {
             a,
             aw,
             aw_len,
+            phi,
             cos_psi,
             sin_psi,
         })
     }
 
-    /// Elbow-side part: given σ = GK1·GK2, the vectors AE and EW in plane coordinates.
-    fn elbow(&self, pl: &Planar, side: Sign) -> ([f64; 2], [f64; 2]) {
+    /// θ3, θ4 and c234, s234 for GK1 = +1 with E on `side` (= GK1·GK2) of AW.
+    ///
+    /// For GK1 = −1 and the same physical elbow: θ3 → −θ3, θ4 → −θ4 − π, and frame 4 has
+    /// x₄ → −x₄, z₄ → −z₄ (see [`Self::assemble`]).
+    fn elbow(&self, pl: &Planar, side: Sign) -> Elbow {
         let d3 = self.geometry.d3();
         let s = side.as_f64() * pl.sin_psi;
         let c = pl.cos_psi;
         let e = [pl.aw[0] / pl.aw_len, pl.aw[1] / pl.aw_len];
         let ae = [d3 * (c * e[0] - s * e[1]), d3 * (s * e[0] + c * e[1])];
         let ew = [pl.aw[0] - ae[0], pl.aw[1] - ae[1]];
-        (ae, ew)
+        let ew_len = (ew[0] * ew[0] + ew[1] * ew[1]).sqrt();
+        // θ3: angle from SA to AE about z₂ = k (counter-clockwise in (h, v)).
+        let theta3 = atan2(cross2(pl.a, ae), dot2(pl.a, ae));
+        // θ4: angle from AE to x₄ = rot90(EW)/|EW| about z₄ = k.
+        let theta4 = atan2(dot2(ae, ew), -cross2(ae, ew));
+        // EW = d4·(s234·u − c234·z₀) for GK1 = +1.
+        let (c234, s234) = (-ew[1] / ew_len, ew[0] / ew_len);
+        let a = &self.cols[2];
+        Elbow {
+            theta3,
+            theta4,
+            c234,
+            s234,
+            ae,
+            ew,
+            a47: [c234 * a.u + s234 * a.z, c234 * a.z - s234 * a.u, a.k],
+        }
     }
 
-    /// Joints 1-4 for GK1, and frame-4 axes, from the planar vectors.
-    fn arm_joints(
-        &self,
-        pl: &Planar,
-        ae: [f64; 2],
-        ew: [f64; 2],
-        gk1: Sign,
-    ) -> ([f64; 4], [Vector3<f64>; 3]) {
-        let g1 = gk1.as_f64();
-        let theta1 = wrap_to_pi(self.azimuth + if g1 > 0.0 { 0.0 } else { PI });
-        let t2 = pl.a[1].atan2(g1 * pl.a[0]);
-        let t23 = ae[1].atan2(g1 * ae[0]);
-        let t234 = (g1 * ew[0]).atan2(-ew[1]);
-        let ew_len = ew[0].hypot(ew[1]);
-        let (s234, c234) = (g1 * ew[0] / ew_len, -ew[1] / ew_len);
-        let x1 = Vector3::new(g1 * self.u[0], g1 * self.u[1], 0.0);
-        let z0 = Vector3::z();
-        let x4 = x1 * c234 + z0 * s234;
-        let y4 = z0 * c234 - x1 * s234;
-        let z4 = Vector3::new(x1.y, -x1.x, 0.0);
-        (
-            [theta1, t2, wrap_to_pi(t23 - t2), wrap_to_pi(t234 - t23)],
-            [x4, y4, z4],
-        )
-    }
-
-    /// Wrist joints 5-7 from frame-4 axes.
-    fn wrist(&self, axes4: &[Vector3<f64>; 3], gk3: Sign) -> ([f64; 3], bool) {
-        let r = &self.rotation;
-        let col = |j: usize| Vector3::new(r[(0, j)], r[(1, j)], r[(2, j)]);
-        let (n, o, a) = (col(0), col(1), col(2));
-        let [x4, y4, z4] = axes4;
-        // R⁴₇ columns.
-        let n47 = Vector3::new(x4.dot(&n), y4.dot(&n), z4.dot(&n));
-        let o47 = Vector3::new(x4.dot(&o), y4.dot(&o), z4.dot(&o));
-        let (ax, ay, az) = (x4.dot(&a), y4.dot(&a), z4.dot(&a));
-        let s6_abs = ax.hypot(az);
+    /// Wrist joints θ5, θ6, θ7 for GK1 = +1 (frame 4 from `el`) and GK3 = +1.
+    ///
+    /// For GK1 = −1 (same physical elbow) R⁴₇ → diag(−1, 1, −1)·R⁴₇, i.e. θ5 → θ5 + π.
+    fn wrist(&self, el: &Elbow) -> ([f64; 3], bool) {
+        let (c, s) = (el.c234, el.s234);
+        // R⁴₇ entries: x₄ = c·u + s·z₀, y₄ = c·z₀ − s·u, z₄ = k.
+        let x4 = |col: &SplitColumn| c * col.u + s * col.z;
+        let y4 = |col: &SplitColumn| c * col.z - s * col.u;
+        let [n, o, _] = &self.cols;
+        let [ax, ay, az] = el.a47;
+        let s6_abs = (ax * ax + az * az).sqrt();
+        let n47 = [x4(n), y4(n), n.k];
         if s6_abs <= WRIST_ALIGNED_TOL {
             let t7 = self.theta7_ref;
             let (t5, t6) = if ay > 0.0 {
-                // θ6 = 0: n47 = (cos(θ5 − θ7), 0, sin(θ5 − θ7)).
-                (n47.z.atan2(n47.x) + t7, 0.0)
+                // θ6 = 0: n₄₇ = (cos(θ5 − θ7), 0, sin(θ5 − θ7)).
+                (atan2(n47[2], n47[0]) + t7, 0.0)
             } else {
-                // θ6 = π: n47 = (−cos(θ5 + θ7), 0, −sin(θ5 + θ7)).
-                ((-n47.z).atan2(-n47.x) - t7, PI)
+                // θ6 = π: n₄₇ = (−cos(θ5 + θ7), 0, −sin(θ5 + θ7)).
+                (atan2(-n47[2], -n47[0]) - t7, PI)
             };
             return ([wrap_to_pi(t5), t6, wrap_to_pi(t7)], true);
         }
-        let g3 = gk3.as_f64();
-        let t6 = g3 * s6_abs.atan2(ay);
-        let t5 = (g3 * az).atan2(g3 * ax);
-        let (s5, c5) = t5.sin_cos();
-        let (s6, c6) = t6.sin_cos();
-        // Rot(θ7) part: (R⁴₆)ᵀ R⁴₇ = RotX(π/2)·RotZ(θ7) = [[c7, −s7, 0], [0, 0, −1], [s7, c7, 0]].
-        let m0 = Vector3::new(c5 * c6, -s6, s5 * c6); // first column of R⁴₆
-        let m2 = Vector3::new(s5, 0.0, -c5); // third column of R⁴₆
-        let s7 = m2.dot(&n47) - m0.dot(&o47);
-        let c7 = m0.dot(&n47) + m2.dot(&o47);
-        let t7 = s7.atan2(c7);
-        ([wrap_to_pi(t5), wrap_to_pi(t6), t7], false)
+        let o47 = [x4(o), y4(o), o.k];
+        let t6 = atan2(s6_abs, ay);
+        let (c5, s5) = (ax / s6_abs, az / s6_abs);
+        let t5 = atan2(s5, c5);
+        let norm6 = (s6_abs * s6_abs + ay * ay).sqrt();
+        let (s6, c6) = (s6_abs / norm6, ay / norm6);
+        // (R⁴₆)ᵀ·R⁴₇ = RotX(π/2)·RotZ(θ7) = [[c7, −s7, 0], [0, 0, −1], [s7, c7, 0]];
+        // m0, m2: first and third columns of R⁴₆.
+        let m0 = [c5 * c6, -s6, s5 * c6];
+        let m2 = [s5, 0.0, -c5];
+        let dot3 = |p: [f64; 3], q: [f64; 3]| p[0] * q[0] + p[1] * q[1] + p[2] * q[2];
+        let s7 = dot3(m2, n47) - dot3(m0, o47);
+        let c7 = dot3(m0, n47) + dot3(m2, o47);
+        ([t5, t6, atan2(s7, c7)], false)
+    }
+
+    /// Put the joints together for (GK1, elbow, wrist), mapping the GK1 = +1 quantities.
+    fn assemble(&self, pl: &Planar, gk1: Sign, el: &Elbow, w: ([f64; 3], bool)) -> IkSolution {
+        let ([t5, t6, t7], aligned) = w;
+        let q = match gk1 {
+            Sign::Pos => [
+                self.theta1[0],
+                wrap_to_pi(pl.phi + self.phi_sm),
+                el.theta3,
+                el.theta4,
+                t5,
+                t6,
+                t7,
+            ],
+            Sign::Neg => [
+                self.theta1[1],
+                wrap_to_pi(PI - self.phi_sm - pl.phi),
+                -el.theta3,
+                wrap_to_pi(-el.theta4 - PI),
+                if aligned { t5 } else { wrap_to_pi(t5 + PI) },
+                t6,
+                t7,
+            ],
+        };
+        IkSolution {
+            joints: Joints::new_unchecked(q),
+            wrist_aligned: aligned,
+        }
     }
 
     /// The joints for one branch at redundancy angle `phi` (rad).
     pub fn solve(&self, phi: f64, branch: Branch) -> Result<IkSolution> {
         let pl = self.planar(phi)?;
-        let (ae, ew) = self.elbow(&pl, branch.elbow_side());
-        let (q4, axes) = self.arm_joints(&pl, ae, ew, branch.gk1);
-        let (w, aligned) = self.wrist(&axes, branch.gk3);
-        Ok(IkSolution {
-            joints: Joints::new_unchecked([q4[0], q4[1], q4[2], q4[3], w[0], w[1], w[2]]),
-            wrist_aligned: aligned,
-        })
+        let el = self.elbow(&pl, branch.elbow_side());
+        Ok(self.finish(&pl, &el, branch.gk1, branch.gk3))
+    }
+
+    /// One branch's joints and the manipulability ω there (mm³), from the closed form of
+    /// [`crate::jacobian::manipulability_closed_form`] on quantities the IK has already
+    /// computed — no Jacobian. This is the resolver's candidate evaluation.
+    pub fn solve_with_manipulability(&self, phi: f64, branch: Branch) -> Result<(IkSolution, f64)> {
+        let pl = self.planar(phi)?;
+        let el = self.elbow(&pl, branch.elbow_side());
+        let sol = self.finish(&pl, &el, branch.gk1, branch.gk3);
+        let (s5, c5) = sol.joints.get(4).sin_cos();
+        let w = if sol.wrist_aligned {
+            // s6 = 0: ω² = r²·T²·2·s5².
+            crate::jacobian::omega_planar(
+                self.sw[0],
+                pl.a,
+                el.ae,
+                el.ew,
+                s5 * s5,
+                c5 * c5,
+                0.0,
+                1.0,
+            )
+        } else {
+            let [ax, ay, az] = el.a47;
+            let s6_sq = ax * ax + az * az;
+            let n6 = s6_sq + ay * ay;
+            crate::jacobian::omega_planar(
+                self.sw[0],
+                pl.a,
+                el.ae,
+                el.ew,
+                az * az / s6_sq,
+                ax * ax / s6_sq,
+                s6_sq / n6,
+                ay * ay / n6,
+            )
+        };
+        Ok((sol, w))
+    }
+
+    /// Wrist and assembly for one (GK1, GK3) on a computed elbow. GK3 = −1 is derived from
+    /// GK3 = +1 by (θ5 + π, −θ6, θ7 + π), so `solve` and `solve_all` agree to the bit.
+    fn finish(&self, pl: &Planar, el: &Elbow, gk1: Sign, gk3: Sign) -> IkSolution {
+        let w = self.wrist(el);
+        let ([t5, t6, t7], aligned) = w;
+        if aligned && gk1 == Sign::Neg {
+            return self.aligned_neg(pl, el);
+        }
+        let wr = if aligned || gk3 == Sign::Pos {
+            w
+        } else {
+            ([wrap_to_pi(t5 + PI), -t6, wrap_to_pi(t7 + PI)], false)
+        };
+        self.assemble(pl, gk1, el, wr)
+    }
+
+    /// Aligned wrist for GK1 = −1: frame 4 has x₄, z₄ negated, so n₄₇ → (−n_x, n_y, −n_z).
+    fn aligned_neg(&self, pl: &Planar, el: &Elbow) -> IkSolution {
+        let ([t5, t6, t7], _) = self.wrist(el);
+        // θ6 = 0: θ5 − θ7 = atan2(n_z, n_x) shifts by π; θ6 = π: θ5 + θ7 shifts by π.
+        let t5 = wrap_to_pi(t5 + PI);
+        let mut sol = self.assemble(pl, Sign::Neg, el, ([t5, t6, t7], true));
+        sol.wrist_aligned = true;
+        sol
     }
 
     /// The joints of all 8 branches at `phi`, in the order of [`Branch::ALL`].
-    /// Shares the φ- and elbow-dependent work between branches.
+    /// Shares the φ- and elbow-dependent work between branches: two elbows, two wrist
+    /// solutions, and the rest by the symmetries GK3 → −GK3 (θ5 + π, −θ6, θ7 + π) and
+    /// (GK1, GK2) → (−GK1, −GK2).
     pub fn solve_all(&self, phi: f64) -> Result<[IkSolution; 8]> {
         let pl = self.planar(phi)?;
-        let elbows = [self.elbow(&pl, Sign::Pos), self.elbow(&pl, Sign::Neg)];
         let mut out = [IkSolution {
             joints: Joints::new_unchecked([0.0; 7]),
             wrist_aligned: false,
         }; 8];
-        for (gk1, gk2) in [
-            (Sign::Pos, Sign::Pos),
-            (Sign::Pos, Sign::Neg),
-            (Sign::Neg, Sign::Pos),
-            (Sign::Neg, Sign::Neg),
-        ] {
-            let side = gk1.times(gk2);
-            let (ae, ew) = elbows[usize::from(side == Sign::Neg)];
-            let (q4, axes) = self.arm_joints(&pl, ae, ew, gk1);
-            for gk3 in [Sign::Pos, Sign::Neg] {
-                let (w, aligned) = self.wrist(&axes, gk3);
-                out[Branch::new(gk1, gk2, gk3).index()] = IkSolution {
-                    joints: Joints::new_unchecked([q4[0], q4[1], q4[2], q4[3], w[0], w[1], w[2]]),
-                    wrist_aligned: aligned,
-                };
+        for side in [Sign::Pos, Sign::Neg] {
+            let el = self.elbow(&pl, side);
+            let w = self.wrist(&el);
+            let ([t5, t6, t7], aligned) = w;
+            let flipped = if aligned {
+                w
+            } else {
+                ([wrap_to_pi(t5 + PI), -t6, wrap_to_pi(t7 + PI)], false)
+            };
+            for gk1 in [Sign::Pos, Sign::Neg] {
+                let gk2 = gk1.times(side);
+                for (gk3, wr) in [(Sign::Pos, w), (Sign::Neg, flipped)] {
+                    let sol = if aligned && gk1 == Sign::Neg {
+                        self.aligned_neg(&pl, &el)
+                    } else {
+                        self.assemble(&pl, gk1, &el, wr)
+                    };
+                    out[Branch::new(gk1, gk2, gk3).index()] = sol;
+                }
             }
         }
         Ok(out)
@@ -315,5 +455,5 @@ pub fn solve_all(arm: &Arm, pose: &Pose, phi: f64) -> Result<[IkSolution; 8]> {
 
 /// The feasible φ set of a pose (depends on the position only).
 pub fn feasible_phi(arm: &Arm, pose: &Pose) -> Result<FeasiblePhi> {
-    Ok(*IkProblem::new(arm, pose)?.feasible())
+    Ok(IkProblem::new(arm, pose)?.feasible())
 }

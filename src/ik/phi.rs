@@ -10,19 +10,67 @@ use serde::Serialize;
 use std::f64::consts::PI;
 use std::fmt;
 
-/// Slack on the boundaries of the feasible set: φ within this of a bound counts as inside
-/// (the closed form then clamps its arccos argument).
-pub const PHI_TOLERANCE: f64 = 1e-12;
+/// Slack on the boundaries of the feasible set, applied to cos φ: φ counts as feasible when
+/// cos φ is within this of the bound cos φ_hi (or cos φ_lo). The closed form then clamps its
+/// arccos argument; the resulting position error is below 1e-10 mm. (Near a bound at φ = 0
+/// this admits |φ| up to ~1.4e-6 rad, where the triangle is still closed to 1e-11 mm.)
+pub const COS_TOLERANCE: f64 = 1e-12;
 
 /// Relative slack on the reach test |SW| ≤ d2 + d3 + d4 (so that the outer boundary, where
 /// only φ = 0 remains, is reachable despite round-off).
 const REACH_TOLERANCE: f64 = 1e-12;
 
 /// {φ : lo ≤ |φ| ≤ hi} with 0 ≤ lo ≤ hi ≤ π.
+///
+/// Equivalently c_far ≤ cos φ ≤ c_near, with c_far = cos hi and c_near = cos lo before
+/// clamping to [−1, 1]; membership is tested in that form (see [`COS_TOLERANCE`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct FeasiblePhi {
     lo: f64,
     hi: f64,
+    #[serde(skip)]
+    bounds: CosBounds,
+}
+
+/// The feasible set as bounds on cos φ (cheap to test, no arccos).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct CosBounds {
+    /// cos φ ≥ c_far ⇔ |AW| ≤ d3 + d4.
+    pub c_far: f64,
+    /// cos φ ≤ c_near ⇔ |AW| ≥ |d3 − d4|.
+    pub c_near: f64,
+}
+
+impl CosBounds {
+    /// For |SW| = `sw` > 0 (finite); fails when no φ is feasible.
+    pub(crate) fn new(g: &Geometry, sw: f64) -> Result<Self> {
+        let (d2, d3, d4) = (g.d2(), g.d3(), g.d4());
+        let (min, max) = reach(g);
+        if !sw.is_finite() || sw > max * (1.0 + REACH_TOLERANCE) || sw < min || sw <= 0.0 {
+            return Err(Error::Unreachable { sw, min, max });
+        }
+        let denom = 2.0 * d2 * sw;
+        let c_far = (d2 * d2 + sw * sw - (d3 + d4) * (d3 + d4)) / denom;
+        let c_near = (d2 * d2 + sw * sw - (d3 - d4) * (d3 - d4)) / denom;
+        if c_far > 1.0 + COS_TOLERANCE || c_near < -1.0 - COS_TOLERANCE {
+            return Err(Error::Unreachable { sw, min, max });
+        }
+        Ok(CosBounds { c_far, c_near })
+    }
+
+    /// Whether a φ with this cosine is feasible.
+    #[inline]
+    pub(crate) fn admits(&self, cos_phi: f64) -> bool {
+        cos_phi >= self.c_far - COS_TOLERANCE && cos_phi <= self.c_near + COS_TOLERANCE
+    }
+
+    pub(crate) fn to_feasible(self) -> FeasiblePhi {
+        FeasiblePhi {
+            lo: self.c_near.clamp(-1.0, 1.0).acos(),
+            hi: self.c_far.clamp(-1.0, 1.0).acos(),
+            bounds: self,
+        }
+    }
 }
 
 impl FeasiblePhi {
@@ -34,21 +82,7 @@ impl FeasiblePhi {
     /// assert!((f.hi() - 2.6252).abs() < 1e-4 && f.lo() == 0.0);
     /// ```
     pub fn for_distance(g: &Geometry, sw: f64) -> Result<Self> {
-        let (d2, d3, d4) = (g.d2(), g.d3(), g.d4());
-        let (min, max) = reach(g);
-        if !sw.is_finite() || sw > max * (1.0 + REACH_TOLERANCE) || sw < min || sw <= 0.0 {
-            return Err(Error::Unreachable { sw, min, max });
-        }
-        let denom = 2.0 * d2 * sw;
-        // cos φ ≥ c_far  ⇔ |AW| ≤ d3 + d4;  cos φ ≤ c_near ⇔ |AW| ≥ |d3 − d4|.
-        let c_far = (d2 * d2 + sw * sw - (d3 + d4) * (d3 + d4)) / denom;
-        let c_near = (d2 * d2 + sw * sw - (d3 - d4) * (d3 - d4)) / denom;
-        let hi = c_far.clamp(-1.0, 1.0).acos();
-        let lo = c_near.clamp(-1.0, 1.0).acos();
-        if lo > hi {
-            return Err(Error::Unreachable { sw, min, max });
-        }
-        Ok(FeasiblePhi { lo, hi })
+        Ok(CosBounds::new(g, sw)?.to_feasible())
     }
 
     /// Smallest feasible |φ|.
@@ -63,12 +97,11 @@ impl FeasiblePhi {
         self.hi
     }
 
-    /// Whether φ (any real; compared by its value wrapped to (−π, π]) is feasible, with
-    /// [`PHI_TOLERANCE`] slack.
+    /// Whether φ (any finite real, taken mod 2π) is feasible, with [`COS_TOLERANCE`] slack.
+    /// This is exactly the test the IK applies.
     #[must_use]
     pub fn contains(&self, phi: f64) -> bool {
-        let a = crate::wrap_to_pi(phi).abs();
-        a >= self.lo - PHI_TOLERANCE && a <= self.hi + PHI_TOLERANCE
+        phi.is_finite() && self.bounds.admits(phi.cos())
     }
 
     /// The set as closed intervals `[lo, hi]` within [−π, π], in increasing order.

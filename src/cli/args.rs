@@ -1,0 +1,152 @@
+//! Command-line arguments (clap derive).
+
+use super::CliError;
+use clap::{Args, Parser, Subcommand};
+use redres::{Branch, Geometry};
+
+const AFTER_HELP: &str = "\
+Conventions: millimetres and radians; pose = x,y,z,roll,pitch,yaw with R = Rz(yaw)·Ry(pitch)·Rx(roll);
+φ is the signed angle from SW to SA about k = (p_y, −p_x, 0)/r; a branch is GK1,GK2,GK3 (each ±1).
+
+Examples:
+  redres ik --pose 30,0,10,0.2,0.3,0.5 --phi 0.5 --branch all --json
+  redres fk --joints 0,3,-3,1.43,0.04,1.79,0.47 --json
+  redres ik --pose=-30,-10,10,0,0,0 --phi=-0.5 --branch 1,-1,1";
+
+/// Kinematics and redundancy resolution of the 7-DOF arm of Shi et al. (Sensors 2021).
+#[derive(Debug, Parser)]
+#[command(name = "redres", version, about, after_help = AFTER_HELP)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Forward kinematics: joints → pose, φ, branch, Jacobian, ω, λ, σ_min.
+    #[command(after_help = "Example:\n  redres fk --joints 0.1,0.2,0.3,0.4,0.5,0.6,0.7 --json")]
+    Fk(FkArgs),
+    /// Closed-form inverse kinematics: pose + φ (+ branch) → joints.
+    #[command(
+        after_help = "Examples:\n  redres ik --pose 30,0,10,0.2,0.3,0.5 --phi 0.5 --branch all --json\n  redres ik --pose 1,0,0,0,1,0,0,0,1,40,10,10 --phi -0.3 --branch 1,1,-1"
+    )]
+    Ik(IkArgs),
+}
+
+/// Options every subcommand takes.
+#[derive(Debug, Args)]
+pub struct Common {
+    /// Link lengths d1,d2,d3,d4 in mm.
+    #[arg(
+        long,
+        value_name = "D1,D2,D3,D4",
+        default_value = "10,20,30,20",
+        allow_hyphen_values = true
+    )]
+    pub geometry: String,
+    /// Machine-readable JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl Common {
+    /// The arm these options describe.
+    pub fn arm(&self) -> Result<redres::Arm, CliError> {
+        Ok(redres::Arm::new(Geometry::from_slice(&parse_list(
+            "geometry",
+            &self.geometry,
+        )?)?))
+    }
+}
+
+/// `redres fk`.
+#[derive(Debug, Args)]
+pub struct FkArgs {
+    /// Seven joint angles θ1..θ7 in rad, comma-separated.
+    #[arg(long, value_name = "Q1,..,Q7", allow_hyphen_values = true)]
+    pub joints: String,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// `redres ik`.
+#[derive(Debug, Args)]
+pub struct IkArgs {
+    /// Pose: x,y,z,roll,pitch,yaw (mm, rad) or 12 numbers: row-major 3×3 rotation, then x,y,z.
+    #[arg(long, value_name = "X,Y,Z,R,P,Y", allow_hyphen_values = true)]
+    pub pose: String,
+    /// Redundancy angle φ in rad.
+    #[arg(long, allow_hyphen_values = true)]
+    pub phi: String,
+    /// Branch GK1,GK2,GK3 (each 1 or -1), or `all` for the 8 branches.
+    #[arg(
+        long,
+        default_value = "all",
+        value_name = "G1,G2,G3|all",
+        allow_hyphen_values = true
+    )]
+    pub branch: String,
+    /// θ7 (rad) to use when the wrist is aligned (s6 = 0) and only θ5 ∓ θ7 is fixed.
+    #[arg(long, default_value = "0", allow_hyphen_values = true)]
+    pub theta7_ref: String,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// Parse a comma-separated list of numbers; non-numbers are an error naming the item.
+pub fn parse_list(what: &'static str, s: &str) -> Result<Vec<f64>, CliError> {
+    s.split(',')
+        .enumerate()
+        .map(|(i, t)| {
+            t.trim().parse::<f64>().map_err(|_| {
+                CliError::Usage(format!(
+                    "--{what}: item {} ({:?}) is not a number",
+                    i + 1,
+                    t.trim()
+                ))
+            })
+        })
+        .collect()
+}
+
+/// Parse one number.
+pub fn parse_number(what: &'static str, s: &str) -> Result<f64, CliError> {
+    s.trim()
+        .parse::<f64>()
+        .map_err(|_| CliError::Usage(format!("--{what}: {:?} is not a number", s.trim())))
+}
+
+/// Parse `--branch`: `all` or three ±1.
+pub fn parse_branches(s: &str) -> Result<Vec<Branch>, CliError> {
+    if s.trim().eq_ignore_ascii_case("all") {
+        return Ok(Branch::ALL.to_vec());
+    }
+    let bad = || {
+        CliError::Usage(format!(
+            "--branch: {s:?} is not `all` or three signs like 1,-1,1"
+        ))
+    };
+    let v: Vec<i64> = s
+        .split(',')
+        .map(|t| t.trim().trim_start_matches('+').parse::<i64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| bad())?;
+    let arr: [i64; 3] = v.try_into().map_err(|_| bad())?;
+    Ok(vec![Branch::from_ints(arr).ok_or_else(bad)?])
+}
+
+/// Clap's error message folded into one line: its first paragraph, lines joined.
+pub fn one_line_clap_error(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let first: Vec<&str> = text
+        .trim_start()
+        .lines()
+        .take_while(|l| !l.trim().is_empty())
+        .map(str::trim)
+        .collect();
+    let joined = first.join(" ");
+    let msg = joined.trim_start_matches("error: ");
+    format!("{msg} (see redres --help)")
+}

@@ -1,0 +1,59 @@
+//! Subcommands of `redres`. Each parses its arguments, calls the library, and prints text
+//! or (with `--json`) the JSON of SPEC.md §7.
+
+mod args;
+mod output;
+
+use args::{Cli, Command};
+use clap::Parser;
+use std::process::ExitCode;
+
+/// A CLI failure: a library error or a usage error, printed as one line.
+#[derive(Debug)]
+pub enum CliError {
+    /// An error from the library.
+    Lib(redres::Error),
+    /// Bad command-line usage.
+    Usage(String),
+}
+
+impl std::fmt::Display for CliError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CliError::Lib(e) => write!(f, "{e}"),
+            CliError::Usage(s) => write!(f, "{s}"),
+        }
+    }
+}
+
+impl From<redres::Error> for CliError {
+    fn from(e: redres::Error) -> Self {
+        CliError::Lib(e)
+    }
+}
+
+/// Parse the command line and run the subcommand.
+pub fn run() -> Result<ExitCode, CliError> {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(
+                e.kind(),
+                ErrorKind::DisplayHelp
+                    | ErrorKind::DisplayVersion
+                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) {
+                let _ = e.print();
+                return Ok(ExitCode::SUCCESS);
+            }
+            return Err(CliError::Usage(args::one_line_clap_error(&e)));
+        }
+    };
+    let out = match &cli.command {
+        Command::Fk(a) => output::fk(a)?,
+        Command::Ik(a) => output::ik(a)?,
+    };
+    println!("{out}");
+    Ok(ExitCode::SUCCESS)
+}

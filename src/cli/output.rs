@@ -1,0 +1,175 @@
+//! Running `fk` and `ik` and formatting their results (text, or JSON per SPEC.md §7).
+
+use super::args::{parse_branches, parse_list, parse_number, FkArgs, IkArgs};
+use super::CliError;
+use redres::{fk, ik, jacobian, wrap_to_pi, Joints, Pose};
+use serde::Serialize;
+use std::fmt::Write as _;
+
+fn to_json<T: Serialize>(v: &T) -> Result<String, CliError> {
+    serde_json::to_string_pretty(v).map_err(|e| CliError::Usage(format!("JSON output failed: {e}")))
+}
+
+fn rows<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec<Vec<f64>> {
+    (0..R)
+        .map(|i| (0..C).map(|j| m[(i, j)]).collect())
+        .collect()
+}
+
+/// The JSON of `redres fk`.
+#[derive(Serialize)]
+struct FkJson {
+    position: [f64; 3],
+    rotation: Vec<Vec<f64>>,
+    rpy: [f64; 3],
+    /// `null` when W is on the joint-1 axis (φ undefined there).
+    phi: Option<f64>,
+    branch: Option<[i8; 3]>,
+    manipulability: f64,
+    singular_index: f64,
+    sigma_min: f64,
+    jacobian: Vec<Vec<f64>>,
+}
+
+pub fn fk(a: &FkArgs) -> Result<String, CliError> {
+    let arm = a.common.arm()?;
+    let q = Joints::from_slice(&parse_list("joints", &a.joints)?)?;
+    let pose = fk::fk(&arm, &q);
+    let rec = ik::recover(&arm, &q).ok();
+    let j = jacobian::jacobian(&arm, &q);
+    let w = jacobian::manipulability_of(&j);
+    let p = pose.position();
+    let e = pose.rpy();
+    let out = FkJson {
+        position: [p.x, p.y, p.z],
+        rotation: rows(pose.rotation()),
+        rpy: [e.roll, e.pitch, e.yaw],
+        phi: rec.map(|r| r.phi),
+        branch: rec.map(|r| r.branch.to_ints()),
+        manipulability: w,
+        singular_index: jacobian::singular_index(w),
+        sigma_min: jacobian::sigma_min_of(&j),
+        jacobian: rows(&j),
+    };
+    if a.common.json {
+        return to_json(&out);
+    }
+    let mut s = String::new();
+    let _ = writeln!(s, "position (mm)      {:.6} {:.6} {:.6}", p.x, p.y, p.z);
+    let _ = writeln!(
+        s,
+        "rpy (rad)          {:.6} {:.6} {:.6}",
+        e.roll, e.pitch, e.yaw
+    );
+    match rec {
+        Some(r) => {
+            let _ = writeln!(s, "phi (rad)          {:.6}", r.phi);
+            let _ = writeln!(s, "branch             {}", r.branch);
+        }
+        None => {
+            let _ = writeln!(s, "phi, branch        undefined (W on the joint-1 axis)");
+        }
+    }
+    let _ = writeln!(s, "manipulability     {:.6} mm^3", out.manipulability);
+    let _ = writeln!(s, "singular index     {:.6e}", out.singular_index);
+    let _ = write!(s, "sigma_min          {:.6e}", out.sigma_min);
+    Ok(s)
+}
+
+#[derive(Serialize)]
+#[serde(untagged)]
+enum SolutionJson {
+    Ok {
+        branch: [i8; 3],
+        joints: [f64; 7],
+        wrist_aligned: bool,
+    },
+    Err {
+        branch: [i8; 3],
+        error: String,
+    },
+}
+
+#[derive(Serialize)]
+struct IkJson {
+    phi: f64,
+    phi_range: Vec<[f64; 2]>,
+    solutions: Vec<SolutionJson>,
+}
+
+pub fn ik(a: &IkArgs) -> Result<String, CliError> {
+    let arm = a.common.arm()?;
+    let pose = Pose::from_slice(&parse_list("pose", &a.pose)?)?;
+    let phi = parse_number("phi", &a.phi)?;
+    if !phi.is_finite() {
+        return Err(redres::Error::NonFiniteScalar {
+            what: "phi",
+            value: phi,
+        }
+        .into());
+    }
+    let branches = parse_branches(&a.branch)?;
+    let prob = ik::IkProblem::new(&arm, &pose)?
+        .with_theta7_reference(parse_number("theta7-ref", &a.theta7_ref)?)?;
+    let solutions: Vec<SolutionJson> = branches
+        .iter()
+        .map(|b| match prob.solve(phi, *b) {
+            Ok(s) => SolutionJson::Ok {
+                branch: b.to_ints(),
+                joints: s.joints.to_array(),
+                wrist_aligned: s.wrist_aligned,
+            },
+            Err(e) => SolutionJson::Err {
+                branch: b.to_ints(),
+                error: e.to_string(),
+            },
+        })
+        .collect();
+    let out = IkJson {
+        phi: wrap_to_pi(phi),
+        phi_range: prob.feasible().intervals(),
+        solutions,
+    };
+    if a.common.json {
+        return to_json(&out);
+    }
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "phi = {:.6} rad, feasible phi: {}",
+        out.phi,
+        prob.feasible()
+    );
+    for sol in &out.solutions {
+        match sol {
+            SolutionJson::Ok {
+                branch,
+                joints,
+                wrist_aligned,
+            } => {
+                let q: Vec<String> = joints.iter().map(|v| format!("{v:+.6}")).collect();
+                let flag = if *wrist_aligned {
+                    "  (wrist aligned: theta7 = reference)"
+                } else {
+                    ""
+                };
+                let _ = writeln!(
+                    s,
+                    "{:+},{:+},{:+}  {}{flag}",
+                    branch[0],
+                    branch[1],
+                    branch[2],
+                    q.join(" ")
+                );
+            }
+            SolutionJson::Err { branch, error } => {
+                let _ = writeln!(
+                    s,
+                    "{:+},{:+},{:+}  error: {error}",
+                    branch[0], branch[1], branch[2]
+                );
+            }
+        }
+    }
+    Ok(s.trim_end().to_string())
+}
