@@ -21,13 +21,18 @@
 )]
 
 pub mod arm;
+pub mod config;
 pub mod error;
 mod fastmath;
 pub mod fk;
 pub mod ik;
 pub mod jacobian;
 pub mod joints;
+pub mod plan;
 pub mod pose;
+pub mod resolver;
+pub mod singularity;
+pub mod trajectory;
 
 pub use arm::{Arm, Geometry, JointLimit};
 pub use error::{Error, Result};

@@ -177,6 +177,16 @@ impl IkProblem {
         self.bounds.to_feasible()
     }
 
+    /// φ_SM: the signed angle from x₁ to SW about the actual z₂ = GK1·k, so that
+    /// θ2 = GK1·φ + φ_SM (π − φ_SM(+1) for GK1 = −1).
+    #[must_use]
+    pub fn phi_sm(&self, gk1: Sign) -> f64 {
+        match gk1 {
+            Sign::Pos => self.phi_sm,
+            Sign::Neg => wrap_to_pi(PI - self.phi_sm),
+        }
+    }
+
     /// |SW|, mm.
     #[must_use]
     pub fn sw_len(&self) -> f64 {

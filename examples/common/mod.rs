@@ -1,0 +1,49 @@
+//! Shared driver of the case examples: load a config, run it, write outputs, print a report.
+
+use redres::{config, plan};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Run the config given on the command line, or `default`.
+pub fn main_for(default: &str) -> ExitCode {
+    let path = std::env::args().nth(1).unwrap_or_else(|| default.to_string());
+    match run(PathBuf::from(path)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(path: PathBuf) -> Result<(), redres::Error> {
+    let p = config::load(&path)?;
+    let r = plan::run(&p, &|| {})?;
+    let written = plan::write_results(&p.output.dir, &p, &r.resolution)?;
+    let res = &r.resolution;
+    let v = &res.verification;
+    println!("{}: {} samples × {} candidates, branch {}", path.display(), res.samples.len(), res.grid.cols(), res.branch);
+    println!(
+        "time {:.3} s (prepare {:.3}, candidates {:.3}, DP {:.3}, QP {:.3} in {} iterations, verify {:.3})",
+        r.seconds, res.timings.prepare, res.timings.candidates, res.timings.global, res.timings.qp, res.qp.iterations, res.timings.verify
+    );
+    println!("QP: {} iterations, {} accepted, last status {}, converged {}", res.qp.iterations, res.qp.accepted, res.qp.last_status, res.qp.converged);
+    println!("cost start {:?}", res.qp.initial);
+    println!("cost final {:?}", res.costs);
+    println!(
+        "tracking: max pos err {:.2e} mm, max rot err {:.2e} rad; min sigma_min {:.4}; min distance to singular phi {:.4} rad",
+        v.max_pos_err, v.max_rot_err, v.min_sigma_min, v.min_singular_distance
+    );
+    println!(
+        "phi: max |dphi| {:.4} rad, max |d2phi| {:.2e} rad; theta2 range {:.2e} rad",
+        v.max_dphi, v.max_d2phi, v.theta2_range
+    );
+    println!(
+        "omega: min {:.1}, mean {:.1}, max {:.1} mm^3; sum = {:.3} of the per-sample maximum",
+        v.omega_min, v.omega_mean, v.omega_max, v.omega_fraction_of_max
+    );
+    for w in written {
+        println!("wrote {}", w.display());
+    }
+    Ok(())
+}

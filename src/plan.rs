@@ -1,0 +1,127 @@
+//! A planning run end to end: sample the trajectory, resolve φ, and write
+//! `trajectory.csv`, `summary.json` (SPEC.md §7) and the figures.
+//!
+//! Outputs are written atomically: every file goes to a temporary name in the output
+//! directory first and is renamed into place only when all of them were written, so a
+//! failed run leaves no partial files behind.
+
+use crate::config::Plan;
+use crate::error::{Error, Result};
+use crate::resolver::{self, Resolution};
+use crate::trajectory::Sample;
+use serde_json::json;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// A finished run.
+#[derive(Debug, Clone)]
+pub struct PlanResult {
+    /// The samples of the planned trajectory.
+    pub samples: Vec<Sample>,
+    /// The resolver's result.
+    pub resolution: Resolution,
+    /// Wall time of sampling + resolving, s (figures excluded).
+    pub seconds: f64,
+}
+
+/// Sample the trajectory and resolve φ.
+pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
+    let t = Instant::now();
+    let samples = plan.trajectory.sample(plan.samples)?;
+    let resolution = resolver::resolve(&plan.arm, &samples, &plan.settings, progress)?;
+    Ok(PlanResult {
+        samples,
+        resolution,
+        seconds: t.elapsed().as_secs_f64(),
+    })
+}
+
+/// The CSV of SPEC.md §7: `t,phi,q1..q7,manipulability,singular_index,pos_err,rot_err`.
+/// Numbers in Rust's shortest round-trip form, so the file is byte-identical whenever the
+/// numbers are.
+#[must_use]
+pub fn trajectory_csv(res: &Resolution) -> String {
+    let mut s = String::from("t,phi,q1,q2,q3,q4,q5,q6,q7,manipulability,singular_index,pos_err,rot_err\n");
+    for r in &res.samples {
+        let _ = write!(s, "{},{}", r.t, r.phi);
+        for q in r.joints {
+            let _ = write!(s, ",{q}");
+        }
+        let _ = writeln!(s, ",{},{},{},{}", r.manipulability, r.singular_index, r.pos_err, r.rot_err);
+    }
+    s
+}
+
+/// `summary.json`: branch, solver status and iterations, each cost term, the verification
+/// numbers and the settings used. Timings are left out so that the file is reproducible;
+/// they are in [`Resolution::timings`].
+#[must_use]
+pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
+    json!({
+        "branch": res.branch.to_ints(),
+        "samples": res.samples.len(),
+        "candidates_per_sample": res.grid.cols(),
+        "status": if res.qp.converged { "converged" } else { "max_iterations" },
+        "qp": {
+            "iterations": res.qp.iterations,
+            "accepted_steps": res.qp.accepted,
+            "last_solver_status": res.qp.last_status,
+            "solver_iterations": res.qp.solver_iterations,
+        },
+        "costs": res.costs,
+        "start_costs": res.qp.initial,
+        "verification": res.verification,
+        "settings": plan.settings,
+        "geometry": plan.arm.geometry().as_array(),
+    })
+}
+
+/// Write `files` (name, bytes) into `dir` atomically as a set.
+pub fn write_files(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<Vec<PathBuf>> {
+    let io = |p: &Path, e: std::io::Error| Error::Io {
+        path: p.display().to_string(),
+        reason: e.to_string(),
+    };
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    let mut temps = Vec::new();
+    let cleanup = |temps: &[PathBuf]| {
+        for t in temps {
+            let _ = std::fs::remove_file(t);
+        }
+    };
+    for (name, bytes) in files {
+        let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+        if let Err(e) = std::fs::write(&tmp, bytes) {
+            cleanup(&temps);
+            let _ = std::fs::remove_file(&tmp);
+            return Err(io(&tmp, e));
+        }
+        temps.push(tmp);
+    }
+    let mut out = Vec::new();
+    for ((name, _), tmp) in files.iter().zip(&temps) {
+        let dest = dir.join(name);
+        if let Err(e) = std::fs::rename(tmp, &dest) {
+            cleanup(&temps);
+            return Err(io(&dest, e));
+        }
+        out.push(dest);
+    }
+    Ok(out)
+}
+
+/// Write `trajectory.csv` and `summary.json` to `dir`.
+pub fn write_results(dir: &Path, plan: &Plan, res: &Resolution) -> Result<Vec<PathBuf>> {
+    let summary = serde_json::to_string_pretty(&summary_json(plan, res)).map_err(|e| Error::Io {
+        path: "summary.json".into(),
+        reason: e.to_string(),
+    })?;
+    write_files(
+        dir,
+        &[
+            ("trajectory.csv".into(), trajectory_csv(res).into_bytes()),
+            ("summary.json".into(), (summary + "\n").into_bytes()),
+        ],
+    )
+}

@@ -1,0 +1,243 @@
+//! Stage 1: the candidate grid. For every sample and every φ of a uniform grid over
+//! (−π, π], the closed-form IK of one branch, its manipulability, and whether the cell is
+//! admissible. Rows are evaluated in parallel (rayon) and collected in order, so the grid
+//! does not depend on the thread count.
+
+use super::ResolverSettings;
+use crate::arm::Arm;
+use crate::error::{Error, Result};
+use crate::ik::{Branch, IkProblem};
+use crate::singularity::{predict, SingularSet};
+use crate::trajectory::Sample;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// Why a cell of the grid was excluded (or not).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Cell {
+    /// Admissible.
+    Admissible,
+    /// The triangle A-E-W does not close at this φ.
+    Infeasible,
+    /// A joint is outside its limit.
+    JointLimit,
+    /// Within the singular margin of a predicted singular φ.
+    NearSingular,
+    /// ω below the configured minimum.
+    LowManipulability,
+}
+
+/// The grid φ_k = −π + (k + 1)·2π/M, k = 0..M−1 (so φ_{M−1} = π).
+#[must_use]
+pub fn phi_grid(m: usize) -> Vec<f64> {
+    (0..m)
+        .map(|k| -PI + (k + 1) as f64 * 2.0 * PI / m as f64)
+        .collect()
+}
+
+/// The evaluated grid for one branch: N rows (samples) × M columns (φ).
+#[derive(Debug, Clone)]
+pub struct CandidateGrid {
+    /// The branch evaluated.
+    pub branch: Branch,
+    /// Grid φ values (M).
+    pub phis: Vec<f64>,
+    /// Number of samples N.
+    pub rows: usize,
+    /// ω per cell (row-major N×M), mm³; NaN where IK has no solution.
+    pub omega: Vec<f64>,
+    /// Joint angles per cell (row-major), where IK has a solution.
+    pub joints: Vec<[f64; 7]>,
+    /// Admissibility per cell.
+    pub cells: Vec<Cell>,
+    /// Predicted singular sets per sample.
+    pub singular: Vec<SingularSet>,
+    /// Prepared IK per sample.
+    pub problems: Vec<IkProblem>,
+}
+
+impl CandidateGrid {
+    /// Columns M.
+    #[must_use]
+    pub fn cols(&self) -> usize {
+        self.phis.len()
+    }
+    /// Flat index of (sample i, column k).
+    #[must_use]
+    pub fn idx(&self, i: usize, k: usize) -> usize {
+        i * self.phis.len() + k
+    }
+    /// Whether cell (i, k) is admissible.
+    #[must_use]
+    pub fn admissible(&self, i: usize, k: usize) -> bool {
+        self.cells[self.idx(i, k)] == Cell::Admissible
+    }
+    /// The largest admissible ω of the grid (the normalisation ω_ref), or 0 if none.
+    #[must_use]
+    pub fn omega_ref(&self) -> f64 {
+        self.omega
+            .iter()
+            .zip(&self.cells)
+            .filter(|(_, c)| **c == Cell::Admissible)
+            .map(|(w, _)| *w)
+            .fold(0.0, f64::max)
+    }
+    /// Per sample, the admissible column of largest ω (lowest index on ties), if any.
+    #[must_use]
+    pub fn argmax(&self) -> Vec<Option<usize>> {
+        (0..self.rows)
+            .map(|i| {
+                let mut best: Option<(usize, f64)> = None;
+                for k in 0..self.cols() {
+                    if self.admissible(i, k) {
+                        let w = self.omega[self.idx(i, k)];
+                        if best.map_or(true, |(_, b)| w > b) {
+                            best = Some((k, w));
+                        }
+                    }
+                }
+                best.map(|(k, _)| k)
+            })
+            .collect()
+    }
+    /// The number of cells evaluated.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.cells.len()
+    }
+    /// Whether the grid is empty.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.cells.is_empty()
+    }
+}
+
+/// Prepare every sample for IK and predict its singular set. Fails on the first sample
+/// whose pose is unreachable or on the joint-1 axis, naming it.
+pub fn prepare(arm: &Arm, samples: &[Sample]) -> Result<(Vec<IkProblem>, Vec<SingularSet>)> {
+    let per: Vec<Result<(IkProblem, SingularSet)>> = samples
+        .par_iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let wrap = |e: Error| Error::Waypoint {
+                index: i,
+                t: s.t,
+                source: Box::new(e),
+            };
+            let prob = IkProblem::new(arm, &s.pose).map_err(wrap)?;
+            let set = predict(arm, &s.pose).map_err(wrap)?;
+            Ok((prob, set))
+        })
+        .collect();
+    let mut problems = Vec::with_capacity(samples.len());
+    let mut sets = Vec::with_capacity(samples.len());
+    for r in per {
+        let (p, s) = r?;
+        problems.push(p);
+        sets.push(s);
+    }
+    Ok((problems, sets))
+}
+
+/// Classify one candidate: IK, limits, singular margin, ω.
+#[inline]
+pub(crate) fn evaluate_cell(
+    arm: &Arm,
+    prob: &IkProblem,
+    set: &SingularSet,
+    settings: &ResolverSettings,
+    phi: f64,
+    branch: Branch,
+) -> (Cell, f64, [f64; 7]) {
+    match prob.solve_with_manipulability(phi, branch) {
+        Err(_) => (Cell::Infeasible, f64::NAN, [f64::NAN; 7]),
+        Ok((sol, w)) => {
+            let q = sol.joints.to_array();
+            let cell = if !arm.within_limits(&sol.joints) {
+                Cell::JointLimit
+            } else if set.distance(phi, branch) < settings.singular_margin {
+                Cell::NearSingular
+            } else if w < settings.min_manipulability {
+                Cell::LowManipulability
+            } else {
+                Cell::Admissible
+            };
+            (cell, w, q)
+        }
+    }
+}
+
+/// Evaluate the grid for `branch` over all samples. `progress` is called once per finished
+/// row (from worker threads; it must not influence results).
+pub fn evaluate(
+    arm: &Arm,
+    samples: &[Sample],
+    problems: &[IkProblem],
+    singular: &[SingularSet],
+    settings: &ResolverSettings,
+    branch: Branch,
+    progress: &(dyn Fn() + Sync),
+) -> CandidateGrid {
+    let phis = phi_grid(settings.grid);
+    let rows: Vec<(Vec<Cell>, Vec<f64>, Vec<[f64; 7]>)> = (0..samples.len())
+        .into_par_iter()
+        .map(|i| {
+            let mut cells = Vec::with_capacity(phis.len());
+            let mut omega = Vec::with_capacity(phis.len());
+            let mut joints = Vec::with_capacity(phis.len());
+            for &phi in &phis {
+                let (c, w, q) = evaluate_cell(arm, &problems[i], &singular[i], settings, phi, branch);
+                cells.push(c);
+                omega.push(w);
+                joints.push(q);
+            }
+            progress();
+            (cells, omega, joints)
+        })
+        .collect();
+    let n = samples.len();
+    let mut grid = CandidateGrid {
+        branch,
+        phis,
+        rows: n,
+        omega: Vec::with_capacity(n * settings.grid),
+        joints: Vec::with_capacity(n * settings.grid),
+        cells: Vec::with_capacity(n * settings.grid),
+        singular: singular.to_vec(),
+        problems: problems.to_vec(),
+    };
+    for (c, w, q) in rows {
+        grid.cells.extend(c);
+        grid.omega.extend(w);
+        grid.joints.extend(q);
+    }
+    grid
+}
+
+/// The first sample with no admissible cell, as an error naming the most common reason.
+pub fn check_every_row_admissible(grid: &CandidateGrid, samples: &[Sample]) -> Result<()> {
+    for i in 0..grid.rows {
+        if (0..grid.cols()).any(|k| grid.admissible(i, k)) {
+            continue;
+        }
+        let mut counts = [0usize; 5];
+        for k in 0..grid.cols() {
+            counts[grid.cells[grid.idx(i, k)] as usize] += 1;
+        }
+        let reasons = ["admissible", "triangle open", "joint limits", "within the singular margin", "below the minimum manipulability"];
+        let parts: Vec<String> = counts
+            .iter()
+            .enumerate()
+            .filter(|(_, &c)| c > 0)
+            .map(|(r, c)| format!("{c} {}", reasons[r]))
+            .collect();
+        return Err(Error::NoAdmissiblePhi {
+            index: i,
+            t: samples[i].t,
+            reason: format!("branch {}: of {} candidates, {}", grid.branch, grid.cols(), parts.join(", ")),
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,232 @@
+//! Stage 2: the global choice. Dynamic programming over the candidate grid picks, for a
+//! fixed branch, the sequence of admissible cells of least cost
+//!
+//! V_i(k) = c_node(i, k) + min_{|k − k'| ≤ K} [V_{i−1}(k') + c_edge(i, k', k)],
+//!
+//! with c_node = −w_ω·ω_ik/ω_ref·Δs and
+//! c_edge = (N−1)·[w_q Σ_j W_j Δθ_j² + w_2 Δθ_2² + w_φ Δφ²] (first differences of φ stand in
+//! for the QP's second differences). K = ⌈max_phi_step / δφ⌉ cells; the grid is a circle, so
+//! the window wraps through ±π. Rows are computed in parallel over k, each cell on its own,
+//! and ties go to the lowest offset: the result does not depend on the thread count.
+//! Cost O(N·M·(2K+1)).
+//!
+//! The backtracked path also gives, per sample, the connected run of admissible cells that
+//! contains it: the interval the QP may move in.
+//!
+//! With θ2 held exactly, θ2 = GK1·φ + φ_SM is one constant c for the whole path, so
+//! φ_i = GK1·(c − φ_SM,i): the DP is replaced by a scan over c ([`theta2_constant`]).
+
+use super::candidates::{evaluate_cell, Cell, CandidateGrid};
+use super::cost::{self, step_cost, Weights};
+use super::ResolverSettings;
+use crate::arm::Arm;
+use crate::error::{Error, Result};
+use crate::joints::wrap_to_pi;
+use crate::trajectory::Sample;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+
+/// A start path for the QP.
+#[derive(Debug, Clone)]
+pub struct StartPath {
+    /// φ per sample, unwrapped (continuous).
+    pub phi: Vec<f64>,
+    /// Admissible interval [lo, hi] per sample, in the same unwrapped frame.
+    pub intervals: Vec<[f64; 2]>,
+    /// Total cost of the path under the DP's (or the scan's) model.
+    pub cost: f64,
+}
+
+/// Number of window cells for a step of `max_step` rad on a grid of `m` cells.
+fn window(max_step: f64, m: usize) -> usize {
+    let dphi = 2.0 * PI / m as f64;
+    ((max_step / dphi).ceil() as usize).clamp(1, m / 2)
+}
+
+/// Run the DP on `grid`.
+pub fn dynamic_programming(
+    grid: &CandidateGrid,
+    samples: &[Sample],
+    weights: &Weights,
+    settings: &ResolverSettings,
+    omega_ref: f64,
+) -> Result<StartPath> {
+    let (n, m) = (grid.rows, grid.cols());
+    let k_win = window(settings.max_phi_step, m) as isize;
+    let dphi = 2.0 * PI / m as f64;
+    let scale = (n.max(2) - 1) as f64;
+    let ds = 1.0 / scale;
+    let node = |i: usize, k: usize| -> f64 {
+        -weights.manipulability * grid.omega[grid.idx(i, k)] / omega_ref * ds
+    };
+    let mut v: Vec<f64> = (0..m)
+        .map(|k| if grid.admissible(0, k) { node(0, k) } else { f64::INFINITY })
+        .collect();
+    let mut back: Vec<i16> = vec![0; n * m];
+    for i in 1..n {
+        let row: Vec<(f64, i16)> = (0..m)
+            .into_par_iter()
+            .with_min_len(64)
+            .map(|k| {
+                if !grid.admissible(i, k) {
+                    return (f64::INFINITY, 0);
+                }
+                let qk = &grid.joints[grid.idx(i, k)];
+                let mut best = f64::INFINITY;
+                let mut best_d = 0i16;
+                for d in -k_win..=k_win {
+                    let kp = (k as isize + d).rem_euclid(m as isize) as usize;
+                    let vp = v[kp];
+                    if !vp.is_finite() {
+                        continue;
+                    }
+                    let qp = &grid.joints[grid.idx(i - 1, kp)];
+                    let step = d as f64 * dphi;
+                    let e = scale * (step_cost(weights, qp, qk) + weights.smoothness * step * step);
+                    if vp + e < best {
+                        best = vp + e;
+                        best_d = d as i16;
+                    }
+                }
+                (best + node(i, k), best_d)
+            })
+            .collect();
+        if row.iter().all(|(c, _)| !c.is_finite()) {
+            return Err(Error::NoAdmissiblePhi {
+                index: i,
+                t: samples[i].t,
+                reason: format!(
+                    "branch {}: no admissible phi within max_phi_step = {} rad of an admissible phi at the previous sample",
+                    grid.branch, settings.max_phi_step
+                ),
+            });
+        }
+        for (k, (c, d)) in row.into_iter().enumerate() {
+            v[k] = c;
+            back[i * m + k] = d;
+        }
+    }
+    // Best end cell (lowest index on ties), then backtrack.
+    let mut k_end = 0;
+    for k in 1..m {
+        if v[k] < v[k_end] {
+            k_end = k;
+        }
+    }
+    let total = v[k_end];
+    let mut cols = vec![0usize; n];
+    cols[n - 1] = k_end;
+    for i in (1..n).rev() {
+        let d = back[i * m + cols[i]] as isize;
+        cols[i - 1] = (cols[i] as isize + d).rem_euclid(m as isize) as usize;
+    }
+    let mut phi = vec![grid.phis[cols[0]]; n];
+    for i in 1..n {
+        phi[i] = phi[i - 1] + wrap_to_pi(grid.phis[cols[i]] - grid.phis[cols[i - 1]]);
+    }
+    let intervals = (0..n).map(|i| run_interval(grid, i, cols[i], phi[i])).collect();
+    Ok(StartPath {
+        phi,
+        intervals,
+        cost: total,
+    })
+}
+
+/// The connected admissible run of row `i` containing column `k`, as an interval around the
+/// unwrapped `phi` of that column (cell centres of the run's end cells).
+fn run_interval(grid: &CandidateGrid, i: usize, k: usize, phi: f64) -> [f64; 2] {
+    let m = grid.cols();
+    let dphi = 2.0 * PI / m as f64;
+    let mut left = 0;
+    while left < m - 1 && grid.admissible(i, (k + m - left - 1) % m) {
+        left += 1;
+    }
+    let mut right = 0;
+    while right < m - 1 && grid.admissible(i, (k + right + 1) % m) {
+        right += 1;
+    }
+    if left + right + 1 >= m {
+        // The whole circle is admissible: allow half a turn either way.
+        return [phi - PI + dphi, phi + PI - dphi];
+    }
+    [phi - left as f64 * dphi, phi + right as f64 * dphi]
+}
+
+/// The θ2-constant start path: scan c = θ2 over the grid, keep the values for which every
+/// sample is admissible, take the one of least cost (lowest index on ties). The interval of
+/// each sample is the admissible run of c around the best, mapped to φ.
+pub fn theta2_constant(
+    arm: &Arm,
+    grid: &CandidateGrid,
+    samples: &[Sample],
+    weights: &Weights,
+    settings: &ResolverSettings,
+    omega_ref: f64,
+) -> Result<StartPath> {
+    let n = grid.rows;
+    let cs = grid.phis.clone();
+    let m = cs.len();
+    let g1 = grid.branch.gk1.as_f64();
+    let path_for = |c: f64| -> Vec<f64> {
+        let mut phi: Vec<f64> = (0..n)
+            .map(|i| wrap_to_pi(g1 * (c - grid.problems[i].phi_sm(grid.branch.gk1))))
+            .collect();
+        for i in 1..n {
+            phi[i] = phi[i - 1] + wrap_to_pi(phi[i] - phi[i - 1]);
+        }
+        phi
+    };
+    let scored: Vec<Option<f64>> = cs
+        .par_iter()
+        .map(|&c| {
+            let phi = path_for(c);
+            let mut joints = Vec::with_capacity(n);
+            let mut omega = Vec::with_capacity(n);
+            for i in 0..n {
+                let (cell, w, q) = evaluate_cell(arm, &grid.problems[i], &grid.singular[i], settings, phi[i], grid.branch);
+                if cell != Cell::Admissible {
+                    return None;
+                }
+                joints.push(q);
+                omega.push(w);
+            }
+            Some(cost::evaluate(weights, &phi, &joints, &omega, omega_ref).total)
+        })
+        .collect();
+    let mut best: Option<(usize, f64)> = None;
+    for (k, s) in scored.iter().enumerate() {
+        if let Some(c) = s {
+            if best.map_or(true, |(_, b)| *c < b) {
+                best = Some((k, *c));
+            }
+        }
+    }
+    let Some((kb, cost)) = best else {
+        return Err(Error::NoAdmissiblePhi {
+            index: 0,
+            t: samples.first().map_or(0.0, |s| s.t),
+            reason: format!(
+                "branch {}: no constant theta2 keeps every sample admissible (hold_theta2 = \"exact\"); use a weight instead",
+                grid.branch
+            ),
+        });
+    };
+    let dc = 2.0 * PI / m as f64;
+    let mut left = 0;
+    while left < m - 1 && scored[(kb + m - left - 1) % m].is_some() {
+        left += 1;
+    }
+    let mut right = 0;
+    while right < m - 1 && scored[(kb + right + 1) % m].is_some() {
+        right += 1;
+    }
+    let (lo, hi) = (-(left as f64) * dc, right as f64 * dc);
+    let (dlo, dhi) = if g1 > 0.0 { (lo, hi) } else { (-hi, -lo) };
+    let phi = path_for(cs[kb]);
+    let intervals = phi.iter().map(|&p| [p + dlo, p + dhi]).collect();
+    Ok(StartPath {
+        phi,
+        intervals,
+        cost,
+    })
+}

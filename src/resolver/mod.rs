@@ -1,0 +1,419 @@
+//! Optimisation-based redundancy resolution: choose φ(t) along a trajectory so the arm
+//! tracks every pose exactly (closed-form IK), moves smoothly, keeps manipulability high,
+//! keeps θ2 still when asked, and stays clear of the predicted singular φ.
+//!
+//! Three stages (see each module):
+//! 1. [`candidates`]: a grid of φ over (−π, π] per sample, evaluated in parallel — IK,
+//!    joint limits, ω, distance to the predicted singular set — giving the heatmap matrix;
+//! 2. [`dp`]: dynamic programming over the grid picks the admissible interval sequence and
+//!    a start path globally (a local QP alone could be trapped between singular sets);
+//!    with θ2 held exactly, a scan over the constant θ2 instead;
+//! 3. [`qp`]: a sequential convex QP (Clarabel) refines the path within those intervals.
+//!
+//! The result is verified (FK error, σ_min, distance to the singular set) before it is
+//! returned; a plan that fails verification is an error.
+
+pub mod candidates;
+pub mod cost;
+pub mod dp;
+pub mod qp;
+
+pub use candidates::{CandidateGrid, Cell};
+pub use cost::{CostTerms, Weights};
+pub use qp::QpReport;
+
+use crate::arm::Arm;
+use crate::error::{Error, Result};
+use crate::fk::fk;
+use crate::ik::Branch;
+use crate::jacobian::{singular_index, sigma_min};
+use crate::joints::{wrap_to_pi, Joints};
+use crate::trajectory::Sample;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Which branch to resolve on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum BranchChoice {
+    /// This branch for the whole path.
+    Fixed(Branch),
+    /// The branch of least cost. Without joint limits only GK1·GK2 changes the cost (the
+    /// other sign pairs are the same physical arm), so (+,+,+) and (+,−,+) are compared;
+    /// with joint limits all 8.
+    Auto,
+}
+
+/// How θ2 is kept still.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum HoldTheta2 {
+    /// Through the weight `weights.theta2_hold` only.
+    Weighted,
+    /// As a hard constraint: θ2 constant along the whole path (to the solver's tolerance).
+    Exact,
+}
+
+/// SQP settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct QpSettings {
+    /// Most SQP iterations.
+    pub max_iterations: usize,
+    /// Initial trust-region radius |δ_i| ≤ Δ, rad.
+    pub trust_region: f64,
+    /// Stop when the step (or Δ) falls below this, rad.
+    pub tolerance: f64,
+    /// Proximal weight ρ on Σ δ².
+    pub proximal: f64,
+    /// Optional per-joint speed limit, rad/s (linearised per step).
+    pub max_joint_speed: Option<f64>,
+}
+
+impl Default for QpSettings {
+    fn default() -> Self {
+        QpSettings {
+            max_iterations: 30,
+            trust_region: 0.05,
+            tolerance: 1e-7,
+            proximal: 1e-9,
+            max_joint_speed: None,
+        }
+    }
+}
+
+/// Everything the resolver needs besides the arm and the samples.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ResolverSettings {
+    /// φ candidates per sample, M ≥ 8 (grid spacing 2π/M).
+    pub grid: usize,
+    /// Exclude φ closer than this to a predicted singular φ, rad.
+    pub singular_margin: f64,
+    /// Exclude φ with ω below this, mm³.
+    pub min_manipulability: f64,
+    /// Branch choice.
+    pub branch: BranchChoice,
+    /// Cost weights.
+    pub weights: Weights,
+    /// θ2 hold mode.
+    pub hold_theta2: HoldTheta2,
+    /// Largest φ change between consecutive samples allowed in the DP, rad.
+    pub max_phi_step: f64,
+    /// SQP settings.
+    pub qp: QpSettings,
+}
+
+impl Default for ResolverSettings {
+    fn default() -> Self {
+        ResolverSettings {
+            grid: 1440,
+            singular_margin: 0.05,
+            min_manipulability: 1.0,
+            branch: BranchChoice::Fixed(Branch::ALL[0]),
+            weights: Weights::default(),
+            hold_theta2: HoldTheta2::Weighted,
+            max_phi_step: 0.05,
+            qp: QpSettings::default(),
+        }
+    }
+}
+
+fn bad(key: &str, reason: String) -> Error {
+    Error::Config {
+        key: key.into(),
+        reason,
+    }
+}
+
+impl ResolverSettings {
+    /// Check every number; errors name the config key.
+    pub fn validate(&self) -> Result<()> {
+        if self.grid < 8 || self.grid > 1 << 20 {
+            return Err(bad("candidates.count", format!("must be in 8..=1048576, got {}", self.grid)));
+        }
+        let pos = |key: &str, v: f64, allow_zero: bool| -> Result<()> {
+            if v.is_finite() && (v > 0.0 || (allow_zero && v == 0.0)) {
+                Ok(())
+            } else {
+                Err(bad(key, format!("must be finite and {} 0, got {v}", if allow_zero { "≥" } else { ">" })))
+            }
+        };
+        pos("candidates.singular_margin", self.singular_margin, true)?;
+        pos("candidates.min_manipulability", self.min_manipulability, true)?;
+        pos("dp.max_phi_step", self.max_phi_step, false)?;
+        pos("qp.trust_region", self.qp.trust_region, false)?;
+        pos("qp.tolerance", self.qp.tolerance, false)?;
+        pos("qp.proximal", self.qp.proximal, true)?;
+        if let Some(v) = self.qp.max_joint_speed {
+            pos("qp.max_joint_speed", v, false)?;
+        }
+        if self.qp.max_iterations == 0 {
+            return Err(bad("qp.max_iterations", "must be ≥ 1".into()));
+        }
+        self.weights.validate()
+    }
+}
+
+/// One resolved sample.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ResolvedSample {
+    /// Time, s.
+    pub t: f64,
+    /// φ, rad, wrapped to (−π, π].
+    pub phi: f64,
+    /// θ1..θ7, rad.
+    pub joints: [f64; 7],
+    /// ω, mm³.
+    pub manipulability: f64,
+    /// λ = 1/(ω+1).
+    pub singular_index: f64,
+    /// σ_min(J).
+    pub sigma_min: f64,
+    /// |p_FK − p_planned|, mm.
+    pub pos_err: f64,
+    /// Angle of R_FKᵀ R_planned, rad.
+    pub rot_err: f64,
+    /// Distance in φ to the nearest predicted singular φ of the branch, rad.
+    pub singular_distance: f64,
+}
+
+/// The checks run on every result.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Verification {
+    /// Largest position error, mm.
+    pub max_pos_err: f64,
+    /// Largest rotation error, rad.
+    pub max_rot_err: f64,
+    /// Smallest σ_min(J) along the path.
+    pub min_sigma_min: f64,
+    /// Smallest distance to a predicted singular φ, rad.
+    pub min_singular_distance: f64,
+    /// Largest |Δφ| between samples, rad.
+    pub max_dphi: f64,
+    /// Largest |Δ²φ|, rad.
+    pub max_d2phi: f64,
+    /// Range of θ2 along the path (max − min, unwrapped), rad.
+    pub theta2_range: f64,
+    /// Smallest, mean and largest ω, mm³.
+    pub omega_min: f64,
+    /// Mean ω.
+    pub omega_mean: f64,
+    /// Largest ω.
+    pub omega_max: f64,
+    /// Σ ω along the path divided by Σ of the per-sample admissible maximum (≤ 1).
+    pub omega_fraction_of_max: f64,
+}
+
+/// Wall-clock time of each stage, s.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Timings {
+    /// Preparing poses and predicting singular sets.
+    pub prepare: f64,
+    /// Candidate grid(s).
+    pub candidates: f64,
+    /// DP / θ2 scan.
+    pub global: f64,
+    /// SQP.
+    pub qp: f64,
+    /// Verification.
+    pub verify: f64,
+}
+
+/// The resolver's result.
+#[derive(Debug, Clone)]
+pub struct Resolution {
+    /// The branch used.
+    pub branch: Branch,
+    /// Per-sample result.
+    pub samples: Vec<ResolvedSample>,
+    /// The start path of the QP (unwrapped φ).
+    pub start_phi: Vec<f64>,
+    /// Admissible intervals the QP moved in.
+    pub intervals: Vec<[f64; 2]>,
+    /// Final cost terms (true, not linearised).
+    pub costs: CostTerms,
+    /// The SQP's report.
+    pub qp: QpReport,
+    /// Checks on the result.
+    pub verification: Verification,
+    /// The candidate grid of the chosen branch (for the heatmap).
+    pub grid: CandidateGrid,
+    /// Stage timings.
+    pub timings: Timings,
+}
+
+/// Resolve φ along `samples`. `progress` is called once per evaluated grid row.
+pub fn resolve(
+    arm: &Arm,
+    samples: &[Sample],
+    settings: &ResolverSettings,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Resolution> {
+    settings.validate()?;
+    if samples.len() < 2 {
+        return Err(bad("trajectory.samples", format!("need at least 2 samples, got {}", samples.len())));
+    }
+    let mut timings = Timings::default();
+    let t = Instant::now();
+    let (problems, singular) = candidates::prepare(arm, samples)?;
+    timings.prepare = t.elapsed().as_secs_f64();
+
+    let branches: Vec<Branch> = match settings.branch {
+        BranchChoice::Fixed(b) => vec![b],
+        BranchChoice::Auto => {
+            if arm.limits().iter().all(|l| *l == crate::arm::JointLimit::FREE) {
+                vec![Branch::ALL[0], Branch::ALL[2]]
+            } else {
+                Branch::ALL.to_vec()
+            }
+        }
+    };
+    let t = Instant::now();
+    let mut grids = Vec::new();
+    let mut first_err = None;
+    for b in branches {
+        let g = candidates::evaluate(arm, samples, &problems, &singular, settings, b, progress);
+        match candidates::check_every_row_admissible(&g, samples) {
+            Ok(()) => grids.push(g),
+            Err(e) => {
+                first_err.get_or_insert(e);
+            }
+        }
+    }
+    timings.candidates = t.elapsed().as_secs_f64();
+    if grids.is_empty() {
+        return Err(first_err.unwrap_or_else(|| bad("candidates", "no branch to evaluate".into())));
+    }
+    let omega_ref = grids.iter().map(CandidateGrid::omega_ref).fold(0.0, f64::max);
+
+    let t = Instant::now();
+    let mut best: Option<(CandidateGrid, dp::StartPath)> = None;
+    let mut first_err = None;
+    for g in grids {
+        let start = match settings.hold_theta2 {
+            HoldTheta2::Weighted => dp::dynamic_programming(&g, samples, &settings.weights, settings, omega_ref),
+            HoldTheta2::Exact => dp::theta2_constant(arm, &g, samples, &settings.weights, settings, omega_ref),
+        };
+        match start {
+            Ok(s) => {
+                if best.as_ref().map_or(true, |(_, b)| s.cost < b.cost) {
+                    best = Some((g, s));
+                }
+            }
+            Err(e) => {
+                first_err.get_or_insert(e);
+            }
+        }
+    }
+    timings.global = t.elapsed().as_secs_f64();
+    let Some((grid, start)) = best else {
+        return Err(first_err.unwrap_or_else(|| bad("dp", "no start path".into())));
+    };
+
+    let t = Instant::now();
+    let dt = (samples[samples.len() - 1].t - samples[0].t) / (samples.len() - 1) as f64;
+    let (phi, qp_report) = qp::refine(arm, &grid, &start, &settings.weights, settings, omega_ref, dt)?;
+    timings.qp = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let (out, verification) = verify(arm, &grid, samples, settings, &phi)?;
+    timings.verify = t.elapsed().as_secs_f64();
+    Ok(Resolution {
+        branch: grid.branch,
+        samples: out,
+        start_phi: start.phi,
+        intervals: start.intervals,
+        costs: qp_report.fin,
+        qp: qp_report,
+        verification,
+        grid,
+        timings,
+    })
+}
+
+/// Tolerances a result must meet.
+const MAX_POS_ERR: f64 = 1e-9;
+const MAX_ROT_ERR: f64 = 1e-9;
+
+fn verify(
+    arm: &Arm,
+    grid: &CandidateGrid,
+    samples: &[Sample],
+    settings: &ResolverSettings,
+    phi: &[f64],
+) -> Result<(Vec<ResolvedSample>, Verification)> {
+    use rayon::prelude::*;
+    let n = phi.len();
+    let rows: Vec<Result<ResolvedSample>> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let fail = |reason: String| Error::NoAdmissiblePhi {
+                index: i,
+                t: samples[i].t,
+                reason: format!("verification: {reason}"),
+            };
+            let (sol, w) = grid.problems[i]
+                .solve_with_manipulability(phi[i], grid.branch)
+                .map_err(|e| fail(e.to_string()))?;
+            let q: Joints = sol.joints;
+            let pose = fk(arm, &q);
+            let pos_err = pose.position_error(&samples[i].pose);
+            let rot_err = pose.rotation_error(&samples[i].pose);
+            let dist = grid.singular[i].distance(phi[i], grid.branch);
+            if pos_err > MAX_POS_ERR || rot_err > MAX_ROT_ERR {
+                return Err(fail(format!("tracking error {pos_err:e} mm / {rot_err:e} rad")));
+            }
+            if dist < settings.singular_margin * (1.0 - 1e-9) {
+                return Err(fail(format!("phi {:.6} is {dist:.6} rad from a singular phi (margin {})", phi[i], settings.singular_margin)));
+            }
+            Ok(ResolvedSample {
+                t: samples[i].t,
+                phi: wrap_to_pi(phi[i]),
+                joints: q.to_array(),
+                manipulability: w,
+                singular_index: singular_index(w),
+                sigma_min: sigma_min(arm, &q),
+                pos_err,
+                rot_err,
+                singular_distance: dist,
+            })
+        })
+        .collect();
+    let out: Vec<ResolvedSample> = rows.into_iter().collect::<Result<_>>()?;
+    let maxf = |f: &dyn Fn(&ResolvedSample) -> f64| out.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+    let minf = |f: &dyn Fn(&ResolvedSample) -> f64| out.iter().map(f).fold(f64::INFINITY, f64::min);
+    let mut max_dphi = 0.0f64;
+    let mut max_d2phi = 0.0f64;
+    for i in 1..n {
+        max_dphi = max_dphi.max((phi[i] - phi[i - 1]).abs());
+        if i + 1 < n {
+            max_d2phi = max_d2phi.max((phi[i + 1] - 2.0 * phi[i] + phi[i - 1]).abs());
+        }
+    }
+    // θ2 unwrapped range.
+    let mut th2 = out[0].joints[1];
+    let (mut lo, mut hi) = (th2, th2);
+    for s in &out[1..] {
+        th2 += wrap_to_pi(s.joints[1] - th2);
+        lo = lo.min(th2);
+        hi = hi.max(th2);
+    }
+    let argmax_sum: f64 = grid
+        .argmax()
+        .iter()
+        .enumerate()
+        .map(|(i, k)| k.map_or(0.0, |k| grid.omega[grid.idx(i, k)]))
+        .sum();
+    let omega_sum: f64 = out.iter().map(|s| s.manipulability).sum();
+    let v = Verification {
+        max_pos_err: maxf(&|s| s.pos_err),
+        max_rot_err: maxf(&|s| s.rot_err),
+        min_sigma_min: minf(&|s| s.sigma_min),
+        min_singular_distance: minf(&|s| s.singular_distance),
+        max_dphi,
+        max_d2phi,
+        theta2_range: hi - lo,
+        omega_min: minf(&|s| s.manipulability),
+        omega_mean: omega_sum / n as f64,
+        omega_max: maxf(&|s| s.manipulability),
+        omega_fraction_of_max: if argmax_sum > 0.0 { omega_sum / argmax_sum } else { 0.0 },
+    };
+    Ok((out, v))
+}
