@@ -29,6 +29,7 @@ pub mod ik;
 pub mod jacobian;
 pub mod joints;
 pub mod plan;
+pub mod plot;
 pub mod pose;
 pub mod resolver;
 pub mod singularity;

@@ -125,3 +125,8 @@ pub fn write_results(dir: &Path, plan: &Plan, res: &Resolution) -> Result<Vec<Pa
         ],
     )
 }
+
+/// Draw the figures of a run into `dir` (PNG and SVG): see [`crate::plot`].
+pub fn write_figures(dir: &Path, plan: &Plan, run: &PlanResult) -> Result<Vec<PathBuf>> {
+    crate::plot::figures::plan_figures(dir, &plan.output.name, plan, run)
+}

@@ -19,7 +19,12 @@ pub fn main_for(default: &str) -> ExitCode {
 fn run(path: PathBuf) -> Result<(), redres::Error> {
     let p = config::load(&path)?;
     let r = plan::run(&p, &|| {})?;
-    let written = plan::write_results(&p.output.dir, &p, &r.resolution)?;
+    let mut written = plan::write_results(&p.output.dir, &p, &r.resolution)?;
+    if p.output.figures {
+        let t = std::time::Instant::now();
+        written.extend(redres::plot::figures::plan_figures(std::path::Path::new("plots"), &p.output.name, &p, &r)?);
+        println!("figures drawn in {:.2} s", t.elapsed().as_secs_f64());
+    }
     let res = &r.resolution;
     let v = &res.verification;
     println!("{}: {} samples × {} candidates, branch {}", path.display(), res.samples.len(), res.grid.cols(), res.branch);

@@ -33,6 +33,25 @@ pub enum Command {
         after_help = "Examples:\n  redres ik --pose 30,0,10,0.2,0.3,0.5 --phi 0.5 --branch all --json\n  redres ik --pose 1,0,0,0,1,0,0,0,1,40,10,10 --phi -0.3 --branch 1,1,-1"
     )]
     Ik(IkArgs),
+    /// Resolve φ along a trajectory from a TOML config; write trajectory.csv, summary.json, figures.
+    #[command(after_help = "Examples:\n  redres plan configs/case3.toml\n  redres plan configs/case1.toml --out /tmp/case1\n\nThe config's sections and every key are documented in configs/case3.toml.")]
+    Plan(PlanArgs),
+}
+
+/// `redres plan`.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// The TOML config (see configs/case1.toml, configs/case3.toml).
+    pub config: std::path::PathBuf,
+    /// Output directory (overrides [output].dir).
+    #[arg(long)]
+    pub out: Option<std::path::PathBuf>,
+    /// Do not draw figures (overrides [output].figures).
+    #[arg(long)]
+    pub no_figures: bool,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Options every subcommand takes.

@@ -53,6 +53,7 @@ pub fn run() -> Result<ExitCode, CliError> {
     let out = match &cli.command {
         Command::Fk(a) => output::fk(a)?,
         Command::Ik(a) => output::ik(a)?,
+        Command::Plan(a) => output::plan(a)?,
     };
     println!("{out}");
     Ok(ExitCode::SUCCESS)

@@ -1,6 +1,6 @@
 //! Running `fk` and `ik` and formatting their results (text, or JSON per SPEC.md §7).
 
-use super::args::{parse_branches, parse_list, parse_number, FkArgs, IkArgs};
+use super::args::{parse_branches, parse_list, parse_number, FkArgs, IkArgs, PlanArgs};
 use super::CliError;
 use redres::{fk, ik, jacobian, wrap_to_pi, Joints, Pose};
 use serde::Serialize;
@@ -172,4 +172,59 @@ pub fn ik(a: &IkArgs) -> Result<String, CliError> {
         }
     }
     Ok(s.trim_end().to_string())
+}
+
+pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
+    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+    use std::io::IsTerminal;
+    let mut p = redres::config::load(&a.config)?;
+    if let Some(dir) = &a.out {
+        p.output.dir = dir.clone();
+    }
+    if a.no_figures {
+        p.output.figures = false;
+    }
+    let rows = p.samples as u64 * branch_count(&p);
+    let bar = if std::io::stderr().is_terminal() {
+        ProgressBar::with_draw_target(Some(rows), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("candidates {bar:40} {pos}/{len} samples {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let r = redres::plan::run(&p, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let mut written = redres::plan::write_results(&p.output.dir, &p, &r.resolution)?;
+    if p.output.figures {
+        written.extend(redres::plan::write_figures(&p.output.dir, &p, &r)?);
+    }
+    let res = &r.resolution;
+    let v = &res.verification;
+    if a.json {
+        return to_json(&redres::plan::summary_json(&p, res));
+    }
+    let mut s = String::new();
+    let _ = writeln!(s, "{} samples x {} candidates, branch {}, {:.3} s", res.samples.len(), res.grid.cols(), res.branch, r.seconds);
+    let _ = writeln!(s, "QP: {} iterations ({} accepted), {}", res.qp.iterations, res.qp.accepted, res.qp.last_status);
+    let _ = writeln!(s, "costs: manipulability {:.6}, travel {:.6}, theta2 hold {:.6}, smoothness {:.6}, total {:.6}",
+        res.costs.manipulability, res.costs.travel, res.costs.theta2_hold, res.costs.smoothness, res.costs.total);
+    let _ = writeln!(s, "max pos err {:.2e} mm, max rot err {:.2e} rad, min sigma_min {:.4}, min singular distance {:.4} rad",
+        v.max_pos_err, v.max_rot_err, v.min_sigma_min, v.min_singular_distance);
+    let _ = writeln!(s, "omega min/mean/max {:.1}/{:.1}/{:.1} mm^3, max |dphi| {:.2e} rad, theta2 range {:.2e} rad",
+        v.omega_min, v.omega_mean, v.omega_max, v.max_dphi, v.theta2_range);
+    for w in written {
+        let _ = writeln!(s, "wrote {}", w.display());
+    }
+    Ok(s.trim_end().to_string())
+}
+
+fn branch_count(p: &redres::config::Plan) -> u64 {
+    match p.settings.branch {
+        redres::resolver::BranchChoice::Fixed(_) => 1,
+        redres::resolver::BranchChoice::Auto => {
+            if p.arm.limits().iter().all(|l| *l == redres::JointLimit::FREE) { 2 } else { 8 }
+        }
+    }
 }
