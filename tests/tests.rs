@@ -4,3 +4,4 @@ mod util;
 
 mod cli;
 mod kinematics;
+mod resolver;

@@ -1,0 +1,230 @@
+//! Trajectories, config, the resolver on the paper's cases, weights, determinism, bad input.
+
+use crate::cli::{assert_one_line_error, redres};
+use redres::config::{self, RawConfig};
+use redres::resolver::{self, HoldTheta2};
+use redres::trajectory::{PathKind, Trajectory, Waypoint};
+use redres::{plan, Error};
+use std::path::{Path, PathBuf};
+
+fn load(name: &str) -> config::Plan {
+    config::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("configs").join(name).as_path()).unwrap()
+}
+
+fn tmpdir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("redres-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn spline_interpolates_knots_with_consistent_derivative() {
+    let w = |t, x: f64| Waypoint { t, pose: [x, 10.0 + x * 0.1, 10.0, 0.1 * x, 0.0, 0.0] };
+    let tr = Trajectory::new(PathKind::CubicSpline, &[w(0.0, 30.0), w(1.0, 35.0), w(3.0, 31.0), w(4.0, 33.0)]).unwrap();
+    for (t, x) in [(0.0, 30.0), (1.0, 35.0), (3.0, 31.0), (4.0, 33.0)] {
+        assert!((tr.evaluate(t).0[0] - x).abs() < 1e-12);
+    }
+    for i in 1..80 {
+        let t = i as f64 * 0.05;
+        let h = 1e-6;
+        let fd = (tr.evaluate(t + h).0[0] - tr.evaluate(t - h).0[0]) / (2.0 * h);
+        assert!((fd - tr.evaluate(t).1[0]).abs() < 1e-6, "t = {t}");
+    }
+    // Natural: zero second derivative at the ends.
+    let h = 1e-4;
+    let d2 = (tr.evaluate(2.0 * h).0[0] - 2.0 * tr.evaluate(h).0[0] + tr.evaluate(0.0).0[0]) / (h * h);
+    assert!(d2.abs() < 1e-2, "{d2}");
+    let lin = Trajectory::new(PathKind::Linear, &[w(0.0, 30.0), w(2.0, 40.0)]).unwrap();
+    assert!((lin.evaluate(0.5).0[0] - 32.5).abs() < 1e-12 && (lin.evaluate(0.5).1[0] - 5.0).abs() < 1e-12);
+    let s = lin.sample(5).unwrap();
+    assert_eq!(s.len(), 5);
+    assert_eq!(s[4].t, 2.0);
+}
+
+#[test]
+fn trajectory_rejects_bad_waypoints() {
+    let w = |t| Waypoint { t, pose: [30.0, 10.0, 10.0, 0.0, 0.0, 0.0] };
+    assert!(matches!(Trajectory::new(PathKind::Linear, &[w(0.0)]), Err(Error::Config { .. })));
+    assert!(matches!(Trajectory::new(PathKind::Linear, &[w(0.0), w(0.0)]), Err(Error::Config { .. })));
+    let mut bad = w(1.0);
+    bad.pose[2] = f64::NAN;
+    assert!(matches!(Trajectory::new(PathKind::Linear, &[w(0.0), bad]), Err(Error::Waypoint { index: 1, .. })));
+    let tr = Trajectory::new(PathKind::Linear, &[w(0.0), w(1.0)]).unwrap();
+    assert!(tr.sample(1).is_err());
+}
+
+#[test]
+fn case1_holds_theta2_and_tracks_exactly() {
+    let p = load("case1.toml");
+    assert_eq!(p.settings.hold_theta2, HoldTheta2::Exact);
+    let r = plan::run(&p, &|| {}).unwrap().resolution;
+    let v = r.verification;
+    assert!(v.theta2_range <= 1e-6, "θ2 moves by {}", v.theta2_range);
+    assert!(v.max_pos_err <= 1e-9 && v.max_rot_err <= 1e-9, "{} {}", v.max_pos_err, v.max_rot_err);
+    assert!(v.min_singular_distance >= p.settings.singular_margin, "{}", v.min_singular_distance);
+    // X_ef (R = I) has condition-2 singular φ: the path ends clear of them.
+    let last = r.grid.singular.last().unwrap();
+    assert!(last.for_branch(r.branch).count() > 0, "no singular φ predicted at X_ef");
+    println!("case1: θ2 range {:e}, min σ_min {}, min singular distance {}", v.theta2_range, v.min_sigma_min, v.min_singular_distance);
+}
+
+#[test]
+fn case3_passes_both_singular_poses_smoothly() {
+    let p = load("case3.toml");
+    let run = plan::run(&p, &|| {}).unwrap();
+    let r = &run.resolution;
+    let v = r.verification;
+    // X_e1 and X_e2 are samples of the path, and each has predicted singular φ there.
+    for (idx, t) in [(333usize, 100.0 / 3.0), (666, 200.0 / 3.0)] {
+        assert!((run.samples[idx].t - t).abs() < 1e-9, "sample {idx} at {}", run.samples[idx].t);
+        assert!(r.grid.singular[idx].for_branch(r.branch).count() > 0, "nothing predicted at sample {idx}");
+        assert!(r.samples[idx].singular_distance >= p.settings.singular_margin);
+    }
+    assert!(v.min_sigma_min > 0.1, "min σ_min {}", v.min_sigma_min);
+    assert!(v.max_dphi < 0.01, "largest φ step {}", v.max_dphi);
+    assert!(v.omega_mean > 5e3 && v.omega_mean < 1e5, "mean ω {}", v.omega_mean);
+    assert!(v.omega_fraction_of_max >= 0.9, "Σω is {} of the per-sample maximum", v.omega_fraction_of_max);
+    assert!(v.max_pos_err <= 1e-9 && v.max_rot_err <= 1e-9);
+    println!(
+        "case3: min σ_min {:.4}, max |Δφ| {:.2e}, mean ω {:.0}, Σω/Σmax {:.3}",
+        v.min_sigma_min, v.max_dphi, v.omega_mean, v.omega_fraction_of_max
+    );
+}
+
+fn case3_small() -> config::Plan {
+    let mut p = load("case3.toml");
+    p.samples = 301;
+    p.settings.grid = 720;
+    p
+}
+
+#[test]
+fn raising_theta2_hold_weight_lowers_theta2_travel() {
+    let mut p = case3_small();
+    let base = plan::run(&p, &|| {}).unwrap().resolution;
+    p.settings.weights.theta2_hold = 0.05;
+    let held = plan::run(&p, &|| {}).unwrap().resolution;
+    assert!(
+        held.costs.theta2_hold < base.costs.theta2_hold,
+        "θ2 travel {} → {}",
+        base.costs.theta2_hold,
+        held.costs.theta2_hold
+    );
+}
+
+#[test]
+fn raising_smoothness_lowers_second_differences() {
+    let mut p = case3_small();
+    p.settings.weights.smoothness = 1e-9;
+    let rough = plan::run(&p, &|| {}).unwrap().resolution;
+    p.settings.weights.smoothness = 1e-4;
+    let smooth = plan::run(&p, &|| {}).unwrap().resolution;
+    assert!(
+        smooth.verification.max_d2phi < rough.verification.max_d2phi,
+        "max |Δ²φ| {} → {}",
+        rough.verification.max_d2phi,
+        smooth.verification.max_d2phi
+    );
+}
+
+#[test]
+fn same_config_same_bytes_whatever_the_thread_count() {
+    let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml");
+    let mut outs = Vec::new();
+    for threads in ["1", "2"] {
+        let dir = tmpdir(&format!("threads{threads}"));
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_redres"))
+            .args(["plan", cfg.to_str().unwrap(), "--no-figures", "--out", dir.to_str().unwrap()])
+            .env("RAYON_NUM_THREADS", threads)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        outs.push(std::fs::read(dir.join("trajectory.csv")).unwrap());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    assert!(outs[0].len() > 1000);
+    assert!(outs[0] == outs[1], "trajectory.csv differs between 1 and 2 threads");
+}
+
+const GOOD: &str = r#"
+[trajectory]
+kind = "linear"
+waypoints = [[30.0, 30.0, 30.0, 0.6, 0.4, 1.2], [40.0, 10.0, 10.0, 0.0, 0.0, 0.0]]
+duration = 10.0
+samples = 21
+
+[candidates]
+count = 360
+singular_margin = 0.05
+min_manipulability = 100.0
+branch = [1, 1, 1]
+
+[weights]
+manipulability = 1.0
+travel = 1.0
+joint_weights = [1, 1, 1, 1, 1, 1, 1]
+theta2_hold = 0.0
+smoothness = 0.0
+"#;
+
+#[test]
+fn config_errors_name_the_key_and_line() {
+    assert!(RawConfig::parse(GOOD).unwrap().validate().is_ok());
+    let e = RawConfig::parse(&GOOD.replace("count = 360", "count = 360\ncolour = 3")).unwrap_err().to_string();
+    assert!(e.contains("line 10") && e.contains("unknown field `colour`"), "{e}");
+    let e = RawConfig::parse(&GOOD.replace("samples = 21", "samples = \"many\"")).unwrap_err().to_string();
+    assert!(e.contains("line 6"), "{e}");
+    let e = RawConfig::parse(&GOOD.replace("travel = 1.0\n", "")).unwrap_err().to_string();
+    assert!(e.contains("missing field `travel`"), "{e}");
+    let e = RawConfig::parse(&GOOD.replace("travel = 1.0", "travel = -1.0")).unwrap().validate().unwrap_err().to_string();
+    assert!(e.contains("weights.travel"), "{e}");
+    let e = RawConfig::parse(&GOOD.replace("count = 360", "count = 0")).unwrap().validate().unwrap_err().to_string();
+    assert!(e.contains("candidates.count"), "{e}");
+    let e = RawConfig::parse(&GOOD.replace("duration = 10.0", "duration = 0.0")).unwrap().validate().unwrap_err().to_string();
+    assert!(e.contains("trajectory.duration"), "{e}");
+    let e = RawConfig::parse(&GOOD.replace("duration = 10.0", "times = [0.0, 0.0]")).unwrap().validate().unwrap_err().to_string();
+    assert!(e.contains("trajectory.times[1]"), "{e}");
+    let zero = GOOD.replace("manipulability = 1.0", "manipulability = 0.0").replace("travel = 1.0", "travel = 0.0");
+    let e = RawConfig::parse(&zero).unwrap().validate().unwrap_err().to_string();
+    assert!(e.contains("all weights are zero"), "{e}");
+    let e = RawConfig::parse(&GOOD.replace("branch = [1, 1, 1]", "branch = [1, 2, 1]")).unwrap().validate().unwrap_err().to_string();
+    assert!(e.contains("candidates.branch"), "{e}");
+}
+
+fn plan_cli_fails_cleanly(tag: &str, text: &str, needle: &str) {
+    let dir = tmpdir(tag);
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("bad.toml");
+    std::fs::write(&cfg, text).unwrap();
+    let out_dir = dir.join("out");
+    let out = redres(&["plan", cfg.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    assert_one_line_error(&out, needle);
+    let left: Vec<_> = std::fs::read_dir(&out_dir).map(|d| d.collect()).unwrap_or_default();
+    assert!(left.is_empty(), "files left behind: {left:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn plan_bad_input_is_one_line_and_leaves_nothing() {
+    plan_cli_fails_cleanly("malformed", "[trajectory\nkind = 1", "line 1");
+    plan_cli_fails_cleanly("unknown", &GOOD.replace("[weights]", "[weights]\nspeed = 2.0"), "unknown field `speed`");
+    plan_cli_fails_cleanly(
+        "unreachable",
+        &GOOD.replace("[40.0, 10.0, 10.0, 0.0, 0.0, 0.0]", "[90.0, 10.0, 10.0, 0.0, 0.0, 0.0]"),
+        "unreachable",
+    );
+    plan_cli_fails_cleanly(
+        "no-admissible",
+        &GOOD.replace("min_manipulability = 100.0", "min_manipulability = 1e9"),
+        "no admissible phi at sample 0",
+    );
+    let missing = redres(&["plan", "/nonexistent/config.toml"]);
+    assert_one_line_error(&missing, "/nonexistent/config.toml");
+}
+
+#[test]
+fn resolver_rejects_too_few_samples() {
+    let p = load("case1.toml");
+    let samples = p.trajectory.sample(2).unwrap();
+    assert!(resolver::resolve(&p.arm, &samples[..1], &p.settings, &|| {}).is_err());
+}
