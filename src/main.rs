@@ -1,5 +1,7 @@
 //! The `redres` command line: a thin layer over the library (parse, call, format).
 
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 mod cli;
 
 use std::process::ExitCode;
