@@ -26,7 +26,9 @@ pub mod fk;
 pub mod ik;
 pub mod jacobian;
 pub mod joints;
+pub mod plot;
 pub mod pose;
+pub mod singularity;
 
 pub use arm::{Arm, Geometry, JointLimit};
 pub use error::{Error, Result};

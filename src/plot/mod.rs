@@ -1,0 +1,230 @@
+//! Figures: the shared style and the file writers; [`series`] draws line charts.
+//!
+//! Everything is drawn with plotters into an in-memory RGB buffer
+//! (`BitMapBackend::with_buffer`), encoded with the `png` crate, and, for the same
+//! figure, into an SVG string (`SVGBackend`). Files are written atomically: a temporary
+//! file in the destination directory, then a rename, so a reader never sees half a figure.
+//! Text uses DejaVu Sans (from the `dejavu` crate), registered once with plotters'
+//! `ab_glyph` font table under the family name [`FONT_FAMILY`]; no system font is needed.
+//!
+//! To add a figure kind (e.g. a heat map), implement [`Figure`] and call [`save`]; use
+//! [`text_style`] with the `*_FONT_PX` sizes, [`palette`] and [`grid_style`] so all figures
+//! look alike.
+
+// `!(x > y)` is used on purpose below: it is true for NaN, which must take the safe branch.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+pub mod series;
+
+use crate::error::{Error, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+pub use series::{ChartGrid, LineChart, Series, SeriesStyle, VMarker};
+
+/// Default figure size in pixels (width, height).
+pub const DEFAULT_SIZE: (u32, u32) = (1200, 800);
+/// Font family every figure uses (DejaVu Sans, registered by [`ensure_font`]).
+pub const FONT_FAMILY: &str = "sans-serif";
+/// Title font size, px.
+pub const TITLE_FONT_PX: u32 = 32;
+/// Axis-description font size, px.
+pub const LABEL_FONT_PX: u32 = 26;
+/// Tick-label font size, px.
+pub const TICK_FONT_PX: u32 = 22;
+/// Legend font size, px.
+pub const LEGEND_FONT_PX: u32 = 22;
+/// Font size of notes written inside the plot (marker annotations), px.
+pub const NOTE_FONT_PX: u32 = 20;
+/// Width of data lines, px.
+pub const LINE_WIDTH: u32 = 3;
+
+/// The Okabe-Ito colour-blind-safe palette (black last).
+pub const PALETTE: [RGBColor; 8] = [
+    RGBColor(0, 114, 178),   // blue
+    RGBColor(213, 94, 0),    // vermillion
+    RGBColor(0, 158, 115),   // bluish green
+    RGBColor(204, 121, 167), // reddish purple
+    RGBColor(230, 159, 0),   // orange
+    RGBColor(86, 180, 233),  // sky blue
+    RGBColor(240, 228, 66),  // yellow
+    RGBColor(0, 0, 0),       // black
+];
+
+/// Text in [`FONT_FAMILY`] at `px` pixels, black.
+#[must_use]
+pub fn text_style(px: u32) -> TextStyle<'static> {
+    (FONT_FAMILY, px).into_font().color(&BLACK)
+}
+
+/// Style of the light grid lines.
+#[must_use]
+pub fn grid_style() -> ShapeStyle {
+    RGBColor(0, 0, 0).mix(0.08).stroke_width(1)
+}
+
+/// Style of the bold grid lines.
+#[must_use]
+pub fn bold_grid_style() -> ShapeStyle {
+    RGBColor(0, 0, 0).mix(0.2).stroke_width(1)
+}
+
+/// The `i`-th colour of [`PALETTE`] (cycling).
+#[must_use]
+pub fn palette(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// Register DejaVu Sans as [`FONT_FAMILY`] with plotters (once per process; later calls
+/// return the first outcome).
+pub fn ensure_font() -> Result<()> {
+    static REGISTERED: OnceLock<std::result::Result<(), String>> = OnceLock::new();
+    REGISTERED
+        .get_or_init(|| {
+            plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, dejavu::sans::regular())
+                .map_err(|_| "the embedded DejaVu Sans font could not be parsed".to_string())
+        })
+        .clone()
+        .map_err(|reason| Error::Io {
+            path: "<font>".into(),
+            reason,
+        })
+}
+
+/// Something that can draw itself on any plotters backend.
+pub trait Figure {
+    /// Size in pixels (width, height).
+    fn size(&self) -> (u32, u32);
+    /// Draw on `root` (already cleared to white). Errors are returned as text.
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> std::result::Result<(), String>;
+}
+
+/// Turn a plotters drawing error into text.
+pub fn draw_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String {
+    e.to_string()
+}
+
+fn io_err(path: &Path, reason: impl std::fmt::Display) -> Error {
+    Error::Io {
+        path: path.display().to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+/// Render `fig` into an RGB buffer (3 bytes per pixel, row-major).
+pub fn render_rgb<F: Figure>(fig: &F) -> Result<(Vec<u8>, u32, u32)> {
+    ensure_font()?;
+    let (w, h) = fig.size();
+    if w == 0 || h == 0 || w > 20_000 || h > 20_000 {
+        return Err(io_err(
+            Path::new("<figure>"),
+            format!("bad figure size {w}×{h}"),
+        ));
+    }
+    let mut buf = vec![255u8; (w as usize) * (h as usize) * 3];
+    {
+        let backend =
+            BitMapBackend::<plotters::backend::RGBPixel>::with_buffer_and_format(&mut buf, (w, h))
+                .map_err(|e| io_err(Path::new("<figure>"), e))?;
+        let root = backend.into_drawing_area();
+        root.fill(&WHITE)
+            .map_err(|e| io_err(Path::new("<figure>"), draw_err(e)))?;
+        fig.draw(&root)
+            .map_err(|e| io_err(Path::new("<figure>"), e))?;
+        root.present()
+            .map_err(|e| io_err(Path::new("<figure>"), draw_err(e)))?;
+    }
+    Ok((buf, w, h))
+}
+
+/// Render `fig` as an SVG document.
+pub fn render_svg<F: Figure>(fig: &F) -> Result<String> {
+    ensure_font()?;
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, fig.size()).into_drawing_area();
+        root.fill(&WHITE)
+            .map_err(|e| io_err(Path::new("<svg>"), draw_err(e)))?;
+        fig.draw(&root).map_err(|e| io_err(Path::new("<svg>"), e))?;
+        root.present()
+            .map_err(|e| io_err(Path::new("<svg>"), draw_err(e)))?;
+    }
+    Ok(s)
+}
+
+/// Encode an RGB buffer (3 bytes per pixel) as PNG.
+pub fn encode_png(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>> {
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, width, height);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc
+            .write_header()
+            .map_err(|e| io_err(Path::new("<png>"), e))?;
+        writer
+            .write_image_data(rgb)
+            .map_err(|e| io_err(Path::new("<png>"), e))?;
+        writer.finish().map_err(|e| io_err(Path::new("<png>"), e))?;
+    }
+    Ok(out)
+}
+
+/// Write `bytes` to `path` atomically: a temporary file in the same directory (created if
+/// missing), flushed and synced, then renamed over `path`.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    fs::create_dir_all(&dir).map_err(|e| io_err(&dir, e))?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .ok_or_else(|| io_err(path, "not a file path"))?;
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| -> std::io::Result<()> {
+        let mut f = fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = fs::remove_file(&tmp);
+        return Err(io_err(path, e));
+    }
+    Ok(())
+}
+
+/// Render `fig` and write it as a PNG at `path`.
+pub fn save_png<F: Figure>(fig: &F, path: &Path) -> Result<()> {
+    let (rgb, w, h) = render_rgb(fig)?;
+    let bytes = encode_png(&rgb, w, h).map_err(|e| match e {
+        Error::Io { reason, .. } => io_err(path, reason),
+        other => other,
+    })?;
+    write_atomic(path, &bytes)
+}
+
+/// Render `fig` and write it as an SVG at `path`.
+pub fn save_svg<F: Figure>(fig: &F, path: &Path) -> Result<()> {
+    let svg = render_svg(fig)?;
+    write_atomic(path, svg.as_bytes())
+}
+
+/// Write `fig` as `stem.png` and `stem.svg` (any extension of `stem` is replaced); returns
+/// the two paths.
+pub fn save<F: Figure>(fig: &F, stem: &Path) -> Result<[PathBuf; 2]> {
+    let png_path = stem.with_extension("png");
+    let svg_path = stem.with_extension("svg");
+    save_png(fig, &png_path)?;
+    save_svg(fig, &svg_path)?;
+    Ok([png_path, svg_path])
+}
