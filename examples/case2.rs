@@ -146,15 +146,16 @@ fn window(curve: &[(f64, f64)], lo: f64, hi: f64) -> Vec<(f64, f64)> {
         .filter(|(x, y)| x.is_finite() && y.is_finite())
         .map(|&(x, y)| {
             let mut x = x;
-            while x < lo {
+            while x < lo - 1.0 {
                 x += TAU;
             }
-            while x > hi {
+            while x > hi + 1.0 {
                 x -= TAU;
             }
             (x, y)
         })
-        .filter(|&(x, _)| x >= lo && x <= hi)
+        // One grid step beyond each edge, so lines reach the frame (the chart clips).
+        .filter(|&(x, _)| x >= lo - 2e-3 && x <= hi + 2e-3)
         .collect();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut out = Vec::with_capacity(pts.len());
@@ -224,7 +225,8 @@ fn figure(
                 .next()
                 .map_or(Sign::Pos, |b| b.elbow_side());
             let i = usize::from(side == Sign::Neg);
-            (plot::palette(i), format!("E side {:+}", side.as_i8()))
+            let sign = if side == Sign::Pos { "+" } else { "−" };
+            (plot::palette(i), format!("E side GK1·GK2 = {sign}1"))
         };
         let m = VMarker::new(s.phi, format!("predicted singular φ, {who}"))
             .with_color(color)

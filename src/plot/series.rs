@@ -383,25 +383,29 @@ impl LineChart {
                         }
                     }
                 }
-                if s.width >= 3 {
-                    // Round joins: a dot of the line's width at every vertex.
-                    let r = s.width / 2;
-                    chart
-                        .draw_series(
-                            pieces
-                                .iter()
-                                .map(|[a, _]| *a)
-                                .chain(pieces.last().map(|[_, b]| *b))
-                                .map(|p| Circle::new(p, r, color.filled())),
-                        )
-                        .map_err(draw_err)?;
-                }
+                // Vector output strokes polylines itself: join the clipped pieces back
+                // into runs. Raster output needs the pieces, with round joins.
+                let vector = std::any::type_name::<DB>().contains("SVGBackend");
+                let paths: Vec<Vec<(f64, f64)>> = if vector {
+                    join_pieces(&pieces)
+                } else {
+                    if s.width >= 3 {
+                        // Round joins: a dot of the line's width at every vertex.
+                        let r = s.width / 2;
+                        chart
+                            .draw_series(
+                                pieces
+                                    .iter()
+                                    .map(|[a, _]| *a)
+                                    .chain(pieces.last().map(|[_, b]| *b))
+                                    .map(|p| Circle::new(p, r, color.filled())),
+                            )
+                            .map_err(draw_err)?;
+                    }
+                    pieces.iter().map(|[a, b]| vec![*a, *b]).collect()
+                };
                 let anno = chart
-                    .draw_series(
-                        pieces
-                            .into_iter()
-                            .map(|[a, b]| PathElement::new(vec![a, b], line_style)),
-                    )
+                    .draw_series(paths.into_iter().map(|p| PathElement::new(p, line_style)))
                     .map_err(draw_err)?;
                 if !labelled {
                     labelled = true;
@@ -548,6 +552,18 @@ fn decimate(points: &[(f64, f64)], x0: f64, x1: f64, width_px: u32) -> Vec<(f64,
             }
         }
         i = j + 1;
+    }
+    out
+}
+
+/// Consecutive pieces that share end points, joined into polylines.
+fn join_pieces(pieces: &[[(f64, f64); 2]]) -> Vec<Vec<(f64, f64)>> {
+    let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
+    for [a, b] in pieces {
+        match out.last_mut() {
+            Some(run) if run.last() == Some(a) => run.push(*b),
+            _ => out.push(vec![*a, *b]),
+        }
     }
     out
 }
