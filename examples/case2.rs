@@ -44,7 +44,7 @@ fn lambda_curve(arm: &Arm, pose: &Pose, branch: Branch, focus: &[f64]) -> Vec<(f
     let Ok(grid) = phi_grid(problem.feasible(), 1e-3) else {
         return Vec::new();
     };
-    let mut phis = grid.phis.clone();
+    let mut phis = grid.points();
     for &f in focus {
         for i in 0..=700 {
             let off = 1e-9 * 10f64.powf(i as f64 / 100.0);

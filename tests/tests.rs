@@ -4,3 +4,5 @@ mod util;
 
 mod cli;
 mod kinematics;
+mod plot;
+mod singularity;

@@ -409,7 +409,7 @@ impl LineChart {
                     .map_err(draw_err)?;
                 if !labelled {
                     labelled = true;
-                    set_legend(anno, &s.name, line_style, draw_points);
+                    set_legend(anno, &s.name, line_style, s.style);
                 }
             }
             if draw_points {
@@ -432,7 +432,7 @@ impl LineChart {
                     .map_err(draw_err)?;
                 if !labelled {
                     labelled = true;
-                    set_legend(anno, &s.name, line_style, true);
+                    set_legend(anno, &s.name, line_style, s.style);
                 }
             }
         }
@@ -461,12 +461,26 @@ fn set_legend<'a, DB: DrawingBackend + 'a>(
     anno: &mut SeriesAnno<'a, DB>,
     name: &str,
     style: ShapeStyle,
-    points: bool,
+    series_style: SeriesStyle,
 ) {
-    let radius = if points { 6 } else { 0 };
+    let radius = if series_style == SeriesStyle::Line {
+        0
+    } else {
+        6
+    };
+    let end = if series_style == SeriesStyle::Points {
+        16
+    } else {
+        32
+    };
+    let start = if series_style == SeriesStyle::Points {
+        16
+    } else {
+        0
+    };
     anno.label(name).legend(move |(x, y)| {
         EmptyElement::at((x, y))
-            + PathElement::new(vec![(0, 0), (32, 0)], style)
+            + PathElement::new(vec![(start, 0), (end, 0)], style)
             + Circle::new((16, 0), radius, style.filled())
     });
 }

@@ -6,8 +6,13 @@ use crate::joints::Joints;
 use serde::{Serialize, Serializer};
 use std::fmt;
 
-/// Default tolerance of [`classify`] on the (dimensionless) residuals.
-pub const CLASSIFY_TOLERANCE: f64 = 1e-6;
+/// Default tolerance of [`classify`] on the (dimensionless) residuals: 1e-4.
+///
+/// Data rounded to 4 digits leave residuals of this order: the paper's Type I
+/// configuration at φ1 (X_e1 with its 4-digit approach vector) has max(|s6|, |s3|) =
+/// 9.1e-6 and σ_min = 6.4e-6, λ = 0.90, and is meant to be singular. A residual of 1e-4
+/// keeps σ_min(J) ≲ 1e-4 for the paper's geometry.
+pub const CLASSIFY_TOLERANCE: f64 = 1e-4;
 
 /// Type I (wrist, s6 = 0; avoidable by φ) or Type II (position; joints 1-4).
 ///

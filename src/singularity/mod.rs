@@ -36,7 +36,7 @@
 //! starts. [`classify`] reports a residual per condition (see [`Classification::residuals`]):
 //! max(|s6|, |s3|), max(|s6|, |s5|), |r|/(d2 + d3 + d4), max(|c4|, |s3|); each is
 //! dimensionless, and a condition holds when its residual is ≤ the tolerance
-//! ([`CLASSIFY_TOLERANCE`] = 1e-6 by default, or the caller's margin).
+//! ([`CLASSIFY_TOLERANCE`] = 1e-4 by default, or the caller's margin).
 //!
 //! # Prediction in pose space (the paper's §4, corrected)
 //!

@@ -64,17 +64,38 @@ pub struct PhiSample {
     pub singular_index: f64,
 }
 
-/// A grid over the feasible φ set.
+/// A grid over the feasible φ set, as chains of consecutive points: neighbours in a chain
+/// are neighbours in φ; different chains are not (they are separated by an infeasible gap).
+/// Chain values are unwrapped (increasing, possibly beyond π when two intervals meet
+/// through ±π); [`PhiGrid::points`] gives them wrapped.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PhiGrid {
-    /// Grid points, increasing. Each feasible interval's end points are included.
-    pub phis: Vec<f64>,
-    /// True when the feasible set is the whole circle: the last point neighbours the first.
+    /// The chains, each increasing.
+    pub chains: Vec<Vec<f64>>,
+    /// True when the feasible set is the whole circle: the single chain's last point
+    /// neighbours its first.
     pub periodic: bool,
 }
 
+impl PhiGrid {
+    /// All grid points, wrapped to (−π, π] and sorted.
+    #[must_use]
+    pub fn points(&self) -> Vec<f64> {
+        let mut v: Vec<f64> = self
+            .chains
+            .iter()
+            .flatten()
+            .map(|&p| wrap_to_pi(p))
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
+    }
+}
+
 /// A grid of spacing ≤ `step` over `feasible`. `step` must be finite and > 0; at most
-/// 10⁷ points are made (a smaller step is widened).
+/// ~10⁷ points are made (a smaller step is widened). Each interval's end points are grid
+/// points.
 pub fn phi_grid(feasible: &FeasiblePhi, step: f64) -> Result<PhiGrid> {
     let step = check_finite("step", step)?;
     if !(step > 0.0) {
@@ -84,29 +105,41 @@ pub fn phi_grid(feasible: &FeasiblePhi, step: f64) -> Result<PhiGrid> {
         });
     }
     let step = step.max(2.0 * PI / 1e7);
+    let chain = |lo: f64, hi: f64, closed_end: bool| -> Vec<f64> {
+        if !(hi > lo) {
+            return vec![lo];
+        }
+        let n = ((hi - lo) / step).ceil().max(1.0) as usize;
+        let last = if closed_end { n } else { n - 1 };
+        (0..=last)
+            .map(|i| lo + (hi - lo) * i as f64 / n as f64)
+            .collect()
+    };
+    let (lo, hi) = (feasible.lo(), feasible.hi());
     if feasible.is_full_circle() {
-        let n = ((2.0 * PI / step).ceil() as usize).max(4);
-        let phis = (1..=n)
-            .map(|i| -PI + 2.0 * PI * i as f64 / n as f64)
-            .collect();
+        // (−π, π] without repeating −π ≡ π.
+        let mut c = chain(-PI, PI, true);
+        c.remove(0);
         return Ok(PhiGrid {
-            phis,
+            chains: vec![c],
             periodic: true,
         });
     }
-    let mut phis = Vec::new();
-    for [lo, hi] in feasible.intervals() {
-        if !(hi > lo) {
-            phis.push(lo); // a single point
-            continue;
-        }
-        let n = ((hi - lo) / step).ceil().max(1.0) as usize;
-        for i in 0..=n {
-            phis.push(lo + (hi - lo) * i as f64 / n as f64);
-        }
+    if lo <= 0.0 {
+        return Ok(PhiGrid {
+            chains: vec![chain(-hi, hi, true)],
+            periodic: false,
+        });
+    }
+    if hi >= PI {
+        // [lo, π] and [−π, −lo] meet through ±π: one chain [lo, 2π − lo].
+        return Ok(PhiGrid {
+            chains: vec![chain(lo, 2.0 * PI - lo, true)],
+            periodic: false,
+        });
     }
     Ok(PhiGrid {
-        phis,
+        chains: vec![chain(-hi, -lo, true), chain(lo, hi, true)],
         periodic: false,
     })
 }
@@ -129,7 +162,7 @@ pub fn sweep(arm: &Arm, pose: &Pose, branch: Branch, step: f64) -> Result<Vec<Ph
     let problem = IkProblem::new(arm, pose)?;
     let grid = phi_grid(problem.feasible(), step)?;
     Ok(grid
-        .phis
+        .points()
         .iter()
         .filter_map(|&phi| sample(&problem, arm, phi, branch).ok())
         .collect())
@@ -157,55 +190,50 @@ pub fn numeric_singular_phis(
             Err(_) => (f64::INFINITY, None),
         }
     };
-    let n = grid.phis.len();
-    let values: Vec<f64> = grid.phis.iter().map(|&p| eval(p).0).collect();
     let mut found: Vec<PhiSample> = Vec::new();
-    for i in 0..n {
-        let left = if i > 0 {
-            Some(i - 1)
-        } else if grid.periodic {
-            n.checked_sub(1)
-        } else {
-            None
-        };
-        let right = if i + 1 < n {
-            Some(i + 1)
-        } else if grid.periodic {
-            Some(0)
-        } else {
-            None
-        };
-        let v = values[i];
-        if !v.is_finite() {
-            continue;
-        }
-        let is_min = left.map_or(true, |l| v < values[l]) && right.map_or(true, |r| v <= values[r]);
-        if !is_min {
-            continue;
-        }
-        let phi = grid.phis[i];
-        // Bracket in unwrapped φ (a periodic neighbour is moved by 2π).
-        let lo = match left {
-            Some(l) if l < i => grid.phis[l],
-            Some(l) => grid.phis[l] - 2.0 * PI,
-            None => phi,
-        };
-        let hi = match right {
-            Some(r) if r > i => grid.phis[r],
-            Some(r) => grid.phis[r] + 2.0 * PI,
-            None => phi,
-        };
-        let best = golden_min(|x| eval(x).0, lo, hi, opts.refine_tol, phi, v);
-        if let (_, Some(s)) = eval(best) {
-            let keep = match opts.criterion {
-                Criterion::SigmaMin { max } => s.sigma_min <= max,
-                Criterion::SingularIndex { min } => s.singular_index >= min,
+    for chain in &grid.chains {
+        let n = chain.len();
+        let values: Vec<f64> = chain.iter().map(|&p| eval(p).0).collect();
+        for i in 0..n {
+            // Neighbours (index, φ offset for the periodic wrap).
+            let left = if i > 0 {
+                Some((i - 1, 0.0))
+            } else if grid.periodic && n > 1 {
+                Some((n - 1, -2.0 * PI))
+            } else {
+                None
             };
-            let dup = found
-                .iter()
-                .any(|f| wrap_to_pi(f.phi - s.phi).abs() < 0.5 * opts.step);
-            if keep && !dup {
-                found.push(s);
+            let right = if i + 1 < n {
+                Some((i + 1, 0.0))
+            } else if grid.periodic && n > 1 {
+                Some((0, 2.0 * PI))
+            } else {
+                None
+            };
+            let v = values[i];
+            if !v.is_finite() {
+                continue;
+            }
+            let is_min = left.map_or(true, |(l, _)| v < values[l])
+                && right.map_or(true, |(r, _)| v <= values[r]);
+            if !is_min {
+                continue;
+            }
+            let phi = chain[i];
+            let lo = left.map_or(phi, |(l, off)| chain[l] + off);
+            let hi = right.map_or(phi, |(r, off)| chain[r] + off);
+            let best = golden_min(|x| eval(x).0, lo, hi, opts.refine_tol, phi, v);
+            if let (_, Some(s)) = eval(best) {
+                let keep = match opts.criterion {
+                    Criterion::SigmaMin { max } => s.sigma_min <= max,
+                    Criterion::SingularIndex { min } => s.singular_index >= min,
+                };
+                let dup = found
+                    .iter()
+                    .any(|f| wrap_to_pi(f.phi - s.phi).abs() < 0.5 * opts.step);
+                if keep && !dup {
+                    found.push(s);
+                }
             }
         }
     }

@@ -166,8 +166,9 @@ impl Serialize for SingularPhi {
 pub struct SingularSet {
     /// Singular redundancy angles, sorted by φ.
     pub singular_phis: Vec<SingularPhi>,
-    /// Conditions that hold for every feasible φ and branch: 3 when W is on the joint-1
-    /// axis; 4 on the reach boundary; 2 in the degenerate case d2 = d3, E± = S.
+    /// Conditions that hold for every feasible φ: 3 when W is on the joint-1 axis; 4 on the
+    /// reach boundary; 1 in the degenerate geometry d2 = d3 with W − S = ±d4·a (then E = S
+    /// on one elbow side for every φ). [`SingularSet::distance`] is 0 everywhere then.
     pub pose_conditions: Vec<SingularityKind>,
     /// a·k, the component of the approach vector normal to plane P (`None` when W is on the
     /// joint-1 axis, where P is undefined). Type I singularities exist only when it is
@@ -305,6 +306,12 @@ pub fn predict_with(arm: &Arm, pose: &Pose, tol: &PredictTolerance) -> Result<Si
     }
     // Reachability first (also for W on the axis).
     let feasible = FeasiblePhi::for_distance(&g, sw_len)?;
+    if !(feasible.lo().is_finite() && feasible.hi().is_finite()) {
+        return Err(Error::NonFiniteScalar {
+            what: "feasible phi bound (the lengths overflow f64 arithmetic)",
+            value: feasible.lo() + feasible.hi(),
+        });
+    }
     let mut pose_conditions = Vec::new();
     if r <= tol.length {
         pose_conditions.push(SingularityKind::WristOnJoint1Axis);
@@ -339,9 +346,12 @@ pub fn predict_with(arm: &Arm, pose: &Pose, tol: &PredictTolerance) -> Result<Si
                 let e: V2 = [sw[0] - s * d4 * ap[0], sw[1] - s * d4 * ap[1]];
                 type_one_candidates(&g, &feasible, sw, e, &tol, &phi_of, &mut out);
                 if norm(e) <= tol.length && (d2 - d3).abs() <= tol.length {
+                    // d2 = d3 and E± = S: for every φ, one elbow side has E = S, so S-A-E
+                    // folded (s3 = 0) with EW ∥ a (s6 = 0): condition 1 along the whole
+                    // self-motion (on the side that changes with the sign of φ).
                     push_unique(
                         &mut pose_conditions,
-                        SingularityKind::WristAlignedAxis6Normal,
+                        SingularityKind::WristAlignedArmStraight,
                     );
                 }
             }
@@ -430,7 +440,8 @@ fn type_one_candidates(
         return;
     }
     // cos of the angle at S between SE and SA.
-    let cos_alpha = (d2 * d2 + dist * dist - d3 * d3) / (2.0 * d2 * dist);
+    // (d2² + D² − d3²)/(2·d2·D), written without squares so that it cannot overflow.
+    let cos_alpha = 0.5 * (d2 / dist + dist / d2 - (d3 / dist) * (d3 / d2));
     let alpha = cos_alpha.clamp(-1.0, 1.0).acos();
     let mut push = |theta_a: f64, condition: SingularityKind, gap: f64, half_width: f64| {
         let phi = phi_of(theta_a);
