@@ -29,8 +29,8 @@
 //! - s6 = 0: z7 = ±z5 and the wrist spans only z5, z6. Eliminating them leaves a 4×4 block
 //!   (angular velocity along m = z5 × z6, and the three linear ones) whose determinant is
 //!   ±r·(k·m)·d2·d3·s3 with k·m = ±s5 (in frame 4, z5 = (0, −1, 0), z6 = (s5, 0, −c5)):
-//!   singular iff r = 0 (3), s3 = 0 (1) or s5 = 0 (2). This is det S₂₁ = d2·d3·s3·s5·(…) of
-//!   the paper's Eq. 26.
+//!   singular iff r = 0 (3), s3 = 0 (1) or s5 = 0 (2). This is det S₂₁ = d2·d3·s3·s5·(d2·c2 + d3·c23 + d4·s234) of
+//!   the paper's Eq. 27.
 //!
 //! So the four conditions are complete; the tests check it by minimising σ_min from random
 //! starts. [`classify`] reports a residual per condition (see [`Classification::residuals`]):
@@ -76,7 +76,7 @@
 //! **Type II, condition 4**: S, A, E, W collinear needs A on the line SW, φ = 0 (A towards
 //! W) or φ = π, and |SW| = d2 + σ3·d3 + σ4·d4 (φ = 0) or −d2 + σ3·d3 + σ4·d4 (φ = π) for
 //! signs σ3, σ4. So for each c = d2 ± d3 ± d4: |SW| = c > 0 is singular at φ = 0 and
-//! |SW| = −c > 0 at φ = π (Eq. 48 with signs restored; for the default geometry
+//! |SW| = −c > 0 at φ = π (Eq. 45 with signs restored; for the default geometry
 //! d2 + d3 + d4 = 70, d2 + d3 − d4 = 30, d2 − d3 + d4 = 10 at φ = 0 and
 //! −(d2 − d3 − d4) = 30 at φ = π, so X_e2 with |SW| = 30 is singular at both 0 and π).
 //! The triangle A-E-W is then degenerate (ψ = 0 or π), so both elbow sides coincide: all
