@@ -221,17 +221,22 @@ impl RawConfig {
             limits: None,
         });
         let geometry = match robot.geometry {
-            Some(d) => Geometry::new(d[0], d[1], d[2], d[3]).map_err(|e| cfg("robot.geometry", e.to_string()))?,
+            Some(d) => Geometry::new(d[0], d[1], d[2], d[3])
+                .map_err(|e| cfg("robot.geometry", e.to_string()))?,
             None => Geometry::PAPER,
         };
         let mut arm = Arm::new(geometry);
         if let Some(l) = robot.limits {
             if l.len() != 7 {
-                return Err(cfg("robot.limits", format!("need 7 [min, max] pairs, got {}", l.len())));
+                return Err(cfg(
+                    "robot.limits",
+                    format!("need 7 [min, max] pairs, got {}", l.len()),
+                ));
             }
             let mut lim = [JointLimit::FREE; 7];
             for (j, [lo, hi]) in l.iter().enumerate() {
-                lim[j] = JointLimit::new(j + 1, *lo, *hi).map_err(|e| cfg(format!("robot.limits[{j}]"), e.to_string()))?;
+                lim[j] = JointLimit::new(j + 1, *lo, *hi)
+                    .map_err(|e| cfg(format!("robot.limits[{j}]"), e.to_string()))?;
             }
             arm = arm.with_limits(lim);
         }
@@ -239,18 +244,27 @@ impl RawConfig {
         let tr = self.trajectory;
         let n = tr.waypoints.len();
         if n < 2 {
-            return Err(cfg("trajectory.waypoints", format!("need at least 2 waypoints, got {n}")));
+            return Err(cfg(
+                "trajectory.waypoints",
+                format!("need at least 2 waypoints, got {n}"),
+            ));
         }
         let times: Vec<f64> = match (&tr.times, tr.duration) {
             (Some(t), _) => {
                 if t.len() != n {
-                    return Err(cfg("trajectory.times", format!("{} times for {n} waypoints", t.len())));
+                    return Err(cfg(
+                        "trajectory.times",
+                        format!("{} times for {n} waypoints", t.len()),
+                    ));
                 }
                 t.clone()
             }
             (None, Some(d)) => {
                 if !(d.is_finite() && d > 0.0) {
-                    return Err(cfg("trajectory.duration", format!("must be finite and > 0, got {d}")));
+                    return Err(cfg(
+                        "trajectory.duration",
+                        format!("must be finite and > 0, got {d}"),
+                    ));
                 }
                 (0..n).map(|i| d * i as f64 / (n - 1) as f64).collect()
             }
@@ -271,25 +285,43 @@ impl RawConfig {
             .map(|(p, &t)| Waypoint { t, pose: *p })
             .collect();
         let trajectory = Trajectory::new(tr.kind, &waypoints).map_err(|e| match e {
-            Error::Waypoint { index, source, .. } => cfg(format!("trajectory.waypoints[{index}]"), source.to_string()),
+            Error::Waypoint { index, source, .. } => {
+                cfg(format!("trajectory.waypoints[{index}]"), source.to_string())
+            }
             other => other,
         })?;
         if tr.samples < 2 {
-            return Err(cfg("trajectory.samples", format!("need at least 2, got {}", tr.samples)));
+            return Err(cfg(
+                "trajectory.samples",
+                format!("need at least 2, got {}", tr.samples),
+            ));
         }
 
         let c = self.candidates;
         let branch = match c.branch {
-            RawBranch::Signs(s) => BranchChoice::Fixed(
-                Branch::from_ints(s).ok_or_else(|| cfg("candidates.branch", format!("{s:?}: each sign must be 1 or -1")))?,
-            ),
+            RawBranch::Signs(s) => BranchChoice::Fixed(Branch::from_ints(s).ok_or_else(|| {
+                cfg(
+                    "candidates.branch",
+                    format!("{s:?}: each sign must be 1 or -1"),
+                )
+            })?),
             RawBranch::Word(w) if w == "auto" => BranchChoice::Auto,
-            RawBranch::Word(w) => return Err(cfg("candidates.branch", format!("{w:?}: expected \"auto\" or [g1, g2, g3]"))),
+            RawBranch::Word(w) => {
+                return Err(cfg(
+                    "candidates.branch",
+                    format!("{w:?}: expected \"auto\" or [g1, g2, g3]"),
+                ))
+            }
         };
         let hold = match self.constraints.hold_theta2.as_deref() {
             None | Some("weighted") => HoldTheta2::Weighted,
             Some("exact") => HoldTheta2::Exact,
-            Some(o) => return Err(cfg("constraints.hold_theta2", format!("{o:?}: expected \"weighted\" or \"exact\""))),
+            Some(o) => {
+                return Err(cfg(
+                    "constraints.hold_theta2",
+                    format!("{o:?}: expected \"weighted\" or \"exact\""),
+                ))
+            }
         };
         let d = ResolverSettings::default();
         let dq = QpSettings::default();

@@ -42,13 +42,18 @@ pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
 /// numbers are.
 #[must_use]
 pub fn trajectory_csv(res: &Resolution) -> String {
-    let mut s = String::from("t,phi,q1,q2,q3,q4,q5,q6,q7,manipulability,singular_index,pos_err,rot_err\n");
+    let mut s =
+        String::from("t,phi,q1,q2,q3,q4,q5,q6,q7,manipulability,singular_index,pos_err,rot_err\n");
     for r in &res.samples {
         let _ = write!(s, "{},{}", r.t, r.phi);
         for q in r.joints {
             let _ = write!(s, ",{q}");
         }
-        let _ = writeln!(s, ",{},{},{},{}", r.manipulability, r.singular_index, r.pos_err, r.rot_err);
+        let _ = writeln!(
+            s,
+            ",{},{},{},{}",
+            r.manipulability, r.singular_index, r.pos_err, r.rot_err
+        );
     }
     s
 }
@@ -113,10 +118,11 @@ pub fn write_files(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<Vec<PathBu
 
 /// Write `trajectory.csv` and `summary.json` to `dir`.
 pub fn write_results(dir: &Path, plan: &Plan, res: &Resolution) -> Result<Vec<PathBuf>> {
-    let summary = serde_json::to_string_pretty(&summary_json(plan, res)).map_err(|e| Error::Io {
-        path: "summary.json".into(),
-        reason: e.to_string(),
-    })?;
+    let summary =
+        serde_json::to_string_pretty(&summary_json(plan, res)).map_err(|e| Error::Io {
+            path: "summary.json".into(),
+            reason: e.to_string(),
+        })?;
     write_files(
         dir,
         &[

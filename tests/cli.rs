@@ -208,3 +208,45 @@ fn help_teaches_with_an_example() {
     let s = String::from_utf8_lossy(&out.stdout);
     assert!(s.contains("redres ik --pose 30,0,10,0.2,0.3,0.5 --phi 0.5"));
 }
+
+#[test]
+fn singular_lists_phis_with_conditions_and_branches() {
+    let v = json_of(&redres(&[
+        "singular",
+        "--pose",
+        "30,0,10,0.2,0.3,0.5",
+        "--json",
+    ]));
+    let phis = v["singular_phis"].as_array().unwrap();
+    let mut found = phis
+        .iter()
+        .map(|p| (p["phi"].as_f64().unwrap(), p["condition"].as_u64().unwrap()))
+        .collect::<Vec<_>>();
+    found.sort_by(|a, b| a.0.total_cmp(&b.0));
+    assert_eq!(found.len(), 2, "{v}");
+    assert!(found[0].0.abs() < 1e-9 && (found[1].0 - std::f64::consts::PI).abs() < 1e-9);
+    assert!(found.iter().all(|f| f.1 == 4));
+    assert_eq!(phis[0]["type"], "II");
+    assert_eq!(phis[0]["branches"].as_array().unwrap().len(), 8);
+    let axis = json_of(&redres(&["singular", "--pose", "0,0,40,0,0,0", "--json"]));
+    assert_eq!(axis["pose_conditions"], serde_json::json!([3]));
+}
+
+#[test]
+fn fk_reports_conditions() {
+    let v = json_of(&redres(&[
+        "fk",
+        "--joints",
+        "0.3,0.2,0,0.5,0.7,0,0.1",
+        "--json",
+    ]));
+    assert_eq!(v["conditions"], serde_json::json!([1]));
+    assert!(v["manipulability"].as_f64().unwrap() < 1e-9);
+    let v = json_of(&redres(&[
+        "fk",
+        "--joints",
+        "0.3,0.2,0.4,0.5,0.7,0.6,0.1",
+        "--json",
+    ]));
+    assert_eq!(v["conditions"], serde_json::json!([]));
+}

@@ -8,7 +8,13 @@ use redres::{plan, Error};
 use std::path::{Path, PathBuf};
 
 fn load(name: &str) -> config::Plan {
-    config::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("configs").join(name).as_path()).unwrap()
+    config::load(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("configs")
+            .join(name)
+            .as_path(),
+    )
+    .unwrap()
 }
 
 fn tmpdir(tag: &str) -> PathBuf {
@@ -19,8 +25,15 @@ fn tmpdir(tag: &str) -> PathBuf {
 
 #[test]
 fn spline_interpolates_knots_with_consistent_derivative() {
-    let w = |t, x: f64| Waypoint { t, pose: [x, 10.0 + x * 0.1, 10.0, 0.1 * x, 0.0, 0.0] };
-    let tr = Trajectory::new(PathKind::CubicSpline, &[w(0.0, 30.0), w(1.0, 35.0), w(3.0, 31.0), w(4.0, 33.0)]).unwrap();
+    let w = |t, x: f64| Waypoint {
+        t,
+        pose: [x, 10.0 + x * 0.1, 10.0, 0.1 * x, 0.0, 0.0],
+    };
+    let tr = Trajectory::new(
+        PathKind::CubicSpline,
+        &[w(0.0, 30.0), w(1.0, 35.0), w(3.0, 31.0), w(4.0, 33.0)],
+    )
+    .unwrap();
     for (t, x) in [(0.0, 30.0), (1.0, 35.0), (3.0, 31.0), (4.0, 33.0)] {
         assert!((tr.evaluate(t).0[0] - x).abs() < 1e-12);
     }
@@ -32,10 +45,14 @@ fn spline_interpolates_knots_with_consistent_derivative() {
     }
     // Natural: zero second derivative at the ends.
     let h = 1e-4;
-    let d2 = (tr.evaluate(2.0 * h).0[0] - 2.0 * tr.evaluate(h).0[0] + tr.evaluate(0.0).0[0]) / (h * h);
+    let d2 =
+        (tr.evaluate(2.0 * h).0[0] - 2.0 * tr.evaluate(h).0[0] + tr.evaluate(0.0).0[0]) / (h * h);
     assert!(d2.abs() < 1e-2, "{d2}");
     let lin = Trajectory::new(PathKind::Linear, &[w(0.0, 30.0), w(2.0, 40.0)]).unwrap();
-    assert!((lin.evaluate(0.5).0[0] - 32.5).abs() < 1e-12 && (lin.evaluate(0.5).1[0] - 5.0).abs() < 1e-12);
+    assert!(
+        (lin.evaluate(0.5).0[0] - 32.5).abs() < 1e-12
+            && (lin.evaluate(0.5).1[0] - 5.0).abs() < 1e-12
+    );
     let s = lin.sample(5).unwrap();
     assert_eq!(s.len(), 5);
     assert_eq!(s[4].t, 2.0);
@@ -43,12 +60,24 @@ fn spline_interpolates_knots_with_consistent_derivative() {
 
 #[test]
 fn trajectory_rejects_bad_waypoints() {
-    let w = |t| Waypoint { t, pose: [30.0, 10.0, 10.0, 0.0, 0.0, 0.0] };
-    assert!(matches!(Trajectory::new(PathKind::Linear, &[w(0.0)]), Err(Error::Config { .. })));
-    assert!(matches!(Trajectory::new(PathKind::Linear, &[w(0.0), w(0.0)]), Err(Error::Config { .. })));
+    let w = |t| Waypoint {
+        t,
+        pose: [30.0, 10.0, 10.0, 0.0, 0.0, 0.0],
+    };
+    assert!(matches!(
+        Trajectory::new(PathKind::Linear, &[w(0.0)]),
+        Err(Error::Config { .. })
+    ));
+    assert!(matches!(
+        Trajectory::new(PathKind::Linear, &[w(0.0), w(0.0)]),
+        Err(Error::Config { .. })
+    ));
     let mut bad = w(1.0);
     bad.pose[2] = f64::NAN;
-    assert!(matches!(Trajectory::new(PathKind::Linear, &[w(0.0), bad]), Err(Error::Waypoint { index: 1, .. })));
+    assert!(matches!(
+        Trajectory::new(PathKind::Linear, &[w(0.0), bad]),
+        Err(Error::Waypoint { index: 1, .. })
+    ));
     let tr = Trajectory::new(PathKind::Linear, &[w(0.0), w(1.0)]).unwrap();
     assert!(tr.sample(1).is_err());
 }
@@ -60,12 +89,27 @@ fn case1_holds_theta2_and_tracks_exactly() {
     let r = plan::run(&p, &|| {}).unwrap().resolution;
     let v = r.verification;
     assert!(v.theta2_range <= 1e-6, "θ2 moves by {}", v.theta2_range);
-    assert!(v.max_pos_err <= 1e-9 && v.max_rot_err <= 1e-9, "{} {}", v.max_pos_err, v.max_rot_err);
-    assert!(v.min_singular_distance >= p.settings.singular_margin, "{}", v.min_singular_distance);
+    assert!(
+        v.max_pos_err <= 1e-9 && v.max_rot_err <= 1e-9,
+        "{} {}",
+        v.max_pos_err,
+        v.max_rot_err
+    );
+    assert!(
+        v.min_singular_distance >= p.settings.singular_margin,
+        "{}",
+        v.min_singular_distance
+    );
     // X_ef (R = I) has condition-2 singular φ: the path ends clear of them.
     let last = r.grid.singular.last().unwrap();
-    assert!(last.for_branch(r.branch).count() > 0, "no singular φ predicted at X_ef");
-    println!("case1: θ2 range {:e}, min σ_min {}, min singular distance {}", v.theta2_range, v.min_sigma_min, v.min_singular_distance);
+    assert!(
+        last.for_branch(r.branch).count() > 0,
+        "no singular φ predicted at X_ef"
+    );
+    println!(
+        "case1: θ2 range {:e}, min σ_min {}, min singular distance {}",
+        v.theta2_range, v.min_sigma_min, v.min_singular_distance
+    );
 }
 
 #[test]
@@ -76,14 +120,29 @@ fn case3_passes_both_singular_poses_smoothly() {
     let v = r.verification;
     // X_e1 and X_e2 are samples of the path, and each has predicted singular φ there.
     for (idx, t) in [(333usize, 100.0 / 3.0), (666, 200.0 / 3.0)] {
-        assert!((run.samples[idx].t - t).abs() < 1e-9, "sample {idx} at {}", run.samples[idx].t);
-        assert!(r.grid.singular[idx].for_branch(r.branch).count() > 0, "nothing predicted at sample {idx}");
+        assert!(
+            (run.samples[idx].t - t).abs() < 1e-9,
+            "sample {idx} at {}",
+            run.samples[idx].t
+        );
+        assert!(
+            r.grid.singular[idx].for_branch(r.branch).count() > 0,
+            "nothing predicted at sample {idx}"
+        );
         assert!(r.samples[idx].singular_distance >= p.settings.singular_margin);
     }
     assert!(v.min_sigma_min > 0.1, "min σ_min {}", v.min_sigma_min);
     assert!(v.max_dphi < 0.01, "largest φ step {}", v.max_dphi);
-    assert!(v.omega_mean > 5e3 && v.omega_mean < 1e5, "mean ω {}", v.omega_mean);
-    assert!(v.omega_fraction_of_max >= 0.9, "Σω is {} of the per-sample maximum", v.omega_fraction_of_max);
+    assert!(
+        v.omega_mean > 5e3 && v.omega_mean < 1e5,
+        "mean ω {}",
+        v.omega_mean
+    );
+    assert!(
+        v.omega_fraction_of_max >= 0.9,
+        "Σω is {} of the per-sample maximum",
+        v.omega_fraction_of_max
+    );
     assert!(v.max_pos_err <= 1e-9 && v.max_rot_err <= 1e-9);
     println!(
         "case3: min σ_min {:.4}, max |Δφ| {:.2e}, mean ω {:.0}, Σω/Σmax {:.3}",
@@ -134,16 +193,29 @@ fn same_config_same_bytes_whatever_the_thread_count() {
     for threads in ["1", "2"] {
         let dir = tmpdir(&format!("threads{threads}"));
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_redres"))
-            .args(["plan", cfg.to_str().unwrap(), "--no-figures", "--out", dir.to_str().unwrap()])
+            .args([
+                "plan",
+                cfg.to_str().unwrap(),
+                "--no-figures",
+                "--out",
+                dir.to_str().unwrap(),
+            ])
             .env("RAYON_NUM_THREADS", threads)
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         outs.push(std::fs::read(dir.join("trajectory.csv")).unwrap());
         let _ = std::fs::remove_dir_all(&dir);
     }
     assert!(outs[0].len() > 1000);
-    assert!(outs[0] == outs[1], "trajectory.csv differs between 1 and 2 threads");
+    assert!(
+        outs[0] == outs[1],
+        "trajectory.csv differs between 1 and 2 threads"
+    );
 }
 
 const GOOD: &str = r#"
@@ -170,24 +242,59 @@ smoothness = 0.0
 #[test]
 fn config_errors_name_the_key_and_line() {
     assert!(RawConfig::parse(GOOD).unwrap().validate().is_ok());
-    let e = RawConfig::parse(&GOOD.replace("count = 360", "count = 360\ncolour = 3")).unwrap_err().to_string();
-    assert!(e.contains("line 10") && e.contains("unknown field `colour`"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("samples = 21", "samples = \"many\"")).unwrap_err().to_string();
+    let e = RawConfig::parse(&GOOD.replace("count = 360", "count = 360\ncolour = 3"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("line 10") && e.contains("unknown field `colour`"),
+        "{e}"
+    );
+    let e = RawConfig::parse(&GOOD.replace("samples = 21", "samples = \"many\""))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("line 6"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("travel = 1.0\n", "")).unwrap_err().to_string();
+    let e = RawConfig::parse(&GOOD.replace("travel = 1.0\n", ""))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("missing field `travel`"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("travel = 1.0", "travel = -1.0")).unwrap().validate().unwrap_err().to_string();
+    let e = RawConfig::parse(&GOOD.replace("travel = 1.0", "travel = -1.0"))
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("weights.travel"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("count = 360", "count = 0")).unwrap().validate().unwrap_err().to_string();
+    let e = RawConfig::parse(&GOOD.replace("count = 360", "count = 0"))
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("candidates.count"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("duration = 10.0", "duration = 0.0")).unwrap().validate().unwrap_err().to_string();
+    let e = RawConfig::parse(&GOOD.replace("duration = 10.0", "duration = 0.0"))
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("trajectory.duration"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("duration = 10.0", "times = [0.0, 0.0]")).unwrap().validate().unwrap_err().to_string();
+    let e = RawConfig::parse(&GOOD.replace("duration = 10.0", "times = [0.0, 0.0]"))
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("trajectory.times[1]"), "{e}");
-    let zero = GOOD.replace("manipulability = 1.0", "manipulability = 0.0").replace("travel = 1.0", "travel = 0.0");
-    let e = RawConfig::parse(&zero).unwrap().validate().unwrap_err().to_string();
+    let zero = GOOD
+        .replace("manipulability = 1.0", "manipulability = 0.0")
+        .replace("travel = 1.0", "travel = 0.0");
+    let e = RawConfig::parse(&zero)
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("all weights are zero"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("branch = [1, 1, 1]", "branch = [1, 2, 1]")).unwrap().validate().unwrap_err().to_string();
+    let e = RawConfig::parse(&GOOD.replace("branch = [1, 1, 1]", "branch = [1, 2, 1]"))
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("candidates.branch"), "{e}");
 }
 
@@ -197,9 +304,16 @@ fn plan_cli_fails_cleanly(tag: &str, text: &str, needle: &str) {
     let cfg = dir.join("bad.toml");
     std::fs::write(&cfg, text).unwrap();
     let out_dir = dir.join("out");
-    let out = redres(&["plan", cfg.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    let out = redres(&[
+        "plan",
+        cfg.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
     assert_one_line_error(&out, needle);
-    let left: Vec<_> = std::fs::read_dir(&out_dir).map(|d| d.collect()).unwrap_or_default();
+    let left: Vec<_> = std::fs::read_dir(&out_dir)
+        .map(|d| d.collect())
+        .unwrap_or_default();
     assert!(left.is_empty(), "files left behind: {left:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -207,10 +321,17 @@ fn plan_cli_fails_cleanly(tag: &str, text: &str, needle: &str) {
 #[test]
 fn plan_bad_input_is_one_line_and_leaves_nothing() {
     plan_cli_fails_cleanly("malformed", "[trajectory\nkind = 1", "line 1");
-    plan_cli_fails_cleanly("unknown", &GOOD.replace("[weights]", "[weights]\nspeed = 2.0"), "unknown field `speed`");
+    plan_cli_fails_cleanly(
+        "unknown",
+        &GOOD.replace("[weights]", "[weights]\nspeed = 2.0"),
+        "unknown field `speed`",
+    );
     plan_cli_fails_cleanly(
         "unreachable",
-        &GOOD.replace("[40.0, 10.0, 10.0, 0.0, 0.0, 0.0]", "[90.0, 10.0, 10.0, 0.0, 0.0, 0.0]"),
+        &GOOD.replace(
+            "[40.0, 10.0, 10.0, 0.0, 0.0, 0.0]",
+            "[90.0, 10.0, 10.0, 0.0, 0.0, 0.0]",
+        ),
         "unreachable",
     );
     plan_cli_fails_cleanly(

@@ -4,4 +4,6 @@ mod util;
 
 mod cli;
 mod kinematics;
+mod plot;
 mod resolver;
+mod singularity;

@@ -6,7 +6,9 @@ use std::process::ExitCode;
 
 /// Run the config given on the command line, or `default`.
 pub fn main_for(default: &str) -> ExitCode {
-    let path = std::env::args().nth(1).unwrap_or_else(|| default.to_string());
+    let path = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| default.to_string());
     match run(PathBuf::from(path)) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -22,17 +24,31 @@ fn run(path: PathBuf) -> Result<(), redres::Error> {
     let mut written = plan::write_results(&p.output.dir, &p, &r.resolution)?;
     if p.output.figures {
         let t = std::time::Instant::now();
-        written.extend(redres::plot::figures::plan_figures(std::path::Path::new("plots"), &p.output.name, &p, &r)?);
+        written.extend(redres::plot::figures::plan_figures(
+            std::path::Path::new("plots"),
+            &p.output.name,
+            &p,
+            &r,
+        )?);
         println!("figures drawn in {:.2} s", t.elapsed().as_secs_f64());
     }
     let res = &r.resolution;
     let v = &res.verification;
-    println!("{}: {} samples × {} candidates, branch {}", path.display(), res.samples.len(), res.grid.cols(), res.branch);
+    println!(
+        "{}: {} samples × {} candidates, branch {}",
+        path.display(),
+        res.samples.len(),
+        res.grid.cols(),
+        res.branch
+    );
     println!(
         "time {:.3} s (prepare {:.3}, candidates {:.3}, DP {:.3}, QP {:.3} in {} iterations, verify {:.3})",
         r.seconds, res.timings.prepare, res.timings.candidates, res.timings.global, res.timings.qp, res.qp.iterations, res.timings.verify
     );
-    println!("QP: {} iterations, {} accepted, last status {}, converged {}", res.qp.iterations, res.qp.accepted, res.qp.last_status, res.qp.converged);
+    println!(
+        "QP: {} iterations, {} accepted, last status {}, converged {}",
+        res.qp.iterations, res.qp.accepted, res.qp.last_status, res.qp.converged
+    );
     println!("cost start {:?}", res.qp.initial);
     println!("cost final {:?}", res.costs);
     println!(

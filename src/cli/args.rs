@@ -33,9 +33,26 @@ pub enum Command {
         after_help = "Examples:\n  redres ik --pose 30,0,10,0.2,0.3,0.5 --phi 0.5 --branch all --json\n  redres ik --pose 1,0,0,0,1,0,0,0,1,40,10,10 --phi -0.3 --branch 1,1,-1"
     )]
     Ik(IkArgs),
+    /// Singular redundancy angles of a pose, per branch, with the condition behind each.
+    #[command(
+        after_help = "Examples:\n  redres singular --pose 30,0,10,0.2,0.3,0.5 --json\n  redres singular --pose 1,0,0,0,1,0,0,0,1,40,10,10\n\nConditions (SPEC.md §5): 1 s6=0 & s3=0, 2 s6=0 & s5=0 (type I, avoidable by φ);\n3 W on the joint-1 axis, 4 S, A, E, W collinear (type II)."
+    )]
+    Singular(SingularArgs),
     /// Resolve φ along a trajectory from a TOML config; write trajectory.csv, summary.json, figures.
-    #[command(after_help = "Examples:\n  redres plan configs/case3.toml\n  redres plan configs/case1.toml --out /tmp/case1\n\nThe config's sections and every key are documented in configs/case3.toml.")]
+    #[command(
+        after_help = "Examples:\n  redres plan configs/case3.toml\n  redres plan configs/case1.toml --out /tmp/case1\n\nThe config's sections and every key are documented in configs/case3.toml."
+    )]
     Plan(PlanArgs),
+}
+
+/// `redres singular`.
+#[derive(Debug, Args)]
+pub struct SingularArgs {
+    /// Pose: x,y,z,roll,pitch,yaw (mm, rad) or 12 numbers: row-major 3×3 rotation, then x,y,z.
+    #[arg(long, value_name = "X,Y,Z,R,P,Y", allow_hyphen_values = true)]
+    pub pose: String,
+    #[command(flatten)]
+    pub common: Common,
 }
 
 /// `redres plan`.

@@ -1,6 +1,8 @@
 //! Running `fk` and `ik` and formatting their results (text, or JSON per SPEC.md §7).
 
-use super::args::{parse_branches, parse_list, parse_number, FkArgs, IkArgs, PlanArgs};
+use super::args::{
+    parse_branches, parse_list, parse_number, FkArgs, IkArgs, PlanArgs, SingularArgs,
+};
 use super::CliError;
 use redres::{fk, ik, jacobian, wrap_to_pi, Joints, Pose};
 use serde::Serialize;
@@ -29,6 +31,8 @@ struct FkJson {
     singular_index: f64,
     sigma_min: f64,
     jacobian: Vec<Vec<f64>>,
+    /// Singularity conditions 1-4 that hold within the classification tolerance.
+    conditions: Vec<u8>,
 }
 
 pub fn fk(a: &FkArgs) -> Result<String, CliError> {
@@ -37,7 +41,8 @@ pub fn fk(a: &FkArgs) -> Result<String, CliError> {
     let pose = fk::fk(&arm, &q);
     let rec = ik::recover(&arm, &q).ok();
     let j = jacobian::jacobian(&arm, &q);
-    let w = jacobian::manipulability_of(&j);
+    // The closed form: exact 0 on the singular set, where √det(JJᵀ) is round-off (~1e-3).
+    let w = jacobian::manipulability_closed_form(&arm, &q);
     let p = pose.position();
     let e = pose.rpy();
     let out = FkJson {
@@ -50,6 +55,9 @@ pub fn fk(a: &FkArgs) -> Result<String, CliError> {
         singular_index: jacobian::singular_index(w),
         sigma_min: jacobian::sigma_min_of(&j),
         jacobian: rows(&j),
+        conditions: redres::singularity::classify(&arm, &q)
+            .condition_numbers()
+            .to_vec(),
     };
     if a.common.json {
         return to_json(&out);
@@ -72,7 +80,8 @@ pub fn fk(a: &FkArgs) -> Result<String, CliError> {
     }
     let _ = writeln!(s, "manipulability     {:.6} mm^3", out.manipulability);
     let _ = writeln!(s, "singular index     {:.6e}", out.singular_index);
-    let _ = write!(s, "sigma_min          {:.6e}", out.sigma_min);
+    let _ = writeln!(s, "sigma_min          {:.6e}", out.sigma_min);
+    let _ = write!(s, "conditions         {:?}", out.conditions);
     Ok(s)
 }
 
@@ -206,14 +215,28 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
         return to_json(&redres::plan::summary_json(&p, res));
     }
     let mut s = String::new();
-    let _ = writeln!(s, "{} samples x {} candidates, branch {}, {:.3} s", res.samples.len(), res.grid.cols(), res.branch, r.seconds);
-    let _ = writeln!(s, "QP: {} iterations ({} accepted), {}", res.qp.iterations, res.qp.accepted, res.qp.last_status);
+    let _ = writeln!(
+        s,
+        "{} samples x {} candidates, branch {}, {:.3} s",
+        res.samples.len(),
+        res.grid.cols(),
+        res.branch,
+        r.seconds
+    );
+    let _ = writeln!(
+        s,
+        "QP: {} iterations ({} accepted), {}",
+        res.qp.iterations, res.qp.accepted, res.qp.last_status
+    );
     let _ = writeln!(s, "costs: manipulability {:.6}, travel {:.6}, theta2 hold {:.6}, smoothness {:.6}, total {:.6}",
         res.costs.manipulability, res.costs.travel, res.costs.theta2_hold, res.costs.smoothness, res.costs.total);
     let _ = writeln!(s, "max pos err {:.2e} mm, max rot err {:.2e} rad, min sigma_min {:.4}, min singular distance {:.4} rad",
         v.max_pos_err, v.max_rot_err, v.min_sigma_min, v.min_singular_distance);
-    let _ = writeln!(s, "omega min/mean/max {:.1}/{:.1}/{:.1} mm^3, max |dphi| {:.2e} rad, theta2 range {:.2e} rad",
-        v.omega_min, v.omega_mean, v.omega_max, v.max_dphi, v.theta2_range);
+    let _ = writeln!(
+        s,
+        "omega min/mean/max {:.1}/{:.1}/{:.1} mm^3, max |dphi| {:.2e} rad, theta2 range {:.2e} rad",
+        v.omega_min, v.omega_mean, v.omega_max, v.max_dphi, v.theta2_range
+    );
     for w in written {
         let _ = writeln!(s, "wrote {}", w.display());
     }
@@ -224,7 +247,44 @@ fn branch_count(p: &redres::config::Plan) -> u64 {
     match p.settings.branch {
         redres::resolver::BranchChoice::Fixed(_) => 1,
         redres::resolver::BranchChoice::Auto => {
-            if p.arm.limits().iter().all(|l| *l == redres::JointLimit::FREE) { 2 } else { 8 }
+            if p.arm
+                .limits()
+                .iter()
+                .all(|l| *l == redres::JointLimit::FREE)
+            {
+                2
+            } else {
+                8
+            }
         }
     }
+}
+
+pub fn singular(a: &SingularArgs) -> Result<String, CliError> {
+    let arm = a.common.arm()?;
+    let pose = Pose::from_slice(&parse_list("pose", &a.pose)?)?;
+    let set = redres::singularity::predict(&arm, &pose)?;
+    if a.common.json {
+        return to_json(&set);
+    }
+    let mut s = String::new();
+    if !set.pose_conditions.is_empty() {
+        let c: Vec<u8> = set.pose_conditions.iter().map(|k| k.number()).collect();
+        let _ = writeln!(s, "singular for every phi: conditions {c:?}");
+    }
+    if set.singular_phis.is_empty() && set.pose_conditions.is_empty() {
+        let _ = writeln!(s, "no singular phi for this pose");
+    }
+    for p in &set.singular_phis {
+        let b: Vec<String> = p.branches.iter().map(|b| b.to_string()).collect();
+        let _ = writeln!(
+            s,
+            "phi = {:+.6} rad  condition {} (type {})  branches {}",
+            p.phi,
+            p.condition.number(),
+            p.singularity_type().as_str(),
+            b.join(" ")
+        );
+    }
+    Ok(s.trim_end().to_string())
 }

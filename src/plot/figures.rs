@@ -12,7 +12,13 @@ use crate::plan::PlanResult;
 use crate::resolver::Cell;
 use std::path::{Path, PathBuf};
 
-fn save_both<F: super::Figure>(png: &F, svg: &F, dir: &Path, stem: &str, out: &mut Vec<PathBuf>) -> Result<()> {
+fn save_both<F: super::Figure>(
+    png: &F,
+    svg: &F,
+    dir: &Path,
+    stem: &str,
+    out: &mut Vec<PathBuf>,
+) -> Result<()> {
     let p = dir.join(format!("{stem}.png"));
     let s = dir.join(format!("{stem}.svg"));
     save_png(png, &p)?;
@@ -81,7 +87,10 @@ pub fn plan_figures(dir: &Path, name: &str, plan: &Plan, run: &PlanResult) -> Re
     let res = &run.resolution;
     let mut out = Vec::new();
     let b = res.branch;
-    let hm = heatmap(run, &format!("{name}: manipulability ω over t and φ, branch {b}"));
+    let hm = heatmap(
+        run,
+        &format!("{name}: manipulability ω over t and φ, branch {b}"),
+    );
     let hm_svg = HeatMap {
         max_blocks: (250, 180),
         ..hm.clone()
@@ -112,18 +121,35 @@ pub fn plan_figures(dir: &Path, name: &str, plan: &Plan, run: &PlanResult) -> Re
         .map(|(i, k)| (t[i], k.map_or(f64::NAN, |k| g.omega[g.idx(i, k)])))
         .collect();
     let omega = with_knots(
-        LineChart::new(format!("{name}: manipulability along the path"), "t (s)", "ω (mm³)")
-            .with_series(Series::line("ω on the chosen φ(t)", res.samples.iter().map(|s| (s.t, s.manipulability)).collect()))
-            .with_series(Series::line("largest admissible ω per sample", best)),
+        LineChart::new(
+            format!("{name}: manipulability along the path"),
+            "t (s)",
+            "ω (mm³)",
+        )
+        .with_series(Series::line(
+            "ω on the chosen φ(t)",
+            res.samples
+                .iter()
+                .map(|s| (s.t, s.manipulability))
+                .collect(),
+        ))
+        .with_series(Series::line("largest admissible ω per sample", best)),
     );
     save_both(&omega, &omega, dir, &format!("{name}_omega"), &mut out)?;
 
     // Joint angles (unwrapped) and velocities.
     let mut angles = LineChart::new(format!("{name}: joint angles"), "t (s)", "θ (rad)");
-    let mut vel = LineChart::new(format!("{name}: joint velocities"), "t (s)", "dθ/dt (rad/s)");
+    let mut vel = LineChart::new(
+        format!("{name}: joint velocities"),
+        "t (s)",
+        "dθ/dt (rad/s)",
+    );
     for j in 0..7 {
         let q = unwrap(res.samples.iter().map(|s| s.joints[j]));
-        angles = angles.with_series(Series::line(format!("θ{}", j + 1), t.iter().copied().zip(q.iter().copied()).collect()));
+        angles = angles.with_series(Series::line(
+            format!("θ{}", j + 1),
+            t.iter().copied().zip(q.iter().copied()).collect(),
+        ));
         let v: Vec<(f64, f64)> = (0..q.len())
             .map(|i| {
                 let (a, b) = (i.saturating_sub(1), (i + 1).min(q.len() - 1));
@@ -144,21 +170,35 @@ pub fn plan_figures(dir: &Path, name: &str, plan: &Plan, run: &PlanResult) -> Re
         let actual: Vec<(f64, f64)> = res
             .samples
             .iter()
-            .filter_map(|s| Joints::try_new(s.joints).ok().map(|q| (s.t, fk(&plan.arm, &q).position()[c])))
+            .filter_map(|s| {
+                Joints::try_new(s.joints)
+                    .ok()
+                    .map(|q| (s.t, fk(&plan.arm, &q).position()[c]))
+            })
             .collect();
         let step = (actual.len() / 40).max(1);
         // At least 2 mm of y range, so a constant coordinate is not zoomed to round-off.
-        let (lo, hi) = planned.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
+        let (lo, hi) = planned
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.1), b.max(p.1))
+            });
         let (mid, half) = (0.5 * (lo + hi), (0.5 * (hi - lo)).max(1.0) * 1.1);
         panels.push(with_knots(
             LineChart::new("", "t (s)", format!("{axis} (mm)"))
                 .with_series(Series::line("planned", planned))
-                .with_series(Series::points("actual (FK of the joints)", actual.into_iter().step_by(step).collect()))
+                .with_series(Series::points(
+                    "actual (FK of the joints)",
+                    actual.into_iter().step_by(step).collect(),
+                ))
                 .with_y_range(mid - half, mid + half),
         ));
     }
     let path = ChartGrid::new(
-        format!("{name}: planned vs actual wrist-centre path (max error {:.1e} mm)", res.verification.max_pos_err),
+        format!(
+            "{name}: planned vs actual wrist-centre path (max error {:.1e} mm)",
+            res.verification.max_pos_err
+        ),
         panels,
         3,
         1,

@@ -9,7 +9,9 @@
 //! [`HeatMap::max_blocks`] per axis, so an SVG stays a few MB while a PNG is drawn at about
 //! one block per pixel.
 
-use super::{draw_err, text_style, Figure, LABEL_FONT_PX, LEGEND_FONT_PX, TICK_FONT_PX, TITLE_FONT_PX};
+use super::{
+    draw_err, text_style, Figure, LABEL_FONT_PX, LEGEND_FONT_PX, TICK_FONT_PX, TITLE_FONT_PX,
+};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
@@ -75,7 +77,11 @@ impl HeatMap {
         }
     }
 
-    fn draw_map<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>, range: (f64, f64)) -> Result<(), String> {
+    fn draw_map<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        range: (f64, f64),
+    ) -> Result<(), String> {
         let (n, m) = (self.times.len(), self.phis.len());
         if n == 0 || m == 0 || self.values.len() != n * m || self.kinds.len() != n * m {
             return Err("heatmap data has inconsistent sizes".into());
@@ -105,8 +111,16 @@ impl HeatMap {
         let mut rects = Vec::with_capacity(bx * by);
         for a in 0..bx {
             let (i0, i1) = (a * n / bx, ((a + 1) * n / bx).max(a * n / bx + 1));
-            let x0 = if i0 == 0 { t0 } else { 0.5 * (self.times[i0 - 1] + self.times[i0]) };
-            let x1 = if i1 >= n { t1 } else { 0.5 * (self.times[i1 - 1] + self.times[i1]) };
+            let x0 = if i0 == 0 {
+                t0
+            } else {
+                0.5 * (self.times[i0 - 1] + self.times[i0])
+            };
+            let x1 = if i1 >= n {
+                t1
+            } else {
+                0.5 * (self.times[i1 - 1] + self.times[i1])
+            };
             for b in 0..by {
                 let (k0, k1) = (b * m / by, ((b + 1) * m / by).max(b * m / by + 1));
                 let (mut sum, mut cnt) = (0.0, 0usize);
@@ -135,7 +149,11 @@ impl HeatMap {
         chart.draw_series(rects).map_err(draw_err)?;
         // Overlays.
         chart
-            .draw_series(self.singular.iter().map(|&(t, p)| Circle::new((t, p), 2, SINGULAR.filled())))
+            .draw_series(
+                self.singular
+                    .iter()
+                    .map(|&(t, p)| Circle::new((t, p), 2, SINGULAR.filled())),
+            )
             .map_err(draw_err)?
             .label("predicted singular φ")
             .legend(|(x, y)| Circle::new((x + 10, y), 5, SINGULAR.filled()));
@@ -173,17 +191,27 @@ impl HeatMap {
                 .draw_series(LineSeries::new(piece, RGBColor(213, 94, 0).stroke_width(4)))
                 .map_err(draw_err)?;
             if idx == 0 {
-                s.label("chosen φ(t)")
-                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(213, 94, 0).stroke_width(4)));
+                s.label("chosen φ(t)").legend(|(x, y)| {
+                    PathElement::new(
+                        vec![(x, y), (x + 20, y)],
+                        RGBColor(213, 94, 0).stroke_width(4),
+                    )
+                });
             }
         }
         chart
-            .draw_series(std::iter::once(Rectangle::new([(t0, p0), (t0, p0)], INFEASIBLE.filled())))
+            .draw_series(std::iter::once(Rectangle::new(
+                [(t0, p0), (t0, p0)],
+                INFEASIBLE.filled(),
+            )))
             .map_err(draw_err)?
             .label("no IK solution")
             .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], INFEASIBLE.filled()));
         chart
-            .draw_series(std::iter::once(Rectangle::new([(t0, p0), (t0, p0)], EXCLUDED.filled())))
+            .draw_series(std::iter::once(Rectangle::new(
+                [(t0, p0), (t0, p0)],
+                EXCLUDED.filled(),
+            )))
             .map_err(draw_err)?
             .label("excluded (singular margin / min ω)")
             .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], EXCLUDED.filled()));
@@ -198,7 +226,11 @@ impl HeatMap {
         Ok(())
     }
 
-    fn draw_colorbar<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>, range: (f64, f64)) -> Result<(), String> {
+    fn draw_colorbar<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        range: (f64, f64),
+    ) -> Result<(), String> {
         let mut chart = ChartBuilder::on(area)
             .margin_top(16 + TITLE_FONT_PX + 10)
             .margin_bottom(16 + LABEL_FONT_PX + TICK_FONT_PX + 30)
@@ -223,7 +255,10 @@ impl HeatMap {
             .draw_series((0..steps).map(|s| {
                 let v = range.0 + (s as f64 + 0.5) * h;
                 Rectangle::new(
-                    [(0.0, range.0 + s as f64 * h), (1.0, range.0 + (s + 1) as f64 * h)],
+                    [
+                        (0.0, range.0 + s as f64 * h),
+                        (1.0, range.0 + (s + 1) as f64 * h),
+                    ],
                     ViridisRGB::get_color_normalized(v, range.0, range.1).filled(),
                 )
             }))

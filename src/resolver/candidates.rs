@@ -188,7 +188,8 @@ pub fn evaluate(
             let mut omega = Vec::with_capacity(phis.len());
             let mut joints = Vec::with_capacity(phis.len());
             for &phi in &phis {
-                let (c, w, q) = evaluate_cell(arm, &problems[i], &singular[i], settings, phi, branch);
+                let (c, w, q) =
+                    evaluate_cell(arm, &problems[i], &singular[i], settings, phi, branch);
                 cells.push(c);
                 omega.push(w);
                 joints.push(q);
@@ -226,7 +227,13 @@ pub fn check_every_row_admissible(grid: &CandidateGrid, samples: &[Sample]) -> R
         for k in 0..grid.cols() {
             counts[grid.cells[grid.idx(i, k)] as usize] += 1;
         }
-        let reasons = ["admissible", "triangle open", "joint limits", "within the singular margin", "below the minimum manipulability"];
+        let reasons = [
+            "admissible",
+            "triangle open",
+            "joint limits",
+            "within the singular margin",
+            "below the minimum manipulability",
+        ];
         let parts: Vec<String> = counts
             .iter()
             .enumerate()
@@ -236,7 +243,12 @@ pub fn check_every_row_admissible(grid: &CandidateGrid, samples: &[Sample]) -> R
         return Err(Error::NoAdmissiblePhi {
             index: i,
             t: samples[i].t,
-            reason: format!("branch {}: of {} candidates, {}", grid.branch, grid.cols(), parts.join(", ")),
+            reason: format!(
+                "branch {}: of {} candidates, {}",
+                grid.branch,
+                grid.cols(),
+                parts.join(", ")
+            ),
         });
     }
     Ok(())

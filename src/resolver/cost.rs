@@ -109,7 +109,13 @@ pub(crate) fn step_cost(w: &Weights, a: &[f64; 7], b: &[f64; 7]) -> f64 {
 }
 
 /// All terms for a path: `phi` unwrapped, `joints`, `omega` per sample.
-pub(crate) fn evaluate(w: &Weights, phi: &[f64], joints: &[[f64; 7]], omega: &[f64], omega_ref: f64) -> CostTerms {
+pub(crate) fn evaluate(
+    w: &Weights,
+    phi: &[f64],
+    joints: &[[f64; 7]],
+    omega: &[f64],
+    omega_ref: f64,
+) -> CostTerms {
     let n = phi.len();
     if n < 2 {
         return CostTerms::default();

@@ -16,7 +16,7 @@
 //! With θ2 held exactly, θ2 = GK1·φ + φ_SM is one constant c for the whole path, so
 //! φ_i = GK1·(c − φ_SM,i): the DP is replaced by a scan over c ([`theta2_constant`]).
 
-use super::candidates::{evaluate_cell, Cell, CandidateGrid};
+use super::candidates::{evaluate_cell, CandidateGrid, Cell};
 use super::cost::{self, step_cost, Weights};
 use super::ResolverSettings;
 use crate::arm::Arm;
@@ -60,7 +60,13 @@ pub fn dynamic_programming(
         -weights.manipulability * grid.omega[grid.idx(i, k)] / omega_ref * ds
     };
     let mut v: Vec<f64> = (0..m)
-        .map(|k| if grid.admissible(0, k) { node(0, k) } else { f64::INFINITY })
+        .map(|k| {
+            if grid.admissible(0, k) {
+                node(0, k)
+            } else {
+                f64::INFINITY
+            }
+        })
         .collect();
     let mut back: Vec<i16> = vec![0; n * m];
     for i in 1..n {
@@ -124,7 +130,9 @@ pub fn dynamic_programming(
     for i in 1..n {
         phi[i] = phi[i - 1] + wrap_to_pi(grid.phis[cols[i]] - grid.phis[cols[i - 1]]);
     }
-    let intervals = (0..n).map(|i| run_interval(grid, i, cols[i], phi[i])).collect();
+    let intervals = (0..n)
+        .map(|i| run_interval(grid, i, cols[i], phi[i]))
+        .collect();
     Ok(StartPath {
         phi,
         intervals,
@@ -183,7 +191,14 @@ pub fn theta2_constant(
             let mut joints = Vec::with_capacity(n);
             let mut omega = Vec::with_capacity(n);
             for i in 0..n {
-                let (cell, w, q) = evaluate_cell(arm, &grid.problems[i], &grid.singular[i], settings, phi[i], grid.branch);
+                let (cell, w, q) = evaluate_cell(
+                    arm,
+                    &grid.problems[i],
+                    &grid.singular[i],
+                    settings,
+                    phi[i],
+                    grid.branch,
+                );
                 if cell != Cell::Admissible {
                     return None;
                 }

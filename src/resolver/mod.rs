@@ -26,7 +26,7 @@ use crate::arm::Arm;
 use crate::error::{Error, Result};
 use crate::fk::fk;
 use crate::ik::Branch;
-use crate::jacobian::{singular_index, sigma_min};
+use crate::jacobian::{sigma_min, singular_index};
 use crate::joints::{wrap_to_pi, Joints};
 use crate::trajectory::Sample;
 use serde::Serialize;
@@ -126,17 +126,30 @@ impl ResolverSettings {
     /// Check every number; errors name the config key.
     pub fn validate(&self) -> Result<()> {
         if self.grid < 8 || self.grid > 1 << 20 {
-            return Err(bad("candidates.count", format!("must be in 8..=1048576, got {}", self.grid)));
+            return Err(bad(
+                "candidates.count",
+                format!("must be in 8..=1048576, got {}", self.grid),
+            ));
         }
         let pos = |key: &str, v: f64, allow_zero: bool| -> Result<()> {
             if v.is_finite() && (v > 0.0 || (allow_zero && v == 0.0)) {
                 Ok(())
             } else {
-                Err(bad(key, format!("must be finite and {} 0, got {v}", if allow_zero { "≥" } else { ">" })))
+                Err(bad(
+                    key,
+                    format!(
+                        "must be finite and {} 0, got {v}",
+                        if allow_zero { "≥" } else { ">" }
+                    ),
+                ))
             }
         };
         pos("candidates.singular_margin", self.singular_margin, true)?;
-        pos("candidates.min_manipulability", self.min_manipulability, true)?;
+        pos(
+            "candidates.min_manipulability",
+            self.min_manipulability,
+            true,
+        )?;
         pos("dp.max_phi_step", self.max_phi_step, false)?;
         pos("qp.trust_region", self.qp.trust_region, false)?;
         pos("qp.tolerance", self.qp.tolerance, false)?;
@@ -248,7 +261,10 @@ pub fn resolve(
 ) -> Result<Resolution> {
     settings.validate()?;
     if samples.len() < 2 {
-        return Err(bad("trajectory.samples", format!("need at least 2 samples, got {}", samples.len())));
+        return Err(bad(
+            "trajectory.samples",
+            format!("need at least 2 samples, got {}", samples.len()),
+        ));
     }
     let mut timings = Timings::default();
     let t = Instant::now();
@@ -258,7 +274,11 @@ pub fn resolve(
     let branches: Vec<Branch> = match settings.branch {
         BranchChoice::Fixed(b) => vec![b],
         BranchChoice::Auto => {
-            if arm.limits().iter().all(|l| *l == crate::arm::JointLimit::FREE) {
+            if arm
+                .limits()
+                .iter()
+                .all(|l| *l == crate::arm::JointLimit::FREE)
+            {
                 vec![Branch::ALL[0], Branch::ALL[2]]
             } else {
                 Branch::ALL.to_vec()
@@ -281,15 +301,22 @@ pub fn resolve(
     if grids.is_empty() {
         return Err(first_err.unwrap_or_else(|| bad("candidates", "no branch to evaluate".into())));
     }
-    let omega_ref = grids.iter().map(CandidateGrid::omega_ref).fold(0.0, f64::max);
+    let omega_ref = grids
+        .iter()
+        .map(CandidateGrid::omega_ref)
+        .fold(0.0, f64::max);
 
     let t = Instant::now();
     let mut best: Option<(CandidateGrid, dp::StartPath)> = None;
     let mut first_err = None;
     for g in grids {
         let start = match settings.hold_theta2 {
-            HoldTheta2::Weighted => dp::dynamic_programming(&g, samples, &settings.weights, settings, omega_ref),
-            HoldTheta2::Exact => dp::theta2_constant(arm, &g, samples, &settings.weights, settings, omega_ref),
+            HoldTheta2::Weighted => {
+                dp::dynamic_programming(&g, samples, &settings.weights, settings, omega_ref)
+            }
+            HoldTheta2::Exact => {
+                dp::theta2_constant(arm, &g, samples, &settings.weights, settings, omega_ref)
+            }
         };
         match start {
             Ok(s) => {
@@ -309,7 +336,15 @@ pub fn resolve(
 
     let t = Instant::now();
     let dt = (samples[samples.len() - 1].t - samples[0].t) / (samples.len() - 1) as f64;
-    let (phi, qp_report) = qp::refine(arm, &grid, &start, &settings.weights, settings, omega_ref, dt)?;
+    let (phi, qp_report) = qp::refine(
+        arm,
+        &grid,
+        &start,
+        &settings.weights,
+        settings,
+        omega_ref,
+        dt,
+    )?;
     timings.qp = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
@@ -358,10 +393,15 @@ fn verify(
             let rot_err = pose.rotation_error(&samples[i].pose);
             let dist = grid.singular[i].distance(phi[i], grid.branch);
             if pos_err > MAX_POS_ERR || rot_err > MAX_ROT_ERR {
-                return Err(fail(format!("tracking error {pos_err:e} mm / {rot_err:e} rad")));
+                return Err(fail(format!(
+                    "tracking error {pos_err:e} mm / {rot_err:e} rad"
+                )));
             }
             if dist < settings.singular_margin * (1.0 - 1e-9) {
-                return Err(fail(format!("phi {:.6} is {dist:.6} rad from a singular phi (margin {})", phi[i], settings.singular_margin)));
+                return Err(fail(format!(
+                    "phi {:.6} is {dist:.6} rad from a singular phi (margin {})",
+                    phi[i], settings.singular_margin
+                )));
             }
             Ok(ResolvedSample {
                 t: samples[i].t,
@@ -377,7 +417,8 @@ fn verify(
         })
         .collect();
     let out: Vec<ResolvedSample> = rows.into_iter().collect::<Result<_>>()?;
-    let maxf = |f: &dyn Fn(&ResolvedSample) -> f64| out.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+    let maxf =
+        |f: &dyn Fn(&ResolvedSample) -> f64| out.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
     let minf = |f: &dyn Fn(&ResolvedSample) -> f64| out.iter().map(f).fold(f64::INFINITY, f64::min);
     let mut max_dphi = 0.0f64;
     let mut max_d2phi = 0.0f64;
@@ -413,7 +454,11 @@ fn verify(
         omega_min: minf(&|s| s.manipulability),
         omega_mean: omega_sum / n as f64,
         omega_max: maxf(&|s| s.manipulability),
-        omega_fraction_of_max: if argmax_sum > 0.0 { omega_sum / argmax_sum } else { 0.0 },
+        omega_fraction_of_max: if argmax_sum > 0.0 {
+            omega_sum / argmax_sum
+        } else {
+            0.0
+        },
     };
     Ok((out, v))
 }

@@ -22,7 +22,7 @@
 //! quartered. The loop stops when max|δ| < tolerance, Δ < tolerance, or after
 //! `max_iterations`.
 
-use super::candidates::{evaluate_cell, Cell, CandidateGrid};
+use super::candidates::{evaluate_cell, CandidateGrid, Cell};
 use super::cost::{self, CostTerms, Weights};
 use super::dp::StartPath;
 use super::{HoldTheta2, ResolverSettings};
@@ -30,7 +30,9 @@ use crate::arm::Arm;
 use crate::error::{Error, Result};
 use crate::joints::wrap_to_pi;
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
@@ -63,11 +65,25 @@ struct Eval {
 }
 
 /// Evaluate a path; `None` if some sample is not admissible there.
-fn evaluate_path(arm: &Arm, grid: &CandidateGrid, settings: &ResolverSettings, phi: &[f64]) -> Option<Eval> {
+fn evaluate_path(
+    arm: &Arm,
+    grid: &CandidateGrid,
+    settings: &ResolverSettings,
+    phi: &[f64],
+) -> Option<Eval> {
     let cells: Vec<(Cell, f64, [f64; 7])> = phi
         .par_iter()
         .enumerate()
-        .map(|(i, &p)| evaluate_cell(arm, &grid.problems[i], &grid.singular[i], settings, p, grid.branch))
+        .map(|(i, &p)| {
+            evaluate_cell(
+                arm,
+                &grid.problems[i],
+                &grid.singular[i],
+                settings,
+                p,
+                grid.branch,
+            )
+        })
         .collect();
     if cells.iter().any(|(c, _, _)| *c != Cell::Admissible) {
         return None;
@@ -91,13 +107,27 @@ fn derivatives(grid: &CandidateGrid, i: usize, phi: f64, w0: f64) -> ([f64; 7], 
         }
         (Some((qp, wp)), None) => {
             let a = qp.joints.to_array();
-            let c = prob.solve(phi, grid.branch).map(|s| s.joints.to_array()).unwrap_or(a);
-            (std::array::from_fn(|j| wrap_to_pi(a[j] - c[j]) / H), (wp - w0) / H, 0.0)
+            let c = prob
+                .solve(phi, grid.branch)
+                .map(|s| s.joints.to_array())
+                .unwrap_or(a);
+            (
+                std::array::from_fn(|j| wrap_to_pi(a[j] - c[j]) / H),
+                (wp - w0) / H,
+                0.0,
+            )
         }
         (None, Some((qm, wm))) => {
             let b = qm.joints.to_array();
-            let c = prob.solve(phi, grid.branch).map(|s| s.joints.to_array()).unwrap_or(b);
-            (std::array::from_fn(|j| wrap_to_pi(c[j] - b[j]) / H), (w0 - wm) / H, 0.0)
+            let c = prob
+                .solve(phi, grid.branch)
+                .map(|s| s.joints.to_array())
+                .unwrap_or(b);
+            (
+                std::array::from_fn(|j| wrap_to_pi(c[j] - b[j]) / H),
+                (w0 - wm) / H,
+                0.0,
+            )
         }
         (None, None) => ([0.0; 7], 0.0, 0.0),
     }
@@ -188,7 +218,13 @@ pub fn refine(
             add_p(i, i, -c * w2.min(0.0) + 2.0 * qs.proximal, &mut p_t);
         }
         // Pair terms (δ_i, δ_{i+1}): c·(r + b δ_{i+1} − a δ_i)².
-        let pair = |i: usize, c: f64, r: f64, a: f64, b: f64, q: &mut Vec<f64>, p_t: &mut Vec<(usize, usize, f64)>| {
+        let pair = |i: usize,
+                    c: f64,
+                    r: f64,
+                    a: f64,
+                    b: f64,
+                    q: &mut Vec<f64>,
+                    p_t: &mut Vec<(usize, usize, f64)>| {
             add_p(i, i, 2.0 * c * a * a, p_t);
             add_p(i + 1, i + 1, 2.0 * c * b * b, p_t);
             add_p(i, i + 1, -2.0 * c * a * b, p_t);
@@ -290,9 +326,12 @@ pub fn refine(
             .map_err(|e| Error::Solver {
                 status: format!("settings: {e:?}"),
             })?;
-        let mut solver = DefaultSolver::new(&p_mat, &q, &a_mat, &b, &cones, cl_settings).map_err(|e| Error::Solver {
-            status: format!("problem data rejected: {e:?}"),
-        })?;
+        let mut solver =
+            DefaultSolver::new(&p_mat, &q, &a_mat, &b, &cones, cl_settings).map_err(|e| {
+                Error::Solver {
+                    status: format!("problem data rejected: {e:?}"),
+                }
+            })?;
         solver.solve();
         report.solve_seconds.push(t0.elapsed().as_secs_f64());
         report.solver_iterations.push(solver.info.iterations);
