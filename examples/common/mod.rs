@@ -63,6 +63,9 @@ fn run(path: PathBuf) -> Result<(), redres::Error> {
         "omega: min {:.1}, mean {:.1}, max {:.1} mm^3; sum = {:.3} of the per-sample maximum",
         v.omega_min, v.omega_mean, v.omega_max, v.omega_fraction_of_max
     );
+    if p.output.figures {
+        println!("figures drawn in {t_fig:.2} s");
+    }
     for w in written {
         println!("wrote {}", w.display());
     }

@@ -92,7 +92,7 @@ pub fn plan_figures(dir: &Path, name: &str, plan: &Plan, run: &PlanResult) -> Re
         &format!("{name}: manipulability ω over t and φ, branch {b}"),
     );
     let hm_svg = HeatMap {
-        max_blocks: (250, 180),
+        max_blocks: (160, 120),
         ..hm.clone()
     };
     save_both(&hm, &hm_svg, dir, &format!("{name}_heatmap"), &mut out)?;
