@@ -22,16 +22,16 @@ fn run(path: PathBuf) -> Result<(), redres::Error> {
     let p = config::load(&path)?;
     let r = plan::run(&p, &|| {})?;
     let mut written = plan::write_results(&p.output.dir, &p, &r.resolution)?;
+    let t_fig = std::time::Instant::now();
     if p.output.figures {
-        let t = std::time::Instant::now();
         written.extend(redres::plot::figures::plan_figures(
             std::path::Path::new("plots"),
             &p.output.name,
             &p,
             &r,
         )?);
-        println!("figures drawn in {:.2} s", t.elapsed().as_secs_f64());
     }
+    let t_fig = t_fig.elapsed().as_secs_f64();
     let res = &r.resolution;
     let v = &res.verification;
     println!(
