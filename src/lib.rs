@@ -10,7 +10,10 @@
 //!
 //! - [`fk`]: forward kinematics and the named points S, A, E, W;
 //! - [`jacobian`]: geometric Jacobian, ω = √det(JJᵀ), λ = 1/(ω+1), σ_min;
-//! - [`ik`]: closed-form IK for (pose, φ, branch), the feasible φ set, and the way back.
+//! - [`ik`]: closed-form IK for (pose, φ, branch), the feasible φ set, and the way back;
+//! - [`resolver`]: redundancy resolution along a trajectory, position-level (candidate grid,
+//!   DP, SQP) or velocity-level ([`resolver::velocity`]);
+//! - [`urdf`]: export of the arm as a URDF robot description.
 //!
 //! The library never panics on bad input; it returns an [`Error`] saying what and where.
 
@@ -34,6 +37,7 @@ pub mod pose;
 pub mod resolver;
 pub mod singularity;
 pub mod trajectory;
+pub mod urdf;
 
 pub use arm::{Arm, Geometry, JointLimit};
 pub use error::{Error, Result};

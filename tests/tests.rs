@@ -7,3 +7,4 @@ mod kinematics;
 mod plot;
 mod resolver;
 mod singularity;
+mod urdf;

@@ -43,6 +43,49 @@ pub enum Command {
         after_help = "Examples:\n  redres plan configs/case3.toml\n  redres plan configs/case1.toml --out /tmp/case1\n\nThe config's sections and every key are documented in configs/case3.toml."
     )]
     Plan(PlanArgs),
+    /// Export the arm as a URDF robot description (metres; joint i is θi; link `tip` = frame 7 at W).
+    #[command(
+        after_help = "Examples:\n  redres urdf > arm.urdf\n  redres urdf --geometry 10,20,30,20 --limits=-3,3,-1.5,1.5,-3,3,-2,2,-3,3,-2,2,-3,3 > arm.urdf\n\nJoint origins follow the modified D-H table: xyz = RotX(α_{i-1})·(a_{i-1}, 0, d_i), rpy = (α_{i-1}, 0, 0),\naxis z (TransZ(d_i) commutes with RotZ(θ_i), so no extra fixed offsets)."
+    )]
+    Urdf(UrdfArgs),
+}
+
+/// `redres urdf`.
+#[derive(Debug, Args)]
+pub struct UrdfArgs {
+    /// Joint limits in rad as 14 numbers min1,max1,...,min7,max7 (default: −π,π for every joint).
+    #[arg(
+        long,
+        value_name = "MIN1,MAX1,..,MIN7,MAX7",
+        allow_hyphen_values = true
+    )]
+    pub limits: Option<String>,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+impl UrdfArgs {
+    /// The arm with the given geometry and limits.
+    pub fn arm(&self) -> Result<redres::Arm, CliError> {
+        let arm = self.common.arm()?;
+        let Some(text) = &self.limits else {
+            return Ok(arm);
+        };
+        let v = parse_list("limits", text)?;
+        if v.len() != 14 {
+            return Err(redres::Error::WrongCount {
+                what: "limits",
+                expected: "14 (min1,max1,...,min7,max7)",
+                got: v.len(),
+            }
+            .into());
+        }
+        let mut lim = [redres::JointLimit::FREE; 7];
+        for (j, l) in lim.iter_mut().enumerate() {
+            *l = redres::JointLimit::new(j + 1, v[2 * j], v[2 * j + 1])?;
+        }
+        Ok(arm.with_limits(lim))
+    }
 }
 
 /// `redres singular`.

@@ -55,6 +55,7 @@ pub fn run() -> Result<ExitCode, CliError> {
         Command::Ik(a) => output::ik(a)?,
         Command::Singular(a) => output::singular(a)?,
         Command::Plan(a) => output::plan(a)?,
+        Command::Urdf(a) => output::urdf(a)?,
     };
     println!("{out}");
     Ok(ExitCode::SUCCESS)

@@ -1,7 +1,7 @@
 //! Running `fk` and `ik` and formatting their results (text, or JSON per SPEC.md §7).
 
 use super::args::{
-    parse_branches, parse_list, parse_number, FkArgs, IkArgs, PlanArgs, SingularArgs,
+    parse_branches, parse_list, parse_number, FkArgs, IkArgs, PlanArgs, SingularArgs, UrdfArgs,
 };
 use super::CliError;
 use redres::{fk, ik, jacobian, wrap_to_pi, Joints, Pose};
@@ -287,4 +287,18 @@ pub fn singular(a: &SingularArgs) -> Result<String, CliError> {
         );
     }
     Ok(s.trim_end().to_string())
+}
+
+/// `redres urdf`: the URDF text (or, with `--json`, `{"urdf": text, "joints": [names]}`).
+pub fn urdf(a: &UrdfArgs) -> Result<String, CliError> {
+    let arm = a.arm()?;
+    let text = redres::urdf::to_urdf(&arm);
+    if a.common.json {
+        return to_json(&serde_json::json!({
+            "urdf": text,
+            "joints": redres::urdf::JOINT_NAMES,
+            "tip_link": redres::urdf::TIP_LINK,
+        }));
+    }
+    Ok(text.trim_end().to_string())
 }
