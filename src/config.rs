@@ -27,15 +27,22 @@
 //! smoothness = 1e-6
 //! ```
 //!
-//! Optional sections `[constraints]` (`hold_theta2 = "weighted" | "exact"`,
-//! `max_joint_speed`), `[dp]` (`max_phi_step`), `[qp]` (`max_iterations`, `trust_region`,
-//! `tolerance`, `proximal`) and `[output]` (`dir`, `figures`, `name`) take the defaults of
-//! [`ResolverSettings`] and [`OutputSettings`] when absent.
+//! Optional sections `[resolver]` (`method = "position" | "velocity"`), `[velocity]`
+//! (`feedback_gain`, `null_space_gain`, `integrator = "heun" | "euler"`, `start_phi`),
+//! `[constraints]` (`hold_theta2 = "weighted" | "exact"`, `max_joint_speed`), `[dp]`
+//! (`max_phi_step`), `[qp]` (`max_iterations`, `trust_region`, `tolerance`, `proximal`) and
+//! `[output]` (`dir`, `figures`, `name`) take the defaults of [`ResolverSettings`],
+//! [`VelocitySettings`] and [`OutputSettings`] when absent. The velocity method
+//! ([`crate::resolver::velocity`]) uses `[candidates]` for its start configuration
+//! (grid, margins, branch) and ignores `[dp]`, `[qp]` and `[constraints]`.
 
 use crate::arm::{Arm, Geometry, JointLimit};
 use crate::error::{Error, Result};
 use crate::ik::Branch;
-use crate::resolver::{BranchChoice, HoldTheta2, QpSettings, ResolverSettings, Weights};
+use crate::resolver::{
+    BranchChoice, HoldTheta2, Integrator, Method, QpSettings, ResolverSettings, VelocitySettings,
+    Weights,
+};
 use crate::trajectory::{PathKind, Trajectory, Waypoint};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -100,6 +107,28 @@ pub struct RawConstraints {
     pub max_joint_speed: Option<f64>,
 }
 
+/// `[resolver]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawResolver {
+    /// `"position"` (default) or `"velocity"`.
+    pub method: Option<String>,
+}
+
+/// `[velocity]`: settings of the velocity method.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawVelocity {
+    /// k_p, 1/s.
+    pub feedback_gain: Option<f64>,
+    /// k_ω, rad²/(mm³·s).
+    pub null_space_gain: Option<f64>,
+    /// `"heun"` (default) or `"euler"`.
+    pub integrator: Option<String>,
+    /// φ of the start configuration, rad.
+    pub start_phi: Option<f64>,
+}
+
 /// `[dp]`.
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -146,6 +175,12 @@ pub struct RawConfig {
     pub candidates: RawCandidates,
     /// `[weights]`.
     pub weights: Weights,
+    /// `[resolver]`.
+    #[serde(default)]
+    pub resolver: RawResolver,
+    /// `[velocity]`.
+    #[serde(default)]
+    pub velocity: RawVelocity,
     /// `[constraints]`.
     #[serde(default)]
     pub constraints: RawConstraints,
@@ -323,9 +358,39 @@ impl RawConfig {
                 ))
             }
         };
+        let method = match self.resolver.method.as_deref() {
+            None | Some("position") => Method::Position,
+            Some("velocity") => Method::Velocity,
+            Some(o) => {
+                return Err(cfg(
+                    "resolver.method",
+                    format!("{o:?}: expected \"position\" or \"velocity\""),
+                ))
+            }
+        };
+        let dv = VelocitySettings::default();
+        let integrator = match self.velocity.integrator.as_deref() {
+            None => dv.integrator,
+            Some("heun") => Integrator::Heun,
+            Some("euler") => Integrator::Euler,
+            Some(o) => {
+                return Err(cfg(
+                    "velocity.integrator",
+                    format!("{o:?}: expected \"heun\" or \"euler\""),
+                ))
+            }
+        };
+        let velocity = VelocitySettings {
+            feedback_gain: self.velocity.feedback_gain.unwrap_or(dv.feedback_gain),
+            null_space_gain: self.velocity.null_space_gain.unwrap_or(dv.null_space_gain),
+            integrator,
+            start_phi: self.velocity.start_phi,
+        };
         let d = ResolverSettings::default();
         let dq = QpSettings::default();
         let settings = ResolverSettings {
+            method,
+            velocity,
             grid: c.count,
             singular_margin: c.singular_margin,
             min_manipulability: c.min_manipulability,

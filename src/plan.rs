@@ -58,28 +58,47 @@ pub fn trajectory_csv(res: &Resolution) -> String {
     s
 }
 
-/// `summary.json`: branch, solver status and iterations, each cost term, the verification
-/// numbers and the settings used. Timings are left out so that the file is reproducible;
-/// they are in [`Resolution::timings`].
+/// `summary.json`: method, branch, solver status and iterations, each cost term, the
+/// verification numbers and the settings used. Timings are left out so that the file is
+/// reproducible; they are in [`Resolution::timings`].
+///
+/// Position method: `candidates_per_sample`, `status` (`converged` | `max_iterations`),
+/// `qp`, `costs`, `start_costs`. Velocity method: `status` = `integrated`, `velocity` (start
+/// φ and branch, final drift, branch changes, limit violations) and `costs` (ω_ref = the
+/// path's own largest ω); `verification.max_pos_err`/`max_rot_err` are its drift.
 #[must_use]
 pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
-    json!({
+    let mut v = json!({
+        "method": res.method.as_str(),
         "branch": res.branch.to_ints(),
         "samples": res.samples.len(),
-        "candidates_per_sample": res.grid.cols(),
-        "status": if res.qp.converged { "converged" } else { "max_iterations" },
-        "qp": {
-            "iterations": res.qp.iterations,
-            "accepted_steps": res.qp.accepted,
-            "last_solver_status": res.qp.last_status,
-            "solver_iterations": res.qp.solver_iterations,
-        },
         "costs": res.costs,
-        "start_costs": res.qp.initial,
         "verification": res.verification,
         "settings": plan.settings,
         "geometry": plan.arm.geometry().as_array(),
-    })
+    });
+    if let Some(grid) = &res.grid {
+        v["candidates_per_sample"] = json!(grid.cols());
+    }
+    if let Some(qp) = &res.qp {
+        v["status"] = json!(if qp.converged {
+            "converged"
+        } else {
+            "max_iterations"
+        });
+        v["qp"] = json!({
+            "iterations": qp.iterations,
+            "accepted_steps": qp.accepted,
+            "last_solver_status": qp.last_status,
+            "solver_iterations": qp.solver_iterations,
+        });
+        v["start_costs"] = json!(qp.initial);
+    }
+    if let Some(vel) = &res.velocity {
+        v["status"] = json!("integrated");
+        v["velocity"] = json!(vel);
+    }
+    v
 }
 
 /// Write `files` (name, bytes) into `dir` atomically as a set.

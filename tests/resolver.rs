@@ -101,7 +101,7 @@ fn case1_holds_theta2_and_tracks_exactly() {
         v.min_singular_distance
     );
     // X_ef (R = I) has condition-2 singular φ: the path ends clear of them.
-    let last = r.grid.singular.last().unwrap();
+    let last = r.grid.as_ref().unwrap().singular.last().unwrap();
     assert!(
         last.for_branch(r.branch).count() > 0,
         "no singular φ predicted at X_ef"
@@ -126,7 +126,10 @@ fn case3_passes_both_singular_poses_smoothly() {
             run.samples[idx].t
         );
         assert!(
-            r.grid.singular[idx].for_branch(r.branch).count() > 0,
+            r.grid.as_ref().unwrap().singular[idx]
+                .for_branch(r.branch)
+                .count()
+                > 0,
             "nothing predicted at sample {idx}"
         );
         assert!(r.samples[idx].singular_distance >= p.settings.singular_margin);

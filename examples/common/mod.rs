@@ -34,22 +34,43 @@ fn run(path: PathBuf) -> Result<(), redres::Error> {
     let t_fig = t_fig.elapsed().as_secs_f64();
     let res = &r.resolution;
     let v = &res.verification;
-    println!(
-        "{}: {} samples × {} candidates, branch {}",
-        path.display(),
-        res.samples.len(),
-        res.grid.cols(),
-        res.branch
-    );
-    println!(
-        "time {:.3} s (prepare {:.3}, candidates {:.3}, DP {:.3}, QP {:.3} in {} iterations, verify {:.3})",
-        r.seconds, res.timings.prepare, res.timings.candidates, res.timings.global, res.timings.qp, res.qp.iterations, res.timings.verify
-    );
-    println!(
-        "QP: {} iterations, {} accepted, last status {}, converged {}",
-        res.qp.iterations, res.qp.accepted, res.qp.last_status, res.qp.converged
-    );
-    println!("cost start {:?}", res.qp.initial);
+    match (&res.grid, &res.qp) {
+        (Some(grid), Some(qp)) => {
+            println!(
+                "{}: {} samples × {} candidates, branch {}",
+                path.display(),
+                res.samples.len(),
+                grid.cols(),
+                res.branch
+            );
+            println!(
+                "time {:.3} s (prepare {:.3}, candidates {:.3}, DP {:.3}, QP {:.3} in {} iterations, verify {:.3})",
+                r.seconds, res.timings.prepare, res.timings.candidates, res.timings.global, res.timings.qp, qp.iterations, res.timings.verify
+            );
+            println!(
+                "QP: {} iterations, {} accepted, last status {}, converged {}",
+                qp.iterations, qp.accepted, qp.last_status, qp.converged
+            );
+            println!("cost start {:?}", qp.initial);
+        }
+        _ => {
+            println!(
+                "{}: {} samples, velocity method, start branch {}",
+                path.display(),
+                res.samples.len(),
+                res.branch
+            );
+            println!(
+                "time {:.3} s (prepare {:.3}, start {:.3}, integrate {:.3}, verify {:.3}); {:?}",
+                r.seconds,
+                res.timings.prepare,
+                res.timings.candidates,
+                res.timings.integrate,
+                res.timings.verify,
+                res.velocity
+            );
+        }
+    }
     println!("cost final {:?}", res.costs);
     println!(
         "tracking: max pos err {:.2e} mm, max rot err {:.2e} rad; min sigma_min {:.4}; min distance to singular phi {:.4} rad",

@@ -193,7 +193,10 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
     if a.no_figures {
         p.output.figures = false;
     }
-    let rows = p.samples as u64 * branch_count(&p);
+    let rows = match p.settings.method {
+        redres::resolver::Method::Position => p.samples as u64 * branch_count(&p),
+        redres::resolver::Method::Velocity => p.samples as u64,
+    };
     let bar = if std::io::stderr().is_terminal() {
         ProgressBar::with_draw_target(Some(rows), ProgressDrawTarget::stderr())
     } else {
@@ -215,19 +218,39 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
         return to_json(&redres::plan::summary_json(&p, res));
     }
     let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "{} samples x {} candidates, branch {}, {:.3} s",
-        res.samples.len(),
-        res.grid.cols(),
-        res.branch,
-        r.seconds
-    );
-    let _ = writeln!(
-        s,
-        "QP: {} iterations ({} accepted), {}",
-        res.qp.iterations, res.qp.accepted, res.qp.last_status
-    );
+    match (&res.grid, &res.qp, &res.velocity) {
+        (Some(grid), Some(qp), _) => {
+            let _ = writeln!(
+                s,
+                "{} samples x {} candidates, branch {}, {:.3} s",
+                res.samples.len(),
+                grid.cols(),
+                res.branch,
+                r.seconds
+            );
+            let _ = writeln!(
+                s,
+                "QP: {} iterations ({} accepted), {}",
+                qp.iterations, qp.accepted, qp.last_status
+            );
+        }
+        (_, _, Some(vel)) => {
+            let _ = writeln!(
+                s,
+                "velocity method: {} samples, start branch {} at phi {:.6}, {:.3} s",
+                res.samples.len(),
+                vel.start_branch,
+                vel.start_phi,
+                r.seconds
+            );
+            let _ = writeln!(
+                s,
+                "drift: final {:.2e} mm / {:.2e} rad; {} branch changes, {} samples outside the joint limits",
+                vel.final_pos_err, vel.final_rot_err, vel.branch_changes, vel.limit_violations
+            );
+        }
+        _ => {}
+    }
     let _ = writeln!(s, "costs: manipulability {:.6}, travel {:.6}, theta2 hold {:.6}, smoothness {:.6}, total {:.6}",
         res.costs.manipulability, res.costs.travel, res.costs.theta2_hold, res.costs.smoothness, res.costs.total);
     let _ = writeln!(s, "max pos err {:.2e} mm, max rot err {:.2e} rad, min sigma_min {:.4}, min singular distance {:.4} rad",

@@ -1,6 +1,7 @@
 //! The figures of a planning run: the φ–ω heatmap (paper Fig. 14), ω(t) (Fig. 15), joint
 //! angles (Fig. 11), joint velocities (Fig. 16) and planned vs actual end-effector path
-//! (Fig. 10), each as PNG and SVG.
+//! (Fig. 10), each as PNG and SVG. A velocity-method run has no candidate grid: no heatmap
+//! and no per-sample maximum of ω.
 
 use super::heatmap::{CellKind, HeatMap};
 use super::{save_png, save_svg, ChartGrid, LineChart, Series, VMarker};
@@ -9,7 +10,7 @@ use crate::error::Result;
 use crate::fk::fk;
 use crate::joints::{wrap_to_pi, Joints};
 use crate::plan::PlanResult;
-use crate::resolver::Cell;
+use crate::resolver::{Cell, Method};
 use std::path::{Path, PathBuf};
 
 fn save_both<F: super::Figure>(
@@ -28,11 +29,12 @@ fn save_both<F: super::Figure>(
     Ok(())
 }
 
-/// The heatmap of a run's candidate grid with the chosen path.
+/// The heatmap of a run's candidate grid with the chosen path; `None` without a grid
+/// (velocity method).
 #[must_use]
-pub fn heatmap(run: &PlanResult, title: &str) -> HeatMap {
+pub fn heatmap(run: &PlanResult, title: &str) -> Option<HeatMap> {
     let res = &run.resolution;
-    let g = &res.grid;
+    let g = res.grid.as_ref()?;
     let times: Vec<f64> = run.samples.iter().map(|s| s.t).collect();
     let kinds = g
         .cells
@@ -55,7 +57,7 @@ pub fn heatmap(run: &PlanResult, title: &str) -> HeatMap {
         .enumerate()
         .filter_map(|(i, k)| k.map(|k| (times[i], g.phis[k])))
         .collect();
-    HeatMap {
+    Some(HeatMap {
         title: title.to_string(),
         times: times.clone(),
         phis: g.phis.clone(),
@@ -66,7 +68,7 @@ pub fn heatmap(run: &PlanResult, title: &str) -> HeatMap {
         argmax,
         max_blocks: (1000, 720),
         size: (1400, 900),
-    }
+    })
 }
 
 /// Unwrap a sequence of angles (continuous across ±π).
@@ -87,15 +89,16 @@ pub fn plan_figures(dir: &Path, name: &str, plan: &Plan, run: &PlanResult) -> Re
     let res = &run.resolution;
     let mut out = Vec::new();
     let b = res.branch;
-    let hm = heatmap(
+    if let Some(hm) = heatmap(
         run,
         &format!("{name}: manipulability ω over t and φ, branch {b}"),
-    );
-    let hm_svg = HeatMap {
-        max_blocks: (160, 120),
-        ..hm.clone()
-    };
-    save_both(&hm, &hm_svg, dir, &format!("{name}_heatmap"), &mut out)?;
+    ) {
+        let hm_svg = HeatMap {
+            max_blocks: (160, 120),
+            ..hm.clone()
+        };
+        save_both(&hm, &hm_svg, dir, &format!("{name}_heatmap"), &mut out)?;
+    }
 
     let t: Vec<f64> = res.samples.iter().map(|s| s.t).collect();
     let knots: Vec<VMarker> = plan
@@ -112,29 +115,32 @@ pub fn plan_figures(dir: &Path, name: &str, plan: &Plan, run: &PlanResult) -> Re
         c
     };
 
-    // ω(t) with the per-sample maximum.
-    let g = &res.grid;
-    let best: Vec<(f64, f64)> = g
-        .argmax()
-        .iter()
-        .enumerate()
-        .map(|(i, k)| (t[i], k.map_or(f64::NAN, |k| g.omega[g.idx(i, k)])))
-        .collect();
-    let omega = with_knots(
-        LineChart::new(
-            format!("{name}: manipulability along the path"),
-            "t (s)",
-            "ω (mm³)",
-        )
-        .with_series(Series::line(
-            "ω on the chosen φ(t)",
-            res.samples
-                .iter()
-                .map(|s| (s.t, s.manipulability))
-                .collect(),
-        ))
-        .with_series(Series::line("largest admissible ω per sample", best)),
-    );
+    // ω(t) with the per-sample maximum (position method).
+    let mut omega = LineChart::new(
+        format!("{name}: manipulability along the path"),
+        "t (s)",
+        "ω (mm³)",
+    )
+    .with_series(Series::line(
+        match res.method {
+            Method::Position => "ω on the chosen φ(t)",
+            Method::Velocity => "ω along the velocity-method path",
+        },
+        res.samples
+            .iter()
+            .map(|s| (s.t, s.manipulability))
+            .collect(),
+    ));
+    if let Some(g) = &res.grid {
+        let best: Vec<(f64, f64)> = g
+            .argmax()
+            .iter()
+            .enumerate()
+            .map(|(i, k)| (t[i], k.map_or(f64::NAN, |k| g.omega[g.idx(i, k)])))
+            .collect();
+        omega = omega.with_series(Series::line("largest admissible ω per sample", best));
+    }
+    let omega = with_knots(omega);
     save_both(&omega, &omega, dir, &format!("{name}_omega"), &mut out)?;
 
     // Joint angles (unwrapped) and velocities.

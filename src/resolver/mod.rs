@@ -12,15 +12,23 @@
 //!
 //! The result is verified (FK error, σ_min, distance to the singular set) before it is
 //! returned; a plan that fails verification is an error.
+//!
+//! [`Method::Velocity`] picks the velocity-level baseline instead ([`velocity`]):
+//! resolved-rate control with a null-space ω gradient, no grid, no look-ahead; its tracking
+//! error is reported, not enforced. Both return a [`Resolution`]; the position method's
+//! grid and SQP report are `None` for the velocity method, whose report is in
+//! [`Resolution::velocity`].
 
 pub mod candidates;
 pub mod cost;
 pub mod dp;
 pub mod qp;
+pub mod velocity;
 
 pub use candidates::{CandidateGrid, Cell};
 pub use cost::{CostTerms, Weights};
 pub use qp::QpReport;
+pub use velocity::{Integrator, VelocityReport, VelocitySettings};
 
 use crate::arm::Arm;
 use crate::error::{Error, Result};
@@ -31,6 +39,28 @@ use crate::joints::{wrap_to_pi, Joints};
 use crate::trajectory::Sample;
 use serde::Serialize;
 use std::time::Instant;
+
+/// Which resolver to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Position level (the default): candidate grid, DP, SQP; every pose exact.
+    #[default]
+    Position,
+    /// Velocity level: resolved-rate control with a null-space ω gradient ([`velocity`]).
+    Velocity,
+}
+
+impl Method {
+    /// `"position"` or `"velocity"`, as in the config.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Method::Position => "position",
+            Method::Velocity => "velocity",
+        }
+    }
+}
 
 /// Which branch to resolve on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -82,6 +112,10 @@ impl Default for QpSettings {
 /// Everything the resolver needs besides the arm and the samples.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ResolverSettings {
+    /// Position (default) or velocity method.
+    pub method: Method,
+    /// Settings of the velocity method (unused by the position method).
+    pub velocity: VelocitySettings,
     /// φ candidates per sample, M ≥ 8 (grid spacing 2π/M).
     pub grid: usize,
     /// Exclude φ closer than this to a predicted singular φ, rad.
@@ -103,6 +137,8 @@ pub struct ResolverSettings {
 impl Default for ResolverSettings {
     fn default() -> Self {
         ResolverSettings {
+            method: Method::Position,
+            velocity: VelocitySettings::default(),
             grid: 1440,
             singular_margin: 0.05,
             min_manipulability: 1.0,
@@ -160,6 +196,7 @@ impl ResolverSettings {
         if self.qp.max_iterations == 0 {
             return Err(bad("qp.max_iterations", "must be ≥ 1".into()));
         }
+        self.velocity.validate()?;
         self.weights.validate()
     }
 }
@@ -211,6 +248,7 @@ pub struct Verification {
     /// Largest ω.
     pub omega_max: f64,
     /// Σ ω along the path divided by Σ of the per-sample admissible maximum (≤ 1).
+    /// NaN (`null` in JSON) for the velocity method, which evaluates no candidate grid.
     pub omega_fraction_of_max: f64,
 }
 
@@ -219,40 +257,67 @@ pub struct Verification {
 pub struct Timings {
     /// Preparing poses and predicting singular sets.
     pub prepare: f64,
-    /// Candidate grid(s).
+    /// Candidate grid(s); for the velocity method, the start search at sample 0.
     pub candidates: f64,
     /// DP / θ2 scan.
     pub global: f64,
     /// SQP.
     pub qp: f64,
+    /// Velocity method: the integration along the samples.
+    pub integrate: f64,
     /// Verification.
     pub verify: f64,
 }
 
-/// The resolver's result.
+/// The resolver's result, for either [`Method`].
 #[derive(Debug, Clone)]
 pub struct Resolution {
-    /// The branch used.
+    /// The method that produced it.
+    pub method: Method,
+    /// The branch used (velocity method: the branch of the start configuration).
     pub branch: Branch,
     /// Per-sample result.
     pub samples: Vec<ResolvedSample>,
-    /// The start path of the QP (unwrapped φ).
+    /// The start path of the QP (unwrapped φ); empty for the velocity method.
     pub start_phi: Vec<f64>,
-    /// Admissible intervals the QP moved in.
+    /// Admissible intervals the QP moved in; empty for the velocity method.
     pub intervals: Vec<[f64; 2]>,
-    /// Final cost terms (true, not linearised).
+    /// Final cost terms (true, not linearised). For the velocity method ω_ref is the
+    /// largest ω on its own path (no grid), so only the travel, θ2 and smoothness terms
+    /// compare across methods.
     pub costs: CostTerms,
-    /// The SQP's report.
-    pub qp: QpReport,
+    /// The SQP's report (position method).
+    pub qp: Option<QpReport>,
+    /// The velocity method's report.
+    pub velocity: Option<VelocityReport>,
     /// Checks on the result.
     pub verification: Verification,
-    /// The candidate grid of the chosen branch (for the heatmap).
-    pub grid: CandidateGrid,
+    /// The candidate grid of the chosen branch, for the heatmap (position method).
+    pub grid: Option<CandidateGrid>,
     /// Stage timings.
     pub timings: Timings,
 }
 
-/// Resolve φ along `samples`. `progress` is called once per evaluated grid row.
+/// The branches a [`BranchChoice`] asks to compare.
+pub(crate) fn candidate_branches(arm: &Arm, settings: &ResolverSettings) -> Vec<Branch> {
+    match settings.branch {
+        BranchChoice::Fixed(b) => vec![b],
+        BranchChoice::Auto => {
+            if arm
+                .limits()
+                .iter()
+                .all(|l| *l == crate::arm::JointLimit::FREE)
+            {
+                vec![Branch::ALL[0], Branch::ALL[2]]
+            } else {
+                Branch::ALL.to_vec()
+            }
+        }
+    }
+}
+
+/// Resolve φ along `samples` with `settings.method`. `progress` is called once per
+/// evaluated grid row (position) or integrated sample (velocity).
 pub fn resolve(
     arm: &Arm,
     samples: &[Sample],
@@ -266,25 +331,24 @@ pub fn resolve(
             format!("need at least 2 samples, got {}", samples.len()),
         ));
     }
+    match settings.method {
+        Method::Position => resolve_position(arm, samples, settings, progress),
+        Method::Velocity => velocity::resolve(arm, samples, settings, progress),
+    }
+}
+
+fn resolve_position(
+    arm: &Arm,
+    samples: &[Sample],
+    settings: &ResolverSettings,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Resolution> {
     let mut timings = Timings::default();
     let t = Instant::now();
     let (problems, singular) = candidates::prepare(arm, samples)?;
     timings.prepare = t.elapsed().as_secs_f64();
 
-    let branches: Vec<Branch> = match settings.branch {
-        BranchChoice::Fixed(b) => vec![b],
-        BranchChoice::Auto => {
-            if arm
-                .limits()
-                .iter()
-                .all(|l| *l == crate::arm::JointLimit::FREE)
-            {
-                vec![Branch::ALL[0], Branch::ALL[2]]
-            } else {
-                Branch::ALL.to_vec()
-            }
-        }
-    };
+    let branches = candidate_branches(arm, settings);
     let t = Instant::now();
     let mut grids = Vec::new();
     let mut first_err = None;
@@ -351,14 +415,16 @@ pub fn resolve(
     let (out, verification) = verify(arm, &grid, samples, settings, &phi)?;
     timings.verify = t.elapsed().as_secs_f64();
     Ok(Resolution {
+        method: Method::Position,
         branch: grid.branch,
         samples: out,
         start_phi: start.phi,
         intervals: start.intervals,
         costs: qp_report.fin,
-        qp: qp_report,
+        qp: Some(qp_report),
+        velocity: None,
         verification,
-        grid,
+        grid: Some(grid),
         timings,
     })
 }
@@ -417,6 +483,30 @@ fn verify(
         })
         .collect();
     let out: Vec<ResolvedSample> = rows.into_iter().collect::<Result<_>>()?;
+    let argmax_sum: f64 = grid
+        .argmax()
+        .iter()
+        .enumerate()
+        .map(|(i, k)| k.map_or(0.0, |k| grid.omega[grid.idx(i, k)]))
+        .sum();
+    let omega_sum: f64 = out.iter().map(|s| s.manipulability).sum();
+    let fraction = if argmax_sum > 0.0 {
+        omega_sum / argmax_sum
+    } else {
+        0.0
+    };
+    let v = summarize(&out, phi, fraction);
+    Ok((out, v))
+}
+
+/// The path statistics of [`Verification`] from the per-sample results and the unwrapped
+/// φ; `omega_fraction_of_max` is passed in (it needs the grid).
+pub(crate) fn summarize(
+    out: &[ResolvedSample],
+    phi: &[f64],
+    omega_fraction_of_max: f64,
+) -> Verification {
+    let n = phi.len();
     let maxf =
         |f: &dyn Fn(&ResolvedSample) -> f64| out.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
     let minf = |f: &dyn Fn(&ResolvedSample) -> f64| out.iter().map(f).fold(f64::INFINITY, f64::min);
@@ -436,14 +526,8 @@ fn verify(
         lo = lo.min(th2);
         hi = hi.max(th2);
     }
-    let argmax_sum: f64 = grid
-        .argmax()
-        .iter()
-        .enumerate()
-        .map(|(i, k)| k.map_or(0.0, |k| grid.omega[grid.idx(i, k)]))
-        .sum();
     let omega_sum: f64 = out.iter().map(|s| s.manipulability).sum();
-    let v = Verification {
+    Verification {
         max_pos_err: maxf(&|s| s.pos_err),
         max_rot_err: maxf(&|s| s.rot_err),
         min_sigma_min: minf(&|s| s.sigma_min),
@@ -454,11 +538,6 @@ fn verify(
         omega_min: minf(&|s| s.manipulability),
         omega_mean: omega_sum / n as f64,
         omega_max: maxf(&|s| s.manipulability),
-        omega_fraction_of_max: if argmax_sum > 0.0 {
-            omega_sum / argmax_sum
-        } else {
-            0.0
-        },
-    };
-    Ok((out, v))
+        omega_fraction_of_max,
+    }
 }
