@@ -126,6 +126,12 @@ pub enum Error {
         /// Solver status as text.
         status: String,
     },
+    /// The velocity method could not go on (a pseudo-inverse failed, rates not finite).
+    #[error("velocity method: {reason}")]
+    Integration {
+        /// What failed.
+        reason: String,
+    },
     /// An input/output failure (reading a config, writing results).
     #[error("{path}: {reason}")]
     Io {

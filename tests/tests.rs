@@ -8,3 +8,4 @@ mod plot;
 mod resolver;
 mod singularity;
 mod urdf;
+mod velocity;

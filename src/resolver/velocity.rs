@@ -15,7 +15,8 @@
 //! - J is the geometric Jacobian of [`crate::jacobian`] (rows ω then v of W, base frame), so
 //!   ẋ_d = [ω_d; v_d]: v_d is the sample's position rate and ω_d the angular velocity of the
 //!   sample's RPY rates, ω = ṙ·Rz(y)Ry(p)x̂ + ṗ·Rz(y)ŷ + ẏ·ẑ ([`angular_velocity`]).
-//! - e = [log(R_d·Rᵀ); p_d − p] (rotation vector in the base frame, rad; position, mm).
+//! - e = [log(R_d·Rᵀ); p_d − p] (rotation vector in the base frame, rad, from
+//!   atan2(|skew|, (tr − 1)/2) so it stays accurate near 0; position, mm).
 //! - J⁺ is the SVD pseudo-inverse with singular values ≤ [`PINV_TOLERANCE`] dropped.
 //! - ∇_q ω by central differences (h = 1e-6 rad) of the closed-form ω
 //!   ([`crate::jacobian::manipulability_closed_form`]); ω does not depend on θ1 and θ7, whose
@@ -51,7 +52,7 @@ use crate::joints::{wrap_to_pi, Joints};
 use crate::pose::Pose;
 use crate::singularity::SingularSet;
 use crate::trajectory::Sample;
-use nalgebra::{Rotation3, SVector, Vector6};
+use nalgebra::{Matrix3, Rotation3, SVector, Vector3, Vector6};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -181,6 +182,29 @@ pub fn sample_twist(s: &Sample) -> [f64; 6] {
     [w[0], w[1], w[2], v[0], v[1], v[2]]
 }
 
+/// The rotation vector (axis · angle) of a rotation matrix, accurate near angle 0, where
+/// acos((tr − 1)/2) loses it (and is NaN when round-off puts the trace above 3).
+fn rotation_vector(m: &Matrix3<f64>) -> Vector3<f64> {
+    let s = Vector3::new(
+        m[(2, 1)] - m[(1, 2)],
+        m[(0, 2)] - m[(2, 0)],
+        m[(1, 0)] - m[(0, 1)],
+    ) * 0.5;
+    let sin = s.norm();
+    let cos = (m.trace() - 1.0) * 0.5;
+    if sin > 1e-9 || cos > 0.0 {
+        let angle = sin.atan2(cos);
+        if sin > 0.0 {
+            s * (angle / sin)
+        } else {
+            Vector3::zeros()
+        }
+    } else {
+        // Angle ≈ π: the skew part vanishes, take the axis from the symmetric part.
+        Rotation3::from_matrix_unchecked(*m).scaled_axis()
+    }
+}
+
 /// ∇_q ω by central differences of the closed form (θ1, θ7 components are 0).
 fn omega_gradient(arm: &Arm, q: &[f64; 7]) -> SVector<f64, 7> {
     let mut g = SVector::<f64, 7>::zeros();
@@ -209,8 +233,8 @@ fn rate_parts(
     let pinv = j
         .svd(true, true)
         .pseudo_inverse(PINV_TOLERANCE)
-        .map_err(|e| Error::Solver {
-            status: format!("pseudo-inverse of J: {e}"),
+        .map_err(|e| Error::Integration {
+            reason: format!("pseudo-inverse of J: {e}"),
         })?;
     let mut ff = pinv * Vector6::from(*twist);
     if settings.null_space_gain > 0.0 {
@@ -220,9 +244,7 @@ fn rate_parts(
     let kp = settings.feedback_gain;
     let fb = if kp > 0.0 {
         let pose = fk(arm, q);
-        let e_rot =
-            Rotation3::from_matrix_unchecked(target.rotation() * pose.rotation().transpose())
-                .scaled_axis();
+        let e_rot = rotation_vector(&(target.rotation() * pose.rotation().transpose()));
         let e_pos = target.position() - pose.position();
         pinv * (Vector6::new(e_rot.x, e_rot.y, e_rot.z, e_pos.x, e_pos.y, e_pos.z) * kp)
     } else {
@@ -231,8 +253,8 @@ fn rate_parts(
     if ff.iter().chain(fb.iter()).all(|v| v.is_finite()) {
         Ok((ff, fb))
     } else {
-        Err(Error::Solver {
-            status: "joint rates are not finite".into(),
+        Err(Error::Integration {
+            reason: "joint rates are not finite".into(),
         })
     }
 }
@@ -335,8 +357,8 @@ impl VelocityTracker {
         };
         let next: [f64; 7] = next.into();
         if !next.iter().all(|v| v.is_finite()) {
-            return Err(Error::Solver {
-                status: "joints are not finite".into(),
+            return Err(Error::Integration {
+                reason: "joints are not finite".into(),
             });
         }
         self.q = next;
@@ -414,9 +436,7 @@ pub fn resolve(
             .map_err(|e| Error::Waypoint {
                 index: i + 1,
                 t: pair[1].t,
-                source: Box::new(Error::Solver {
-                    status: format!("velocity method: {e}"),
-                }),
+                source: Box::new(e),
             })?;
         joints.push(q);
         progress();
