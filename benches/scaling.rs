@@ -23,6 +23,7 @@ struct Row {
     total: f64,
     stages: redres::resolver::Timings,
     qp_iterations: usize,
+    qp_status: String,
     runs: usize,
 }
 
@@ -60,6 +61,13 @@ fn main() {
                     total: r.seconds,
                     stages: r.resolution.timings,
                     qp_iterations: r.resolution.qp.as_ref().map_or(0, |q| q.iterations),
+                    qp_status: r.resolution.qp.as_ref().map_or(String::new(), |q| {
+                        if q.converged {
+                            "converged".into()
+                        } else {
+                            q.last_status.clone()
+                        }
+                    }),
                     runs,
                 });
                 eprintln!("N = {n}, M = {m}, {threads} thread(s): {:.3} s", r.seconds);
@@ -83,12 +91,12 @@ fn main() {
     }
     println!();
     println!("Position method on Case 3 (plan::run, median of `runs`):");
-    println!("| N samples | M candidates | threads | total (s) | candidates (s) | DP (s) | SQP (s) (iterations) | prepare + verify (s) | ns per cell (candidates / (N·M)) | runs |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("| N samples | M candidates | threads | total (s) | candidates (s) | DP (s) | SQP (s) | SQP iterations, end | SQP per iteration (ms) | prepare + verify (s) | ns per cell (candidates / (N·M)) | runs |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
         let s = &r.stages;
         println!(
-            "| {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} ({}) | {:.3} | {:.0} | {} |",
+            "| {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {}, {} | {:.1} | {:.3} | {:.0} | {} |",
             r.n,
             r.m,
             r.threads,
@@ -97,6 +105,8 @@ fn main() {
             s.global,
             s.qp,
             r.qp_iterations,
+            r.qp_status,
+            1e3 * s.qp / r.qp_iterations.max(1) as f64,
             s.prepare + s.verify,
             1e9 * s.candidates / (r.n * r.m) as f64,
             r.runs
@@ -124,10 +134,11 @@ fn main() {
         let d = at(10000, 1440, 2);
         println!();
         println!(
-            "growth at 1 thread: N ×10 (1000 → 10000, M = 1440): candidates ×{:.1}, DP ×{:.1}, SQP ×{:.1}, total ×{:.1}; M ×4 (360 → 1440, N = 10000): candidates ×{:.1}, DP ×{:.1}, SQP ×{:.1}; 2 threads vs 1 at 10000 × 1440: total ×{:.2} faster (candidates ×{:.2})",
+            "growth at 1 thread: N ×10 (1000 → 10000, M = 1440): candidates ×{:.1}, DP ×{:.1}, SQP per iteration ×{:.1}, total ×{:.1}; M ×4 (360 → 1440, N = 10000): candidates ×{:.1}, DP ×{:.1}, SQP ×{:.1}; 2 threads vs 1 at 10000 × 1440: total ×{:.2} faster (candidates ×{:.2})",
             b.stages.candidates / a.stages.candidates,
             b.stages.global / a.stages.global,
-            b.stages.qp / a.stages.qp,
+            (b.stages.qp / b.qp_iterations.max(1) as f64)
+                / (a.stages.qp / a.qp_iterations.max(1) as f64),
             b.total / a.total,
             b.stages.candidates / c.stages.candidates,
             b.stages.global / c.stages.global,
