@@ -17,7 +17,13 @@
 //!   sample's RPY rates, ω = ṙ·Rz(y)Ry(p)x̂ + ṗ·Rz(y)ŷ + ẏ·ẑ ([`angular_velocity`]).
 //! - e = [log(R_d·Rᵀ); p_d − p] (rotation vector in the base frame, rad, from
 //!   atan2(|skew|, (tr − 1)/2) so it stays accurate near 0; position, mm).
-//! - J⁺ is the SVD pseudo-inverse with singular values ≤ [`PINV_TOLERANCE`] dropped.
+//! - J⁺ is the Moore-Penrose pseudo-inverse: with Jᵀ = QR (Householder), J⁺ = Q·R⁻ᵀ
+//!   when J has full rank (|R_ii| > [`PINV_TOLERANCE`]·max|R_ii|); otherwise Jᵀ·(JJᵀ)⁺, with
+//!   (JJᵀ)⁺ from the symmetric eigen-decomposition of the 6×6 Gram matrix and eigenvalues
+//!   ≤ [`PINV_TOLERANCE`]²·λ_max dropped (truncated pseudo-inverse). Not nalgebra's SVD: with
+//!   U and V requested it returns wrong singular values for some of these 6×7 Jacobians
+//!   (nalgebra issues #983, #1211; seen on Case 3, where one bad J⁺ put a 7.7e-4 rad kink
+//!   in the path).
 //! - ∇_q ω by central differences (h = 1e-6 rad) of the closed-form ω
 //!   ([`crate::jacobian::manipulability_closed_form`]); ω does not depend on θ1 and θ7, whose
 //!   components are exactly 0.
@@ -47,17 +53,18 @@ use crate::arm::Arm;
 use crate::error::{Error, Result};
 use crate::fk::fk;
 use crate::ik::{recover, Branch, IkProblem};
-use crate::jacobian::{jacobian, manipulability_closed_form, sigma_min, singular_index};
+use crate::jacobian::{jacobian, manipulability_closed_form, sigma_min, singular_index, Jacobian};
 use crate::joints::{wrap_to_pi, Joints};
 use crate::pose::Pose;
 use crate::singularity::SingularSet;
 use crate::trajectory::Sample;
-use nalgebra::{Matrix3, Rotation3, SVector, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, SVector, Vector3, Vector6};
 use serde::Serialize;
 use std::time::Instant;
 
-/// Singular values of J at or below this are dropped from the pseudo-inverse.
-pub const PINV_TOLERANCE: f64 = 1e-9;
+/// Relative rank tolerance of the pseudo-inverse (on |R_ii| of the QR of Jᵀ, and on the
+/// singular values in the rank-deficient fallback).
+pub const PINV_TOLERANCE: f64 = 1e-6;
 
 /// Step of the central differences of ω, rad.
 const GRADIENT_STEP: f64 = 1e-6;
@@ -205,6 +212,31 @@ fn rotation_vector(m: &Matrix3<f64>) -> Vector3<f64> {
     }
 }
 
+/// The Moore-Penrose pseudo-inverse of J (see the module docs): by QR when J has full rank,
+/// else truncated through the Gram matrix.
+fn pseudo_inverse(j: &Jacobian) -> SMatrix<f64, 7, 6> {
+    let qr = j.transpose().qr();
+    let r = qr.r();
+    let diag = r.diagonal().map(f64::abs);
+    if diag.min() > PINV_TOLERANCE * diag.max() {
+        if let Some(r_inv) = r.solve_upper_triangular(&Matrix6::identity()) {
+            return qr.q() * r_inv.transpose();
+        }
+    }
+    let eig = (j * j.transpose()).symmetric_eigen();
+    let lmax = eig.eigenvalues.max();
+    let cut = PINV_TOLERANCE * PINV_TOLERANCE * lmax;
+    let mut inv = Matrix6::<f64>::zeros();
+    for k in 0..6 {
+        let l = eig.eigenvalues[k];
+        if l > cut {
+            let v = eig.eigenvectors.column(k);
+            inv += v * v.transpose() / l;
+        }
+    }
+    j.transpose() * inv
+}
+
 /// ∇_q ω by central differences of the closed form (θ1, θ7 components are 0).
 fn omega_gradient(arm: &Arm, q: &[f64; 7]) -> SVector<f64, 7> {
     let mut g = SVector::<f64, 7>::zeros();
@@ -230,12 +262,7 @@ fn rate_parts(
     settings: &VelocitySettings,
 ) -> Result<(SVector<f64, 7>, SVector<f64, 7>)> {
     let j = jacobian(arm, q);
-    let pinv = j
-        .svd(true, true)
-        .pseudo_inverse(PINV_TOLERANCE)
-        .map_err(|e| Error::Integration {
-            reason: format!("pseudo-inverse of J: {e}"),
-        })?;
+    let pinv = pseudo_inverse(&j);
     let mut ff = pinv * Vector6::from(*twist);
     if settings.null_space_gain > 0.0 {
         let g = omega_gradient(arm, &q.to_array()) * settings.null_space_gain;
@@ -517,4 +544,66 @@ pub fn resolve(
         grid: None,
         timings,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotation_vector_agrees_with_nalgebra_and_survives_round_off() {
+        for (i, axis) in [[1.0, 2.0, -0.5], [0.0, 0.0, 1.0], [-3.0, 0.1, 0.2]]
+            .iter()
+            .enumerate()
+        {
+            for angle in [1e-12, 1e-7, 0.3, 2.0, 3.1, std::f64::consts::PI - 1e-7] {
+                let v = Vector3::from(*axis).normalize() * angle;
+                let r = Rotation3::new(v);
+                let got = rotation_vector(r.matrix());
+                assert!(
+                    (got - v).norm() < 1e-9 * angle.max(1.0),
+                    "{i} {angle}: {got} vs {v}"
+                );
+            }
+        }
+        // Trace a hair above 3 (round-off): acos would give NaN.
+        let m = Matrix3::identity() * (1.0 + 1e-15);
+        assert_eq!(rotation_vector(&m), Vector3::zeros());
+    }
+
+    #[test]
+    fn pseudo_inverse_satisfies_the_penrose_conditions() {
+        let arm = Arm::paper();
+        // The Case 3 configuration where nalgebra's SVD (with U, V) is wrong, random ones,
+        // and singular ones (all zeros: s3 = s6 = 0; θ6 = 0 only).
+        let mut qs = vec![
+            [
+                0.4479169491346348 - 0.00082575,
+                2.124669543989069 + 0.0018219,
+                -2.2130950104406493 - 0.0017514,
+                0.8582565665261489 + 0.0011549,
+                2.7571582949810045 + 0.0085034,
+                1.0906101376455595 + 0.0014210,
+                0.5325996894457556 + 0.0038136,
+            ],
+            [0.0; 7],
+            [0.3, 0.7, -1.1, 0.4, 0.9, 0.0, 0.2],
+        ];
+        let mut x = 0.37f64;
+        for _ in 0..200 {
+            qs.push(std::array::from_fn(|_| {
+                x = (x * 997.0 + 0.123).fract();
+                (x - 0.5) * 6.28
+            }));
+        }
+        for q in qs {
+            let j = jacobian(&arm, &Joints::new_unchecked(q));
+            let p = pseudo_inverse(&j);
+            let scale = j.norm();
+            assert!((j * p * j - j).norm() < 1e-10 * scale, "{q:?}");
+            assert!((p * j * p - p).norm() < 1e-10 * p.norm().max(1.0), "{q:?}");
+            assert!(((j * p).transpose() - j * p).norm() < 1e-10, "{q:?}");
+            assert!(((p * j).transpose() - p * j).norm() < 1e-10, "{q:?}");
+        }
+    }
 }
