@@ -101,7 +101,7 @@ impl Default for VelocitySettings {
     /// slightly above the position method's, σ_min ≥ 0.59); k_ω = 1e-5 drifts slowly
     /// through two branch changes to σ_min ≈ 0.24; larger k_ω moves fast enough at the start
     /// to raise the integration error. k_p = 1 /s (k_p·Δt = 0.1) cuts the drift of Heun's
-    /// method from ~2e-5 mm to ~1e-6 mm there.
+    /// method from ~2e-5 mm to ≤ 2e-6 mm there.
     fn default() -> Self {
         VelocitySettings {
             feedback_gain: 1.0,
