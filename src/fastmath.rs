@@ -6,6 +6,8 @@
 //! x²; relative error ≤ ~2 ulp over the whole range (tested against `f64::atan2` on 10⁶
 //! random arguments, edge cases and signed zeros included).
 
+#![allow(clippy::excessive_precision)] // the published Cephes coefficients, kept verbatim
+
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 const T3P8: f64 = 2.414_213_562_373_095_048_80; // tan(3π/8)

@@ -118,22 +118,28 @@ pub fn dexterity(arm: &Arm, q: &Joints) -> Dexterity {
     }
 }
 
+/// Squared sines and cosines of θ5 and θ6.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct WristSq {
+    pub s5: f64,
+    pub c5: f64,
+    pub s6: f64,
+    pub c6: f64,
+}
+
 /// ω from the planar geometry and the wrist angles — the closed form behind
 /// [`manipulability_closed_form`]. Arguments are plane-P vectors (h, v) in mm:
 /// `sa` = SA, `ae` = AE, `ew` = EW; `r` = horizontal reach of W (mm); and the squared sines
 /// and cosines of θ5 and θ6.
 #[inline]
 #[must_use]
-pub(crate) fn omega_planar(
-    r: f64,
-    sa: [f64; 2],
-    ae: [f64; 2],
-    ew: [f64; 2],
-    s5_sq: f64,
-    c5_sq: f64,
-    s6_sq: f64,
-    c6_sq: f64,
-) -> f64 {
+pub(crate) fn omega_planar(r: f64, sa: [f64; 2], ae: [f64; 2], ew: [f64; 2], w: WristSq) -> f64 {
+    let WristSq {
+        s5: s5_sq,
+        c5: c5_sq,
+        s6: s6_sq,
+        c6: c6_sq,
+    } = w;
     let cross = |a: [f64; 2], b: [f64; 2]| a[0] * b[1] - a[1] * b[0];
     let aw = [ae[0] + ew[0], ae[1] + ew[1]];
     let sw = [sa[0] + aw[0], sa[1] + aw[1]];
@@ -179,5 +185,11 @@ pub fn manipulability_closed_form(arm: &Arm, q: &Joints) -> f64 {
     let r = sa[0] + ae[0] + ew[0];
     let (s5, c5) = q.get(4).sin_cos();
     let (s6, c6) = q.get(5).sin_cos();
-    omega_planar(r, sa, ae, ew, s5 * s5, c5 * c5, s6 * s6, c6 * c6)
+    let w = WristSq {
+        s5: s5 * s5,
+        c5: c5 * c5,
+        s6: s6 * s6,
+        c6: c6 * c6,
+    };
+    omega_planar(r, sa, ae, ew, w)
 }

@@ -15,6 +15,10 @@
 //! The library never panics on bad input; it returns an [`Error`] saying what and where.
 
 #![deny(missing_docs)]
+// `!(x > y)` is used on purpose: it is true for NaN, which must be rejected too.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Index loops over samples and joints read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
 #![cfg_attr(
     not(test),
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)

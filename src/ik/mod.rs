@@ -34,6 +34,7 @@ pub use recover::{recover, Recovered};
 use crate::arm::Arm;
 use crate::error::{check_finite, Error, Result};
 use crate::fastmath::atan2;
+use crate::jacobian::{omega_planar, WristSq};
 use crate::joints::{wrap_to_pi, Joints};
 use crate::pose::Pose;
 use nalgebra::{Matrix3, Vector3};
@@ -355,30 +356,24 @@ impl IkProblem {
         let (s5, c5) = sol.joints.get(4).sin_cos();
         let w = if sol.wrist_aligned {
             // s6 = 0: ω² = r²·T²·2·s5².
-            crate::jacobian::omega_planar(
-                self.sw[0],
-                pl.a,
-                el.ae,
-                el.ew,
-                s5 * s5,
-                c5 * c5,
-                0.0,
-                1.0,
-            )
+            let w = WristSq {
+                s5: s5 * s5,
+                c5: c5 * c5,
+                s6: 0.0,
+                c6: 1.0,
+            };
+            omega_planar(self.sw[0], pl.a, el.ae, el.ew, w)
         } else {
             let [ax, ay, az] = el.a47;
             let s6_sq = ax * ax + az * az;
             let n6 = s6_sq + ay * ay;
-            crate::jacobian::omega_planar(
-                self.sw[0],
-                pl.a,
-                el.ae,
-                el.ew,
-                az * az / s6_sq,
-                ax * ax / s6_sq,
-                s6_sq / n6,
-                ay * ay / n6,
-            )
+            let w = WristSq {
+                s5: az * az / s6_sq,
+                c5: ax * ax / s6_sq,
+                s6: s6_sq / n6,
+                c6: ay * ay / n6,
+            };
+            omega_planar(self.sw[0], pl.a, el.ae, el.ew, w)
         };
         Ok((sol, w))
     }

@@ -181,7 +181,8 @@ pub fn evaluate(
     progress: &(dyn Fn() + Sync),
 ) -> CandidateGrid {
     let phis = phi_grid(settings.grid);
-    let rows: Vec<(Vec<Cell>, Vec<f64>, Vec<[f64; 7]>)> = (0..samples.len())
+    type Row = (Vec<Cell>, Vec<f64>, Vec<[f64; 7]>);
+    let rows: Vec<Row> = (0..samples.len())
         .into_par_iter()
         .map(|i| {
             let mut cells = Vec::with_capacity(phis.len());

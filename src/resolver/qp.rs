@@ -135,7 +135,7 @@ fn derivatives(grid: &CandidateGrid, i: usize, phi: f64, w0: f64) -> ([f64; 7], 
 
 /// Triplets → CSC (entries summed), `m × n`.
 fn csc(m: usize, n: usize, mut t: Vec<(usize, usize, f64)>) -> CscMatrix<f64> {
-    t.sort_by(|a, b| (a.1, a.0).cmp(&(b.1, b.0)));
+    t.sort_by_key(|e| (e.1, e.0));
     let mut colptr = vec![0usize; n + 1];
     let mut rowval = Vec::with_capacity(t.len());
     let mut nzval: Vec<f64> = Vec::with_capacity(t.len());
