@@ -116,23 +116,43 @@ pub fn write_files(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<Vec<PathBu
     Ok(out)
 }
 
-/// Write `trajectory.csv` and `summary.json` to `dir`.
-pub fn write_results(dir: &Path, plan: &Plan, res: &Resolution) -> Result<Vec<PathBuf>> {
+/// `trajectory.csv` and `summary.json` in memory, plus the figures when `figures` is set.
+pub fn output_files(
+    plan: &Plan,
+    run: &PlanResult,
+    figures: bool,
+) -> Result<Vec<(String, Vec<u8>)>> {
     let summary =
-        serde_json::to_string_pretty(&summary_json(plan, res)).map_err(|e| Error::Io {
-            path: "summary.json".into(),
-            reason: e.to_string(),
+        serde_json::to_string_pretty(&summary_json(plan, &run.resolution)).map_err(|e| {
+            Error::Io {
+                path: "summary.json".into(),
+                reason: e.to_string(),
+            }
         })?;
-    write_files(
-        dir,
-        &[
-            ("trajectory.csv".into(), trajectory_csv(res).into_bytes()),
-            ("summary.json".into(), (summary + "\n").into_bytes()),
-        ],
-    )
+    let mut files = vec![
+        (
+            "trajectory.csv".to_string(),
+            trajectory_csv(&run.resolution).into_bytes(),
+        ),
+        ("summary.json".to_string(), (summary + "\n").into_bytes()),
+    ];
+    if figures {
+        files.extend(crate::plot::figures::figure_files(
+            &plan.output.name,
+            plan,
+            run,
+        )?);
+    }
+    Ok(files)
 }
 
-/// Draw the figures of a run into `dir` (PNG and SVG): see [`crate::plot`].
-pub fn write_figures(dir: &Path, plan: &Plan, run: &PlanResult) -> Result<Vec<PathBuf>> {
-    crate::plot::figures::plan_figures(dir, &plan.output.name, plan, run)
+/// Write all outputs of a run (results and, if configured, figures) into `dir` as one
+/// atomic set.
+pub fn write_outputs(dir: &Path, plan: &Plan, run: &PlanResult) -> Result<Vec<PathBuf>> {
+    write_files(dir, &output_files(plan, run, plan.output.figures)?)
+}
+
+/// Write `trajectory.csv` and `summary.json` only.
+pub fn write_results(dir: &Path, plan: &Plan, run: &PlanResult) -> Result<Vec<PathBuf>> {
+    write_files(dir, &output_files(plan, run, false)?)
 }

@@ -21,7 +21,7 @@ pub fn main_for(default: &str) -> ExitCode {
 fn run(path: PathBuf) -> Result<(), redres::Error> {
     let p = config::load(&path)?;
     let r = plan::run(&p, &|| {})?;
-    let mut written = plan::write_results(&p.output.dir, &p, &r.resolution)?;
+    let mut written = plan::write_results(&p.output.dir, &p, &r)?;
     let t_fig = std::time::Instant::now();
     if p.output.figures {
         written.extend(redres::plot::figures::plan_figures(

@@ -205,10 +205,7 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
     );
     let r = redres::plan::run(&p, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let mut written = redres::plan::write_results(&p.output.dir, &p, &r.resolution)?;
-    if p.output.figures {
-        written.extend(redres::plan::write_figures(&p.output.dir, &p, &r)?);
-    }
+    let written = redres::plan::write_outputs(&p.output.dir, &p, &r)?;
     let res = &r.resolution;
     let v = &res.verification;
     if a.json {

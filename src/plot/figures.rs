@@ -3,7 +3,7 @@
 //! (Fig. 10), each as PNG and SVG.
 
 use super::heatmap::{CellKind, HeatMap};
-use super::{save_png, save_svg, ChartGrid, LineChart, Series, VMarker};
+use super::{encode_png, render_rgb, render_svg, ChartGrid, LineChart, Series, VMarker};
 use crate::config::Plan;
 use crate::error::Result;
 use crate::fk::fk;
@@ -12,19 +12,16 @@ use crate::plan::PlanResult;
 use crate::resolver::Cell;
 use std::path::{Path, PathBuf};
 
+/// Render `png` as `{stem}.png` and `svg` as `{stem}.svg` into `out` (name, bytes).
 fn save_both<F: super::Figure>(
     png: &F,
     svg: &F,
-    dir: &Path,
     stem: &str,
-    out: &mut Vec<PathBuf>,
+    out: &mut Vec<(String, Vec<u8>)>,
 ) -> Result<()> {
-    let p = dir.join(format!("{stem}.png"));
-    let s = dir.join(format!("{stem}.svg"));
-    save_png(png, &p)?;
-    save_svg(svg, &s)?;
-    out.push(p);
-    out.push(s);
+    let (rgb, w, h) = render_rgb(png)?;
+    out.push((format!("{stem}.png"), encode_png(&rgb, w, h)?));
+    out.push((format!("{stem}.svg"), render_svg(svg)?.into_bytes()));
     Ok(())
 }
 
@@ -82,8 +79,14 @@ fn unwrap(v: impl Iterator<Item = f64>) -> Vec<f64> {
     out
 }
 
-/// Write all figures of a run into `dir`, named `{name}_heatmap.png` etc.
+/// Write all figures of a run into `dir`, named `{name}_heatmap.png` etc., atomically as a
+/// set (see [`crate::plan::write_files`]).
 pub fn plan_figures(dir: &Path, name: &str, plan: &Plan, run: &PlanResult) -> Result<Vec<PathBuf>> {
+    crate::plan::write_files(dir, &figure_files(name, plan, run)?)
+}
+
+/// Render all figures of a run in memory: (file name, bytes) pairs.
+pub fn figure_files(name: &str, plan: &Plan, run: &PlanResult) -> Result<Vec<(String, Vec<u8>)>> {
     let res = &run.resolution;
     let mut out = Vec::new();
     let b = res.branch;
@@ -95,7 +98,7 @@ pub fn plan_figures(dir: &Path, name: &str, plan: &Plan, run: &PlanResult) -> Re
         max_blocks: (160, 120),
         ..hm.clone()
     };
-    save_both(&hm, &hm_svg, dir, &format!("{name}_heatmap"), &mut out)?;
+    save_both(&hm, &hm_svg, &format!("{name}_heatmap"), &mut out)?;
 
     let t: Vec<f64> = res.samples.iter().map(|s| s.t).collect();
     let knots: Vec<VMarker> = plan
@@ -135,7 +138,7 @@ pub fn plan_figures(dir: &Path, name: &str, plan: &Plan, run: &PlanResult) -> Re
         ))
         .with_series(Series::line("largest admissible ω per sample", best)),
     );
-    save_both(&omega, &omega, dir, &format!("{name}_omega"), &mut out)?;
+    save_both(&omega, &omega, &format!("{name}_omega"), &mut out)?;
 
     // Joint angles (unwrapped) and velocities.
     let mut angles = LineChart::new(format!("{name}: joint angles"), "t (s)", "θ (rad)");
@@ -160,8 +163,8 @@ pub fn plan_figures(dir: &Path, name: &str, plan: &Plan, run: &PlanResult) -> Re
     }
     let angles = with_knots(angles);
     let vel = with_knots(vel);
-    save_both(&angles, &angles, dir, &format!("{name}_joints"), &mut out)?;
-    save_both(&vel, &vel, dir, &format!("{name}_velocities"), &mut out)?;
+    save_both(&angles, &angles, &format!("{name}_joints"), &mut out)?;
+    save_both(&vel, &vel, &format!("{name}_velocities"), &mut out)?;
 
     // Planned vs actual position (FK of the joints).
     let mut panels = Vec::new();
@@ -204,6 +207,6 @@ pub fn plan_figures(dir: &Path, name: &str, plan: &Plan, run: &PlanResult) -> Re
         1,
     )
     .with_size(1200, 1400);
-    save_both(&path, &path, dir, &format!("{name}_path"), &mut out)?;
+    save_both(&path, &path, &format!("{name}_path"), &mut out)?;
     Ok(out)
 }
