@@ -349,3 +349,32 @@ fn resolver_rejects_too_few_samples() {
     let samples = p.trajectory.sample(2).unwrap();
     assert!(resolver::resolve(&p.arm, &samples[..1], &p.settings, &|| {}).is_err());
 }
+
+#[test]
+fn joint_speed_limit_is_met_or_reported() {
+    // Unlimited, the fastest joint of this short Case 3 moves at ~0.165 rad/s (θ5).
+    let mut p = case3_small();
+    let free = plan::run(&p, &|| {}).unwrap().resolution;
+    let speed = |r: &resolver::Resolution| {
+        r.samples
+            .windows(2)
+            .flat_map(|w| {
+                (0..7).map(move |j| {
+                    redres::wrap_to_pi(w[1].joints[j] - w[0].joints[j]).abs() / (w[1].t - w[0].t)
+                })
+            })
+            .fold(0.0f64, f64::max)
+    };
+    let v_free = speed(&free);
+    assert!(v_free > 0.15, "{v_free}");
+    p.settings.qp.max_joint_speed = Some(0.145);
+    let limited = plan::run(&p, &|| {}).unwrap().resolution;
+    assert!(
+        speed(&limited) <= 0.145 * (1.0 + 1e-6),
+        "limited speed {}",
+        speed(&limited)
+    );
+    p.settings.qp.max_joint_speed = Some(0.01);
+    let e = plan::run(&p, &|| {}).unwrap_err();
+    assert!(matches!(e, Error::NoAdmissiblePhi { index: 1, .. }), "{e}");
+}

@@ -37,6 +37,29 @@ pub struct StartPath {
     pub cost: f64,
 }
 
+/// The largest joint change allowed between consecutive samples (rad), +∞ without a speed
+/// limit.
+pub(crate) fn joint_step_limit(samples: &[Sample], settings: &ResolverSettings) -> f64 {
+    match (samples.first(), samples.last()) {
+        (Some(a), Some(b)) if samples.len() > 1 => joint_step_limit_dt(
+            (b.t - a.t) / (samples.len() - 1) as f64,
+            settings.qp.max_joint_speed,
+        ),
+        _ => f64::INFINITY,
+    }
+}
+
+/// `max_joint_speed · dt`, +∞ without a limit.
+pub(crate) fn joint_step_limit_dt(dt: f64, max_joint_speed: Option<f64>) -> f64 {
+    max_joint_speed.map_or(f64::INFINITY, |v| v * dt)
+}
+
+/// Whether every joint moves by at most `limit` from `a` to `b` (mod 2π).
+#[inline]
+pub(crate) fn within_step(a: &[f64; 7], b: &[f64; 7], limit: f64) -> bool {
+    limit.is_infinite() || (0..7).all(|j| wrap_to_pi(b[j] - a[j]).abs() <= limit)
+}
+
 /// Number of window cells for a step of `max_step` rad on a grid of `m` cells.
 fn window(max_step: f64, m: usize) -> usize {
     let dphi = 2.0 * PI / m as f64;
@@ -56,6 +79,7 @@ pub fn dynamic_programming(
     let dphi = 2.0 * PI / m as f64;
     let scale = (n.max(2) - 1) as f64;
     let ds = 1.0 / scale;
+    let speed_step = joint_step_limit(samples, settings);
     let node = |i: usize, k: usize| -> f64 {
         -weights.manipulability * grid.omega[grid.idx(i, k)] / omega_ref * ds
     };
@@ -87,6 +111,9 @@ pub fn dynamic_programming(
                         continue;
                     }
                     let qp = &grid.joints[grid.idx(i - 1, kp)];
+                    if !within_step(qp, qk, speed_step) {
+                        continue;
+                    }
                     let step = d as f64 * dphi;
                     let e = scale * (step_cost(weights, qp, qk) + weights.smoothness * step * step);
                     if vp + e < best {
@@ -102,8 +129,10 @@ pub fn dynamic_programming(
                 index: i,
                 t: samples[i].t,
                 reason: format!(
-                    "branch {}: no admissible phi within max_phi_step = {} rad of an admissible phi at the previous sample",
-                    grid.branch, settings.max_phi_step
+                    "branch {}: no admissible phi within max_phi_step = {} rad{} of an admissible phi at the previous sample",
+                    grid.branch,
+                    settings.max_phi_step,
+                    if speed_step.is_finite() { " and within max_joint_speed" } else { "" }
                 ),
             });
         }
@@ -188,8 +217,9 @@ pub fn theta2_constant(
         .par_iter()
         .map(|&c| {
             let phi = path_for(c);
-            let mut joints = Vec::with_capacity(n);
+            let mut joints: Vec<[f64; 7]> = Vec::with_capacity(n);
             let mut omega = Vec::with_capacity(n);
+            let speed_step = joint_step_limit(samples, settings);
             for i in 0..n {
                 let (cell, w, q) = evaluate_cell(
                     arm,
@@ -200,6 +230,9 @@ pub fn theta2_constant(
                     grid.branch,
                 );
                 if cell != Cell::Admissible {
+                    return None;
+                }
+                if i > 0 && !within_step(&joints[i - 1], &q, speed_step) {
                     return None;
                 }
                 joints.push(q);

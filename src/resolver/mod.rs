@@ -417,6 +417,22 @@ fn verify(
         })
         .collect();
     let out: Vec<ResolvedSample> = rows.into_iter().collect::<Result<_>>()?;
+    let step_limit = dp::joint_step_limit(samples, settings);
+    for i in 1..n {
+        if !dp::within_step(
+            &out[i - 1].joints,
+            &out[i].joints,
+            step_limit * (1.0 + 1e-6),
+        ) {
+            return Err(Error::NoAdmissiblePhi {
+                index: i,
+                t: samples[i].t,
+                reason: format!(
+                    "verification: a joint exceeds max_joint_speed ({step_limit:.3e} rad per step)"
+                ),
+            });
+        }
+    }
     let maxf =
         |f: &dyn Fn(&ResolvedSample) -> f64| out.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
     let minf = |f: &dyn Fn(&ResolvedSample) -> f64| out.iter().map(f).fold(f64::INFINITY, f64::min);

@@ -24,7 +24,7 @@
 
 use super::candidates::{evaluate_cell, CandidateGrid, Cell};
 use super::cost::{self, CostTerms, Weights};
-use super::dp::StartPath;
+use super::dp::{within_step, StartPath};
 use super::{HoldTheta2, ResolverSettings};
 use crate::arm::Arm;
 use crate::error::{Error, Result};
@@ -197,6 +197,7 @@ pub fn refine(
         })
         .collect();
     let mut trust = qs.trust_region;
+    let step_limit = super::dp::joint_step_limit_dt(dt, qs.max_joint_speed);
     for _ in 0..qs.max_iterations {
         report.iterations += 1;
         let derivs: Vec<([f64; 7], f64, f64)> = (0..n)
@@ -337,19 +338,36 @@ pub fn refine(
         report.solver_iterations.push(solver.info.iterations);
         let status = solver.solution.status;
         report.last_status = format!("{status:?}");
+        if matches!(
+            status,
+            SolverStatus::PrimalInfeasible
+                | SolverStatus::DualInfeasible
+                | SolverStatus::AlmostPrimalInfeasible
+                | SolverStatus::AlmostDualInfeasible
+        ) {
+            // δ = 0 satisfies every constraint by construction (the DP keeps limits and
+            // speeds), so this means the constraints themselves are inconsistent.
+            return Err(Error::Solver {
+                status: format!(
+                    "{status:?} at SQP iteration {} ({} samples, {} constraints{})",
+                    report.iterations,
+                    n,
+                    row,
+                    if exact { ", θ2 held exactly" } else { "" }
+                ),
+            });
+        }
         if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
-            if report.accepted == 0 && exact {
-                return Err(Error::Solver {
-                    status: format!("{status:?} (θ2 held exactly)"),
-                });
-            }
+            // Numerical trouble or iteration limit: keep the last accepted iterate.
             break;
         }
         let delta = &solver.solution.x;
         let step = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
         let cand: Vec<f64> = phi.iter().zip(delta).map(|(p, d)| p + d).collect();
+        let speed_ok =
+            |e: &Eval| (1..n).all(|i| within_step(&e.joints[i - 1], &e.joints[i], step_limit));
         let accepted = match evaluate_path(arm, grid, settings, &cand) {
-            Some(e2) => {
+            Some(e2) if speed_ok(&e2) => {
                 let t2 = cost::evaluate(weights, &cand, &e2.joints, &e2.omega, omega_ref);
                 if t2.total <= terms.total {
                     phi = cand;
@@ -360,7 +378,7 @@ pub fn refine(
                     false
                 }
             }
-            None => false,
+            _ => false,
         };
         if accepted {
             report.accepted += 1;
