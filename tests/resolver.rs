@@ -218,7 +218,7 @@ fn same_config_same_bytes_whatever_the_thread_count() {
     );
 }
 
-const GOOD: &str = r#"
+pub const GOOD_CONFIG: &str = r#"
 [trajectory]
 kind = "linear"
 waypoints = [[30.0, 30.0, 30.0, 0.6, 0.4, 1.2], [40.0, 10.0, 10.0, 0.0, 0.0, 0.0]]
@@ -241,47 +241,47 @@ smoothness = 0.0
 
 #[test]
 fn config_errors_name_the_key_and_line() {
-    assert!(RawConfig::parse(GOOD).unwrap().validate().is_ok());
-    let e = RawConfig::parse(&GOOD.replace("count = 360", "count = 360\ncolour = 3"))
+    assert!(RawConfig::parse(GOOD_CONFIG).unwrap().validate().is_ok());
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("count = 360", "count = 360\ncolour = 3"))
         .unwrap_err()
         .to_string();
     assert!(
         e.contains("line 10") && e.contains("unknown field `colour`"),
         "{e}"
     );
-    let e = RawConfig::parse(&GOOD.replace("samples = 21", "samples = \"many\""))
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("samples = 21", "samples = \"many\""))
         .unwrap_err()
         .to_string();
     assert!(e.contains("line 6"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("travel = 1.0\n", ""))
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("travel = 1.0\n", ""))
         .unwrap_err()
         .to_string();
     assert!(e.contains("missing field `travel`"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("travel = 1.0", "travel = -1.0"))
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("travel = 1.0", "travel = -1.0"))
         .unwrap()
         .validate()
         .unwrap_err()
         .to_string();
     assert!(e.contains("weights.travel"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("count = 360", "count = 0"))
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("count = 360", "count = 0"))
         .unwrap()
         .validate()
         .unwrap_err()
         .to_string();
     assert!(e.contains("candidates.count"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("duration = 10.0", "duration = 0.0"))
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("duration = 10.0", "duration = 0.0"))
         .unwrap()
         .validate()
         .unwrap_err()
         .to_string();
     assert!(e.contains("trajectory.duration"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("duration = 10.0", "times = [0.0, 0.0]"))
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("duration = 10.0", "times = [0.0, 0.0]"))
         .unwrap()
         .validate()
         .unwrap_err()
         .to_string();
     assert!(e.contains("trajectory.times[1]"), "{e}");
-    let zero = GOOD
+    let zero = GOOD_CONFIG
         .replace("manipulability = 1.0", "manipulability = 0.0")
         .replace("travel = 1.0", "travel = 0.0");
     let e = RawConfig::parse(&zero)
@@ -290,7 +290,7 @@ fn config_errors_name_the_key_and_line() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("all weights are zero"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("branch = [1, 1, 1]", "branch = [1, 2, 1]"))
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("branch = [1, 1, 1]", "branch = [1, 2, 1]"))
         .unwrap()
         .validate()
         .unwrap_err()
@@ -323,12 +323,12 @@ fn plan_bad_input_is_one_line_and_leaves_nothing() {
     plan_cli_fails_cleanly("malformed", "[trajectory\nkind = 1", "line 1");
     plan_cli_fails_cleanly(
         "unknown",
-        &GOOD.replace("[weights]", "[weights]\nspeed = 2.0"),
+        &GOOD_CONFIG.replace("[weights]", "[weights]\nspeed = 2.0"),
         "unknown field `speed`",
     );
     plan_cli_fails_cleanly(
         "unreachable",
-        &GOOD.replace(
+        &GOOD_CONFIG.replace(
             "[40.0, 10.0, 10.0, 0.0, 0.0, 0.0]",
             "[90.0, 10.0, 10.0, 0.0, 0.0, 0.0]",
         ),
@@ -336,7 +336,7 @@ fn plan_bad_input_is_one_line_and_leaves_nothing() {
     );
     plan_cli_fails_cleanly(
         "no-admissible",
-        &GOOD.replace("min_manipulability = 100.0", "min_manipulability = 1e9"),
+        &GOOD_CONFIG.replace("min_manipulability = 100.0", "min_manipulability = 1e9"),
         "no admissible phi at sample 0",
     );
     let missing = redres(&["plan", "/nonexistent/config.toml"]);

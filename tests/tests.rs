@@ -5,5 +5,6 @@ mod util;
 mod cli;
 mod kinematics;
 mod plot;
+mod props;
 mod resolver;
 mod singularity;
