@@ -436,3 +436,16 @@ fn solve_with_manipulability_matches() {
         );
     }
 }
+
+#[test]
+fn huge_phi_is_taken_mod_two_pi_consistently() {
+    // Regression (property test): φ = 5.25e87 gave θ2 from `φ mod 2π` in floating point,
+    // which does not match sin/cos of φ.
+    let arm = Arm::paper();
+    let pose = Pose::from_xyz_rpy([0.0, -22.881753923246674, 0.0, 0.0, 0.0, 0.0]).unwrap();
+    for phi in [5.254293396567057e87, 1e300, -7e15, 1e6 + 0.3] {
+        if let Ok(sol) = ik::solve(&arm, &pose, phi, Branch::ALL[0]) {
+            assert!(fk::fk(&arm, &sol.joints).position_error(&pose) < 1e-9, "φ = {phi}");
+        }
+    }
+}
