@@ -183,7 +183,8 @@ fn bad_input_is_one_line_exit_2() {
 
 #[test]
 fn phi_outside_range_is_reported_per_branch() {
-    let v = json_of(&redres(&[
+    // No branch has a solution: exit 2 with one line on stderr, the JSON still on stdout.
+    let out = redres(&[
         "ik",
         "--pose",
         "30,10,10,0,0,0",
@@ -192,7 +193,9 @@ fn phi_outside_range_is_reported_per_branch() {
         "--branch",
         "all",
         "--json",
-    ]));
+    ]);
+    assert_one_line_error(&out, "outside the feasible set");
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     for s in v["solutions"].as_array().unwrap() {
         assert!(s["error"]
             .as_str()

@@ -445,7 +445,10 @@ fn huge_phi_is_taken_mod_two_pi_consistently() {
     let pose = Pose::from_xyz_rpy([0.0, -22.881753923246674, 0.0, 0.0, 0.0, 0.0]).unwrap();
     for phi in [5.254293396567057e87, 1e300, -7e15, 1e6 + 0.3] {
         if let Ok(sol) = ik::solve(&arm, &pose, phi, Branch::ALL[0]) {
-            assert!(fk::fk(&arm, &sol.joints).position_error(&pose) < 1e-9, "φ = {phi}");
+            assert!(
+                fk::fk(&arm, &sol.joints).position_error(&pose) < 1e-9,
+                "φ = {phi}"
+            );
         }
     }
 }

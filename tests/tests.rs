@@ -3,6 +3,7 @@
 mod util;
 
 mod cli;
+mod errors;
 mod kinematics;
 mod plot;
 mod props;

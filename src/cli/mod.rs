@@ -52,7 +52,14 @@ pub fn run() -> Result<ExitCode, CliError> {
     };
     let out = match &cli.command {
         Command::Fk(a) => output::fk(a)?,
-        Command::Ik(a) => output::ik(a)?,
+        Command::Ik(a) => {
+            let (out, fail) = output::ik(a)?;
+            println!("{out}");
+            if let Some(e) = fail {
+                return Err(e);
+            }
+            return Ok(ExitCode::SUCCESS);
+        }
         Command::Singular(a) => output::singular(a)?,
         Command::Plan(a) => output::plan(a)?,
     };

@@ -106,7 +106,9 @@ struct IkJson {
     solutions: Vec<SolutionJson>,
 }
 
-pub fn ik(a: &IkArgs) -> Result<String, CliError> {
+/// `redres ik`: the output, and the error to exit with when no requested branch has a
+/// solution (the output still lists each branch's error).
+pub fn ik(a: &IkArgs) -> Result<(String, Option<CliError>), CliError> {
     let arm = a.common.arm()?;
     let pose = Pose::from_slice(&parse_list("pose", &a.pose)?)?;
     let phi = parse_number("phi", &a.phi)?;
@@ -120,18 +122,24 @@ pub fn ik(a: &IkArgs) -> Result<String, CliError> {
     let branches = parse_branches(&a.branch)?;
     let prob = ik::IkProblem::new(&arm, &pose)?
         .with_theta7_reference(parse_number("theta7-ref", &a.theta7_ref)?)?;
+    let mut failures = Vec::new();
     let solutions: Vec<SolutionJson> = branches
         .iter()
-        .map(|b| match prob.solve(phi, *b) {
-            Ok(s) => SolutionJson::Ok {
-                branch: b.to_ints(),
-                joints: s.joints.to_array(),
-                wrist_aligned: s.wrist_aligned,
-            },
-            Err(e) => SolutionJson::Err {
-                branch: b.to_ints(),
-                error: e.to_string(),
-            },
+        .map(|b| {
+            match prob
+                .solve(phi, *b)
+                .inspect_err(|e| failures.push(e.clone()))
+            {
+                Ok(s) => SolutionJson::Ok {
+                    branch: b.to_ints(),
+                    joints: s.joints.to_array(),
+                    wrist_aligned: s.wrist_aligned,
+                },
+                Err(e) => SolutionJson::Err {
+                    branch: b.to_ints(),
+                    error: e.to_string(),
+                },
+            }
         })
         .collect();
     let out = IkJson {
@@ -139,8 +147,13 @@ pub fn ik(a: &IkArgs) -> Result<String, CliError> {
         phi_range: prob.feasible().intervals(),
         solutions,
     };
+    let fail = if failures.len() == branches.len() {
+        failures.into_iter().next().map(CliError::Lib)
+    } else {
+        None
+    };
     if a.common.json {
-        return to_json(&out);
+        return Ok((to_json(&out)?, fail));
     }
     let mut s = String::new();
     let _ = writeln!(
@@ -180,7 +193,7 @@ pub fn ik(a: &IkArgs) -> Result<String, CliError> {
             }
         }
     }
-    Ok(s.trim_end().to_string())
+    Ok((s.trim_end().to_string(), fail))
 }
 
 pub fn plan(a: &PlanArgs) -> Result<String, CliError> {

@@ -219,7 +219,11 @@ impl IkProblem {
         }
         // Outside (−π, π] use the angle whose sine and cosine were computed (libm reduces
         // huge arguments exactly; `φ mod 2π` in floating point would not match them).
-        let phi = if phi > -PI && phi <= PI { phi } else { s.atan2(c) };
+        let phi = if phi > -PI && phi <= PI {
+            phi
+        } else {
+            s.atan2(c)
+        };
         let g = &self.geometry;
         let (d2, d3, d4) = (g.d2(), g.d3(), g.d4());
         let k = d2 / self.sw_len;

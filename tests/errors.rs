@@ -1,0 +1,275 @@
+//! One CLI test per class of bad input (issue 6): exit code 2, one line on stderr naming
+//! the problem, no backtrace, and no output file left behind.
+
+use crate::cli::{assert_one_line_error, redres};
+use crate::resolver::GOOD_CONFIG;
+use std::path::PathBuf;
+
+struct Case {
+    name: &'static str,
+    args: Vec<String>,
+    needle: &'static str,
+}
+
+fn case(name: &'static str, args: &[&str], needle: &'static str) -> Case {
+    Case {
+        name,
+        args: args.iter().map(|s| s.to_string()).collect(),
+        needle,
+    }
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("redres-errors-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `redres plan` on `text`; checks the error and that the output directory stays empty.
+fn plan_case(name: &str, text: &str, needle: &str) {
+    let dir = scratch(name);
+    let cfg = dir.join("c.toml");
+    std::fs::write(&cfg, text).unwrap();
+    let out_dir = dir.join("out");
+    let out = redres(&[
+        "plan",
+        cfg.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&out, needle);
+    let left: Vec<_> = std::fs::read_dir(&out_dir)
+        .map(|d| d.map(|e| e.unwrap().path()).collect())
+        .unwrap_or_default();
+    assert!(left.is_empty(), "{name}: files left behind: {left:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn command_line_classes() {
+    let x_e2 = "30,0,10,0.2,0.3,0.5";
+    let cases = [
+        case(
+            "non-finite joint",
+            &["fk", "--joints", "0,0,0,inf,0,0,0"],
+            "joints[3] is not finite",
+        ),
+        case(
+            "non-finite pose",
+            &["ik", "--pose", "30,0,nan,0,0,0", "--phi", "0"],
+            "pose[2] is not finite",
+        ),
+        case(
+            "non-finite phi",
+            &["ik", "--pose", x_e2, "--phi", "-inf"],
+            "phi is not finite",
+        ),
+        case(
+            "joint count",
+            &["fk", "--joints", "1,2,3,4,5,6"],
+            "expected 7 numbers, got 6",
+        ),
+        case(
+            "pose count",
+            &["ik", "--pose", "1,2,3,4,5,6,7", "--phi", "0"],
+            "got 7",
+        ),
+        case(
+            "not a number",
+            &["fk", "--joints", "0,0,x,0,0,0,0"],
+            "item 3",
+        ),
+        case(
+            "unreachable",
+            &["ik", "--pose", "100,0,10,0,0,0", "--phi", "0"],
+            "unreachable",
+        ),
+        case(
+            "joint-1 axis",
+            &["ik", "--pose", "0,0,30,0,0,0", "--phi", "0"],
+            "joint-1 axis",
+        ),
+        case(
+            "singular on axis",
+            &["singular", "--pose", "0,0,30,0,0,0,1"],
+            "got 7",
+        ),
+        case(
+            "phi outside",
+            &[
+                "ik",
+                "--pose",
+                "30,10,10,0,0,0",
+                "--phi",
+                "2.7",
+                "--branch",
+                "1,1,1",
+            ],
+            "outside the feasible set",
+        ),
+        case(
+            "non-orthonormal",
+            &[
+                "ik",
+                "--pose",
+                "1,0,0,0,1,0,0,0,1.01,40,10,10",
+                "--phi",
+                "0",
+            ],
+            "not a proper rotation",
+        ),
+        case(
+            "reflection",
+            &["ik", "--pose", "1,0,0,0,1,0,0,0,-1,40,10,10", "--phi", "0"],
+            "det = -1",
+        ),
+        case(
+            "geometry ≤ 0",
+            &[
+                "fk",
+                "--joints",
+                "0,0,0,0,0,0,0",
+                "--geometry",
+                "10,0,30,20",
+            ],
+            "d2 = 0",
+        ),
+        case(
+            "geometry count",
+            &["fk", "--joints", "0,0,0,0,0,0,0", "--geometry", "10,20,30"],
+            "geometry",
+        ),
+        case(
+            "geometry NaN",
+            &["singular", "--pose", x_e2, "--geometry", "10,20,nan,20"],
+            "d3 = NaN",
+        ),
+        case(
+            "bad branch",
+            &["ik", "--pose", x_e2, "--phi", "0", "--branch", "1,1"],
+            "--branch",
+        ),
+        case("missing argument", &["ik", "--pose", x_e2], "--phi"),
+        case(
+            "unknown flag",
+            &["fk", "--joints", "0,0,0,0,0,0,0", "--colour"],
+            "--colour",
+        ),
+        case(
+            "missing config",
+            &["plan", "/nonexistent/x.toml"],
+            "/nonexistent/x.toml",
+        ),
+    ];
+    for c in cases {
+        let args: Vec<&str> = c.args.iter().map(String::as_str).collect();
+        let out = redres(&args);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{}: {:?}",
+            c.name,
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_one_line_error(&out, c.needle);
+    }
+}
+
+#[test]
+fn config_classes() {
+    let g = GOOD_CONFIG;
+    plan_case("malformed", "[trajectory\n", "line 1");
+    plan_case(
+        "unknown key",
+        &g.replace("[weights]", "[weights]\nspeed = 1.0"),
+        "unknown field `speed`",
+    );
+    plan_case(
+        "missing key",
+        &g.replace("smoothness = 0.0\n", ""),
+        "missing field `smoothness`",
+    );
+    plan_case(
+        "wrong type",
+        &g.replace("samples = 21", "samples = \"21\""),
+        "invalid type",
+    );
+    plan_case("limits min > max", &format!("[robot]\nlimits = [[1.0, -1.0], [-3, 3], [-3, 3], [-3, 3], [-3, 3], [-3, 3], [-3, 3]]\n{g}"), "joint 1");
+    plan_case(
+        "one waypoint",
+        &g.replace(
+            "waypoints = [[30.0, 30.0, 30.0, 0.6, 0.4, 1.2], [40.0, 10.0, 10.0, 0.0, 0.0, 0.0]]",
+            "waypoints = [[30.0, 30.0, 30.0, 0.6, 0.4, 1.2]]",
+        ),
+        "at least 2 waypoints",
+    );
+    plan_case(
+        "empty trajectory",
+        &g.replace(
+            "waypoints = [[30.0, 30.0, 30.0, 0.6, 0.4, 1.2], [40.0, 10.0, 10.0, 0.0, 0.0, 0.0]]",
+            "waypoints = []",
+        ),
+        "got 0",
+    );
+    plan_case(
+        "duplicate times",
+        &g.replace("duration = 10.0", "times = [1.0, 1.0]"),
+        "trajectory.times[1]",
+    );
+    plan_case(
+        "zero duration",
+        &g.replace("duration = 10.0", "duration = 0.0"),
+        "trajectory.duration",
+    );
+    plan_case(
+        "zero candidates",
+        &g.replace("count = 360", "count = 0"),
+        "candidates.count",
+    );
+    plan_case(
+        "negative weight",
+        &g.replace("travel = 1.0", "travel = -0.5"),
+        "weights.travel",
+    );
+    plan_case(
+        "all weights zero",
+        &g.replace("manipulability = 1.0", "manipulability = 0.0")
+            .replace("travel = 1.0", "travel = 0.0"),
+        "all weights are zero",
+    );
+    plan_case(
+        "unreachable waypoint",
+        &g.replace("[40.0, 10.0, 10.0,", "[90.0, 10.0, 10.0,"),
+        "unreachable",
+    );
+    plan_case(
+        "no admissible phi",
+        &g.replace("min_manipulability = 100.0", "min_manipulability = 1e12"),
+        "no admissible phi at sample 0",
+    );
+    plan_case(
+        "NaN in config",
+        &g.replace("singular_margin = 0.05", "singular_margin = nan"),
+        "candidates.singular_margin",
+    );
+}
+
+#[test]
+fn unwritable_output_directory() {
+    let dir = scratch("unwritable");
+    let cfg = dir.join("c.toml");
+    std::fs::write(&cfg, GOOD_CONFIG).unwrap();
+    // A regular file where the output directory should be.
+    let blocker = dir.join("file");
+    std::fs::write(&blocker, b"x").unwrap();
+    let out_dir = blocker.join("out");
+    let out = redres(&[
+        "plan",
+        cfg.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&out, "file/out");
+    let _ = std::fs::remove_dir_all(&dir);
+}
