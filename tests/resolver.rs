@@ -188,34 +188,43 @@ fn raising_smoothness_lowers_second_differences() {
 
 #[test]
 fn same_config_same_bytes_whatever_the_thread_count() {
-    let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml");
-    let mut outs = Vec::new();
-    for threads in ["1", "2"] {
-        let dir = tmpdir(&format!("threads{threads}"));
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_redres"))
-            .args([
-                "plan",
-                cfg.to_str().unwrap(),
-                "--no-figures",
-                "--out",
-                dir.to_str().unwrap(),
-            ])
-            .env("RAYON_NUM_THREADS", threads)
-            .output()
-            .unwrap();
+    for case in ["case1", "case3"] {
+        let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("configs/{case}.toml"));
+        let mut outs = Vec::new();
+        for threads in ["1", "2"] {
+            let dir = tmpdir(&format!("{case}-threads{threads}"));
+            let out = std::process::Command::new(env!("CARGO_BIN_EXE_redres"))
+                .args([
+                    "plan",
+                    cfg.to_str().unwrap(),
+                    "--no-figures",
+                    "--out",
+                    dir.to_str().unwrap(),
+                ])
+                .env("RAYON_NUM_THREADS", threads)
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            outs.push((
+                std::fs::read(dir.join("trajectory.csv")).unwrap(),
+                std::fs::read(dir.join("summary.json")).unwrap(),
+            ));
+            let _ = std::fs::remove_dir_all(&dir);
+        }
+        assert!(outs[0].0.len() > 1000);
         assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
+            outs[0].0 == outs[1].0,
+            "{case}: trajectory.csv differs between 1 and 2 threads"
         );
-        outs.push(std::fs::read(dir.join("trajectory.csv")).unwrap());
-        let _ = std::fs::remove_dir_all(&dir);
+        assert!(
+            outs[0].1 == outs[1].1,
+            "{case}: summary.json differs between 1 and 2 threads"
+        );
     }
-    assert!(outs[0].len() > 1000);
-    assert!(
-        outs[0] == outs[1],
-        "trajectory.csv differs between 1 and 2 threads"
-    );
 }
 
 pub const GOOD_CONFIG: &str = r#"
