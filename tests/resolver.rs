@@ -387,3 +387,57 @@ fn joint_speed_limit_is_met_or_reported() {
     let e = plan::run(&p, &|| {}).unwrap_err();
     assert!(matches!(e, Error::NoAdmissiblePhi { index: 1, .. }), "{e}");
 }
+
+#[test]
+fn automatic_branch_is_no_worse_than_a_fixed_one() {
+    let mut p = case3_small();
+    let fixed = plan::run(&p, &|| {}).unwrap().resolution;
+    p.settings.branch = resolver::BranchChoice::Auto;
+    let auto = plan::run(&p, &|| {}).unwrap().resolution;
+    // Auto compares the two elbow sides on the DP cost; the refined costs follow.
+    assert!(
+        auto.costs.total <= fixed.costs.total + 1e-9,
+        "{} vs {}",
+        auto.costs.total,
+        fixed.costs.total
+    );
+    println!(
+        "auto picked {} (total {}), fixed (+,+,+) total {}",
+        auto.branch, auto.costs.total, fixed.costs.total
+    );
+}
+
+#[test]
+fn joint_limits_are_respected() {
+    let mut p = case3_small();
+    let free = plan::run(&p, &|| {}).unwrap().resolution;
+    let range = |r: &resolver::Resolution, j: usize| {
+        r.samples
+            .iter()
+            .map(|s| s.joints[j])
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            })
+    };
+    let (lo, hi) = range(&free, 5);
+    // Tighten θ6's upper limit below what the free plan uses.
+    let cap = hi - 0.2 * (hi - lo);
+    let mut limits = [redres::JointLimit::FREE; 7];
+    limits[5] = redres::JointLimit::new(6, 0.0, cap).unwrap();
+    p.arm = p.arm.clone().with_limits(limits);
+    let run = plan::run(&p, &|| {}).unwrap();
+    let (lo2, hi2) = range(&run.resolution, 5);
+    assert!(
+        hi2 <= cap + 1e-9 && lo2 >= 0.0,
+        "θ6 in [{lo2}, {hi2}], limit [0, {cap}]"
+    );
+    println!("θ6 capped at {cap:.3} (free plan reached {hi:.3}); limited plan reaches {hi2:.3}");
+    // A limit no φ can meet at some sample is an error naming it.
+    limits[5] = redres::JointLimit::new(6, 0.0, 0.1).unwrap();
+    p.arm = p.arm.clone().with_limits(limits);
+    let e = plan::run(&p, &|| {}).unwrap_err();
+    assert!(
+        matches!(e, Error::NoAdmissiblePhi { .. }) && e.to_string().contains("joint limits"),
+        "{e}"
+    );
+}
