@@ -11,7 +11,7 @@
 //! kind = "cubic_spline"                    # or "linear"
 //! waypoints = [[30, 20, 10, 0, 0.6, 0.4], [30, 10, 10, 0.6, 0.4, 1.2]]
 //! duration = 100.0                         # s, knots equally spaced (or give `times`)
-//! samples = 1001
+//! samples = 1001                          # or time_step = 0.1 (s)
 //!
 //! [candidates]
 //! count = 1440                             # φ grid over (−π, π]
@@ -62,8 +62,11 @@ pub struct RawTrajectory {
     pub times: Option<Vec<f64>>,
     /// Total time, s, knots equally spaced (ignored when `times` is given).
     pub duration: Option<f64>,
-    /// Number of samples (≥ 2).
-    pub samples: usize,
+    /// Number of samples (≥ 2), ends included; or give `time_step`.
+    pub samples: Option<usize>,
+    /// Sample spacing, s: the span is divided into ⌈span / time_step⌉ equal steps (so the
+    /// spacing is at most this). Exclusive with `samples`.
+    pub time_step: Option<f64>,
 }
 
 /// A branch: `"auto"` or three ±1.
@@ -290,10 +293,34 @@ impl RawConfig {
             }
             other => other,
         })?;
-        if tr.samples < 2 {
+        let samples = match (tr.samples, tr.time_step) {
+            (Some(_), Some(_)) => {
+                return Err(cfg("trajectory", "give `samples` or `time_step`, not both"));
+            }
+            (None, None) => return Err(cfg("trajectory", "give `samples` or `time_step`")),
+            (Some(n), None) => n,
+            (None, Some(dt)) => {
+                let (t0, t1) = trajectory.time_span();
+                if !(dt.is_finite() && dt > 0.0) {
+                    return Err(cfg(
+                        "trajectory.time_step",
+                        format!("must be finite and > 0, got {dt}"),
+                    ));
+                }
+                let steps = ((t1 - t0) / dt - 1e-9).ceil().max(1.0);
+                if steps > 1e7 {
+                    return Err(cfg(
+                        "trajectory.time_step",
+                        format!("{dt} s gives more than 10⁷ samples"),
+                    ));
+                }
+                steps as usize + 1
+            }
+        };
+        if samples < 2 {
             return Err(cfg(
                 "trajectory.samples",
-                format!("need at least 2, got {}", tr.samples),
+                format!("need at least 2, got {samples}"),
             ));
         }
 
@@ -350,7 +377,7 @@ impl RawConfig {
         Ok(Plan {
             arm,
             trajectory,
-            samples: tr.samples,
+            samples,
             settings,
             output,
         })

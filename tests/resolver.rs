@@ -441,3 +441,56 @@ fn joint_limits_are_respected() {
         "{e}"
     );
 }
+
+#[test]
+fn time_step_sets_the_sample_count() {
+    let p = RawConfig::parse(&GOOD_CONFIG.replace("samples = 21", "time_step = 0.5"))
+        .unwrap()
+        .validate()
+        .unwrap();
+    assert_eq!(p.samples, 21); // 10 s / 0.5 s = 20 steps
+    let p = RawConfig::parse(&GOOD_CONFIG.replace("samples = 21", "time_step = 0.3"))
+        .unwrap()
+        .validate()
+        .unwrap();
+    assert_eq!(p.samples, 35); // ⌈33.3⌉ = 34 steps of 0.294 s
+    let both = GOOD_CONFIG.replace("samples = 21", "samples = 21\ntime_step = 0.5");
+    assert!(RawConfig::parse(&both)
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("not both"));
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("samples = 21", "time_step = -1.0"))
+        .unwrap()
+        .validate()
+        .unwrap_err();
+    assert!(e.to_string().contains("trajectory.time_step"), "{e}");
+}
+
+#[test]
+fn admissible_intervals_match_the_cells_and_exclude_singular_phi() {
+    let p = load("case3.toml");
+    let run = plan::run(&p, &|| {}).unwrap();
+    let g = &run.resolution.grid;
+    for i in [0usize, 333, 666, 999] {
+        let iv = g.admissible_intervals(i);
+        let count: usize = (0..g.cols()).filter(|&k| g.admissible(i, k)).count();
+        let dphi = 2.0 * std::f64::consts::PI / g.cols() as f64;
+        let covered: usize = iv
+            .iter()
+            .map(|[a, b]| ((b - a) / dphi).round() as usize + 1)
+            .sum();
+        assert_eq!(covered, count, "sample {i}");
+        // No predicted singular φ lies inside an interval (margin 0.05 rad).
+        for s in g.singular[i].for_branch(g.branch) {
+            assert!(
+                iv.iter().all(|[a, b]| s.phi < a - 0.04 || s.phi > b + 0.04),
+                "singular φ {} inside {iv:?}",
+                s.phi
+            );
+        }
+    }
+    // X_e2 (sample 666) is singular at φ = 0 and π: its admissible set has two pieces.
+    assert!(g.admissible_intervals(666).len() >= 2);
+}

@@ -102,6 +102,29 @@ impl CandidateGrid {
             })
             .collect()
     }
+    /// The admissible φ intervals of sample `i`: maximal runs of admissible cells, as
+    /// [φ of the first cell, φ of the last cell], in increasing φ. A run through ±π is
+    /// reported as two intervals, one ending at π and one starting at the first grid φ.
+    #[must_use]
+    pub fn admissible_intervals(&self, i: usize) -> Vec<[f64; 2]> {
+        let mut out = Vec::new();
+        let mut start: Option<usize> = None;
+        for k in 0..self.cols() {
+            match (self.admissible(i, k), start) {
+                (true, None) => start = Some(k),
+                (false, Some(s)) => {
+                    out.push([self.phis[s], self.phis[k - 1]]);
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some(s) = start {
+            out.push([self.phis[s], self.phis[self.cols() - 1]]);
+        }
+        out
+    }
+
     /// The number of cells evaluated.
     #[must_use]
     pub fn len(&self) -> usize {
