@@ -9,8 +9,22 @@
 //! branches) are those of the project's SPEC.md; each module states the ones it uses.
 //!
 //! - [`fk`]: forward kinematics and the named points S, A, E, W;
-//! - [`jacobian`]: geometric Jacobian, ω = √det(JJᵀ), λ = 1/(ω+1), σ_min;
-//! - [`ik`]: closed-form IK for (pose, φ, branch), the feasible φ set, and the way back.
+//! - [`jacobian`]: geometric Jacobian, ω = √det(JJᵀ) (and its closed form),
+//!   λ = 1/(ω+1), σ_min;
+//! - [`ik`]: closed-form IK for (pose, φ, branch), the feasible φ set, and the way back;
+//! - [`singularity`]: the four joint-space conditions and their prediction in pose/φ space;
+//! - [`trajectory`]: linear and natural-cubic-spline paths through pose waypoints;
+//! - [`resolver`]: φ(t) along a trajectory — candidate grid (rayon), dynamic programming,
+//!   sequential Clarabel QP, verification;
+//! - [`config`] and [`plan`]: TOML runs and their outputs; [`plot`]: the figures.
+//!
+//! The resolver solves, over φ_0..φ_{N−1} within admissible intervals chosen by DP,
+//!
+//! min −w_ω Σ ω_i/ω_ref·Δs + w_q (N−1) Σ_i Σ_j W_j Δθ_ij² + w_2 (N−1) Σ_i Δθ_i2²
+//!     + w_φ (N−1)³ Σ_i (Δ²φ_i)²
+//!
+//! subject to joint limits and optional joint-speed limits, with θ_i = IK(X_i, φ_i, branch)
+//! exact at every sample (see [`resolver::cost`] and [`resolver::qp`]).
 //!
 //! The library never panics on bad input; it returns an [`Error`] saying what and where.
 
