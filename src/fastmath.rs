@@ -67,9 +67,98 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     }
 }
 
+// Cephes sin/cos (S. L. Moshier): polynomials on [−π/4, π/4] after reduction by π/2
+// split in three parts (Cody–Waite), exact for |x| up to ~1e5·π.
+const SINCOF: [f64; 6] = [
+    1.589_623_015_765_465_680_60e-10,
+    -2.505_074_776_285_780_728_66e-8,
+    2.755_731_362_138_572_452_13e-6,
+    -1.984_126_982_958_953_859_96e-4,
+    8.333_333_333_322_118_588_78e-3,
+    -1.666_666_666_666_663_072_95e-1,
+];
+const COSCOF: [f64; 6] = [
+    -1.135_853_652_138_768_173_00e-11,
+    2.087_570_084_197_473_167_78e-9,
+    -2.755_731_417_929_673_881_12e-7,
+    2.480_158_728_885_170_453_48e-5,
+    -1.388_888_888_887_305_641_16e-3,
+    4.166_666_666_666_659_292_18e-2,
+];
+const DP1: f64 = 7.853_981_256_484_985_351_56e-1;
+const DP2: f64 = 3.774_894_707_930_798_176_68e-8;
+const DP3: f64 = 2.695_151_429_079_059_526_45e-15;
+
+/// (sin x, cos x) for |x| ≤ 1e4 by one shared reduction; libm beyond (and for NaN/∞).
+/// Agrees with `f64::sin_cos` to ~1e-16 absolute (tested on 10⁶ arguments).
+#[inline]
+#[must_use]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if !(x.abs() <= 1e4) {
+        return x.sin_cos();
+    }
+    // q = nearest multiple of π/2; z = x − q·π/2 in [−π/4, π/4] (π/2 = 2·(DP1 + DP2 + DP3)).
+    // Round to nearest by truncation (a libm `round` call costs more than all the rest).
+    let t = x * std::f64::consts::FRAC_2_PI;
+    let qi = (t + if t >= 0.0 { 0.5 } else { -0.5 }) as i64;
+    let q = qi as f64;
+    let z = ((x - q * (2.0 * DP1)) - q * (2.0 * DP2)) - q * (2.0 * DP3);
+    let zz = z * z;
+    let poly =
+        |c: &[f64; 6]| ((((c[0] * zz + c[1]) * zz + c[2]) * zz + c[3]) * zz + c[4]) * zz + c[5];
+    let s = z + z * zz * poly(&SINCOF);
+    let c = 1.0 - 0.5 * zz + zz * zz * poly(&COSCOF);
+    match qi.rem_euclid(4) {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::atan2;
+    use super::{atan2, sin_cos};
+
+    #[test]
+    fn sin_cos_agrees_with_libm() {
+        let mut worst = 0.0f64;
+        let n = 1_000_000;
+        for i in 0..=n {
+            let x = -20.0 + 40.0 * i as f64 / n as f64;
+            let (s, c) = sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            worst = worst.max((s - s0).abs()).max((c - c0).abs());
+        }
+        assert!(worst < 3e-16, "worst absolute error {worst:e}");
+        let mut worst_far = 0.0f64;
+        for i in 0..=100_000 {
+            let x = -1e4 + 2e4 * i as f64 / 100_000.0 + 1e-3 * (i % 7) as f64;
+            let (s, c) = sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            worst_far = worst_far.max((s - s0).abs()).max((c - c0).abs());
+        }
+        assert!(
+            worst_far < 1e-15,
+            "worst absolute error up to 1e4: {worst_far:e}"
+        );
+        for x in [
+            0.0,
+            -0.0,
+            std::f64::consts::PI,
+            -std::f64::consts::PI,
+            1e-300,
+            9999.9,
+            1e4,
+            2e4,
+            1e300,
+        ] {
+            let (s, c) = sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            assert!((s - s0).abs() < 1e-12 && (c - c0).abs() < 1e-12, "{x}");
+        }
+        assert!(sin_cos(f64::NAN).0.is_nan() && sin_cos(f64::INFINITY).1.is_nan());
+    }
 
     #[test]
     fn agrees_with_libm() {

@@ -91,6 +91,8 @@ pub struct IkProblem {
     /// SW in plane coordinates (h, v) and its length.
     sw: [f64; 2],
     sw_len: f64,
+    /// d2 / |SW|.
+    d2_over_sw: f64,
     bounds: phi::CosBounds,
     /// n, o, a split along (u, z₀, k).
     cols: [SplitColumn; 3],
@@ -160,6 +162,7 @@ impl IkProblem {
             phi_sm: sw[1].atan2(sw[0]),
             sw,
             sw_len,
+            d2_over_sw: g.d2() / sw_len,
             bounds,
             cols: [split(0), split(1), split(2)],
             theta7_ref: 0.0,
@@ -213,7 +216,7 @@ impl IkProblem {
 
     fn planar(&self, phi: f64) -> Result<Planar> {
         let phi = check_finite("phi", phi)?;
-        let (s, c) = phi.sin_cos();
+        let (s, c) = crate::fastmath::sin_cos(phi);
         if !self.bounds.admits(c) {
             return Err(self.out_of_range(phi, ""));
         }
@@ -225,8 +228,8 @@ impl IkProblem {
             s.atan2(c)
         };
         let g = &self.geometry;
-        let (d2, d3, d4) = (g.d2(), g.d3(), g.d4());
-        let k = d2 / self.sw_len;
+        let (d3, d4) = (g.d3(), g.d4());
+        let k = self.d2_over_sw;
         let [h, v] = self.sw;
         let a = [k * (c * h - s * v), k * (s * h + c * v)];
         let aw = [h - a[0], v - a[1]];
@@ -235,8 +238,9 @@ impl IkProblem {
             // Only possible when d3 = d4 and A = W: the elbow is then anywhere on a circle.
             return Err(self.out_of_range(phi, " (A coincides with W here)"));
         }
+        let inv_aw = 1.0 / aw_len;
         let cos_psi =
-            ((d3 * d3 + aw_len * aw_len - d4 * d4) / (2.0 * d3 * aw_len)).clamp(-1.0, 1.0);
+            ((d3 * d3 + aw_len * aw_len - d4 * d4) * inv_aw * (0.5 / d3)).clamp(-1.0, 1.0);
         let sin_psi = (1.0 - cos_psi * cos_psi).max(0.0).sqrt();
         Ok(Planar {
             a,
@@ -256,7 +260,8 @@ impl IkProblem {
         let d3 = self.geometry.d3();
         let s = side.as_f64() * pl.sin_psi;
         let c = pl.cos_psi;
-        let e = [pl.aw[0] / pl.aw_len, pl.aw[1] / pl.aw_len];
+        let inv_aw = 1.0 / pl.aw_len;
+        let e = [pl.aw[0] * inv_aw, pl.aw[1] * inv_aw];
         let ae = [d3 * (c * e[0] - s * e[1]), d3 * (s * e[0] + c * e[1])];
         let ew = [pl.aw[0] - ae[0], pl.aw[1] - ae[1]];
         let ew_len = (ew[0] * ew[0] + ew[1] * ew[1]).sqrt();
@@ -265,7 +270,8 @@ impl IkProblem {
         // θ4: angle from AE to x₄ = rot90(EW)/|EW| about z₄ = k.
         let theta4 = atan2(dot2(ae, ew), -cross2(ae, ew));
         // EW = d4·(s234·u − c234·z₀) for GK1 = +1.
-        let (c234, s234) = (-ew[1] / ew_len, ew[0] / ew_len);
+        let inv_ew = 1.0 / ew_len;
+        let (c234, s234) = (-ew[1] * inv_ew, ew[0] * inv_ew);
         let a = &self.cols[2];
         Elbow {
             theta3,
@@ -303,10 +309,12 @@ impl IkProblem {
         }
         let o47 = [x4(o), y4(o), o.k];
         let t6 = atan2(s6_abs, ay);
-        let (c5, s5) = (ax / s6_abs, az / s6_abs);
+        let inv_s6 = 1.0 / s6_abs;
+        let (c5, s5) = (ax * inv_s6, az * inv_s6);
         let t5 = atan2(s5, c5);
         let norm6 = (s6_abs * s6_abs + ay * ay).sqrt();
-        let (s6, c6) = (s6_abs / norm6, ay / norm6);
+        let inv_n6 = 1.0 / norm6;
+        let (s6, c6) = (s6_abs * inv_n6, ay * inv_n6);
         // (R⁴₆)ᵀ·R⁴₇ = RotX(π/2)·RotZ(θ7) = [[c7, −s7, 0], [0, 0, −1], [s7, c7, 0]];
         // m0, m2: first and third columns of R⁴₆.
         let m0 = [c5 * c6, -s6, s5 * c6];
