@@ -18,7 +18,11 @@ impl Geometry {
         d: [10.0, 20.0, 30.0, 20.0],
     };
 
-    /// Checked constructor: each length finite and strictly positive.
+    /// Largest accepted link length, mm (1 km): beyond it squares of lengths lose the
+    /// precision the closed forms need.
+    pub const MAX_LENGTH: f64 = 1e6;
+
+    /// Checked constructor: each length finite, strictly positive and ≤ [`Self::MAX_LENGTH`].
     ///
     /// ```
     /// use redres::Geometry;
@@ -29,7 +33,7 @@ impl Geometry {
     pub fn new(d1: f64, d2: f64, d3: f64, d4: f64) -> Result<Self> {
         let d = [d1, d2, d3, d4];
         for (i, &v) in d.iter().enumerate() {
-            if !(v.is_finite() && v > 0.0) {
+            if !(v.is_finite() && v > 0.0 && v <= Self::MAX_LENGTH) {
                 return Err(Error::InvalidGeometry {
                     index: i + 1,
                     value: v,
@@ -99,9 +103,11 @@ pub struct JointLimit {
 }
 
 impl JointLimit {
-    /// Checked constructor: finite and `min ≤ max`. `joint` (1-based) is used in the error.
+    /// Checked constructor: −π ≤ min ≤ max ≤ π (joint angles are compared wrapped to
+    /// (−π, π]). `joint` (1-based) is used in the error.
     pub fn new(joint: usize, min: f64, max: f64) -> Result<Self> {
-        if min.is_finite() && max.is_finite() && min <= max {
+        use std::f64::consts::PI;
+        if min.is_finite() && max.is_finite() && min <= max && min >= -PI && max <= PI {
             Ok(JointLimit { min, max })
         } else {
             Err(Error::InvalidLimits { joint, min, max })
@@ -122,6 +128,12 @@ impl JointLimit {
     pub fn max(&self) -> f64 {
         self.max
     }
+    /// Whether this is the whole circle [−π, π].
+    #[must_use]
+    pub fn is_free(&self) -> bool {
+        self.min <= -std::f64::consts::PI && self.max >= std::f64::consts::PI
+    }
+
     /// Whether `q` (already wrapped to (−π, π]) lies in the interval.
     #[must_use]
     pub fn contains(&self, q: f64) -> bool {
@@ -171,6 +183,12 @@ impl Arm {
     #[must_use]
     pub fn limits(&self) -> &[JointLimit; 7] {
         &self.limits
+    }
+
+    /// Whether no joint is limited.
+    #[must_use]
+    pub fn is_unlimited(&self) -> bool {
+        self.limits.iter().all(JointLimit::is_free)
     }
 
     /// Whether every joint of `q` is within its limit.

@@ -51,7 +51,9 @@ pub enum Error {
         tolerance: f64,
     },
     /// Link lengths that are not finite and strictly positive.
-    #[error("invalid geometry: d{index} = {value} (each of d1..d4 must be finite and > 0)")]
+    #[error(
+        "invalid geometry: d{index} = {value} (each of d1..d4 must be finite, > 0 and ≤ 1e6 mm)"
+    )]
     InvalidGeometry {
         /// 1-based link index (d1..d4).
         index: usize,
@@ -59,7 +61,9 @@ pub enum Error {
         value: f64,
     },
     /// A joint limit that is not an interval.
-    #[error("invalid limits for joint {joint}: min = {min}, max = {max} (need finite min ≤ max)")]
+    #[error(
+        "invalid limits for joint {joint}: min = {min}, max = {max} (need −π ≤ min ≤ max ≤ π)"
+    )]
     InvalidLimits {
         /// 1-based joint number.
         joint: usize,
@@ -118,6 +122,16 @@ pub enum Error {
         /// Its time, in seconds.
         t: f64,
         /// Why every candidate was excluded.
+        reason: String,
+    },
+    /// A resolved path failed a check it must pass (tracking error, singularity, speed).
+    #[error("verification failed at sample {index} (t = {t:.6} s): {reason}")]
+    Verification {
+        /// Sample index.
+        index: usize,
+        /// Its time, in seconds.
+        t: f64,
+        /// The check that failed, with the numbers.
         reason: String,
     },
     /// The QP solver did not produce a solution.

@@ -67,7 +67,7 @@ pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
         "branch": res.branch.to_ints(),
         "samples": res.samples.len(),
         "candidates_per_sample": res.grid.cols(),
-        "status": if res.qp.converged { "converged" } else { "max_iterations" },
+        "status": res.qp.stop,
         "qp": {
             "iterations": res.qp.iterations,
             "accepted_steps": res.qp.accepted,

@@ -596,7 +596,9 @@ proptest! {
     ) {
         let p = [v[0] * scale, v[1] * scale, v[2] * scale, v[3], v[4], v[5]];
         if let Ok(pose) = Pose::from_xyz_rpy(p) {
-            for arm in [Arm::paper(), Arm::new(Geometry::new(1e300, 1e300, 1e300, 1e300).unwrap())] {
+            // Link lengths above Geometry::MAX_LENGTH (1e6 mm) are rejected at construction.
+            prop_assert!(Geometry::new(1e300, 1e300, 1e300, 1e300).is_err());
+            for arm in [Arm::paper(), Arm::new(Geometry::new(1e6, 1e6, 1e6, 1e6).unwrap())] {
                 if let Ok(set) = predict(&arm, &pose) {
                     prop_assert!(finite_set(&set), "{:?}", set);
                 }

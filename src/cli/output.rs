@@ -254,20 +254,7 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
 }
 
 fn branch_count(p: &redres::config::Plan) -> u64 {
-    match p.settings.branch {
-        redres::resolver::BranchChoice::Fixed(_) => 1,
-        redres::resolver::BranchChoice::Auto => {
-            if p.arm
-                .limits()
-                .iter()
-                .all(|l| *l == redres::JointLimit::FREE)
-            {
-                2
-            } else {
-                8
-            }
-        }
-    }
+    p.settings.branch.branches(&p.arm).len() as u64
 }
 
 pub fn singular(a: &SingularArgs) -> Result<String, CliError> {

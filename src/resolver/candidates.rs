@@ -33,7 +33,13 @@ pub enum Cell {
 #[must_use]
 pub fn phi_grid(m: usize) -> Vec<f64> {
     (0..m)
-        .map(|k| -PI + (k + 1) as f64 * 2.0 * PI / m as f64)
+        .map(|k| {
+            if k + 1 == m {
+                PI
+            } else {
+                -PI + (k + 1) as f64 * 2.0 * PI / m as f64
+            }
+        })
         .collect()
 }
 
@@ -74,15 +80,22 @@ impl CandidateGrid {
     pub fn admissible(&self, i: usize, k: usize) -> bool {
         self.cells[self.idx(i, k)] == Cell::Admissible
     }
-    /// The largest admissible ω of the grid (the normalisation ω_ref), or 0 if none.
+    /// The largest admissible ω of the grid (the normalisation ω_ref); 1 mm³ when there is
+    /// none above 0 (so that ω/ω_ref never divides by zero).
     #[must_use]
     pub fn omega_ref(&self) -> f64 {
-        self.omega
+        let w = self
+            .omega
             .iter()
             .zip(&self.cells)
             .filter(|(_, c)| **c == Cell::Admissible)
             .map(|(w, _)| *w)
-            .fold(0.0, f64::max)
+            .fold(0.0, f64::max);
+        if w > 0.0 && w.is_finite() {
+            w
+        } else {
+            1.0
+        }
     }
     /// Per sample, the admissible column of largest ω (lowest index on ties), if any.
     #[must_use]

@@ -37,6 +37,29 @@ pub struct StartPath {
     pub cost: f64,
 }
 
+/// The grid and the samples must describe the same ≥ 2 samples.
+pub(crate) fn check_sizes(grid: &CandidateGrid, samples: &[Sample]) -> Result<()> {
+    let ok = grid.rows >= 2
+        && grid.rows == samples.len()
+        && grid.problems.len() == grid.rows
+        && grid.singular.len() == grid.rows
+        && grid.cells.len() == grid.rows * grid.cols()
+        && grid.cols() >= 2;
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::Config {
+            key: "resolver".into(),
+            reason: format!(
+                "grid of {} rows × {} columns does not match {} samples (need ≥ 2)",
+                grid.rows,
+                grid.cols(),
+                samples.len()
+            ),
+        })
+    }
+}
+
 /// The largest joint change allowed between consecutive samples (rad), +∞ without a speed
 /// limit.
 pub(crate) fn joint_step_limit(samples: &[Sample], settings: &ResolverSettings) -> f64 {
@@ -60,10 +83,17 @@ pub(crate) fn within_step(a: &[f64; 7], b: &[f64; 7], limit: f64) -> bool {
     limit.is_infinite() || (0..7).all(|j| wrap_to_pi(b[j] - a[j]).abs() <= limit)
 }
 
-/// Number of window cells for a step of `max_step` rad on a grid of `m` cells.
+/// Number of window cells for a step of at most `max_step` rad on a grid of `m` cells
+/// (at least 1, at most half the circle).
 fn window(max_step: f64, m: usize) -> usize {
     let dphi = 2.0 * PI / m as f64;
-    ((max_step / dphi).ceil() as usize).clamp(1, m / 2)
+    let cells = (max_step / dphi + 1e-9).floor();
+    (if cells.is_finite() {
+        cells.min(m as f64)
+    } else {
+        1.0
+    } as usize)
+        .clamp(1, m / 2)
 }
 
 /// Run the DP on `grid`.
@@ -75,6 +105,7 @@ pub fn dynamic_programming(
     omega_ref: f64,
 ) -> Result<StartPath> {
     let (n, m) = (grid.rows, grid.cols());
+    check_sizes(grid, samples)?;
     let k_win = window(settings.max_phi_step, m) as isize;
     let dphi = 2.0 * PI / m as f64;
     let scale = (n.max(2) - 1) as f64;
@@ -92,9 +123,9 @@ pub fn dynamic_programming(
             }
         })
         .collect();
-    let mut back: Vec<i16> = vec![0; n * m];
+    let mut back: Vec<i32> = vec![0; n * m];
     for i in 1..n {
-        let row: Vec<(f64, i16)> = (0..m)
+        let row: Vec<(f64, i32)> = (0..m)
             .into_par_iter()
             .with_min_len(64)
             .map(|k| {
@@ -103,7 +134,7 @@ pub fn dynamic_programming(
                 }
                 let qk = &grid.joints[grid.idx(i, k)];
                 let mut best = f64::INFINITY;
-                let mut best_d = 0i16;
+                let mut best_d = 0i32;
                 for d in -k_win..=k_win {
                     let kp = (k as isize + d).rem_euclid(m as isize) as usize;
                     let vp = v[kp];
@@ -118,7 +149,7 @@ pub fn dynamic_programming(
                     let e = scale * (step_cost(weights, qp, qk) + weights.smoothness * step * step);
                     if vp + e < best {
                         best = vp + e;
-                        best_d = d as i16;
+                        best_d = d as i32;
                     }
                 }
                 (best + node(i, k), best_d)
@@ -155,9 +186,10 @@ pub fn dynamic_programming(
         let d = back[i * m + cols[i]] as isize;
         cols[i - 1] = (cols[i] as isize + d).rem_euclid(m as isize) as usize;
     }
+    // Unwrap with the DP's own steps: φ_i = φ_{i−1} − d_i·δφ (k_{i−1} = k_i + d_i).
     let mut phi = vec![grid.phis[cols[0]]; n];
     for i in 1..n {
-        phi[i] = phi[i - 1] + wrap_to_pi(grid.phis[cols[i]] - grid.phis[cols[i - 1]]);
+        phi[i] = phi[i - 1] - back[i * m + cols[i]] as f64 * dphi;
     }
     let intervals = (0..n)
         .map(|i| run_interval(grid, i, cols[i], phi[i]))
@@ -200,6 +232,7 @@ pub fn theta2_constant(
     settings: &ResolverSettings,
     omega_ref: f64,
 ) -> Result<StartPath> {
+    check_sizes(grid, samples)?;
     let n = grid.rows;
     let cs = grid.phis.clone();
     let m = cs.len();

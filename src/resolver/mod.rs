@@ -43,6 +43,18 @@ pub enum BranchChoice {
     Auto,
 }
 
+impl BranchChoice {
+    /// The branches to evaluate on `arm`.
+    #[must_use]
+    pub fn branches(&self, arm: &Arm) -> Vec<Branch> {
+        match self {
+            BranchChoice::Fixed(b) => vec![*b],
+            BranchChoice::Auto if arm.is_unlimited() => vec![Branch::ALL[0], Branch::ALL[2]],
+            BranchChoice::Auto => Branch::ALL.to_vec(),
+        }
+    }
+}
+
 /// How θ2 is kept still.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum HoldTheta2 {
@@ -144,7 +156,7 @@ impl ResolverSettings {
                 ))
             }
         };
-        pos("candidates.singular_margin", self.singular_margin, true)?;
+        pos("candidates.singular_margin", self.singular_margin, false)?;
         pos(
             "candidates.min_manipulability",
             self.min_manipulability,
@@ -155,7 +167,7 @@ impl ResolverSettings {
         pos("qp.tolerance", self.qp.tolerance, false)?;
         pos("qp.proximal", self.qp.proximal, true)?;
         if let Some(v) = self.qp.max_joint_speed {
-            pos("qp.max_joint_speed", v, false)?;
+            pos("constraints.max_joint_speed", v, false)?;
         }
         if self.qp.max_iterations == 0 {
             return Err(bad("qp.max_iterations", "must be ≥ 1".into()));
@@ -252,6 +264,9 @@ pub struct Resolution {
     pub timings: Timings,
 }
 
+/// Most candidate-grid cells one run may hold (samples × candidates × branches), ~2 GB.
+pub const MAX_CELLS: f64 = 3e7;
+
 /// Resolve φ along `samples`. `progress` is called once per evaluated grid row.
 pub fn resolve(
     arm: &Arm,
@@ -266,25 +281,40 @@ pub fn resolve(
             format!("need at least 2 samples, got {}", samples.len()),
         ));
     }
+    for (i, w) in samples.windows(2).enumerate() {
+        if !(w[0].t.is_finite() && w[1].t.is_finite() && w[1].t > w[0].t) {
+            return Err(Error::Waypoint {
+                index: i + 1,
+                t: w[1].t,
+                source: Box::new(bad(
+                    "trajectory",
+                    format!(
+                        "sample times must be finite and increase ({} after {})",
+                        w[1].t, w[0].t
+                    ),
+                )),
+            });
+        }
+    }
+    let cells =
+        samples.len() as f64 * settings.grid as f64 * settings.branch.branches(arm).len() as f64;
+    if cells > MAX_CELLS {
+        return Err(bad(
+            "trajectory.samples × candidates.count",
+            format!(
+                "{} samples × {} candidates × {} branch(es) = {cells:.2e} grid cells, more than {MAX_CELLS:.0e} (~65 bytes each)",
+                samples.len(),
+                settings.grid,
+                settings.branch.branches(arm).len()
+            ),
+        ));
+    }
     let mut timings = Timings::default();
     let t = Instant::now();
     let (problems, singular) = candidates::prepare(arm, samples)?;
     timings.prepare = t.elapsed().as_secs_f64();
 
-    let branches: Vec<Branch> = match settings.branch {
-        BranchChoice::Fixed(b) => vec![b],
-        BranchChoice::Auto => {
-            if arm
-                .limits()
-                .iter()
-                .all(|l| *l == crate::arm::JointLimit::FREE)
-            {
-                vec![Branch::ALL[0], Branch::ALL[2]]
-            } else {
-                Branch::ALL.to_vec()
-            }
-        }
-    };
+    let branches = settings.branch.branches(arm);
     let t = Instant::now();
     let mut grids = Vec::new();
     let mut first_err = None;
@@ -363,9 +393,11 @@ pub fn resolve(
     })
 }
 
-/// Tolerances a result must meet.
+/// Tolerances a result must meet: tracking error (mm, rad) and the smallest σ_min(J) that
+/// does not count as singular.
 const MAX_POS_ERR: f64 = 1e-9;
 const MAX_ROT_ERR: f64 = 1e-9;
+const MIN_SIGMA_MIN: f64 = 1e-6;
 
 fn verify(
     arm: &Arm,
@@ -379,10 +411,10 @@ fn verify(
     let rows: Vec<Result<ResolvedSample>> = (0..n)
         .into_par_iter()
         .map(|i| {
-            let fail = |reason: String| Error::NoAdmissiblePhi {
+            let fail = |reason: String| Error::Verification {
                 index: i,
                 t: samples[i].t,
-                reason: format!("verification: {reason}"),
+                reason,
             };
             let (sol, w) = grid.problems[i]
                 .solve_with_manipulability(phi[i], grid.branch)
@@ -391,7 +423,10 @@ fn verify(
             let pose = fk(arm, &q);
             let pos_err = pose.position_error(&samples[i].pose);
             let rot_err = pose.rotation_error(&samples[i].pose);
-            let dist = grid.singular[i].distance(phi[i], grid.branch);
+            // No singular φ on this branch: the distance is +∞; report the circle's π.
+            let dist = grid.singular[i]
+                .distance(phi[i], grid.branch)
+                .min(std::f64::consts::PI);
             if pos_err > MAX_POS_ERR || rot_err > MAX_ROT_ERR {
                 return Err(fail(format!(
                     "tracking error {pos_err:e} mm / {rot_err:e} rad"
@@ -403,13 +438,20 @@ fn verify(
                     phi[i], settings.singular_margin
                 )));
             }
+            let s_min = sigma_min(arm, &q);
+            if !(s_min >= MIN_SIGMA_MIN) {
+                return Err(fail(format!(
+                    "sigma_min(J) = {s_min:e} < {MIN_SIGMA_MIN:e} at phi {:.6}: singular",
+                    phi[i]
+                )));
+            }
             Ok(ResolvedSample {
                 t: samples[i].t,
                 phi: wrap_to_pi(phi[i]),
                 joints: q.to_array(),
                 manipulability: w,
                 singular_index: singular_index(w),
-                sigma_min: sigma_min(arm, &q),
+                sigma_min: s_min,
                 pos_err,
                 rot_err,
                 singular_distance: dist,

@@ -37,6 +37,22 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
 
+/// Why the SQP stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// An accepted step was shorter than the tolerance: converged.
+    StepTolerance,
+    /// Steps kept being rejected until the trust region fell below the tolerance: no
+    /// further progress possible from this iterate (a stall, not a proof of optimality).
+    TrustRegionCollapsed,
+    /// `max_iterations` reached.
+    MaxIterations,
+    /// Clarabel stopped without a solution (numerical trouble or its iteration limit); the
+    /// last accepted iterate is kept. See `last_status`.
+    SolverStopped,
+}
+
 /// What the SQP did.
 #[derive(Debug, Clone, Serialize)]
 pub struct QpReport {
@@ -44,8 +60,10 @@ pub struct QpReport {
     pub iterations: usize,
     /// Accepted steps.
     pub accepted: usize,
-    /// Whether the loop stopped because the step fell below the tolerance.
+    /// Whether the loop stopped because an accepted step fell below the tolerance.
     pub converged: bool,
+    /// Why the loop stopped.
+    pub stop: StopReason,
     /// Clarabel's status of the last solve.
     pub last_status: String,
     /// Clarabel interior-point iterations of each solve.
@@ -169,6 +187,21 @@ pub fn refine(
     dt: f64,
 ) -> Result<(Vec<f64>, QpReport)> {
     let n = start.phi.len();
+    if n < 2
+        || n != grid.rows
+        || start.intervals.len() != n
+        || grid.problems.len() != n
+        || grid.singular.len() != n
+    {
+        return Err(Error::Config {
+            key: "resolver".into(),
+            reason: format!(
+                "start path of {n} samples ({} intervals) does not match the grid's {} rows (need ≥ 2)",
+                start.intervals.len(),
+                grid.rows
+            ),
+        });
+    }
     let qs = &settings.qp;
     let g1 = grid.branch.gk1.as_f64();
     let scale = (n.max(2) - 1) as f64;
@@ -184,18 +217,14 @@ pub fn refine(
         iterations: 0,
         accepted: 0,
         converged: false,
+        stop: StopReason::MaxIterations,
         last_status: "not run".into(),
         solver_iterations: Vec::new(),
         solve_seconds: Vec::new(),
         initial: terms,
         fin: terms,
     };
-    let limited: Vec<usize> = (0..7)
-        .filter(|&j| {
-            let l = arm.limits()[j];
-            l.max() - l.min() < 2.0 * std::f64::consts::PI - 1e-9
-        })
-        .collect();
+    let limited: Vec<usize> = (0..7).filter(|&j| !arm.limits()[j].is_free()).collect();
     let mut trust = qs.trust_region;
     let step_limit = super::dp::joint_step_limit_dt(dt, qs.max_joint_speed);
     for _ in 0..qs.max_iterations {
@@ -346,7 +375,11 @@ pub fn refine(
                 | SolverStatus::AlmostDualInfeasible
         ) {
             // δ = 0 satisfies every constraint by construction (the DP keeps limits and
-            // speeds), so this means the constraints themselves are inconsistent.
+            // speeds), so this is numerical. Keep verified progress; with none, fail.
+            if report.accepted > 0 {
+                report.stop = StopReason::SolverStopped;
+                break;
+            }
             return Err(Error::Solver {
                 status: format!(
                     "{status:?} at SQP iteration {} ({} samples, {} constraints{})",
@@ -359,6 +392,7 @@ pub fn refine(
         }
         if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
             // Numerical trouble or iteration limit: keep the last accepted iterate.
+            report.stop = StopReason::SolverStopped;
             break;
         }
         let delta = &solver.solution.x;
@@ -385,12 +419,13 @@ pub fn refine(
             trust = (2.0 * trust).min(8.0 * qs.trust_region);
             if step < qs.tolerance {
                 report.converged = true;
+                report.stop = StopReason::StepTolerance;
                 break;
             }
         } else {
             trust *= 0.25;
             if trust < qs.tolerance || step < qs.tolerance {
-                report.converged = true;
+                report.stop = StopReason::TrustRegionCollapsed;
                 break;
             }
         }
