@@ -69,16 +69,6 @@ pub struct RawTrajectory {
     pub time_step: Option<f64>,
 }
 
-/// A branch: `"auto"` or three ±1.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
-pub enum RawBranch {
-    /// `[g1, g2, g3]`.
-    Signs([i64; 3]),
-    /// `"auto"`.
-    Word(String),
-}
-
 /// `[candidates]`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -90,7 +80,9 @@ pub struct RawCandidates {
     /// mm³.
     pub min_manipulability: f64,
     /// Branch.
-    pub branch: RawBranch,
+    /// `"auto"` or `[g1, g2, g3]` (each 1 or −1); checked in [`RawConfig::validate`] so the
+    /// error can say what was expected.
+    pub branch: toml::Value,
 }
 
 /// `[constraints]`.
@@ -196,6 +188,29 @@ fn cfg(key: impl Into<String>, reason: impl Into<String>) -> Error {
     }
 }
 
+/// `candidates.branch`: `"auto"` or three signs.
+fn parse_branch(v: &toml::Value) -> Result<BranchChoice> {
+    let bad = || {
+        cfg(
+            "candidates.branch",
+            format!("{v}: expected \"auto\" or [g1, g2, g3] with each 1 or -1"),
+        )
+    };
+    match v {
+        toml::Value::String(w) if w == "auto" => Ok(BranchChoice::Auto),
+        toml::Value::Array(a) if a.len() == 3 => {
+            let mut s = [0i64; 3];
+            for (slot, x) in s.iter_mut().zip(a) {
+                *slot = x.as_integer().ok_or_else(bad)?;
+            }
+            Branch::from_ints(s)
+                .map(BranchChoice::Fixed)
+                .ok_or_else(bad)
+        }
+        _ => Err(bad()),
+    }
+}
+
 /// 1-based line of a byte offset.
 fn line_of(text: &str, offset: usize) -> usize {
     text.as_bytes()[..offset.min(text.len())]
@@ -253,7 +268,10 @@ impl RawConfig {
             ));
         }
         let times: Vec<f64> = match (&tr.times, tr.duration) {
-            (Some(t), _) => {
+            (Some(_), Some(_)) => {
+                return Err(cfg("trajectory", "give `duration` or `times`, not both"));
+            }
+            (Some(t), None) => {
                 if t.len() != n {
                     return Err(cfg(
                         "trajectory.times",
@@ -325,21 +343,7 @@ impl RawConfig {
         }
 
         let c = self.candidates;
-        let branch = match c.branch {
-            RawBranch::Signs(s) => BranchChoice::Fixed(Branch::from_ints(s).ok_or_else(|| {
-                cfg(
-                    "candidates.branch",
-                    format!("{s:?}: each sign must be 1 or -1"),
-                )
-            })?),
-            RawBranch::Word(w) if w == "auto" => BranchChoice::Auto,
-            RawBranch::Word(w) => {
-                return Err(cfg(
-                    "candidates.branch",
-                    format!("{w:?}: expected \"auto\" or [g1, g2, g3]"),
-                ))
-            }
-        };
+        let branch = parse_branch(&c.branch)?;
         let hold = match self.constraints.hold_theta2.as_deref() {
             None | Some("weighted") => HoldTheta2::Weighted,
             Some("exact") => HoldTheta2::Exact,

@@ -20,7 +20,7 @@
 //!
 //! The resolver solves, over φ_0..φ_{N−1} within admissible intervals chosen by DP,
 //!
-//! min −w_ω Σ ω_i/ω_ref·Δs + w_q (N−1) Σ_i Σ_j W_j Δθ_ij² + w_2 (N−1) Σ_i Δθ_i2²
+//! min −(w_ω/N) Σ ω_i/ω_ref + w_q (N−1) Σ_i Σ_j W_j Δθ_ij² + w_2 (N−1) Σ_i Δθ_i2²
 //!     + w_φ (N−1)³ Σ_i (Δ²φ_i)²
 //!
 //! subject to joint limits and optional joint-speed limits, with θ_i = IK(X_i, φ_i, branch)

@@ -253,3 +253,26 @@ fn fk_reports_conditions() {
     ]));
     assert_eq!(v["conditions"], serde_json::json!([]));
 }
+
+#[test]
+fn no_subcommand_is_a_usage_error() {
+    let out = redres(&[]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("Usage"));
+}
+
+#[test]
+fn plan_geometry_overrides_the_config() {
+    let cfg = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case1.toml");
+    // With d4 = 1 mm the start pose X_e0 is out of reach.
+    let out = redres(&[
+        "plan",
+        cfg.to_str().unwrap(),
+        "--no-figures",
+        "--out",
+        "/tmp/redres-geom-unused",
+        "--geometry",
+        "10,20,30,1",
+    ]);
+    assert_one_line_error(&out, "unreachable");
+}

@@ -494,3 +494,32 @@ fn admissible_intervals_match_the_cells_and_exclude_singular_phi() {
     // X_e2 (sample 666) is singular at φ = 0 and π: its admissible set has two pieces.
     assert!(g.admissible_intervals(666).len() >= 2);
 }
+
+#[test]
+fn branch_and_time_keys_say_what_they_expect() {
+    for bad in ["[1, 1]", "[1, 0, 1]", "\"sometimes\"", "3", "[1.0, 1, 1]"] {
+        let e = RawConfig::parse(
+            &GOOD_CONFIG.replace("branch = [1, 1, 1]", &format!("branch = {bad}")),
+        )
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("candidates.branch") && e.contains("expected \"auto\" or [g1, g2, g3]"),
+            "{bad}: {e}"
+        );
+    }
+    let auto = RawConfig::parse(&GOOD_CONFIG.replace("branch = [1, 1, 1]", "branch = \"auto\""))
+        .unwrap()
+        .validate()
+        .unwrap();
+    assert_eq!(auto.settings.branch, resolver::BranchChoice::Auto);
+    let both = GOOD_CONFIG.replace("duration = 10.0", "duration = 10.0\ntimes = [0.0, 10.0]");
+    assert!(RawConfig::parse(&both)
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("not both"));
+}

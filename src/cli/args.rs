@@ -66,6 +66,9 @@ pub struct PlanArgs {
     /// Do not draw figures (overrides [output].figures).
     #[arg(long)]
     pub no_figures: bool,
+    /// Link lengths d1,d2,d3,d4 in mm (overrides [robot].geometry).
+    #[arg(long, value_name = "D1,D2,D3,D4", allow_hyphen_values = true)]
+    pub geometry: Option<String>,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,

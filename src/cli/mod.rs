@@ -38,14 +38,14 @@ pub fn run() -> Result<ExitCode, CliError> {
         Ok(c) => c,
         Err(e) => {
             use clap::error::ErrorKind;
-            if matches!(
-                e.kind(),
-                ErrorKind::DisplayHelp
-                    | ErrorKind::DisplayVersion
-                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
-            ) {
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
                 let _ = e.print();
                 return Ok(ExitCode::SUCCESS);
+            }
+            if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                // `redres` alone: the help, on stderr, and a usage-error exit code.
+                eprint!("{}", e.render());
+                return Ok(ExitCode::from(2));
             }
             return Err(CliError::Usage(args::one_line_clap_error(&e)));
         }

@@ -206,6 +206,10 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
     if a.no_figures {
         p.output.figures = false;
     }
+    if let Some(g) = &a.geometry {
+        let geometry = redres::Geometry::from_slice(&parse_list("geometry", g)?)?;
+        p.arm = redres::Arm::new(geometry).with_limits(*p.arm.limits());
+    }
     let rows = p.samples as u64 * branch_count(&p);
     let bar = if std::io::stderr().is_terminal() {
         ProgressBar::with_draw_target(Some(rows), ProgressDrawTarget::stderr())

@@ -1,11 +1,11 @@
 //! Cost terms shared by the DP, the QP and the final report.
 //!
-//! With N samples, normalised time s = i/(N−1) and Δs = 1/(N−1), every term is a
-//! discretised integral over s ∈ [0, 1], so the weights are unitless and do not change
-//! meaning with the sample count:
+//! With N samples, normalised time s = i/(N−1) and Δs = 1/(N−1), every term approximates
+//! an integral over s ∈ [0, 1], so the weights are unitless and do not change meaning with
+//! the sample count:
 //!
-//! - manipulability: J_ω = −Σ_i (ω_i / ω_ref)·Δs (ω_ref = the largest admissible ω of the
-//!   candidate grid; J_ω ≈ −mean ω/ω_ref);
+//! - manipulability: J_ω = −(1/N)·Σ_i ω_i / ω_ref, minus the mean of ω/ω_ref (ω_ref = the
+//!   largest admissible ω of the candidate grid(s), so −1 ≤ J_ω ≤ 0 on the grid);
 //! - joint travel ("shortest trip"): J_q = Σ_i Σ_j W_j (Δθ_ij / Δs)²·Δs = (N−1)·Σ Σ W_j Δθ_ij²;
 //! - hold θ2: J_2 = (N−1)·Σ_i Δθ_i2²;
 //! - smoothness: J_φ = Σ_i (Δ²φ_i / Δs²)²·Δs = (N−1)³·Σ_i (Δ²φ_i)².
@@ -95,17 +95,24 @@ pub struct CostTerms {
     pub total: f64,
 }
 
-/// Weighted joint-travel + θ2-hold cost of one step between two joint vectors, per
-/// (N−1) factor already applied by the caller.
+/// Weighted joint-travel + θ2-hold cost of one step between two joint vectors,
+/// w_q Σ_j W_j Δθ_j² + w_2 Δθ_2², before the (N−1) factor (which the caller applies).
 #[inline]
 pub(crate) fn step_cost(w: &Weights, a: &[f64; 7], b: &[f64; 7]) -> f64 {
+    let (travel, hold) = step_terms(w, a, b);
+    w.travel * travel + w.theta2_hold * hold
+}
+
+/// The unweighted step terms (Σ_j W_j Δθ_j², Δθ_2²), joint differences wrapped.
+#[inline]
+fn step_terms(w: &Weights, a: &[f64; 7], b: &[f64; 7]) -> (f64, f64) {
     let mut travel = 0.0;
     for j in 0..7 {
         let d = wrap_to_pi(b[j] - a[j]);
         travel += w.joint_weights[j] * d * d;
     }
     let d2 = wrap_to_pi(b[1] - a[1]);
-    w.travel * travel + w.theta2_hold * d2 * d2
+    (travel, d2 * d2)
 }
 
 /// All terms for a path: `phi` unwrapped, `joints`, `omega` per sample.
@@ -121,17 +128,12 @@ pub(crate) fn evaluate(
         return CostTerms::default();
     }
     let scale = (n - 1) as f64;
-    let ds = 1.0 / scale;
-    let manip = -omega.iter().sum::<f64>() / omega_ref * ds;
-    let mut travel = 0.0;
-    let mut hold = 0.0;
-    for i in 1..n {
-        for j in 0..7 {
-            let d = wrap_to_pi(joints[i][j] - joints[i - 1][j]);
-            travel += w.joint_weights[j] * d * d;
-        }
-        let d2 = wrap_to_pi(joints[i][1] - joints[i - 1][1]);
-        hold += d2 * d2;
+    let manip = -omega.iter().sum::<f64>() / omega_ref / n as f64;
+    let (mut travel, mut hold) = (0.0, 0.0);
+    for pair in joints.windows(2) {
+        let (t, h) = step_terms(w, &pair[0], &pair[1]);
+        travel += t;
+        hold += h;
     }
     let mut smooth = 0.0;
     for i in 1..n.saturating_sub(1) {

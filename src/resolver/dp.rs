@@ -3,7 +3,7 @@
 //!
 //! V_i(k) = c_node(i, k) + min_{|k − k'| ≤ K} [V_{i−1}(k') + c_edge(i, k', k)],
 //!
-//! with c_node = −w_ω·ω_ik/ω_ref·Δs and
+//! with c_node = −w_ω·ω_ik/(N·ω_ref) and
 //! c_edge = (N−1)·[w_q Σ_j W_j Δθ_j² + w_2 Δθ_2² + w_φ Δφ²] (first differences of φ stand in
 //! for the QP's second differences). K = ⌈max_phi_step / δφ⌉ cells; the grid is a circle, so
 //! the window wraps through ±π. Rows are computed in parallel over k, each cell on its own,
@@ -109,10 +109,10 @@ pub fn dynamic_programming(
     let k_win = window(settings.max_phi_step, m) as isize;
     let dphi = 2.0 * PI / m as f64;
     let scale = (n.max(2) - 1) as f64;
-    let ds = 1.0 / scale;
+    let per_sample = 1.0 / n as f64;
     let speed_step = joint_step_limit(samples, settings);
     let node = |i: usize, k: usize| -> f64 {
-        -weights.manipulability * grid.omega[grid.idx(i, k)] / omega_ref * ds
+        -weights.manipulability * grid.omega[grid.idx(i, k)] / omega_ref * per_sample
     };
     let mut v: Vec<f64> = (0..m)
         .map(|k| {

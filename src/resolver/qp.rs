@@ -6,7 +6,7 @@
 //! keeps the problem convex), the QP is
 //!
 //! min ½ δᵀPδ + qᵀδ =
-//!   −w_ω Σ_i (ω′_i δ_i + ½ min(ω″_i, 0) δ_i²)/ω_ref·Δs
+//!   −w_ω Σ_i (ω′_i δ_i + ½ min(ω″_i, 0) δ_i²)/(N·ω_ref)
 //!   + w_q (N−1) Σ_i Σ_j W_j (Δθ̄_ij + g_{i+1,j} δ_{i+1} − g_ij δ_i)²
 //!   + w_2 (N−1) Σ_i (Δθ̄_i2 + GK1 (δ_{i+1} − δ_i))²
 //!   + w_φ (N−1)³ Σ_i (Δ²φ̄_i + δ_{i+1} − 2δ_i + δ_{i−1})² + ρ Σ_i δ_i²
@@ -113,41 +113,35 @@ fn evaluate_path(
 }
 
 /// Derivatives at one sample: g = ∂θ/∂φ, ω′, ω″.
-fn derivatives(grid: &CandidateGrid, i: usize, phi: f64, w0: f64) -> ([f64; 7], f64, f64) {
+fn derivatives(
+    grid: &CandidateGrid,
+    i: usize,
+    phi: f64,
+    q0: &[f64; 7],
+    w0: f64,
+) -> ([f64; 7], f64, f64) {
     const H: f64 = 1e-5;
     let prob = &grid.problems[i];
-    let at = |p: f64| prob.solve_with_manipulability(p, grid.branch).ok();
+    let at = |p: f64| {
+        prob.solve_with_manipulability(p, grid.branch)
+            .ok()
+            .map(|(s, w)| (s.joints.to_array(), w))
+    };
+    let slope = |a: &[f64; 7], b: &[f64; 7], h: f64| -> [f64; 7] {
+        let mut g: [f64; 7] = std::array::from_fn(|j| wrap_to_pi(a[j] - b[j]) / h);
+        g[1] = grid.branch.gk1.as_f64(); // θ2 = GK1·φ + φ_SM: exact
+        g
+    };
     match (at(phi + H), at(phi - H)) {
-        (Some((qp, wp)), Some((qm, wm))) => {
-            let (a, b) = (qp.joints.to_array(), qm.joints.to_array());
-            let g = std::array::from_fn(|j| wrap_to_pi(a[j] - b[j]) / (2.0 * H));
-            (g, (wp - wm) / (2.0 * H), (wp - 2.0 * w0 + wm) / (H * H))
-        }
-        (Some((qp, wp)), None) => {
-            let a = qp.joints.to_array();
-            let c = prob
-                .solve(phi, grid.branch)
-                .map(|s| s.joints.to_array())
-                .unwrap_or(a);
-            (
-                std::array::from_fn(|j| wrap_to_pi(a[j] - c[j]) / H),
-                (wp - w0) / H,
-                0.0,
-            )
-        }
-        (None, Some((qm, wm))) => {
-            let b = qm.joints.to_array();
-            let c = prob
-                .solve(phi, grid.branch)
-                .map(|s| s.joints.to_array())
-                .unwrap_or(b);
-            (
-                std::array::from_fn(|j| wrap_to_pi(c[j] - b[j]) / H),
-                (w0 - wm) / H,
-                0.0,
-            )
-        }
-        (None, None) => ([0.0; 7], 0.0, 0.0),
+        (Some((a, wp)), Some((b, wm))) => (
+            slope(&a, &b, 2.0 * H),
+            (wp - wm) / (2.0 * H),
+            (wp - 2.0 * w0 + wm) / (H * H),
+        ),
+        // At the edge of the feasible set: one-sided, no curvature.
+        (Some((a, wp)), None) => (slope(&a, q0, H), (wp - w0) / H, 0.0),
+        (None, Some((b, wm))) => (slope(q0, &b, H), (w0 - wm) / H, 0.0),
+        (None, None) => (slope(q0, q0, H), 0.0, 0.0),
     }
 }
 
@@ -205,7 +199,7 @@ pub fn refine(
     let qs = &settings.qp;
     let g1 = grid.branch.gk1.as_f64();
     let scale = (n.max(2) - 1) as f64;
-    let ds = 1.0 / scale;
+    let per_sample = 1.0 / n as f64;
     let mut phi = start.phi.clone();
     let Some(mut ev) = evaluate_path(arm, grid, settings, &phi) else {
         return Err(Error::Solver {
@@ -226,13 +220,17 @@ pub fn refine(
     };
     let limited: Vec<usize> = (0..7).filter(|&j| !arm.limits()[j].is_free()).collect();
     let mut trust = qs.trust_region;
+    let mut derivs: Vec<([f64; 7], f64, f64)> = Vec::new();
     let step_limit = super::dp::joint_step_limit_dt(dt, qs.max_joint_speed);
     for _ in 0..qs.max_iterations {
         report.iterations += 1;
-        let derivs: Vec<([f64; 7], f64, f64)> = (0..n)
-            .into_par_iter()
-            .map(|i| derivatives(grid, i, phi[i], ev.omega[i]))
-            .collect();
+        // Derivatives change only when the iterate does.
+        if derivs.is_empty() {
+            derivs = (0..n)
+                .into_par_iter()
+                .map(|i| derivatives(grid, i, phi[i], &ev.joints[i], ev.omega[i]))
+                .collect();
+        }
         let t0 = Instant::now();
         // --- objective ---
         let mut p_t: Vec<(usize, usize, f64)> = Vec::with_capacity(5 * n);
@@ -243,7 +241,7 @@ pub fn refine(
         };
         for i in 0..n {
             let (_, w1, w2) = derivs[i];
-            let c = weights.manipulability * ds / omega_ref;
+            let c = weights.manipulability * per_sample / omega_ref;
             q[i] -= c * w1;
             add_p(i, i, -c * w2.min(0.0) + 2.0 * qs.proximal, &mut p_t);
         }
@@ -407,6 +405,7 @@ pub fn refine(
                     phi = cand;
                     ev = e2;
                     terms = t2;
+                    derivs.clear();
                     true
                 } else {
                     false
