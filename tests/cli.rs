@@ -264,7 +264,7 @@ fn no_subcommand_is_a_usage_error() {
 #[test]
 fn plan_geometry_overrides_the_config() {
     let cfg = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case1.toml");
-    // With d4 = 1 mm the start pose X_e0 is out of reach.
+    // With d2 = d3 = d4 = 10 mm (reach 30 mm) the start pose X_e0 is out of reach.
     let out = redres(&[
         "plan",
         cfg.to_str().unwrap(),
@@ -272,7 +272,7 @@ fn plan_geometry_overrides_the_config() {
         "--out",
         "/tmp/redres-geom-unused",
         "--geometry",
-        "10,20,30,1",
+        "10,10,10,10",
     ]);
     assert_one_line_error(&out, "unreachable");
 }

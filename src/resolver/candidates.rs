@@ -29,6 +29,20 @@ pub enum Cell {
     LowManipulability,
 }
 
+impl Cell {
+    /// Why a cell is excluded, in words.
+    #[must_use]
+    pub fn describe(self) -> &'static str {
+        match self {
+            Cell::Admissible => "admissible",
+            Cell::Infeasible => "triangle open",
+            Cell::JointLimit => "joint limits",
+            Cell::NearSingular => "within the singular margin",
+            Cell::LowManipulability => "below the minimum manipulability",
+        }
+    }
+}
+
 /// The grid φ_k = −π + (k + 1)·2π/M, k = 0..M−1 (so φ_{M−1} = π).
 #[must_use]
 pub fn phi_grid(m: usize) -> Vec<f64> {
@@ -260,22 +274,22 @@ pub fn check_every_row_admissible(grid: &CandidateGrid, samples: &[Sample]) -> R
         if (0..grid.cols()).any(|k| grid.admissible(i, k)) {
             continue;
         }
+        const CELLS: [Cell; 5] = [
+            Cell::Admissible,
+            Cell::Infeasible,
+            Cell::JointLimit,
+            Cell::NearSingular,
+            Cell::LowManipulability,
+        ];
         let mut counts = [0usize; 5];
         for k in 0..grid.cols() {
             counts[grid.cells[grid.idx(i, k)] as usize] += 1;
         }
-        let reasons = [
-            "admissible",
-            "triangle open",
-            "joint limits",
-            "within the singular margin",
-            "below the minimum manipulability",
-        ];
         let parts: Vec<String> = counts
             .iter()
             .enumerate()
             .filter(|(_, &c)| c > 0)
-            .map(|(r, c)| format!("{c} {}", reasons[r]))
+            .map(|(r, c)| format!("{c} {}", CELLS[r].describe()))
             .collect();
         return Err(Error::NoAdmissiblePhi {
             index: i,

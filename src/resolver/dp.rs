@@ -246,13 +246,14 @@ pub fn theta2_constant(
         }
         phi
     };
-    let scored: Vec<Option<f64>> = cs
+    // Ok(cost) when every sample is admissible; Err((first failing sample, why)).
+    let speed_step = joint_step_limit(samples, settings);
+    let scored: Vec<std::result::Result<f64, (usize, &'static str)>> = cs
         .par_iter()
         .map(|&c| {
             let phi = path_for(c);
             let mut joints: Vec<[f64; 7]> = Vec::with_capacity(n);
             let mut omega = Vec::with_capacity(n);
-            let speed_step = joint_step_limit(samples, settings);
             for i in 0..n {
                 let (cell, w, q) = evaluate_cell(
                     arm,
@@ -263,42 +264,48 @@ pub fn theta2_constant(
                     grid.branch,
                 );
                 if cell != Cell::Admissible {
-                    return None;
+                    return Err((i, cell.describe()));
                 }
                 if i > 0 && !within_step(&joints[i - 1], &q, speed_step) {
-                    return None;
+                    return Err((i, "over max_joint_speed"));
                 }
                 joints.push(q);
                 omega.push(w);
             }
-            Some(cost::evaluate(weights, &phi, &joints, &omega, omega_ref).total)
+            Ok(cost::evaluate(weights, &phi, &joints, &omega, omega_ref).total)
         })
         .collect();
     let mut best: Option<(usize, f64)> = None;
     for (k, s) in scored.iter().enumerate() {
-        if let Some(c) = s {
+        if let Ok(c) = s {
             if best.map_or(true, |(_, b)| *c < b) {
                 best = Some((k, *c));
             }
         }
     }
     let Some((kb, cost)) = best else {
+        // Report the constant θ2 that gets furthest along the path, and why it stops.
+        let (k, (index, why)) = scored
+            .iter()
+            .enumerate()
+            .filter_map(|(k, s)| s.err().map(|e| (k, e)))
+            .fold((0, (0, "")), |a, b| if b.1 .0 > a.1 .0 { b } else { a });
         return Err(Error::NoAdmissiblePhi {
-            index: 0,
-            t: samples.first().map_or(0.0, |s| s.t),
+            index,
+            t: samples.get(index).map_or(0.0, |s| s.t),
             reason: format!(
-                "branch {}: no constant theta2 keeps every sample admissible (hold_theta2 = \"exact\"); use a weight instead",
-                grid.branch
+                "branch {}: no constant theta2 keeps every sample admissible (hold_theta2 = \"exact\"); the best, theta2 = {:.4} rad, fails here ({why}); use a weight instead",
+                grid.branch, cs[k]
             ),
         });
     };
     let dc = 2.0 * PI / m as f64;
     let mut left = 0;
-    while left < m - 1 && scored[(kb + m - left - 1) % m].is_some() {
+    while left < m - 1 && scored[(kb + m - left - 1) % m].is_ok() {
         left += 1;
     }
     let mut right = 0;
-    while right < m - 1 && scored[(kb + right + 1) % m].is_some() {
+    while right < m - 1 && scored[(kb + right + 1) % m].is_ok() {
         right += 1;
     }
     let (lo, hi) = (-(left as f64) * dc, right as f64 * dc);
