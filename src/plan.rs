@@ -1,9 +1,11 @@
 //! A planning run end to end: sample the trajectory, resolve φ, and write
 //! `trajectory.csv`, `summary.json` (SPEC.md §7) and the figures.
 //!
-//! Outputs are written atomically: every file goes to a temporary name in the output
-//! directory first and is renamed into place only when all of them were written, so a
-//! failed run leaves no partial files behind.
+//! Outputs are written atomically: everything is rendered in memory, every file goes to a
+//! temporary name in the output directory first, and the files are renamed into place only
+//! when all of them were written, so a failed run leaves no partial files behind. (A rename
+//! failing half-way through the set — an OS error after every write succeeded — can still
+//! leave the earlier files of the set in place; the temporary files are removed.)
 
 use crate::config::Plan;
 use crate::error::{Error, Result};

@@ -201,19 +201,26 @@ pub fn dynamic_programming(
     })
 }
 
+/// On a circle of `m` cells, how many consecutive cells left and right of `k` satisfy
+/// `ok` (each at most m − 1).
+fn circular_run(m: usize, k: usize, ok: impl Fn(usize) -> bool) -> (usize, usize) {
+    let mut left = 0;
+    while left < m - 1 && ok((k + m - left - 1) % m) {
+        left += 1;
+    }
+    let mut right = 0;
+    while right < m - 1 && ok((k + right + 1) % m) {
+        right += 1;
+    }
+    (left, right)
+}
+
 /// The connected admissible run of row `i` containing column `k`, as an interval around the
 /// unwrapped `phi` of that column (cell centres of the run's end cells).
 fn run_interval(grid: &CandidateGrid, i: usize, k: usize, phi: f64) -> [f64; 2] {
     let m = grid.cols();
     let dphi = 2.0 * PI / m as f64;
-    let mut left = 0;
-    while left < m - 1 && grid.admissible(i, (k + m - left - 1) % m) {
-        left += 1;
-    }
-    let mut right = 0;
-    while right < m - 1 && grid.admissible(i, (k + right + 1) % m) {
-        right += 1;
-    }
+    let (left, right) = circular_run(m, k, |c| grid.admissible(i, c));
     if left + right + 1 >= m {
         // The whole circle is admissible: allow half a turn either way.
         return [phi - PI + dphi, phi + PI - dphi];
@@ -300,14 +307,7 @@ pub fn theta2_constant(
         });
     };
     let dc = 2.0 * PI / m as f64;
-    let mut left = 0;
-    while left < m - 1 && scored[(kb + m - left - 1) % m].is_ok() {
-        left += 1;
-    }
-    let mut right = 0;
-    while right < m - 1 && scored[(kb + right + 1) % m].is_ok() {
-        right += 1;
-    }
+    let (left, right) = circular_run(m, kb, |c| scored[c].is_ok());
     let (lo, hi) = (-(left as f64) * dc, right as f64 * dc);
     let (dlo, dhi) = if g1 > 0.0 { (lo, hi) } else { (-hi, -lo) };
     let phi = path_for(cs[kb]);

@@ -39,7 +39,8 @@ pub enum BranchChoice {
     Fixed(Branch),
     /// The branch of least cost. Without joint limits only GK1·GK2 changes the cost (the
     /// other sign pairs are the same physical arm), so (+,+,+) and (+,−,+) are compared;
-    /// with joint limits all 8.
+    /// with joint limits all 8. Branches are compared on the cost of their DP (or θ2-scan)
+    /// start path, before the QP refines the winner.
     Auto,
 }
 
@@ -222,7 +223,8 @@ pub struct Verification {
     pub omega_mean: f64,
     /// Largest ω.
     pub omega_max: f64,
-    /// Σ ω along the path divided by Σ of the per-sample admissible maximum (≤ 1).
+    /// Σ ω along the path divided by Σ of the per-sample admissible grid maximum (can
+    /// slightly exceed 1: the final φ is off the grid).
     pub omega_fraction_of_max: f64,
 }
 

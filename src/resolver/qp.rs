@@ -82,13 +82,13 @@ struct Eval {
     omega: Vec<f64>,
 }
 
-/// Evaluate a path; `None` if some sample is not admissible there.
+/// Evaluate a path; `Err((sample, cell))` for the first sample not admissible there.
 fn evaluate_path(
     arm: &Arm,
     grid: &CandidateGrid,
     settings: &ResolverSettings,
     phi: &[f64],
-) -> Option<Eval> {
+) -> std::result::Result<Eval, (usize, Cell)> {
     let cells: Vec<(Cell, f64, [f64; 7])> = phi
         .par_iter()
         .enumerate()
@@ -103,10 +103,10 @@ fn evaluate_path(
             )
         })
         .collect();
-    if cells.iter().any(|(c, _, _)| *c != Cell::Admissible) {
-        return None;
+    if let Some(i) = cells.iter().position(|(c, _, _)| *c != Cell::Admissible) {
+        return Err((i, cells[i].0));
     }
-    Some(Eval {
+    Ok(Eval {
         joints: cells.iter().map(|c| c.2).collect(),
         omega: cells.iter().map(|c| c.1).collect(),
     })
@@ -201,11 +201,13 @@ pub fn refine(
     let scale = (n.max(2) - 1) as f64;
     let per_sample = 1.0 / n as f64;
     let mut phi = start.phi.clone();
-    let Some(mut ev) = evaluate_path(arm, grid, settings, &phi) else {
-        return Err(Error::Solver {
-            status: "the start path is not admissible".into(),
-        });
-    };
+    let mut ev = evaluate_path(arm, grid, settings, &phi).map_err(|(i, cell)| Error::Solver {
+        status: format!(
+            "the start path is not admissible at sample {i}: phi = {:.6} rad ({})",
+            phi[i],
+            cell.describe()
+        ),
+    })?;
     let mut terms = cost::evaluate(weights, &phi, &ev.joints, &ev.omega, omega_ref);
     let mut report = QpReport {
         iterations: 0,
@@ -399,7 +401,7 @@ pub fn refine(
         let speed_ok =
             |e: &Eval| (1..n).all(|i| within_step(&e.joints[i - 1], &e.joints[i], step_limit));
         let accepted = match evaluate_path(arm, grid, settings, &cand) {
-            Some(e2) if speed_ok(&e2) => {
+            Ok(e2) if speed_ok(&e2) => {
                 let t2 = cost::evaluate(weights, &cand, &e2.joints, &e2.omega, omega_ref);
                 if t2.total <= terms.total {
                     phi = cand;
