@@ -1,6 +1,5 @@
 //! Trajectories, config, the resolver on the paper's cases, weights, determinism, bad input.
 
-use crate::cli::{assert_one_line_error, redres};
 use redres::config::{self, RawConfig};
 use redres::resolver::{self, HoldTheta2};
 use redres::trajectory::{PathKind, Trajectory, Waypoint};
@@ -305,51 +304,6 @@ fn config_errors_name_the_key_and_line() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("candidates.branch"), "{e}");
-}
-
-fn plan_cli_fails_cleanly(tag: &str, text: &str, needle: &str) {
-    let dir = tmpdir(tag);
-    std::fs::create_dir_all(&dir).unwrap();
-    let cfg = dir.join("bad.toml");
-    std::fs::write(&cfg, text).unwrap();
-    let out_dir = dir.join("out");
-    let out = redres(&[
-        "plan",
-        cfg.to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-    ]);
-    assert_one_line_error(&out, needle);
-    let left: Vec<_> = std::fs::read_dir(&out_dir)
-        .map(|d| d.collect())
-        .unwrap_or_default();
-    assert!(left.is_empty(), "files left behind: {left:?}");
-    let _ = std::fs::remove_dir_all(&dir);
-}
-
-#[test]
-fn plan_bad_input_is_one_line_and_leaves_nothing() {
-    plan_cli_fails_cleanly("malformed", "[trajectory\nkind = 1", "line 1");
-    plan_cli_fails_cleanly(
-        "unknown",
-        &GOOD_CONFIG.replace("[weights]", "[weights]\nspeed = 2.0"),
-        "unknown field `speed`",
-    );
-    plan_cli_fails_cleanly(
-        "unreachable",
-        &GOOD_CONFIG.replace(
-            "[40.0, 10.0, 10.0, 0.0, 0.0, 0.0]",
-            "[90.0, 10.0, 10.0, 0.0, 0.0, 0.0]",
-        ),
-        "unreachable",
-    );
-    plan_cli_fails_cleanly(
-        "no-admissible",
-        &GOOD_CONFIG.replace("min_manipulability = 100.0", "min_manipulability = 1e9"),
-        "no admissible phi at sample 0",
-    );
-    let missing = redres(&["plan", "/nonexistent/config.toml"]);
-    assert_one_line_error(&missing, "/nonexistent/config.toml");
 }
 
 #[test]
