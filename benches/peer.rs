@@ -23,7 +23,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use redres::{fk, ik, wrap_to_pi, Arm, Branch, JointLimit, Joints, Pose};
+use redres::{fk, ik, wrap_to_pi, Arm, Branch, Joints, Pose};
 use std::f64::consts::PI;
 use std::hint::black_box;
 use std::time::Instant;
@@ -156,20 +156,24 @@ fn main() {
     let redres_median = rows[0].median_us;
 
     // --- the peer: k's Jacobian IK on the exported URDF ---
-    let load = |arm: &Arm| {
+    let load = |text: &str| {
         let path = std::env::temp_dir().join(format!("redres-peer-{}.urdf", std::process::id()));
-        std::fs::write(&path, redres::urdf::to_urdf(arm)).unwrap();
+        std::fs::write(&path, text).unwrap();
         let chain = k::Chain::<f64>::from_urdf_file(&path).unwrap();
         let _ = std::fs::remove_file(&path);
         k::SerialChain::from_end(chain.find(redres::urdf::TIP_JOINT).unwrap())
     };
-    // As `redres urdf` writes it (revolute, [−π, π]), and with [−2π, 2π] so that k's
-    // clamping to the limits never binds (redres's closed form has no limits either).
-    let wide = JointLimit::new(1, -2.0 * PI, 2.0 * PI).unwrap();
-    let chains = [
-        ("[−π, π]", load(&arm)),
-        ("[−2π, 2π]", load(&arm.clone().with_limits([wide; 7]))),
-    ];
+    // As `redres urdf` writes it (revolute, [−π, π]), and with the limits widened to
+    // [−2π, 2π] in the text (redres's joint limits live in [−π, π]) so that k's clamping
+    // to the limits never binds (redres's closed form has no limits either).
+    let text = redres::urdf::to_urdf(&arm);
+    let pi = format!("lower=\"{}\" upper=\"{}\"", -PI, PI);
+    let wide = text.replace(
+        &pi,
+        &format!("lower=\"{}\" upper=\"{}\"", -2.0 * PI, 2.0 * PI),
+    );
+    assert_eq!(wide.matches("upper=\"6.28").count(), 7);
+    let chains = [("[−π, π]", load(&text)), ("[−2π, 2π]", load(&wide))];
     let mut noise_rng = ChaCha8Rng::seed_from_u64(7);
     let nearby: Vec<[f64; 7]> = cases
         .iter()

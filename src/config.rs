@@ -11,7 +11,7 @@
 //! kind = "cubic_spline"                    # or "linear"
 //! waypoints = [[30, 20, 10, 0, 0.6, 0.4], [30, 10, 10, 0.6, 0.4, 1.2]]
 //! duration = 100.0                         # s, knots equally spaced (or give `times`)
-//! samples = 1001
+//! samples = 1001                          # or time_step = 0.1 (s)
 //!
 //! [candidates]
 //! count = 1440                             # φ grid over (−π, π]
@@ -69,18 +69,11 @@ pub struct RawTrajectory {
     pub times: Option<Vec<f64>>,
     /// Total time, s, knots equally spaced (ignored when `times` is given).
     pub duration: Option<f64>,
-    /// Number of samples (≥ 2).
-    pub samples: usize,
-}
-
-/// A branch: `"auto"` or three ±1.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
-pub enum RawBranch {
-    /// `[g1, g2, g3]`.
-    Signs([i64; 3]),
-    /// `"auto"`.
-    Word(String),
+    /// Number of samples (≥ 2), ends included; or give `time_step`.
+    pub samples: Option<usize>,
+    /// Sample spacing, s: the span is divided into ⌈span / time_step⌉ equal steps (so the
+    /// spacing is at most this). Exclusive with `samples`.
+    pub time_step: Option<f64>,
 }
 
 /// `[candidates]`.
@@ -94,7 +87,9 @@ pub struct RawCandidates {
     /// mm³.
     pub min_manipulability: f64,
     /// Branch.
-    pub branch: RawBranch,
+    /// `"auto"` or `[g1, g2, g3]` (each 1 or −1); checked in [`RawConfig::validate`] so the
+    /// error can say what was expected.
+    pub branch: toml::Value,
 }
 
 /// `[constraints]`.
@@ -228,6 +223,29 @@ fn cfg(key: impl Into<String>, reason: impl Into<String>) -> Error {
     }
 }
 
+/// `candidates.branch`: `"auto"` or three signs.
+fn parse_branch(v: &toml::Value) -> Result<BranchChoice> {
+    let bad = || {
+        cfg(
+            "candidates.branch",
+            format!("{v}: expected \"auto\" or [g1, g2, g3] with each 1 or -1"),
+        )
+    };
+    match v {
+        toml::Value::String(w) if w == "auto" => Ok(BranchChoice::Auto),
+        toml::Value::Array(a) if a.len() == 3 => {
+            let mut s = [0i64; 3];
+            for (slot, x) in s.iter_mut().zip(a) {
+                *slot = x.as_integer().ok_or_else(bad)?;
+            }
+            Branch::from_ints(s)
+                .map(BranchChoice::Fixed)
+                .ok_or_else(bad)
+        }
+        _ => Err(bad()),
+    }
+}
+
 /// 1-based line of a byte offset.
 fn line_of(text: &str, offset: usize) -> usize {
     text.as_bytes()[..offset.min(text.len())]
@@ -285,7 +303,10 @@ impl RawConfig {
             ));
         }
         let times: Vec<f64> = match (&tr.times, tr.duration) {
-            (Some(t), _) => {
+            (Some(_), Some(_)) => {
+                return Err(cfg("trajectory", "give `duration` or `times`, not both"));
+            }
+            (Some(t), None) => {
                 if t.len() != n {
                     return Err(cfg(
                         "trajectory.times",
@@ -325,29 +346,39 @@ impl RawConfig {
             }
             other => other,
         })?;
-        if tr.samples < 2 {
+        let samples = match (tr.samples, tr.time_step) {
+            (Some(_), Some(_)) => {
+                return Err(cfg("trajectory", "give `samples` or `time_step`, not both"));
+            }
+            (None, None) => return Err(cfg("trajectory", "give `samples` or `time_step`")),
+            (Some(n), None) => n,
+            (None, Some(dt)) => {
+                let (t0, t1) = trajectory.time_span();
+                if !(dt.is_finite() && dt > 0.0) {
+                    return Err(cfg(
+                        "trajectory.time_step",
+                        format!("must be finite and > 0, got {dt}"),
+                    ));
+                }
+                let steps = ((t1 - t0) / dt - 1e-9).ceil().max(1.0);
+                if steps > 1e7 {
+                    return Err(cfg(
+                        "trajectory.time_step",
+                        format!("{dt} s gives more than 10⁷ samples"),
+                    ));
+                }
+                steps as usize + 1
+            }
+        };
+        if samples < 2 {
             return Err(cfg(
                 "trajectory.samples",
-                format!("need at least 2, got {}", tr.samples),
+                format!("need at least 2, got {samples}"),
             ));
         }
 
         let c = self.candidates;
-        let branch = match c.branch {
-            RawBranch::Signs(s) => BranchChoice::Fixed(Branch::from_ints(s).ok_or_else(|| {
-                cfg(
-                    "candidates.branch",
-                    format!("{s:?}: each sign must be 1 or -1"),
-                )
-            })?),
-            RawBranch::Word(w) if w == "auto" => BranchChoice::Auto,
-            RawBranch::Word(w) => {
-                return Err(cfg(
-                    "candidates.branch",
-                    format!("{w:?}: expected \"auto\" or [g1, g2, g3]"),
-                ))
-            }
-        };
+        let branch = parse_branch(&c.branch)?;
         let hold = match self.constraints.hold_theta2.as_deref() {
             None | Some("weighted") => HoldTheta2::Weighted,
             Some("exact") => HoldTheta2::Exact,
@@ -415,7 +446,7 @@ impl RawConfig {
         Ok(Plan {
             arm,
             trajectory,
-            samples: tr.samples,
+            samples,
             settings,
             output,
         })

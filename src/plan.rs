@@ -1,9 +1,11 @@
 //! A planning run end to end: sample the trajectory, resolve φ, and write
 //! `trajectory.csv`, `summary.json` (SPEC.md §7) and the figures.
 //!
-//! Outputs are written atomically: every file goes to a temporary name in the output
-//! directory first and is renamed into place only when all of them were written, so a
-//! failed run leaves no partial files behind.
+//! Outputs are written atomically: everything is rendered in memory, every file goes to a
+//! temporary name in the output directory first, and the files are renamed into place only
+//! when all of them were written, so a failed run leaves no partial files behind. (A rename
+//! failing half-way through the set — an OS error after every write succeeded — can still
+//! leave the earlier files of the set in place; the temporary files are removed.)
 
 use crate::config::Plan;
 use crate::error::{Error, Result};
@@ -62,8 +64,8 @@ pub fn trajectory_csv(res: &Resolution) -> String {
 /// verification numbers and the settings used. Timings are left out so that the file is
 /// reproducible; they are in [`Resolution::timings`].
 ///
-/// Position method: `candidates_per_sample`, `status` (`converged` | `max_iterations`),
-/// `qp`, `costs`, `start_costs`. Velocity method: `status` = `integrated`, `velocity` (start
+/// Position method: `candidates_per_sample`, `status` (the SQP's
+/// [`resolver::qp::StopReason`]), `qp`, `costs`, `start_costs`. Velocity method: `status` = `integrated`, `velocity` (start
 /// φ and branch, final drift, branch changes, limit violations) and `costs` (ω_ref = the
 /// path's own largest ω); `verification.max_pos_err`/`max_rot_err` are its drift.
 #[must_use]
@@ -81,11 +83,7 @@ pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
         v["candidates_per_sample"] = json!(grid.cols());
     }
     if let Some(qp) = &res.qp {
-        v["status"] = json!(if qp.converged {
-            "converged"
-        } else {
-            "max_iterations"
-        });
+        v["status"] = json!(qp.stop);
         v["qp"] = json!({
             "iterations": qp.iterations,
             "accepted_steps": qp.accepted,
@@ -135,23 +133,43 @@ pub fn write_files(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<Vec<PathBu
     Ok(out)
 }
 
-/// Write `trajectory.csv` and `summary.json` to `dir`.
-pub fn write_results(dir: &Path, plan: &Plan, res: &Resolution) -> Result<Vec<PathBuf>> {
+/// `trajectory.csv` and `summary.json` in memory, plus the figures when `figures` is set.
+pub fn output_files(
+    plan: &Plan,
+    run: &PlanResult,
+    figures: bool,
+) -> Result<Vec<(String, Vec<u8>)>> {
     let summary =
-        serde_json::to_string_pretty(&summary_json(plan, res)).map_err(|e| Error::Io {
-            path: "summary.json".into(),
-            reason: e.to_string(),
+        serde_json::to_string_pretty(&summary_json(plan, &run.resolution)).map_err(|e| {
+            Error::Io {
+                path: "summary.json".into(),
+                reason: e.to_string(),
+            }
         })?;
-    write_files(
-        dir,
-        &[
-            ("trajectory.csv".into(), trajectory_csv(res).into_bytes()),
-            ("summary.json".into(), (summary + "\n").into_bytes()),
-        ],
-    )
+    let mut files = vec![
+        (
+            "trajectory.csv".to_string(),
+            trajectory_csv(&run.resolution).into_bytes(),
+        ),
+        ("summary.json".to_string(), (summary + "\n").into_bytes()),
+    ];
+    if figures {
+        files.extend(crate::plot::figures::figure_files(
+            &plan.output.name,
+            plan,
+            run,
+        )?);
+    }
+    Ok(files)
 }
 
-/// Draw the figures of a run into `dir` (PNG and SVG): see [`crate::plot`].
-pub fn write_figures(dir: &Path, plan: &Plan, run: &PlanResult) -> Result<Vec<PathBuf>> {
-    crate::plot::figures::plan_figures(dir, &plan.output.name, plan, run)
+/// Write all outputs of a run (results and, if configured, figures) into `dir` as one
+/// atomic set.
+pub fn write_outputs(dir: &Path, plan: &Plan, run: &PlanResult) -> Result<Vec<PathBuf>> {
+    write_files(dir, &output_files(plan, run, plan.output.figures)?)
+}
+
+/// Write `trajectory.csv` and `summary.json` only.
+pub fn write_results(dir: &Path, plan: &Plan, run: &PlanResult) -> Result<Vec<PathBuf>> {
+    write_files(dir, &output_files(plan, run, false)?)
 }

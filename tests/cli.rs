@@ -183,7 +183,8 @@ fn bad_input_is_one_line_exit_2() {
 
 #[test]
 fn phi_outside_range_is_reported_per_branch() {
-    let v = json_of(&redres(&[
+    // No branch has a solution: exit 2 with one line on stderr, the JSON still on stdout.
+    let out = redres(&[
         "ik",
         "--pose",
         "30,10,10,0,0,0",
@@ -192,7 +193,9 @@ fn phi_outside_range_is_reported_per_branch() {
         "--branch",
         "all",
         "--json",
-    ]));
+    ]);
+    assert_one_line_error(&out, "outside the feasible set");
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     for s in v["solutions"].as_array().unwrap() {
         assert!(s["error"]
             .as_str()
@@ -249,4 +252,27 @@ fn fk_reports_conditions() {
         "--json",
     ]));
     assert_eq!(v["conditions"], serde_json::json!([]));
+}
+
+#[test]
+fn no_subcommand_is_a_usage_error() {
+    let out = redres(&[]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("Usage"));
+}
+
+#[test]
+fn plan_geometry_overrides_the_config() {
+    let cfg = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case1.toml");
+    // With d2 = d3 = d4 = 10 mm (reach 30 mm) the start pose X_e0 is out of reach.
+    let out = redres(&[
+        "plan",
+        cfg.to_str().unwrap(),
+        "--no-figures",
+        "--out",
+        "/tmp/redres-geom-unused",
+        "--geometry",
+        "10,10,10,10",
+    ]);
+    assert_one_line_error(&out, "unreachable");
 }

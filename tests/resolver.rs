@@ -1,6 +1,5 @@
 //! Trajectories, config, the resolver on the paper's cases, weights, determinism, bad input.
 
-use crate::cli::{assert_one_line_error, redres};
 use redres::config::{self, RawConfig};
 use redres::resolver::{self, HoldTheta2};
 use redres::trajectory::{PathKind, Trajectory, Waypoint};
@@ -191,37 +190,46 @@ fn raising_smoothness_lowers_second_differences() {
 
 #[test]
 fn same_config_same_bytes_whatever_the_thread_count() {
-    let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml");
-    let mut outs = Vec::new();
-    for threads in ["1", "2"] {
-        let dir = tmpdir(&format!("threads{threads}"));
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_redres"))
-            .args([
-                "plan",
-                cfg.to_str().unwrap(),
-                "--no-figures",
-                "--out",
-                dir.to_str().unwrap(),
-            ])
-            .env("RAYON_NUM_THREADS", threads)
-            .output()
-            .unwrap();
+    for case in ["case1", "case3"] {
+        let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("configs/{case}.toml"));
+        let mut outs = Vec::new();
+        for threads in ["1", "2"] {
+            let dir = tmpdir(&format!("{case}-threads{threads}"));
+            let out = std::process::Command::new(env!("CARGO_BIN_EXE_redres"))
+                .args([
+                    "plan",
+                    cfg.to_str().unwrap(),
+                    "--no-figures",
+                    "--out",
+                    dir.to_str().unwrap(),
+                ])
+                .env("RAYON_NUM_THREADS", threads)
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            outs.push((
+                std::fs::read(dir.join("trajectory.csv")).unwrap(),
+                std::fs::read(dir.join("summary.json")).unwrap(),
+            ));
+            let _ = std::fs::remove_dir_all(&dir);
+        }
+        assert!(outs[0].0.len() > 1000);
         assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
+            outs[0].0 == outs[1].0,
+            "{case}: trajectory.csv differs between 1 and 2 threads"
         );
-        outs.push(std::fs::read(dir.join("trajectory.csv")).unwrap());
-        let _ = std::fs::remove_dir_all(&dir);
+        assert!(
+            outs[0].1 == outs[1].1,
+            "{case}: summary.json differs between 1 and 2 threads"
+        );
     }
-    assert!(outs[0].len() > 1000);
-    assert!(
-        outs[0] == outs[1],
-        "trajectory.csv differs between 1 and 2 threads"
-    );
 }
 
-const GOOD: &str = r#"
+pub const GOOD_CONFIG: &str = r#"
 [trajectory]
 kind = "linear"
 waypoints = [[30.0, 30.0, 30.0, 0.6, 0.4, 1.2], [40.0, 10.0, 10.0, 0.0, 0.0, 0.0]]
@@ -244,47 +252,47 @@ smoothness = 0.0
 
 #[test]
 fn config_errors_name_the_key_and_line() {
-    assert!(RawConfig::parse(GOOD).unwrap().validate().is_ok());
-    let e = RawConfig::parse(&GOOD.replace("count = 360", "count = 360\ncolour = 3"))
+    assert!(RawConfig::parse(GOOD_CONFIG).unwrap().validate().is_ok());
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("count = 360", "count = 360\ncolour = 3"))
         .unwrap_err()
         .to_string();
     assert!(
         e.contains("line 10") && e.contains("unknown field `colour`"),
         "{e}"
     );
-    let e = RawConfig::parse(&GOOD.replace("samples = 21", "samples = \"many\""))
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("samples = 21", "samples = \"many\""))
         .unwrap_err()
         .to_string();
     assert!(e.contains("line 6"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("travel = 1.0\n", ""))
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("travel = 1.0\n", ""))
         .unwrap_err()
         .to_string();
     assert!(e.contains("missing field `travel`"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("travel = 1.0", "travel = -1.0"))
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("travel = 1.0", "travel = -1.0"))
         .unwrap()
         .validate()
         .unwrap_err()
         .to_string();
     assert!(e.contains("weights.travel"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("count = 360", "count = 0"))
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("count = 360", "count = 0"))
         .unwrap()
         .validate()
         .unwrap_err()
         .to_string();
     assert!(e.contains("candidates.count"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("duration = 10.0", "duration = 0.0"))
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("duration = 10.0", "duration = 0.0"))
         .unwrap()
         .validate()
         .unwrap_err()
         .to_string();
     assert!(e.contains("trajectory.duration"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("duration = 10.0", "times = [0.0, 0.0]"))
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("duration = 10.0", "times = [0.0, 0.0]"))
         .unwrap()
         .validate()
         .unwrap_err()
         .to_string();
     assert!(e.contains("trajectory.times[1]"), "{e}");
-    let zero = GOOD
+    let zero = GOOD_CONFIG
         .replace("manipulability = 1.0", "manipulability = 0.0")
         .replace("travel = 1.0", "travel = 0.0");
     let e = RawConfig::parse(&zero)
@@ -293,7 +301,7 @@ fn config_errors_name_the_key_and_line() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("all weights are zero"), "{e}");
-    let e = RawConfig::parse(&GOOD.replace("branch = [1, 1, 1]", "branch = [1, 2, 1]"))
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("branch = [1, 1, 1]", "branch = [1, 2, 1]"))
         .unwrap()
         .validate()
         .unwrap_err()
@@ -301,54 +309,174 @@ fn config_errors_name_the_key_and_line() {
     assert!(e.contains("candidates.branch"), "{e}");
 }
 
-fn plan_cli_fails_cleanly(tag: &str, text: &str, needle: &str) {
-    let dir = tmpdir(tag);
-    std::fs::create_dir_all(&dir).unwrap();
-    let cfg = dir.join("bad.toml");
-    std::fs::write(&cfg, text).unwrap();
-    let out_dir = dir.join("out");
-    let out = redres(&[
-        "plan",
-        cfg.to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-    ]);
-    assert_one_line_error(&out, needle);
-    let left: Vec<_> = std::fs::read_dir(&out_dir)
-        .map(|d| d.collect())
-        .unwrap_or_default();
-    assert!(left.is_empty(), "files left behind: {left:?}");
-    let _ = std::fs::remove_dir_all(&dir);
-}
-
-#[test]
-fn plan_bad_input_is_one_line_and_leaves_nothing() {
-    plan_cli_fails_cleanly("malformed", "[trajectory\nkind = 1", "line 1");
-    plan_cli_fails_cleanly(
-        "unknown",
-        &GOOD.replace("[weights]", "[weights]\nspeed = 2.0"),
-        "unknown field `speed`",
-    );
-    plan_cli_fails_cleanly(
-        "unreachable",
-        &GOOD.replace(
-            "[40.0, 10.0, 10.0, 0.0, 0.0, 0.0]",
-            "[90.0, 10.0, 10.0, 0.0, 0.0, 0.0]",
-        ),
-        "unreachable",
-    );
-    plan_cli_fails_cleanly(
-        "no-admissible",
-        &GOOD.replace("min_manipulability = 100.0", "min_manipulability = 1e9"),
-        "no admissible phi at sample 0",
-    );
-    let missing = redres(&["plan", "/nonexistent/config.toml"]);
-    assert_one_line_error(&missing, "/nonexistent/config.toml");
-}
-
 #[test]
 fn resolver_rejects_too_few_samples() {
     let p = load("case1.toml");
     let samples = p.trajectory.sample(2).unwrap();
     assert!(resolver::resolve(&p.arm, &samples[..1], &p.settings, &|| {}).is_err());
+}
+
+#[test]
+fn joint_speed_limit_is_met_or_reported() {
+    // Unlimited, the fastest joint of this short Case 3 moves at ~0.165 rad/s (θ5).
+    let mut p = case3_small();
+    let free = plan::run(&p, &|| {}).unwrap().resolution;
+    let speed = |r: &resolver::Resolution| {
+        r.samples
+            .windows(2)
+            .flat_map(|w| {
+                (0..7).map(move |j| {
+                    redres::wrap_to_pi(w[1].joints[j] - w[0].joints[j]).abs() / (w[1].t - w[0].t)
+                })
+            })
+            .fold(0.0f64, f64::max)
+    };
+    let v_free = speed(&free);
+    assert!(v_free > 0.15, "{v_free}");
+    p.settings.qp.max_joint_speed = Some(0.145);
+    let limited = plan::run(&p, &|| {}).unwrap().resolution;
+    assert!(
+        speed(&limited) <= 0.145 * (1.0 + 1e-6),
+        "limited speed {}",
+        speed(&limited)
+    );
+    p.settings.qp.max_joint_speed = Some(0.01);
+    let e = plan::run(&p, &|| {}).unwrap_err();
+    assert!(matches!(e, Error::NoAdmissiblePhi { index: 1, .. }), "{e}");
+}
+
+#[test]
+fn automatic_branch_is_no_worse_than_a_fixed_one() {
+    let mut p = case3_small();
+    let fixed = plan::run(&p, &|| {}).unwrap().resolution;
+    p.settings.branch = resolver::BranchChoice::Auto;
+    let auto = plan::run(&p, &|| {}).unwrap().resolution;
+    // Auto compares the two elbow sides on the DP cost; the refined costs follow.
+    assert!(
+        auto.costs.total <= fixed.costs.total + 1e-9,
+        "{} vs {}",
+        auto.costs.total,
+        fixed.costs.total
+    );
+    println!(
+        "auto picked {} (total {}), fixed (+,+,+) total {}",
+        auto.branch, auto.costs.total, fixed.costs.total
+    );
+}
+
+#[test]
+fn joint_limits_are_respected() {
+    let mut p = case3_small();
+    let free = plan::run(&p, &|| {}).unwrap().resolution;
+    let range = |r: &resolver::Resolution, j: usize| {
+        r.samples
+            .iter()
+            .map(|s| s.joints[j])
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            })
+    };
+    let (lo, hi) = range(&free, 5);
+    // Tighten θ6's upper limit below what the free plan uses.
+    let cap = hi - 0.2 * (hi - lo);
+    let mut limits = [redres::JointLimit::FREE; 7];
+    limits[5] = redres::JointLimit::new(6, 0.0, cap).unwrap();
+    p.arm = p.arm.clone().with_limits(limits);
+    let run = plan::run(&p, &|| {}).unwrap();
+    let (lo2, hi2) = range(&run.resolution, 5);
+    assert!(
+        hi2 <= cap + 1e-9 && lo2 >= 0.0,
+        "θ6 in [{lo2}, {hi2}], limit [0, {cap}]"
+    );
+    println!("θ6 capped at {cap:.3} (free plan reached {hi:.3}); limited plan reaches {hi2:.3}");
+    // A limit no φ can meet at some sample is an error naming it.
+    limits[5] = redres::JointLimit::new(6, 0.0, 0.1).unwrap();
+    p.arm = p.arm.clone().with_limits(limits);
+    let e = plan::run(&p, &|| {}).unwrap_err();
+    assert!(
+        matches!(e, Error::NoAdmissiblePhi { .. }) && e.to_string().contains("joint limits"),
+        "{e}"
+    );
+}
+
+#[test]
+fn time_step_sets_the_sample_count() {
+    let p = RawConfig::parse(&GOOD_CONFIG.replace("samples = 21", "time_step = 0.5"))
+        .unwrap()
+        .validate()
+        .unwrap();
+    assert_eq!(p.samples, 21); // 10 s / 0.5 s = 20 steps
+    let p = RawConfig::parse(&GOOD_CONFIG.replace("samples = 21", "time_step = 0.3"))
+        .unwrap()
+        .validate()
+        .unwrap();
+    assert_eq!(p.samples, 35); // ⌈33.3⌉ = 34 steps of 0.294 s
+    let both = GOOD_CONFIG.replace("samples = 21", "samples = 21\ntime_step = 0.5");
+    assert!(RawConfig::parse(&both)
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("not both"));
+    let e = RawConfig::parse(&GOOD_CONFIG.replace("samples = 21", "time_step = -1.0"))
+        .unwrap()
+        .validate()
+        .unwrap_err();
+    assert!(e.to_string().contains("trajectory.time_step"), "{e}");
+}
+
+#[test]
+fn admissible_intervals_match_the_cells_and_exclude_singular_phi() {
+    let p = load("case3.toml");
+    let run = plan::run(&p, &|| {}).unwrap();
+    let g = run.resolution.grid.as_ref().unwrap();
+    for i in [0usize, 333, 666, 999] {
+        let iv = g.admissible_intervals(i);
+        let count: usize = (0..g.cols()).filter(|&k| g.admissible(i, k)).count();
+        let dphi = 2.0 * std::f64::consts::PI / g.cols() as f64;
+        let covered: usize = iv
+            .iter()
+            .map(|[a, b]| ((b - a) / dphi).round() as usize + 1)
+            .sum();
+        assert_eq!(covered, count, "sample {i}");
+        // No predicted singular φ lies inside an interval (margin 0.05 rad).
+        for s in g.singular[i].for_branch(g.branch) {
+            assert!(
+                iv.iter().all(|[a, b]| s.phi < a - 0.04 || s.phi > b + 0.04),
+                "singular φ {} inside {iv:?}",
+                s.phi
+            );
+        }
+    }
+    // X_e2 (sample 666) is singular at φ = 0 and π: its admissible set has two pieces.
+    assert!(g.admissible_intervals(666).len() >= 2);
+}
+
+#[test]
+fn branch_and_time_keys_say_what_they_expect() {
+    for bad in ["[1, 1]", "[1, 0, 1]", "\"sometimes\"", "3", "[1.0, 1, 1]"] {
+        let e = RawConfig::parse(
+            &GOOD_CONFIG.replace("branch = [1, 1, 1]", &format!("branch = {bad}")),
+        )
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("candidates.branch") && e.contains("expected \"auto\" or [g1, g2, g3]"),
+            "{bad}: {e}"
+        );
+    }
+    let auto = RawConfig::parse(&GOOD_CONFIG.replace("branch = [1, 1, 1]", "branch = \"auto\""))
+        .unwrap()
+        .validate()
+        .unwrap();
+    assert_eq!(auto.settings.branch, resolver::BranchChoice::Auto);
+    let both = GOOD_CONFIG.replace("duration = 10.0", "duration = 10.0\ntimes = [0.0, 10.0]");
+    assert!(RawConfig::parse(&both)
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("not both"));
 }

@@ -3,8 +3,10 @@
 mod util;
 
 mod cli;
+mod errors;
 mod kinematics;
 mod plot;
+mod props;
 mod resolver;
 mod singularity;
 mod urdf;

@@ -126,7 +126,7 @@ fn velocity_baseline_drifts_and_reports_it_while_position_stays_exact() {
     assert!(js["verification"]["omega_fraction_of_max"].is_null());
     assert!(js.get("qp").is_none() && js.get("candidates_per_sample").is_none());
     let dir = tmpdir("figures");
-    let files = plan::write_figures(&dir, &q, &open).unwrap();
+    let files = redres::plot::figures::plan_figures(&dir, &q.output.name, &q, &open).unwrap();
     let names: Vec<String> = files
         .iter()
         .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())

@@ -38,21 +38,28 @@ pub fn run() -> Result<ExitCode, CliError> {
         Ok(c) => c,
         Err(e) => {
             use clap::error::ErrorKind;
-            if matches!(
-                e.kind(),
-                ErrorKind::DisplayHelp
-                    | ErrorKind::DisplayVersion
-                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
-            ) {
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
                 let _ = e.print();
                 return Ok(ExitCode::SUCCESS);
+            }
+            if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                // `redres` alone: the help, on stderr, and a usage-error exit code.
+                eprint!("{}", e.render());
+                return Ok(ExitCode::from(2));
             }
             return Err(CliError::Usage(args::one_line_clap_error(&e)));
         }
     };
     let out = match &cli.command {
         Command::Fk(a) => output::fk(a)?,
-        Command::Ik(a) => output::ik(a)?,
+        Command::Ik(a) => {
+            let (out, fail) = output::ik(a)?;
+            println!("{out}");
+            if let Some(e) = fail {
+                return Err(e);
+            }
+            return Ok(ExitCode::SUCCESS);
+        }
         Command::Singular(a) => output::singular(a)?,
         Command::Plan(a) => output::plan(a)?,
         Command::Urdf(a) => output::urdf(a)?,

@@ -29,11 +29,31 @@ pub enum Cell {
     LowManipulability,
 }
 
+impl Cell {
+    /// Why a cell is excluded, in words.
+    #[must_use]
+    pub fn describe(self) -> &'static str {
+        match self {
+            Cell::Admissible => "admissible",
+            Cell::Infeasible => "triangle open",
+            Cell::JointLimit => "joint limits",
+            Cell::NearSingular => "within the singular margin",
+            Cell::LowManipulability => "below the minimum manipulability",
+        }
+    }
+}
+
 /// The grid φ_k = −π + (k + 1)·2π/M, k = 0..M−1 (so φ_{M−1} = π).
 #[must_use]
 pub fn phi_grid(m: usize) -> Vec<f64> {
     (0..m)
-        .map(|k| -PI + (k + 1) as f64 * 2.0 * PI / m as f64)
+        .map(|k| {
+            if k + 1 == m {
+                PI
+            } else {
+                -PI + (k + 1) as f64 * 2.0 * PI / m as f64
+            }
+        })
         .collect()
 }
 
@@ -74,15 +94,22 @@ impl CandidateGrid {
     pub fn admissible(&self, i: usize, k: usize) -> bool {
         self.cells[self.idx(i, k)] == Cell::Admissible
     }
-    /// The largest admissible ω of the grid (the normalisation ω_ref), or 0 if none.
+    /// The largest admissible ω of the grid (the normalisation ω_ref); 1 mm³ when there is
+    /// none above 0 (so that ω/ω_ref never divides by zero).
     #[must_use]
     pub fn omega_ref(&self) -> f64 {
-        self.omega
+        let w = self
+            .omega
             .iter()
             .zip(&self.cells)
             .filter(|(_, c)| **c == Cell::Admissible)
             .map(|(w, _)| *w)
-            .fold(0.0, f64::max)
+            .fold(0.0, f64::max);
+        if w > 0.0 && w.is_finite() {
+            w
+        } else {
+            1.0
+        }
     }
     /// Per sample, the admissible column of largest ω (lowest index on ties), if any.
     #[must_use]
@@ -102,6 +129,29 @@ impl CandidateGrid {
             })
             .collect()
     }
+    /// The admissible φ intervals of sample `i`: maximal runs of admissible cells, as
+    /// [φ of the first cell, φ of the last cell], in increasing φ. A run through ±π is
+    /// reported as two intervals, one ending at π and one starting at the first grid φ.
+    #[must_use]
+    pub fn admissible_intervals(&self, i: usize) -> Vec<[f64; 2]> {
+        let mut out = Vec::new();
+        let mut start: Option<usize> = None;
+        for k in 0..self.cols() {
+            match (self.admissible(i, k), start) {
+                (true, None) => start = Some(k),
+                (false, Some(s)) => {
+                    out.push([self.phis[s], self.phis[k - 1]]);
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some(s) = start {
+            out.push([self.phis[s], self.phis[self.cols() - 1]]);
+        }
+        out
+    }
+
     /// The number of cells evaluated.
     #[must_use]
     pub fn len(&self) -> usize {
@@ -181,7 +231,8 @@ pub fn evaluate(
     progress: &(dyn Fn() + Sync),
 ) -> CandidateGrid {
     let phis = phi_grid(settings.grid);
-    let rows: Vec<(Vec<Cell>, Vec<f64>, Vec<[f64; 7]>)> = (0..samples.len())
+    type Row = (Vec<Cell>, Vec<f64>, Vec<[f64; 7]>);
+    let rows: Vec<Row> = (0..samples.len())
         .into_par_iter()
         .map(|i| {
             let mut cells = Vec::with_capacity(phis.len());
@@ -223,22 +274,22 @@ pub fn check_every_row_admissible(grid: &CandidateGrid, samples: &[Sample]) -> R
         if (0..grid.cols()).any(|k| grid.admissible(i, k)) {
             continue;
         }
+        const CELLS: [Cell; 5] = [
+            Cell::Admissible,
+            Cell::Infeasible,
+            Cell::JointLimit,
+            Cell::NearSingular,
+            Cell::LowManipulability,
+        ];
         let mut counts = [0usize; 5];
         for k in 0..grid.cols() {
             counts[grid.cells[grid.idx(i, k)] as usize] += 1;
         }
-        let reasons = [
-            "admissible",
-            "triangle open",
-            "joint limits",
-            "within the singular margin",
-            "below the minimum manipulability",
-        ];
         let parts: Vec<String> = counts
             .iter()
             .enumerate()
             .filter(|(_, &c)| c > 0)
-            .map(|(r, c)| format!("{c} {}", reasons[r]))
+            .map(|(r, c)| format!("{c} {}", CELLS[r].describe()))
             .collect();
         return Err(Error::NoAdmissiblePhi {
             index: i,

@@ -6,7 +6,7 @@
 //! keeps the problem convex), the QP is
 //!
 //! min ½ δᵀPδ + qᵀδ =
-//!   −w_ω Σ_i (ω′_i δ_i + ½ min(ω″_i, 0) δ_i²)/ω_ref·Δs
+//!   −w_ω Σ_i (ω′_i δ_i + ½ min(ω″_i, 0) δ_i²)/(N·ω_ref)
 //!   + w_q (N−1) Σ_i Σ_j W_j (Δθ̄_ij + g_{i+1,j} δ_{i+1} − g_ij δ_i)²
 //!   + w_2 (N−1) Σ_i (Δθ̄_i2 + GK1 (δ_{i+1} − δ_i))²
 //!   + w_φ (N−1)³ Σ_i (Δ²φ̄_i + δ_{i+1} − 2δ_i + δ_{i−1})² + ρ Σ_i δ_i²
@@ -24,7 +24,7 @@
 
 use super::candidates::{evaluate_cell, CandidateGrid, Cell};
 use super::cost::{self, CostTerms, Weights};
-use super::dp::StartPath;
+use super::dp::{within_step, StartPath};
 use super::{HoldTheta2, ResolverSettings};
 use crate::arm::Arm;
 use crate::error::{Error, Result};
@@ -37,6 +37,22 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
 
+/// Why the SQP stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// An accepted step was shorter than the tolerance: converged.
+    StepTolerance,
+    /// Steps kept being rejected until the trust region fell below the tolerance: no
+    /// further progress possible from this iterate (a stall, not a proof of optimality).
+    TrustRegionCollapsed,
+    /// `max_iterations` reached.
+    MaxIterations,
+    /// Clarabel stopped without a solution (numerical trouble or its iteration limit); the
+    /// last accepted iterate is kept. See `last_status`.
+    SolverStopped,
+}
+
 /// What the SQP did.
 #[derive(Debug, Clone, Serialize)]
 pub struct QpReport {
@@ -44,8 +60,10 @@ pub struct QpReport {
     pub iterations: usize,
     /// Accepted steps.
     pub accepted: usize,
-    /// Whether the loop stopped because the step fell below the tolerance.
+    /// Whether the loop stopped because an accepted step fell below the tolerance.
     pub converged: bool,
+    /// Why the loop stopped.
+    pub stop: StopReason,
     /// Clarabel's status of the last solve.
     pub last_status: String,
     /// Clarabel interior-point iterations of each solve.
@@ -64,13 +82,13 @@ struct Eval {
     omega: Vec<f64>,
 }
 
-/// Evaluate a path; `None` if some sample is not admissible there.
+/// Evaluate a path; `Err((sample, cell))` for the first sample not admissible there.
 fn evaluate_path(
     arm: &Arm,
     grid: &CandidateGrid,
     settings: &ResolverSettings,
     phi: &[f64],
-) -> Option<Eval> {
+) -> std::result::Result<Eval, (usize, Cell)> {
     let cells: Vec<(Cell, f64, [f64; 7])> = phi
         .par_iter()
         .enumerate()
@@ -85,57 +103,51 @@ fn evaluate_path(
             )
         })
         .collect();
-    if cells.iter().any(|(c, _, _)| *c != Cell::Admissible) {
-        return None;
+    if let Some(i) = cells.iter().position(|(c, _, _)| *c != Cell::Admissible) {
+        return Err((i, cells[i].0));
     }
-    Some(Eval {
+    Ok(Eval {
         joints: cells.iter().map(|c| c.2).collect(),
         omega: cells.iter().map(|c| c.1).collect(),
     })
 }
 
 /// Derivatives at one sample: g = ∂θ/∂φ, ω′, ω″.
-fn derivatives(grid: &CandidateGrid, i: usize, phi: f64, w0: f64) -> ([f64; 7], f64, f64) {
+fn derivatives(
+    grid: &CandidateGrid,
+    i: usize,
+    phi: f64,
+    q0: &[f64; 7],
+    w0: f64,
+) -> ([f64; 7], f64, f64) {
     const H: f64 = 1e-5;
     let prob = &grid.problems[i];
-    let at = |p: f64| prob.solve_with_manipulability(p, grid.branch).ok();
+    let at = |p: f64| {
+        prob.solve_with_manipulability(p, grid.branch)
+            .ok()
+            .map(|(s, w)| (s.joints.to_array(), w))
+    };
+    let slope = |a: &[f64; 7], b: &[f64; 7], h: f64| -> [f64; 7] {
+        let mut g: [f64; 7] = std::array::from_fn(|j| wrap_to_pi(a[j] - b[j]) / h);
+        g[1] = grid.branch.gk1.as_f64(); // θ2 = GK1·φ + φ_SM: exact
+        g
+    };
     match (at(phi + H), at(phi - H)) {
-        (Some((qp, wp)), Some((qm, wm))) => {
-            let (a, b) = (qp.joints.to_array(), qm.joints.to_array());
-            let g = std::array::from_fn(|j| wrap_to_pi(a[j] - b[j]) / (2.0 * H));
-            (g, (wp - wm) / (2.0 * H), (wp - 2.0 * w0 + wm) / (H * H))
-        }
-        (Some((qp, wp)), None) => {
-            let a = qp.joints.to_array();
-            let c = prob
-                .solve(phi, grid.branch)
-                .map(|s| s.joints.to_array())
-                .unwrap_or(a);
-            (
-                std::array::from_fn(|j| wrap_to_pi(a[j] - c[j]) / H),
-                (wp - w0) / H,
-                0.0,
-            )
-        }
-        (None, Some((qm, wm))) => {
-            let b = qm.joints.to_array();
-            let c = prob
-                .solve(phi, grid.branch)
-                .map(|s| s.joints.to_array())
-                .unwrap_or(b);
-            (
-                std::array::from_fn(|j| wrap_to_pi(c[j] - b[j]) / H),
-                (w0 - wm) / H,
-                0.0,
-            )
-        }
-        (None, None) => ([0.0; 7], 0.0, 0.0),
+        (Some((a, wp)), Some((b, wm))) => (
+            slope(&a, &b, 2.0 * H),
+            (wp - wm) / (2.0 * H),
+            (wp - 2.0 * w0 + wm) / (H * H),
+        ),
+        // At the edge of the feasible set: one-sided, no curvature.
+        (Some((a, wp)), None) => (slope(&a, q0, H), (wp - w0) / H, 0.0),
+        (None, Some((b, wm))) => (slope(q0, &b, H), (w0 - wm) / H, 0.0),
+        (None, None) => (slope(q0, q0, H), 0.0, 0.0),
     }
 }
 
 /// Triplets → CSC (entries summed), `m × n`.
 fn csc(m: usize, n: usize, mut t: Vec<(usize, usize, f64)>) -> CscMatrix<f64> {
-    t.sort_by(|a, b| (a.1, a.0).cmp(&(b.1, b.0)));
+    t.sort_by_key(|e| (e.1, e.0));
     let mut colptr = vec![0usize; n + 1];
     let mut rowval = Vec::with_capacity(t.len());
     let mut nzval: Vec<f64> = Vec::with_capacity(t.len());
@@ -169,40 +181,58 @@ pub fn refine(
     dt: f64,
 ) -> Result<(Vec<f64>, QpReport)> {
     let n = start.phi.len();
+    if n < 2
+        || n != grid.rows
+        || start.intervals.len() != n
+        || grid.problems.len() != n
+        || grid.singular.len() != n
+    {
+        return Err(Error::Config {
+            key: "resolver".into(),
+            reason: format!(
+                "start path of {n} samples ({} intervals) does not match the grid's {} rows (need ≥ 2)",
+                start.intervals.len(),
+                grid.rows
+            ),
+        });
+    }
     let qs = &settings.qp;
     let g1 = grid.branch.gk1.as_f64();
     let scale = (n.max(2) - 1) as f64;
-    let ds = 1.0 / scale;
+    let per_sample = 1.0 / n as f64;
     let mut phi = start.phi.clone();
-    let Some(mut ev) = evaluate_path(arm, grid, settings, &phi) else {
-        return Err(Error::Solver {
-            status: "the start path is not admissible".into(),
-        });
-    };
+    let mut ev = evaluate_path(arm, grid, settings, &phi).map_err(|(i, cell)| Error::Solver {
+        status: format!(
+            "the start path is not admissible at sample {i}: phi = {:.6} rad ({})",
+            phi[i],
+            cell.describe()
+        ),
+    })?;
     let mut terms = cost::evaluate(weights, &phi, &ev.joints, &ev.omega, omega_ref);
     let mut report = QpReport {
         iterations: 0,
         accepted: 0,
         converged: false,
+        stop: StopReason::MaxIterations,
         last_status: "not run".into(),
         solver_iterations: Vec::new(),
         solve_seconds: Vec::new(),
         initial: terms,
         fin: terms,
     };
-    let limited: Vec<usize> = (0..7)
-        .filter(|&j| {
-            let l = arm.limits()[j];
-            l.max() - l.min() < 2.0 * std::f64::consts::PI - 1e-9
-        })
-        .collect();
+    let limited: Vec<usize> = (0..7).filter(|&j| !arm.limits()[j].is_free()).collect();
     let mut trust = qs.trust_region;
+    let mut derivs: Vec<([f64; 7], f64, f64)> = Vec::new();
+    let step_limit = super::dp::joint_step_limit_dt(dt, qs.max_joint_speed);
     for _ in 0..qs.max_iterations {
         report.iterations += 1;
-        let derivs: Vec<([f64; 7], f64, f64)> = (0..n)
-            .into_par_iter()
-            .map(|i| derivatives(grid, i, phi[i], ev.omega[i]))
-            .collect();
+        // Derivatives change only when the iterate does.
+        if derivs.is_empty() {
+            derivs = (0..n)
+                .into_par_iter()
+                .map(|i| derivatives(grid, i, phi[i], &ev.joints[i], ev.omega[i]))
+                .collect();
+        }
         let t0 = Instant::now();
         // --- objective ---
         let mut p_t: Vec<(usize, usize, f64)> = Vec::with_capacity(5 * n);
@@ -213,7 +243,7 @@ pub fn refine(
         };
         for i in 0..n {
             let (_, w1, w2) = derivs[i];
-            let c = weights.manipulability * ds / omega_ref;
+            let c = weights.manipulability * per_sample / omega_ref;
             q[i] -= c * w1;
             add_p(i, i, -c * w2.min(0.0) + 2.0 * qs.proximal, &mut p_t);
         }
@@ -337,42 +367,66 @@ pub fn refine(
         report.solver_iterations.push(solver.info.iterations);
         let status = solver.solution.status;
         report.last_status = format!("{status:?}");
-        if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
-            if report.accepted == 0 && exact {
-                return Err(Error::Solver {
-                    status: format!("{status:?} (θ2 held exactly)"),
-                });
+        if matches!(
+            status,
+            SolverStatus::PrimalInfeasible
+                | SolverStatus::DualInfeasible
+                | SolverStatus::AlmostPrimalInfeasible
+                | SolverStatus::AlmostDualInfeasible
+        ) {
+            // δ = 0 satisfies every constraint by construction (the DP keeps limits and
+            // speeds), so this is numerical. Keep verified progress; with none, fail.
+            if report.accepted > 0 {
+                report.stop = StopReason::SolverStopped;
+                break;
             }
+            return Err(Error::Solver {
+                status: format!(
+                    "{status:?} at SQP iteration {} ({} samples, {} constraints{})",
+                    report.iterations,
+                    n,
+                    row,
+                    if exact { ", θ2 held exactly" } else { "" }
+                ),
+            });
+        }
+        if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+            // Numerical trouble or iteration limit: keep the last accepted iterate.
+            report.stop = StopReason::SolverStopped;
             break;
         }
         let delta = &solver.solution.x;
         let step = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
         let cand: Vec<f64> = phi.iter().zip(delta).map(|(p, d)| p + d).collect();
+        let speed_ok =
+            |e: &Eval| (1..n).all(|i| within_step(&e.joints[i - 1], &e.joints[i], step_limit));
         let accepted = match evaluate_path(arm, grid, settings, &cand) {
-            Some(e2) => {
+            Ok(e2) if speed_ok(&e2) => {
                 let t2 = cost::evaluate(weights, &cand, &e2.joints, &e2.omega, omega_ref);
                 if t2.total <= terms.total {
                     phi = cand;
                     ev = e2;
                     terms = t2;
+                    derivs.clear();
                     true
                 } else {
                     false
                 }
             }
-            None => false,
+            _ => false,
         };
         if accepted {
             report.accepted += 1;
             trust = (2.0 * trust).min(8.0 * qs.trust_region);
             if step < qs.tolerance {
                 report.converged = true;
+                report.stop = StopReason::StepTolerance;
                 break;
             }
         } else {
             trust *= 0.25;
             if trust < qs.tolerance || step < qs.tolerance {
-                report.converged = true;
+                report.stop = StopReason::TrustRegionCollapsed;
                 break;
             }
         }

@@ -45,10 +45,7 @@
 //! are not enforced (violations counted in [`VelocityReport::limit_violations`]).
 
 use super::candidates::{self, evaluate_cell, phi_grid, Cell};
-use super::{
-    candidate_branches, cost, summarize, Method, Resolution, ResolvedSample, ResolverSettings,
-    Timings,
-};
+use super::{cost, summarize, Method, Resolution, ResolvedSample, ResolverSettings, Timings};
 use crate::arm::Arm;
 use crate::error::{Error, Result};
 use crate::fk::fk;
@@ -408,7 +405,7 @@ fn start_configuration(
     };
     let mut best: Option<(Branch, f64, [f64; 7], f64)> = None;
     let mut last = Cell::Infeasible;
-    for b in candidate_branches(arm, settings) {
+    for b in settings.branch.branches(arm) {
         for &phi in &phis {
             let (cell, w, q) = evaluate_cell(arm, prob, set, settings, phi, b);
             last = cell;
