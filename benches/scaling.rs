@@ -9,7 +9,7 @@
 //! `--bench` (as in `cargo test --all-targets`) it runs N = 100, M = 360 only.
 //!
 //! Expected growth: candidates ∝ N·M (one closed-form IK + ω per cell), the DP ∝ N·M·(2K+1)
-//! with K = ⌈max_phi_step·M/2π⌉ window cells, the SQP ∝ N per iteration (banded QP).
+//! with K = ⌊max_phi_step·M/2π⌋ window cells, the SQP ∝ N per iteration (banded QP).
 #![allow(missing_docs)]
 
 use redres::resolver::Method;
@@ -62,11 +62,7 @@ fn main() {
                     stages: r.resolution.timings,
                     qp_iterations: r.resolution.qp.as_ref().map_or(0, |q| q.iterations),
                     qp_status: r.resolution.qp.as_ref().map_or(String::new(), |q| {
-                        if q.converged {
-                            "converged".into()
-                        } else {
-                            q.last_status.clone()
-                        }
+                        format!("{:?} (Clarabel: {})", q.stop, q.last_status)
                     }),
                     runs,
                 });
