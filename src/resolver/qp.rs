@@ -290,6 +290,21 @@ pub fn refine(
                 }
             }
         }
+        // Scale the objective so that P's largest diagonal entry is 1: the terms grow like
+        // N and N³, and Clarabel's absolute tolerances expect O(1) data (without this it
+        // stops with InsufficientProgress from N ≈ 3000).
+        let p_scale = p_t
+            .iter()
+            .filter(|(r, c, _)| r == c)
+            .map(|e| e.2)
+            .fold(0.0f64, f64::max)
+            .max(1e-300);
+        for e in &mut p_t {
+            e.2 /= p_scale;
+        }
+        for v in &mut q {
+            *v /= p_scale;
+        }
         let p_mat = csc(n, n, p_t);
         // --- constraints: zero cone (exact hold) first, then inequalities ---
         let mut a_t: Vec<(usize, usize, f64)> = Vec::new();
