@@ -231,41 +231,40 @@ pub fn evaluate(
     progress: &(dyn Fn() + Sync),
 ) -> CandidateGrid {
     let phis = phi_grid(settings.grid);
-    type Row = (Vec<Cell>, Vec<f64>, Vec<[f64; 7]>);
-    let rows: Vec<Row> = (0..samples.len())
-        .into_par_iter()
-        .map(|i| {
-            let mut cells = Vec::with_capacity(phis.len());
-            let mut omega = Vec::with_capacity(phis.len());
-            let mut joints = Vec::with_capacity(phis.len());
-            for &phi in &phis {
+    let (n, m) = (samples.len(), phis.len());
+    // Each row is written in place by one task: no per-row buffers, no sequential merge
+    // (which held the 2-thread speed-up to 1.5×), and the result is independent of the
+    // thread count.
+    // Zero-initialised buffers come from the allocator already zeroed (calloc), so their
+    // pages are first touched by the parallel writers; every cell is overwritten below.
+    let mut cells = vec![Cell::Infeasible; n * m];
+    let mut omega = vec![0.0; n * m];
+    let mut joints = vec![[0.0; 7]; n * m];
+    cells
+        .par_chunks_mut(m)
+        .zip(omega.par_chunks_mut(m))
+        .zip(joints.par_chunks_mut(m))
+        .enumerate()
+        .for_each(|(i, ((cells, omega), joints))| {
+            for (k, &phi) in phis.iter().enumerate() {
                 let (c, w, q) =
                     evaluate_cell(arm, &problems[i], &singular[i], settings, phi, branch);
-                cells.push(c);
-                omega.push(w);
-                joints.push(q);
+                cells[k] = c;
+                omega[k] = w;
+                joints[k] = q;
             }
             progress();
-            (cells, omega, joints)
-        })
-        .collect();
-    let n = samples.len();
-    let mut grid = CandidateGrid {
+        });
+    CandidateGrid {
         branch,
         phis,
         rows: n,
-        omega: Vec::with_capacity(n * settings.grid),
-        joints: Vec::with_capacity(n * settings.grid),
-        cells: Vec::with_capacity(n * settings.grid),
+        omega,
+        joints,
+        cells,
         singular: singular.to_vec(),
         problems: problems.to_vec(),
-    };
-    for (c, w, q) in rows {
-        grid.cells.extend(c);
-        grid.omega.extend(w);
-        grid.joints.extend(q);
     }
-    grid
 }
 
 /// The first sample with no admissible cell, as an error naming the most common reason.
