@@ -25,6 +25,7 @@ fn fk_ik_round_trip_all_branches_10k() {
             assert_eq!(one.joints, sol.joints, "branch {b}");
         }
     }
+    println!("FK∘IK over 10⁴ × 8: worst position error {worst_p:e} mm, rotation {worst_r:e} rad");
     assert!(worst_p <= 1e-9, "worst position error {worst_p:e} mm");
     assert!(worst_r <= 1e-9, "worst rotation error {worst_r:e} rad");
 }
@@ -50,6 +51,7 @@ fn joints_recover_ik_round_trip_10k() {
         assert!(!sol.wrist_aligned);
         worst = worst.max(sol.joints.max_angle_diff(&q));
     }
+    println!("joints → (pose, φ, branch) → IK over 10⁴: worst joint error {worst:e} rad");
     assert!(worst <= 1e-9, "worst joint error {worst:e} rad");
 }
 
