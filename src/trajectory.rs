@@ -96,8 +96,6 @@ impl Trajectory {
                     ),
                 });
             }
-            // Every waypoint must itself be a valid pose.
-            Pose::from_xyz_rpy(w.pose)?;
         }
         let times: Vec<f64> = waypoints.iter().map(|w| w.t).collect();
         let values: Vec<[f64; 6]> = waypoints.iter().map(|w| w.pose).collect();
