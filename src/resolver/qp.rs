@@ -37,6 +37,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
 
+/// Relative cost decrease below which an accepted step ends the SQP.
+pub const COST_TOLERANCE: f64 = 1e-10;
+
 /// Why the SQP stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -46,6 +49,9 @@ pub enum StopReason {
     /// Steps kept being rejected until the trust region fell below the tolerance: no
     /// further progress possible from this iterate (a stall, not a proof of optimality).
     TrustRegionCollapsed,
+    /// An accepted step lowered the cost by less than [`COST_TOLERANCE`] (relative):
+    /// converged in cost.
+    CostTolerance,
     /// `max_iterations` reached.
     MaxIterations,
     /// Clarabel stopped without a solution (numerical trouble or its iteration limit); the
@@ -415,10 +421,12 @@ pub fn refine(
         let cand: Vec<f64> = phi.iter().zip(delta).map(|(p, d)| p + d).collect();
         let speed_ok =
             |e: &Eval| (1..n).all(|i| within_step(&e.joints[i - 1], &e.joints[i], step_limit));
+        let mut gain = 0.0;
         let accepted = match evaluate_path(arm, grid, settings, &cand) {
             Ok(e2) if speed_ok(&e2) => {
                 let t2 = cost::evaluate(weights, &cand, &e2.joints, &e2.omega, omega_ref);
                 if t2.total <= terms.total {
+                    gain = terms.total - t2.total;
                     phi = cand;
                     ev = e2;
                     terms = t2;
@@ -436,6 +444,13 @@ pub fn refine(
             if step < qs.tolerance {
                 report.converged = true;
                 report.stop = StopReason::StepTolerance;
+                break;
+            }
+            if gain <= COST_TOLERANCE * terms.total.abs().max(1.0) {
+                // Gauss–Newton creeps on large-residual costs: stop when a whole accepted
+                // step no longer changes the cost.
+                report.converged = true;
+                report.stop = StopReason::CostTolerance;
                 break;
             }
         } else {
