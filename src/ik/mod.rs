@@ -93,6 +93,8 @@ pub struct IkProblem {
     sw_len: f64,
     /// d2 / |SW|.
     d2_over_sw: f64,
+    /// 1 / d4.
+    inv_d4: f64,
     bounds: phi::CosBounds,
     /// n, o, a split along (u, z₀, k).
     cols: [SplitColumn; 3],
@@ -104,7 +106,7 @@ pub struct IkProblem {
 struct Planar {
     a: [f64; 2],
     aw: [f64; 2],
-    aw_len: f64,
+    inv_aw: f64,
     phi: f64,
     /// cos and sin of |ψ|.
     cos_psi: f64,
@@ -163,6 +165,7 @@ impl IkProblem {
             sw,
             sw_len,
             d2_over_sw: g.d2() / sw_len,
+            inv_d4: 1.0 / g.d4(),
             bounds,
             cols: [split(0), split(1), split(2)],
             theta7_ref: 0.0,
@@ -245,7 +248,7 @@ impl IkProblem {
         Ok(Planar {
             a,
             aw,
-            aw_len,
+            inv_aw,
             phi,
             cos_psi,
             sin_psi,
@@ -260,17 +263,19 @@ impl IkProblem {
         let d3 = self.geometry.d3();
         let s = side.as_f64() * pl.sin_psi;
         let c = pl.cos_psi;
-        let inv_aw = 1.0 / pl.aw_len;
-        let e = [pl.aw[0] * inv_aw, pl.aw[1] * inv_aw];
+        let e = [pl.aw[0] * pl.inv_aw, pl.aw[1] * pl.inv_aw];
         let ae = [d3 * (c * e[0] - s * e[1]), d3 * (s * e[0] + c * e[1])];
         let ew = [pl.aw[0] - ae[0], pl.aw[1] - ae[1]];
-        let ew_len = (ew[0] * ew[0] + ew[1] * ew[1]).sqrt();
+        // |EW| = d4 by construction: normalise by one Newton step of 1/√q around q = 1
+        // (error ≈ (3/8)(q − 1)², q − 1 ~ 1e-16) instead of a square root and a division,
+        // which sit on the critical path.
+        let q = (ew[0] * ew[0] + ew[1] * ew[1]) * self.inv_d4 * self.inv_d4;
+        let inv_ew = self.inv_d4 * (1.5 - 0.5 * q);
         // θ3: angle from SA to AE about z₂ = k (counter-clockwise in (h, v)).
         let theta3 = atan2(cross2(pl.a, ae), dot2(pl.a, ae));
         // θ4: angle from AE to x₄ = rot90(EW)/|EW| about z₄ = k.
         let theta4 = atan2(dot2(ae, ew), -cross2(ae, ew));
         // EW = d4·(s234·u − c234·z₀) for GK1 = +1.
-        let inv_ew = 1.0 / ew_len;
         let (c234, s234) = (-ew[1] * inv_ew, ew[0] * inv_ew);
         let a = &self.cols[2];
         Elbow {
@@ -294,9 +299,9 @@ impl IkProblem {
         let y4 = |col: &SplitColumn| c * col.z - s * col.u;
         let [n, o, _] = &self.cols;
         let [ax, ay, az] = el.a47;
-        let s6_abs = (ax * ax + az * az).sqrt();
+        let s6_sq = ax * ax + az * az;
         let n47 = [x4(n), y4(n), n.k];
-        if s6_abs <= WRIST_ALIGNED_TOL {
+        if s6_sq <= WRIST_ALIGNED_TOL * WRIST_ALIGNED_TOL {
             let t7 = self.theta7_ref;
             let (t5, t6) = if ay > 0.0 {
                 // θ6 = 0: n₄₇ = (cos(θ5 − θ7), 0, sin(θ5 − θ7)).
@@ -308,17 +313,18 @@ impl IkProblem {
             return ([wrap_to_pi(t5), t6, wrap_to_pi(t7)], true);
         }
         let o47 = [x4(o), y4(o), o.k];
-        let t6 = atan2(s6_abs, ay);
-        let inv_s6 = 1.0 / s6_abs;
-        let (c5, s5) = (ax * inv_s6, az * inv_s6);
-        let t5 = atan2(s5, c5);
-        let norm6 = (s6_abs * s6_abs + ay * ay).sqrt();
-        let inv_n6 = 1.0 / norm6;
-        let (s6, c6) = (s6_abs * inv_n6, ay * inv_n6);
+        let t6 = atan2(s6_sq.sqrt(), ay);
+        // a₄₇ = (c5·s6, c6, s5·s6) with s6 > 0 for GK3 = +1.
+        let t5 = atan2(az, ax);
+        // (a_x, a_y, a_z) is a unit vector: s6² + c6² = 1 up to round-off; one Newton step.
+        let inv_n6 = 1.5 - 0.5 * (s6_sq + ay * ay);
+        let c6 = ay * inv_n6;
         // (R⁴₆)ᵀ·R⁴₇ = RotX(π/2)·RotZ(θ7) = [[c7, −s7, 0], [0, 0, −1], [s7, c7, 0]];
-        // m0, m2: first and third columns of R⁴₆.
-        let m0 = [c5 * c6, -s6, s5 * c6];
-        let m2 = [s5, 0.0, -c5];
+        // m0, m2: first and third columns of R⁴₆, both multiplied by s6 (c5·s6 = a_x,
+        // s5·s6 = a_z): atan2 does not see the common factor, and no square root or
+        // division is left on the path to θ7.
+        let m0 = [ax * c6, -s6_sq * inv_n6, az * c6];
+        let m2 = [az, 0.0, -ax];
         let dot3 = |p: [f64; 3], q: [f64; 3]| p[0] * q[0] + p[1] * q[1] + p[2] * q[2];
         let s7 = dot3(m2, n47) - dot3(m0, o47);
         let c7 = dot3(m0, n47) + dot3(m2, o47);
