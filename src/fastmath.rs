@@ -10,7 +10,6 @@
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
-const T3P8: f64 = 2.414_213_562_373_095_048_80; // tan(3π/8)
 const MOREBITS: f64 = 6.123_233_995_736_765_886_130e-17; // π/2 − fl(π/2)
 
 const P: [f64; 5] = [
@@ -28,24 +27,15 @@ const Q: [f64; 5] = [
     1.945_506_571_482_613_964_425e2,
 ];
 
-/// atan(x) for x ≥ 0 (finite or +∞).
-#[inline]
-fn atan_pos(x: f64) -> f64 {
-    let (base, more, x) = if x > T3P8 {
-        (FRAC_PI_2, MOREBITS, -1.0 / x)
-    } else if x > 0.66 {
-        (FRAC_PI_4, 0.5 * MOREBITS, (x - 1.0) / (x + 1.0))
-    } else {
-        (0.0, 0.0, x)
-    };
-    let z = x * x;
-    let p = (((P[0] * z + P[1]) * z + P[2]) * z + P[3]) * z + P[4];
-    let q = ((((z + Q[0]) * z + Q[1]) * z + Q[2]) * z + Q[3]) * z + Q[4];
-    base + (x * z * p / q + more + x)
-}
+const TAN_PI_8: f64 = 0.414_213_562_373_095_03; // tan(π/8)
 
 /// atan2(y, x) in (−π, π], agreeing with `f64::atan2` to a few ulp for finite arguments
 /// (and for infinities and signed zeros in the usual quadrant conventions). NaN in → NaN out.
+///
+/// Branch-free on the common path (selects, not jumps: the IK feeds it arguments whose
+/// octant is unpredictable): reduce to u ∈ [−tan(π/8), tan(π/8)] by one division —
+/// u = min/max, or (min − max)/(min + max) with π/4 added back — then the Cephes rational
+/// approximation of atan(u), then undo the octant.
 #[inline]
 #[must_use]
 pub fn atan2(y: f64, x: f64) -> f64 {
@@ -53,18 +43,23 @@ pub fn atan2(y: f64, x: f64) -> f64 {
         return y.atan2(x); // rare edge cases: defer to libm
     }
     let (ax, ay) = (x.abs(), y.abs());
-    // Angle in [0, π/2] of (ax, ay); use the smaller ratio for accuracy.
-    let a = if ay <= ax {
-        atan_pos(ay / ax)
+    let (lo, hi) = (ax.min(ay), ax.max(ay));
+    let big = lo > TAN_PI_8 * hi;
+    let num = if big { lo - hi } else { lo };
+    let den = if big { lo + hi } else { hi };
+    let (base, more) = if big {
+        (FRAC_PI_4, 0.5 * MOREBITS)
     } else {
-        FRAC_PI_2 - atan_pos(ax / ay)
+        (0.0, 0.0)
     };
-    let a = if x < 0.0 { PI - a } else { a };
-    if y < 0.0 {
-        -a
-    } else {
-        a
-    }
+    let u = num / den;
+    let z = u * u;
+    let p = (((P[0] * z + P[1]) * z + P[2]) * z + P[3]) * z + P[4];
+    let q = ((((z + Q[0]) * z + Q[1]) * z + Q[2]) * z + Q[3]) * z + Q[4];
+    let r = base + (u * z * p / q + more + u);
+    let r = if ay > ax { FRAC_PI_2 - r } else { r };
+    let r = if x < 0.0 { PI - r } else { r };
+    r.copysign(y)
 }
 
 // Cephes sin/cos (S. L. Moshier): polynomials on [−π/4, π/4] after reduction by π/2
@@ -108,12 +103,14 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         |c: &[f64; 6]| ((((c[0] * zz + c[1]) * zz + c[2]) * zz + c[3]) * zz + c[4]) * zz + c[5];
     let s = z + z * zz * poly(&SINCOF);
     let c = 1.0 - 0.5 * zz + zz * zz * poly(&COSCOF);
-    match qi.rem_euclid(4) {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
+    // Quadrant without a jump (it is unpredictable for random φ): odd q swaps sin and cos;
+    // q ≡ 2, 3 (mod 4) negates the sine, q ≡ 1, 2 the cosine.
+    let q4 = qi & 3;
+    let swap = q4 & 1 == 1;
+    let (s1, c1) = (if swap { c } else { s }, if swap { s } else { c });
+    let sign_s = 1.0 - 2.0 * ((q4 >> 1) & 1) as f64;
+    let sign_c = 1.0 - 2.0 * (((q4 + 1) >> 1) & 1) as f64;
+    (sign_s * s1, sign_c * c1)
 }
 
 #[cfg(test)]

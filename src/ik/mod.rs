@@ -106,11 +106,10 @@ pub struct IkProblem {
 struct Planar {
     a: [f64; 2],
     aw: [f64; 2],
-    inv_aw: f64,
+    /// d3·cos|ψ|/|AW| and d3·sin|ψ|/|AW|: AE = along·AW ± across·rot90(AW).
+    along: f64,
+    across: f64,
     phi: f64,
-    /// cos and sin of |ψ|.
-    cos_psi: f64,
-    sin_psi: f64,
 }
 
 /// Joints 3, 4 and the frame-4 angle for GK1 = +1 on one elbow side.
@@ -236,22 +235,29 @@ impl IkProblem {
         let [h, v] = self.sw;
         let a = [k * (c * h - s * v), k * (s * h + c * v)];
         let aw = [h - a[0], v - a[1]];
-        let aw_len = (aw[0] * aw[0] + aw[1] * aw[1]).sqrt();
-        if !(aw_len > 0.0) {
+        let m2 = aw[0] * aw[0] + aw[1] * aw[1];
+        if !(m2 > 0.0) {
             // Only possible when d3 = d4 and A = W: the elbow is then anywhere on a circle.
             return Err(self.out_of_range(phi, " (A coincides with W here)"));
         }
-        let inv_aw = 1.0 / aw_len;
-        let cos_psi =
-            ((d3 * d3 + aw_len * aw_len - d4 * d4) * inv_aw * (0.5 / d3)).clamp(-1.0, 1.0);
-        let sin_psi = (1.0 - cos_psi * cos_psi).max(0.0).sqrt();
+        // Triangle A-E-W without |AW| itself: with m = |AW| and K = (d3² + m² − d4²)/2,
+        // d3·cos ψ / m = K/m² and d3·sin ψ / m = √(d3²m² − K²)/m², so
+        // AE = (K·AW ± √(d3²m² − K²)·rot90(AW))/m² — one division and one square root, side
+        // by side, instead of a chain of two roots and a division.
+        let mut k_tri = 0.5 * (d3 * d3 + m2 - d4 * d4);
+        let mut disc = d3 * d3 * m2 - k_tri * k_tri;
+        if disc < 0.0 {
+            // At a bound of the feasible set (within COS_TOLERANCE): E on the line AW.
+            k_tri = k_tri.signum() * d3 * m2.sqrt();
+            disc = 0.0;
+        }
+        let inv_m2 = 1.0 / m2;
         Ok(Planar {
             a,
             aw,
-            inv_aw,
             phi,
-            cos_psi,
-            sin_psi,
+            along: k_tri * inv_m2,
+            across: disc.sqrt() * inv_m2,
         })
     }
 
@@ -260,11 +266,9 @@ impl IkProblem {
     /// For GK1 = −1 and the same physical elbow: θ3 → −θ3, θ4 → −θ4 − π, and frame 4 has
     /// x₄ → −x₄, z₄ → −z₄ (see [`Self::assemble`]).
     fn elbow(&self, pl: &Planar, side: Sign) -> Elbow {
-        let d3 = self.geometry.d3();
-        let s = side.as_f64() * pl.sin_psi;
-        let c = pl.cos_psi;
-        let e = [pl.aw[0] * pl.inv_aw, pl.aw[1] * pl.inv_aw];
-        let ae = [d3 * (c * e[0] - s * e[1]), d3 * (s * e[0] + c * e[1])];
+        let s = side.as_f64() * pl.across;
+        let c = pl.along;
+        let ae = [c * pl.aw[0] - s * pl.aw[1], s * pl.aw[0] + c * pl.aw[1]];
         let ew = [pl.aw[0] - ae[0], pl.aw[1] - ae[1]];
         // |EW| = d4 by construction: normalise by one Newton step of 1/√q around q = 1
         // (error ≈ (3/8)(q − 1)², q − 1 ~ 1e-16) instead of a square root and a division,
