@@ -252,45 +252,30 @@ smoothness = 0.0
 
 #[test]
 fn config_errors_name_the_key_and_line() {
+    // GOOD_CONFIG with `from` replaced by `to`: the parse error, or else the validation error.
+    let error_of = |from: &str, to: &str| -> String {
+        match RawConfig::parse(&GOOD_CONFIG.replace(from, to)) {
+            Err(e) => e.to_string(),
+            Ok(raw) => raw.validate().unwrap_err().to_string(),
+        }
+    };
     assert!(RawConfig::parse(GOOD_CONFIG).unwrap().validate().is_ok());
-    let e = RawConfig::parse(&GOOD_CONFIG.replace("count = 360", "count = 360\ncolour = 3"))
-        .unwrap_err()
-        .to_string();
+    let e = error_of("count = 360", "count = 360\ncolour = 3");
     assert!(
         e.contains("line 10") && e.contains("unknown field `colour`"),
         "{e}"
     );
-    let e = RawConfig::parse(&GOOD_CONFIG.replace("samples = 21", "samples = \"many\""))
-        .unwrap_err()
-        .to_string();
+    let e = error_of("samples = 21", "samples = \"many\"");
     assert!(e.contains("line 6"), "{e}");
-    let e = RawConfig::parse(&GOOD_CONFIG.replace("travel = 1.0\n", ""))
-        .unwrap_err()
-        .to_string();
+    let e = error_of("travel = 1.0\n", "");
     assert!(e.contains("missing field `travel`"), "{e}");
-    let e = RawConfig::parse(&GOOD_CONFIG.replace("travel = 1.0", "travel = -1.0"))
-        .unwrap()
-        .validate()
-        .unwrap_err()
-        .to_string();
+    let e = error_of("travel = 1.0", "travel = -1.0");
     assert!(e.contains("weights.travel"), "{e}");
-    let e = RawConfig::parse(&GOOD_CONFIG.replace("count = 360", "count = 0"))
-        .unwrap()
-        .validate()
-        .unwrap_err()
-        .to_string();
+    let e = error_of("count = 360", "count = 0");
     assert!(e.contains("candidates.count"), "{e}");
-    let e = RawConfig::parse(&GOOD_CONFIG.replace("duration = 10.0", "duration = 0.0"))
-        .unwrap()
-        .validate()
-        .unwrap_err()
-        .to_string();
+    let e = error_of("duration = 10.0", "duration = 0.0");
     assert!(e.contains("trajectory.duration"), "{e}");
-    let e = RawConfig::parse(&GOOD_CONFIG.replace("duration = 10.0", "times = [0.0, 0.0]"))
-        .unwrap()
-        .validate()
-        .unwrap_err()
-        .to_string();
+    let e = error_of("duration = 10.0", "times = [0.0, 0.0]");
     assert!(e.contains("trajectory.times[1]"), "{e}");
     let zero = GOOD_CONFIG
         .replace("manipulability = 1.0", "manipulability = 0.0")
@@ -301,11 +286,7 @@ fn config_errors_name_the_key_and_line() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("all weights are zero"), "{e}");
-    let e = RawConfig::parse(&GOOD_CONFIG.replace("branch = [1, 1, 1]", "branch = [1, 2, 1]"))
-        .unwrap()
-        .validate()
-        .unwrap_err()
-        .to_string();
+    let e = error_of("branch = [1, 1, 1]", "branch = [1, 2, 1]");
     assert!(e.contains("candidates.branch"), "{e}");
 }
 
