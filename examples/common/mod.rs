@@ -49,7 +49,10 @@ fn run(path: PathBuf) -> Result<(), redres::Error> {
             );
             println!(
                 "QP: {} iterations, {} accepted, last status {}, converged {}",
-                qp.iterations, qp.accepted, qp.last_status, qp.converged
+                qp.iterations,
+                qp.accepted,
+                qp.last_status,
+                qp.converged()
             );
             println!("cost start {:?}", qp.initial);
         }

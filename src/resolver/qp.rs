@@ -66,8 +66,6 @@ pub struct QpReport {
     pub iterations: usize,
     /// Accepted steps.
     pub accepted: usize,
-    /// Whether the loop stopped because an accepted step fell below the tolerance.
-    pub converged: bool,
     /// Why the loop stopped.
     pub stop: StopReason,
     /// Clarabel's status of the last solve.
@@ -80,6 +78,17 @@ pub struct QpReport {
     pub initial: CostTerms,
     /// Cost terms at the result.
     pub fin: CostTerms,
+}
+
+impl QpReport {
+    /// Whether the SQP converged (in step or in cost), as opposed to stalling or stopping.
+    #[must_use]
+    pub fn converged(&self) -> bool {
+        matches!(
+            self.stop,
+            StopReason::StepTolerance | StopReason::CostTolerance
+        )
+    }
 }
 
 /// The iterate's evaluation: joints, ω per sample.
@@ -218,7 +227,6 @@ pub fn refine(
     let mut report = QpReport {
         iterations: 0,
         accepted: 0,
-        converged: false,
         stop: StopReason::MaxIterations,
         last_status: "not run".into(),
         solver_iterations: Vec::new(),
@@ -442,14 +450,12 @@ pub fn refine(
             report.accepted += 1;
             trust = (2.0 * trust).min(8.0 * qs.trust_region);
             if step < qs.tolerance {
-                report.converged = true;
                 report.stop = StopReason::StepTolerance;
                 break;
             }
             if gain <= COST_TOLERANCE * terms.total.abs().max(1.0) {
                 // Gauss–Newton creeps on large-residual costs: stop when a whole accepted
                 // step no longer changes the cost.
-                report.converged = true;
                 report.stop = StopReason::CostTolerance;
                 break;
             }
