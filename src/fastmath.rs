@@ -1,10 +1,10 @@
-//! A fast, accurate `atan2` for the IK's inner loop.
+//! Fast, accurate `atan2` and `sin_cos` for the IK's inner loop.
 //!
-//! glibc's `atan2` costs ~18 ns a call here and dominated the closed-form IK. This is the
-//! Cephes `atan` (S. L. Moshier): reduction to |x| ≤ 0.66 by atan(x) = π/2 − atan(1/x) and
-//! atan(x) = π/4 + atan((x − 1)/(x + 1)), then a degree-(4, 5) rational approximation in
-//! x²; relative error ≤ ~2 ulp over the whole range (tested against `f64::atan2` on 10⁶
-//! random arguments, edge cases and signed zeros included).
+//! glibc's `atan2` costs ~18 ns a call here and dominated the closed-form IK. `atan2` uses
+//! the Cephes (S. L. Moshier) degree-(4, 5) rational approximation of atan on
+//! |u| ≤ tan(π/8), reached branch-free from (y, x) by octant symmetry and one division;
+//! `sin_cos` uses the Cephes polynomials after one shared Cody–Waite reduction. Both agree
+//! with libm to ≤ 5e-16 (tested on 10⁶ arguments, edge cases and signed zeros included).
 
 #![allow(clippy::excessive_precision)] // the published Cephes coefficients, kept verbatim
 
