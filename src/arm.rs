@@ -139,6 +139,46 @@ impl JointLimit {
     pub fn contains(&self, q: f64) -> bool {
         q >= self.min && q <= self.max
     }
+
+    /// Checked constructor for any finite interval `min ≤ max`, also beyond [−π, π]
+    /// (a joint with a range of ±170°, ±2π or [−3.2, 3.2] in the user's joint space, see
+    /// [`crate::robot`]). `joint` (1-based) is used in the error.
+    ///
+    /// ```
+    /// use redres::JointLimit;
+    /// use std::f64::consts::PI;
+    /// let l = JointLimit::new_any(2, -2.0 * PI, 2.0 * PI).unwrap();
+    /// assert!(l.admits(3.0 * PI / 2.0));
+    /// assert!(JointLimit::new_any(2, 1.0, -1.0).is_err());
+    /// assert!(JointLimit::new_any(2, f64::NEG_INFINITY, 1.0).is_err());
+    /// ```
+    pub fn new_any(
+        joint: usize,
+        min: f64,
+        max: f64,
+    ) -> std::result::Result<Self, crate::robot::RobotError> {
+        if min.is_finite() && max.is_finite() && min <= max {
+            Ok(JointLimit { min, max })
+        } else {
+            Err(crate::robot::RobotError::InvalidLimit { joint, min, max })
+        }
+    }
+
+    /// Whether the interval lies within [−π, π] (a limit [`Self::new`] accepts).
+    #[must_use]
+    pub fn is_within_pi(&self) -> bool {
+        use std::f64::consts::PI;
+        self.min >= -PI && self.max <= PI
+    }
+
+    /// Whether some 2π-representative `q + 2πk` of `q` lies in the interval.
+    ///
+    /// For a limit within [−π, π] and `q` wrapped to (−π, π] this is [`Self::contains`]
+    /// except at the single point q = π when min = −π (the same physical angle).
+    #[must_use]
+    pub fn admits(&self, q: f64) -> bool {
+        crate::robot::representative_near(q, self.min, Some(*self)).is_some()
+    }
 }
 
 /// The arm: geometry plus joint limits (all free by default).
@@ -199,8 +239,19 @@ impl Arm {
 
     /// The 0-based index of the first joint outside its limit, if any.
     #[must_use]
+    ///
+    /// A limit within [−π, π] is checked on the angle as given ([`JointLimit::contains`], as
+    /// always); a wider one (from [`JointLimit::new_any`]) on the angle's 2π-representatives
+    /// ([`JointLimit::admits`]), since redres's joint angles are wrapped to (−π, π].
     pub fn first_limit_violation(&self, q: &crate::Joints) -> Option<usize> {
-        (0..7).find(|&j| !self.limits[j].contains(q.get(j)))
+        (0..7).find(|&j| {
+            let l = &self.limits[j];
+            if l.is_within_pi() {
+                !l.contains(q.get(j))
+            } else {
+                !l.admits(q.get(j))
+            }
+        })
     }
 }
 

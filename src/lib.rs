@@ -17,7 +17,10 @@
 //! - [`resolver`]: φ(t) along a trajectory — candidate grid (rayon), dynamic programming,
 //!   sequential Clarabel QP, verification; or the velocity-level baseline
 //!   ([`resolver::velocity`]);
-//! - [`urdf`]: export of the arm as a URDF robot description;
+//! - [`robot`]: a real robot above the arm — base and tool frames, the manufacturer's joint
+//!   zeros and directions, limits in the user's joint space, continuous joints;
+//! - [`urdf`]: export of the arm as a URDF robot description; [`urdf_import`]: a URDF
+//!   chain with this arm's topology as a [`robot::Robot`];
 //! - [`config`] and [`plan`]: TOML runs and their outputs; [`plot`]: the figures.
 //!
 //! The resolver solves, over φ_0..φ_{N−1} within admissible intervals chosen by DP,
@@ -52,9 +55,11 @@ pub mod plan;
 pub mod plot;
 pub mod pose;
 pub mod resolver;
+pub mod robot;
 pub mod singularity;
 pub mod trajectory;
 pub mod urdf;
+pub mod urdf_import;
 
 pub use arm::{Arm, Geometry, JointLimit};
 pub use error::{Error, Result};

@@ -247,3 +247,185 @@ pub fn to_urdf(arm: &Arm) -> String {
     let _ = writeln!(s, "</robot>");
     s
 }
+
+/// Name of the fixed joint from the world link `base_link` to frame 0 in
+/// [`robot_to_urdf`].
+pub const BASE_JOINT: &str = "base_joint";
+
+/// Name of the fixed joint from `tip` (frame 7 at W) to the TCP link in [`robot_to_urdf`].
+pub const TOOL_JOINT: &str = "tool_joint";
+
+/// Name of the TCP link (the chain's single leaf) in [`robot_to_urdf`].
+pub const TOOL_LINK: &str = "tool";
+
+/// Link shapes of `link1`..`link7`, in D-H frame coordinates (the same as [`to_urdf`]'s).
+fn dh_link_shapes(d2: f64, d3: f64, d4: f64, radius: f64) -> [(Cylinder, &'static str); 7] {
+    let half = FRAC_PI_2;
+    let wrist = || Cylinder {
+        xyz: [0.0; 3],
+        rpy: [0.0; 3],
+        radius,
+        length: 2.0 * radius,
+    };
+    let along_x = |len: f64| Cylinder {
+        xyz: [0.5 * len, 0.0, 0.0],
+        rpy: [0.0, half, 0.0],
+        radius,
+        length: len,
+    };
+    [
+        (wrist(), "orange"),
+        (along_x(d2), "blue"),
+        (along_x(d3), "blue"),
+        (
+            Cylinder {
+                xyz: [0.0, -0.5 * d4, 0.0],
+                rpy: [half, 0.0, 0.0],
+                radius,
+                length: d4,
+            },
+            "blue",
+        ),
+        (wrist(), "orange"),
+        (wrist(), "orange"),
+        (wrist(), "orange"),
+    ]
+}
+
+/// A robot (base, tool, joint conventions, limits) as a URDF document whose joint angles
+/// are the user's.
+///
+/// The chain is `base_link` (the world) —`base_joint` (fixed, the base pose)→ `link0`
+/// (frame 0) —`joint1`…`joint7`→ `link1`…`link7` —`tip_joint` (fixed, identity)→ `tip`
+/// (frame 7 at W) —`tool_joint` (fixed, the tool pose)→ `tool` (the TCP). Joint i has the
+/// origin of D-H row i followed by RotZ(offset_i) — `xyz = RotX(α_{i-1})·(a_{i-1}, 0, d_i)`,
+/// `rpy` of RotX(α_{i-1})·RotZ(offset_i) — and the axis `0 0 direction_i`, so link i is
+/// D-H frame i at θ_model = direction·q + offset. Limited joints are `revolute` with the
+/// user's limits (any finite range), the others `continuous`. Lengths in metres.
+/// [`crate::urdf_import::import_urdf`] reads this back as the same robot.
+///
+/// ```
+/// use redres::{robot::Robot, urdf};
+/// let text = urdf::robot_to_urdf(&Robot::paper());
+/// assert!(text.contains("<joint name=\"joint3\" type=\"continuous\">"));
+/// ```
+#[must_use]
+pub fn robot_to_urdf(robot: &crate::robot::Robot) -> String {
+    use crate::robot::rpy_of;
+    use nalgebra::{Matrix3, Rotation3, Vector3};
+    let g = robot.arm().geometry();
+    let [d1, d2, d3, d4] = g.as_array().map(|d| d / 1000.0);
+    let radius = d1.max(d2).max(d3).max(d4) / 15.0;
+    let xyz_m = |p: &Vector3<f64>| [p.x / 1000.0, p.y / 1000.0, p.z / 1000.0];
+    let mut s = String::new();
+    let _ = writeln!(s, "<?xml version=\"1.0\"?>");
+    let _ = writeln!(
+        s,
+        "<!-- 7-DOF arm of Shi et al. (Sensors 2021) with base, tool and joint conventions,\n     exported by redres {}. Geometry d1..d4 = {}, {}, {}, {} mm (written in metres).\n     joint1..joint7 are the user's joints: model angle = direction * q + offset, each\n     joint's origin carrying the D-H row and RotZ(offset), its axis 0 0 direction.\n     link0 is frame 0, link i is D-H frame i, \"tip\" is frame 7 at W, \"tool\" the TCP.\n     Effort and velocity limits are placeholders (redres has no dynamics). -->",
+        env!("CARGO_PKG_VERSION"),
+        g.d1(),
+        g.d2(),
+        g.d3(),
+        g.d4()
+    );
+    let _ = writeln!(s, "<robot name=\"redres_robot\">");
+    for (name, rgba) in [
+        ("grey", "0.6 0.6 0.6 1"),
+        ("blue", "0 0.45 0.7 1"),
+        ("orange", "0.9 0.62 0 1"),
+    ] {
+        let _ = writeln!(
+            s,
+            "  <material name=\"{name}\"><color rgba=\"{rgba}\"/></material>"
+        );
+    }
+    let _ = writeln!(s, "  <link name=\"base_link\"/>");
+    write_link(
+        &mut s,
+        "link0",
+        &Cylinder {
+            xyz: [0.0, 0.0, 0.5 * d1],
+            rpy: [0.0; 3],
+            radius,
+            length: d1,
+        },
+        true,
+        "grey",
+    );
+    for (i, (shape, colour)) in dh_link_shapes(d2, d3, d4, radius).iter().enumerate() {
+        write_link(&mut s, &format!("link{}", i + 1), shape, true, colour);
+    }
+    let _ = writeln!(
+        s,
+        "  <link name=\"{TIP_LINK}\"/>\n  <link name=\"{TOOL_LINK}\"/>"
+    );
+    let base = robot.base();
+    let _ = writeln!(
+        s,
+        "  <joint name=\"{BASE_JOINT}\" type=\"fixed\">\n    <parent link=\"base_link\"/>\n    <child link=\"link0\"/>\n    {}\n  </joint>",
+        origin(xyz_m(base.position()), rpy_of(base.rotation()))
+    );
+    let rows: [(bool, f64, f64); 7] = [
+        (false, 0.0, d1),
+        (true, 0.0, 0.0),
+        (false, d2, 0.0),
+        (false, d3, 0.0),
+        (true, 0.0, d4),
+        (true, 0.0, 0.0),
+        (true, 0.0, 0.0),
+    ];
+    for (i, &(half_pi, a, d)) in rows.iter().enumerate() {
+        let map = robot.joint_maps()[i];
+        let rz = *Rotation3::from_axis_angle(&Vector3::z_axis(), map.offset()).matrix();
+        let (xyz, r) = if half_pi {
+            let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0);
+            ([a, if d == 0.0 { 0.0 } else { -d }, 0.0], rx * rz)
+        } else {
+            ([a, 0.0, d], rz)
+        };
+        let rpy = if map.offset() == 0.0 {
+            [if half_pi { FRAC_PI_2 } else { 0.0 }, 0.0, 0.0]
+        } else {
+            rpy_of(&r)
+        };
+        let (kind, limit) = match robot.limits()[i] {
+            Some(l) => (
+                "revolute",
+                format!(
+                    "<limit lower=\"{}\" upper=\"{}\" effort=\"1\" velocity=\"{}\"/>",
+                    l.min(),
+                    l.max(),
+                    std::f64::consts::PI
+                ),
+            ),
+            None => (
+                "continuous",
+                format!(
+                    "<limit effort=\"1\" velocity=\"{}\"/>",
+                    std::f64::consts::PI
+                ),
+            ),
+        };
+        let _ = writeln!(
+            s,
+            "  <joint name=\"{}\" type=\"{kind}\">\n    <parent link=\"link{i}\"/>\n    <child link=\"link{}\"/>\n    {}\n    <axis xyz=\"0 0 {}\"/>\n    {limit}\n  </joint>",
+            JOINT_NAMES[i],
+            i + 1,
+            origin(xyz, rpy),
+            map.direction().as_i8()
+        );
+    }
+    let tool = robot.tool();
+    let _ = writeln!(
+        s,
+        "  <joint name=\"{TIP_JOINT}\" type=\"fixed\">\n    <parent link=\"link7\"/>\n    <child link=\"{TIP_LINK}\"/>\n    {}\n  </joint>",
+        origin([0.0; 3], [0.0; 3])
+    );
+    let _ = writeln!(
+        s,
+        "  <joint name=\"{TOOL_JOINT}\" type=\"fixed\">\n    <parent link=\"{TIP_LINK}\"/>\n    <child link=\"{TOOL_LINK}\"/>\n    {}\n  </joint>",
+        origin(xyz_m(tool.position()), rpy_of(tool.rotation()))
+    );
+    let _ = writeln!(s, "</robot>");
+    s
+}

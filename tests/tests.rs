@@ -8,6 +8,7 @@ mod kinematics;
 mod plot;
 mod props;
 mod resolver;
+mod robot;
 mod singularity;
 mod urdf;
 mod velocity;

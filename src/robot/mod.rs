@@ -1,0 +1,782 @@
+//! A real robot above the paper's arm: where the arm stands (base), what it holds (tool),
+//! the manufacturer's joint zeros and directions, and joint limits in the user's joint space.
+//!
+//! # Frames and joints
+//!
+//! - **base**: the pose of the model's frame 0 in the world, `T_world_0`;
+//! - **tool**: the tool centre point (TCP) in frame 7, whose origin is the wrist centre W,
+//!   `T_7_tcp`;
+//! - **joint conventions**: the user's joint i maps to the model's as
+//!   θ_model = direction·θ_user + offset ([`JointMap`]);
+//! - **limits**: any finite `[min, max]` per joint in the user's joint space (±170°, ±2π,
+//!   [−3.2, 3.2]); a joint without a limit is continuous.
+//!
+//! Every operation speaks the user's frames: poses are the TCP in the world, joints are the
+//! user's. FK is `T_world_tcp = T_world_0 · T_0_7(θ_model) · T_7_tcp`; IK solves the model
+//! for the wrist pose `T_0_7 = base⁻¹ · T_world_tcp · tool⁻¹` and maps the joints back.
+//! The defaults (identity base and tool, directions +1, offsets 0, continuous joints)
+//! reproduce [`crate::fk`], [`crate::ik`] and [`crate::jacobian`] bit for bit.
+//!
+//! # Why singularity measures stay at W
+//!
+//! Let J_W be the geometric Jacobian (rows: angular velocity ω, linear velocity of W) in the
+//! world frame. The Jacobian at the TCP, r = p_tcp − p_W, is
+//!
+//! J_tcp = M · J_W,  M = [[I, 0], [−[r]×, I]],
+//!
+//! since v_tcp = v_W + ω × r. M is invertible for every r, so J_tcp and J_W have the same
+//! rank at every configuration: the singular configurations (the paper's four conditions)
+//! do not depend on the reference point. The same holds for the base (J in the world is
+//! diag(R, R)·J_0, R orthogonal) and for the joint directions (a column times −1). Moreover
+//! det M = 1, so det(J_tcp J_tcpᵀ) = det(J_W J_Wᵀ): ω = √det(JJᵀ) is the same number at the
+//! TCP. σ_min is not (M is not orthogonal: it mixes mm and rad by the lever r), so redres
+//! keeps its singularity measures — ω, λ, σ_min, the singular φ sets — at W, where they
+//! are the paper's and independent of the tool; [`Robot::jacobian_tcp`] is given for
+//! velocity control at the TCP.
+//!
+//! # Representatives within limits
+//!
+//! The model's IK returns angles wrapped to (−π, π]; a user joint may go around further.
+//! [`Robot::ik`] returns, per joint, the 2π-representative within the limits nearest a seed
+//! (default 0), or [`Limits::Outside`] naming the first joint with none. Along a path,
+//! [`Robot::continue_joints`] takes each joint's representative nearest the previous sample
+//! — the one a joint reaches moving at most π — and checks the limits on it.
+//!
+//! ```
+//! use redres::{robot::Robot, Branch, Joints, Pose, Sign};
+//! let robot = Robot::paper()
+//!     .with_base(Pose::from_xyz_rpy([100.0, 0.0, 50.0, 0.0, 0.0, 0.3]).unwrap())
+//!     .with_tool(Pose::from_xyz_rpy([0.0, 0.0, 5.0, 0.0, 0.0, 0.0]).unwrap())
+//!     .with_joint_offsets([0.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.1]).unwrap()
+//!     .with_joint_directions([Sign::Pos, Sign::Neg, Sign::Pos, Sign::Pos, Sign::Pos, Sign::Pos, Sign::Pos]);
+//! let q = Joints::try_new([0.3, -0.4, 0.9, 0.2, -1.0, 0.8, 0.1]).unwrap();
+//! let tcp = robot.fk(&q).tcp;
+//! let r = robot.recover(&q).unwrap();
+//! let back = robot.ik(&tcp, r.phi, r.branch, None).unwrap();
+//! assert!(back.joints.max_angle_diff(&q) < 1e-9);
+//! ```
+
+mod error;
+mod joint_map;
+
+pub use error::RobotError;
+pub use joint_map::{continue_from, representative_near, JointMap};
+
+use crate::arm::{Arm, Geometry, JointLimit};
+use crate::fk::frames;
+use crate::ik::{Branch, IkProblem, Sign};
+use crate::jacobian::{self, Dexterity, Jacobian};
+use crate::joints::Joints;
+use crate::pose::Pose;
+use nalgebra::{Matrix3, Rotation3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// A rigid transform (rotation matrix, translation in mm).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Rigid {
+    pub(crate) r: Matrix3<f64>,
+    pub(crate) p: Vector3<f64>,
+}
+
+impl Rigid {
+    pub(crate) fn of(pose: &Pose) -> Rigid {
+        Rigid {
+            r: *pose.rotation(),
+            p: *pose.position(),
+        }
+    }
+    pub(crate) fn then(&self, o: &Rigid) -> Rigid {
+        Rigid {
+            r: self.r * o.r,
+            p: self.r * o.p + self.p,
+        }
+    }
+    pub(crate) fn inverse(&self) -> Rigid {
+        let rt = self.r.transpose();
+        Rigid {
+            r: rt,
+            p: -(rt * self.p),
+        }
+    }
+    pub(crate) fn to_pose(self) -> Pose {
+        Pose::new_unchecked(Rotation3::from_matrix_unchecked(self.r), self.p)
+    }
+}
+
+/// Roll, pitch, yaw of a rotation matrix (R = Rz(yaw)·Ry(pitch)·Rx(roll)), accurate to
+/// round-off everywhere, also at pitch = ±π/2 where an `asin` loses half the digits: yaw
+/// from the first column, then pitch and roll from Rz(−yaw)·R = Ry(pitch)·Rx(roll), whose
+/// entries used are all of unit size.
+#[must_use]
+pub fn rpy_of(r: &Matrix3<f64>) -> [f64; 3] {
+    let yaw = r[(1, 0)].atan2(r[(0, 0)]);
+    let (sy, cy) = yaw.sin_cos();
+    // M = Rz(−yaw)·R: rows 0 and 1 rotated back.
+    let m00 = cy * r[(0, 0)] + sy * r[(1, 0)];
+    let m11 = -sy * r[(0, 1)] + cy * r[(1, 1)];
+    let m12 = -sy * r[(0, 2)] + cy * r[(1, 2)];
+    let pitch = (-r[(2, 0)]).atan2(m00);
+    let roll = (-m12).atan2(m11);
+    [roll, pitch, yaw]
+}
+
+/// `[x, y, z, roll, pitch, yaw]` of a pose with [`rpy_of`] (accurate at pitch = ±π/2).
+#[must_use]
+pub fn xyz_rpy_of(pose: &Pose) -> [f64; 6] {
+    let p = pose.position();
+    let [r, pi, y] = rpy_of(pose.rotation());
+    [p.x, p.y, p.z, r, pi, y]
+}
+
+/// Whether a pose is the identity transform exactly.
+fn is_identity(p: &Pose) -> bool {
+    *p.rotation() == Matrix3::identity() && *p.position() == Vector3::zeros()
+}
+
+/// Whether a joint vector's angles are within the limits, or the first joint that is not.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Limits {
+    /// Every joint is within its limits.
+    Within,
+    /// No 2π-representative of this joint (1-based) lies within its limits; its angle is
+    /// then the representative nearest the seed.
+    Outside {
+        /// 1-based joint number.
+        joint: usize,
+    },
+}
+
+/// The TCP and the wrist, in the world.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RobotFk {
+    /// The tool centre point in the world.
+    pub tcp: Pose,
+    /// Frame 7 (at the wrist centre W) in the world.
+    pub wrist: Pose,
+}
+
+/// One IK solution of a [`Robot`], in the user's joint space.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RobotIkSolution {
+    /// The user's joints: per joint the 2π-representative within the limits nearest the
+    /// seed (default 0); for a joint without one, the representative nearest the seed.
+    pub joints: Joints,
+    /// Whether every joint fits its limits, or the first that does not.
+    pub limits: Limits,
+    /// Axes 5 and 7 aligned (see [`crate::ik::IkSolution::wrist_aligned`]).
+    pub wrist_aligned: bool,
+}
+
+impl RobotIkSolution {
+    /// Whether every joint is within its limits.
+    #[must_use]
+    pub fn within_limits(&self) -> bool {
+        self.limits == Limits::Within
+    }
+}
+
+/// What a user joint vector means in redres's parametrisation, in user frames.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RobotRecovered {
+    /// The TCP in the world.
+    pub tcp: Pose,
+    /// The redundancy angle φ ∈ (−π, π] (of the model, at W).
+    pub phi: f64,
+    /// The branch (GK1, GK2, GK3) of the model.
+    pub branch: Branch,
+}
+
+/// A limit as plain data: `[min, max]` (rad) or the word `"continuous"`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum LimitSpec {
+    /// `[min, max]`, rad, in the user's joint space.
+    Range([f64; 2]),
+    /// `"continuous"`: no limit.
+    Continuous(Continuous),
+}
+
+/// The word `"continuous"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Continuous {
+    /// `"continuous"`.
+    #[serde(rename = "continuous")]
+    Continuous,
+}
+
+/// A robot as plain numbers (what a `[robot]` table holds); [`Robot::from_spec`] checks it
+/// and names the field at fault. Every field is optional and defaults to the paper's arm.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// d1..d4, mm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub geometry: Option<Vec<f64>>,
+    /// Frame 0 in the world: `[x, y, z, roll, pitch, yaw]`, mm and rad.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub base: Option<Vec<f64>>,
+    /// The TCP in frame 7: `[x, y, z, roll, pitch, yaw]`, mm and rad.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tool: Option<Vec<f64>>,
+    /// Seven offsets, rad: θ_model = direction·θ_user + offset.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub joint_offsets: Option<Vec<f64>>,
+    /// Seven directions, each 1 or −1.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub joint_directions: Option<Vec<i64>>,
+    /// Seven limits in the user's joint space, each `[min, max]` or `"continuous"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub limits: Option<Vec<LimitSpec>>,
+}
+
+/// The robot: the paper's arm (the model) with base, tool, joint conventions and limits.
+///
+/// Immutable and `Send + Sync`; build it with [`Robot::new`] and the `with_*` methods, or
+/// from plain numbers with [`Robot::from_spec`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Robot {
+    arm: Arm,
+    base: Pose,
+    tool: Pose,
+    base_identity: bool,
+    tool_identity: bool,
+    joints: [JointMap; 7],
+    limits: [Option<JointLimit>; 7],
+}
+
+impl Default for Robot {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+fn six(field: &'static str, v: &[f64]) -> Result<Pose, RobotError> {
+    if v.len() != 6 {
+        return Err(RobotError::WrongCount {
+            field,
+            expected: 6,
+            got: v.len(),
+        });
+    }
+    if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+        return Err(RobotError::NonFinite {
+            field,
+            index,
+            value: v[index],
+        });
+    }
+    let a = [v[0], v[1], v[2], v[3], v[4], v[5]];
+    Ok(Pose::from_xyz_rpy(a)?)
+}
+
+fn seven<T: Copy>(field: &'static str, v: &[T]) -> Result<[T; 7], RobotError> {
+    <[T; 7]>::try_from(v).map_err(|_| RobotError::WrongCount {
+        field,
+        expected: 7,
+        got: v.len(),
+    })
+}
+
+impl Robot {
+    /// The paper's arm as a robot: identity base and tool, the paper's joint conventions,
+    /// continuous joints.
+    #[must_use]
+    pub fn paper() -> Self {
+        Self::new(Geometry::PAPER)
+    }
+
+    /// A robot with this geometry and the defaults (identity base and tool, directions +1,
+    /// offsets 0, continuous joints).
+    #[must_use]
+    pub fn new(geometry: Geometry) -> Self {
+        Robot {
+            arm: Arm::new(geometry),
+            base: Pose::new_unchecked(Rotation3::identity(), Vector3::zeros()),
+            tool: Pose::new_unchecked(Rotation3::identity(), Vector3::zeros()),
+            base_identity: true,
+            tool_identity: true,
+            joints: [JointMap::IDENTITY; 7],
+            limits: [None; 7],
+        }
+    }
+
+    /// The same robot with frame 0 at `base` in the world.
+    #[must_use]
+    pub fn with_base(mut self, base: Pose) -> Self {
+        self.base_identity = is_identity(&base);
+        self.base = base;
+        self
+    }
+
+    /// The same robot with the TCP at `tool` in frame 7.
+    #[must_use]
+    pub fn with_tool(mut self, tool: Pose) -> Self {
+        self.tool_identity = is_identity(&tool);
+        self.tool = tool;
+        self
+    }
+
+    /// The same robot with these joint offsets (rad, finite; any size).
+    pub fn with_joint_offsets(mut self, offsets: [f64; 7]) -> Result<Self, RobotError> {
+        if let Some(index) = offsets.iter().position(|x| !x.is_finite()) {
+            return Err(RobotError::NonFinite {
+                field: "joint_offsets",
+                index,
+                value: offsets[index],
+            });
+        }
+        for (m, o) in self.joints.iter_mut().zip(offsets) {
+            m.offset = o;
+        }
+        Ok(self)
+    }
+
+    /// The same robot with these joint directions.
+    #[must_use]
+    pub fn with_joint_directions(mut self, directions: [Sign; 7]) -> Self {
+        for (m, d) in self.joints.iter_mut().zip(directions) {
+            m.direction = d;
+        }
+        self
+    }
+
+    /// The same robot with these limits in the user's joint space (`None`: continuous).
+    /// Build wide limits with [`JointLimit::new_any`].
+    #[must_use]
+    pub fn with_limits(mut self, limits: [Option<JointLimit>; 7]) -> Self {
+        self.limits = limits;
+        self
+    }
+
+    /// From plain numbers, every field checked and named in the error.
+    ///
+    /// ```
+    /// use redres::robot::{Robot, RobotSpec, RobotError};
+    /// let mut spec = RobotSpec::default();
+    /// spec.joint_directions = Some(vec![1, 1, -1, 1, 1, 1, 0]);
+    /// let e = Robot::from_spec(&spec).unwrap_err();
+    /// assert_eq!(e, RobotError::InvalidDirection { index: 6, value: 0 });
+    /// assert_eq!(Robot::from_spec(&RobotSpec::default()).unwrap(), Robot::paper());
+    /// ```
+    pub fn from_spec(spec: &RobotSpec) -> Result<Self, RobotError> {
+        let geometry = match &spec.geometry {
+            None => Geometry::PAPER,
+            Some(g) => {
+                if let Some(index) = g.iter().position(|x| !x.is_finite()) {
+                    return Err(RobotError::NonFinite {
+                        field: "geometry",
+                        index,
+                        value: g[index],
+                    });
+                }
+                let [d1, d2, d3, d4] =
+                    <[f64; 4]>::try_from(g.as_slice()).map_err(|_| RobotError::WrongCount {
+                        field: "geometry",
+                        expected: 4,
+                        got: g.len(),
+                    })?;
+                Geometry::new(d1, d2, d3, d4).map_err(RobotError::Geometry)?
+            }
+        };
+        let mut robot = Robot::new(geometry);
+        if let Some(b) = &spec.base {
+            robot = robot.with_base(six("base", b)?);
+        }
+        if let Some(t) = &spec.tool {
+            robot = robot.with_tool(six("tool", t)?);
+        }
+        if let Some(o) = &spec.joint_offsets {
+            robot = robot.with_joint_offsets(seven("joint_offsets", o)?)?;
+        }
+        if let Some(d) = &spec.joint_directions {
+            let d = seven("joint_directions", d)?;
+            let mut dirs = [Sign::Pos; 7];
+            for (index, (&value, slot)) in d.iter().zip(dirs.iter_mut()).enumerate() {
+                *slot =
+                    Sign::from_i64(value).ok_or(RobotError::InvalidDirection { index, value })?;
+            }
+            robot = robot.with_joint_directions(dirs);
+        }
+        if let Some(l) = &spec.limits {
+            let l = seven("limits", l)?;
+            let mut lim = [None; 7];
+            for (j, (spec, slot)) in l.iter().zip(lim.iter_mut()).enumerate() {
+                if let LimitSpec::Range([lo, hi]) = spec {
+                    *slot = Some(JointLimit::new_any(j + 1, *lo, *hi)?);
+                }
+            }
+            robot = robot.with_limits(lim);
+        }
+        Ok(robot)
+    }
+
+    /// As plain numbers (every field written; rpy by [`rpy_of`]). `from_spec(to_spec())`
+    /// gives the robot back (base and tool to round-off of the rpy conversion).
+    #[must_use]
+    pub fn to_spec(&self) -> RobotSpec {
+        RobotSpec {
+            geometry: Some(self.arm.geometry().as_array().to_vec()),
+            base: Some(xyz_rpy_of(&self.base).to_vec()),
+            tool: Some(xyz_rpy_of(&self.tool).to_vec()),
+            joint_offsets: Some(self.joints.iter().map(|m| m.offset).collect()),
+            joint_directions: Some(
+                self.joints
+                    .iter()
+                    .map(|m| i64::from(m.direction.as_i8()))
+                    .collect(),
+            ),
+            limits: Some(
+                self.limits
+                    .iter()
+                    .map(|l| match l {
+                        Some(l) => LimitSpec::Range([l.min(), l.max()]),
+                        None => LimitSpec::Continuous(Continuous::Continuous),
+                    })
+                    .collect(),
+            ),
+        }
+    }
+
+    /// The model: the paper's arm with this geometry and no joint limits (limits are the
+    /// robot's, in the user's joint space: see [`Self::model_arm`]).
+    #[must_use]
+    pub fn arm(&self) -> &Arm {
+        &self.arm
+    }
+
+    /// The model with the user's limits mapped to model angles
+    /// ([min, max] → direction·[min, max] + offset, checked modulo 2π by
+    /// [`Arm::within_limits`]; continuous joints free). For the resolver's candidate
+    /// exclusion on wrapped model angles.
+    #[must_use]
+    pub fn model_arm(&self) -> Arm {
+        let lim: [JointLimit; 7] = std::array::from_fn(|j| match self.limits[j] {
+            None => JointLimit::FREE,
+            Some(l) => {
+                let (a, b) = (
+                    self.joints[j].to_model(l.min()),
+                    self.joints[j].to_model(l.max()),
+                );
+                JointLimit::new_any(j + 1, a.min(b), a.max(b)).unwrap_or(JointLimit::FREE)
+            }
+        });
+        self.arm.clone().with_limits(lim)
+    }
+
+    /// Frame 0 in the world.
+    #[must_use]
+    pub fn base(&self) -> &Pose {
+        &self.base
+    }
+
+    /// The TCP in frame 7.
+    #[must_use]
+    pub fn tool(&self) -> &Pose {
+        &self.tool
+    }
+
+    /// The joint conventions θ_model = direction·θ_user + offset.
+    #[must_use]
+    pub fn joint_maps(&self) -> &[JointMap; 7] {
+        &self.joints
+    }
+
+    /// The limits in the user's joint space (`None`: continuous).
+    #[must_use]
+    pub fn limits(&self) -> &[Option<JointLimit>; 7] {
+        &self.limits
+    }
+
+    /// The model's joints for the user's: θ_model = direction·θ_user + offset.
+    #[must_use]
+    pub fn to_model(&self, q: &Joints) -> Joints {
+        Joints::new_unchecked(std::array::from_fn(|j| self.joints[j].to_model(q.get(j))))
+    }
+
+    /// The user's joints for the model's: θ_user = direction·(θ_model − offset).
+    #[must_use]
+    pub fn to_user(&self, theta: &Joints) -> Joints {
+        Joints::new_unchecked(std::array::from_fn(|j| {
+            self.joints[j].to_user(theta.get(j))
+        }))
+    }
+
+    /// The wrist pose in frame 0 for a TCP pose in the world: base⁻¹ · T · tool⁻¹.
+    #[must_use]
+    pub fn wrist_pose(&self, tcp: &Pose) -> Pose {
+        if self.base_identity && self.tool_identity {
+            return *tcp;
+        }
+        let mut t = Rigid::of(tcp);
+        if !self.tool_identity {
+            t = t.then(&Rigid::of(&self.tool).inverse());
+        }
+        if !self.base_identity {
+            t = Rigid::of(&self.base).inverse().then(&t);
+        }
+        t.to_pose()
+    }
+
+    /// The TCP in the world for a frame-7 pose in frame 0: base · T · tool.
+    #[must_use]
+    pub fn tcp_pose(&self, wrist_in_frame0: &Pose) -> Pose {
+        self.tcp_and_wrist(wrist_in_frame0).0
+    }
+
+    fn tcp_and_wrist(&self, w0: &Pose) -> (Pose, Pose) {
+        if self.base_identity && self.tool_identity {
+            return (*w0, *w0);
+        }
+        let mut w = Rigid::of(w0);
+        if !self.base_identity {
+            w = Rigid::of(&self.base).then(&w);
+        }
+        let tcp = if self.tool_identity {
+            w
+        } else {
+            w.then(&Rigid::of(&self.tool))
+        };
+        (tcp.to_pose(), w.to_pose())
+    }
+
+    /// Forward kinematics of the user's joints: the TCP and the wrist (frame 7 at W), both
+    /// in the world.
+    #[must_use]
+    pub fn fk(&self, q: &Joints) -> RobotFk {
+        let w0 = crate::fk::fk(&self.arm, &self.to_model(q));
+        let (tcp, wrist) = self.tcp_and_wrist(&w0);
+        RobotFk { tcp, wrist }
+    }
+
+    /// The geometric Jacobian at W in the world frame, columns for the user's joints
+    /// (rows: angular velocity, then linear velocity of W; mm).
+    #[must_use]
+    pub fn jacobian_wrist(&self, q: &Joints) -> Jacobian {
+        let mut j = jacobian::jacobian(&self.arm, &self.to_model(q));
+        if !self.base_identity {
+            let r = *self.base.rotation();
+            let top = r * j.fixed_view::<3, 7>(0, 0);
+            let bottom = r * j.fixed_view::<3, 7>(3, 0);
+            j.fixed_view_mut::<3, 7>(0, 0).copy_from(&top);
+            j.fixed_view_mut::<3, 7>(3, 0).copy_from(&bottom);
+        }
+        for (c, m) in self.joints.iter().enumerate() {
+            if m.direction == Sign::Neg {
+                let col = -j.column(c);
+                j.set_column(c, &col);
+            }
+        }
+        j
+    }
+
+    /// The geometric Jacobian at the TCP in the world frame, columns for the user's joints:
+    /// v_tcp = v_W + ω × (p_tcp − p_W). Same rank and same ω = √det(JJᵀ) as
+    /// [`Self::jacobian_wrist`] (see the module docs).
+    #[must_use]
+    pub fn jacobian_tcp(&self, q: &Joints) -> Jacobian {
+        let mut j = self.jacobian_wrist(q);
+        if self.tool_identity {
+            return j;
+        }
+        let f = self.fk(q);
+        let r = f.tcp.position() - f.wrist.position();
+        for c in 0..7 {
+            let w = Vector3::new(j[(0, c)], j[(1, c)], j[(2, c)]);
+            let dv = w.cross(&r);
+            for k in 0..3 {
+                j[(3 + k, c)] += dv[k];
+            }
+        }
+        j
+    }
+
+    /// ω, λ and σ_min at W (the model's, independent of base, tool and joint conventions).
+    #[must_use]
+    pub fn dexterity(&self, q: &Joints) -> Dexterity {
+        jacobian::dexterity(&self.arm, &self.to_model(q))
+    }
+
+    /// The model's IK problem for a TCP pose in the world (wrist pose base⁻¹·T·tool⁻¹).
+    pub fn ik_problem(&self, tcp: &Pose) -> Result<IkProblem, RobotError> {
+        Ok(IkProblem::new(&self.arm, &self.wrist_pose(tcp))?)
+    }
+
+    /// IK for one branch at redundancy angle `phi`: the user's joints putting the TCP at
+    /// `tcp`, each the 2π-representative within the limits nearest `seed` (default 0).
+    pub fn ik(
+        &self,
+        tcp: &Pose,
+        phi: f64,
+        branch: Branch,
+        seed: Option<&Joints>,
+    ) -> Result<RobotIkSolution, RobotError> {
+        let sol = self.ik_problem(tcp)?.solve(phi, branch)?;
+        Ok(self.user_solution(&sol, seed))
+    }
+
+    /// IK for all 8 branches at `phi`, in the order of [`Branch::ALL`].
+    pub fn ik_all(
+        &self,
+        tcp: &Pose,
+        phi: f64,
+        seed: Option<&Joints>,
+    ) -> Result<[RobotIkSolution; 8], RobotError> {
+        let all = self.ik_problem(tcp)?.solve_all(phi)?;
+        Ok(all.map(|s| self.user_solution(&s, seed)))
+    }
+
+    /// A model IK solution in the user's joint space, representatives chosen near `seed`.
+    #[must_use]
+    pub fn user_solution(
+        &self,
+        sol: &crate::ik::IkSolution,
+        seed: Option<&Joints>,
+    ) -> RobotIkSolution {
+        let user = self.to_user(&sol.joints);
+        let (joints, limits) = self.representatives(&user, seed);
+        RobotIkSolution {
+            joints,
+            limits,
+            wrist_aligned: sol.wrist_aligned,
+        }
+    }
+
+    /// Per joint, the 2π-representative of `q` within the limits nearest `seed` (default
+    /// 0); a joint with none keeps the representative nearest the seed and is reported
+    /// (the first such joint) in [`Limits::Outside`].
+    #[must_use]
+    pub fn representatives(&self, q: &Joints, seed: Option<&Joints>) -> (Joints, Limits) {
+        let mut out = [0.0; 7];
+        let mut limits = Limits::Within;
+        for j in 0..7 {
+            let s = seed.map_or(0.0, |s| s.get(j));
+            out[j] = match representative_near(q.get(j), s, self.limits[j]) {
+                Some(v) => v,
+                None => {
+                    if limits == Limits::Within {
+                        limits = Limits::Outside { joint: j + 1 };
+                    }
+                    continue_from(q.get(j), s)
+                }
+            };
+        }
+        (Joints::new_unchecked(out), limits)
+    }
+
+    /// [`Self::representatives`] as a `Result`: the first joint with no representative
+    /// within its limits is an error naming it.
+    pub fn representative_within_limits(
+        &self,
+        q: &Joints,
+        seed: Option<&Joints>,
+    ) -> Result<Joints, RobotError> {
+        let (joints, limits) = self.representatives(q, seed);
+        match limits {
+            Limits::Within => Ok(joints),
+            Limits::Outside { joint } => {
+                let l = self.limits[joint - 1].unwrap_or(JointLimit::FREE);
+                Err(RobotError::OutsideLimits {
+                    joint,
+                    value: q.get(joint - 1),
+                    min: l.min(),
+                    max: l.max(),
+                })
+            }
+        }
+    }
+
+    /// The continuity step of a path: each joint's 2π-representative of `q` nearest `prev`
+    /// (so no joint moves more than π), then the limits checked on it. `sample` is used in
+    /// the error.
+    pub fn continue_joints(
+        &self,
+        q: &Joints,
+        prev: &Joints,
+        sample: usize,
+    ) -> Result<Joints, RobotError> {
+        let mut out = [0.0; 7];
+        for j in 0..7 {
+            let v = continue_from(q.get(j), prev.get(j));
+            if let Some(l) = self.limits[j] {
+                if !(v >= l.min() && v <= l.max()) {
+                    return Err(RobotError::PathOutsideLimits {
+                        sample,
+                        joint: j + 1,
+                        value: v,
+                        min: l.min(),
+                        max: l.max(),
+                    });
+                }
+            }
+            out[j] = v;
+        }
+        Ok(Joints::new_unchecked(out))
+    }
+
+    /// A continuous joint path in the user's space from any 2π-representatives (e.g. the
+    /// resolver's wrapped model joints mapped by [`Self::to_user`]): sample 0 is the
+    /// representative within the limits nearest `seed` (default 0), every later sample the
+    /// one nearest its predecessor ([`Self::continue_joints`]).
+    pub fn continuous_path(
+        &self,
+        path: &[Joints],
+        seed: Option<&Joints>,
+    ) -> Result<Vec<Joints>, RobotError> {
+        let mut out = Vec::with_capacity(path.len());
+        let Some(first) = path.first() else {
+            return Ok(out);
+        };
+        let mut prev = self
+            .representative_within_limits(first, seed)
+            .map_err(|e| match e {
+                RobotError::OutsideLimits {
+                    joint,
+                    value,
+                    min,
+                    max,
+                } => RobotError::PathOutsideLimits {
+                    sample: 0,
+                    joint,
+                    value,
+                    min,
+                    max,
+                },
+                other => other,
+            })?;
+        out.push(prev);
+        for (i, q) in path.iter().enumerate().skip(1) {
+            prev = self.continue_joints(q, &prev, i)?;
+            out.push(prev);
+        }
+        Ok(out)
+    }
+
+    /// The way back: the user's joints → (TCP pose in the world, φ, branch), so that
+    /// [`Self::ik`] at (pose, φ, branch) gives the joints back (mod 2π).
+    pub fn recover(&self, q: &Joints) -> Result<RobotRecovered, RobotError> {
+        let r = crate::ik::recover(&self.arm, &self.to_model(q))?;
+        Ok(RobotRecovered {
+            tcp: self.tcp_pose(&r.pose),
+            phi: r.phi,
+            branch: r.branch,
+        })
+    }
+
+    /// The model's frames {1}..{7} in the world for the user's joints.
+    #[must_use]
+    pub fn frames_world(&self, q: &Joints) -> [crate::fk::Frame; 7] {
+        let mut f = frames(&self.arm, &self.to_model(q));
+        if !self.base_identity {
+            let b = Rigid::of(&self.base);
+            for fr in &mut f {
+                let t = b.then(&Rigid {
+                    r: fr.rotation,
+                    p: fr.origin,
+                });
+                fr.rotation = t.r;
+                fr.origin = t.p;
+            }
+        }
+        f
+    }
+}
