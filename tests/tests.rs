@@ -11,4 +11,5 @@ mod resolver;
 mod robot;
 mod singularity;
 mod urdf;
+mod urdf_import;
 mod velocity;

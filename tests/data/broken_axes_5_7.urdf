@@ -54,7 +54,7 @@
   <joint name="joint7" type="continuous">
     <parent link="link6"/>
     <child link="link7"/>
-    <origin xyz="0.0 -0.002 1.2246467991473531e-19" rpy="1.5707963267948966 -0.0 0.0"/>
+    <origin xyz="0.0 0.0 0.002" rpy="1.5707963267948966 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="1" velocity="1"/>
   </joint>

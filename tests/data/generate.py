@@ -129,7 +129,8 @@ def plain(change):
     for i in range(1, 8):
         m = dh(i, 0.0)
         if i == change[0]:
-            m = m @ change[1]
+            # change[1] acts in the joint's own frame; change[3], if given, in its parent's.
+            m = (change[3] if len(change) > 3 else np.eye(4)) @ m @ change[1]
         out += joint(f"joint{i}", "continuous", "base_link" if i == 1 else f"link{i - 1}",
                      f"link{i}", m, [0, 0, 1])
     return out + "</robot>\n"
@@ -141,7 +142,8 @@ if __name__ == "__main__":
         "broken_axes_3_4.urdf": (4, T(rx(0.12)), "axis 4 tilted by 0.12 rad"),
         "broken_axes_1_2.urdf": (2, T(p=(0.005, 0, 0)), "axis 2 moved 5 mm off axis 1"),
         "broken_axes_2_4.urdf": (4, T(p=(0, 0, 0.003)), "axis 4 shifted 3 mm along itself with axis 5"),
-        "broken_axes_5_7.urdf": (7, T(p=(0, 0, 0.002)), "axis 7 meets axis 6 2 mm from W"),
+        "broken_axes_5_7.urdf": (7, np.eye(4), "axis 7 meets axis 6 2 mm from W",
+                                 T(p=(0, 0, 0.002))),
     }
     for name, change in broken.items():
         open(name, "w").write(plain(change))
