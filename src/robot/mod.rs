@@ -22,9 +22,9 @@
 //! Let J_W be the geometric Jacobian (rows: angular velocity ω, linear velocity of W) in the
 //! world frame. The Jacobian at the TCP, r = p_tcp − p_W, is
 //!
-//! J_tcp = M · J_W,  M = [[I, 0], [−[r]×, I]],
+//! J_tcp = M · J_W,  M = (I, 0; −r̂, I)  (block rows; r̂ the cross-product matrix of r),
 //!
-//! since v_tcp = v_W + ω × r. M is invertible for every r, so J_tcp and J_W have the same
+//! since v_tcp = v_W + ω × r = v_W − r̂ ω. M is invertible for every r, so J_tcp and J_W have the same
 //! rank at every configuration: the singular configurations (the paper's four conditions)
 //! do not depend on the reference point. The same holds for the base (J in the world is
 //! diag(R, R)·J_0, R orthogonal) and for the joint directions (a column times −1). Moreover
