@@ -315,3 +315,16 @@ fn import_urdf_toml_reads_back_as_the_imported_robot() {
     assert_same_robot(&imported, &robot, 1e-13);
     assert_eq!(robot.joint_maps()[2].direction(), Sign::Neg);
 }
+
+#[test]
+fn the_arm_exporters_urdf_imports_as_the_paper_robot() {
+    // `urdf::to_urdf(&Arm)` writes link i = D-H frame i, base_link = frame 0, tip = W: the
+    // import rules must give back identity base and tool, zero offsets, directions +1.
+    let arm = redres::Arm::new(redres::Geometry::new(12.0, 25.0, 25.0, 40.0).unwrap());
+    let imp = import_urdf(&urdf::to_urdf(&arm), None, None).unwrap();
+    assert_eq!(imp.tip_link, urdf::TIP_LINK);
+    let want = Robot::new(*arm.geometry()).with_limits(std::array::from_fn(|j| {
+        Some(JointLimit::new_any(j + 1, -PI, PI).unwrap())
+    }));
+    assert_same_robot(&want, &imp.robot, 1e-14);
+}

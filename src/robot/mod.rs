@@ -187,13 +187,52 @@ pub struct RobotRecovered {
 }
 
 /// A limit as plain data: `[min, max]` (rad) or the word `"continuous"`.
+///
+/// ```
+/// use redres::robot::LimitSpec;
+/// #[derive(serde::Deserialize)]
+/// struct T { l: Vec<LimitSpec> }
+/// let ok: T = toml::from_str(r#"l = [[-3.2, 3.2], "continuous"]"#).unwrap();
+/// assert_eq!(ok.l[0], LimitSpec::Range([-3.2, 3.2]));
+/// let e = toml::from_str::<T>(r#"l = [[1.0]]"#).err().unwrap().to_string();
+/// assert!(e.contains("[min, max]"), "{e}");
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+#[serde(untagged, try_from = "RawLimit")]
 pub enum LimitSpec {
     /// `[min, max]`, rad, in the user's joint space.
     Range([f64; 2]),
     /// `"continuous"`: no limit.
     Continuous(Continuous),
+}
+
+/// What a limit entry may be before it is checked.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum RawLimit {
+    Numbers(Vec<f64>),
+    Word(String),
+}
+
+impl TryFrom<RawLimit> for LimitSpec {
+    type Error = String;
+    fn try_from(r: RawLimit) -> Result<Self, String> {
+        match r {
+            RawLimit::Numbers(v) => match v.as_slice() {
+                [a, b] => Ok(LimitSpec::Range([*a, *b])),
+                _ => Err(format!(
+                    "a limit is [min, max] or \"continuous\", got {} numbers",
+                    v.len()
+                )),
+            },
+            RawLimit::Word(w) if w == "continuous" => {
+                Ok(LimitSpec::Continuous(Continuous::Continuous))
+            }
+            RawLimit::Word(w) => Err(format!(
+                "a limit is [min, max] or \"continuous\", got \"{w}\""
+            )),
+        }
+    }
 }
 
 /// The word `"continuous"`.
@@ -485,6 +524,16 @@ impl Robot {
     #[must_use]
     pub fn limits(&self) -> &[Option<JointLimit>; 7] {
         &self.limits
+    }
+
+    /// The first joint (1-based) whose angle, as given, lies outside its limits.
+    #[must_use]
+    pub fn limit_violation(&self, q: &Joints) -> Option<usize> {
+        (0..7)
+            .find(|&j| {
+                self.limits[j].is_some_and(|l| !(q.get(j) >= l.min() && q.get(j) <= l.max()))
+            })
+            .map(|j| j + 1)
     }
 
     /// The model's joints for the user's: θ_model = direction·θ_user + offset.
