@@ -339,6 +339,17 @@ impl Robot {
         }
     }
 
+    /// The robot of an [`Arm`]: its geometry, and its limits as the user's (a free joint,
+    /// [`JointLimit::is_free`], becomes continuous); identity base, tool and conventions.
+    #[must_use]
+    pub fn from_arm(arm: &Arm) -> Self {
+        let limits = std::array::from_fn(|j| {
+            let l = arm.limits()[j];
+            (!l.is_free()).then_some(l)
+        });
+        Self::new(*arm.geometry()).with_limits(limits)
+    }
+
     /// The same robot with frame 0 at `base` in the world.
     #[must_use]
     pub fn with_base(mut self, base: Pose) -> Self {
