@@ -328,3 +328,55 @@ fn the_arm_exporters_urdf_imports_as_the_paper_robot() {
     }));
     assert_same_robot(&want, &imp.robot, 1e-14);
 }
+
+/// The paper robot's URDF with one number of one joint origin changed by `delta`.
+fn perturbed(joint: usize, field: usize, delta: f64) -> String {
+    let text = urdf::robot_to_urdf(&Robot::paper());
+    let tag = format!("<joint name=\"joint{joint}\"");
+    let start = text.find(&tag).unwrap();
+    let o = start + text[start..].find("<origin xyz=\"").unwrap();
+    let end = o + text[o..].find("/>").unwrap();
+    let origin = &text[o..end];
+    let nums: Vec<f64> = origin
+        .split('"')
+        .filter(|s| {
+            s.chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_digit() || c == '-')
+        })
+        .flat_map(|s| {
+            s.split(' ')
+                .map(|x| x.parse::<f64>().unwrap())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let mut n = nums.clone();
+    n[field] += delta;
+    let new = format!(
+        "<origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"",
+        n[0], n[1], n[2], n[3], n[4], n[5]
+    );
+    format!("{}{}{}", &text[..o], new, &text[end..])
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+    /// Any small change to any joint origin: the import either refuses (naming a pair of
+    /// axes, or the self-check) or gives a robot whose FK is the URDF's as k reads it.
+    #[test]
+    fn perturbed_urdfs_are_refused_or_exact(
+        joint in 1usize..=7, field in 0usize..6, exp in -13.0f64..-2.0, neg: bool
+    ) {
+        let delta = if neg { -(10f64.powf(exp)) } else { 10f64.powf(exp) };
+        let text = perturbed(joint, field, delta);
+        match import_urdf(&text, None, None) {
+            Ok(imp) => {
+                let chain = k_chain(&text, urdf::TOOL_JOINT, &format!("p{joint}{field}"));
+                let (pos, rot) = max_fk_diff(&imp.robot, &chain, 100, 300);
+                proptest::prop_assert!(pos <= 1e-6 && rot <= 1e-9, "{pos:e} mm, {rot:e} rad");
+            }
+            Err(UrdfImportError::Topology { .. }) | Err(UrdfImportError::SelfCheck { .. }) => {}
+            Err(other) => proptest::prop_assert!(false, "unexpected error {other}"),
+        }
+    }
+}

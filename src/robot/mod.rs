@@ -79,6 +79,10 @@ pub(crate) struct Rigid {
 }
 
 impl Rigid {
+    pub(crate) const IDENTITY: Rigid = Rigid {
+        r: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+        p: Vector3::new(0.0, 0.0, 0.0),
+    };
     pub(crate) fn of(pose: &Pose) -> Rigid {
         Rigid {
             r: *pose.rotation(),
@@ -279,6 +283,11 @@ pub struct Robot {
     tool: Pose,
     base_identity: bool,
     tool_identity: bool,
+    /// base⁻¹ and tool⁻¹, kept for IK.
+    #[serde(skip)]
+    base_inv: Rigid,
+    #[serde(skip)]
+    tool_inv: Rigid,
     joints: [JointMap; 7],
     limits: [Option<JointLimit>; 7],
 }
@@ -334,6 +343,8 @@ impl Robot {
             tool: Pose::new_unchecked(Rotation3::identity(), Vector3::zeros()),
             base_identity: true,
             tool_identity: true,
+            base_inv: Rigid::IDENTITY,
+            tool_inv: Rigid::IDENTITY,
             joints: [JointMap::IDENTITY; 7],
             limits: [None; 7],
         }
@@ -354,6 +365,7 @@ impl Robot {
     #[must_use]
     pub fn with_base(mut self, base: Pose) -> Self {
         self.base_identity = is_identity(&base);
+        self.base_inv = Rigid::of(&base).inverse();
         self.base = base;
         self
     }
@@ -362,6 +374,7 @@ impl Robot {
     #[must_use]
     pub fn with_tool(mut self, tool: Pose) -> Self {
         self.tool_identity = is_identity(&tool);
+        self.tool_inv = Rigid::of(&tool).inverse();
         self.tool = tool;
         self
     }
@@ -569,10 +582,10 @@ impl Robot {
         }
         let mut t = Rigid::of(tcp);
         if !self.tool_identity {
-            t = t.then(&Rigid::of(&self.tool).inverse());
+            t = t.then(&self.tool_inv);
         }
         if !self.base_identity {
-            t = Rigid::of(&self.base).inverse().then(&t);
+            t = self.base_inv.then(&t);
         }
         t.to_pose()
     }
