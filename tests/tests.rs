@@ -2,6 +2,8 @@
 
 mod util;
 
+mod baseline;
+
 mod cli;
 mod errors;
 mod kinematics;
