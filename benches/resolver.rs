@@ -13,7 +13,7 @@ fn case3() -> config::Plan {
     let mut p =
         config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml")).unwrap();
     p.samples = 1001;
-    p.settings.grid = 1440;
+    p.settings = p.settings.modified(|s| s.grid = 1440).unwrap();
     p
 }
 
@@ -83,8 +83,7 @@ fn bench(c: &mut Criterion) {
     let start =
         dp::dynamic_programming(&grid, &samples, &p.settings.weights, &p.settings, omega_ref)
             .unwrap();
-    let mut one = p.settings.clone();
-    one.qp.max_iterations = 1;
+    let one = p.settings.modified(|s| s.qp.max_iterations = 1).unwrap();
     let dt = 100.0 / 1000.0;
     g.bench_function("sqp_one_iteration", |b| {
         b.iter(|| qp::refine(&p.arm, &grid, &start, &one.weights, &one, omega_ref, dt).unwrap())

@@ -47,7 +47,7 @@ fn main() {
                     .unwrap();
                 let mut p = base.clone();
                 p.samples = n;
-                p.settings.grid = m;
+                p.settings = p.settings.modified(|s| s.grid = m).unwrap();
                 let runs = if full && n * m <= 1_440_000 { 3 } else { 1 };
                 let mut results: Vec<plan::PlanResult> = (0..runs)
                     .map(|_| pool.install(|| plan::run(&p, &|| {})).unwrap())
@@ -71,7 +71,10 @@ fn main() {
         }
         let mut p = base.clone();
         p.samples = n;
-        p.settings.method = Method::Velocity;
+        p.settings = p
+            .settings
+            .modified(|s| s.method = Method::Velocity)
+            .unwrap();
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
             .build()

@@ -44,7 +44,7 @@ fn main() -> Result<(), redres::Error> {
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from("configs/case3.toml"));
     let mut p = config::load(&path)?;
-    p.settings.method = Method::Position;
+    p.settings = p.settings.modified(|s| s.method = Method::Position)?;
     let (pos, pos_t) = timed(&p)?;
     let start_phi = pos.resolution.samples[0].phi;
     let d = VelocitySettings::default();
@@ -86,11 +86,13 @@ fn main() -> Result<(), redres::Error> {
     let mut rows = vec![("position (grid + DP + SQP)".to_string(), pos, pos_t)];
     for (name, v) in variants {
         let mut q = p.clone();
-        q.settings.method = Method::Velocity;
-        q.settings.velocity = VelocitySettings {
-            start_phi: Some(start_phi),
-            ..v
-        };
+        q.settings = q.settings.modified(|s| {
+            s.method = Method::Velocity;
+            s.velocity = VelocitySettings {
+                start_phi: Some(start_phi),
+                ..v
+            };
+        })?;
         let (r, t) = timed(&q)?;
         rows.push((name.to_string(), r, t));
     }

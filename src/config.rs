@@ -2,6 +2,24 @@
 //! (`deny_unknown_fields`, so a typo is an error naming the key and line), then
 //! [`RawConfig::validate`] into domain types ([`Plan`]).
 //!
+//! This is the only module that knows the key names. The library below it names Rust
+//! fields in its errors ([`Error::InvalidSetting`], e.g. `ResolverSettings::grid`); this
+//! module reports them under their key and line ([`Error::Setting`], e.g.
+//! `line 17: candidates.count = 0: must be in 8..=1048576`).
+//!
+//! ```
+//! use redres::config::RawConfig;
+//! let text = std::fs::read_to_string(
+//!     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case1.toml"),
+//! )
+//! .unwrap();
+//! let plan = RawConfig::parse(&text).unwrap().validate().unwrap();
+//! assert_eq!(plan.samples, 201);
+//! let bad = RawConfig::parse(&text.replace("count = 1440", "count = 0")).unwrap();
+//! let e = bad.validate().unwrap_err().to_string();
+//! assert!(e.contains("candidates.count = 0"), "{e}");
+//! ```
+//!
 //! ```toml
 //! [robot]
 //! geometry = [10.0, 20.0, 30.0, 20.0]      # d1..d4, mm
@@ -38,17 +56,20 @@
 
 use crate::arm::{Arm, Geometry, JointLimit};
 use crate::error::{Error, Result};
-use crate::ik::Branch;
 use crate::resolver::{
-    BranchChoice, HoldTheta2, Integrator, Method, QpSettings, ResolverSettings, VelocitySettings,
-    Weights,
+    BranchChoice, HoldTheta2, Integrator, Method, QpSettings, ResolverSettings,
+    ResolverSettingsBuilder, VelocitySettings, Weights,
 };
 use crate::trajectory::{PathKind, Trajectory, Waypoint};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
+mod keys;
+
+pub use keys::key_of_field;
+
 /// `[robot]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawRobot {
     /// d1..d4, mm.
@@ -86,9 +107,8 @@ pub struct RawCandidates {
     pub singular_margin: f64,
     /// mm³.
     pub min_manipulability: f64,
-    /// Branch.
-    /// `"auto"` or `[g1, g2, g3]` (each 1 or −1); checked in [`RawConfig::validate`] so the
-    /// error can say what was expected.
+    /// `"auto"` or `[g1, g2, g3]` (each 1 or −1), read as a [`BranchChoice`] by
+    /// [`RawConfig::validate`] so that the error names the key and says what was expected.
     pub branch: toml::Value,
 }
 
@@ -97,7 +117,7 @@ pub struct RawCandidates {
 #[serde(deny_unknown_fields)]
 pub struct RawConstraints {
     /// `"weighted"` (default) or `"exact"`.
-    pub hold_theta2: Option<String>,
+    pub hold_theta2: Option<HoldTheta2>,
     /// rad/s.
     pub max_joint_speed: Option<f64>,
 }
@@ -107,7 +127,7 @@ pub struct RawConstraints {
 #[serde(deny_unknown_fields)]
 pub struct RawResolver {
     /// `"position"` (default) or `"velocity"`.
-    pub method: Option<String>,
+    pub method: Option<Method>,
 }
 
 /// `[velocity]`: settings of the velocity method.
@@ -119,7 +139,7 @@ pub struct RawVelocity {
     /// k_ω, rad²/(mm³·s).
     pub null_space_gain: Option<f64>,
     /// `"heun"` (default) or `"euler"`.
-    pub integrator: Option<String>,
+    pub integrator: Option<Integrator>,
     /// φ of the start configuration, rad.
     pub start_phi: Option<f64>,
 }
@@ -163,7 +183,8 @@ pub struct RawOutput {
 #[serde(deny_unknown_fields)]
 pub struct RawConfig {
     /// `[robot]`.
-    pub robot: Option<RawRobot>,
+    #[serde(default)]
+    pub robot: RawRobot,
     /// `[trajectory]`.
     pub trajectory: RawTrajectory,
     /// `[candidates]`.
@@ -188,6 +209,9 @@ pub struct RawConfig {
     /// `[output]`.
     #[serde(default)]
     pub output: RawOutput,
+    /// The text parsed, to give errors their line.
+    #[serde(skip)]
+    text: Option<String>,
 }
 
 /// Where and what to write.
@@ -218,230 +242,69 @@ pub struct Plan {
 
 fn cfg(key: impl Into<String>, reason: impl Into<String>) -> Error {
     Error::Config {
+        file: None,
+        line: None,
         key: key.into(),
         reason: reason.into(),
     }
 }
 
-/// `candidates.branch`: `"auto"` or three signs.
-fn parse_branch(v: &toml::Value) -> Result<BranchChoice> {
-    let bad = || {
-        cfg(
-            "candidates.branch",
-            format!("{v}: expected \"auto\" or [g1, g2, g3] with each 1 or -1"),
-        )
-    };
-    match v {
-        toml::Value::String(w) if w == "auto" => Ok(BranchChoice::Auto),
-        toml::Value::Array(a) if a.len() == 3 => {
-            let mut s = [0i64; 3];
-            for (slot, x) in s.iter_mut().zip(a) {
-                *slot = x.as_integer().ok_or_else(bad)?;
-            }
-            Branch::from_ints(s)
-                .map(BranchChoice::Fixed)
-                .ok_or_else(bad)
-        }
-        _ => Err(bad()),
-    }
-}
-
-/// 1-based line of a byte offset.
-fn line_of(text: &str, offset: usize) -> usize {
-    text.as_bytes()[..offset.min(text.len())]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count()
-        + 1
-}
-
 impl RawConfig {
-    /// Parse TOML text; errors give the line and what is wrong in one line.
+    /// Parse TOML text; errors give the line, the key and what is wrong in one line.
     pub fn parse(text: &str) -> Result<Self> {
-        toml::from_str::<RawConfig>(text).map_err(|e| {
-            let msg = e.message().replace('\n', " ");
-            match e.span() {
-                Some(span) => cfg(format!("line {}", line_of(text, span.start)), msg),
-                None => cfg("<file>", msg),
-            }
-        })
+        let mut raw = toml::from_str::<RawConfig>(text).map_err(|e| keys::parse_error(text, &e))?;
+        raw.text = Some(text.to_string());
+        Ok(raw)
     }
 
-    /// Turn the raw values into a [`Plan`], checking each.
+    /// Turn the raw values into a [`Plan`], checking each. Errors name the key (and its
+    /// line, when the config was [parsed](Self::parse) from text).
     pub fn validate(self) -> Result<Plan> {
-        let robot = self.robot.unwrap_or(RawRobot {
-            geometry: None,
-            limits: None,
-        });
-        let geometry = match robot.geometry {
-            Some(d) => Geometry::new(d[0], d[1], d[2], d[3])
-                .map_err(|e| cfg("robot.geometry", e.to_string()))?,
-            None => Geometry::PAPER,
-        };
-        let mut arm = Arm::new(geometry);
-        if let Some(l) = robot.limits {
-            if l.len() != 7 {
-                return Err(cfg(
-                    "robot.limits",
-                    format!("need 7 [min, max] pairs, got {}", l.len()),
-                ));
-            }
-            let mut lim = [JointLimit::FREE; 7];
-            for (j, [lo, hi]) in l.iter().enumerate() {
-                lim[j] = JointLimit::new(j + 1, *lo, *hi)
-                    .map_err(|e| cfg(format!("robot.limits[{j}]"), e.to_string()))?;
-            }
-            arm = arm.with_limits(lim);
-        }
+        let text = self.text.clone();
+        self.validate_inner()
+            .map_err(|e| keys::config_error(e, text.as_deref()))
+    }
 
-        let tr = self.trajectory;
-        let n = tr.waypoints.len();
-        if n < 2 {
-            return Err(cfg(
-                "trajectory.waypoints",
-                format!("need at least 2 waypoints, got {n}"),
-            ));
-        }
-        let times: Vec<f64> = match (&tr.times, tr.duration) {
-            (Some(_), Some(_)) => {
-                return Err(cfg("trajectory", "give `duration` or `times`, not both"));
-            }
-            (Some(t), None) => {
-                if t.len() != n {
-                    return Err(cfg(
-                        "trajectory.times",
-                        format!("{} times for {n} waypoints", t.len()),
-                    ));
-                }
-                t.clone()
-            }
-            (None, Some(d)) => {
-                if !(d.is_finite() && d > 0.0) {
-                    return Err(cfg(
-                        "trajectory.duration",
-                        format!("must be finite and > 0, got {d}"),
-                    ));
-                }
-                (0..n).map(|i| d * i as f64 / (n - 1) as f64).collect()
-            }
-            (None, None) => return Err(cfg("trajectory", "give `duration` or `times`")),
-        };
-        for (i, t) in times.iter().enumerate() {
-            if i > 0 && !(t > &times[i - 1]) {
-                return Err(cfg(
-                    format!("trajectory.times[{i}]"),
-                    format!("times must increase strictly ({} after {}; duplicate or zero-length segment)", t, times[i - 1]),
-                ));
-            }
-        }
-        let waypoints: Vec<Waypoint> = tr
-            .waypoints
-            .iter()
-            .zip(&times)
-            .map(|(p, &t)| Waypoint { t, pose: *p })
-            .collect();
-        let trajectory = Trajectory::new(tr.kind, &waypoints).map_err(|e| match e {
-            Error::Waypoint { index, source, .. } => {
-                cfg(format!("trajectory.waypoints[{index}]"), source.to_string())
-            }
-            other => other,
-        })?;
-        let samples = match (tr.samples, tr.time_step) {
-            (Some(_), Some(_)) => {
-                return Err(cfg("trajectory", "give `samples` or `time_step`, not both"));
-            }
-            (None, None) => return Err(cfg("trajectory", "give `samples` or `time_step`")),
-            (Some(n), None) => n,
-            (None, Some(dt)) => {
-                let (t0, t1) = trajectory.time_span();
-                if !(dt.is_finite() && dt > 0.0) {
-                    return Err(cfg(
-                        "trajectory.time_step",
-                        format!("must be finite and > 0, got {dt}"),
-                    ));
-                }
-                let steps = ((t1 - t0) / dt - 1e-9).ceil().max(1.0);
-                if steps > 1e7 {
-                    return Err(cfg(
-                        "trajectory.time_step",
-                        format!("{dt} s gives more than 10⁷ samples"),
-                    ));
-                }
-                steps as usize + 1
-            }
-        };
-        if samples < 2 {
-            return Err(cfg(
-                "trajectory.samples",
-                format!("need at least 2, got {samples}"),
-            ));
-        }
-
-        let c = self.candidates;
-        let branch = parse_branch(&c.branch)?;
-        let hold = match self.constraints.hold_theta2.as_deref() {
-            None | Some("weighted") => HoldTheta2::Weighted,
-            Some("exact") => HoldTheta2::Exact,
-            Some(o) => {
-                return Err(cfg(
-                    "constraints.hold_theta2",
-                    format!("{o:?}: expected \"weighted\" or \"exact\""),
-                ))
-            }
-        };
-        let method = match self.resolver.method.as_deref() {
-            None | Some("position") => Method::Position,
-            Some("velocity") => Method::Velocity,
-            Some(o) => {
-                return Err(cfg(
-                    "resolver.method",
-                    format!("{o:?}: expected \"position\" or \"velocity\""),
-                ))
-            }
-        };
+    fn validate_inner(self) -> Result<Plan> {
+        let arm = robot(self.robot)?;
+        let (trajectory, samples) = trajectory(self.trajectory)?;
+        let branch = BranchChoice::deserialize(self.candidates.branch.clone())
+            .map_err(|e| cfg("candidates.branch", e.message().replace('\n', " ")))?;
         let dv = VelocitySettings::default();
-        let integrator = match self.velocity.integrator.as_deref() {
-            None => dv.integrator,
-            Some("heun") => Integrator::Heun,
-            Some("euler") => Integrator::Euler,
-            Some(o) => {
-                return Err(cfg(
-                    "velocity.integrator",
-                    format!("{o:?}: expected \"heun\" or \"euler\""),
-                ))
-            }
-        };
+        let v = self.velocity;
         let velocity = VelocitySettings {
-            feedback_gain: self.velocity.feedback_gain.unwrap_or(dv.feedback_gain),
-            null_space_gain: self.velocity.null_space_gain.unwrap_or(dv.null_space_gain),
-            integrator,
-            start_phi: self.velocity.start_phi,
+            feedback_gain: v.feedback_gain.unwrap_or(dv.feedback_gain),
+            null_space_gain: v.null_space_gain.unwrap_or(dv.null_space_gain),
+            integrator: v.integrator.unwrap_or(dv.integrator),
+            start_phi: v.start_phi,
         };
-        let d = ResolverSettings::default();
-        let dq = QpSettings::default();
-        let settings = ResolverSettings {
-            method,
+        let d = ResolverSettingsBuilder::default();
+        let (dq, q) = (QpSettings::default(), self.qp);
+        let c = self.candidates;
+        let settings = ResolverSettingsBuilder {
+            method: self.resolver.method.unwrap_or_default(),
             velocity,
             grid: c.count,
             singular_margin: c.singular_margin,
             min_manipulability: c.min_manipulability,
             branch,
             weights: self.weights,
-            hold_theta2: hold,
+            hold_theta2: self.constraints.hold_theta2.unwrap_or_default(),
             max_phi_step: self.dp.max_phi_step.unwrap_or(d.max_phi_step),
             qp: QpSettings {
-                max_iterations: self.qp.max_iterations.unwrap_or(dq.max_iterations),
-                trust_region: self.qp.trust_region.unwrap_or(dq.trust_region),
-                tolerance: self.qp.tolerance.unwrap_or(dq.tolerance),
-                proximal: self.qp.proximal.unwrap_or(dq.proximal),
+                max_iterations: q.max_iterations.unwrap_or(dq.max_iterations),
+                trust_region: q.trust_region.unwrap_or(dq.trust_region),
+                tolerance: q.tolerance.unwrap_or(dq.tolerance),
+                proximal: q.proximal.unwrap_or(dq.proximal),
                 max_joint_speed: self.constraints.max_joint_speed,
             },
-        };
-        settings.validate()?;
+        }
+        .build()?;
+        let o = self.output;
         let output = OutputSettings {
-            dir: PathBuf::from(self.output.dir.unwrap_or_else(|| "out".into())),
-            figures: self.output.figures.unwrap_or(true),
-            name: self.output.name.unwrap_or_else(|| "plan".into()),
+            dir: PathBuf::from(o.dir.unwrap_or_else(|| "out".into())),
+            figures: o.figures.unwrap_or(true),
+            name: o.name.unwrap_or_else(|| "plan".into()),
         };
         Ok(Plan {
             arm,
@@ -453,19 +316,130 @@ impl RawConfig {
     }
 }
 
-/// Read, parse and validate a config file. Errors name the file.
+/// `[robot]`: the arm, with the paper's geometry by default.
+fn robot(robot: RawRobot) -> Result<Arm> {
+    let geometry = match robot.geometry {
+        Some(d) => Geometry::new(d[0], d[1], d[2], d[3])
+            .map_err(|e| cfg("robot.geometry", e.to_string()))?,
+        None => Geometry::PAPER,
+    };
+    let arm = Arm::new(geometry);
+    let Some(l) = robot.limits else {
+        return Ok(arm);
+    };
+    if l.len() != 7 {
+        return Err(cfg(
+            "robot.limits",
+            format!("need 7 [min, max] pairs, got {}", l.len()),
+        ));
+    }
+    let mut lim = [JointLimit::FREE; 7];
+    for (j, [lo, hi]) in l.iter().enumerate() {
+        lim[j] = JointLimit::new(j + 1, *lo, *hi)
+            .map_err(|e| cfg(format!("robot.limits[{j}]"), e.to_string()))?;
+    }
+    Ok(arm.with_limits(lim))
+}
+
+/// `[trajectory]`: the path and its sample count.
+fn trajectory(tr: RawTrajectory) -> Result<(Trajectory, usize)> {
+    let n = tr.waypoints.len();
+    let times: Vec<f64> = match (tr.times, tr.duration) {
+        (Some(_), Some(_)) => {
+            return Err(cfg("trajectory", "give `duration` or `times`, not both"));
+        }
+        (Some(t), None) => {
+            if t.len() != n {
+                return Err(cfg(
+                    "trajectory.times",
+                    format!("{} times for {n} waypoints", t.len()),
+                ));
+            }
+            t
+        }
+        (None, Some(d)) => {
+            if !(d.is_finite() && d > 0.0) {
+                return Err(setting("trajectory.duration", d, "must be finite and > 0"));
+            }
+            (0..n)
+                .map(|i| d * i as f64 / (n.max(2) - 1) as f64)
+                .collect()
+        }
+        (None, None) => return Err(cfg("trajectory", "give `duration` or `times`")),
+    };
+    let waypoints: Vec<Waypoint> = tr
+        .waypoints
+        .iter()
+        .zip(&times)
+        .map(|(p, &t)| Waypoint { t, pose: *p })
+        .collect();
+    let trajectory = Trajectory::new(tr.kind, &waypoints)?;
+    let samples = match (tr.samples, tr.time_step) {
+        (Some(_), Some(_)) => {
+            return Err(cfg("trajectory", "give `samples` or `time_step`, not both"));
+        }
+        (None, None) => return Err(cfg("trajectory", "give `samples` or `time_step`")),
+        (Some(n), None) => n,
+        (None, Some(dt)) => {
+            let (t0, t1) = trajectory.time_span();
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(setting(
+                    "trajectory.time_step",
+                    dt,
+                    "must be finite and > 0",
+                ));
+            }
+            let steps = ((t1 - t0) / dt - 1e-9).ceil().max(1.0);
+            if steps > 1e7 {
+                return Err(setting(
+                    "trajectory.time_step",
+                    dt,
+                    "gives more than 10⁷ samples",
+                ));
+            }
+            steps as usize + 1
+        }
+    };
+    if samples < 2 {
+        return Err(setting(
+            "trajectory.samples",
+            samples as f64,
+            "need at least 2",
+        ));
+    }
+    Ok((trajectory, samples))
+}
+
+fn setting(key: &str, value: f64, expected: &str) -> Error {
+    Error::Setting {
+        file: None,
+        line: None,
+        key: key.into(),
+        value,
+        expected: expected.into(),
+    }
+}
+
+/// Read, parse and validate a config file. Errors name the file (and the key and line).
+///
+/// ```
+/// let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml");
+/// let plan = redres::config::load(&path).unwrap();
+/// assert_eq!(plan.samples, 1000);
+/// assert_eq!(plan.settings.grid, 1440);
+/// let e = redres::config::load(std::path::Path::new("/nonexistent.toml")).unwrap_err();
+/// assert!(e.to_string().starts_with("/nonexistent.toml: "));
+/// ```
 pub fn load(path: &Path) -> Result<Plan> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-        path: path.display().to_string(),
-        reason: e.to_string(),
-    })?;
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     RawConfig::parse(&text)
         .and_then(RawConfig::validate)
-        .map_err(|e| match e {
-            Error::Config { key, reason } => Error::Config {
-                key: format!("{}: {key}", path.display()),
-                reason,
-            },
-            other => other,
-        })
+        .map_err(|e| keys::with_file(e, path))
+}
+
+/// Report an error of the library below (naming a Rust field) under its config key, with
+/// no line (for errors raised after validation, e.g. by [`crate::plan::run`]).
+#[must_use]
+pub fn field_error_to_key(e: Error) -> Error {
+    keys::config_error(e, None)
 }

@@ -1,15 +1,18 @@
 //! Typed errors. Bad input is an [`Error`]; outcomes (solver status, degeneracy) are data.
 //!
-//! Every variant says *what* was wrong and *where* (which number, which key, which
-//! waypoint), so the CLI can print it as a single line.
+//! Every variant says *what* was wrong and *where* (which number, which field, which
+//! waypoint), so the CLI can print it as a single line. The core names Rust fields
+//! ([`Error::InvalidSetting`]); only [`crate::config`] speaks of TOML keys
+//! ([`Error::Config`], [`Error::Setting`]).
 
+use std::path::PathBuf;
 use thiserror::Error as ThisError;
 
 /// The result type of this crate.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 /// Everything that can go wrong in redres.
-#[derive(Debug, Clone, PartialEq, ThisError)]
+#[derive(Debug, ThisError)]
 #[non_exhaustive]
 pub enum Error {
     /// A number that must be finite was NaN or infinite.
@@ -26,6 +29,14 @@ pub enum Error {
     #[error("{what} is not finite ({value})")]
     NonFiniteScalar {
         /// What the number is (e.g. `"phi"`).
+        what: &'static str,
+        /// The offending value.
+        value: f64,
+    },
+    /// A number that must be finite and > 0 is not (a function argument, e.g. a grid step).
+    #[error("{what} must be finite and > 0, got {value}")]
+    NotPositive {
+        /// What the number is.
         what: &'static str,
         /// The offending value.
         value: f64,
@@ -96,13 +107,103 @@ pub enum Error {
         /// The feasible set, formatted.
         feasible: String,
     },
-    /// The configuration file or settings are invalid.
-    #[error("config: {key}: {reason}")]
+    /// A setting outside its range, named by its Rust field (`"ResolverSettings::grid"`,
+    /// `"Weights::joint_weights"` with `index`). The [`crate::config`] layer reports the
+    /// same problem as [`Error::Setting`], under its TOML key.
+    #[error("{field}{} = {value}: {expected}", index_suffix(*index))]
+    InvalidSetting {
+        /// The field, as `Type::field`.
+        field: &'static str,
+        /// The position in an array field.
+        index: Option<usize>,
+        /// The value given.
+        value: f64,
+        /// What the value must be.
+        expected: String,
+    },
+    /// The cost weights are all zero: there is nothing to optimise.
+    #[error("all weights are zero: nothing to optimise")]
+    AllWeightsZero,
+    /// Fewer than two waypoints for a trajectory.
+    #[error("need at least 2 waypoints, got {got}")]
+    TooFewWaypoints {
+        /// The number given.
+        got: usize,
+    },
+    /// Fewer than two samples along a trajectory.
+    #[error("need at least 2 samples, got {got}")]
+    TooFewSamples {
+        /// The number given.
+        got: usize,
+    },
+    /// Times that must increase strictly do not (a duplicate, a zero-length segment or a
+    /// step back).
+    #[error("{what}[{index}] = {value} after {previous}: times must increase strictly")]
+    NotIncreasing {
+        /// Which times (`"Waypoint::t"`, `"Sample::t"`).
+        what: &'static str,
+        /// Position of the offending time.
+        index: usize,
+        /// The offending time, s.
+        value: f64,
+        /// The time before it, s.
+        previous: f64,
+    },
+    /// A candidate grid larger than the resolver accepts.
+    #[error("{samples} samples × {candidates} candidates × {branches} branch(es) = {cells:.2e} grid cells, more than {max:.0e} (~65 bytes each)")]
+    TooManyCells {
+        /// Samples N.
+        samples: usize,
+        /// Candidates per sample M (`ResolverSettings::grid`).
+        candidates: usize,
+        /// Branches evaluated.
+        branches: usize,
+        /// N·M·branches.
+        cells: f64,
+        /// The largest accepted.
+        max: f64,
+    },
+    /// Two inputs that must describe the same samples do not (a library caller mixed the
+    /// data of two runs).
+    #[error("size mismatch: {what}: expected {expected}, got {got}")]
+    SizeMismatch {
+        /// What was compared.
+        what: &'static str,
+        /// The size required.
+        expected: usize,
+        /// The size given.
+        got: usize,
+    },
+    /// A branch choice that gives no branch to evaluate.
+    #[error("the branch choice gives no branch to evaluate")]
+    NoBranch,
+    /// The configuration file is malformed (syntax, unknown or missing key, wrong type, keys
+    /// that exclude each other).
+    #[error("config {}{key}: {reason}", location(file, *line))]
     Config {
-        /// The key (dotted path) that is wrong, or `"<file>"`.
+        /// The file, when read from one.
+        file: Option<PathBuf>,
+        /// 1-based line, when known.
+        line: Option<usize>,
+        /// The key (dotted path), or `"<file>"`.
         key: String,
         /// What is wrong with it.
         reason: String,
+    },
+    /// A value in the configuration file is out of range ([`Error::InvalidSetting`] under
+    /// its TOML key).
+    #[error("config {}{key} = {value}: {expected}", location(file, *line))]
+    Setting {
+        /// The file, when read from one.
+        file: Option<PathBuf>,
+        /// 1-based line, when known.
+        line: Option<usize>,
+        /// The key (dotted path, with `[i]` for an array element).
+        key: String,
+        /// The value given.
+        value: f64,
+        /// What the value must be.
+        expected: String,
     },
     /// A waypoint of a trajectory failed; `source` says how.
     #[error("waypoint {index} (t = {t:.6} s): {source}")]
@@ -124,6 +225,16 @@ pub enum Error {
         /// Why every candidate was excluded.
         reason: String,
     },
+    /// The start path handed to the SQP is not admissible at a sample.
+    #[error("the start path is not admissible at sample {index}: phi = {phi:.6} rad ({reason})")]
+    InadmissibleStart {
+        /// Sample index.
+        index: usize,
+        /// φ of the start path there, rad.
+        phi: f64,
+        /// Why the cell is excluded.
+        reason: &'static str,
+    },
     /// A resolved path failed a check it must pass (tracking error, singularity, speed).
     #[error("verification failed at sample {index} (t = {t:.6} s): {reason}")]
     Verification {
@@ -137,7 +248,7 @@ pub enum Error {
     /// The QP solver did not produce a solution.
     #[error("QP solver failed: {status}")]
     Solver {
-        /// Solver status as text.
+        /// Solver status and context, as text.
         status: String,
     },
     /// The velocity method could not go on (a pseudo-inverse failed, rates not finite).
@@ -146,14 +257,91 @@ pub enum Error {
         /// What failed.
         reason: String,
     },
-    /// An input/output failure (reading a config, writing results).
-    #[error("{path}: {reason}")]
-    Io {
-        /// The file or directory concerned.
-        path: String,
-        /// The operating system's message.
+    /// A figure could not be drawn or encoded.
+    #[error("figure {name}: {reason}")]
+    Figure {
+        /// The figure (file stem or kind).
+        name: String,
+        /// What failed.
         reason: String,
     },
+    /// A value could not be serialised (e.g. `summary.json`).
+    #[error("{what}: {source}")]
+    Serialize {
+        /// What was being written.
+        what: &'static str,
+        /// The serialiser's error.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// An input/output failure (reading a config, writing results).
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file or directory concerned (for outputs: the final name, never a
+        /// temporary file).
+        path: PathBuf,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A directory stands where an output file of the set is to go.
+    #[error("{}: a directory is in the way of this output file (nothing was written)", path.display())]
+    OutputBlocked {
+        /// The output file's path.
+        path: PathBuf,
+    },
+}
+
+fn index_suffix(index: Option<usize>) -> String {
+    index.map_or(String::new(), |i| format!("[{i}]"))
+}
+
+fn location(file: &Option<PathBuf>, line: Option<usize>) -> String {
+    let mut s = String::new();
+    if let Some(f) = file {
+        s.push_str(&format!("{}: ", f.display()));
+    }
+    if let Some(l) = line {
+        s.push_str(&format!("line {l}: "));
+    }
+    s
+}
+
+impl Error {
+    /// An [`Error::InvalidSetting`] for a scalar field.
+    pub(crate) fn setting(field: &'static str, value: f64, expected: impl Into<String>) -> Self {
+        Error::InvalidSetting {
+            field,
+            index: None,
+            value,
+            expected: expected.into(),
+        }
+    }
+
+    /// An [`Error::Io`] for `path`.
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}
+
+/// Check a setting: finite and > 0 (or ≥ 0 with `allow_zero`).
+pub(crate) fn check_positive(field: &'static str, value: f64, allow_zero: bool) -> Result<()> {
+    if value.is_finite() && (value > 0.0 || (allow_zero && value == 0.0)) {
+        Ok(())
+    } else {
+        Err(Error::setting(
+            field,
+            value,
+            if allow_zero {
+                "must be finite and ≥ 0"
+            } else {
+                "must be finite and > 0"
+            },
+        ))
+    }
 }
 
 /// Reject a non-finite scalar.

@@ -7,7 +7,7 @@
 //! failing half-way through the set — an OS error after every write succeeded — can still
 //! leave the earlier files of the set in place; the temporary files are removed.)
 
-use crate::config::Plan;
+use crate::config::{self, Plan};
 use crate::error::{Error, Result};
 use crate::resolver::{self, Resolution};
 use crate::trajectory::Sample;
@@ -30,8 +30,12 @@ pub struct PlanResult {
 /// Sample the trajectory and resolve φ.
 pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
     let t = Instant::now();
-    let samples = plan.trajectory.sample(plan.samples)?;
-    let resolution = resolver::resolve(&plan.arm, &samples, &plan.settings, progress)?;
+    let samples = plan
+        .trajectory
+        .sample(plan.samples)
+        .map_err(config::field_error_to_key)?;
+    let resolution = resolver::resolve(&plan.arm, &samples, &plan.settings, progress)
+        .map_err(config::field_error_to_key)?;
     Ok(PlanResult {
         samples,
         resolution,
@@ -101,10 +105,7 @@ pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
 
 /// Write `files` (name, bytes) into `dir` atomically as a set.
 pub fn write_files(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<Vec<PathBuf>> {
-    let io = |p: &Path, e: std::io::Error| Error::Io {
-        path: p.display().to_string(),
-        reason: e.to_string(),
-    };
+    let io = |p: &Path, e: std::io::Error| Error::io(p, e);
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     let mut temps = Vec::new();
     let cleanup = |temps: &[PathBuf]| {
@@ -141,9 +142,9 @@ pub fn output_files(
 ) -> Result<Vec<(String, Vec<u8>)>> {
     let summary =
         serde_json::to_string_pretty(&summary_json(plan, &run.resolution)).map_err(|e| {
-            Error::Io {
-                path: "summary.json".into(),
-                reason: e.to_string(),
+            Error::Serialize {
+                what: "summary.json",
+                source: Box::new(e),
             }
         })?;
     let mut files = vec![

@@ -69,9 +69,8 @@ impl Trajectory {
     /// ```
     pub fn new(kind: PathKind, waypoints: &[Waypoint]) -> Result<Self> {
         if waypoints.len() < 2 {
-            return Err(Error::Config {
-                key: "trajectory.waypoints".into(),
-                reason: format!("need at least 2 waypoints, got {}", waypoints.len()),
+            return Err(Error::TooFewWaypoints {
+                got: waypoints.len(),
             });
         }
         for (i, w) in waypoints.iter().enumerate() {
@@ -81,19 +80,18 @@ impl Trajectory {
                 source: Box::new(e),
             })?;
             if !w.t.is_finite() {
-                return Err(Error::Config {
-                    key: format!("trajectory.times[{i}]"),
-                    reason: format!("time {} is not finite", w.t),
+                return Err(Error::NonFinite {
+                    what: "Waypoint::t",
+                    index: i,
+                    value: w.t,
                 });
             }
             if i > 0 && !(w.t > waypoints[i - 1].t) {
-                return Err(Error::Config {
-                    key: format!("trajectory.times[{i}]"),
-                    reason: format!(
-                        "waypoint times must increase strictly: {} after {}",
-                        w.t,
-                        waypoints[i - 1].t
-                    ),
+                return Err(Error::NotIncreasing {
+                    what: "Waypoint::t",
+                    index: i,
+                    value: w.t,
+                    previous: waypoints[i - 1].t,
                 });
             }
         }
@@ -164,10 +162,7 @@ impl Trajectory {
     /// `count` ≥ 2 samples equally spaced in time over the whole span, ends included.
     pub fn sample(&self, count: usize) -> Result<Vec<Sample>> {
         if count < 2 {
-            return Err(Error::Config {
-                key: "trajectory.samples".into(),
-                reason: format!("need at least 2 samples, got {count}"),
-            });
+            return Err(Error::TooFewSamples { got: count });
         }
         let (t0, t1) = self.time_span();
         (0..count)

@@ -65,11 +65,11 @@ fn trajectory_rejects_bad_waypoints() {
     };
     assert!(matches!(
         Trajectory::new(PathKind::Linear, &[w(0.0)]),
-        Err(Error::Config { .. })
+        Err(Error::TooFewWaypoints { got: 1 })
     ));
     assert!(matches!(
         Trajectory::new(PathKind::Linear, &[w(0.0), w(0.0)]),
-        Err(Error::Config { .. })
+        Err(Error::NotIncreasing { index: 1, .. })
     ));
     let mut bad = w(1.0);
     bad.pose[2] = f64::NAN;
@@ -155,7 +155,7 @@ fn case3_passes_both_singular_poses_smoothly() {
 fn case3_small() -> config::Plan {
     let mut p = load("case3.toml");
     p.samples = 301;
-    p.settings.grid = 720;
+    p.settings = p.settings.modified(|s| s.grid = 720).unwrap();
     p
 }
 
@@ -163,7 +163,10 @@ fn case3_small() -> config::Plan {
 fn raising_theta2_hold_weight_lowers_theta2_travel() {
     let mut p = case3_small();
     let base = plan::run(&p, &|| {}).unwrap().resolution;
-    p.settings.weights.theta2_hold = 0.05;
+    p.settings = p
+        .settings
+        .modified(|s| s.weights.theta2_hold = 0.05)
+        .unwrap();
     let held = plan::run(&p, &|| {}).unwrap().resolution;
     assert!(
         held.costs.theta2_hold < base.costs.theta2_hold,
@@ -176,9 +179,15 @@ fn raising_theta2_hold_weight_lowers_theta2_travel() {
 #[test]
 fn raising_smoothness_lowers_second_differences() {
     let mut p = case3_small();
-    p.settings.weights.smoothness = 1e-9;
+    p.settings = p
+        .settings
+        .modified(|s| s.weights.smoothness = 1e-9)
+        .unwrap();
     let rough = plan::run(&p, &|| {}).unwrap().resolution;
-    p.settings.weights.smoothness = 1e-4;
+    p.settings = p
+        .settings
+        .modified(|s| s.weights.smoothness = 1e-4)
+        .unwrap();
     let smooth = plan::run(&p, &|| {}).unwrap().resolution;
     assert!(
         smooth.verification.max_d2phi < rough.verification.max_d2phi,
@@ -314,14 +323,20 @@ fn joint_speed_limit_is_met_or_reported() {
     };
     let v_free = speed(&free);
     assert!(v_free > 0.15, "{v_free}");
-    p.settings.qp.max_joint_speed = Some(0.145);
+    p.settings = p
+        .settings
+        .modified(|s| s.qp.max_joint_speed = Some(0.145))
+        .unwrap();
     let limited = plan::run(&p, &|| {}).unwrap().resolution;
     assert!(
         speed(&limited) <= 0.145 * (1.0 + 1e-6),
         "limited speed {}",
         speed(&limited)
     );
-    p.settings.qp.max_joint_speed = Some(0.01);
+    p.settings = p
+        .settings
+        .modified(|s| s.qp.max_joint_speed = Some(0.01))
+        .unwrap();
     let e = plan::run(&p, &|| {}).unwrap_err();
     assert!(matches!(e, Error::NoAdmissiblePhi { index: 1, .. }), "{e}");
 }
@@ -330,7 +345,10 @@ fn joint_speed_limit_is_met_or_reported() {
 fn automatic_branch_is_no_worse_than_a_fixed_one() {
     let mut p = case3_small();
     let fixed = plan::run(&p, &|| {}).unwrap().resolution;
-    p.settings.branch = resolver::BranchChoice::Auto;
+    p.settings = p
+        .settings
+        .modified(|s| s.branch = resolver::BranchChoice::Auto)
+        .unwrap();
     let auto = plan::run(&p, &|| {}).unwrap().resolution;
     // Auto compares the two elbow sides on the DP cost; the refined costs follow.
     assert!(

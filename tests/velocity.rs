@@ -12,14 +12,17 @@ fn case3_short(samples: usize) -> config::Plan {
     let mut p =
         config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml")).unwrap();
     p.samples = samples;
-    p.settings.grid = 360;
+    p.settings = p.settings.modified(|s| s.grid = 360).unwrap();
     p
 }
 
 fn velocity(p: &config::Plan, v: VelocitySettings) -> plan::PlanResult {
     let mut q = p.clone();
-    q.settings.method = Method::Velocity;
-    q.settings.velocity = v;
+    q.settings = q
+        .settings
+        .modified(|s| s.method = Method::Velocity)
+        .unwrap();
+    q.settings = q.settings.modified(|s| s.velocity = v).unwrap();
     plan::run(&q, &|| {}).unwrap()
 }
 
@@ -111,8 +114,14 @@ fn velocity_baseline_drifts_and_reports_it_while_position_stays_exact() {
     // heatmap.
     let q = {
         let mut q = p.clone();
-        q.settings.method = Method::Velocity;
-        q.settings.velocity.feedback_gain = 0.0;
+        q.settings = q
+            .settings
+            .modified(|s| s.method = Method::Velocity)
+            .unwrap();
+        q.settings = q
+            .settings
+            .modified(|s| s.velocity.feedback_gain = 0.0)
+            .unwrap();
         q
     };
     let csv = plan::trajectory_csv(&open.resolution);

@@ -125,20 +125,19 @@ pub fn ik(a: &IkArgs) -> Result<(String, Option<CliError>), CliError> {
     let mut failures = Vec::new();
     let solutions: Vec<SolutionJson> = branches
         .iter()
-        .map(|b| {
-            match prob
-                .solve(phi, *b)
-                .inspect_err(|e| failures.push(e.clone()))
-            {
-                Ok(s) => SolutionJson::Ok {
+        .map(|b| match prob.solve(phi, *b) {
+            Ok(s) => SolutionJson::Ok {
+                branch: b.to_ints(),
+                joints: s.joints.to_array(),
+                wrist_aligned: s.wrist_aligned,
+            },
+            Err(e) => {
+                let error = e.to_string();
+                failures.push(e);
+                SolutionJson::Err {
                     branch: b.to_ints(),
-                    joints: s.joints.to_array(),
-                    wrist_aligned: s.wrist_aligned,
-                },
-                Err(e) => SolutionJson::Err {
-                    branch: b.to_ints(),
-                    error: e.to_string(),
-                },
+                    error,
+                }
             }
         })
         .collect();

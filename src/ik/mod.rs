@@ -27,6 +27,7 @@ mod branch;
 mod phi;
 mod recover;
 
+pub(crate) use branch::branch_from_seq;
 pub use branch::{Branch, Sign};
 pub use phi::{reach, FeasiblePhi, COS_TOLERANCE};
 pub use recover::{recover, Recovered};

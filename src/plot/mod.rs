@@ -91,8 +91,8 @@ pub fn ensure_font() -> Result<()> {
                 .map_err(|_| "the embedded DejaVu Sans font could not be parsed".to_string())
         })
         .clone()
-        .map_err(|reason| Error::Io {
-            path: "<font>".into(),
+        .map_err(|reason| Error::Figure {
+            name: "<font>".into(),
             reason,
         })
 }
@@ -114,8 +114,8 @@ pub fn draw_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) 
 }
 
 fn io_err(path: &Path, reason: impl std::fmt::Display) -> Error {
-    Error::Io {
-        path: path.display().to_string(),
+    Error::Figure {
+        name: path.display().to_string(),
         reason: reason.to_string(),
     }
 }
@@ -188,7 +188,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    fs::create_dir_all(&dir).map_err(|e| io_err(&dir, e))?;
+    fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -202,7 +202,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     })();
     if let Err(e) = result {
         let _ = fs::remove_file(&tmp);
-        return Err(io_err(path, e));
+        return Err(Error::io(path, e));
     }
     Ok(())
 }
@@ -211,7 +211,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 pub fn save_png<F: Figure>(fig: &F, path: &Path) -> Result<()> {
     let (rgb, w, h) = render_rgb(fig)?;
     let bytes = encode_png(&rgb, w, h).map_err(|e| match e {
-        Error::Io { reason, .. } => io_err(path, reason),
+        Error::Figure { reason, .. } => io_err(path, reason),
         other => other,
     })?;
     write_atomic(path, &bytes)

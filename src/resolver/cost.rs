@@ -13,7 +13,7 @@
 //! Joint differences are wrapped to (−π, π]. The total is
 //! w_ω·J_ω + w_q·J_q + w_2·J_2 + w_φ·J_φ.
 
-use crate::error::{Error, Result};
+use crate::error::{check_positive, Error, Result};
 use crate::joints::wrap_to_pi;
 use serde::{Deserialize, Serialize};
 
@@ -46,35 +46,30 @@ impl Default for Weights {
 }
 
 impl Weights {
-    /// Check: all finite and ≥ 0, and at least one of the four term weights > 0.
+    /// Check: all finite and ≥ 0, and at least one of the four term weights > 0. Errors
+    /// name the field (`Weights::travel`, `Weights::joint_weights[j]`).
     pub fn validate(&self) -> Result<()> {
         let named = [
-            ("weights.manipulability", self.manipulability),
-            ("weights.travel", self.travel),
-            ("weights.theta2_hold", self.theta2_hold),
-            ("weights.smoothness", self.smoothness),
+            ("Weights::manipulability", self.manipulability),
+            ("Weights::travel", self.travel),
+            ("Weights::theta2_hold", self.theta2_hold),
+            ("Weights::smoothness", self.smoothness),
         ];
-        for (key, v) in named {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::Config {
-                    key: key.into(),
-                    reason: format!("must be finite and ≥ 0, got {v}"),
-                });
-            }
+        for (field, v) in named {
+            check_positive(field, v, true)?;
         }
         for (j, &v) in self.joint_weights.iter().enumerate() {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::Config {
-                    key: format!("weights.joint_weights[{j}]"),
-                    reason: format!("must be finite and ≥ 0, got {v}"),
+                return Err(Error::InvalidSetting {
+                    field: "Weights::joint_weights",
+                    index: Some(j),
+                    value: v,
+                    expected: "must be finite and ≥ 0".into(),
                 });
             }
         }
         if named.iter().all(|(_, v)| *v == 0.0) {
-            return Err(Error::Config {
-                key: "weights".into(),
-                reason: "all weights are zero: nothing to optimise".into(),
-            });
+            return Err(Error::AllWeightsZero);
         }
         Ok(())
     }

@@ -48,14 +48,10 @@ pub(crate) fn check_sizes(grid: &CandidateGrid, samples: &[Sample]) -> Result<()
     if ok {
         Ok(())
     } else {
-        Err(Error::Config {
-            key: "resolver".into(),
-            reason: format!(
-                "grid of {} rows × {} columns does not match {} samples (need ≥ 2)",
-                grid.rows,
-                grid.cols(),
-                samples.len()
-            ),
+        Err(Error::SizeMismatch {
+            what: "candidate grid rows (≥ 2) against samples",
+            expected: samples.len(),
+            got: grid.rows,
         })
     }
 }
@@ -160,10 +156,10 @@ pub fn dynamic_programming(
                 index: i,
                 t: samples[i].t,
                 reason: format!(
-                    "branch {}: no admissible phi within max_phi_step = {} rad{} of an admissible phi at the previous sample",
+                    "branch {}: no admissible phi within ResolverSettings::max_phi_step = {} rad{} of an admissible phi at the previous sample",
                     grid.branch,
                     settings.max_phi_step,
-                    if speed_step.is_finite() { " and within max_joint_speed" } else { "" }
+                    if speed_step.is_finite() { " and within QpSettings::max_joint_speed" } else { "" }
                 ),
             });
         }
@@ -274,7 +270,7 @@ pub fn theta2_constant(
                     return Err((i, cell.describe()));
                 }
                 if i > 0 && !within_step(&joints[i - 1], &q, speed_step) {
-                    return Err((i, "over max_joint_speed"));
+                    return Err((i, "over QpSettings::max_joint_speed"));
                 }
                 joints.push(q);
                 omega.push(w);
@@ -301,7 +297,7 @@ pub fn theta2_constant(
             index,
             t: samples.get(index).map_or(0.0, |s| s.t),
             reason: format!(
-                "branch {}: no constant theta2 keeps every sample admissible (hold_theta2 = \"exact\"); the best, theta2 = {:.4} rad, fails here ({why}); use a weight instead",
+                "branch {}: no constant theta2 keeps every sample admissible (HoldTheta2::Exact); the best, theta2 = {:.4} rad, fails here ({why}); use a weight instead",
                 grid.branch, cs[k]
             ),
         });

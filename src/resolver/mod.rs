@@ -23,11 +23,15 @@ pub mod candidates;
 pub mod cost;
 pub mod dp;
 pub mod qp;
+mod settings;
 pub mod velocity;
 
 pub use candidates::{CandidateGrid, Cell};
 pub use cost::{CostTerms, Weights};
 pub use qp::QpReport;
+pub use settings::{
+    BranchChoice, HoldTheta2, Method, QpSettings, ResolverSettings, ResolverSettingsBuilder,
+};
 pub use velocity::{Integrator, VelocityReport, VelocitySettings};
 
 use crate::arm::Arm;
@@ -39,180 +43,6 @@ use crate::joints::{wrap_to_pi, Joints};
 use crate::trajectory::Sample;
 use serde::Serialize;
 use std::time::Instant;
-
-/// Which resolver to run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Method {
-    /// Position level (the default): candidate grid, DP, SQP; every pose exact.
-    #[default]
-    Position,
-    /// Velocity level: resolved-rate control with a null-space ω gradient ([`velocity`]).
-    Velocity,
-}
-
-impl Method {
-    /// `"position"` or `"velocity"`, as in the config.
-    #[must_use]
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Method::Position => "position",
-            Method::Velocity => "velocity",
-        }
-    }
-}
-
-/// Which branch to resolve on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum BranchChoice {
-    /// This branch for the whole path.
-    Fixed(Branch),
-    /// The branch of least cost. Without joint limits only GK1·GK2 changes the cost (the
-    /// other sign pairs are the same physical arm), so (+,+,+) and (+,−,+) are compared;
-    /// with joint limits all 8. Branches are compared on the cost of their DP (or θ2-scan)
-    /// start path, before the QP refines the winner.
-    Auto,
-}
-
-impl BranchChoice {
-    /// The branches to evaluate on `arm`.
-    #[must_use]
-    pub fn branches(&self, arm: &Arm) -> Vec<Branch> {
-        match self {
-            BranchChoice::Fixed(b) => vec![*b],
-            BranchChoice::Auto if arm.is_unlimited() => vec![Branch::ALL[0], Branch::ALL[2]],
-            BranchChoice::Auto => Branch::ALL.to_vec(),
-        }
-    }
-}
-
-/// How θ2 is kept still.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum HoldTheta2 {
-    /// Through the weight `weights.theta2_hold` only.
-    Weighted,
-    /// As a hard constraint: θ2 constant along the whole path (to the solver's tolerance).
-    Exact,
-}
-
-/// SQP settings.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct QpSettings {
-    /// Most SQP iterations.
-    pub max_iterations: usize,
-    /// Initial trust-region radius |δ_i| ≤ Δ, rad.
-    pub trust_region: f64,
-    /// Stop when the step (or Δ) falls below this, rad.
-    pub tolerance: f64,
-    /// Proximal weight ρ on Σ δ².
-    pub proximal: f64,
-    /// Optional per-joint speed limit, rad/s (linearised per step).
-    pub max_joint_speed: Option<f64>,
-}
-
-impl Default for QpSettings {
-    fn default() -> Self {
-        QpSettings {
-            max_iterations: 30,
-            trust_region: 0.05,
-            tolerance: 1e-7,
-            proximal: 1e-9,
-            max_joint_speed: None,
-        }
-    }
-}
-
-/// Everything the resolver needs besides the arm and the samples.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ResolverSettings {
-    /// Position (default) or velocity method.
-    pub method: Method,
-    /// Settings of the velocity method (unused by the position method).
-    pub velocity: VelocitySettings,
-    /// φ candidates per sample, M ≥ 8 (grid spacing 2π/M).
-    pub grid: usize,
-    /// Exclude φ closer than this to a predicted singular φ, rad.
-    pub singular_margin: f64,
-    /// Exclude φ with ω below this, mm³.
-    pub min_manipulability: f64,
-    /// Branch choice.
-    pub branch: BranchChoice,
-    /// Cost weights.
-    pub weights: Weights,
-    /// θ2 hold mode.
-    pub hold_theta2: HoldTheta2,
-    /// Largest φ change between consecutive samples allowed in the DP, rad.
-    pub max_phi_step: f64,
-    /// SQP settings.
-    pub qp: QpSettings,
-}
-
-impl Default for ResolverSettings {
-    fn default() -> Self {
-        ResolverSettings {
-            method: Method::Position,
-            velocity: VelocitySettings::default(),
-            grid: 1440,
-            singular_margin: 0.05,
-            min_manipulability: 1.0,
-            branch: BranchChoice::Fixed(Branch::ALL[0]),
-            weights: Weights::default(),
-            hold_theta2: HoldTheta2::Weighted,
-            max_phi_step: 0.05,
-            qp: QpSettings::default(),
-        }
-    }
-}
-
-fn bad(key: &str, reason: String) -> Error {
-    Error::Config {
-        key: key.into(),
-        reason,
-    }
-}
-
-impl ResolverSettings {
-    /// Check every number; errors name the config key.
-    pub fn validate(&self) -> Result<()> {
-        if self.grid < 8 || self.grid > 1 << 20 {
-            return Err(bad(
-                "candidates.count",
-                format!("must be in 8..=1048576, got {}", self.grid),
-            ));
-        }
-        let pos = |key: &str, v: f64, allow_zero: bool| -> Result<()> {
-            if v.is_finite() && (v > 0.0 || (allow_zero && v == 0.0)) {
-                Ok(())
-            } else {
-                Err(bad(
-                    key,
-                    format!(
-                        "must be finite and {} 0, got {v}",
-                        if allow_zero { "≥" } else { ">" }
-                    ),
-                ))
-            }
-        };
-        pos("candidates.singular_margin", self.singular_margin, false)?;
-        pos(
-            "candidates.min_manipulability",
-            self.min_manipulability,
-            true,
-        )?;
-        pos("dp.max_phi_step", self.max_phi_step, false)?;
-        pos("qp.trust_region", self.qp.trust_region, false)?;
-        pos("qp.tolerance", self.qp.tolerance, false)?;
-        pos("qp.proximal", self.qp.proximal, true)?;
-        if let Some(v) = self.qp.max_joint_speed {
-            pos("constraints.max_joint_speed", v, false)?;
-        }
-        if self.qp.max_iterations == 0 {
-            return Err(bad("qp.max_iterations", "must be ≥ 1".into()));
-        }
-        self.velocity.validate()?;
-        self.weights.validate()
-    }
-}
 
 /// One resolved sample.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -323,43 +153,39 @@ pub fn resolve(
     settings: &ResolverSettings,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Resolution> {
-    settings.validate()?;
     if samples.len() < 2 {
-        return Err(bad(
-            "trajectory.samples",
-            format!("need at least 2 samples, got {}", samples.len()),
-        ));
+        return Err(Error::TooFewSamples { got: samples.len() });
     }
-    for (i, w) in samples.windows(2).enumerate() {
-        if !(w[0].t.is_finite() && w[1].t.is_finite() && w[1].t > w[0].t) {
-            return Err(Error::Waypoint {
-                index: i + 1,
-                t: w[1].t,
-                source: Box::new(bad(
-                    "trajectory",
-                    format!(
-                        "sample times must be finite and increase ({} after {})",
-                        w[1].t, w[0].t
-                    ),
-                )),
+    for (i, s) in samples.iter().enumerate() {
+        if !s.t.is_finite() {
+            return Err(Error::NonFinite {
+                what: "Sample::t",
+                index: i,
+                value: s.t,
+            });
+        }
+        if i > 0 && !(s.t > samples[i - 1].t) {
+            return Err(Error::NotIncreasing {
+                what: "Sample::t",
+                index: i,
+                value: s.t,
+                previous: samples[i - 1].t,
             });
         }
     }
     if settings.method == Method::Velocity {
         return velocity::resolve(arm, samples, settings, progress);
     }
-    let cells =
-        samples.len() as f64 * settings.grid as f64 * settings.branch.branches(arm).len() as f64;
+    let branches = settings.branch.branches(arm).len();
+    let cells = samples.len() as f64 * settings.grid as f64 * branches as f64;
     if cells > MAX_CELLS {
-        return Err(bad(
-            "trajectory.samples × candidates.count",
-            format!(
-                "{} samples × {} candidates × {} branch(es) = {cells:.2e} grid cells, more than {MAX_CELLS:.0e} (~65 bytes each)",
-                samples.len(),
-                settings.grid,
-                settings.branch.branches(arm).len()
-            ),
-        ));
+        return Err(Error::TooManyCells {
+            samples: samples.len(),
+            candidates: settings.grid,
+            branches,
+            cells,
+            max: MAX_CELLS,
+        });
     }
     resolve_position(arm, samples, settings, progress)
 }
@@ -390,7 +216,7 @@ fn resolve_position(
     }
     timings.candidates = t.elapsed().as_secs_f64();
     if grids.is_empty() {
-        return Err(first_err.unwrap_or_else(|| bad("candidates", "no branch to evaluate".into())));
+        return Err(first_err.unwrap_or(Error::NoBranch));
     }
     let omega_ref = grids
         .iter()
@@ -422,7 +248,7 @@ fn resolve_position(
     }
     timings.global = t.elapsed().as_secs_f64();
     let Some((grid, start)) = best else {
-        return Err(first_err.unwrap_or_else(|| bad("dp", "no start path".into())));
+        return Err(first_err.unwrap_or(Error::NoBranch));
     };
 
     let t = Instant::now();
@@ -529,11 +355,11 @@ fn verify(
             &out[i].joints,
             step_limit * (1.0 + 1e-6),
         ) {
-            return Err(Error::NoAdmissiblePhi {
+            return Err(Error::Verification {
                 index: i,
                 t: samples[i].t,
                 reason: format!(
-                    "verification: a joint exceeds max_joint_speed ({step_limit:.3e} rad per step)"
+                    "a joint exceeds the speed limit QpSettings::max_joint_speed ({step_limit:.3e} rad per step)"
                 ),
             });
         }

@@ -202,13 +202,14 @@ pub fn refine(
         || grid.problems.len() != n
         || grid.singular.len() != n
     {
-        return Err(Error::Config {
-            key: "resolver".into(),
-            reason: format!(
-                "start path of {n} samples ({} intervals) does not match the grid's {} rows (need ≥ 2)",
-                start.intervals.len(),
-                grid.rows
-            ),
+        return Err(Error::SizeMismatch {
+            what: "start path (φ and intervals, ≥ 2 samples) against the grid's rows",
+            expected: grid.rows,
+            got: if n == grid.rows {
+                start.intervals.len()
+            } else {
+                n
+            },
         });
     }
     let qs = &settings.qp;
@@ -216,13 +217,12 @@ pub fn refine(
     let scale = (n.max(2) - 1) as f64;
     let per_sample = 1.0 / n as f64;
     let mut phi = start.phi.clone();
-    let mut ev = evaluate_path(arm, grid, settings, &phi).map_err(|(i, cell)| Error::Solver {
-        status: format!(
-            "the start path is not admissible at sample {i}: phi = {:.6} rad ({})",
-            phi[i],
-            cell.describe()
-        ),
-    })?;
+    let mut ev =
+        evaluate_path(arm, grid, settings, &phi).map_err(|(i, cell)| Error::InadmissibleStart {
+            index: i,
+            phi: phi[i],
+            reason: cell.describe(),
+        })?;
     let mut terms = cost::evaluate(weights, &phi, &ev.joints, &ev.omega, omega_ref);
     let mut report = QpReport {
         iterations: 0,

@@ -40,14 +40,14 @@
 //!
 //! The start configuration is the one the position method's grid would offer first: the
 //! admissible candidate of largest ω at sample 0 (same grid, margins and branch choice), or
-//! IK at `velocity.start_phi` if configured. The joints then move freely: the branch may
+//! IK at [`VelocitySettings::start_phi`] if set. The joints then move freely: the branch may
 //! change along the path (counted in [`VelocityReport::branch_changes`]), and joint limits
 //! are not enforced (violations counted in [`VelocityReport::limit_violations`]).
 
 use super::candidates::{self, evaluate_cell, phi_grid, Cell};
 use super::{cost, summarize, Method, Resolution, ResolvedSample, ResolverSettings, Timings};
 use crate::arm::Arm;
-use crate::error::{Error, Result};
+use crate::error::{check_positive, Error, Result};
 use crate::fk::fk;
 use crate::ik::{recover, Branch, IkProblem};
 use crate::jacobian::{jacobian, manipulability_closed_form, sigma_min, singular_index, Jacobian};
@@ -56,7 +56,7 @@ use crate::pose::Pose;
 use crate::singularity::SingularSet;
 use crate::trajectory::Sample;
 use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, SVector, Vector3, Vector6};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
 /// Relative rank tolerance of the pseudo-inverse (on |R_ii| of the QR of Jᵀ, and on the
@@ -67,7 +67,7 @@ pub const PINV_TOLERANCE: f64 = 1e-6;
 const GRADIENT_STEP: f64 = 1e-6;
 
 /// How the joint rates are integrated between two samples.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Integrator {
     /// Explicit Euler: one rate evaluation per step, at the step's start.
@@ -110,26 +110,21 @@ impl Default for VelocitySettings {
 }
 
 impl VelocitySettings {
-    /// Check: gains finite and ≥ 0, `start_phi` finite. Errors name the config key.
+    /// Check: gains finite and ≥ 0, `start_phi` finite. Errors name the field.
     pub fn validate(&self) -> Result<()> {
-        let named = [
-            ("velocity.feedback_gain", self.feedback_gain),
-            ("velocity.null_space_gain", self.null_space_gain),
-        ];
-        for (key, v) in named {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::Config {
-                    key: key.into(),
-                    reason: format!("must be finite and ≥ 0, got {v}"),
-                });
-            }
-        }
+        check_positive("VelocitySettings::feedback_gain", self.feedback_gain, true)?;
+        check_positive(
+            "VelocitySettings::null_space_gain",
+            self.null_space_gain,
+            true,
+        )?;
         if let Some(p) = self.start_phi {
             if !p.is_finite() {
-                return Err(Error::Config {
-                    key: "velocity.start_phi".into(),
-                    reason: format!("must be finite, got {p}"),
-                });
+                return Err(Error::setting(
+                    "VelocitySettings::start_phi",
+                    p,
+                    "must be finite",
+                ));
             }
         }
         Ok(())
@@ -415,12 +410,19 @@ fn start_configuration(
         }
     }
     let Some((b, phi, q, _)) = best else {
-        return Err(Error::NoAdmissiblePhi {
-            index: 0,
-            t: sample.t,
-            reason: match settings.velocity.start_phi {
-                Some(p) => format!("velocity.start_phi = {p}: {last:?} on every branch"),
-                None => format!(
+        return Err(match settings.velocity.start_phi {
+            Some(p) => Error::setting(
+                "VelocitySettings::start_phi",
+                p,
+                format!(
+                    "not admissible at sample 0 on any branch ({} on the last)",
+                    last.describe()
+                ),
+            ),
+            None => Error::NoAdmissiblePhi {
+                index: 0,
+                t: sample.t,
+                reason: format!(
                     "velocity start: no admissible candidate among {} phi",
                     phis.len()
                 ),

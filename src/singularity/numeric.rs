@@ -99,8 +99,8 @@ impl PhiGrid {
 pub fn phi_grid(feasible: &FeasiblePhi, step: f64) -> Result<PhiGrid> {
     let step = check_finite("step", step)?;
     if !(step > 0.0) {
-        return Err(Error::NonFiniteScalar {
-            what: "step (must be > 0)",
+        return Err(Error::NotPositive {
+            what: "step",
             value: step,
         });
     }

@@ -1,0 +1,234 @@
+//! Where a config error is: the TOML key of a Rust field, the line of a key, the key at
+//! a parse error.
+
+use crate::error::Error;
+use std::path::Path;
+use toml::de::{DeTable, DeValue};
+use toml::Spanned;
+
+/// The config key of each settings field named by the library's errors.
+const FIELD_KEYS: &[(&str, &str)] = &[
+    ("ResolverSettings::grid", "candidates.count"),
+    (
+        "ResolverSettings::singular_margin",
+        "candidates.singular_margin",
+    ),
+    (
+        "ResolverSettings::min_manipulability",
+        "candidates.min_manipulability",
+    ),
+    ("ResolverSettings::max_phi_step", "dp.max_phi_step"),
+    ("QpSettings::max_iterations", "qp.max_iterations"),
+    ("QpSettings::trust_region", "qp.trust_region"),
+    ("QpSettings::tolerance", "qp.tolerance"),
+    ("QpSettings::proximal", "qp.proximal"),
+    ("QpSettings::max_joint_speed", "constraints.max_joint_speed"),
+    ("VelocitySettings::feedback_gain", "velocity.feedback_gain"),
+    (
+        "VelocitySettings::null_space_gain",
+        "velocity.null_space_gain",
+    ),
+    ("VelocitySettings::start_phi", "velocity.start_phi"),
+    ("Weights::manipulability", "weights.manipulability"),
+    ("Weights::travel", "weights.travel"),
+    ("Weights::joint_weights", "weights.joint_weights"),
+    ("Weights::theta2_hold", "weights.theta2_hold"),
+    ("Weights::smoothness", "weights.smoothness"),
+    ("Waypoint::t", "trajectory.times"),
+];
+
+/// The config key of a settings field (`"ResolverSettings::grid"` → `"candidates.count"`).
+///
+/// ```
+/// use redres::config::key_of_field;
+/// assert_eq!(key_of_field("QpSettings::max_joint_speed"), Some("constraints.max_joint_speed"));
+/// assert_eq!(key_of_field("Nothing::here"), None);
+/// ```
+#[must_use]
+pub fn key_of_field(field: &str) -> Option<&'static str> {
+    FIELD_KEYS
+        .iter()
+        .find(|(f, _)| *f == field)
+        .map(|(_, k)| *k)
+}
+
+/// 1-based line of a byte offset.
+fn line_of(text: &str, offset: usize) -> usize {
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// The line of `key` (`"a.b"` or `"a.b[i]"`) in `text`, if it is there.
+fn line_of_key(text: &str, key: &str) -> Option<usize> {
+    let root = DeTable::parse(text).ok()?;
+    let (path, index) = match key.split_once('[') {
+        Some((p, rest)) => (p, rest.trim_end_matches(']').parse::<usize>().ok()),
+        None => (key, None),
+    };
+    let mut parts = path.split('.');
+    let first = parts.next()?;
+    let mut cur: &Spanned<DeValue> = root.get_ref().get(first)?;
+    for p in parts {
+        cur = cur.get_ref().as_table()?.get(p)?;
+    }
+    if let Some(i) = index {
+        cur = cur.get_ref().as_array()?.get(i)?;
+    }
+    Some(line_of(text, cur.span().start))
+}
+
+/// The dotted key whose entry holds byte `offset` (the deepest one).
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    fn search(table: &DeTable, offset: usize, prefix: &str) -> Option<String> {
+        for (k, v) in table.iter() {
+            let name = if prefix.is_empty() {
+                k.get_ref().to_string()
+            } else {
+                format!("{prefix}.{}", k.get_ref())
+            };
+            if let Some(t) = v.get_ref().as_table() {
+                if let Some(found) = search(t, offset, &name) {
+                    return Some(found);
+                }
+            }
+            if k.span().contains(&offset) || v.span().contains(&offset) {
+                return Some(name);
+            }
+        }
+        None
+    }
+    let root = DeTable::parse(text).ok()?;
+    search(root.get_ref(), offset, "")
+}
+
+/// A TOML (syntax or schema) error as [`Error::Config`] with its line and key.
+pub(super) fn parse_error(text: &str, e: &toml::de::Error) -> Error {
+    let reason = e.message().replace('\n', " ");
+    let (line, key) = match e.span() {
+        Some(span) => (
+            Some(line_of(text, span.start)),
+            key_at(text, span.start).unwrap_or_else(|| "<file>".into()),
+        ),
+        None => (None, "<file>".into()),
+    };
+    Error::Config {
+        file: None,
+        line,
+        key,
+        reason,
+    }
+}
+
+/// An error of the library below `config` reported under the config key it concerns,
+/// with the key's line when `text` is given. Errors that name no setting pass unchanged.
+pub(super) fn config_error(e: Error, text: Option<&str>) -> Error {
+    let line = |key: &str| text.and_then(|t| line_of_key(t, key));
+    let config = |key: &str, reason: String| Error::Config {
+        file: None,
+        line: line(key),
+        key: key.into(),
+        reason,
+    };
+    match e {
+        Error::InvalidSetting {
+            field,
+            index,
+            value,
+            expected,
+        } => {
+            let mut key = key_of_field(field).unwrap_or(field).to_string();
+            if let Some(i) = index {
+                key = format!("{key}[{i}]");
+            }
+            Error::Setting {
+                file: None,
+                line: line(&key),
+                key,
+                value,
+                expected,
+            }
+        }
+        Error::NotIncreasing {
+            what: "Waypoint::t",
+            index,
+            value,
+            previous,
+        } => {
+            let key = format!("trajectory.times[{index}]");
+            Error::Setting {
+                file: None,
+                line: line(&key),
+                key,
+                value,
+                expected: format!(
+                    "must be > the previous time {previous} (times increase strictly: no duplicate or zero-length segment)"
+                ),
+            }
+        }
+        Error::Config {
+            file,
+            line: None,
+            key,
+            reason,
+        } => Error::Config {
+            file,
+            line: line(&key),
+            key,
+            reason,
+        },
+        Error::Setting {
+            file,
+            line: None,
+            key,
+            value,
+            expected,
+        } => Error::Setting {
+            file,
+            line: line(&key),
+            key,
+            value,
+            expected,
+        },
+        e @ Error::AllWeightsZero => config("weights", e.to_string()),
+        e @ Error::TooFewWaypoints { .. } => config("trajectory.waypoints", e.to_string()),
+        Error::Waypoint { index, source, .. } if text.is_some() => config(
+            &format!("trajectory.waypoints[{index}]"),
+            source.to_string(),
+        ),
+        e @ Error::TooManyCells { .. } => {
+            config("trajectory.samples, candidates.count", e.to_string())
+        }
+        other => other,
+    }
+}
+
+/// `e` with the config file named, when it is a config error.
+pub(super) fn with_file(e: Error, path: &Path) -> Error {
+    match e {
+        Error::Config {
+            line, key, reason, ..
+        } => Error::Config {
+            file: Some(path.to_path_buf()),
+            line,
+            key,
+            reason,
+        },
+        Error::Setting {
+            line,
+            key,
+            value,
+            expected,
+            ..
+        } => Error::Setting {
+            file: Some(path.to_path_buf()),
+            line,
+            key,
+            value,
+            expected,
+        },
+        other => other,
+    }
+}

@@ -1,0 +1,309 @@
+//! The resolver's settings: [`ResolverSettings`] is valid by construction — it is made only
+//! by [`ResolverSettingsBuilder::build`], which checks every number — so [`super::resolve`]
+//! does not check them again. Read the values through `Deref` (`settings.grid`); change them
+//! with [`ResolverSettings::modified`] or a builder.
+
+use super::cost::Weights;
+use super::velocity::VelocitySettings;
+use crate::arm::Arm;
+use crate::error::{check_positive, Error, Result};
+use crate::ik::Branch;
+use serde::{de, Deserialize, Deserializer, Serialize, Serializer};
+use std::ops::Deref;
+
+/// Which resolver to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Position level (the default): candidate grid, DP, SQP; every pose exact.
+    #[default]
+    Position,
+    /// Velocity level: resolved-rate control with a null-space ω gradient ([`velocity`]).
+    Velocity,
+}
+
+impl Method {
+    /// `"position"` or `"velocity"` (its serialised name).
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Method::Position => "position",
+            Method::Velocity => "velocity",
+        }
+    }
+}
+
+/// Which branch to resolve on. Serialises as `"auto"` or `[g1, g2, g3]` (each ±1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BranchChoice {
+    /// This branch for the whole path.
+    Fixed(Branch),
+    /// The branch of least cost. Without joint limits only GK1·GK2 changes the cost (the
+    /// other sign pairs are the same physical arm), so (+,+,+) and (+,−,+) are compared;
+    /// with joint limits all 8. Branches are compared on the cost of their DP (or θ2-scan)
+    /// start path, before the QP refines the winner.
+    Auto,
+}
+
+impl BranchChoice {
+    /// The branches to evaluate on `arm`.
+    #[must_use]
+    pub fn branches(&self, arm: &Arm) -> Vec<Branch> {
+        match self {
+            BranchChoice::Fixed(b) => vec![*b],
+            BranchChoice::Auto if arm.is_unlimited() => vec![Branch::ALL[0], Branch::ALL[2]],
+            BranchChoice::Auto => Branch::ALL.to_vec(),
+        }
+    }
+}
+
+/// How θ2 is kept still.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HoldTheta2 {
+    /// Through the weight [`Weights::theta2_hold`] only (the default).
+    #[default]
+    Weighted,
+    /// As a hard constraint: θ2 constant along the whole path (to the solver's tolerance).
+    Exact,
+}
+
+/// SQP settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct QpSettings {
+    /// Most SQP iterations.
+    pub max_iterations: usize,
+    /// Initial trust-region radius |δ_i| ≤ Δ, rad.
+    pub trust_region: f64,
+    /// Stop when the step (or Δ) falls below this, rad.
+    pub tolerance: f64,
+    /// Proximal weight ρ on Σ δ².
+    pub proximal: f64,
+    /// Optional per-joint speed limit, rad/s (linearised per step).
+    pub max_joint_speed: Option<f64>,
+}
+
+impl Default for QpSettings {
+    fn default() -> Self {
+        QpSettings {
+            max_iterations: 30,
+            trust_region: 0.05,
+            tolerance: 1e-7,
+            proximal: 1e-9,
+            max_joint_speed: None,
+        }
+    }
+}
+
+/// The fields of [`ResolverSettings`], unchecked: set them, then [`build`](Self::build).
+///
+/// ```
+/// use redres::resolver::{ResolverSettings, ResolverSettingsBuilder};
+/// let s = ResolverSettingsBuilder { grid: 720, ..Default::default() }.build().unwrap();
+/// assert_eq!(s.grid, 720);
+/// assert!(ResolverSettings::builder().grid(3).build().is_err()); // M ≥ 8
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ResolverSettingsBuilder {
+    /// Position (default) or velocity method.
+    pub method: Method,
+    /// Settings of the velocity method (unused by the position method).
+    pub velocity: VelocitySettings,
+    /// φ candidates per sample, M ≥ 8 (grid spacing 2π/M).
+    pub grid: usize,
+    /// Exclude φ closer than this to a predicted singular φ, rad.
+    pub singular_margin: f64,
+    /// Exclude φ with ω below this, mm³.
+    pub min_manipulability: f64,
+    /// Branch choice.
+    pub branch: BranchChoice,
+    /// Cost weights.
+    pub weights: Weights,
+    /// θ2 hold mode.
+    pub hold_theta2: HoldTheta2,
+    /// Largest φ change between consecutive samples allowed in the DP, rad.
+    pub max_phi_step: f64,
+    /// SQP settings.
+    pub qp: QpSettings,
+}
+
+impl Default for ResolverSettingsBuilder {
+    fn default() -> Self {
+        ResolverSettingsBuilder {
+            method: Method::Position,
+            velocity: VelocitySettings::default(),
+            grid: 1440,
+            singular_margin: 0.05,
+            min_manipulability: 1.0,
+            branch: BranchChoice::Fixed(Branch::ALL[0]),
+            weights: Weights::default(),
+            hold_theta2: HoldTheta2::Weighted,
+            max_phi_step: 0.05,
+            qp: QpSettings::default(),
+        }
+    }
+}
+
+impl ResolverSettingsBuilder {
+    /// Check every number and make the settings. Errors name the field
+    /// ([`Error::InvalidSetting`], e.g. `ResolverSettings::grid`).
+    pub fn build(self) -> Result<ResolverSettings> {
+        self.validate()?;
+        Ok(ResolverSettings(self))
+    }
+
+    /// Set [`grid`](Self::grid).
+    #[must_use]
+    pub fn grid(mut self, m: usize) -> Self {
+        self.grid = m;
+        self
+    }
+
+    /// Set [`method`](Self::method).
+    #[must_use]
+    pub fn method(mut self, method: Method) -> Self {
+        self.method = method;
+        self
+    }
+
+    /// Set [`branch`](Self::branch).
+    #[must_use]
+    pub fn branch(mut self, branch: BranchChoice) -> Self {
+        self.branch = branch;
+        self
+    }
+
+    /// Set [`weights`](Self::weights).
+    #[must_use]
+    pub fn weights(mut self, weights: Weights) -> Self {
+        self.weights = weights;
+        self
+    }
+
+    /// Check every number without building; errors name the field
+    /// ([`Error::InvalidSetting`]). Always `Ok` on a built [`ResolverSettings`].
+    pub fn validate(&self) -> Result<()> {
+        if self.grid < 8 || self.grid > 1 << 20 {
+            return Err(Error::setting(
+                "ResolverSettings::grid",
+                self.grid as f64,
+                "must be in 8..=1048576",
+            ));
+        }
+        check_positive(
+            "ResolverSettings::singular_margin",
+            self.singular_margin,
+            false,
+        )?;
+        check_positive(
+            "ResolverSettings::min_manipulability",
+            self.min_manipulability,
+            true,
+        )?;
+        check_positive("ResolverSettings::max_phi_step", self.max_phi_step, false)?;
+        check_positive("QpSettings::trust_region", self.qp.trust_region, false)?;
+        check_positive("QpSettings::tolerance", self.qp.tolerance, false)?;
+        check_positive("QpSettings::proximal", self.qp.proximal, true)?;
+        if let Some(v) = self.qp.max_joint_speed {
+            check_positive("QpSettings::max_joint_speed", v, false)?;
+        }
+        if self.qp.max_iterations == 0 {
+            return Err(Error::setting(
+                "QpSettings::max_iterations",
+                0.0,
+                "must be ≥ 1",
+            ));
+        }
+        self.velocity.validate()?;
+        self.weights.validate()
+    }
+}
+
+/// Everything the resolver needs besides the arm and the samples, checked: made only by
+/// [`ResolverSettingsBuilder::build`] (or [`Default`]). Read the fields through `Deref`.
+///
+/// ```
+/// use redres::resolver::{HoldTheta2, ResolverSettings};
+/// let s = ResolverSettings::default();
+/// assert_eq!(s.grid, 1440);
+/// let held = s.modified(|b| b.hold_theta2 = HoldTheta2::Exact).unwrap();
+/// assert_eq!(held.hold_theta2, HoldTheta2::Exact);
+/// assert!(s.modified(|b| b.singular_margin = -1.0).is_err());
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(transparent)]
+pub struct ResolverSettings(ResolverSettingsBuilder);
+
+impl Default for ResolverSettings {
+    fn default() -> Self {
+        ResolverSettings(ResolverSettingsBuilder::default())
+    }
+}
+
+impl Deref for ResolverSettings {
+    type Target = ResolverSettingsBuilder;
+    fn deref(&self) -> &ResolverSettingsBuilder {
+        &self.0
+    }
+}
+
+impl ResolverSettings {
+    /// A builder with the defaults.
+    #[must_use]
+    pub fn builder() -> ResolverSettingsBuilder {
+        ResolverSettingsBuilder::default()
+    }
+
+    /// A builder holding these settings.
+    #[must_use]
+    pub fn to_builder(&self) -> ResolverSettingsBuilder {
+        self.0.clone()
+    }
+
+    /// These settings changed by `change`, checked again.
+    pub fn modified(&self, change: impl FnOnce(&mut ResolverSettingsBuilder)) -> Result<Self> {
+        let mut b = self.to_builder();
+        change(&mut b);
+        b.build()
+    }
+}
+
+impl Serialize for BranchChoice {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            BranchChoice::Fixed(b) => b.serialize(s),
+            BranchChoice::Auto => s.serialize_str("auto"),
+        }
+    }
+}
+
+/// The message of every malformed branch choice.
+const BRANCH_EXPECTED: &str = "\"auto\" or [g1, g2, g3] with each 1 or -1";
+
+impl<'de> Deserialize<'de> for BranchChoice {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        d.deserialize_any(BranchChoiceVisitor)
+    }
+}
+
+struct BranchChoiceVisitor;
+
+impl<'de> de::Visitor<'de> for BranchChoiceVisitor {
+    type Value = BranchChoice;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str(BRANCH_EXPECTED)
+    }
+    fn visit_str<E: de::Error>(self, v: &str) -> std::result::Result<BranchChoice, E> {
+        if v == "auto" {
+            Ok(BranchChoice::Auto)
+        } else {
+            Err(E::invalid_value(de::Unexpected::Str(v), &self))
+        }
+    }
+    fn visit_seq<A: de::SeqAccess<'de>>(
+        self,
+        seq: A,
+    ) -> std::result::Result<BranchChoice, A::Error> {
+        crate::ik::branch_from_seq(seq, &self).map(BranchChoice::Fixed)
+    }
+}
