@@ -94,7 +94,7 @@ fn bench(c: &mut Criterion) {
     g.finish();
     // One report of the QP solve times alone (setup + Clarabel), from a full run.
     let r = plan::run(&p, &|| {}).unwrap();
-    let mut t = r.resolution.qp.as_ref().unwrap().solve_seconds.clone();
+    let mut t = r.resolution.qp().unwrap().solve_seconds.clone();
     t.sort_by(f64::total_cmp);
     println!(
         "QP solves: {} iterations, median {:.2} ms, max {:.2} ms; candidates: {} evaluations",

@@ -60,9 +60,9 @@ fn main() {
                     threads,
                     total: r.seconds,
                     stages: r.resolution.timings,
-                    qp_iterations: r.resolution.qp.as_ref().map_or(0, |q| q.iterations),
-                    qp_status: r.resolution.qp.as_ref().map_or(String::new(), |q| {
-                        format!("{:?} (Clarabel: {})", q.stop, q.last_status)
+                    qp_iterations: r.resolution.qp().map_or(0, |q| q.iterations),
+                    qp_status: r.resolution.qp().map_or(String::new(), |q| {
+                        format!("{:?} (Clarabel: {:?})", q.stop, q.last_status)
                     }),
                     runs,
                 });

@@ -111,7 +111,7 @@ fn main() -> Result<(), redres::Error> {
         let v = &res.verification;
         let last = res.samples[res.samples.len() - 1];
         let changes = res
-            .velocity
+            .velocity()
             .map_or("0 (fixed)".to_string(), |x| x.branch_changes.to_string());
         println!(
             "| {name} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.4} | {:.0} | {:.0} | {:.4} | {changes} | {t:.4} |",

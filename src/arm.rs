@@ -200,7 +200,7 @@ impl Arm {
     /// The 0-based index of the first joint outside its limit, if any.
     #[must_use]
     pub fn first_limit_violation(&self, q: &crate::Joints) -> Option<usize> {
-        (0..7).find(|&j| !self.limits[j].contains(q.get(j)))
+        (0..7).find(|&j| !self.limits[j].contains(q.as_vector()[j]))
     }
 }
 

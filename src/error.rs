@@ -319,6 +319,7 @@ impl Error {
     }
 
     /// An [`Error::Io`] for `path`.
+    #[cfg(any(feature = "config", feature = "plot"))]
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),

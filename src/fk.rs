@@ -90,7 +90,7 @@ pub fn frames(arm: &Arm, q: &Joints) -> [Frame; 7] {
     let mut cur = Frame::IDENTITY;
     for (i, slot) in out.iter_mut().enumerate() {
         let (half_pi, a, d) = dh_row(arm, i + 1);
-        cur = cur.then_dh(half_pi, a, q.get(i), d);
+        cur = cur.then_dh(half_pi, a, q.as_vector()[i], d);
         *slot = cur;
     }
     out

@@ -175,7 +175,7 @@ pub(crate) fn omega_planar(r: f64, sa: [f64; 2], ae: [f64; 2], ew: [f64; 2], w: 
 #[must_use]
 pub fn manipulability_closed_form(arm: &Arm, q: &Joints) -> f64 {
     let g = arm.geometry();
-    let (t2, t3, t4) = (q.get(1), q.get(2), q.get(3));
+    let (t2, t3, t4) = (q.as_vector()[1], q.as_vector()[2], q.as_vector()[3]);
     let (s2, c2) = t2.sin_cos();
     let (s23, c23) = (t2 + t3).sin_cos();
     let (s234, c234) = (t2 + t3 + t4).sin_cos();
@@ -183,8 +183,8 @@ pub fn manipulability_closed_form(arm: &Arm, q: &Joints) -> f64 {
     let ae = [g.d3() * c23, g.d3() * s23];
     let ew = [g.d4() * s234, -g.d4() * c234];
     let r = sa[0] + ae[0] + ew[0];
-    let (s5, c5) = q.get(4).sin_cos();
-    let (s6, c6) = q.get(5).sin_cos();
+    let (s5, c5) = q.as_vector()[4].sin_cos();
+    let (s6, c6) = q.as_vector()[5].sin_cos();
     let w = WristSq {
         s5: s5 * s5,
         c5: c5 * c5,

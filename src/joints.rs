@@ -71,10 +71,17 @@ impl Joints {
         Joints(SVector::from(q))
     }
 
-    /// Angle of joint `j` (0-based: `get(0)` is θ1). Panics never: `j` is taken mod 7.
+    /// Angle of joint `j` (0-based: `get(0)` is θ1); `None` for `j ≥ 7`.
+    ///
+    /// ```
+    /// use redres::Joints;
+    /// let q = Joints::try_new([0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]).unwrap();
+    /// assert_eq!(q.get(6), Some(0.7));
+    /// assert_eq!(q.get(7), None);
+    /// ```
     #[must_use]
-    pub fn get(&self, j: usize) -> f64 {
-        self.0[j % 7]
+    pub fn get(&self, j: usize) -> Option<f64> {
+        self.0.get(j).copied()
     }
 
     /// As an array `[θ1, …, θ7]`.
@@ -102,4 +109,25 @@ impl Joints {
             .map(|j| wrap_to_pi(self.0[j] - other.0[j]).abs())
             .fold(0.0, f64::max)
     }
+}
+
+/// Unwrap a sequence of angles: each one shifted by a multiple of 2π to lie within π of
+/// the one before (continuous across ±π), the first one unchanged.
+///
+/// ```
+/// use redres::joints::unwrap_angles;
+/// let v = unwrap_angles([3.0, -3.0, 3.1].into_iter());
+/// assert!((v[1] - (2.0 * std::f64::consts::PI - 3.0)).abs() < 1e-12);
+/// assert!((v[2] - 3.1).abs() < 1e-12);
+/// ```
+pub fn unwrap_angles(v: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::new();
+    for x in v {
+        let y = match out.last() {
+            Some(&p) => p + wrap_to_pi(x - p),
+            None => x,
+        };
+        out.push(y);
+    }
+    out
 }

@@ -41,6 +41,7 @@
 )]
 
 pub mod arm;
+#[cfg(feature = "config")]
 pub mod config;
 pub mod error;
 mod fastmath;
@@ -48,7 +49,11 @@ pub mod fk;
 pub mod ik;
 pub mod jacobian;
 pub mod joints;
+#[cfg(any(feature = "config", feature = "plot"))]
+pub mod output;
+#[cfg(feature = "config")]
 pub mod plan;
+#[cfg(feature = "plot")]
 pub mod plot;
 pub mod pose;
 pub mod resolver;

@@ -1,15 +1,20 @@
-//! A planning run end to end: sample the trajectory, resolve φ, and write
-//! `trajectory.csv`, `summary.json` (SPEC.md §7) and the figures.
+//! A planning run end to end: sample the trajectory, resolve φ ([`run`]), and write
+//! `trajectory.csv`, `summary.json` and the figures the caller rendered as one set
+//! ([`write_outputs`], through the one writer [`crate::output::write_set`]). This module
+//! draws nothing: figures are made above it (`plot::figures`) and handed in as bytes.
 //!
-//! Outputs are written atomically: everything is rendered in memory, every file goes to a
-//! temporary name in the output directory first, and the files are renamed into place only
-//! when all of them were written, so a failed run leaves no partial files behind. (A rename
-//! failing half-way through the set — an OS error after every write succeeded — can still
-//! leave the earlier files of the set in place; the temporary files are removed.)
+//! ```no_run
+//! use redres::{config, plan};
+//! let p = config::load(std::path::Path::new("configs/case1.toml"))?;
+//! let run = plan::run(&p, &|| {})?;
+//! println!("{} samples, max error {:.1e} mm", run.samples.len(), run.resolution.verification.max_pos_err);
+//! plan::write_outputs(&p.output.dir, &p, &run, Vec::new())?; // no figures
+//! # Ok::<(), redres::Error>(())
+//! ```
 
 use crate::config::{self, Plan};
 use crate::error::{Error, Result};
-use crate::resolver::{self, Resolution};
+use crate::resolver::{self, MethodReport, Resolution};
 use crate::trajectory::Sample;
 use serde_json::json;
 use std::fmt::Write as _;
@@ -27,7 +32,18 @@ pub struct PlanResult {
     pub seconds: f64,
 }
 
-/// Sample the trajectory and resolve φ.
+/// Sample the trajectory and resolve φ. Errors of the library that name a settings field
+/// are reported under the field's config key ([`config::field_error_to_key`]).
+///
+/// ```
+/// use redres::{config, plan};
+/// let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case1.toml");
+/// let mut p = config::load(&path).unwrap();
+/// p.samples = 21; // a short run
+/// let run = plan::run(&p, &|| {}).unwrap();
+/// assert_eq!(run.resolution.samples.len(), 21);
+/// assert!(run.resolution.verification.max_pos_err < 1e-9);
+/// ```
 pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
     let t = Instant::now();
     let samples = plan
@@ -43,7 +59,7 @@ pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
     })
 }
 
-/// The CSV of SPEC.md §7: `t,phi,q1..q7,manipulability,singular_index,pos_err,rot_err`.
+/// The CSV of a run: `t,phi,q1..q7,manipulability,singular_index,pos_err,rot_err`.
 /// Numbers in Rust's shortest round-trip form, so the file is byte-identical whenever the
 /// numbers are.
 #[must_use]
@@ -75,102 +91,95 @@ pub fn trajectory_csv(res: &Resolution) -> String {
 #[must_use]
 pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
     let mut v = json!({
-        "method": res.method.as_str(),
-        "branch": res.branch.to_ints(),
+        "method": res.method().as_str(),
+        "branch": res.branch,
         "samples": res.samples.len(),
         "costs": res.costs,
         "verification": res.verification,
         "settings": plan.settings,
         "geometry": plan.arm.geometry().as_array(),
     });
-    if let Some(grid) = &res.grid {
-        v["candidates_per_sample"] = json!(grid.cols());
-    }
-    if let Some(qp) = &res.qp {
-        v["status"] = json!(qp.stop);
-        v["qp"] = json!({
-            "iterations": qp.iterations,
-            "accepted_steps": qp.accepted,
-            "last_solver_status": qp.last_status,
-            "solver_iterations": qp.solver_iterations,
-        });
-        v["start_costs"] = json!(qp.initial);
-    }
-    if let Some(vel) = &res.velocity {
-        v["status"] = json!("integrated");
-        v["velocity"] = json!(vel);
+    match &res.report {
+        MethodReport::Position(p) => {
+            v["candidates_per_sample"] = json!(p.grid.cols());
+            v["status"] = json!(p.qp.stop);
+            v["qp"] = json!({
+                "iterations": p.qp.iterations,
+                "accepted_steps": p.qp.accepted,
+                "last_solver_status": p.qp.last_status,
+                "solver_iterations": p.qp.solver_iterations,
+            });
+            v["start_costs"] = json!(p.qp.initial);
+        }
+        MethodReport::Velocity(vel) => {
+            v["status"] = json!("integrated");
+            v["velocity"] = json!(vel);
+        }
     }
     v
 }
 
-/// Write `files` (name, bytes) into `dir` atomically as a set.
-pub fn write_files(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<Vec<PathBuf>> {
-    let io = |p: &Path, e: std::io::Error| Error::io(p, e);
-    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
-    let mut temps = Vec::new();
-    let cleanup = |temps: &[PathBuf]| {
-        for t in temps {
-            let _ = std::fs::remove_file(t);
-        }
+/// The names of the set written into `dir` by the previous run, from its `summary.json`
+/// (`files`); empty when there is none.
+fn previous_set(dir: &Path) -> Vec<String> {
+    let Ok(text) = std::fs::read_to_string(dir.join(SUMMARY)) else {
+        return Vec::new();
     };
-    for (name, bytes) in files {
-        let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-        if let Err(e) = std::fs::write(&tmp, bytes) {
-            cleanup(&temps);
-            let _ = std::fs::remove_file(&tmp);
-            return Err(io(&tmp, e));
-        }
-        temps.push(tmp);
-    }
-    let mut out = Vec::new();
-    for ((name, _), tmp) in files.iter().zip(&temps) {
-        let dest = dir.join(name);
-        if let Err(e) = std::fs::rename(tmp, &dest) {
-            cleanup(&temps);
-            return Err(io(&dest, e));
-        }
-        out.push(dest);
-    }
-    Ok(out)
+    serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| {
+            v.get("files")?.as_array().map(|a| {
+                a.iter()
+                    .filter_map(|n| n.as_str().map(String::from))
+                    .collect()
+            })
+        })
+        .unwrap_or_default()
 }
 
-/// `trajectory.csv` and `summary.json` in memory, plus the figures when `figures` is set.
+/// The results file.
+pub const TRAJECTORY: &str = "trajectory.csv";
+/// The summary file; its `files` lists the whole set.
+pub const SUMMARY: &str = "summary.json";
+
+/// `trajectory.csv` and `summary.json` in memory, followed by `figures` (name, bytes, e.g.
+/// from `plot::figures::figure_files`); `summary.json` lists the names of the whole set
+/// under `files`.
 pub fn output_files(
     plan: &Plan,
     run: &PlanResult,
-    figures: bool,
+    figures: Vec<(String, Vec<u8>)>,
 ) -> Result<Vec<(String, Vec<u8>)>> {
-    let summary =
-        serde_json::to_string_pretty(&summary_json(plan, &run.resolution)).map_err(|e| {
-            Error::Serialize {
-                what: "summary.json",
-                source: Box::new(e),
-            }
-        })?;
+    let mut names = vec![TRAJECTORY.to_string(), SUMMARY.to_string()];
+    names.extend(figures.iter().map(|(n, _)| n.clone()));
+    let mut summary = summary_json(plan, &run.resolution);
+    summary["files"] = json!(names);
+    let summary = serde_json::to_string_pretty(&summary).map_err(|e| Error::Serialize {
+        what: SUMMARY,
+        source: Box::new(e),
+    })?;
     let mut files = vec![
         (
-            "trajectory.csv".to_string(),
+            TRAJECTORY.to_string(),
             trajectory_csv(&run.resolution).into_bytes(),
         ),
-        ("summary.json".to_string(), (summary + "\n").into_bytes()),
+        (SUMMARY.to_string(), (summary + "\n").into_bytes()),
     ];
-    if figures {
-        files.extend(crate::plot::figures::figure_files(
-            &plan.output.name,
-            plan,
-            run,
-        )?);
-    }
+    files.extend(figures);
     Ok(files)
 }
 
-/// Write all outputs of a run (results and, if configured, figures) into `dir` as one
-/// atomic set.
-pub fn write_outputs(dir: &Path, plan: &Plan, run: &PlanResult) -> Result<Vec<PathBuf>> {
-    write_files(dir, &output_files(plan, run, plan.output.figures)?)
-}
-
-/// Write `trajectory.csv` and `summary.json` only.
-pub fn write_results(dir: &Path, plan: &Plan, run: &PlanResult) -> Result<Vec<PathBuf>> {
-    write_files(dir, &output_files(plan, run, false)?)
+/// Write the outputs of a run — `trajectory.csv`, `summary.json` and the rendered
+/// `figures` (none for `--no-figures`) — into `dir` as one set with
+/// [`crate::output::write_set`]: all or nothing, and the files of the previous run's set
+/// (listed in its `summary.json`) that this one does not rewrite are removed, so no stale
+/// figure stays beside new results.
+pub fn write_outputs(
+    dir: &Path,
+    plan: &Plan,
+    run: &PlanResult,
+    figures: Vec<(String, Vec<u8>)>,
+) -> Result<Vec<PathBuf>> {
+    let files = output_files(plan, run, figures)?;
+    crate::output::write_set(dir, &files, &previous_set(dir))
 }

@@ -273,3 +273,78 @@ fn unwritable_output_directory() {
     assert_one_line_error(&out, "file/out");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+fn names_in(dir: &std::path::Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_run_replaces_the_previous_output_set() {
+    let dir = scratch("replace");
+    let cfg = dir.join("c.toml");
+    std::fs::write(&cfg, GOOD_CONFIG).unwrap();
+    let out_dir = dir.join("out");
+    let plan = |extra: &[&str]| {
+        let mut args = vec![
+            "plan",
+            cfg.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let out = redres(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    plan(&[]);
+    let with_figures = names_in(&out_dir);
+    assert!(
+        with_figures.iter().any(|n| n.ends_with("_omega.png")) && with_figures.len() > 2,
+        "{with_figures:?}"
+    );
+    // A file of someone else's in the folder is not the run's: it stays.
+    std::fs::write(out_dir.join("notes.txt"), b"mine").unwrap();
+    plan(&["--no-figures"]);
+    assert_eq!(
+        names_in(&out_dir),
+        ["notes.txt", "summary.json", "trajectory.csv"],
+        "stale figures of the previous run left behind"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(
+        summary["files"],
+        serde_json::json!(["trajectory.csv", "summary.json"])
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_directory_in_the_way_of_an_output_writes_nothing() {
+    let dir = scratch("blocked");
+    let cfg = dir.join("c.toml");
+    std::fs::write(&cfg, GOOD_CONFIG).unwrap();
+    let out_dir = dir.join("out");
+    std::fs::create_dir_all(out_dir.join("summary.json")).unwrap();
+    let out = redres(&[
+        "plan",
+        cfg.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&out, "out/summary.json");
+    assert_eq!(
+        names_in(&out_dir),
+        ["summary.json"],
+        "part of the set was written"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

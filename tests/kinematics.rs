@@ -42,7 +42,10 @@ fn joints_recover_ik_round_trip_10k() {
     while n < 10_000 {
         let q = random_joints(&mut rng);
         let w = *fk::fk(&arm, &q).position();
-        if q.get(5).sin().abs() < 0.05 || q.get(3).cos().abs() < 0.05 || w.x.hypot(w.y) < 1.0 {
+        if q.get(5).unwrap().sin().abs() < 0.05
+            || q.get(3).unwrap().cos().abs() < 0.05
+            || w.x.hypot(w.y) < 1.0
+        {
             continue;
         }
         n += 1;
@@ -118,7 +121,7 @@ fn s5_s6_equals_gk1_a_dot_k() {
         let ak = pose.approach().dot(&k);
         for (b, sol) in Branch::ALL.iter().zip(prob.solve_all(phi).unwrap()) {
             let q = sol.joints;
-            let lhs = q.get(4).sin() * q.get(5).sin();
+            let lhs = q.get(4).unwrap().sin() * q.get(5).unwrap().sin();
             assert!(
                 (lhs - b.gk1.as_f64() * ak).abs() < 1e-9,
                 "{lhs} vs {}",
@@ -249,7 +252,7 @@ fn aligned_wrist_is_flagged_and_exact() {
             .unwrap();
         let sol = prob.solve(r.phi, r.branch).unwrap();
         assert!(sol.wrist_aligned, "θ6 = {t6} not flagged");
-        assert!((sol.joints.get(6) - t7_ref).abs() < 1e-15);
+        assert!((sol.joints.get(6).unwrap() - t7_ref).abs() < 1e-15);
         let back = fk::fk(&arm, &sol.joints);
         assert!(back.position_error(&r.pose) < 1e-9);
         assert!(

@@ -100,7 +100,7 @@ fn case1_holds_theta2_and_tracks_exactly() {
         v.min_singular_distance
     );
     // X_ef (R = I) has condition-2 singular φ: the path ends clear of them.
-    let last = r.grid.as_ref().unwrap().singular.last().unwrap();
+    let last = r.grid().unwrap().singular().last().unwrap();
     assert!(
         last.for_branch(r.branch).count() > 0,
         "no singular φ predicted at X_ef"
@@ -125,7 +125,7 @@ fn case3_passes_both_singular_poses_smoothly() {
             run.samples[idx].t
         );
         assert!(
-            r.grid.as_ref().unwrap().singular[idx]
+            r.grid().unwrap().singular()[idx]
                 .for_branch(r.branch)
                 .count()
                 > 0,
@@ -428,7 +428,7 @@ fn time_step_sets_the_sample_count() {
 fn admissible_intervals_match_the_cells_and_exclude_singular_phi() {
     let p = load("case3.toml");
     let run = plan::run(&p, &|| {}).unwrap();
-    let g = run.resolution.grid.as_ref().unwrap();
+    let g = run.resolution.grid().unwrap();
     for i in [0usize, 333, 666, 999] {
         let iv = g.admissible_intervals(i);
         let count: usize = (0..g.cols()).filter(|&k| g.admissible(i, k)).count();
@@ -439,7 +439,7 @@ fn admissible_intervals_match_the_cells_and_exclude_singular_phi() {
             .sum();
         assert_eq!(covered, count, "sample {i}");
         // No predicted singular φ lies inside an interval (margin 0.05 rad).
-        for s in g.singular[i].for_branch(g.branch) {
+        for s in g.singular()[i].for_branch(g.branch()) {
             assert!(
                 iv.iter().all(|[a, b]| s.phi < a - 0.04 || s.phi > b + 0.04),
                 "singular φ {} inside {iv:?}",

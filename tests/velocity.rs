@@ -67,13 +67,13 @@ fn velocity_baseline_drifts_and_reports_it_while_position_stays_exact() {
     let default = velocity(&p, start);
     for r in [&open, &closed, &euler, &default] {
         let res = &r.resolution;
-        assert_eq!(res.method, Method::Velocity);
-        assert!(res.grid.is_none() && res.qp.is_none());
+        assert_eq!(res.method(), Method::Velocity);
+        assert!(res.grid().is_none() && res.qp().is_none());
         assert_eq!(res.samples.len(), 301);
         let v = res.verification;
         assert!(v.max_pos_err.is_finite() && v.max_rot_err.is_finite());
         assert!(v.min_sigma_min > 0.0 && v.omega_fraction_of_max.is_nan());
-        let rep = res.velocity.unwrap();
+        let rep = res.velocity().copied().unwrap();
         assert_eq!(rep.final_pos_err, res.samples[300].pos_err);
         assert_eq!(rep.steps, 300);
         // Sample 0 is exact IK; the start is the position method's.
@@ -135,7 +135,16 @@ fn velocity_baseline_drifts_and_reports_it_while_position_stays_exact() {
     assert!(js["verification"]["omega_fraction_of_max"].is_null());
     assert!(js.get("qp").is_none() && js.get("candidates_per_sample").is_none());
     let dir = tmpdir("figures");
-    let files = redres::plot::figures::plan_figures(&dir, &q.output.name, &q, &open).unwrap();
+    let knots: Vec<f64> = q.trajectory.waypoints().iter().map(|w| w.t).collect();
+    let figures = redres::plot::figures::figure_files(
+        &q.output.name,
+        &q.arm,
+        &open.samples,
+        &open.resolution,
+        &knots,
+    )
+    .unwrap();
+    let files = plan::write_outputs(&dir, &q, &open, figures).unwrap();
     let names: Vec<String> = files
         .iter()
         .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())

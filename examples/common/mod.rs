@@ -21,20 +21,22 @@ pub fn main_for(default: &str) -> ExitCode {
 fn run(path: PathBuf) -> Result<(), redres::Error> {
     let p = config::load(&path)?;
     let r = plan::run(&p, &|| {})?;
-    let mut written = plan::write_results(&p.output.dir, &p, &r)?;
+    let mut written = plan::write_outputs(&p.output.dir, &p, &r, Vec::new())?;
+    let res = &r.resolution;
     let t_fig = std::time::Instant::now();
     if p.output.figures {
-        written.extend(redres::plot::figures::plan_figures(
+        let knots: Vec<f64> = p.trajectory.waypoints().iter().map(|w| w.t).collect();
+        let files =
+            redres::plot::figures::figure_files(&p.output.name, &p.arm, &r.samples, res, &knots)?;
+        written.extend(redres::output::write_set(
             std::path::Path::new("plots"),
-            &p.output.name,
-            &p,
-            &r,
+            &files,
+            &[],
         )?);
     }
     let t_fig = t_fig.elapsed().as_secs_f64();
-    let res = &r.resolution;
     let v = &res.verification;
-    match (&res.grid, &res.qp) {
+    match (res.grid(), res.qp()) {
         (Some(grid), Some(qp)) => {
             println!(
                 "{}: {} samples × {} candidates, branch {}",
@@ -51,7 +53,7 @@ fn run(path: PathBuf) -> Result<(), redres::Error> {
                 "QP: {} iterations, {} accepted, last status {}, converged {}",
                 qp.iterations,
                 qp.accepted,
-                qp.last_status,
+                qp.last_status.map_or("none".to_string(), |s| s.to_string()),
                 qp.converged()
             );
             println!("cost start {:?}", qp.initial);
@@ -70,7 +72,7 @@ fn run(path: PathBuf) -> Result<(), redres::Error> {
                 res.timings.candidates,
                 res.timings.integrate,
                 res.timings.verify,
-                res.velocity
+                res.velocity()
             );
         }
     }

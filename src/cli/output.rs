@@ -4,6 +4,7 @@ use super::args::{
     parse_branches, parse_list, parse_number, FkArgs, IkArgs, PlanArgs, SingularArgs, UrdfArgs,
 };
 use super::CliError;
+use redres::resolver::MethodReport;
 use redres::{fk, ik, jacobian, wrap_to_pi, Joints, Pose};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -32,7 +33,7 @@ struct FkJson {
     sigma_min: f64,
     jacobian: Vec<Vec<f64>>,
     /// Singularity conditions 1-4 that hold within the classification tolerance.
-    conditions: Vec<u8>,
+    conditions: redres::singularity::ConditionSet,
 }
 
 pub fn fk(a: &FkArgs) -> Result<String, CliError> {
@@ -55,9 +56,7 @@ pub fn fk(a: &FkArgs) -> Result<String, CliError> {
         singular_index: jacobian::singular_index(w),
         sigma_min: jacobian::sigma_min_of(&j),
         jacobian: rows(&j),
-        conditions: redres::singularity::classify(&arm, &q)
-            .condition_numbers()
-            .to_vec(),
+        conditions: redres::singularity::classify(&arm, &q).conditions,
     };
     if a.common.json {
         return to_json(&out);
@@ -81,7 +80,7 @@ pub fn fk(a: &FkArgs) -> Result<String, CliError> {
     let _ = writeln!(s, "manipulability     {:.6} mm^3", out.manipulability);
     let _ = writeln!(s, "singular index     {:.6e}", out.singular_index);
     let _ = writeln!(s, "sigma_min          {:.6e}", out.sigma_min);
-    let _ = write!(s, "conditions         {:?}", out.conditions);
+    let _ = write!(s, "conditions         {:?}", out.conditions.numbers());
     Ok(s)
 }
 
@@ -224,30 +223,40 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
     );
     let r = redres::plan::run(&p, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let written = redres::plan::write_outputs(&p.output.dir, &p, &r)?;
     let res = &r.resolution;
+    let figures = if p.output.figures {
+        let knots: Vec<f64> = p.trajectory.waypoints().iter().map(|w| w.t).collect();
+        redres::plot::figures::figure_files(&p.output.name, &p.arm, &r.samples, res, &knots)?
+    } else {
+        Vec::new()
+    };
+    let written = redres::plan::write_outputs(&p.output.dir, &p, &r, figures)?;
     let v = &res.verification;
     if a.json {
         return to_json(&redres::plan::summary_json(&p, res));
     }
     let mut s = String::new();
-    match (&res.grid, &res.qp, &res.velocity) {
-        (Some(grid), Some(qp), _) => {
+    match &res.report {
+        MethodReport::Position(pos) => {
             let _ = writeln!(
                 s,
                 "{} samples x {} candidates, branch {}, {:.3} s",
                 res.samples.len(),
-                grid.cols(),
+                pos.grid.cols(),
                 res.branch,
                 r.seconds
             );
+            let qp = &pos.qp;
             let _ = writeln!(
                 s,
                 "QP: {} iterations ({} accepted), {}",
-                qp.iterations, qp.accepted, qp.last_status
+                qp.iterations,
+                qp.accepted,
+                qp.last_status
+                    .map_or_else(|| "no solve".to_string(), |st| st.to_string())
             );
         }
-        (_, _, Some(vel)) => {
+        MethodReport::Velocity(vel) => {
             let _ = writeln!(
                 s,
                 "velocity method: {} samples, start branch {} at phi {:.6}, {:.3} s",
@@ -262,7 +271,6 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
                 vel.final_pos_err, vel.final_rot_err, vel.branch_changes, vel.limit_violations
             );
         }
-        _ => {}
     }
     let _ = writeln!(s, "costs: manipulability {:.6}, travel {:.6}, theta2 hold {:.6}, smoothness {:.6}, total {:.6}",
         res.costs.manipulability, res.costs.travel, res.costs.theta2_hold, res.costs.smoothness, res.costs.total);

@@ -379,7 +379,7 @@ impl IkProblem {
         let pl = self.planar(phi)?;
         let el = self.elbow(&pl, branch.elbow_side());
         let sol = self.finish(&pl, &el, branch.gk1, branch.gk3);
-        let (s5, c5) = sol.joints.get(4).sin_cos();
+        let (s5, c5) = sol.joints.as_vector()[4].sin_cos();
         let w = if sol.wrist_aligned {
             // s6 = 0: ω² = r²·T²·2·s5².
             let w = WristSq {

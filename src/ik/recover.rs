@@ -57,7 +57,7 @@ pub fn recover(arm: &Arm, q: &Joints) -> Result<Recovered> {
     let dot = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
     let phi = wrap_to_pi(cross(sw, sa).atan2(dot(sw, sa)));
 
-    let (s1, c1) = q.get(0).sin_cos();
+    let (s1, c1) = q.as_vector()[0].sin_cos();
     let gk1 = Sign::of(c1 * u[0] + s1 * u[1]);
     let ae = {
         let e = hv(pts.elbow);
@@ -65,7 +65,7 @@ pub fn recover(arm: &Arm, q: &Joints) -> Result<Recovered> {
     };
     let aw = [sw[0] - sa[0], sw[1] - sa[1]];
     let gk2 = gk1.times(Sign::of(cross(aw, ae)));
-    let gk3 = Sign::of(wrap_to_pi(q.get(5)));
+    let gk3 = Sign::of(wrap_to_pi(q.as_vector()[5]));
     Ok(Recovered {
         pose,
         phi,

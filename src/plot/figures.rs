@@ -2,24 +2,25 @@
 //! angles (Fig. 11), joint velocities (Fig. 16) and planned vs actual end-effector path
 //! (Fig. 10), each as PNG and SVG. A velocity-method run has no candidate grid: no heatmap
 //! and no per-sample maximum of ω.
+//!
+//! The figures take what they draw — the resolution, the planned samples, the knot times
+//! (and the arm, for the FK of the joints) — and return bytes; writing them is the caller's
+//! (`plan::write_outputs` puts them in place with the run's results).
 
 use super::heatmap::{CellKind, HeatMap};
 use super::{encode_png, render_rgb, render_svg, ChartGrid, LineChart, Series, VMarker};
-use crate::config::Plan;
+use crate::arm::Arm;
 use crate::error::Result;
 use crate::fk::fk;
-use crate::joints::{wrap_to_pi, Joints};
-use crate::plan::PlanResult;
-use crate::resolver::{Cell, Method};
-use std::path::{Path, PathBuf};
+use crate::joints::{unwrap_angles, Joints};
+use crate::resolver::{Cell, Method, Resolution};
+use crate::trajectory::Sample;
+
+/// A rendered file: (name, bytes).
+pub type File = (String, Vec<u8>);
 
 /// Render `png` as `{stem}.png` and `svg` as `{stem}.svg` into `out` (name, bytes).
-fn save_both<F: super::Figure>(
-    png: &F,
-    svg: &F,
-    stem: &str,
-    out: &mut Vec<(String, Vec<u8>)>,
-) -> Result<()> {
+fn save_both<F: super::Figure>(png: &F, svg: &F, stem: &str, out: &mut Vec<File>) -> Result<()> {
     let (rgb, w, h) = render_rgb(png)?;
     out.push((format!("{stem}.png"), encode_png(&rgb, w, h)?));
     out.push((format!("{stem}.svg"), render_svg(svg)?.into_bytes()));
@@ -27,14 +28,13 @@ fn save_both<F: super::Figure>(
 }
 
 /// The heatmap of a run's candidate grid with the chosen path; `None` without a grid
-/// (velocity method).
+/// (velocity method). `samples` are the planned samples (their times label the rows).
 #[must_use]
-pub fn heatmap(run: &PlanResult, title: &str) -> Option<HeatMap> {
-    let res = &run.resolution;
-    let g = res.grid.as_ref()?;
-    let times: Vec<f64> = run.samples.iter().map(|s| s.t).collect();
+pub fn heatmap(res: &Resolution, samples: &[Sample], title: &str) -> Option<HeatMap> {
+    let g = res.grid()?;
+    let times: Vec<f64> = samples.iter().map(|s| s.t).collect();
     let kinds = g
-        .cells
+        .cells()
         .iter()
         .map(|c| match c {
             Cell::Admissible => CellKind::Value,
@@ -43,8 +43,8 @@ pub fn heatmap(run: &PlanResult, title: &str) -> Option<HeatMap> {
         })
         .collect();
     let mut singular = Vec::new();
-    for (i, set) in g.singular.iter().enumerate() {
-        for s in set.for_branch(g.branch) {
+    for (i, set) in g.singular().iter().enumerate() {
+        for s in set.for_branch(g.branch()) {
             singular.push((times[i], s.phi));
         }
     }
@@ -52,13 +52,13 @@ pub fn heatmap(run: &PlanResult, title: &str) -> Option<HeatMap> {
         .argmax()
         .iter()
         .enumerate()
-        .filter_map(|(i, k)| k.map(|k| (times[i], g.phis[k])))
+        .filter_map(|(i, k)| k.map(|k| (times[i], g.phis()[k])))
         .collect();
     Some(HeatMap {
         title: title.to_string(),
-        times: times.clone(),
-        phis: g.phis.clone(),
-        values: g.omega.clone(),
+        times,
+        phis: g.phis().to_vec(),
+        values: g.omega().to_vec(),
         kinds,
         singular,
         chosen: res.samples.iter().map(|s| (s.t, s.phi)).collect(),
@@ -68,85 +68,58 @@ pub fn heatmap(run: &PlanResult, title: &str) -> Option<HeatMap> {
     })
 }
 
-/// Unwrap a sequence of angles (continuous across ±π).
-fn unwrap(v: impl Iterator<Item = f64>) -> Vec<f64> {
-    let mut out: Vec<f64> = Vec::new();
-    for x in v {
-        let y = match out.last() {
-            Some(&p) => p + wrap_to_pi(x - p),
-            None => x,
-        };
-        out.push(y);
-    }
-    out
-}
-
-/// Write all figures of a run into `dir`, named `{name}_heatmap.png` etc., atomically as a
-/// set (see [`crate::plan::write_files`]).
-pub fn plan_figures(dir: &Path, name: &str, plan: &Plan, run: &PlanResult) -> Result<Vec<PathBuf>> {
-    crate::plan::write_files(dir, &figure_files(name, plan, run)?)
-}
-
-/// Render all figures of a run in memory: (file name, bytes) pairs.
-pub fn figure_files(name: &str, plan: &Plan, run: &PlanResult) -> Result<Vec<(String, Vec<u8>)>> {
-    let res = &run.resolution;
-    let mut out = Vec::new();
-    let b = res.branch;
-    if let Some(hm) = heatmap(
-        run,
-        &format!("{name}: manipulability ω over t and φ, branch {b}"),
-    ) {
-        let hm_svg = HeatMap {
-            max_blocks: (160, 120),
-            ..hm.clone()
-        };
-        save_both(&hm, &hm_svg, &format!("{name}_heatmap"), &mut out)?;
-    }
-
-    let t: Vec<f64> = res.samples.iter().map(|s| s.t).collect();
-    let knots: Vec<VMarker> = plan
-        .trajectory
-        .waypoints()
+/// Vertical markers at the knot times, labelled W0, W1, ….
+fn knot_markers(knots: &[f64]) -> Vec<VMarker> {
+    knots
         .iter()
         .enumerate()
-        .map(|(i, w)| VMarker::new(w.t, "waypoint").with_note(format!("W{i}")))
-        .collect();
-    let with_knots = |mut c: LineChart| {
-        for k in &knots {
-            c = c.with_marker(k.clone());
-        }
-        c
-    };
+        .map(|(i, &t)| VMarker::new(t, "waypoint").with_note(format!("W{i}")))
+        .collect()
+}
 
-    // ω(t) with the per-sample maximum (position method).
+fn with_markers(mut c: LineChart, markers: &[VMarker]) -> LineChart {
+    for k in markers {
+        c = c.with_marker(k.clone());
+    }
+    c
+}
+
+/// ω(t), with the per-sample admissible maximum of the grid (position method).
+#[must_use]
+pub fn omega_chart(name: &str, res: &Resolution, knots: &[f64]) -> LineChart {
+    let label = match res.method() {
+        Method::Position => "ω on the chosen φ(t)",
+        Method::Velocity => "ω along the velocity-method path",
+    };
     let mut omega = LineChart::new(
         format!("{name}: manipulability along the path"),
         "t (s)",
         "ω (mm³)",
     )
     .with_series(Series::line(
-        match res.method {
-            Method::Position => "ω on the chosen φ(t)",
-            Method::Velocity => "ω along the velocity-method path",
-        },
+        label,
         res.samples
             .iter()
             .map(|s| (s.t, s.manipulability))
             .collect(),
     ));
-    if let Some(g) = &res.grid {
+    if let Some(g) = res.grid() {
         let best: Vec<(f64, f64)> = g
             .argmax()
             .iter()
+            .zip(&res.samples)
             .enumerate()
-            .map(|(i, k)| (t[i], k.map_or(f64::NAN, |k| g.omega[g.idx(i, k)])))
+            .map(|(i, (k, s))| (s.t, k.map_or(f64::NAN, |k| g.omega()[g.idx(i, k)])))
             .collect();
         omega = omega.with_series(Series::line("largest admissible ω per sample", best));
     }
-    let omega = with_knots(omega);
-    save_both(&omega, &omega, &format!("{name}_omega"), &mut out)?;
+    with_markers(omega, &knot_markers(knots))
+}
 
-    // Joint angles (unwrapped) and velocities.
+/// Joint angles (unwrapped) and joint velocities (central differences), as two charts.
+#[must_use]
+pub fn joint_charts(name: &str, res: &Resolution, knots: &[f64]) -> (LineChart, LineChart) {
+    let t: Vec<f64> = res.samples.iter().map(|s| s.t).collect();
     let mut angles = LineChart::new(format!("{name}: joint angles"), "t (s)", "θ (rad)");
     let mut vel = LineChart::new(
         format!("{name}: joint velocities"),
@@ -154,7 +127,7 @@ pub fn figure_files(name: &str, plan: &Plan, run: &PlanResult) -> Result<Vec<(St
         "dθ/dt (rad/s)",
     );
     for j in 0..7 {
-        let q = unwrap(res.samples.iter().map(|s| s.joints[j]));
+        let q = unwrap_angles(res.samples.iter().map(|s| s.joints[j]));
         angles = angles.with_series(Series::line(
             format!("θ{}", j + 1),
             t.iter().copied().zip(q.iter().copied()).collect(),
@@ -167,22 +140,30 @@ pub fn figure_files(name: &str, plan: &Plan, run: &PlanResult) -> Result<Vec<(St
             .collect();
         vel = vel.with_series(Series::line(format!("θ{}", j + 1), v));
     }
-    let angles = with_knots(angles);
-    let vel = with_knots(vel);
-    save_both(&angles, &angles, &format!("{name}_joints"), &mut out)?;
-    save_both(&vel, &vel, &format!("{name}_velocities"), &mut out)?;
+    let markers = knot_markers(knots);
+    (with_markers(angles, &markers), with_markers(vel, &markers))
+}
 
-    // Planned vs actual position (FK of the joints).
+/// Planned vs actual (FK of the resolved joints) x, y, z over time, one panel each.
+#[must_use]
+pub fn path_chart(
+    name: &str,
+    arm: &Arm,
+    samples: &[Sample],
+    res: &Resolution,
+    knots: &[f64],
+) -> ChartGrid {
+    let markers = knot_markers(knots);
     let mut panels = Vec::new();
     for (c, axis) in ["x", "y", "z"].iter().enumerate() {
-        let planned: Vec<(f64, f64)> = run.samples.iter().map(|s| (s.t, s.xyz_rpy[c])).collect();
+        let planned: Vec<(f64, f64)> = samples.iter().map(|s| (s.t, s.xyz_rpy[c])).collect();
         let actual: Vec<(f64, f64)> = res
             .samples
             .iter()
             .filter_map(|s| {
                 Joints::try_new(s.joints)
                     .ok()
-                    .map(|q| (s.t, fk(&plan.arm, &q).position()[c]))
+                    .map(|q| (s.t, fk(arm, &q).position()[c]))
             })
             .collect();
         let step = (actual.len() / 40).max(1);
@@ -193,7 +174,7 @@ pub fn figure_files(name: &str, plan: &Plan, run: &PlanResult) -> Result<Vec<(St
                 (a.min(p.1), b.max(p.1))
             });
         let (mid, half) = (0.5 * (lo + hi), (0.5 * (hi - lo)).max(1.0) * 1.1);
-        panels.push(with_knots(
+        panels.push(with_markers(
             LineChart::new("", "t (s)", format!("{axis} (mm)"))
                 .with_series(Series::line("planned", planned))
                 .with_series(Series::points(
@@ -201,9 +182,10 @@ pub fn figure_files(name: &str, plan: &Plan, run: &PlanResult) -> Result<Vec<(St
                     actual.into_iter().step_by(step).collect(),
                 ))
                 .with_y_range(mid - half, mid + half),
+            &markers,
         ));
     }
-    let path = ChartGrid::new(
+    ChartGrid::new(
         format!(
             "{name}: planned vs actual wrist-centre path (max error {:.1e} mm)",
             res.verification.max_pos_err
@@ -212,7 +194,35 @@ pub fn figure_files(name: &str, plan: &Plan, run: &PlanResult) -> Result<Vec<(St
         3,
         1,
     )
-    .with_size(1200, 1400);
+    .with_size(1200, 1400)
+}
+
+/// Render all figures of a run in memory: `{name}_heatmap`, `_omega`, `_joints`,
+/// `_velocities` and `_path`, each `.png` and `.svg`, as (file name, bytes). `samples` are
+/// the planned samples, `knots` the waypoint times (drawn as markers).
+pub fn figure_files(
+    name: &str,
+    arm: &Arm,
+    samples: &[Sample],
+    res: &Resolution,
+    knots: &[f64],
+) -> Result<Vec<File>> {
+    let mut out = Vec::new();
+    let b = res.branch;
+    let title = format!("{name}: manipulability ω over t and φ, branch {b}");
+    if let Some(hm) = heatmap(res, samples, &title) {
+        let hm_svg = HeatMap {
+            max_blocks: (160, 120),
+            ..hm.clone()
+        };
+        save_both(&hm, &hm_svg, &format!("{name}_heatmap"), &mut out)?;
+    }
+    let omega = omega_chart(name, res, knots);
+    save_both(&omega, &omega, &format!("{name}_omega"), &mut out)?;
+    let (angles, vel) = joint_charts(name, res, knots);
+    save_both(&angles, &angles, &format!("{name}_joints"), &mut out)?;
+    save_both(&vel, &vel, &format!("{name}_velocities"), &mut out)?;
+    let path = path_chart(name, arm, samples, res, knots);
     save_both(&path, &path, &format!("{name}_path"), &mut out)?;
     Ok(out)
 }

@@ -2,8 +2,8 @@
 //!
 //! Everything is drawn with plotters into an in-memory RGB buffer
 //! (`BitMapBackend::with_buffer`), encoded with the `png` crate, and, for the same
-//! figure, into an SVG string (`SVGBackend`). Files are written atomically: a temporary
-//! file in the destination directory, then a rename, so a reader never sees half a figure.
+//! figure, into an SVG string (`SVGBackend`). Files are written by the one writer,
+//! [`crate::output::write_set`], so a reader never sees half a figure.
 //! Text uses DejaVu Sans (from the `dejavu` crate), registered once with plotters'
 //! `ab_glyph` font table under the family name [`FONT_FAMILY`]; no system font is needed.
 //!
@@ -21,8 +21,6 @@ pub mod series;
 use crate::error::{Error, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::fs;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -181,54 +179,54 @@ pub fn encode_png(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>> {
     Ok(out)
 }
 
-/// Write `bytes` to `path` atomically: a temporary file in the same directory (created if
-/// missing), flushed and synced, then renamed over `path`.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+/// `path`'s directory and file name, for the one writer.
+fn split(path: &Path) -> Result<(PathBuf, String)> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
-        .ok_or_else(|| io_err(path, "not a file path"))?;
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = fs::remove_file(&tmp);
-        return Err(Error::io(path, e));
-    }
-    Ok(())
+        .ok_or_else(|| {
+            Error::io(
+                path,
+                std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file path"),
+            )
+        })?;
+    Ok((dir, name))
+}
+
+/// Write `(path, bytes)` pairs of one directory as a set ([`crate::output::write_set`]).
+fn write_files(dir: &Path, files: Vec<(String, Vec<u8>)>) -> Result<Vec<PathBuf>> {
+    crate::output::write_set(dir, &files, &[])
 }
 
 /// Render `fig` and write it as a PNG at `path`.
 pub fn save_png<F: Figure>(fig: &F, path: &Path) -> Result<()> {
+    let (dir, name) = split(path)?;
     let (rgb, w, h) = render_rgb(fig)?;
-    let bytes = encode_png(&rgb, w, h).map_err(|e| match e {
-        Error::Figure { reason, .. } => io_err(path, reason),
-        other => other,
-    })?;
-    write_atomic(path, &bytes)
+    write_files(&dir, vec![(name, encode_png(&rgb, w, h)?)]).map(|_| ())
 }
 
 /// Render `fig` and write it as an SVG at `path`.
 pub fn save_svg<F: Figure>(fig: &F, path: &Path) -> Result<()> {
-    let svg = render_svg(fig)?;
-    write_atomic(path, svg.as_bytes())
+    let (dir, name) = split(path)?;
+    write_files(&dir, vec![(name, render_svg(fig)?.into_bytes())]).map(|_| ())
 }
 
-/// Write `fig` as `stem.png` and `stem.svg` (any extension of `stem` is replaced); returns
-/// the two paths.
+/// Write `fig` as `stem.png` and `stem.svg` (any extension of `stem` is replaced), both
+/// or neither; returns the two paths.
 pub fn save<F: Figure>(fig: &F, stem: &Path) -> Result<[PathBuf; 2]> {
     let png_path = stem.with_extension("png");
     let svg_path = stem.with_extension("svg");
-    save_png(fig, &png_path)?;
-    save_svg(fig, &svg_path)?;
+    let (dir, png_name) = split(&png_path)?;
+    let (_, svg_name) = split(&svg_path)?;
+    let (rgb, w, h) = render_rgb(fig)?;
+    let files = vec![
+        (png_name, encode_png(&rgb, w, h)?),
+        (svg_name, render_svg(fig)?.into_bytes()),
+    ];
+    write_files(&dir, files)?;
     Ok([png_path, svg_path])
 }

@@ -57,28 +57,63 @@ pub fn phi_grid(m: usize) -> Vec<f64> {
         .collect()
 }
 
-/// The evaluated grid for one branch: N rows (samples) × M columns (φ).
+/// The evaluated grid for one branch: N rows (samples) × M columns (φ). Made only by
+/// [`evaluate`], so its sizes always agree; read it through the accessors.
 #[derive(Debug, Clone)]
 pub struct CandidateGrid {
-    /// The branch evaluated.
-    pub branch: Branch,
-    /// Grid φ values (M).
-    pub phis: Vec<f64>,
-    /// Number of samples N.
-    pub rows: usize,
-    /// ω per cell (row-major N×M), mm³; NaN where IK has no solution.
-    pub omega: Vec<f64>,
-    /// Joint angles per cell (row-major), where IK has a solution.
-    pub joints: Vec<[f64; 7]>,
-    /// Admissibility per cell.
-    pub cells: Vec<Cell>,
-    /// Predicted singular sets per sample.
-    pub singular: Vec<SingularSet>,
-    /// Prepared IK per sample.
-    pub problems: Vec<IkProblem>,
+    pub(crate) branch: Branch,
+    pub(crate) phis: Vec<f64>,
+    pub(crate) rows: usize,
+    /// Row-major N×M; NaN where IK has no solution.
+    pub(crate) omega: Vec<f64>,
+    pub(crate) joints: Vec<[f64; 7]>,
+    pub(crate) cells: Vec<Cell>,
+    pub(crate) singular: Vec<SingularSet>,
+    pub(crate) problems: Vec<IkProblem>,
 }
 
 impl CandidateGrid {
+    /// The branch evaluated.
+    #[must_use]
+    pub fn branch(&self) -> Branch {
+        self.branch
+    }
+    /// Grid φ values (M).
+    #[must_use]
+    pub fn phis(&self) -> &[f64] {
+        &self.phis
+    }
+    /// Number of samples N.
+    #[must_use]
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+    /// ω per cell (row-major N×M, see [`idx`](Self::idx)), mm³; NaN where IK has no
+    /// solution.
+    #[must_use]
+    pub fn omega(&self) -> &[f64] {
+        &self.omega
+    }
+    /// Joint angles per cell (row-major), NaN where IK has no solution.
+    #[must_use]
+    pub fn joints(&self) -> &[[f64; 7]] {
+        &self.joints
+    }
+    /// Admissibility per cell (row-major).
+    #[must_use]
+    pub fn cells(&self) -> &[Cell] {
+        &self.cells
+    }
+    /// Predicted singular sets per sample.
+    #[must_use]
+    pub fn singular(&self) -> &[SingularSet] {
+        &self.singular
+    }
+    /// Prepared IK per sample.
+    #[must_use]
+    pub fn problems(&self) -> &[IkProblem] {
+        &self.problems
+    }
     /// Columns M.
     #[must_use]
     pub fn cols(&self) -> usize {
@@ -89,10 +124,10 @@ impl CandidateGrid {
     pub fn idx(&self, i: usize, k: usize) -> usize {
         i * self.phis.len() + k
     }
-    /// Whether cell (i, k) is admissible.
+    /// Whether cell (i, k) is admissible (false outside the grid).
     #[must_use]
     pub fn admissible(&self, i: usize, k: usize) -> bool {
-        self.cells[self.idx(i, k)] == Cell::Admissible
+        i < self.rows && k < self.phis.len() && self.cells[self.idx(i, k)] == Cell::Admissible
     }
     /// The largest admissible ω of the grid (the normalisation ω_ref); 1 mm³ when there is
     /// none above 0 (so that ω/ω_ref never divides by zero).

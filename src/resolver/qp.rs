@@ -59,6 +59,80 @@ pub enum StopReason {
     SolverStopped,
 }
 
+/// Clarabel's status of one QP solve (its `SolverStatus`, named the same way).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum SolveStatus {
+    /// Not solved (no solve finished).
+    Unsolved,
+    /// Solved to the requested accuracy.
+    Solved,
+    /// Primal infeasibility certificate found.
+    PrimalInfeasible,
+    /// Dual infeasibility certificate found.
+    DualInfeasible,
+    /// Solved to reduced accuracy.
+    AlmostSolved,
+    /// Primal infeasible, to reduced accuracy.
+    AlmostPrimalInfeasible,
+    /// Dual infeasible, to reduced accuracy.
+    AlmostDualInfeasible,
+    /// Clarabel's iteration limit.
+    MaxIterations,
+    /// Clarabel's time limit.
+    MaxTime,
+    /// Numerical error.
+    NumericalError,
+    /// No more progress possible.
+    InsufficientProgress,
+    /// Stopped by a callback.
+    CallbackTerminated,
+}
+
+impl From<SolverStatus> for SolveStatus {
+    fn from(s: SolverStatus) -> Self {
+        match s {
+            SolverStatus::Unsolved => SolveStatus::Unsolved,
+            SolverStatus::Solved => SolveStatus::Solved,
+            SolverStatus::PrimalInfeasible => SolveStatus::PrimalInfeasible,
+            SolverStatus::DualInfeasible => SolveStatus::DualInfeasible,
+            SolverStatus::AlmostSolved => SolveStatus::AlmostSolved,
+            SolverStatus::AlmostPrimalInfeasible => SolveStatus::AlmostPrimalInfeasible,
+            SolverStatus::AlmostDualInfeasible => SolveStatus::AlmostDualInfeasible,
+            SolverStatus::MaxIterations => SolveStatus::MaxIterations,
+            SolverStatus::MaxTime => SolveStatus::MaxTime,
+            SolverStatus::NumericalError => SolveStatus::NumericalError,
+            SolverStatus::InsufficientProgress => SolveStatus::InsufficientProgress,
+            SolverStatus::CallbackTerminated => SolveStatus::CallbackTerminated,
+        }
+    }
+}
+
+impl SolveStatus {
+    /// A solution came back (to full or reduced accuracy).
+    #[must_use]
+    pub fn is_solved(self) -> bool {
+        matches!(self, SolveStatus::Solved | SolveStatus::AlmostSolved)
+    }
+
+    /// Clarabel claims the QP is infeasible (primal or dual, full or reduced accuracy).
+    #[must_use]
+    pub fn is_infeasible(self) -> bool {
+        matches!(
+            self,
+            SolveStatus::PrimalInfeasible
+                | SolveStatus::DualInfeasible
+                | SolveStatus::AlmostPrimalInfeasible
+                | SolveStatus::AlmostDualInfeasible
+        )
+    }
+}
+
+impl std::fmt::Display for SolveStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{self:?}")
+    }
+}
+
 /// What the SQP did.
 #[derive(Debug, Clone, Serialize)]
 pub struct QpReport {
@@ -68,8 +142,8 @@ pub struct QpReport {
     pub accepted: usize,
     /// Why the loop stopped.
     pub stop: StopReason,
-    /// Clarabel's status of the last solve.
-    pub last_status: String,
+    /// Clarabel's status of the last solve (`None`: no solve ran).
+    pub last_status: Option<SolveStatus>,
     /// Clarabel interior-point iterations of each solve.
     pub solver_iterations: Vec<u32>,
     /// Wall time of each QP solve (setup + solve), s.
@@ -228,7 +302,7 @@ pub fn refine(
         iterations: 0,
         accepted: 0,
         stop: StopReason::MaxIterations,
-        last_status: "not run".into(),
+        last_status: None,
         solver_iterations: Vec::new(),
         solve_seconds: Vec::new(),
         initial: terms,
@@ -394,15 +468,9 @@ pub fn refine(
         solver.solve();
         report.solve_seconds.push(t0.elapsed().as_secs_f64());
         report.solver_iterations.push(solver.info.iterations);
-        let status = solver.solution.status;
-        report.last_status = format!("{status:?}");
-        if matches!(
-            status,
-            SolverStatus::PrimalInfeasible
-                | SolverStatus::DualInfeasible
-                | SolverStatus::AlmostPrimalInfeasible
-                | SolverStatus::AlmostDualInfeasible
-        ) {
+        let status = SolveStatus::from(solver.solution.status);
+        report.last_status = Some(status);
+        if status.is_infeasible() {
             // δ = 0 satisfies every constraint by construction (the DP keeps limits and
             // speeds), so this is numerical. Keep verified progress; with none, fail.
             if report.accepted > 0 {
@@ -419,7 +487,7 @@ pub fn refine(
                 ),
             });
         }
-        if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+        if !status.is_solved() {
             // Numerical trouble or iteration limit: keep the last accepted iterate.
             report.stop = StopReason::SolverStopped;
             break;

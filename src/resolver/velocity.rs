@@ -45,7 +45,8 @@
 //! are not enforced (violations counted in [`VelocityReport::limit_violations`]).
 
 use super::candidates::{self, evaluate_cell, phi_grid, Cell};
-use super::{cost, summarize, Method, Resolution, ResolvedSample, ResolverSettings, Timings};
+use super::verify::summarize;
+use super::{cost, MethodReport, Resolution, ResolvedSample, ResolverSettings, Timings};
 use crate::arm::Arm;
 use crate::error::{check_positive, Error, Result};
 use crate::fk::fk;
@@ -531,17 +532,12 @@ pub fn resolve(
     };
     timings.verify = t.elapsed().as_secs_f64();
     Ok(Resolution {
-        method: Method::Velocity,
         branch,
         samples: out,
-        start_phi: Vec::new(),
-        intervals: Vec::new(),
         costs,
-        qp: None,
-        velocity: Some(report),
         verification,
-        grid: None,
         timings,
+        report: MethodReport::Velocity(report),
     })
 }
 

@@ -147,6 +147,82 @@ impl Serialize for SingularityKind {
     }
 }
 
+/// A set of singularity conditions; serialises as the increasing list of their numbers
+/// (`[1, 3]`).
+///
+/// ```
+/// use redres::singularity::{ConditionSet, SingularityKind};
+/// let set: ConditionSet = [SingularityKind::ArmCollinear, SingularityKind::WristAlignedArmStraight]
+///     .into_iter()
+///     .collect();
+/// assert!(set.contains(SingularityKind::ArmCollinear));
+/// assert_eq!(set.numbers(), [1, 4]);
+/// assert_eq!(serde_json::to_string(&set).unwrap(), "[1,4]");
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct ConditionSet(u8);
+
+impl ConditionSet {
+    /// The empty set.
+    pub const EMPTY: ConditionSet = ConditionSet(0);
+
+    fn bit(kind: SingularityKind) -> u8 {
+        1 << (kind.number() - 1)
+    }
+
+    /// Add `kind`.
+    pub fn insert(&mut self, kind: SingularityKind) {
+        self.0 |= Self::bit(kind);
+    }
+
+    /// Whether `kind` is in the set.
+    #[must_use]
+    pub fn contains(self, kind: SingularityKind) -> bool {
+        self.0 & Self::bit(kind) != 0
+    }
+
+    /// Whether the set is empty.
+    #[must_use]
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
+    /// The number of conditions in the set.
+    #[must_use]
+    pub fn len(self) -> usize {
+        self.0.count_ones() as usize
+    }
+
+    /// The conditions, in increasing order.
+    pub fn iter(self) -> impl Iterator<Item = SingularityKind> {
+        SingularityKind::ALL
+            .into_iter()
+            .filter(move |k| self.contains(*k))
+    }
+
+    /// The condition numbers (1-4), in increasing order.
+    #[must_use]
+    pub fn numbers(self) -> Vec<u8> {
+        self.iter().map(SingularityKind::number).collect()
+    }
+}
+
+impl FromIterator<SingularityKind> for ConditionSet {
+    fn from_iter<I: IntoIterator<Item = SingularityKind>>(iter: I) -> Self {
+        let mut s = ConditionSet::EMPTY;
+        for k in iter {
+            s.insert(k);
+        }
+        s
+    }
+}
+
+impl Serialize for ConditionSet {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(self.iter())
+    }
+}
+
 /// How far a configuration is from each condition: see [`classify`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Classification {
@@ -162,8 +238,8 @@ pub struct Classification {
     pub horizontal_reach: f64,
     /// The tolerance the residuals were compared with.
     pub tolerance: f64,
-    /// Numbers (1-4) of the conditions whose residual is ≤ `tolerance`, in increasing order.
-    pub conditions: Vec<u8>,
+    /// The conditions whose residual is ≤ `tolerance` (serialised as their numbers).
+    pub conditions: ConditionSet,
 }
 
 impl Classification {
@@ -182,17 +258,14 @@ impl Classification {
     /// The numbers (1-4) of the conditions that hold, increasing (what `redres fk --json`
     /// reports as `conditions`).
     #[must_use]
-    pub fn condition_numbers(&self) -> &[u8] {
-        &self.conditions
+    pub fn condition_numbers(&self) -> Vec<u8> {
+        self.conditions.numbers()
     }
 
     /// The conditions that hold, in increasing order.
     #[must_use]
     pub fn kinds(&self) -> Vec<SingularityKind> {
-        SingularityKind::ALL
-            .into_iter()
-            .filter(|k| self.holds(*k))
-            .collect()
+        self.conditions.iter().collect()
     }
 
     /// Whether any condition holds.
@@ -262,7 +335,7 @@ pub fn classify_with_tolerance(arm: &Arm, q: &Joints, tolerance: f64) -> Classif
         .iter()
         .zip(residuals.iter())
         .filter(|(_, &r)| r <= tolerance)
-        .map(|(k, _)| k.number())
+        .map(|(k, _)| *k)
         .collect();
     Classification {
         residuals,

@@ -101,8 +101,8 @@ pub use cases::{
     PAPER_TYPE1_POSITION, PAPER_X_E2,
 };
 pub use conditions::{
-    classify, classify_with_tolerance, Classification, SingularityKind, SingularityType,
-    CLASSIFY_TOLERANCE,
+    classify, classify_with_tolerance, Classification, ConditionSet, SingularityKind,
+    SingularityType, CLASSIFY_TOLERANCE,
 };
 pub use numeric::{
     numeric_singular_phis, phi_grid, sample, sweep, Criterion, PhiGrid, PhiSample, SweepOptions,

@@ -1,0 +1,152 @@
+//! Verification of a resolved path: FK error, σ_min, distance to the singular set and the
+//! joint-speed limit at every sample, and the path statistics of [`Verification`].
+
+use super::candidates::CandidateGrid;
+use super::{dp, ResolvedSample, ResolverSettings, Verification};
+use crate::arm::Arm;
+use crate::error::{Error, Result};
+use crate::fk::fk;
+use crate::jacobian::{sigma_min, singular_index};
+use crate::joints::{wrap_to_pi, Joints};
+use crate::trajectory::Sample;
+
+/// Tolerances a result must meet: tracking error (mm, rad) and the smallest σ_min(J) that
+/// does not count as singular.
+const MAX_POS_ERR: f64 = 1e-9;
+const MAX_ROT_ERR: f64 = 1e-9;
+const MIN_SIGMA_MIN: f64 = 1e-6;
+
+pub(super) fn verify(
+    arm: &Arm,
+    grid: &CandidateGrid,
+    samples: &[Sample],
+    settings: &ResolverSettings,
+    phi: &[f64],
+) -> Result<(Vec<ResolvedSample>, Verification)> {
+    use rayon::prelude::*;
+    let n = phi.len();
+    let rows: Vec<Result<ResolvedSample>> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let fail = |reason: String| Error::Verification {
+                index: i,
+                t: samples[i].t,
+                reason,
+            };
+            let (sol, w) = grid.problems[i]
+                .solve_with_manipulability(phi[i], grid.branch)
+                .map_err(|e| fail(e.to_string()))?;
+            let q: Joints = sol.joints;
+            let pose = fk(arm, &q);
+            let pos_err = pose.position_error(&samples[i].pose);
+            let rot_err = pose.rotation_error(&samples[i].pose);
+            // No singular φ on this branch: the distance is +∞; report the circle's π.
+            let dist = grid.singular[i]
+                .distance(phi[i], grid.branch)
+                .min(std::f64::consts::PI);
+            if pos_err > MAX_POS_ERR || rot_err > MAX_ROT_ERR {
+                return Err(fail(format!(
+                    "tracking error {pos_err:e} mm / {rot_err:e} rad"
+                )));
+            }
+            if dist < settings.singular_margin * (1.0 - 1e-9) {
+                return Err(fail(format!(
+                    "phi {:.6} is {dist:.6} rad from a singular phi (margin {})",
+                    phi[i], settings.singular_margin
+                )));
+            }
+            let s_min = sigma_min(arm, &q);
+            if !(s_min >= MIN_SIGMA_MIN) {
+                return Err(fail(format!(
+                    "sigma_min(J) = {s_min:e} < {MIN_SIGMA_MIN:e} at phi {:.6}: singular",
+                    phi[i]
+                )));
+            }
+            Ok(ResolvedSample {
+                t: samples[i].t,
+                phi: wrap_to_pi(phi[i]),
+                joints: q.to_array(),
+                manipulability: w,
+                singular_index: singular_index(w),
+                sigma_min: s_min,
+                pos_err,
+                rot_err,
+                singular_distance: dist,
+            })
+        })
+        .collect();
+    let out: Vec<ResolvedSample> = rows.into_iter().collect::<Result<_>>()?;
+    let step_limit = dp::joint_step_limit(samples, settings);
+    for i in 1..n {
+        if !dp::within_step(
+            &out[i - 1].joints,
+            &out[i].joints,
+            step_limit * (1.0 + 1e-6),
+        ) {
+            return Err(Error::Verification {
+                index: i,
+                t: samples[i].t,
+                reason: format!(
+                    "a joint exceeds the speed limit QpSettings::max_joint_speed ({step_limit:.3e} rad per step)"
+                ),
+            });
+        }
+    }
+    let argmax_sum: f64 = grid
+        .argmax()
+        .iter()
+        .enumerate()
+        .map(|(i, k)| k.map_or(0.0, |k| grid.omega[grid.idx(i, k)]))
+        .sum();
+    let omega_sum: f64 = out.iter().map(|s| s.manipulability).sum();
+    let fraction = if argmax_sum > 0.0 {
+        omega_sum / argmax_sum
+    } else {
+        0.0
+    };
+    let v = summarize(&out, phi, fraction);
+    Ok((out, v))
+}
+
+/// The path statistics of [`Verification`] from the per-sample results and the unwrapped
+/// φ; `omega_fraction_of_max` is passed in (it needs the grid).
+pub(crate) fn summarize(
+    out: &[ResolvedSample],
+    phi: &[f64],
+    omega_fraction_of_max: f64,
+) -> Verification {
+    let n = phi.len();
+    let maxf =
+        |f: &dyn Fn(&ResolvedSample) -> f64| out.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+    let minf = |f: &dyn Fn(&ResolvedSample) -> f64| out.iter().map(f).fold(f64::INFINITY, f64::min);
+    let mut max_dphi = 0.0f64;
+    let mut max_d2phi = 0.0f64;
+    for i in 1..n {
+        max_dphi = max_dphi.max((phi[i] - phi[i - 1]).abs());
+        if i + 1 < n {
+            max_d2phi = max_d2phi.max((phi[i + 1] - 2.0 * phi[i] + phi[i - 1]).abs());
+        }
+    }
+    // θ2 unwrapped range.
+    let mut th2 = out[0].joints[1];
+    let (mut lo, mut hi) = (th2, th2);
+    for s in &out[1..] {
+        th2 += wrap_to_pi(s.joints[1] - th2);
+        lo = lo.min(th2);
+        hi = hi.max(th2);
+    }
+    let omega_sum: f64 = out.iter().map(|s| s.manipulability).sum();
+    Verification {
+        max_pos_err: maxf(&|s| s.pos_err),
+        max_rot_err: maxf(&|s| s.rot_err),
+        min_sigma_min: minf(&|s| s.sigma_min),
+        min_singular_distance: minf(&|s| s.singular_distance),
+        max_dphi,
+        max_d2phi,
+        theta2_range: hi - lo,
+        omega_min: minf(&|s| s.manipulability),
+        omega_mean: omega_sum / n as f64,
+        omega_max: maxf(&|s| s.manipulability),
+        omega_fraction_of_max,
+    }
+}
