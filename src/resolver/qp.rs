@@ -16,7 +16,9 @@
 //! joint change |Δθ| ≤ v_max·Δt if configured, and — when θ2 is held exactly — the
 //! equalities GK1 (δ_{i+1} − δ_i) = −Δθ̄_i2 (a zero cone).
 //!
-//! P is pentadiagonal; Clarabel gets its upper triangle in CSC form. After each solve the
+//! P is pentadiagonal; Clarabel gets its upper triangle in CSC form. `model` assembles
+//! the QP of an iteration, one Clarabel solve gives a status and a step, and [`refine`] runs
+//! the trust-region loop around them. After each solve the
 //! true cost is evaluated with the closed-form IK at φ̄ + δ: a step that lowers it and keeps
 //! every sample admissible is accepted and Δ doubles (up to 8× its start), otherwise Δ is
 //! quartered. The loop stops when max|δ| < tolerance, Δ < tolerance, or after
@@ -29,10 +31,12 @@ use super::{HoldTheta2, ResolverSettings};
 use crate::arm::Arm;
 use crate::error::{Error, Result};
 use crate::joints::wrap_to_pi;
-use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
 };
+use model::{Bounds, Derivs, Linearisation, Model};
+
+pub(crate) mod model;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
@@ -155,6 +159,20 @@ pub struct QpReport {
 }
 
 impl QpReport {
+    /// Before the first iteration, at cost `terms`.
+    fn starting_at(terms: CostTerms) -> Self {
+        QpReport {
+            iterations: 0,
+            accepted: 0,
+            stop: StopReason::MaxIterations,
+            last_status: None,
+            solver_iterations: Vec::new(),
+            solve_seconds: Vec::new(),
+            initial: terms,
+            fin: terms,
+        }
+    }
+
     /// Whether the SQP converged (in step or in cost), as opposed to stalling or stopping.
     #[must_use]
     pub fn converged(&self) -> bool {
@@ -202,13 +220,13 @@ fn evaluate_path(
 }
 
 /// Derivatives at one sample: g = ∂θ/∂φ, ω′, ω″.
-fn derivatives(
+pub(crate) fn derivatives(
     grid: &CandidateGrid,
     i: usize,
     phi: f64,
     q0: &[f64; 7],
     w0: f64,
-) -> ([f64; 7], f64, f64) {
+) -> Derivs {
     const H: f64 = 1e-5;
     let prob = &grid.problems[i];
     let at = |p: f64| {
@@ -234,41 +252,45 @@ fn derivatives(
     }
 }
 
-/// Triplets → CSC (entries summed), `m × n`.
-fn csc(m: usize, n: usize, mut t: Vec<(usize, usize, f64)>) -> CscMatrix<f64> {
-    t.sort_by_key(|e| (e.1, e.0));
-    let mut colptr = vec![0usize; n + 1];
-    let mut rowval = Vec::with_capacity(t.len());
-    let mut nzval: Vec<f64> = Vec::with_capacity(t.len());
-    let mut last: Option<(usize, usize)> = None;
-    for (r, c, v) in t {
-        if last == Some((r, c)) {
-            if let Some(x) = nzval.last_mut() {
-                *x += v;
-            }
-            continue;
-        }
-        rowval.push(r);
-        nzval.push(v);
-        colptr[c + 1] += 1;
-        last = Some((r, c));
-    }
-    for c in 0..n {
-        colptr[c + 1] += colptr[c];
-    }
-    CscMatrix::new(m, n, colptr, rowval, nzval)
+/// One Clarabel solve: its status, the step δ and its interior-point iterations.
+struct Solve {
+    status: SolveStatus,
+    delta: Vec<f64>,
+    iterations: u32,
 }
 
-/// Refine `start` by SQP. `dt` is the sample spacing in seconds.
-pub fn refine(
-    arm: &Arm,
-    grid: &CandidateGrid,
-    start: &StartPath,
-    weights: &Weights,
-    settings: &ResolverSettings,
-    omega_ref: f64,
-    dt: f64,
-) -> Result<(Vec<f64>, QpReport)> {
+/// Solve `model` once with `settings`.
+fn solve(model: &Model, settings: &DefaultSettings<f64>) -> Result<Solve> {
+    let mut solver = DefaultSolver::new(
+        &model.p,
+        &model.q,
+        &model.a,
+        &model.b,
+        &model.cones,
+        settings.clone(),
+    )
+    .map_err(|e| Error::Solver {
+        status: format!("problem data rejected: {e:?}"),
+    })?;
+    solver.solve();
+    Ok(Solve {
+        status: SolveStatus::from(solver.solution.status),
+        delta: solver.solution.x,
+        iterations: solver.info.iterations,
+    })
+}
+
+/// The state of the SQP: the iterate, its evaluation, its cost, and the linearisation.
+struct Iterate {
+    phi: Vec<f64>,
+    ev: Eval,
+    terms: CostTerms,
+    /// Derivatives at `phi`; empty until computed (they change only with the iterate).
+    derivs: Vec<Derivs>,
+}
+
+/// The sizes of the start path and the grid must agree (≥ 2 samples).
+fn check_sizes(grid: &CandidateGrid, start: &StartPath) -> Result<()> {
     let n = start.phi.len();
     if n < 2
         || n != grid.rows
@@ -286,233 +308,156 @@ pub fn refine(
             },
         });
     }
+    Ok(())
+}
+
+/// Why the loop must stop on a solve without a usable step (`None`: the step is usable).
+/// Infeasibility is numerical (δ = 0 satisfies every constraint by construction: the DP
+/// keeps limits and speeds), so it keeps verified progress, or fails without any.
+fn unusable(
+    sol: &Solve,
+    report: &QpReport,
+    settings: &ResolverSettings,
+    rows: usize,
+) -> Result<Option<StopReason>> {
+    if sol.status.is_infeasible() && report.accepted == 0 {
+        let exact = settings.hold_theta2 == HoldTheta2::Exact;
+        return Err(Error::Solver {
+            status: format!(
+                "{} at SQP iteration {} ({} samples, {rows} constraints{})",
+                sol.status,
+                report.iterations,
+                sol.delta.len(),
+                if exact { ", θ2 held exactly" } else { "" }
+            ),
+        });
+    }
+    // Infeasible after progress, numerical trouble or iteration limit: keep the last
+    // accepted iterate.
+    Ok((!sol.status.is_solved()).then_some(StopReason::SolverStopped))
+}
+
+/// Clarabel's settings, the same for every solve.
+fn clarabel_settings() -> Result<DefaultSettings<f64>> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .max_iter(200)
+        .build()
+        .map_err(|e| Error::Solver {
+            status: format!("settings: {e:?}"),
+        })
+}
+
+/// The derivatives of every sample at the iterate.
+fn linearise(grid: &CandidateGrid, it: &Iterate) -> Vec<Derivs> {
+    (0..it.phi.len())
+        .into_par_iter()
+        .map(|i| derivatives(grid, i, it.phi[i], &it.ev.joints[i], it.ev.omega[i]))
+        .collect()
+}
+
+/// What a step is judged with.
+struct StepContext<'a> {
+    arm: &'a Arm,
+    grid: &'a CandidateGrid,
+    settings: &'a ResolverSettings,
+    weights: &'a Weights,
+    omega_ref: f64,
+    step_limit: f64,
+}
+
+/// The iterate φ̄ + δ when it is admissible at every sample, keeps the joint-speed limit
+/// and does not raise the true cost; `None` otherwise.
+fn try_step(ctx: &StepContext, it: &Iterate, delta: &[f64]) -> Option<Iterate> {
+    let n = it.phi.len();
+    let cand: Vec<f64> = it.phi.iter().zip(delta).map(|(p, d)| p + d).collect();
+    let e2 = evaluate_path(ctx.arm, ctx.grid, ctx.settings, &cand).ok()?;
+    if !(1..n).all(|i| within_step(&e2.joints[i - 1], &e2.joints[i], ctx.step_limit)) {
+        return None;
+    }
+    let t2 = cost::evaluate(ctx.weights, &cand, &e2.joints, &e2.omega, ctx.omega_ref);
+    (t2.total <= it.terms.total).then_some(Iterate {
+        phi: cand,
+        ev: e2,
+        terms: t2,
+        derivs: Vec::new(),
+    })
+}
+
+/// Refine `start` by SQP (the trust-region loop). `dt` is the sample spacing in seconds.
+pub fn refine(
+    arm: &Arm,
+    grid: &CandidateGrid,
+    start: &StartPath,
+    weights: &Weights,
+    settings: &ResolverSettings,
+    omega_ref: f64,
+    dt: f64,
+) -> Result<(Vec<f64>, QpReport)> {
+    check_sizes(grid, start)?;
     let qs = &settings.qp;
-    let g1 = grid.branch.gk1.as_f64();
-    let scale = (n.max(2) - 1) as f64;
-    let per_sample = 1.0 / n as f64;
-    let mut phi = start.phi.clone();
-    let mut ev =
+    let phi = start.phi.clone();
+    let ev =
         evaluate_path(arm, grid, settings, &phi).map_err(|(i, cell)| Error::InadmissibleStart {
             index: i,
             phi: phi[i],
             reason: cell.describe(),
         })?;
-    let mut terms = cost::evaluate(weights, &phi, &ev.joints, &ev.omega, omega_ref);
-    let mut report = QpReport {
-        iterations: 0,
-        accepted: 0,
-        stop: StopReason::MaxIterations,
-        last_status: None,
-        solver_iterations: Vec::new(),
-        solve_seconds: Vec::new(),
-        initial: terms,
-        fin: terms,
+    let terms = cost::evaluate(weights, &phi, &ev.joints, &ev.omega, omega_ref);
+    let mut it = Iterate {
+        phi,
+        ev,
+        terms,
+        derivs: Vec::new(),
     };
-    let limited: Vec<usize> = (0..7).filter(|&j| !arm.limits()[j].is_free()).collect();
+    let mut report = QpReport::starting_at(terms);
+    let cl_settings = clarabel_settings()?;
     let mut trust = qs.trust_region;
-    let mut derivs: Vec<([f64; 7], f64, f64)> = Vec::new();
     let step_limit = super::dp::joint_step_limit_dt(dt, qs.max_joint_speed);
+    let gk1 = grid.branch.gk1.as_f64();
     for _ in 0..qs.max_iterations {
         report.iterations += 1;
-        // Derivatives change only when the iterate does.
-        if derivs.is_empty() {
-            derivs = (0..n)
-                .into_par_iter()
-                .map(|i| derivatives(grid, i, phi[i], &ev.joints[i], ev.omega[i]))
-                .collect();
+        if it.derivs.is_empty() {
+            it.derivs = linearise(grid, &it);
         }
         let t0 = Instant::now();
-        // --- objective ---
-        let mut p_t: Vec<(usize, usize, f64)> = Vec::with_capacity(5 * n);
-        let mut q = vec![0.0; n];
-        let add_p = |r: usize, c: usize, v: f64, p_t: &mut Vec<(usize, usize, f64)>| {
-            let (r, c) = if r <= c { (r, c) } else { (c, r) };
-            p_t.push((r, c, v));
+        let lin = Linearisation {
+            phi: &it.phi,
+            joints: &it.ev.joints,
+            derivs: &it.derivs,
+            gk1,
         };
-        for i in 0..n {
-            let (_, w1, w2) = derivs[i];
-            let c = weights.manipulability * per_sample / omega_ref;
-            q[i] -= c * w1;
-            add_p(i, i, -c * w2.min(0.0) + 2.0 * qs.proximal, &mut p_t);
-        }
-        // Pair terms (δ_i, δ_{i+1}): c·(r + b δ_{i+1} − a δ_i)².
-        let pair = |i: usize,
-                    c: f64,
-                    r: f64,
-                    a: f64,
-                    b: f64,
-                    q: &mut Vec<f64>,
-                    p_t: &mut Vec<(usize, usize, f64)>| {
-            add_p(i, i, 2.0 * c * a * a, p_t);
-            add_p(i + 1, i + 1, 2.0 * c * b * b, p_t);
-            add_p(i, i + 1, -2.0 * c * a * b, p_t);
-            q[i] -= 2.0 * c * r * a;
-            q[i + 1] += 2.0 * c * r * b;
+        let bounds = Bounds {
+            intervals: &start.intervals,
+            trust,
+            dt,
         };
-        for i in 0..n.saturating_sub(1) {
-            let (ga, _, _) = derivs[i];
-            let (gb, _, _) = derivs[i + 1];
-            for j in 0..7 {
-                let c = weights.travel * scale * weights.joint_weights[j];
-                if c > 0.0 {
-                    let r = wrap_to_pi(ev.joints[i + 1][j] - ev.joints[i][j]);
-                    pair(i, c, r, ga[j], gb[j], &mut q, &mut p_t);
-                }
-            }
-            if weights.theta2_hold > 0.0 {
-                let r = wrap_to_pi(ev.joints[i + 1][1] - ev.joints[i][1]);
-                pair(i, weights.theta2_hold * scale, r, g1, g1, &mut q, &mut p_t);
-            }
-        }
-        if weights.smoothness > 0.0 {
-            let c = weights.smoothness * scale * scale * scale;
-            for i in 1..n.saturating_sub(1) {
-                let r = phi[i + 1] - 2.0 * phi[i] + phi[i - 1];
-                let idx = [i - 1, i, i + 1];
-                let v = [1.0, -2.0, 1.0];
-                for a in 0..3 {
-                    q[idx[a]] += 2.0 * c * r * v[a];
-                    for b in a..3 {
-                        add_p(idx[a], idx[b], 2.0 * c * v[a] * v[b], &mut p_t);
-                    }
-                }
-            }
-        }
-        // Scale the objective so that P's largest diagonal entry is 1: the terms grow like
-        // N and N³, and Clarabel's absolute tolerances expect O(1) data (without this it
-        // stops with InsufficientProgress from N ≈ 3000).
-        let p_scale = p_t
-            .iter()
-            .filter(|(r, c, _)| r == c)
-            .map(|e| e.2)
-            .fold(0.0f64, f64::max)
-            .max(1e-300);
-        for e in &mut p_t {
-            e.2 /= p_scale;
-        }
-        for v in &mut q {
-            *v /= p_scale;
-        }
-        let p_mat = csc(n, n, p_t);
-        // --- constraints: zero cone (exact hold) first, then inequalities ---
-        let mut a_t: Vec<(usize, usize, f64)> = Vec::new();
-        let mut b = Vec::new();
-        let mut row = 0;
-        let exact = settings.hold_theta2 == HoldTheta2::Exact;
-        if exact {
-            for i in 0..n - 1 {
-                let d2 = wrap_to_pi(ev.joints[i + 1][1] - ev.joints[i][1]);
-                a_t.push((row, i + 1, g1));
-                a_t.push((row, i, -g1));
-                b.push(-d2);
-                row += 1;
-            }
-        }
-        let n_eq = row;
-        for i in 0..n {
-            let [lo, hi] = start.intervals[i];
-            let up = (hi - phi[i]).min(trust).max(0.0);
-            let dn = (phi[i] - lo).min(trust).max(0.0);
-            a_t.push((row, i, 1.0));
-            b.push(up);
-            a_t.push((row + 1, i, -1.0));
-            b.push(dn);
-            row += 2;
-        }
-        for &j in &limited {
-            let l = arm.limits()[j];
-            for i in 0..n {
-                let g = derivs[i].0[j];
-                a_t.push((row, i, g));
-                b.push(l.max() - ev.joints[i][j]);
-                a_t.push((row + 1, i, -g));
-                b.push(ev.joints[i][j] - l.min());
-                row += 2;
-            }
-        }
-        if let Some(vmax) = qs.max_joint_speed {
-            let lim = vmax * dt;
-            for i in 0..n.saturating_sub(1) {
-                for j in 0..7 {
-                    let (ga, gb) = (derivs[i].0[j], derivs[i + 1].0[j]);
-                    let r = wrap_to_pi(ev.joints[i + 1][j] - ev.joints[i][j]);
-                    a_t.push((row, i + 1, gb));
-                    a_t.push((row, i, -ga));
-                    b.push(lim - r);
-                    a_t.push((row + 1, i + 1, -gb));
-                    a_t.push((row + 1, i, ga));
-                    b.push(lim + r);
-                    row += 2;
-                }
-            }
-        }
-        let a_mat = csc(row, n, a_t);
-        let mut cones = Vec::new();
-        if n_eq > 0 {
-            cones.push(SupportedConeT::ZeroConeT(n_eq));
-        }
-        cones.push(SupportedConeT::NonnegativeConeT(row - n_eq));
-        let cl_settings = DefaultSettingsBuilder::default()
-            .verbose(false)
-            .max_iter(200)
-            .build()
-            .map_err(|e| Error::Solver {
-                status: format!("settings: {e:?}"),
-            })?;
-        let mut solver =
-            DefaultSolver::new(&p_mat, &q, &a_mat, &b, &cones, cl_settings).map_err(|e| {
-                Error::Solver {
-                    status: format!("problem data rejected: {e:?}"),
-                }
-            })?;
-        solver.solve();
+        let model = model::assemble(arm, weights, settings, omega_ref, &lin, &bounds);
+        let sol = solve(&model, &cl_settings)?;
         report.solve_seconds.push(t0.elapsed().as_secs_f64());
-        report.solver_iterations.push(solver.info.iterations);
-        let status = SolveStatus::from(solver.solution.status);
-        report.last_status = Some(status);
-        if status.is_infeasible() {
-            // δ = 0 satisfies every constraint by construction (the DP keeps limits and
-            // speeds), so this is numerical. Keep verified progress; with none, fail.
-            if report.accepted > 0 {
-                report.stop = StopReason::SolverStopped;
-                break;
-            }
-            return Err(Error::Solver {
-                status: format!(
-                    "{status:?} at SQP iteration {} ({} samples, {} constraints{})",
-                    report.iterations,
-                    n,
-                    row,
-                    if exact { ", θ2 held exactly" } else { "" }
-                ),
-            });
-        }
-        if !status.is_solved() {
-            // Numerical trouble or iteration limit: keep the last accepted iterate.
-            report.stop = StopReason::SolverStopped;
+        report.solver_iterations.push(sol.iterations);
+        report.last_status = Some(sol.status);
+        if let Some(stop) = unusable(&sol, &report, settings, model.rows)? {
+            report.stop = stop;
             break;
         }
-        let delta = &solver.solution.x;
-        let step = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-        let cand: Vec<f64> = phi.iter().zip(delta).map(|(p, d)| p + d).collect();
-        let speed_ok =
-            |e: &Eval| (1..n).all(|i| within_step(&e.joints[i - 1], &e.joints[i], step_limit));
+        let step = sol.delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        let ctx = StepContext {
+            arm,
+            grid,
+            settings,
+            weights,
+            omega_ref,
+            step_limit,
+        };
         let mut gain = 0.0;
-        let accepted = match evaluate_path(arm, grid, settings, &cand) {
-            Ok(e2) if speed_ok(&e2) => {
-                let t2 = cost::evaluate(weights, &cand, &e2.joints, &e2.omega, omega_ref);
-                if t2.total <= terms.total {
-                    gain = terms.total - t2.total;
-                    phi = cand;
-                    ev = e2;
-                    terms = t2;
-                    derivs.clear();
-                    true
-                } else {
-                    false
-                }
+        let accepted = match try_step(&ctx, &it, &sol.delta) {
+            Some(next) => {
+                gain = it.terms.total - next.terms.total;
+                it = next;
+                true
             }
-            _ => false,
+            None => false,
         };
         if accepted {
             report.accepted += 1;
@@ -521,7 +466,7 @@ pub fn refine(
                 report.stop = StopReason::StepTolerance;
                 break;
             }
-            if gain <= COST_TOLERANCE * terms.total.abs().max(1.0) {
+            if gain <= COST_TOLERANCE * it.terms.total.abs().max(1.0) {
                 // Gauss–Newton creeps on large-residual costs: stop when a whole accepted
                 // step no longer changes the cost.
                 report.stop = StopReason::CostTolerance;
@@ -535,6 +480,6 @@ pub fn refine(
             }
         }
     }
-    report.fin = terms;
-    Ok((phi, report))
+    report.fin = it.terms;
+    Ok((it.phi, report))
 }

@@ -1,0 +1,258 @@
+//! The QP of one SQP iteration: objective ½δᵀPδ + qᵀδ and constraints Aδ + s = b, s in
+//! the cones, linearised at the current iterate (see the parent module for the formulas).
+
+use super::super::cost::Weights;
+use super::super::{HoldTheta2, QpSettings, ResolverSettings};
+use crate::arm::Arm;
+use crate::joints::wrap_to_pi;
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::SupportedConeT;
+
+/// Derivatives at one sample: g = ∂θ/∂φ, ω′, ω″.
+pub(crate) type Derivs = ([f64; 7], f64, f64);
+
+/// The iterate the QP is linearised at.
+pub(crate) struct Linearisation<'a> {
+    /// φ̄ (unwrapped).
+    pub phi: &'a [f64],
+    /// θ̄ per sample.
+    pub joints: &'a [[f64; 7]],
+    /// Derivatives per sample.
+    pub derivs: &'a [Derivs],
+    /// GK1 of the branch (∂θ2/∂φ).
+    pub gk1: f64,
+}
+
+/// Upper-triangle triplets (row, column, value) of P, and q, before scaling.
+pub(crate) struct Objective {
+    pub p: Vec<(usize, usize, f64)>,
+    pub q: Vec<f64>,
+}
+
+/// The objective of the QP in δ (unscaled: ½δᵀPδ + qᵀδ approximates the change of the
+/// cost, plus the proximal term ρ Σ δ²).
+pub(crate) fn objective(
+    weights: &Weights,
+    qs: &QpSettings,
+    omega_ref: f64,
+    lin: &Linearisation,
+) -> Objective {
+    let n = lin.phi.len();
+    let scale = (n.max(2) - 1) as f64;
+    let per_sample = 1.0 / n as f64;
+    let (derivs, joints, g1) = (lin.derivs, lin.joints, lin.gk1);
+    let mut p_t: Vec<(usize, usize, f64)> = Vec::with_capacity(5 * n);
+    let mut q = vec![0.0; n];
+    let add_p = |r: usize, c: usize, v: f64, p_t: &mut Vec<(usize, usize, f64)>| {
+        let (r, c) = if r <= c { (r, c) } else { (c, r) };
+        p_t.push((r, c, v));
+    };
+    for i in 0..n {
+        let (_, w1, w2) = derivs[i];
+        let c = weights.manipulability * per_sample / omega_ref;
+        q[i] -= c * w1;
+        add_p(i, i, -c * w2.min(0.0) + 2.0 * qs.proximal, &mut p_t);
+    }
+    // Pair terms (δ_i, δ_{i+1}): c·(r + b δ_{i+1} − a δ_i)².
+    let pair = |i: usize,
+                c: f64,
+                r: f64,
+                a: f64,
+                b: f64,
+                q: &mut Vec<f64>,
+                p_t: &mut Vec<(usize, usize, f64)>| {
+        add_p(i, i, 2.0 * c * a * a, p_t);
+        add_p(i + 1, i + 1, 2.0 * c * b * b, p_t);
+        add_p(i, i + 1, -2.0 * c * a * b, p_t);
+        q[i] -= 2.0 * c * r * a;
+        q[i + 1] += 2.0 * c * r * b;
+    };
+    for i in 0..n.saturating_sub(1) {
+        let (ga, _, _) = derivs[i];
+        let (gb, _, _) = derivs[i + 1];
+        for j in 0..7 {
+            let c = weights.travel * scale * weights.joint_weights[j];
+            if c > 0.0 {
+                let r = wrap_to_pi(joints[i + 1][j] - joints[i][j]);
+                pair(i, c, r, ga[j], gb[j], &mut q, &mut p_t);
+            }
+        }
+        if weights.theta2_hold > 0.0 {
+            let r = wrap_to_pi(joints[i + 1][1] - joints[i][1]);
+            pair(i, weights.theta2_hold * scale, r, g1, g1, &mut q, &mut p_t);
+        }
+    }
+    if weights.smoothness > 0.0 {
+        let c = weights.smoothness * scale * scale * scale;
+        let phi = lin.phi;
+        for i in 1..n.saturating_sub(1) {
+            let r = phi[i + 1] - 2.0 * phi[i] + phi[i - 1];
+            let idx = [i - 1, i, i + 1];
+            let v = [1.0, -2.0, 1.0];
+            for a in 0..3 {
+                q[idx[a]] += 2.0 * c * r * v[a];
+                for b in a..3 {
+                    add_p(idx[a], idx[b], 2.0 * c * v[a] * v[b], &mut p_t);
+                }
+            }
+        }
+    }
+    Objective { p: p_t, q }
+}
+
+/// Scale the objective so that P's largest diagonal entry is 1: the terms grow like N and
+/// N³, and Clarabel's absolute tolerances expect O(1) data (without this it stops with
+/// InsufficientProgress from N ≈ 3000).
+fn scale_objective(obj: &mut Objective) {
+    let p_scale = obj
+        .p
+        .iter()
+        .filter(|(r, c, _)| r == c)
+        .map(|e| e.2)
+        .fold(0.0f64, f64::max)
+        .max(1e-300);
+    for e in &mut obj.p {
+        e.2 /= p_scale;
+    }
+    for v in &mut obj.q {
+        *v /= p_scale;
+    }
+}
+
+/// Constraint triplets of A, b, and the number of equality rows (first).
+struct Constraints {
+    a: Vec<(usize, usize, f64)>,
+    b: Vec<f64>,
+    n_eq: usize,
+    rows: usize,
+}
+
+/// What bounds the step: the DP's intervals, the trust region, the step length in time.
+pub(crate) struct Bounds<'a> {
+    /// Admissible interval per sample (unwrapped).
+    pub intervals: &'a [[f64; 2]],
+    /// Trust-region radius Δ, rad.
+    pub trust: f64,
+    /// Sample spacing, s.
+    pub dt: f64,
+}
+
+/// Zero cone (θ2 held exactly) first, then the inequalities: intervals ∩ trust region,
+/// linearised joint limits, linearised joint-speed limits.
+fn constraints(
+    arm: &Arm,
+    settings: &ResolverSettings,
+    lin: &Linearisation,
+    bounds: &Bounds,
+) -> Constraints {
+    let n = lin.phi.len();
+    let (phi, joints, derivs, g1) = (lin.phi, lin.joints, lin.derivs, lin.gk1);
+    let mut a_t: Vec<(usize, usize, f64)> = Vec::new();
+    let mut b = Vec::new();
+    let mut row = 0;
+    if settings.hold_theta2 == HoldTheta2::Exact {
+        for i in 0..n - 1 {
+            let d2 = wrap_to_pi(joints[i + 1][1] - joints[i][1]);
+            a_t.push((row, i + 1, g1));
+            a_t.push((row, i, -g1));
+            b.push(-d2);
+            row += 1;
+        }
+    }
+    let n_eq = row;
+    for i in 0..n {
+        let [lo, hi] = bounds.intervals[i];
+        let up = (hi - phi[i]).min(bounds.trust).max(0.0);
+        let dn = (phi[i] - lo).min(bounds.trust).max(0.0);
+        a_t.push((row, i, 1.0));
+        b.push(up);
+        a_t.push((row + 1, i, -1.0));
+        b.push(dn);
+        row += 2;
+    }
+    for j in (0..7).filter(|&j| !arm.limits()[j].is_free()) {
+        let l = arm.limits()[j];
+        for i in 0..n {
+            let g = derivs[i].0[j];
+            a_t.push((row, i, g));
+            b.push(l.max() - joints[i][j]);
+            a_t.push((row + 1, i, -g));
+            b.push(joints[i][j] - l.min());
+            row += 2;
+        }
+    }
+    if let Some(vmax) = settings.qp.max_joint_speed {
+        let lim = vmax * bounds.dt;
+        for i in 0..n.saturating_sub(1) {
+            for j in 0..7 {
+                let (ga, gb) = (derivs[i].0[j], derivs[i + 1].0[j]);
+                let r = wrap_to_pi(joints[i + 1][j] - joints[i][j]);
+                a_t.push((row, i + 1, gb));
+                a_t.push((row, i, -ga));
+                b.push(lim - r);
+                a_t.push((row + 1, i + 1, -gb));
+                a_t.push((row + 1, i, ga));
+                b.push(lim + r);
+                row += 2;
+            }
+        }
+    }
+    Constraints {
+        a: a_t,
+        b,
+        n_eq,
+        rows: row,
+    }
+}
+
+/// Triplets → CSC (entries summed, in the order given), `m × n`.
+fn csc(m: usize, n: usize, t: Vec<(usize, usize, f64)>) -> CscMatrix<f64> {
+    let mut rows = Vec::with_capacity(t.len());
+    let mut cols = Vec::with_capacity(t.len());
+    let mut vals = Vec::with_capacity(t.len());
+    for (r, c, v) in t {
+        rows.push(r);
+        cols.push(c);
+        vals.push(v);
+    }
+    CscMatrix::new_from_triplets(m, n, rows, cols, vals)
+}
+
+/// The assembled QP, in Clarabel's form.
+pub(crate) struct Model {
+    pub p: CscMatrix<f64>,
+    pub q: Vec<f64>,
+    pub a: CscMatrix<f64>,
+    pub b: Vec<f64>,
+    pub cones: Vec<SupportedConeT<f64>>,
+    /// Constraint rows.
+    pub rows: usize,
+}
+
+/// Assemble the QP of one iteration.
+pub(crate) fn assemble(
+    arm: &Arm,
+    weights: &Weights,
+    settings: &ResolverSettings,
+    omega_ref: f64,
+    lin: &Linearisation,
+    bounds: &Bounds,
+) -> Model {
+    let n = lin.phi.len();
+    let mut obj = objective(weights, &settings.qp, omega_ref, lin);
+    scale_objective(&mut obj);
+    let con = constraints(arm, settings, lin, bounds);
+    let mut cones = Vec::new();
+    if con.n_eq > 0 {
+        cones.push(SupportedConeT::ZeroConeT(con.n_eq));
+    }
+    cones.push(SupportedConeT::NonnegativeConeT(con.rows - con.n_eq));
+    Model {
+        p: csc(n, n, obj.p),
+        q: obj.q,
+        a: csc(con.rows, n, con.a),
+        b: con.b,
+        cones,
+        rows: con.rows,
+    }
+}
