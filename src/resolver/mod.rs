@@ -20,6 +20,8 @@
 //! [`Resolution::velocity`].
 
 pub mod candidates;
+#[cfg(test)]
+mod checks;
 pub mod cost;
 pub mod dp;
 pub mod qp;

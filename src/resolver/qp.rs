@@ -184,13 +184,13 @@ impl QpReport {
 }
 
 /// The iterate's evaluation: joints, ω per sample.
-struct Eval {
-    joints: Vec<[f64; 7]>,
-    omega: Vec<f64>,
+pub(crate) struct Eval {
+    pub(crate) joints: Vec<[f64; 7]>,
+    pub(crate) omega: Vec<f64>,
 }
 
 /// Evaluate a path; `Err((sample, cell))` for the first sample not admissible there.
-fn evaluate_path(
+pub(crate) fn evaluate_path(
     arm: &Arm,
     grid: &CandidateGrid,
     settings: &ResolverSettings,
