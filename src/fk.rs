@@ -1,4 +1,5 @@
-//! Forward kinematics from the modified (Craig) D-H table of SPEC.md §2.
+//! Forward kinematics from the modified (Craig) D-H table ([`dh_table`];
+//! docs/CONVENTIONS.md, "D-H table").
 //!
 //! Each joint transform is `T_{i-1,i} = RotX(α_{i-1}) · TransX(a_{i-1}) · RotZ(θ_i) · TransZ(d_i)`:
 //!
@@ -14,7 +15,7 @@
 //!
 //! There is no tool frame: the end-effector position is the wrist centre W.
 
-use crate::arm::Arm;
+use crate::arm::{Arm, Geometry};
 use crate::joints::Joints;
 use crate::pose::Pose;
 use nalgebra::{Matrix3, Rotation3, Vector3};
@@ -63,17 +64,44 @@ impl Frame {
     }
 }
 
-/// The D-H row i (1-based) as (α_{i-1} = π/2?, a_{i-1}, d_i).
-fn dh_row(arm: &Arm, i: usize) -> (bool, f64, f64) {
-    let g = arm.geometry();
-    match i {
-        1 => (false, 0.0, g.d1()),
-        2 => (true, 0.0, 0.0),
-        3 => (false, g.d2(), 0.0),
-        4 => (false, g.d3(), 0.0),
-        5 => (true, 0.0, g.d4()),
-        _ => (true, 0.0, 0.0), // 6 and 7
-    }
+/// One row of the modified D-H table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DhRow {
+    /// α_{i-1} = +π/2 (else 0): the only two values in this table, kept as a flag so that
+    /// cos(π/2) is exactly 0.
+    pub alpha_half_pi: bool,
+    /// a_{i-1}, mm.
+    pub a: f64,
+    /// d_i, mm.
+    pub d: f64,
+}
+
+/// The D-H table of `geometry`, rows i = 1..7 (index 0 is joint 1): the one table behind
+/// FK and the URDF export.
+///
+/// ```
+/// use redres::{fk::dh_table, Geometry};
+/// let t = dh_table(&Geometry::PAPER);
+/// assert_eq!((t[0].a, t[0].d), (0.0, 10.0)); // d1
+/// assert_eq!((t[2].a, t[3].a), (20.0, 30.0)); // a2 = d2, a3 = d3
+/// assert!(t[4].alpha_half_pi && t[4].d == 20.0); // α4 = π/2, d5 = d4
+/// ```
+#[must_use]
+pub fn dh_table(g: &Geometry) -> [DhRow; 7] {
+    let row = |alpha_half_pi, a, d| DhRow {
+        alpha_half_pi,
+        a,
+        d,
+    };
+    [
+        row(false, 0.0, g.d1()),
+        row(true, 0.0, 0.0),
+        row(false, g.d2(), 0.0),
+        row(false, g.d3(), 0.0),
+        row(true, 0.0, g.d4()),
+        row(true, 0.0, 0.0),
+        row(true, 0.0, 0.0),
+    ]
 }
 
 /// All seven joint frames {1}..{7} in the base frame (index 0 is frame {1}).
@@ -88,9 +116,9 @@ fn dh_row(arm: &Arm, i: usize) -> (bool, f64, f64) {
 pub fn frames(arm: &Arm, q: &Joints) -> [Frame; 7] {
     let mut out = [Frame::IDENTITY; 7];
     let mut cur = Frame::IDENTITY;
-    for (i, slot) in out.iter_mut().enumerate() {
-        let (half_pi, a, d) = dh_row(arm, i + 1);
-        cur = cur.then_dh(half_pi, a, q.as_vector()[i], d);
+    let table = dh_table(arm.geometry());
+    for (i, (slot, row)) in out.iter_mut().zip(table).enumerate() {
+        cur = cur.then_dh(row.alpha_half_pi, row.a, q.as_vector()[i], row.d);
         *slot = cur;
     }
     out

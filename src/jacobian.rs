@@ -8,6 +8,7 @@
 use crate::arm::Arm;
 use crate::fk::frames;
 use crate::joints::Joints;
+use crate::vec2::cross;
 use nalgebra::{Matrix3, Matrix6, SMatrix};
 
 /// A 6×7 Jacobian.
@@ -140,7 +141,6 @@ pub(crate) fn omega_planar(r: f64, sa: [f64; 2], ae: [f64; 2], ew: [f64; 2], w: 
         s6: s6_sq,
         c6: c6_sq,
     } = w;
-    let cross = |a: [f64; 2], b: [f64; 2]| a[0] * b[1] - a[1] * b[0];
     let aw = [ae[0] + ew[0], ae[1] + ew[1]];
     let sw = [sa[0] + aw[0], sa[1] + aw[1]];
     let (x1, x2, x3) = (cross(sw, aw), cross(sw, ew), cross(aw, ew));

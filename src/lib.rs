@@ -60,6 +60,7 @@ pub mod resolver;
 pub mod singularity;
 pub mod trajectory;
 pub mod urdf;
+mod vec2;
 
 pub use arm::{Arm, Geometry, JointLimit};
 pub use error::{Error, Result};

@@ -156,15 +156,19 @@ impl Pose {
     #[must_use]
     pub fn rotation_error(&self, other: &Pose) -> f64 {
         let d = self.rotation.matrix().transpose() * other.rotation.matrix();
-        // angle = atan2(|axis·sin|, cos) from the skew and symmetric parts: accurate near 0.
-        let s = Vector3::new(
-            d[(2, 1)] - d[(1, 2)],
-            d[(0, 2)] - d[(2, 0)],
-            d[(1, 0)] - d[(0, 1)],
-        )
-        .norm()
-            * 0.5;
-        let c = (d.trace() - 1.0) * 0.5;
+        let (_, s, c) = rotation_sin_cos(&d);
         s.atan2(c)
     }
+}
+
+/// The rotation angle θ of a rotation matrix through its parts: (axis·sin θ from the skew
+/// part, sin θ = its norm, cos θ = (tr − 1)/2). θ = atan2(sin, cos) stays accurate near 0,
+/// where acos((tr − 1)/2) loses it (and is NaN when round-off puts the trace above 3).
+pub(crate) fn rotation_sin_cos(m: &Matrix3<f64>) -> (Vector3<f64>, f64, f64) {
+    let skew = Vector3::new(
+        m[(2, 1)] - m[(1, 2)],
+        m[(0, 2)] - m[(2, 0)],
+        m[(1, 0)] - m[(0, 1)],
+    ) * 0.5;
+    (skew, skew.norm(), (m.trace() - 1.0) * 0.5)
 }

@@ -205,16 +205,8 @@ pub fn to_urdf(arm: &Arm) -> String {
         "  <link name=\"{TIP_LINK}\"/>\n  <!-- joint origins: xyz = RotX(alpha_(i-1))·(a_(i-1), 0, d_i), rpy = (alpha_(i-1), 0, 0) -->"
     );
 
-    // Joints: (parent, α_{i-1} = π/2?, a_{i-1}, d_i).
-    let rows: [(bool, f64, f64); 7] = [
-        (false, 0.0, d1),
-        (true, 0.0, 0.0),
-        (false, d2, 0.0),
-        (false, d3, 0.0),
-        (true, 0.0, d4),
-        (true, 0.0, 0.0),
-        (true, 0.0, 0.0),
-    ];
+    // Joints: the D-H table (α_{i-1} = π/2?, a_{i-1}, d_i), in metres.
+    let rows = crate::fk::dh_table(g).map(|r| (r.alpha_half_pi, r.a / 1000.0, r.d / 1000.0));
     for (i, &(half_pi, a, d)) in rows.iter().enumerate() {
         let parent = if i == 0 {
             "base_link".to_string()

@@ -127,15 +127,7 @@ struct Elbow {
     a47: [f64; 3],
 }
 
-#[inline]
-fn cross2(a: [f64; 2], b: [f64; 2]) -> f64 {
-    a[0] * b[1] - a[1] * b[0]
-}
-
-#[inline]
-fn dot2(a: [f64; 2], b: [f64; 2]) -> f64 {
-    a[0] * b[0] + a[1] * b[1]
-}
+use crate::vec2::{cross as cross2, dot as dot2};
 
 impl IkProblem {
     /// Prepare `pose` for IK on `arm`. Fails if W is on the joint-1 axis or out of reach.

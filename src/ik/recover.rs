@@ -6,6 +6,7 @@ use crate::error::{Error, Result};
 use crate::fk::{fk, points};
 use crate::joints::{wrap_to_pi, Joints};
 use crate::pose::Pose;
+use crate::vec2::{cross, dot};
 use serde::Serialize;
 
 /// What a joint vector means in redres's parametrisation.
@@ -53,8 +54,6 @@ pub fn recover(arm: &Arm, q: &Joints) -> Result<Recovered> {
     };
     let sw = hv(w);
     let sa = hv(pts.a);
-    let cross = |a: [f64; 2], b: [f64; 2]| a[0] * b[1] - a[1] * b[0];
-    let dot = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
     let phi = wrap_to_pi(cross(sw, sa).atan2(dot(sw, sa)));
 
     let (s1, c1) = q.as_vector()[0].sin_cos();

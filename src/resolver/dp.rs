@@ -21,7 +21,7 @@ use super::cost::{self, step_cost, Weights};
 use super::ResolverSettings;
 use crate::arm::Arm;
 use crate::error::{Error, Result};
-use crate::joints::wrap_to_pi;
+use crate::joints::{unwrap_angles, wrap_to_pi};
 use crate::trajectory::Sample;
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -241,13 +241,9 @@ pub fn theta2_constant(
     let m = cs.len();
     let g1 = grid.branch.gk1.as_f64();
     let path_for = |c: f64| -> Vec<f64> {
-        let mut phi: Vec<f64> = (0..n)
-            .map(|i| wrap_to_pi(g1 * (c - grid.problems[i].phi_sm(grid.branch.gk1))))
-            .collect();
-        for i in 1..n {
-            phi[i] = phi[i - 1] + wrap_to_pi(phi[i] - phi[i - 1]);
-        }
-        phi
+        unwrap_angles(
+            (0..n).map(|i| wrap_to_pi(g1 * (c - grid.problems[i].phi_sm(grid.branch.gk1)))),
+        )
     };
     // Ok(cost) when every sample is admissible; Err((first failing sample, why)).
     let speed_step = joint_step_limit(samples, settings);

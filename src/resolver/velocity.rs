@@ -52,7 +52,7 @@ use crate::error::{check_positive, Error, Result};
 use crate::fk::fk;
 use crate::ik::{recover, Branch, IkProblem};
 use crate::jacobian::{jacobian, manipulability_closed_form, sigma_min, singular_index, Jacobian};
-use crate::joints::{wrap_to_pi, Joints};
+use crate::joints::{unwrap_angles, wrap_to_pi, Joints};
 use crate::pose::Pose;
 use crate::singularity::SingularSet;
 use crate::trajectory::Sample;
@@ -185,13 +185,7 @@ pub fn sample_twist(s: &Sample) -> [f64; 6] {
 /// The rotation vector (axis · angle) of a rotation matrix, accurate near angle 0, where
 /// acos((tr − 1)/2) loses it (and is NaN when round-off puts the trace above 3).
 fn rotation_vector(m: &Matrix3<f64>) -> Vector3<f64> {
-    let s = Vector3::new(
-        m[(2, 1)] - m[(1, 2)],
-        m[(0, 2)] - m[(2, 0)],
-        m[(1, 0)] - m[(0, 1)],
-    ) * 0.5;
-    let sin = s.norm();
-    let cos = (m.trace() - 1.0) * 0.5;
+    let (s, sin, cos) = crate::pose::rotation_sin_cos(m);
     if sin > 1e-9 || cos > 0.0 {
         let angle = sin.atan2(cos);
         if sin > 0.0 {
@@ -505,10 +499,7 @@ pub fn resolve(
         out.push(s);
         branches.push(b);
     }
-    let mut phi = vec![out[0].phi; out.len()];
-    for i in 1..out.len() {
-        phi[i] = phi[i - 1] + wrap_to_pi(out[i].phi - out[i - 1].phi);
-    }
+    let phi = unwrap_angles(out.iter().map(|s| s.phi));
     let verification = summarize(&out, &phi, f64::NAN);
     let q_all: Vec<[f64; 7]> = out.iter().map(|s| s.joints).collect();
     let omega: Vec<f64> = out.iter().map(|s| s.manipulability).collect();

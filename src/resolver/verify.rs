@@ -7,7 +7,7 @@ use crate::arm::Arm;
 use crate::error::{Error, Result};
 use crate::fk::fk;
 use crate::jacobian::{sigma_min, singular_index};
-use crate::joints::{wrap_to_pi, Joints};
+use crate::joints::{unwrap_angles, wrap_to_pi, Joints};
 use crate::trajectory::Sample;
 
 /// Tolerances a result must meet: tracking error (mm, rad) and the smallest σ_min(J) that
@@ -128,13 +128,11 @@ pub(crate) fn summarize(
         }
     }
     // θ2 unwrapped range.
-    let mut th2 = out[0].joints[1];
-    let (mut lo, mut hi) = (th2, th2);
-    for s in &out[1..] {
-        th2 += wrap_to_pi(s.joints[1] - th2);
-        lo = lo.min(th2);
-        hi = hi.max(th2);
-    }
+    let (lo, hi) = unwrap_angles(out.iter().map(|s| s.joints[1]))
+        .into_iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| {
+            (lo.min(t), hi.max(t))
+        });
     let omega_sum: f64 = out.iter().map(|s| s.manipulability).sum();
     Verification {
         max_pos_err: maxf(&|s| s.pos_err),

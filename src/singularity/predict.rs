@@ -265,12 +265,8 @@ pub fn predict(arm: &Arm, pose: &Pose) -> Result<SingularSet> {
     predict_with(arm, pose, &PredictTolerance::default())
 }
 
-/// In plane-P coordinates (h along u = (p_x, p_y, 0)/r, v along z₀, origin S).
-type V2 = [f64; 2];
-
-fn cross(a: V2, b: V2) -> f64 {
-    a[0] * b[1] - a[1] * b[0]
-}
+// In plane-P coordinates (h along u = (p_x, p_y, 0)/r, v along z₀, origin S).
+use crate::vec2::{cross, V2};
 
 fn sub(a: V2, b: V2) -> V2 {
     [a[0] - b[0], a[1] - b[1]]
