@@ -3,7 +3,7 @@
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
-/// Link lengths of the arm, in millimetres (SPEC.md §1):
+/// Link lengths of the arm, in millimetres (docs/CONVENTIONS.md, "D-H table"):
 /// d1 = |OS|, d2 = |SA|, d3 = |AE|, d4 = |EW|.
 ///
 /// Construct with [`Geometry::new`], which checks that each length is finite and > 0.
@@ -144,6 +144,17 @@ impl JointLimit {
 /// The arm: geometry plus joint limits (all free by default).
 ///
 /// Immutable and `Send + Sync`; every algorithm is a pure function of `&Arm`.
+///
+/// ```
+/// use redres::{Arm, Geometry, JointLimit, Joints};
+/// let arm = Arm::new(Geometry::new(10.0, 20.0, 30.0, 20.0).unwrap());
+/// assert_eq!(arm, Arm::paper());
+/// let mut limits = [JointLimit::FREE; 7];
+/// limits[1] = JointLimit::new(2, -1.0, 1.0).unwrap(); // θ2 ∈ [−1, 1] rad
+/// let limited = arm.clone().with_limits(limits);
+/// let q = Joints::try_new([0.0, 1.5, 0.0, 0.0, 0.0, 0.0, 0.0]).unwrap();
+/// assert!(arm.within_limits(&q) && !limited.within_limits(&q));
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Arm {
     geometry: Geometry,

@@ -10,7 +10,7 @@ fn main() -> ExitCode {
     match cli::run() {
         Ok(code) => code,
         Err(e) => {
-            // One line, no backtrace (SPEC.md §7).
+            // One line, no backtrace, exit code 2.
             let msg = e.to_string().replace('\n', " ");
             eprintln!("error: {msg}");
             ExitCode::from(2)

@@ -2,7 +2,7 @@
 //!
 //! The pose vector is `[x, y, z, roll, pitch, yaw]` (mm, rad) with
 //! R = Rz(yaw) · Ry(pitch) · Rx(roll): roll about the base x axis first, then pitch about
-//! the base y axis, then yaw about the base z axis (SPEC.md §3).
+//! the base y axis, then yaw about the base z axis (docs/CONVENTIONS.md, "Pose vector").
 
 use crate::error::{check_all_finite, Error, Result};
 use nalgebra::{Matrix3, Rotation3, Vector3};
@@ -25,6 +25,17 @@ pub struct Rpy {
 /// A pose of the end-effector: orientation R of frame {7} and position of W, base frame.
 ///
 /// The rotation is a proper orthonormal matrix by construction.
+///
+/// ```
+/// use redres::Pose;
+/// // x, y, z in mm, then roll, pitch, yaw in rad: R = Rz(yaw)·Ry(pitch)·Rx(roll).
+/// let p = Pose::from_xyz_rpy([30.0, 0.0, 10.0, 0.2, 0.3, 0.5]).unwrap();
+/// assert_eq!(p.position().x, 30.0);
+/// let rpy = p.rpy();
+/// assert!((rpy.roll - 0.2).abs() < 1e-12 && (rpy.yaw - 0.5).abs() < 1e-12);
+/// // A rotation matrix that is not one is an error, not a silent fix.
+/// assert!(Pose::from_slice(&[1., 0., 0., 0., 1., 0., 0., 0., 1.1, 40., 10., 10.]).is_err());
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Pose {
     rotation: Rotation3<f64>,

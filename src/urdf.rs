@@ -16,7 +16,7 @@
 //!
 //! which is one URDF joint with `xyz = (a_{i-1}, −sin α_{i-1}·d_i, cos α_{i-1}·d_i)`,
 //! `rpy = (α_{i-1}, 0, 0)` and `axis = (0, 0, 1)`: no extra fixed offset is needed, and the
-//! URDF link `link{i}` *is* D-H frame {i}. With α ∈ {0, π/2} (SPEC.md §2):
+//! URDF link `link{i}` *is* D-H frame {i}. With α ∈ {0, π/2} (docs/CONVENTIONS.md, "D-H table"):
 //!
 //! | joint | xyz (m) | rpy |
 //! |---|---|---|
@@ -133,7 +133,7 @@ pub fn to_urdf(arm: &Arm) -> String {
     let _ = writeln!(s, "<?xml version=\"1.0\"?>");
     let _ = writeln!(
         s,
-        "<!-- 7-DOF arm of Shi et al. (Sensors 2021), exported by redres {}.\n     Geometry d1..d4 = {}, {}, {}, {} mm (written in metres). joint1..joint7 are\n     redres's theta1..theta7 (modified D-H, SPEC.md section 2); link \"tip\" is frame 7 at\n     the wrist centre W. Joint effort and velocity limits are placeholders (redres has no\n     dynamics); link inertials are solid aluminium cylinders of the drawn shape. -->",
+        "<!-- 7-DOF arm of Shi et al. (Sensors 2021), exported by redres {}.\n     Geometry d1..d4 = {}, {}, {}, {} mm (written in metres). joint1..joint7 are\n     redres's theta1..theta7 (modified D-H, the table of redres::fk::dh_table); link \"tip\" is frame 7 at\n     the wrist centre W. Joint effort and velocity limits are placeholders (redres has no\n     dynamics); link inertials are solid aluminium cylinders of the drawn shape. -->",
         env!("CARGO_PKG_VERSION"),
         g.d1(),
         g.d2(),

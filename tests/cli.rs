@@ -1,4 +1,4 @@
-//! The `redres` binary: SPEC.md §7 contract, negative numbers, one-line errors.
+//! The `redres` binary: its JSON output, negative numbers, one-line errors.
 
 use serde_json::Value;
 use std::process::{Command, Output};

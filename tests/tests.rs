@@ -1,5 +1,8 @@
 //! The one integration-test binary (one link instead of N on two cores).
 
+// Index loops over samples and joints read like the formulas they check.
+#![allow(clippy::needless_range_loop)]
+
 mod util;
 
 mod baseline;

@@ -72,7 +72,7 @@ fn urdf_carries_the_joint_limits() {
     let arm = Arm::paper().with_limits(lims);
     let chain = load(&urdf::to_urdf(&arm), "limits");
     for (j, joint) in chain.iter_joints().enumerate() {
-        let r = joint.limits.clone().unwrap();
+        let r = joint.limits.unwrap();
         assert_eq!(
             (r.min, r.max),
             (lims[j].min(), lims[j].max()),
@@ -85,7 +85,7 @@ fn urdf_carries_the_joint_limits() {
     // Free joints: the whole circle.
     let free = load(&urdf::to_urdf(&Arm::paper()), "free");
     for joint in free.iter_joints() {
-        let r = joint.limits.clone().unwrap();
+        let r = joint.limits.unwrap();
         assert_eq!(
             (r.min, r.max),
             (-std::f64::consts::PI, std::f64::consts::PI)
@@ -110,7 +110,7 @@ fn cli_urdf_writes_the_library_text() {
     let got: Vec<f64> = chain
         .iter_joints()
         .flat_map(|j| {
-            let r = j.limits.clone().unwrap();
+            let r = j.limits.unwrap();
             [r.min, r.max]
         })
         .collect();

@@ -35,7 +35,7 @@ pub enum Command {
     Ik(IkArgs),
     /// Singular redundancy angles of a pose, per branch, with the condition behind each.
     #[command(
-        after_help = "Examples:\n  redres singular --pose 30,0,10,0.2,0.3,0.5 --json\n  redres singular --pose 1,0,0,0,1,0,0,0,1,40,10,10\n\nConditions (SPEC.md §5): 1 s6=0 & s3=0, 2 s6=0 & s5=0 (type I, avoidable by φ);\n3 W on the joint-1 axis, 4 S, A, E, W collinear (type II)."
+        after_help = "Examples:\n  redres singular --pose 30,0,10,0.2,0.3,0.5 --json\n  redres singular --pose 1,0,0,0,1,0,0,0,1,40,10,10\n\nConditions (docs/CONVENTIONS.md, \"Singular conditions\"): 1 s6=0 & s3=0, 2 s6=0 & s5=0 (type I, avoidable by φ);\n3 W on the joint-1 axis, 4 S, A, E, W collinear (type II)."
     )]
     Singular(SingularArgs),
     /// Resolve φ along a trajectory from a TOML config; write trajectory.csv, summary.json, figures.

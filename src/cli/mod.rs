@@ -1,5 +1,5 @@
 //! Subcommands of `redres`. Each parses its arguments, calls the library, and prints text
-//! or (with `--json`) the JSON of SPEC.md §7.
+//! or (with `--json`) JSON; failures are one line `error: …` and exit code 2.
 
 mod args;
 mod output;

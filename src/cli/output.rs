@@ -1,4 +1,4 @@
-//! Running `fk` and `ik` and formatting their results (text, or JSON per SPEC.md §7).
+//! Running `fk` and `ik` and formatting their results (text, or JSON).
 
 use super::args::{
     parse_branches, parse_list, parse_number, FkArgs, IkArgs, PlanArgs, SingularArgs, UrdfArgs,

@@ -1,4 +1,5 @@
-//! Closed-form inverse kinematics over the redundancy angle φ (paper §2.3, SPEC.md §4).
+//! Closed-form inverse kinematics over the redundancy angle φ (paper §2.3; docs/CONVENTIONS.md,
+//! "Redundancy angle φ" and "Branches").
 //!
 //! For a pose (R, W), a redundancy angle φ and a branch (GK1, GK2, GK3) the five steps are:
 //!
@@ -21,7 +22,7 @@
 //! rotation left after θ5 and θ6 cancels the error of θ5, so the pose is matched to
 //! round-off even where s6 is small. When s6 ≤ [`WRIST_ALIGNED_TOL`] (axes 5 and 7
 //! aligned) only θ5 ∓ θ7 is fixed: θ6 is set to 0 or π, θ7 to the reference angle
-//! (default 0) and the solution is flagged [`IkSolution::wrist_aligned`] (SPEC.md §4).
+//! (default 0) and the solution is flagged [`IkSolution::wrist_aligned`].
 
 mod branch;
 mod phi;
@@ -472,6 +473,18 @@ pub fn solve(arm: &Arm, pose: &Pose, phi: f64, branch: Branch) -> Result<IkSolut
 }
 
 /// IK for all 8 branches at `phi`, in the order of [`Branch::ALL`].
+///
+/// ```
+/// use redres::{fk, ik, Arm, Branch, Pose};
+/// let arm = Arm::paper();
+/// let pose = Pose::from_xyz_rpy([30.0, 0.0, 10.0, 0.2, 0.3, 0.5]).unwrap();
+/// let all = ik::solve_all(&arm, &pose, 0.5).unwrap();
+/// for (sol, b) in all.iter().zip(Branch::ALL) {
+///     // Every branch reaches the pose exactly, and is recovered as itself.
+///     assert!(fk::fk(&arm, &sol.joints).position_error(&pose) < 1e-9);
+///     assert_eq!(ik::recover(&arm, &sol.joints).unwrap().branch, b);
+/// }
+/// ```
 pub fn solve_all(arm: &Arm, pose: &Pose, phi: f64) -> Result<[IkSolution; 8]> {
     IkProblem::new(arm, pose)?.solve_all(phi)
 }

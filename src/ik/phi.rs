@@ -1,4 +1,4 @@
-//! The feasible set of the redundancy angle φ for a wrist-centre position (SPEC.md §4).
+//! The feasible set of the redundancy angle φ for a wrist-centre position (docs/CONVENTIONS.md, "Redundancy angle φ").
 //!
 //! The triangle A-E-W closes iff |d3 − d4| ≤ |AW| ≤ d3 + d4, with
 //! |AW|² = d2² + |SW|² − 2·d2·|SW|·cos φ. As |AW| grows with |φ|, the set is

@@ -15,9 +15,8 @@
 //!
 //! [`Method::Velocity`] picks the velocity-level baseline instead ([`velocity`]):
 //! resolved-rate control with a null-space ω gradient, no grid, no look-ahead; its tracking
-//! error is reported, not enforced. Both return a [`Resolution`]; the position method's
-//! grid and SQP report are `None` for the velocity method, whose report is in
-//! [`Resolution::velocity`].
+//! error is reported, not enforced. Both return a [`Resolution`], whose
+//! [`MethodReport`] is the report of the method that ran.
 
 pub mod candidates;
 #[cfg(test)]
@@ -200,7 +199,27 @@ impl Resolution {
 pub const MAX_CELLS: f64 = 3e7;
 
 /// Resolve φ along `samples` with `settings.method`. `progress` is called once per
-/// evaluated grid row (position) or integrated sample (velocity).
+/// evaluated grid row (position) or integrated sample (velocity). The settings are valid
+/// by construction; the samples must be ≥ 2 with finite, strictly increasing times.
+///
+/// ```
+/// use redres::resolver::{self, ResolverSettings};
+/// use redres::trajectory::{PathKind, Trajectory, Waypoint};
+/// use redres::Arm;
+/// let arm = Arm::paper();
+/// let w = |t, x| Waypoint { t, pose: [x, 10.0, 10.0, 0.6, 0.4, 1.2] };
+/// let samples = Trajectory::new(PathKind::Linear, &[w(0.0, 30.0), w(10.0, 32.0)])
+///     .unwrap()
+///     .sample(21)
+///     .unwrap();
+/// let settings = ResolverSettings::builder().grid(360).build().unwrap();
+/// let res = resolver::resolve(&arm, &samples, &settings, &|| {}).unwrap();
+/// assert_eq!(res.samples.len(), 21);
+/// // Every pose is tracked exactly, clear of the predicted singular φ.
+/// assert!(res.verification.max_pos_err < 1e-9);
+/// assert!(res.verification.min_singular_distance >= settings.singular_margin);
+/// println!("SQP: {:?}", res.qp().unwrap().stop);
+/// ```
 pub fn resolve(
     arm: &Arm,
     samples: &[Sample],

@@ -18,7 +18,7 @@ pub enum Method {
     /// Position level (the default): candidate grid, DP, SQP; every pose exact.
     #[default]
     Position,
-    /// Velocity level: resolved-rate control with a null-space ω gradient ([`velocity`]).
+    /// Velocity level: resolved-rate control with a null-space ω gradient ([`super::velocity`]).
     Velocity,
 }
 
@@ -230,15 +230,9 @@ impl ResolverSettingsBuilder {
 /// assert_eq!(held.hold_theta2, HoldTheta2::Exact);
 /// assert!(s.modified(|b| b.singular_margin = -1.0).is_err());
 /// ```
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
 #[serde(transparent)]
 pub struct ResolverSettings(ResolverSettingsBuilder);
-
-impl Default for ResolverSettings {
-    fn default() -> Self {
-        ResolverSettings(ResolverSettingsBuilder::default())
-    }
-}
 
 impl Deref for ResolverSettings {
     type Target = ResolverSettingsBuilder;

@@ -8,9 +8,8 @@
 //! on a stream of samples ([`VelocityTracker`]). The price is that nothing keeps the pose
 //! exact: the integration error accumulates as drift, which the optional pose-error
 //! feedback (gain k_p) holds down, and nothing looks ahead to the singular φ of the poses
-//! to come — the ω gradient only climbs locally. `method = "velocity"` in a config
-//! (`[resolver]`) picks it; the position method (candidates, DP, SQP; exact to 1e-9 mm) is
-//! the default.
+//! to come — the ω gradient only climbs locally. [`super::Method::Velocity`] picks it;
+//! the position method (candidates, DP, SQP; exact to 1e-9 mm) is the default.
 //!
 //! - J is the geometric Jacobian of [`crate::jacobian`] (rows ω then v of W, base frame), so
 //!   ẋ_d = [ω_d; v_d]: v_d is the sample's position rate and ω_d the angular velocity of the
@@ -558,6 +557,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::approx_constant)] // 6.28: a spread of random angles, not 2π
     fn pseudo_inverse_satisfies_the_penrose_conditions() {
         let arm = Arm::paper();
         // The Case 3 configuration where nalgebra's SVD (with U, V) is wrong, random ones,

@@ -1,4 +1,5 @@
-//! The paper's Case 2 poses (§5.2, SPEC.md §6), also used by Case 3.
+//! The paper's Case 2 poses (§5.2; docs/CONVENTIONS.md, "Errata of the
+//! paper"), also used by Case 3.
 
 use crate::pose::Pose;
 use nalgebra::{Matrix3, Rotation3, Vector3};
@@ -13,7 +14,7 @@ pub const PAPER_TYPE1_POSITION: [f64; 3] = [30.0, 10.0, 10.0];
 /// X_e2 = [x, y, z, roll, pitch, yaw] (mm, rad).
 pub const PAPER_X_E2: [f64; 6] = [30.0, 0.0, 10.0, 0.2, 0.3, 0.5];
 
-/// The Type I pose X_e1 of Case 2 (SPEC.md §6): W = (30, 10, 10) and the approach vector
+/// The Type I pose X_e1 of Case 2 (docs/CONVENTIONS.md, "Errata of the paper"): W = (30, 10, 10) and the approach vector
 /// a = normalise((−0.8250, −0.2750, −0.4937)); the printed H_e1 is not a rotation, so the
 /// frame is completed orthonormally: o = the printed o made orthogonal to a by
 /// Gram-Schmidt, n = o × a.

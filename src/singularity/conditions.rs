@@ -1,4 +1,5 @@
-//! The four joint-space singularity conditions (paper Table 2, SPEC.md §5) and
+//! The four joint-space singularity conditions (paper Table 2; docs/CONVENTIONS.md,
+//! "Singular conditions") and
 //! [`classify`], which measures how far a configuration is from each.
 
 use crate::arm::Arm;
@@ -48,7 +49,8 @@ impl Serialize for SingularityType {
     }
 }
 
-/// One of the four singularity conditions of Table 2 (signs restored, SPEC.md §5).
+/// One of the four singularity conditions of Table 2 (signs restored: docs/CONVENTIONS.md,
+/// "Singular conditions").
 ///
 /// Serialises as its number 1-4.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

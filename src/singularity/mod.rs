@@ -1,4 +1,5 @@
-//! Singularity analysis (the paper's §3-4, corrected in SPEC.md §5).
+//! Singularity analysis (the paper's §3-4, corrected: docs/CONVENTIONS.md,
+//! "Singular conditions" and "Errata of the paper").
 //!
 //! - [`classify`]: how far a joint configuration is from each of the four conditions;
 //! - [`predict`]: for a pose, the redundancy angles φ at which the arm is singular, per
@@ -42,9 +43,9 @@
 //!
 //! Work in plane P with coordinates (h, v): h along u = (p_x, p_y, 0)/r, v along z₀, origin
 //! S. A rotation about k = (p_y, −p_x, 0)/r is counter-clockwise there, so φ is the plain
-//! angle from SW to SA, and the elbow side GK1·GK2 is the sign of AW × AE (SPEC.md §4).
+//! angle from SW to SA, and the elbow side GK1·GK2 is the sign of AW × AE (docs/CONVENTIONS.md, "Branches").
 //!
-//! **Type I (conditions 1, 2).** The identity s5·s6 = GK1·(a·k) (SPEC.md §4) gives:
+//! **Type I (conditions 1, 2).** The identity s5·s6 = GK1·(a·k) (docs/CONVENTIONS.md, "Redundancy angle φ") gives:
 //! s6 = 0 is possible only when a·k = 0, i.e. p_x·a_y − p_y·a_x = 0 (Eq. 36; tolerance
 //! [`PredictTolerance::plane`] on |a·k|). Then s5 = 0 wherever s6 ≠ 0, so the self-motion
 //! passes through condition 2 at **every** φ where EW ∥ ±a (not only at the paper's φ1/φ2,

@@ -1,7 +1,7 @@
 //! Numerical cross-check of the predictions: sweep φ on a grid for one branch, find the dips
 //! of σ_min(J) (or the peaks of λ = 1/(ω + 1)) and refine each by golden-section search.
 //!
-//! This is the "σ_min must back every claim" check of SPEC.md §5; it is slow (one IK, one
+//! This is the check that σ_min backs every predicted singular φ; it is slow (one IK, one
 //! Jacobian and one SVD per sample) and meant for tests, examples and diagnostics, not for
 //! the resolver, which should call [`super::SingularSet::distance`].
 

@@ -1,5 +1,6 @@
 //! Singularities in pose/φ space: for a pose, the redundancy angles φ at which the arm is
-//! singular, per branch, from closed forms (the paper's §4, corrected in SPEC.md §5).
+//! singular, per branch, from closed forms (the paper's §4, corrected: docs/CONVENTIONS.md,
+//! "Singular conditions").
 //! The derivations are in the [module docs](super).
 
 use super::conditions::{SingularityKind, SingularityType};
@@ -101,7 +102,7 @@ impl Serialize for BranchSet {
 /// One predicted singular redundancy angle.
 ///
 /// Serialises as `{ "phi": φ, "condition": 1-4, "type": "I"|"II", "branches": [[g1,g2,g3], …] }`
-/// (SPEC.md §7); the diagnostic fields are not serialised.
+/// (the JSON of `redres singular`); the diagnostic fields are not serialised.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SingularPhi {
     /// The redundancy angle, rad, in (−π, π].
@@ -161,7 +162,7 @@ impl Serialize for SingularPhi {
 
 /// The singular set of one pose: see [`predict`].
 ///
-/// Serialises as `{ "singular_phis": […], "pose_conditions": [3, …] }` (SPEC.md §7).
+/// Serialises as `{ "singular_phis": […], "pose_conditions": [3, …] }` (the JSON of `redres singular`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SingularSet {
     /// Singular redundancy angles, sorted by φ.
