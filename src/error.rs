@@ -2,7 +2,7 @@
 //!
 //! Every variant says *what* was wrong and *where* (which number, which field, which
 //! waypoint), so the CLI can print it as a single line. The core names Rust fields
-//! ([`Error::InvalidSetting`]); only [`crate::config`] speaks of TOML keys
+//! ([`Error::InvalidSetting`]); only the `config` module speaks of TOML keys
 //! ([`Error::Config`], [`Error::Setting`]).
 
 use std::path::PathBuf;
@@ -108,7 +108,7 @@ pub enum Error {
         feasible: String,
     },
     /// A setting outside its range, named by its Rust field (`"ResolverSettings::grid"`,
-    /// `"Weights::joint_weights"` with `index`). The [`crate::config`] layer reports the
+    /// `"Weights::joint_weights"` with `index`). The `config` module reports the
     /// same problem as [`Error::Setting`], under its TOML key.
     #[error("{field}{} = {value}: {expected}", index_suffix(*index))]
     InvalidSetting {

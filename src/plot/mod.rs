@@ -14,7 +14,9 @@
 // `!(x > y)` is used on purpose below: it is true for NaN, which must take the safe branch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+mod clip;
 pub mod figures;
+mod grid;
 pub mod heatmap;
 pub mod series;
 

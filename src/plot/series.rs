@@ -15,9 +15,13 @@ use super::{
     LABEL_FONT_PX, LEGEND_FONT_PX, LINE_WIDTH, NOTE_FONT_PX, TICK_FONT_PX, TITLE_FONT_PX,
 };
 use plotters::chart::SeriesAnno;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use super::clip::{decimate, join_pieces, segments, Rect2};
+pub use super::grid::ChartGrid;
 
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -314,6 +318,42 @@ impl LineChart {
             .map_err(draw_err)?;
 
         // Markers first, so data lines stay on top.
+        let seen_labels = self.draw_markers(&mut chart, ((x0, x1), (y0, y1)))?;
+        let (width_px, _) = chart.plotting_area().dim_in_pixel();
+        let rect = Rect2 { x0, x1, y0, y1 };
+        for (i, s) in self.series.iter().enumerate() {
+            draw_series(&mut chart, s, i, rect, width_px)?;
+        }
+
+        if let Some(pos) = self.legend.clone() {
+            let any = self.series.iter().any(|s| !s.name.is_empty()) || !seen_labels.is_empty();
+            if any {
+                chart
+                    .configure_series_labels()
+                    .position(pos)
+                    .margin(12)
+                    .legend_area_size(40)
+                    .label_font(text_style(LEGEND_FONT_PX))
+                    .background_style(WHITE.mix(0.9))
+                    .border_style(BLACK.mix(0.5))
+                    .draw()
+                    .map_err(draw_err)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The chart type every line chart draws on.
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+impl LineChart {
+    /// Draw the vertical markers within the x range; returns the legend labels used.
+    fn draw_markers<'a, DB: DrawingBackend + 'a>(
+        &self,
+        chart: &mut Chart<'a, DB>,
+        ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
+    ) -> std::result::Result<Vec<&str>, String> {
         let mut seen_labels: Vec<&str> = Vec::new();
         for m in self
             .markers
@@ -362,98 +402,89 @@ impl LineChart {
                     .map_err(draw_err)?;
             }
         }
+        Ok(seen_labels)
+    }
+}
 
-        let (width_px, _) = chart.plotting_area().dim_in_pixel();
-        let rect = Rect2 { x0, x1, y0, y1 };
-        for (i, s) in self.series.iter().enumerate() {
-            let color = s.color.unwrap_or_else(|| palette(i));
-            let line_style = color.stroke_width(s.width);
-            let mut labelled = s.name.is_empty();
-            let draw_points = matches!(s.style, SeriesStyle::Points | SeriesStyle::LineAndPoints);
-            if matches!(s.style, SeriesStyle::Line | SeriesStyle::LineAndPoints) {
-                // Decimate to ≤ 4 points per pixel column (keeps spikes), clip to the
-                // plot rectangle, and draw segment by segment (plotters' wide-stroke
-                // polygoniser breaks on dense back-and-forth paths).
-                let mut pieces: Vec<[(f64, f64); 2]> = Vec::new();
-                for seg in segments(&s.points) {
-                    let dec = decimate(&seg, x0, x1, width_px.max(1));
-                    for w in dec.windows(2) {
-                        if let Some(c) = rect.clip(w[0], w[1]) {
-                            pieces.push(c);
-                        }
-                    }
-                }
-                // Vector output strokes polylines itself: join the clipped pieces back
-                // into runs. Raster output needs the pieces, with round joins.
-                let vector = std::any::type_name::<DB>().contains("SVGBackend");
-                let paths: Vec<Vec<(f64, f64)>> = if vector {
-                    join_pieces(&pieces)
-                } else {
-                    if s.width >= 3 {
-                        // Round joins: a dot of the line's width at every vertex.
-                        let r = s.width / 2;
-                        chart
-                            .draw_series(
-                                pieces
-                                    .iter()
-                                    .map(|[a, _]| *a)
-                                    .chain(pieces.last().map(|[_, b]| *b))
-                                    .map(|p| Circle::new(p, r, color.filled())),
-                            )
-                            .map_err(draw_err)?;
-                    }
-                    pieces.iter().map(|[a, b]| vec![*a, *b]).collect()
-                };
-                let anno = chart
-                    .draw_series(paths.into_iter().map(|p| PathElement::new(p, line_style)))
-                    .map_err(draw_err)?;
-                if !labelled {
-                    labelled = true;
-                    set_legend(anno, &s.name, line_style, s.style);
+/// Draw series `s` (the `i`-th, for its default colour), clipped to `rect`, on a plot
+/// area `width_px` wide.
+fn draw_series<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    s: &Series,
+    i: usize,
+    rect: Rect2,
+    width_px: u32,
+) -> std::result::Result<(), String> {
+    let (x0, x1) = (rect.x0, rect.x1);
+    let color = s.color.unwrap_or_else(|| palette(i));
+    let line_style = color.stroke_width(s.width);
+    let mut labelled = s.name.is_empty();
+    let draw_points = matches!(s.style, SeriesStyle::Points | SeriesStyle::LineAndPoints);
+    if matches!(s.style, SeriesStyle::Line | SeriesStyle::LineAndPoints) {
+        // Decimate to ≤ 4 points per pixel column (keeps spikes), clip to the
+        // plot rectangle, and draw segment by segment (plotters' wide-stroke
+        // polygoniser breaks on dense back-and-forth paths).
+        let mut pieces: Vec<[(f64, f64); 2]> = Vec::new();
+        for seg in segments(&s.points) {
+            let dec = decimate(&seg, x0, x1, width_px.max(1));
+            for w in dec.windows(2) {
+                if let Some(c) = rect.clip(w[0], w[1]) {
+                    pieces.push(c);
                 }
             }
-            if draw_points {
-                let radius = if s.style == SeriesStyle::Points {
-                    s.width
-                } else {
-                    s.width + 2
-                };
-                let pts: Vec<(f64, f64)> = s
-                    .points
-                    .iter()
-                    .copied()
-                    .filter(|&(x, y)| rect.contains((x, y)))
-                    .collect();
-                let anno = chart
+        }
+        // Vector output strokes polylines itself: join the clipped pieces back
+        // into runs. Raster output needs the pieces, with round joins.
+        let vector = std::any::type_name::<DB>().contains("SVGBackend");
+        let paths: Vec<Vec<(f64, f64)>> = if vector {
+            join_pieces(&pieces)
+        } else {
+            if s.width >= 3 {
+                // Round joins: a dot of the line's width at every vertex.
+                let r = s.width / 2;
+                chart
                     .draw_series(
-                        pts.into_iter()
-                            .map(|p| Circle::new(p, radius, color.filled())),
+                        pieces
+                            .iter()
+                            .map(|[a, _]| *a)
+                            .chain(pieces.last().map(|[_, b]| *b))
+                            .map(|p| Circle::new(p, r, color.filled())),
                     )
                     .map_err(draw_err)?;
-                if !labelled {
-                    labelled = true;
-                    set_legend(anno, &s.name, line_style, s.style);
-                }
             }
+            pieces.iter().map(|[a, b]| vec![*a, *b]).collect()
+        };
+        let anno = chart
+            .draw_series(paths.into_iter().map(|p| PathElement::new(p, line_style)))
+            .map_err(draw_err)?;
+        if !labelled {
+            labelled = true;
+            set_legend(anno, &s.name, line_style, s.style);
         }
-
-        if let Some(pos) = self.legend.clone() {
-            let any = self.series.iter().any(|s| !s.name.is_empty()) || !seen_labels.is_empty();
-            if any {
-                chart
-                    .configure_series_labels()
-                    .position(pos)
-                    .margin(12)
-                    .legend_area_size(40)
-                    .label_font(text_style(LEGEND_FONT_PX))
-                    .background_style(WHITE.mix(0.9))
-                    .border_style(BLACK.mix(0.5))
-                    .draw()
-                    .map_err(draw_err)?;
-            }
-        }
-        Ok(())
     }
+    if draw_points {
+        let radius = if s.style == SeriesStyle::Points {
+            s.width
+        } else {
+            s.width + 2
+        };
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .copied()
+            .filter(|&(x, y)| rect.contains((x, y)))
+            .collect();
+        let anno = chart
+            .draw_series(
+                pts.into_iter()
+                    .map(|p| Circle::new(p, radius, color.filled())),
+            )
+            .map_err(draw_err)?;
+        if !labelled {
+            set_legend(anno, &s.name, line_style, s.style);
+        }
+    }
+    Ok(())
 }
 
 /// Legend entry for a series: a line sample, with a dot when points are drawn.
@@ -485,120 +516,6 @@ fn set_legend<'a, DB: DrawingBackend + 'a>(
     });
 }
 
-/// The plot rectangle in data coordinates.
-#[derive(Debug, Clone, Copy)]
-struct Rect2 {
-    x0: f64,
-    x1: f64,
-    y0: f64,
-    y1: f64,
-}
-
-impl Rect2 {
-    fn contains(&self, (x, y): (f64, f64)) -> bool {
-        x >= self.x0 && x <= self.x1 && y >= self.y0 && y <= self.y1
-    }
-
-    /// Liang-Barsky clipping of the segment a-b.
-    fn clip(&self, a: (f64, f64), b: (f64, f64)) -> Option<[(f64, f64); 2]> {
-        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-        let (mut t0, mut t1) = (0.0f64, 1.0f64);
-        for (p, q) in [
-            (-dx, a.0 - self.x0),
-            (dx, self.x1 - a.0),
-            (-dy, a.1 - self.y0),
-            (dy, self.y1 - a.1),
-        ] {
-            if p == 0.0 {
-                if q < 0.0 {
-                    return None;
-                }
-            } else {
-                let t = q / p;
-                if p < 0.0 {
-                    t0 = t0.max(t);
-                } else {
-                    t1 = t1.min(t);
-                }
-            }
-        }
-        if t0 > t1 {
-            return None;
-        }
-        Some([
-            (a.0 + t0 * dx, a.1 + t0 * dy),
-            (a.0 + t1 * dx, a.1 + t1 * dy),
-        ])
-    }
-}
-
-/// Keep, of each run of consecutive points in the same pixel column, the first, the
-/// lowest, the highest and the last (in their order): the drawn polyline is unchanged to
-/// the pixel, spikes included, and has ≤ 4 points per column.
-fn decimate(points: &[(f64, f64)], x0: f64, x1: f64, width_px: u32) -> Vec<(f64, f64)> {
-    if points.len() <= 4 * width_px as usize || !(x1 > x0) {
-        return points.to_vec();
-    }
-    let scale = f64::from(width_px) / (x1 - x0);
-    let column = |x: f64| ((x - x0) * scale).floor();
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < points.len() {
-        let col = column(points[i].0);
-        let mut j = i;
-        let (mut lo, mut hi) = (i, i);
-        while j + 1 < points.len() && column(points[j + 1].0) == col {
-            j += 1;
-            if points[j].1 < points[lo].1 {
-                lo = j;
-            }
-            if points[j].1 > points[hi].1 {
-                hi = j;
-            }
-        }
-        let mut idx = [i, lo, hi, j];
-        idx.sort_unstable();
-        let mut last = usize::MAX;
-        for k in idx {
-            if k != last {
-                out.push(points[k]);
-                last = k;
-            }
-        }
-        i = j + 1;
-    }
-    out
-}
-
-/// Consecutive pieces that share end points, joined into polylines.
-fn join_pieces(pieces: &[[(f64, f64); 2]]) -> Vec<Vec<(f64, f64)>> {
-    let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
-    for [a, b] in pieces {
-        match out.last_mut() {
-            Some(run) if run.last() == Some(a) => run.push(*b),
-            _ => out.push(vec![*a, *b]),
-        }
-    }
-    out
-}
-
-/// Maximal runs of finite points.
-fn segments(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
-    let mut out = Vec::new();
-    let mut cur = Vec::new();
-    for &(x, y) in points {
-        if x.is_finite() && y.is_finite() {
-            cur.push((x, y));
-        } else if !cur.is_empty() {
-            out.push(std::mem::take(&mut cur));
-        }
-    }
-    if !cur.is_empty() {
-        out.push(cur);
-    }
-    out
-}
-
 impl Figure for LineChart {
     fn size(&self) -> (u32, u32) {
         self.size
@@ -608,80 +525,5 @@ impl Figure for LineChart {
         root: &DrawingArea<DB, Shift>,
     ) -> std::result::Result<(), String> {
         self.draw_on(root)
-    }
-}
-
-/// Several [`LineChart`]s stacked in rows, each row split evenly among its charts
-/// (e.g. layout `[1, 2]`: one wide chart above two), with an optional overall title.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ChartGrid {
-    /// Title above the grid (empty: none).
-    pub title: String,
-    /// The charts, row by row.
-    pub charts: Vec<LineChart>,
-    /// Number of charts in each row; rows share the height evenly.
-    pub layout: Vec<usize>,
-    /// Size of the whole figure in pixels.
-    pub size: (u32, u32),
-}
-
-impl ChartGrid {
-    /// `rows × cols` cells filled row-major with `charts` (extra cells blank), 1200 px wide
-    /// per column up to two and 600 px high per row.
-    #[must_use]
-    pub fn new(title: impl Into<String>, charts: Vec<LineChart>, rows: usize, cols: usize) -> Self {
-        let rows = rows.max(1);
-        let cols = cols.max(1);
-        ChartGrid {
-            title: title.into(),
-            charts,
-            layout: vec![cols; rows],
-            size: (1200 * cols.min(2) as u32, 600 * rows as u32),
-        }
-    }
-
-    /// Charts laid out with `layout[i]` charts in row i (a zero entry is treated as 1).
-    #[must_use]
-    pub fn with_layout(mut self, layout: Vec<usize>) -> Self {
-        let layout: Vec<usize> = layout.into_iter().map(|n| n.max(1)).collect();
-        if !layout.is_empty() {
-            self.layout = layout;
-        }
-        self
-    }
-
-    /// Set the size in pixels.
-    #[must_use]
-    pub fn with_size(mut self, w: u32, h: u32) -> Self {
-        self.size = (w, h);
-        self
-    }
-}
-
-impl Figure for ChartGrid {
-    fn size(&self) -> (u32, u32) {
-        self.size
-    }
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-    ) -> std::result::Result<(), String> {
-        let area = if self.title.is_empty() {
-            root.clone()
-        } else {
-            root.titled(&self.title, text_style(TITLE_FONT_PX + 4))
-                .map_err(draw_err)?
-        };
-        let rows = area.split_evenly((self.layout.len(), 1));
-        let mut charts = self.charts.iter();
-        for (row, &n) in rows.iter().zip(self.layout.iter()) {
-            for cell in row.split_evenly((1, n)) {
-                match charts.next() {
-                    Some(chart) => chart.draw_on(&cell)?,
-                    None => return Ok(()),
-                }
-            }
-        }
-        Ok(())
     }
 }
