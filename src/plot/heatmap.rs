@@ -12,6 +12,7 @@
 use super::{
     draw_err, text_style, Figure, LABEL_FONT_PX, LEGEND_FONT_PX, TICK_FONT_PX, TITLE_FONT_PX,
 };
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
@@ -105,7 +106,29 @@ impl HeatMap {
             .label_style(text_style(TICK_FONT_PX))
             .draw()
             .map_err(draw_err)?;
-        // Blocks.
+        let rects = self.blocks((t0, t1), dphi, range);
+        chart.draw_series(rects).map_err(draw_err)?;
+        self.draw_overlays(&mut chart, (t0, p0))?;
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(text_style(LEGEND_FONT_PX))
+            .draw()
+            .map_err(draw_err)?;
+        Ok(())
+    }
+
+    /// The coloured blocks: the grid averaged down to at most `max_blocks` (mean of the
+    /// admissible ω of each block; the kind of its middle cell when it has none).
+    fn blocks(
+        &self,
+        (t0, t1): (f64, f64),
+        dphi: f64,
+        range: (f64, f64),
+    ) -> Vec<Rectangle<(f64, f64)>> {
+        let (n, m) = (self.times.len(), self.phis.len());
         let bx = n.min(self.max_blocks.0.max(1));
         let by = m.min(self.max_blocks.1.max(1));
         let mut rects = Vec::with_capacity(bx * by);
@@ -146,8 +169,15 @@ impl HeatMap {
                 rects.push(Rectangle::new([(x0, y0), (x1, y1)], color.filled()));
             }
         }
-        chart.draw_series(rects).map_err(draw_err)?;
-        // Overlays.
+        rects
+    }
+
+    /// Singular φ, argmax ω, the chosen path and the legend entries of the block colours.
+    fn draw_overlays<'a, DB: DrawingBackend + 'a>(
+        &self,
+        chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+        (t0, p0): (f64, f64),
+    ) -> Result<(), String> {
         chart
             .draw_series(
                 self.singular
@@ -215,14 +245,6 @@ impl HeatMap {
             .map_err(draw_err)?
             .label("excluded (singular margin / min ω)")
             .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], EXCLUDED.filled()));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(text_style(LEGEND_FONT_PX))
-            .draw()
-            .map_err(draw_err)?;
         Ok(())
     }
 
