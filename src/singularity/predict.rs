@@ -356,7 +356,32 @@ pub fn predict_with(arm: &Arm, pose: &Pose, tol: &PredictTolerance) -> Result<Si
     }
 
     // ---- Type II, condition 4: S, A, E, W collinear at φ = 0 or π. -------------------
-    let (reach_min, reach_max) = reach(&g);
+    type_two_candidates(&g, sw_len, &tol, &mut out, &mut pose_conditions);
+
+    out.retain(|s| s.phi.is_finite() && s.gap.is_finite() && s.half_width.is_finite());
+    out.sort_by(|x, y| x.phi.total_cmp(&y.phi).then(x.condition.cmp(&y.condition)));
+    pose_conditions.sort();
+    Ok(SingularSet {
+        singular_phis: out,
+        pose_conditions,
+        off_plane: Some(off_plane),
+        sw_len,
+        feasible: Some(feasible),
+        tolerance: tol,
+    })
+}
+
+/// Condition 4 (S, A, E, W collinear) at φ = 0 or π when |SW| = |d2 ± d3 ± d4|, merged
+/// per φ; on the reach boundary it is also a pose condition.
+fn type_two_candidates(
+    g: &crate::arm::Geometry,
+    sw_len: f64,
+    tol: &PredictTolerance,
+    out: &mut Vec<SingularPhi>,
+    pose_conditions: &mut Vec<SingularityKind>,
+) {
+    let (d2, d3, d4) = (g.d2(), g.d3(), g.d4());
+    let (reach_min, reach_max) = reach(g);
     for (s3, s4) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
         let c: f64 = d2 + s3 * d3 + s4 * d4;
         if c == 0.0 || !c.is_finite() {
@@ -370,7 +395,7 @@ pub fn predict_with(arm: &Arm, pose: &Pose, tol: &PredictTolerance) -> Result<Si
         let boundary = (sw_len - reach_max).abs() <= tol.length
             || (reach_min > 0.0 && (sw_len - reach_min).abs() <= tol.length);
         if boundary {
-            push_unique(&mut pose_conditions, SingularityKind::ArmCollinear);
+            push_unique(pose_conditions, SingularityKind::ArmCollinear);
         }
         if let Some(prev) = out
             .iter_mut()
@@ -393,18 +418,6 @@ pub fn predict_with(arm: &Arm, pose: &Pose, tol: &PredictTolerance) -> Result<Si
             boundary,
         });
     }
-
-    out.retain(|s| s.phi.is_finite() && s.gap.is_finite() && s.half_width.is_finite());
-    out.sort_by(|x, y| x.phi.total_cmp(&y.phi).then(x.condition.cmp(&y.condition)));
-    pose_conditions.sort();
-    Ok(SingularSet {
-        singular_phis: out,
-        pose_conditions,
-        off_plane: Some(off_plane),
-        sw_len,
-        feasible: Some(feasible),
-        tolerance: tol,
-    })
 }
 
 fn push_unique(v: &mut Vec<SingularityKind>, k: SingularityKind) {
