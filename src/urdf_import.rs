@@ -101,7 +101,7 @@ impl Defect {
 }
 
 /// Why a URDF was not imported.
-#[derive(Debug, Clone, PartialEq, ThisError)]
+#[derive(Debug, ThisError)]
 #[non_exhaustive]
 pub enum UrdfImportError {
     /// The text is not a URDF document urdf-rs can read.

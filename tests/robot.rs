@@ -84,7 +84,10 @@ fn ik_of_fk_over_random_robots_all_branches_10k() {
         let q = random_user_joints(&mut g, 2.0 * PI);
         let th = robot.to_model(&q);
         let w = *fk::fk(robot.arm(), &th).position();
-        if th.get(5).sin().abs() < 0.05 || th.get(3).cos().abs() < 0.05 || w.x.hypot(w.y) < 1.0 {
+        if th.as_vector()[5].sin().abs() < 0.05
+            || th.as_vector()[3].cos().abs() < 0.05
+            || w.x.hypot(w.y) < 1.0
+        {
             continue;
         }
         n += 1;
@@ -105,7 +108,7 @@ fn ik_of_fk_over_random_robots_all_branches_10k() {
         let one = robot.ik(&tcp, r.phi, r.branch, Some(&q)).unwrap();
         // Seeded with q itself, the representatives are q's own angles.
         let exact = (0..7)
-            .map(|j| (one.joints.get(j) - q.get(j)).abs())
+            .map(|j| (one.joints.as_vector()[j] - q.as_vector()[j]).abs())
             .fold(0.0, f64::max);
         worst_q = worst_q.max(exact);
     }
@@ -216,7 +219,7 @@ fn ik_names_the_joint_without_a_representative_within_limits() {
     let limited = robot.clone().with_limits(lim);
     let sol = limited.ik(&r.tcp, r.phi, r.branch, None).unwrap();
     assert_eq!(sol.limits, Limits::Outside { joint: 5 });
-    assert!((sol.joints.get(2) - (0.9 + 2.0 * PI)).abs() < 1e-9);
+    assert!((sol.joints.as_vector()[2] - (0.9 + 2.0 * PI)).abs() < 1e-9);
     let e = limited
         .representative_within_limits(&sol.joints, None)
         .unwrap_err();
@@ -252,7 +255,7 @@ fn continuous_path_unwraps_and_checks_limits_on_the_reached_angle() {
     let mut worst = 0.0f64;
     for (a, b) in path.iter().zip(&truth) {
         for j in 0..7 {
-            worst = worst.max((a.get(j) - b.get(j)).abs());
+            worst = worst.max((a.as_vector()[j] - b.as_vector()[j]).abs());
         }
     }
     assert!(worst < 1e-12, "unwrapped path off by {worst:e}");
@@ -264,7 +267,10 @@ fn continuous_path_unwraps_and_checks_limits_on_the_reached_angle() {
         .with_limits(lim)
         .continuous_path(&wrapped, None)
         .unwrap_err();
-    let first_out = truth.iter().position(|q| q.get(0) > 2.0 * PI).unwrap();
+    let first_out = truth
+        .iter()
+        .position(|q| q.as_vector()[0] > 2.0 * PI)
+        .unwrap();
     assert!(
         matches!(e, RobotError::PathOutsideLimits { sample, joint: 1, .. } if sample == first_out),
         "{e}"

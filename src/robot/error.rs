@@ -3,7 +3,7 @@
 use thiserror::Error as ThisError;
 
 /// What can be wrong with a robot description or with the user's joints on it.
-#[derive(Debug, Clone, PartialEq, ThisError)]
+#[derive(Debug, ThisError)]
 #[non_exhaustive]
 pub enum RobotError {
     /// A number of a robot field was NaN or infinite.

@@ -555,7 +555,8 @@ impl Robot {
     pub fn limit_violation(&self, q: &Joints) -> Option<usize> {
         (0..7)
             .find(|&j| {
-                self.limits[j].is_some_and(|l| !(q.get(j) >= l.min() && q.get(j) <= l.max()))
+                self.limits[j]
+                    .is_some_and(|l| !(q.as_vector()[j] >= l.min() && q.as_vector()[j] <= l.max()))
             })
             .map(|j| j + 1)
     }
@@ -563,14 +564,16 @@ impl Robot {
     /// The model's joints for the user's: θ_model = direction·θ_user + offset.
     #[must_use]
     pub fn to_model(&self, q: &Joints) -> Joints {
-        Joints::new_unchecked(std::array::from_fn(|j| self.joints[j].to_model(q.get(j))))
+        Joints::new_unchecked(std::array::from_fn(|j| {
+            self.joints[j].to_model(q.as_vector()[j])
+        }))
     }
 
     /// The user's joints for the model's: θ_user = direction·(θ_model − offset).
     #[must_use]
     pub fn to_user(&self, theta: &Joints) -> Joints {
         Joints::new_unchecked(std::array::from_fn(|j| {
-            self.joints[j].to_user(theta.get(j))
+            self.joints[j].to_user(theta.as_vector()[j])
         }))
     }
 
@@ -722,14 +725,14 @@ impl Robot {
         let mut out = [0.0; 7];
         let mut limits = Limits::Within;
         for j in 0..7 {
-            let s = seed.map_or(0.0, |s| s.get(j));
-            out[j] = match representative_near(q.get(j), s, self.limits[j]) {
+            let s = seed.map_or(0.0, |s| s.as_vector()[j]);
+            out[j] = match representative_near(q.as_vector()[j], s, self.limits[j]) {
                 Some(v) => v,
                 None => {
                     if limits == Limits::Within {
                         limits = Limits::Outside { joint: j + 1 };
                     }
-                    continue_from(q.get(j), s)
+                    continue_from(q.as_vector()[j], s)
                 }
             };
         }
@@ -750,7 +753,7 @@ impl Robot {
                 let l = self.limits[joint - 1].unwrap_or(JointLimit::FREE);
                 Err(RobotError::OutsideLimits {
                     joint,
-                    value: q.get(joint - 1),
+                    value: q.as_vector()[joint - 1],
                     min: l.min(),
                     max: l.max(),
                 })
@@ -769,7 +772,7 @@ impl Robot {
     ) -> Result<Joints, RobotError> {
         let mut out = [0.0; 7];
         for j in 0..7 {
-            let v = continue_from(q.get(j), prev.get(j));
+            let v = continue_from(q.as_vector()[j], prev.as_vector()[j]);
             if let Some(l) = self.limits[j] {
                 if !(v >= l.min() && v <= l.max()) {
                     return Err(RobotError::PathOutsideLimits {

@@ -1,5 +1,6 @@
 //! Singularities in pose/φ space: for a pose, the redundancy angles φ at which the arm is
-//! singular, per branch, from closed forms (the paper's §4, corrected in SPEC.md §5).
+//! singular, per branch, from closed forms (the paper's §4, corrected: docs/CONVENTIONS.md,
+//! "Singular conditions").
 //! The derivations are in the [module docs](super).
 
 use super::conditions::{SingularityKind, SingularityType};
@@ -101,7 +102,7 @@ impl Serialize for BranchSet {
 /// One predicted singular redundancy angle.
 ///
 /// Serialises as `{ "phi": φ, "condition": 1-4, "type": "I"|"II", "branches": [[g1,g2,g3], …] }`
-/// (SPEC.md §7); the diagnostic fields are not serialised.
+/// (the JSON of `redres singular`); the diagnostic fields are not serialised.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SingularPhi {
     /// The redundancy angle, rad, in (−π, π].
@@ -161,7 +162,7 @@ impl Serialize for SingularPhi {
 
 /// The singular set of one pose: see [`predict`].
 ///
-/// Serialises as `{ "singular_phis": […], "pose_conditions": [3, …] }` (SPEC.md §7).
+/// Serialises as `{ "singular_phis": […], "pose_conditions": [3, …] }` (the JSON of `redres singular`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SingularSet {
     /// Singular redundancy angles, sorted by φ.
@@ -265,12 +266,8 @@ pub fn predict(arm: &Arm, pose: &Pose) -> Result<SingularSet> {
     predict_with(arm, pose, &PredictTolerance::default())
 }
 
-/// In plane-P coordinates (h along u = (p_x, p_y, 0)/r, v along z₀, origin S).
-type V2 = [f64; 2];
-
-fn cross(a: V2, b: V2) -> f64 {
-    a[0] * b[1] - a[1] * b[0]
-}
+// In plane-P coordinates (h along u = (p_x, p_y, 0)/r, v along z₀, origin S).
+use crate::vec2::{cross, V2};
 
 fn sub(a: V2, b: V2) -> V2 {
     [a[0] - b[0], a[1] - b[1]]
@@ -359,7 +356,32 @@ pub fn predict_with(arm: &Arm, pose: &Pose, tol: &PredictTolerance) -> Result<Si
     }
 
     // ---- Type II, condition 4: S, A, E, W collinear at φ = 0 or π. -------------------
-    let (reach_min, reach_max) = reach(&g);
+    type_two_candidates(&g, sw_len, &tol, &mut out, &mut pose_conditions);
+
+    out.retain(|s| s.phi.is_finite() && s.gap.is_finite() && s.half_width.is_finite());
+    out.sort_by(|x, y| x.phi.total_cmp(&y.phi).then(x.condition.cmp(&y.condition)));
+    pose_conditions.sort();
+    Ok(SingularSet {
+        singular_phis: out,
+        pose_conditions,
+        off_plane: Some(off_plane),
+        sw_len,
+        feasible: Some(feasible),
+        tolerance: tol,
+    })
+}
+
+/// Condition 4 (S, A, E, W collinear) at φ = 0 or π when |SW| = |d2 ± d3 ± d4|, merged
+/// per φ; on the reach boundary it is also a pose condition.
+fn type_two_candidates(
+    g: &crate::arm::Geometry,
+    sw_len: f64,
+    tol: &PredictTolerance,
+    out: &mut Vec<SingularPhi>,
+    pose_conditions: &mut Vec<SingularityKind>,
+) {
+    let (d2, d3, d4) = (g.d2(), g.d3(), g.d4());
+    let (reach_min, reach_max) = reach(g);
     for (s3, s4) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
         let c: f64 = d2 + s3 * d3 + s4 * d4;
         if c == 0.0 || !c.is_finite() {
@@ -373,7 +395,7 @@ pub fn predict_with(arm: &Arm, pose: &Pose, tol: &PredictTolerance) -> Result<Si
         let boundary = (sw_len - reach_max).abs() <= tol.length
             || (reach_min > 0.0 && (sw_len - reach_min).abs() <= tol.length);
         if boundary {
-            push_unique(&mut pose_conditions, SingularityKind::ArmCollinear);
+            push_unique(pose_conditions, SingularityKind::ArmCollinear);
         }
         if let Some(prev) = out
             .iter_mut()
@@ -396,18 +418,6 @@ pub fn predict_with(arm: &Arm, pose: &Pose, tol: &PredictTolerance) -> Result<Si
             boundary,
         });
     }
-
-    out.retain(|s| s.phi.is_finite() && s.gap.is_finite() && s.half_width.is_finite());
-    out.sort_by(|x, y| x.phi.total_cmp(&y.phi).then(x.condition.cmp(&y.condition)));
-    pose_conditions.sort();
-    Ok(SingularSet {
-        singular_phis: out,
-        pose_conditions,
-        off_plane: Some(off_plane),
-        sw_len,
-        feasible: Some(feasible),
-        tolerance: tol,
-    })
 }
 
 fn push_unique(v: &mut Vec<SingularityKind>, k: SingularityKind) {
