@@ -30,7 +30,8 @@ fn bench(c: &mut Criterion) {
     let BranchChoice::Fixed(branch) = p.settings.branch else {
         panic!("case3 has a fixed branch")
     };
-    let (problems, singular) = candidates::prepare(&p.arm, &samples).unwrap();
+    let arm = p.robot.model_arm();
+    let (problems, singular) = candidates::prepare(&arm, &samples).unwrap();
     let mut g = c.benchmark_group("case3_1001x1440");
     g.sample_size(10)
         .measurement_time(Duration::from_secs(8))
@@ -41,7 +42,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 pl.install(|| {
                     candidates::evaluate(
-                        &p.arm,
+                        &arm,
                         &samples,
                         &problems,
                         &singular,
@@ -54,7 +55,7 @@ fn bench(c: &mut Criterion) {
         });
     }
     let grid = candidates::evaluate(
-        &p.arm,
+        &arm,
         &samples,
         &problems,
         &singular,
@@ -86,7 +87,7 @@ fn bench(c: &mut Criterion) {
     let one = p.settings.modified(|s| s.qp.max_iterations = 1).unwrap();
     let dt = 100.0 / 1000.0;
     g.bench_function("sqp_one_iteration", |b| {
-        b.iter(|| qp::refine(&p.arm, &grid, &start, &one.weights, &one, omega_ref, dt).unwrap())
+        b.iter(|| qp::refine(&arm, &grid, &start, &one.weights, &one, omega_ref, dt).unwrap())
     });
     g.bench_function("pipeline_2_threads", |b| {
         b.iter(|| plan::run(&p, &|| {}).unwrap())

@@ -23,7 +23,11 @@
 //! ```toml
 //! [robot]
 //! geometry = [10.0, 20.0, 30.0, 20.0]      # d1..d4, mm
-//! # limits = [[-3.1, 3.1], ...]            # 7 × [min, max], rad (optional)
+//! # base = [0, 0, 0, 0, 0, 0]              # frame 0 in the world: x, y, z, roll, pitch, yaw
+//! # tool = [0, 0, 0, 0, 0, 0]              # the TCP in frame 7 (at W)
+//! # joint_offsets = [0, 0, 0, 0, 0, 0, 0]  # θ_model = direction·θ_user + offset, rad
+//! # joint_directions = [1, 1, 1, 1, 1, 1, 1]
+//! # limits = [[-3.2, 3.2], "continuous", ...]  # 7 × [min, max] (user joints, rad) or "continuous"
 //!
 //! [trajectory]
 //! kind = "cubic_spline"                    # or "linear"
@@ -54,12 +58,13 @@
 //! ([`crate::resolver::velocity`]) uses `[candidates]` for its start configuration
 //! (grid, margins, branch) and ignores `[dp]`, `[qp]` and `[constraints]`.
 
-use crate::arm::{Arm, Geometry, JointLimit};
 use crate::error::{Error, Result};
+use crate::pose::Pose;
 use crate::resolver::{
     BranchChoice, HoldTheta2, Integrator, Method, QpSettings, ResolverSettings,
     ResolverSettingsBuilder, VelocitySettings, Weights,
 };
+use crate::robot::{Robot, RobotError, RobotSpec};
 use crate::trajectory::{PathKind, Trajectory, Waypoint};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -68,24 +73,15 @@ mod keys;
 
 pub use keys::key_of_field;
 
-/// `[robot]`.
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawRobot {
-    /// d1..d4, mm.
-    pub geometry: Option<[f64; 4]>,
-    /// Seven [min, max] pairs, rad.
-    pub limits: Option<Vec<[f64; 2]>>,
-}
-
 /// `[trajectory]`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawTrajectory {
     /// Interpolation.
     pub kind: PathKind,
-    /// Pose waypoints `[x, y, z, roll, pitch, yaw]`.
-    pub waypoints: Vec<[f64; 6]>,
+    /// Pose waypoints of the TCP in the world: 6 numbers `[x, y, z, roll, pitch, yaw]`
+    /// or 12 (row-major rotation, then x, y, z; checked to be a rotation).
+    pub waypoints: Vec<Vec<f64>>,
     /// Knot times, s (one per waypoint); or use `duration`.
     pub times: Option<Vec<f64>>,
     /// Total time, s, knots equally spaced (ignored when `times` is given).
@@ -182,9 +178,9 @@ pub struct RawOutput {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawConfig {
-    /// `[robot]`.
+    /// `[robot]`: geometry, base, tool, joint conventions, limits (all optional).
     #[serde(default)]
-    pub robot: RawRobot,
+    pub robot: RobotSpec,
     /// `[trajectory]`.
     pub trajectory: RawTrajectory,
     /// `[candidates]`.
@@ -228,8 +224,9 @@ pub struct OutputSettings {
 /// A validated planning run.
 #[derive(Debug, Clone)]
 pub struct Plan {
-    /// The arm.
-    pub arm: Arm,
+    /// The robot: the model arm with base, tool, joint conventions and limits. Waypoints
+    /// are TCP poses in the world; the results are the robot's (user) joints.
+    pub robot: Robot,
     /// The path.
     pub trajectory: Trajectory,
     /// Samples along it.
@@ -266,7 +263,7 @@ impl RawConfig {
     }
 
     fn validate_inner(self) -> Result<Plan> {
-        let arm = robot(self.robot)?;
+        let robot = robot(&self.robot)?;
         let (trajectory, samples) = trajectory(self.trajectory)?;
         let branch = BranchChoice::deserialize(self.candidates.branch.clone())
             .map_err(|e| cfg("candidates.branch", e.message().replace('\n', " ")))?;
@@ -307,7 +304,7 @@ impl RawConfig {
             name: o.name.unwrap_or_else(|| "plan".into()),
         };
         Ok(Plan {
-            arm,
+            robot,
             trajectory,
             samples,
             settings,
@@ -316,29 +313,71 @@ impl RawConfig {
     }
 }
 
-/// `[robot]`: the arm, with the paper's geometry by default.
-fn robot(robot: RawRobot) -> Result<Arm> {
-    let geometry = match robot.geometry {
-        Some(d) => Geometry::new(d[0], d[1], d[2], d[3])
-            .map_err(|e| cfg("robot.geometry", e.to_string()))?,
-        None => Geometry::PAPER,
+/// `[robot]`: the robot, the paper's arm by default. A field's error names its key.
+fn robot(spec: &RobotSpec) -> Result<Robot> {
+    Robot::from_spec(spec).map_err(robot_error)
+}
+
+/// A [`RobotError`] of [`Robot::from_spec`] under the `robot.*` key it concerns.
+fn robot_error(e: RobotError) -> Error {
+    let key = match &e {
+        RobotError::NonFinite { field, index, .. } => format!("robot.{field}[{index}]"),
+        RobotError::WrongCount { field, .. } => format!("robot.{field}"),
+        RobotError::InvalidDirection { index, .. } => format!("robot.joint_directions[{index}]"),
+        RobotError::InvalidLimit { joint, .. } => format!("robot.limits[{}]", joint - 1),
+        RobotError::Geometry(_) => "robot.geometry".into(),
+        _ => "robot".into(),
     };
-    let arm = Arm::new(geometry);
-    let Some(l) = robot.limits else {
-        return Ok(arm);
+    // The message without its own `robot.<field>` prefix: the key says where.
+    let text = e.to_string();
+    let reason = text
+        .split_once(": ")
+        .filter(|(head, _)| head.starts_with("robot."))
+        .map_or(text.clone(), |(_, rest)| rest.to_string());
+    cfg(key, reason)
+}
+
+/// A robot file: a TOML with a `[robot]` table (a plan config works too; its other
+/// tables are not read). Errors name the file, the key and its line.
+///
+/// ```
+/// let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case1.toml");
+/// let robot = redres::config::load_robot(&path).unwrap();
+/// assert_eq!(robot, redres::robot::Robot::paper());
+/// ```
+pub fn load_robot(path: &Path) -> Result<Robot> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_robot(&text).map_err(|e| keys::with_file(e, path))
+}
+
+/// [`load_robot`] on text.
+pub fn parse_robot(text: &str) -> Result<Robot> {
+    #[derive(Deserialize)]
+    struct RobotFile {
+        robot: Option<RobotSpec>,
+    }
+    let file = toml::from_str::<RobotFile>(text).map_err(|e| keys::parse_error(text, &e))?;
+    let Some(spec) = file.robot else {
+        return Err(cfg("robot", "no [robot] table in this file"));
     };
-    if l.len() != 7 {
-        return Err(cfg(
-            "robot.limits",
-            format!("need 7 [min, max] pairs, got {}", l.len()),
-        ));
+    robot(&spec).map_err(|e| keys::config_error(e, Some(text)))
+}
+
+/// One waypoint's pose: 6 numbers (pose vector) or 12 (row-major rotation, then x, y, z,
+/// checked as `--pose` checks it), as the pose vector the trajectory interpolates.
+fn waypoint_pose(index: usize, v: &[f64]) -> Result<[f64; 6]> {
+    let key = format!("trajectory.waypoints[{index}]");
+    match v.len() {
+        6 => Ok([v[0], v[1], v[2], v[3], v[4], v[5]]),
+        12 => {
+            let pose = Pose::from_slice(v).map_err(|e| cfg(&key, e.to_string()))?;
+            Ok(pose.to_xyz_rpy())
+        }
+        n => Err(cfg(
+            key,
+            format!("{n} numbers: a waypoint is 6 (x, y, z, roll, pitch, yaw) or 12 (row-major rotation, then x, y, z)"),
+        )),
     }
-    let mut lim = [JointLimit::FREE; 7];
-    for (j, [lo, hi]) in l.iter().enumerate() {
-        lim[j] = JointLimit::new(j + 1, *lo, *hi)
-            .map_err(|e| cfg(format!("robot.limits[{j}]"), e.to_string()))?;
-    }
-    Ok(arm.with_limits(lim))
 }
 
 /// `[trajectory]`: the path and its sample count.
@@ -371,8 +410,14 @@ fn trajectory(tr: RawTrajectory) -> Result<(Trajectory, usize)> {
         .waypoints
         .iter()
         .zip(&times)
-        .map(|(p, &t)| Waypoint { t, pose: *p })
-        .collect();
+        .enumerate()
+        .map(|(i, (p, &t))| {
+            Ok(Waypoint {
+                t,
+                pose: waypoint_pose(i, p)?,
+            })
+        })
+        .collect::<Result<_>>()?;
     let trajectory = Trajectory::new(tr.kind, &waypoints)?;
     let samples = match (tr.samples, tr.time_step) {
         (Some(_), Some(_)) => {

@@ -284,12 +284,37 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// The robot model refused (a bad `[robot]` field, a joint outside its limits, a path
+    /// that leaves them); boxed because [`crate::robot::RobotError`] can hold an `Error`.
+    #[error(transparent)]
+    Robot(Box<crate::robot::RobotError>),
+    /// A URDF could not be imported (see [`crate::urdf_import`]).
+    #[cfg(feature = "config")]
+    #[error(transparent)]
+    UrdfImport(Box<crate::urdf_import::UrdfImportError>),
     /// A directory stands where an output file of the set is to go.
     #[error("{}: a directory is in the way of this output file (nothing was written)", path.display())]
     OutputBlocked {
         /// The output file's path.
         path: PathBuf,
     },
+}
+
+impl From<crate::robot::RobotError> for Error {
+    fn from(e: crate::robot::RobotError) -> Self {
+        match e {
+            // The model's own error needs no wrapper.
+            crate::robot::RobotError::Kinematics(e) => e,
+            other => Error::Robot(Box::new(other)),
+        }
+    }
+}
+
+#[cfg(feature = "config")]
+impl From<crate::urdf_import::UrdfImportError> for Error {
+    fn from(e: crate::urdf_import::UrdfImportError) -> Self {
+        Error::UrdfImport(Box::new(e))
+    }
 }
 
 fn index_suffix(index: Option<usize>) -> String {

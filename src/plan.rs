@@ -14,7 +14,7 @@
 
 use crate::config::{self, Plan};
 use crate::error::{Error, Result};
-use crate::resolver::{self, MethodReport, Resolution};
+use crate::resolver::{MethodReport, Resolution};
 use crate::trajectory::Sample;
 use serde_json::json;
 use std::fmt::Write as _;
@@ -50,7 +50,7 @@ pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
         .trajectory
         .sample(plan.samples)
         .map_err(config::field_error_to_key)?;
-    let resolution = resolver::resolve(&plan.arm, &samples, &plan.settings, progress)
+    let resolution = crate::robot::resolve(&plan.robot, &samples, &plan.settings, progress)
         .map_err(config::field_error_to_key)?;
     Ok(PlanResult {
         samples,
@@ -85,7 +85,7 @@ pub fn trajectory_csv(res: &Resolution) -> String {
 /// reproducible; they are in [`Resolution::timings`].
 ///
 /// Position method: `candidates_per_sample`, `status` (the SQP's
-/// [`resolver::qp::StopReason`]), `qp`, `costs`, `start_costs`. Velocity method: `status` = `integrated`, `velocity` (start
+/// [`crate::resolver::qp::StopReason`]), `qp`, `costs`, `start_costs`. Velocity method: `status` = `integrated`, `velocity` (start
 /// φ and branch, final drift, branch changes, limit violations) and `costs` (ω_ref = the
 /// path's own largest ω); `verification.max_pos_err`/`max_rot_err` are its drift.
 #[must_use]
@@ -97,8 +97,12 @@ pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
         "costs": res.costs,
         "verification": res.verification,
         "settings": plan.settings,
-        "geometry": plan.arm.geometry().as_array(),
+        "geometry": plan.robot.arm().geometry().as_array(),
     });
+    // The robot's frames, conventions and limits, when they are not the model's defaults.
+    if plan.robot != crate::robot::Robot::new(*plan.robot.arm().geometry()) {
+        v["robot"] = json!(plan.robot.to_spec());
+    }
     match &res.report {
         MethodReport::Position(p) => {
             v["candidates_per_sample"] = json!(p.grid.cols());

@@ -1,9 +1,14 @@
-//! The architecture refactor (issue 9) changes no number: `configs/case1.toml` and
-//! `configs/case3.toml` give byte-identical `trajectory.csv` to the pre-refactor build
-//! (main @ 14e3104, `redres plan <config> --no-figures`; identical with 1 and 2 threads).
+//! The architecture refactor (issue 9) changes no number, and the robot model (issue 10)
+//! changes only what its continuity rule asks: `configs/case1.toml` and
+//! `configs/case3.toml` give, from the resolver on the model, byte-identical
+//! `trajectory.csv` to the pre-refactor build (main @ 14e3104, `redres plan <config>
+//! --no-figures`; identical with 1 and 2 threads). The plan's `trajectory.csv` then holds
+//! the continuous joints: Case 1 is unchanged, Case 3's q5 column differs by exact
+//! multiples of 2π where the wrapped angle jumped, and nothing else changes.
 
-use redres::{config, plan};
+use redres::{config, plan, resolver};
 use sha2::{Digest, Sha256};
+use std::f64::consts::TAU;
 use std::path::Path;
 
 /// SHA-256 of `trajectory.csv` before the refactor.
@@ -22,16 +27,59 @@ fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// The CSV columns (after the header) that differ between `old` and `new`, checking that
+/// they differ only in q1..q7 and there by `old + 2πk` exactly (k ≠ 0 an integer).
+fn changed_columns(old: &str, new: &str) -> Vec<String> {
+    let header: Vec<&str> = old.lines().next().unwrap().split(',').collect();
+    assert_eq!(new.lines().next().unwrap(), old.lines().next().unwrap());
+    let mut changed = std::collections::BTreeSet::new();
+    for (i, (lo, ln)) in old.lines().zip(new.lines()).enumerate().skip(1) {
+        for (c, (a, b)) in lo.split(',').zip(ln.split(',')).enumerate() {
+            if a == b {
+                continue;
+            }
+            let name = header[c];
+            assert!(
+                name.starts_with('q'),
+                "row {i}: column {name} changed: {a} → {b}"
+            );
+            let (a, b): (f64, f64) = (a.parse().unwrap(), b.parse().unwrap());
+            let k = ((b - a) / TAU).round();
+            assert!(k != 0.0, "row {i}: {name} {a} → {b}");
+            assert_eq!(
+                (a + TAU * k).to_bits(),
+                b.to_bits(),
+                "row {i}: {name}: {b} is not {a} + 2π·{k} to the bit"
+            );
+            changed.insert(name.to_string());
+        }
+    }
+    assert_eq!(old.lines().count(), new.lines().count());
+    changed.into_iter().collect()
+}
+
 #[test]
-fn trajectory_csv_is_byte_identical_to_the_pre_refactor_baseline() {
+fn trajectory_csv_is_the_baseline_made_continuous() {
     for (name, want) in BASELINE {
         let path = Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("configs")
             .join(name);
         let p = config::load(&path).unwrap();
         let run = plan::run(&p, &|| {}).unwrap();
-        let csv = plan::trajectory_csv(&run.resolution);
-        let got = hex(&Sha256::digest(csv.as_bytes()));
-        assert_eq!(got, want, "{name}: trajectory.csv changed");
+        let model =
+            resolver::resolve(&p.robot.model_arm(), &run.samples, &p.settings, &|| {}).unwrap();
+        let old = plan::trajectory_csv(&model);
+        assert_eq!(
+            hex(&Sha256::digest(old.as_bytes())),
+            want,
+            "{name}: the resolver's trajectory.csv changed"
+        );
+        let new = plan::trajectory_csv(&run.resolution);
+        let changed = changed_columns(&old, &new);
+        println!("{name}: columns made continuous: {changed:?}");
+        match name {
+            "case1.toml" => assert_eq!(hex(&Sha256::digest(new.as_bytes())), want),
+            _ => assert_eq!(changed, ["q5"], "{name}"),
+        }
     }
 }

@@ -303,7 +303,7 @@ fn config_errors_name_the_key_and_line() {
 fn resolver_rejects_too_few_samples() {
     let p = load("case1.toml");
     let samples = p.trajectory.sample(2).unwrap();
-    assert!(resolver::resolve(&p.arm, &samples[..1], &p.settings, &|| {}).is_err());
+    assert!(resolver::resolve(&p.robot.model_arm(), &samples[..1], &p.settings, &|| {}).is_err());
 }
 
 #[test]
@@ -380,7 +380,7 @@ fn joint_limits_are_respected() {
     let cap = hi - 0.2 * (hi - lo);
     let mut limits = [redres::JointLimit::FREE; 7];
     limits[5] = redres::JointLimit::new(6, 0.0, cap).unwrap();
-    p.arm = p.arm.clone().with_limits(limits);
+    p.robot = p.robot.clone().with_limits(limits.map(Some));
     let run = plan::run(&p, &|| {}).unwrap();
     let (lo2, hi2) = range(&run.resolution, 5);
     assert!(
@@ -390,7 +390,7 @@ fn joint_limits_are_respected() {
     println!("θ6 capped at {cap:.3} (free plan reached {hi:.3}); limited plan reaches {hi2:.3}");
     // A limit no φ can meet at some sample is an error naming it.
     limits[5] = redres::JointLimit::new(6, 0.0, 0.1).unwrap();
-    p.arm = p.arm.clone().with_limits(limits);
+    p.robot = p.robot.clone().with_limits(limits.map(Some));
     let e = plan::run(&p, &|| {}).unwrap_err();
     assert!(
         matches!(e, Error::NoAdmissiblePhi { .. }) && e.to_string().contains("joint limits"),

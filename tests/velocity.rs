@@ -138,7 +138,7 @@ fn velocity_baseline_drifts_and_reports_it_while_position_stays_exact() {
     let knots: Vec<f64> = q.trajectory.waypoints().iter().map(|w| w.t).collect();
     let figures = redres::plot::figures::figure_files(
         &q.output.name,
-        &q.arm,
+        &q.robot,
         &open.samples,
         &open.resolution,
         &knots,

@@ -27,7 +27,7 @@ fn run(path: PathBuf) -> Result<(), redres::Error> {
     if p.output.figures {
         let knots: Vec<f64> = p.trajectory.waypoints().iter().map(|w| w.t).collect();
         let files =
-            redres::plot::figures::figure_files(&p.output.name, &p.arm, &r.samples, res, &knots)?;
+            redres::plot::figures::figure_files(&p.output.name, &p.robot, &r.samples, res, &knots)?;
         written.extend(redres::output::write_set(
             std::path::Path::new("plots"),
             &files,

@@ -2,16 +2,21 @@
 
 use super::CliError;
 use clap::{Args, Parser, Subcommand};
+use redres::robot::Robot;
 use redres::{Branch, Geometry};
 
 const AFTER_HELP: &str = "\
 Conventions: millimetres and radians; pose = x,y,z,roll,pitch,yaw with R = Rz(yaw)·Ry(pitch)·Rx(roll);
 φ is the signed angle from SW to SA about k = (p_y, −p_x, 0)/r; a branch is GK1,GK2,GK3 (each ±1).
+Your robot: --robot FILE (a TOML [robot] table: geometry, base, tool, joint_offsets, joint_directions,
+limits) makes poses the TCP in the world and joints yours (θ_model = direction·θ_user + offset);
+`redres import-urdf arm.urdf > robot.toml` writes one from a URDF.
 
 Examples:
   redres ik --pose 30,0,10,0.2,0.3,0.5 --phi 0.5 --branch all --json
   redres fk --joints 0,3,-3,1.43,0.04,1.79,0.47 --json
-  redres ik --pose=-30,-10,10,0,0,0 --phi=-0.5 --branch 1,-1,1";
+  redres ik --pose=-30,-10,10,0,0,0 --phi=-0.5 --branch 1,-1,1
+  redres import-urdf arm.urdf > robot.toml && redres fk --robot robot.toml --joints 0,1,0,1,0,1,0 --json";
 
 /// Kinematics and redundancy resolution of the 7-DOF arm of Shi et al. (Sensors 2021).
 #[derive(Debug, Parser)]
@@ -45,19 +50,40 @@ pub enum Command {
     Plan(PlanArgs),
     /// Export the arm as a URDF robot description (metres; joint i is θi; link `tip` = frame 7 at W).
     #[command(
-        after_help = "Examples:\n  redres urdf > arm.urdf\n  redres urdf --geometry 10,20,30,20 --limits=-3,3,-1.5,1.5,-3,3,-2,2,-3,3,-2,2,-3,3 > arm.urdf\n\nJoint origins follow the modified D-H table: xyz = RotX(α_{i-1})·(a_{i-1}, 0, d_i), rpy = (α_{i-1}, 0, 0),\naxis z (TransZ(d_i) commutes with RotZ(θ_i), so no extra fixed offsets)."
+        after_help = "Examples:\n  redres urdf > arm.urdf\n  redres urdf --geometry 10,20,30,20 --limits=-3,3,-1.5,1.5,-3,3,-2,2,-3,3,-2,2,-3,3 > arm.urdf\n  redres urdf --robot robot.toml > robot.urdf\n\nJoint origins follow the modified D-H table: xyz = RotX(α_{i-1})·(a_{i-1}, 0, d_i), rpy = (α_{i-1}, 0, 0),\naxis z (TransZ(d_i) commutes with RotZ(θ_i), so no extra fixed offsets). Without --robot: the model arm,\nrevolute joints limited to ±π (or --limits). With --robot: base_link -base_joint-> link0 ... link7 -> tip\n-tool_joint-> tool (the TCP); joint i has the axis ±z of its direction and its offset in the origin, the\nuser's limits (any finite range), and a joint without a limit is `continuous` - so the URDF follows the\ncontinuous joints of trajectory.csv, and `redres import-urdf` reads it back as the same robot."
     )]
     Urdf(UrdfArgs),
+    /// Import a URDF chain with this arm's topology and print it as a robot TOML ([robot] table).
+    #[command(
+        name = "import-urdf",
+        after_help = "Examples:\n  redres import-urdf arm.urdf > robot.toml\n  redres import-urdf arm.urdf --base-link base_link --tip-link tool0 > robot.toml\n  redres fk --robot robot.toml --joints 0,1,0,1,0,1,0\n\nThe chain runs from --base-link (default: the root link) to --tip-link (default: the single leaf);\nits 7 revolute/continuous joints must have the structure of the model's D-H table at the zero\nconfiguration: axis 1 ⟂ 2 meeting at S; 2 ∥ 3 ∥ 4 with S and the feet on axes 3, 4 in one plane P\nperpendicular to them; axis 5 in P meeting axis 4 at a right angle; axes 5, 6, 7 meeting at W with\n5 ⟂ 6 ⟂ 7. Whatever the link frames are, the import finds geometry (d1..d4), base, tool,\njoint_offsets, joint_directions and limits (`continuous` for a continuous joint), then checks FK of\nthe URDF against the imported robot on 1000 random joint vectors (≤ 1e-6 mm, 1e-9 rad) or refuses.\nA chain that breaks the topology gets one line naming the first joint pair and by how much."
+    )]
+    ImportUrdf(ImportUrdfArgs),
+}
+
+/// `redres import-urdf`.
+#[derive(Debug, Args)]
+pub struct ImportUrdfArgs {
+    /// The URDF file.
+    pub file: std::path::PathBuf,
+    /// The link the chain starts from (the world; default: the URDF's root link).
+    #[arg(long, value_name = "NAME")]
+    pub base_link: Option<String>,
+    /// The link the chain ends at (the TCP; default: the single leaf link).
+    #[arg(long, value_name = "NAME")]
+    pub tip_link: Option<String>,
 }
 
 /// `redres urdf`.
 #[derive(Debug, Args)]
 pub struct UrdfArgs {
     /// Joint limits in rad as 14 numbers min1,max1,...,min7,max7 (default: −π,π for every joint).
+    /// With --robot the limits are the robot file's.
     #[arg(
         long,
         value_name = "MIN1,MAX1,..,MIN7,MAX7",
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        conflicts_with = "robot"
     )]
     pub limits: Option<String>,
     #[command(flatten)]
@@ -112,6 +138,9 @@ pub struct PlanArgs {
     /// Link lengths d1,d2,d3,d4 in mm (overrides [robot].geometry).
     #[arg(long, value_name = "D1,D2,D3,D4", allow_hyphen_values = true)]
     pub geometry: Option<String>,
+    /// A robot file whose [robot] table replaces the config's (a plan config works too).
+    #[arg(long, value_name = "FILE", conflicts_with = "geometry")]
+    pub robot: Option<std::path::PathBuf>,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -120,26 +149,35 @@ pub struct PlanArgs {
 /// Options every subcommand takes.
 #[derive(Debug, Args)]
 pub struct Common {
-    /// Link lengths d1,d2,d3,d4 in mm.
-    #[arg(
-        long,
-        value_name = "D1,D2,D3,D4",
-        default_value = "10,20,30,20",
-        allow_hyphen_values = true
-    )]
-    pub geometry: String,
+    /// Link lengths d1,d2,d3,d4 in mm [default: 10,20,30,20, the paper's arm].
+    #[arg(long, value_name = "D1,D2,D3,D4", allow_hyphen_values = true)]
+    pub geometry: Option<String>,
+    /// A robot file: a TOML [robot] table with geometry, base (frame 0 in the world), tool
+    /// (the TCP in frame 7), joint_offsets, joint_directions and limits (a plan config works
+    /// too). Poses are then the TCP in the world and joints the robot's.
+    #[arg(long, value_name = "FILE", conflicts_with = "geometry")]
+    pub robot: Option<std::path::PathBuf>,
     /// Machine-readable JSON on stdout.
     #[arg(long)]
     pub json: bool,
 }
 
 impl Common {
-    /// The arm these options describe.
+    /// The robot these options describe: the robot file's, or the model arm with
+    /// `--geometry` (the paper's by default) and identity frames.
+    pub fn robot(&self) -> Result<Robot, CliError> {
+        match (&self.robot, &self.geometry) {
+            (Some(path), _) => Ok(redres::config::load_robot(path)?),
+            (None, Some(g)) => Ok(Robot::new(Geometry::from_slice(&parse_list(
+                "geometry", g,
+            )?)?)),
+            (None, None) => Ok(Robot::paper()),
+        }
+    }
+
+    /// The model arm with `--geometry` (no robot file).
     pub fn arm(&self) -> Result<redres::Arm, CliError> {
-        Ok(redres::Arm::new(Geometry::from_slice(&parse_list(
-            "geometry",
-            &self.geometry,
-        )?)?))
+        Ok(self.robot()?.arm().clone())
     }
 }
 
@@ -173,6 +211,11 @@ pub struct IkArgs {
     /// θ7 (rad) to use when the wrist is aligned (s6 = 0) and only θ5 ∓ θ7 is fixed.
     #[arg(long, default_value = "0", allow_hyphen_values = true)]
     pub theta7_ref: String,
+    /// Seven joint angles (rad): per solution and joint, the 2π-representative within the
+    /// limits nearest these is returned [default: nearest 0]; a joint with none is reported
+    /// as `within_limits: false` with the joint named.
+    #[arg(long, value_name = "Q1,..,Q7", allow_hyphen_values = true)]
+    pub seed: Option<String>,
     #[command(flatten)]
     pub common: Common,
 }

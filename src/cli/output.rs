@@ -1,11 +1,13 @@
 //! Running `fk` and `ik` and formatting their results (text, or JSON).
 
 use super::args::{
-    parse_branches, parse_list, parse_number, FkArgs, IkArgs, PlanArgs, SingularArgs, UrdfArgs,
+    parse_branches, parse_list, parse_number, FkArgs, IkArgs, ImportUrdfArgs, PlanArgs,
+    SingularArgs, UrdfArgs,
 };
 use super::CliError;
 use redres::resolver::MethodReport;
-use redres::{fk, ik, jacobian, wrap_to_pi, Joints, Pose};
+use redres::robot::Limits;
+use redres::{ik, jacobian, wrap_to_pi, Joints, Pose};
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -19,44 +21,77 @@ fn rows<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec
         .collect()
 }
 
-/// The JSON of `redres fk`.
+/// A pose in the JSON: position (mm), rotation matrix (rows), roll-pitch-yaw (rad).
+#[derive(Serialize)]
+struct PoseJson {
+    position: [f64; 3],
+    rotation: Vec<Vec<f64>>,
+    rpy: [f64; 3],
+}
+
+impl PoseJson {
+    fn of(pose: &Pose) -> Self {
+        let p = pose.position();
+        let e = pose.rpy();
+        PoseJson {
+            position: [p.x, p.y, p.z],
+            rotation: rows(pose.rotation()),
+            rpy: [e.roll, e.pitch, e.yaw],
+        }
+    }
+}
+
+/// The JSON of `redres fk`: the TCP in the world (`position`, `rotation`, `rpy`), the
+/// wrist W (frame 7) in the world, and the model's φ, branch and singularity measures
+/// (at W).
 #[derive(Serialize)]
 struct FkJson {
     position: [f64; 3],
     rotation: Vec<Vec<f64>>,
     rpy: [f64; 3],
+    /// Frame 7 (origin W) in the world.
+    wrist: PoseJson,
     /// `null` when W is on the joint-1 axis (φ undefined there).
     phi: Option<f64>,
     branch: Option<[i8; 3]>,
     manipulability: f64,
     singular_index: f64,
     sigma_min: f64,
+    /// The geometric Jacobian at W in the world (rows ω, v; columns the robot's joints).
     jacobian: Vec<Vec<f64>>,
+    /// The same at the TCP: v_tcp = v_W + ω × (p_tcp − p_W).
+    jacobian_tcp: Vec<Vec<f64>>,
     /// Singularity conditions 1-4 that hold within the classification tolerance.
     conditions: redres::singularity::ConditionSet,
 }
 
 pub fn fk(a: &FkArgs) -> Result<String, CliError> {
-    let arm = a.common.arm()?;
+    let robot = a.common.robot()?;
+    let arm = robot.arm();
     let q = Joints::from_slice(&parse_list("joints", &a.joints)?)?;
-    let pose = fk::fk(&arm, &q);
-    let rec = ik::recover(&arm, &q).ok();
-    let j = jacobian::jacobian(&arm, &q);
+    let f = robot.fk(&q);
+    let pose = f.tcp;
+    let theta = robot.to_model(&q);
+    let rec = ik::recover(arm, &theta).ok();
+    let j = robot.jacobian_wrist(&q);
     // The closed form: exact 0 on the singular set, where √det(JJᵀ) is round-off (~1e-3).
-    let w = jacobian::manipulability_closed_form(&arm, &q);
+    let w = jacobian::manipulability_closed_form(arm, &theta);
     let p = pose.position();
     let e = pose.rpy();
     let out = FkJson {
         position: [p.x, p.y, p.z],
         rotation: rows(pose.rotation()),
         rpy: [e.roll, e.pitch, e.yaw],
+        wrist: PoseJson::of(&f.wrist),
         phi: rec.map(|r| r.phi),
         branch: rec.map(|r| r.branch.to_ints()),
         manipulability: w,
         singular_index: jacobian::singular_index(w),
+        // σ_min at W: the base rotation and joint directions do not change it.
         sigma_min: jacobian::sigma_min_of(&j),
         jacobian: rows(&j),
-        conditions: redres::singularity::classify(&arm, &q).conditions,
+        jacobian_tcp: rows(&robot.jacobian_tcp(&q)),
+        conditions: redres::singularity::classify(arm, &theta).conditions,
     };
     if a.common.json {
         return to_json(&out);
@@ -68,6 +103,10 @@ pub fn fk(a: &FkArgs) -> Result<String, CliError> {
         "rpy (rad)          {:.6} {:.6} {:.6}",
         e.roll, e.pitch, e.yaw
     );
+    if f.wrist != f.tcp {
+        let w = f.wrist.position();
+        let _ = writeln!(s, "wrist W (mm)       {:.6} {:.6} {:.6}", w.x, w.y, w.z);
+    }
     match rec {
         Some(r) => {
             let _ = writeln!(s, "phi (rad)          {:.6}", r.phi);
@@ -89,8 +128,14 @@ pub fn fk(a: &FkArgs) -> Result<String, CliError> {
 enum SolutionJson {
     Ok {
         branch: [i8; 3],
+        /// The robot's joints: per joint the 2π-representative within the limits nearest
+        /// the seed (default 0).
         joints: [f64; 7],
         wrist_aligned: bool,
+        within_limits: bool,
+        /// The first joint (1-based) with no representative within its limits.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        outside_limits_joint: Option<usize>,
     },
     Err {
         branch: [i8; 3],
@@ -108,7 +153,7 @@ struct IkJson {
 /// `redres ik`: the output, and the error to exit with when no requested branch has a
 /// solution (the output still lists each branch's error).
 pub fn ik(a: &IkArgs) -> Result<(String, Option<CliError>), CliError> {
-    let arm = a.common.arm()?;
+    let robot = a.common.robot()?;
     let pose = Pose::from_slice(&parse_list("pose", &a.pose)?)?;
     let phi = parse_number("phi", &a.phi)?;
     if !phi.is_finite() {
@@ -119,17 +164,33 @@ pub fn ik(a: &IkArgs) -> Result<(String, Option<CliError>), CliError> {
         .into());
     }
     let branches = parse_branches(&a.branch)?;
-    let prob = ik::IkProblem::new(&arm, &pose)?
-        .with_theta7_reference(parse_number("theta7-ref", &a.theta7_ref)?)?;
+    let seed = match &a.seed {
+        Some(text) => Some(Joints::from_slice(&parse_list("seed", text)?)?),
+        None => None,
+    };
+    // --theta7-ref is the robot's θ7; the model's problem takes the model's.
+    let theta7_ref = robot.joint_maps()[6].to_model(parse_number("theta7-ref", &a.theta7_ref)?);
+    let prob = robot
+        .ik_problem(&pose)
+        .map_err(redres::Error::from)?
+        .with_theta7_reference(theta7_ref)?;
     let mut failures = Vec::new();
     let solutions: Vec<SolutionJson> = branches
         .iter()
         .map(|b| match prob.solve(phi, *b) {
-            Ok(s) => SolutionJson::Ok {
-                branch: b.to_ints(),
-                joints: s.joints.to_array(),
-                wrist_aligned: s.wrist_aligned,
-            },
+            Ok(s) => {
+                let u = robot.user_solution(&s, seed.as_ref());
+                SolutionJson::Ok {
+                    branch: b.to_ints(),
+                    joints: u.joints.to_array(),
+                    wrist_aligned: u.wrist_aligned,
+                    within_limits: u.within_limits(),
+                    outside_limits_joint: match u.limits {
+                        Limits::Within => None,
+                        Limits::Outside { joint } => Some(joint),
+                    },
+                }
+            }
             Err(e) => {
                 let error = e.to_string();
                 failures.push(e);
@@ -166,13 +227,18 @@ pub fn ik(a: &IkArgs) -> Result<(String, Option<CliError>), CliError> {
                 branch,
                 joints,
                 wrist_aligned,
+                outside_limits_joint,
+                ..
             } => {
                 let q: Vec<String> = joints.iter().map(|v| format!("{v:+.6}")).collect();
-                let flag = if *wrist_aligned {
-                    "  (wrist aligned: theta7 = reference)"
+                let mut flag = if *wrist_aligned {
+                    "  (wrist aligned: theta7 = reference)".to_string()
                 } else {
-                    ""
+                    String::new()
                 };
+                if let Some(j) = outside_limits_joint {
+                    let _ = write!(flag, "  (outside the limits: joint {j})");
+                }
                 let _ = writeln!(
                     s,
                     "{:+},{:+},{:+}  {}{flag}",
@@ -204,9 +270,12 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
     if a.no_figures {
         p.output.figures = false;
     }
+    if let Some(path) = &a.robot {
+        p.robot = redres::config::load_robot(path)?;
+    }
     if let Some(g) = &a.geometry {
         let geometry = redres::Geometry::from_slice(&parse_list("geometry", g)?)?;
-        p.arm = redres::Arm::new(geometry).with_limits(*p.arm.limits());
+        p.robot = p.robot.clone().with_geometry(geometry);
     }
     let rows = match p.settings.method {
         redres::resolver::Method::Position => p.samples as u64 * branch_count(&p),
@@ -226,7 +295,7 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
     let res = &r.resolution;
     let figures = if p.output.figures {
         let knots: Vec<f64> = p.trajectory.waypoints().iter().map(|w| w.t).collect();
-        redres::plot::figures::figure_files(&p.output.name, &p.arm, &r.samples, res, &knots)?
+        redres::plot::figures::figure_files(&p.output.name, &p.robot, &r.samples, res, &knots)?
     } else {
         Vec::new()
     };
@@ -288,13 +357,14 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
 }
 
 fn branch_count(p: &redres::config::Plan) -> u64 {
-    p.settings.branch.branches(&p.arm).len() as u64
+    p.settings.branch.branches(&p.robot.model_arm()).len() as u64
 }
 
 pub fn singular(a: &SingularArgs) -> Result<String, CliError> {
-    let arm = a.common.arm()?;
+    let robot = a.common.robot()?;
     let pose = Pose::from_slice(&parse_list("pose", &a.pose)?)?;
-    let set = redres::singularity::predict(&arm, &pose)?;
+    // The singular φ of the model for the wrist pose of this TCP pose.
+    let set = redres::singularity::predict(robot.arm(), &robot.wrist_pose(&pose))?;
     if a.common.json {
         return to_json(&set);
     }
@@ -321,15 +391,32 @@ pub fn singular(a: &SingularArgs) -> Result<String, CliError> {
 }
 
 /// `redres urdf`: the URDF text (or, with `--json`, `{"urdf": text, "joints": [names]}`).
+/// With `--robot`, the robot's URDF (base, tool, joint conventions, limits).
 pub fn urdf(a: &UrdfArgs) -> Result<String, CliError> {
-    let arm = a.arm()?;
-    let text = redres::urdf::to_urdf(&arm);
+    let (text, tip) = if a.common.robot.is_some() {
+        let robot = a.common.robot()?;
+        (redres::urdf::robot_to_urdf(&robot), redres::urdf::TOOL_LINK)
+    } else {
+        (redres::urdf::to_urdf(&a.arm()?), redres::urdf::TIP_LINK)
+    };
     if a.common.json {
         return to_json(&serde_json::json!({
             "urdf": text,
             "joints": redres::urdf::JOINT_NAMES,
-            "tip_link": redres::urdf::TIP_LINK,
+            "tip_link": tip,
         }));
     }
     Ok(text.trim_end().to_string())
+}
+
+/// `redres import-urdf`: the robot TOML of the URDF's chain.
+pub fn import_urdf(a: &ImportUrdfArgs) -> Result<String, CliError> {
+    let text = std::fs::read_to_string(&a.file).map_err(|source| redres::Error::Io {
+        path: a.file.clone(),
+        source,
+    })?;
+    let toml =
+        redres::urdf_import::import_urdf_toml(&text, a.base_link.as_deref(), a.tip_link.as_deref())
+            .map_err(|e| CliError::Lib(redres::Error::from(e)))?;
+    Ok(toml.trim_end().to_string())
 }

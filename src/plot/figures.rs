@@ -4,16 +4,15 @@
 //! and no per-sample maximum of ω.
 //!
 //! The figures take what they draw — the resolution, the planned samples, the knot times
-//! (and the arm, for the FK of the joints) — and return bytes; writing them is the caller's
+//! (and the robot, for the FK of the joints) — and return bytes; writing them is the caller's
 //! (`plan::write_outputs` puts them in place with the run's results).
 
 use super::heatmap::{CellKind, HeatMap};
 use super::{encode_png, render_rgb, render_svg, ChartGrid, LineChart, Series, VMarker};
-use crate::arm::Arm;
 use crate::error::Result;
-use crate::fk::fk;
-use crate::joints::{unwrap_angles, Joints};
+use crate::joints::Joints;
 use crate::resolver::{Cell, Method, Resolution};
+use crate::robot::Robot;
 use crate::trajectory::Sample;
 
 /// A rendered file: (name, bytes).
@@ -116,7 +115,9 @@ pub fn omega_chart(name: &str, res: &Resolution, knots: &[f64]) -> LineChart {
     with_markers(omega, &knot_markers(knots))
 }
 
-/// Joint angles (unwrapped) and joint velocities (central differences), as two charts.
+/// Joint angles and joint velocities (central differences), as two charts. The angles are
+/// drawn as resolved — for a robot run ([`crate::robot::resolve`]) the continuous user
+/// joints of `trajectory.csv`, number for number.
 #[must_use]
 pub fn joint_charts(name: &str, res: &Resolution, knots: &[f64]) -> (LineChart, LineChart) {
     let t: Vec<f64> = res.samples.iter().map(|s| s.t).collect();
@@ -127,7 +128,7 @@ pub fn joint_charts(name: &str, res: &Resolution, knots: &[f64]) -> (LineChart, 
         "dθ/dt (rad/s)",
     );
     for j in 0..7 {
-        let q = unwrap_angles(res.samples.iter().map(|s| s.joints[j]));
+        let q: Vec<f64> = res.samples.iter().map(|s| s.joints[j]).collect();
         angles = angles.with_series(Series::line(
             format!("θ{}", j + 1),
             t.iter().copied().zip(q.iter().copied()).collect(),
@@ -144,11 +145,12 @@ pub fn joint_charts(name: &str, res: &Resolution, knots: &[f64]) -> (LineChart, 
     (with_markers(angles, &markers), with_markers(vel, &markers))
 }
 
-/// Planned vs actual (FK of the resolved joints) x, y, z over time, one panel each.
+/// Planned vs actual (the robot's FK of the resolved joints: the TCP in the world) x, y, z
+/// over time, one panel each.
 #[must_use]
 pub fn path_chart(
     name: &str,
-    arm: &Arm,
+    robot: &Robot,
     samples: &[Sample],
     res: &Resolution,
     knots: &[f64],
@@ -163,7 +165,7 @@ pub fn path_chart(
             .filter_map(|s| {
                 Joints::try_new(s.joints)
                     .ok()
-                    .map(|q| (s.t, fk(arm, &q).position()[c]))
+                    .map(|q| (s.t, robot.fk(&q).tcp.position()[c]))
             })
             .collect();
         let step = (actual.len() / 40).max(1);
@@ -185,9 +187,15 @@ pub fn path_chart(
             &markers,
         ));
     }
+    // The TCP is the wrist centre W unless the robot has a tool.
+    let point = if robot.tool() == Robot::paper().tool() {
+        "wrist-centre"
+    } else {
+        "TCP"
+    };
     ChartGrid::new(
         format!(
-            "{name}: planned vs actual wrist-centre path (max error {:.1e} mm)",
+            "{name}: planned vs actual {point} path (max error {:.1e} mm)",
             res.verification.max_pos_err
         ),
         panels,
@@ -202,7 +210,7 @@ pub fn path_chart(
 /// the planned samples, `knots` the waypoint times (drawn as markers).
 pub fn figure_files(
     name: &str,
-    arm: &Arm,
+    robot: &Robot,
     samples: &[Sample],
     res: &Resolution,
     knots: &[f64],
@@ -222,7 +230,7 @@ pub fn figure_files(
     let (angles, vel) = joint_charts(name, res, knots);
     save_both(&angles, &angles, &format!("{name}_joints"), &mut out)?;
     save_both(&vel, &vel, &format!("{name}_velocities"), &mut out)?;
-    let path = path_chart(name, arm, samples, res, knots);
+    let path = path_chart(name, robot, samples, res, knots);
     save_both(&path, &path, &format!("{name}_path"), &mut out)?;
     Ok(out)
 }

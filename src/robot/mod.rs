@@ -58,9 +58,11 @@
 
 mod error;
 mod joint_map;
+mod resolve;
 
 pub use error::RobotError;
 pub use joint_map::{continue_from, representative_near, JointMap};
+pub use resolve::resolve;
 
 use crate::arm::{Arm, Geometry, JointLimit};
 use crate::fk::frames;
@@ -359,6 +361,13 @@ impl Robot {
             (!l.is_free()).then_some(l)
         });
         Self::new(*arm.geometry()).with_limits(limits)
+    }
+
+    /// The same robot on a model arm of this geometry (frames, conventions, limits kept).
+    #[must_use]
+    pub fn with_geometry(mut self, geometry: Geometry) -> Self {
+        self.arm = Arm::new(geometry);
+        self
     }
 
     /// The same robot with frame 0 at `base` in the world.

@@ -5,8 +5,10 @@ use super::super::cost::Weights;
 use super::super::{HoldTheta2, QpSettings, ResolverSettings};
 use crate::arm::Arm;
 use crate::joints::wrap_to_pi;
+use crate::robot::{continue_from, representative_near};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
+use std::f64::consts::TAU;
 
 /// Derivatives at one sample: g = ∂θ/∂φ, ω′, ω″.
 pub(crate) type Derivs = ([f64; 7], f64, f64);
@@ -170,14 +172,21 @@ fn constraints(
         b.push(dn);
         row += 2;
     }
-    for j in (0..7).filter(|&j| !arm.limits()[j].is_free()) {
+    // A limit as wide as the circle admits every angle at a sample; a narrower one holds
+    // at most one representative of the wrapped joint. The rows use that representative
+    // (the one nearest the interval when the iterate is outside), so that a limit shifted
+    // past ±π (e.g. [2.5, 3.5]) is measured on the angle it contains, not on its wrap.
+    for j in (0..7).filter(|&j| arm.limits()[j].max() - arm.limits()[j].min() < TAU) {
         let l = arm.limits()[j];
+        let mid = 0.5 * (l.min() + l.max());
         for i in 0..n {
+            let q = joints[i][j];
+            let q = representative_near(q, mid, Some(l)).unwrap_or_else(|| continue_from(q, mid));
             let g = derivs[i].0[j];
             a_t.push((row, i, g));
-            b.push(l.max() - joints[i][j]);
+            b.push(l.max() - q);
             a_t.push((row + 1, i, -g));
-            b.push(joints[i][j] - l.min());
+            b.push(q - l.min());
             row += 2;
         }
     }

@@ -1,0 +1,159 @@
+//! Redundancy resolution of a [`Robot`]: the samples are TCP poses in the world, the
+//! result is the robot's (user) joints along a continuous path.
+//!
+//! The resolver runs on the model ([`Robot::model_arm`]: the user's limits mapped to model
+//! angles, checked modulo 2π per sample) with the wrist poses base⁻¹·T·tool⁻¹. Its wrapped
+//! model joints are mapped to the user's and made continuous ([`Robot::continuous_path`]):
+//! each sample is the 2π-representative nearest the previous one, the first the one within
+//! the limits nearest 0, and the limits are checked on those representatives — so no joint
+//! moves more than π between samples, and a path that winds out of a limit is an error
+//! naming the sample and the joint. The velocity method does not enforce limits: its path
+//! is made continuous the same way and the samples outside a limit are counted.
+//!
+//! With an identity base and tool, the samples go to the resolver unchanged and the
+//! tracking errors are the resolver's (at W = the TCP); otherwise they are recomputed at
+//! the TCP in the world.
+
+use super::Robot;
+use crate::error::Result;
+use crate::joints::Joints;
+use crate::resolver::{self, MethodReport, Resolution, ResolverSettings};
+use crate::trajectory::Sample;
+use nalgebra::Vector3;
+use std::borrow::Cow;
+
+/// `pitch` closer to ±π/2 than this (|cos| below it) has no roll/yaw rates (gimbal lock).
+const GIMBAL_COS: f64 = 1e-9;
+
+impl Robot {
+    /// The sample of the wrist (frame 7 in frame 0) for a sample of the TCP in the world:
+    /// pose base⁻¹·T·tool⁻¹, and its pose-vector rates from the TCP's twist
+    /// (ω_W = ω, v_W = v_tcp − ω × (p_tcp − p_W), both rotated into frame 0). At a wrist
+    /// pitch of ±π/2 the roll and yaw rates do not exist: they are NaN there, which only
+    /// the velocity method reads (and refuses).
+    #[must_use]
+    pub fn wrist_sample(&self, s: &Sample) -> Sample {
+        let pose = self.wrist_pose(&s.pose);
+        let x = pose.to_xyz_rpy();
+        let v = &s.velocity;
+        let w = resolver::velocity::angular_velocity(
+            [s.xyz_rpy[3], s.xyz_rpy[4], s.xyz_rpy[5]],
+            [v[3], v[4], v[5]],
+        );
+        let w = Vector3::new(w[0], w[1], w[2]);
+        let wrist_world = self.base_rigid().then(&super::Rigid::of(&pose));
+        let r = s.pose.position() - wrist_world.p;
+        let vw = Vector3::new(v[0], v[1], v[2]) - w.cross(&r);
+        let rb = *self.base.rotation();
+        let (w0, v0) = (rb.transpose() * w, rb.transpose() * vw);
+        let (sp, cp) = x[4].sin_cos();
+        let (sy, cy) = x[5].sin_cos();
+        let (dr, dp, dy) = if cp.abs() < GIMBAL_COS {
+            (f64::NAN, -sy * w0.x + cy * w0.y, f64::NAN)
+        } else {
+            let dr = (cy * w0.x + sy * w0.y) / cp;
+            (dr, -sy * w0.x + cy * w0.y, w0.z + sp * dr)
+        };
+        Sample {
+            t: s.t,
+            xyz_rpy: x,
+            velocity: [v0.x, v0.y, v0.z, dr, dp, dy],
+            pose,
+        }
+    }
+
+    fn base_rigid(&self) -> super::Rigid {
+        super::Rigid::of(&self.base)
+    }
+}
+
+/// Resolve φ along `samples` (TCP poses in the world) for `robot`: the resolver on the
+/// model with the wrist poses, then the user's joints, continuous (see the module docs).
+/// The result's joints, errors and verification are the robot's.
+///
+/// ```
+/// use redres::resolver::ResolverSettings;
+/// use redres::robot::{self, Robot};
+/// use redres::trajectory::{PathKind, Trajectory, Waypoint};
+/// use redres::Pose;
+/// let robot = Robot::paper().with_tool(Pose::from_xyz_rpy([0.0, 0.0, 4.0, 0.0, 0.0, 0.0]).unwrap());
+/// let w = |t, x| Waypoint { t, pose: [x, 10.0, 14.0, 0.0, 0.0, 0.0] };
+/// let samples = Trajectory::new(PathKind::Linear, &[w(0.0, 30.0), w(10.0, 32.0)])
+///     .unwrap()
+///     .sample(21)
+///     .unwrap();
+/// let settings = ResolverSettings::builder().grid(360).build().unwrap();
+/// let res = robot::resolve(&robot, &samples, &settings, &|| {}).unwrap();
+/// assert!(res.verification.max_pos_err < 1e-9); // at the TCP
+/// ```
+pub fn resolve(
+    robot: &Robot,
+    samples: &[Sample],
+    settings: &ResolverSettings,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Resolution> {
+    let frames_identity = robot.base_identity && robot.tool_identity;
+    let wrist: Cow<[Sample]> = if frames_identity {
+        Cow::Borrowed(samples)
+    } else {
+        Cow::Owned(samples.iter().map(|s| robot.wrist_sample(s)).collect())
+    };
+    let mut res = resolver::resolve(&robot.model_arm(), &wrist, settings, progress)?;
+    let user: Vec<Joints> = res
+        .samples
+        .iter()
+        .map(|s| Joints::try_new(s.joints).map(|q| robot.to_user(&q)))
+        .collect::<Result<_>>()?;
+    let path = match &mut res.report {
+        MethodReport::Position(_) => robot.continuous_path(&user, None)?,
+        MethodReport::Velocity(v) => {
+            let path = continuous_unchecked(robot, &user);
+            v.limit_violations = path
+                .iter()
+                .filter(|q| robot.limit_violation(q).is_some())
+                .count();
+            path
+        }
+    };
+    for (s, q) in res.samples.iter_mut().zip(&path) {
+        s.joints = q.to_array();
+    }
+    if !frames_identity {
+        tcp_errors(robot, samples, &mut res);
+    }
+    Ok(res)
+}
+
+/// The path made continuous without a limit check: the first sample's representative
+/// within the limits nearest 0 (or nearest 0), each later one nearest its predecessor.
+fn continuous_unchecked(robot: &Robot, user: &[Joints]) -> Vec<Joints> {
+    let mut out: Vec<Joints> = Vec::with_capacity(user.len());
+    for q in user {
+        let next = match out.last() {
+            None => robot.representatives(q, None).0,
+            Some(prev) => Joints::new_unchecked(std::array::from_fn(|j| {
+                super::continue_from(q.as_vector()[j], prev.as_vector()[j])
+            })),
+        };
+        out.push(next);
+    }
+    out
+}
+
+/// Tracking errors at the TCP in the world (the resolver measured them at W in frame 0).
+fn tcp_errors(robot: &Robot, samples: &[Sample], res: &mut Resolution) {
+    for (s, planned) in res.samples.iter_mut().zip(samples) {
+        let tcp = robot.fk(&Joints::new_unchecked(s.joints)).tcp;
+        s.pos_err = tcp.position_error(&planned.pose);
+        s.rot_err = tcp.rotation_error(&planned.pose);
+    }
+    let max = |f: &dyn Fn(&resolver::ResolvedSample) -> f64| {
+        res.samples.iter().map(f).fold(0.0, f64::max)
+    };
+    res.verification.max_pos_err = max(&|s| s.pos_err);
+    res.verification.max_rot_err = max(&|s| s.rot_err);
+    if let (MethodReport::Velocity(v), Some(last)) = (&mut res.report, res.samples.last()) {
+        v.final_pos_err = last.pos_err;
+        v.final_rot_err = last.rot_err;
+    }
+}
