@@ -380,7 +380,10 @@ fn joint_limits_are_respected() {
     let cap = hi - 0.2 * (hi - lo);
     let mut limits = [redres::JointLimit::FREE; 7];
     limits[5] = redres::JointLimit::new(6, 0.0, cap).unwrap();
-    p.robot = p.robot.clone().with_limits(limits.map(Some));
+    p.robot = p
+        .robot
+        .clone()
+        .with_limits(limits.map(|l| (!l.is_free()).then_some(l)));
     let run = plan::run(&p, &|| {}).unwrap();
     let (lo2, hi2) = range(&run.resolution, 5);
     assert!(
@@ -390,7 +393,10 @@ fn joint_limits_are_respected() {
     println!("θ6 capped at {cap:.3} (free plan reached {hi:.3}); limited plan reaches {hi2:.3}");
     // A limit no φ can meet at some sample is an error naming it.
     limits[5] = redres::JointLimit::new(6, 0.0, 0.1).unwrap();
-    p.robot = p.robot.clone().with_limits(limits.map(Some));
+    p.robot = p
+        .robot
+        .clone()
+        .with_limits(limits.map(|l| (!l.is_free()).then_some(l)));
     let e = plan::run(&p, &|| {}).unwrap_err();
     assert!(
         matches!(e, Error::NoAdmissiblePhi { .. }) && e.to_string().contains("joint limits"),

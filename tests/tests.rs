@@ -14,6 +14,7 @@ mod plot;
 mod props;
 mod resolver;
 mod robot;
+mod robot_plan;
 mod singularity;
 mod urdf;
 mod urdf_import;
