@@ -42,7 +42,7 @@ fn case3_with_limits(limits: Option<&str>) -> config::Plan {
 }
 
 fn all7(l: &str) -> String {
-    format!("[{}]", vec![l; 7].join(", "))
+    format!("[{}]", [l; 7].join(", "))
 }
 
 /// The largest |Δq| between samples over all joints.
