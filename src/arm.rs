@@ -3,7 +3,7 @@
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
-/// Link lengths of the arm, in millimetres (docs/CONVENTIONS.md, "D-H table"):
+/// Link lengths of the arm, in millimetres (docs/CONVENTIONS.md, "Units and frames"):
 /// d1 = |OS|, d2 = |SA|, d3 = |AE|, d4 = |EW|.
 ///
 /// Construct with [`Geometry::new`], which checks that each length is finite and > 0.

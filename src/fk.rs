@@ -124,7 +124,7 @@ pub fn frames(arm: &Arm, q: &Joints) -> [Frame; 7] {
     out
 }
 
-/// The named points S, A, E, W (docs/CONVENTIONS.md, "D-H table"), base frame, mm.
+/// The named points S, A, E, W (docs/CONVENTIONS.md, "Units and frames"), base frame, mm.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Points {
     /// S = (0, 0, d1), the shoulder (origin of frames 1 and 2).

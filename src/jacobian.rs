@@ -3,7 +3,7 @@
 //! Column i of the 6×7 Jacobian (vector cross-product method, the paper's Eq. 18) is
 //! `[z_i ; z_i × (W − o_i)]`: rows 0-2 are the angular velocity of frame {7}, rows 3-5 the
 //! linear velocity of W, both in the base frame. Angular rows are unitless, linear rows in
-//! mm, so ω = √det(JJᵀ) is in mm³ (docs/CONVENTIONS.md, "D-H table").
+//! mm, so ω = √det(JJᵀ) is in mm³ (docs/CONVENTIONS.md, "Units and frames").
 
 use crate::arm::Arm;
 use crate::fk::frames;

@@ -7,9 +7,9 @@
 //!
 //! Conventions (millimetres, radians, modified D-H, RPY, the meaning of φ and of the
 //! branches, the singular conditions and the paper's errata) are stated in the
-//! repository's `docs/CONVENTIONS.md` (sections "D-H table", "Pose vector", "Redundancy
-//! angle φ", "Branches", "Singular conditions", "Errata of the paper"); each module states
-//! the ones it uses.
+//! repository's `docs/CONVENTIONS.md` (sections "Units and frames", "D-H table", "Pose
+//! vector", "Redundancy angle φ", "Branches", "Singular conditions", "Errata of the
+//! paper"); each module states the ones it uses.
 //!
 //! - [`fk`]: forward kinematics and the named points S, A, E, W;
 //! - [`jacobian`]: geometric Jacobian, ω = √det(JJᵀ) (and its closed form),

@@ -606,3 +606,26 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn classify_stays_finite_for_huge_angles() {
+    // θ2 + θ3 + θ4 overflows to ∞ unless the angles are wrapped first (found by
+    // `predict_and_classify_never_panic`).
+    let q = Joints::try_new([
+        0.0,
+        1.5783920105391458e308,
+        0.0,
+        6.879854039083959e307,
+        0.0,
+        0.0,
+        0.0,
+    ])
+    .unwrap();
+    let c = classify_with_tolerance(&Arm::paper(), &q, 1e-6);
+    assert!(
+        c.residuals.iter().all(|r| r.is_finite()),
+        "{:?}",
+        c.residuals
+    );
+    assert!(c.horizontal_reach.is_finite());
+}

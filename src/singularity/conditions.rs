@@ -315,7 +315,8 @@ pub fn classify_with_tolerance(arm: &Arm, q: &Joints, tolerance: f64) -> Classif
     let tolerance = if tolerance.is_nan() { 0.0 } else { tolerance };
     let g = arm.geometry();
     let (d2, d3, d4) = (g.d2(), g.d3(), g.d4());
-    let t = q.to_array();
+    // Wrapped first: sums of huge (finite) angles would overflow to ∞ and give NaN.
+    let t = q.wrapped().to_array();
     let s3 = t[2].sin();
     let c4 = t[3].cos();
     let s5 = t[4].sin();

@@ -45,7 +45,7 @@
 //! S. A rotation about k = (p_y, −p_x, 0)/r is counter-clockwise there, so φ is the plain
 //! angle from SW to SA, and the elbow side GK1·GK2 is the sign of AW × AE (docs/CONVENTIONS.md, "Branches").
 //!
-//! **Type I (conditions 1, 2).** The identity s5·s6 = GK1·(a·k) (docs/CONVENTIONS.md, "Redundancy angle φ") gives:
+//! **Type I (conditions 1, 2).** The identity s5·s6 = GK1·(a·k) (docs/CONVENTIONS.md, "Branches") gives:
 //! s6 = 0 is possible only when a·k = 0, i.e. p_x·a_y − p_y·a_x = 0 (Eq. 36; tolerance
 //! [`PredictTolerance::plane`] on |a·k|). Then s5 = 0 wherever s6 ≠ 0, so the self-motion
 //! passes through condition 2 at **every** φ where EW ∥ ±a (not only at the paper's φ1/φ2,
