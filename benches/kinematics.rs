@@ -1,11 +1,13 @@
-//! Kinematics micro-benchmarks: FK, Jacobian + ω, IK (one branch and all 8).
+//! Kinematics micro-benchmarks: FK, Jacobian + ω, IK (one branch and all 8), and the
+//! batched IK across φ against the scalar path on the same candidates.
 #![allow(missing_docs)]
 //!
 //! `cargo bench --bench kinematics`. Inputs are seeded random reachable poses.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use redres::resolver::candidates::phi_grid;
 use redres::{fk, ik, jacobian, Arm, Branch, Joints, Pose};
 use std::f64::consts::PI;
 
@@ -74,5 +76,45 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+/// One branch + ω over all 1440 φ of the resolver's grid for one pose (poses cycled): the
+/// scalar `solve_with_manipulability` per φ, and `solve_batch` (sin/cos shared). Criterion
+/// reports candidates/s; time per iteration / 1440 is the amortised cost of one branch.
+fn bench_batch(c: &mut Criterion) {
+    let (_, problems) = inputs(1024);
+    let phis = phi_grid(1440);
+    let batch = ik::PhiBatch::new(&phis);
+    let branch = Branch::ALL[3];
+    let mut g = c.benchmark_group("ik_grid_1440");
+    g.throughput(Throughput::Elements(phis.len() as u64));
+    let mut i = 0usize;
+    g.bench_function("one_branch+omega_scalar", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            let p = &problems[i].0;
+            let mut acc = 0.0;
+            for &phi in &phis {
+                if let Ok((s, w)) = p.solve_with_manipulability(black_box(phi), branch) {
+                    acc += w + s.joints.get(6);
+                }
+            }
+            acc
+        })
+    });
+    g.bench_function("one_branch+omega_batch", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            let p = &problems[i].0;
+            let mut acc = 0.0;
+            p.solve_batch(black_box(&batch), branch, |_, got| {
+                if let Some((s, w)) = got {
+                    acc += w + s.joints.get(6);
+                }
+            });
+            acc
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_batch);
 criterion_main!(benches);

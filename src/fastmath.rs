@@ -39,9 +39,23 @@ const TAN_PI_8: f64 = 0.414_213_562_373_095_03; // tan(π/8)
 #[inline]
 #[must_use]
 pub fn atan2(y: f64, x: f64) -> f64 {
-    if !(x.is_finite() && y.is_finite()) || x == 0.0 || y == 0.0 {
+    if atan2_is_edge(y, x) {
         return y.atan2(x); // rare edge cases: defer to libm
     }
+    atan2_core(y, x)
+}
+
+/// Whether (y, x) is one of the cases [`atan2`] hands to libm (a zero or a non-finite
+/// argument), where [`atan2_core`] does not apply.
+#[inline(always)]
+pub(crate) fn atan2_is_edge(y: f64, x: f64) -> bool {
+    !(x.is_finite() && y.is_finite()) || x == 0.0 || y == 0.0
+}
+
+/// The branch-free body of [`atan2`] for finite, nonzero x and y: the same operations, so
+/// the batched IK (which tests [`atan2_is_edge`] per lane) agrees with it to the bit.
+#[inline(always)]
+pub(crate) fn atan2_core(y: f64, x: f64) -> f64 {
     let (ax, ay) = (x.abs(), y.abs());
     let (lo, hi) = (ax.min(ay), ax.max(ay));
     let big = lo > TAN_PI_8 * hi;

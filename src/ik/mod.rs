@@ -23,10 +23,12 @@
 //! aligned) only θ5 ∓ θ7 is fixed: θ6 is set to 0 or π, θ7 to the reference angle
 //! (default 0) and the solution is flagged [`IkSolution::wrist_aligned`] (SPEC.md §4).
 
+mod batch;
 mod branch;
 mod phi;
 mod recover;
 
+pub use batch::{PhiBatch, LANES};
 pub use branch::{Branch, Sign};
 pub use phi::{reach, FeasiblePhi, COS_TOLERANCE};
 pub use recover::{recover, Recovered};

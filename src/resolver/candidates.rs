@@ -6,7 +6,7 @@
 use super::ResolverSettings;
 use crate::arm::Arm;
 use crate::error::{Error, Result};
-use crate::ik::{Branch, IkProblem};
+use crate::ik::{Branch, IkProblem, IkSolution, PhiBatch};
 use crate::singularity::{predict, SingularSet};
 use crate::trajectory::Sample;
 use rayon::prelude::*;
@@ -201,9 +201,23 @@ pub(crate) fn evaluate_cell(
     phi: f64,
     branch: Branch,
 ) -> (Cell, f64, [f64; 7]) {
-    match prob.solve_with_manipulability(phi, branch) {
-        Err(_) => (Cell::Infeasible, f64::NAN, [f64::NAN; 7]),
-        Ok((sol, w)) => {
+    let solved = prob.solve_with_manipulability(phi, branch).ok();
+    classify(arm, set, settings, phi, branch, solved)
+}
+
+/// Classify a solved (or unsolvable) candidate: limits, singular margin, ω.
+#[inline(always)]
+fn classify(
+    arm: &Arm,
+    set: &SingularSet,
+    settings: &ResolverSettings,
+    phi: f64,
+    branch: Branch,
+    solved: Option<(IkSolution, f64)>,
+) -> (Cell, f64, [f64; 7]) {
+    match solved {
+        None => (Cell::Infeasible, f64::NAN, [f64::NAN; 7]),
+        Some((sol, w)) => {
             let q = sol.joints.to_array();
             let cell = if !arm.within_limits(&sol.joints) {
                 Cell::JointLimit
@@ -232,6 +246,8 @@ pub fn evaluate(
 ) -> CandidateGrid {
     let phis = phi_grid(settings.grid);
     let (n, m) = (samples.len(), phis.len());
+    // sin φ and cos φ of the grid, once for all samples.
+    let batch = PhiBatch::new(&phis);
     // Each row is written in place by one task: no per-row buffers, no sequential merge
     // (which held the 2-thread speed-up to 1.5×), and the result is independent of the
     // thread count.
@@ -246,13 +262,13 @@ pub fn evaluate(
         .zip(joints.par_chunks_mut(m))
         .enumerate()
         .for_each(|(i, ((cells, omega), joints))| {
-            for (k, &phi) in phis.iter().enumerate() {
-                let (c, w, q) =
-                    evaluate_cell(arm, &problems[i], &singular[i], settings, phi, branch);
+            // The batched IK across φ: bit-identical to `evaluate_cell`'s scalar solve.
+            problems[i].solve_batch(&batch, branch, |k, solved| {
+                let (c, w, q) = classify(arm, &singular[i], settings, phis[k], branch, solved);
                 cells[k] = c;
                 omega[k] = w;
                 joints[k] = q;
-            }
+            });
             progress();
         });
     CandidateGrid {

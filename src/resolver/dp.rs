@@ -96,6 +96,159 @@ fn window(max_step: f64, m: usize) -> usize {
         .clamp(1, m / 2)
 }
 
+/// Columns per parallel task of one DP row.
+const DP_CHUNK: usize = 256;
+
+/// One row of the grid in structure-of-arrays form (one array per joint), with `pad`
+/// ghost columns on each side that repeat the circle, so that the window k + d of every
+/// column is one contiguous slice: the relaxation then runs as straight loops over k that
+/// the compiler vectorises.
+struct RowSoa {
+    pad: usize,
+    q: [Vec<f64>; 7],
+    /// V of the row (only for the previous row).
+    v: Vec<f64>,
+}
+
+impl RowSoa {
+    fn new(m: usize, pad: usize) -> Self {
+        RowSoa {
+            pad,
+            q: std::array::from_fn(|_| vec![0.0; m + 2 * pad]),
+            v: vec![f64::INFINITY; m + 2 * pad],
+        }
+    }
+
+    /// Row `i` of `grid`, with `v` (empty: not needed).
+    fn load(&mut self, grid: &CandidateGrid, i: usize, v: &[f64]) {
+        let m = grid.cols();
+        let row = &grid.joints[i * m..(i + 1) * m];
+        for t in 0..m + 2 * self.pad {
+            let k = (t + m - self.pad % m) % m;
+            for j in 0..7 {
+                self.q[j][t] = row[k][j];
+            }
+            if let Some(&x) = v.get(k) {
+                self.v[t] = x;
+            }
+        }
+    }
+}
+
+/// The edge model of one DP step: weights, window, and the smoothness term of each offset
+/// d (which does not depend on the sample or the column).
+struct RowModel<'a> {
+    weights: &'a Weights,
+    k_win: usize,
+    scale: f64,
+    speed_step: f64,
+    /// w_φ·(d·δφ)² for d = −K..=K.
+    smooth: Vec<f64>,
+}
+
+/// `wrap_to_pi` by selects, exact for |a| ≤ 3π (the difference of two wrapped angles);
+/// the caller falls back to the scalar row beyond.
+#[inline(always)]
+fn wrap_diff(a: f64) -> f64 {
+    if a > -PI && a <= PI {
+        a
+    } else if a > PI {
+        a - 2.0 * PI
+    } else {
+        a + 2.0 * PI
+    }
+}
+
+impl RowModel<'_> {
+    /// For the columns `k0..k0 + best.len()` of the current row, the least V_{i−1}(k') +
+    /// c_edge over the window (lowest offset on ties) and its offset, with the operations
+    /// of [`step_cost`] and [`within_step`] in the same order (so the same bits). Returns
+    /// true if a joint difference left the range where the select-based wrap is exact.
+    fn relax(
+        &self,
+        prev: &RowSoa,
+        cur: &RowSoa,
+        k0: usize,
+        best: &mut [f64],
+        best_d: &mut [f64],
+    ) -> bool {
+        let len = best.len();
+        best.fill(f64::INFINITY);
+        best_d.fill(0.0);
+        let w = self.weights;
+        let limit = self.speed_step;
+        let unlimited = limit.is_infinite();
+        let mut out_of_range = false;
+        let cq: [&[f64]; 7] = std::array::from_fn(|j| &cur.q[j][k0..k0 + len]);
+        for (off, &sm) in self.smooth.iter().enumerate() {
+            let d = off as f64 - self.k_win as f64;
+            // Column k's predecessor k + d sits at k + d + K in the padded previous row.
+            let base = k0 + off;
+            let pq: [&[f64]; 7] = std::array::from_fn(|j| &prev.q[j][base..base + len]);
+            let pv = &prev.v[base..base + len];
+            for k in 0..len {
+                let mut travel = 0.0;
+                let mut within = true;
+                let mut d2 = 0.0;
+                for j in 0..7 {
+                    let x = cq[j][k] - pq[j][k];
+                    out_of_range |= x.abs() > 3.0 * PI;
+                    let dj = wrap_diff(x);
+                    travel += w.joint_weights[j] * dj * dj;
+                    within &= dj.abs() <= limit;
+                    if j == 1 {
+                        d2 = dj;
+                    }
+                }
+                let step = w.travel * travel + w.theta2_hold * (d2 * d2);
+                let e = self.scale * (step + sm);
+                let vp = pv[k];
+                let cand = vp + e;
+                let ok = vp.is_finite() && (unlimited || within) && cand < best[k];
+                best[k] = if ok { cand } else { best[k] };
+                best_d[k] = if ok { d } else { best_d[k] };
+            }
+        }
+        out_of_range
+    }
+
+    /// The same as [`Self::relax`] for a whole row, one cell at a time with the scalar
+    /// [`step_cost`] and [`within_step`] (exact for any joint values).
+    fn relax_scalar(
+        &self,
+        grid: &CandidateGrid,
+        i: usize,
+        v: &[f64],
+        best: &mut [f64],
+        best_d: &mut [f64],
+    ) {
+        let m = grid.cols();
+        let k_win = self.k_win as isize;
+        for k in 0..m {
+            let qk = &grid.joints[grid.idx(i, k)];
+            best[k] = f64::INFINITY;
+            best_d[k] = 0.0;
+            for (off, &sm) in self.smooth.iter().enumerate() {
+                let d = off as isize - k_win;
+                let kp = (k as isize + d).rem_euclid(m as isize) as usize;
+                let vp = v[kp];
+                if !vp.is_finite() {
+                    continue;
+                }
+                let qp = &grid.joints[grid.idx(i - 1, kp)];
+                if !within_step(qp, qk, self.speed_step) {
+                    continue;
+                }
+                let e = self.scale * (step_cost(self.weights, qp, qk) + sm);
+                if vp + e < best[k] {
+                    best[k] = vp + e;
+                    best_d[k] = d as f64;
+                }
+            }
+        }
+    }
+}
+
 /// Run the DP on `grid`.
 pub fn dynamic_programming(
     grid: &CandidateGrid,
@@ -103,6 +256,19 @@ pub fn dynamic_programming(
     weights: &Weights,
     settings: &ResolverSettings,
     omega_ref: f64,
+) -> Result<StartPath> {
+    dp_with(grid, samples, weights, settings, omega_ref, false)
+}
+
+/// [`dynamic_programming`]; `scalar_only` relaxes every row with the scalar reference
+/// ([`RowModel::relax_scalar`]) instead of the vectorised kernel (for the tests).
+fn dp_with(
+    grid: &CandidateGrid,
+    samples: &[Sample],
+    weights: &Weights,
+    settings: &ResolverSettings,
+    omega_ref: f64,
+    scalar_only: bool,
 ) -> Result<StartPath> {
     let (n, m) = (grid.rows, grid.cols());
     check_sizes(grid, samples)?;
@@ -124,38 +290,45 @@ pub fn dynamic_programming(
         })
         .collect();
     let mut back: Vec<i32> = vec![0; n * m];
-    for i in 1..n {
-        let row: Vec<(f64, i32)> = (0..m)
-            .into_par_iter()
-            .with_min_len(64)
-            .map(|k| {
-                if !grid.admissible(i, k) {
-                    return (f64::INFINITY, 0);
-                }
-                let qk = &grid.joints[grid.idx(i, k)];
-                let mut best = f64::INFINITY;
-                let mut best_d = 0i32;
-                for d in -k_win..=k_win {
-                    let kp = (k as isize + d).rem_euclid(m as isize) as usize;
-                    let vp = v[kp];
-                    if !vp.is_finite() {
-                        continue;
-                    }
-                    let qp = &grid.joints[grid.idx(i - 1, kp)];
-                    if !within_step(qp, qk, speed_step) {
-                        continue;
-                    }
-                    let step = d as f64 * dphi;
-                    let e = scale * (step_cost(weights, qp, qk) + weights.smoothness * step * step);
-                    if vp + e < best {
-                        best = vp + e;
-                        best_d = d as i32;
-                    }
-                }
-                (best + node(i, k), best_d)
+    let row_model = RowModel {
+        weights,
+        k_win: k_win as usize,
+        scale,
+        speed_step,
+        smooth: (-k_win..=k_win)
+            .map(|d| {
+                let step = d as f64 * dphi;
+                weights.smoothness * step * step
             })
-            .collect();
-        if row.iter().all(|(c, _)| !c.is_finite()) {
+            .collect(),
+    };
+    let mut prev = RowSoa::new(m, k_win as usize);
+    let mut cur = RowSoa::new(m, 0);
+    let mut best = vec![0.0; m];
+    let mut best_d = vec![0.0; m];
+    prev.load(grid, 0, &v);
+    for i in 1..n {
+        cur.load(grid, i, &[]);
+        // Each chunk of columns on its own: the same result whatever the thread count.
+        let fallback = scalar_only
+            || best
+                .par_chunks_mut(DP_CHUNK)
+                .zip(best_d.par_chunks_mut(DP_CHUNK))
+                .enumerate()
+                .map(|(c, (b, bd))| row_model.relax(&prev, &cur, c * DP_CHUNK, b, bd))
+                .reduce(|| false, |a, b| a || b);
+        if fallback {
+            row_model.relax_scalar(grid, i, &v, &mut best, &mut best_d);
+        }
+        for k in 0..m {
+            if grid.admissible(i, k) {
+                v[k] = best[k] + node(i, k);
+                back[i * m + k] = best_d[k] as i32;
+            } else {
+                v[k] = f64::INFINITY;
+            }
+        }
+        if v.iter().all(|c| !c.is_finite()) {
             return Err(Error::NoAdmissiblePhi {
                 index: i,
                 t: samples[i].t,
@@ -167,10 +340,7 @@ pub fn dynamic_programming(
                 ),
             });
         }
-        for (k, (c, d)) in row.into_iter().enumerate() {
-            v[k] = c;
-            back[i * m + k] = d;
-        }
+        prev.load(grid, i, &v);
     }
     // Best end cell (lowest index on ties), then backtrack.
     let mut k_end = 0;
@@ -317,4 +487,200 @@ pub fn theta2_constant(
         intervals,
         cost,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config;
+    use crate::resolver::{candidates, BranchChoice};
+    use std::path::Path;
+
+    fn case(name: &str, samples: usize, grid: usize) -> (config::Plan, Vec<Sample>, CandidateGrid) {
+        let mut p = config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(name)).unwrap();
+        p.samples = samples;
+        p.settings.grid = grid;
+        let s = p.trajectory.sample(p.samples).unwrap();
+        let BranchChoice::Fixed(branch) = p.settings.branch else {
+            panic!("{name}: fixed branch expected")
+        };
+        let (problems, singular) = candidates::prepare(&p.arm, &s).unwrap();
+        let g = candidates::evaluate(
+            &p.arm,
+            &s,
+            &problems,
+            &singular,
+            &p.settings,
+            branch,
+            &|| {},
+        );
+        (p, s, g)
+    }
+
+    fn same(a: &Result<StartPath>, b: &Result<StartPath>) {
+        match (a, b) {
+            (Ok(a), Ok(b)) => {
+                assert_eq!(
+                    a.cost.to_bits(),
+                    b.cost.to_bits(),
+                    "{} vs {}",
+                    a.cost,
+                    b.cost
+                );
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a.phi), bits(&b.phi));
+                let flat =
+                    |v: &[[f64; 2]]| v.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(flat(&a.intervals), flat(&b.intervals));
+            }
+            (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+            (a, b) => panic!(
+                "{:?} vs {:?}",
+                a.as_ref().map(|p| p.cost),
+                b.as_ref().map(|p| p.cost)
+            ),
+        }
+    }
+
+    /// Every row of the kernel against the scalar reference, to the bit (V and offsets),
+    /// on V from the scalar reference. Returns the number of finite cells compared.
+    fn rows_agree(
+        g: &CandidateGrid,
+        s: &[Sample],
+        w: &Weights,
+        st: &ResolverSettings,
+        bare: bool,
+    ) -> usize {
+        let m = g.cols();
+        let k_win = window(st.max_phi_step, m);
+        let dphi = 2.0 * PI / m as f64;
+        let model = RowModel {
+            weights: w,
+            k_win,
+            scale: (g.rows - 1) as f64,
+            speed_step: joint_step_limit(s, st),
+            smooth: (-(k_win as isize)..=k_win as isize)
+                .map(|d| {
+                    let step = d as f64 * dphi;
+                    w.smoothness * step * step
+                })
+                .collect(),
+        };
+        let mut v: Vec<f64> = (0..m)
+            .map(|k| {
+                if g.admissible(0, k) {
+                    -g.omega[k]
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect();
+        let (mut prev, mut cur) = (RowSoa::new(m, k_win), RowSoa::new(m, 0));
+        let mut finite = 0;
+        for i in 1..g.rows {
+            prev.load(g, i - 1, &v);
+            cur.load(g, i, &[]);
+            let (mut b1, mut d1) = (vec![0.0; m], vec![0.0; m]);
+            let (mut b2, mut d2) = (vec![0.0; m], vec![0.0; m]);
+            let mut fell_back = false;
+            for (c, (b, d)) in b1
+                .chunks_mut(DP_CHUNK)
+                .zip(d1.chunks_mut(DP_CHUNK))
+                .enumerate()
+            {
+                fell_back |= model.relax(&prev, &cur, c * DP_CHUNK, b, d);
+            }
+            model.relax_scalar(g, i, &v, &mut b2, &mut d2);
+            if !fell_back {
+                for k in 0..m {
+                    assert_eq!(
+                        b1[k].to_bits(),
+                        b2[k].to_bits(),
+                        "row {i} col {k}: {} vs {}",
+                        b1[k],
+                        b2[k]
+                    );
+                    assert_eq!(d1[k], d2[k], "row {i} col {k}");
+                    finite += usize::from(b1[k].is_finite());
+                }
+            }
+            // V from the reference, or 0 on admissible cells so that the edge costs are
+            // compared bare (in V their last bits are lost).
+            for k in 0..m {
+                v[k] = match (g.admissible(i, k), bare) {
+                    (false, _) => f64::INFINITY,
+                    (true, true) => 0.0,
+                    (true, false) => b2[k] - g.omega[g.idx(i, k)],
+                };
+            }
+            if v.iter().all(|x| !x.is_finite()) {
+                break;
+            }
+        }
+        finite
+    }
+
+    #[test]
+    fn kernel_rows_match_the_scalar_rows_to_the_bit() {
+        for (name, n, m) in [
+            ("configs/case3.toml", 120, 720),
+            ("configs/case1.toml", 100, 1000),
+        ] {
+            let (p, s, g) = case(name, n, m);
+            let mut settings = p.settings.clone();
+            let mut w = settings.weights;
+            w.travel = 1.0;
+            w.joint_weights = [1.0, 0.7, 1.3, 0.9, 0.4, 1.1, 0.6];
+            w.smoothness = 1e-3;
+            for (speed, hold) in [(None, 0.0), (Some(3.0), 0.7)] {
+                settings.qp.max_joint_speed = speed;
+                w.theta2_hold = hold;
+                for bare in [false, true] {
+                    let finite = rows_agree(&g, &s, &w, &settings, bare);
+                    assert!(finite > 10 * n, "{name}: only {finite} cells compared");
+                }
+            }
+        }
+    }
+
+    /// The vectorised rows against the scalar reference (the DP's previous inner loop), to
+    /// the bit: Cases 1 and 3, with and without a joint-speed limit and a θ2 weight, and a
+    /// grid with joints outside (−π, π] (where the kernel must hand the row back).
+    #[test]
+    fn vectorised_rows_match_the_scalar_reference_to_the_bit() {
+        let mut checked = 0;
+        for (name, n, m) in [
+            ("configs/case3.toml", 150, 720),
+            ("configs/case1.toml", 120, 1000),
+        ] {
+            let (p, s, mut g) = case(name, n, m);
+            let omega_ref = g.omega_ref();
+            let mut settings = p.settings.clone();
+            let mut weights = settings.weights;
+            let uneven = [1.0, 0.7, 1.3, 0.9, 0.4, 1.1, 0.6];
+            for (speed, hold, jw) in [
+                (None, 0.0, [1.0; 7]),
+                (Some(0.3), 0.0, uneven),
+                (None, 2.0, uneven),
+                (Some(0.05), 0.5, [1.0; 7]),
+            ] {
+                settings.qp.max_joint_speed = speed;
+                weights.theta2_hold = hold;
+                weights.joint_weights = jw;
+                let a = dp_with(&g, &s, &weights, &settings, omega_ref, false);
+                let b = dp_with(&g, &s, &weights, &settings, omega_ref, true);
+                same(&a, &b);
+                checked += usize::from(a.is_ok());
+            }
+            // Joints a full turn off (still the same angles mod 2π, so the same costs up to
+            // round-off): the kernel's wrap is not exact there, the scalar row is.
+            for q in g.joints.iter_mut().step_by(7) {
+                q[3] += 6.0 * PI;
+            }
+            let a = dp_with(&g, &s, &p.settings.weights, &p.settings, omega_ref, false);
+            let b = dp_with(&g, &s, &p.settings.weights, &p.settings, omega_ref, true);
+            same(&a, &b);
+        }
+        assert!(checked >= 4, "only {checked} DP runs succeeded");
+    }
 }

@@ -1,0 +1,419 @@
+//! Batched IK across φ: one pose, one branch, a block of redundancy angles at once.
+//!
+//! The candidate grid solves the same pose for every φ of a grid, so the work is laid out
+//! structure-of-arrays: [`LANES`] values of φ go through the closed form of
+//! [`IkProblem::solve_with_manipulability`] side by side, each step a short loop over the
+//! lanes with no data-dependent jump (selects instead), which the compiler turns into
+//! vector instructions and which keeps several independent atan2 chains in flight even
+//! where it does not. The sines and cosines of the φ are computed once per grid
+//! ([`PhiBatch`]) and shared by every pose.
+//!
+//! The operations of each lane are those of the scalar path, in the same order (no fused
+//! multiply-add: Rust does not contract), so a batched solution is **bit-identical** to the
+//! scalar one — `tests` below check it on random poses, every φ of a grid and all 8
+//! branches, plus the edge cases. The rare lanes where the scalar path takes a different
+//! route — the wrist aligned (s6 ≈ 0), φ at a bound of the feasible set (the triangle
+//! clamped), an atan2 argument that is zero or not finite — are flagged and solved again by
+//! the scalar path itself.
+//!
+//! ```
+//! use redres::{Arm, Pose, Branch, ik::{IkProblem, PhiBatch}};
+//! let arm = Arm::paper();
+//! let pose = Pose::from_xyz_rpy([30.0, 0.0, 10.0, 0.2, 0.3, 0.5]).unwrap();
+//! let prob = IkProblem::new(&arm, &pose).unwrap();
+//! let phis = PhiBatch::new(&[-2.0, -0.5, 0.0, 0.5, 1.0, 3.0, f64::NAN]);
+//! let branch = Branch::ALL[3];
+//! prob.solve_batch(&phis, branch, |k, got| {
+//!     let scalar = prob.solve_with_manipulability(phis.phis()[k], branch).ok();
+//!     assert_eq!(got, scalar); // the same bits, or no solution on both paths
+//! });
+//! ```
+
+use super::{Branch, IkProblem, IkSolution, Sign, SplitColumn, WRIST_ALIGNED_TOL};
+use crate::fastmath::{atan2_core, atan2_is_edge, sin_cos};
+use crate::jacobian::{omega_planar, WristSq};
+use crate::joints::Joints;
+use std::f64::consts::PI;
+
+/// Candidates solved side by side (two SSE2 vectors, or one AVX vector, of f64).
+pub const LANES: usize = 4;
+
+type Lanes = [f64; LANES];
+
+/// Redundancy angles with their sines and cosines, computed once and shared by every pose
+/// (the candidate grid's φ are the same for all samples). Padded internally to a multiple
+/// of [`LANES`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhiBatch {
+    len: usize,
+    phi: Vec<Lanes>,
+    sin: Vec<Lanes>,
+    cos: Vec<Lanes>,
+}
+
+impl PhiBatch {
+    /// The batch of `phis` (rad, any number of them, including none). A φ that is not
+    /// finite has no solution, as on the scalar path.
+    ///
+    /// ```
+    /// use redres::ik::PhiBatch;
+    /// assert_eq!(PhiBatch::new(&[0.1, 0.2]).len(), 2);
+    /// ```
+    #[must_use]
+    pub fn new(phis: &[f64]) -> Self {
+        let blocks = phis.len().div_ceil(LANES);
+        let mut phi = vec![[0.0; LANES]; blocks];
+        for (k, &p) in phis.iter().enumerate() {
+            phi[k / LANES][k % LANES] = p;
+        }
+        // Padding lanes repeat the last φ (they are solved, never reported).
+        if let Some(&last) = phis.last() {
+            for k in phis.len()..blocks * LANES {
+                phi[k / LANES][k % LANES] = last;
+            }
+        }
+        let mut sin = vec![[0.0; LANES]; blocks];
+        let mut cos = vec![[0.0; LANES]; blocks];
+        for b in 0..blocks {
+            for l in 0..LANES {
+                (sin[b][l], cos[b][l]) = sin_cos(phi[b][l]);
+            }
+        }
+        PhiBatch {
+            len: phis.len(),
+            phi,
+            sin,
+            cos,
+        }
+    }
+
+    /// Number of angles.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether there are none.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The angles, in the order given.
+    #[must_use]
+    pub fn phis(&self) -> &[f64] {
+        self.phi.as_flattened().get(..self.len).unwrap_or(&[])
+    }
+}
+
+/// One block of solutions in structure-of-arrays form.
+struct Block {
+    q: [Lanes; 7],
+    omega: Lanes,
+    /// cos φ within the feasible set (the scalar path's first test).
+    feasible: [bool; LANES],
+    /// The scalar path takes another route here: solve the lane again with it.
+    slow: [bool; LANES],
+}
+
+/// `wrap_to_pi` for |a| ≤ 3π (one turn at most), by selects; `slow` is set outside that
+/// range (and for NaN), where the scalar `wrap_to_pi` would reduce further.
+#[inline(always)]
+fn wrap1(a: f64, slow: &mut bool) -> f64 {
+    *slow |= !(a > -3.0 * PI && a <= 3.0 * PI);
+    if a > -PI && a <= PI {
+        a
+    } else if a > PI {
+        a - 2.0 * PI
+    } else {
+        a + 2.0 * PI
+    }
+}
+
+/// `fastmath::atan2` without its libm fallback; `slow` is set where it would fall back.
+#[inline(always)]
+fn atan2_lane(y: f64, x: f64, slow: &mut bool) -> f64 {
+    *slow |= atan2_is_edge(y, x);
+    atan2_core(y, x)
+}
+
+impl IkProblem {
+    /// For every φ of `phis`, in order, the joints of `branch` and the manipulability ω
+    /// there: `each(k, Some((solution, ω)))`, or `each(k, None)` where the scalar
+    /// [`IkProblem::solve_with_manipulability`] fails (φ outside the feasible set or not
+    /// finite, or A on W). Bit-identical to that function (see the module docs).
+    pub fn solve_batch(
+        &self,
+        phis: &PhiBatch,
+        branch: Branch,
+        mut each: impl FnMut(usize, Option<(IkSolution, f64)>),
+    ) {
+        let side = branch.elbow_side().as_f64();
+        let neg1 = branch.gk1 == Sign::Neg;
+        let neg3 = branch.gk3 == Sign::Neg;
+        let mut out = Block {
+            q: [[0.0; LANES]; 7],
+            omega: [0.0; LANES],
+            feasible: [false; LANES],
+            slow: [false; LANES],
+        };
+        for (b, ((phi, sin), cos)) in phis.phi.iter().zip(&phis.sin).zip(&phis.cos).enumerate() {
+            self.block(phi, sin, cos, side, neg1, neg3, &mut out);
+            let base = b * LANES;
+            for l in 0..LANES.min(phis.len - base) {
+                let got = if !out.feasible[l] {
+                    None
+                } else if out.slow[l] {
+                    self.solve_with_manipulability(phi[l], branch).ok()
+                } else {
+                    let q = std::array::from_fn(|j| out.q[j][l]);
+                    let sol = IkSolution {
+                        joints: Joints::new_unchecked(q),
+                        wrist_aligned: false,
+                    };
+                    Some((sol, out.omega[l]))
+                };
+                each(base + l, got);
+            }
+        }
+    }
+
+    /// The kernel: one block of [`LANES`] candidates, every step as in `planar`, `elbow`,
+    /// `wrist`, `finish`/`assemble` and `solve_with_manipulability` (non-aligned path).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn block(
+        &self,
+        phi: &Lanes,
+        sin: &Lanes,
+        cos: &Lanes,
+        side: f64,
+        neg1: bool,
+        neg3: bool,
+        out: &mut Block,
+    ) {
+        let g = &self.geometry;
+        let (d3, d4) = (g.d3(), g.d4());
+        let kk = self.d2_over_sw;
+        let [h, v] = self.sw;
+        let inv_d4 = self.inv_d4;
+        let [n, o, acol] = &self.cols;
+        let theta2_base = [self.phi_sm, PI - self.phi_sm];
+        for l in 0..LANES {
+            let (ph, s, c) = (phi[l], sin[l], cos[l]);
+            let mut slow = !(ph > -PI && ph <= PI);
+            out.feasible[l] = self.bounds.admits(c);
+            // planar
+            let a = [kk * (c * h - s * v), kk * (s * h + c * v)];
+            let aw = [h - a[0], v - a[1]];
+            let m2 = aw[0] * aw[0] + aw[1] * aw[1];
+            slow |= !(m2 > 0.0);
+            let k_tri = 0.5 * (d3 * d3 + m2 - d4 * d4);
+            let disc = d3 * d3 * m2 - k_tri * k_tri;
+            slow |= disc < 0.0;
+            let inv_m2 = 1.0 / m2;
+            let along = k_tri * inv_m2;
+            let across = disc.sqrt() * inv_m2;
+            // elbow
+            let sa = side * across;
+            let ae = [along * aw[0] - sa * aw[1], sa * aw[0] + along * aw[1]];
+            let ew = [aw[0] - ae[0], aw[1] - ae[1]];
+            let qn = (ew[0] * ew[0] + ew[1] * ew[1]) * inv_d4 * inv_d4;
+            let inv_ew = inv_d4 * (1.5 - 0.5 * qn);
+            let theta3 = atan2_lane(
+                a[0] * ae[1] - a[1] * ae[0],
+                a[0] * ae[0] + a[1] * ae[1],
+                &mut slow,
+            );
+            let theta4 = atan2_lane(
+                ae[0] * ew[0] + ae[1] * ew[1],
+                -(ae[0] * ew[1] - ae[1] * ew[0]),
+                &mut slow,
+            );
+            let (c234, s234) = (-ew[1] * inv_ew, ew[0] * inv_ew);
+            let [ax, ay, az] = [
+                c234 * acol.u + s234 * acol.z,
+                c234 * acol.z - s234 * acol.u,
+                acol.k,
+            ];
+            // wrist
+            let x4 = |col: &SplitColumn| c234 * col.u + s234 * col.z;
+            let y4 = |col: &SplitColumn| c234 * col.z - s234 * col.u;
+            let s6_sq = ax * ax + az * az;
+            slow |= s6_sq <= WRIST_ALIGNED_TOL * WRIST_ALIGNED_TOL;
+            let n47 = [x4(n), y4(n), n.k];
+            let o47 = [x4(o), y4(o), o.k];
+            let t6 = atan2_lane(s6_sq.sqrt(), ay, &mut slow);
+            let t5 = atan2_lane(az, ax, &mut slow);
+            let inv_n6 = 1.5 - 0.5 * (s6_sq + ay * ay);
+            let c6 = ay * inv_n6;
+            let m0 = [ax * c6, -s6_sq * inv_n6, az * c6];
+            let m2v = [az, 0.0, -ax];
+            let dot3 = |p: [f64; 3], q: [f64; 3]| p[0] * q[0] + p[1] * q[1] + p[2] * q[2];
+            let s7 = dot3(m2v, n47) - dot3(m0, o47);
+            let c7 = dot3(m0, n47) + dot3(m2v, o47);
+            let t7 = atan2_lane(s7, c7, &mut slow);
+            // GK3 = −1: (θ5 + π, −θ6, θ7 + π).
+            let (t5, t6, t7) = if neg3 {
+                (wrap1(t5 + PI, &mut slow), -t6, wrap1(t7 + PI, &mut slow))
+            } else {
+                (t5, t6, t7)
+            };
+            // GK1 = −1: the mirror of plane P.
+            let q = if neg1 {
+                [
+                    self.theta1[1],
+                    wrap1(theta2_base[1] - ph, &mut slow),
+                    -theta3,
+                    wrap1(-theta4 - PI, &mut slow),
+                    wrap1(t5 + PI, &mut slow),
+                    t6,
+                    t7,
+                ]
+            } else {
+                [
+                    self.theta1[0],
+                    wrap1(ph + theta2_base[0], &mut slow),
+                    theta3,
+                    theta4,
+                    t5,
+                    t6,
+                    t7,
+                ]
+            };
+            for j in 0..7 {
+                out.q[j][l] = q[j];
+            }
+            // ω, non-aligned wrist.
+            let n6 = s6_sq + ay * ay;
+            let w = WristSq {
+                s5: az * az / s6_sq,
+                c5: ax * ax / s6_sq,
+                s6: s6_sq / n6,
+                c6: ay * ay / n6,
+            };
+            out.omega[l] = omega_planar(h, a, ae, ew, w);
+            out.slow[l] = slow;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arm::Arm;
+    use crate::fk::fk;
+    use crate::ik::recover;
+    use crate::pose::Pose;
+    use crate::resolver::candidates::phi_grid;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Batch against scalar on every φ of `phis` and every branch: identical bits or no
+    /// solution on both paths. Returns the (solved, unsolved) counts.
+    fn compare(prob: &IkProblem, phis: &[f64]) -> (usize, usize) {
+        let batch = PhiBatch::new(phis);
+        let (mut solved, mut none) = (0, 0);
+        for branch in Branch::ALL {
+            let mut seen = 0;
+            prob.solve_batch(&batch, branch, |k, got| {
+                assert_eq!(k, seen);
+                seen += 1;
+                let want = prob.solve_with_manipulability(phis[k], branch).ok();
+                match (got, want) {
+                    (Some((a, wa)), Some((b, wb))) => {
+                        let (qa, qb) = (a.joints.to_array(), b.joints.to_array());
+                        for j in 0..7 {
+                            assert_eq!(
+                                qa[j].to_bits(),
+                                qb[j].to_bits(),
+                                "joint {j} at φ = {} on {branch}: {} vs {}",
+                                phis[k],
+                                qa[j],
+                                qb[j]
+                            );
+                        }
+                        assert_eq!(wa.to_bits(), wb.to_bits(), "ω at φ = {}", phis[k]);
+                        assert_eq!(a.wrist_aligned, b.wrist_aligned);
+                        solved += 1;
+                    }
+                    (None, None) => none += 1,
+                    (g, w) => panic!("φ = {} on {branch}: batch {g:?}, scalar {w:?}", phis[k]),
+                }
+            });
+            assert_eq!(seen, phis.len());
+        }
+        (solved, none)
+    }
+
+    #[test]
+    fn bit_identical_to_scalar_on_random_poses_and_a_grid() {
+        let arm = Arm::paper();
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        // 1440 is the resolver's default grid; 37 leaves a partial last block.
+        let grids = [phi_grid(1440), phi_grid(37)];
+        let (mut solved, mut none, mut poses) = (0, 0, 0);
+        while poses < 200 {
+            let q: [f64; 7] = std::array::from_fn(|_| rng.gen_range(-PI..PI));
+            let pose = fk(&arm, &Joints::try_new(q).unwrap());
+            let Ok(prob) = IkProblem::new(&arm, &pose) else {
+                continue;
+            };
+            poses += 1;
+            for g in &grids {
+                let (s, n) = compare(&prob, g);
+                solved += s;
+                none += n;
+            }
+        }
+        // Both outcomes must have been exercised for the test to mean anything.
+        assert!(
+            solved > 1_000_000 && none > 10_000,
+            "{solved} solved, {none} not"
+        );
+    }
+
+    #[test]
+    fn bit_identical_at_the_edges() {
+        let arm = Arm::paper();
+        // Aligned wrist: a pose recovered from θ6 = 0 (the scalar path's special case).
+        let q = Joints::try_new([0.3, 0.4, 0.5, 0.6, 0.7, 0.0, 0.2]).unwrap();
+        let r = recover(&arm, &q).unwrap();
+        let prob = IkProblem::new(&arm, &fk(&arm, &q)).unwrap();
+        let batch = PhiBatch::new(&[r.phi]);
+        let mut aligned = 0;
+        for branch in Branch::ALL {
+            prob.solve_batch(&batch, branch, |_, got| {
+                if got.is_some_and(|(s, _)| s.wrist_aligned) {
+                    aligned += 1;
+                }
+            });
+        }
+        assert!(aligned > 0, "the aligned-wrist route was not taken");
+        compare(&prob, &[r.phi, r.phi + 1e-12, -r.phi, 0.0, PI, -PI]);
+
+        // Boundary of the feasible set: |SW| = 20 mm (φ_lo > 0, φ_hi = π) and |SW| = 45 mm
+        // (φ_lo = 0, φ_hi < π); at, just inside and just outside each bound, and
+        // infeasible φ beyond them.
+        for (x, rpy) in [(20.0, [0.1, -0.4, 0.9]), (45.0, [-0.7, 0.2, 2.1])] {
+            let pose = Pose::from_xyz_rpy([x, 0.0, 10.0, rpy[0], rpy[1], rpy[2]]).unwrap();
+            let prob = IkProblem::new(&arm, &pose).unwrap();
+            let f = prob.feasible();
+            assert!(f.lo() > 0.0 || f.hi() < PI, "{f}");
+            let mut phis = vec![0.0, 0.5 * f.lo(), 0.5 * (f.hi() + PI), PI];
+            for b in [f.lo(), f.hi()] {
+                for d in [-1e-6, -1e-9, -1e-13, 0.0, 1e-13, 1e-9, 1e-6] {
+                    phis.push(b + d);
+                    phis.push(-(b + d));
+                }
+            }
+            let (solved, none) = compare(&prob, &phis);
+            assert!(solved > 0 && none > 0, "{f}: {solved} solved, {none} not");
+            // Angles outside (−π, π] take the scalar path's own reduction.
+            // and angles that are not finite have no solution on either.
+            let (_, none) = compare(&prob, &[7.0, -9.5, 1e5, 4.0 * PI, f64::NAN, f64::INFINITY]);
+            assert!(none >= 16);
+        }
+        assert!(PhiBatch::new(&[]).is_empty());
+    }
+}
