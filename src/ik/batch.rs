@@ -35,8 +35,9 @@ use crate::jacobian::{omega_planar, WristSq};
 use crate::joints::Joints;
 use std::f64::consts::PI;
 
-/// Candidates solved side by side (two SSE2 vectors, or one AVX vector, of f64).
-pub const LANES: usize = 4;
+/// Candidates solved side by side: two AVX vectors (four SSE2 ones) of f64. 8 measured
+/// faster than 4 (more independent chains in flight) and than 16 (register spills).
+pub const LANES: usize = 8;
 
 type Lanes = [f64; LANES];
 
@@ -143,6 +144,41 @@ impl IkProblem {
     /// [`IkProblem::solve_with_manipulability`] fails (φ outside the feasible set or not
     /// finite, or A on W). Bit-identical to that function (see the module docs).
     pub fn solve_batch(
+        &self,
+        phis: &PhiBatch,
+        branch: Branch,
+        each: impl FnMut(usize, Option<(IkSolution, f64)>),
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above). The AVX2 copy of the loop
+            // computes the same IEEE operations (no fused multiply-add), so the same bits.
+            unsafe { self.solve_batch_avx2(phis, branch, each) };
+            return;
+        }
+        self.solve_batch_lanes(phis, branch, each);
+    }
+
+    /// [`Self::solve_batch_lanes`] compiled for AVX2 (4-wide vectors instead of SSE2's
+    /// 2-wide, which is all the default x86-64 target allows): 1.7× faster on the candidate
+    /// grid (BENCHMARKS.md).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn solve_batch_avx2(
+        &self,
+        phis: &PhiBatch,
+        branch: Branch,
+        each: impl FnMut(usize, Option<(IkSolution, f64)>),
+    ) {
+        self.solve_batch_lanes(phis, branch, each);
+    }
+
+    /// The body of [`Self::solve_batch`] for the instruction set of the caller.
+    #[inline(always)]
+    pub(crate) fn solve_batch_lanes(
         &self,
         phis: &PhiBatch,
         branch: Branch,
@@ -314,9 +350,14 @@ mod tests {
     fn compare(prob: &IkProblem, phis: &[f64]) -> (usize, usize) {
         let batch = PhiBatch::new(phis);
         let (mut solved, mut none) = (0, 0);
-        for branch in Branch::ALL {
+        // Both copies of the loop: the one `solve_batch` dispatches to here (AVX2 where the
+        // CPU has it) and the portable one.
+        for (branch, portable) in Branch::ALL
+            .into_iter()
+            .flat_map(|b| [(b, false), (b, true)])
+        {
             let mut seen = 0;
-            prob.solve_batch(&batch, branch, |k, got| {
+            let check = |k: usize, got: Option<(IkSolution, f64)>| {
                 assert_eq!(k, seen);
                 seen += 1;
                 let want = prob.solve_with_manipulability(phis[k], branch).ok();
@@ -340,7 +381,12 @@ mod tests {
                     (None, None) => none += 1,
                     (g, w) => panic!("φ = {} on {branch}: batch {g:?}, scalar {w:?}", phis[k]),
                 }
-            });
+            };
+            if portable {
+                prob.solve_batch_lanes(&batch, branch, check);
+            } else {
+                prob.solve_batch(&batch, branch, check);
+            }
             assert_eq!(seen, phis.len());
         }
         (solved, none)

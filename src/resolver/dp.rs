@@ -99,6 +99,9 @@ fn window(max_step: f64, m: usize) -> usize {
 /// Columns per parallel task of one DP row.
 const DP_CHUNK: usize = 256;
 
+/// Columns relaxed together, their running minima kept in registers (two AVX vectors).
+const BLOCK: usize = 8;
+
 /// One row of the grid in structure-of-arrays form (one array per joint), with `pad`
 /// ghost columns on each side that repeat the circle, so that the window k + d of every
 /// column is one contiguous slice: the relaxation then runs as straight loops over k that
@@ -114,8 +117,8 @@ impl RowSoa {
     fn new(m: usize, pad: usize) -> Self {
         RowSoa {
             pad,
-            q: std::array::from_fn(|_| vec![0.0; m + 2 * pad]),
-            v: vec![f64::INFINITY; m + 2 * pad],
+            q: std::array::from_fn(|_| vec![0.0; m + 2 * pad + BLOCK]),
+            v: vec![f64::INFINITY; m + 2 * pad + BLOCK],
         }
     }
 
@@ -172,42 +175,88 @@ impl RowModel<'_> {
         best: &mut [f64],
         best_d: &mut [f64],
     ) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above). The AVX2 copy computes the same
+            // IEEE operations (no fused multiply-add), so the same bits.
+            return unsafe { self.relax_avx2(prev, cur, k0, best, best_d) };
+        }
+        self.relax_lanes(prev, cur, k0, best, best_d)
+    }
+
+    /// [`Self::relax_lanes`] compiled for AVX2 (4-wide vectors; the default x86-64 target
+    /// has only SSE2's 2-wide).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn relax_avx2(
+        &self,
+        prev: &RowSoa,
+        cur: &RowSoa,
+        k0: usize,
+        best: &mut [f64],
+        best_d: &mut [f64],
+    ) -> bool {
+        self.relax_lanes(prev, cur, k0, best, best_d)
+    }
+
+    /// The body of [`Self::relax`] for the instruction set of the caller.
+    #[inline(always)]
+    fn relax_lanes(
+        &self,
+        prev: &RowSoa,
+        cur: &RowSoa,
+        k0: usize,
+        best: &mut [f64],
+        best_d: &mut [f64],
+    ) -> bool {
         let len = best.len();
-        best.fill(f64::INFINITY);
-        best_d.fill(0.0);
         let w = self.weights;
         let limit = self.speed_step;
         let unlimited = limit.is_infinite();
         let mut out_of_range = false;
-        let cq: [&[f64]; 7] = std::array::from_fn(|j| &cur.q[j][k0..k0 + len]);
-        for (off, &sm) in self.smooth.iter().enumerate() {
-            let d = off as f64 - self.k_win as f64;
-            // Column k's predecessor k + d sits at k + d + K in the padded previous row.
-            let base = k0 + off;
-            let pq: [&[f64]; 7] = std::array::from_fn(|j| &prev.q[j][base..base + len]);
-            let pv = &prev.v[base..base + len];
-            for k in 0..len {
-                let mut travel = 0.0;
-                let mut within = true;
-                let mut d2 = 0.0;
-                for j in 0..7 {
-                    let x = cq[j][k] - pq[j][k];
-                    out_of_range |= x.abs() > 3.0 * PI;
-                    let dj = wrap_diff(x);
-                    travel += w.joint_weights[j] * dj * dj;
-                    within &= dj.abs() <= limit;
-                    if j == 1 {
-                        d2 = dj;
+        // Blocks of BLOCK columns whose running minimum stays in registers while the
+        // window slides over the previous row (the rows are padded by BLOCK, so the last
+        // block may read past the chunk; those lanes are not stored).
+        for k in (0..len).step_by(BLOCK) {
+            let kk = k0 + k;
+            let cq: [&[f64]; 7] = std::array::from_fn(|j| &cur.q[j][kk..kk + BLOCK]);
+            let mut bb = [f64::INFINITY; BLOCK];
+            let mut bd = [0.0; BLOCK];
+            for (off, &sm) in self.smooth.iter().enumerate() {
+                let d = off as f64 - self.k_win as f64;
+                // Column k's predecessor k + d sits at k + d + K in the padded previous row.
+                let base = kk + off;
+                let pq: [&[f64]; 7] = std::array::from_fn(|j| &prev.q[j][base..base + BLOCK]);
+                let pv = &prev.v[base..base + BLOCK];
+                for l in 0..BLOCK {
+                    let mut travel = 0.0;
+                    let mut within = true;
+                    let mut d2 = 0.0;
+                    for j in 0..7 {
+                        let x = cq[j][l] - pq[j][l];
+                        out_of_range |= x.abs() > 3.0 * PI;
+                        let dj = wrap_diff(x);
+                        travel += w.joint_weights[j] * dj * dj;
+                        within &= dj.abs() <= limit;
+                        if j == 1 {
+                            d2 = dj;
+                        }
                     }
+                    let step = w.travel * travel + w.theta2_hold * (d2 * d2);
+                    let e = self.scale * (step + sm);
+                    let vp = pv[l];
+                    let cand = vp + e;
+                    let ok = vp.is_finite() && (unlimited || within) && cand < bb[l];
+                    bb[l] = if ok { cand } else { bb[l] };
+                    bd[l] = if ok { d } else { bd[l] };
                 }
-                let step = w.travel * travel + w.theta2_hold * (d2 * d2);
-                let e = self.scale * (step + sm);
-                let vp = pv[k];
-                let cand = vp + e;
-                let ok = vp.is_finite() && (unlimited || within) && cand < best[k];
-                best[k] = if ok { cand } else { best[k] };
-                best_d[k] = if ok { d } else { best_d[k] };
             }
+            let n_here = BLOCK.min(len - k);
+            best[k..k + n_here].copy_from_slice(&bb[..n_here]);
+            best_d[k..k + n_here].copy_from_slice(&bd[..n_here]);
         }
         out_of_range
     }
@@ -550,6 +599,7 @@ mod tests {
         w: &Weights,
         st: &ResolverSettings,
         bare: bool,
+        portable: bool,
     ) -> usize {
         let m = g.cols();
         let k_win = window(st.max_phi_step, m);
@@ -588,7 +638,11 @@ mod tests {
                 .zip(d1.chunks_mut(DP_CHUNK))
                 .enumerate()
             {
-                fell_back |= model.relax(&prev, &cur, c * DP_CHUNK, b, d);
+                fell_back |= if portable {
+                    model.relax_lanes(&prev, &cur, c * DP_CHUNK, b, d)
+                } else {
+                    model.relax(&prev, &cur, c * DP_CHUNK, b, d)
+                };
             }
             model.relax_scalar(g, i, &v, &mut b2, &mut d2);
             if !fell_back {
@@ -635,8 +689,8 @@ mod tests {
             for (speed, hold) in [(None, 0.0), (Some(3.0), 0.7)] {
                 settings.qp.max_joint_speed = speed;
                 w.theta2_hold = hold;
-                for bare in [false, true] {
-                    let finite = rows_agree(&g, &s, &w, &settings, bare);
+                for (bare, portable) in [(false, false), (true, false), (true, true)] {
+                    let finite = rows_agree(&g, &s, &w, &settings, bare, portable);
                     assert!(finite > 10 * n, "{name}: only {finite} cells compared");
                 }
             }
