@@ -7,7 +7,7 @@ use super::ResolverSettings;
 use crate::arm::Arm;
 use crate::error::{Error, Result};
 use crate::ik::{Branch, IkProblem, IkSolution, PhiBatch};
-use crate::singularity::{predict, SingularSet};
+use crate::singularity::{predict, SingularPhi, SingularSet};
 use crate::trajectory::Sample;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -233,6 +233,67 @@ fn classify(
     }
 }
 
+/// [`classify`] for one row, with what does not change along it looked up once: the joint
+/// limits and the singular φ of the branch. The same tests in the same order, so the same
+/// cells (checked against [`evaluate_cell`] in the tests).
+struct RowClassifier<'a> {
+    limits: [(f64, f64); 7],
+    /// `None` when a pose condition holds (distance 0 everywhere).
+    singular: Option<Vec<&'a SingularPhi>>,
+    margin: f64,
+    min_manipulability: f64,
+}
+
+impl<'a> RowClassifier<'a> {
+    fn new(arm: &Arm, set: &'a SingularSet, settings: &ResolverSettings, branch: Branch) -> Self {
+        let l = arm.limits();
+        RowClassifier {
+            limits: std::array::from_fn(|j| (l[j].min(), l[j].max())),
+            singular: set
+                .pose_conditions
+                .is_empty()
+                .then(|| set.for_branch(branch).collect()),
+            margin: settings.singular_margin,
+            min_manipulability: settings.min_manipulability,
+        }
+    }
+
+    /// [`SingularSet::distance`] for the row's branch.
+    #[inline(always)]
+    fn distance(&self, phi: f64) -> f64 {
+        if !phi.is_finite() {
+            return f64::NAN;
+        }
+        match &self.singular {
+            None => 0.0,
+            Some(list) => list
+                .iter()
+                .fold(f64::INFINITY, |b, s| b.min(s.distance(phi))),
+        }
+    }
+
+    #[inline(always)]
+    fn classify(&self, phi: f64, solved: Option<(IkSolution, f64)>) -> (Cell, f64, [f64; 7]) {
+        match solved {
+            None => (Cell::Infeasible, f64::NAN, [f64::NAN; 7]),
+            Some((sol, w)) => {
+                let q = sol.joints.to_array();
+                let within = (0..7).all(|j| q[j] >= self.limits[j].0 && q[j] <= self.limits[j].1);
+                let cell = if !within {
+                    Cell::JointLimit
+                } else if self.distance(phi) < self.margin {
+                    Cell::NearSingular
+                } else if w < self.min_manipulability {
+                    Cell::LowManipulability
+                } else {
+                    Cell::Admissible
+                };
+                (cell, w, q)
+            }
+        }
+    }
+}
+
 /// Evaluate the grid for `branch` over all samples. `progress` is called once per finished
 /// row (from worker threads; it must not influence results).
 pub fn evaluate(
@@ -263,8 +324,9 @@ pub fn evaluate(
         .enumerate()
         .for_each(|(i, ((cells, omega), joints))| {
             // The batched IK across φ: bit-identical to `evaluate_cell`'s scalar solve.
+            let row = RowClassifier::new(arm, &singular[i], settings, branch);
             problems[i].solve_batch(&batch, branch, |k, solved| {
-                let (c, w, q) = classify(arm, &singular[i], settings, phis[k], branch, solved);
+                let (c, w, q) = row.classify(phis[k], solved);
                 cells[k] = c;
                 omega[k] = w;
                 joints[k] = q;
@@ -318,4 +380,66 @@ pub fn check_every_row_admissible(grid: &CandidateGrid, samples: &[Sample]) -> R
         });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arm::JointLimit;
+    use crate::config;
+    use crate::resolver::BranchChoice;
+    use std::path::Path;
+
+    /// The batched, row-hoisted grid against the scalar `evaluate_cell`, cell by cell and
+    /// bit by bit: Cases 1 and 3 as configured, and with joint limits tight enough to
+    /// exclude cells, on every branch.
+    #[test]
+    fn evaluate_matches_evaluate_cell_to_the_bit() {
+        let mut counts = [0usize; 5];
+        for name in ["configs/case1.toml", "configs/case3.toml"] {
+            let p = config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(name)).unwrap();
+            let samples = p.trajectory.sample(60).unwrap();
+            let mut settings = p.settings.clone();
+            settings.grid = 301;
+            let BranchChoice::Fixed(b0) = p.settings.branch else {
+                panic!("{name}: fixed branch expected")
+            };
+            let tight = p.arm.clone().with_limits(std::array::from_fn(|j| {
+                JointLimit::new(j + 1, -2.5 + 0.1 * j as f64, 2.0 + 0.1 * j as f64).unwrap()
+            }));
+            for (arm, branch) in [(p.arm.clone(), b0), (tight.clone(), b0)]
+                .into_iter()
+                .chain(Branch::ALL.into_iter().map(|b| (tight.clone(), b)))
+            {
+                let (problems, singular) = prepare(&arm, &samples).unwrap();
+                let g = evaluate(
+                    &arm,
+                    &samples,
+                    &problems,
+                    &singular,
+                    &settings,
+                    branch,
+                    &|| {},
+                );
+                for i in 0..g.rows {
+                    for (k, &phi) in g.phis.iter().enumerate() {
+                        let (c, w, q) =
+                            evaluate_cell(&arm, &problems[i], &singular[i], &settings, phi, branch);
+                        let at = g.idx(i, k);
+                        assert_eq!(g.cells[at], c, "{name} {branch} ({i}, {k})");
+                        assert_eq!(g.omega[at].to_bits(), w.to_bits());
+                        for j in 0..7 {
+                            assert_eq!(g.joints[at][j].to_bits(), q[j].to_bits());
+                        }
+                        counts[c as usize] += 1;
+                    }
+                }
+            }
+        }
+        // Every kind of cell but the rarest occurred, so each test in the chain was taken.
+        assert!(
+            counts[0] > 0 && counts[1] > 0 && counts[2] > 0 && counts[3] > 0,
+            "{counts:?}"
+        );
+    }
 }
