@@ -94,7 +94,7 @@ fn bench_batch(c: &mut Criterion) {
             let mut acc = 0.0;
             for &phi in &phis {
                 if let Ok((s, w)) = p.solve_with_manipulability(black_box(phi), branch) {
-                    acc += w + s.joints.get(6);
+                    acc += w + s.joints.to_array()[6];
                 }
             }
             acc
@@ -107,7 +107,7 @@ fn bench_batch(c: &mut Criterion) {
             let mut acc = 0.0;
             p.solve_batch(black_box(&batch), branch, |_, got| {
                 if let Some((s, w)) = got {
-                    acc += w + s.joints.get(6);
+                    acc += w + s.joints.to_array()[6];
                 }
             });
             acc

@@ -68,12 +68,13 @@ fn dp_scalar_rows(
     settings: &ResolverSettings,
     omega_ref: f64,
 ) -> f64 {
-    let (n, m) = (grid.rows, grid.cols());
+    let (n, m) = (grid.rows(), grid.cols());
     let dphi = 2.0 * PI / m as f64;
     let k_win = ((settings.max_phi_step / dphi + 1e-9).floor() as isize).clamp(1, m as isize / 2);
     let scale = (n - 1) as f64;
-    let node =
-        |i: usize, k: usize| -w.manipulability * grid.omega[grid.idx(i, k)] / omega_ref / n as f64;
+    let node = |i: usize, k: usize| {
+        -w.manipulability * grid.omega()[grid.idx(i, k)] / omega_ref / n as f64
+    };
     let step_cost = |a: &[f64; 7], b: &[f64; 7]| {
         let mut travel = 0.0;
         for j in 0..7 {
@@ -101,7 +102,7 @@ fn dp_scalar_rows(
                 if !grid.admissible(i, k) {
                     return (f64::INFINITY, 0);
                 }
-                let qk = &grid.joints[grid.idx(i, k)];
+                let qk = &grid.joints()[grid.idx(i, k)];
                 let (mut best, mut best_d) = (f64::INFINITY, 0);
                 for d in -k_win..=k_win {
                     let kp = (k as isize + d).rem_euclid(m as isize) as usize;
@@ -109,7 +110,7 @@ fn dp_scalar_rows(
                     if !vp.is_finite() {
                         continue;
                     }
-                    let qp = &grid.joints[grid.idx(i - 1, kp)];
+                    let qp = &grid.joints()[grid.idx(i - 1, kp)];
                     let step = d as f64 * dphi;
                     let e = scale * (step_cost(qp, qk) + w.smoothness * step * step);
                     if vp + e < best {
@@ -132,7 +133,7 @@ fn case3() -> config::Plan {
     let mut p =
         config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml")).unwrap();
     p.samples = 1001;
-    p.settings.grid = 1440;
+    p.settings = p.settings.modified(|s| s.grid = 1440).unwrap();
     p
 }
 
@@ -200,10 +201,10 @@ fn bench(c: &mut Criterion) {
         let (cells, omega, joints) =
             candidates_scalar(&p.arm, &problems, &singular, &p.settings, branch);
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-        assert!(cells == grid.cells && bits(&omega) == bits(&grid.omega));
+        assert!(cells == grid.cells() && bits(&omega) == bits(&grid.omega()));
         assert!(joints
             .iter()
-            .zip(&grid.joints)
+            .zip(grid.joints())
             .all(|(a, b)| bits(a) == bits(b)));
     }
     let v_end =
@@ -239,8 +240,7 @@ fn bench(c: &mut Criterion) {
     let start =
         dp::dynamic_programming(&grid, &samples, &p.settings.weights, &p.settings, omega_ref)
             .unwrap();
-    let mut one = p.settings.clone();
-    one.qp.max_iterations = 1;
+    let one = p.settings.modified(|s| s.qp.max_iterations = 1).unwrap();
     let dt = 100.0 / 1000.0;
     g.bench_function("sqp_one_iteration", |b| {
         b.iter(|| qp::refine(&p.arm, &grid, &start, &one.weights, &one, omega_ref, dt).unwrap())
@@ -251,7 +251,7 @@ fn bench(c: &mut Criterion) {
     g.finish();
     // One report of the QP solve times alone (setup + Clarabel), from a full run.
     let r = plan::run(&p, &|| {}).unwrap();
-    let mut t = r.resolution.qp.as_ref().unwrap().solve_seconds.clone();
+    let mut t = r.resolution.qp().unwrap().solve_seconds.clone();
     t.sort_by(f64::total_cmp);
     println!(
         "QP solves: {} iterations, median {:.2} ms, max {:.2} ms; candidates: {} evaluations",

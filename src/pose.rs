@@ -2,7 +2,7 @@
 //!
 //! The pose vector is `[x, y, z, roll, pitch, yaw]` (mm, rad) with
 //! R = Rz(yaw) · Ry(pitch) · Rx(roll): roll about the base x axis first, then pitch about
-//! the base y axis, then yaw about the base z axis (SPEC.md §3).
+//! the base y axis, then yaw about the base z axis (docs/CONVENTIONS.md, "Pose vector").
 
 use crate::error::{check_all_finite, Error, Result};
 use nalgebra::{Matrix3, Rotation3, Vector3};
@@ -25,6 +25,17 @@ pub struct Rpy {
 /// A pose of the end-effector: orientation R of frame {7} and position of W, base frame.
 ///
 /// The rotation is a proper orthonormal matrix by construction.
+///
+/// ```
+/// use redres::Pose;
+/// // x, y, z in mm, then roll, pitch, yaw in rad: R = Rz(yaw)·Ry(pitch)·Rx(roll).
+/// let p = Pose::from_xyz_rpy([30.0, 0.0, 10.0, 0.2, 0.3, 0.5]).unwrap();
+/// assert_eq!(p.position().x, 30.0);
+/// let rpy = p.rpy();
+/// assert!((rpy.roll - 0.2).abs() < 1e-12 && (rpy.yaw - 0.5).abs() < 1e-12);
+/// // A rotation matrix that is not one is an error, not a silent fix.
+/// assert!(Pose::from_slice(&[1., 0., 0., 0., 1., 0., 0., 0., 1.1, 40., 10., 10.]).is_err());
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Pose {
     rotation: Rotation3<f64>,
@@ -156,15 +167,19 @@ impl Pose {
     #[must_use]
     pub fn rotation_error(&self, other: &Pose) -> f64 {
         let d = self.rotation.matrix().transpose() * other.rotation.matrix();
-        // angle = atan2(|axis·sin|, cos) from the skew and symmetric parts: accurate near 0.
-        let s = Vector3::new(
-            d[(2, 1)] - d[(1, 2)],
-            d[(0, 2)] - d[(2, 0)],
-            d[(1, 0)] - d[(0, 1)],
-        )
-        .norm()
-            * 0.5;
-        let c = (d.trace() - 1.0) * 0.5;
+        let (_, s, c) = rotation_sin_cos(&d);
         s.atan2(c)
     }
+}
+
+/// The rotation angle θ of a rotation matrix through its parts: (axis·sin θ from the skew
+/// part, sin θ = its norm, cos θ = (tr − 1)/2). θ = atan2(sin, cos) stays accurate near 0,
+/// where acos((tr − 1)/2) loses it (and is NaN when round-off puts the trace above 3).
+pub(crate) fn rotation_sin_cos(m: &Matrix3<f64>) -> (Vector3<f64>, f64, f64) {
+    let skew = Vector3::new(
+        m[(2, 1)] - m[(1, 2)],
+        m[(0, 2)] - m[(2, 0)],
+        m[(1, 0)] - m[(0, 1)],
+    ) * 0.5;
+    (skew, skew.norm(), (m.trace() - 1.0) * 0.5)
 }

@@ -1,6 +1,11 @@
 //! The one integration-test binary (one link instead of N on two cores).
 
+// Index loops over samples and joints read like the formulas they check.
+#![allow(clippy::needless_range_loop)]
+
 mod util;
+
+mod baseline;
 
 mod cli;
 mod errors;

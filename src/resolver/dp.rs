@@ -21,7 +21,7 @@ use super::cost::{self, step_cost, Weights};
 use super::ResolverSettings;
 use crate::arm::Arm;
 use crate::error::{Error, Result};
-use crate::joints::wrap_to_pi;
+use crate::joints::{unwrap_angles, wrap_to_pi};
 use crate::trajectory::Sample;
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -48,14 +48,10 @@ pub(crate) fn check_sizes(grid: &CandidateGrid, samples: &[Sample]) -> Result<()
     if ok {
         Ok(())
     } else {
-        Err(Error::Config {
-            key: "resolver".into(),
-            reason: format!(
-                "grid of {} rows × {} columns does not match {} samples (need ≥ 2)",
-                grid.rows,
-                grid.cols(),
-                samples.len()
-            ),
+        Err(Error::SizeMismatch {
+            what: "candidate grid rows (≥ 2) against samples",
+            expected: samples.len(),
+            got: grid.rows,
         })
     }
 }
@@ -382,10 +378,10 @@ fn dp_with(
                 index: i,
                 t: samples[i].t,
                 reason: format!(
-                    "branch {}: no admissible phi within max_phi_step = {} rad{} of an admissible phi at the previous sample",
+                    "branch {}: no admissible phi within ResolverSettings::max_phi_step = {} rad{} of an admissible phi at the previous sample",
                     grid.branch,
                     settings.max_phi_step,
-                    if speed_step.is_finite() { " and within max_joint_speed" } else { "" }
+                    if speed_step.is_finite() { " and within QpSettings::max_joint_speed" } else { "" }
                 ),
             });
         }
@@ -464,13 +460,9 @@ pub fn theta2_constant(
     let m = cs.len();
     let g1 = grid.branch.gk1.as_f64();
     let path_for = |c: f64| -> Vec<f64> {
-        let mut phi: Vec<f64> = (0..n)
-            .map(|i| wrap_to_pi(g1 * (c - grid.problems[i].phi_sm(grid.branch.gk1))))
-            .collect();
-        for i in 1..n {
-            phi[i] = phi[i - 1] + wrap_to_pi(phi[i] - phi[i - 1]);
-        }
-        phi
+        unwrap_angles(
+            (0..n).map(|i| wrap_to_pi(g1 * (c - grid.problems[i].phi_sm(grid.branch.gk1)))),
+        )
     };
     // Ok(cost) when every sample is admissible; Err((first failing sample, why)).
     let speed_step = joint_step_limit(samples, settings);
@@ -493,7 +485,7 @@ pub fn theta2_constant(
                     return Err((i, cell.describe()));
                 }
                 if i > 0 && !within_step(&joints[i - 1], &q, speed_step) {
-                    return Err((i, "over max_joint_speed"));
+                    return Err((i, "over QpSettings::max_joint_speed"));
                 }
                 joints.push(q);
                 omega.push(w);
@@ -520,7 +512,7 @@ pub fn theta2_constant(
             index,
             t: samples.get(index).map_or(0.0, |s| s.t),
             reason: format!(
-                "branch {}: no constant theta2 keeps every sample admissible (hold_theta2 = \"exact\"); the best, theta2 = {:.4} rad, fails here ({why}); use a weight instead",
+                "branch {}: no constant theta2 keeps every sample admissible (HoldTheta2::Exact); the best, theta2 = {:.4} rad, fails here ({why}); use a weight instead",
                 grid.branch, cs[k]
             ),
         });
@@ -548,7 +540,7 @@ mod tests {
     fn case(name: &str, samples: usize, grid: usize) -> (config::Plan, Vec<Sample>, CandidateGrid) {
         let mut p = config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(name)).unwrap();
         p.samples = samples;
-        p.settings.grid = grid;
+        p.settings = p.settings.modified(|b| b.grid = grid).unwrap();
         let s = p.trajectory.sample(p.samples).unwrap();
         let BranchChoice::Fixed(branch) = p.settings.branch else {
             panic!("{name}: fixed branch expected")
@@ -687,7 +679,7 @@ mod tests {
             w.joint_weights = [1.0, 0.7, 1.3, 0.9, 0.4, 1.1, 0.6];
             w.smoothness = 1e-3;
             for (speed, hold) in [(None, 0.0), (Some(3.0), 0.7)] {
-                settings.qp.max_joint_speed = speed;
+                settings = settings.modified(|b| b.qp.max_joint_speed = speed).unwrap();
                 w.theta2_hold = hold;
                 for (bare, portable) in [(false, false), (true, false), (true, true)] {
                     let finite = rows_agree(&g, &s, &w, &settings, bare, portable);
@@ -718,7 +710,7 @@ mod tests {
                 (None, 2.0, uneven),
                 (Some(0.05), 0.5, [1.0; 7]),
             ] {
-                settings.qp.max_joint_speed = speed;
+                settings = settings.modified(|b| b.qp.max_joint_speed = speed).unwrap();
                 weights.theta2_hold = hold;
                 weights.joint_weights = jw;
                 let a = dp_with(&g, &s, &weights, &settings, omega_ref, false);

@@ -15,204 +15,33 @@
 //!
 //! [`Method::Velocity`] picks the velocity-level baseline instead ([`velocity`]):
 //! resolved-rate control with a null-space ω gradient, no grid, no look-ahead; its tracking
-//! error is reported, not enforced. Both return a [`Resolution`]; the position method's
-//! grid and SQP report are `None` for the velocity method, whose report is in
-//! [`Resolution::velocity`].
+//! error is reported, not enforced. Both return a [`Resolution`], whose
+//! [`MethodReport`] is the report of the method that ran.
 
 pub mod candidates;
+#[cfg(test)]
+mod checks;
 pub mod cost;
 pub mod dp;
 pub mod qp;
+mod settings;
 pub mod velocity;
+mod verify;
 
 pub use candidates::{CandidateGrid, Cell};
 pub use cost::{CostTerms, Weights};
 pub use qp::QpReport;
+pub use settings::{
+    BranchChoice, HoldTheta2, Method, QpSettings, ResolverSettings, ResolverSettingsBuilder,
+};
 pub use velocity::{Integrator, VelocityReport, VelocitySettings};
 
 use crate::arm::Arm;
 use crate::error::{Error, Result};
-use crate::fk::fk;
 use crate::ik::Branch;
-use crate::jacobian::{sigma_min, singular_index};
-use crate::joints::{wrap_to_pi, Joints};
 use crate::trajectory::Sample;
 use serde::Serialize;
 use std::time::Instant;
-
-/// Which resolver to run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Method {
-    /// Position level (the default): candidate grid, DP, SQP; every pose exact.
-    #[default]
-    Position,
-    /// Velocity level: resolved-rate control with a null-space ω gradient ([`velocity`]).
-    Velocity,
-}
-
-impl Method {
-    /// `"position"` or `"velocity"`, as in the config.
-    #[must_use]
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Method::Position => "position",
-            Method::Velocity => "velocity",
-        }
-    }
-}
-
-/// Which branch to resolve on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum BranchChoice {
-    /// This branch for the whole path.
-    Fixed(Branch),
-    /// The branch of least cost. Without joint limits only GK1·GK2 changes the cost (the
-    /// other sign pairs are the same physical arm), so (+,+,+) and (+,−,+) are compared;
-    /// with joint limits all 8. Branches are compared on the cost of their DP (or θ2-scan)
-    /// start path, before the QP refines the winner.
-    Auto,
-}
-
-impl BranchChoice {
-    /// The branches to evaluate on `arm`.
-    #[must_use]
-    pub fn branches(&self, arm: &Arm) -> Vec<Branch> {
-        match self {
-            BranchChoice::Fixed(b) => vec![*b],
-            BranchChoice::Auto if arm.is_unlimited() => vec![Branch::ALL[0], Branch::ALL[2]],
-            BranchChoice::Auto => Branch::ALL.to_vec(),
-        }
-    }
-}
-
-/// How θ2 is kept still.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum HoldTheta2 {
-    /// Through the weight `weights.theta2_hold` only.
-    Weighted,
-    /// As a hard constraint: θ2 constant along the whole path (to the solver's tolerance).
-    Exact,
-}
-
-/// SQP settings.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct QpSettings {
-    /// Most SQP iterations.
-    pub max_iterations: usize,
-    /// Initial trust-region radius |δ_i| ≤ Δ, rad.
-    pub trust_region: f64,
-    /// Stop when the step (or Δ) falls below this, rad.
-    pub tolerance: f64,
-    /// Proximal weight ρ on Σ δ².
-    pub proximal: f64,
-    /// Optional per-joint speed limit, rad/s (linearised per step).
-    pub max_joint_speed: Option<f64>,
-}
-
-impl Default for QpSettings {
-    fn default() -> Self {
-        QpSettings {
-            max_iterations: 30,
-            trust_region: 0.05,
-            tolerance: 1e-7,
-            proximal: 1e-9,
-            max_joint_speed: None,
-        }
-    }
-}
-
-/// Everything the resolver needs besides the arm and the samples.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ResolverSettings {
-    /// Position (default) or velocity method.
-    pub method: Method,
-    /// Settings of the velocity method (unused by the position method).
-    pub velocity: VelocitySettings,
-    /// φ candidates per sample, M ≥ 8 (grid spacing 2π/M).
-    pub grid: usize,
-    /// Exclude φ closer than this to a predicted singular φ, rad.
-    pub singular_margin: f64,
-    /// Exclude φ with ω below this, mm³.
-    pub min_manipulability: f64,
-    /// Branch choice.
-    pub branch: BranchChoice,
-    /// Cost weights.
-    pub weights: Weights,
-    /// θ2 hold mode.
-    pub hold_theta2: HoldTheta2,
-    /// Largest φ change between consecutive samples allowed in the DP, rad.
-    pub max_phi_step: f64,
-    /// SQP settings.
-    pub qp: QpSettings,
-}
-
-impl Default for ResolverSettings {
-    fn default() -> Self {
-        ResolverSettings {
-            method: Method::Position,
-            velocity: VelocitySettings::default(),
-            grid: 1440,
-            singular_margin: 0.05,
-            min_manipulability: 1.0,
-            branch: BranchChoice::Fixed(Branch::ALL[0]),
-            weights: Weights::default(),
-            hold_theta2: HoldTheta2::Weighted,
-            max_phi_step: 0.05,
-            qp: QpSettings::default(),
-        }
-    }
-}
-
-fn bad(key: &str, reason: String) -> Error {
-    Error::Config {
-        key: key.into(),
-        reason,
-    }
-}
-
-impl ResolverSettings {
-    /// Check every number; errors name the config key.
-    pub fn validate(&self) -> Result<()> {
-        if self.grid < 8 || self.grid > 1 << 20 {
-            return Err(bad(
-                "candidates.count",
-                format!("must be in 8..=1048576, got {}", self.grid),
-            ));
-        }
-        let pos = |key: &str, v: f64, allow_zero: bool| -> Result<()> {
-            if v.is_finite() && (v > 0.0 || (allow_zero && v == 0.0)) {
-                Ok(())
-            } else {
-                Err(bad(
-                    key,
-                    format!(
-                        "must be finite and {} 0, got {v}",
-                        if allow_zero { "≥" } else { ">" }
-                    ),
-                ))
-            }
-        };
-        pos("candidates.singular_margin", self.singular_margin, false)?;
-        pos(
-            "candidates.min_manipulability",
-            self.min_manipulability,
-            true,
-        )?;
-        pos("dp.max_phi_step", self.max_phi_step, false)?;
-        pos("qp.trust_region", self.qp.trust_region, false)?;
-        pos("qp.tolerance", self.qp.tolerance, false)?;
-        pos("qp.proximal", self.qp.proximal, true)?;
-        if let Some(v) = self.qp.max_joint_speed {
-            pos("constraints.max_joint_speed", v, false)?;
-        }
-        if self.qp.max_iterations == 0 {
-            return Err(bad("qp.max_iterations", "must be ≥ 1".into()));
-        }
-        self.velocity.validate()?;
-        self.weights.validate()
-    }
-}
 
 /// One resolved sample.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -283,83 +112,153 @@ pub struct Timings {
     pub verify: f64,
 }
 
+/// What the position method did: the candidate grid of the chosen branch (for the
+/// heatmap), the DP's start path and intervals, and the SQP's report.
+#[derive(Debug, Clone)]
+pub struct PositionReport {
+    /// The candidate grid of the chosen branch.
+    pub grid: CandidateGrid,
+    /// The start path of the SQP (unwrapped φ).
+    pub start_phi: Vec<f64>,
+    /// The admissible intervals the SQP moved in.
+    pub intervals: Vec<[f64; 2]>,
+    /// The SQP's report.
+    pub qp: QpReport,
+}
+
+/// The report of the method that ran.
+#[derive(Debug, Clone)]
+pub enum MethodReport {
+    /// [`Method::Position`].
+    Position(Box<PositionReport>),
+    /// [`Method::Velocity`].
+    Velocity(VelocityReport),
+}
+
 /// The resolver's result, for either [`Method`].
 #[derive(Debug, Clone)]
 pub struct Resolution {
-    /// The method that produced it.
-    pub method: Method,
     /// The branch used (velocity method: the branch of the start configuration).
     pub branch: Branch,
     /// Per-sample result.
     pub samples: Vec<ResolvedSample>,
-    /// The start path of the QP (unwrapped φ); empty for the velocity method.
-    pub start_phi: Vec<f64>,
-    /// Admissible intervals the QP moved in; empty for the velocity method.
-    pub intervals: Vec<[f64; 2]>,
     /// Final cost terms (true, not linearised). For the velocity method ω_ref is the
     /// largest ω on its own path (no grid), so only the travel, θ2 and smoothness terms
     /// compare across methods.
     pub costs: CostTerms,
-    /// The SQP's report (position method).
-    pub qp: Option<QpReport>,
-    /// The velocity method's report.
-    pub velocity: Option<VelocityReport>,
     /// Checks on the result.
     pub verification: Verification,
-    /// The candidate grid of the chosen branch, for the heatmap (position method).
-    pub grid: Option<CandidateGrid>,
     /// Stage timings.
     pub timings: Timings,
+    /// What the method did.
+    pub report: MethodReport,
+}
+
+impl Resolution {
+    /// The method that produced it.
+    #[must_use]
+    pub fn method(&self) -> Method {
+        match self.report {
+            MethodReport::Position(_) => Method::Position,
+            MethodReport::Velocity(_) => Method::Velocity,
+        }
+    }
+
+    /// The position method's report.
+    #[must_use]
+    pub fn position(&self) -> Option<&PositionReport> {
+        match &self.report {
+            MethodReport::Position(p) => Some(p),
+            MethodReport::Velocity(_) => None,
+        }
+    }
+
+    /// The velocity method's report.
+    #[must_use]
+    pub fn velocity(&self) -> Option<&VelocityReport> {
+        match &self.report {
+            MethodReport::Velocity(v) => Some(v),
+            MethodReport::Position(_) => None,
+        }
+    }
+
+    /// The candidate grid of the chosen branch (position method).
+    #[must_use]
+    pub fn grid(&self) -> Option<&CandidateGrid> {
+        self.position().map(|p| &p.grid)
+    }
+
+    /// The SQP's report (position method).
+    #[must_use]
+    pub fn qp(&self) -> Option<&QpReport> {
+        self.position().map(|p| &p.qp)
+    }
 }
 
 /// Most candidate-grid cells one run may hold (samples × candidates × branches), ~2 GB.
 pub const MAX_CELLS: f64 = 3e7;
 
 /// Resolve φ along `samples` with `settings.method`. `progress` is called once per
-/// evaluated grid row (position) or integrated sample (velocity).
+/// evaluated grid row (position) or integrated sample (velocity). The settings are valid
+/// by construction; the samples must be ≥ 2 with finite, strictly increasing times.
+///
+/// ```
+/// use redres::resolver::{self, ResolverSettings};
+/// use redres::trajectory::{PathKind, Trajectory, Waypoint};
+/// use redres::Arm;
+/// let arm = Arm::paper();
+/// let w = |t, x| Waypoint { t, pose: [x, 10.0, 10.0, 0.6, 0.4, 1.2] };
+/// let samples = Trajectory::new(PathKind::Linear, &[w(0.0, 30.0), w(10.0, 32.0)])
+///     .unwrap()
+///     .sample(21)
+///     .unwrap();
+/// let settings = ResolverSettings::builder().grid(360).build().unwrap();
+/// let res = resolver::resolve(&arm, &samples, &settings, &|| {}).unwrap();
+/// assert_eq!(res.samples.len(), 21);
+/// // Every pose is tracked exactly, clear of the predicted singular φ.
+/// assert!(res.verification.max_pos_err < 1e-9);
+/// assert!(res.verification.min_singular_distance >= settings.singular_margin);
+/// println!("SQP: {:?}", res.qp().unwrap().stop);
+/// ```
 pub fn resolve(
     arm: &Arm,
     samples: &[Sample],
     settings: &ResolverSettings,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Resolution> {
-    settings.validate()?;
     if samples.len() < 2 {
-        return Err(bad(
-            "trajectory.samples",
-            format!("need at least 2 samples, got {}", samples.len()),
-        ));
+        return Err(Error::TooFewSamples { got: samples.len() });
     }
-    for (i, w) in samples.windows(2).enumerate() {
-        if !(w[0].t.is_finite() && w[1].t.is_finite() && w[1].t > w[0].t) {
-            return Err(Error::Waypoint {
-                index: i + 1,
-                t: w[1].t,
-                source: Box::new(bad(
-                    "trajectory",
-                    format!(
-                        "sample times must be finite and increase ({} after {})",
-                        w[1].t, w[0].t
-                    ),
-                )),
+    for (i, s) in samples.iter().enumerate() {
+        if !s.t.is_finite() {
+            return Err(Error::NonFinite {
+                what: "Sample::t",
+                index: i,
+                value: s.t,
+            });
+        }
+        if i > 0 && !(s.t > samples[i - 1].t) {
+            return Err(Error::NotIncreasing {
+                what: "Sample::t",
+                index: i,
+                value: s.t,
+                previous: samples[i - 1].t,
             });
         }
     }
     if settings.method == Method::Velocity {
         return velocity::resolve(arm, samples, settings, progress);
     }
-    let cells =
-        samples.len() as f64 * settings.grid as f64 * settings.branch.branches(arm).len() as f64;
+    let branches = settings.branch.branches(arm).len();
+    let cells = samples.len() as f64 * settings.grid as f64 * branches as f64;
     if cells > MAX_CELLS {
-        return Err(bad(
-            "trajectory.samples × candidates.count",
-            format!(
-                "{} samples × {} candidates × {} branch(es) = {cells:.2e} grid cells, more than {MAX_CELLS:.0e} (~65 bytes each)",
-                samples.len(),
-                settings.grid,
-                settings.branch.branches(arm).len()
-            ),
-        ));
+        return Err(Error::TooManyCells {
+            samples: samples.len(),
+            candidates: settings.grid,
+            branches,
+            cells,
+            max: MAX_CELLS,
+        });
     }
     resolve_position(arm, samples, settings, progress)
 }
@@ -390,7 +289,7 @@ fn resolve_position(
     }
     timings.candidates = t.elapsed().as_secs_f64();
     if grids.is_empty() {
-        return Err(first_err.unwrap_or_else(|| bad("candidates", "no branch to evaluate".into())));
+        return Err(first_err.unwrap_or(Error::NoBranch));
     }
     let omega_ref = grids
         .iter()
@@ -422,7 +321,7 @@ fn resolve_position(
     }
     timings.global = t.elapsed().as_secs_f64();
     let Some((grid, start)) = best else {
-        return Err(first_err.unwrap_or_else(|| bad("dp", "no start path".into())));
+        return Err(first_err.unwrap_or(Error::NoBranch));
     };
 
     let t = Instant::now();
@@ -439,160 +338,19 @@ fn resolve_position(
     timings.qp = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let (out, verification) = verify(arm, &grid, samples, settings, &phi)?;
+    let (out, verification) = verify::verify(arm, &grid, samples, settings, &phi)?;
     timings.verify = t.elapsed().as_secs_f64();
     Ok(Resolution {
-        method: Method::Position,
         branch: grid.branch,
         samples: out,
-        start_phi: start.phi,
-        intervals: start.intervals,
         costs: qp_report.fin,
-        qp: Some(qp_report),
-        velocity: None,
         verification,
-        grid: Some(grid),
         timings,
+        report: MethodReport::Position(Box::new(PositionReport {
+            grid,
+            start_phi: start.phi,
+            intervals: start.intervals,
+            qp: qp_report,
+        })),
     })
-}
-
-/// Tolerances a result must meet: tracking error (mm, rad) and the smallest σ_min(J) that
-/// does not count as singular.
-const MAX_POS_ERR: f64 = 1e-9;
-const MAX_ROT_ERR: f64 = 1e-9;
-const MIN_SIGMA_MIN: f64 = 1e-6;
-
-fn verify(
-    arm: &Arm,
-    grid: &CandidateGrid,
-    samples: &[Sample],
-    settings: &ResolverSettings,
-    phi: &[f64],
-) -> Result<(Vec<ResolvedSample>, Verification)> {
-    use rayon::prelude::*;
-    let n = phi.len();
-    let rows: Vec<Result<ResolvedSample>> = (0..n)
-        .into_par_iter()
-        .map(|i| {
-            let fail = |reason: String| Error::Verification {
-                index: i,
-                t: samples[i].t,
-                reason,
-            };
-            let (sol, w) = grid.problems[i]
-                .solve_with_manipulability(phi[i], grid.branch)
-                .map_err(|e| fail(e.to_string()))?;
-            let q: Joints = sol.joints;
-            let pose = fk(arm, &q);
-            let pos_err = pose.position_error(&samples[i].pose);
-            let rot_err = pose.rotation_error(&samples[i].pose);
-            // No singular φ on this branch: the distance is +∞; report the circle's π.
-            let dist = grid.singular[i]
-                .distance(phi[i], grid.branch)
-                .min(std::f64::consts::PI);
-            if pos_err > MAX_POS_ERR || rot_err > MAX_ROT_ERR {
-                return Err(fail(format!(
-                    "tracking error {pos_err:e} mm / {rot_err:e} rad"
-                )));
-            }
-            if dist < settings.singular_margin * (1.0 - 1e-9) {
-                return Err(fail(format!(
-                    "phi {:.6} is {dist:.6} rad from a singular phi (margin {})",
-                    phi[i], settings.singular_margin
-                )));
-            }
-            let s_min = sigma_min(arm, &q);
-            if !(s_min >= MIN_SIGMA_MIN) {
-                return Err(fail(format!(
-                    "sigma_min(J) = {s_min:e} < {MIN_SIGMA_MIN:e} at phi {:.6}: singular",
-                    phi[i]
-                )));
-            }
-            Ok(ResolvedSample {
-                t: samples[i].t,
-                phi: wrap_to_pi(phi[i]),
-                joints: q.to_array(),
-                manipulability: w,
-                singular_index: singular_index(w),
-                sigma_min: s_min,
-                pos_err,
-                rot_err,
-                singular_distance: dist,
-            })
-        })
-        .collect();
-    let out: Vec<ResolvedSample> = rows.into_iter().collect::<Result<_>>()?;
-    let step_limit = dp::joint_step_limit(samples, settings);
-    for i in 1..n {
-        if !dp::within_step(
-            &out[i - 1].joints,
-            &out[i].joints,
-            step_limit * (1.0 + 1e-6),
-        ) {
-            return Err(Error::NoAdmissiblePhi {
-                index: i,
-                t: samples[i].t,
-                reason: format!(
-                    "verification: a joint exceeds max_joint_speed ({step_limit:.3e} rad per step)"
-                ),
-            });
-        }
-    }
-    let argmax_sum: f64 = grid
-        .argmax()
-        .iter()
-        .enumerate()
-        .map(|(i, k)| k.map_or(0.0, |k| grid.omega[grid.idx(i, k)]))
-        .sum();
-    let omega_sum: f64 = out.iter().map(|s| s.manipulability).sum();
-    let fraction = if argmax_sum > 0.0 {
-        omega_sum / argmax_sum
-    } else {
-        0.0
-    };
-    let v = summarize(&out, phi, fraction);
-    Ok((out, v))
-}
-
-/// The path statistics of [`Verification`] from the per-sample results and the unwrapped
-/// φ; `omega_fraction_of_max` is passed in (it needs the grid).
-pub(crate) fn summarize(
-    out: &[ResolvedSample],
-    phi: &[f64],
-    omega_fraction_of_max: f64,
-) -> Verification {
-    let n = phi.len();
-    let maxf =
-        |f: &dyn Fn(&ResolvedSample) -> f64| out.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
-    let minf = |f: &dyn Fn(&ResolvedSample) -> f64| out.iter().map(f).fold(f64::INFINITY, f64::min);
-    let mut max_dphi = 0.0f64;
-    let mut max_d2phi = 0.0f64;
-    for i in 1..n {
-        max_dphi = max_dphi.max((phi[i] - phi[i - 1]).abs());
-        if i + 1 < n {
-            max_d2phi = max_d2phi.max((phi[i + 1] - 2.0 * phi[i] + phi[i - 1]).abs());
-        }
-    }
-    // θ2 unwrapped range.
-    let mut th2 = out[0].joints[1];
-    let (mut lo, mut hi) = (th2, th2);
-    for s in &out[1..] {
-        th2 += wrap_to_pi(s.joints[1] - th2);
-        lo = lo.min(th2);
-        hi = hi.max(th2);
-    }
-    let omega_sum: f64 = out.iter().map(|s| s.manipulability).sum();
-    Verification {
-        max_pos_err: maxf(&|s| s.pos_err),
-        max_rot_err: maxf(&|s| s.rot_err),
-        min_sigma_min: minf(&|s| s.sigma_min),
-        min_singular_distance: minf(&|s| s.singular_distance),
-        max_dphi,
-        max_d2phi,
-        theta2_range: hi - lo,
-        omega_min: minf(&|s| s.manipulability),
-        omega_mean: omega_sum / n as f64,
-        omega_max: maxf(&|s| s.manipulability),
-        omega_fraction_of_max,
-    }
 }
