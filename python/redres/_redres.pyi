@@ -1,0 +1,116 @@
+"""Type stubs of the compiled module ``redres._redres`` (re-exported by ``redres``)."""
+
+import os
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union, overload
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+ArrayLike = npt.ArrayLike
+Branch = Tuple[int, int, int]
+Path = Union[str, "os.PathLike[str]"]
+
+class RedresError(ValueError):
+    """Bad input or a library failure; the message names what and where."""
+
+class Arm:
+    """The arm: link lengths d1..d4 (mm) and joint limits (rad).
+
+    A pose is a (4, 4) homogeneous transform of frame {7} (origin: the wrist centre W, mm)
+    or ``[x, y, z, roll, pitch, yaw]`` (mm, rad; R = Rz(yaw) Ry(pitch) Rx(roll)).
+    """
+
+    def __init__(
+        self, geometry: Optional[ArrayLike] = None, *, limits: Optional[ArrayLike] = None
+    ) -> None: ...
+    @staticmethod
+    def from_toml(path: Path) -> "Arm":
+        """The arm of a ``[robot]`` section, or of a whole plan config."""
+    @property
+    def geometry(self) -> Tuple[float, float, float, float]:
+        """(d1, d2, d3, d4), mm."""
+    @property
+    def limits(self) -> npt.NDArray[np.float64]:
+        """(7, 2) array of [min, max] per joint, rad."""
+    def fk(self, q: ArrayLike) -> npt.NDArray[np.float64]:
+        """q (7,) -> T (4, 4); q (N, 7) -> (N, 4, 4)."""
+    def jacobian(self, q: ArrayLike) -> npt.NDArray[np.float64]:
+        """q (7,) -> J (6, 7); q (N, 7) -> (N, 6, 7). Rows: linear (mm/rad), angular."""
+    @overload
+    def manipulability(self, q: Sequence[float]) -> float: ...
+    @overload
+    def manipulability(self, q: ArrayLike) -> Union[float, npt.NDArray[np.float64]]: ...
+    def ik(
+        self, pose: ArrayLike, phi: float, branch: Optional[Sequence[int]] = None
+    ) -> npt.NDArray[np.float64]:
+        """The joints (7,) for pose T at redundancy angle phi on branch (default (1, 1, 1))."""
+    def ik_all(self, pose: ArrayLike, phi: float) -> npt.NDArray[np.float64]:
+        """(8, 7): all branches at phi, rows in the order of ``Arm.branches()``."""
+    def ik_batch(
+        self,
+        poses: ArrayLike,
+        phis: Union[float, ArrayLike],
+        branch: Optional[Sequence[int]] = None,
+    ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
+        """Ts (N, 4, 4) or (N, 6), phis (N,) -> Q (N, 7) (NaN rows where not ok), ok (N,)."""
+    def feasible_phi(self, pose: ArrayLike) -> List[Tuple[float, float]]:
+        """Feasible phi as closed intervals within [-pi, pi]."""
+    def singular_phis(self, pose: ArrayLike) -> List[Dict[str, Any]]:
+        """Dicts with phi, condition (1-4), type ('I'/'II'), branches."""
+    def singular_set(self, pose: ArrayLike) -> Dict[str, Any]:
+        """{'singular_phis': [...], 'pose_conditions': [...]}."""
+    def recover(self, q: ArrayLike) -> Tuple[npt.NDArray[np.float64], float, Branch]:
+        """(T, phi, branch) of a joint vector."""
+    @staticmethod
+    def branches() -> List[Branch]:
+        """The 8 branches in the library's order."""
+    def urdf(self) -> str:
+        """URDF of the arm (metres; link 'tip' is frame {7} at W)."""
+    @staticmethod
+    def pose(xyzrpy: ArrayLike) -> npt.NDArray[np.float64]:
+        """(4, 4) transform from [x, y, z, roll, pitch, yaw]."""
+    def __eq__(self, other: object) -> bool: ...
+
+class Plan:
+    """A planning run's result, one row per trajectory sample."""
+
+    @property
+    def t(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def phi(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def q(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def manipulability(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def singular_index(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def sigma_min(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def pos_err(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def rot_err(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def singular_distance(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def branch(self) -> Branch: ...
+    @property
+    def seconds(self) -> float: ...
+    @property
+    def arm(self) -> Arm: ...
+    @property
+    def summary(self) -> Dict[str, Any]:
+        """The dict of summary.json."""
+    def csv(self) -> str:
+        """The text of trajectory.csv."""
+    def save(self, dir: Optional[Path] = None, *, figures: Optional[bool] = None) -> List[str]:
+        """Write the same files as ``redres plan``; returns the paths."""
+    def __len__(self) -> int: ...
+
+def plan(path: Path) -> Plan:
+    """Run the planning config at path (GIL released while it runs)."""
+
+def plan_toml(text: str) -> Plan:
+    """Run a planning config given as TOML text."""

@@ -1,0 +1,539 @@
+//! `redres.Arm`: kinematics, IK, feasible φ, singular φ and the way back, one method per
+//! library entry point (`fk::fk`, `jacobian::*`, `ik::*`, `singularity::predict`,
+//! `urdf::to_urdf`).
+
+use crate::convert::{
+    branch as parse_branch, branch_tuple, f64_array, joint_rows, joints, one_pose, pose_matrix,
+    pose_rows, scalar, PoseRow,
+};
+use crate::error::{value, BindError, BindResult};
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use rayon::prelude::*;
+use redres::{fk, ik, jacobian, singularity, Arm, Branch, Geometry, JointLimit, Pose};
+use std::path::PathBuf;
+
+/// The arm: link lengths d1..d4 (mm) and joint limits (rad).
+///
+/// ``redres.Arm()`` is the paper's arm (d = 10, 20, 30, 20 mm, no limits). Angles are in
+/// radians, lengths in millimetres; a pose is a 4×4 homogeneous transform of frame {7}
+/// (its origin is the wrist centre W) or a 6-vector ``[x, y, z, roll, pitch, yaw]`` with
+/// R = Rz(yaw)·Ry(pitch)·Rx(roll).
+///
+/// >>> import numpy as np, redres
+/// >>> arm = redres.Arm()
+/// >>> arm.geometry
+/// (10.0, 20.0, 30.0, 20.0)
+/// >>> q = arm.ik([30, 0, 10, 0.2, 0.3, 0.5], 0.5)
+/// >>> T = arm.fk(q)
+/// >>> bool(np.allclose(T[:3, 3], [30, 0, 10], atol=1e-9))
+/// True
+/// >>> T2, phi, br = arm.recover(q)
+/// >>> round(phi, 12), br
+/// (0.5, (1, 1, 1))
+#[pyclass(name = "Arm", module = "redres", frozen, eq)]
+#[derive(Clone, PartialEq)]
+pub struct PyArm {
+    pub arm: Arm,
+}
+
+/// One IK solve from plain data: what `ik` and every row of `ik_batch` run.
+fn solve_row(arm: &Arm, pose: &PoseRow, phi: f64, br: Branch) -> BindResult<[f64; 7]> {
+    let pose = pose.to_pose()?;
+    Ok(ik::solve(arm, &pose, phi, br)?.joints.to_array())
+}
+
+fn limits_from(obj: &Bound<'_, PyAny>) -> PyResult<[JointLimit; 7]> {
+    let a = f64_array(obj, "limits")?;
+    if a.shape() != [7, 2] {
+        return Err(value(format!(
+            "limits: expected shape (7, 2) ([min, max] per joint, rad), got {:?}",
+            a.shape()
+        ))
+        .into());
+    }
+    let v = a.as_array();
+    let mut lim = [JointLimit::FREE; 7];
+    for (j, l) in lim.iter_mut().enumerate() {
+        *l = JointLimit::new(j + 1, v[[j, 0]], v[[j, 1]]).map_err(BindError::from)?;
+    }
+    Ok(lim)
+}
+
+/// The `[robot]` table of a TOML text (a robot file, or a whole plan config) as an arm.
+fn arm_from_toml(text: &str) -> BindResult<Arm> {
+    let table: toml::Table = toml::from_str(text)
+        .map_err(|e| value(format!("config: {}", e.message().replace('\n', " "))))?;
+    if table.contains_key("trajectory") {
+        // A plan config: the library's own validation, all of it.
+        let plan = redres::config::RawConfig::parse(text)?.validate()?;
+        return Ok(plan.arm);
+    }
+    if let Some(k) = table.keys().find(|k| k.as_str() != "robot") {
+        return Err(value(format!(
+            "config: unknown section [{k}] (a robot file has only [robot]; a plan config has [trajectory])"
+        )));
+    }
+    let Some(robot) = table.get("robot") else {
+        return Err(value("config: no [robot] section"));
+    };
+    let raw: redres::config::RawRobot = robot
+        .clone()
+        .try_into()
+        .map_err(|e: toml::de::Error| value(format!("config: robot: {}", e.message())))?;
+    // The same checks as `RawConfig::validate` applies to `[robot]` (the library has no
+    // entry point for the section alone).
+    let geometry = match raw.geometry {
+        Some(d) => Geometry::new(d[0], d[1], d[2], d[3])
+            .map_err(|e| value(format!("config: robot.geometry: {e}")))?,
+        None => Geometry::PAPER,
+    };
+    let mut arm = Arm::new(geometry);
+    if let Some(l) = raw.limits {
+        if l.len() != 7 {
+            return Err(value(format!(
+                "config: robot.limits: need 7 [min, max] pairs, got {}",
+                l.len()
+            )));
+        }
+        let mut lim = [JointLimit::FREE; 7];
+        for (j, [lo, hi]) in l.iter().enumerate() {
+            lim[j] = JointLimit::new(j + 1, *lo, *hi)
+                .map_err(|e| value(format!("config: robot.limits[{j}]: {e}")))?;
+        }
+        arm = arm.with_limits(lim);
+    }
+    Ok(arm)
+}
+
+fn matrices<'py>(
+    py: Python<'py>,
+    mats: Vec<[f64; 16]>,
+    batch: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let n = mats.len();
+    let flat: Vec<f64> = mats.into_iter().flatten().collect();
+    if batch {
+        let a = Array3::from_shape_vec((n, 4, 4), flat).map_err(|e| value(e.to_string()))?;
+        Ok(a.into_pyarray(py).into_any())
+    } else {
+        let a = Array2::from_shape_vec((4, 4), flat).map_err(|e| value(e.to_string()))?;
+        Ok(a.into_pyarray(py).into_any())
+    }
+}
+
+fn rows7<'py>(py: Python<'py>, flat: Vec<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let n = flat.len() / 7;
+    Ok(Array2::from_shape_vec((n, 7), flat)
+        .map_err(|e| value(e.to_string()))?
+        .into_pyarray(py))
+}
+
+fn where_(batch: bool, what: &str, i: usize) -> String {
+    if batch {
+        format!("{what}[{i}]")
+    } else {
+        what.to_string()
+    }
+}
+
+#[pymethods]
+impl PyArm {
+    /// Arm(geometry=None, *, limits=None)
+    ///
+    /// ``geometry``: ``[d1, d2, d3, d4]`` in mm (default: the paper's 10, 20, 30, 20);
+    /// each finite, > 0 and ≤ 1e6. ``limits``: a (7, 2) array of ``[min, max]`` per joint
+    /// in rad, −π ≤ min ≤ max ≤ π (default: none). Tool and base frames are not yet
+    /// supported.
+    ///
+    /// >>> redres.Arm([10, 20, 30, 25]).geometry
+    /// (10.0, 20.0, 30.0, 25.0)
+    /// >>> redres.Arm([10, -1, 30, 20])
+    /// Traceback (most recent call last):
+    /// ...
+    /// redres.RedresError: invalid geometry: d2 = -1 (each of d1..d4 must be finite, > 0 and ≤ 1e6 mm)
+    #[new]
+    #[pyo3(signature = (geometry=None, *, limits=None))]
+    fn new(
+        geometry: Option<&Bound<'_, PyAny>>,
+        limits: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let g = match geometry {
+            None => Geometry::PAPER,
+            Some(obj) => {
+                let a = f64_array(obj, "geometry")?;
+                let v: Vec<f64> = a.as_array().iter().copied().collect();
+                if a.ndim() != 1 {
+                    return Err(value(format!(
+                        "geometry: expected 4 numbers [d1, d2, d3, d4], got shape {:?}",
+                        a.shape()
+                    ))
+                    .into());
+                }
+                Geometry::from_slice(&v).map_err(BindError::from)?
+            }
+        };
+        let mut arm = Arm::new(g);
+        if let Some(l) = limits {
+            if !l.is_none() {
+                arm = arm.with_limits(limits_from(l)?);
+            }
+        }
+        Ok(PyArm { arm })
+    }
+
+    /// Arm.from_toml(path)
+    ///
+    /// The arm of a TOML file: a ``[robot]`` section (``geometry``, ``limits``) alone, or
+    /// a whole plan config (then validated as ``redres plan`` does). Errors name the file
+    /// and the key.
+    #[staticmethod]
+    fn from_toml(path: PathBuf) -> PyResult<Self> {
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            BindError::from(redres::Error::Io {
+                path: path.display().to_string(),
+                reason: e.to_string(),
+            })
+        })?;
+        let arm = arm_from_toml(&text).map_err(|e| e.at(&path.display().to_string()))?;
+        Ok(PyArm { arm })
+    }
+
+    /// Link lengths ``(d1, d2, d3, d4)``, mm.
+    #[getter]
+    fn geometry(&self) -> (f64, f64, f64, f64) {
+        let [a, b, c, d] = self.arm.geometry().as_array();
+        (a, b, c, d)
+    }
+
+    /// Joint limits as a (7, 2) array ``[min, max]``, rad (``[-π, π]`` for a free joint).
+    #[getter]
+    fn limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let mut a = Array2::zeros((7, 2));
+        for (j, l) in self.arm.limits().iter().enumerate() {
+            a[[j, 0]] = l.min();
+            a[[j, 1]] = l.max();
+        }
+        a.into_pyarray(py)
+    }
+
+    fn __repr__(&self) -> String {
+        let [a, b, c, d] = self.arm.geometry().as_array();
+        let lim = if self.arm.is_unlimited() {
+            String::new()
+        } else {
+            ", limits=...".to_string()
+        };
+        format!("redres.Arm(geometry=[{a}, {b}, {c}, {d}]{lim})")
+    }
+
+    /// fk(q) -> T
+    ///
+    /// Forward kinematics: q of shape (7,) gives the (4, 4) transform of frame {7} (origin
+    /// W, mm); q of shape (N, 7) gives (N, 4, 4).
+    ///
+    /// >>> redres.Arm().fk(np.zeros(7))[:3, 3].tolist()
+    /// [0.0, 0.0, 80.0]
+    fn fk<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let jr = joint_rows(q, "q")?;
+        let mut out = Vec::with_capacity(jr.rows.len());
+        for (i, row) in jr.rows.iter().enumerate() {
+            let qj = joints(row).map_err(|e| e.at(&where_(jr.batch, "q", i)))?;
+            out.push(pose_matrix(&fk::fk(&self.arm, &qj)));
+        }
+        matrices(py, out, jr.batch)
+    }
+
+    /// jacobian(q) -> J
+    ///
+    /// Geometric Jacobian in the base frame, rows (v [mm/rad]; ω), of W: (6, 7) for q of
+    /// shape (7,), (N, 6, 7) for (N, 7).
+    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let jr = joint_rows(q, "q")?;
+        let n = jr.rows.len();
+        let mut flat = Vec::with_capacity(n * 42);
+        for (i, row) in jr.rows.iter().enumerate() {
+            let qj = joints(row).map_err(|e| e.at(&where_(jr.batch, "q", i)))?;
+            let j = jacobian::jacobian(&self.arm, &qj);
+            for r in 0..6 {
+                for c in 0..7 {
+                    flat.push(j[(r, c)]);
+                }
+            }
+        }
+        if jr.batch {
+            Ok(Array3::from_shape_vec((n, 6, 7), flat)
+                .map_err(|e| value(e.to_string()))?
+                .into_pyarray(py)
+                .into_any())
+        } else {
+            Ok(Array2::from_shape_vec((6, 7), flat)
+                .map_err(|e| value(e.to_string()))?
+                .into_pyarray(py)
+                .into_any())
+        }
+    }
+
+    /// manipulability(q) -> float or (N,) array
+    ///
+    /// ω = √det(J Jᵀ) in mm³, from its closed form (exactly 0 on the singular set), as in
+    /// ``redres fk`` and ``trajectory.csv``.
+    fn manipulability<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let jr = joint_rows(q, "q")?;
+        let mut out = Vec::with_capacity(jr.rows.len());
+        for (i, row) in jr.rows.iter().enumerate() {
+            let qj = joints(row).map_err(|e| e.at(&where_(jr.batch, "q", i)))?;
+            out.push(jacobian::manipulability_closed_form(&self.arm, &qj));
+        }
+        if jr.batch {
+            Ok(Array1::from(out).into_pyarray(py).into_any())
+        } else {
+            Ok(out[0].into_pyobject(py)?.into_any())
+        }
+    }
+
+    /// ik(T, phi, branch=(1, 1, 1)) -> q
+    ///
+    /// Closed-form IK: the 7 joints (rad, each in (−π, π]) that put frame {7} at the pose T
+    /// ((4, 4) or ``[x, y, z, roll, pitch, yaw]``) with redundancy angle ``phi`` (rad) on
+    /// ``branch`` = (GK1, GK2, GK3), each ±1. Raises RedresError when the pose is out of
+    /// reach, W is on the joint-1 axis, phi is outside ``feasible_phi(T)``, or the input is
+    /// bad.
+    ///
+    /// >>> q = redres.Arm().ik(np.eye(4) + [[0, 0, 0, 40], [0, 0, 0, 10], [0, 0, 0, 10], [0, 0, 0, 0]], 0.3, (1, -1, 1))
+    /// >>> q.shape
+    /// (7,)
+    /// >>> redres.Arm().ik([30, 0, 10, 0.2, 0.3, 0.5], 3.0)
+    /// Traceback (most recent call last):
+    /// ...
+    /// redres.RedresError: phi = 3.000000 rad is outside the feasible set [-2.636232, 2.636232] of this pose
+    #[pyo3(signature = (pose, phi, branch=None))]
+    fn ik<'py>(
+        &self,
+        py: Python<'py>,
+        pose: &Bound<'py, PyAny>,
+        phi: &Bound<'py, PyAny>,
+        branch: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let rows = pose_rows(pose, "T")?;
+        let br = parse_branch(branch)?;
+        let phi = scalar(phi, "phi")?;
+        match (rows.batch, rows.rows.first()) {
+            (false, Some(row)) => {
+                let q = solve_row(&self.arm, row, phi, br)?;
+                Ok(PyArray1::from_slice(py, &q))
+            }
+            _ => Err(value(format!(
+                "T: ik takes one pose, (4, 4) or (6,); use ik_batch for {} poses",
+                rows.rows.len()
+            ))
+            .into()),
+        }
+    }
+
+    /// ik_all(T, phi) -> (8, 7) array
+    ///
+    /// The joints of all 8 branches at ``phi``, rows in the order of ``Arm.branches()``.
+    fn ik_all<'py>(
+        &self,
+        py: Python<'py>,
+        pose: &Bound<'py, PyAny>,
+        phi: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let pose = one_pose(pose, "T")?;
+        let phi = scalar(phi, "phi")?;
+        let sols = ik::solve_all(&self.arm, &pose, phi).map_err(BindError::from)?;
+        rows7(py, sols.iter().flat_map(|s| s.joints.to_array()).collect())
+    }
+
+    /// ik_batch(Ts, phis, branch=(1, 1, 1)) -> (Q, ok)
+    ///
+    /// IK for N poses at once, in parallel (rayon) with the GIL released. ``Ts``: (N, 4, 4)
+    /// or (N, 6); ``phis``: (N,) or one number for all. Returns Q (N, 7) and ok (N,) bool;
+    /// rows that have no solution (out of reach, phi infeasible, a non-finite number, not a
+    /// rotation) are NaN with ok False — ``ik(Ts[i], phis[i], branch)`` raises with the
+    /// reason. Row i equals ``ik(Ts[i], phis[i], branch)`` bit for bit.
+    #[pyo3(signature = (poses, phis, branch=None))]
+    fn ik_batch<'py>(
+        &self,
+        py: Python<'py>,
+        poses: &Bound<'py, PyAny>,
+        phis: &Bound<'py, PyAny>,
+        branch: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
+        let rows = pose_rows(poses, "Ts")?;
+        if !rows.batch {
+            return Err(value(
+                "Ts: ik_batch takes a batch of poses, (N, 4, 4) or (N, 6); use ik for one pose",
+            )
+            .into());
+        }
+        let br = parse_branch(branch)?;
+        let n = rows.rows.len();
+        let phi_arr = f64_array(phis, "phis")?;
+        let phis: Vec<f64> = match phi_arr.shape() {
+            [] => vec![
+                phi_arr
+                    .as_array()
+                    .iter()
+                    .copied()
+                    .next()
+                    .unwrap_or(f64::NAN);
+                n
+            ],
+            [m] if *m == n => phi_arr.as_array().iter().copied().collect(),
+            s => {
+                return Err(value(format!(
+                    "phis: expected shape ({n},) to match Ts, or one number, got {s:?}"
+                ))
+                .into())
+            }
+        };
+        let arm = self.arm.clone();
+        let (q, ok) = py.detach(move || {
+            let mut q = vec![f64::NAN; n * 7];
+            let mut ok = vec![false; n];
+            q.par_chunks_mut(7)
+                .zip(ok.par_iter_mut())
+                .zip(rows.rows.par_iter().zip(phis.par_iter()))
+                .for_each(|((qrow, okv), (pose, &phi))| {
+                    if let Ok(sol) = solve_row(&arm, pose, phi, br) {
+                        qrow.copy_from_slice(&sol);
+                        *okv = true;
+                    }
+                });
+            (q, ok)
+        });
+        Ok((rows7(py, q)?, Array1::from(ok).into_pyarray(py)))
+    }
+
+    /// feasible_phi(T) -> list of (lo, hi)
+    ///
+    /// The feasible redundancy angles of the pose as closed intervals within [−π, π], in
+    /// increasing order (they depend on the position only).
+    ///
+    /// >>> [(round(a, 6), round(b, 6)) for a, b in redres.Arm().feasible_phi([30, 0, 10, 0.2, 0.3, 0.5])]
+    /// [(-2.636232, 2.636232)]
+    fn feasible_phi(&self, pose: &Bound<'_, PyAny>) -> PyResult<Vec<(f64, f64)>> {
+        let pose = one_pose(pose, "T")?;
+        let f = ik::feasible_phi(&self.arm, &pose).map_err(BindError::from)?;
+        Ok(f.intervals().into_iter().map(|[a, b]| (a, b)).collect())
+    }
+
+    /// singular_phis(T) -> list of dict
+    ///
+    /// The predicted singular redundancy angles of the pose, sorted by phi: dicts with
+    /// ``phi`` (rad), ``condition`` (1-4), ``type`` ("I" or "II") and ``branches`` (the
+    /// (g1, g2, g3) that are singular there). Conditions holding at every phi (e.g. W on
+    /// the joint-1 axis) are in ``singular_set(T)["pose_conditions"]``.
+    ///
+    /// >>> s = redres.Arm().singular_phis([30, 0, 10, 0.2, 0.3, 0.5])
+    /// >>> sorted({d["type"] for d in s})
+    /// ['II']
+    fn singular_phis<'py>(
+        &self,
+        py: Python<'py>,
+        pose: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyList>> {
+        let pose = one_pose(pose, "T")?;
+        let set = singularity::predict(&self.arm, &pose).map_err(BindError::from)?;
+        singular_list(py, &set)
+    }
+
+    /// singular_set(T) -> dict
+    ///
+    /// ``{"singular_phis": [...], "pose_conditions": [...]}``, as ``redres singular --json``:
+    /// the list of ``singular_phis(T)`` plus the conditions (1-4) that hold at every phi.
+    fn singular_set<'py>(
+        &self,
+        py: Python<'py>,
+        pose: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let pose = one_pose(pose, "T")?;
+        let set = singularity::predict(&self.arm, &pose).map_err(BindError::from)?;
+        let d = PyDict::new(py);
+        d.set_item("singular_phis", singular_list(py, &set)?)?;
+        let pc: Vec<u8> = set.pose_conditions.iter().map(|k| k.number()).collect();
+        d.set_item("pose_conditions", pc)?;
+        Ok(d)
+    }
+
+    /// recover(q) -> (T, phi, branch)
+    ///
+    /// The way back: the pose (4, 4), redundancy angle and branch of a joint vector, so
+    /// that ``ik(T, phi, branch)`` gives q back (mod 2π). Raises when W is on the joint-1
+    /// axis (phi undefined).
+    fn recover<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyAny>, f64, (i8, i8, i8))> {
+        let jr = joint_rows(q, "q")?;
+        let (false, Some(row)) = (jr.batch, jr.rows.first()) else {
+            return Err(value(format!(
+                "q: recover takes one joint vector (7,), got {} rows",
+                jr.rows.len()
+            ))
+            .into());
+        };
+        let qj = joints(row).map_err(|e| e.at("q"))?;
+        let r = ik::recover(&self.arm, &qj).map_err(BindError::from)?;
+        Ok((
+            matrices(py, vec![pose_matrix(&r.pose)], false)?,
+            r.phi,
+            branch_tuple(r.branch),
+        ))
+    }
+
+    /// branches() -> list of (g1, g2, g3)
+    ///
+    /// The 8 branches in the library's order (the rows of ``ik_all``).
+    ///
+    /// >>> redres.Arm.branches()[:3]
+    /// [(1, 1, 1), (1, 1, -1), (1, -1, 1)]
+    #[staticmethod]
+    fn branches() -> Vec<(i8, i8, i8)> {
+        Branch::ALL.iter().map(|b| branch_tuple(*b)).collect()
+    }
+
+    /// urdf() -> str
+    ///
+    /// The arm as a URDF robot description (metres; joint i is θi; link ``tip`` is frame
+    /// {7} at W), as ``redres urdf`` prints it.
+    fn urdf(&self) -> String {
+        redres::urdf::to_urdf(&self.arm)
+    }
+
+    /// A pose (4, 4) from ``[x, y, z, roll, pitch, yaw]`` (mm, rad), checked.
+    ///
+    /// >>> redres.Arm.pose([1, 2, 3, 0, 0, 0])[:3, 3].tolist()
+    /// [1.0, 2.0, 3.0]
+    #[staticmethod]
+    fn pose<'py>(py: Python<'py>, xyzrpy: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let p: Pose = one_pose(xyzrpy, "pose")?;
+        matrices(py, vec![pose_matrix(&p)], false)
+    }
+}
+
+fn singular_list<'py>(
+    py: Python<'py>,
+    set: &singularity::SingularSet,
+) -> PyResult<Bound<'py, PyList>> {
+    let out = PyList::empty(py);
+    for s in &set.singular_phis {
+        let d = PyDict::new(py);
+        d.set_item("phi", s.phi)?;
+        d.set_item("condition", s.condition.number())?;
+        d.set_item("type", s.singularity_type().as_str())?;
+        let brs: Vec<(i8, i8, i8)> = s.branches.iter().map(branch_tuple).collect();
+        d.set_item("branches", brs)?;
+        out.append(d)?;
+    }
+    Ok(out)
+}
