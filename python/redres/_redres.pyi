@@ -37,7 +37,7 @@ class Arm:
     def fk(self, q: ArrayLike) -> npt.NDArray[np.float64]:
         """q (7,) -> T (4, 4); q (N, 7) -> (N, 4, 4)."""
     def jacobian(self, q: ArrayLike) -> npt.NDArray[np.float64]:
-        """q (7,) -> J (6, 7); q (N, 7) -> (N, 6, 7). Rows: linear (mm/rad), angular."""
+        """q (7,) -> J (6, 7); q (N, 7) -> (N, 6, 7). Rows 0-2 angular, 3-5 linear (mm/rad)."""
     @overload
     def manipulability(self, q: Sequence[float]) -> float: ...
     @overload

@@ -235,7 +235,7 @@ impl PyArm {
     /// W, mm); q of shape (N, 7) gives (N, 4, 4).
     ///
     /// >>> redres.Arm().fk(np.zeros(7))[:3, 3].tolist()
-    /// [0.0, 0.0, 80.0]
+    /// [50.0, 0.0, -10.0]
     fn fk<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let jr = joint_rows(q, "q")?;
         let mut out = Vec::with_capacity(jr.rows.len());
@@ -248,8 +248,13 @@ impl PyArm {
 
     /// jacobian(q) -> J
     ///
-    /// Geometric Jacobian in the base frame, rows (v [mm/rad]; ω), of W: (6, 7) for q of
-    /// shape (7,), (N, 6, 7) for (N, 7).
+    /// Geometric Jacobian in the base frame, as the library: rows 0-2 the angular
+    /// velocity of frame {7} (unitless), rows 3-5 the linear velocity of W (mm/rad);
+    /// (6, 7) for q of shape (7,), (N, 6, 7) for (N, 7). (The Robotics Toolbox's
+    /// ``jacob0`` puts the linear rows first.)
+    ///
+    /// >>> redres.Arm().jacobian(np.zeros(7))[:3, 0].tolist()
+    /// [0.0, 0.0, 1.0]
     fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let jr = joint_rows(q, "q")?;
         let n = jr.rows.len();
@@ -309,10 +314,10 @@ impl PyArm {
     /// >>> q = redres.Arm().ik(np.eye(4) + [[0, 0, 0, 40], [0, 0, 0, 10], [0, 0, 0, 10], [0, 0, 0, 0]], 0.3, (1, -1, 1))
     /// >>> q.shape
     /// (7,)
-    /// >>> redres.Arm().ik([30, 0, 10, 0.2, 0.3, 0.5], 3.0)
+    /// >>> redres.Arm().ik([30, 10, 10, 0.6, 0.4, 1.2], 3.0)
     /// Traceback (most recent call last):
     /// ...
-    /// redres.RedresError: phi = 3.000000 rad is outside the feasible set [-2.636232, 2.636232] of this pose
+    /// redres.RedresError: phi = 3.000000 rad is outside the feasible set [-2.625241, 2.625241] of this pose
     #[pyo3(signature = (pose, phi, branch=None))]
     fn ik<'py>(
         &self,
@@ -418,8 +423,8 @@ impl PyArm {
     /// The feasible redundancy angles of the pose as closed intervals within [−π, π], in
     /// increasing order (they depend on the position only).
     ///
-    /// >>> [(round(a, 6), round(b, 6)) for a, b in redres.Arm().feasible_phi([30, 0, 10, 0.2, 0.3, 0.5])]
-    /// [(-2.636232, 2.636232)]
+    /// >>> [(round(a, 6), round(b, 6)) for a, b in redres.Arm().feasible_phi([30, 10, 10, 0.6, 0.4, 1.2])]
+    /// [(-2.625241, 2.625241)]
     fn feasible_phi(&self, pose: &Bound<'_, PyAny>) -> PyResult<Vec<(f64, f64)>> {
         let pose = one_pose(pose, "T")?;
         let f = ik::feasible_phi(&self.arm, &pose).map_err(BindError::from)?;
@@ -433,9 +438,9 @@ impl PyArm {
     /// (g1, g2, g3) that are singular there). Conditions holding at every phi (e.g. W on
     /// the joint-1 axis) are in ``singular_set(T)["pose_conditions"]``.
     ///
-    /// >>> s = redres.Arm().singular_phis([30, 0, 10, 0.2, 0.3, 0.5])
-    /// >>> sorted({d["type"] for d in s})
-    /// ['II']
+    /// >>> s = redres.Arm().singular_phis([30, 0, 10, 0.2, 0.3, 0.5])  # the paper's X_e2
+    /// >>> [(d["phi"], d["condition"], d["type"], len(d["branches"])) for d in s]
+    /// [(0.0, 4, 'II', 8), (3.141592653589793, 4, 'II', 8)]
     fn singular_phis<'py>(
         &self,
         py: Python<'py>,

@@ -126,9 +126,9 @@ def test_unreachable_and_on_axis(arm):
     with pytest.raises(RedresError, match="joint-1 axis"):
         arm.ik([0.0, 0.0, 40.0, 0, 0, 0], 0.0)
     with pytest.raises(RedresError, match="joint-1 axis"):
-        arm.recover([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # straight up: W on the axis
+        arm.recover([0.0, np.pi / 2, 0.0, np.pi / 2, 0.0, 0.0, 0.0])  # W straight above S
     with pytest.raises(RedresError, match="outside the feasible set"):
-        arm.ik([30.0, 0.0, 10.0, 0.2, 0.3, 0.5], 3.0)
+        arm.ik([30.0, 10.0, 10.0, 0.6, 0.4, 1.2], 3.0)
     with pytest.raises(RedresError, match="position unreachable"):
         arm.ik([1e300, 0, 0, 0, 0, 0], 0.0)
 
@@ -181,7 +181,7 @@ def test_bad_configs(tmp_path):
     bad.write_text("[robot\n")
     with pytest.raises(RedresError, match="config"):
         redres.Arm.from_toml(bad)
-    with pytest.raises(RedresError, match="config: line 1"):
+    with pytest.raises(RedresError, match=r"config: line \d+: "):
         redres.plan_toml("[trajectory]\nkind = 3\n")
     with pytest.raises(RedresError, match="config"):
         redres.plan_toml("not toml at all")

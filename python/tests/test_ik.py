@@ -16,8 +16,9 @@ def angle_diff(a, b):
 def pose_errors(T, ref):
     """(position error mm, rotation angle rad) between two (4, 4) transforms."""
     dp = np.linalg.norm(T[:3, 3] - ref[:3, 3])
-    c = (np.trace(T[:3, :3].T @ ref[:3, :3]) - 1) / 2
-    return dp, float(np.arccos(np.clip(c, -1, 1)))
+    D = T[:3, :3].T @ ref[:3, :3]
+    s = 0.5 * np.linalg.norm([D[2, 1] - D[1, 2], D[0, 2] - D[2, 0], D[1, 0] - D[0, 1]])
+    return dp, float(np.arctan2(s, (np.trace(D) - 1) / 2))  # accurate near 0
 
 
 def test_round_trip_fk_recover_ik(arm, joints_1000):
@@ -54,9 +55,11 @@ def test_ik_default_branch_and_xyzrpy(arm):
 
 
 def test_feasible_phi_is_where_ik_works(arm):
-    x = [30.0, 0.0, 10.0, 0.2, 0.3, 0.5]
+    x = [30.0, 10.0, 10.0, 0.6, 0.4, 1.2]  # |SW| = sqrt(1000) mm: |phi| <= 2.6252
     (lo, hi), = arm.feasible_phi(x)
-    assert lo == -hi and 0 < hi < np.pi
+    assert lo == -hi and abs(hi - 2.6252) < 1e-4
+    # |SW| = 30 mm: the whole circle.
+    assert arm.feasible_phi([30.0, 0.0, 10.0, 0.2, 0.3, 0.5]) == [(-np.pi, np.pi)]
     arm.ik(x, hi * 0.999)
     with pytest.raises(redres.RedresError, match="outside the feasible set"):
         arm.ik(x, hi + 1e-3)
@@ -95,7 +98,7 @@ def test_ik_batch_equals_10k_single_calls(arm):
     # Rows that must fail: out of reach, phi infeasible, NaN, not a rotation.
     Ts[10, :3, 3] = [500.0, 0.0, 0.0]
     phis[20] = 3.1
-    Ts[20, :3, 3] = [30.0, 0.0, 10.0]
+    Ts[20, :3, 3] = [30.0, 10.0, 10.0]  # feasible |phi| <= 2.6252
     phis[30] = np.nan
     Ts[40, 0, 0] += 0.1
     for br in [(1, 1, 1), (-1, 1, -1)]:

@@ -40,8 +40,13 @@ def test_geometry_reaches_the_toolbox_model(robot):
 def test_jacobian_matches_robotics_toolbox(arm, robot, joints_1000):
     J = arm.jacobian(joints_1000)
     assert J.shape == (1000, 6, 7)
-    worst = max(np.abs(j - robot.jacob0(q)).max() for q, j in zip(joints_1000, J))
-    assert worst <= 1e-9, worst
+    # redres: rows (angular; linear), the toolbox: (linear; angular).
+    ref = np.array([robot.jacob0(q) for q in joints_1000])
+    ref = np.concatenate([ref[:, 3:], ref[:, :3]], axis=1)
+    worst_lin = np.abs(J[:, 3:] - ref[:, 3:]).max()
+    worst_ang = np.abs(J[:, :3] - ref[:, :3]).max()
+    assert worst_lin <= 1e-9, worst_lin  # mm/rad
+    assert worst_ang <= 1e-12, worst_ang
 
 
 def test_manipulability_matches_robotics_toolbox(arm, robot, joints_1000):

@@ -60,7 +60,10 @@ def test_plan_arrays_are_the_csv_numbers(case):
     assert plan.branch == tuple(plan.summary["branch"])
     # The joints are the arm's IK at the planned phi (exact to the library's tolerance).
     assert plan.pos_err.max() < 1e-8
-    assert np.array_equal(plan.manipulability, plan.arm.manipulability(plan.q))
+    # The resolver evaluates omega from IK intermediates, Arm.manipulability from the joints:
+    # the same closed form, equal to round-off.
+    w = plan.arm.manipulability(plan.q)
+    assert np.abs(plan.manipulability - w).max() <= 1e-9 * w.max()
 
 
 def test_plan_toml_text_entry_point():
