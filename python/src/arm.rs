@@ -39,6 +39,12 @@ pub struct PyArm {
     pub arm: Arm,
 }
 
+/// `ik_batch`'s result: joints (N, 7) and ok (N,).
+type BatchOut<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>);
+
+/// `recover`'s result: T, phi, branch.
+type RecoverOut<'py> = (Bound<'py, PyAny>, f64, (i8, i8, i8));
+
 /// One IK solve from plain data: what `ik` and every row of `ik_batch` run.
 fn solve_row(arm: &Arm, pose: &PoseRow, phi: f64, br: Branch) -> BindResult<[f64; 7]> {
     let pose = pose.to_pose()?;
@@ -371,7 +377,7 @@ impl PyArm {
         poses: &Bound<'py, PyAny>,
         phis: &Bound<'py, PyAny>,
         branch: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
+    ) -> PyResult<BatchOut<'py>> {
         let rows = pose_rows(poses, "Ts")?;
         if !rows.batch {
             return Err(value(
@@ -474,11 +480,7 @@ impl PyArm {
     /// The way back: the pose (4, 4), redundancy angle and branch of a joint vector, so
     /// that ``ik(T, phi, branch)`` gives q back (mod 2π). Raises when W is on the joint-1
     /// axis (phi undefined).
-    fn recover<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyAny>, f64, (i8, i8, i8))> {
+    fn recover<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<RecoverOut<'py>> {
         let jr = joint_rows(q, "q")?;
         let (false, Some(row)) = (jr.batch, jr.rows.first()) else {
             return Err(value(format!(

@@ -125,9 +125,9 @@ pub enum PoseRow {
 
 impl PoseRow {
     /// The checked pose: finite numbers, bottom row `[0, 0, 0, 1]`, a proper rotation.
-    pub fn to_pose(&self) -> BindResult<Pose> {
+    pub fn to_pose(self) -> BindResult<Pose> {
         match self {
-            PoseRow::Xyzrpy(v) => Ok(Pose::from_xyz_rpy(*v)?),
+            PoseRow::Xyzrpy(v) => Ok(Pose::from_xyz_rpy(v)?),
             PoseRow::Matrix(m) => {
                 if let Some(i) = m.iter().position(|x| !x.is_finite()) {
                     return Err(value(format!(
@@ -138,7 +138,8 @@ impl PoseRow {
                     )));
                 }
                 let bottom = [m[12], m[13], m[14], m[15] - 1.0];
-                if bottom.iter().any(|d| !(d.abs() <= BOTTOM_ROW_TOLERANCE)) {
+                // All finite here (checked above).
+                if bottom.iter().any(|d| d.abs() > BOTTOM_ROW_TOLERANCE) {
                     return Err(value(format!(
                         "T: bottom row must be [0, 0, 0, 1] (within {BOTTOM_ROW_TOLERANCE:.0e}), got [{}, {}, {}, {}]",
                         m[12], m[13], m[14], m[15]
