@@ -8,7 +8,7 @@ use crate::convert::{
 };
 use crate::error::{value, BindError, BindResult};
 use numpy::ndarray::{Array1, Array2, Array3};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rayon::prelude::*;
@@ -53,17 +53,17 @@ fn solve_row(arm: &Arm, pose: &PoseRow, phi: f64, br: Branch) -> BindResult<[f64
 
 fn limits_from(obj: &Bound<'_, PyAny>) -> PyResult<[JointLimit; 7]> {
     let a = f64_array(obj, "limits")?;
-    if a.shape() != [7, 2] {
+    if a.shape != [7, 2] {
         return Err(value(format!(
             "limits: expected shape (7, 2) ([min, max] per joint, rad), got {:?}",
-            a.shape()
+            a.shape
         ))
         .into());
     }
-    let v = a.as_array();
+    let v = &a.data;
     let mut lim = [JointLimit::FREE; 7];
     for (j, l) in lim.iter_mut().enumerate() {
-        *l = JointLimit::new(j + 1, v[[j, 0]], v[[j, 1]]).map_err(BindError::from)?;
+        *l = JointLimit::new(j + 1, v[2 * j], v[2 * j + 1]).map_err(BindError::from)?;
     }
     Ok(lim)
 }
@@ -120,13 +120,14 @@ fn matrices<'py>(
     batch: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let n = mats.len();
-    let flat: Vec<f64> = mats.into_iter().flatten().collect();
     if batch {
+        let flat: Vec<f64> = mats.into_iter().flatten().collect();
         let a = Array3::from_shape_vec((n, 4, 4), flat).map_err(|e| value(e.to_string()))?;
         Ok(a.into_pyarray(py).into_any())
     } else {
-        let a = Array2::from_shape_vec((4, 4), flat).map_err(|e| value(e.to_string()))?;
-        Ok(a.into_pyarray(py).into_any())
+        // One matrix: a copy into a fresh array is cheaper than handing over a Vec.
+        let m = mats.first().copied().unwrap_or([f64::NAN; 16]);
+        Ok(PyArray1::from_slice(py, &m).reshape([4, 4])?.into_any())
     }
 }
 
@@ -170,15 +171,14 @@ impl PyArm {
             None => Geometry::PAPER,
             Some(obj) => {
                 let a = f64_array(obj, "geometry")?;
-                let v: Vec<f64> = a.as_array().iter().copied().collect();
-                if a.ndim() != 1 {
+                if a.shape.len() != 1 {
                     return Err(value(format!(
                         "geometry: expected 4 numbers [d1, d2, d3, d4], got shape {:?}",
-                        a.shape()
+                        a.shape
                     ))
                     .into());
                 }
-                Geometry::from_slice(&v).map_err(BindError::from)?
+                Geometry::from_slice(&a.data).map_err(BindError::from)?
             }
         };
         let mut arm = Arm::new(g);
@@ -388,18 +388,10 @@ impl PyArm {
         let br = parse_branch(branch)?;
         let n = rows.rows.len();
         let phi_arr = f64_array(phis, "phis")?;
-        let phis: Vec<f64> = match phi_arr.shape() {
-            [] => vec![
-                phi_arr
-                    .as_array()
-                    .iter()
-                    .copied()
-                    .next()
-                    .unwrap_or(f64::NAN);
-                n
-            ],
-            [m] if *m == n => phi_arr.as_array().iter().copied().collect(),
-            s => {
+        let phis: Vec<f64> = match (phi_arr.shape.as_slice(), phi_arr.data.as_slice()) {
+            ([], [one]) => vec![*one; n],
+            ([m], all) if *m == n => all.to_vec(),
+            (s, _) => {
                 return Err(value(format!(
                     "phis: expected shape ({n},) to match Ts, or one number, got {s:?}"
                 ))

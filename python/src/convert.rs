@@ -7,8 +7,7 @@
 
 use crate::error::{value, BindError, BindResult};
 use nalgebra::{Matrix3, Vector3};
-use numpy::ndarray::{ArrayViewD, Axis};
-use numpy::{PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::intern;
 use pyo3::prelude::*;
 use redres::{Branch, Joints, Pose};
@@ -17,15 +16,46 @@ use redres::{Branch, Joints, Pose};
 /// (the same tolerance as the orthonormality of its rotation).
 pub const BOTTOM_ROW_TOLERANCE: f64 = redres::pose::ROTATION_TOLERANCE;
 
-/// Read `obj` as a float64 array (no copy when it already is one).
-pub fn f64_array<'py>(
-    obj: &Bound<'py, PyAny>,
-    what: &str,
-) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
-    if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'py, f64>>() {
-        return Ok(a);
-    }
+/// The numbers of an array-like, copied in C order, with its shape.
+pub struct Numbers {
+    /// numpy's shape.
+    pub shape: Vec<usize>,
+    /// The values in C order.
+    pub data: Vec<f64>,
+}
+
+/// Copy a float64 array (any strides) out of numpy.
+///
+/// `to_vec` copies without numpy-crate borrow tracking (safe while the GIL is held: no
+/// Rust code writes the array meanwhile), which is most of the per-call cost otherwise.
+fn copy_out(a: &Bound<'_, PyArrayDyn<f64>>) -> PyResult<Numbers> {
+    let py = a.py();
+    let shape = a.shape().to_vec();
+    // `to_vec` copies in memory order, which is C order only for a C-contiguous array
+    // (a Fortran-ordered one is "contiguous" too): anything else gets a C copy by numpy.
+    let data = if a.is_c_contiguous() {
+        a.to_vec().map_err(|e| value(e.to_string()))?
+    } else {
+        let np = py.import(intern!(py, "numpy"))?;
+        // asarray(·, float64, "C"), not ascontiguousarray: that one makes 0-d arrays 1-d.
+        let c = np.call_method1(
+            intern!(py, "asarray"),
+            (a, intern!(py, "float64"), intern!(py, "C")),
+        )?;
+        c.cast_into::<PyArrayDyn<f64>>()?
+            .to_vec()
+            .map_err(|e| value(e.to_string()))?
+    };
+    Ok(Numbers { shape, data })
+}
+
+/// Read `obj` as float64 numbers: numpy arrays of any real dtype, byte order and strides,
+/// and nested sequences of numbers.
+pub fn f64_array(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Numbers> {
     let py = obj.py();
+    if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
+        return copy_out(a);
+    }
     let type_name = || {
         obj.get_type()
             .name()
@@ -55,8 +85,22 @@ pub fn f64_array<'py>(
         ))
         .into());
     }
-    let f = arr.call_method1(intern!(py, "astype"), (intern!(py, "float64"),))?;
-    Ok(f.extract::<PyReadonlyArrayDyn<'py, f64>>()?)
+    let f = np.call_method1(
+        intern!(py, "asarray"),
+        (arr, intern!(py, "float64"), intern!(py, "C")),
+    )?;
+    copy_out(&f.cast_into::<PyArrayDyn<f64>>()?)
+}
+
+/// Fixed-size rows of a C-ordered slice whose length is a multiple of `N`.
+fn rows_of<const N: usize>(s: &[f64]) -> Vec<[f64; N]> {
+    s.chunks_exact(N)
+        .map(|c| {
+            let mut r = [0.0; N];
+            r.copy_from_slice(c);
+            r
+        })
+        .collect()
 }
 
 fn shape_str(shape: &[usize]) -> String {
@@ -79,33 +123,21 @@ pub struct JointRows {
 /// Read joint vectors of shape `(7,)` or `(N, 7)`.
 pub fn joint_rows(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<JointRows> {
     let a = f64_array(obj, what)?;
-    let v = a.as_array();
-    let rows = |v: &ArrayViewD<f64>| -> Vec<[f64; 7]> {
-        v.outer_iter()
-            .map(|r| {
-                let mut q = [0.0; 7];
-                for (s, x) in q.iter_mut().zip(r.iter()) {
-                    *s = *x;
-                }
-                q
-            })
-            .collect()
+    let batch = match a.shape.as_slice() {
+        [7] => false,
+        [_, 7] => true,
+        s => {
+            return Err(value(format!(
+                "{what}: expected shape (7,) or (N, 7), got {}",
+                shape_str(s)
+            ))
+            .into())
+        }
     };
-    match a.shape() {
-        [7] => Ok(JointRows {
-            rows: rows(&v.insert_axis(Axis(0))),
-            batch: false,
-        }),
-        [_, 7] => Ok(JointRows {
-            rows: rows(&v),
-            batch: true,
-        }),
-        s => Err(value(format!(
-            "{what}: expected shape (7,) or (N, 7), got {}",
-            shape_str(s)
-        ))
-        .into()),
-    }
+    Ok(JointRows {
+        rows: rows_of::<7>(&a.data),
+        batch,
+    })
 }
 
 /// Checked joints from one row.
@@ -163,52 +195,26 @@ pub struct PoseRows {
 /// Read poses of shape `(4, 4)`, `(6,)`, `(N, 4, 4)` or `(N, 6)`.
 pub fn pose_rows(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<PoseRows> {
     let a = f64_array(obj, what)?;
-    let v = a.as_array();
-    let mats = |v: ArrayViewD<f64>| -> Vec<PoseRow> {
-        v.outer_iter()
-            .map(|t| {
-                let mut m = [0.0; 16];
-                for (s, x) in m.iter_mut().zip(t.iter()) {
-                    *s = *x;
-                }
-                PoseRow::Matrix(m)
-            })
-            .collect()
+    let (matrix, batch) = match a.shape.as_slice() {
+        [4, 4] => (true, false),
+        [6] => (false, false),
+        [_, 4, 4] => (true, true),
+        [_, 6] => (false, true),
+        s => {
+            return Err(value(format!(
+                "{what}: expected shape (4, 4) or (6,) (one pose), or (N, 4, 4) or (N, 6), got {}",
+                shape_str(s)
+            ))
+            .into())
+        }
     };
-    let vecs = |v: ArrayViewD<f64>| -> Vec<PoseRow> {
-        v.outer_iter()
-            .map(|t| {
-                let mut p = [0.0; 6];
-                for (s, x) in p.iter_mut().zip(t.iter()) {
-                    *s = *x;
-                }
-                PoseRow::Xyzrpy(p)
-            })
-            .collect()
+    let s = &a.data;
+    let rows = if matrix {
+        rows_of::<16>(s).into_iter().map(PoseRow::Matrix).collect()
+    } else {
+        rows_of::<6>(s).into_iter().map(PoseRow::Xyzrpy).collect()
     };
-    match a.shape() {
-        [4, 4] => Ok(PoseRows {
-            rows: mats(v.insert_axis(Axis(0))),
-            batch: false,
-        }),
-        [6] => Ok(PoseRows {
-            rows: vecs(v.insert_axis(Axis(0))),
-            batch: false,
-        }),
-        [_, 4, 4] => Ok(PoseRows {
-            rows: mats(v),
-            batch: true,
-        }),
-        [_, 6] => Ok(PoseRows {
-            rows: vecs(v),
-            batch: true,
-        }),
-        s => Err(value(format!(
-            "{what}: expected shape (4, 4) or (6,) (one pose), or (N, 4, 4) or (N, 6), got {}",
-            shape_str(s)
-        ))
-        .into()),
-    }
+    Ok(PoseRows { rows, batch })
 }
 
 /// One pose (a single `(4, 4)` or `(6,)`).
@@ -253,6 +259,14 @@ pub fn branch(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Branch> {
     let Some(obj) = obj else {
         return Ok(Branch::ALL[0]);
     };
+    // Fast path: a tuple of three ints (the common spelling).
+    if let Ok((a, b, c)) = obj.extract::<(i64, i64, i64)>() {
+        return Ok(Branch::from_ints([a, b, c]).ok_or_else(|| {
+            value(format!(
+                "branch: each sign must be 1 or -1, got ({a}, {b}, {c})"
+            ))
+        })?);
+    }
     let v: Vec<i64> = obj.extract().map_err(|_| {
         BindError::Type(format!(
             "branch: expected three integers (g1, g2, g3), each 1 or -1, got {}",

@@ -118,6 +118,9 @@ def test_ik_batch_default_branch_six_vectors_and_scalar_phi(arm):
     xs = np.array([[30.0, 20.0, 10.0, 0.0, 0.6, 0.4], [30.0, 10.0, 10.0, 0.6, 0.4, 1.2]])
     Q, ok = arm.ik_batch(xs, 0.5)
     assert ok.all()
+    for phi in [np.float64(0.5), np.array(0.5), np.array([0.5, 0.5]), [0.5, 0.5]]:
+        Q2, ok2 = arm.ik_batch(xs, phi)
+        assert np.array_equal(Q2, Q) and ok2.all()
     for x, q in zip(xs, Q):
         assert np.array_equal(q, arm.ik(x, 0.5))
     Q0, ok0 = arm.ik_batch(np.zeros((0, 4, 4)), np.zeros(0))
