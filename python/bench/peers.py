@@ -2,8 +2,9 @@
 
 The same seeded random reachable poses (full 6-D: the FK of random joints) go to
 
-- redres ``Arm.ik`` (one call per pose, at the pose's own phi and branch, from
-  ``Arm.recover`` of the joints that made it) and ``Arm.ik_batch`` (all poses in one call);
+- redres ``Arm.ik`` (one call per pose, at the pose's own phi from ``Arm.recover`` of the
+  joints that made it, branch (1, 1, 1): every branch has a solution at a feasible phi) and
+  ``Arm.ik_batch`` (all poses in one call, rows checked equal to the single calls);
 - TRAC-IK (``pytracik``, Speed and Distance; ``timeout`` 5 ms, ``eps`` 1e-5) on the URDF of
   ``Arm.urdf()`` (metres), seeded at q = 0;
 - the Robotics Toolbox ``ik_LM`` and ``ik_GN`` on a ``DHRobot`` of ``RevoluteMDH`` rows
@@ -74,7 +75,6 @@ def main():
     Ts = arm.fk(q_true)
     rec = [arm.recover(q) for q in q_true]
     phis = np.array([r[1] for r in rec])
-    brs = [r[2] for r in rec]
     rows = []
 
     def record(name, qs, us, note=""):
@@ -83,28 +83,24 @@ def main():
         worst = max(dp for dp, _ in errs)
         rows.append((name, float(np.median(us)), 100.0 * ok / n, worst, note))
 
-    # redres: one call per pose, then one batch per branch group (same poses, same order).
-    qs, us = timed_calls(lambda i: arm.ik(Ts[i], phis[i], brs[i]), n)
-    # Second pass: the first touches cold caches; report the warmer of the two medians.
-    qs2, us2 = timed_calls(lambda i: arm.ik(Ts[i], phis[i], brs[i]), n)
-    assert all(np.array_equal(a, b) for a, b in zip(qs, qs2))
-    if np.median(us2) < np.median(us):
-        us = us2
+    # redres: one call per pose (two passes: the first warms the caches; the faster median
+    # is kept), then all poses in one ik_batch call.
+    best = None
+    for _ in range(2):
+        qs, us = timed_calls(lambda i: arm.ik(Ts[i], phis[i]), n)
+        if best is None or np.median(us) < np.median(best[1]):
+            best = (qs, us)
+    qs, us = best
     record("redres `ik` (per call)", qs, us)
 
-    # ik_batch takes one branch per call: group the poses by branch (8 calls per batch).
-    groups = {b: np.array([i for i in range(n) if brs[i] == b]) for b in set(brs)}
     batch_times = []
     for _ in range(args.repeats):
-        Qb = np.full((n, 7), np.nan)
         t0 = time.perf_counter_ns()
-        for b, idx in groups.items():
-            Q, ok = arm.ik_batch(Ts[idx], phis[idx], b)
-            Qb[idx] = Q
+        Qb, okb = arm.ik_batch(Ts, phis)
         batch_times.append((time.perf_counter_ns() - t0) * 1e-3 / n)
-    assert all(np.array_equal(Qb[i], qs[i]) for i in range(n)), "batch differs from single calls"
+    assert okb.all() and np.array_equal(Qb, np.array(qs)), "batch differs from single calls"
     record("redres `ik_batch` (per pose)", list(Qb), np.array([statistics.median(batch_times)]),
-           f"{len(groups)} calls (one per branch) of {n} poses in all")
+           f"median of {args.repeats} calls of {n} poses, divided by {n}; min {min(batch_times):.3f} µs")
 
     # TRAC-IK on the URDF of the same arm, in metres.
     urdf = arm.urdf()

@@ -33,6 +33,20 @@ use std::path::PathBuf;
 /// >>> T2, phi, br = arm.recover(q)
 /// >>> round(phi, 12), br
 /// (0.5, (1, 1, 1))
+///
+/// ``Arm(geometry=None, *, limits=None)``:
+///
+/// ``geometry``: ``[d1, d2, d3, d4]`` in mm (default: the paper's 10, 20, 30, 20);
+/// each finite, > 0 and ≤ 1e6. ``limits``: a (7, 2) array of ``[min, max]`` per joint
+/// in rad, −π ≤ min ≤ max ≤ π (default: none). Tool and base frames are not yet
+/// supported.
+///
+/// >>> redres.Arm([10, 20, 30, 25]).geometry
+/// (10.0, 20.0, 30.0, 25.0)
+/// >>> redres.Arm([10, -1, 30, 20])
+/// Traceback (most recent call last):
+/// ...
+/// redres.RedresError: invalid geometry: d2 = -1 (each of d1..d4 must be finite, > 0 and ≤ 1e6 mm)
 #[pyclass(name = "Arm", module = "redres", frozen, eq)]
 #[derive(Clone, PartialEq)]
 pub struct PyArm {
@@ -148,19 +162,7 @@ fn where_(batch: bool, what: &str, i: usize) -> String {
 
 #[pymethods]
 impl PyArm {
-    /// Arm(geometry=None, *, limits=None)
-    ///
-    /// ``geometry``: ``[d1, d2, d3, d4]`` in mm (default: the paper's 10, 20, 30, 20);
-    /// each finite, > 0 and ≤ 1e6. ``limits``: a (7, 2) array of ``[min, max]`` per joint
-    /// in rad, −π ≤ min ≤ max ≤ π (default: none). Tool and base frames are not yet
-    /// supported.
-    ///
-    /// >>> redres.Arm([10, 20, 30, 25]).geometry
-    /// (10.0, 20.0, 30.0, 25.0)
-    /// >>> redres.Arm([10, -1, 30, 20])
-    /// Traceback (most recent call last):
-    /// ...
-    /// redres.RedresError: invalid geometry: d2 = -1 (each of d1..d4 must be finite, > 0 and ≤ 1e6 mm)
+    // Documented on the class (Python shows the class docstring for the constructor).
     #[new]
     #[pyo3(signature = (geometry=None, *, limits=None))]
     fn new(

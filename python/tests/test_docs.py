@@ -31,3 +31,23 @@ def test_public_names_have_docs():
     for name in ["fk", "jacobian", "manipulability", "ik", "ik_all", "ik_batch", "feasible_phi",
                  "singular_phis", "singular_set", "recover", "branches", "urdf", "from_toml", "pose"]:
         assert getattr(redres.Arm, name).__doc__, name
+
+
+def test_stubs_cover_the_runtime():
+    """Every public name of the compiled module and of its classes is in the .pyi stubs."""
+    import ast
+    import pathlib
+
+    import redres._redres as ext
+
+    stub = pathlib.Path(ext.__file__).with_name("_redres.pyi")
+    tree = ast.parse(stub.read_text())
+    top = {n.name for n in tree.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))}
+    top |= {t.id for n in tree.body if isinstance(n, ast.AnnAssign) for t in [n.target]}
+    classes = {n.name: {m.name for m in n.body if isinstance(m, ast.FunctionDef)}
+               for n in tree.body if isinstance(n, ast.ClassDef)}
+    public = {k for k in dir(ext) if not k.startswith("_")} | {"__version__"}
+    assert public <= top, public - top
+    for cls in ["Arm", "Plan"]:
+        members = {k for k in dir(getattr(ext, cls)) if not k.startswith("_")}
+        assert members <= classes[cls], (cls, members - classes[cls])
