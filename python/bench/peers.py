@@ -11,9 +11,10 @@ The same seeded random reachable poses (full 6-D: the FK of random joints) go to
   (mm), from q0 = 0, no joint limits, ``tol`` 1e-14 (its E = ½eᵀWe, so |e| ≲ 1.4e-7).
 
 Success = the FK of the returned joints (redres's FK) within 1e-6 mm and 1e-6 rad of the
-target. Per solver: success rate and the median µs per solve (each call timed on its own
-with ``perf_counter_ns``; for ``ik_batch``, the median over repeats of one batch call's time
-divided by N), and its ratio to redres ``ik``.
+target (a solver's own success flag is in the note). Per solver: success rate, the median
+µs per solve (each call timed on its own with ``perf_counter_ns``; for ``ik_batch``, the
+median over repeats of one batch call's time divided by N) and its ratio to redres ``ik``
+and to ``ik_batch``.
 
 Run: ``python python/bench/peers.py [--n 2000] [--seed 12] [--repeats 15]``
 (needs ``pip install ./python pytracik==0.0.3 roboticstoolbox-python==1.5.0 scipy``).
@@ -80,7 +81,8 @@ def main():
     def record(name, qs, us, note=""):
         errs = [pose_error(arm, q, T) for q, T in zip(qs, Ts)]
         ok = sum(1 for dp, dr in errs if dp <= POS_TOL and dr <= ROT_TOL)
-        worst = max(dp for dp, _ in errs)
+        finite = [dp for dp, _ in errs if np.isfinite(dp)]
+        worst = max(finite) if finite else np.inf  # over the solutions it returned
         rows.append((name, float(np.median(us)), 100.0 * ok / n, worst, note))
 
     # redres: one call per pose (two passes: the first warms the caches; the faster median
@@ -134,16 +136,16 @@ def main():
         own = sum(q is not None for q in qs_r)
         record(f"Robotics Toolbox `{label}`", qs_r, us_r, f"own success {100.0 * own / n:.1f} %")
 
-    ref = rows[0][1]
+    ref, ref_batch = rows[0][1], rows[1][1]
     load = os.getloadavg()
     print(f"{n} poses, seed {args.seed}; {platform.processor() or platform.machine()}, "
           f"{os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} at the end; "
           f"redres {redres.__version__}")
     print()
-    print("| solver | median µs per solve | × redres `ik` time | success (1e-6 mm, 1e-6 rad) | worst position error, mm | note |")
-    print("|---|---:|---:|---:|---:|---|")
+    print("| solver | median µs per solve | time / redres `ik` | time / redres `ik_batch` | success (1e-6 mm, 1e-6 rad) | worst position error of returned solutions, mm | note |")
+    print("|---|---:|---:|---:|---:|---:|---|")
     for name, med, succ, worst, note in rows:
-        print(f"| {name} | {med:.3f} | {med / ref:.4g} | {succ:.1f} % | {worst:.1e} | {note} |")
+        print(f"| {name} | {med:.3f} | {med / ref:.4g} | {med / ref_batch:.4g} | {succ:.1f} % | {worst:.1e} | {note} |")
 
 
 if __name__ == "__main__":
