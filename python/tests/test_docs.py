@@ -51,3 +51,18 @@ def test_stubs_cover_the_runtime():
     for cls in ["Arm", "Plan"]:
         members = {k for k in dir(getattr(ext, cls)) if not k.startswith("_")}
         assert members <= classes[cls], (cls, members - classes[cls])
+
+
+def test_readme_example_runs(tmp_path, monkeypatch):
+    """The Python block of python/README.md runs as written (from a directory with configs/)."""
+    import re
+
+    from conftest import REPO
+
+    text = (REPO / "python" / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    assert len(blocks) == 1
+    (tmp_path / "configs").symlink_to(REPO / "configs")
+    monkeypatch.chdir(tmp_path)
+    exec(compile(blocks[0], "README.md", "exec"), {})
+    assert (tmp_path / "out" / "case3" / "trajectory.csv").is_file()
