@@ -131,14 +131,15 @@ impl PyPlan {
         }
     }
     /// The dict of ``summary.json`` (method, branch, status, costs, verification,
-    /// settings).
+    /// settings), parsed from the bytes ``save(dir, figures=False)`` writes.
     #[getter]
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let text = serde_json::to_string(&redres::plan::summary_json(
-            &self.plan,
-            &self.run.resolution,
-        ))
-        .map_err(|e| value(format!("summary: {e}")))?;
+        let files =
+            redres::plan::output_files(&self.plan, &self.run, false).map_err(BindError::from)?;
+        let Some((_, bytes)) = files.iter().find(|(name, _)| name == "summary.json") else {
+            return Err(value("summary: the library wrote no summary.json").into());
+        };
+        let text = String::from_utf8_lossy(bytes).into_owned();
         py.import("json")?.call_method1("loads", (text,))
     }
     /// csv() -> str: the text of ``trajectory.csv``.
