@@ -65,11 +65,11 @@ fn trajectory_rejects_bad_waypoints() {
     };
     assert!(matches!(
         Trajectory::new(PathKind::Linear, &[w(0.0)]),
-        Err(Error::Config { .. })
+        Err(Error::TooFewWaypoints { got: 1 })
     ));
     assert!(matches!(
         Trajectory::new(PathKind::Linear, &[w(0.0), w(0.0)]),
-        Err(Error::Config { .. })
+        Err(Error::NotIncreasing { index: 1, .. })
     ));
     let mut bad = w(1.0);
     bad.pose[2] = f64::NAN;
@@ -100,7 +100,7 @@ fn case1_holds_theta2_and_tracks_exactly() {
         v.min_singular_distance
     );
     // X_ef (R = I) has condition-2 singular φ: the path ends clear of them.
-    let last = r.grid.as_ref().unwrap().singular.last().unwrap();
+    let last = r.grid().unwrap().singular().last().unwrap();
     assert!(
         last.for_branch(r.branch).count() > 0,
         "no singular φ predicted at X_ef"
@@ -125,7 +125,7 @@ fn case3_passes_both_singular_poses_smoothly() {
             run.samples[idx].t
         );
         assert!(
-            r.grid.as_ref().unwrap().singular[idx]
+            r.grid().unwrap().singular()[idx]
                 .for_branch(r.branch)
                 .count()
                 > 0,
@@ -155,7 +155,7 @@ fn case3_passes_both_singular_poses_smoothly() {
 fn case3_small() -> config::Plan {
     let mut p = load("case3.toml");
     p.samples = 301;
-    p.settings.grid = 720;
+    p.settings = p.settings.modified(|s| s.grid = 720).unwrap();
     p
 }
 
@@ -163,7 +163,10 @@ fn case3_small() -> config::Plan {
 fn raising_theta2_hold_weight_lowers_theta2_travel() {
     let mut p = case3_small();
     let base = plan::run(&p, &|| {}).unwrap().resolution;
-    p.settings.weights.theta2_hold = 0.05;
+    p.settings = p
+        .settings
+        .modified(|s| s.weights.theta2_hold = 0.05)
+        .unwrap();
     let held = plan::run(&p, &|| {}).unwrap().resolution;
     assert!(
         held.costs.theta2_hold < base.costs.theta2_hold,
@@ -176,9 +179,15 @@ fn raising_theta2_hold_weight_lowers_theta2_travel() {
 #[test]
 fn raising_smoothness_lowers_second_differences() {
     let mut p = case3_small();
-    p.settings.weights.smoothness = 1e-9;
+    p.settings = p
+        .settings
+        .modified(|s| s.weights.smoothness = 1e-9)
+        .unwrap();
     let rough = plan::run(&p, &|| {}).unwrap().resolution;
-    p.settings.weights.smoothness = 1e-4;
+    p.settings = p
+        .settings
+        .modified(|s| s.weights.smoothness = 1e-4)
+        .unwrap();
     let smooth = plan::run(&p, &|| {}).unwrap().resolution;
     assert!(
         smooth.verification.max_d2phi < rough.verification.max_d2phi,
@@ -314,14 +323,20 @@ fn joint_speed_limit_is_met_or_reported() {
     };
     let v_free = speed(&free);
     assert!(v_free > 0.15, "{v_free}");
-    p.settings.qp.max_joint_speed = Some(0.145);
+    p.settings = p
+        .settings
+        .modified(|s| s.qp.max_joint_speed = Some(0.145))
+        .unwrap();
     let limited = plan::run(&p, &|| {}).unwrap().resolution;
     assert!(
         speed(&limited) <= 0.145 * (1.0 + 1e-6),
         "limited speed {}",
         speed(&limited)
     );
-    p.settings.qp.max_joint_speed = Some(0.01);
+    p.settings = p
+        .settings
+        .modified(|s| s.qp.max_joint_speed = Some(0.01))
+        .unwrap();
     let e = plan::run(&p, &|| {}).unwrap_err();
     assert!(matches!(e, Error::NoAdmissiblePhi { index: 1, .. }), "{e}");
 }
@@ -330,7 +345,10 @@ fn joint_speed_limit_is_met_or_reported() {
 fn automatic_branch_is_no_worse_than_a_fixed_one() {
     let mut p = case3_small();
     let fixed = plan::run(&p, &|| {}).unwrap().resolution;
-    p.settings.branch = resolver::BranchChoice::Auto;
+    p.settings = p
+        .settings
+        .modified(|s| s.branch = resolver::BranchChoice::Auto)
+        .unwrap();
     let auto = plan::run(&p, &|| {}).unwrap().resolution;
     // Auto compares the two elbow sides on the DP cost; the refined costs follow.
     assert!(
@@ -410,7 +428,7 @@ fn time_step_sets_the_sample_count() {
 fn admissible_intervals_match_the_cells_and_exclude_singular_phi() {
     let p = load("case3.toml");
     let run = plan::run(&p, &|| {}).unwrap();
-    let g = run.resolution.grid.as_ref().unwrap();
+    let g = run.resolution.grid().unwrap();
     for i in [0usize, 333, 666, 999] {
         let iv = g.admissible_intervals(i);
         let count: usize = (0..g.cols()).filter(|&k| g.admissible(i, k)).count();
@@ -421,7 +439,7 @@ fn admissible_intervals_match_the_cells_and_exclude_singular_phi() {
             .sum();
         assert_eq!(covered, count, "sample {i}");
         // No predicted singular φ lies inside an interval (margin 0.05 rad).
-        for s in g.singular[i].for_branch(g.branch) {
+        for s in g.singular()[i].for_branch(g.branch()) {
             assert!(
                 iv.iter().all(|[a, b]| s.phi < a - 0.04 || s.phi > b + 0.04),
                 "singular φ {} inside {iv:?}",
