@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rayon::prelude::*;
 use redres::{fk, ik, jacobian, singularity, Arm, Branch, Geometry, JointLimit, Pose};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The arm: link lengths d1..d4 (mm) and joint limits (rad).
 ///
@@ -82,46 +82,73 @@ fn limits_from(obj: &Bound<'_, PyAny>) -> PyResult<[JointLimit; 7]> {
     Ok(lim)
 }
 
-/// The `[robot]` table of a TOML text (a robot file, or a whole plan config) as an arm.
-fn arm_from_toml(text: &str) -> BindResult<Arm> {
-    let table: toml::Table = toml::from_str(text)
-        .map_err(|e| value(format!("config: {}", e.message().replace('\n', " "))))?;
+/// A config error in the library's form (`config FILE: line N: KEY: REASON`).
+fn config_error(file: &Path, line: Option<usize>, key: &str, reason: String) -> redres::Error {
+    redres::Error::Config {
+        file: Some(file.to_path_buf()),
+        line,
+        key: key.to_string(),
+        reason,
+    }
+}
+
+/// The `[robot]` table of the TOML file at `path` (a robot file, or a whole plan config)
+/// as an arm.
+fn arm_from_toml(path: &Path) -> BindResult<Arm> {
+    let text = std::fs::read_to_string(path).map_err(|e| redres::Error::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    let table: toml::Table = toml::from_str(&text).map_err(|e| {
+        let line = e
+            .span()
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+        config_error(path, line, "<file>", e.message().replace('\n', " "))
+    })?;
     if table.contains_key("trajectory") {
         // A plan config: the library's own validation, all of it.
-        let plan = redres::config::RawConfig::parse(text)?.validate()?;
-        return Ok(plan.arm);
+        return Ok(redres::config::load(path)?.arm);
     }
     if let Some(k) = table.keys().find(|k| k.as_str() != "robot") {
-        return Err(value(format!(
-            "config: unknown section [{k}] (a robot file has only [robot]; a plan config has [trajectory])"
-        )));
+        return Err(config_error(
+            path,
+            None,
+            k,
+            "unknown section (a robot file has only [robot]; a plan config has [trajectory])"
+                .into(),
+        )
+        .into());
     }
     let Some(robot) = table.get("robot") else {
-        return Err(value("config: no [robot] section"));
+        return Err(config_error(path, None, "robot", "no [robot] section".into()).into());
     };
     let raw: redres::config::RawRobot = robot
         .clone()
         .try_into()
-        .map_err(|e: toml::de::Error| value(format!("config: robot: {}", e.message())))?;
+        .map_err(|e: toml::de::Error| config_error(path, None, "robot", e.message().into()))?;
     // The same checks as `RawConfig::validate` applies to `[robot]` (the library has no
     // entry point for the section alone).
     let geometry = match raw.geometry {
         Some(d) => Geometry::new(d[0], d[1], d[2], d[3])
-            .map_err(|e| value(format!("config: robot.geometry: {e}")))?,
+            .map_err(|e| config_error(path, None, "robot.geometry", e.to_string()))?,
         None => Geometry::PAPER,
     };
     let mut arm = Arm::new(geometry);
     if let Some(l) = raw.limits {
         if l.len() != 7 {
-            return Err(value(format!(
-                "config: robot.limits: need 7 [min, max] pairs, got {}",
-                l.len()
-            )));
+            return Err(config_error(
+                path,
+                None,
+                "robot.limits",
+                format!("need 7 [min, max] pairs, got {}", l.len()),
+            )
+            .into());
         }
         let mut lim = [JointLimit::FREE; 7];
         for (j, [lo, hi]) in l.iter().enumerate() {
-            lim[j] = JointLimit::new(j + 1, *lo, *hi)
-                .map_err(|e| value(format!("config: robot.limits[{j}]: {e}")))?;
+            lim[j] = JointLimit::new(j + 1, *lo, *hi).map_err(|e| {
+                config_error(path, None, &format!("robot.limits[{j}]"), e.to_string())
+            })?;
         }
         arm = arm.with_limits(lim);
     }
@@ -199,14 +226,9 @@ impl PyArm {
     /// and the key.
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyResult<Self> {
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            BindError::from(redres::Error::Io {
-                path: path.display().to_string(),
-                reason: e.to_string(),
-            })
-        })?;
-        let arm = arm_from_toml(&text).map_err(|e| e.at(&path.display().to_string()))?;
-        Ok(PyArm { arm })
+        Ok(PyArm {
+            arm: arm_from_toml(&path)?,
+        })
     }
 
     /// Link lengths ``(d1, d2, d3, d4)``, mm.

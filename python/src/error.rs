@@ -15,7 +15,7 @@ config error). The message is the library's, naming what and where."
 
 /// A failure in the binding layer, before it becomes a Python exception. Kept free of the
 /// GIL so that batch code can produce it on rayon threads.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub enum BindError {
     /// An error from the library.
     Lib(redres::Error),

@@ -53,6 +53,19 @@ pub fn plan_toml(py: Python<'_>, text: &str) -> PyResult<PyPlan> {
 }
 
 impl PyPlan {
+    /// The figures of the run in memory, as `redres plan` renders them.
+    fn figures(&self) -> redres::Result<Vec<(String, Vec<u8>)>> {
+        let p = &self.plan;
+        let knots: Vec<f64> = p.trajectory.waypoints().iter().map(|w| w.t).collect();
+        redres::plot::figures::figure_files(
+            &p.output.name,
+            &p.arm,
+            &self.run.samples,
+            &self.run.resolution,
+            &knots,
+        )
+    }
+
     fn column<'py>(
         &self,
         py: Python<'py>,
@@ -134,8 +147,8 @@ impl PyPlan {
     /// settings), parsed from the bytes ``save(dir, figures=False)`` writes.
     #[getter]
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let files =
-            redres::plan::output_files(&self.plan, &self.run, false).map_err(BindError::from)?;
+        let files = redres::plan::output_files(&self.plan, &self.run, Vec::new())
+            .map_err(BindError::from)?;
         let Some((_, bytes)) = files.iter().find(|(name, _)| name == "summary.json") else {
             return Err(value("summary: the library wrote no summary.json").into());
         };
@@ -163,8 +176,8 @@ impl PyPlan {
         let figures = figures.unwrap_or(self.plan.output.figures);
         let written = py
             .detach(|| {
-                redres::plan::output_files(&self.plan, &self.run, figures)
-                    .and_then(|files| redres::plan::write_files(&dir, &files))
+                let figures = if figures { self.figures()? } else { Vec::new() };
+                redres::plan::write_outputs(&dir, &self.plan, &self.run, figures)
             })
             .map_err(BindError::from)?;
         Ok(written
@@ -180,7 +193,7 @@ impl PyPlan {
         format!(
             "redres.Plan({} samples, method {}, branch {}, {:.3} s)",
             r.samples.len(),
-            r.method.as_str(),
+            r.method().as_str(),
             r.branch,
             self.run.seconds
         )

@@ -179,9 +179,9 @@ def test_bad_configs(tmp_path):
     with pytest.raises(RedresError, match="robot.geometry: invalid geometry: d2 = -20"):
         redres.Arm.from_toml(bad)
     bad.write_text("[robot\n")
-    with pytest.raises(RedresError, match="config"):
+    with pytest.raises(RedresError, match=r"config .*bad.toml: line 1: "):
         redres.Arm.from_toml(bad)
-    with pytest.raises(RedresError, match=r"config: line \d+: "):
+    with pytest.raises(RedresError, match=r"config line \d+: trajectory.kind: "):
         redres.plan_toml("[trajectory]\nkind = 3\n")
     with pytest.raises(RedresError, match="config"):
         redres.plan_toml("not toml at all")
