@@ -31,7 +31,7 @@
 //! (`feedback_gain`, `null_space_gain`, `integrator = "heun" | "euler"`, `start_phi`),
 //! `[constraints]` (`hold_theta2 = "weighted" | "exact"`, `max_joint_speed`), `[dp]`
 //! (`max_phi_step`), `[qp]` (`max_iterations`, `trust_region`, `tolerance`, `proximal`) and
-//! `[output]` (`dir`, `figures`, `name`) take the defaults of [`ResolverSettings`],
+//! `[output]` (`dir`, `figures`, `name`, `animation`) take the defaults of [`ResolverSettings`],
 //! [`VelocitySettings`] and [`OutputSettings`] when absent. The velocity method
 //! ([`crate::resolver::velocity`]) uses `[candidates]` for its start configuration
 //! (grid, margins, branch) and ignores `[dp]`, `[qp]` and `[constraints]`.
@@ -156,6 +156,8 @@ pub struct RawOutput {
     pub figures: Option<bool>,
     /// File-name prefix of the figures.
     pub name: Option<String>,
+    /// Whether to draw the GIF `{name}_arm.gif` (with the figures).
+    pub animation: Option<bool>,
 }
 
 /// The whole file.
@@ -199,6 +201,8 @@ pub struct OutputSettings {
     pub figures: bool,
     /// Prefix of figure file names.
     pub name: String,
+    /// Also draw `{name}_arm.gif` (see [`crate::plot::animation`]) when drawing figures.
+    pub animation: bool,
 }
 
 /// A validated planning run.
@@ -442,6 +446,7 @@ impl RawConfig {
             dir: PathBuf::from(self.output.dir.unwrap_or_else(|| "out".into())),
             figures: self.output.figures.unwrap_or(true),
             name: self.output.name.unwrap_or_else(|| "plan".into()),
+            animation: self.output.animation.unwrap_or(false),
         };
         Ok(Plan {
             arm,

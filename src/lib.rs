@@ -18,7 +18,8 @@
 //!   sequential Clarabel QP, verification; or the velocity-level baseline
 //!   ([`resolver::velocity`]);
 //! - [`urdf`]: export of the arm as a URDF robot description;
-//! - [`config`] and [`plan`]: TOML runs and their outputs; [`plot`]: the figures.
+//! - [`config`] and [`plan`]: TOML runs and their outputs; [`plot`]: the figures (and the
+//!   GIF of [`plot::animation`]); [`view`]: the offline HTML viewer of a plan.
 //!
 //! The resolver solves, over φ_0..φ_{N−1} within admissible intervals chosen by DP,
 //!
@@ -55,6 +56,7 @@ pub mod resolver;
 pub mod singularity;
 pub mod trajectory;
 pub mod urdf;
+pub mod view;
 
 pub use arm::{Arm, Geometry, JointLimit};
 pub use error::{Error, Result};

@@ -133,7 +133,8 @@ pub fn write_files(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<Vec<PathBu
     Ok(out)
 }
 
-/// `trajectory.csv` and `summary.json` in memory, plus the figures when `figures` is set.
+/// `trajectory.csv` and `summary.json` in memory, plus the figures when `figures` is set
+/// (and the GIF `{name}_arm.gif` when `[output] animation` is set too).
 pub fn output_files(
     plan: &Plan,
     run: &PlanResult,
@@ -159,6 +160,10 @@ pub fn output_files(
             plan,
             run,
         )?);
+        if plan.output.animation {
+            let gif = crate::plot::animation::plan_gif(plan, run)?;
+            files.push((format!("{}_arm.gif", plan.output.name), gif));
+        }
     }
     Ok(files)
 }

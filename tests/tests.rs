@@ -11,3 +11,4 @@ mod resolver;
 mod singularity;
 mod urdf;
 mod velocity;
+mod view;

@@ -30,6 +30,14 @@ fn run(path: PathBuf) -> Result<(), redres::Error> {
             &p,
             &r,
         )?);
+        if p.output.animation {
+            let gif = redres::plot::animation::plan_gif(&p, &r)?;
+            let name = format!("{}_arm.gif", p.output.name);
+            written.extend(plan::write_files(
+                std::path::Path::new("plots"),
+                &[(name, gif)],
+            )?);
+        }
     }
     let t_fig = t_fig.elapsed().as_secs_f64();
     let res = &r.resolution;

@@ -48,6 +48,18 @@ pub enum Command {
         after_help = "Examples:\n  redres urdf > arm.urdf\n  redres urdf --geometry 10,20,30,20 --limits=-3,3,-1.5,1.5,-3,3,-2,2,-3,3,-2,2,-3,3 > arm.urdf\n\nJoint origins follow the modified D-H table: xyz = RotX(α_{i-1})·(a_{i-1}, 0, d_i), rpy = (α_{i-1}, 0, 0),\naxis z (TransZ(d_i) commutes with RotZ(θ_i), so no extra fixed offsets)."
     )]
     Urdf(UrdfArgs),
+    /// Write DIR/view.html: an offline page showing the arm of a plan output DIR moving.
+    #[command(
+        after_help = "Example:\n  redres plan configs/case3.toml --out out/case3 && redres view out/case3\n\nReads DIR/trajectory.csv and DIR/summary.json; the page embeds its data and loads no URL."
+    )]
+    View(ViewArgs),
+}
+
+/// `redres view`.
+#[derive(Debug, Args)]
+pub struct ViewArgs {
+    /// A `redres plan` output directory (with trajectory.csv and summary.json).
+    pub dir: std::path::PathBuf,
 }
 
 /// `redres urdf`.

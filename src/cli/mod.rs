@@ -3,6 +3,7 @@
 
 mod args;
 mod output;
+mod view;
 
 use args::{Cli, Command};
 use clap::Parser;
@@ -63,6 +64,7 @@ pub fn run() -> Result<ExitCode, CliError> {
         Command::Singular(a) => output::singular(a)?,
         Command::Plan(a) => output::plan(a)?,
         Command::Urdf(a) => output::urdf(a)?,
+        Command::View(a) => view::run(a)?,
     };
     println!("{out}");
     Ok(ExitCode::SUCCESS)

@@ -14,6 +14,7 @@
 // `!(x > y)` is used on purpose below: it is true for NaN, which must take the safe branch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod animation;
 pub mod figures;
 pub mod heatmap;
 pub mod series;

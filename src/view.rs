@@ -1,0 +1,340 @@
+//! See the arm move: the [`Scene`] of a plan (the arm's points, the readouts and a φ–ω map
+//! per sample), the offline HTML viewer `redres view DIR` writes, and the input of the GIF
+//! of [`crate::plot::animation`].
+//!
+//! A scene is recomputed from the joint angles alone with the library, so the viewer does
+//! not depend on how the plan was made: for each sample, FK gives S, A, E, W and the pose;
+//! [`crate::jacobian`] gives ω and σ_min; [`crate::singularity::predict`] on the FK pose
+//! gives the nearest predicted singular φ of the branch and the distance to it. The φ–ω
+//! heatmap is re-evaluated with [`crate::ik::IkProblem`] on the FK poses at a reduced
+//! resolution: at most [`HEATMAP_TIMES`] samples (evenly spaced indices, ends included) ×
+//! [`HEATMAP_PHIS`] values of φ over (−π, π] (2° apart).
+//!
+//! `view.html` is one self-contained file: `assets/viewer.html` with `assets/viewer.css`,
+//! `assets/viewer.js` and the scene as JSON inlined; it loads no URL. The same directory
+//! gives byte-identical HTML.
+//!
+//! ```
+//! use redres::{fk, Arm, Branch, Joints, view::Scene};
+//! let arm = Arm::paper();
+//! let q = [0.1, 0.4, -0.6, 0.9, 0.3, 0.8, 0.2];
+//! let phi = redres::ik::recover(&arm, &Joints::try_new(q).unwrap()).unwrap().phi;
+//! let scene = Scene::new(&arm, Branch::ALL[0], &[(0.0, phi, q), (1.0, phi, q)]).unwrap();
+//! let w = fk::points(&arm, &Joints::try_new(q).unwrap()).wrist;
+//! assert!((scene.samples[0].points[4][0] - w.x).abs() < 1e-12);
+//! let html = redres::view::html(&scene, "demo").unwrap();
+//! assert!(html.contains("<canvas") && !html.contains("src=\"http"));
+//! ```
+
+use crate::arm::{Arm, Geometry};
+use crate::error::{Error, Result};
+use crate::fk;
+use crate::ik::{Branch, IkProblem};
+use crate::jacobian;
+use crate::joints::Joints;
+use crate::singularity;
+use serde::Serialize;
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+
+/// Most heatmap columns (samples) of a scene.
+pub const HEATMAP_TIMES: usize = 200;
+/// Heatmap rows: φ = −π + (k + 1)·2π/[`HEATMAP_PHIS`], k = 0..HEATMAP_PHIS − 1 (2° apart).
+pub const HEATMAP_PHIS: usize = 180;
+
+/// One sample of a scene.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SceneSample {
+    /// Time, s.
+    pub t: f64,
+    /// φ, rad.
+    pub phi: f64,
+    /// θ1..θ7, rad.
+    pub joints: [f64; 7],
+    /// Base O = (0, 0, 0), S, A, E, W in the base frame, mm.
+    pub points: [[f64; 3]; 5],
+    /// The axes x, y, z of frame {7} at W (unit vectors, base frame).
+    pub tool: [[f64; 3]; 3],
+    /// ω = √det(JJᵀ), mm³.
+    pub omega: f64,
+    /// σ_min(J).
+    pub sigma_min: f64,
+    /// The nearest predicted singular φ of the scene's branch, rad (`None` if there is none).
+    pub singular_phi: Option<f64>,
+    /// Distance in φ to it, rad (`None` if there is none).
+    pub singular_distance: Option<f64>,
+}
+
+/// The φ–ω map of a scene at reduced resolution.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PhiOmegaMap {
+    /// The sample index of each column.
+    pub columns: Vec<usize>,
+    /// The time of each column, s.
+    pub times: Vec<f64>,
+    /// The φ of each row, rad, increasing.
+    pub phis: Vec<f64>,
+    /// ω per cell, column-major (`omega[c * phis.len() + r]`), mm³; `None` where the IK has
+    /// no solution.
+    pub omega: Vec<Option<f64>>,
+    /// Largest ω of the map, mm³ (0 when no cell has a solution).
+    pub omega_max: f64,
+    /// Predicted singular (t, φ) of the branch at every sample.
+    pub singular: Vec<[f64; 2]>,
+}
+
+/// Everything the viewer and the GIF show.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Scene {
+    /// d1..d4, mm.
+    pub geometry: [f64; 4],
+    /// The branch (GK1, GK2, GK3) of the map and of the singular distances.
+    pub branch: [i8; 3],
+    /// The samples, in time order.
+    pub samples: Vec<SceneSample>,
+    /// The φ–ω map.
+    pub map: PhiOmegaMap,
+}
+
+fn v3(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Round to 6 decimals (the viewer's JSON stays short; 1e-6 mm is far below a pixel).
+fn r6(x: f64) -> f64 {
+    (x * 1e6).round() / 1e6
+}
+
+impl Scene {
+    /// The scene of the samples (t s, φ rad, θ1..θ7 rad) of one branch on `arm`. Fails on
+    /// fewer than 2 samples, non-finite numbers, times that do not increase, or a sample
+    /// with W on the joint-1 axis.
+    pub fn new(arm: &Arm, branch: Branch, samples: &[(f64, f64, [f64; 7])]) -> Result<Scene> {
+        if samples.len() < 2 {
+            return Err(Error::WrongCount {
+                what: "scene samples",
+                expected: "at least 2",
+                got: samples.len(),
+            });
+        }
+        let mut out = Vec::with_capacity(samples.len());
+        let mut poses = Vec::with_capacity(samples.len());
+        for (i, &(t, phi, q)) in samples.iter().enumerate() {
+            for (what, v) in [("t", t), ("phi", phi)] {
+                if !v.is_finite() {
+                    return Err(Error::NonFinite {
+                        what,
+                        index: i,
+                        value: v,
+                    });
+                }
+            }
+            if i > 0 && !(t > samples[i - 1].0) {
+                return Err(Error::Config {
+                    key: format!("sample {i}: t"),
+                    reason: format!("times must increase ({} after {})", t, samples[i - 1].0),
+                });
+            }
+            let joints = Joints::try_new(q)?;
+            let p = fk::points(arm, &joints);
+            let pose = fk::fk(arm, &joints);
+            let j = jacobian::jacobian(arm, &joints);
+            let set = singularity::predict(arm, &pose)?;
+            let near = set.nearest(phi, branch);
+            let r = pose.rotation();
+            out.push(SceneSample {
+                t,
+                phi,
+                joints: q,
+                points: [
+                    [0.0; 3],
+                    v3(&p.shoulder).map(r6),
+                    v3(&p.a).map(r6),
+                    v3(&p.elbow).map(r6),
+                    v3(&p.wrist).map(r6),
+                ],
+                tool: [0, 1, 2].map(|c| [r[(0, c)], r[(1, c)], r[(2, c)]].map(r6)),
+                omega: jacobian::manipulability_of(&j),
+                sigma_min: jacobian::sigma_min_of(&j),
+                singular_phi: near.map(|(s, _)| s.phi),
+                singular_distance: near.map(|(_, d)| d),
+            });
+            poses.push((pose, set));
+        }
+        let n = samples.len();
+        let cols = n.min(HEATMAP_TIMES);
+        let columns: Vec<usize> = (0..cols)
+            .map(|c| ((c * (n - 1)) as f64 / (cols - 1) as f64).round() as usize)
+            .collect();
+        let phis: Vec<f64> = (0..HEATMAP_PHIS)
+            .map(|k| -PI + (k + 1) as f64 * 2.0 * PI / HEATMAP_PHIS as f64)
+            .collect();
+        let mut omega = Vec::with_capacity(cols * HEATMAP_PHIS);
+        let mut singular = Vec::new();
+        let mut omega_max = 0.0f64;
+        for &i in &columns {
+            let (pose, _) = &poses[i];
+            let prob = IkProblem::new(arm, pose)?;
+            for &phi in &phis {
+                let w = prob
+                    .solve_with_manipulability(phi, branch)
+                    .ok()
+                    .map(|(_, w)| w)
+                    .filter(|w| w.is_finite());
+                if let Some(w) = w {
+                    omega_max = omega_max.max(w);
+                }
+                omega.push(w.map(|w| (w * 1e3).round() / 1e3));
+            }
+        }
+        for (i, (_, set)) in poses.iter().enumerate() {
+            for s in set.for_branch(branch) {
+                singular.push([samples[i].0, r6(s.phi)]);
+            }
+        }
+        Ok(Scene {
+            geometry: arm.geometry().as_array(),
+            branch: branch.to_ints(),
+            samples: out,
+            map: PhiOmegaMap {
+                times: columns.iter().map(|&i| samples[i].0).collect(),
+                columns,
+                phis,
+                omega,
+                omega_max,
+                singular,
+            },
+        })
+    }
+}
+
+fn io(path: &Path, reason: impl std::fmt::Display) -> Error {
+    Error::Io {
+        path: path.display().to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+/// The columns `trajectory.csv` must start with.
+const CSV_COLUMNS: [&str; 9] = ["t", "phi", "q1", "q2", "q3", "q4", "q5", "q6", "q7"];
+
+/// Parse a plan's `trajectory.csv`: (t, φ, θ1..θ7) per row. `path` only names the file
+/// in errors, which give the line and the column.
+pub fn parse_trajectory_csv(path: &Path, text: &str) -> Result<Vec<(f64, f64, [f64; 7])>> {
+    let mut rd = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(text.as_bytes());
+    let header = rd.headers().map_err(|e| io(path, e))?.clone();
+    for (k, want) in CSV_COLUMNS.iter().enumerate() {
+        if header.get(k).map(str::trim) != Some(*want) {
+            return Err(io(
+                path,
+                format!(
+                    "line 1: column {} is {:?}, expected {want:?} (a redres plan trajectory.csv)",
+                    k + 1,
+                    header.get(k).unwrap_or("")
+                ),
+            ));
+        }
+    }
+    let mut rows = Vec::new();
+    for rec in rd.records() {
+        let rec = rec.map_err(|e| io(path, e))?;
+        let line = rec.position().map_or(0, |p| p.line());
+        let mut v = [0.0; 9];
+        for (k, slot) in v.iter_mut().enumerate() {
+            let field = rec.get(k).unwrap_or("");
+            *slot = field.trim().parse::<f64>().map_err(|_| {
+                io(
+                    path,
+                    format!(
+                        "line {line}: {} = {field:?} is not a number",
+                        CSV_COLUMNS[k]
+                    ),
+                )
+            })?;
+            if !slot.is_finite() {
+                return Err(io(
+                    path,
+                    format!("line {line}: {} = {field} is not finite", CSV_COLUMNS[k]),
+                ));
+            }
+        }
+        let mut q = [0.0; 7];
+        q.copy_from_slice(&v[2..]);
+        rows.push((v[0], v[1], q));
+    }
+    Ok(rows)
+}
+
+/// Geometry and branch from a plan's `summary.json` (its `geometry` and `branch`).
+pub fn parse_summary(path: &Path, text: &str) -> Result<(Geometry, Branch)> {
+    let v: serde_json::Value = serde_json::from_str(text).map_err(|e| io(path, e))?;
+    let nums = |key: &str, n: usize| -> Result<Vec<f64>> {
+        let a = v
+            .get(key)
+            .and_then(|x| x.as_array())
+            .ok_or_else(|| io(path, format!("`{key}` is missing or not an array")))?;
+        let out: Option<Vec<f64>> = a.iter().map(serde_json::Value::as_f64).collect();
+        match out {
+            Some(o) if o.len() == n => Ok(o),
+            _ => Err(io(path, format!("`{key}` must be {n} numbers"))),
+        }
+    };
+    let geometry = Geometry::from_slice(&nums("geometry", 4)?)?;
+    let b = nums("branch", 3)?;
+    let branch = Branch::from_ints([b[0] as i64, b[1] as i64, b[2] as i64])
+        .filter(|_| b.iter().all(|x| x.abs() == 1.0))
+        .ok_or_else(|| io(path, format!("`branch` must be three ±1, got {b:?}")))?;
+    Ok((geometry, branch))
+}
+
+/// The scene of a plan output directory (`trajectory.csv` and `summary.json`).
+pub fn read_plan_dir(dir: &Path) -> Result<Scene> {
+    let read = |name: &str| -> Result<(PathBuf, String)> {
+        let p = dir.join(name);
+        let s = std::fs::read_to_string(&p).map_err(|e| io(&p, e))?;
+        Ok((p, s))
+    };
+    let (sp, summary) = read("summary.json")?;
+    let (geometry, branch) = parse_summary(&sp, &summary)?;
+    let (cp, csv) = read("trajectory.csv")?;
+    let rows = parse_trajectory_csv(&cp, &csv)?;
+    Scene::new(&Arm::new(geometry), branch, &rows).map_err(|e| io(&cp, e))
+}
+
+const TEMPLATE: &str = include_str!("../assets/viewer.html");
+const CSS: &str = include_str!("../assets/viewer.css");
+const JS: &str = include_str!("../assets/viewer.js");
+/// Where the scene JSON goes in `assets/viewer.html`.
+pub const DATA_MARK: &str = "__REDRES_SCENE__";
+
+/// The self-contained viewer of `scene`, titled `title`.
+pub fn html(scene: &Scene, title: &str) -> Result<String> {
+    let json = serde_json::to_string(scene).map_err(|e| io(Path::new("<scene>"), e))?;
+    // Inside <script>, "</" could end the element: JSON allows "<\/" for it.
+    let json = json.replace("</", "<\\/");
+    let esc = title
+        .replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;");
+    Ok(TEMPLATE
+        .replace("__REDRES_TITLE__", &esc)
+        .replace("/*__REDRES_CSS__*/", CSS)
+        .replace("/*__REDRES_JS__*/", JS)
+        .replace(DATA_MARK, &json))
+}
+
+/// `redres view DIR`: read the plan in `dir` and write `dir/view.html` (through
+/// [`crate::plan::write_files`]); returns its path.
+pub fn write_view(dir: &Path) -> Result<PathBuf> {
+    let scene = read_plan_dir(dir)?;
+    let title = dir.file_name().map_or_else(
+        || dir.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    let page = html(&scene, &title)?;
+    let mut out = crate::plan::write_files(dir, &[("view.html".to_string(), page.into_bytes())])?;
+    out.pop()
+        .ok_or_else(|| io(dir, "view.html was not written"))
+}
