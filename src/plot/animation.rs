@@ -331,7 +331,10 @@ fn draw_background(
     )?;
     text(
         area,
-        &format!("grid 10 mm on z = {:.0} mm; grey: whole wrist path", z),
+        &format!(
+            "grid 10 mm on z = {:.0} mm with the arm's shadow; thin grey: whole wrist path",
+            z
+        ),
         16,
         (12, lay.arm.b - 24),
     )?;
@@ -340,7 +343,7 @@ fn draw_background(
     let p = lay.plane;
     text(
         area,
-        "four-bar plane P (h: from the joint-1 axis towards W)",
+        "four-bar plane P of S, A, E, W",
         16,
         (p.l - 8, p.t - 30),
     )?;
@@ -362,9 +365,15 @@ fn draw_background(
         area,
         "joint-1 axis",
         13,
-        (lay.plane_px(0.0, zhi).0 + 4, p.t + 4),
+        (lay.plane_px(0.0, zhi).0 + 4, p.b - 18),
     )?;
-    text(area, "h (mm) →", 13, (p.r - 64, p.b + 4))?;
+    text_pos(
+        area,
+        "h (mm): from the joint-1 axis towards W →",
+        13,
+        (p.r, p.b + 3),
+        Pos::new(HPos::Right, VPos::Top),
+    )?;
     text(area, "z ↑", 13, (p.l - 26, p.t))?;
     Ok(())
 }
