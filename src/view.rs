@@ -21,7 +21,8 @@
 //! let phi = redres::ik::recover(&arm, &Joints::try_new(q).unwrap()).unwrap().phi;
 //! let scene = Scene::new(&arm, Branch::ALL[0], &[(0.0, phi, q), (1.0, phi, q)]).unwrap();
 //! let w = fk::points(&arm, &Joints::try_new(q).unwrap()).wrist;
-//! assert!((scene.samples[0].points[4][0] - w.x).abs() < 1e-12);
+//! // Points are rounded to 1e-6 mm for the page.
+//! assert!((scene.samples[0].points[4][0] - w.x).abs() <= 1e-6);
 //! let html = redres::view::html(&scene, "demo").unwrap();
 //! assert!(html.contains("<canvas") && !html.contains("src=\"http"));
 //! ```

@@ -117,6 +117,27 @@ try {
   check(r0 !== r1, "the readouts changed:\n  before: " + r0.split("\n").slice(0, 3).join(" | ") +
     "\n  after:  " + r1.split("\n").slice(0, 3).join(" | "));
   check(!s0.equals(s1), `the drawn arm changed (${s0.length} / ${s1.length} byte screenshots differ)`);
+  // Orbit (drag) and zoom (wheel) redraw the arm.
+  const box = await page.locator("#arm").boundingBox();
+  await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+  await page.mouse.down();
+  await page.mouse.move(box.x + box.width / 2 + 80, box.y + box.height / 2 + 30, { steps: 5 });
+  await page.mouse.up();
+  const s2 = await armShot();
+  check(!s2.equals(s1), "dragging the arm view orbits it");
+  await page.mouse.wheel(0, -400);
+  await page.waitForTimeout(100);
+  const s3 = await armShot();
+  check(!s3.equals(s2), "the wheel zooms the arm view");
+  // Play from the start at 10x: the slider advances by itself; pause stops it.
+  await page.locator("#speed").selectOption("10");
+  await page.locator("#slider").focus();
+  await page.keyboard.press("Home");
+  await page.locator("#play").click();
+  await page.waitForTimeout(600);
+  await page.locator("#play").click();
+  const played = Number(await page.locator("#slider").inputValue());
+  check(played > 0 && played < Number(max), `play advanced the slider to sample ${played}`);
   // Half way, for the screenshot.
   await page.locator("#slider").evaluate((el) => {
     el.value = String(Math.round(Number(el.max) / 2));
