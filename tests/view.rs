@@ -81,8 +81,8 @@ fn case3_view_loads_offline_in_chromium_and_fails_without_data() {
     let html = dir.join("view.html");
     assert_eq!(out.trim(), format!("wrote {}", html.display()));
     let page = std::fs::read_to_string(&html).unwrap();
-    // Self-contained: no URL to load (the only "http" would be in a src/href).
-    for bad in ["src=\"http", "href=\"http", "src=\"//", "@import", "url("] {
+    // Self-contained: no URL at all.
+    for bad in ["http://", "https://", "src=\"//", "@import", "url("] {
         assert!(!page.contains(bad), "view.html contains {bad:?}");
     }
     // Deterministic: the same directory gives the same bytes.
