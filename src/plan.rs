@@ -1,15 +1,22 @@
-//! A planning run end to end: sample the trajectory, resolve φ, and write
-//! `trajectory.csv`, `summary.json` (SPEC.md §7) and the figures.
+//! A planning run end to end: sample the trajectory, resolve φ ([`run`]), and write
+//! `trajectory.csv`, `summary.json` and the figures the caller rendered as one set
+//! ([`write_outputs`], through the one writer [`crate::output::write_set`]). This module
+//! draws nothing: figures are made above it (`plot::figures`) and handed in as bytes.
 //!
-//! Outputs are written atomically: everything is rendered in memory, every file goes to a
-//! temporary name in the output directory first, and the files are renamed into place only
-//! when all of them were written, so a failed run leaves no partial files behind. (A rename
-//! failing half-way through the set — an OS error after every write succeeded — can still
-//! leave the earlier files of the set in place; the temporary files are removed.)
+//! ```no_run
+//! use redres::{config, plan};
+//! let p = config::load(std::path::Path::new("configs/case1.toml"))?;
+//! let run = plan::run(&p, &|| {})?;
+//! println!("{} samples, max error {:.1e} mm", run.samples.len(), run.resolution.verification.max_pos_err);
+//! plan::write_outputs(&p.output.dir, &p, &run, Vec::new())?; // no figures
+//! # Ok::<(), redres::Error>(())
+//! ```
 
-use crate::config::Plan;
+use crate::arm::Geometry;
+use crate::config::{self, Plan};
 use crate::error::{Error, Result};
-use crate::resolver::{self, Resolution};
+use crate::ik::Branch;
+use crate::resolver::{self, MethodReport, Resolution};
 use crate::trajectory::Sample;
 use serde_json::json;
 use std::fmt::Write as _;
@@ -27,11 +34,26 @@ pub struct PlanResult {
     pub seconds: f64,
 }
 
-/// Sample the trajectory and resolve φ.
+/// Sample the trajectory and resolve φ. Errors of the library that name a settings field
+/// are reported under the field's config key ([`config::field_error_to_key`]).
+///
+/// ```
+/// use redres::{config, plan};
+/// let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case1.toml");
+/// let mut p = config::load(&path).unwrap();
+/// p.samples = 21; // a short run
+/// let run = plan::run(&p, &|| {}).unwrap();
+/// assert_eq!(run.resolution.samples.len(), 21);
+/// assert!(run.resolution.verification.max_pos_err < 1e-9);
+/// ```
 pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
     let t = Instant::now();
-    let samples = plan.trajectory.sample(plan.samples)?;
-    let resolution = resolver::resolve(&plan.arm, &samples, &plan.settings, progress)?;
+    let samples = plan
+        .trajectory
+        .sample(plan.samples)
+        .map_err(config::field_error_to_key)?;
+    let resolution = resolver::resolve(&plan.arm, &samples, &plan.settings, progress)
+        .map_err(config::field_error_to_key)?;
     Ok(PlanResult {
         samples,
         resolution,
@@ -39,7 +61,7 @@ pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
     })
 }
 
-/// The CSV of SPEC.md §7: `t,phi,q1..q7,manipulability,singular_index,pos_err,rot_err`.
+/// The CSV of a run: `t,phi,q1..q7,manipulability,singular_index,pos_err,rot_err`.
 /// Numbers in Rust's shortest round-trip form, so the file is byte-identical whenever the
 /// numbers are.
 #[must_use]
@@ -71,110 +93,265 @@ pub fn trajectory_csv(res: &Resolution) -> String {
 #[must_use]
 pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
     let mut v = json!({
-        "method": res.method.as_str(),
-        "branch": res.branch.to_ints(),
+        "method": res.method().as_str(),
+        "branch": res.branch,
         "samples": res.samples.len(),
         "costs": res.costs,
         "verification": res.verification,
         "settings": plan.settings,
         "geometry": plan.arm.geometry().as_array(),
     });
-    if let Some(grid) = &res.grid {
-        v["candidates_per_sample"] = json!(grid.cols());
-    }
-    if let Some(qp) = &res.qp {
-        v["status"] = json!(qp.stop);
-        v["qp"] = json!({
-            "iterations": qp.iterations,
-            "accepted_steps": qp.accepted,
-            "last_solver_status": qp.last_status,
-            "solver_iterations": qp.solver_iterations,
-        });
-        v["start_costs"] = json!(qp.initial);
-    }
-    if let Some(vel) = &res.velocity {
-        v["status"] = json!("integrated");
-        v["velocity"] = json!(vel);
+    match &res.report {
+        MethodReport::Position(p) => {
+            v["candidates_per_sample"] = json!(p.grid.cols());
+            v["status"] = json!(p.qp.stop);
+            v["qp"] = json!({
+                "iterations": p.qp.iterations,
+                "accepted_steps": p.qp.accepted,
+                "last_solver_status": p.qp.last_status,
+                "solver_iterations": p.qp.solver_iterations,
+            });
+            v["start_costs"] = json!(p.qp.initial);
+        }
+        MethodReport::Velocity(vel) => {
+            v["status"] = json!("integrated");
+            v["velocity"] = json!(vel);
+        }
     }
     v
 }
 
-/// Write `files` (name, bytes) into `dir` atomically as a set.
-pub fn write_files(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<Vec<PathBuf>> {
-    let io = |p: &Path, e: std::io::Error| Error::Io {
-        path: p.display().to_string(),
-        reason: e.to_string(),
+/// The names of the set written into `dir` by the previous run, from its `summary.json`
+/// (`files`); empty when there is none.
+fn previous_set(dir: &Path) -> Vec<String> {
+    let Ok(text) = std::fs::read_to_string(dir.join(SUMMARY)) else {
+        return Vec::new();
     };
-    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
-    let mut temps = Vec::new();
-    let cleanup = |temps: &[PathBuf]| {
-        for t in temps {
-            let _ = std::fs::remove_file(t);
-        }
-    };
-    for (name, bytes) in files {
-        let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-        if let Err(e) = std::fs::write(&tmp, bytes) {
-            cleanup(&temps);
-            let _ = std::fs::remove_file(&tmp);
-            return Err(io(&tmp, e));
-        }
-        temps.push(tmp);
-    }
-    let mut out = Vec::new();
-    for ((name, _), tmp) in files.iter().zip(&temps) {
-        let dest = dir.join(name);
-        if let Err(e) = std::fs::rename(tmp, &dest) {
-            cleanup(&temps);
-            return Err(io(&dest, e));
-        }
-        out.push(dest);
-    }
-    Ok(out)
+    serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| {
+            v.get("files")?.as_array().map(|a| {
+                a.iter()
+                    .filter_map(|n| n.as_str().map(String::from))
+                    .collect()
+            })
+        })
+        .unwrap_or_default()
 }
 
-/// `trajectory.csv` and `summary.json` in memory, plus the figures when `figures` is set
-/// (and the GIF `{name}_arm.gif` when `[output] animation` is set too).
+/// The results file.
+pub const TRAJECTORY: &str = "trajectory.csv";
+/// The summary file; its `files` lists the whole set.
+pub const SUMMARY: &str = "summary.json";
+
+/// `trajectory.csv` and `summary.json` in memory, followed by `figures` (name, bytes, e.g.
+/// from `plot::figures::figure_files`); `summary.json` lists the names of the whole set
+/// under `files`.
 pub fn output_files(
     plan: &Plan,
     run: &PlanResult,
-    figures: bool,
+    figures: Vec<(String, Vec<u8>)>,
 ) -> Result<Vec<(String, Vec<u8>)>> {
-    let summary =
-        serde_json::to_string_pretty(&summary_json(plan, &run.resolution)).map_err(|e| {
-            Error::Io {
-                path: "summary.json".into(),
-                reason: e.to_string(),
-            }
-        })?;
+    let mut names = vec![TRAJECTORY.to_string(), SUMMARY.to_string()];
+    names.extend(figures.iter().map(|(n, _)| n.clone()));
+    let mut summary = summary_json(plan, &run.resolution);
+    summary["files"] = json!(names);
+    let summary = serde_json::to_string_pretty(&summary).map_err(|e| Error::Serialize {
+        what: SUMMARY,
+        source: Box::new(e),
+    })?;
     let mut files = vec![
         (
-            "trajectory.csv".to_string(),
+            TRAJECTORY.to_string(),
             trajectory_csv(&run.resolution).into_bytes(),
         ),
-        ("summary.json".to_string(), (summary + "\n").into_bytes()),
+        (SUMMARY.to_string(), (summary + "\n").into_bytes()),
     ];
-    if figures {
-        files.extend(crate::plot::figures::figure_files(
-            &plan.output.name,
-            plan,
-            run,
-        )?);
-        if plan.output.animation {
-            let gif = crate::plot::animation::plan_gif(plan, run)?;
-            files.push((format!("{}_arm.gif", plan.output.name), gif));
-        }
-    }
+    files.extend(figures);
     Ok(files)
 }
 
-/// Write all outputs of a run (results and, if configured, figures) into `dir` as one
-/// atomic set.
-pub fn write_outputs(dir: &Path, plan: &Plan, run: &PlanResult) -> Result<Vec<PathBuf>> {
-    write_files(dir, &output_files(plan, run, plan.output.figures)?)
+/// Write the outputs of a run — `trajectory.csv`, `summary.json` and the rendered
+/// `figures` (none for `--no-figures`) — into `dir` as one set with
+/// [`crate::output::write_set`]: all or nothing, and the files of the previous run's set
+/// (listed in its `summary.json`) that this one does not rewrite are removed, so no stale
+/// figure stays beside new results.
+pub fn write_outputs(
+    dir: &Path,
+    plan: &Plan,
+    run: &PlanResult,
+    figures: Vec<(String, Vec<u8>)>,
+) -> Result<Vec<PathBuf>> {
+    let files = output_files(plan, run, figures)?;
+    crate::output::write_set(dir, &files, &previous_set(dir))
 }
 
-/// Write `trajectory.csv` and `summary.json` only.
-pub fn write_results(dir: &Path, plan: &Plan, run: &PlanResult) -> Result<Vec<PathBuf>> {
-    write_files(dir, &output_files(plan, run, false)?)
+/// One row of a `trajectory.csv` read back: t (s), φ (rad), θ1..θ7 (rad), and the 1-based
+/// line it came from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrajectoryRow {
+    /// Time, s.
+    pub t: f64,
+    /// φ, rad.
+    pub phi: f64,
+    /// θ1..θ7, rad.
+    pub joints: [f64; 7],
+    /// The line of the file, 1-based (the header is line 1).
+    pub line: usize,
+}
+
+/// A plan output directory read back: what [`read_output`] returns.
+#[derive(Debug, Clone)]
+pub struct PlanOutput {
+    /// d1..d4 of `summary.json`.
+    pub geometry: Geometry,
+    /// The branch of `summary.json`.
+    pub branch: Branch,
+    /// The rows of `trajectory.csv`, times strictly increasing.
+    pub rows: Vec<TrajectoryRow>,
+    /// The path of `trajectory.csv` (for errors about its rows).
+    pub trajectory_path: PathBuf,
+}
+
+/// The columns a `trajectory.csv` starts with (those [`trajectory_csv`] writes first).
+const CSV_COLUMNS: [&str; 9] = ["t", "phi", "q1", "q2", "q3", "q4", "q5", "q6", "q7"];
+
+fn malformed(path: &Path, line: Option<usize>, reason: impl Into<String>) -> Error {
+    Error::Malformed {
+        path: path.to_path_buf(),
+        line,
+        reason: reason.into(),
+    }
+}
+
+/// Parse a plan's `trajectory.csv` (with the `csv` crate): its first nine columns must be
+/// `t,phi,q1..q7`, every field a finite number, the times strictly increasing. `path`
+/// only names the file in errors ([`Error::Malformed`] with the line and the column;
+/// [`Error::InFile`] around [`Error::NotIncreasing`] for the times).
+///
+/// ```
+/// use redres::plan::parse_trajectory_csv;
+/// let p = std::path::Path::new("trajectory.csv");
+/// let rows = parse_trajectory_csv(p, "t,phi,q1,q2,q3,q4,q5,q6,q7\n0,0.5,1,2,3,4,5,6,7\n").unwrap();
+/// assert_eq!((rows[0].phi, rows[0].joints[6], rows[0].line), (0.5, 7.0, 2));
+/// let e = parse_trajectory_csv(p, "t,phi,q1,q2,q3,q4,q5,q6,q7\n1,0,0,0,0,0,0,0,0\n1,0,0,0,0,0,0,0,0\n");
+/// assert!(e.unwrap_err().to_string().contains("line 3"));
+/// ```
+pub fn parse_trajectory_csv(path: &Path, text: &str) -> Result<Vec<TrajectoryRow>> {
+    let mut rd = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(text.as_bytes());
+    let header = rd
+        .headers()
+        .map_err(|e| malformed(path, Some(1), e.to_string()))?
+        .clone();
+    for (k, want) in CSV_COLUMNS.iter().enumerate() {
+        if header.get(k).map(str::trim) != Some(*want) {
+            return Err(malformed(
+                path,
+                Some(1),
+                format!(
+                    "column {} is {:?}, expected {want:?} (a redres plan trajectory.csv)",
+                    k + 1,
+                    header.get(k).unwrap_or("")
+                ),
+            ));
+        }
+    }
+    let mut rows: Vec<TrajectoryRow> = Vec::new();
+    for rec in rd.records() {
+        let rec = rec.map_err(|e| {
+            let line = e.position().map(|p| p.line() as usize);
+            malformed(path, line, e.to_string())
+        })?;
+        let line = rec.position().map_or(0, |p| p.line() as usize);
+        let mut v = [0.0; 9];
+        for (k, slot) in v.iter_mut().enumerate() {
+            let field = rec.get(k).unwrap_or("");
+            *slot = field.trim().parse::<f64>().map_err(|_| {
+                malformed(
+                    path,
+                    Some(line),
+                    format!("{} = {field:?} is not a number", CSV_COLUMNS[k]),
+                )
+            })?;
+            if !slot.is_finite() {
+                return Err(malformed(
+                    path,
+                    Some(line),
+                    format!("{} = {field} is not finite", CSV_COLUMNS[k]),
+                ));
+            }
+        }
+        if let Some(prev) = rows.last() {
+            if !(v[0] > prev.t) {
+                return Err(Error::InFile {
+                    path: path.to_path_buf(),
+                    line: Some(line),
+                    source: Box::new(Error::NotIncreasing {
+                        what: "trajectory.csv t",
+                        index: rows.len(),
+                        value: v[0],
+                        previous: prev.t,
+                    }),
+                });
+            }
+        }
+        let mut joints = [0.0; 7];
+        joints.copy_from_slice(&v[2..]);
+        rows.push(TrajectoryRow {
+            t: v[0],
+            phi: v[1],
+            joints,
+            line,
+        });
+    }
+    Ok(rows)
+}
+
+/// Geometry and branch from a plan's `summary.json` (its `geometry` and `branch`).
+pub fn parse_summary(path: &Path, text: &str) -> Result<(Geometry, Branch)> {
+    let v: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| malformed(path, Some(e.line()), e.to_string()))?;
+    let geometry = v
+        .get("geometry")
+        .and_then(|x| x.as_array())
+        .and_then(|a| {
+            a.iter()
+                .map(serde_json::Value::as_f64)
+                .collect::<Option<Vec<f64>>>()
+        })
+        .filter(|g| g.len() == 4)
+        .ok_or_else(|| malformed(path, None, "`geometry` must be 4 numbers (d1..d4, mm)"))?;
+    let geometry = Geometry::from_slice(&geometry).map_err(|e| Error::InFile {
+        path: path.to_path_buf(),
+        line: None,
+        source: Box::new(e),
+    })?;
+    let b = v
+        .get("branch")
+        .ok_or_else(|| malformed(path, None, "`branch` is missing"))?;
+    let branch = serde_json::from_value::<Branch>(b.clone())
+        .map_err(|_| malformed(path, None, format!("`branch` must be three ±1, got {b}")))?;
+    Ok((geometry, branch))
+}
+
+/// Read back a plan output directory: `summary.json` (geometry, branch) and
+/// `trajectory.csv` (the samples). Errors name the file, and the line when there is one.
+pub fn read_output(dir: &Path) -> Result<PlanOutput> {
+    let read = |name: &str| -> Result<(PathBuf, String)> {
+        let p = dir.join(name);
+        let s = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
+        Ok((p, s))
+    };
+    let (sp, summary) = read(SUMMARY)?;
+    let (geometry, branch) = parse_summary(&sp, &summary)?;
+    let (cp, csv) = read(TRAJECTORY)?;
+    let rows = parse_trajectory_csv(&cp, &csv)?;
+    Ok(PlanOutput {
+        geometry,
+        branch,
+        rows,
+        trajectory_path: cp,
+    })
 }

@@ -27,7 +27,7 @@
 //! assert!(html.contains("<canvas") && !html.contains("src=\"http"));
 //! ```
 
-use crate::arm::{Arm, Geometry};
+use crate::arm::Arm;
 use crate::error::{Error, Result};
 use crate::fk;
 use crate::ik::{Branch, IkProblem};
@@ -36,6 +36,7 @@ use crate::joints::Joints;
 use crate::singularity;
 use serde::Serialize;
 use std::f64::consts::PI;
+#[cfg(feature = "config")]
 use std::path::{Path, PathBuf};
 
 /// Most heatmap columns (samples) of a scene.
@@ -112,16 +113,12 @@ impl Scene {
     /// with W on the joint-1 axis.
     pub fn new(arm: &Arm, branch: Branch, samples: &[(f64, f64, [f64; 7])]) -> Result<Scene> {
         if samples.len() < 2 {
-            return Err(Error::WrongCount {
-                what: "scene samples",
-                expected: "at least 2",
-                got: samples.len(),
-            });
+            return Err(Error::TooFewSamples { got: samples.len() });
         }
         let mut out = Vec::with_capacity(samples.len());
         let mut poses = Vec::with_capacity(samples.len());
         for (i, &(t, phi, q)) in samples.iter().enumerate() {
-            for (what, v) in [("t", t), ("phi", phi)] {
+            for (what, v) in [("Scene sample t", t), ("Scene sample phi", phi)] {
                 if !v.is_finite() {
                     return Err(Error::NonFinite {
                         what,
@@ -131,16 +128,23 @@ impl Scene {
                 }
             }
             if i > 0 && !(t > samples[i - 1].0) {
-                return Err(Error::Config {
-                    key: format!("sample {i}: t"),
-                    reason: format!("times must increase ({} after {})", t, samples[i - 1].0),
+                return Err(Error::NotIncreasing {
+                    what: "Scene sample t",
+                    index: i,
+                    value: t,
+                    previous: samples[i - 1].0,
                 });
             }
-            let joints = Joints::try_new(q)?;
+            let at = |e: Error| Error::AtSample {
+                index: i,
+                t,
+                source: Box::new(e),
+            };
+            let joints = Joints::try_new(q).map_err(at)?;
             let p = fk::points(arm, &joints);
             let pose = fk::fk(arm, &joints);
             let j = jacobian::jacobian(arm, &joints);
-            let set = singularity::predict(arm, &pose)?;
+            let set = singularity::predict(arm, &pose).map_err(at)?;
             let near = set.nearest(phi, branch);
             let r = pose.rotation();
             out.push(SceneSample {
@@ -175,7 +179,11 @@ impl Scene {
         let mut omega_max = 0.0f64;
         for &i in &columns {
             let (pose, _) = &poses[i];
-            let prob = IkProblem::new(arm, pose)?;
+            let prob = IkProblem::new(arm, pose).map_err(|e| Error::AtSample {
+                index: i,
+                t: samples[i].0,
+                source: Box::new(e),
+            })?;
             for &phi in &phis {
                 let w = prob
                     .solve_with_manipulability(phi, branch)
@@ -209,101 +217,6 @@ impl Scene {
     }
 }
 
-fn io(path: &Path, reason: impl std::fmt::Display) -> Error {
-    Error::Io {
-        path: path.display().to_string(),
-        reason: reason.to_string(),
-    }
-}
-
-/// The columns `trajectory.csv` must start with.
-const CSV_COLUMNS: [&str; 9] = ["t", "phi", "q1", "q2", "q3", "q4", "q5", "q6", "q7"];
-
-/// Parse a plan's `trajectory.csv`: (t, φ, θ1..θ7) per row. `path` only names the file
-/// in errors, which give the line and the column.
-pub fn parse_trajectory_csv(path: &Path, text: &str) -> Result<Vec<(f64, f64, [f64; 7])>> {
-    let mut rd = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .from_reader(text.as_bytes());
-    let header = rd.headers().map_err(|e| io(path, e))?.clone();
-    for (k, want) in CSV_COLUMNS.iter().enumerate() {
-        if header.get(k).map(str::trim) != Some(*want) {
-            return Err(io(
-                path,
-                format!(
-                    "line 1: column {} is {:?}, expected {want:?} (a redres plan trajectory.csv)",
-                    k + 1,
-                    header.get(k).unwrap_or("")
-                ),
-            ));
-        }
-    }
-    let mut rows = Vec::new();
-    for rec in rd.records() {
-        let rec = rec.map_err(|e| io(path, e))?;
-        let line = rec.position().map_or(0, |p| p.line());
-        let mut v = [0.0; 9];
-        for (k, slot) in v.iter_mut().enumerate() {
-            let field = rec.get(k).unwrap_or("");
-            *slot = field.trim().parse::<f64>().map_err(|_| {
-                io(
-                    path,
-                    format!(
-                        "line {line}: {} = {field:?} is not a number",
-                        CSV_COLUMNS[k]
-                    ),
-                )
-            })?;
-            if !slot.is_finite() {
-                return Err(io(
-                    path,
-                    format!("line {line}: {} = {field} is not finite", CSV_COLUMNS[k]),
-                ));
-            }
-        }
-        let mut q = [0.0; 7];
-        q.copy_from_slice(&v[2..]);
-        rows.push((v[0], v[1], q));
-    }
-    Ok(rows)
-}
-
-/// Geometry and branch from a plan's `summary.json` (its `geometry` and `branch`).
-pub fn parse_summary(path: &Path, text: &str) -> Result<(Geometry, Branch)> {
-    let v: serde_json::Value = serde_json::from_str(text).map_err(|e| io(path, e))?;
-    let nums = |key: &str, n: usize| -> Result<Vec<f64>> {
-        let a = v
-            .get(key)
-            .and_then(|x| x.as_array())
-            .ok_or_else(|| io(path, format!("`{key}` is missing or not an array")))?;
-        let out: Option<Vec<f64>> = a.iter().map(serde_json::Value::as_f64).collect();
-        match out {
-            Some(o) if o.len() == n => Ok(o),
-            _ => Err(io(path, format!("`{key}` must be {n} numbers"))),
-        }
-    };
-    let geometry = Geometry::from_slice(&nums("geometry", 4)?)?;
-    let b = nums("branch", 3)?;
-    let branch = Branch::from_ints([b[0] as i64, b[1] as i64, b[2] as i64])
-        .filter(|_| b.iter().all(|x| x.abs() == 1.0))
-        .ok_or_else(|| io(path, format!("`branch` must be three ±1, got {b:?}")))?;
-    Ok((geometry, branch))
-}
-
-/// The scene of a plan output directory (`trajectory.csv` and `summary.json`).
-pub fn read_plan_dir(dir: &Path) -> Result<Scene> {
-    let read = |name: &str| -> Result<(PathBuf, String)> {
-        let p = dir.join(name);
-        let s = std::fs::read_to_string(&p).map_err(|e| io(&p, e))?;
-        Ok((p, s))
-    };
-    let (sp, summary) = read("summary.json")?;
-    let (geometry, branch) = parse_summary(&sp, &summary)?;
-    let (cp, csv) = read("trajectory.csv")?;
-    let rows = parse_trajectory_csv(&cp, &csv)?;
-    Scene::new(&Arm::new(geometry), branch, &rows).map_err(|e| io(&cp, e))
-}
-
 const TEMPLATE: &str = include_str!("../assets/viewer.html");
 const CSS: &str = include_str!("../assets/viewer.css");
 const JS: &str = include_str!("../assets/viewer.js");
@@ -312,8 +225,11 @@ pub const DATA_MARK: &str = "__REDRES_SCENE__";
 
 /// The self-contained viewer of `scene`, titled `title`.
 pub fn html(scene: &Scene, title: &str) -> Result<String> {
-    let json = serde_json::to_string(scene).map_err(|e| io(Path::new("<scene>"), e))?;
-    // Inside <script>, "</" could end the element: JSON allows "<\/" for it.
+    let json = serde_json::to_string(scene).map_err(|e| Error::Serialize {
+        what: "view scene",
+        source: Box::new(e),
+    })?;
+    // Inside <script>, "</" could end the element: JSON allows "<\\/" for it.
     let json = json.replace("</", "<\\/");
     let esc = title
         .replace('&', "&amp;")
@@ -326,8 +242,31 @@ pub fn html(scene: &Scene, title: &str) -> Result<String> {
         .replace(DATA_MARK, &json))
 }
 
+/// The scene of a plan output directory read back with [`crate::plan::read_output`];
+/// an error of a sample names the line of `trajectory.csv` it came from.
+#[cfg(feature = "config")]
+pub fn read_plan_dir(dir: &Path) -> Result<Scene> {
+    let out = crate::plan::read_output(dir)?;
+    let samples: Vec<(f64, f64, [f64; 7])> =
+        out.rows.iter().map(|r| (r.t, r.phi, r.joints)).collect();
+    Scene::new(&Arm::new(out.geometry), out.branch, &samples).map_err(|e| {
+        let line = match &e {
+            Error::AtSample { index, .. }
+            | Error::NotIncreasing { index, .. }
+            | Error::NonFinite { index, .. } => out.rows.get(*index).map(|r| r.line),
+            _ => None,
+        };
+        Error::InFile {
+            path: out.trajectory_path.clone(),
+            line,
+            source: Box::new(e),
+        }
+    })
+}
+
 /// `redres view DIR`: read the plan in `dir` and write `dir/view.html` (through
-/// [`crate::plan::write_files`]); returns its path.
+/// [`crate::output::write_set`]); returns its path.
+#[cfg(feature = "config")]
 pub fn write_view(dir: &Path) -> Result<PathBuf> {
     let scene = read_plan_dir(dir)?;
     let title = dir.file_name().map_or_else(
@@ -335,7 +274,12 @@ pub fn write_view(dir: &Path) -> Result<PathBuf> {
         |n| n.to_string_lossy().into_owned(),
     );
     let page = html(&scene, &title)?;
-    let mut out = crate::plan::write_files(dir, &[("view.html".to_string(), page.into_bytes())])?;
-    out.pop()
-        .ok_or_else(|| io(dir, "view.html was not written"))
+    let out = crate::output::write_set(dir, &[(VIEW_HTML.to_string(), page.into_bytes())], &[])?;
+    Ok(out
+        .into_iter()
+        .next()
+        .unwrap_or_else(|| dir.join(VIEW_HTML)))
 }
+
+/// The viewer's file name in a plan directory.
+pub const VIEW_HTML: &str = "view.html";

@@ -59,14 +59,20 @@ fn gif_frames(bytes: &[u8]) -> Vec<(u16, u16, u16, u16)> {
     out
 }
 
-/// Case 3 planned by the binary (figures and the GIF from `[output] animation = true`),
+/// Case 3 planned by the binary (figures, and the GIF by `--animation`),
 /// viewed, and checked in chromium; then the same page with its data removed must fail.
 #[test]
 fn case3_view_loads_offline_in_chromium_and_fails_without_data() {
     let dir = tmpdir("case3");
     let d = dir.to_str().unwrap();
     let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml");
-    ok(&redres(&["plan", cfg.to_str().unwrap(), "--out", d]));
+    ok(&redres(&[
+        "plan",
+        cfg.to_str().unwrap(),
+        "--out",
+        d,
+        "--animation",
+    ]));
     let gif_bytes = std::fs::read(dir.join("case3_arm.gif")).unwrap();
     let frames = gif_frames(&gif_bytes);
     println!(
@@ -141,6 +147,31 @@ fn view_errors_name_the_file_and_the_line() {
     .unwrap();
     let out = redres(&["view", d]);
     crate::cli::assert_one_line_error(&out, "line 3: q3 = \"x\" is not a number");
+    // Times that do not increase: a typed error (NotIncreasing) at the file and line.
+    std::fs::write(
+        dir.join("trajectory.csv"),
+        format!("{head}0,0.1,0,0.2,0.3,0.4,0.5,0.6,0.7,1\n0,0.1,0,0.2,0.3,0.4,0.5,0.6,0.7,1\n"),
+    )
+    .unwrap();
+    let out = redres(&["view", d]);
+    crate::cli::assert_one_line_error(
+        &out,
+        "trajectory.csv: line 3: trajectory.csv t[1] = 0 after 0",
+    );
+    let text =
+        format!("{head}0,0.1,0,0.2,0.3,0.4,0.5,0.6,0.7,1\n0,0.1,0,0.2,0.3,0.4,0.5,0.6,0.7,1\n");
+    let e = redres::plan::parse_trajectory_csv(Path::new("trajectory.csv"), &text).unwrap_err();
+    match e {
+        redres::Error::InFile {
+            line: Some(3),
+            source,
+            ..
+        } => assert!(
+            matches!(*source, redres::Error::NotIncreasing { index: 1, .. }),
+            "{source}"
+        ),
+        other => panic!("{other:?}"),
+    }
     std::fs::write(dir.join("trajectory.csv"), "t,phi,q1\n0,0,0\n").unwrap();
     let out = redres(&["view", d]);
     crate::cli::assert_one_line_error(&out, "column 4");
@@ -212,9 +243,17 @@ fn scene_points_are_fk_and_the_map_is_the_ik_manipulability() {
 #[test]
 fn gif_has_a_frame_per_sample_up_to_the_cap_and_is_deterministic() {
     let (_, scene) = line_scene(70);
-    let a = animation::gif(&scene, "line").unwrap();
-    let b = animation::gif(&scene, "line").unwrap();
-    assert_eq!(a, b, "two renders differ");
+    // Frames are drawn in parallel: one thread and two give the same bytes.
+    let on = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| animation::gif(&scene, "line").unwrap())
+    };
+    let a = on(1);
+    let b = on(2);
+    assert_eq!(a, b, "one thread and two threads give different GIFs");
     let frames = gif_frames(&a);
     assert_eq!(frames.len(), 70);
     assert_eq!(frames[0], (0, 0, 1280, 640));

@@ -21,28 +21,29 @@ pub fn main_for(default: &str) -> ExitCode {
 fn run(path: PathBuf) -> Result<(), redres::Error> {
     let p = config::load(&path)?;
     let r = plan::run(&p, &|| {})?;
-    let mut written = plan::write_results(&p.output.dir, &p, &r)?;
+    let mut written = plan::write_outputs(&p.output.dir, &p, &r, Vec::new())?;
+    let res = &r.resolution;
     let t_fig = std::time::Instant::now();
     if p.output.figures {
-        written.extend(redres::plot::figures::plan_figures(
-            std::path::Path::new("plots"),
+        let knots: Vec<f64> = p.trajectory.waypoints().iter().map(|w| w.t).collect();
+        let mut files =
+            redres::plot::figures::figure_files(&p.output.name, &p.arm, &r.samples, res, &knots)?;
+        // The case examples draw the GIF of the arm whatever `[output] animation` says (it
+        // is off in the configs so that `redres plan` stays fast).
+        files.push(redres::plot::animation::gif_file(
+            &p.arm,
+            res,
             &p.output.name,
-            &p,
-            &r,
         )?);
-        if p.output.animation {
-            let gif = redres::plot::animation::plan_gif(&p, &r)?;
-            let name = format!("{}_arm.gif", p.output.name);
-            written.extend(plan::write_files(
-                std::path::Path::new("plots"),
-                &[(name, gif)],
-            )?);
-        }
+        written.extend(redres::output::write_set(
+            std::path::Path::new("plots"),
+            &files,
+            &[],
+        )?);
     }
     let t_fig = t_fig.elapsed().as_secs_f64();
-    let res = &r.resolution;
     let v = &res.verification;
-    match (&res.grid, &res.qp) {
+    match (res.grid(), res.qp()) {
         (Some(grid), Some(qp)) => {
             println!(
                 "{}: {} samples × {} candidates, branch {}",
@@ -59,7 +60,7 @@ fn run(path: PathBuf) -> Result<(), redres::Error> {
                 "QP: {} iterations, {} accepted, last status {}, converged {}",
                 qp.iterations,
                 qp.accepted,
-                qp.last_status,
+                qp.last_status.map_or("none".to_string(), |s| s.to_string()),
                 qp.converged()
             );
             println!("cost start {:?}", qp.initial);
@@ -78,7 +79,7 @@ fn run(path: PathBuf) -> Result<(), redres::Error> {
                 res.timings.candidates,
                 res.timings.integrate,
                 res.timings.verify,
-                res.velocity
+                res.velocity()
             );
         }
     }

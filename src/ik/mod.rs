@@ -1,4 +1,5 @@
-//! Closed-form inverse kinematics over the redundancy angle φ (paper §2.3, SPEC.md §4).
+//! Closed-form inverse kinematics over the redundancy angle φ (paper §2.3; docs/CONVENTIONS.md,
+//! "Redundancy angle φ" and "Branches").
 //!
 //! For a pose (R, W), a redundancy angle φ and a branch (GK1, GK2, GK3) the five steps are:
 //!
@@ -21,12 +22,13 @@
 //! rotation left after θ5 and θ6 cancels the error of θ5, so the pose is matched to
 //! round-off even where s6 is small. When s6 ≤ [`WRIST_ALIGNED_TOL`] (axes 5 and 7
 //! aligned) only θ5 ∓ θ7 is fixed: θ6 is set to 0 or π, θ7 to the reference angle
-//! (default 0) and the solution is flagged [`IkSolution::wrist_aligned`] (SPEC.md §4).
+//! (default 0) and the solution is flagged [`IkSolution::wrist_aligned`].
 
 mod branch;
 mod phi;
 mod recover;
 
+pub(crate) use branch::branch_from_seq;
 pub use branch::{Branch, Sign};
 pub use phi::{reach, FeasiblePhi, COS_TOLERANCE};
 pub use recover::{recover, Recovered};
@@ -126,15 +128,7 @@ struct Elbow {
     a47: [f64; 3],
 }
 
-#[inline]
-fn cross2(a: [f64; 2], b: [f64; 2]) -> f64 {
-    a[0] * b[1] - a[1] * b[0]
-}
-
-#[inline]
-fn dot2(a: [f64; 2], b: [f64; 2]) -> f64 {
-    a[0] * b[0] + a[1] * b[1]
-}
+use crate::vec2::{cross as cross2, dot as dot2};
 
 impl IkProblem {
     /// Prepare `pose` for IK on `arm`. Fails if W is on the joint-1 axis or out of reach.
@@ -378,7 +372,7 @@ impl IkProblem {
         let pl = self.planar(phi)?;
         let el = self.elbow(&pl, branch.elbow_side());
         let sol = self.finish(&pl, &el, branch.gk1, branch.gk3);
-        let (s5, c5) = sol.joints.get(4).sin_cos();
+        let (s5, c5) = sol.joints.as_vector()[4].sin_cos();
         let w = if sol.wrist_aligned {
             // s6 = 0: ω² = r²·T²·2·s5².
             let w = WristSq {
@@ -479,6 +473,18 @@ pub fn solve(arm: &Arm, pose: &Pose, phi: f64, branch: Branch) -> Result<IkSolut
 }
 
 /// IK for all 8 branches at `phi`, in the order of [`Branch::ALL`].
+///
+/// ```
+/// use redres::{fk, ik, Arm, Branch, Pose};
+/// let arm = Arm::paper();
+/// let pose = Pose::from_xyz_rpy([30.0, 0.0, 10.0, 0.2, 0.3, 0.5]).unwrap();
+/// let all = ik::solve_all(&arm, &pose, 0.5).unwrap();
+/// for (sol, b) in all.iter().zip(Branch::ALL) {
+///     // Every branch reaches the pose exactly, and is recovered as itself.
+///     assert!(fk::fk(&arm, &sol.joints).position_error(&pose) < 1e-9);
+///     assert_eq!(ik::recover(&arm, &sol.joints).unwrap().branch, b);
+/// }
+/// ```
 pub fn solve_all(arm: &Arm, pose: &Pose, phi: f64) -> Result<[IkSolution; 8]> {
     IkProblem::new(arm, pose)?.solve_all(phi)
 }

@@ -13,13 +13,13 @@
 //! palette (NeuQuant of `color_quant`, from the background and three frames) serves every
 //! frame; after the first, a frame is the rectangle of the pixels that changed, the
 //! unchanged ones transparent. The bytes are encoded with the `gif` crate; nothing is
-//! written to a file here. Deterministic: no threads, no clock.
+//! written to a file here. Frames are drawn in parallel (rayon); the bytes do not depend
+//! on the thread count.
 
 use super::{draw_err, ensure_font, text_style, PALETTE};
-use crate::config::Plan;
+use crate::arm::Arm;
 use crate::error::{Error, Result};
-use crate::ik::Branch;
-use crate::plan::PlanResult;
+use crate::resolver::Resolution;
 use crate::view::Scene;
 use color_quant::NeuQuant;
 use plotters::coord::Shift;
@@ -27,6 +27,7 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
+use rayon::prelude::*;
 use std::collections::HashMap;
 use std::f64::consts::PI;
 
@@ -46,8 +47,8 @@ type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 type Px = (i32, i32);
 
 fn err(reason: impl std::fmt::Display) -> Error {
-    Error::Io {
-        path: "<gif>".into(),
+    Error::Figure {
+        name: "<gif>".into(),
         reason: reason.to_string(),
     }
 }
@@ -725,29 +726,57 @@ pub fn frame_rgb(scene: &Scene, title: &str, i: usize) -> Result<Vec<u8>> {
     render_on(&render_background(scene, &lay, title)?, scene, &lay, i)
 }
 
-/// A colour → palette index map, cached.
-struct Quantiser {
+/// Palette indices of frames drawn over one background: a pixel equal to the
+/// background's takes the background's index; the others are looked up with NeuQuant.
+/// Pure (the result depends on the pixels alone), so frames can be indexed in parallel.
+struct Indexer {
     nq: NeuQuant,
-    cache: HashMap<[u8; 3], u8>,
+    bg: Vec<u8>,
+    bg_idx: Vec<u8>,
 }
 
-impl Quantiser {
-    fn index(&mut self, rgb: [u8; 3]) -> u8 {
-        let nq = &self.nq;
-        *self
-            .cache
-            .entry(rgb)
-            .or_insert_with(|| nq.index_of(&[rgb[0], rgb[1], rgb[2], 255]) as u8)
+impl Indexer {
+    fn new(nq: NeuQuant, bg: Vec<u8>) -> Indexer {
+        let mut cache = HashMap::new();
+        let bg_idx = bg
+            .chunks_exact(3)
+            .map(|p| Self::lookup(&nq, &mut cache, p))
+            .collect();
+        Indexer { nq, bg, bg_idx }
     }
 
-    fn indices(&mut self, buf: &[u8]) -> Vec<u8> {
-        buf.chunks_exact(3)
-            .map(|p| self.index([p[0], p[1], p[2]]))
+    fn lookup(nq: &NeuQuant, cache: &mut HashMap<[u8; 3], u8>, p: &[u8]) -> u8 {
+        *cache
+            .entry([p[0], p[1], p[2]])
+            .or_insert_with(|| nq.index_of(&[p[0], p[1], p[2], 255]) as u8)
+    }
+
+    fn indices(&self, frame: &[u8]) -> Vec<u8> {
+        let mut cache = HashMap::new();
+        frame
+            .chunks_exact(3)
+            .zip(self.bg.chunks_exact(3))
+            .zip(&self.bg_idx)
+            .map(|((p, b), &bi)| {
+                if p == b {
+                    bi
+                } else {
+                    Self::lookup(&self.nq, &mut cache, p)
+                }
+            })
             .collect()
     }
 }
 
+/// Frames drawn, indexed and LZW-compressed in parallel per batch (bounded memory: a
+/// batch of index buffers at a time); the encoder writes them in order.
+const BATCH: usize = 16;
+
 /// The GIF of `scene` (see the module docs), titled `title`, as bytes.
+///
+/// Frames are drawn, indexed and compressed on rayon's pool; each depends on its sample
+/// alone and they are written in frame order, so the bytes do not depend on the thread
+/// count.
 pub fn gif(scene: &Scene, title: &str) -> Result<Vec<u8>> {
     let lay = Layout::new(scene);
     let bg = render_background(scene, &lay, title)?;
@@ -759,9 +788,15 @@ pub fn gif(scene: &Scene, title: &str) -> Result<Vec<u8>> {
     for p in bg.chunks_exact(3) {
         push(&mut rgba, p);
     }
-    for &f in &[0, frames.len() / 2, frames.len().saturating_sub(1)] {
-        let Some(&i) = frames.get(f) else { continue };
-        let fr = render_on(&bg, scene, &lay, i)?;
+    let picks: Vec<usize> = [0, frames.len() / 2, frames.len().saturating_sub(1)]
+        .iter()
+        .filter_map(|&f| frames.get(f).copied())
+        .collect();
+    let sampled = picks
+        .par_iter()
+        .map(|&i| render_on(&bg, scene, &lay, i))
+        .collect::<Result<Vec<_>>>()?;
+    for fr in &sampled {
         for (p, q) in fr.chunks_exact(3).zip(bg.chunks_exact(3)) {
             if p != q {
                 for _ in 0..4 {
@@ -770,38 +805,58 @@ pub fn gif(scene: &Scene, title: &str) -> Result<Vec<u8>> {
             }
         }
     }
+    drop(sampled);
     let nq = NeuQuant::new(10, 255, &rgba);
+    drop(rgba);
     let mut palette = nq.color_map_rgb();
     palette.resize(256 * 3, 0);
-    let mut quant = Quantiser {
-        nq,
-        cache: HashMap::new(),
-    };
+    let indexer = Indexer::new(nq, bg);
     let (w, h) = (SIZE.0 as u16, SIZE.1 as u16);
     let mut out = Vec::new();
     {
         let mut enc = gif::Encoder::new(&mut out, w, h, &palette).map_err(err)?;
         enc.set_repeat(gif::Repeat::Infinite).map_err(err)?;
+        // Frame f's rectangle is against frame f − 1: the last index buffer of a batch is
+        // kept for the next.
         let mut prev: Option<Vec<u8>> = None;
-        for (f, &i) in frames.iter().enumerate() {
-            let idx = quant.indices(&render_on(&bg, scene, &lay, i)?);
-            let delay = if f + 1 == frames.len() {
-                LAST_FRAME_DELAY_CS
-            } else {
-                FRAME_DELAY_CS
-            };
-            let frame = match &prev {
-                None => gif::Frame {
-                    width: w,
-                    height: h,
-                    delay,
-                    buffer: std::borrow::Cow::Borrowed(&idx),
-                    ..gif::Frame::default()
-                },
-                Some(p) => changed_rect(p, &idx, w as usize, h as usize, delay),
-            };
-            enc.write_frame(&frame).map_err(err)?;
-            prev = Some(idx);
+        for start in (0..frames.len()).step_by(BATCH) {
+            let end = (start + BATCH).min(frames.len());
+            let idx = frames[start..end]
+                .par_iter()
+                .map(|&i| Ok(indexer.indices(&render_on(&indexer.bg, scene, &lay, i)?)))
+                .collect::<Result<Vec<_>>>()?;
+            let encoded: Vec<gif::Frame<'static>> = (start..end)
+                .into_par_iter()
+                .map(|f| {
+                    let cur = &idx[f - start];
+                    let delay = if f + 1 == frames.len() {
+                        LAST_FRAME_DELAY_CS
+                    } else {
+                        FRAME_DELAY_CS
+                    };
+                    let before = if f == start {
+                        prev.as_deref()
+                    } else {
+                        Some(idx[f - start - 1].as_slice())
+                    };
+                    let mut frame = match before {
+                        None => gif::Frame {
+                            width: w,
+                            height: h,
+                            delay,
+                            buffer: std::borrow::Cow::Owned(cur.clone()),
+                            ..gif::Frame::default()
+                        },
+                        Some(p) => changed_rect(p, cur, w as usize, h as usize, delay),
+                    };
+                    frame.make_lzw_pre_encoded();
+                    frame
+                })
+                .collect();
+            for frame in &encoded {
+                enc.write_lzw_pre_encoded_frame(frame).map_err(err)?;
+            }
+            prev = idx.into_iter().last();
         }
     }
     Ok(out)
@@ -850,16 +905,18 @@ fn changed_rect(prev: &[u8], cur: &[u8], w: usize, h: usize, delay: u16) -> gif:
     }
 }
 
-/// The scene of a finished run (its samples on its branch).
-pub fn plan_scene(plan: &Plan, run: &PlanResult) -> Result<Scene> {
-    let res = &run.resolution;
+/// The scene of a resolution on `arm` (its samples on its branch).
+pub fn resolution_scene(arm: &Arm, res: &Resolution) -> Result<Scene> {
     let samples: Vec<(f64, f64, [f64; 7])> =
         res.samples.iter().map(|s| (s.t, s.phi, s.joints)).collect();
-    let branch: Branch = res.branch;
-    Scene::new(&plan.arm, branch, &samples)
+    Scene::new(arm, res.branch, &samples)
 }
 
-/// The GIF of a finished run, titled with the run's name (`[output] name`).
-pub fn plan_gif(plan: &Plan, run: &PlanResult) -> Result<Vec<u8>> {
-    gif(&plan_scene(plan, run)?, &plan.output.name)
+/// The GIF of a resolution on `arm`, titled `title`, as the file `{title}_arm.gif`
+/// (name, bytes) for [`crate::output::write_set`].
+pub fn gif_file(arm: &Arm, res: &Resolution, title: &str) -> Result<(String, Vec<u8>)> {
+    Ok((
+        format!("{title}_arm.gif"),
+        gif(&resolution_scene(arm, res)?, title)?,
+    ))
 }

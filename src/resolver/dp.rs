@@ -21,7 +21,7 @@ use super::cost::{self, step_cost, Weights};
 use super::ResolverSettings;
 use crate::arm::Arm;
 use crate::error::{Error, Result};
-use crate::joints::wrap_to_pi;
+use crate::joints::{unwrap_angles, wrap_to_pi};
 use crate::trajectory::Sample;
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -48,14 +48,10 @@ pub(crate) fn check_sizes(grid: &CandidateGrid, samples: &[Sample]) -> Result<()
     if ok {
         Ok(())
     } else {
-        Err(Error::Config {
-            key: "resolver".into(),
-            reason: format!(
-                "grid of {} rows × {} columns does not match {} samples (need ≥ 2)",
-                grid.rows,
-                grid.cols(),
-                samples.len()
-            ),
+        Err(Error::SizeMismatch {
+            what: "candidate grid rows (≥ 2) against samples",
+            expected: samples.len(),
+            got: grid.rows,
         })
     }
 }
@@ -160,10 +156,10 @@ pub fn dynamic_programming(
                 index: i,
                 t: samples[i].t,
                 reason: format!(
-                    "branch {}: no admissible phi within max_phi_step = {} rad{} of an admissible phi at the previous sample",
+                    "branch {}: no admissible phi within ResolverSettings::max_phi_step = {} rad{} of an admissible phi at the previous sample",
                     grid.branch,
                     settings.max_phi_step,
-                    if speed_step.is_finite() { " and within max_joint_speed" } else { "" }
+                    if speed_step.is_finite() { " and within QpSettings::max_joint_speed" } else { "" }
                 ),
             });
         }
@@ -245,13 +241,9 @@ pub fn theta2_constant(
     let m = cs.len();
     let g1 = grid.branch.gk1.as_f64();
     let path_for = |c: f64| -> Vec<f64> {
-        let mut phi: Vec<f64> = (0..n)
-            .map(|i| wrap_to_pi(g1 * (c - grid.problems[i].phi_sm(grid.branch.gk1))))
-            .collect();
-        for i in 1..n {
-            phi[i] = phi[i - 1] + wrap_to_pi(phi[i] - phi[i - 1]);
-        }
-        phi
+        unwrap_angles(
+            (0..n).map(|i| wrap_to_pi(g1 * (c - grid.problems[i].phi_sm(grid.branch.gk1)))),
+        )
     };
     // Ok(cost) when every sample is admissible; Err((first failing sample, why)).
     let speed_step = joint_step_limit(samples, settings);
@@ -274,7 +266,7 @@ pub fn theta2_constant(
                     return Err((i, cell.describe()));
                 }
                 if i > 0 && !within_step(&joints[i - 1], &q, speed_step) {
-                    return Err((i, "over max_joint_speed"));
+                    return Err((i, "over QpSettings::max_joint_speed"));
                 }
                 joints.push(q);
                 omega.push(w);
@@ -301,7 +293,7 @@ pub fn theta2_constant(
             index,
             t: samples.get(index).map_or(0.0, |s| s.t),
             reason: format!(
-                "branch {}: no constant theta2 keeps every sample admissible (hold_theta2 = \"exact\"); the best, theta2 = {:.4} rad, fails here ({why}); use a weight instead",
+                "branch {}: no constant theta2 keeps every sample admissible (HoldTheta2::Exact); the best, theta2 = {:.4} rad, fails here ({why}); use a weight instead",
                 grid.branch, cs[k]
             ),
         });
