@@ -49,7 +49,7 @@
 //! (`feedback_gain`, `null_space_gain`, `integrator = "heun" | "euler"`, `start_phi`),
 //! `[constraints]` (`hold_theta2 = "weighted" | "exact"`, `max_joint_speed`), `[dp]`
 //! (`max_phi_step`), `[qp]` (`max_iterations`, `trust_region`, `tolerance`, `proximal`) and
-//! `[output]` (`dir`, `figures`, `name`) take the defaults of [`ResolverSettings`],
+//! `[output]` (`dir`, `figures`, `name`, `animation`) take the defaults of [`ResolverSettings`],
 //! [`VelocitySettings`] and [`OutputSettings`] when absent. The velocity method
 //! ([`crate::resolver::velocity`]) uses `[candidates]` for its start configuration
 //! (grid, margins, branch) and ignores `[dp]`, `[qp]` and `[constraints]`.
@@ -176,6 +176,8 @@ pub struct RawOutput {
     pub figures: Option<bool>,
     /// File-name prefix of the figures.
     pub name: Option<String>,
+    /// Whether to draw the GIF `{name}_arm.gif` (independent of `figures`).
+    pub animation: Option<bool>,
 }
 
 /// The whole file.
@@ -223,6 +225,10 @@ pub struct OutputSettings {
     pub figures: bool,
     /// Prefix of figure file names.
     pub name: String,
+    /// Draw `{name}_arm.gif`, the arm moving along the path (by `plot::animation`; the
+    /// caller draws it, independently of `figures`). Off by default: it costs far more
+    /// than the other figures.
+    pub animation: bool,
 }
 
 /// A validated planning run.
@@ -305,6 +311,7 @@ impl RawConfig {
             dir: PathBuf::from(o.dir.unwrap_or_else(|| "out".into())),
             figures: o.figures.unwrap_or(true),
             name: o.name.unwrap_or_else(|| "plan".into()),
+            animation: o.animation.unwrap_or(false),
         };
         Ok(Plan {
             arm,

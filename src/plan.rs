@@ -12,8 +12,10 @@
 //! # Ok::<(), redres::Error>(())
 //! ```
 
+use crate::arm::Geometry;
 use crate::config::{self, Plan};
 use crate::error::{Error, Result};
+use crate::ik::Branch;
 use crate::resolver::{self, MethodReport, Resolution};
 use crate::trajectory::Sample;
 use serde_json::json;
@@ -182,4 +184,174 @@ pub fn write_outputs(
 ) -> Result<Vec<PathBuf>> {
     let files = output_files(plan, run, figures)?;
     crate::output::write_set(dir, &files, &previous_set(dir))
+}
+
+/// One row of a `trajectory.csv` read back: t (s), φ (rad), θ1..θ7 (rad), and the 1-based
+/// line it came from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrajectoryRow {
+    /// Time, s.
+    pub t: f64,
+    /// φ, rad.
+    pub phi: f64,
+    /// θ1..θ7, rad.
+    pub joints: [f64; 7],
+    /// The line of the file, 1-based (the header is line 1).
+    pub line: usize,
+}
+
+/// A plan output directory read back: what [`read_output`] returns.
+#[derive(Debug, Clone)]
+pub struct PlanOutput {
+    /// d1..d4 of `summary.json`.
+    pub geometry: Geometry,
+    /// The branch of `summary.json`.
+    pub branch: Branch,
+    /// The rows of `trajectory.csv`, times strictly increasing.
+    pub rows: Vec<TrajectoryRow>,
+    /// The path of `trajectory.csv` (for errors about its rows).
+    pub trajectory_path: PathBuf,
+}
+
+/// The columns a `trajectory.csv` starts with (those [`trajectory_csv`] writes first).
+const CSV_COLUMNS: [&str; 9] = ["t", "phi", "q1", "q2", "q3", "q4", "q5", "q6", "q7"];
+
+fn malformed(path: &Path, line: Option<usize>, reason: impl Into<String>) -> Error {
+    Error::Malformed {
+        path: path.to_path_buf(),
+        line,
+        reason: reason.into(),
+    }
+}
+
+/// Parse a plan's `trajectory.csv` (with the `csv` crate): its first nine columns must be
+/// `t,phi,q1..q7`, every field a finite number, the times strictly increasing. `path`
+/// only names the file in errors ([`Error::Malformed`] with the line and the column;
+/// [`Error::InFile`] around [`Error::NotIncreasing`] for the times).
+///
+/// ```
+/// use redres::plan::parse_trajectory_csv;
+/// let p = std::path::Path::new("trajectory.csv");
+/// let rows = parse_trajectory_csv(p, "t,phi,q1,q2,q3,q4,q5,q6,q7\n0,0.5,1,2,3,4,5,6,7\n").unwrap();
+/// assert_eq!((rows[0].phi, rows[0].joints[6], rows[0].line), (0.5, 7.0, 2));
+/// let e = parse_trajectory_csv(p, "t,phi,q1,q2,q3,q4,q5,q6,q7\n1,0,0,0,0,0,0,0,0\n1,0,0,0,0,0,0,0,0\n");
+/// assert!(e.unwrap_err().to_string().contains("line 3"));
+/// ```
+pub fn parse_trajectory_csv(path: &Path, text: &str) -> Result<Vec<TrajectoryRow>> {
+    let mut rd = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(text.as_bytes());
+    let header = rd
+        .headers()
+        .map_err(|e| malformed(path, Some(1), e.to_string()))?
+        .clone();
+    for (k, want) in CSV_COLUMNS.iter().enumerate() {
+        if header.get(k).map(str::trim) != Some(*want) {
+            return Err(malformed(
+                path,
+                Some(1),
+                format!(
+                    "column {} is {:?}, expected {want:?} (a redres plan trajectory.csv)",
+                    k + 1,
+                    header.get(k).unwrap_or("")
+                ),
+            ));
+        }
+    }
+    let mut rows: Vec<TrajectoryRow> = Vec::new();
+    for rec in rd.records() {
+        let rec = rec.map_err(|e| {
+            let line = e.position().map(|p| p.line() as usize);
+            malformed(path, line, e.to_string())
+        })?;
+        let line = rec.position().map_or(0, |p| p.line() as usize);
+        let mut v = [0.0; 9];
+        for (k, slot) in v.iter_mut().enumerate() {
+            let field = rec.get(k).unwrap_or("");
+            *slot = field.trim().parse::<f64>().map_err(|_| {
+                malformed(
+                    path,
+                    Some(line),
+                    format!("{} = {field:?} is not a number", CSV_COLUMNS[k]),
+                )
+            })?;
+            if !slot.is_finite() {
+                return Err(malformed(
+                    path,
+                    Some(line),
+                    format!("{} = {field} is not finite", CSV_COLUMNS[k]),
+                ));
+            }
+        }
+        if let Some(prev) = rows.last() {
+            if !(v[0] > prev.t) {
+                return Err(Error::InFile {
+                    path: path.to_path_buf(),
+                    line: Some(line),
+                    source: Box::new(Error::NotIncreasing {
+                        what: "trajectory.csv t",
+                        index: rows.len(),
+                        value: v[0],
+                        previous: prev.t,
+                    }),
+                });
+            }
+        }
+        let mut joints = [0.0; 7];
+        joints.copy_from_slice(&v[2..]);
+        rows.push(TrajectoryRow {
+            t: v[0],
+            phi: v[1],
+            joints,
+            line,
+        });
+    }
+    Ok(rows)
+}
+
+/// Geometry and branch from a plan's `summary.json` (its `geometry` and `branch`).
+pub fn parse_summary(path: &Path, text: &str) -> Result<(Geometry, Branch)> {
+    let v: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| malformed(path, Some(e.line()), e.to_string()))?;
+    let geometry = v
+        .get("geometry")
+        .and_then(|x| x.as_array())
+        .and_then(|a| {
+            a.iter()
+                .map(serde_json::Value::as_f64)
+                .collect::<Option<Vec<f64>>>()
+        })
+        .filter(|g| g.len() == 4)
+        .ok_or_else(|| malformed(path, None, "`geometry` must be 4 numbers (d1..d4, mm)"))?;
+    let geometry = Geometry::from_slice(&geometry).map_err(|e| Error::InFile {
+        path: path.to_path_buf(),
+        line: None,
+        source: Box::new(e),
+    })?;
+    let b = v
+        .get("branch")
+        .ok_or_else(|| malformed(path, None, "`branch` is missing"))?;
+    let branch = serde_json::from_value::<Branch>(b.clone())
+        .map_err(|_| malformed(path, None, format!("`branch` must be three ±1, got {b}")))?;
+    Ok((geometry, branch))
+}
+
+/// Read back a plan output directory: `summary.json` (geometry, branch) and
+/// `trajectory.csv` (the samples). Errors name the file, and the line when there is one.
+pub fn read_output(dir: &Path) -> Result<PlanOutput> {
+    let read = |name: &str| -> Result<(PathBuf, String)> {
+        let p = dir.join(name);
+        let s = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
+        Ok((p, s))
+    };
+    let (sp, summary) = read(SUMMARY)?;
+    let (geometry, branch) = parse_summary(&sp, &summary)?;
+    let (cp, csv) = read(TRAJECTORY)?;
+    let rows = parse_trajectory_csv(&cp, &csv)?;
+    Ok(PlanOutput {
+        geometry,
+        branch,
+        rows,
+        trajectory_path: cp,
+    })
 }

@@ -16,3 +16,4 @@ mod resolver;
 mod singularity;
 mod urdf;
 mod velocity;
+mod view;

@@ -204,6 +204,9 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
     if a.no_figures {
         p.output.figures = false;
     }
+    if a.animation {
+        p.output.animation = true;
+    }
     if let Some(g) = &a.geometry {
         let geometry = redres::Geometry::from_slice(&parse_list("geometry", g)?)?;
         p.arm = redres::Arm::new(geometry).with_limits(*p.arm.limits());
@@ -224,12 +227,19 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
     let r = redres::plan::run(&p, &|| bar.inc(1))?;
     bar.finish_and_clear();
     let res = &r.resolution;
-    let figures = if p.output.figures {
+    let mut figures = if p.output.figures {
         let knots: Vec<f64> = p.trajectory.waypoints().iter().map(|w| w.t).collect();
         redres::plot::figures::figure_files(&p.output.name, &p.arm, &r.samples, res, &knots)?
     } else {
         Vec::new()
     };
+    if p.output.animation {
+        figures.push(redres::plot::animation::gif_file(
+            &p.arm,
+            res,
+            &p.output.name,
+        )?);
+    }
     let written = redres::plan::write_outputs(&p.output.dir, &p, &r, figures)?;
     let v = &res.verification;
     if a.json {
