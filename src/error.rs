@@ -146,6 +146,12 @@ pub enum Error {
         /// What failed.
         reason: String,
     },
+    /// A path's poses or times, or a request to a trajectory, are wrong.
+    #[error("trajectory: {0}")]
+    Trajectory(#[from] crate::trajectory::TrajectoryError),
+    /// The input of the joint derivatives or of the ROS joint trajectory is wrong.
+    #[error("joint trajectory: {0}")]
+    JointTrajectory(#[from] crate::joint_trajectory::JointTrajectoryError),
     /// An input/output failure (reading a config, writing results).
     #[error("{path}: {reason}")]
     Io {

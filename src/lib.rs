@@ -13,7 +13,11 @@
 //!   λ = 1/(ω+1), σ_min;
 //! - [`ik`]: closed-form IK for (pose, φ, branch), the feasible φ set, and the way back;
 //! - [`singularity`]: the four joint-space conditions and their prediction in pose/φ space;
-//! - [`trajectory`]: linear and natural-cubic-spline paths through pose waypoints;
+//! - [`trajectory`]: paths through pose waypoints or dense timed poses (straight line +
+//!   slerp, C² SO(3) spline, or the paper's per-RPY splines) under a time law
+//!   (`as_given`, `rest_to_rest`); [`path_csv`]: dense paths from CSV text;
+//! - [`joint_trajectory`]: joint velocities/accelerations of a resolved path and its ROS
+//!   `JointTrajectory` form;
 //! - [`resolver`]: φ(t) along a trajectory — candidate grid (rayon), dynamic programming,
 //!   sequential Clarabel QP, verification; or the velocity-level baseline
 //!   ([`resolver::velocity`]);
@@ -47,7 +51,9 @@ mod fastmath;
 pub mod fk;
 pub mod ik;
 pub mod jacobian;
+pub mod joint_trajectory;
 pub mod joints;
+pub mod path_csv;
 pub mod plan;
 pub mod plot;
 pub mod pose;

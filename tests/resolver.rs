@@ -33,24 +33,26 @@ fn spline_interpolates_knots_with_consistent_derivative() {
         &[w(0.0, 30.0), w(1.0, 35.0), w(3.0, 31.0), w(4.0, 33.0)],
     )
     .unwrap();
-    for (t, x) in [(0.0, 30.0), (1.0, 35.0), (3.0, 31.0), (4.0, 33.0)] {
-        assert!((tr.evaluate(t).0[0] - x).abs() < 1e-12);
+    let x = |t: f64| tr.evaluate(t).unwrap().pose.position().x;
+    let vx = |t: f64| tr.evaluate(t).unwrap().linear_velocity[0];
+    for (t, want) in [(0.0, 30.0), (1.0, 35.0), (3.0, 31.0), (4.0, 33.0)] {
+        assert!((x(t) - want).abs() < 1e-12);
     }
     for i in 1..80 {
         let t = i as f64 * 0.05;
         let h = 1e-6;
-        let fd = (tr.evaluate(t + h).0[0] - tr.evaluate(t - h).0[0]) / (2.0 * h);
-        assert!((fd - tr.evaluate(t).1[0]).abs() < 1e-6, "t = {t}");
+        let fd = (x(t + h) - x(t - h)) / (2.0 * h);
+        assert!((fd - vx(t)).abs() < 1e-6, "t = {t}");
     }
     // Natural: zero second derivative at the ends.
     let h = 1e-4;
-    let d2 =
-        (tr.evaluate(2.0 * h).0[0] - 2.0 * tr.evaluate(h).0[0] + tr.evaluate(0.0).0[0]) / (h * h);
+    let d2 = (x(2.0 * h) - 2.0 * x(h) + x(0.0)) / (h * h);
     assert!(d2.abs() < 1e-2, "{d2}");
     let lin = Trajectory::new(PathKind::Linear, &[w(0.0, 30.0), w(2.0, 40.0)]).unwrap();
+    let mid = lin.evaluate(0.5).unwrap();
     assert!(
-        (lin.evaluate(0.5).0[0] - 32.5).abs() < 1e-12
-            && (lin.evaluate(0.5).1[0] - 5.0).abs() < 1e-12
+        (mid.pose.position().x - 32.5).abs() < 1e-12
+            && (mid.linear_velocity[0] - 5.0).abs() < 1e-12
     );
     let s = lin.sample(5).unwrap();
     assert_eq!(s.len(), 5);

@@ -9,5 +9,6 @@ mod plot;
 mod props;
 mod resolver;
 mod singularity;
+mod trajectory;
 mod urdf;
 mod velocity;

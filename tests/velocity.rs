@@ -163,7 +163,8 @@ fn angular_velocity_matches_the_derivative_of_the_rpy_rotation() {
     let p = case3_short(11);
     let s = &p.trajectory.sample(11).unwrap()[3];
     let tw = sample_twist(s);
-    assert_eq!(&tw[3..], &s.velocity[..3]);
+    assert_eq!(&tw[3..], &s.linear_velocity[..]);
+    assert_eq!(&tw[..3], &s.angular_velocity[..]);
 }
 
 #[test]

@@ -180,9 +180,7 @@ pub fn angular_velocity(rpy: [f64; 3], rates: [f64; 3]) -> [f64; 3] {
 /// The desired twist [ω; v] of a sample (rad/s, mm/s), in the Jacobian's row order.
 #[must_use]
 pub fn sample_twist(s: &Sample) -> [f64; 6] {
-    let x = &s.xyz_rpy;
-    let v = &s.velocity;
-    let w = angular_velocity([x[3], x[4], x[5]], [v[3], v[4], v[5]]);
+    let (w, v) = (&s.angular_velocity, &s.linear_velocity);
     [w[0], w[1], w[2], v[0], v[1], v[2]]
 }
 
