@@ -25,7 +25,7 @@
 //! (world frame, rad/s) at its time.
 //!
 //! # Construction
-//! `cubic_spline` orientation: R(τ) = R₀ · exp([s(τ)]×), s the natural cubic spline through
+//! `cubic_spline` orientation: R(τ) = R₀ · exp(skew(s(τ))), s the natural cubic spline through
 //! s_k = log(R₀ᵀ R_k), each s_k taken as the representative (axis · (angle + 2πm)) closest to
 //! s_{k−1}. R is C² because exp is analytic and s is C²; R(τ_k) = R_k to round-off; the
 //! angular velocity is ω = R₀ · J_l(s) · ṡ ([`so3::left_jacobian`]). s̈ = 0 at both ends, so
@@ -380,13 +380,60 @@ impl Trajectory {
             });
         }
         let (t0, t1) = self.span;
-        let mut out: Vec<Sample> = Vec::with_capacity(count);
-        for i in 0..count {
-            let t = if i + 1 == count {
-                t1
-            } else {
-                t0 + (t1 - t0) * i as f64 / (count - 1) as f64
-            };
+        let times: Vec<f64> = (0..count)
+            .map(|i| {
+                if i + 1 == count {
+                    t1
+                } else {
+                    t0 + (t1 - t0) * i as f64 / (count - 1) as f64
+                }
+            })
+            .collect();
+        self.samples_at(&times)
+    }
+
+    /// The knot times (waypoint or row times, path time τ).
+    #[must_use]
+    pub fn knot_times(&self) -> Vec<f64> {
+        self.waypoints.iter().map(|w| w.t).collect()
+    }
+
+    /// Samples at the given times (each in the span, strictly increasing, ≥ 2), e.g.
+    /// [`Trajectory::knot_times`] to sample a dense path exactly at its rows under
+    /// [`Timing::AsGiven`]. Errors name the sample.
+    ///
+    /// ```
+    /// use redres::trajectory::{PathKind, Trajectory, Waypoint};
+    /// let w = |t, x| Waypoint { t, pose: [x, 10.0, 10.0, 0.0, 0.0, 0.0] };
+    /// let tr = Trajectory::new(PathKind::Linear, &[w(0.0, 30.0), w(0.5, 31.0), w(2.0, 32.0)]).unwrap();
+    /// let s = tr.sample_at(&tr.knot_times()).unwrap();
+    /// assert_eq!(s[1].pose.position().x, 31.0);
+    /// assert!(tr.sample_at(&[0.0, 0.0]).is_err());
+    /// ```
+    pub fn sample_at(&self, times: &[f64]) -> Result<Vec<Sample>> {
+        if times.len() < 2 {
+            return Err(Error::Config {
+                key: "trajectory.samples".into(),
+                reason: format!("need at least 2 samples, got {}", times.len()),
+            });
+        }
+        for (i, w) in times.windows(2).enumerate() {
+            if !(w[1] > w[0]) {
+                return Err(Error::Config {
+                    key: format!("trajectory.samples[{}]", i + 1),
+                    reason: format!(
+                        "sample times must increase strictly: {} after {}",
+                        w[1], w[0]
+                    ),
+                });
+            }
+        }
+        self.samples_at(times)
+    }
+
+    fn samples_at(&self, times: &[f64]) -> Result<Vec<Sample>> {
+        let mut out: Vec<Sample> = Vec::with_capacity(times.len());
+        for (i, &t) in times.iter().enumerate() {
             let mut s = self.evaluate(t).map_err(|e| Error::Waypoint {
                 index: i,
                 t,

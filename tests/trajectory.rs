@@ -342,6 +342,13 @@ fn a_2000_row_helix_csv_parses_and_the_path_reproduces_every_row() {
             worst.0 < 1e-9 && worst.1 < 1e-9,
             "{worst:?} (matrix = {matrix})"
         );
+        // Sampled at its rows, the path is the rows.
+        let at_rows = tr.sample_at(&tr.knot_times()).unwrap();
+        assert_eq!(at_rows.len(), n);
+        for (s, r) in at_rows.iter().zip(&rows.rows) {
+            assert_eq!(s.t, r.t);
+            assert!(s.pose.position_error(&r.pose) < 1e-9 && s.pose.rotation_error(&r.pose) < 1e-9);
+        }
         // Between rows: straight line + slerp of the two rows.
         let (a, b) = (rows.rows[700], rows.rows[701]);
         let m = tr.evaluate(0.5 * (a.t + b.t)).unwrap();

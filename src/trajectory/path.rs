@@ -5,7 +5,7 @@
 //! - [`Path::Geodesic`]: position on straight lines, orientation along the shortest rotation
 //!   between successive knots (slerp), both at constant rate on each segment.
 //! - [`Path::Spline`]: position by a natural cubic spline; orientation
-//!   R(τ) = R₀ · exp([s(τ)]×), where s is the natural cubic spline through the rotation
+//!   R(τ) = R₀ · exp(skew(s(τ))), where s is the natural cubic spline through the rotation
 //!   vectors s_k = log(R₀ᵀ R_k), each s_k the representative closest to s_{k−1} (so s is
 //!   continuous, and no knot is reached "the long way" by an unwrapping jump). exp is
 //!   analytic, so R is C² wherever s is (everywhere: s is a C² cubic spline); R(τ_k) = R_k

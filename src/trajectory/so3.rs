@@ -18,7 +18,7 @@ pub const HALF_TURN_TOLERANCE: f64 = 1e-6;
 /// (the closed forms lose digits to cancellation there; the series error is < 1e-17).
 const SERIES_BELOW: f64 = 1e-2;
 
-/// The skew-symmetric matrix [v]× with [v]× u = v × u.
+/// The skew-symmetric matrix skew(v) with skew(v) u = v × u.
 #[must_use]
 pub fn hat(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
@@ -40,7 +40,7 @@ fn rodrigues_coefficients(theta: f64) -> (f64, f64, f64) {
     }
 }
 
-/// exp([v]×) = I + (sin θ/θ)[v]× + ((1 − cos θ)/θ²)[v]×², θ = |v| (Rodrigues).
+/// exp(skew(v)) = I + (sin θ/θ)skew(v) + ((1 − cos θ)/θ²)skew(v)², θ = |v| (Rodrigues).
 ///
 /// ```
 /// use nalgebra::Vector3;
@@ -77,8 +77,8 @@ pub(crate) fn quaternion_log(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     v * (2.0 * s.atan2(w) / s)
 }
 
-/// The left Jacobian of SO(3): d/dt exp([v]×) · exp([v]×)ᵀ = [J_l(v) v̇]×, with
-/// J_l(v) = I + ((1 − cos θ)/θ²)[v]× + ((θ − sin θ)/θ³)[v]×².
+/// The left Jacobian of SO(3): d/dt exp(skew(v)) · exp(skew(v))ᵀ = skew(J_l(v) v̇), with
+/// J_l(v) = I + ((1 − cos θ)/θ²)skew(v) + ((θ − sin θ)/θ³)skew(v)².
 #[must_use]
 pub fn left_jacobian(v: &Vector3<f64>) -> Matrix3<f64> {
     let (_, b, c) = rodrigues_coefficients(v.norm());
