@@ -21,6 +21,13 @@
 //! - q″: 5 points centred (i−2..i+2) for 2 ≤ i ≤ N−3 (O(h³), O(h⁴) on a uniform grid), 4
 //!   points one-sided (0..3 / the last four) at the two first and two last samples (O(h²)).
 //!
+//! The chain rule is consistent with q only where q is a smooth function of τ, i.e. where
+//! the redundancy angle φ is. Under `RestToRest` the samples crowd in τ at the ends, and a
+//! φ that still moves there (φ̇ ≠ 0 at t₀ while the pose is at rest) is not smooth in τ:
+//! then q̇ = 0 at the ends disagrees with the differences of q. [`joint_derivatives_in_time`]
+//! differentiates in t instead (always consistent with q to O(h²), but zero at the ends only
+//! if q stops there).
+//!
 //! With fewer samples the stencil is all of them (N = 2: q″ = 0, q′ first order; N = 3 or 4:
 //! q″ first order). Each joint is unwrapped (2π steps removed between successive samples)
 //! before differencing, so a joint crossing ±π does not produce a spike.
@@ -223,6 +230,28 @@ pub fn joint_derivatives(scales: &[TimeScale], q: &[[f64; 7]]) -> Result<JointDe
         velocities,
         accelerations,
     })
+}
+
+/// q̇ and q̈ by finite differences in t itself (the same stencils as
+/// [`joint_derivatives`] with τ = t): for q that is not smooth in the path time τ.
+///
+/// ```
+/// use redres::joint_trajectory::joint_derivatives_in_time;
+/// let t = [0.0, 1.0, 2.0, 3.0];
+/// let q: Vec<[f64; 7]> = t.iter().map(|&t| [0.5 * t; 7]).collect();
+/// let d = joint_derivatives_in_time(&t, &q).unwrap();
+/// assert!(d.velocities.iter().all(|v| (v[2] - 0.5).abs() < 1e-15));
+/// ```
+pub fn joint_derivatives_in_time(t: &[f64], q: &[[f64; 7]]) -> Result<JointDerivatives> {
+    let scales: Vec<TimeScale> = t
+        .iter()
+        .map(|&t| TimeScale {
+            tau: t,
+            rate: 1.0,
+            acceleration: 0.0,
+        })
+        .collect();
+    joint_derivatives(&scales, q)
 }
 
 /// `builtin_interfaces/Duration`.

@@ -503,6 +503,14 @@ fn rest_to_rest_joint_rates_vanish_at_the_ends_and_are_second_order() {
     assert!(gc < 1e-12, "{gc:.3e}");
     assert!(g1 < 1e-4 && g2 < 1e-4, "{g1:.3e} {g2:.3e}");
     assert!(dq[0][0].abs() > 0.1, "as given, the ends move");
+    // Differencing in t directly is the as-given case.
+    let t: Vec<f64> = (0..501).map(|i| 10.0 * i as f64 / 500.0).collect();
+    let q: Vec<[f64; 7]> = t
+        .iter()
+        .map(|&t| synthetic_q(t).0.map(wrap_to_pi))
+        .collect();
+    let in_t = redres::joint_trajectory::joint_derivatives_in_time(&t, &q).unwrap();
+    assert_eq!(in_t.velocities, dq);
 }
 
 #[test]
