@@ -6,7 +6,10 @@
 //! wrist 5-6-7, link lengths d1..d4.
 //!
 //! Conventions (millimetres, radians, modified D-H, RPY, the meaning of φ and of the
-//! branches) are those of the project's SPEC.md; each module states the ones it uses.
+//! branches, the singular conditions and the paper's errata) are stated in the
+//! repository's `docs/CONVENTIONS.md` (sections "Units and frames", "D-H table", "Pose
+//! vector", "Redundancy angle φ", "Branches", "Singular conditions", "Errata of the
+//! paper"); each module states the ones it uses.
 //!
 //! - [`fk`]: forward kinematics and the named points S, A, E, W;
 //! - [`jacobian`]: geometric Jacobian, ω = √det(JJᵀ) (and its closed form),
@@ -45,6 +48,7 @@
 )]
 
 pub mod arm;
+#[cfg(feature = "config")]
 pub mod config;
 pub mod error;
 mod fastmath;
@@ -53,14 +57,20 @@ pub mod ik;
 pub mod jacobian;
 pub mod joint_trajectory;
 pub mod joints;
+#[cfg(any(feature = "config", feature = "plot"))]
+pub mod output;
+#[cfg(feature = "config")]
 pub mod path_csv;
+#[cfg(feature = "config")]
 pub mod plan;
+#[cfg(feature = "plot")]
 pub mod plot;
 pub mod pose;
 pub mod resolver;
 pub mod singularity;
 pub mod trajectory;
 pub mod urdf;
+mod vec2;
 
 pub use arm::{Arm, Geometry, JointLimit};
 pub use error::{Error, Result};

@@ -204,9 +204,8 @@ impl Trajectory {
     /// ```
     pub fn new(kind: PathKind, waypoints: &[Waypoint]) -> Result<Self> {
         if waypoints.len() < 2 {
-            return Err(Error::Config {
-                key: "trajectory.waypoints".into(),
-                reason: format!("need at least 2 waypoints, got {}", waypoints.len()),
+            return Err(Error::TooFewWaypoints {
+                got: waypoints.len(),
             });
         }
         for (i, w) in waypoints.iter().enumerate() {
@@ -216,19 +215,18 @@ impl Trajectory {
                 source: Box::new(e),
             })?;
             if !w.t.is_finite() {
-                return Err(Error::Config {
-                    key: format!("trajectory.times[{i}]"),
-                    reason: format!("time {} is not finite", w.t),
+                return Err(Error::NonFinite {
+                    what: "Waypoint::t",
+                    index: i,
+                    value: w.t,
                 });
             }
             if i > 0 && !(w.t > waypoints[i - 1].t) {
-                return Err(Error::Config {
-                    key: format!("trajectory.times[{i}]"),
-                    reason: format!(
-                        "waypoint times must increase strictly: {} after {}",
-                        w.t,
-                        waypoints[i - 1].t
-                    ),
+                return Err(Error::NotIncreasing {
+                    what: "Waypoint::t",
+                    index: i,
+                    value: w.t,
+                    previous: waypoints[i - 1].t,
                 });
             }
         }
@@ -374,10 +372,7 @@ impl Trajectory {
     /// `count` ≥ 2 samples equally spaced in time over the whole span, ends included.
     pub fn sample(&self, count: usize) -> Result<Vec<Sample>> {
         if count < 2 {
-            return Err(Error::Config {
-                key: "trajectory.samples".into(),
-                reason: format!("need at least 2 samples, got {count}"),
-            });
+            return Err(Error::TooFewSamples { got: count });
         }
         let (t0, t1) = self.span;
         let times: Vec<f64> = (0..count)
@@ -412,19 +407,15 @@ impl Trajectory {
     /// ```
     pub fn sample_at(&self, times: &[f64]) -> Result<Vec<Sample>> {
         if times.len() < 2 {
-            return Err(Error::Config {
-                key: "trajectory.samples".into(),
-                reason: format!("need at least 2 samples, got {}", times.len()),
-            });
+            return Err(Error::TooFewSamples { got: times.len() });
         }
         for (i, w) in times.windows(2).enumerate() {
             if !(w[1] > w[0]) {
-                return Err(Error::Config {
-                    key: format!("trajectory.samples[{}]", i + 1),
-                    reason: format!(
-                        "sample times must increase strictly: {} after {}",
-                        w[1], w[0]
-                    ),
+                return Err(Error::NotIncreasing {
+                    what: "sample time",
+                    index: i + 1,
+                    value: w[1],
+                    previous: w[0],
                 });
             }
         }
