@@ -15,6 +15,7 @@ mod props;
 mod resolver;
 mod robot;
 mod singularity;
+mod trajectory;
 mod urdf;
 mod urdf_import;
 mod velocity;
