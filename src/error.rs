@@ -257,6 +257,12 @@ pub enum Error {
         /// What failed.
         reason: String,
     },
+    /// A path's poses or times, or a request to a trajectory, are wrong.
+    #[error("trajectory: {0}")]
+    Trajectory(#[from] crate::trajectory::TrajectoryError),
+    /// The input of the joint derivatives or of the ROS joint trajectory is wrong.
+    #[error("joint trajectory: {0}")]
+    JointTrajectory(#[from] crate::joint_trajectory::JointTrajectoryError),
     /// A figure could not be drawn or encoded.
     #[error("figure {name}: {reason}")]
     Figure {
@@ -283,6 +289,39 @@ pub enum Error {
         /// The operating system's error.
         #[source]
         source: std::io::Error,
+    },
+    /// A sample of a path failed (e.g. its wrist centre is on the joint-1 axis); `source`
+    /// says how.
+    #[error("sample {index} (t = {t} s): {source}")]
+    AtSample {
+        /// Sample index.
+        index: usize,
+        /// Its time, s.
+        t: f64,
+        /// What went wrong there.
+        source: Box<Error>,
+    },
+    /// A file read back (a plan's `trajectory.csv` or `summary.json`) is malformed: a
+    /// missing column or key, a field that is not a number.
+    #[error("{}: {}{reason}", path.display(), location(&None, *line))]
+    Malformed {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line, when known.
+        line: Option<usize>,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Data read from a file failed a check of the library (times that do not increase, a
+    /// sample the kinematics reject); `source` says which.
+    #[error("{}: {}{source}", path.display(), location(&None, *line))]
+    InFile {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line, when known.
+        line: Option<usize>,
+        /// The library's error.
+        source: Box<Error>,
     },
     /// The robot model refused (a bad `[robot]` field, a joint outside its limits, a path
     /// that leaves them); boxed because [`crate::robot::RobotError`] can hold an `Error`.

@@ -235,10 +235,9 @@ fn tool_and_base_frames_resolve_the_model_path_and_track_the_tcp() {
         .map(|s| {
             let pose = robot.tcp_pose(&s.pose);
             Sample {
-                t: s.t,
                 xyz_rpy: pose.to_xyz_rpy(),
-                velocity: [0.0; 6],
                 pose,
+                ..s.clone()
             }
         })
         .collect();
@@ -268,7 +267,7 @@ fn tool_and_base_frames_resolve_the_model_path_and_track_the_tcp() {
 }
 
 #[test]
-fn wrist_sample_rates_are_the_derivative_of_the_wrist_pose_vector() {
+fn wrist_sample_twist_is_the_derivative_of_the_wrist_pose() {
     let p =
         config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml")).unwrap();
     let robot = odd_robot();
@@ -277,16 +276,16 @@ fn wrist_sample_rates_are_the_derivative_of_the_wrist_pose_vector() {
     let mut worst: f64 = 0.0;
     for i in (1..w.len() - 1).step_by(97) {
         let dt = w[i + 1].t - w[i - 1].t;
-        for c in 0..6 {
-            let mut d = w[i + 1].xyz_rpy[c] - w[i - 1].xyz_rpy[c];
-            if c >= 3 {
-                d = redres::wrap_to_pi(d);
-            }
-            let fd = d / dt;
-            worst = worst.max((fd - w[i].velocity[c]).abs() / (1.0 + fd.abs()));
+        let v = (w[i + 1].pose.position() - w[i - 1].pose.position()) / dt;
+        let dr = w[i + 1].pose.rotation() * w[i - 1].pose.rotation().transpose();
+        let om = nalgebra::Rotation3::from_matrix_unchecked(dr).scaled_axis() / dt;
+        for c in 0..3 {
+            worst = worst
+                .max((v[c] - w[i].linear_velocity[c]).abs() / (1.0 + v[c].abs()))
+                .max((om[c] - w[i].angular_velocity[c]).abs() / (1.0 + om[c].abs()));
         }
     }
-    println!("wrist rates vs central differences: worst relative error {worst:.2e}");
+    println!("wrist twist vs central differences: worst relative error {worst:.2e}");
     assert!(worst < 1e-4, "{worst}");
 }
 

@@ -16,6 +16,8 @@ mod resolver;
 mod robot;
 mod robot_plan;
 mod singularity;
+mod trajectory;
 mod urdf;
 mod urdf_import;
 mod velocity;
+mod view;

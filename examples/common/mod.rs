@@ -26,8 +26,15 @@ fn run(path: PathBuf) -> Result<(), redres::Error> {
     let t_fig = std::time::Instant::now();
     if p.output.figures {
         let knots: Vec<f64> = p.trajectory.waypoints().iter().map(|w| w.t).collect();
-        let files =
+        let mut files =
             redres::plot::figures::figure_files(&p.output.name, &p.robot, &r.samples, res, &knots)?;
+        // The case examples draw the GIF of the arm whatever `[output] animation` says (it
+        // is off in the configs so that `redres plan` stays fast).
+        files.push(redres::plot::animation::gif_file(
+            &p.robot.model_arm(),
+            &redres::robot::model_resolution(&p.robot, res),
+            &p.output.name,
+        )?);
         written.extend(redres::output::write_set(
             std::path::Path::new("plots"),
             &files,

@@ -59,6 +59,11 @@ pub enum Command {
         after_help = "Examples:\n  redres import-urdf arm.urdf > robot.toml\n  redres import-urdf arm.urdf --base-link base_link --tip-link tool0 > robot.toml\n  redres fk --robot robot.toml --joints 0,1,0,1,0,1,0\n\nThe chain runs from --base-link (default: the root link) to --tip-link (default: the single leaf);\nits 7 revolute/continuous joints must have the structure of the model's D-H table at the zero\nconfiguration: axis 1 ⟂ 2 meeting at S; 2 ∥ 3 ∥ 4 with S and the feet on axes 3, 4 in one plane P\nperpendicular to them; axis 5 in P meeting axis 4 at a right angle; axes 5, 6, 7 meeting at W with\n5 ⟂ 6 ⟂ 7. Whatever the link frames are, the import finds geometry (d1..d4), base, tool,\njoint_offsets, joint_directions and limits (`continuous` for a continuous joint), then checks FK of\nthe URDF against the imported robot on 1000 random joint vectors (≤ 1e-6 mm, 1e-9 rad) or refuses.\nA chain that breaks the topology gets one line naming the first joint pair and by how much."
     )]
     ImportUrdf(ImportUrdfArgs),
+    /// Write DIR/view.html: an offline page showing the arm of a plan output DIR moving.
+    #[command(
+        after_help = "Example:\n  redres plan configs/case3.toml --out out/case3 && redres view out/case3\n\nReads DIR/trajectory.csv and DIR/summary.json; the page embeds its data and loads no URL."
+    )]
+    View(ViewArgs),
 }
 
 /// `redres import-urdf`.
@@ -72,6 +77,13 @@ pub struct ImportUrdfArgs {
     /// The link the chain ends at (the TCP; default: the single leaf link).
     #[arg(long, value_name = "NAME")]
     pub tip_link: Option<String>,
+}
+
+/// `redres view`.
+#[derive(Debug, Args)]
+pub struct ViewArgs {
+    /// A `redres plan` output directory (with trajectory.csv and summary.json).
+    pub dir: std::path::PathBuf,
 }
 
 /// `redres urdf`.
@@ -135,6 +147,9 @@ pub struct PlanArgs {
     /// Do not draw figures (overrides [output].figures).
     #[arg(long)]
     pub no_figures: bool,
+    /// Also draw {name}_arm.gif, the arm moving along the path (overrides [output].animation).
+    #[arg(long)]
+    pub animation: bool,
     /// Link lengths d1,d2,d3,d4 in mm (overrides [robot].geometry).
     #[arg(long, value_name = "D1,D2,D3,D4", allow_hyphen_values = true)]
     pub geometry: Option<String>,

@@ -3,6 +3,7 @@
 
 mod args;
 mod output;
+mod view;
 
 use args::{Cli, Command};
 use clap::Parser;
@@ -64,6 +65,7 @@ pub fn run() -> Result<ExitCode, CliError> {
         Command::Plan(a) => output::plan(a)?,
         Command::Urdf(a) => output::urdf(a)?,
         Command::ImportUrdf(a) => output::import_urdf(a)?,
+        Command::View(a) => view::run(a)?,
     };
     println!("{out}");
     Ok(ExitCode::SUCCESS)

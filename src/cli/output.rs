@@ -270,6 +270,9 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
     if a.no_figures {
         p.output.figures = false;
     }
+    if a.animation {
+        p.output.animation = true;
+    }
     if let Some(path) = &a.robot {
         p.robot = redres::config::load_robot(path)?;
     }
@@ -293,12 +296,20 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
     let r = redres::plan::run(&p, &|| bar.inc(1))?;
     bar.finish_and_clear();
     let res = &r.resolution;
-    let figures = if p.output.figures {
+    let mut figures = if p.output.figures {
         let knots: Vec<f64> = p.trajectory.waypoints().iter().map(|w| w.t).collect();
         redres::plot::figures::figure_files(&p.output.name, &p.robot, &r.samples, res, &knots)?
     } else {
         Vec::new()
     };
+    if p.output.animation {
+        // The GIF draws the model (frame 0, W) from the model's joints.
+        figures.push(redres::plot::animation::gif_file(
+            &p.robot.model_arm(),
+            &redres::robot::model_resolution(&p.robot, res),
+            &p.output.name,
+        )?);
+    }
     let written = redres::plan::write_outputs(&p.output.dir, &p, &r, figures)?;
     let v = &res.verification;
     if a.json {

@@ -62,7 +62,7 @@ mod resolve;
 
 pub use error::RobotError;
 pub use joint_map::{continue_from, representative_near, JointMap};
-pub use resolve::resolve;
+pub use resolve::{model_resolution, resolve};
 
 use crate::arm::{Arm, Geometry, JointLimit};
 use crate::fk::frames;

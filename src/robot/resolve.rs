@@ -22,48 +22,27 @@ use crate::trajectory::Sample;
 use nalgebra::Vector3;
 use std::borrow::Cow;
 
-/// `pitch` closer to ±π/2 than this (|cos| below it) has no roll/yaw rates (gimbal lock).
-const GIMBAL_COS: f64 = 1e-9;
-
 impl Robot {
     /// The sample of the wrist (frame 7 in frame 0) for a sample of the TCP in the world:
-    /// pose base⁻¹·T·tool⁻¹, and its pose-vector rates from the TCP's twist
-    /// (ω_W = ω, v_W = v_tcp − ω × (p_tcp − p_W), both rotated into frame 0). At a wrist
-    /// pitch of ±π/2 the roll and yaw rates do not exist: they are NaN there, which only
-    /// the velocity method reads (and refuses).
+    /// pose base⁻¹·T·tool⁻¹, and its twist ω_W = ω, v_W = v_tcp − ω × (p_tcp − p_W), both
+    /// rotated into frame 0. `xyz_rpy` is the wrist pose's (not unwrapped along a path).
     #[must_use]
     pub fn wrist_sample(&self, s: &Sample) -> Sample {
         let pose = self.wrist_pose(&s.pose);
-        let x = pose.to_xyz_rpy();
-        let v = &s.velocity;
-        let w = resolver::velocity::angular_velocity(
-            [s.xyz_rpy[3], s.xyz_rpy[4], s.xyz_rpy[5]],
-            [v[3], v[4], v[5]],
-        );
-        let w = Vector3::new(w[0], w[1], w[2]);
-        let wrist_world = self.base_rigid().then(&super::Rigid::of(&pose));
+        let w = Vector3::from(s.angular_velocity);
+        let wrist_world = super::Rigid::of(&self.base).then(&super::Rigid::of(&pose));
         let r = s.pose.position() - wrist_world.p;
-        let vw = Vector3::new(v[0], v[1], v[2]) - w.cross(&r);
-        let rb = *self.base.rotation();
-        let (w0, v0) = (rb.transpose() * w, rb.transpose() * vw);
-        let (sp, cp) = x[4].sin_cos();
-        let (sy, cy) = x[5].sin_cos();
-        let (dr, dp, dy) = if cp.abs() < GIMBAL_COS {
-            (f64::NAN, -sy * w0.x + cy * w0.y, f64::NAN)
-        } else {
-            let dr = (cy * w0.x + sy * w0.y) / cp;
-            (dr, -sy * w0.x + cy * w0.y, w0.z + sp * dr)
-        };
+        let vw = Vector3::from(s.linear_velocity) - w.cross(&r);
+        let rbt = self.base.rotation().transpose();
+        let (w0, v0) = (rbt * w, rbt * vw);
         Sample {
             t: s.t,
-            xyz_rpy: x,
-            velocity: [v0.x, v0.y, v0.z, dr, dp, dy],
+            xyz_rpy: pose.to_xyz_rpy(),
+            linear_velocity: [v0.x, v0.y, v0.z],
+            angular_velocity: [w0.x, w0.y, w0.z],
+            time_scale: s.time_scale,
             pose,
         }
-    }
-
-    fn base_rigid(&self) -> super::Rigid {
-        super::Rigid::of(&self.base)
     }
 }
 
@@ -122,6 +101,17 @@ pub fn resolve(
         tcp_errors(robot, samples, &mut res);
     }
     Ok(res)
+}
+
+/// `res` with the model's joints (θ_model = direction·q + offset) in place of the robot's,
+/// for drawings of the model (e.g. the arm animation, which draws frame 0 and W).
+#[must_use]
+pub fn model_resolution(robot: &Robot, res: &Resolution) -> Resolution {
+    let mut out = res.clone();
+    for s in &mut out.samples {
+        s.joints = robot.to_model(&Joints::new_unchecked(s.joints)).to_array();
+    }
+    out
 }
 
 /// The path made continuous without a limit check: the first sample's representative
