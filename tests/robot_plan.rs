@@ -237,7 +237,7 @@ fn tool_and_base_frames_resolve_the_model_path_and_track_the_tcp() {
             Sample {
                 xyz_rpy: pose.to_xyz_rpy(),
                 pose,
-                ..s.clone()
+                ..*s
             }
         })
         .collect();

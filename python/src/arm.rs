@@ -107,7 +107,7 @@ fn arm_from_toml(path: &Path) -> BindResult<Arm> {
     })?;
     if table.contains_key("trajectory") {
         // A plan config: the library's own validation, all of it.
-        return Ok(redres::config::load(path)?.arm);
+        return arm_of_robot(path, &redres::config::load(path)?.robot);
     }
     if let Some(k) = table.keys().find(|k| k.as_str() != "robot") {
         return Err(config_error(
@@ -119,40 +119,32 @@ fn arm_from_toml(path: &Path) -> BindResult<Arm> {
         )
         .into());
     }
-    let Some(robot) = table.get("robot") else {
-        return Err(config_error(path, None, "robot", "no [robot] section".into()).into());
-    };
-    let raw: redres::config::RawRobot = robot
-        .clone()
-        .try_into()
-        .map_err(|e: toml::de::Error| config_error(path, None, "robot", e.message().into()))?;
-    // The same checks as `RawConfig::validate` applies to `[robot]` (the library has no
-    // entry point for the section alone).
-    let geometry = match raw.geometry {
-        Some(d) => Geometry::new(d[0], d[1], d[2], d[3])
-            .map_err(|e| config_error(path, None, "robot.geometry", e.to_string()))?,
-        None => Geometry::PAPER,
-    };
-    let mut arm = Arm::new(geometry);
-    if let Some(l) = raw.limits {
-        if l.len() != 7 {
-            return Err(config_error(
-                path,
-                None,
-                "robot.limits",
-                format!("need 7 [min, max] pairs, got {}", l.len()),
-            )
-            .into());
-        }
-        let mut lim = [JointLimit::FREE; 7];
-        for (j, [lo, hi]) in l.iter().enumerate() {
-            lim[j] = JointLimit::new(j + 1, *lo, *hi).map_err(|e| {
+    arm_of_robot(path, &redres::config::load_robot(path)?)
+}
+
+/// The model arm of a robot that is the model: identity base and tool, the model's joint
+/// conventions, limits within [−π, π]. Anything else is refused, naming the key (the
+/// Python `Arm` has no tool, base or joint conventions yet).
+fn arm_of_robot(path: &Path, robot: &redres::robot::Robot) -> BindResult<Arm> {
+    let plain = redres::robot::Robot::new(*robot.arm().geometry()).with_limits(*robot.limits());
+    if *robot != plain {
+        return Err(config_error(
+            path,
+            None,
+            "robot",
+            "base, tool, joint_offsets and joint_directions are not supported by the Python Arm yet (use the redres CLI)".into(),
+        )
+        .into());
+    }
+    let mut lim = [JointLimit::FREE; 7];
+    for (j, l) in robot.limits().iter().enumerate() {
+        if let Some(l) = l {
+            lim[j] = JointLimit::new(j + 1, l.min(), l.max()).map_err(|e| {
                 config_error(path, None, &format!("robot.limits[{j}]"), e.to_string())
             })?;
         }
-        arm = arm.with_limits(lim);
     }
-    Ok(arm)
+    Ok(robot.arm().clone().with_limits(lim))
 }
 
 fn matrices<'py>(

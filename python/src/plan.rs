@@ -59,7 +59,7 @@ impl PyPlan {
         let knots: Vec<f64> = p.trajectory.waypoints().iter().map(|w| w.t).collect();
         redres::plot::figures::figure_files(
             &p.output.name,
-            &p.arm,
+            &p.robot,
             &self.run.samples,
             &self.run.resolution,
             &knots,
@@ -140,7 +140,7 @@ impl PyPlan {
     #[getter]
     fn arm(&self) -> crate::arm::PyArm {
         crate::arm::PyArm {
-            arm: self.plan.arm.clone(),
+            arm: self.plan.robot.model_arm(),
         }
     }
     /// The dict of ``summary.json`` (method, branch, status, costs, verification,
