@@ -427,7 +427,7 @@ impl Robot {
     /// let mut spec = RobotSpec::default();
     /// spec.joint_directions = Some(vec![1, 1, -1, 1, 1, 1, 0]);
     /// let e = Robot::from_spec(&spec).unwrap_err();
-    /// assert_eq!(e, RobotError::InvalidDirection { index: 6, value: 0 });
+    /// assert!(matches!(e, RobotError::InvalidDirection { index: 6, value: 0 }));
     /// assert_eq!(Robot::from_spec(&RobotSpec::default()).unwrap(), Robot::paper());
     /// ```
     pub fn from_spec(spec: &RobotSpec) -> Result<Self, RobotError> {
