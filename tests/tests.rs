@@ -13,6 +13,8 @@ mod kinematics;
 mod plot;
 mod props;
 mod resolver;
+mod robot;
 mod singularity;
 mod urdf;
+mod urdf_import;
 mod velocity;
