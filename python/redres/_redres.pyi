@@ -16,14 +16,23 @@ class RedresError(ValueError):
     """Bad input or a library failure; the message names what and where."""
 
 class Arm:
-    """The arm: link lengths d1..d4 (mm) and joint limits (rad).
+    """The arm: link lengths d1..d4 (mm), base, tool, joint offsets and directions, and
+    joint limits (rad).
 
-    A pose is a (4, 4) homogeneous transform of frame {7} (origin: the wrist centre W, mm)
-    or ``[x, y, z, roll, pitch, yaw]`` (mm, rad; R = Rz(yaw) Ry(pitch) Rx(roll)).
+    Poses are the tool centre point (TCP) in the world: a (4, 4) homogeneous transform or
+    ``[x, y, z, roll, pitch, yaw]`` (mm, rad; R = Rz(yaw) Ry(pitch) Rx(roll)). FK is
+    ``base @ T_0_7(direction * q + offset) @ tool``; joints are the user's.
     """
 
     def __init__(
-        self, geometry: Optional[ArrayLike] = None, *, limits: Optional[ArrayLike] = None
+        self,
+        geometry: Optional[ArrayLike] = None,
+        *,
+        tool: Optional[ArrayLike] = None,
+        base: Optional[ArrayLike] = None,
+        joint_offsets: Optional[ArrayLike] = None,
+        joint_directions: Optional[Sequence[int]] = None,
+        limits: Optional[Union[ArrayLike, Sequence[Optional[Sequence[float]]]]] = None,
     ) -> None: ...
     @staticmethod
     def from_toml(path: Path) -> "Arm":
@@ -32,22 +41,44 @@ class Arm:
     def geometry(self) -> Tuple[float, float, float, float]:
         """(d1, d2, d3, d4), mm."""
     @property
+    def tool(self) -> npt.NDArray[np.float64]:
+        """(4, 4): the TCP in frame {7} (origin W)."""
+    @property
+    def base(self) -> npt.NDArray[np.float64]:
+        """(4, 4): frame {0} in the world."""
+    @property
+    def joint_offsets(self) -> npt.NDArray[np.float64]:
+        """(7,), rad: model joint i = direction_i * q_i + offset_i."""
+    @property
+    def joint_directions(self) -> List[int]:
+        """7 signs, 1 or -1."""
+    @property
     def limits(self) -> npt.NDArray[np.float64]:
-        """(7, 2) array of [min, max] per joint, rad."""
-    def fk(self, q: ArrayLike) -> npt.NDArray[np.float64]:
-        """q (7,) -> T (4, 4); q (N, 7) -> (N, 4, 4)."""
+        """(7, 2) array of [min, max] per joint, rad; [-inf, inf] for a continuous joint."""
+    def fk(self, q: ArrayLike, *, wrist: bool = False) -> npt.NDArray[np.float64]:
+        """q (7,) -> T of the TCP (4, 4); q (N, 7) -> (N, 4, 4). ``wrist=True``: frame {7}."""
     def jacobian(self, q: ArrayLike) -> npt.NDArray[np.float64]:
-        """q (7,) -> J (6, 7); q (N, 7) -> (N, 6, 7). Rows 0-2 angular, 3-5 linear (mm/rad)."""
+        """q (7,) -> J (6, 7) at the TCP in the world; q (N, 7) -> (N, 6, 7).
+        Rows 0-2 angular, 3-5 linear (mm/rad)."""
     @overload
     def manipulability(self, q: Sequence[float]) -> float: ...
     @overload
     def manipulability(self, q: ArrayLike) -> Union[float, npt.NDArray[np.float64]]: ...
     def ik(
-        self, pose: ArrayLike, phi: float, branch: Optional[Sequence[int]] = None
+        self,
+        pose: ArrayLike,
+        phi: float,
+        branch: Optional[Sequence[int]] = None,
+        *,
+        seed: Optional[ArrayLike] = None,
     ) -> npt.NDArray[np.float64]:
-        """The joints (7,) for pose T at redundancy angle phi on branch (default (1, 1, 1))."""
-    def ik_all(self, pose: ArrayLike, phi: float) -> npt.NDArray[np.float64]:
-        """(8, 7): all branches at phi, rows in the order of ``Arm.branches()``."""
+        """The joints (7,) for TCP pose T at redundancy angle phi on branch (default
+        (1, 1, 1)), each the representative within its limits nearest seed (default 0)."""
+    def ik_all(
+        self, pose: ArrayLike, phi: float, *, seed: Optional[ArrayLike] = None
+    ) -> npt.NDArray[np.float64]:
+        """(8, 7): all branches at phi, rows in the order of ``Arm.branches()``; NaN rows
+        where a joint has no angle within its limits."""
     def ik_batch(
         self,
         poses: ArrayLike,
@@ -62,12 +93,12 @@ class Arm:
     def singular_set(self, pose: ArrayLike) -> Dict[str, Any]:
         """{'singular_phis': [...], 'pose_conditions': [...]}."""
     def recover(self, q: ArrayLike) -> Tuple[npt.NDArray[np.float64], float, Branch]:
-        """(T, phi, branch) of a joint vector."""
+        """(T of the TCP, phi, branch) of a joint vector."""
     @staticmethod
     def branches() -> List[Branch]:
         """The 8 branches in the library's order."""
     def urdf(self) -> str:
-        """URDF of the arm (metres; link 'tip' is frame {7} at W)."""
+        """URDF of the arm (metres; link 'tip' is frame {7} at W, 'tool' the TCP)."""
     @staticmethod
     def pose(xyzrpy: ArrayLike) -> npt.NDArray[np.float64]:
         """(4, 4) transform from [x, y, z, roll, pitch, yaw]."""

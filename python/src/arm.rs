@@ -1,6 +1,8 @@
-//! `redres.Arm`: kinematics, IK, feasible φ, singular φ and the way back, one method per
-//! library entry point (`fk::fk`, `jacobian::*`, `ik::*`, `singularity::predict`,
-//! `urdf::to_urdf`).
+//! `redres.Arm`: kinematics, IK, feasible φ, singular φ and the way back of a
+//! [`redres::robot::Robot`] (the paper's arm with base, tool, joint conventions and limits),
+//! one method per library entry point (`Robot::fk`, `Robot::jacobian_tcp`, `Robot::ik`,
+//! `Robot::recover`, `ik::feasible_phi` and `singularity::predict` on the wrist pose,
+//! `urdf::robot_to_urdf`).
 
 use crate::convert::{
     branch as parse_branch, branch_tuple, f64_array, joint_rows, joints, one_pose, pose_matrix,
@@ -12,15 +14,24 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rayon::prelude::*;
-use redres::{fk, ik, jacobian, singularity, Arm, Branch, Geometry, JointLimit, Pose};
+use redres::robot::{Limits, Robot, RobotError, RobotIkSolution};
+use redres::{ik, jacobian, singularity, Arm, Branch, Geometry, JointLimit, Joints, Pose, Sign};
 use std::path::{Path, PathBuf};
 
-/// The arm: link lengths d1..d4 (mm) and joint limits (rad).
+/// The arm: link lengths d1..d4 (mm), where it stands (base), what it holds (tool), the
+/// user's joint zeros and directions, and joint limits.
 ///
-/// ``redres.Arm()`` is the paper's arm (d = 10, 20, 30, 20 mm, no limits). Angles are in
-/// radians, lengths in millimetres; a pose is a 4×4 homogeneous transform of frame {7}
-/// (its origin is the wrist centre W) or a 6-vector ``[x, y, z, roll, pitch, yaw]`` with
+/// ``redres.Arm()`` is the paper's arm (d = 10, 20, 30, 20 mm, identity base and tool,
+/// continuous joints). Angles are in radians, lengths in millimetres; a pose is a 4×4
+/// homogeneous transform or a 6-vector ``[x, y, z, roll, pitch, yaw]`` with
 /// R = Rz(yaw)·Ry(pitch)·Rx(roll).
+///
+/// Every method speaks the user's frames: poses are the tool centre point (TCP) in the
+/// world, joints are the user's. FK is ``T_world_tcp = base · T_0_7(θ) · tool`` with the
+/// model's joints θ_i = direction_i·q_i + offset_i; IK solves the model for the wrist pose
+/// ``base⁻¹ · T · tool⁻¹`` (frame {7}, origin the wrist centre W) and maps the joints back.
+/// The redundancy angle phi, the branch, the feasible and singular phi sets and ω are the
+/// model's, at W (they do not depend on the tool).
 ///
 /// >>> import numpy as np, redres
 /// >>> arm = redres.Arm()
@@ -34,13 +45,26 @@ use std::path::{Path, PathBuf};
 /// >>> round(phi, 12), br
 /// (0.5, (1, 1, 1))
 ///
-/// ``Arm(geometry=None, *, limits=None)``:
+/// ``Arm(geometry=None, *, tool=None, base=None, joint_offsets=None,
+/// joint_directions=None, limits=None)``:
 ///
-/// ``geometry``: ``[d1, d2, d3, d4]`` in mm (default: the paper's 10, 20, 30, 20);
-/// each finite, > 0 and ≤ 1e6. ``limits``: a (7, 2) array of ``[min, max]`` per joint
-/// in rad, −π ≤ min ≤ max ≤ π (default: none). Tool and base frames are not yet
-/// supported.
+/// - ``geometry``: ``[d1, d2, d3, d4]`` in mm (default: the paper's 10, 20, 30, 20);
+///   each finite, > 0 and ≤ 1e6.
+/// - ``tool``: the TCP in frame {7} (whose origin is W), ``base``: frame {0} in the world;
+///   each a (4, 4) transform or ``[x, y, z, roll, pitch, yaw]`` (default: identity).
+/// - ``joint_offsets``: 7 angles, rad, and ``joint_directions``: 7 signs (1 or -1): the
+///   model's joint i is ``direction_i * q_i + offset_i`` (default: 0 and 1).
+/// - ``limits``: per joint ``[min, max]`` in rad in the user's joint space (any finite
+///   range, e.g. ±2π) or ``None`` for a continuous joint; a list of 7 such entries or a
+///   (7, 2) array in which a row ``[-inf, inf]`` is a continuous joint (default: all
+///   continuous). IK returns, per joint, the 2π-representative within the limits nearest
+///   the seed (default 0).
 ///
+/// >>> tool = [0, 0, 15, 0, 0, 0]                      # a 15 mm tool along z7
+/// >>> a = redres.Arm(tool=tool, base=[100, 0, 50, 0, 0, np.pi / 2], limits=[(-4, 4)] * 7)
+/// >>> q = a.ik([120, 30, 60, 0.1, 0.2, 0.3], 0.4)
+/// >>> bool(np.allclose(a.fk(q), a.pose([120, 30, 60, 0.1, 0.2, 0.3]), atol=1e-9))
+/// True
 /// >>> redres.Arm([10, 20, 30, 25]).geometry
 /// (10.0, 20.0, 30.0, 25.0)
 /// >>> redres.Arm([10, -1, 30, 20])
@@ -50,7 +74,16 @@ use std::path::{Path, PathBuf};
 #[pyclass(name = "Arm", module = "redres", frozen, eq)]
 #[derive(Clone, PartialEq)]
 pub struct PyArm {
-    pub arm: Arm,
+    pub robot: Robot,
+}
+
+impl PyArm {
+    /// The arm of a library [`Arm`] (as a plan config gives it).
+    pub fn from_arm(arm: &Arm) -> Self {
+        PyArm {
+            robot: Robot::from_arm(arm),
+        }
+    }
 }
 
 /// `ik_batch`'s result: joints (N, 7) and ok (N,).
@@ -59,13 +92,75 @@ type BatchOut<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>);
 /// `recover`'s result: T, phi, branch.
 type RecoverOut<'py> = (Bound<'py, PyAny>, f64, (i8, i8, i8));
 
-/// One IK solve from plain data: what `ik` and every row of `ik_batch` run.
-fn solve_row(arm: &Arm, pose: &PoseRow, phi: f64, br: Branch) -> BindResult<[f64; 7]> {
-    let pose = pose.to_pose()?;
-    Ok(ik::solve(arm, &pose, phi, br)?.joints.to_array())
+/// A solution whose joints all fit their limits, or the error naming the first that does
+/// not.
+fn within_limits(robot: &Robot, sol: RobotIkSolution) -> BindResult<[f64; 7]> {
+    match sol.limits {
+        Limits::Within => Ok(sol.joints.to_array()),
+        Limits::Outside { joint } => {
+            let l = robot.limits()[joint - 1].unwrap_or(JointLimit::FREE);
+            Err(RobotError::OutsideLimits {
+                joint,
+                value: sol.joints.to_array()[joint - 1],
+                min: l.min(),
+                max: l.max(),
+            }
+            .into())
+        }
+    }
 }
 
-fn limits_from(obj: &Bound<'_, PyAny>) -> PyResult<[JointLimit; 7]> {
+/// One IK solve from plain data: what `ik` and every row of `ik_batch` run.
+fn solve_row(
+    robot: &Robot,
+    pose: &PoseRow,
+    phi: f64,
+    br: Branch,
+    seed: Option<&Joints>,
+) -> BindResult<[f64; 7]> {
+    let pose = pose.to_pose()?;
+    let sol = robot.ik(&pose, phi, br, seed)?;
+    within_limits(robot, sol)
+}
+
+/// One limit from a row `[min, max]`: `[-inf, inf]` is continuous (`None`).
+fn limit_of(j: usize, lo: f64, hi: f64) -> BindResult<Option<JointLimit>> {
+    if lo == f64::NEG_INFINITY && hi == f64::INFINITY {
+        return Ok(None);
+    }
+    Ok(Some(JointLimit::new_any(j + 1, lo, hi)?))
+}
+
+/// `limits`: a list of 7 entries (`None` or `[min, max]`), or a (7, 2) array.
+fn limits_from(obj: &Bound<'_, PyAny>) -> PyResult<[Option<JointLimit>; 7]> {
+    let mut lim = [None; 7];
+    let is_array = obj.cast::<numpy::PyUntypedArray>().is_ok();
+    if !is_array {
+        if let Ok(items) = obj.extract::<Vec<Bound<'_, PyAny>>>() {
+            if items.len() != 7 {
+                return Err(value(format!(
+                    "limits: expected 7 entries ([min, max] or None per joint), got {}",
+                    items.len()
+                ))
+                .into());
+            }
+            for (j, (item, slot)) in items.iter().zip(lim.iter_mut()).enumerate() {
+                if item.is_none() {
+                    continue;
+                }
+                let a = f64_array(item, &format!("limits[{j}]"))?;
+                let [lo, hi] = a.data.as_slice() else {
+                    return Err(value(format!(
+                        "limits[{j}]: expected [min, max] or None, got shape {:?}",
+                        a.shape
+                    ))
+                    .into());
+                };
+                *slot = limit_of(j, *lo, *hi)?;
+            }
+            return Ok(lim);
+        }
+    }
     let a = f64_array(obj, "limits")?;
     if a.shape != [7, 2] {
         return Err(value(format!(
@@ -74,12 +169,50 @@ fn limits_from(obj: &Bound<'_, PyAny>) -> PyResult<[JointLimit; 7]> {
         ))
         .into());
     }
-    let v = &a.data;
-    let mut lim = [JointLimit::FREE; 7];
-    for (j, l) in lim.iter_mut().enumerate() {
-        *l = JointLimit::new(j + 1, v[2 * j], v[2 * j + 1]).map_err(BindError::from)?;
+    for (j, slot) in lim.iter_mut().enumerate() {
+        *slot = limit_of(j, a.data[2 * j], a.data[2 * j + 1])?;
     }
     Ok(lim)
+}
+
+/// Seven numbers (`what`: offsets, seed).
+fn seven(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 7]> {
+    let a = f64_array(obj, what)?;
+    <[f64; 7]>::try_from(a.data.as_slice())
+        .ok()
+        .filter(|_| a.shape.len() == 1)
+        .ok_or_else(|| {
+            value(format!(
+                "{what}: expected 7 numbers, got shape {:?}",
+                a.shape
+            ))
+            .into()
+        })
+}
+
+/// Seven joint directions, each 1 or -1.
+fn directions(obj: &Bound<'_, PyAny>) -> PyResult<[Sign; 7]> {
+    let v = seven(obj, "joint_directions")?;
+    let mut out = [Sign::Pos; 7];
+    for (j, (&d, slot)) in v.iter().zip(out.iter_mut()).enumerate() {
+        *slot = if d == 1.0 {
+            Sign::Pos
+        } else if d == -1.0 {
+            Sign::Neg
+        } else {
+            return Err(value(format!(
+                "joint_directions[{j}] = {d}: a direction is 1 or -1"
+            ))
+            .into());
+        };
+    }
+    Ok(out)
+}
+
+/// The wrist pose (frame {7} in frame {0}) of a TCP pose in the world.
+fn wrist_of(robot: &Robot, obj: &Bound<'_, PyAny>) -> PyResult<Pose> {
+    let tcp = one_pose(obj, "T")?;
+    Ok(robot.wrist_pose(&tcp))
 }
 
 /// A config error in the library's form (`config FILE: line N: KEY: REASON`).
@@ -191,12 +324,16 @@ fn where_(batch: bool, what: &str, i: usize) -> String {
 impl PyArm {
     // Documented on the class (Python shows the class docstring for the constructor).
     #[new]
-    #[pyo3(signature = (geometry=None, *, limits=None))]
+    #[pyo3(signature = (geometry=None, *, tool=None, base=None, joint_offsets=None, joint_directions=None, limits=None))]
     fn new(
         geometry: Option<&Bound<'_, PyAny>>,
+        tool: Option<&Bound<'_, PyAny>>,
+        base: Option<&Bound<'_, PyAny>>,
+        joint_offsets: Option<&Bound<'_, PyAny>>,
+        joint_directions: Option<&Bound<'_, PyAny>>,
         limits: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let g = match geometry {
+        let g = match given(geometry) {
             None => Geometry::PAPER,
             Some(obj) => {
                 let a = f64_array(obj, "geometry")?;
@@ -210,13 +347,25 @@ impl PyArm {
                 Geometry::from_slice(&a.data).map_err(BindError::from)?
             }
         };
-        let mut arm = Arm::new(g);
-        if let Some(l) = limits {
-            if !l.is_none() {
-                arm = arm.with_limits(limits_from(l)?);
-            }
+        let mut robot = Robot::new(g);
+        if let Some(t) = given(tool) {
+            robot = robot.with_tool(one_pose(t, "tool")?);
         }
-        Ok(PyArm { arm })
+        if let Some(b) = given(base) {
+            robot = robot.with_base(one_pose(b, "base")?);
+        }
+        if let Some(o) = given(joint_offsets) {
+            robot = robot
+                .with_joint_offsets(seven(o, "joint_offsets")?)
+                .map_err(BindError::from)?;
+        }
+        if let Some(d) = given(joint_directions) {
+            robot = robot.with_joint_directions(directions(d)?);
+        }
+        if let Some(l) = given(limits) {
+            robot = robot.with_limits(limits_from(l)?);
+        }
+        Ok(PyArm { robot })
     }
 
     /// Arm.from_toml(path)
@@ -226,62 +375,109 @@ impl PyArm {
     /// and the key.
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyResult<Self> {
-        Ok(PyArm {
-            arm: arm_from_toml(&path)?,
-        })
+        Ok(PyArm::from_arm(&arm_from_toml(&path)?))
     }
 
     /// Link lengths ``(d1, d2, d3, d4)``, mm.
     #[getter]
     fn geometry(&self) -> (f64, f64, f64, f64) {
-        let [a, b, c, d] = self.arm.geometry().as_array();
+        let [a, b, c, d] = self.robot.arm().geometry().as_array();
         (a, b, c, d)
     }
 
-    /// Joint limits as a (7, 2) array ``[min, max]``, rad (``[-π, π]`` for a free joint).
+    /// The TCP in frame {7} (origin W), (4, 4).
+    #[getter]
+    fn tool<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        matrices(py, vec![pose_matrix(self.robot.tool())], false)
+    }
+
+    /// Frame {0} in the world, (4, 4).
+    #[getter]
+    fn base<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        matrices(py, vec![pose_matrix(self.robot.base())], false)
+    }
+
+    /// Joint offsets (7,), rad: model joint i = direction_i·q_i + offset_i.
+    #[getter]
+    fn joint_offsets<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let o: Vec<f64> = self.robot.joint_maps().iter().map(|m| m.offset()).collect();
+        PyArray1::from_vec(py, o)
+    }
+
+    /// Joint directions, 7 ints (1 or -1).
+    #[getter]
+    fn joint_directions(&self) -> Vec<i8> {
+        self.robot
+            .joint_maps()
+            .iter()
+            .map(|m| m.direction().as_i8())
+            .collect()
+    }
+
+    /// Joint limits as a (7, 2) array ``[min, max]``, rad, in the user's joint space;
+    /// ``[-inf, inf]`` for a continuous joint (``Arm(limits=arm.limits)`` is the same arm).
     #[getter]
     fn limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let mut a = Array2::zeros((7, 2));
-        for (j, l) in self.arm.limits().iter().enumerate() {
-            a[[j, 0]] = l.min();
-            a[[j, 1]] = l.max();
+        for (j, l) in self.robot.limits().iter().enumerate() {
+            let (lo, hi) = l.map_or((f64::NEG_INFINITY, f64::INFINITY), |l| (l.min(), l.max()));
+            a[[j, 0]] = lo;
+            a[[j, 1]] = hi;
         }
         a.into_pyarray(py)
     }
 
     fn __repr__(&self) -> String {
-        let [a, b, c, d] = self.arm.geometry().as_array();
-        let lim = if self.arm.is_unlimited() {
-            String::new()
-        } else {
-            ", limits=...".to_string()
-        };
-        format!("redres.Arm(geometry=[{a}, {b}, {c}, {d}]{lim})")
+        let r = &self.robot;
+        let [a, b, c, d] = r.arm().geometry().as_array();
+        let mut s = format!("redres.Arm(geometry=[{a}, {b}, {c}, {d}]");
+        let plain = Robot::new(*r.arm().geometry());
+        if r.tool() != plain.tool() {
+            s.push_str(", tool=...");
+        }
+        if r.base() != plain.base() {
+            s.push_str(", base=...");
+        }
+        if r.joint_maps() != plain.joint_maps() {
+            s.push_str(", joint_offsets=..., joint_directions=...");
+        }
+        if r.limits().iter().any(Option::is_some) {
+            s.push_str(", limits=...");
+        }
+        s + ")"
     }
 
-    /// fk(q) -> T
+    /// fk(q, *, wrist=False) -> T
     ///
-    /// Forward kinematics: q of shape (7,) gives the (4, 4) transform of frame {7} (origin
-    /// W, mm); q of shape (N, 7) gives (N, 4, 4).
+    /// Forward kinematics of the user's joints: q of shape (7,) gives the (4, 4) transform
+    /// of the TCP in the world (mm); q of shape (N, 7) gives (N, 4, 4). With
+    /// ``wrist=True``, frame {7} (origin W) in the world instead.
     ///
     /// >>> redres.Arm().fk(np.zeros(7))[:3, 3].tolist()
     /// [50.0, 0.0, -10.0]
-    fn fk<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    #[pyo3(signature = (q, *, wrist=false))]
+    fn fk<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        wrist: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let jr = joint_rows(q, "q")?;
         let mut out = Vec::with_capacity(jr.rows.len());
         for (i, row) in jr.rows.iter().enumerate() {
             let qj = joints(row).map_err(|e| e.at(&where_(jr.batch, "q", i)))?;
-            out.push(pose_matrix(&fk::fk(&self.arm, &qj)));
+            let f = self.robot.fk(&qj);
+            out.push(pose_matrix(if wrist { &f.wrist } else { &f.tcp }));
         }
         matrices(py, out, jr.batch)
     }
 
     /// jacobian(q) -> J
     ///
-    /// Geometric Jacobian in the base frame, as the library: rows 0-2 the angular
-    /// velocity of frame {7} (unitless), rows 3-5 the linear velocity of W (mm/rad);
-    /// (6, 7) for q of shape (7,), (N, 6, 7) for (N, 7). (The Robotics Toolbox's
-    /// ``jacob0`` puts the linear rows first.)
+    /// Geometric Jacobian at the TCP in the world frame, columns for the user's joints, as
+    /// the library: rows 0-2 the angular velocity (unitless), rows 3-5 the linear velocity
+    /// of the TCP (mm/rad); (6, 7) for q of shape (7,), (N, 6, 7) for (N, 7). (The
+    /// Robotics Toolbox's ``jacob0`` puts the linear rows first.)
     ///
     /// >>> redres.Arm().jacobian(np.zeros(7))[:3, 0].tolist()
     /// [0.0, 0.0, 1.0]
@@ -291,7 +487,7 @@ impl PyArm {
         let mut flat = Vec::with_capacity(n * 42);
         for (i, row) in jr.rows.iter().enumerate() {
             let qj = joints(row).map_err(|e| e.at(&where_(jr.batch, "q", i)))?;
-            let j = jacobian::jacobian(&self.arm, &qj);
+            let j = self.robot.jacobian_tcp(&qj);
             for r in 0..6 {
                 for c in 0..7 {
                     flat.push(j[(r, c)]);
@@ -314,7 +510,9 @@ impl PyArm {
     /// manipulability(q) -> float or (N,) array
     ///
     /// ω = √det(J Jᵀ) in mm³, from its closed form (exactly 0 on the singular set), as in
-    /// ``redres fk`` and ``trajectory.csv``.
+    /// ``redres fk`` and ``trajectory.csv``. The same number at W and at the TCP, in any
+    /// base frame and for any joint directions (the Jacobians differ by a factor of
+    /// determinant 1).
     fn manipulability<'py>(
         &self,
         py: Python<'py>,
@@ -324,7 +522,11 @@ impl PyArm {
         let mut out = Vec::with_capacity(jr.rows.len());
         for (i, row) in jr.rows.iter().enumerate() {
             let qj = joints(row).map_err(|e| e.at(&where_(jr.batch, "q", i)))?;
-            out.push(jacobian::manipulability_closed_form(&self.arm, &qj));
+            let model = self.robot.to_model(&qj);
+            out.push(jacobian::manipulability_closed_form(
+                self.robot.arm(),
+                &model,
+            ));
         }
         if jr.batch {
             Ok(Array1::from(out).into_pyarray(py).into_any())
@@ -333,13 +535,15 @@ impl PyArm {
         }
     }
 
-    /// ik(T, phi, branch=(1, 1, 1)) -> q
+    /// ik(T, phi, branch=(1, 1, 1), *, seed=None) -> q
     ///
-    /// Closed-form IK: the 7 joints (rad, each in (−π, π]) that put frame {7} at the pose T
-    /// ((4, 4) or ``[x, y, z, roll, pitch, yaw]``) with redundancy angle ``phi`` (rad) on
-    /// ``branch`` = (GK1, GK2, GK3), each ±1. Raises RedresError when the pose is out of
-    /// reach, W is on the joint-1 axis, phi is outside ``feasible_phi(T)``, or the input is
-    /// bad.
+    /// Closed-form IK: the 7 user joints (rad) that put the TCP at the pose T ((4, 4) or
+    /// ``[x, y, z, roll, pitch, yaw]``, in the world) with redundancy angle ``phi`` (rad) on
+    /// ``branch`` = (GK1, GK2, GK3), each ±1. Each joint is the 2π-representative within
+    /// its limits nearest ``seed`` (7 angles; default 0), so in (−π, π] for continuous
+    /// joints and no seed. Raises RedresError when the pose is out of reach, W is on the
+    /// joint-1 axis, phi is outside ``feasible_phi(T)``, a joint has no angle within its
+    /// limits, or the input is bad.
     ///
     /// >>> q = redres.Arm().ik(np.eye(4) + [[0, 0, 0, 40], [0, 0, 0, 10], [0, 0, 0, 10], [0, 0, 0, 0]], 0.3, (1, -1, 1))
     /// >>> q.shape
@@ -348,20 +552,22 @@ impl PyArm {
     /// Traceback (most recent call last):
     /// ...
     /// redres.RedresError: phi = 3.000000 rad is outside the feasible set [-2.625241, 2.625241] of this pose
-    #[pyo3(signature = (pose, phi, branch=None))]
+    #[pyo3(signature = (pose, phi, branch=None, *, seed=None))]
     fn ik<'py>(
         &self,
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
         phi: &Bound<'py, PyAny>,
         branch: Option<&Bound<'py, PyAny>>,
+        seed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let rows = pose_rows(pose, "T")?;
         let br = parse_branch(branch)?;
         let phi = scalar(phi, "phi")?;
+        let seed = seed_of(seed)?;
         match (rows.batch, rows.rows.first()) {
             (false, Some(row)) => {
-                let q = solve_row(&self.arm, row, phi, br)?;
+                let q = solve_row(&self.robot, row, phi, br, seed.as_ref())?;
                 Ok(PyArray1::from_slice(py, &q))
             }
             _ => Err(value(format!(
@@ -372,28 +578,42 @@ impl PyArm {
         }
     }
 
-    /// ik_all(T, phi) -> (8, 7) array
+    /// ik_all(T, phi, *, seed=None) -> (8, 7) array
     ///
-    /// The joints of all 8 branches at ``phi``, rows in the order of ``Arm.branches()``.
+    /// The joints of all 8 branches at ``phi``, rows in the order of ``Arm.branches()``;
+    /// a row is NaN when one of its joints has no angle within its limits (never with
+    /// continuous joints).
+    #[pyo3(signature = (pose, phi, *, seed=None))]
     fn ik_all<'py>(
         &self,
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
         phi: &Bound<'py, PyAny>,
+        seed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let pose = one_pose(pose, "T")?;
         let phi = scalar(phi, "phi")?;
-        let sols = ik::solve_all(&self.arm, &pose, phi).map_err(BindError::from)?;
-        rows7(py, sols.iter().flat_map(|s| s.joints.to_array()).collect())
+        let seed = seed_of(seed)?;
+        let sols = self
+            .robot
+            .ik_all(&pose, phi, seed.as_ref())
+            .map_err(BindError::from)?;
+        rows7(
+            py,
+            sols.iter()
+                .flat_map(|s| within_limits(&self.robot, *s).unwrap_or([f64::NAN; 7]))
+                .collect(),
+        )
     }
 
     /// ik_batch(Ts, phis, branch=(1, 1, 1)) -> (Q, ok)
     ///
     /// IK for N poses at once, in parallel (rayon) with the GIL released. ``Ts``: (N, 4, 4)
     /// or (N, 6); ``phis``: (N,) or one number for all. Returns Q (N, 7) and ok (N,) bool;
-    /// rows that have no solution (out of reach, phi infeasible, a non-finite number, not a
-    /// rotation) are NaN with ok False — ``ik(Ts[i], phis[i], branch)`` raises with the
-    /// reason. Row i equals ``ik(Ts[i], phis[i], branch)`` bit for bit.
+    /// rows that have no solution (out of reach, phi infeasible, outside the limits, a
+    /// non-finite number, not a rotation) are NaN with ok False — ``ik(Ts[i], phis[i],
+    /// branch)`` raises with the reason. Row i equals ``ik(Ts[i], phis[i], branch)`` bit
+    /// for bit.
     #[pyo3(signature = (poses, phis, branch=None))]
     fn ik_batch<'py>(
         &self,
@@ -422,7 +642,7 @@ impl PyArm {
                 .into())
             }
         };
-        let arm = self.arm.clone();
+        let robot = &self.robot;
         let (q, ok) = py.detach(move || {
             let mut q = vec![f64::NAN; n * 7];
             let mut ok = vec![false; n];
@@ -430,7 +650,7 @@ impl PyArm {
                 .zip(ok.par_iter_mut())
                 .zip(rows.rows.par_iter().zip(phis.par_iter()))
                 .for_each(|((qrow, okv), (pose, &phi))| {
-                    if let Ok(sol) = solve_row(&arm, pose, phi, br) {
+                    if let Ok(sol) = solve_row(robot, pose, phi, br, None) {
                         qrow.copy_from_slice(&sol);
                         *okv = true;
                     }
@@ -442,20 +662,20 @@ impl PyArm {
 
     /// feasible_phi(T) -> list of (lo, hi)
     ///
-    /// The feasible redundancy angles of the pose as closed intervals within [−π, π], in
-    /// increasing order (they depend on the position only).
+    /// The feasible redundancy angles of the TCP pose as closed intervals within [−π, π],
+    /// in increasing order (they depend on the position of W only).
     ///
     /// >>> [(round(a, 6), round(b, 6)) for a, b in redres.Arm().feasible_phi([30, 10, 10, 0.6, 0.4, 1.2])]
     /// [(-2.625241, 2.625241)]
     fn feasible_phi(&self, pose: &Bound<'_, PyAny>) -> PyResult<Vec<(f64, f64)>> {
-        let pose = one_pose(pose, "T")?;
-        let f = ik::feasible_phi(&self.arm, &pose).map_err(BindError::from)?;
+        let wrist = wrist_of(&self.robot, pose)?;
+        let f = ik::feasible_phi(self.robot.arm(), &wrist).map_err(BindError::from)?;
         Ok(f.intervals().into_iter().map(|[a, b]| (a, b)).collect())
     }
 
     /// singular_phis(T) -> list of dict
     ///
-    /// The predicted singular redundancy angles of the pose, sorted by phi: dicts with
+    /// The predicted singular redundancy angles of the TCP pose, sorted by phi: dicts with
     /// ``phi`` (rad), ``condition`` (1-4), ``type`` ("I" or "II") and ``branches`` (the
     /// (g1, g2, g3) that are singular there). Conditions holding at every phi (e.g. W on
     /// the joint-1 axis) are in ``singular_set(T)["pose_conditions"]``.
@@ -468,8 +688,8 @@ impl PyArm {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyList>> {
-        let pose = one_pose(pose, "T")?;
-        let set = singularity::predict(&self.arm, &pose).map_err(BindError::from)?;
+        let wrist = wrist_of(&self.robot, pose)?;
+        let set = singularity::predict(self.robot.arm(), &wrist).map_err(BindError::from)?;
         singular_list(py, &set)
     }
 
@@ -482,8 +702,8 @@ impl PyArm {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let pose = one_pose(pose, "T")?;
-        let set = singularity::predict(&self.arm, &pose).map_err(BindError::from)?;
+        let wrist = wrist_of(&self.robot, pose)?;
+        let set = singularity::predict(self.robot.arm(), &wrist).map_err(BindError::from)?;
         let d = PyDict::new(py);
         d.set_item("singular_phis", singular_list(py, &set)?)?;
         let pc: Vec<u8> = set.pose_conditions.iter().map(|k| k.number()).collect();
@@ -493,9 +713,9 @@ impl PyArm {
 
     /// recover(q) -> (T, phi, branch)
     ///
-    /// The way back: the pose (4, 4), redundancy angle and branch of a joint vector, so
-    /// that ``ik(T, phi, branch)`` gives q back (mod 2π). Raises when W is on the joint-1
-    /// axis (phi undefined).
+    /// The way back: the TCP pose (4, 4) in the world, redundancy angle and branch of a
+    /// user joint vector, so that ``ik(T, phi, branch)`` gives q back (mod 2π, or exactly
+    /// with ``seed=q``). Raises when W is on the joint-1 axis (phi undefined).
     fn recover<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<RecoverOut<'py>> {
         let jr = joint_rows(q, "q")?;
         let (false, Some(row)) = (jr.batch, jr.rows.first()) else {
@@ -506,9 +726,9 @@ impl PyArm {
             .into());
         };
         let qj = joints(row).map_err(|e| e.at("q"))?;
-        let r = ik::recover(&self.arm, &qj).map_err(BindError::from)?;
+        let r = self.robot.recover(&qj).map_err(BindError::from)?;
         Ok((
-            matrices(py, vec![pose_matrix(&r.pose)], false)?,
+            matrices(py, vec![pose_matrix(&r.tcp)], false)?,
             r.phi,
             branch_tuple(r.branch),
         ))
@@ -527,10 +747,11 @@ impl PyArm {
 
     /// urdf() -> str
     ///
-    /// The arm as a URDF robot description (metres; joint i is θi; link ``tip`` is frame
-    /// {7} at W), as ``redres urdf`` prints it.
+    /// The arm as a URDF robot description, as ``redres urdf`` prints it: metres; joint i
+    /// is the user's q_i (limited joints ``revolute``, the others ``continuous``); link
+    /// ``tip`` is frame {7} at W, link ``tool`` the TCP.
     fn urdf(&self) -> String {
-        redres::urdf::to_urdf(&self.arm)
+        redres::urdf::robot_to_urdf(&self.robot)
     }
 
     /// A pose (4, 4) from ``[x, y, z, roll, pitch, yaw]`` (mm, rad), checked.
@@ -541,6 +762,19 @@ impl PyArm {
     fn pose<'py>(py: Python<'py>, xyzrpy: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let p: Pose = one_pose(xyzrpy, "pose")?;
         matrices(py, vec![pose_matrix(&p)], false)
+    }
+}
+
+/// An argument that was given and is not `None`.
+fn given<'a, 'py>(o: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, PyAny>> {
+    o.filter(|o| !o.is_none())
+}
+
+/// A seed for IK: 7 angles, rad.
+fn seed_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Joints>> {
+    match obj.filter(|o| !o.is_none()) {
+        None => Ok(None),
+        Some(o) => Ok(Some(joints(&seven(o, "seed")?).map_err(|e| e.at("seed"))?)),
     }
 }
 

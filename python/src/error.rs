@@ -31,6 +31,15 @@ impl From<redres::Error> for BindError {
     }
 }
 
+impl From<redres::robot::RobotError> for BindError {
+    fn from(e: redres::robot::RobotError) -> Self {
+        match e {
+            redres::robot::RobotError::Kinematics(e) => BindError::Lib(e),
+            e => BindError::Value(e.to_string()),
+        }
+    }
+}
+
 impl BindError {
     /// Prefix the message with where it happened (e.g. `"poses[12]"`).
     pub fn at(self, place: &str) -> BindError {

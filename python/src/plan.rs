@@ -139,9 +139,7 @@ impl PyPlan {
     /// The arm of the config.
     #[getter]
     fn arm(&self) -> crate::arm::PyArm {
-        crate::arm::PyArm {
-            arm: self.plan.arm.clone(),
-        }
+        crate::arm::PyArm::from_arm(&self.plan.arm)
     }
     /// The dict of ``summary.json`` (method, branch, status, costs, verification,
     /// settings), parsed from the bytes ``save(dir, figures=False)`` writes.

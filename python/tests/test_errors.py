@@ -147,8 +147,9 @@ def test_bad_geometry(g, msg):
 
 @pytest.mark.parametrize(
     "lim,msg",
-    [(np.tile([1.0, -1.0], (7, 1)), "joint 1: min = 1"), (np.tile([-1.0, 4.0], (7, 1)), "max = 4"),
-     (np.zeros((6, 2)), r"shape \(7, 2\)"), (np.full((7, 2), np.nan), "invalid limits")],
+    [(np.tile([1.0, -1.0], (7, 1)), r"joint 1: \[1, -1\] is not a finite interval"),
+     (np.tile([-1.0, np.inf], (7, 1)), r"joint 1: \[-1, inf\]"),
+     (np.zeros((6, 2)), r"shape \(7, 2\)"), (np.full((7, 2), np.nan), "not a finite interval")],
 )
 def test_bad_limits(lim, msg):
     with pytest.raises(RedresError, match=msg):
@@ -159,7 +160,7 @@ def test_geometry_not_numbers():
     with pytest.raises(TypeError, match="geometry: expected"):
         redres.Arm("10,20,30,20")
     with pytest.raises(TypeError):
-        redres.Arm(tool=np.eye(4))  # not supported yet: an unexpected keyword
+        redres.Arm(toll=np.eye(4))  # an unexpected keyword
 
 
 # 8. Configs.

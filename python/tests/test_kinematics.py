@@ -84,7 +84,7 @@ def test_urdf_is_the_cli_export(arm):
 
 
 def test_limits_and_repr(arm):
-    assert np.array_equal(arm.limits, np.tile([-np.pi, np.pi], (7, 1)))
+    assert np.array_equal(arm.limits, np.tile([-np.inf, np.inf], (7, 1)))  # continuous
     lim = np.tile([-1.0, 1.0], (7, 1))
     a = redres.Arm([10, 20, 30, 20], limits=lim)
     assert np.array_equal(a.limits, lim)
