@@ -6,7 +6,7 @@ The same seeded random reachable poses (full 6-D: the FK of random joints) go to
   joints that made it, branch (1, 1, 1): every branch has a solution at a feasible phi) and
   ``Arm.ik_batch`` (all poses in one call, rows checked equal to the single calls);
 - TRAC-IK (``pytracik``, Speed and Distance; ``timeout`` 5 ms, ``eps`` 1e-5) on the URDF of
-  ``Arm.urdf()`` (metres), seeded at q = 0;
+  ``Arm.urdf()`` (metres, continuous joints) or of ``--urdf FILE``, seeded at q = 0;
 - the Robotics Toolbox ``ik_LM`` and ``ik_GN`` on a ``DHRobot`` of ``RevoluteMDH`` rows
   (mm), from q0 = 0, no joint limits, ``tol`` 1e-14 (its E = ½eᵀWe, so |e| ≲ 1.4e-7).
 
@@ -16,7 +16,7 @@ target (a solver's own success flag is in the note). Per solver: success rate, t
 median over repeats of one batch call's time divided by N) and its ratio to redres ``ik``
 and to ``ik_batch``.
 
-Run: ``python python/bench/peers.py [--n 2000] [--seed 12] [--repeats 15]``
+Run: ``python python/bench/peers.py [--n 2000] [--seed 12] [--repeats 15] [--urdf FILE]``
 (needs ``pip install ./python pytracik==0.0.3 roboticstoolbox-python==1.5.0 scipy``).
 """
 
@@ -64,6 +64,8 @@ def main():
     ap.add_argument("--n", type=int, default=2000)
     ap.add_argument("--seed", type=int, default=12)
     ap.add_argument("--repeats", type=int, default=15, help="ik_batch repeats")
+    ap.add_argument("--urdf", default=None,
+                    help="URDF file for TRAC-IK (e.g. from `redres urdf`); default Arm().urdf()")
     args = ap.parse_args()
 
     import pytracik
@@ -104,8 +106,30 @@ def main():
     record("redres `ik_batch` (per pose)", list(Qb), np.array([statistics.median(batch_times)]),
            f"median of {args.repeats} calls of {n} poses, divided by {n}; min {min(batch_times):.3f} µs")
 
+    # The same joints on an arm with a tool, a base, offsets, directions and limits: the
+    # cost of solving in the user's frames (poses are this arm's FK of the same joints).
+    tooled = redres.Arm(tool=[5, -3, 15, 0.2, -0.1, 0.4], base=[100, 50, 20, 0.1, 0.2, 0.3],
+                        joint_offsets=[0.1, -0.2, 0.3, 0, 0.5, -0.4, 0.2],
+                        joint_directions=[1, -1, 1, 1, -1, 1, 1], limits=[(-4, 4)] * 7)
+    Tt = tooled.fk(q_true)
+    phit = np.array([tooled.recover(q)[1] for q in q_true])
+    best = None
+    for _ in range(2):
+        qs_w, us_w = timed_calls(lambda i: tooled.ik(Tt[i], phit[i]), n)
+        if best is None or np.median(us_w) < np.median(best[1]):
+            best = (qs_w, us_w)
+    errs = [pose_error(tooled, q, T) for q, T in zip(best[0], Tt)]
+    ok_w = sum(1 for dp, dr in errs if dp <= POS_TOL and dr <= ROT_TOL)
+    rows.append(("redres `ik`, arm with tool, base, offsets, directions, limits",
+                 float(np.median(best[1])), 100.0 * ok_w / n, max(dp for dp, _ in errs),
+                 "its own FK of the same joints as poses"))
+
     # TRAC-IK on the URDF of the same arm, in metres.
-    urdf = arm.urdf()
+    if args.urdf:
+        with open(args.urdf) as f:
+            urdf = f.read()
+    else:
+        urdf = arm.urdf()
     quats = Rotation.from_matrix(Ts[:, :3, :3]).as_quat()  # x, y, z, w
     pos_m = Ts[:, :3, 3] / 1000.0
     seed = np.zeros(7)

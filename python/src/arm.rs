@@ -747,9 +747,10 @@ impl PyArm {
 
     /// urdf() -> str
     ///
-    /// The arm as a URDF robot description, as ``redres urdf`` prints it: metres; joint i
-    /// is the user's q_i (limited joints ``revolute``, the others ``continuous``); link
-    /// ``tip`` is frame {7} at W, link ``tool`` the TCP.
+    /// The arm as a URDF robot description (the library's ``urdf::robot_to_urdf``):
+    /// metres; joint i is the user's q_i (limited joints ``revolute`` with their limits,
+    /// the others ``continuous``); link ``base_link`` is the world, ``tip`` frame {7} at W,
+    /// ``tool`` the TCP.
     fn urdf(&self) -> String {
         redres::urdf::robot_to_urdf(&self.robot)
     }
