@@ -289,7 +289,7 @@ pub fn parse_trajectory_csv(path: &Path, text: &str) -> Result<Vec<TrajectoryRow
                     path: path.to_path_buf(),
                     line: Some(line),
                     source: Box::new(Error::NotIncreasing {
-                        what: "trajectory.csv t",
+                        what: "t",
                         index: rows.len(),
                         value: v[0],
                         previous: prev.t,

@@ -14,6 +14,10 @@
 //! `assets/viewer.js` and the scene as JSON inlined; it loads no URL. The same directory
 //! gives byte-identical HTML.
 //!
+//! Behind the `plot` feature (it draws pages, as `plot` draws figures); reading a plan
+//! output directory back (`read_plan_dir`, `write_view`, through `plan::read_output`)
+//! also needs `config`.
+//!
 //! ```
 //! use redres::{fk, Arm, Branch, Joints, view::Scene};
 //! let arm = Arm::paper();

@@ -156,7 +156,7 @@ fn view_errors_name_the_file_and_the_line() {
     let out = redres(&["view", d]);
     crate::cli::assert_one_line_error(
         &out,
-        "trajectory.csv: line 3: trajectory.csv t[1] = 0 after 0",
+        "trajectory.csv: line 3: t[1] = 0 after 0: times must increase strictly",
     );
     let text =
         format!("{head}0,0.1,0,0.2,0.3,0.4,0.5,0.6,0.7,1\n0,0.1,0,0.2,0.3,0.4,0.5,0.6,0.7,1\n");

@@ -753,18 +753,18 @@ impl Indexer {
 
     fn indices(&self, frame: &[u8]) -> Vec<u8> {
         let mut cache = HashMap::new();
-        frame
+        let mut out = self.bg_idx.clone();
+        // Byte-wise comparison of the three channels (a slice `==` calls memcmp per pixel).
+        for (k, (p, b)) in frame
             .chunks_exact(3)
             .zip(self.bg.chunks_exact(3))
-            .zip(&self.bg_idx)
-            .map(|((p, b), &bi)| {
-                if p == b {
-                    bi
-                } else {
-                    Self::lookup(&self.nq, &mut cache, p)
-                }
-            })
-            .collect()
+            .enumerate()
+        {
+            if p[0] != b[0] || p[1] != b[1] || p[2] != b[2] {
+                out[k] = Self::lookup(&self.nq, &mut cache, p);
+            }
+        }
+        out
     }
 }
 
