@@ -7,20 +7,27 @@
 //!
 //! Conventions (millimetres, radians, modified D-H, RPY, the meaning of φ and of the
 //! branches, the singular conditions and the paper's errata) are stated in the
-//! repository's `docs/CONVENTIONS.md` (sections "D-H table", "Pose vector", "Redundancy
-//! angle φ", "Branches", "Singular conditions", "Errata of the paper"); each module states
-//! the ones it uses.
+//! repository's `docs/CONVENTIONS.md` (sections "Units and frames", "D-H table", "Pose
+//! vector", "Redundancy angle φ", "Branches", "Singular conditions", "Errata of the
+//! paper"); each module states the ones it uses.
 //!
 //! - [`fk`]: forward kinematics and the named points S, A, E, W;
 //! - [`jacobian`]: geometric Jacobian, ω = √det(JJᵀ) (and its closed form),
 //!   λ = 1/(ω+1), σ_min;
 //! - [`ik`]: closed-form IK for (pose, φ, branch), the feasible φ set, and the way back;
 //! - [`singularity`]: the four joint-space conditions and their prediction in pose/φ space;
-//! - [`trajectory`]: linear and natural-cubic-spline paths through pose waypoints;
+//! - [`trajectory`]: paths through pose waypoints or dense timed poses (straight line +
+//!   slerp, C² SO(3) spline, or the paper's per-RPY splines) under a time law
+//!   (`as_given`, `rest_to_rest`); [`path_csv`]: dense paths from CSV text;
+//! - [`joint_trajectory`]: joint velocities/accelerations of a resolved path and its ROS
+//!   `JointTrajectory` form;
 //! - [`resolver`]: φ(t) along a trajectory — candidate grid (rayon), dynamic programming,
 //!   sequential Clarabel QP, verification; or the velocity-level baseline
 //!   ([`resolver::velocity`]);
-//! - [`urdf`]: export of the arm as a URDF robot description;
+//! - [`robot`]: a real robot above the arm — base and tool frames, the manufacturer's joint
+//!   zeros and directions, limits in the user's joint space, continuous joints;
+//! - [`urdf`]: export of the arm as a URDF robot description; [`urdf_import`]: a URDF
+//!   chain with this arm's topology as a [`robot::Robot`];
 //! - [`config`] and [`plan`]: TOML runs and their outputs; [`plot`]: the figures (and the
 //!   GIF of [`plot::animation`]); [`view`]: the offline HTML viewer of a plan.
 //!
@@ -52,18 +59,24 @@ mod fastmath;
 pub mod fk;
 pub mod ik;
 pub mod jacobian;
+pub mod joint_trajectory;
 pub mod joints;
 #[cfg(any(feature = "config", feature = "plot"))]
 pub mod output;
+#[cfg(feature = "config")]
+pub mod path_csv;
 #[cfg(feature = "config")]
 pub mod plan;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod pose;
 pub mod resolver;
+pub mod robot;
 pub mod singularity;
 pub mod trajectory;
 pub mod urdf;
+#[cfg(feature = "config")]
+pub mod urdf_import;
 mod vec2;
 #[cfg(feature = "plot")]
 pub mod view;
