@@ -1,6 +1,8 @@
-//! Case 3 with both resolvers in one run: `cargo run --release --example compare [CONFIG]`.
+//! Case 3 with all three resolvers in one run: `cargo run --release --example compare [CONFIG]`.
 //!
-//! The position method (candidate grid, DP, SQP; configs/case3.toml as it is) against the
+//! The position method (candidate grid, DP, SQP; configs/case3.toml as it is), the online
+//! method (the same settings streamed through a lookahead window of `[online] horizon`
+//! samples, default 50), and the
 //! velocity-level baseline (resolved-rate control with the pseudo-inverse, pose-error
 //! feedback k_p and a null-space step k_ω·∇ω), started from the position method's first
 //! configuration (same φ, same branch), with its default settings and with a few variations
@@ -84,6 +86,14 @@ fn main() -> Result<(), redres::Error> {
         ),
     ];
     let mut rows = vec![("position (grid + DP + SQP)".to_string(), pos, pos_t)];
+    let mut o = p.clone();
+    o.settings = o.settings.modified(|s| s.method = Method::Online)?;
+    let (online, online_t) = timed(&o)?;
+    let name = format!(
+        "online (H = {}, DP + 1 SQP step per sample)",
+        o.settings.online.horizon
+    );
+    rows.push((name, online, online_t));
     for (name, v) in variants {
         let mut q = p.clone();
         q.settings = q.settings.modified(|s| {
@@ -126,7 +136,7 @@ fn main() -> Result<(), redres::Error> {
         );
     }
     let pt = rows[0].1.resolution.timings;
-    let vt = rows[1].1.resolution.timings;
+    let vt = rows[2].1.resolution.timings;
     println!();
     println!(
         "stages (last run): position: prepare {:.4} s, candidates {:.4} s, DP {:.4} s, SQP {:.4} s, verify {:.4} s; velocity: prepare {:.4} s (singular-set prediction for the report), start {:.4} s, integrate {:.4} s, verify {:.4} s",

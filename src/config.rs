@@ -45,8 +45,9 @@
 //! smoothness = 1e-6
 //! ```
 //!
-//! Optional sections `[resolver]` (`method = "position" | "velocity"`), `[velocity]`
-//! (`feedback_gain`, `null_space_gain`, `integrator = "heun" | "euler"`, `start_phi`),
+//! Optional sections `[resolver]` (`method = "position" | "velocity" | "online"`),
+//! `[velocity]` (`feedback_gain`, `null_space_gain`, `integrator = "heun" | "euler"`,
+//! `start_phi`), `[online]` (`horizon`, samples of lookahead, default 50),
 //! `[constraints]` (`hold_theta2 = "weighted" | "exact"`, `max_joint_speed`), `[dp]`
 //! (`max_phi_step`), `[qp]` (`max_iterations`, `trust_region`, `tolerance`, `proximal`) and
 //! `[output]` (`dir`, `figures`, `name`) take the defaults of [`ResolverSettings`],
@@ -57,7 +58,7 @@
 use crate::arm::{Arm, Geometry, JointLimit};
 use crate::error::{Error, Result};
 use crate::resolver::{
-    BranchChoice, HoldTheta2, Integrator, Method, QpSettings, ResolverSettings,
+    BranchChoice, HoldTheta2, Integrator, Method, OnlineSettings, QpSettings, ResolverSettings,
     ResolverSettingsBuilder, VelocitySettings, Weights,
 };
 use crate::trajectory::{PathKind, Trajectory, Waypoint};
@@ -126,7 +127,7 @@ pub struct RawConstraints {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawResolver {
-    /// `"position"` (default) or `"velocity"`.
+    /// `"position"` (default), `"velocity"` or `"online"`.
     pub method: Option<Method>,
 }
 
@@ -142,6 +143,14 @@ pub struct RawVelocity {
     pub integrator: Option<Integrator>,
     /// φ of the start configuration, rad.
     pub start_phi: Option<f64>,
+}
+
+/// `[online]`: settings of the online method.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOnline {
+    /// H, samples of lookahead.
+    pub horizon: Option<usize>,
 }
 
 /// `[dp]`.
@@ -197,6 +206,9 @@ pub struct RawConfig {
     /// `[velocity]`.
     #[serde(default)]
     pub velocity: RawVelocity,
+    /// `[online]`.
+    #[serde(default)]
+    pub online: RawOnline,
     /// `[constraints]`.
     #[serde(default)]
     pub constraints: RawConstraints,
@@ -284,6 +296,12 @@ impl RawConfig {
         let settings = ResolverSettingsBuilder {
             method: self.resolver.method.unwrap_or_default(),
             velocity,
+            online: OnlineSettings {
+                horizon: self
+                    .online
+                    .horizon
+                    .unwrap_or(OnlineSettings::default().horizon),
+            },
             grid: c.count,
             singular_margin: c.singular_margin,
             min_manipulability: c.min_manipulability,

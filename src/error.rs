@@ -205,6 +205,14 @@ pub enum Error {
         /// What the value must be.
         expected: String,
     },
+    /// A combination of settings the chosen method does not support.
+    #[error("{what} is not supported: {reason}")]
+    Unsupported {
+        /// The setting and method.
+        what: &'static str,
+        /// Why, and what to use instead.
+        reason: &'static str,
+    },
     /// A waypoint of a trajectory failed; `source` says how.
     #[error("waypoint {index} (t = {t:.6} s): {source}")]
     Waypoint {

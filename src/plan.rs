@@ -115,6 +115,10 @@ pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
             v["status"] = json!("integrated");
             v["velocity"] = json!(vel);
         }
+        MethodReport::Online(o) => {
+            v["status"] = json!("streamed");
+            v["online"] = json!({ "horizon": plan.settings.online.horizon, "report": o });
+        }
     }
     v
 }

@@ -210,7 +210,7 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
     }
     let rows = match p.settings.method {
         redres::resolver::Method::Position => p.samples as u64 * branch_count(&p),
-        redres::resolver::Method::Velocity => p.samples as u64,
+        redres::resolver::Method::Velocity | redres::resolver::Method::Online => p.samples as u64,
     };
     let bar = if std::io::stderr().is_terminal() {
         ProgressBar::with_draw_target(Some(rows), ProgressDrawTarget::stderr())
@@ -269,6 +269,21 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
                 s,
                 "drift: final {:.2e} mm / {:.2e} rad; {} branch changes, {} samples outside the joint limits",
                 vel.final_pos_err, vel.final_rot_err, vel.branch_changes, vel.limit_violations
+            );
+        }
+        MethodReport::Online(o) => {
+            let _ = writeln!(
+                s,
+                "online method: {} samples, horizon {}, branch {}, {:.3} s",
+                res.samples.len(),
+                p.settings.online.horizon,
+                res.branch,
+                r.seconds
+            );
+            let _ = writeln!(
+                s,
+                "{} window solves, {} SQP steps accepted, {} cold starts",
+                o.solves, o.accepted, o.cold_starts
             );
         }
     }

@@ -29,6 +29,7 @@ const FIELD_KEYS: &[(&str, &str)] = &[
         "velocity.null_space_gain",
     ),
     ("VelocitySettings::start_phi", "velocity.start_phi"),
+    ("OnlineSettings::horizon", "online.horizon"),
     ("Weights::manipulability", "weights.manipulability"),
     ("Weights::travel", "weights.travel"),
     ("Weights::joint_weights", "weights.joint_weights"),

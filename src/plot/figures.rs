@@ -90,6 +90,7 @@ pub fn omega_chart(name: &str, res: &Resolution, knots: &[f64]) -> LineChart {
     let label = match res.method() {
         Method::Position => "ω on the chosen φ(t)",
         Method::Velocity => "ω along the velocity-method path",
+        Method::Online => "ω along the online-method path",
     };
     let mut omega = LineChart::new(
         format!("{name}: manipulability along the path"),

@@ -329,6 +329,53 @@ impl<'a> RowClassifier<'a> {
     }
 }
 
+/// Where one evaluated row goes (each slice one entry per grid φ).
+pub(crate) struct RowOut<'a> {
+    pub(crate) cells: &'a mut [Cell],
+    pub(crate) omega: &'a mut [f64],
+    pub(crate) joints: &'a mut [[f64; 7]],
+}
+
+/// Evaluate one row of the grid (one sample, every φ of `batch`) into `out`: the batched
+/// IK across φ, bit-identical to [`evaluate_cell`]'s scalar solve, and the row classifier.
+pub(crate) fn evaluate_row(
+    arm: &Arm,
+    problem: &IkProblem,
+    set: &SingularSet,
+    settings: &ResolverSettings,
+    branch: Branch,
+    batch: &PhiBatch,
+    out: RowOut,
+) {
+    let row = RowClassifier::new(arm, set, settings, branch);
+    let phis = batch.phis();
+    problem.solve_batch(batch, branch, |k, solved| {
+        let (c, w, q) = row.classify(phis[k], solved);
+        out.cells[k] = c;
+        out.omega[k] = w;
+        out.joints[k] = q;
+    });
+}
+
+/// The per-sample data a path is evaluated with: IK problems, singular sets, the branch.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PathRows<'a> {
+    pub(crate) problems: &'a [IkProblem],
+    pub(crate) singular: &'a [SingularSet],
+    pub(crate) branch: Branch,
+}
+
+impl CandidateGrid {
+    /// The grid's samples as [`PathRows`].
+    pub(crate) fn path_rows(&self) -> PathRows<'_> {
+        PathRows {
+            problems: &self.problems,
+            singular: &self.singular,
+            branch: self.branch,
+        }
+    }
+}
+
 /// Evaluate the grid for `branch` over all samples. `progress` is called once per finished
 /// row (from worker threads; it must not influence results).
 pub fn evaluate(
@@ -358,14 +405,20 @@ pub fn evaluate(
         .zip(joints.par_chunks_mut(m))
         .enumerate()
         .for_each(|(i, ((cells, omega), joints))| {
-            // The batched IK across φ: bit-identical to `evaluate_cell`'s scalar solve.
-            let row = RowClassifier::new(arm, &singular[i], settings, branch);
-            problems[i].solve_batch(&batch, branch, |k, solved| {
-                let (c, w, q) = row.classify(phis[k], solved);
-                cells[k] = c;
-                omega[k] = w;
-                joints[k] = q;
-            });
+            let out = RowOut {
+                cells,
+                omega,
+                joints,
+            };
+            evaluate_row(
+                arm,
+                &problems[i],
+                &singular[i],
+                settings,
+                branch,
+                &batch,
+                out,
+            );
             progress();
         });
     CandidateGrid {

@@ -99,10 +99,10 @@ fn linearise(
     grid: &CandidateGrid,
     phi: &[f64],
 ) -> (Vec<[f64; 7]>, Vec<f64>, Vec<Derivs>) {
-    let ev = evaluate_path(arm, grid, settings, phi)
+    let ev = evaluate_path(arm, grid.path_rows(), settings, phi)
         .unwrap_or_else(|(i, c)| panic!("sample {i}: {c:?}"));
     let d = (0..phi.len())
-        .map(|i| derivatives(grid, i, phi[i], &ev.joints[i], ev.omega[i]))
+        .map(|i| derivatives(grid.path_rows(), i, phi[i], &ev.joints[i], ev.omega[i]))
         .collect();
     (ev.joints, ev.omega, d)
 }
@@ -133,6 +133,7 @@ fn qp_gradient_and_hessian_match_finite_differences_of_the_cost() {
         joints: &joints,
         derivs: &derivs,
         gk1: grid.branch.gk1.as_f64(),
+        n_ref: phi.len(),
     };
     let obj = model::objective(&w, &settings.qp, omega_ref, &lin);
 
@@ -348,11 +349,13 @@ fn linearised_joint_limits_agree_with_the_ik() {
         joints: &joints,
         derivs: &derivs,
         gk1: grid.branch.gk1.as_f64(),
+        n_ref: phi.len(),
     };
     let bounds = Bounds {
         intervals: &path.intervals,
         trust: 0.05,
         dt: 0.4,
+        pinned: 0,
     };
     let m = model::assemble(&arm, &settings.weights, &settings, omega_ref, &lin, &bounds);
     // Rows: 2n interval/trust rows, then (max, min) pairs per limited joint and sample.

@@ -118,12 +118,25 @@ pub(crate) fn evaluate(
     omega: &[f64],
     omega_ref: f64,
 ) -> CostTerms {
+    evaluate_normalised(w, phi, joints, omega, omega_ref, phi.len())
+}
+
+/// [`evaluate`] with the factors of an `n_ref`-sample path (1/N, N−1, (N−1)³): a window
+/// of the online method is costed as a part of the whole trajectory.
+pub(crate) fn evaluate_normalised(
+    w: &Weights,
+    phi: &[f64],
+    joints: &[[f64; 7]],
+    omega: &[f64],
+    omega_ref: f64,
+    n_ref: usize,
+) -> CostTerms {
     let n = phi.len();
-    if n < 2 {
+    if n < 2 || n_ref < 2 {
         return CostTerms::default();
     }
-    let scale = (n - 1) as f64;
-    let manip = -omega.iter().sum::<f64>() / omega_ref / n as f64;
+    let scale = (n_ref - 1) as f64;
+    let manip = -omega.iter().sum::<f64>() / omega_ref / n_ref as f64;
     let (mut travel, mut hold) = (0.0, 0.0);
     for pair in joints.windows(2) {
         let (t, h) = step_terms(w, &pair[0], &pair[1]);

@@ -81,7 +81,7 @@ pub(crate) fn within_step(a: &[f64; 7], b: &[f64; 7], limit: f64) -> bool {
 
 /// Number of window cells for a step of at most `max_step` rad on a grid of `m` cells
 /// (at least 1, at most half the circle).
-fn window(max_step: f64, m: usize) -> usize {
+pub(crate) fn window(max_step: f64, m: usize) -> usize {
     let dphi = 2.0 * PI / m as f64;
     let cells = (max_step / dphi + 1e-9).floor();
     (if cells.is_finite() {
@@ -418,7 +418,7 @@ fn dp_with(
 
 /// On a circle of `m` cells, how many consecutive cells left and right of `k` satisfy
 /// `ok` (each at most m − 1).
-fn circular_run(m: usize, k: usize, ok: impl Fn(usize) -> bool) -> (usize, usize) {
+pub(crate) fn circular_run(m: usize, k: usize, ok: impl Fn(usize) -> bool) -> (usize, usize) {
     let mut left = 0;
     while left < m - 1 && ok((k + m - left - 1) % m) {
         left += 1;

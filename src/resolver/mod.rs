@@ -15,14 +15,17 @@
 //!
 //! [`Method::Velocity`] picks the velocity-level baseline instead ([`velocity`]):
 //! resolved-rate control with a null-space ω gradient, no grid, no look-ahead; its tracking
-//! error is reported, not enforced. Both return a [`Resolution`], whose
-//! [`MethodReport`] is the report of the method that ran.
+//! error is reported, not enforced. [`Method::Online`] streams the poses through a
+//! lookahead window ([`online`]): the position method's stages on H samples at a time,
+//! every pose exact. All return a [`Resolution`], whose [`MethodReport`] is the report
+//! of the method that ran.
 
 pub mod candidates;
 #[cfg(test)]
 mod checks;
 pub mod cost;
 pub mod dp;
+pub mod online;
 pub mod qp;
 mod settings;
 pub mod velocity;
@@ -30,6 +33,7 @@ mod verify;
 
 pub use candidates::{CandidateGrid, Cell};
 pub use cost::{CostTerms, Weights};
+pub use online::{OnlineReport, OnlineSettings};
 pub use qp::QpReport;
 pub use settings::{
     BranchChoice, HoldTheta2, Method, QpSettings, ResolverSettings, ResolverSettingsBuilder,
@@ -106,7 +110,8 @@ pub struct Timings {
     pub global: f64,
     /// SQP.
     pub qp: f64,
-    /// Velocity method: the integration along the samples.
+    /// Velocity method: the integration along the samples; online method: the whole
+    /// stream (row evaluation, window DP, SQP step, checks per sample).
     pub integrate: f64,
     /// Verification.
     pub verify: f64,
@@ -133,6 +138,8 @@ pub enum MethodReport {
     Position(Box<PositionReport>),
     /// [`Method::Velocity`].
     Velocity(VelocityReport),
+    /// [`Method::Online`].
+    Online(OnlineReport),
 }
 
 /// The resolver's result, for either [`Method`].
@@ -161,6 +168,7 @@ impl Resolution {
         match self.report {
             MethodReport::Position(_) => Method::Position,
             MethodReport::Velocity(_) => Method::Velocity,
+            MethodReport::Online(_) => Method::Online,
         }
     }
 
@@ -169,7 +177,7 @@ impl Resolution {
     pub fn position(&self) -> Option<&PositionReport> {
         match &self.report {
             MethodReport::Position(p) => Some(p),
-            MethodReport::Velocity(_) => None,
+            _ => None,
         }
     }
 
@@ -178,7 +186,16 @@ impl Resolution {
     pub fn velocity(&self) -> Option<&VelocityReport> {
         match &self.report {
             MethodReport::Velocity(v) => Some(v),
-            MethodReport::Position(_) => None,
+            _ => None,
+        }
+    }
+
+    /// The online method's report.
+    #[must_use]
+    pub fn online(&self) -> Option<&OnlineReport> {
+        match &self.report {
+            MethodReport::Online(o) => Some(o),
+            _ => None,
         }
     }
 
@@ -246,8 +263,10 @@ pub fn resolve(
             });
         }
     }
-    if settings.method == Method::Velocity {
-        return velocity::resolve(arm, samples, settings, progress);
+    match settings.method {
+        Method::Velocity => return velocity::resolve(arm, samples, settings, progress),
+        Method::Online => return resolve_online(arm, samples, settings, progress),
+        Method::Position => {}
     }
     let branches = settings.branch.branches(arm).len();
     let cells = samples.len() as f64 * settings.grid as f64 * branches as f64;
@@ -352,5 +371,38 @@ fn resolve_position(
             intervals: start.intervals,
             qp: qp_report,
         })),
+    })
+}
+
+fn resolve_online(
+    arm: &Arm,
+    samples: &[Sample],
+    settings: &ResolverSettings,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Resolution> {
+    let t = Instant::now();
+    let (out, phi, branch, report) = online::run(arm, samples, settings, progress)?;
+    let timings = Timings {
+        integrate: t.elapsed().as_secs_f64(),
+        ..Timings::default()
+    };
+    let t = Instant::now();
+    verify::check_speed(&out, samples, settings)?;
+    let joints: Vec<[f64; 7]> = out.iter().map(|s| s.joints).collect();
+    let omega: Vec<f64> = out.iter().map(|s| s.manipulability).collect();
+    let omega_ref = omega.iter().copied().fold(0.0, f64::max);
+    let costs = cost::evaluate(&settings.weights, &phi, &joints, &omega, omega_ref);
+    let verification = verify::summarize(&out, &phi, f64::NAN);
+    let timings = Timings {
+        verify: t.elapsed().as_secs_f64(),
+        ..timings
+    };
+    Ok(Resolution {
+        branch,
+        samples: out,
+        costs,
+        verification,
+        timings,
+        report: MethodReport::Online(report),
     })
 }

@@ -24,7 +24,7 @@
 //! quartered. The loop stops when max|δ| < tolerance, Δ < tolerance, or after
 //! `max_iterations`.
 
-use super::candidates::{evaluate_cell, CandidateGrid, Cell};
+use super::candidates::{evaluate_cell, CandidateGrid, Cell, PathRows};
 use super::cost::{self, CostTerms, Weights};
 use super::dp::{within_step, StartPath};
 use super::{HoldTheta2, ResolverSettings};
@@ -192,7 +192,7 @@ pub(crate) struct Eval {
 /// Evaluate a path; `Err((sample, cell))` for the first sample not admissible there.
 pub(crate) fn evaluate_path(
     arm: &Arm,
-    grid: &CandidateGrid,
+    grid: PathRows,
     settings: &ResolverSettings,
     phi: &[f64],
 ) -> std::result::Result<Eval, (usize, Cell)> {
@@ -220,13 +220,7 @@ pub(crate) fn evaluate_path(
 }
 
 /// Derivatives at one sample: g = ∂θ/∂φ, ω′, ω″.
-pub(crate) fn derivatives(
-    grid: &CandidateGrid,
-    i: usize,
-    phi: f64,
-    q0: &[f64; 7],
-    w0: f64,
-) -> Derivs {
+pub(crate) fn derivatives(grid: PathRows, i: usize, phi: f64, q0: &[f64; 7], w0: f64) -> Derivs {
     const H: f64 = 1e-5;
     let prob = &grid.problems[i];
     let at = |p: f64| {
@@ -292,12 +286,7 @@ struct Iterate {
 /// The sizes of the start path and the grid must agree (≥ 2 samples).
 fn check_sizes(grid: &CandidateGrid, start: &StartPath) -> Result<()> {
     let n = start.phi.len();
-    if n < 2
-        || n != grid.rows
-        || start.intervals.len() != n
-        || grid.problems.len() != n
-        || grid.singular.len() != n
-    {
+    if n < 2 || n != grid.rows || start.intervals.len() != n {
         return Err(Error::SizeMismatch {
             what: "start path (φ and intervals, ≥ 2 samples) against the grid's rows",
             expected: grid.rows,
@@ -349,7 +338,7 @@ fn clarabel_settings() -> Result<DefaultSettings<f64>> {
 }
 
 /// The derivatives of every sample at the iterate.
-fn linearise(grid: &CandidateGrid, it: &Iterate) -> Vec<Derivs> {
+fn linearise(grid: PathRows, it: &Iterate) -> Vec<Derivs> {
     (0..it.phi.len())
         .into_par_iter()
         .map(|i| derivatives(grid, i, it.phi[i], &it.ev.joints[i], it.ev.omega[i]))
@@ -359,11 +348,12 @@ fn linearise(grid: &CandidateGrid, it: &Iterate) -> Vec<Derivs> {
 /// What a step is judged with.
 struct StepContext<'a> {
     arm: &'a Arm,
-    grid: &'a CandidateGrid,
+    grid: PathRows<'a>,
     settings: &'a ResolverSettings,
     weights: &'a Weights,
     omega_ref: f64,
     step_limit: f64,
+    n_ref: usize,
 }
 
 /// The iterate φ̄ + δ when it is admissible at every sample, keeps the joint-speed limit
@@ -375,7 +365,14 @@ fn try_step(ctx: &StepContext, it: &Iterate, delta: &[f64]) -> Option<Iterate> {
     if !(1..n).all(|i| within_step(&e2.joints[i - 1], &e2.joints[i], ctx.step_limit)) {
         return None;
     }
-    let t2 = cost::evaluate(ctx.weights, &cand, &e2.joints, &e2.omega, ctx.omega_ref);
+    let t2 = cost::evaluate_normalised(
+        ctx.weights,
+        &cand,
+        &e2.joints,
+        &e2.omega,
+        ctx.omega_ref,
+        ctx.n_ref,
+    );
     (t2.total <= it.terms.total).then_some(Iterate {
         phi: cand,
         ev: e2,
@@ -395,15 +392,71 @@ pub fn refine(
     dt: f64,
 ) -> Result<(Vec<f64>, QpReport)> {
     check_sizes(grid, start)?;
+    let problem = WindowProblem {
+        rows: grid.path_rows(),
+        intervals: &start.intervals,
+        n_ref: start.phi.len(),
+        pinned: 0,
+    };
     let qs = &settings.qp;
-    let phi = start.phi.clone();
+    refine_rows(
+        arm,
+        &problem,
+        start.phi.clone(),
+        weights,
+        settings,
+        omega_ref,
+        dt,
+        (qs.max_iterations, qs.trust_region),
+    )
+}
+
+/// A path to refine: its samples, the admissible interval of each, the sample count the
+/// cost is normalised to (the path's own length offline; the whole trajectory's in a
+/// window of the online method) and how many leading samples are fixed.
+pub(crate) struct WindowProblem<'a> {
+    pub(crate) rows: PathRows<'a>,
+    pub(crate) intervals: &'a [[f64; 2]],
+    pub(crate) n_ref: usize,
+    pub(crate) pinned: usize,
+}
+
+/// The trust-region loop on `problem` from `phi`, for at most `iterations.0` iterations
+/// starting at trust region `iterations.1`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn refine_rows(
+    arm: &Arm,
+    problem: &WindowProblem,
+    phi: Vec<f64>,
+    weights: &Weights,
+    settings: &ResolverSettings,
+    omega_ref: f64,
+    dt: f64,
+    iterations: (usize, f64),
+) -> Result<(Vec<f64>, QpReport)> {
+    let grid = problem.rows;
+    let n = phi.len();
+    if n < 2
+        || grid.problems.len() != n
+        || grid.singular.len() != n
+        || problem.intervals.len() != n
+        || problem.pinned > n
+    {
+        return Err(Error::SizeMismatch {
+            what: "path (φ, intervals, IK problems, singular sets; ≥ 2 samples)",
+            expected: n,
+            got: grid.problems.len(),
+        });
+    }
+    let qs = &settings.qp;
     let ev =
         evaluate_path(arm, grid, settings, &phi).map_err(|(i, cell)| Error::InadmissibleStart {
             index: i,
             phi: phi[i],
             reason: cell.describe(),
         })?;
-    let terms = cost::evaluate(weights, &phi, &ev.joints, &ev.omega, omega_ref);
+    let n_ref = problem.n_ref;
+    let terms = cost::evaluate_normalised(weights, &phi, &ev.joints, &ev.omega, omega_ref, n_ref);
     let mut it = Iterate {
         phi,
         ev,
@@ -412,10 +465,10 @@ pub fn refine(
     };
     let mut report = QpReport::starting_at(terms);
     let cl_settings = clarabel_settings()?;
-    let mut trust = qs.trust_region;
+    let (max_iterations, mut trust) = iterations;
     let step_limit = super::dp::joint_step_limit_dt(dt, qs.max_joint_speed);
     let gk1 = grid.branch.gk1.as_f64();
-    for _ in 0..qs.max_iterations {
+    for _ in 0..max_iterations {
         report.iterations += 1;
         if it.derivs.is_empty() {
             it.derivs = linearise(grid, &it);
@@ -426,11 +479,13 @@ pub fn refine(
             joints: &it.ev.joints,
             derivs: &it.derivs,
             gk1,
+            n_ref,
         };
         let bounds = Bounds {
-            intervals: &start.intervals,
+            intervals: problem.intervals,
             trust,
             dt,
+            pinned: problem.pinned,
         };
         let model = model::assemble(arm, weights, settings, omega_ref, &lin, &bounds);
         let sol = solve(&model, &cl_settings)?;
@@ -441,7 +496,12 @@ pub fn refine(
             report.stop = stop;
             break;
         }
-        let step = sol.delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        let mut delta = sol.delta;
+        // Pinned samples do not move (the equality rows hold them to round-off).
+        for d in delta.iter_mut().take(problem.pinned) {
+            *d = 0.0;
+        }
+        let step = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
         let ctx = StepContext {
             arm,
             grid,
@@ -449,9 +509,10 @@ pub fn refine(
             weights,
             omega_ref,
             step_limit,
+            n_ref,
         };
         let mut gain = 0.0;
-        let accepted = match try_step(&ctx, &it, &sol.delta) {
+        let accepted = match try_step(&ctx, &it, &delta) {
             Some(next) => {
                 gain = it.terms.total - next.terms.total;
                 it = next;

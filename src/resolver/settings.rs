@@ -4,6 +4,7 @@
 //! with [`ResolverSettings::modified`] or a builder.
 
 use super::cost::Weights;
+use super::online::OnlineSettings;
 use super::velocity::VelocitySettings;
 use crate::arm::Arm;
 use crate::error::{check_positive, Error, Result};
@@ -20,15 +21,19 @@ pub enum Method {
     Position,
     /// Velocity level: resolved-rate control with a null-space ω gradient ([`super::velocity`]).
     Velocity,
+    /// Streaming position level with a lookahead window ([`super::online`]); every pose
+    /// exact.
+    Online,
 }
 
 impl Method {
-    /// `"position"` or `"velocity"` (its serialised name).
+    /// `"position"`, `"velocity"` or `"online"` (its serialised name).
     #[must_use]
     pub fn as_str(self) -> &'static str {
         match self {
             Method::Position => "position",
             Method::Velocity => "velocity",
+            Method::Online => "online",
         }
     }
 }
@@ -107,8 +112,10 @@ impl Default for QpSettings {
 pub struct ResolverSettingsBuilder {
     /// Position (default) or velocity method.
     pub method: Method,
-    /// Settings of the velocity method (unused by the position method).
+    /// Settings of the velocity method (unused by the others).
     pub velocity: VelocitySettings,
+    /// Settings of the online method (unused by the others).
+    pub online: OnlineSettings,
     /// φ candidates per sample, M ≥ 8 (grid spacing 2π/M).
     pub grid: usize,
     /// Exclude φ closer than this to a predicted singular φ, rad.
@@ -132,6 +139,7 @@ impl Default for ResolverSettingsBuilder {
         ResolverSettingsBuilder {
             method: Method::Position,
             velocity: VelocitySettings::default(),
+            online: OnlineSettings::default(),
             grid: 1440,
             singular_margin: 0.05,
             min_manipulability: 1.0,
@@ -215,6 +223,7 @@ impl ResolverSettingsBuilder {
             ));
         }
         self.velocity.validate()?;
+        self.online.validate()?;
         self.weights.validate()
     }
 }

@@ -1,7 +1,7 @@
 //! Verification of a resolved path: FK error, σ_min, distance to the singular set and the
 //! joint-speed limit at every sample, and the path statistics of [`Verification`].
 
-use super::candidates::CandidateGrid;
+use super::candidates::{CandidateGrid, PathRows};
 use super::{dp, ResolvedSample, ResolverSettings, Verification};
 use crate::arm::Arm;
 use crate::error::{Error, Result};
@@ -27,55 +27,33 @@ pub(super) fn verify(
     let n = phi.len();
     let rows: Vec<Result<ResolvedSample>> = (0..n)
         .into_par_iter()
-        .map(|i| {
-            let fail = |reason: String| Error::Verification {
-                index: i,
-                t: samples[i].t,
-                reason,
-            };
-            let (sol, w) = grid.problems[i]
-                .solve_with_manipulability(phi[i], grid.branch)
-                .map_err(|e| fail(e.to_string()))?;
-            let q: Joints = sol.joints;
-            let pose = fk(arm, &q);
-            let pos_err = pose.position_error(&samples[i].pose);
-            let rot_err = pose.rotation_error(&samples[i].pose);
-            // No singular φ on this branch: the distance is +∞; report the circle's π.
-            let dist = grid.singular[i]
-                .distance(phi[i], grid.branch)
-                .min(std::f64::consts::PI);
-            if pos_err > MAX_POS_ERR || rot_err > MAX_ROT_ERR {
-                return Err(fail(format!(
-                    "tracking error {pos_err:e} mm / {rot_err:e} rad"
-                )));
-            }
-            if dist < settings.singular_margin * (1.0 - 1e-9) {
-                return Err(fail(format!(
-                    "phi {:.6} is {dist:.6} rad from a singular phi (margin {})",
-                    phi[i], settings.singular_margin
-                )));
-            }
-            let s_min = sigma_min(arm, &q);
-            if !(s_min >= MIN_SIGMA_MIN) {
-                return Err(fail(format!(
-                    "sigma_min(J) = {s_min:e} < {MIN_SIGMA_MIN:e} at phi {:.6}: singular",
-                    phi[i]
-                )));
-            }
-            Ok(ResolvedSample {
-                t: samples[i].t,
-                phi: wrap_to_pi(phi[i]),
-                joints: q.to_array(),
-                manipulability: w,
-                singular_index: singular_index(w),
-                sigma_min: s_min,
-                pos_err,
-                rot_err,
-                singular_distance: dist,
-            })
-        })
+        .map(|i| resolved_sample(arm, grid.path_rows(), i, i, &samples[i], settings, phi[i]))
         .collect();
     let out: Vec<ResolvedSample> = rows.into_iter().collect::<Result<_>>()?;
+    check_speed(&out, samples, settings)?;
+    let argmax_sum: f64 = grid
+        .argmax()
+        .iter()
+        .enumerate()
+        .map(|(i, k)| k.map_or(0.0, |k| grid.omega[grid.idx(i, k)]))
+        .sum();
+    let omega_sum: f64 = out.iter().map(|s| s.manipulability).sum();
+    let fraction = if argmax_sum > 0.0 {
+        omega_sum / argmax_sum
+    } else {
+        0.0
+    };
+    let v = summarize(&out, phi, fraction);
+    Ok((out, v))
+}
+
+/// The joint-speed limit between consecutive resolved samples.
+pub(crate) fn check_speed(
+    out: &[ResolvedSample],
+    samples: &[Sample],
+    settings: &ResolverSettings,
+) -> Result<()> {
+    let n = out.len();
     let step_limit = dp::joint_step_limit(samples, settings);
     for i in 1..n {
         if !dp::within_step(
@@ -92,20 +70,64 @@ pub(super) fn verify(
             });
         }
     }
-    let argmax_sum: f64 = grid
-        .argmax()
-        .iter()
-        .enumerate()
-        .map(|(i, k)| k.map_or(0.0, |k| grid.omega[grid.idx(i, k)]))
-        .sum();
-    let omega_sum: f64 = out.iter().map(|s| s.manipulability).sum();
-    let fraction = if argmax_sum > 0.0 {
-        omega_sum / argmax_sum
-    } else {
-        0.0
+    Ok(())
+}
+
+/// Row `i` of `rows` at `phi` (unwrapped), checked: closed-form IK, FK tracking error,
+/// distance to the singular set, σ_min(J). `index` is the sample's index in errors.
+pub(crate) fn resolved_sample(
+    arm: &Arm,
+    rows: PathRows,
+    i: usize,
+    index: usize,
+    sample: &Sample,
+    settings: &ResolverSettings,
+    phi: f64,
+) -> Result<ResolvedSample> {
+    let fail = |reason: String| Error::Verification {
+        index,
+        t: sample.t,
+        reason,
     };
-    let v = summarize(&out, phi, fraction);
-    Ok((out, v))
+    let (sol, w) = rows.problems[i]
+        .solve_with_manipulability(phi, rows.branch)
+        .map_err(|e| fail(e.to_string()))?;
+    let q: Joints = sol.joints;
+    let pose = fk(arm, &q);
+    let pos_err = pose.position_error(&sample.pose);
+    let rot_err = pose.rotation_error(&sample.pose);
+    // No singular φ on this branch: the distance is +∞; report the circle's π.
+    let dist = rows.singular[i]
+        .distance(phi, rows.branch)
+        .min(std::f64::consts::PI);
+    if pos_err > MAX_POS_ERR || rot_err > MAX_ROT_ERR {
+        return Err(fail(format!(
+            "tracking error {pos_err:e} mm / {rot_err:e} rad"
+        )));
+    }
+    if dist < settings.singular_margin * (1.0 - 1e-9) {
+        return Err(fail(format!(
+            "phi {phi:.6} is {dist:.6} rad from a singular phi (margin {})",
+            settings.singular_margin
+        )));
+    }
+    let s_min = sigma_min(arm, &q);
+    if !(s_min >= MIN_SIGMA_MIN) {
+        return Err(fail(format!(
+            "sigma_min(J) = {s_min:e} < {MIN_SIGMA_MIN:e} at phi {phi:.6}: singular"
+        )));
+    }
+    Ok(ResolvedSample {
+        t: sample.t,
+        phi: wrap_to_pi(phi),
+        joints: q.to_array(),
+        manipulability: w,
+        singular_index: singular_index(w),
+        sigma_min: s_min,
+        pos_err,
+        rot_err,
+        singular_distance: dist,
+    })
 }
 
 /// The path statistics of [`Verification`] from the per-sample results and the unwrapped

@@ -21,6 +21,8 @@ pub(crate) struct Linearisation<'a> {
     pub derivs: &'a [Derivs],
     /// GK1 of the branch (∂θ2/∂φ).
     pub gk1: f64,
+    /// The sample count N the cost is normalised to (see `cost`).
+    pub n_ref: usize,
 }
 
 /// Upper-triangle triplets (row, column, value) of P, and q, before scaling.
@@ -38,8 +40,8 @@ pub(crate) fn objective(
     lin: &Linearisation,
 ) -> Objective {
     let n = lin.phi.len();
-    let scale = (n.max(2) - 1) as f64;
-    let per_sample = 1.0 / n as f64;
+    let scale = (lin.n_ref.max(2) - 1) as f64;
+    let per_sample = 1.0 / lin.n_ref.max(1) as f64;
     let (derivs, joints, g1) = (lin.derivs, lin.joints, lin.gk1);
     let mut p_t: Vec<(usize, usize, f64)> = Vec::with_capacity(5 * n);
     let mut q = vec![0.0; n];
@@ -135,9 +137,11 @@ pub(crate) struct Bounds<'a> {
     pub trust: f64,
     /// Sample spacing, s.
     pub dt: f64,
+    /// The first `pinned` samples are fixed (δ = 0, equality rows).
+    pub pinned: usize,
 }
 
-/// Zero cone (θ2 held exactly) first, then the inequalities: intervals ∩ trust region,
+/// Zero cone (pinned samples, θ2 held exactly) first, then the inequalities: intervals ∩ trust region,
 /// linearised joint limits, linearised joint-speed limits.
 fn constraints(
     arm: &Arm,
@@ -150,6 +154,11 @@ fn constraints(
     let mut a_t: Vec<(usize, usize, f64)> = Vec::new();
     let mut b = Vec::new();
     let mut row = 0;
+    for i in 0..bounds.pinned.min(n) {
+        a_t.push((row, i, 1.0));
+        b.push(0.0);
+        row += 1;
+    }
     if settings.hold_theta2 == HoldTheta2::Exact {
         for i in 0..n - 1 {
             let d2 = wrap_to_pi(joints[i + 1][1] - joints[i][1]);

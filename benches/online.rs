@@ -1,0 +1,77 @@
+//! Per-sample latency of the online method on Case 3 (configs/case3.toml: 1000 samples,
+//! M = 1440 candidates) at H = 50: every `OnlineResolver::push` is timed (row evaluation,
+//! window DP, one SQP step, checks of the emitted sample), then `finish` (the last H − 1
+//! samples, one window solve each). Prints the median, 90th and 99th percentiles and the
+//! largest latency of the pushes that emit, and of the fill phase (pushes that only
+//! buffer). A latency distribution along a stream, not a repeated call: criterion's
+//! statistics do not fit, so this is a plain harness.
+//!
+//! `cargo bench --bench online` (1 thread and 2 threads); without `--bench` (as in
+//! `cargo test --all-targets`) it runs 120 samples at M = 360 once.
+#![allow(missing_docs)]
+
+use redres::config;
+use redres::resolver::online::{OnlineResolver, OnlineSettings};
+use std::path::Path;
+use std::time::Instant;
+
+fn pct(v: &mut [f64], p: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let i = ((v.len() as f64 - 1.0) * p).round() as usize;
+    v[i]
+}
+
+fn main() {
+    let full = std::env::args().any(|a| a == "--bench");
+    let mut p =
+        config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml")).unwrap();
+    if !full {
+        p.samples = 120;
+        p.settings = p.settings.modified(|b| b.grid = 360).unwrap();
+    }
+    let s = p.trajectory.sample(p.samples).unwrap();
+    let online = OnlineSettings::default();
+    println!(
+        "online, Case 3: N = {}, M = {}, H = {}",
+        s.len(),
+        p.settings.grid,
+        online.horizon
+    );
+    println!("| threads | emitting pushes: median (ms) | p90 | p99 | max | fill pushes: median (ms) | max | finish, per sample (ms) | total (s) |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let threads: &[usize] = if full { &[1, 2] } else { &[1] };
+    for &t in threads {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let t0 = Instant::now();
+            let mut r = OnlineResolver::new(&p.arm, &p.settings, online, s.len()).unwrap();
+            let (mut emit, mut fill) = (Vec::new(), Vec::new());
+            for x in &s {
+                let a = Instant::now();
+                let e = r.push(*x).unwrap();
+                let dt = a.elapsed().as_secs_f64() * 1e3;
+                if e.is_some() {
+                    emit.push(dt);
+                } else {
+                    fill.push(dt);
+                }
+            }
+            let a = Instant::now();
+            let rest = r.finish().unwrap();
+            let fin = a.elapsed().as_secs_f64() * 1e3 / rest.len().max(1) as f64;
+            let total = t0.elapsed().as_secs_f64();
+            let emax = emit.iter().copied().fold(0.0, f64::max);
+            let fmax = fill.iter().copied().fold(0.0, f64::max);
+            println!(
+                "| {t} | {:.3} | {:.3} | {:.3} | {emax:.3} | {:.3} | {fmax:.3} | {fin:.3} | {total:.3} |",
+                pct(&mut emit, 0.5),
+                pct(&mut emit, 0.9),
+                pct(&mut emit, 0.99),
+                pct(&mut fill, 0.5),
+            );
+        });
+    }
+}

@@ -1,0 +1,670 @@
+//! The online (streaming) method: poses arrive one at a time and the joints of each are
+//! emitted after a fixed lookahead.
+//!
+//! [`OnlineResolver`] keeps a window of the last H samples not yet emitted (the
+//! *horizon*, [`OnlineSettings::horizon`]) and, ahead of them, the last two samples it
+//! emitted. Each new pose adds one row to the candidate grid (only the new row is
+//! evaluated, with the batched IK); once H samples wait, every push
+//!
+//! 1. runs the DP of the offline method over the waiting rows, starting from the sample
+//!    emitted last (its φ fixed, so only the cone of cells reachable from it within
+//!    `max_phi_step` per sample is relaxed: the same optimum as the full rows at a fraction
+//!    of the work), which gives each waiting sample its admissible interval;
+//! 2. takes one SQP step (the offline QP, [`super::qp`]) on the window, warm-started from
+//!    the previous window's refined φ where it lies in the DP's intervals, with the two
+//!    emitted samples pinned (δ = 0), so the second differences across the seam count;
+//! 3. emits the oldest waiting sample: closed-form IK at its φ, checked like the offline
+//!    result (FK error ≤ 1e-9 mm / rad, singular margin, σ_min), so there is no drift.
+//!
+//! Each sample is refined by H SQP steps (one per window it is part of) before it leaves.
+//! The cost is the offline cost of the whole trajectory restricted to the window: its
+//! factors are those of an `n_ref`-sample path (see [`super::cost`]), and ω_ref is the
+//! largest admissible ω seen so far. The DP's end cell also carries a terminal term, the ω
+//! of the window's last sample held for the samples still to come, so that a basin of
+//! higher ω beyond the horizon is not traded for less travel within it.
+//! [`OnlineResolver::finish`] flushes the last H samples with shrinking windows.
+//!
+//! ```
+//! use redres::resolver::online::{OnlineResolver, OnlineSettings};
+//! use redres::resolver::ResolverSettings;
+//! use redres::trajectory::{PathKind, Trajectory, Waypoint};
+//! use redres::Arm;
+//! let w = |t, x| Waypoint { t, pose: [x, 10.0, 10.0, 0.6, 0.4, 1.2] };
+//! let samples = Trajectory::new(PathKind::Linear, &[w(0.0, 30.0), w(10.0, 32.0)])
+//!     .unwrap()
+//!     .sample(40)
+//!     .unwrap();
+//! let settings = ResolverSettings::builder().grid(360).build().unwrap();
+//! let online = OnlineSettings { horizon: 10 };
+//! let mut r = OnlineResolver::new(&Arm::paper(), &settings, online, samples.len()).unwrap();
+//! let mut out = Vec::new();
+//! for s in &samples {
+//!     out.extend(r.push(*s).unwrap()); // nothing for the first 9 poses, then one each
+//! }
+//! out.extend(r.finish().unwrap());
+//! assert_eq!(out.len(), 40);
+//! assert!(out.iter().all(|s| s.pos_err < 1e-9));
+//! ```
+
+use super::candidates::{self, evaluate_row, Cell, PathRows, RowOut};
+use super::cost::step_cost;
+use super::dp::{circular_run, joint_step_limit_dt, window, within_step};
+use super::qp::{refine_rows, WindowProblem};
+use super::verify::resolved_sample;
+use super::{HoldTheta2, ResolvedSample, ResolverSettings};
+use crate::arm::Arm;
+use crate::error::{Error, Result};
+use crate::ik::{Branch, IkProblem, PhiBatch};
+use crate::joints::wrap_to_pi;
+use crate::singularity::{predict, SingularSet};
+use crate::trajectory::Sample;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// Settings of the online method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct OnlineSettings {
+    /// H: samples of lookahead (≥ 2); the joints of a pose are emitted H − 1 poses later.
+    pub horizon: usize,
+}
+
+impl Default for OnlineSettings {
+    /// H = 50.
+    fn default() -> Self {
+        OnlineSettings { horizon: 50 }
+    }
+}
+
+/// Largest horizon accepted.
+pub const MAX_HORIZON: usize = 100_000;
+
+impl OnlineSettings {
+    /// Check: 2 ≤ horizon ≤ [`MAX_HORIZON`]. Errors name the field
+    /// (`OnlineSettings::horizon`).
+    pub fn validate(&self) -> Result<()> {
+        if self.horizon < 2 || self.horizon > MAX_HORIZON {
+            return Err(Error::setting(
+                "OnlineSettings::horizon",
+                self.horizon as f64,
+                format!("must be in 2..={MAX_HORIZON} samples"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// One sample in the window: its pose and its row of the candidate grid; `phi` is the
+/// emitted φ (unwrapped, continuous with the emitted path) once it has been emitted.
+struct Row {
+    sample: Sample,
+    index: usize,
+    cells: Vec<Cell>,
+    omega: Vec<f64>,
+    joints: Vec<[f64; 7]>,
+    emitted: Option<ResolvedSample>,
+    phi: f64,
+}
+
+/// What the online method did.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct OnlineReport {
+    /// Window solves (one per emitted sample).
+    pub solves: usize,
+    /// SQP steps accepted (the others were rejected: the cost did not fall).
+    pub accepted: usize,
+    /// Solves whose warm start was inadmissible and restarted from the DP path.
+    pub cold_starts: usize,
+    /// Samples at which the DP's path left the previous window's intervals.
+    pub dp_switches: usize,
+}
+
+/// The streaming resolver (see the module docs).
+pub struct OnlineResolver {
+    arm: Arm,
+    settings: ResolverSettings,
+    horizon: usize,
+    n_ref: usize,
+    branch: Branch,
+    batch: PhiBatch,
+    /// DP window K (cells) and w_φ·(d·δφ)² for d = −K..=K.
+    k_win: usize,
+    smooth: Vec<f64>,
+    /// The (≤ 2) emitted samples still in the window, then the waiting ones.
+    rows: Vec<Row>,
+    problems: Vec<IkProblem>,
+    singular: Vec<SingularSet>,
+    /// Refined φ of the waiting rows from the last solve (one fewer than waiting).
+    warm: Vec<f64>,
+    omega_ref: f64,
+    received: usize,
+    dt: f64,
+    spare: Vec<Row>,
+    report: OnlineReport,
+    /// DP scratch: V of the previous and current row, back pointers.
+    v: Vec<f64>,
+    v_next: Vec<f64>,
+    back: Vec<i8>,
+}
+
+impl OnlineResolver {
+    /// A resolver for `arm` with the offline `settings` (grid, margins, weights, DP
+    /// window, QP) and lookahead `online.horizon`; the cost is normalised as for an
+    /// `n_ref`-sample trajectory (the offline run's N; for a stream of unknown length, its
+    /// expected length: it sets the balance of the terms like the offline N).
+    /// `settings.branch = Auto` takes the branch with the largest admissible ω at the first
+    /// pose. Errors: bad horizon or `n_ref` < 2 ([`Error::InvalidSetting`]), θ2 held
+    /// exactly ([`Error::Unsupported`]).
+    pub fn new(
+        arm: &Arm,
+        settings: &ResolverSettings,
+        online: OnlineSettings,
+        n_ref: usize,
+    ) -> Result<Self> {
+        online.validate()?;
+        if n_ref < 2 {
+            return Err(Error::setting(
+                "OnlineResolver::n_ref",
+                n_ref as f64,
+                "must be ≥ 2 samples",
+            ));
+        }
+        if settings.hold_theta2 == HoldTheta2::Exact {
+            return Err(Error::Unsupported {
+                what: "ResolverSettings::hold_theta2 = exact with the online method",
+                reason: "the θ2 scan needs the whole path; use hold_theta2 = weighted",
+            });
+        }
+        let m = settings.grid;
+        let k_win = window(settings.max_phi_step, m);
+        let dphi = 2.0 * PI / m as f64;
+        let k = k_win as isize;
+        let smooth = (-k..=k)
+            .map(|d| {
+                let step = d as f64 * dphi;
+                settings.weights.smoothness * step * step
+            })
+            .collect();
+        Ok(OnlineResolver {
+            arm: arm.clone(),
+            settings: settings.clone(),
+            horizon: online.horizon,
+            n_ref,
+            branch: Branch::ALL[0],
+            batch: PhiBatch::new(&candidates::phi_grid(m)),
+            k_win,
+            smooth,
+            rows: Vec::new(),
+            problems: Vec::new(),
+            singular: Vec::new(),
+            warm: Vec::new(),
+            omega_ref: 0.0,
+            received: 0,
+            dt: f64::NAN,
+            spare: Vec::new(),
+            report: OnlineReport::default(),
+            v: vec![f64::INFINITY; m],
+            v_next: vec![f64::INFINITY; m],
+            back: Vec::new(),
+        })
+    }
+
+    /// What the resolver did so far.
+    #[must_use]
+    pub fn report(&self) -> OnlineReport {
+        self.report
+    }
+
+    /// The branch resolved on (fixed at the first pose).
+    #[must_use]
+    pub fn branch(&self) -> Branch {
+        self.branch
+    }
+
+    fn emitted_rows(&self) -> usize {
+        self.rows.iter().take_while(|r| r.emitted.is_some()).count()
+    }
+
+    /// Add the next pose. Returns the joints of the oldest waiting sample once H samples
+    /// wait (`None` before). Errors: a time not after the previous one, an unreachable
+    /// pose, a sample with no admissible φ within reach, or an emitted sample failing its
+    /// checks; the resolver should not be used after an error.
+    pub fn push(&mut self, sample: Sample) -> Result<Option<ResolvedSample>> {
+        let index = self.received;
+        if !sample.t.is_finite() {
+            return Err(Error::NonFinite {
+                what: "Sample::t",
+                index,
+                value: sample.t,
+            });
+        }
+        if let Some(last) = self.rows.last() {
+            if !(sample.t > last.sample.t) {
+                return Err(Error::NotIncreasing {
+                    what: "Sample::t",
+                    index,
+                    value: sample.t,
+                    previous: last.sample.t,
+                });
+            }
+            self.dt = sample.t - last.sample.t;
+        }
+        let wrap = |e: Error| Error::Waypoint {
+            index,
+            t: sample.t,
+            source: Box::new(e),
+        };
+        let problem = IkProblem::new(&self.arm, &sample.pose).map_err(wrap)?;
+        let set = predict(&self.arm, &sample.pose).map_err(wrap)?;
+        if index == 0 {
+            self.branch = self.first_branch(sample, &problem, &set);
+        }
+        let row = self.evaluate(sample, index, &problem, &set);
+        if !row.cells.contains(&Cell::Admissible) {
+            return Err(Error::NoAdmissiblePhi {
+                index,
+                t: sample.t,
+                reason: format!("branch {}: every candidate is excluded", self.branch),
+            });
+        }
+        for (c, w) in row.cells.iter().zip(&row.omega) {
+            if *c == Cell::Admissible {
+                self.omega_ref = self.omega_ref.max(*w);
+            }
+        }
+        self.rows.push(row);
+        self.problems.push(problem);
+        self.singular.push(set);
+        self.received += 1;
+        if self.rows.len() - self.emitted_rows() < self.horizon {
+            return Ok(None);
+        }
+        self.step().map(Some)
+    }
+
+    /// No more poses: emit every waiting sample (windows shrinking to one sample).
+    pub fn finish(&mut self) -> Result<Vec<ResolvedSample>> {
+        let mut out = Vec::new();
+        while self.rows.len() > self.emitted_rows() {
+            out.push(self.step()?);
+        }
+        Ok(out)
+    }
+
+    /// The branch for `BranchChoice::Auto`: the largest admissible ω at the first pose.
+    fn first_branch(&mut self, sample: Sample, problem: &IkProblem, set: &SingularSet) -> Branch {
+        let choices = self.settings.branch.branches(&self.arm);
+        let mut best = (f64::NEG_INFINITY, choices[0]);
+        for b in choices.iter().copied() {
+            self.branch = b;
+            let r = self.evaluate(sample, 0, problem, set);
+            let w = r
+                .cells
+                .iter()
+                .zip(&r.omega)
+                .filter(|(c, _)| **c == Cell::Admissible)
+                .fold(f64::NEG_INFINITY, |m, (_, w)| m.max(*w));
+            self.spare.push(r);
+            if w > best.0 {
+                best = (w, b);
+            }
+        }
+        best.1
+    }
+
+    /// The candidate row of one sample (buffers recycled).
+    fn evaluate(&mut self, sample: Sample, index: usize, p: &IkProblem, s: &SingularSet) -> Row {
+        let m = self.settings.grid;
+        let mut row = self.spare.pop().unwrap_or_else(|| Row {
+            sample,
+            index,
+            cells: vec![Cell::Infeasible; m],
+            omega: vec![0.0; m],
+            joints: vec![[0.0; 7]; m],
+            emitted: None,
+            phi: 0.0,
+        });
+        row.sample = sample;
+        row.index = index;
+        row.emitted = None;
+        let out = RowOut {
+            cells: &mut row.cells,
+            omega: &mut row.omega,
+            joints: &mut row.joints,
+        };
+        evaluate_row(
+            &self.arm,
+            p,
+            s,
+            &self.settings,
+            self.branch,
+            &self.batch,
+            out,
+        );
+        row
+    }
+
+    /// Solve the window, emit its oldest waiting sample.
+    fn step(&mut self) -> Result<ResolvedSample> {
+        let pinned = self.emitted_rows();
+        let (dp_phi, intervals) = self.dp(pinned)?;
+        let waiting = self.rows.len() - pinned;
+        // Warm start: the previous refined φ while it stays in the DP's intervals, then the
+        // DP path moved to join it.
+        let mut start: Vec<f64> = self.rows[..pinned].iter().map(|r| r.phi).collect();
+        let mut warm_ok = true;
+        for j in 0..waiting {
+            let [lo, hi] = intervals[pinned + j];
+            let w = self.warm.get(j).copied();
+            let p = match w {
+                Some(w) if warm_ok && w >= lo && w <= hi => w,
+                Some(_) if warm_ok => {
+                    warm_ok = false;
+                    self.report.dp_switches += 1;
+                    dp_phi[j]
+                }
+                None if warm_ok && j > 0 => {
+                    // The new sample: continue the warm path by the DP's step.
+                    let prev = start[pinned + j - 1];
+                    (prev + dp_phi[j] - dp_phi[j - 1]).clamp(lo, hi)
+                }
+                _ => dp_phi[j],
+            };
+            start.push(p);
+        }
+        let mut cold: Vec<f64> = self.rows[..pinned].iter().map(|r| r.phi).collect();
+        cold.extend_from_slice(&dp_phi);
+        let mut cold_start = false;
+        let (phi, accepted) = if self.rows.len() < 2 {
+            (start, 0)
+        } else {
+            let problem = WindowProblem {
+                rows: self.path_rows(),
+                intervals: &intervals,
+                n_ref: self.n_ref,
+                pinned,
+            };
+            let qs = &self.settings.qp;
+            let dt = if self.dt.is_finite() { self.dt } else { 1.0 };
+            let run = |phi: Vec<f64>| {
+                refine_rows(
+                    &self.arm,
+                    &problem,
+                    phi,
+                    &self.settings.weights,
+                    &self.settings,
+                    self.omega_ref,
+                    dt,
+                    (1, qs.trust_region),
+                )
+            };
+            match run(start) {
+                Ok((phi, r)) => (phi, r.accepted),
+                Err(Error::InadmissibleStart { .. }) => {
+                    let (phi, r) = run(cold)?;
+                    cold_start = true;
+                    (phi, r.accepted)
+                }
+                Err(e) => return Err(e),
+            }
+        };
+        self.report.cold_starts += usize::from(cold_start);
+        self.report.solves += 1;
+        self.report.accepted += accepted;
+        self.emit(pinned, &phi)
+    }
+
+    fn path_rows(&self) -> PathRows<'_> {
+        PathRows {
+            problems: &self.problems,
+            singular: &self.singular,
+            branch: self.branch,
+        }
+    }
+
+    /// Emit row `pinned` at `phi[pinned]`; keep the refined φ of the rest as warm start.
+    fn emit(&mut self, pinned: usize, phi: &[f64]) -> Result<ResolvedSample> {
+        let p = phi[pinned];
+        let row = &self.rows[pinned];
+        let rows = PathRows {
+            problems: &self.problems[pinned..=pinned],
+            singular: &self.singular[pinned..=pinned],
+            branch: self.branch,
+        };
+        let out = resolved_sample(
+            &self.arm,
+            rows,
+            0,
+            row.index,
+            &row.sample,
+            &self.settings,
+            p,
+        )?;
+        if pinned > 0 {
+            let prev = self.rows[pinned - 1].emitted.as_ref().map(|s| s.joints);
+            let limit = joint_step_limit_dt(self.dt, self.settings.qp.max_joint_speed);
+            if let Some(q) = prev {
+                if !within_step(&q, &out.joints, limit * (1.0 + 1e-6)) {
+                    return Err(Error::Verification {
+                        index: row.index,
+                        t: row.sample.t,
+                        reason: format!(
+                            "a joint exceeds the speed limit QpSettings::max_joint_speed ({limit:.3e} rad per step)"
+                        ),
+                    });
+                }
+            }
+        }
+        let row = &mut self.rows[pinned];
+        row.phi = p;
+        row.emitted = Some(out);
+        self.warm = phi[pinned + 1..].to_vec();
+        if pinned + 1 > 2 {
+            let old = self.rows.remove(0);
+            self.problems.remove(0);
+            self.singular.remove(0);
+            self.spare.push(old);
+        }
+        Ok(out)
+    }
+
+    /// The DP over the waiting rows from the last emitted sample (or from any admissible
+    /// cell of the first row before anything was emitted): the DP path (unwrapped, in the
+    /// frame of the emitted φ) and the admissible interval of every window sample (pinned
+    /// samples: their own φ).
+    fn dp(&mut self, pinned: usize) -> Result<(Vec<f64>, Vec<[f64; 2]>)> {
+        let m = self.settings.grid;
+        let dphi = 2.0 * PI / m as f64;
+        let k = self.k_win as isize;
+        let w = &self.settings.weights;
+        let scale = (self.n_ref - 1) as f64;
+        let per_sample = w.manipulability / self.omega_ref / self.n_ref as f64;
+        let speed_step = joint_step_limit_dt(self.dt, self.settings.qp.max_joint_speed);
+        let waiting = self.rows.len() - pinned;
+        self.back.clear();
+        self.back.resize(waiting * m, 0);
+        let phis = self.batch.phis();
+        // Row 0: from the emitted sample (its exact φ and joints) or free.
+        let first = &self.rows[pinned];
+        let (mut lo, mut hi): (isize, isize);
+        self.v.fill(f64::INFINITY);
+        if pinned > 0 {
+            let e = &self.rows[pinned - 1];
+            let qe = e.emitted.as_ref().map_or([0.0; 7], |s| s.joints);
+            let pe = wrap_to_pi(e.phi);
+            let c = nearest_column(pe, m) as isize;
+            for d in -k..=k {
+                let col = (c + d).rem_euclid(m as isize) as usize;
+                if first.cells[col] != Cell::Admissible
+                    || !within_step(&qe, &first.joints[col], speed_step)
+                {
+                    continue;
+                }
+                let step = wrap_to_pi(phis[col] - pe);
+                let edge =
+                    scale * (step_cost(w, &qe, &first.joints[col]) + w.smoothness * step * step);
+                self.v[col] = edge - per_sample * first.omega[col];
+            }
+            (lo, hi) = (c - k, c + k);
+        } else {
+            for col in 0..m {
+                if first.cells[col] == Cell::Admissible {
+                    self.v[col] = -per_sample * first.omega[col];
+                }
+            }
+            (lo, hi) = (0, m as isize - 1);
+        }
+        for j in 1..waiting {
+            let (prev, cur) = (&self.rows[pinned + j - 1], &self.rows[pinned + j]);
+            let (nlo, nhi) = if hi - lo + 1 + 2 * k >= m as isize {
+                (0, m as isize - 1)
+            } else {
+                (lo - k, hi + k)
+            };
+            self.v_next.fill(f64::INFINITY);
+            let back = &mut self.back[j * m..(j + 1) * m];
+            for u in nlo..=nhi {
+                let col = u.rem_euclid(m as isize) as usize;
+                if cur.cells[col] != Cell::Admissible {
+                    continue;
+                }
+                let qk = &cur.joints[col];
+                let mut best = f64::INFINITY;
+                let mut best_d = 0i8;
+                for (off, &sm) in self.smooth.iter().enumerate() {
+                    let d = off as isize - k;
+                    let kp = (col as isize + d).rem_euclid(m as isize) as usize;
+                    let vp = self.v[kp];
+                    if !vp.is_finite() {
+                        continue;
+                    }
+                    let qp = &prev.joints[kp];
+                    if !within_step(qp, qk, speed_step) {
+                        continue;
+                    }
+                    let e = scale * (step_cost(w, qp, qk) + sm);
+                    if vp + e < best {
+                        best = vp + e;
+                        best_d = d as i8;
+                    }
+                }
+                if best.is_finite() {
+                    self.v_next[col] = best - per_sample * cur.omega[col];
+                    back[col] = best_d;
+                }
+            }
+            if self.v_next.iter().all(|v| !v.is_finite()) {
+                return Err(Error::NoAdmissiblePhi {
+                    index: cur.index,
+                    t: cur.sample.t,
+                    reason: format!(
+                        "branch {}: no admissible phi within ResolverSettings::max_phi_step = {} rad of the emitted path",
+                        self.branch, self.settings.max_phi_step
+                    ),
+                });
+            }
+            std::mem::swap(&mut self.v, &mut self.v_next);
+            (lo, hi) = (nlo, nhi);
+        }
+        if self.v.iter().all(|v| !v.is_finite()) {
+            return Err(Error::NoAdmissiblePhi {
+                index: first.index,
+                t: first.sample.t,
+                reason: format!(
+                    "branch {}: no admissible phi within ResolverSettings::max_phi_step = {} rad of the emitted phi",
+                    self.branch, self.settings.max_phi_step
+                ),
+            });
+        }
+        // Best end cell (lowest index on ties) under the terminal term, then backtrack.
+        // Terminal term: the ω of the window's last sample, held for the samples still to
+        // come (n_ref − index − 1). Without it the window sees only H samples of a basin's
+        // travel and not its ω later on: on Case 3 (H = 50) it kept a basin of lower ω
+        // from the start (mean ω −16 % against the offline method; −4.6 % with it).
+        let last = &self.rows[self.rows.len() - 1];
+        let tail = self.n_ref.saturating_sub(last.index + 1) as f64 * per_sample;
+        let end_value = |col: usize| {
+            let v = self.v[col];
+            if v.is_finite() {
+                v - tail * last.omega[col]
+            } else {
+                v
+            }
+        };
+        let mut end = 0;
+        for col in 1..m {
+            if end_value(col) < end_value(end) {
+                end = col;
+            }
+        }
+        let mut cols = vec![0usize; waiting];
+        cols[waiting - 1] = end;
+        for j in (1..waiting).rev() {
+            let d = self.back[j * m + cols[j]] as isize;
+            cols[j - 1] = (cols[j] as isize + d).rem_euclid(m as isize) as usize;
+        }
+        let mut phi = vec![0.0; waiting];
+        phi[0] = if pinned > 0 {
+            let pe = self.rows[pinned - 1].phi;
+            pe + wrap_to_pi(phis[cols[0]] - wrap_to_pi(pe))
+        } else {
+            phis[cols[0]]
+        };
+        for j in 1..waiting {
+            phi[j] = phi[j - 1] - self.back[j * m + cols[j]] as f64 * dphi;
+        }
+        let mut intervals: Vec<[f64; 2]> = self.rows[..pinned].iter().map(|r| [r.phi; 2]).collect();
+        for j in 0..waiting {
+            let cells = &self.rows[pinned + j].cells;
+            let (left, right) = circular_run(m, cols[j], |c| cells[c] == Cell::Admissible);
+            intervals.push(if left + right + 1 >= m {
+                [phi[j] - PI + dphi, phi[j] + PI - dphi]
+            } else {
+                [phi[j] - left as f64 * dphi, phi[j] + right as f64 * dphi]
+            });
+        }
+        Ok((phi, intervals))
+    }
+}
+
+/// The grid column nearest to φ ∈ (−π, π] (columns at −π + (k+1)·2π/M).
+fn nearest_column(phi: f64, m: usize) -> usize {
+    let u = ((phi + PI) * m as f64 / (2.0 * PI)).round() as isize - 1;
+    u.rem_euclid(m as isize) as usize
+}
+
+/// Run the online method over a whole trajectory (`n_ref` = its length), as
+/// [`super::resolve`] does for `Method::Online`. Returns the emitted samples, the branch
+/// and the unwrapped φ.
+pub(crate) fn run(
+    arm: &Arm,
+    samples: &[Sample],
+    settings: &ResolverSettings,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(Vec<ResolvedSample>, Vec<f64>, Branch, OnlineReport)> {
+    let mut r = OnlineResolver::new(arm, settings, settings.online, samples.len())?;
+    let mut out = Vec::with_capacity(samples.len());
+    let mut phi = Vec::with_capacity(samples.len());
+    for s in samples {
+        if let Some(e) = r.push(*s)? {
+            out.push(e);
+            phi.push(r.last_phi());
+        }
+        progress();
+    }
+    while r.rows.len() > r.emitted_rows() {
+        out.push(r.step()?);
+        phi.push(r.last_phi());
+    }
+    Ok((out, phi, r.branch, r.report))
+}
+
+impl OnlineResolver {
+    /// The unwrapped φ of the sample emitted last.
+    fn last_phi(&self) -> f64 {
+        self.rows
+            .iter()
+            .rev()
+            .find(|r| r.emitted.is_some())
+            .map_or(f64::NAN, |r| r.phi)
+    }
+}
