@@ -15,6 +15,18 @@ use redres::resolver::online::{OnlineResolver, OnlineSettings};
 use std::path::Path;
 use std::time::Instant;
 
+/// CPU time of the calling thread, ms (with one rayon thread all the work of a push runs
+/// on it, so this is the latency without the time the machine's other processes took).
+fn thread_cpu_ms() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid pointer to a timespec; CLOCK_THREAD_CPUTIME_ID exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 * 1e3 + ts.tv_nsec as f64 * 1e-6
+}
+
 fn pct(v: &mut [f64], p: f64) -> f64 {
     v.sort_by(f64::total_cmp);
     let i = ((v.len() as f64 - 1.0) * p).round() as usize;
@@ -40,6 +52,7 @@ fn main() {
     println!("| threads | emitting pushes: median (ms) | p90 | p99 | max | fill pushes: median (ms) | max | finish, per sample (ms) | total (s) |");
     println!("|---|---|---|---|---|---|---|---|---|");
     let threads: &[usize] = if full { &[1, 2] } else { &[1] };
+    let mut cpu_rows = Vec::new();
     for &t in threads {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(t)
@@ -48,13 +61,14 @@ fn main() {
         pool.install(|| {
             let t0 = Instant::now();
             let mut r = OnlineResolver::new(&p.arm, &p.settings, online, s.len()).unwrap();
-            let (mut emit, mut fill) = (Vec::new(), Vec::new());
+            let (mut emit, mut fill, mut cpu) = (Vec::new(), Vec::new(), Vec::new());
             for x in &s {
-                let a = Instant::now();
+                let (a, c) = (Instant::now(), thread_cpu_ms());
                 let e = r.push(*x).unwrap();
-                let dt = a.elapsed().as_secs_f64() * 1e3;
+                let (dt, dc) = (a.elapsed().as_secs_f64() * 1e3, thread_cpu_ms() - c);
                 if e.is_some() {
                     emit.push(dt);
+                    cpu.push(dc);
                 } else {
                     fill.push(dt);
                 }
@@ -65,6 +79,7 @@ fn main() {
             let total = t0.elapsed().as_secs_f64();
             let emax = emit.iter().copied().fold(0.0, f64::max);
             let fmax = fill.iter().copied().fold(0.0, f64::max);
+            let cmax = cpu.iter().copied().fold(0.0, f64::max);
             println!(
                 "| {t} | {:.3} | {:.3} | {:.3} | {emax:.3} | {:.3} | {fmax:.3} | {fin:.3} | {total:.3} |",
                 pct(&mut emit, 0.5),
@@ -72,6 +87,17 @@ fn main() {
                 pct(&mut emit, 0.99),
                 pct(&mut fill, 0.5),
             );
+            if t == 1 {
+                cpu_rows.push(format!(
+                    "thread CPU time of the emitting pushes (1 thread): median {:.3} ms, p90 {:.3}, p99 {:.3}, max {cmax:.3}",
+                    pct(&mut cpu, 0.5),
+                    pct(&mut cpu, 0.9),
+                    pct(&mut cpu, 0.99),
+                ));
+            }
         });
+    }
+    for r in cpu_rows {
+        println!("{r}");
     }
 }

@@ -158,6 +158,88 @@ fn wrap_diff(a: f64) -> f64 {
     }
 }
 
+/// The vectorised row relaxation of [`dynamic_programming`] on a band of columns, for
+/// the online method's window DP ([`super::online`]): rows are loaded only over the band.
+pub(crate) struct BandRelax<'a> {
+    model: RowModel<'a>,
+    prev: RowSoa,
+    cur: RowSoa,
+    m: usize,
+}
+
+impl<'a> BandRelax<'a> {
+    /// The edge model of the offline DP with `scale` = N − 1 on a grid of `m` columns.
+    pub(crate) fn new(
+        weights: &'a Weights,
+        k_win: usize,
+        scale: f64,
+        speed_step: f64,
+        m: usize,
+    ) -> Self {
+        let dphi = 2.0 * PI / m as f64;
+        let k = k_win as isize;
+        BandRelax {
+            model: RowModel {
+                weights,
+                k_win,
+                scale,
+                speed_step,
+                smooth: (-k..=k)
+                    .map(|d| {
+                        let step = d as f64 * dphi;
+                        weights.smoothness * step * step
+                    })
+                    .collect(),
+            },
+            prev: RowSoa::new(m, k_win),
+            cur: RowSoa::new(m, 0),
+            m,
+        }
+    }
+
+    /// Relax columns `k0..k0 + best.len()` (within 0..m) of the row with joints `cur`
+    /// from the row with joints `prev` and values `v` (+∞ where not reachable). Returns
+    /// true when a joint difference left the range of the select-based wrap: the caller
+    /// must then relax those columns with the scalar `step_cost`.
+    pub(crate) fn relax(
+        &mut self,
+        prev: &[[f64; 7]],
+        v: &[f64],
+        cur: &[[f64; 7]],
+        k0: usize,
+        best: &mut [f64],
+        best_d: &mut [f64],
+    ) -> bool {
+        let (m, pad) = (self.m, self.model.k_win);
+        let len = best.len();
+        // Padded index t holds column (t − pad) mod m.
+        let fill = |row: &mut RowSoa, q: &[[f64; 7]], v: Option<&[f64]>, t0: usize, t1: usize| {
+            let mut k = (t0 + m - row.pad % m) % m;
+            for t in t0..t1.min(row.v.len()) {
+                for j in 0..7 {
+                    row.q[j][t] = q[k][j];
+                }
+                if let Some(v) = v {
+                    row.v[t] = v[k];
+                }
+                k += 1;
+                if k == m {
+                    k = 0;
+                }
+            }
+        };
+        fill(&mut self.cur, cur, None, k0, k0 + len + BLOCK);
+        fill(
+            &mut self.prev,
+            prev,
+            Some(v),
+            k0,
+            k0 + len + 2 * pad + BLOCK,
+        );
+        self.model.relax(&self.prev, &self.cur, k0, best, best_d)
+    }
+}
+
 impl RowModel<'_> {
     /// For the columns `k0..k0 + best.len()` of the current row, the least V_{i−1}(k') +
     /// c_edge over the window (lowest offset on ties) and its offset, with the operations

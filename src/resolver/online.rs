@@ -48,7 +48,7 @@
 
 use super::candidates::{self, evaluate_row, Cell, PathRows, RowOut};
 use super::cost::step_cost;
-use super::dp::{circular_run, joint_step_limit_dt, window, within_step};
+use super::dp::{circular_run, joint_step_limit_dt, window, within_step, BandRelax};
 use super::qp::{refine_rows, WindowProblem};
 use super::verify::resolved_sample;
 use super::{HoldTheta2, ResolvedSample, ResolverSettings};
@@ -513,6 +513,9 @@ impl OnlineResolver {
             }
             (lo, hi) = (0, m as isize - 1);
         }
+        let mut relax = BandRelax::new(w, self.k_win, scale, speed_step, m);
+        let mut best = vec![0.0; m];
+        let mut best_d = vec![0.0; m];
         for j in 1..waiting {
             let (prev, cur) = (&self.rows[pinned + j - 1], &self.rows[pinned + j]);
             let (nlo, nhi) = if hi - lo + 1 + 2 * k >= m as isize {
@@ -522,34 +525,39 @@ impl OnlineResolver {
             };
             self.v_next.fill(f64::INFINITY);
             let back = &mut self.back[j * m..(j + 1) * m];
-            for u in nlo..=nhi {
-                let col = u.rem_euclid(m as isize) as usize;
-                if cur.cells[col] != Cell::Admissible {
+            // The band as at most two column ranges of 0..m.
+            let start = nlo.rem_euclid(m as isize) as usize;
+            let len = (nhi - nlo + 1) as usize;
+            let first_len = len.min(m - start);
+            for (k0, n) in [(start, first_len), (0, len - first_len)] {
+                if n == 0 {
                     continue;
                 }
-                let qk = &cur.joints[col];
-                let mut best = f64::INFINITY;
-                let mut best_d = 0i8;
-                for (off, &sm) in self.smooth.iter().enumerate() {
-                    let d = off as isize - k;
-                    let kp = (col as isize + d).rem_euclid(m as isize) as usize;
-                    let vp = self.v[kp];
-                    if !vp.is_finite() {
-                        continue;
-                    }
-                    let qp = &prev.joints[kp];
-                    if !within_step(qp, qk, speed_step) {
-                        continue;
-                    }
-                    let e = scale * (step_cost(w, qp, qk) + sm);
-                    if vp + e < best {
-                        best = vp + e;
-                        best_d = d as i8;
+                let (b, bd) = (&mut best[..n], &mut best_d[..n]);
+                if relax.relax(&prev.joints, &self.v, &cur.joints, k0, b, bd) {
+                    // A joint difference beyond the vectorised wrap's range: scalar cells.
+                    for (c, col) in (k0..k0 + n).enumerate() {
+                        let (bc, dc) = scalar_cell(
+                            &self.v,
+                            prev,
+                            cur,
+                            col,
+                            k,
+                            &self.smooth,
+                            w,
+                            scale,
+                            speed_step,
+                            m,
+                        );
+                        b[c] = bc;
+                        bd[c] = dc;
                     }
                 }
-                if best.is_finite() {
-                    self.v_next[col] = best - per_sample * cur.omega[col];
-                    back[col] = best_d;
+                for (c, col) in (k0..k0 + n).enumerate() {
+                    if cur.cells[col] == Cell::Admissible && b[c].is_finite() {
+                        self.v_next[col] = b[c] - per_sample * cur.omega[col];
+                        back[col] = bd[c] as i8;
+                    }
                 }
             }
             if self.v_next.iter().all(|v| !v.is_finite()) {
@@ -624,6 +632,40 @@ impl OnlineResolver {
         }
         Ok((phi, intervals))
     }
+}
+
+/// One cell of the window DP with the scalar `step_cost`: the least V + edge over the
+/// window and its offset.
+#[allow(clippy::too_many_arguments)]
+fn scalar_cell(
+    v: &[f64],
+    prev: &Row,
+    cur: &Row,
+    col: usize,
+    k: isize,
+    smooth: &[f64],
+    w: &crate::resolver::Weights,
+    scale: f64,
+    speed_step: f64,
+    m: usize,
+) -> (f64, f64) {
+    let qk = &cur.joints[col];
+    let mut best = f64::INFINITY;
+    let mut best_d = 0.0;
+    for (off, &sm) in smooth.iter().enumerate() {
+        let d = off as isize - k;
+        let kp = (col as isize + d).rem_euclid(m as isize) as usize;
+        let vp = v[kp];
+        if !vp.is_finite() || !within_step(&prev.joints[kp], qk, speed_step) {
+            continue;
+        }
+        let e = scale * (step_cost(w, &prev.joints[kp], qk) + sm);
+        if vp + e < best {
+            best = vp + e;
+            best_d = d as f64;
+        }
+    }
+    (best, best_d)
 }
 
 /// The grid column nearest to φ ∈ (−π, π] (columns at −π + (k+1)·2π/M).
