@@ -249,11 +249,11 @@ impl Arm {
     }
 
     /// The 0-based index of the first joint outside its limit, if any.
-    #[must_use]
     ///
     /// A limit within [−π, π] is checked on the angle as given ([`JointLimit::contains`], as
     /// always); a wider one (from [`JointLimit::new_any`]) on the angle's 2π-representatives
     /// ([`JointLimit::admits`]), since redres's joint angles are wrapped to (−π, π].
+    #[must_use]
     pub fn first_limit_violation(&self, q: &crate::Joints) -> Option<usize> {
         (0..7).find(|&j| {
             let l = &self.limits[j];

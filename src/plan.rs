@@ -121,6 +121,10 @@ pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
             v["status"] = json!("integrated");
             v["velocity"] = json!(vel);
         }
+        MethodReport::Online(o) => {
+            v["status"] = json!("streamed");
+            v["online"] = json!({ "horizon": plan.settings.online.horizon, "report": o });
+        }
     }
     v
 }
@@ -293,7 +297,7 @@ pub fn parse_trajectory_csv(path: &Path, text: &str) -> Result<Vec<TrajectoryRow
                     path: path.to_path_buf(),
                     line: Some(line),
                     source: Box::new(Error::NotIncreasing {
-                        what: "trajectory.csv t",
+                        what: "t",
                         index: rows.len(),
                         value: v[0],
                         previous: prev.t,

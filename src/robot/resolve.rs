@@ -7,7 +7,7 @@
 //! each sample is the 2π-representative nearest the previous one, the first the one within
 //! the limits nearest 0, and the limits are checked on those representatives — so no joint
 //! moves more than π between samples, and a path that winds out of a limit is an error
-//! naming the sample and the joint. The velocity method does not enforce limits: its path
+//! naming the sample and the joint (position and online methods). The velocity method does not enforce limits: its path
 //! is made continuous the same way and the samples outside a limit are counted.
 //!
 //! With an identity base and tool, the samples go to the resolver unchanged and the
@@ -84,7 +84,6 @@ pub fn resolve(
         .map(|s| Joints::try_new(s.joints).map(|q| robot.to_user(&q)))
         .collect::<Result<_>>()?;
     let path = match &mut res.report {
-        MethodReport::Position(_) => robot.continuous_path(&user, None)?,
         MethodReport::Velocity(v) => {
             let path = continuous_unchecked(robot, &user);
             v.limit_violations = path
@@ -93,6 +92,8 @@ pub fn resolve(
                 .count();
             path
         }
+        // The position and online methods enforce the limits per sample (candidate grid).
+        _ => robot.continuous_path(&user, None)?,
     };
     for (s, q) in res.samples.iter_mut().zip(&path) {
         s.joints = q.to_array();
