@@ -354,10 +354,15 @@ fn robot_error(e: RobotError) -> Error {
         _ => "robot".into(),
     };
     // The message without its own `robot.<field>` prefix: the key says where.
-    let text = e.to_string();
+    let text = match &e {
+        RobotError::InvalidDirection { value, .. } => {
+            format!("{value} is not a direction (1 or -1)")
+        }
+        _ => e.to_string(),
+    };
     let reason = text
         .split_once(": ")
-        .filter(|(head, _)| head.starts_with("robot."))
+        .filter(|(head, _)| key.starts_with(head))
         .map_or(text.clone(), |(_, rest)| rest.to_string());
     cfg(key, reason)
 }
