@@ -26,7 +26,9 @@
 //! # limits = [[-3.1, 3.1], ...]            # 7 × [min, max], rad (optional)
 //!
 //! [trajectory]
-//! kind = "cubic_spline"                    # or "linear"
+//! kind = "cubic_spline"                    # linear | cubic_spline | rpy_linear | rpy_cubic_spline | csv
+//! # file = "path.csv"                      # kind = "csv": t,x,y,z,roll,pitch,yaw or t,r11..r33,x,y,z
+//! timing = "as_given"                      # or "rest_to_rest" (at rest at both ends)
 //! waypoints = [[30, 20, 10, 0, 0.6, 0.4], [30, 10, 10, 0.6, 0.4, 1.2]]
 //! duration = 100.0                         # s, knots equally spaced (or give `times`)
 //! samples = 1001                          # or time_step = 0.1 (s)
@@ -60,7 +62,7 @@ use crate::resolver::{
     BranchChoice, HoldTheta2, Integrator, Method, QpSettings, ResolverSettings,
     ResolverSettingsBuilder, VelocitySettings, Weights,
 };
-use crate::trajectory::{PathKind, Trajectory, Waypoint};
+use crate::trajectory::{PathKind, Timing, Trajectory, Waypoint};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -78,19 +80,41 @@ pub struct RawRobot {
     pub limits: Option<Vec<[f64; 2]>>,
 }
 
+/// `[trajectory] kind`: a [`PathKind`] through TOML waypoints, or `"csv"`: a dense path
+/// read from `file` (rows joined by straight lines + slerp).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawKind {
+    /// [`PathKind::Linear`].
+    Linear,
+    /// [`PathKind::CubicSpline`].
+    CubicSpline,
+    /// [`PathKind::RpyLinear`].
+    RpyLinear,
+    /// [`PathKind::RpyCubicSpline`].
+    RpyCubicSpline,
+    /// Timed poses from a CSV file ([`crate::path_csv`]).
+    Csv,
+}
+
 /// `[trajectory]`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawTrajectory {
-    /// Interpolation.
-    pub kind: PathKind,
-    /// Pose waypoints `[x, y, z, roll, pitch, yaw]`.
-    pub waypoints: Vec<[f64; 6]>,
+    /// Interpolation, or `"csv"`.
+    pub kind: RawKind,
+    /// Pose waypoints `[x, y, z, roll, pitch, yaw]` (not with `kind = "csv"`).
+    pub waypoints: Option<Vec<[f64; 6]>>,
+    /// With `kind = "csv"`: the CSV file, relative to the config file.
+    pub file: Option<String>,
+    /// `"as_given"` (default) or `"rest_to_rest"` (quintic time law over the whole path).
+    pub timing: Option<Timing>,
     /// Knot times, s (one per waypoint); or use `duration`.
     pub times: Option<Vec<f64>>,
     /// Total time, s, knots equally spaced (ignored when `times` is given).
     pub duration: Option<f64>,
-    /// Number of samples (≥ 2), ends included; or give `time_step`.
+    /// Number of samples (≥ 2), ends included; or give `time_step`. With `kind = "csv"`
+    /// and neither given, the path is sampled at its rows (`timing = "as_given"` only).
     pub samples: Option<usize>,
     /// Sample spacing, s: the span is divided into ⌈span / time_step⌉ equal steps (so the
     /// spacing is at most this). Exclusive with `samples`.
@@ -212,6 +236,9 @@ pub struct RawConfig {
     /// The text parsed, to give errors their line.
     #[serde(skip)]
     text: Option<String>,
+    /// The directory of the config file (relative `trajectory.file` paths start there).
+    #[serde(skip)]
+    base_dir: Option<PathBuf>,
 }
 
 /// Where and what to write.
@@ -232,8 +259,11 @@ pub struct Plan {
     pub arm: Arm,
     /// The path.
     pub trajectory: Trajectory,
-    /// Samples along it.
+    /// Samples along it (equally spaced in time), unless `at_rows`.
     pub samples: usize,
+    /// Sample at the path's own rows ([`Trajectory::knot_times`]) instead: a CSV path
+    /// with neither `samples` nor `time_step` (then `samples` is the row count).
+    pub at_rows: bool,
     /// Resolver settings.
     pub settings: ResolverSettings,
     /// Outputs.
@@ -267,7 +297,7 @@ impl RawConfig {
 
     fn validate_inner(self) -> Result<Plan> {
         let arm = robot(self.robot)?;
-        let (trajectory, samples) = trajectory(self.trajectory)?;
+        let (trajectory, samples, at_rows) = trajectory(self.trajectory, self.base_dir.as_deref())?;
         let branch = BranchChoice::deserialize(self.candidates.branch.clone())
             .map_err(|e| cfg("candidates.branch", e.message().replace('\n', " ")))?;
         let dv = VelocitySettings::default();
@@ -310,6 +340,7 @@ impl RawConfig {
             arm,
             trajectory,
             samples,
+            at_rows,
             settings,
             output,
         })
@@ -341,39 +372,49 @@ fn robot(robot: RawRobot) -> Result<Arm> {
     Ok(arm.with_limits(lim))
 }
 
-/// `[trajectory]`: the path and its sample count.
-fn trajectory(tr: RawTrajectory) -> Result<(Trajectory, usize)> {
-    let n = tr.waypoints.len();
-    let times: Vec<f64> = match (tr.times, tr.duration) {
-        (Some(_), Some(_)) => {
-            return Err(cfg("trajectory", "give `duration` or `times`, not both"));
-        }
-        (Some(t), None) => {
-            if t.len() != n {
+/// `[trajectory]`: the path, its sample count and whether to sample at the rows.
+fn trajectory(tr: RawTrajectory, base_dir: Option<&Path>) -> Result<(Trajectory, usize, bool)> {
+    let timing = tr.timing.unwrap_or_default();
+    let trajectory = match tr.kind {
+        RawKind::Csv => {
+            if tr.waypoints.is_some() || tr.times.is_some() || tr.duration.is_some() {
                 return Err(cfg(
-                    "trajectory.times",
-                    format!("{} times for {n} waypoints", t.len()),
+                    "trajectory",
+                    "kind = \"csv\" takes its poses and times from `file`: no `waypoints`, `times` or `duration`",
                 ));
             }
-            t
+            let Some(file) = tr.file.as_deref() else {
+                return Err(cfg("trajectory.file", "kind = \"csv\" needs `file = \"path.csv\"`"));
+            };
+            csv_path(&base_dir.map_or_else(|| PathBuf::from(file), |d| d.join(file)))?
         }
-        (None, Some(d)) => {
-            if !(d.is_finite() && d > 0.0) {
-                return Err(setting("trajectory.duration", d, "must be finite and > 0"));
+        kind => {
+            if tr.file.is_some() {
+                return Err(cfg("trajectory.file", "`file` is read only with kind = \"csv\""));
             }
-            (0..n)
-                .map(|i| d * i as f64 / (n.max(2) - 1) as f64)
-                .collect()
+            let Some(wps) = tr.waypoints else {
+                return Err(cfg("trajectory", "give `waypoints` (or kind = \"csv\" and `file`)"));
+            };
+            let kind = match kind {
+                RawKind::Linear => PathKind::Linear,
+                RawKind::CubicSpline => PathKind::CubicSpline,
+                RawKind::RpyLinear => PathKind::RpyLinear,
+                _ => PathKind::RpyCubicSpline,
+            };
+            waypoint_path(kind, &wps, tr.times, tr.duration)?
         }
-        (None, None) => return Err(cfg("trajectory", "give `duration` or `times`")),
-    };
-    let waypoints: Vec<Waypoint> = tr
-        .waypoints
-        .iter()
-        .zip(&times)
-        .map(|(p, &t)| Waypoint { t, pose: *p })
-        .collect();
-    let trajectory = Trajectory::new(tr.kind, &waypoints)?;
+    }
+    .with_timing(timing);
+    if tr.kind == RawKind::Csv && tr.samples.is_none() && tr.time_step.is_none() {
+        if timing != Timing::AsGiven {
+            return Err(cfg(
+                "trajectory.timing",
+                "rest_to_rest re-times the path: give `samples` or `time_step` (rows are sampled as given only)",
+            ));
+        }
+        let rows = trajectory.knot_times().len();
+        return Ok((trajectory, rows, true));
+    }
     let samples = match (tr.samples, tr.time_step) {
         (Some(_), Some(_)) => {
             return Err(cfg("trajectory", "give `samples` or `time_step`, not both"));
@@ -407,7 +448,65 @@ fn trajectory(tr: RawTrajectory) -> Result<(Trajectory, usize)> {
             "need at least 2",
         ));
     }
-    Ok((trajectory, samples))
+    Ok((trajectory, samples, false))
+}
+
+/// A path of TOML waypoints.
+fn waypoint_path(
+    kind: PathKind,
+    wps: &[[f64; 6]],
+    times: Option<Vec<f64>>,
+    duration: Option<f64>,
+) -> Result<Trajectory> {
+    let n = wps.len();
+    let times: Vec<f64> = match (times, duration) {
+        (Some(_), Some(_)) => {
+            return Err(cfg("trajectory", "give `duration` or `times`, not both"));
+        }
+        (Some(t), None) => {
+            if t.len() != n {
+                return Err(cfg(
+                    "trajectory.times",
+                    format!("{} times for {n} waypoints", t.len()),
+                ));
+            }
+            t
+        }
+        (None, Some(d)) => {
+            if !(d.is_finite() && d > 0.0) {
+                return Err(setting("trajectory.duration", d, "must be finite and > 0"));
+            }
+            (0..n)
+                .map(|i| d * i as f64 / (n.max(2) - 1) as f64)
+                .collect()
+        }
+        (None, None) => return Err(cfg("trajectory", "give `duration` or `times`")),
+    };
+    let waypoints: Vec<Waypoint> = wps
+        .iter()
+        .zip(&times)
+        .map(|(p, &t)| Waypoint { t, pose: *p })
+        .collect();
+    Trajectory::new(kind, &waypoints)
+}
+
+/// A dense path from a CSV file; errors name the file and the line (and row).
+fn csv_path(path: &Path) -> Result<Trajectory> {
+    let in_file = |line: Option<u64>, reason: String| Error::Config {
+        file: Some(path.to_path_buf()),
+        line: line.map(|l| l as usize),
+        key: "trajectory.file".into(),
+        reason,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let rows = crate::path_csv::parse(&text).map_err(|e| in_file(None, e.to_string()))?;
+    Trajectory::from_poses(&rows.rows).map_err(|e| match &e {
+        Error::Trajectory(te) => match te.row() {
+            Some(r) => in_file(rows.lines.get(r).copied(), format!("(row {r}): {te}")),
+            None => in_file(None, te.to_string()),
+        },
+        _ => e,
+    })
 }
 
 fn setting(key: &str, value: f64, expected: &str) -> Error {
@@ -433,7 +532,10 @@ fn setting(key: &str, value: f64, expected: &str) -> Error {
 pub fn load(path: &Path) -> Result<Plan> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     RawConfig::parse(&text)
-        .and_then(RawConfig::validate)
+        .and_then(|mut raw| {
+            raw.base_dir = path.parent().map(Path::to_path_buf);
+            raw.validate()
+        })
         .map_err(|e| keys::with_file(e, path))
 }
 

@@ -46,10 +46,12 @@ pub struct PlanResult {
 /// ```
 pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
     let t = Instant::now();
-    let samples = plan
-        .trajectory
-        .sample(plan.samples)
-        .map_err(config::field_error_to_key)?;
+    let samples = if plan.at_rows {
+        plan.trajectory.sample_at(&plan.trajectory.knot_times())
+    } else {
+        plan.trajectory.sample(plan.samples)
+    }
+    .map_err(config::field_error_to_key)?;
     let resolution = resolver::resolve(&plan.arm, &samples, &plan.settings, progress)
         .map_err(config::field_error_to_key)?;
     Ok(PlanResult {

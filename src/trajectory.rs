@@ -176,6 +176,19 @@ pub enum TrajectoryError {
     },
 }
 
+impl TrajectoryError {
+    /// The pose (row) the error is about, from 0, if it is about one.
+    #[must_use]
+    pub fn row(&self) -> Option<usize> {
+        match self {
+            TrajectoryError::HalfTurn { to, .. } => Some(*to),
+            TrajectoryError::TimeNotFinite { index, .. }
+            | TrajectoryError::TimesNotIncreasing { index, .. } => Some(*index),
+            _ => None,
+        }
+    }
+}
+
 /// A trajectory: a path through poses and a time law.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {

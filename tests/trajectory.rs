@@ -577,3 +577,97 @@ fn rotation_matrices_from_the_path_are_orthonormal() {
         assert!((r.determinant() - 1.0).abs() < 1e-13);
     }
 }
+
+/// A scratch directory for a config and its CSV path.
+fn scratch(tag: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("redres-traj-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const CSV_CONFIG: &str = r#"
+[trajectory]
+kind = "csv"
+file = "path.csv"
+
+[candidates]
+count = 360
+singular_margin = 0.05
+min_manipulability = 1.0
+branch = [1, 1, 1]
+
+[weights]
+manipulability = 1.0
+travel = 0.01
+joint_weights = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+theta2_hold = 0.0
+smoothness = 0.0
+
+[dp]
+max_phi_step = 0.1
+"#;
+
+#[test]
+fn a_2000_row_csv_config_plans_and_fk_of_every_sample_is_its_row() {
+    let n = 2000;
+    let dir = scratch("csv2000");
+    std::fs::write(dir.join("path.csv"), helix_csv(n, true)).unwrap();
+    std::fs::write(dir.join("plan.toml"), CSV_CONFIG).unwrap();
+    let plan = redres::config::load(&dir.join("plan.toml")).unwrap();
+    assert!(plan.at_rows);
+    assert_eq!(plan.samples, n);
+    let run = redres::plan::run(&plan, &|| {}).unwrap();
+    assert_eq!(run.resolution.samples.len(), n);
+    let (mut pe, mut re): (f64, f64) = (0.0, 0.0);
+    for (i, r) in run.resolution.samples.iter().enumerate() {
+        let (t, want) = helix_pose(i, n);
+        assert_eq!(r.t, t);
+        let q = redres::Joints::try_new(r.joints).unwrap();
+        let got = redres::fk::fk(&plan.arm, &q);
+        pe = pe.max(got.position_error(&want));
+        re = re.max(got.rotation_error(&want));
+    }
+    println!("2000-row CSV plan: FK vs rows max {pe:.2e} mm, {re:.2e} rad");
+    assert!(pe < 1e-9 && re < 1e-9, "{pe:e} mm, {re:e} rad");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_csv_config_with_a_bad_row_names_the_file_and_line() {
+    let dir = scratch("csvbad");
+    let good = helix_csv(50, true);
+    let mut lines: Vec<String> = good.lines().map(str::to_string).collect();
+    let mut f: Vec<String> = lines[18].split(',').map(str::to_string).collect();
+    f[0] = "0.1".into();
+    lines[18] = f.join(",");
+    std::fs::write(dir.join("path.csv"), lines.join("\n")).unwrap();
+    std::fs::write(dir.join("plan.toml"), CSV_CONFIG).unwrap();
+    let e = redres::config::load(&dir.join("plan.toml"))
+        .unwrap_err()
+        .to_string();
+    let csv = dir.join("path.csv");
+    assert!(
+        e.contains(&format!("{}", csv.display()))
+            && e.contains("line 19 (row 18)")
+            && e.contains("trajectory.file"),
+        "{e}"
+    );
+    // A half turn between rows (found by the path, not the parser): its line is named.
+    let mut s = String::from("t,x,y,z,roll,pitch,yaw\n");
+    for (i, yaw) in [0.0, 0.1, 0.1 + PI].iter().enumerate() {
+        let _ = writeln!(s, "{i},30,10,10,0,0,{yaw}");
+    }
+    std::fs::write(dir.join("path.csv"), s).unwrap();
+    let e = redres::config::load(&dir.join("plan.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 4: trajectory.file: (row 2)"), "{e}");
+    // A missing file names its path (relative to the config's folder).
+    std::fs::remove_file(&csv).unwrap();
+    let e = redres::config::load(&dir.join("plan.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with(&format!("{}", csv.display())), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -209,9 +209,12 @@ pub(super) fn config_error(e: Error, text: Option<&str>) -> Error {
 pub(super) fn with_file(e: Error, path: &Path) -> Error {
     match e {
         Error::Config {
-            line, key, reason, ..
+            file,
+            line,
+            key,
+            reason,
         } => Error::Config {
-            file: Some(path.to_path_buf()),
+            file: file.or_else(|| Some(path.to_path_buf())),
             line,
             key,
             reason,
