@@ -14,6 +14,7 @@
 
 use crate::config::{self, Plan};
 use crate::error::{Error, Result};
+use crate::joint_trajectory::{joint_derivatives, JointDerivatives, JointTrajectory};
 use crate::resolver::{self, MethodReport, Resolution};
 use crate::trajectory::Sample;
 use serde_json::json;
@@ -28,6 +29,8 @@ pub struct PlanResult {
     pub samples: Vec<Sample>,
     /// The resolver's result.
     pub resolution: Resolution,
+    /// Joint velocities and accelerations at the samples (see [`trajectory_csv`]).
+    pub derivatives: JointDerivatives,
     /// Wall time of sampling + resolving, s (figures excluded).
     pub seconds: f64,
 }
@@ -54,32 +57,58 @@ pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
     .map_err(config::field_error_to_key)?;
     let resolution = resolver::resolve(&plan.arm, &samples, &plan.settings, progress)
         .map_err(config::field_error_to_key)?;
+    let scales: Vec<_> = samples.iter().map(|s| s.time_scale).collect();
+    let q: Vec<[f64; 7]> = resolution.samples.iter().map(|r| r.joints).collect();
+    let derivatives = joint_derivatives(&scales, &q)?;
     Ok(PlanResult {
         samples,
         resolution,
+        derivatives,
         seconds: t.elapsed().as_secs_f64(),
     })
 }
 
-/// The CSV of a run: `t,phi,q1..q7,manipulability,singular_index,pos_err,rot_err`.
-/// Numbers in Rust's shortest round-trip form, so the file is byte-identical whenever the
-/// numbers are.
+/// The CSV of a run: `t,phi,q1..q7,manipulability,singular_index,pos_err,rot_err,
+/// dq1..dq7,ddq1..ddq7` (rad, rad/s, rad/s²). Numbers in Rust's shortest round-trip form, so
+/// the file is byte-identical whenever the numbers are.
+///
+/// dq and ddq ([`joint_derivatives`]): q is differentiated in the path time τ (Lagrange
+/// stencils for any spacing: 3-point q′, O(h²); 5-point q″ inside, 4-point one-sided at the
+/// two first and last samples) and mapped to t by the chain rule q̇ = q′τ̇, q̈ = q″τ̇² + q′τ̈.
+/// Under `timing = "as_given"` (τ = t) that is a plain second-order difference in t; under
+/// `rest_to_rest` τ̇ = τ̈ = 0 at both ends, so dq = ddq = 0 there exactly.
 #[must_use]
-pub fn trajectory_csv(res: &Resolution) -> String {
-    let mut s =
-        String::from("t,phi,q1,q2,q3,q4,q5,q6,q7,manipulability,singular_index,pos_err,rot_err\n");
-    for r in &res.samples {
+pub fn trajectory_csv(run: &PlanResult) -> String {
+    let mut s = String::from(
+        "t,phi,q1,q2,q3,q4,q5,q6,q7,manipulability,singular_index,pos_err,rot_err,\
+         dq1,dq2,dq3,dq4,dq5,dq6,dq7,ddq1,ddq2,ddq3,ddq4,ddq5,ddq6,ddq7\n",
+    );
+    let d = &run.derivatives;
+    for (i, r) in run.resolution.samples.iter().enumerate() {
         let _ = write!(s, "{},{}", r.t, r.phi);
         for q in r.joints {
             let _ = write!(s, ",{q}");
         }
-        let _ = writeln!(
+        let _ = write!(
             s,
             ",{},{},{},{}",
             r.manipulability, r.singular_index, r.pos_err, r.rot_err
         );
+        for v in d.velocities[i].iter().chain(&d.accelerations[i]) {
+            let _ = write!(s, ",{v}");
+        }
+        s.push('\n');
     }
     s
+}
+
+/// The ROS `trajectory_msgs/JointTrajectory` of a run (`joint_trajectory.json`): one point
+/// per sample, positions as in `trajectory.csv`, velocities and accelerations its dq, ddq,
+/// `joint_names` as in `redres urdf`.
+pub fn joint_trajectory(run: &PlanResult) -> Result<JointTrajectory> {
+    let t: Vec<f64> = run.resolution.samples.iter().map(|r| r.t).collect();
+    let q: Vec<[f64; 7]> = run.resolution.samples.iter().map(|r| r.joints).collect();
+    JointTrajectory::new(&t, &q, &run.derivatives)
 }
 
 /// `summary.json`: method, branch, solver status and iterations, each cost term, the
@@ -141,6 +170,8 @@ fn previous_set(dir: &Path) -> Vec<String> {
 
 /// The results file.
 pub const TRAJECTORY: &str = "trajectory.csv";
+/// The ROS joint trajectory.
+pub const JOINT_TRAJECTORY: &str = "joint_trajectory.json";
 /// The summary file; its `files` lists the whole set.
 pub const SUMMARY: &str = "summary.json";
 
@@ -152,7 +183,11 @@ pub fn output_files(
     run: &PlanResult,
     figures: Vec<(String, Vec<u8>)>,
 ) -> Result<Vec<(String, Vec<u8>)>> {
-    let mut names = vec![TRAJECTORY.to_string(), SUMMARY.to_string()];
+    let mut names = vec![
+        TRAJECTORY.to_string(),
+        JOINT_TRAJECTORY.to_string(),
+        SUMMARY.to_string(),
+    ];
     names.extend(figures.iter().map(|(n, _)| n.clone()));
     let mut summary = summary_json(plan, &run.resolution);
     summary["files"] = json!(names);
@@ -160,11 +195,13 @@ pub fn output_files(
         what: SUMMARY,
         source: Box::new(e),
     })?;
+    let jt = serde_json::to_string(&joint_trajectory(run)?).map_err(|e| Error::Serialize {
+        what: JOINT_TRAJECTORY,
+        source: Box::new(e),
+    })?;
     let mut files = vec![
-        (
-            TRAJECTORY.to_string(),
-            trajectory_csv(&run.resolution).into_bytes(),
-        ),
+        (TRAJECTORY.to_string(), trajectory_csv(run).into_bytes()),
+        (JOINT_TRAJECTORY.to_string(), (jt + "\n").into_bytes()),
         (SUMMARY.to_string(), (summary + "\n").into_bytes()),
     ];
     files.extend(figures);

@@ -315,14 +315,19 @@ fn a_run_replaces_the_previous_output_set() {
     plan(&["--no-figures"]);
     assert_eq!(
         names_in(&out_dir),
-        ["notes.txt", "summary.json", "trajectory.csv"],
+        [
+            "joint_trajectory.json",
+            "notes.txt",
+            "summary.json",
+            "trajectory.csv"
+        ],
         "stale figures of the previous run left behind"
     );
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out_dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(
         summary["files"],
-        serde_json::json!(["trajectory.csv", "summary.json"])
+        serde_json::json!(["trajectory.csv", "joint_trajectory.json", "summary.json"])
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

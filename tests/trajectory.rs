@@ -671,3 +671,107 @@ fn a_csv_config_with_a_bad_row_names_the_file_and_line() {
     assert!(e.starts_with(&format!("{}", csv.display())), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+fn csv_table(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn a_rest_to_rest_plan_writes_zero_rates_at_the_ends_and_a_ros_trajectory_equal_to_the_csv() {
+    let dir = scratch("rest");
+    let cfg = dir.join("c.toml");
+    let text = crate::resolver::GOOD_CONFIG
+        .replace("samples = 21", "samples = 201\ntiming = \"rest_to_rest\"");
+    std::fs::write(&cfg, text).unwrap();
+    let out_dir = dir.join("out");
+    let out = crate::cli::redres(&[
+        "plan",
+        cfg.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--no-figures",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (header, rows) =
+        csv_table(&std::fs::read_to_string(out_dir.join("trajectory.csv")).unwrap());
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    assert_eq!(header.len(), 27);
+    let n = rows.len();
+    assert_eq!(n, 201);
+    for i in [0, n - 1] {
+        for j in 1..=7 {
+            let (dq, ddq) = (
+                rows[i][col(&format!("dq{j}"))],
+                rows[i][col(&format!("ddq{j}"))],
+            );
+            assert!(
+                dq.abs() <= 1e-9 && ddq.abs() <= 1e-9,
+                "sample {i} joint {j}: {dq:e} {ddq:e}"
+            );
+        }
+    }
+    // Inside, dq against central differences of q in t (second order where φ is smooth in τ).
+    let mut worst: f64 = 0.0;
+    let mut worst_mid: f64 = 0.0;
+    for i in 1..n - 1 {
+        for j in 1..=7 {
+            let c = col(&format!("q{j}"));
+            let dt = rows[i + 1][0] - rows[i - 1][0];
+            let fd = wrap_to_pi(rows[i + 1][c] - rows[i - 1][c]) / dt;
+            let e = (rows[i][col(&format!("dq{j}"))] - fd).abs();
+            worst = worst.max(e);
+            if (n / 10..n - n / 10).contains(&i) {
+                worst_mid = worst_mid.max(e);
+            }
+        }
+    }
+    println!("rest_to_rest 201 samples: |dq − central difference| max {worst:.3e} rad/s, middle 80 % {worst_mid:.3e}");
+    assert!(worst_mid < 1e-3, "{worst_mid:e}");
+    // joint_trajectory.json: N points, positions = the CSV's q, rates = its dq, ddq.
+    let jt: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("joint_trajectory.json")).unwrap())
+            .unwrap();
+    let names: Vec<&str> = jt["joint_names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(names, redres::urdf::JOINT_NAMES);
+    let points = jt["points"].as_array().unwrap();
+    assert_eq!(points.len(), n);
+    for (p, r) in points.iter().zip(&rows) {
+        for j in 0..7 {
+            assert_eq!(
+                p["positions"][j].as_f64().unwrap(),
+                r[col(&format!("q{}", j + 1))]
+            );
+            assert_eq!(
+                p["velocities"][j].as_f64().unwrap(),
+                r[col(&format!("dq{}", j + 1))]
+            );
+            assert_eq!(
+                p["accelerations"][j].as_f64().unwrap(),
+                r[col(&format!("ddq{}", j + 1))]
+            );
+        }
+        let tfs = &p["time_from_start"];
+        let secs = tfs["sec"].as_f64().unwrap() + 1e-9 * tfs["nanosec"].as_f64().unwrap();
+        assert!((secs - (r[0] - rows[0][0])).abs() < 1e-9);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

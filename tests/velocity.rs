@@ -124,7 +124,7 @@ fn velocity_baseline_drifts_and_reports_it_while_position_stays_exact() {
             .unwrap();
         q
     };
-    let csv = plan::trajectory_csv(&open.resolution);
+    let csv = plan::trajectory_csv(&open);
     let last = csv.lines().last().unwrap();
     let pos_err: f64 = last.split(',').nth(11).unwrap().parse().unwrap();
     assert_eq!(pos_err, open.resolution.samples[300].pos_err);
