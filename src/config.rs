@@ -142,8 +142,9 @@ pub struct RawCandidates {
 pub struct RawConstraints {
     /// `"weighted"` (default) or `"exact"`.
     pub hold_theta2: Option<HoldTheta2>,
-    /// rad/s.
-    pub max_joint_speed: Option<f64>,
+    /// rad/s: one number for every joint, or 7 numbers (θ1..θ7; `inf` = no limit), read
+    /// by [`RawConfig::validate`] so that a wrong type names the key.
+    pub max_joint_speed: Option<toml::Value>,
 }
 
 /// `[resolver]`.
@@ -326,7 +327,12 @@ impl RawConfig {
                 trust_region: q.trust_region.unwrap_or(dq.trust_region),
                 tolerance: q.tolerance.unwrap_or(dq.tolerance),
                 proximal: q.proximal.unwrap_or(dq.proximal),
-                max_joint_speed: self.constraints.max_joint_speed,
+                max_joint_speed: self
+                    .constraints
+                    .max_joint_speed
+                    .as_ref()
+                    .map(|v| per_joint("constraints.max_joint_speed", v))
+                    .transpose()?,
             },
         }
         .build()?;
@@ -507,6 +513,32 @@ fn csv_path(path: &Path) -> Result<Trajectory> {
         },
         _ => e,
     })
+}
+
+/// A number or 7 numbers (integers read as numbers) under `key`.
+fn per_joint(key: &str, v: &toml::Value) -> Result<[f64; 7]> {
+    let num = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+    let wrong = || {
+        cfg(
+            key,
+            format!(
+                "expected a number (rad/s, every joint) or 7 numbers (θ1..θ7, `inf` = no limit), got {}",
+                v
+            ),
+        )
+    };
+    if let Some(x) = num(v) {
+        return Ok([x; 7]);
+    }
+    let a = v.as_array().ok_or_else(wrong)?;
+    if a.len() != 7 {
+        return Err(wrong());
+    }
+    let mut out = [0.0; 7];
+    for (o, x) in out.iter_mut().zip(a) {
+        *o = num(x).ok_or_else(wrong)?;
+    }
+    Ok(out)
 }
 
 fn setting(key: &str, value: f64, expected: &str) -> Error {

@@ -225,6 +225,26 @@ pub enum Error {
         /// Why every candidate was excluded.
         reason: String,
     },
+    /// A joint speed limit cannot be kept on this path in this time: the path the resolver
+    /// picks without the limit moves `joint` at `needed` rad/s, over `allowed`. The same
+    /// samples over `duration` seconds (the span stretched by needed / allowed) keep it.
+    #[error("joint {joint} needs {needed:.4} rad/s at sample {index} (t = {t:.3} s), over its limit {allowed} rad/s (QpSettings::max_joint_speed[{}]): the same path over at least {duration:.4} s keeps every limit; with the limit the resolver stopped: {with_limit}", joint - 1)]
+    JointSpeed {
+        /// The joint (1..=7).
+        joint: usize,
+        /// The sample where it is fastest (the end of that step).
+        index: usize,
+        /// Its time, s.
+        t: f64,
+        /// The speed needed there, rad/s.
+        needed: f64,
+        /// The limit, rad/s.
+        allowed: f64,
+        /// The shortest span over which the unlimited path keeps every limit, s.
+        duration: f64,
+        /// What stopped the resolver with the limit (each branch tried, for `auto`).
+        with_limit: Box<Error>,
+    },
     /// The start path handed to the SQP is not admissible at a sample.
     #[error("the start path is not admissible at sample {index}: phi = {phi:.6} rad ({reason})")]
     InadmissibleStart {

@@ -327,7 +327,7 @@ fn joint_speed_limit_is_met_or_reported() {
     assert!(v_free > 0.15, "{v_free}");
     p.settings = p
         .settings
-        .modified(|s| s.qp.max_joint_speed = Some(0.145))
+        .modified(|s| s.qp.max_joint_speed = Some([0.145; 7]))
         .unwrap();
     let limited = plan::run(&p, &|| {}).unwrap().resolution;
     assert!(
@@ -337,10 +337,14 @@ fn joint_speed_limit_is_met_or_reported() {
     );
     p.settings = p
         .settings
-        .modified(|s| s.qp.max_joint_speed = Some(0.01))
+        .modified(|s| s.qp.max_joint_speed = Some([0.01; 7]))
         .unwrap();
     let e = plan::run(&p, &|| {}).unwrap_err();
-    assert!(matches!(e, Error::NoAdmissiblePhi { index: 1, .. }), "{e}");
+    assert!(
+        matches!(&e, Error::Config { key, reason, .. }
+            if key == "constraints.max_joint_speed" && reason.contains("over its limit 0.01 rad/s")),
+        "{e}"
+    );
 }
 
 #[test]
@@ -480,4 +484,102 @@ fn branch_and_time_keys_say_what_they_expect() {
         .unwrap_err()
         .to_string()
         .contains("not both"));
+}
+
+/// Case 3 with `constraints.max_joint_speed` set by `limit` and `duration` s.
+fn case3_text(limit: &str, duration: f64) -> String {
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml"),
+    )
+    .unwrap();
+    text.replace(
+        "# max_joint_speed = 0.5",
+        &format!("max_joint_speed = {limit}"),
+    )
+    .replace("duration = 100.0", &format!("duration = {duration}"))
+}
+
+fn joint5_speed(res: &redres::resolver::Resolution) -> f64 {
+    res.samples
+        .windows(2)
+        .map(|w| redres::wrap_to_pi(w[1].joints[4] - w[0].joints[4]).abs() / (w[1].t - w[0].t))
+        .fold(0.0f64, f64::max)
+}
+
+#[test]
+fn a_speed_limit_on_joint_5_plans_within_it_or_names_the_joint_the_speed_and_a_duration() {
+    let plan_with = |v5: f64, duration: f64| {
+        let limit = format!("[inf, inf, inf, inf, {v5}, inf, inf]");
+        let p = RawConfig::parse(&case3_text(&limit, duration))
+            .unwrap()
+            .validate()
+            .unwrap();
+        assert_eq!(p.settings.qp.max_joint_speed.unwrap()[4], v5);
+        assert!(p.settings.qp.max_joint_speed.unwrap()[3].is_infinite());
+        plan::run(&p, &|| {}).map(|r| r.resolution)
+    };
+    // 0.12 rad/s (the case): Case 3 plans, and the output keeps the limit.
+    let res = match plan_with(0.12, 100.0) {
+        Ok(r) => r,
+        Err(e) => panic!("{e}"),
+    };
+    let v = joint5_speed(&res);
+    println!("0.12 rad/s on joint 5: plans, joint 5 at most {v} rad/s");
+    assert!(v <= 0.12 * (1.0 + 1e-6), "{v}");
+    // A limit the path cannot keep in 100 s: the error names joint 5, the speed needed and
+    // a duration; that duration then plans within the limit.
+    let msg = match plan_with(0.03, 100.0) {
+        Ok(r) => panic!("planned at {} rad/s", joint5_speed(&r)),
+        Err(e) => e.to_string(),
+    };
+    println!("{msg}");
+    let reason = msg.split("constraints.max_joint_speed: ").nth(1).unwrap();
+    assert!(reason.starts_with("joint 5 needs "), "{msg}");
+    let number_after = |tag: &str| -> f64 {
+        reason
+            .split(tag)
+            .nth(1)
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let needed = number_after("joint 5 needs ");
+    let duration = number_after("over a duration of at least ");
+    assert!(needed > 0.03 && duration > 100.0, "{msg}");
+    let res = match plan_with(0.03, duration + 1e-3) {
+        Ok(r) => r,
+        Err(e) => panic!("{e}"),
+    };
+    let v = joint5_speed(&res);
+    println!("over {duration} s: joint 5 at most {v} rad/s");
+    assert!(v <= 0.03 * (1.0 + 1e-6), "{v}");
+}
+
+#[test]
+fn max_joint_speed_takes_a_number_or_seven_and_a_wrong_type_names_the_key() {
+    let with = |v: &str| RawConfig::parse(&case3_text(v, 100.0)).and_then(RawConfig::validate);
+    assert_eq!(
+        with("0.5").unwrap().settings.qp.max_joint_speed,
+        Some([0.5; 7])
+    );
+    assert_eq!(
+        with("[1, 2, 3, 4, 5, 6, 7]")
+            .unwrap()
+            .settings
+            .qp
+            .max_joint_speed,
+        Some([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0])
+    );
+    for bad in ["[1, 2]", "\"fast\"", "[1, 2, 3, 4, 5, 6, \"x\"]"] {
+        let e = with(bad).unwrap_err().to_string();
+        assert!(
+            e.contains("constraints.max_joint_speed") && e.contains("7 numbers"),
+            "{bad}: {e}"
+        );
+    }
+    let e = with("[1, 2, 3, 4, -5, 6, 7]").unwrap_err().to_string();
+    assert!(e.contains("constraints.max_joint_speed[4] = -5"), "{e}");
 }

@@ -192,6 +192,26 @@ pub(super) fn config_error(e: Error, text: Option<&str>) -> Error {
             value,
             expected,
         },
+        Error::JointSpeed {
+            joint,
+            index,
+            t,
+            needed,
+            allowed,
+            duration,
+            with_limit,
+        } => {
+            let key = "constraints.max_joint_speed";
+            Error::Config {
+                file: None,
+                line: line(key),
+                key: key.into(),
+                reason: format!(
+                    "joint {joint} needs {needed:.4} rad/s at sample {index} (t = {t:.3} s), over its limit {allowed} rad/s: the same path over a duration of at least {duration:.4} s keeps every limit; with the limit the resolver stopped: {}",
+                    config_error(*with_limit, text)
+                ),
+            }
+        }
         e @ Error::AllWeightsZero => config("weights", e.to_string()),
         e @ Error::TooFewWaypoints { .. } => config("trajectory.waypoints", e.to_string()),
         Error::Waypoint { index, source, .. } if text.is_some() => config(

@@ -56,27 +56,27 @@ pub(crate) fn check_sizes(grid: &CandidateGrid, samples: &[Sample]) -> Result<()
     }
 }
 
-/// The largest joint change allowed between consecutive samples (rad), +∞ without a speed
-/// limit.
-pub(crate) fn joint_step_limit(samples: &[Sample], settings: &ResolverSettings) -> f64 {
+/// The largest change of each joint allowed between consecutive samples (rad), +∞ without
+/// a speed limit.
+pub(crate) fn joint_step_limit(samples: &[Sample], settings: &ResolverSettings) -> [f64; 7] {
     match (samples.first(), samples.last()) {
         (Some(a), Some(b)) if samples.len() > 1 => joint_step_limit_dt(
             (b.t - a.t) / (samples.len() - 1) as f64,
             settings.qp.max_joint_speed,
         ),
-        _ => f64::INFINITY,
+        _ => [f64::INFINITY; 7],
     }
 }
 
-/// `max_joint_speed · dt`, +∞ without a limit.
-pub(crate) fn joint_step_limit_dt(dt: f64, max_joint_speed: Option<f64>) -> f64 {
-    max_joint_speed.map_or(f64::INFINITY, |v| v * dt)
+/// `max_joint_speed · dt` per joint, +∞ without a limit.
+pub(crate) fn joint_step_limit_dt(dt: f64, max_joint_speed: Option<[f64; 7]>) -> [f64; 7] {
+    max_joint_speed.map_or([f64::INFINITY; 7], |v| v.map(|vj| vj * dt))
 }
 
-/// Whether every joint moves by at most `limit` from `a` to `b` (mod 2π).
+/// Whether every joint j moves by at most `limit[j]` from `a` to `b` (mod 2π).
 #[inline]
-pub(crate) fn within_step(a: &[f64; 7], b: &[f64; 7], limit: f64) -> bool {
-    limit.is_infinite() || (0..7).all(|j| wrap_to_pi(b[j] - a[j]).abs() <= limit)
+pub(crate) fn within_step(a: &[f64; 7], b: &[f64; 7], limit: &[f64; 7]) -> bool {
+    (0..7).all(|j| limit[j].is_infinite() || wrap_to_pi(b[j] - a[j]).abs() <= limit[j])
 }
 
 /// Number of window cells for a step of at most `max_step` rad on a grid of `m` cells
@@ -138,7 +138,7 @@ pub fn dynamic_programming(
                         continue;
                     }
                     let qp = &grid.joints[grid.idx(i - 1, kp)];
-                    if !within_step(qp, qk, speed_step) {
+                    if !within_step(qp, qk, &speed_step) {
                         continue;
                     }
                     let step = d as f64 * dphi;
@@ -159,7 +159,7 @@ pub fn dynamic_programming(
                     "branch {}: no admissible phi within ResolverSettings::max_phi_step = {} rad{} of an admissible phi at the previous sample",
                     grid.branch,
                     settings.max_phi_step,
-                    if speed_step.is_finite() { " and within QpSettings::max_joint_speed" } else { "" }
+                    if speed_step.iter().any(|l| l.is_finite()) { " and within QpSettings::max_joint_speed" } else { "" }
                 ),
             });
         }
@@ -265,7 +265,7 @@ pub fn theta2_constant(
                 if cell != Cell::Admissible {
                     return Err((i, cell.describe()));
                 }
-                if i > 0 && !within_step(&joints[i - 1], &q, speed_step) {
+                if i > 0 && !within_step(&joints[i - 1], &q, &speed_step) {
                     return Err((i, "over QpSettings::max_joint_speed"));
                 }
                 joints.push(q);

@@ -260,7 +260,57 @@ pub fn resolve(
             max: MAX_CELLS,
         });
     }
-    resolve_position(arm, samples, settings, progress)
+    match resolve_position(arm, samples, settings, progress) {
+        Err(e) if settings.qp.max_joint_speed.is_some() => {
+            Err(speed_diagnosis(arm, samples, settings, e))
+        }
+        r => r,
+    }
+}
+
+/// When a run with a joint speed limit fails: resolve without the limit, and if that path
+/// breaks a limit, name the joint, where, the speed needed and the span that would keep
+/// every limit ([`Error::JointSpeed`]); otherwise the error as it was.
+fn speed_diagnosis(
+    arm: &Arm,
+    samples: &[Sample],
+    settings: &ResolverSettings,
+    with_limit: Error,
+) -> Error {
+    let Some(limit) = settings.qp.max_joint_speed else {
+        return with_limit;
+    };
+    let Ok(free) = settings.modified(|s| s.qp.max_joint_speed = None) else {
+        return with_limit;
+    };
+    let Ok(res) = resolve_position(arm, samples, &free, &|| {}) else {
+        return with_limit;
+    };
+    // (needed / allowed, joint, sample, needed)
+    let mut worst: (f64, usize, usize, f64) = (0.0, 0, 0, 0.0);
+    for i in 1..res.samples.len() {
+        let (a, b) = (&res.samples[i - 1], &res.samples[i]);
+        for j in 0..7 {
+            let v = crate::wrap_to_pi(b.joints[j] - a.joints[j]).abs() / (b.t - a.t);
+            let ratio = v / limit[j];
+            if ratio > worst.0 {
+                worst = (ratio, j, i, v);
+            }
+        }
+    }
+    if !(worst.0 > 1.0) {
+        return with_limit;
+    }
+    let span = samples[samples.len() - 1].t - samples[0].t;
+    Error::JointSpeed {
+        joint: worst.1 + 1,
+        index: worst.2,
+        t: samples[worst.2].t,
+        needed: worst.3,
+        allowed: limit[worst.1],
+        duration: span * worst.0,
+        with_limit: Box::new(with_limit),
+    }
 }
 
 fn resolve_position(

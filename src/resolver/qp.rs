@@ -363,7 +363,7 @@ struct StepContext<'a> {
     settings: &'a ResolverSettings,
     weights: &'a Weights,
     omega_ref: f64,
-    step_limit: f64,
+    step_limit: [f64; 7],
 }
 
 /// The iterate φ̄ + δ when it is admissible at every sample, keeps the joint-speed limit
@@ -372,7 +372,7 @@ fn try_step(ctx: &StepContext, it: &Iterate, delta: &[f64]) -> Option<Iterate> {
     let n = it.phi.len();
     let cand: Vec<f64> = it.phi.iter().zip(delta).map(|(p, d)| p + d).collect();
     let e2 = evaluate_path(ctx.arm, ctx.grid, ctx.settings, &cand).ok()?;
-    if !(1..n).all(|i| within_step(&e2.joints[i - 1], &e2.joints[i], ctx.step_limit)) {
+    if !(1..n).all(|i| within_step(&e2.joints[i - 1], &e2.joints[i], &ctx.step_limit)) {
         return None;
     }
     let t2 = cost::evaluate(ctx.weights, &cand, &e2.joints, &e2.omega, ctx.omega_ref);

@@ -79,8 +79,9 @@ pub struct QpSettings {
     pub tolerance: f64,
     /// Proximal weight ρ on Σ δ².
     pub proximal: f64,
-    /// Optional per-joint speed limit, rad/s (linearised per step).
-    pub max_joint_speed: Option<f64>,
+    /// Optional speed limit of each joint (θ1..θ7), rad/s (linearised per step; +∞ for a
+    /// joint without one).
+    pub max_joint_speed: Option<[f64; 7]>,
 }
 
 impl Default for QpSettings {
@@ -205,7 +206,16 @@ impl ResolverSettingsBuilder {
         check_positive("QpSettings::tolerance", self.qp.tolerance, false)?;
         check_positive("QpSettings::proximal", self.qp.proximal, true)?;
         if let Some(v) = self.qp.max_joint_speed {
-            check_positive("QpSettings::max_joint_speed", v, false)?;
+            for (j, &vj) in v.iter().enumerate() {
+                if !(vj > 0.0) || vj.is_nan() {
+                    return Err(Error::InvalidSetting {
+                        field: "QpSettings::max_joint_speed",
+                        index: Some(j),
+                        value: vj,
+                        expected: "must be > 0 (+∞: no limit)".into(),
+                    });
+                }
+            }
         }
         if self.qp.max_iterations == 0 {
             return Err(Error::setting(

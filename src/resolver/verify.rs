@@ -77,17 +77,19 @@ pub(super) fn verify(
         .collect();
     let out: Vec<ResolvedSample> = rows.into_iter().collect::<Result<_>>()?;
     let step_limit = dp::joint_step_limit(samples, settings);
+    let loose = step_limit.map(|l| l * (1.0 + 1e-6));
     for i in 1..n {
-        if !dp::within_step(
-            &out[i - 1].joints,
-            &out[i].joints,
-            step_limit * (1.0 + 1e-6),
-        ) {
+        if !dp::within_step(&out[i - 1].joints, &out[i].joints, &loose) {
+            let j = (0..7)
+                .find(|&j| wrap_to_pi(out[i].joints[j] - out[i - 1].joints[j]).abs() > loose[j])
+                .unwrap_or(0);
             return Err(Error::Verification {
                 index: i,
                 t: samples[i].t,
                 reason: format!(
-                    "a joint exceeds the speed limit QpSettings::max_joint_speed ({step_limit:.3e} rad per step)"
+                    "joint {} exceeds its speed limit QpSettings::max_joint_speed[{j}] ({:.3e} rad per step)",
+                    j + 1,
+                    step_limit[j]
                 ),
             });
         }

@@ -182,9 +182,9 @@ fn constraints(
         }
     }
     if let Some(vmax) = settings.qp.max_joint_speed {
-        let lim = vmax * bounds.dt;
         for i in 0..n.saturating_sub(1) {
-            for j in 0..7 {
+            for j in (0..7).filter(|&j| vmax[j].is_finite()) {
+                let lim = vmax[j] * bounds.dt;
                 let (ga, gb) = (derivs[i].0[j], derivs[i + 1].0[j]);
                 let r = wrap_to_pi(joints[i + 1][j] - joints[i][j]);
                 a_t.push((row, i + 1, gb));
