@@ -33,6 +33,8 @@ pub struct PlanResult {
     pub derivatives: JointDerivatives,
     /// Wall time of sampling + resolving, s (figures excluded).
     pub seconds: f64,
+    /// Wall time of sampling the trajectory, s.
+    pub sampling_seconds: f64,
 }
 
 /// Sample the trajectory and resolve φ. Errors of the library that name a settings field
@@ -55,6 +57,7 @@ pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
         plan.trajectory.sample(plan.samples)
     }
     .map_err(config::field_error_to_key)?;
+    let sampling_seconds = t.elapsed().as_secs_f64();
     let resolution = resolver::resolve(&plan.arm, &samples, &plan.settings, progress)
         .map_err(config::field_error_to_key)?;
     let scales: Vec<_> = samples.iter().map(|s| s.time_scale).collect();
@@ -65,6 +68,7 @@ pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
         resolution,
         derivatives,
         seconds: t.elapsed().as_secs_f64(),
+        sampling_seconds,
     })
 }
 
@@ -111,9 +115,11 @@ pub fn joint_trajectory(run: &PlanResult) -> Result<JointTrajectory> {
     JointTrajectory::new(&t, &q, &run.derivatives)
 }
 
-/// `summary.json`: method, branch, solver status and iterations, each cost term, the
-/// verification numbers and the settings used. Timings are left out so that the file is
-/// reproducible; they are in [`Resolution::timings`].
+/// `summary.json`: `version`, the trajectory (kind, timing, waypoints or rows, samples),
+/// the joint limits (`null` = free), method, branch, solver status and iterations, each cost
+/// term, the verification numbers and the resolved settings (defaults included). Wall
+/// times are left out so that the file is byte-identical for the same config; they are in
+/// [`Resolution::timings`] and the `redres plan` text output.
 ///
 /// Position method: `candidates_per_sample`, `status` (the SQP's
 /// [`resolver::qp::StopReason`]), `qp`, `costs`, `start_costs`. Velocity method: `status` = `integrated`, `velocity` (start
@@ -121,7 +127,22 @@ pub fn joint_trajectory(run: &PlanResult) -> Result<JointTrajectory> {
 /// path's own largest ω); `verification.max_pos_err`/`max_rot_err` are its drift.
 #[must_use]
 pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
+    let limits: Vec<Option<[f64; 2]>> = plan
+        .arm
+        .limits()
+        .iter()
+        .map(|l| (!l.is_free()).then(|| [l.min(), l.max()]))
+        .collect();
     let mut v = json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "trajectory": {
+            "kind": plan.trajectory.kind().as_str(),
+            "timing": plan.trajectory.timing(),
+            "waypoints": plan.trajectory.waypoints(),
+            "samples": plan.samples,
+            "at_rows": plan.at_rows,
+        },
+        "joint_limits": limits,
         "method": res.method().as_str(),
         "branch": res.branch,
         "samples": res.samples.len(),

@@ -775,3 +775,45 @@ fn a_rest_to_rest_plan_writes_zero_rates_at_the_ends_and_a_ros_trajectory_equal_
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn plan_text_says_when_the_sqp_stopped_at_its_cap_and_shows_weighted_costs() {
+    let dir = scratch("cap");
+    let cfg = dir.join("c.toml");
+    let text = format!(
+        "{}\n[qp]\nmax_iterations = 1\n",
+        crate::resolver::GOOD_CONFIG
+    );
+    std::fs::write(&cfg, text).unwrap();
+    let out_dir = dir.join("out");
+    let out = crate::cli::redres(&[
+        "plan",
+        cfg.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--no-figures",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("QP: stopped at the iteration cap (1), not converged"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("travel 1 x "), "{stdout}");
+    assert!(stdout.contains("wall time (s): sampling "), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "max_iterations");
+    assert_eq!(summary["version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(
+        summary["trajectory"]["waypoints"].as_array().unwrap().len(),
+        2
+    );
+    assert_eq!(summary["joint_limits"].as_array().unwrap().len(), 7);
+    assert_eq!(summary["settings"]["qp"]["max_iterations"], 1);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

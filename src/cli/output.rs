@@ -224,12 +224,14 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
     let r = redres::plan::run(&p, &|| bar.inc(1))?;
     bar.finish_and_clear();
     let res = &r.resolution;
+    let figure_clock = std::time::Instant::now();
     let figures = if p.output.figures {
         let knots: Vec<f64> = p.trajectory.waypoints().iter().map(|w| w.t).collect();
         redres::plot::figures::figure_files(&p.output.name, &p.arm, &r.samples, res, &knots)?
     } else {
         Vec::new()
     };
+    let figure_seconds = figure_clock.elapsed().as_secs_f64();
     let written = redres::plan::write_outputs(&p.output.dir, &p, &r, figures)?;
     let v = &res.verification;
     if a.json {
@@ -247,14 +249,32 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
                 r.seconds
             );
             let qp = &pos.qp;
-            let _ = writeln!(
-                s,
-                "QP: {} iterations ({} accepted), {}",
-                qp.iterations,
-                qp.accepted,
-                qp.last_status
-                    .map_or_else(|| "no solve".to_string(), |st| st.to_string())
-            );
+            let last = qp
+                .last_status
+                .map_or_else(|| "no solve".to_string(), |st| st.to_string());
+            let stop = serde_json::to_value(qp.stop)
+                .ok()
+                .and_then(|v| v.as_str().map(String::from))
+                .unwrap_or_default();
+            if qp.stop == redres::resolver::qp::StopReason::MaxIterations {
+                let _ = writeln!(
+                    s,
+                    "QP: stopped at the iteration cap ({}), not converged ({} steps accepted, last solve {last})",
+                    qp.iterations, qp.accepted
+                );
+            } else if qp.converged() {
+                let _ = writeln!(
+                    s,
+                    "QP: converged ({stop}) in {} iterations ({} accepted, last solve {last})",
+                    qp.iterations, qp.accepted
+                );
+            } else {
+                let _ = writeln!(
+                    s,
+                    "QP: stopped ({stop}), not converged, after {} iterations ({} accepted, last solve {last})",
+                    qp.iterations, qp.accepted
+                );
+            }
         }
         MethodReport::Velocity(vel) => {
             let _ = writeln!(
@@ -272,14 +292,28 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
             );
         }
     }
-    let _ = writeln!(s, "costs: manipulability {:.6}, travel {:.6}, theta2 hold {:.6}, smoothness {:.6}, total {:.6}",
-        res.costs.manipulability, res.costs.travel, res.costs.theta2_hold, res.costs.smoothness, res.costs.total);
+    let (c, w) = (&res.costs, &p.settings.weights);
+    let _ = writeln!(
+        s,
+        "costs (weight x unweighted term = weighted): manipulability {} x {:.6} = {:.6}, travel {} x {:.6} = {:.6}, theta2 hold {} x {:.6} = {:.6}, smoothness {} x {:.6} = {:.6}; total (sum of weighted) {:.6}",
+        w.manipulability, c.manipulability, w.manipulability * c.manipulability,
+        w.travel, c.travel, w.travel * c.travel,
+        w.theta2_hold, c.theta2_hold, w.theta2_hold * c.theta2_hold,
+        w.smoothness, c.smoothness, w.smoothness * c.smoothness,
+        c.total
+    );
     let _ = writeln!(s, "max pos err {:.2e} mm, max rot err {:.2e} rad, min sigma_min {:.4}, min singular distance {:.4} rad",
         v.max_pos_err, v.max_rot_err, v.min_sigma_min, v.min_singular_distance);
     let _ = writeln!(
         s,
         "omega min/mean/max {:.1}/{:.1}/{:.1} mm^3, max |dphi| {:.2e} rad, theta2 range {:.2e} rad",
         v.omega_min, v.omega_mean, v.omega_max, v.max_dphi, v.theta2_range
+    );
+    let tm = &res.timings;
+    let _ = writeln!(
+        s,
+        "wall time (s): sampling {:.3}, prediction {:.3}, candidates {:.3}, DP {:.3}, QP {:.3}, integration {:.3}, verification {:.3}, figures {:.3}",
+        r.sampling_seconds, tm.prepare, tm.candidates, tm.global, tm.qp, tm.integrate, tm.verify, figure_seconds
     );
     for w in written {
         let _ = writeln!(s, "wrote {}", w.display());
