@@ -68,6 +68,8 @@ pub mod plot;
 pub mod pose;
 pub mod resolver;
 pub mod singularity;
+#[cfg(feature = "config")]
+pub mod sweep;
 pub mod trajectory;
 pub mod urdf;
 mod vec2;

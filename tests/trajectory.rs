@@ -817,3 +817,68 @@ fn plan_text_says_when_the_sqp_stopped_at_its_cap_and_shows_weighted_costs() {
     assert_eq!(summary["settings"]["qp"]["max_iterations"], 1);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn sweep_writes_one_row_per_value_the_velocity_reference_and_the_figure() {
+    let dir = scratch("sweep");
+    let cfg = dir.join("c.toml");
+    std::fs::write(&cfg, crate::resolver::GOOD_CONFIG).unwrap();
+    let out_dir = dir.join("out");
+    let out = crate::cli::redres(&[
+        "sweep",
+        cfg.to_str().unwrap(),
+        "--weight",
+        "travel=0,0.5,2",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (header, rows) = {
+        let text = std::fs::read_to_string(out_dir.join("sweep.csv")).unwrap();
+        let mut l = text.lines();
+        let h: Vec<String> = l.next().unwrap().split(',').map(str::to_string).collect();
+        let r: Vec<Vec<String>> = l
+            .map(|x| x.split(',').map(str::to_string).collect())
+            .collect();
+        (h, r)
+    };
+    assert_eq!(header[1], "travel");
+    assert_eq!(rows.len(), 4);
+    assert_eq!(rows[3][0], "velocity");
+    let travel: Vec<f64> = rows[..3].iter().map(|r| r[4].parse().unwrap()).collect();
+    // More weight on travel never gives more travel.
+    assert!(
+        travel[0] >= travel[1] - 1e-9 && travel[1] >= travel[2] - 1e-9,
+        "{travel:?}"
+    );
+    let png = std::fs::read(out_dir.join("travel_sweep.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    // Deterministic: a second run gives the same table.
+    let again = crate::cli::redres(&[
+        "sweep",
+        cfg.to_str().unwrap(),
+        "--weight",
+        "travel=0,0.5,2",
+        "--out",
+        dir.join("out2").to_str().unwrap(),
+    ]);
+    assert!(again.status.success());
+    assert_eq!(
+        std::fs::read(out_dir.join("sweep.csv")).unwrap(),
+        std::fs::read(dir.join("out2").join("sweep.csv")).unwrap()
+    );
+    let bad = crate::cli::redres(&[
+        "sweep",
+        cfg.to_str().unwrap(),
+        "--weight",
+        "speed=1",
+        "--out",
+        "x",
+    ]);
+    crate::cli::assert_one_line_error(&bad, "weights.speed");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -43,6 +43,11 @@ pub enum Command {
         after_help = "Examples:\n  redres plan configs/case3.toml\n  redres plan configs/case1.toml --out /tmp/case1\n\nThe config's sections and every key are documented in configs/case3.toml."
     )]
     Plan(PlanArgs),
+    /// One plan per value of a weight: sweep.csv and a trade-off figure (mean ω vs joint travel).
+    #[command(
+        after_help = "Example:\n  redres sweep configs/case3.toml --weight travel=0,5e-4,1e-3,2e-3,5e-3 --out out/sweep\n\nThe velocity method on the same config is drawn as a reference point."
+    )]
+    Sweep(SweepArgs),
     /// Export the arm as a URDF robot description (metres; joint i is θi; link `tip` = frame 7 at W).
     #[command(
         after_help = "Examples:\n  redres urdf > arm.urdf\n  redres urdf --geometry 10,20,30,20 --limits=-3,3,-1.5,1.5,-3,3,-2,2,-3,3,-2,2,-3,3 > arm.urdf\n\nJoint origins follow the modified D-H table: xyz = RotX(α_{i-1})·(a_{i-1}, 0, d_i), rpy = (α_{i-1}, 0, 0),\naxis z (TransZ(d_i) commutes with RotZ(θ_i), so no extra fixed offsets)."
@@ -115,6 +120,19 @@ pub struct PlanArgs {
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `redres sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// The TOML config.
+    pub config: std::path::PathBuf,
+    /// NAME=v1,v2,… with NAME one of manipulability, travel, theta2_hold, smoothness.
+    #[arg(long, value_name = "NAME=V1,V2,..")]
+    pub weight: String,
+    /// Output directory for sweep.csv and the figure.
+    #[arg(long)]
+    pub out: std::path::PathBuf,
 }
 
 /// Options every subcommand takes.

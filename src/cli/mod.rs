@@ -63,6 +63,7 @@ pub fn run() -> Result<ExitCode, CliError> {
         Command::Singular(a) => output::singular(a)?,
         Command::Plan(a) => output::plan(a)?,
         Command::Urdf(a) => output::urdf(a)?,
+        Command::Sweep(a) => output::sweep(a)?,
     };
     println!("{out}");
     Ok(ExitCode::SUCCESS)

@@ -1,7 +1,8 @@
 //! Running `fk` and `ik` and formatting their results (text, or JSON).
 
 use super::args::{
-    parse_branches, parse_list, parse_number, FkArgs, IkArgs, PlanArgs, SingularArgs, UrdfArgs,
+    parse_branches, parse_list, parse_number, FkArgs, IkArgs, PlanArgs, SingularArgs, SweepArgs,
+    UrdfArgs,
 };
 use super::CliError;
 use redres::resolver::MethodReport;
@@ -366,4 +367,80 @@ pub fn urdf(a: &UrdfArgs) -> Result<String, CliError> {
         }));
     }
     Ok(text.trim_end().to_string())
+}
+
+/// `redres sweep`: plans, `sweep.csv`, `<weight>_sweep.png/.svg` (one set, all or nothing).
+pub fn sweep(a: &SweepArgs) -> Result<String, CliError> {
+    use redres::plot::{LineChart, Series};
+    let (name, list) = a.weight.split_once('=').ok_or_else(|| {
+        CliError::Usage(format!(
+            "--weight {}: expected NAME=v1,v2,… (e.g. travel=0,1e-3)",
+            a.weight
+        ))
+    })?;
+    let values = parse_list("weight", list)?;
+    let p = redres::config::load(&a.config)?;
+    let s = redres::sweep::run(&p, name, &values)?;
+    let mut chart = LineChart::new(
+        format!("Trade-off over weights.{name}: mean ω against joint travel"),
+        "joint travel Σ|Δθ| (rad)",
+        "mean ω (mm³)",
+    );
+    for (i, pt) in s.points.iter().enumerate() {
+        let v = pt.value.unwrap_or(f64::NAN);
+        chart = chart.with_series(
+            Series::points(
+                format!("position, {name} = {v}"),
+                vec![(pt.travel, pt.omega_mean)],
+            )
+            .with_color(redres::plot::palette(i))
+            .with_width(6),
+        );
+    }
+    chart = chart.with_series(
+        Series::points(
+            "velocity baseline (reference)",
+            vec![(s.baseline.travel, s.baseline.omega_mean)],
+        )
+        .with_color(plotters::style::RGBColor(0, 0, 0))
+        .with_width(8),
+    );
+    // Margins: no point on the frame, and room above the points for the legend.
+    let all: Vec<(f64, f64)> = s
+        .points
+        .iter()
+        .chain(std::iter::once(&s.baseline))
+        .map(|p| (p.travel, p.omega_mean))
+        .collect();
+    let (x0, x1) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.0), b.max(p.0))
+        });
+    let (y0, y1) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.1), b.max(p.1))
+        });
+    let (dx, dy) = ((x1 - x0).max(1e-9), (y1 - y0).max(1e-9));
+    chart = chart
+        .with_x_range(x0 - 0.08 * dx, x1 + 0.08 * dx)
+        .with_y_range(y0 - 0.08 * dy, y1 + 0.6 * dy);
+    let png = {
+        let (rgb, w, h) = redres::plot::render_rgb(&chart)?;
+        redres::plot::encode_png(&rgb, w, h)?
+    };
+    let svg = redres::plot::render_svg(&chart)?;
+    let stem = format!("{name}_sweep");
+    let files = vec![
+        ("sweep.csv".to_string(), redres::sweep::csv(&s).into_bytes()),
+        (format!("{stem}.png"), png),
+        (format!("{stem}.svg"), svg.into_bytes()),
+    ];
+    let written = redres::output::write_set(&a.out, &files, &[])?;
+    let mut out = redres::sweep::csv(&s);
+    for w in written {
+        let _ = writeln!(out, "wrote {}", w.display());
+    }
+    Ok(out.trim_end().to_string())
 }
