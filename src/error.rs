@@ -310,6 +310,39 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// A sample of a path failed (e.g. its wrist centre is on the joint-1 axis); `source`
+    /// says how.
+    #[error("sample {index} (t = {t} s): {source}")]
+    AtSample {
+        /// Sample index.
+        index: usize,
+        /// Its time, s.
+        t: f64,
+        /// What went wrong there.
+        source: Box<Error>,
+    },
+    /// A file read back (a plan's `trajectory.csv` or `summary.json`) is malformed: a
+    /// missing column or key, a field that is not a number.
+    #[error("{}: {}{reason}", path.display(), location(&None, *line))]
+    Malformed {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line, when known.
+        line: Option<usize>,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Data read from a file failed a check of the library (times that do not increase, a
+    /// sample the kinematics reject); `source` says which.
+    #[error("{}: {}{source}", path.display(), location(&None, *line))]
+    InFile {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line, when known.
+        line: Option<usize>,
+        /// The library's error.
+        source: Box<Error>,
+    },
     /// A directory stands where an output file of the set is to go.
     #[error("{}: a directory is in the way of this output file (nothing was written)", path.display())]
     OutputBlocked {

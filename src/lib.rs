@@ -24,8 +24,12 @@
 //! - [`resolver`]: φ(t) along a trajectory — candidate grid (rayon), dynamic programming,
 //!   sequential Clarabel QP, verification; or the velocity-level baseline
 //!   ([`resolver::velocity`]);
-//! - [`urdf`]: export of the arm as a URDF robot description;
-//! - [`config`] and [`plan`]: TOML runs and their outputs; [`plot`]: the figures.
+//! - [`robot`]: a real robot above the arm — base and tool frames, the manufacturer's joint
+//!   zeros and directions, limits in the user's joint space, continuous joints;
+//! - [`urdf`]: export of the arm as a URDF robot description; [`urdf_import`]: a URDF
+//!   chain with this arm's topology as a [`robot::Robot`];
+//! - [`config`] and [`plan`]: TOML runs and their outputs; [`plot`]: the figures (and the
+//!   GIF of [`plot::animation`]); [`view`]: the offline HTML viewer of a plan.
 //!
 //! The resolver solves, over φ_0..φ_{N−1} within admissible intervals chosen by DP,
 //!
@@ -67,12 +71,17 @@ pub mod plan;
 pub mod plot;
 pub mod pose;
 pub mod resolver;
+pub mod robot;
 pub mod singularity;
 #[cfg(feature = "config")]
 pub mod sweep;
 pub mod trajectory;
 pub mod urdf;
+#[cfg(feature = "config")]
+pub mod urdf_import;
 mod vec2;
+#[cfg(feature = "plot")]
+pub mod view;
 
 pub use arm::{Arm, Geometry, JointLimit};
 pub use error::{Error, Result};

@@ -205,6 +205,9 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
     if a.no_figures {
         p.output.figures = false;
     }
+    if a.animation {
+        p.output.animation = true;
+    }
     if let Some(g) = &a.geometry {
         let geometry = redres::Geometry::from_slice(&parse_list("geometry", g)?)?;
         p.arm = redres::Arm::new(geometry).with_limits(*p.arm.limits());
@@ -226,12 +229,19 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
     bar.finish_and_clear();
     let res = &r.resolution;
     let figure_clock = std::time::Instant::now();
-    let figures = if p.output.figures {
+    let mut figures = if p.output.figures {
         let knots: Vec<f64> = p.trajectory.waypoints().iter().map(|w| w.t).collect();
         redres::plot::figures::figure_files(&p.output.name, &p.arm, &r.samples, res, &knots)?
     } else {
         Vec::new()
     };
+    if p.output.animation {
+        figures.push(redres::plot::animation::gif_file(
+            &p.arm,
+            res,
+            &p.output.name,
+        )?);
+    }
     let figure_seconds = figure_clock.elapsed().as_secs_f64();
     let written = redres::plan::write_outputs(&p.output.dir, &p, &r, figures)?;
     let v = &res.verification;
