@@ -201,7 +201,7 @@ fn bench(c: &mut Criterion) {
         let (cells, omega, joints) =
             candidates_scalar(&p.arm, &problems, &singular, &p.settings, branch);
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-        assert!(cells == grid.cells() && bits(&omega) == bits(&grid.omega()));
+        assert!(cells == grid.cells() && bits(&omega) == bits(grid.omega()));
         assert!(joints
             .iter()
             .zip(grid.joints())
