@@ -73,6 +73,8 @@ pub mod pose;
 pub mod resolver;
 pub mod robot;
 pub mod singularity;
+#[cfg(feature = "config")]
+pub mod sweep;
 pub mod trajectory;
 pub mod urdf;
 #[cfg(feature = "config")]

@@ -4,7 +4,8 @@
 //! `trajectory.csv` to the pre-refactor build (main @ 14e3104, `redres plan <config>
 //! --no-figures`; identical with 1 and 2 threads). The plan's `trajectory.csv` then holds
 //! the continuous joints: Case 1 is unchanged, Case 3's q5 column differs by exact
-//! multiples of 2π where the wrapped angle jumped, and nothing else changes.
+//! multiples of 2π where the wrapped angle jumped, and nothing else changes. Only the
+//! first 13 columns are compared (the joint rates added since follow the joints).
 
 use redres::{config, plan, resolver};
 use sha2::{Digest, Sha256};
@@ -22,6 +23,16 @@ const BASELINE: [(&str, &str); 2] = [
         "55f1d33c5aa461e68e570ff29822239bcaabd2d6143a1caf965b85793e82805b",
     ),
 ];
+
+/// The first 13 columns of each line (the baseline's `t` … `rot_err`).
+fn first_13(csv: &str) -> String {
+    csv.lines()
+        .map(|l| {
+            let cut = l.match_indices(',').nth(12).map_or(l.len(), |(i, _)| i);
+            format!("{}\n", &l[..cut])
+        })
+        .collect()
+}
 
 fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
@@ -68,13 +79,19 @@ fn trajectory_csv_is_the_baseline_made_continuous() {
         let run = plan::run(&p, &|| {}).unwrap();
         let model =
             resolver::resolve(&p.robot.model_arm(), &run.samples, &p.settings, &|| {}).unwrap();
-        let old = plan::trajectory_csv(&model);
+        let model_run = plan::PlanResult {
+            resolution: model,
+            ..run.clone()
+        };
+        let csv = plan::trajectory_csv(&run);
+        assert_eq!(csv.lines().next().unwrap().split(',').count(), 13 + 14);
+        let old = first_13(&plan::trajectory_csv(&model_run));
         assert_eq!(
             hex(&Sha256::digest(old.as_bytes())),
             want,
             "{name}: the resolver's trajectory.csv changed"
         );
-        let new = plan::trajectory_csv(&run.resolution);
+        let new = first_13(&csv);
         let changed = changed_columns(&old, &new);
         println!("{name}: columns made continuous: {changed:?}");
         match name {

@@ -54,8 +54,9 @@ fn max_step(res: &resolver::Resolution) -> f64 {
 }
 
 /// The joint-angle figure draws the numbers of `trajectory.csv`, to the bit.
-fn assert_figure_is_the_csv(res: &resolver::Resolution) {
-    let csv = plan::trajectory_csv(res);
+fn assert_figure_is_the_csv(run: &plan::PlanResult) {
+    let res = &run.resolution;
+    let csv = plan::trajectory_csv(run);
     let (angles, _) = redres::plot::figures::joint_charts("t", res, &[]);
     assert_eq!(angles.series.len(), 7);
     for (i, line) in csv.lines().skip(1).enumerate() {
@@ -89,7 +90,7 @@ fn case3_is_continuous_with_no_limits_with_two_pi_limits_and_with_3_2_rad() {
         println!("Case 3, limits {what}: max |Δq| per sample {step:.4} rad");
         assert!(step < 0.2, "limits {what}: max |Δq| {step}");
         assert!(run.resolution.verification.max_pos_err < 1e-9);
-        assert_figure_is_the_csv(&run.resolution);
+        assert_figure_is_the_csv(&run);
         // Every angle within the limits as written.
         for s in &run.resolution.samples {
             assert_eq!(

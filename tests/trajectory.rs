@@ -577,3 +577,308 @@ fn rotation_matrices_from_the_path_are_orthonormal() {
         assert!((r.determinant() - 1.0).abs() < 1e-13);
     }
 }
+
+/// A scratch directory for a config and its CSV path.
+fn scratch(tag: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("redres-traj-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const CSV_CONFIG: &str = r#"
+[trajectory]
+kind = "csv"
+file = "path.csv"
+
+[candidates]
+count = 360
+singular_margin = 0.05
+min_manipulability = 1.0
+branch = [1, 1, 1]
+
+[weights]
+manipulability = 1.0
+travel = 0.01
+joint_weights = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+theta2_hold = 0.0
+smoothness = 0.0
+
+[dp]
+max_phi_step = 0.1
+"#;
+
+#[test]
+fn a_2000_row_csv_config_plans_and_fk_of_every_sample_is_its_row() {
+    let n = 2000;
+    let dir = scratch("csv2000");
+    std::fs::write(dir.join("path.csv"), helix_csv(n, true)).unwrap();
+    std::fs::write(dir.join("plan.toml"), CSV_CONFIG).unwrap();
+    let plan = redres::config::load(&dir.join("plan.toml")).unwrap();
+    assert!(plan.at_rows);
+    assert_eq!(plan.samples, n);
+    let run = redres::plan::run(&plan, &|| {}).unwrap();
+    assert_eq!(run.resolution.samples.len(), n);
+    let (mut pe, mut re): (f64, f64) = (0.0, 0.0);
+    for (i, r) in run.resolution.samples.iter().enumerate() {
+        let (t, want) = helix_pose(i, n);
+        assert_eq!(r.t, t);
+        let q = redres::Joints::try_new(r.joints).unwrap();
+        let got = redres::fk::fk(&plan.robot.model_arm(), &q);
+        pe = pe.max(got.position_error(&want));
+        re = re.max(got.rotation_error(&want));
+    }
+    println!("2000-row CSV plan: FK vs rows max {pe:.2e} mm, {re:.2e} rad");
+    assert!(pe < 1e-9 && re < 1e-9, "{pe:e} mm, {re:e} rad");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_csv_config_with_a_bad_row_names_the_file_and_line() {
+    let dir = scratch("csvbad");
+    let good = helix_csv(50, true);
+    let mut lines: Vec<String> = good.lines().map(str::to_string).collect();
+    let mut f: Vec<String> = lines[18].split(',').map(str::to_string).collect();
+    f[0] = "0.1".into();
+    lines[18] = f.join(",");
+    std::fs::write(dir.join("path.csv"), lines.join("\n")).unwrap();
+    std::fs::write(dir.join("plan.toml"), CSV_CONFIG).unwrap();
+    let e = redres::config::load(&dir.join("plan.toml"))
+        .unwrap_err()
+        .to_string();
+    let csv = dir.join("path.csv");
+    assert!(
+        e.contains(&format!("{}", csv.display()))
+            && e.contains("line 19 (row 18)")
+            && e.contains("trajectory.file"),
+        "{e}"
+    );
+    // A half turn between rows (found by the path, not the parser): its line is named.
+    let mut s = String::from("t,x,y,z,roll,pitch,yaw\n");
+    for (i, yaw) in [0.0, 0.1, 0.1 + PI].iter().enumerate() {
+        let _ = writeln!(s, "{i},30,10,10,0,0,{yaw}");
+    }
+    std::fs::write(dir.join("path.csv"), s).unwrap();
+    let e = redres::config::load(&dir.join("plan.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 4: trajectory.file: (row 2)"), "{e}");
+    // A missing file names its path (relative to the config's folder).
+    std::fs::remove_file(&csv).unwrap();
+    let e = redres::config::load(&dir.join("plan.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with(&format!("{}", csv.display())), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn csv_table(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn a_rest_to_rest_plan_writes_zero_rates_at_the_ends_and_a_ros_trajectory_equal_to_the_csv() {
+    let dir = scratch("rest");
+    let cfg = dir.join("c.toml");
+    let text = crate::resolver::GOOD_CONFIG
+        .replace("samples = 21", "samples = 201\ntiming = \"rest_to_rest\"");
+    std::fs::write(&cfg, text).unwrap();
+    let out_dir = dir.join("out");
+    let out = crate::cli::redres(&[
+        "plan",
+        cfg.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--no-figures",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (header, rows) =
+        csv_table(&std::fs::read_to_string(out_dir.join("trajectory.csv")).unwrap());
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    assert_eq!(header.len(), 27);
+    let n = rows.len();
+    assert_eq!(n, 201);
+    for i in [0, n - 1] {
+        for j in 1..=7 {
+            let (dq, ddq) = (
+                rows[i][col(&format!("dq{j}"))],
+                rows[i][col(&format!("ddq{j}"))],
+            );
+            assert!(
+                dq.abs() <= 1e-9 && ddq.abs() <= 1e-9,
+                "sample {i} joint {j}: {dq:e} {ddq:e}"
+            );
+        }
+    }
+    // Inside, dq against central differences of q in t (second order where φ is smooth in τ).
+    let mut worst: f64 = 0.0;
+    let mut worst_mid: f64 = 0.0;
+    for i in 1..n - 1 {
+        for j in 1..=7 {
+            let c = col(&format!("q{j}"));
+            let dt = rows[i + 1][0] - rows[i - 1][0];
+            let fd = wrap_to_pi(rows[i + 1][c] - rows[i - 1][c]) / dt;
+            let e = (rows[i][col(&format!("dq{j}"))] - fd).abs();
+            worst = worst.max(e);
+            if (n / 10..n - n / 10).contains(&i) {
+                worst_mid = worst_mid.max(e);
+            }
+        }
+    }
+    println!("rest_to_rest 201 samples: |dq − central difference| max {worst:.3e} rad/s, middle 80 % {worst_mid:.3e}");
+    assert!(worst_mid < 1e-3, "{worst_mid:e}");
+    // joint_trajectory.json: N points, positions = the CSV's q, rates = its dq, ddq.
+    let jt: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("joint_trajectory.json")).unwrap())
+            .unwrap();
+    let names: Vec<&str> = jt["joint_names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(names, redres::urdf::JOINT_NAMES);
+    let points = jt["points"].as_array().unwrap();
+    assert_eq!(points.len(), n);
+    for (p, r) in points.iter().zip(&rows) {
+        for j in 0..7 {
+            assert_eq!(
+                p["positions"][j].as_f64().unwrap(),
+                r[col(&format!("q{}", j + 1))]
+            );
+            assert_eq!(
+                p["velocities"][j].as_f64().unwrap(),
+                r[col(&format!("dq{}", j + 1))]
+            );
+            assert_eq!(
+                p["accelerations"][j].as_f64().unwrap(),
+                r[col(&format!("ddq{}", j + 1))]
+            );
+        }
+        let tfs = &p["time_from_start"];
+        let secs = tfs["sec"].as_f64().unwrap() + 1e-9 * tfs["nanosec"].as_f64().unwrap();
+        assert!((secs - (r[0] - rows[0][0])).abs() < 1e-9);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn plan_text_says_when_the_sqp_stopped_at_its_cap_and_shows_weighted_costs() {
+    let dir = scratch("cap");
+    let cfg = dir.join("c.toml");
+    let text = format!(
+        "{}\n[qp]\nmax_iterations = 1\n",
+        crate::resolver::GOOD_CONFIG
+    );
+    std::fs::write(&cfg, text).unwrap();
+    let out_dir = dir.join("out");
+    let out = crate::cli::redres(&[
+        "plan",
+        cfg.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--no-figures",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("QP: stopped at the iteration cap (1), not converged"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("travel 1 x "), "{stdout}");
+    assert!(stdout.contains("wall time (s): sampling "), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "max_iterations");
+    assert_eq!(summary["version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(
+        summary["trajectory"]["waypoints"].as_array().unwrap().len(),
+        2
+    );
+    assert_eq!(summary["joint_limits"].as_array().unwrap().len(), 7);
+    assert_eq!(summary["settings"]["qp"]["max_iterations"], 1);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn sweep_writes_one_row_per_value_the_velocity_reference_and_the_figure() {
+    let dir = scratch("sweep");
+    let cfg = dir.join("c.toml");
+    std::fs::write(&cfg, crate::resolver::GOOD_CONFIG).unwrap();
+    let out_dir = dir.join("out");
+    let out = crate::cli::redres(&[
+        "sweep",
+        cfg.to_str().unwrap(),
+        "--weight",
+        "travel=0,0.5,2",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (header, rows) = {
+        let text = std::fs::read_to_string(out_dir.join("sweep.csv")).unwrap();
+        let mut l = text.lines();
+        let h: Vec<String> = l.next().unwrap().split(',').map(str::to_string).collect();
+        let r: Vec<Vec<String>> = l
+            .map(|x| x.split(',').map(str::to_string).collect())
+            .collect();
+        (h, r)
+    };
+    assert_eq!(header[1], "travel");
+    assert_eq!(rows.len(), 4);
+    assert_eq!(rows[3][0], "velocity");
+    let travel: Vec<f64> = rows[..3].iter().map(|r| r[4].parse().unwrap()).collect();
+    // More weight on travel never gives more travel.
+    assert!(
+        travel[0] >= travel[1] - 1e-9 && travel[1] >= travel[2] - 1e-9,
+        "{travel:?}"
+    );
+    let png = std::fs::read(out_dir.join("travel_sweep.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    // Deterministic: a second run gives the same table.
+    let again = crate::cli::redres(&[
+        "sweep",
+        cfg.to_str().unwrap(),
+        "--weight",
+        "travel=0,0.5,2",
+        "--out",
+        dir.join("out2").to_str().unwrap(),
+    ]);
+    assert!(again.status.success());
+    assert_eq!(
+        std::fs::read(out_dir.join("sweep.csv")).unwrap(),
+        std::fs::read(dir.join("out2").join("sweep.csv")).unwrap()
+    );
+    let bad = crate::cli::redres(&[
+        "sweep",
+        cfg.to_str().unwrap(),
+        "--weight",
+        "speed=1",
+        "--out",
+        "x",
+    ]);
+    crate::cli::assert_one_line_error(&bad, "weights.speed");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

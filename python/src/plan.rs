@@ -155,7 +155,7 @@ impl PyPlan {
     }
     /// csv() -> str: the text of ``trajectory.csv``.
     fn csv(&self) -> String {
-        redres::plan::trajectory_csv(&self.run.resolution)
+        redres::plan::trajectory_csv(&self.run)
     }
     /// save(dir=None, *, figures=None) -> list of str
     ///

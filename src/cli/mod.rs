@@ -65,6 +65,7 @@ pub fn run() -> Result<ExitCode, CliError> {
         Command::Plan(a) => output::plan(a)?,
         Command::Urdf(a) => output::urdf(a)?,
         Command::ImportUrdf(a) => output::import_urdf(a)?,
+        Command::Sweep(a) => output::sweep(a)?,
         Command::View(a) => view::run(a)?,
     };
     println!("{out}");

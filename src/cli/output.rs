@@ -2,7 +2,7 @@
 
 use super::args::{
     parse_branches, parse_list, parse_number, FkArgs, IkArgs, ImportUrdfArgs, PlanArgs,
-    SingularArgs, UrdfArgs,
+    SingularArgs, SweepArgs, UrdfArgs,
 };
 use super::CliError;
 use redres::resolver::MethodReport;
@@ -296,6 +296,7 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
     let r = redres::plan::run(&p, &|| bar.inc(1))?;
     bar.finish_and_clear();
     let res = &r.resolution;
+    let figure_clock = std::time::Instant::now();
     let mut figures = if p.output.figures {
         let knots: Vec<f64> = p.trajectory.waypoints().iter().map(|w| w.t).collect();
         redres::plot::figures::figure_files(&p.output.name, &p.robot, &r.samples, res, &knots)?
@@ -310,6 +311,7 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
             &p.output.name,
         )?);
     }
+    let figure_seconds = figure_clock.elapsed().as_secs_f64();
     let written = redres::plan::write_outputs(&p.output.dir, &p, &r, figures)?;
     let v = &res.verification;
     if a.json {
@@ -327,14 +329,32 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
                 r.seconds
             );
             let qp = &pos.qp;
-            let _ = writeln!(
-                s,
-                "QP: {} iterations ({} accepted), {}",
-                qp.iterations,
-                qp.accepted,
-                qp.last_status
-                    .map_or_else(|| "no solve".to_string(), |st| st.to_string())
-            );
+            let last = qp
+                .last_status
+                .map_or_else(|| "no solve".to_string(), |st| st.to_string());
+            let stop = serde_json::to_value(qp.stop)
+                .ok()
+                .and_then(|v| v.as_str().map(String::from))
+                .unwrap_or_default();
+            if qp.stop == redres::resolver::qp::StopReason::MaxIterations {
+                let _ = writeln!(
+                    s,
+                    "QP: stopped at the iteration cap ({}), not converged ({} steps accepted, last solve {last})",
+                    qp.iterations, qp.accepted
+                );
+            } else if qp.converged() {
+                let _ = writeln!(
+                    s,
+                    "QP: converged ({stop}) in {} iterations ({} accepted, last solve {last})",
+                    qp.iterations, qp.accepted
+                );
+            } else {
+                let _ = writeln!(
+                    s,
+                    "QP: stopped ({stop}), not converged, after {} iterations ({} accepted, last solve {last})",
+                    qp.iterations, qp.accepted
+                );
+            }
         }
         MethodReport::Velocity(vel) => {
             let _ = writeln!(
@@ -367,14 +387,28 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
             );
         }
     }
-    let _ = writeln!(s, "costs: manipulability {:.6}, travel {:.6}, theta2 hold {:.6}, smoothness {:.6}, total {:.6}",
-        res.costs.manipulability, res.costs.travel, res.costs.theta2_hold, res.costs.smoothness, res.costs.total);
+    let (c, w) = (&res.costs, &p.settings.weights);
+    let _ = writeln!(
+        s,
+        "costs (weight x unweighted term = weighted): manipulability {} x {:.6} = {:.6}, travel {} x {:.6} = {:.6}, theta2 hold {} x {:.6} = {:.6}, smoothness {} x {:.6} = {:.6}; total (sum of weighted) {:.6}",
+        w.manipulability, c.manipulability, w.manipulability * c.manipulability,
+        w.travel, c.travel, w.travel * c.travel,
+        w.theta2_hold, c.theta2_hold, w.theta2_hold * c.theta2_hold,
+        w.smoothness, c.smoothness, w.smoothness * c.smoothness,
+        c.total
+    );
     let _ = writeln!(s, "max pos err {:.2e} mm, max rot err {:.2e} rad, min sigma_min {:.4}, min singular distance {:.4} rad",
         v.max_pos_err, v.max_rot_err, v.min_sigma_min, v.min_singular_distance);
     let _ = writeln!(
         s,
         "omega min/mean/max {:.1}/{:.1}/{:.1} mm^3, max |dphi| {:.2e} rad, theta2 range {:.2e} rad",
         v.omega_min, v.omega_mean, v.omega_max, v.max_dphi, v.theta2_range
+    );
+    let tm = &res.timings;
+    let _ = writeln!(
+        s,
+        "wall time (s): sampling {:.3}, prediction {:.3}, candidates {:.3}, DP {:.3}, QP {:.3}, integration {:.3}, verification {:.3}, figures {:.3}",
+        r.sampling_seconds, tm.prepare, tm.candidates, tm.global, tm.qp, tm.integrate, tm.verify, figure_seconds
     );
     for w in written {
         let _ = writeln!(s, "wrote {}", w.display());
@@ -445,4 +479,80 @@ pub fn import_urdf(a: &ImportUrdfArgs) -> Result<String, CliError> {
         redres::urdf_import::import_urdf_toml(&text, a.base_link.as_deref(), a.tip_link.as_deref())
             .map_err(|e| CliError::Lib(redres::Error::from(e)))?;
     Ok(toml.trim_end().to_string())
+}
+
+/// `redres sweep`: plans, `sweep.csv`, `<weight>_sweep.png/.svg` (one set, all or nothing).
+pub fn sweep(a: &SweepArgs) -> Result<String, CliError> {
+    use redres::plot::{LineChart, Series};
+    let (name, list) = a.weight.split_once('=').ok_or_else(|| {
+        CliError::Usage(format!(
+            "--weight {}: expected NAME=v1,v2,… (e.g. travel=0,1e-3)",
+            a.weight
+        ))
+    })?;
+    let values = parse_list("weight", list)?;
+    let p = redres::config::load(&a.config)?;
+    let s = redres::sweep::run(&p, name, &values)?;
+    let mut chart = LineChart::new(
+        format!("Trade-off over weights.{name}: mean ω against joint travel"),
+        "joint travel Σ|Δθ| (rad)",
+        "mean ω (mm³)",
+    );
+    for (i, pt) in s.points.iter().enumerate() {
+        let v = pt.value.unwrap_or(f64::NAN);
+        chart = chart.with_series(
+            Series::points(
+                format!("position, {name} = {v}"),
+                vec![(pt.travel, pt.omega_mean)],
+            )
+            .with_color(redres::plot::palette(i))
+            .with_width(6),
+        );
+    }
+    chart = chart.with_series(
+        Series::points(
+            "velocity baseline (reference)",
+            vec![(s.baseline.travel, s.baseline.omega_mean)],
+        )
+        .with_color(plotters::style::RGBColor(0, 0, 0))
+        .with_width(8),
+    );
+    // Margins: no point on the frame, and room above the points for the legend.
+    let all: Vec<(f64, f64)> = s
+        .points
+        .iter()
+        .chain(std::iter::once(&s.baseline))
+        .map(|p| (p.travel, p.omega_mean))
+        .collect();
+    let (x0, x1) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.0), b.max(p.0))
+        });
+    let (y0, y1) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.1), b.max(p.1))
+        });
+    let (dx, dy) = ((x1 - x0).max(1e-9), (y1 - y0).max(1e-9));
+    chart = chart
+        .with_x_range(x0 - 0.08 * dx, x1 + 0.08 * dx)
+        .with_y_range(y0 - 0.08 * dy, y1 + 0.6 * dy);
+    let png = {
+        let (rgb, w, h) = redres::plot::render_rgb(&chart)?;
+        redres::plot::encode_png(&rgb, w, h)?
+    };
+    let svg = redres::plot::render_svg(&chart)?;
+    let stem = format!("{name}_sweep");
+    let files = vec![
+        ("sweep.csv".to_string(), redres::sweep::csv(&s).into_bytes()),
+        (format!("{stem}.png"), png),
+        (format!("{stem}.svg"), svg.into_bytes()),
+    ];
+    let written = redres::output::write_set(&a.out, &files, &[])?;
+    let mut out = redres::sweep::csv(&s);
+    for w in written {
+        let _ = writeln!(out, "wrote {}", w.display());
+    }
+    Ok(out.trim_end().to_string())
 }

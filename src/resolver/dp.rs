@@ -56,27 +56,27 @@ pub(crate) fn check_sizes(grid: &CandidateGrid, samples: &[Sample]) -> Result<()
     }
 }
 
-/// The largest joint change allowed between consecutive samples (rad), +∞ without a speed
-/// limit.
-pub(crate) fn joint_step_limit(samples: &[Sample], settings: &ResolverSettings) -> f64 {
+/// The largest change of each joint allowed between consecutive samples (rad), +∞ without
+/// a speed limit.
+pub(crate) fn joint_step_limit(samples: &[Sample], settings: &ResolverSettings) -> [f64; 7] {
     match (samples.first(), samples.last()) {
         (Some(a), Some(b)) if samples.len() > 1 => joint_step_limit_dt(
             (b.t - a.t) / (samples.len() - 1) as f64,
             settings.qp.max_joint_speed,
         ),
-        _ => f64::INFINITY,
+        _ => [f64::INFINITY; 7],
     }
 }
 
-/// `max_joint_speed · dt`, +∞ without a limit.
-pub(crate) fn joint_step_limit_dt(dt: f64, max_joint_speed: Option<f64>) -> f64 {
-    max_joint_speed.map_or(f64::INFINITY, |v| v * dt)
+/// `max_joint_speed · dt` per joint, +∞ without a limit.
+pub(crate) fn joint_step_limit_dt(dt: f64, max_joint_speed: Option<[f64; 7]>) -> [f64; 7] {
+    max_joint_speed.map_or([f64::INFINITY; 7], |v| v.map(|vj| vj * dt))
 }
 
-/// Whether every joint moves by at most `limit` from `a` to `b` (mod 2π).
+/// Whether every joint j moves by at most `limit[j]` from `a` to `b` (mod 2π).
 #[inline]
-pub(crate) fn within_step(a: &[f64; 7], b: &[f64; 7], limit: f64) -> bool {
-    limit.is_infinite() || (0..7).all(|j| wrap_to_pi(b[j] - a[j]).abs() <= limit)
+pub(crate) fn within_step(a: &[f64; 7], b: &[f64; 7], limit: &[f64; 7]) -> bool {
+    (0..7).all(|j| limit[j].is_infinite() || wrap_to_pi(b[j] - a[j]).abs() <= limit[j])
 }
 
 /// Number of window cells for a step of at most `max_step` rad on a grid of `m` cells
@@ -140,7 +140,7 @@ struct RowModel<'a> {
     weights: &'a Weights,
     k_win: usize,
     scale: f64,
-    speed_step: f64,
+    speed_step: [f64; 7],
     /// w_φ·(d·δφ)² for d = −K..=K.
     smooth: Vec<f64>,
 }
@@ -173,7 +173,7 @@ impl<'a> BandRelax<'a> {
         weights: &'a Weights,
         k_win: usize,
         scale: f64,
-        speed_step: f64,
+        speed_step: [f64; 7],
         m: usize,
     ) -> Self {
         let dphi = 2.0 * PI / m as f64;
@@ -293,7 +293,7 @@ impl RowModel<'_> {
         let len = best.len();
         let w = self.weights;
         let limit = self.speed_step;
-        let unlimited = limit.is_infinite();
+        let unlimited = limit.iter().all(|l| l.is_infinite());
         let mut out_of_range = false;
         // Blocks of BLOCK columns whose running minimum stays in registers while the
         // window slides over the previous row (the rows are padded by BLOCK, so the last
@@ -318,7 +318,7 @@ impl RowModel<'_> {
                         out_of_range |= x.abs() > 3.0 * PI;
                         let dj = wrap_diff(x);
                         travel += w.joint_weights[j] * dj * dj;
-                        within &= dj.abs() <= limit;
+                        within &= dj.abs() <= limit[j];
                         if j == 1 {
                             d2 = dj;
                         }
@@ -363,7 +363,7 @@ impl RowModel<'_> {
                     continue;
                 }
                 let qp = &grid.joints[grid.idx(i - 1, kp)];
-                if !within_step(qp, qk, self.speed_step) {
+                if !within_step(qp, qk, &self.speed_step) {
                     continue;
                 }
                 let e = self.scale * (step_cost(self.weights, qp, qk) + sm);
@@ -463,7 +463,7 @@ fn dp_with(
                     "branch {}: no admissible phi within ResolverSettings::max_phi_step = {} rad{} of an admissible phi at the previous sample",
                     grid.branch,
                     settings.max_phi_step,
-                    if speed_step.is_finite() { " and within QpSettings::max_joint_speed" } else { "" }
+                    if speed_step.iter().any(|l| l.is_finite()) { " and within QpSettings::max_joint_speed" } else { "" }
                 ),
             });
         }
@@ -566,7 +566,7 @@ pub fn theta2_constant(
                 if cell != Cell::Admissible {
                     return Err((i, cell.describe()));
                 }
-                if i > 0 && !within_step(&joints[i - 1], &q, speed_step) {
+                if i > 0 && !within_step(&joints[i - 1], &q, &speed_step) {
                     return Err((i, "over QpSettings::max_joint_speed"));
                 }
                 joints.push(q);
@@ -760,7 +760,10 @@ mod tests {
             w.travel = 1.0;
             w.joint_weights = [1.0, 0.7, 1.3, 0.9, 0.4, 1.1, 0.6];
             w.smoothness = 1e-3;
-            for (speed, hold) in [(None, 0.0), (Some(3.0), 0.7)] {
+            for (speed, hold) in [
+                (None, 0.0),
+                (Some([3.0, 3.0, 2.5, 3.0, f64::INFINITY, 3.0, 3.0]), 0.7),
+            ] {
                 settings = settings.modified(|b| b.qp.max_joint_speed = speed).unwrap();
                 w.theta2_hold = hold;
                 for (bare, portable) in [(false, false), (true, false), (true, true)] {
@@ -788,9 +791,13 @@ mod tests {
             let uneven = [1.0, 0.7, 1.3, 0.9, 0.4, 1.1, 0.6];
             for (speed, hold, jw) in [
                 (None, 0.0, [1.0; 7]),
-                (Some(0.3), 0.0, uneven),
+                (
+                    Some([0.3, 0.3, 0.2, 0.3, f64::INFINITY, 0.3, 0.3]),
+                    0.0,
+                    uneven,
+                ),
                 (None, 2.0, uneven),
-                (Some(0.05), 0.5, [1.0; 7]),
+                (Some([0.05; 7]), 0.5, [1.0; 7]),
             ] {
                 settings = settings.modified(|b| b.qp.max_joint_speed = speed).unwrap();
                 weights.theta2_hold = hold;

@@ -443,12 +443,18 @@ impl OnlineResolver {
             let prev = self.rows[pinned - 1].emitted.as_ref().map(|s| s.joints);
             let limit = joint_step_limit_dt(self.dt, self.settings.qp.max_joint_speed);
             if let Some(q) = prev {
-                if !within_step(&q, &out.joints, limit * (1.0 + 1e-6)) {
+                let loose = limit.map(|l| l * (1.0 + 1e-6));
+                if !within_step(&q, &out.joints, &loose) {
+                    let j = (0..7)
+                        .find(|&j| crate::wrap_to_pi(out.joints[j] - q[j]).abs() > loose[j])
+                        .unwrap_or(0);
                     return Err(Error::Verification {
                         index: row.index,
                         t: row.sample.t,
                         reason: format!(
-                            "a joint exceeds the speed limit QpSettings::max_joint_speed ({limit:.3e} rad per step)"
+                            "joint {} exceeds its speed limit QpSettings::max_joint_speed[{j}] ({:.3e} rad per step)",
+                            j + 1,
+                            limit[j]
                         ),
                     });
                 }
@@ -495,7 +501,7 @@ impl OnlineResolver {
             for d in -k..=k {
                 let col = (c + d).rem_euclid(m as isize) as usize;
                 if first.cells[col] != Cell::Admissible
-                    || !within_step(&qe, &first.joints[col], speed_step)
+                    || !within_step(&qe, &first.joints[col], &speed_step)
                 {
                     continue;
                 }
@@ -646,7 +652,7 @@ fn scalar_cell(
     smooth: &[f64],
     w: &crate::resolver::Weights,
     scale: f64,
-    speed_step: f64,
+    speed_step: [f64; 7],
     m: usize,
 ) -> (f64, f64) {
     let qk = &cur.joints[col];
@@ -656,7 +662,7 @@ fn scalar_cell(
         let d = off as isize - k;
         let kp = (col as isize + d).rem_euclid(m as isize) as usize;
         let vp = v[kp];
-        if !vp.is_finite() || !within_step(&prev.joints[kp], qk, speed_step) {
+        if !vp.is_finite() || !within_step(&prev.joints[kp], qk, &speed_step) {
             continue;
         }
         let e = scale * (step_cost(w, &prev.joints[kp], qk) + sm);
