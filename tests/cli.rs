@@ -276,3 +276,37 @@ fn plan_geometry_overrides_the_config() {
     ]);
     assert_one_line_error(&out, "unreachable");
 }
+
+/// A reader that closes the pipe early (`redres … | head -1`) must not make redres panic.
+#[test]
+fn closed_stdout_pipe_is_not_a_panic() {
+    use std::io::Read as _;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_redres"))
+        .args([
+            "ik",
+            "--pose",
+            "30,0,10,0.2,0.3,0.5",
+            "--phi",
+            "0.5",
+            "--branch",
+            "all",
+            "--json",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Close our end of stdout at once: every write of the child hits a broken pipe.
+    drop(child.stdout.take());
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    let status = child.wait().unwrap();
+    assert!(!err.contains("panicked"), "stderr: {err}");
+    assert!(status.success(), "status {status:?}, stderr: {err}");
+}

@@ -226,8 +226,8 @@ fn config_error(file: &Path, line: Option<usize>, key: &str, reason: String) -> 
 }
 
 /// The `[robot]` table of the TOML file at `path` (a robot file, or a whole plan config)
-/// as an arm.
-fn arm_from_toml(path: &Path) -> BindResult<Arm> {
+/// as a robot: geometry, base, tool, joint conventions and limits.
+fn robot_from_toml(path: &Path) -> BindResult<Robot> {
     let text = std::fs::read_to_string(path).map_err(|e| redres::Error::Io {
         path: path.to_path_buf(),
         source: e,
@@ -240,7 +240,7 @@ fn arm_from_toml(path: &Path) -> BindResult<Arm> {
     })?;
     if table.contains_key("trajectory") {
         // A plan config: the library's own validation, all of it.
-        return arm_of_robot(path, &redres::config::load(path)?.robot);
+        return Ok(redres::config::load(path)?.robot);
     }
     if let Some(k) = table.keys().find(|k| k.as_str() != "robot") {
         return Err(config_error(
@@ -252,32 +252,7 @@ fn arm_from_toml(path: &Path) -> BindResult<Arm> {
         )
         .into());
     }
-    arm_of_robot(path, &redres::config::load_robot(path)?)
-}
-
-/// The model arm of a robot that is the model: identity base and tool, the model's joint
-/// conventions, limits within [−π, π]. Anything else is refused, naming the key (the
-/// Python `Arm` has no tool, base or joint conventions yet).
-fn arm_of_robot(path: &Path, robot: &redres::robot::Robot) -> BindResult<Arm> {
-    let plain = redres::robot::Robot::new(*robot.arm().geometry()).with_limits(*robot.limits());
-    if *robot != plain {
-        return Err(config_error(
-            path,
-            None,
-            "robot",
-            "base, tool, joint_offsets and joint_directions are not supported by the Python Arm yet (use the redres CLI)".into(),
-        )
-        .into());
-    }
-    let mut lim = [JointLimit::FREE; 7];
-    for (j, l) in robot.limits().iter().enumerate() {
-        if let Some(l) = l {
-            lim[j] = JointLimit::new(j + 1, l.min(), l.max()).map_err(|e| {
-                config_error(path, None, &format!("robot.limits[{j}]"), e.to_string())
-            })?;
-        }
-    }
-    Ok(robot.arm().clone().with_limits(lim))
+    Ok(redres::config::load_robot(path)?)
 }
 
 fn matrices<'py>(
@@ -362,12 +337,15 @@ impl PyArm {
 
     /// Arm.from_toml(path)
     ///
-    /// The arm of a TOML file: a ``[robot]`` section (``geometry``, ``limits``) alone, or
+    /// The arm of a TOML file: a ``[robot]`` section (``geometry``, ``base``, ``tool``,
+    /// ``joint_offsets``, ``joint_directions``, ``limits``) alone, or
     /// a whole plan config (then validated as ``redres plan`` does). Errors name the file
     /// and the key.
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyResult<Self> {
-        Ok(PyArm::from_arm(&arm_from_toml(&path)?))
+        Ok(PyArm {
+            robot: robot_from_toml(&path)?,
+        })
     }
 
     /// Link lengths ``(d1, d2, d3, d4)``, mm.

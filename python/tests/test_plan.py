@@ -36,8 +36,9 @@ def case(request, tmp_path_factory):
 def test_plan_csv_and_summary_equal_the_cli(case, tmp_path):
     name, cfg, cli_out, plan = case
     written = plan.save(tmp_path, figures=False)
-    assert sorted(p.rsplit("/", 1)[-1] for p in written) == ["summary.json", "trajectory.csv"]
-    for f in ["trajectory.csv", "summary.json"]:
+    files = ["joint_trajectory.json", "summary.json", "trajectory.csv"]
+    assert sorted(p.rsplit("/", 1)[-1] for p in written) == files
+    for f in files:
         assert (tmp_path / f).read_bytes() == (cli_out / f).read_bytes(), f
     assert plan.csv() == (cli_out / "trajectory.csv").read_text()
     assert plan.summary == json.loads((cli_out / "summary.json").read_text())

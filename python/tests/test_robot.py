@@ -278,3 +278,25 @@ def test_seed_is_checked():
     with pytest.raises(RedresError, match="seed"):
         arm.ik(T, 0.5, seed=[0, 0, 0, np.nan, 0, 0, 0])
     assert np.array_equal(arm.ik(T, 0.5, seed=None), arm.ik(T, 0.5))
+
+
+def test_from_toml_reads_base_tool_and_joint_conventions(tmp_path):
+    f = tmp_path / "robot.toml"
+    f.write_text(
+        "[robot]\n"
+        "geometry = [10.0, 20.0, 30.0, 20.0]\n"
+        "base = [500.0, 0.0, 200.0, 0.0, 0.0, 1.5707963267948966]\n"
+        "tool = [0.0, 0.0, 15.0, 0.0, 0.0, 0.0]\n"
+        "joint_offsets = [0.0, 1.5707963267948966, 0.0, 0.0, 0.0, 0.0, 0.0]\n"
+        "joint_directions = [1, -1, 1, 1, 1, 1, 1]\n"
+    )
+    from_file = redres.Arm.from_toml(f)
+    direct = redres.Arm(
+        base=[500, 0, 200, 0, 0, np.pi / 2],
+        tool=[0, 0, 15, 0, 0, 0],
+        joint_offsets=[0, np.pi / 2, 0, 0, 0, 0, 0],
+        joint_directions=[1, -1, 1, 1, 1, 1, 1],
+    )
+    q = np.array([0.3, -0.4, 0.9, 0.2, -1.0, 0.8, 0.1])
+    assert np.array_equal(from_file.fk(q), direct.fk(q))
+    assert not np.allclose(from_file.fk(q), redres.Arm().fk(q))

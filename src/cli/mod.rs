@@ -55,7 +55,7 @@ pub fn run() -> Result<ExitCode, CliError> {
         Command::Fk(a) => output::fk(a)?,
         Command::Ik(a) => {
             let (out, fail) = output::ik(a)?;
-            println!("{out}");
+            print_out(&out)?;
             if let Some(e) = fail {
                 return Err(e);
             }
@@ -68,6 +68,23 @@ pub fn run() -> Result<ExitCode, CliError> {
         Command::Sweep(a) => output::sweep(a)?,
         Command::View(a) => view::run(a)?,
     };
-    println!("{out}");
+    print_out(&out)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// Write the command's output and a newline to stdout. A reader that closed the pipe early
+/// (`redres ik … | head -1`) is not an error: the output is simply cut there, as with any
+/// Unix filter. Any other write failure is one error line (`println!` would panic).
+fn print_out(out: &str) -> Result<(), CliError> {
+    use std::io::Write as _;
+    let mut stdout = std::io::stdout().lock();
+    match writeln!(stdout, "{out}").and_then(|()| stdout.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(CliError::Lib(redres::Error::Io {
+                path: "<stdout>".into(),
+                source: e,
+            }))
+        }
+        _ => Ok(()),
+    }
 }

@@ -477,7 +477,8 @@ pub fn check_every_row_admissible(grid: &CandidateGrid, samples: &[Sample]) -> R
     Ok(())
 }
 
-#[cfg(test)]
+// These tests read the paper's case configs, so they need the `config` layer.
+#[cfg(all(test, feature = "config"))]
 mod tests {
     use super::*;
     use crate::arm::JointLimit;

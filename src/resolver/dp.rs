@@ -612,7 +612,8 @@ pub fn theta2_constant(
     })
 }
 
-#[cfg(test)]
+// These tests read the paper's case configs, so they need the `config` layer.
+#[cfg(all(test, feature = "config"))]
 mod tests {
     use super::*;
     use crate::config;
