@@ -3,8 +3,9 @@
 
 use crate::cli::{assert_one_line_error, redres};
 use redres::config::{self, RawConfig};
-use redres::resolver::velocity::{angular_velocity, sample_twist};
+use redres::resolver::velocity::sample_twist;
 use redres::resolver::{Integrator, Method, VelocitySettings};
+use redres::trajectory::so3::rpy_angular_velocity as angular_velocity;
 use redres::{plan, Pose};
 use std::path::{Path, PathBuf};
 

@@ -150,28 +150,6 @@ pub struct VelocityReport {
     pub limit_violations: usize,
 }
 
-/// Angular velocity (base frame, rad/s) of R = Rz(yaw)·Ry(pitch)·Rx(roll) moving at the
-/// given roll, pitch and yaw rates.
-///
-/// ```
-/// use redres::resolver::velocity::angular_velocity;
-/// // A pure yaw rate is a rotation about base z whatever the roll and pitch.
-/// let w = angular_velocity([0.3, 0.2, -1.0], [0.0, 0.0, 2.0]);
-/// assert_eq!(w, [0.0, 0.0, 2.0]);
-/// ```
-#[must_use]
-pub fn angular_velocity(rpy: [f64; 3], rates: [f64; 3]) -> [f64; 3] {
-    let [_, pitch, yaw] = rpy;
-    let [dr, dp, dy] = rates;
-    let (sp, cp) = pitch.sin_cos();
-    let (sy, cy) = yaw.sin_cos();
-    [
-        dr * cy * cp - dp * sy,
-        dr * sy * cp + dp * cy,
-        -dr * sp + dy,
-    ]
-}
-
 /// The desired twist [ω; v] of a sample (rad/s, mm/s), in the Jacobian's row order.
 #[must_use]
 pub fn sample_twist(s: &Sample) -> [f64; 6] {
