@@ -12,8 +12,9 @@
 //! the position method (candidates, DP, SQP; exact to 1e-9 mm) is the default.
 //!
 //! - J is the geometric Jacobian of [`crate::jacobian`] (rows ω then v of W, base frame), so
-//!   ẋ_d = [ω_d; v_d]: v_d is the sample's position rate and ω_d the angular velocity of the
-//!   sample's RPY rates, ω = ṙ·Rz(y)Ry(p)x̂ + ṗ·Rz(y)ŷ + ẏ·ẑ ([`angular_velocity`]).
+//!   ẋ_d = [ω_d; v_d]: v_d is the sample's position rate and ω_d its angular velocity in the
+//!   base frame, as the trajectory computes it (for the `rpy_*` kinds, that of the RPY rates,
+//!   ω = ṙ·Rz(y)Ry(p)x̂ + ṗ·Rz(y)ŷ + ẏ·ẑ: [`crate::trajectory::so3::rpy_angular_velocity`]).
 //! - e = [log(R_d·Rᵀ); p_d − p] (rotation vector in the base frame, rad, from
 //!   atan2(|skew|, (tr − 1)/2) so it stays accurate near 0; position, mm).
 //! - J⁺ is the Moore-Penrose pseudo-inverse: with Jᵀ = QR (Householder), J⁺ = Q·R⁻ᵀ
