@@ -161,14 +161,6 @@ pub fn to_urdf(arm: &Arm) -> String {
         radius,
         length: len,
     };
-    // A cylinder along +x (Ry(π/2) turns z into x) and along −y (Rx(π/2) turns z into −y).
-    let along_x = |len: f64| Cylinder {
-        xyz: [0.5 * len, 0.0, 0.0],
-        rpy: [0.0, half, 0.0],
-        radius,
-        length: len,
-    };
-    let wrist = || along_z(2.0 * radius, [0.0, 0.0, 0.0]);
     write_link(
         &mut s,
         "base_link",
@@ -176,27 +168,7 @@ pub fn to_urdf(arm: &Arm) -> String {
         false,
         "grey",
     );
-    let links: [(Cylinder, &str); 7] = [
-        // link1 at S: the joint-1 housing, a short cylinder on the axis.
-        (wrist(), "orange"),
-        // link2 at S, x₂ along SA.
-        (along_x(d2), "blue"),
-        // link3 at A, x₃ along AE.
-        (along_x(d3), "blue"),
-        // link4 at E: EW = −d4·y₄.
-        (
-            Cylinder {
-                xyz: [0.0, -0.5 * d4, 0.0],
-                rpy: [half, 0.0, 0.0],
-                radius,
-                length: d4,
-            },
-            "blue",
-        ),
-        (wrist(), "orange"),
-        (wrist(), "orange"),
-        (wrist(), "orange"),
-    ];
+    let links = dh_link_shapes(d2, d3, d4, radius);
     for (i, (shape, colour)) in links.iter().enumerate() {
         write_link(&mut s, &format!("link{}", i + 1), shape, true, colour);
     }
