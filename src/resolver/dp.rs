@@ -177,20 +177,8 @@ impl<'a> BandRelax<'a> {
         m: usize,
     ) -> Self {
         let dphi = 2.0 * PI / m as f64;
-        let k = k_win as isize;
         BandRelax {
-            model: RowModel {
-                weights,
-                k_win,
-                scale,
-                speed_step,
-                smooth: (-k..=k)
-                    .map(|d| {
-                        let step = d as f64 * dphi;
-                        weights.smoothness * step * step
-                    })
-                    .collect(),
-            },
+            model: RowModel::new(weights, k_win, scale, speed_step, dphi),
             prev: RowSoa::new(m, k_win),
             cur: RowSoa::new(m, 0),
             m,
@@ -237,6 +225,32 @@ impl<'a> BandRelax<'a> {
             k0 + len + 2 * pad + BLOCK,
         );
         self.model.relax(&self.prev, &self.cur, k0, best, best_d)
+    }
+}
+
+impl<'a> RowModel<'a> {
+    /// The row model of a window of ±`k_win` cells of width `dphi` (the smoothness term per
+    /// offset computed once).
+    fn new(
+        weights: &'a Weights,
+        k_win: usize,
+        scale: f64,
+        speed_step: [f64; 7],
+        dphi: f64,
+    ) -> Self {
+        let k = k_win as isize;
+        RowModel {
+            weights,
+            k_win,
+            scale,
+            speed_step,
+            smooth: (-k..=k)
+                .map(|d| {
+                    let step = d as f64 * dphi;
+                    weights.smoothness * step * step
+                })
+                .collect(),
+        }
     }
 }
 
@@ -417,18 +431,7 @@ fn dp_with(
         })
         .collect();
     let mut back: Vec<i32> = vec![0; n * m];
-    let row_model = RowModel {
-        weights,
-        k_win: k_win as usize,
-        scale,
-        speed_step,
-        smooth: (-k_win..=k_win)
-            .map(|d| {
-                let step = d as f64 * dphi;
-                weights.smoothness * step * step
-            })
-            .collect(),
-    };
+    let row_model = RowModel::new(weights, k_win as usize, scale, speed_step, dphi);
     let mut prev = RowSoa::new(m, k_win as usize);
     let mut cur = RowSoa::new(m, 0);
     let mut best = vec![0.0; m];
