@@ -187,6 +187,12 @@ impl CandidateGrid {
         out
     }
 
+    /// The joints of row `i` (M cells).
+    pub(crate) fn row_joints(&self, i: usize) -> &[[f64; 7]] {
+        let m = self.cols();
+        &self.joints[i * m..(i + 1) * m]
+    }
+
     /// The number of cells evaluated.
     #[must_use]
     pub fn len(&self) -> usize {

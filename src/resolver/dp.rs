@@ -92,21 +92,24 @@ pub(crate) fn window(max_step: f64, m: usize) -> usize {
         .clamp(1, m / 2)
 }
 
-/// Columns per parallel task of one DP row.
+/// Columns per parallel task of one DP row (at least; a row is split into about one
+/// task per thread).
 const DP_CHUNK: usize = 256;
 
-/// Columns relaxed together, their running minima kept in registers (two AVX vectors).
-const BLOCK: usize = 8;
+/// Columns relaxed together, their running minima kept in registers (one AVX2 vector).
+const BLOCK: usize = 4;
 
 /// One row of the grid in structure-of-arrays form (one array per joint), with `pad`
 /// ghost columns on each side that repeat the circle, so that the window k + d of every
-/// column is one contiguous slice: the relaxation then runs as straight loops over k that
-/// the compiler vectorises.
+/// column is one contiguous slice: the relaxation then runs as straight loops over k.
 struct RowSoa {
     pad: usize,
     q: [Vec<f64>; 7],
     /// V of the row (only for the previous row).
     v: Vec<f64>,
+    /// Whether every joint filled in lies in [−π, π] (or is NaN): then the difference of
+    /// two joints lies in [−2π, 2π], where the kernel's wrap is exact.
+    in_range: bool,
 }
 
 impl RowSoa {
@@ -115,20 +118,48 @@ impl RowSoa {
             pad,
             q: std::array::from_fn(|_| vec![0.0; m + 2 * pad + BLOCK]),
             v: vec![f64::INFINITY; m + 2 * pad + BLOCK],
+            in_range: true,
         }
     }
 
-    /// Row `i` of `grid`, with `v` (empty: not needed).
-    fn load(&mut self, grid: &CandidateGrid, i: usize, v: &[f64]) {
-        let m = grid.cols();
-        let row = &grid.joints[i * m..(i + 1) * m];
-        for t in 0..m + 2 * self.pad {
+    /// Fill padded positions `t0..t1` (position t holds column (t − pad) mod m) from the
+    /// joints `q` of a row of `m` columns, and V from `v` if given.
+    fn fill(&mut self, m: usize, q: &[[f64; 7]], v: Option<&[f64]>, t0: usize, t1: usize) {
+        let t1 = t1.min(self.v.len());
+        let q = &q[..m];
+        let mut in_range = true;
+        // Runs of consecutive columns (no wrap inside a run).
+        let mut t = t0;
+        while t < t1 {
             let k = (t + m - self.pad % m) % m;
+            let run = (m - k).min(t1 - t);
+            let src = &q[k..k + run];
             for j in 0..7 {
-                self.q[j][t] = row[k][j];
+                for (dst, qk) in self.q[j][t..t + run].iter_mut().zip(src) {
+                    *dst = qk[j];
+                }
             }
-            if let Some(&x) = v.get(k) {
-                self.v[t] = x;
+            in_range &= src
+                .as_flattened()
+                .iter()
+                .fold(true, |ok, x| ok & !(x.abs() > PI));
+            if let Some(v) = v {
+                self.v[t..t + run].copy_from_slice(&v[k..k + run]);
+            }
+            t += run;
+        }
+        self.in_range = in_range;
+    }
+
+    /// V of the row (m columns) into every padded position.
+    fn fill_v(&mut self, v: &[f64]) {
+        let m = v.len();
+        let mut k = (m - self.pad % m) % m;
+        for x in self.v.iter_mut() {
+            *x = v[k];
+            k += 1;
+            if k == m {
+                k = 0;
             }
         }
     }
@@ -140,22 +171,11 @@ struct RowModel<'a> {
     weights: &'a Weights,
     k_win: usize,
     scale: f64,
+    /// The joint-step limit of the current step (set per step: samples need not be
+    /// evenly spaced in time).
     speed_step: [f64; 7],
     /// w_φ·(d·δφ)² for d = −K..=K.
     smooth: Vec<f64>,
-}
-
-/// `wrap_to_pi` by selects, exact for |a| ≤ 3π (the difference of two wrapped angles);
-/// the caller falls back to the scalar row beyond.
-#[inline(always)]
-fn wrap_diff(a: f64) -> f64 {
-    if a > -PI && a <= PI {
-        a
-    } else if a > PI {
-        a - 2.0 * PI
-    } else {
-        a + 2.0 * PI
-    }
 }
 
 /// The vectorised row relaxation of [`dynamic_programming`] on a band of columns, for
@@ -185,10 +205,15 @@ impl<'a> BandRelax<'a> {
         }
     }
 
+    /// The joint-step limit of the following [`Self::relax`] calls.
+    pub(crate) fn set_speed_step(&mut self, speed_step: [f64; 7]) {
+        self.model.speed_step = speed_step;
+    }
+
     /// Relax columns `k0..k0 + best.len()` (within 0..m) of the row with joints `cur`
     /// from the row with joints `prev` and values `v` (+∞ where not reachable). Returns
-    /// true when a joint difference left the range of the select-based wrap: the caller
-    /// must then relax those columns with the scalar `step_cost`.
+    /// true when a joint lies outside [−π, π] (where the kernel's wrap is not exact): the
+    /// caller must then relax those columns with the scalar `step_cost`.
     pub(crate) fn relax(
         &mut self,
         prev: &[[f64; 7]],
@@ -200,30 +225,9 @@ impl<'a> BandRelax<'a> {
     ) -> bool {
         let (m, pad) = (self.m, self.model.k_win);
         let len = best.len();
-        // Padded index t holds column (t − pad) mod m.
-        let fill = |row: &mut RowSoa, q: &[[f64; 7]], v: Option<&[f64]>, t0: usize, t1: usize| {
-            let mut k = (t0 + m - row.pad % m) % m;
-            for t in t0..t1.min(row.v.len()) {
-                for j in 0..7 {
-                    row.q[j][t] = q[k][j];
-                }
-                if let Some(v) = v {
-                    row.v[t] = v[k];
-                }
-                k += 1;
-                if k == m {
-                    k = 0;
-                }
-            }
-        };
-        fill(&mut self.cur, cur, None, k0, k0 + len + BLOCK);
-        fill(
-            &mut self.prev,
-            prev,
-            Some(v),
-            k0,
-            k0 + len + 2 * pad + BLOCK,
-        );
+        self.cur.fill(m, cur, None, k0, k0 + len + BLOCK);
+        self.prev
+            .fill(m, prev, Some(v), k0, k0 + len + 2 * pad + BLOCK);
         self.model.relax(&self.prev, &self.cur, k0, best, best_d)
     }
 }
@@ -254,11 +258,60 @@ impl<'a> RowModel<'a> {
     }
 }
 
+/// Which terms of the edge cost a kernel copy computes (each copy specialised, so the
+/// terms that cannot change the result are not computed).
+#[derive(Clone, Copy)]
+struct Terms {
+    /// A joint-speed limit on some joint.
+    limited: bool,
+    /// The θ2 term w_2·Δθ_2² (left out only when it adds exactly +0).
+    hold: bool,
+    /// Every W_j = 1 (then W_j·Δθ_j·Δθ_j = Δθ_j·Δθ_j exactly).
+    unit: bool,
+}
+
+impl Terms {
+    fn of(w: &Weights, limit: &[f64; 7]) -> Self {
+        // With w_2 = +0 the term is +0 for finite Δθ_2 (NaN Δθ_2 makes the travel NaN
+        // anyway), and a + (+0) = a unless a = −0, which a = w_q·Σ W_j Δθ_j² with w_q
+        // and every W_j of positive sign cannot be.
+        let zero_hold = w.theta2_hold.to_bits() == 0
+            && !w.travel.is_sign_negative()
+            && w.joint_weights.iter().all(|x| !x.is_sign_negative());
+        Terms {
+            limited: limit.iter().any(|l| !l.is_infinite()),
+            hold: !zero_hold,
+            unit: w.joint_weights.iter().all(|&x| x == 1.0),
+        }
+    }
+}
+
+/// Calls `$f::<LIMITED, HOLD, UNIT>($args)` for the runtime `Terms`.
+macro_rules! dispatch_terms {
+    ($terms:expr, $f:ident, $($args:expr),*) => {
+        match ($terms.limited, $terms.hold, $terms.unit) {
+            (false, false, false) => $f::<false, false, false>($($args),*),
+            (false, false, true) => $f::<false, false, true>($($args),*),
+            (false, true, false) => $f::<false, true, false>($($args),*),
+            (false, true, true) => $f::<false, true, true>($($args),*),
+            (true, false, false) => $f::<true, false, false>($($args),*),
+            (true, false, true) => $f::<true, false, true>($($args),*),
+            (true, true, false) => $f::<true, true, false>($($args),*),
+            (true, true, true) => $f::<true, true, true>($($args),*),
+        }
+    };
+}
+
 impl RowModel<'_> {
     /// For the columns `k0..k0 + best.len()` of the current row, the least V_{i−1}(k') +
-    /// c_edge over the window (lowest offset on ties) and its offset, with the operations
-    /// of [`step_cost`] and [`within_step`] in the same order (so the same bits). Returns
-    /// true if a joint difference left the range where the select-based wrap is exact.
+    /// c_edge over the window (lowest offset on ties) and its offset, bit for bit as
+    /// [`step_cost`] and [`within_step`] compute them. Returns true (and computes nothing)
+    /// if a joint lies outside [−π, π], where the kernel's wrap is not exact.
+    ///
+    /// Only |Δθ_j| enters the cost and the limit, and for a difference x of two angles in
+    /// [−π, π] the kernel takes |wrap(x)| as |x| if |x| ≤ π, else 2π − |x|: the same
+    /// rounding as |x − 2π| (x > π) or |x + 2π| (x ≤ −π), because rounding to nearest is
+    /// symmetric in sign; and W·d·d is the same for d and −d.
     fn relax(
         &self,
         prev: &RowSoa,
@@ -267,35 +320,38 @@ impl RowModel<'_> {
         best: &mut [f64],
         best_d: &mut [f64],
     ) -> bool {
+        if !(prev.in_range && cur.in_range) {
+            return true;
+        }
+        // Every read stays within the padded rows (the kernel reads unchecked).
+        let blocks = best.len().div_ceil(BLOCK);
+        let need_prev = k0 + blocks * BLOCK + 2 * self.k_win;
+        let need_cur = cur.pad + k0 + blocks * BLOCK;
+        if best.len() != best_d.len()
+            || prev.pad != self.k_win
+            || self.smooth.len() != 2 * self.k_win + 1
+            || prev.v.len() < need_prev
+            || prev.q.iter().any(|q| q.len() < need_prev)
+            || cur.q.iter().any(|q| q.len() < need_cur)
+        {
+            return true;
+        }
+        let terms = Terms::of(self.weights, &self.speed_step);
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above). The AVX2 copy computes the same
-            // IEEE operations (no fused multiply-add), so the same bits.
-            return unsafe { self.relax_avx2(prev, cur, k0, best, best_d) };
+            // SAFETY: the CPU has AVX2 (checked just above) and every read is within the
+            // rows (checked above).
+            unsafe {
+                dispatch_terms!(terms, relax_avx2, self, prev, cur, k0, best, best_d);
+            }
+            return false;
         }
-        self.relax_lanes(prev, cur, k0, best, best_d)
+        dispatch_terms!(terms, relax_portable, self, prev, cur, k0, best, best_d);
+        false
     }
 
-    /// [`Self::relax_lanes`] compiled for AVX2 (4-wide vectors; the default x86-64 target
-    /// has only SSE2's 2-wide).
-    ///
-    /// # Safety
-    /// The CPU must support AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn relax_avx2(
-        &self,
-        prev: &RowSoa,
-        cur: &RowSoa,
-        k0: usize,
-        best: &mut [f64],
-        best_d: &mut [f64],
-    ) -> bool {
-        self.relax_lanes(prev, cur, k0, best, best_d)
-    }
-
-    /// The body of [`Self::relax`] for the instruction set of the caller.
-    #[inline(always)]
+    /// [`Self::relax`] without the AVX2 copy (for the tests).
+    #[cfg(test)]
     fn relax_lanes(
         &self,
         prev: &RowSoa,
@@ -304,55 +360,164 @@ impl RowModel<'_> {
         best: &mut [f64],
         best_d: &mut [f64],
     ) -> bool {
-        let len = best.len();
-        let w = self.weights;
-        let limit = self.speed_step;
-        let unlimited = limit.iter().all(|l| l.is_infinite());
-        let mut out_of_range = false;
-        // Blocks of BLOCK columns whose running minimum stays in registers while the
-        // window slides over the previous row (the rows are padded by BLOCK, so the last
-        // block may read past the chunk; those lanes are not stored).
-        for k in (0..len).step_by(BLOCK) {
-            let kk = k0 + k;
-            let cq: [&[f64]; 7] = std::array::from_fn(|j| &cur.q[j][kk..kk + BLOCK]);
-            let mut bb = [f64::INFINITY; BLOCK];
-            let mut bd = [0.0; BLOCK];
-            for (off, &sm) in self.smooth.iter().enumerate() {
-                let d = off as f64 - self.k_win as f64;
-                // Column k's predecessor k + d sits at k + d + K in the padded previous row.
-                let base = kk + off;
-                let pq: [&[f64]; 7] = std::array::from_fn(|j| &prev.q[j][base..base + BLOCK]);
-                let pv = &prev.v[base..base + BLOCK];
-                for l in 0..BLOCK {
-                    let mut travel = 0.0;
-                    let mut within = true;
-                    let mut d2 = 0.0;
-                    for j in 0..7 {
-                        let x = cq[j][l] - pq[j][l];
-                        out_of_range |= x.abs() > 3.0 * PI;
-                        let dj = wrap_diff(x);
-                        travel += w.joint_weights[j] * dj * dj;
-                        within &= dj.abs() <= limit[j];
-                        if j == 1 {
-                            d2 = dj;
-                        }
+        if !(prev.in_range && cur.in_range) {
+            return true;
+        }
+        let terms = Terms::of(self.weights, &self.speed_step);
+        dispatch_terms!(terms, relax_portable, self, prev, cur, k0, best, best_d);
+        false
+    }
+}
+
+/// The kernel of [`RowModel::relax`] in plain Rust, lane by lane (any target).
+fn relax_portable<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
+    model: &RowModel,
+    prev: &RowSoa,
+    cur: &RowSoa,
+    k0: usize,
+    best: &mut [f64],
+    best_d: &mut [f64],
+) {
+    let len = best.len();
+    let w = model.weights;
+    let limit = model.speed_step;
+    const TWO_PI: f64 = 2.0 * PI;
+    for k in (0..len).step_by(BLOCK) {
+        let kk = k0 + k;
+        let kc = cur.pad + kk;
+        let mut bb = [f64::INFINITY; BLOCK];
+        let mut bd = [0.0; BLOCK];
+        for (off, &sm) in model.smooth.iter().enumerate() {
+            let d = off as f64 - model.k_win as f64;
+            // Column k's predecessor k + d sits at k + d + K in the padded previous row.
+            let base = kk + off;
+            for l in 0..BLOCK {
+                let mut travel = 0.0;
+                let mut within = true;
+                let mut d2 = 0.0;
+                for j in 0..7 {
+                    let a = (cur.q[j][kc + l] - prev.q[j][base + l]).abs();
+                    let dj = if a > PI { TWO_PI - a } else { a };
+                    travel += if UNIT {
+                        dj * dj
+                    } else {
+                        w.joint_weights[j] * dj * dj
+                    };
+                    if LIMITED {
+                        within &= dj <= limit[j];
                     }
-                    let step = w.travel * travel + w.theta2_hold * (d2 * d2);
-                    let e = self.scale * (step + sm);
-                    let vp = pv[l];
-                    let cand = vp + e;
-                    let ok = vp.is_finite() && (unlimited || within) && cand < bb[l];
-                    bb[l] = if ok { cand } else { bb[l] };
-                    bd[l] = if ok { d } else { bd[l] };
+                    if HOLD && j == 1 {
+                        d2 = dj;
+                    }
+                }
+                let step = if HOLD {
+                    w.travel * travel + w.theta2_hold * (d2 * d2)
+                } else {
+                    w.travel * travel
+                };
+                let e = model.scale * (step + sm);
+                let vp = prev.v[base + l];
+                let cand = vp + e;
+                let ok = vp.is_finite() && within && cand < bb[l];
+                bb[l] = if ok { cand } else { bb[l] };
+                bd[l] = if ok { d } else { bd[l] };
+            }
+        }
+        let n_here = BLOCK.min(len - k);
+        best[k..k + n_here].copy_from_slice(&bb[..n_here]);
+        best_d[k..k + n_here].copy_from_slice(&bd[..n_here]);
+    }
+}
+
+/// The kernel of [`RowModel::relax`] with AVX2 intrinsics, four columns per vector: the
+/// same IEEE operations in the same order as [`relax_portable`] (no fused multiply-add),
+/// so the same bits.
+///
+/// # Safety
+/// The CPU must support AVX2, and the rows must hold every position read (checked by
+/// [`RowModel::relax`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn relax_avx2<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
+    model: &RowModel,
+    prev: &RowSoa,
+    cur: &RowSoa,
+    k0: usize,
+    best: &mut [f64],
+    best_d: &mut [f64],
+) {
+    use std::arch::x86_64::*;
+    let len = best.len();
+    let w = model.weights;
+    let abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+    let pi = _mm256_set1_pd(PI);
+    let two_pi = _mm256_set1_pd(2.0 * PI);
+    let inf = _mm256_set1_pd(f64::INFINITY);
+    let scale = _mm256_set1_pd(model.scale);
+    let w_travel = _mm256_set1_pd(w.travel);
+    let w_hold = _mm256_set1_pd(w.theta2_hold);
+    let wj: [__m256d; 7] = std::array::from_fn(|j| _mm256_set1_pd(w.joint_weights[j]));
+    let lim: [__m256d; 7] = std::array::from_fn(|j| _mm256_set1_pd(model.speed_step[j]));
+    let pq: [*const f64; 7] = std::array::from_fn(|j| prev.q[j].as_ptr());
+    let pv = prev.v.as_ptr();
+    let cqp: [*const f64; 7] = std::array::from_fn(|j| cur.q[j].as_ptr().add(cur.pad));
+    for k in (0..len).step_by(BLOCK) {
+        let kk = k0 + k;
+        let cq: [__m256d; 7] = std::array::from_fn(|j| _mm256_loadu_pd(cqp[j].add(kk)));
+        let mut bb = inf;
+        let mut bd = _mm256_setzero_pd();
+        for (off, &sm) in model.smooth.iter().enumerate() {
+            let d = _mm256_set1_pd(off as f64 - model.k_win as f64);
+            let base = kk + off;
+            let mut travel = _mm256_setzero_pd();
+            let mut bad = _mm256_setzero_pd();
+            let mut d2 = _mm256_setzero_pd();
+            for j in 0..7 {
+                let x = _mm256_sub_pd(cq[j], _mm256_loadu_pd(pq[j].add(base)));
+                let a = _mm256_and_pd(x, abs_mask);
+                let far = _mm256_cmp_pd::<_CMP_GT_OQ>(a, pi);
+                let dj = _mm256_blendv_pd(a, _mm256_sub_pd(two_pi, a), far);
+                let sq = if UNIT {
+                    _mm256_mul_pd(dj, dj)
+                } else {
+                    _mm256_mul_pd(_mm256_mul_pd(wj[j], dj), dj)
+                };
+                travel = _mm256_add_pd(travel, sq);
+                if LIMITED {
+                    // Not (|Δθ_j| ≤ limit): NaN counts as over, as in `within_step`.
+                    bad = _mm256_or_pd(bad, _mm256_cmp_pd::<_CMP_NLE_UQ>(dj, lim[j]));
+                }
+                if HOLD && j == 1 {
+                    d2 = dj;
                 }
             }
-            let n_here = BLOCK.min(len - k);
-            best[k..k + n_here].copy_from_slice(&bb[..n_here]);
-            best_d[k..k + n_here].copy_from_slice(&bd[..n_here]);
+            let mut step = _mm256_mul_pd(w_travel, travel);
+            if HOLD {
+                step = _mm256_add_pd(step, _mm256_mul_pd(w_hold, _mm256_mul_pd(d2, d2)));
+            }
+            let e = _mm256_mul_pd(scale, _mm256_add_pd(step, _mm256_set1_pd(sm)));
+            let vp = _mm256_loadu_pd(pv.add(base));
+            let cand = _mm256_add_pd(vp, e);
+            // vp finite: |vp| < ∞ (false for NaN).
+            let finite = _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(vp, abs_mask), inf);
+            let mut ok = _mm256_and_pd(finite, _mm256_cmp_pd::<_CMP_LT_OQ>(cand, bb));
+            if LIMITED {
+                ok = _mm256_andnot_pd(bad, ok);
+            }
+            bb = _mm256_blendv_pd(bb, cand, ok);
+            bd = _mm256_blendv_pd(bd, d, ok);
         }
-        out_of_range
+        let n_here = BLOCK.min(len - k);
+        let mut ob = [0.0; BLOCK];
+        let mut od = [0.0; BLOCK];
+        _mm256_storeu_pd(ob.as_mut_ptr(), bb);
+        _mm256_storeu_pd(od.as_mut_ptr(), bd);
+        best[k..k + n_here].copy_from_slice(&ob[..n_here]);
+        best_d[k..k + n_here].copy_from_slice(&od[..n_here]);
     }
+}
 
+impl RowModel<'_> {
     /// The same as [`Self::relax`] for a whole row, one cell at a time with the scalar
     /// [`step_cost`] and [`within_step`] (exact for any joint values).
     fn relax_scalar(
@@ -432,28 +597,36 @@ fn dp_with(
         .collect();
     let mut back: Vec<i32> = vec![0; n * m];
     let row_model = RowModel::new(weights, k_win as usize, scale, speed_step, dphi);
+    // Both rows padded by K: the current row becomes the previous one by a swap.
     let mut prev = RowSoa::new(m, k_win as usize);
-    let mut cur = RowSoa::new(m, 0);
+    let mut cur = RowSoa::new(m, k_win as usize);
+    let padded = m + 2 * k_win as usize + BLOCK;
     let mut best = vec![0.0; m];
     let mut best_d = vec![0.0; m];
-    prev.load(grid, 0, &v);
+    prev.fill(m, grid.row_joints(0), Some(&v), 0, padded);
+    // About one task per thread (each column on its own: the same result whatever the
+    // split), in whole blocks.
+    let chunk = m
+        .div_ceil(rayon::current_num_threads().max(1))
+        .next_multiple_of(BLOCK)
+        .max(DP_CHUNK);
     for i in 1..n {
-        cur.load(grid, i, &[]);
-        // Each chunk of columns on its own: the same result whatever the thread count.
+        cur.fill(m, grid.row_joints(i), None, 0, padded);
         let fallback = scalar_only
             || best
-                .par_chunks_mut(DP_CHUNK)
-                .zip(best_d.par_chunks_mut(DP_CHUNK))
+                .par_chunks_mut(chunk)
+                .zip(best_d.par_chunks_mut(chunk))
                 .enumerate()
-                .map(|(c, (b, bd))| row_model.relax(&prev, &cur, c * DP_CHUNK, b, bd))
+                .map(|(c, (b, bd))| row_model.relax(&prev, &cur, c * chunk, b, bd))
                 .reduce(|| false, |a, b| a || b);
         if fallback {
             row_model.relax_scalar(grid, i, &v, &mut best, &mut best_d);
         }
+        let back_row = &mut back[i * m..(i + 1) * m];
         for k in 0..m {
             if grid.admissible(i, k) {
                 v[k] = best[k] + node(i, k);
-                back[i * m + k] = best_d[k] as i32;
+                back_row[k] = best_d[k] as i32;
             } else {
                 v[k] = f64::INFINITY;
             }
@@ -470,7 +643,8 @@ fn dp_with(
                 ),
             });
         }
-        prev.load(grid, i, &v);
+        cur.fill_v(&v);
+        std::mem::swap(&mut prev, &mut cur);
     }
     // Best end cell (lowest index on ties), then backtrack.
     let mut k_end = 0;
@@ -706,8 +880,8 @@ mod tests {
         let (mut prev, mut cur) = (RowSoa::new(m, k_win), RowSoa::new(m, 0));
         let mut finite = 0;
         for i in 1..g.rows {
-            prev.load(g, i - 1, &v);
-            cur.load(g, i, &[]);
+            prev.fill(m, g.row_joints(i - 1), Some(&v), 0, usize::MAX);
+            cur.fill(m, g.row_joints(i), None, 0, usize::MAX);
             let (mut b1, mut d1) = (vec![0.0; m], vec![0.0; m]);
             let (mut b2, mut d2) = (vec![0.0; m], vec![0.0; m]);
             let mut fell_back = false;
