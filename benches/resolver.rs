@@ -242,9 +242,8 @@ fn bench(c: &mut Criterion) {
         dp::dynamic_programming(&grid, &samples, &p.settings.weights, &p.settings, omega_ref)
             .unwrap();
     let one = p.settings.modified(|s| s.qp.max_iterations = 1).unwrap();
-    let dt = 100.0 / 1000.0;
     g.bench_function("sqp_one_iteration", |b| {
-        b.iter(|| qp::refine(&arm, &grid, &start, &one.weights, &one, omega_ref, dt).unwrap())
+        b.iter(|| qp::refine(&arm, &grid, &start, &one.weights, &one, omega_ref, &samples).unwrap())
     });
     g.bench_function("pipeline_2_threads", |b| {
         b.iter(|| plan::run(&p, &|| {}).unwrap())

@@ -18,6 +18,7 @@ mod robot;
 mod robot_plan;
 mod singularity;
 mod trajectory;
+mod uneven;
 mod urdf;
 mod urdf_import;
 mod velocity;

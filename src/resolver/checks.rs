@@ -354,7 +354,7 @@ fn linearised_joint_limits_agree_with_the_ik() {
     let bounds = Bounds {
         intervals: &path.intervals,
         trust: 0.05,
-        dt: 0.4,
+        steps: &vec![0.4; n - 1],
         pinned: 0,
     };
     let m = model::assemble(&arm, &settings.weights, &settings, omega_ref, &lin, &bounds);

@@ -56,14 +56,19 @@ pub(crate) fn check_sizes(grid: &CandidateGrid, samples: &[Sample]) -> Result<()
     }
 }
 
-/// The largest change of each joint allowed between consecutive samples (rad), +∞ without
-/// a speed limit.
-pub(crate) fn joint_step_limit(samples: &[Sample], settings: &ResolverSettings) -> [f64; 7] {
-    match (samples.first(), samples.last()) {
-        (Some(a), Some(b)) if samples.len() > 1 => joint_step_limit_dt(
-            (b.t - a.t) / (samples.len() - 1) as f64,
-            settings.qp.max_joint_speed,
-        ),
+/// The largest change of each joint allowed from sample `i − 1` to sample `i` (rad):
+/// `max_joint_speed · (t_i − t_{i−1})`, per step (samples need not be evenly spaced in
+/// time); +∞ without a speed limit.
+pub(crate) fn joint_step_limit(
+    samples: &[Sample],
+    i: usize,
+    settings: &ResolverSettings,
+) -> [f64; 7] {
+    match (
+        i.checked_sub(1).and_then(|h| samples.get(h)),
+        samples.get(i),
+    ) {
+        (Some(a), Some(b)) => joint_step_limit_dt(b.t - a.t, settings.qp.max_joint_speed),
         _ => [f64::INFINITY; 7],
     }
 }
@@ -582,7 +587,10 @@ fn dp_with(
     let dphi = 2.0 * PI / m as f64;
     let scale = (n.max(2) - 1) as f64;
     let per_sample = 1.0 / n as f64;
-    let speed_step = joint_step_limit(samples, settings);
+    let limited = settings
+        .qp
+        .max_joint_speed
+        .is_some_and(|v| v.iter().any(|l| l.is_finite()));
     let node = |i: usize, k: usize| -> f64 {
         -weights.manipulability * grid.omega[grid.idx(i, k)] / omega_ref * per_sample
     };
@@ -596,7 +604,7 @@ fn dp_with(
         })
         .collect();
     let mut back: Vec<i32> = vec![0; n * m];
-    let row_model = RowModel::new(weights, k_win as usize, scale, speed_step, dphi);
+    let mut row_model = RowModel::new(weights, k_win as usize, scale, [f64::INFINITY; 7], dphi);
     // Both rows padded by K: the current row becomes the previous one by a swap.
     let mut prev = RowSoa::new(m, k_win as usize);
     let mut cur = RowSoa::new(m, k_win as usize);
@@ -611,6 +619,7 @@ fn dp_with(
         .next_multiple_of(BLOCK)
         .max(DP_CHUNK);
     for i in 1..n {
+        row_model.speed_step = joint_step_limit(samples, i, settings);
         cur.fill(m, grid.row_joints(i), None, 0, padded);
         let fallback = scalar_only
             || best
@@ -639,7 +648,7 @@ fn dp_with(
                     "branch {}: no admissible phi within ResolverSettings::max_phi_step = {} rad{} of an admissible phi at the previous sample",
                     grid.branch,
                     settings.max_phi_step,
-                    if speed_step.iter().any(|l| l.is_finite()) { " and within QpSettings::max_joint_speed" } else { "" }
+                    if limited { " and within QpSettings::max_joint_speed" } else { "" }
                 ),
             });
         }
@@ -724,7 +733,6 @@ pub fn theta2_constant(
         )
     };
     // Ok(cost) when every sample is admissible; Err((first failing sample, why)).
-    let speed_step = joint_step_limit(samples, settings);
     let scored: Vec<std::result::Result<f64, (usize, &'static str)>> = cs
         .par_iter()
         .map(|&c| {
@@ -743,7 +751,9 @@ pub fn theta2_constant(
                 if cell != Cell::Admissible {
                     return Err((i, cell.describe()));
                 }
-                if i > 0 && !within_step(&joints[i - 1], &q, &speed_step) {
+                if i > 0
+                    && !within_step(&joints[i - 1], &q, &joint_step_limit(samples, i, settings))
+                {
                     return Err((i, "over QpSettings::max_joint_speed"));
                 }
                 joints.push(q);
@@ -856,11 +866,11 @@ mod tests {
         let m = g.cols();
         let k_win = window(st.max_phi_step, m);
         let dphi = 2.0 * PI / m as f64;
-        let model = RowModel {
+        let mut model = RowModel {
             weights: w,
             k_win,
             scale: (g.rows - 1) as f64,
-            speed_step: joint_step_limit(s, st),
+            speed_step: [f64::INFINITY; 7],
             smooth: (-(k_win as isize)..=k_win as isize)
                 .map(|d| {
                     let step = d as f64 * dphi;
@@ -880,6 +890,7 @@ mod tests {
         let (mut prev, mut cur) = (RowSoa::new(m, k_win), RowSoa::new(m, 0));
         let mut finite = 0;
         for i in 1..g.rows {
+            model.speed_step = joint_step_limit(s, i, st);
             prev.fill(m, g.row_joints(i - 1), Some(&v), 0, usize::MAX);
             cur.fill(m, g.row_joints(i), None, 0, usize::MAX);
             let (mut b1, mut d1) = (vec![0.0; m], vec![0.0; m]);

@@ -394,7 +394,6 @@ fn resolve_position(
     };
 
     let t = Instant::now();
-    let dt = (samples[samples.len() - 1].t - samples[0].t) / (samples.len() - 1) as f64;
     let (phi, qp_report) = qp::refine(
         arm,
         &grid,
@@ -402,7 +401,7 @@ fn resolve_position(
         &settings.weights,
         settings,
         omega_ref,
-        dt,
+        samples,
     )?;
     timings.qp = t.elapsed().as_secs_f64();
 

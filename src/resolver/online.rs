@@ -137,7 +137,6 @@ pub struct OnlineResolver {
     warm: Vec<f64>,
     omega_ref: f64,
     received: usize,
-    dt: f64,
     spare: Vec<Row>,
     report: OnlineReport,
     /// DP scratch: V of the previous and current row, back pointers.
@@ -199,7 +198,6 @@ impl OnlineResolver {
             warm: Vec::new(),
             omega_ref: 0.0,
             received: 0,
-            dt: f64::NAN,
             spare: Vec::new(),
             report: OnlineReport::default(),
             v: vec![f64::INFINITY; m],
@@ -246,7 +244,6 @@ impl OnlineResolver {
                     previous: last.sample.t,
                 });
             }
-            self.dt = sample.t - last.sample.t;
         }
         let wrap = |e: Error| Error::Waypoint {
             index,
@@ -377,14 +374,20 @@ impl OnlineResolver {
         let (phi, accepted) = if self.rows.len() < 2 {
             (start, 0)
         } else {
+            // Each step's own duration (samples need not be evenly spaced in time).
+            let steps: Vec<f64> = self
+                .rows
+                .windows(2)
+                .map(|w| w[1].sample.t - w[0].sample.t)
+                .collect();
             let problem = WindowProblem {
                 rows: self.path_rows(),
                 intervals: &intervals,
+                steps: &steps,
                 n_ref: self.n_ref,
                 pinned,
             };
             let qs = &self.settings.qp;
-            let dt = if self.dt.is_finite() { self.dt } else { 1.0 };
             let run = |phi: Vec<f64>| {
                 refine_rows(
                     &self.arm,
@@ -393,7 +396,6 @@ impl OnlineResolver {
                     &self.settings.weights,
                     &self.settings,
                     self.omega_ref,
-                    dt,
                     (1, qs.trust_region),
                 )
             };
@@ -440,8 +442,12 @@ impl OnlineResolver {
             p,
         )?;
         if pinned > 0 {
-            let prev = self.rows[pinned - 1].emitted.as_ref().map(|s| s.joints);
-            let limit = joint_step_limit_dt(self.dt, self.settings.qp.max_joint_speed);
+            let before = &self.rows[pinned - 1];
+            let prev = before.emitted.as_ref().map(|s| s.joints);
+            let limit = joint_step_limit_dt(
+                row.sample.t - before.sample.t,
+                self.settings.qp.max_joint_speed,
+            );
             if let Some(q) = prev {
                 let loose = limit.map(|l| l * (1.0 + 1e-6));
                 if !within_step(&q, &out.joints, &loose) {
@@ -484,7 +490,7 @@ impl OnlineResolver {
         let w = &self.settings.weights;
         let scale = (self.n_ref - 1) as f64;
         let per_sample = w.manipulability / self.omega_ref / self.n_ref as f64;
-        let speed_step = joint_step_limit_dt(self.dt, self.settings.qp.max_joint_speed);
+        let speed = self.settings.qp.max_joint_speed;
         let waiting = self.rows.len() - pinned;
         self.back.clear();
         self.back.resize(waiting * m, 0);
@@ -496,6 +502,7 @@ impl OnlineResolver {
         if pinned > 0 {
             let e = &self.rows[pinned - 1];
             let qe = e.emitted.as_ref().map_or([0.0; 7], |s| s.joints);
+            let speed_step = joint_step_limit_dt(first.sample.t - e.sample.t, speed);
             let pe = wrap_to_pi(e.phi);
             let c = nearest_column(pe, m) as isize;
             for d in -k..=k {
@@ -519,11 +526,13 @@ impl OnlineResolver {
             }
             (lo, hi) = (0, m as isize - 1);
         }
-        let mut relax = BandRelax::new(w, self.k_win, scale, speed_step, m);
+        let mut relax = BandRelax::new(w, self.k_win, scale, [f64::INFINITY; 7], m);
         let mut best = vec![0.0; m];
         let mut best_d = vec![0.0; m];
         for j in 1..waiting {
             let (prev, cur) = (&self.rows[pinned + j - 1], &self.rows[pinned + j]);
+            let speed_step = joint_step_limit_dt(cur.sample.t - prev.sample.t, speed);
+            relax.set_speed_step(speed_step);
             let (nlo, nhi) = if hi - lo + 1 + 2 * k >= m as isize {
                 (0, m as isize - 1)
             } else {

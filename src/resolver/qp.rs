@@ -31,6 +31,7 @@ use super::{HoldTheta2, ResolverSettings};
 use crate::arm::Arm;
 use crate::error::{Error, Result};
 use crate::joints::wrap_to_pi;
+use crate::trajectory::Sample;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
 };
@@ -352,7 +353,8 @@ struct StepContext<'a> {
     settings: &'a ResolverSettings,
     weights: &'a Weights,
     omega_ref: f64,
-    step_limit: [f64; 7],
+    /// The joint-step limit of each step (from sample i to i + 1).
+    step_limits: &'a [[f64; 7]],
     n_ref: usize,
 }
 
@@ -362,7 +364,7 @@ fn try_step(ctx: &StepContext, it: &Iterate, delta: &[f64]) -> Option<Iterate> {
     let n = it.phi.len();
     let cand: Vec<f64> = it.phi.iter().zip(delta).map(|(p, d)| p + d).collect();
     let e2 = evaluate_path(ctx.arm, ctx.grid, ctx.settings, &cand).ok()?;
-    if !(1..n).all(|i| within_step(&e2.joints[i - 1], &e2.joints[i], &ctx.step_limit)) {
+    if !(1..n).all(|i| within_step(&e2.joints[i - 1], &e2.joints[i], &ctx.step_limits[i - 1])) {
         return None;
     }
     let t2 = cost::evaluate_normalised(
@@ -381,7 +383,8 @@ fn try_step(ctx: &StepContext, it: &Iterate, delta: &[f64]) -> Option<Iterate> {
     })
 }
 
-/// Refine `start` by SQP (the trust-region loop). `dt` is the sample spacing in seconds.
+/// Refine `start` by SQP (the trust-region loop) on the path of `samples` (whose times
+/// set the joint-speed limit of each step).
 pub fn refine(
     arm: &Arm,
     grid: &CandidateGrid,
@@ -389,12 +392,14 @@ pub fn refine(
     weights: &Weights,
     settings: &ResolverSettings,
     omega_ref: f64,
-    dt: f64,
+    samples: &[Sample],
 ) -> Result<(Vec<f64>, QpReport)> {
     check_sizes(grid, start)?;
+    let steps: Vec<f64> = samples.windows(2).map(|w| w[1].t - w[0].t).collect();
     let problem = WindowProblem {
         rows: grid.path_rows(),
         intervals: &start.intervals,
+        steps: &steps,
         n_ref: start.phi.len(),
         pinned: 0,
     };
@@ -406,17 +411,18 @@ pub fn refine(
         weights,
         settings,
         omega_ref,
-        dt,
         (qs.max_iterations, qs.trust_region),
     )
 }
 
-/// A path to refine: its samples, the admissible interval of each, the sample count the
-/// cost is normalised to (the path's own length offline; the whole trajectory's in a
-/// window of the online method) and how many leading samples are fixed.
+/// A path to refine: its samples, the admissible interval of each, the duration of each
+/// step (s), the sample count the cost is normalised to (the path's own length offline;
+/// the whole trajectory's in a window of the online method) and how many leading samples
+/// are fixed.
 pub(crate) struct WindowProblem<'a> {
     pub(crate) rows: PathRows<'a>,
     pub(crate) intervals: &'a [[f64; 2]],
+    pub(crate) steps: &'a [f64],
     pub(crate) n_ref: usize,
     pub(crate) pinned: usize,
 }
@@ -431,7 +437,6 @@ pub(crate) fn refine_rows(
     weights: &Weights,
     settings: &ResolverSettings,
     omega_ref: f64,
-    dt: f64,
     iterations: (usize, f64),
 ) -> Result<(Vec<f64>, QpReport)> {
     let grid = problem.rows;
@@ -440,12 +445,21 @@ pub(crate) fn refine_rows(
         || grid.problems.len() != n
         || grid.singular.len() != n
         || problem.intervals.len() != n
+        || problem.steps.len() + 1 != n
         || problem.pinned > n
     {
         return Err(Error::SizeMismatch {
-            what: "path (φ, intervals, IK problems, singular sets; ≥ 2 samples)",
+            what: "path (φ, intervals, IK problems, singular sets, steps + 1; ≥ 2 samples)",
             expected: n,
-            got: grid.problems.len(),
+            got: [
+                grid.problems.len(),
+                grid.singular.len(),
+                problem.intervals.len(),
+                problem.steps.len() + 1,
+            ]
+            .into_iter()
+            .find(|&l| l != n)
+            .unwrap_or(n),
         });
     }
     let qs = &settings.qp;
@@ -466,7 +480,11 @@ pub(crate) fn refine_rows(
     let mut report = QpReport::starting_at(terms);
     let cl_settings = clarabel_settings()?;
     let (max_iterations, mut trust) = iterations;
-    let step_limit = super::dp::joint_step_limit_dt(dt, qs.max_joint_speed);
+    let step_limits: Vec<[f64; 7]> = problem
+        .steps
+        .iter()
+        .map(|&dt| super::dp::joint_step_limit_dt(dt, qs.max_joint_speed))
+        .collect();
     let gk1 = grid.branch.gk1.as_f64();
     for _ in 0..max_iterations {
         report.iterations += 1;
@@ -484,7 +502,7 @@ pub(crate) fn refine_rows(
         let bounds = Bounds {
             intervals: problem.intervals,
             trust,
-            dt,
+            steps: problem.steps,
             pinned: problem.pinned,
         };
         let model = model::assemble(arm, weights, settings, omega_ref, &lin, &bounds);
@@ -508,7 +526,7 @@ pub(crate) fn refine_rows(
             settings,
             weights,
             omega_ref,
-            step_limit,
+            step_limits: &step_limits,
             n_ref,
         };
         let mut gain = 0.0;

@@ -54,9 +54,10 @@ pub(crate) fn check_speed(
     settings: &ResolverSettings,
 ) -> Result<()> {
     let n = out.len();
-    let step_limit = dp::joint_step_limit(samples, settings);
-    let loose = step_limit.map(|l| l * (1.0 + 1e-6));
     for i in 1..n {
+        // The step's own duration: samples need not be evenly spaced in time.
+        let step_limit = dp::joint_step_limit(samples, i, settings);
+        let loose = step_limit.map(|l| l * (1.0 + 1e-6));
         if !dp::within_step(&out[i - 1].joints, &out[i].joints, &loose) {
             let j = (0..7)
                 .find(|&j| wrap_to_pi(out[i].joints[j] - out[i - 1].joints[j]).abs() > loose[j])

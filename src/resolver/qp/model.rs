@@ -137,8 +137,9 @@ pub(crate) struct Bounds<'a> {
     pub intervals: &'a [[f64; 2]],
     /// Trust-region radius Δ, rad.
     pub trust: f64,
-    /// Sample spacing, s.
-    pub dt: f64,
+    /// Step durations t_{i+1} − t_i, s (one per step; samples need not be evenly
+    /// spaced in time).
+    pub steps: &'a [f64],
     /// The first `pinned` samples are fixed (δ = 0, equality rows).
     pub pinned: usize,
 }
@@ -202,7 +203,7 @@ fn constraints(
     if let Some(vmax) = settings.qp.max_joint_speed {
         for i in 0..n.saturating_sub(1) {
             for j in (0..7).filter(|&j| vmax[j].is_finite()) {
-                let lim = vmax[j] * bounds.dt;
+                let lim = vmax[j] * bounds.steps[i];
                 let (ga, gb) = (derivs[i].0[j], derivs[i + 1].0[j]);
                 let r = wrap_to_pi(joints[i + 1][j] - joints[i][j]);
                 a_t.push((row, i + 1, gb));
