@@ -81,8 +81,17 @@ pub fn write_set(
 }
 
 /// `bytes` in a new temporary file of `dir`, synced to disk.
+/// Created with mode 0o666 less the umask, as `File::create` would (tempfile's own default
+/// is 0o600, which would make every output private to its owner).
 fn write_temp(dir: &Path, bytes: &[u8]) -> std::io::Result<TempPath> {
-    let mut f = Builder::new().prefix(".redres-new-").tempfile_in(dir)?;
+    let mut builder = Builder::new();
+    builder.prefix(".redres-new-");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(fs::Permissions::from_mode(0o666));
+    }
+    let mut f = builder.tempfile_in(dir)?;
     f.write_all(bytes)?;
     f.as_file().sync_all()?;
     Ok(f.into_temp_path())
@@ -157,6 +166,21 @@ mod tests {
             .collect();
         v.sort();
         v
+    }
+
+    /// The set gets the permissions `File::create` gives (0o666 less the umask), not
+    /// tempfile's private 0o600.
+    #[cfg(unix)]
+    #[test]
+    fn outputs_have_the_permissions_of_an_ordinary_new_file() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = scratch("mode");
+        fs::create_dir_all(&dir).unwrap();
+        fs::File::create(dir.join("plain")).unwrap();
+        write_set(&dir, &[("a.txt".to_string(), b"a".to_vec())], &[]).unwrap();
+        let mode = |n: &str| fs::metadata(dir.join(n)).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode("a.txt"), mode("plain"));
+        fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
