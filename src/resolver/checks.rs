@@ -80,6 +80,17 @@ fn settings_builder() -> ResolverSettingsBuilder {
 
 /// The true cost at `phi` (closed-form IK at every sample).
 fn true_cost(grid: &CandidateGrid, w: &Weights, phi: &[f64], omega_ref: f64) -> f64 {
+    window_cost(grid, w, phi, omega_ref, 0.0)
+}
+
+/// The online window's true cost: [`cost::evaluate_window`] with a terminal weight.
+fn window_cost(
+    grid: &CandidateGrid,
+    w: &Weights,
+    phi: &[f64],
+    omega_ref: f64,
+    terminal: f64,
+) -> f64 {
     let mut joints = Vec::new();
     let mut omega = Vec::new();
     for (i, &p) in phi.iter().enumerate() {
@@ -89,7 +100,7 @@ fn true_cost(grid: &CandidateGrid, w: &Weights, phi: &[f64], omega_ref: f64) -> 
         joints.push(sol.joints.to_array());
         omega.push(om);
     }
-    cost::evaluate(w, phi, &joints, &omega, omega_ref).total
+    cost::evaluate_window(w, phi, &joints, &omega, omega_ref, phi.len(), terminal).total
 }
 
 /// The linearisation at the start path: joints, ω and derivatives per sample.
@@ -134,6 +145,7 @@ fn qp_gradient_and_hessian_match_finite_differences_of_the_cost() {
         derivs: &derivs,
         gk1: grid.branch.gk1.as_f64(),
         n_ref: phi.len(),
+        terminal: 0.0,
     };
     let obj = model::objective(&w, &settings.qp, omega_ref, &lin);
 
@@ -150,6 +162,28 @@ fn qp_gradient_and_hessian_match_finite_differences_of_the_cost() {
             (fd - obj.q[i]).abs() <= 1e-6 * fd.abs().max(1.0),
             "∂J/∂φ_{i}: model {} vs FD {fd}",
             obj.q[i]
+        );
+    }
+
+    // The same with the online window's terminal term (the last ω counted 37 more times).
+    let terminal = 37.0;
+    let obj_t = model::objective(
+        &w,
+        &settings.qp,
+        omega_ref,
+        &Linearisation { terminal, ..lin },
+    );
+    for i in 0..n {
+        let at = |d: f64| {
+            let mut p = phi.clone();
+            p[i] += d;
+            window_cost(&grid, &w, &p, omega_ref, terminal)
+        };
+        let fd = (at(h) - at(-h)) / (2.0 * h);
+        assert!(
+            (fd - obj_t.q[i]).abs() <= 1e-6 * fd.abs().max(1.0),
+            "terminal {terminal}: ∂J/∂φ_{i}: model {} vs FD {fd}",
+            obj_t.q[i]
         );
     }
 
@@ -350,6 +384,7 @@ fn linearised_joint_limits_agree_with_the_ik() {
         derivs: &derivs,
         gk1: grid.branch.gk1.as_f64(),
         n_ref: phi.len(),
+        terminal: 0.0,
     };
     let bounds = Bounds {
         intervals: &path.intervals,

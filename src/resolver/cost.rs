@@ -121,6 +121,29 @@ pub(crate) fn evaluate(
     evaluate_normalised(w, phi, joints, omega, omega_ref, phi.len())
 }
 
+/// [`evaluate_normalised`] plus a terminal term: the last sample's ω counted `terminal`
+/// more times in J_ω (the online method's window: that ω held for the samples still to
+/// come). `terminal = 0` is [`evaluate_normalised`], to the bit.
+pub(crate) fn evaluate_window(
+    w: &Weights,
+    phi: &[f64],
+    joints: &[[f64; 7]],
+    omega: &[f64],
+    omega_ref: f64,
+    n_ref: usize,
+    terminal: f64,
+) -> CostTerms {
+    let mut terms = evaluate_normalised(w, phi, joints, omega, omega_ref, n_ref);
+    if terminal > 0.0 && n_ref >= 2 && phi.len() >= 2 {
+        if let Some(last) = omega.last() {
+            let extra = -terminal * last / omega_ref / n_ref as f64;
+            terms.manipulability += extra;
+            terms.total += w.manipulability * extra;
+        }
+    }
+    terms
+}
+
 /// [`evaluate`] with the factors of an `n_ref`-sample path (1/N, N−1, (N−1)³): a window
 /// of the online method is costed as a part of the whole trajectory.
 pub(crate) fn evaluate_normalised(

@@ -19,9 +19,12 @@
 //! Each sample is refined by H SQP steps (one per window it is part of) before it leaves.
 //! The cost is the offline cost of the whole trajectory restricted to the window: its
 //! factors are those of an `n_ref`-sample path (see [`super::cost`]), and ω_ref is the
-//! largest admissible ω seen so far. The DP's end cell also carries a terminal term, the ω
-//! of the window's last sample held for the samples still to come, so that a basin of
-//! higher ω beyond the horizon is not traded for less travel within it.
+//! largest admissible ω seen so far. The window cost also carries a terminal term, the ω
+//! of the window's last sample held for the samples still to come, in the DP's end cell
+//! and in the SQP's objective alike, so that a basin of higher ω beyond the horizon is not
+//! traded for less travel within it. The term sees no travel beyond the horizon: on Case 3
+//! the online path holds more ω than the offline one (+1 %) for more joint travel (+19 %),
+//! because it cannot see, 50 samples ahead, that φ must climb later (BENCHMARKS.md).
 //! [`OnlineResolver::finish`] flushes the last H samples with shrinking windows.
 //!
 //! ```
@@ -382,6 +385,7 @@ impl OnlineResolver {
                 intervals: &intervals,
                 n_ref: self.n_ref,
                 pinned,
+                terminal: self.terminal_count(),
             };
             let qs = &self.settings.qp;
             let dt = if self.dt.is_finite() { self.dt } else { 1.0 };
@@ -593,9 +597,10 @@ impl OnlineResolver {
         // Terminal term: the ω of the window's last sample, held for the samples still to
         // come (n_ref − index − 1). Without it the window sees only H samples of a basin's
         // travel and not its ω later on: on Case 3 (H = 50) it kept a basin of lower ω
-        // from the start (mean ω −16 % against the offline method; −4.6 % with it).
+        // from the start (mean ω −16 % against the offline method; −4.6 % with the term
+        // in the DP only, +1.1 % with it in the SQP too).
         let last = &self.rows[self.rows.len() - 1];
-        let tail = self.n_ref.saturating_sub(last.index + 1) as f64 * per_sample;
+        let tail = self.terminal_count() * per_sample;
         let end_value = |col: usize| {
             let v = self.v[col];
             if v.is_finite() {
@@ -707,6 +712,14 @@ pub(crate) fn run(
 }
 
 impl OnlineResolver {
+    /// The terminal weight of the current window: the samples still to come after its last
+    /// one, for which that sample's ω is counted again (in the DP's end cell and in the
+    /// SQP's objective alike, so both stages minimise the same window cost).
+    fn terminal_count(&self) -> f64 {
+        let last = self.rows.last().map_or(0, |r| r.index);
+        self.n_ref.saturating_sub(last + 1) as f64
+    }
+
     /// The unwrapped φ of the sample emitted last.
     fn last_phi(&self) -> f64 {
         self.rows

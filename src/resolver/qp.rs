@@ -354,6 +354,7 @@ struct StepContext<'a> {
     omega_ref: f64,
     step_limit: [f64; 7],
     n_ref: usize,
+    terminal: f64,
 }
 
 /// The iterate φ̄ + δ when it is admissible at every sample, keeps the joint-speed limit
@@ -365,13 +366,14 @@ fn try_step(ctx: &StepContext, it: &Iterate, delta: &[f64]) -> Option<Iterate> {
     if !(1..n).all(|i| within_step(&e2.joints[i - 1], &e2.joints[i], &ctx.step_limit)) {
         return None;
     }
-    let t2 = cost::evaluate_normalised(
+    let t2 = cost::evaluate_window(
         ctx.weights,
         &cand,
         &e2.joints,
         &e2.omega,
         ctx.omega_ref,
         ctx.n_ref,
+        ctx.terminal,
     );
     (t2.total <= it.terms.total).then_some(Iterate {
         phi: cand,
@@ -397,6 +399,7 @@ pub fn refine(
         intervals: &start.intervals,
         n_ref: start.phi.len(),
         pinned: 0,
+        terminal: 0.0,
     };
     let qs = &settings.qp;
     refine_rows(
@@ -413,12 +416,15 @@ pub fn refine(
 
 /// A path to refine: its samples, the admissible interval of each, the sample count the
 /// cost is normalised to (the path's own length offline; the whole trajectory's in a
-/// window of the online method) and how many leading samples are fixed.
+/// window of the online method), how many leading samples are fixed, and the terminal
+/// weight: how many more times the last sample's ω counts (0 offline; in an online
+/// window, the samples still to come, see [`cost::evaluate_window`]).
 pub(crate) struct WindowProblem<'a> {
     pub(crate) rows: PathRows<'a>,
     pub(crate) intervals: &'a [[f64; 2]],
     pub(crate) n_ref: usize,
     pub(crate) pinned: usize,
+    pub(crate) terminal: f64,
 }
 
 /// The trust-region loop on `problem` from `phi`, for at most `iterations.0` iterations
@@ -455,8 +461,10 @@ pub(crate) fn refine_rows(
             phi: phi[i],
             reason: cell.describe(),
         })?;
-    let n_ref = problem.n_ref;
-    let terms = cost::evaluate_normalised(weights, &phi, &ev.joints, &ev.omega, omega_ref, n_ref);
+    let (n_ref, terminal) = (problem.n_ref, problem.terminal);
+    let terms = cost::evaluate_window(
+        weights, &phi, &ev.joints, &ev.omega, omega_ref, n_ref, terminal,
+    );
     let mut it = Iterate {
         phi,
         ev,
@@ -480,6 +488,7 @@ pub(crate) fn refine_rows(
             derivs: &it.derivs,
             gk1,
             n_ref,
+            terminal,
         };
         let bounds = Bounds {
             intervals: problem.intervals,
@@ -510,6 +519,7 @@ pub(crate) fn refine_rows(
             omega_ref,
             step_limit,
             n_ref,
+            terminal,
         };
         let mut gain = 0.0;
         let accepted = match try_step(&ctx, &it, &delta) {

@@ -25,6 +25,8 @@ pub(crate) struct Linearisation<'a> {
     pub gk1: f64,
     /// The sample count N the cost is normalised to (see `cost`).
     pub n_ref: usize,
+    /// Extra count of the last sample's ω (0 offline; see `cost::evaluate_window`).
+    pub terminal: f64,
 }
 
 /// Upper-triangle triplets (row, column, value) of P, and q, before scaling.
@@ -53,7 +55,10 @@ pub(crate) fn objective(
     };
     for i in 0..n {
         let (_, w1, w2) = derivs[i];
-        let c = weights.manipulability * per_sample / omega_ref;
+        let mut c = weights.manipulability * per_sample / omega_ref;
+        if i + 1 == n && lin.terminal > 0.0 {
+            c *= 1.0 + lin.terminal;
+        }
         q[i] -= c * w1;
         add_p(i, i, -c * w2.min(0.0) + 2.0 * qs.proximal, &mut p_t);
     }
