@@ -281,6 +281,9 @@ pub struct Plan {
     /// Sample at the path's own rows ([`Trajectory::knot_times`]) instead: a CSV path
     /// with neither `samples` nor `time_step` (then `samples` is the row count).
     pub at_rows: bool,
+    /// The CSV file the path was read from (`kind = "csv"`), as resolved against the
+    /// config's directory; `None` for waypoints.
+    pub csv_file: Option<PathBuf>,
     /// Resolver settings.
     pub settings: ResolverSettings,
     /// Outputs.
@@ -314,6 +317,14 @@ impl RawConfig {
 
     fn validate_inner(self) -> Result<Plan> {
         let robot = robot(&self.robot)?;
+        let csv_file = (self.trajectory.kind == RawKind::Csv)
+            .then(|| {
+                self.trajectory
+                    .file
+                    .as_deref()
+                    .map(|f| resolve_file(self.base_dir.as_deref(), f))
+            })
+            .flatten();
         let (trajectory, samples, at_rows) = trajectory(self.trajectory, self.base_dir.as_deref())?;
         let branch = BranchChoice::deserialize(self.candidates.branch.clone())
             .map_err(|e| cfg("candidates.branch", e.message().replace('\n', " ")))?;
@@ -370,6 +381,7 @@ impl RawConfig {
             trajectory,
             samples,
             at_rows,
+            csv_file,
             settings,
             output,
         })
@@ -448,6 +460,11 @@ fn waypoint_pose(index: usize, v: &[f64]) -> Result<[f64; 6]> {
     }
 }
 
+/// A `trajectory.file` path, relative to the config's directory when there is one.
+fn resolve_file(base_dir: Option<&Path>, file: &str) -> PathBuf {
+    base_dir.map_or_else(|| PathBuf::from(file), |d| d.join(file))
+}
+
 /// `[trajectory]`: the path, its sample count and whether to sample at the rows.
 fn trajectory(tr: RawTrajectory, base_dir: Option<&Path>) -> Result<(Trajectory, usize, bool)> {
     let timing = tr.timing.unwrap_or_default();
@@ -462,7 +479,7 @@ fn trajectory(tr: RawTrajectory, base_dir: Option<&Path>) -> Result<(Trajectory,
             let Some(file) = tr.file.as_deref() else {
                 return Err(cfg("trajectory.file", "kind = \"csv\" needs `file = \"path.csv\"`"));
             };
-            csv_path(&base_dir.map_or_else(|| PathBuf::from(file), |d| d.join(file)))?
+            csv_path(&resolve_file(base_dir, file))?
         }
         kind => {
             if tr.file.is_some() {

@@ -138,13 +138,7 @@ pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
         .collect();
     let mut v = json!({
         "version": env!("CARGO_PKG_VERSION"),
-        "trajectory": {
-            "kind": plan.trajectory.kind().as_str(),
-            "timing": plan.trajectory.timing(),
-            "waypoints": plan.trajectory.waypoints(),
-            "samples": plan.samples,
-            "at_rows": plan.at_rows,
-        },
+        "trajectory": trajectory_json(plan),
         "joint_limits": limits,
         "method": res.method().as_str(),
         "branch": res.branch,
@@ -180,6 +174,30 @@ pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
         }
     }
     v
+}
+
+/// The path of `summary.json`: kind, timing, samples, and the waypoints — or, for a CSV
+/// path, the file and its row count (the rows are the user's file, not repeated here).
+fn trajectory_json(plan: &Plan) -> serde_json::Value {
+    let tr = &plan.trajectory;
+    match &plan.csv_file {
+        Some(file) => json!({
+            "kind": "csv",
+            "file": file.display().to_string(),
+            "rows": tr.knot_times().len(),
+            "between_rows": tr.kind().as_str(),
+            "timing": tr.timing(),
+            "samples": plan.samples,
+            "at_rows": plan.at_rows,
+        }),
+        None => json!({
+            "kind": tr.kind().as_str(),
+            "timing": tr.timing(),
+            "waypoints": tr.waypoints(),
+            "samples": plan.samples,
+            "at_rows": plan.at_rows,
+        }),
+    }
 }
 
 /// The names of the set written into `dir` by the previous run, from its `summary.json`

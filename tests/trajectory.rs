@@ -630,6 +630,13 @@ fn a_2000_row_csv_config_plans_and_fk_of_every_sample_is_its_row() {
     }
     println!("2000-row CSV plan: FK vs rows max {pe:.2e} mm, {re:.2e} rad");
     assert!(pe < 1e-9 && re < 1e-9, "{pe:e} mm, {re:e} rad");
+    // summary.json says where the path came from, not 2000 "waypoints".
+    let tr = &redres::plan::summary_json(&plan, &run.resolution)["trajectory"];
+    assert_eq!(tr["kind"], "csv", "{tr}");
+    assert_eq!(tr["file"], dir.join("path.csv").display().to_string());
+    assert_eq!(tr["rows"], n);
+    assert_eq!(tr["between_rows"], "linear");
+    assert!(tr.get("waypoints").is_none(), "{tr}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
