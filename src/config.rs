@@ -40,7 +40,8 @@
 //! [candidates]
 //! count = 1440                             # φ grid over (−π, π]
 //! singular_margin = 0.05                   # rad
-//! min_manipulability = 1.0                 # mm³
+//! min_manipulability_fraction = 0.01       # exclude φ with ω < 1 % of the grid's best ω
+//! # min_manipulability = 100.0             # or (and) an absolute floor, mm³
 //! branch = [1, 1, 1]                       # or "auto"
 //!
 //! [weights]
@@ -127,8 +128,10 @@ pub struct RawCandidates {
     pub count: usize,
     /// rad.
     pub singular_margin: f64,
-    /// mm³.
-    pub min_manipulability: f64,
+    /// mm³, absolute.
+    pub min_manipulability: Option<f64>,
+    /// Of ω_ref (scale-free). With neither key, 0.01 of ω_ref.
+    pub min_manipulability_fraction: Option<f64>,
     /// `"auto"` or `[g1, g2, g3]` (each 1 or −1), read as a [`BranchChoice`] by
     /// [`RawConfig::validate`] so that the error names the key and says what was expected.
     pub branch: toml::Value,
@@ -350,7 +353,15 @@ impl RawConfig {
             },
             grid: c.count,
             singular_margin: c.singular_margin,
-            min_manipulability: c.min_manipulability,
+            // Either floor, or both (the higher excludes); with neither, the library's
+            // scale-free default.
+            min_manipulability: c.min_manipulability.unwrap_or(0.0),
+            min_manipulability_fraction: match (c.min_manipulability, c.min_manipulability_fraction)
+            {
+                (_, Some(f)) => f,
+                (Some(_), None) => 0.0,
+                (None, None) => d.min_manipulability_fraction,
+            },
             branch,
             weights: self.weights,
             hold_theta2: self.constraints.hold_theta2.unwrap_or_default(),

@@ -17,6 +17,10 @@ const FIELD_KEYS: &[(&str, &str)] = &[
         "ResolverSettings::min_manipulability",
         "candidates.min_manipulability",
     ),
+    (
+        "ResolverSettings::min_manipulability_fraction",
+        "candidates.min_manipulability_fraction",
+    ),
     ("ResolverSettings::max_phi_step", "dp.max_phi_step"),
     ("QpSettings::max_iterations", "qp.max_iterations"),
     ("QpSettings::trust_region", "qp.trust_region"),

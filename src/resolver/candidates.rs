@@ -146,6 +146,15 @@ impl CandidateGrid {
             1.0
         }
     }
+
+    /// Exclude the admissible cells with ω below `floor` (mm³) as
+    /// [`Cell::LowManipulability`]: the relative floor
+    /// ([`ResolverSettings::min_manipulability_fraction`] × ω_ref), applied once ω_ref is
+    /// known. The cells are the same as if the absolute floor had been `floor`.
+    pub(crate) fn exclude_below(&mut self, floor: f64) {
+        exclude_below(&mut self.cells, &self.omega, floor);
+    }
+
     /// Per sample, the admissible column of largest ω (lowest index on ties), if any.
     #[must_use]
     pub fn argmax(&self) -> Vec<Option<usize>> {
@@ -332,6 +341,15 @@ impl<'a> RowClassifier<'a> {
                 };
                 (cell, w, q)
             }
+        }
+    }
+}
+
+/// Mark the admissible cells with ω < `floor` as [`Cell::LowManipulability`].
+pub(crate) fn exclude_below(cells: &mut [Cell], omega: &[f64], floor: f64) {
+    for (c, w) in cells.iter_mut().zip(omega) {
+        if *c == Cell::Admissible && *w < floor {
+            *c = Cell::LowManipulability;
         }
     }
 }

@@ -364,6 +364,29 @@ fn resolve_position(
         .iter()
         .map(CandidateGrid::omega_ref)
         .fold(0.0, f64::max);
+    // The relative ω floor, now that ω_ref is known: as if it had been the absolute one.
+    let floor = settings.min_manipulability_fraction * omega_ref;
+    let floored;
+    let settings = if floor > settings.min_manipulability {
+        floored = settings.modified(|s| s.min_manipulability = floor)?;
+        let mut kept = Vec::with_capacity(grids.len());
+        for mut g in grids {
+            g.exclude_below(floor);
+            match candidates::check_every_row_admissible(&g, samples) {
+                Ok(()) => kept.push(g),
+                Err(e) => {
+                    first_err.get_or_insert(e);
+                }
+            }
+        }
+        grids = kept;
+        if grids.is_empty() {
+            return Err(first_err.unwrap_or(Error::NoBranch));
+        }
+        &floored
+    } else {
+        settings
+    };
 
     let t = Instant::now();
     let mut best: Option<(CandidateGrid, dp::StartPath)> = None;

@@ -49,7 +49,7 @@
 //! assert!(out.iter().all(|s| s.pos_err < 1e-9));
 //! ```
 
-use super::candidates::{self, evaluate_row, Cell, PathRows, RowOut};
+use super::candidates::{self, evaluate_row, exclude_below, Cell, PathRows, RowOut};
 use super::cost::step_cost;
 use super::dp::{circular_run, joint_step_limit_dt, window, within_step, BandRelax};
 use super::qp::{refine_rows, WindowProblem};
@@ -261,18 +261,21 @@ impl OnlineResolver {
         if index == 0 {
             self.branch = self.first_branch(sample, &problem, &set);
         }
-        let row = self.evaluate(sample, index, &problem, &set);
+        let mut row = self.evaluate(sample, index, &problem, &set);
+        for (c, w) in row.cells.iter().zip(&row.omega) {
+            if *c == Cell::Admissible {
+                self.omega_ref = self.omega_ref.max(*w);
+            }
+        }
+        // The relative ω floor against the largest admissible ω seen so far.
+        let floor = self.settings.min_manipulability_fraction * self.omega_ref;
+        exclude_below(&mut row.cells, &row.omega, floor);
         if !row.cells.contains(&Cell::Admissible) {
             return Err(Error::NoAdmissiblePhi {
                 index,
                 t: sample.t,
                 reason: format!("branch {}: every candidate is excluded", self.branch),
             });
-        }
-        for (c, w) in row.cells.iter().zip(&row.omega) {
-            if *c == Cell::Admissible {
-                self.omega_ref = self.omega_ref.max(*w);
-            }
         }
         self.rows.push(row);
         self.problems.push(problem);

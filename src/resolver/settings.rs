@@ -121,8 +121,14 @@ pub struct ResolverSettingsBuilder {
     pub grid: usize,
     /// Exclude φ closer than this to a predicted singular φ, rad.
     pub singular_margin: f64,
-    /// Exclude φ with ω below this, mm³.
+    /// Exclude φ with ω below this, mm³ (absolute; 0 = none). ω scales with the cube of
+    /// the arm's size, so prefer [`min_manipulability_fraction`](Self::min_manipulability_fraction).
     pub min_manipulability: f64,
+    /// Exclude φ with ω below this fraction of ω_ref, the largest admissible ω of the
+    /// candidate grid(s) (0 ≤ f < 1; 0 = none): scale-free, the same meaning on any arm.
+    /// The online method takes ω_ref as the largest admissible ω seen so far. With both
+    /// floors, the higher one excludes.
+    pub min_manipulability_fraction: f64,
     /// Branch choice.
     pub branch: BranchChoice,
     /// Cost weights.
@@ -143,7 +149,8 @@ impl Default for ResolverSettingsBuilder {
             online: OnlineSettings::default(),
             grid: 1440,
             singular_margin: 0.05,
-            min_manipulability: 1.0,
+            min_manipulability: 0.0,
+            min_manipulability_fraction: 0.01,
             branch: BranchChoice::Fixed(Branch::ALL[0]),
             weights: Weights::default(),
             hold_theta2: HoldTheta2::Weighted,
@@ -209,6 +216,14 @@ impl ResolverSettingsBuilder {
             self.min_manipulability,
             true,
         )?;
+        let f = self.min_manipulability_fraction;
+        if !(0.0..1.0).contains(&f) {
+            return Err(Error::setting(
+                "ResolverSettings::min_manipulability_fraction",
+                f,
+                "must be in [0, 1)",
+            ));
+        }
         check_positive("ResolverSettings::max_phi_step", self.max_phi_step, false)?;
         check_positive("QpSettings::trust_region", self.qp.trust_region, false)?;
         check_positive("QpSettings::tolerance", self.qp.tolerance, false)?;
