@@ -201,13 +201,12 @@ fn trajectory_json(plan: &Plan) -> serde_json::Value {
 }
 
 /// The names of the set written into `dir` by the previous run, from its `summary.json`
-/// (`files`); empty when there is none.
+/// (`files`), and [`VIEW_HTML`], which `redres view` derives from that set (it would show
+/// the previous plan beside the new one).
 fn previous_set(dir: &Path) -> Vec<String> {
-    let Ok(text) = std::fs::read_to_string(dir.join(SUMMARY)) else {
-        return Vec::new();
-    };
-    serde_json::from_str::<serde_json::Value>(&text)
+    let mut names: Vec<String> = std::fs::read_to_string(dir.join(SUMMARY))
         .ok()
+        .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
         .and_then(|v| {
             v.get("files")?.as_array().map(|a| {
                 a.iter()
@@ -215,8 +214,14 @@ fn previous_set(dir: &Path) -> Vec<String> {
                     .collect()
             })
         })
-        .unwrap_or_default()
+        .unwrap_or_default();
+    names.push(VIEW_HTML.to_string());
+    names
 }
+
+/// The page `redres view` writes into a plan directory (from `trajectory.csv` and
+/// `summary.json`); a new plan into the directory removes it.
+pub const VIEW_HTML: &str = "view.html";
 
 /// The results file.
 pub const TRAJECTORY: &str = "trajectory.csv";

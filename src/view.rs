@@ -285,5 +285,4 @@ pub fn write_view(dir: &Path) -> Result<PathBuf> {
         .unwrap_or_else(|| dir.join(VIEW_HTML)))
 }
 
-/// The viewer's file name in a plan directory.
-pub const VIEW_HTML: &str = "view.html";
+pub use crate::plan::VIEW_HTML;

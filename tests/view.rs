@@ -266,3 +266,19 @@ fn gif_has_a_frame_per_sample_up_to_the_cap_and_is_deterministic() {
     let fr = animation::frame_samples(1000);
     assert_eq!((fr[0], fr[fr.len() - 1]), (0, 999));
 }
+
+#[test]
+fn a_new_plan_removes_the_view_of_the_previous_one() {
+    let dir = tmpdir("stale");
+    let d = dir.to_str().unwrap();
+    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/case1.toml");
+    ok(&redres(&["plan", config, "--no-figures", "--out", d]));
+    ok(&redres(&["view", d]));
+    assert!(dir.join("view.html").is_file());
+    ok(&redres(&["plan", config, "--no-figures", "--out", d]));
+    assert!(
+        !dir.join("view.html").exists(),
+        "view.html of the previous plan left beside the new one"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
