@@ -147,6 +147,8 @@ pub struct OnlineResolver {
     v: Vec<f64>,
     v_next: Vec<f64>,
     back: Vec<i8>,
+    /// Rows of the first window whose forward pass is done (see `fill`).
+    filled: usize,
 }
 
 impl OnlineResolver {
@@ -208,6 +210,7 @@ impl OnlineResolver {
             v: vec![f64::INFINITY; m],
             v_next: vec![f64::INFINITY; m],
             back: Vec::new(),
+            filled: 0,
         })
     }
 
@@ -281,6 +284,9 @@ impl OnlineResolver {
         self.problems.push(problem);
         self.singular.push(set);
         self.received += 1;
+        if self.emitted_rows() == 0 {
+            self.fill()?;
+        }
         if self.rows.len() - self.emitted_rows() < self.horizon {
             return Ok(None);
         }
@@ -487,20 +493,18 @@ impl OnlineResolver {
     fn dp(&mut self, pinned: usize) -> Result<(Vec<f64>, Vec<[f64; 2]>)> {
         let m = self.settings.grid;
         let dphi = 2.0 * PI / m as f64;
-        let k = self.k_win as isize;
-        let w = &self.settings.weights;
-        let scale = (self.n_ref - 1) as f64;
-        let per_sample = w.manipulability / self.omega_ref / self.n_ref as f64;
-        let speed_step = joint_step_limit_dt(self.dt, self.settings.qp.max_joint_speed);
         let waiting = self.rows.len() - pinned;
-        self.back.clear();
-        self.back.resize(waiting * m, 0);
-        let phis = self.batch.phis();
-        // Row 0: from the emitted sample (its exact φ and joints) or free.
         let first = &self.rows[pinned];
-        let (mut lo, mut hi): (isize, isize);
-        self.v.fill(f64::INFINITY);
         if pinned > 0 {
+            self.back.clear();
+            self.back.resize(waiting * m, 0);
+            let k = self.k_win as isize;
+            let w = &self.settings.weights;
+            let scale = (self.n_ref - 1) as f64;
+            let per_sample = w.manipulability / self.omega_ref / self.n_ref as f64;
+            let speed_step = joint_step_limit_dt(self.dt, self.settings.qp.max_joint_speed);
+            // Row 0 from the emitted sample (its exact φ and joints).
+            self.v.fill(f64::INFINITY);
             let e = &self.rows[pinned - 1];
             let qe = e.emitted.as_ref().map_or([0.0; 7], |s| s.joints);
             let pe = wrap_to_pi(e.phi);
@@ -512,24 +516,132 @@ impl OnlineResolver {
                 {
                     continue;
                 }
-                let step = wrap_to_pi(phis[col] - pe);
+                let step = wrap_to_pi(self.batch.phis()[col] - pe);
                 let edge =
                     scale * (step_cost(w, &qe, &first.joints[col]) + w.smoothness * step * step);
                 self.v[col] = edge - per_sample * first.omega[col];
             }
-            (lo, hi) = (c - k, c + k);
+            self.relax_rows(pinned, 1..waiting, (c - k, c + k))?;
         } else {
+            // Nothing emitted yet: the forward pass over the first window, relaxed row by
+            // row as the poses arrived (`fill`); catch up on any row not yet relaxed.
+            self.fill()?;
+        }
+        let phis = self.batch.phis();
+        let first = &self.rows[pinned];
+        if self.v.iter().all(|v| !v.is_finite()) {
+            return Err(Error::NoAdmissiblePhi {
+                index: first.index,
+                t: first.sample.t,
+                reason: format!(
+                    "branch {}: no admissible phi within ResolverSettings::max_phi_step = {} rad of the emitted phi",
+                    self.branch, self.settings.max_phi_step
+                ),
+            });
+        }
+        // Best end cell (lowest index on ties) under the terminal term, then backtrack.
+        // Terminal term: the ω of the window's last sample, held for the samples still to
+        // come (n_ref − index − 1). Without it the window sees only H samples of a basin's
+        // travel and not its ω later on: on Case 3 (H = 50) it kept a basin of lower ω
+        // from the start (mean ω −16 % against the offline method; −4.6 % with the term
+        // in the DP only, +1.1 % with it in the SQP too).
+        let last = &self.rows[self.rows.len() - 1];
+        let per_sample = self.settings.weights.manipulability / self.omega_ref / self.n_ref as f64;
+        let tail = self.terminal_count() * per_sample;
+        let end_value = |col: usize| {
+            let v = self.v[col];
+            if v.is_finite() {
+                v - tail * last.omega[col]
+            } else {
+                v
+            }
+        };
+        let mut end = 0;
+        for col in 1..m {
+            if end_value(col) < end_value(end) {
+                end = col;
+            }
+        }
+        let mut cols = vec![0usize; waiting];
+        cols[waiting - 1] = end;
+        for j in (1..waiting).rev() {
+            let d = self.back[j * m + cols[j]] as isize;
+            cols[j - 1] = (cols[j] as isize + d).rem_euclid(m as isize) as usize;
+        }
+        let mut phi = vec![0.0; waiting];
+        phi[0] = if pinned > 0 {
+            let pe = self.rows[pinned - 1].phi;
+            pe + wrap_to_pi(phis[cols[0]] - wrap_to_pi(pe))
+        } else {
+            phis[cols[0]]
+        };
+        for j in 1..waiting {
+            phi[j] = phi[j - 1] - self.back[j * m + cols[j]] as f64 * dphi;
+        }
+        let mut intervals: Vec<[f64; 2]> = self.rows[..pinned].iter().map(|r| [r.phi; 2]).collect();
+        for j in 0..waiting {
+            let cells = &self.rows[pinned + j].cells;
+            let (left, right) = circular_run(m, cols[j], |c| cells[c] == Cell::Admissible);
+            intervals.push(if left + right + 1 >= m {
+                [phi[j] - PI + dphi, phi[j] + PI - dphi]
+            } else {
+                [phi[j] - left as f64 * dphi, phi[j] + right as f64 * dphi]
+            });
+        }
+        Ok((phi, intervals))
+    }
+}
+
+impl OnlineResolver {
+    /// Before anything is emitted, the window DP starts free at the first sample and its
+    /// band is every column, so its forward pass depends only on the rows so far: relax
+    /// each row as it arrives (with the ω_ref known then) instead of all H at the first
+    /// emission — which bounds the latency of that first solve like the others.
+    fn fill(&mut self) -> Result<()> {
+        let m = self.settings.grid;
+        let done = self.filled;
+        let rows = self.rows.len();
+        if done >= rows {
+            return Ok(());
+        }
+        if done == 0 {
+            let per_sample =
+                self.settings.weights.manipulability / self.omega_ref / self.n_ref as f64;
+            let first = &self.rows[0];
+            self.v.fill(f64::INFINITY);
             for col in 0..m {
                 if first.cells[col] == Cell::Admissible {
                     self.v[col] = -per_sample * first.omega[col];
                 }
             }
-            (lo, hi) = (0, m as isize - 1);
+            self.back.clear();
         }
+        self.back.resize(rows * m, 0);
+        self.relax_rows(0, done.max(1)..rows, (0, m as isize - 1))?;
+        self.filled = rows;
+        Ok(())
+    }
+
+    /// Relax window rows `js` (indices after `pinned`) from `self.v` (the values of the row
+    /// before the first of them, reachable within columns `band`), writing back pointers
+    /// into `self.back` and leaving the last row's values in `self.v`.
+    fn relax_rows(
+        &mut self,
+        pinned: usize,
+        js: std::ops::Range<usize>,
+        band: (isize, isize),
+    ) -> Result<()> {
+        let m = self.settings.grid;
+        let k = self.k_win as isize;
+        let w = &self.settings.weights;
+        let scale = (self.n_ref - 1) as f64;
+        let per_sample = w.manipulability / self.omega_ref / self.n_ref as f64;
+        let speed_step = joint_step_limit_dt(self.dt, self.settings.qp.max_joint_speed);
+        let (mut lo, mut hi) = band;
         let mut relax = BandRelax::new(w, self.k_win, scale, speed_step, m);
         let mut best = vec![0.0; m];
         let mut best_d = vec![0.0; m];
-        for j in 1..waiting {
+        for j in js {
             let (prev, cur) = (&self.rows[pinned + j - 1], &self.rows[pinned + j]);
             let (nlo, nhi) = if hi - lo + 1 + 2 * k >= m as isize {
                 (0, m as isize - 1)
@@ -586,65 +698,7 @@ impl OnlineResolver {
             std::mem::swap(&mut self.v, &mut self.v_next);
             (lo, hi) = (nlo, nhi);
         }
-        if self.v.iter().all(|v| !v.is_finite()) {
-            return Err(Error::NoAdmissiblePhi {
-                index: first.index,
-                t: first.sample.t,
-                reason: format!(
-                    "branch {}: no admissible phi within ResolverSettings::max_phi_step = {} rad of the emitted phi",
-                    self.branch, self.settings.max_phi_step
-                ),
-            });
-        }
-        // Best end cell (lowest index on ties) under the terminal term, then backtrack.
-        // Terminal term: the ω of the window's last sample, held for the samples still to
-        // come (n_ref − index − 1). Without it the window sees only H samples of a basin's
-        // travel and not its ω later on: on Case 3 (H = 50) it kept a basin of lower ω
-        // from the start (mean ω −16 % against the offline method; −4.6 % with the term
-        // in the DP only, +1.1 % with it in the SQP too).
-        let last = &self.rows[self.rows.len() - 1];
-        let tail = self.terminal_count() * per_sample;
-        let end_value = |col: usize| {
-            let v = self.v[col];
-            if v.is_finite() {
-                v - tail * last.omega[col]
-            } else {
-                v
-            }
-        };
-        let mut end = 0;
-        for col in 1..m {
-            if end_value(col) < end_value(end) {
-                end = col;
-            }
-        }
-        let mut cols = vec![0usize; waiting];
-        cols[waiting - 1] = end;
-        for j in (1..waiting).rev() {
-            let d = self.back[j * m + cols[j]] as isize;
-            cols[j - 1] = (cols[j] as isize + d).rem_euclid(m as isize) as usize;
-        }
-        let mut phi = vec![0.0; waiting];
-        phi[0] = if pinned > 0 {
-            let pe = self.rows[pinned - 1].phi;
-            pe + wrap_to_pi(phis[cols[0]] - wrap_to_pi(pe))
-        } else {
-            phis[cols[0]]
-        };
-        for j in 1..waiting {
-            phi[j] = phi[j - 1] - self.back[j * m + cols[j]] as f64 * dphi;
-        }
-        let mut intervals: Vec<[f64; 2]> = self.rows[..pinned].iter().map(|r| [r.phi; 2]).collect();
-        for j in 0..waiting {
-            let cells = &self.rows[pinned + j].cells;
-            let (left, right) = circular_run(m, cols[j], |c| cells[c] == Cell::Admissible);
-            intervals.push(if left + right + 1 >= m {
-                [phi[j] - PI + dphi, phi[j] + PI - dphi]
-            } else {
-                [phi[j] - left as f64 * dphi, phi[j] + right as f64 * dphi]
-            });
-        }
-        Ok((phi, intervals))
+        Ok(())
     }
 }
 
