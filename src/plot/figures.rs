@@ -6,25 +6,29 @@
 //! The figures take what they draw — the resolution, the planned samples, the knot times
 //! (and the robot, for the FK of the joints) — and return bytes; writing them is the caller's
 //! (`plan::write_outputs` puts them in place with the run's results).
+//!
+//! Each figure's data is computed once and drawn twice (PNG, SVG); the figures and their
+//! two formats are drawn in parallel (rayon), each independently, so the bytes do not
+//! depend on the thread count. Waypoint markers are thinned to at most
+//! [`MAX_WAYPOINT_MARKERS`].
 
-use super::heatmap::{CellKind, HeatMap};
-use super::{encode_png, render_rgb, render_svg, ChartGrid, LineChart, Series, VMarker};
+use super::heatmap::{self, CellKind, HeatMap};
+use super::{
+    encode_png, ensure_font, render_rgb, render_svg, ChartGrid, LineChart, Series, VMarker,
+};
 use crate::error::Result;
 use crate::joints::Joints;
 use crate::resolver::{Cell, Method, Resolution};
 use crate::robot::Robot;
 use crate::trajectory::Sample;
+use rayon::prelude::*;
 
 /// A rendered file: (name, bytes).
 pub type File = (String, Vec<u8>);
 
-/// Render `png` as `{stem}.png` and `svg` as `{stem}.svg` into `out` (name, bytes).
-fn save_both<F: super::Figure>(png: &F, svg: &F, stem: &str, out: &mut Vec<File>) -> Result<()> {
-    let (rgb, w, h) = render_rgb(png)?;
-    out.push((format!("{stem}.png"), encode_png(&rgb, w, h)?));
-    out.push((format!("{stem}.svg"), render_svg(svg)?.into_bytes()));
-    Ok(())
-}
+/// Most waypoint markers drawn on a time axis (more waypoints, e.g. a CSV path, are
+/// thinned: see [`knot_markers`]).
+pub const MAX_WAYPOINT_MARKERS: usize = 12;
 
 /// The heatmap of a run's candidate grid with the chosen path; `None` without a grid
 /// (velocity method). `samples` are the planned samples (their times label the rows).
@@ -38,7 +42,8 @@ pub fn heatmap(res: &Resolution, samples: &[Sample], title: &str) -> Option<Heat
         .map(|c| match c {
             Cell::Admissible => CellKind::Value,
             Cell::Infeasible => CellKind::Infeasible,
-            _ => CellKind::Excluded,
+            Cell::JointLimit => CellKind::JointLimit,
+            Cell::NearSingular | Cell::LowManipulability => CellKind::Excluded,
         })
         .collect();
     let mut singular = Vec::new();
@@ -62,17 +67,28 @@ pub fn heatmap(res: &Resolution, samples: &[Sample], title: &str) -> Option<Heat
         singular,
         chosen: res.samples.iter().map(|s| (s.t, s.phi)).collect(),
         argmax,
-        max_blocks: (1000, 720),
         size: (1400, 900),
     })
 }
 
-/// Vertical markers at the knot times, labelled W0, W1, ….
-fn knot_markers(knots: &[f64]) -> Vec<VMarker> {
-    knots
-        .iter()
-        .enumerate()
-        .map(|(i, &t)| VMarker::new(t, "waypoint").with_note(format!("W{i}")))
+/// Vertical markers at the knot times, labelled W0, W1, …: all of them up to
+/// [`MAX_WAYPOINT_MARKERS`], else that many evenly spaced by index (the first and the last
+/// included, each labelled with its own index) and the legend says how many are shown.
+#[must_use]
+pub fn knot_markers(knots: &[f64]) -> Vec<VMarker> {
+    let n = knots.len();
+    if n <= MAX_WAYPOINT_MARKERS {
+        return knots
+            .iter()
+            .enumerate()
+            .map(|(i, &t)| VMarker::new(t, "waypoint").with_note(format!("W{i}")))
+            .collect();
+    }
+    let k = MAX_WAYPOINT_MARKERS;
+    let label = format!("waypoint ({k} of {n} shown)");
+    (0..k)
+        .map(|j| (j * (n - 1) + (k - 1) / 2) / (k - 1))
+        .map(|i| VMarker::new(knots[i], label.as_str()).with_note(format!("W{i}")))
         .collect()
 }
 
@@ -206,9 +222,35 @@ pub fn path_chart(
     .with_size(1200, 1400)
 }
 
+/// One figure of a run, for drawing in parallel.
+enum Job<'a> {
+    Heat(heatmap::Drawing<'a>),
+    Line(LineChart),
+    Grid(ChartGrid),
+}
+
+/// Render `job` as PNG (`svg = false`) or SVG.
+fn render(job: &Job<'_>, svg: bool) -> Result<Vec<u8>> {
+    fn one<F: super::Figure>(f: &F, svg: bool) -> Result<Vec<u8>> {
+        if svg {
+            Ok(render_svg(f)?.into_bytes())
+        } else {
+            let (rgb, w, h) = render_rgb(f)?;
+            encode_png(&rgb, w, h)
+        }
+    }
+    match job {
+        Job::Heat(f) => one(f, svg),
+        Job::Line(f) => one(f, svg),
+        Job::Grid(f) => one(f, svg),
+    }
+}
+
 /// Render all figures of a run in memory: `{name}_heatmap`, `_omega`, `_joints`,
-/// `_velocities` and `_path`, each `.png` and `.svg`, as (file name, bytes). `samples` are
-/// the planned samples, `knots` the waypoint times (drawn as markers).
+/// `_velocities` and `_path`, each `.png` and `.svg`, as (file name, bytes), in that order.
+/// `samples` are the planned samples, `knots` the waypoint times (drawn as markers, thinned
+/// by [`knot_markers`]). The ten renderings run in parallel; the bytes do not depend on the
+/// thread count.
 pub fn figure_files(
     name: &str,
     robot: &Robot,
@@ -216,22 +258,35 @@ pub fn figure_files(
     res: &Resolution,
     knots: &[f64],
 ) -> Result<Vec<File>> {
-    let mut out = Vec::new();
+    ensure_font()?;
     let b = res.branch;
     let title = format!("{name}: manipulability ω over t and φ, branch {b}");
-    if let Some(hm) = heatmap(res, samples, &title) {
-        let hm_svg = HeatMap {
-            max_blocks: (160, 120),
-            ..hm.clone()
-        };
-        save_both(&hm, &hm_svg, &format!("{name}_heatmap"), &mut out)?;
+    let hm = heatmap(res, samples, &title);
+    let mut jobs: Vec<(String, Job<'_>)> = Vec::new();
+    if let Some(hm) = &hm {
+        jobs.push((
+            format!("{name}_heatmap"),
+            Job::Heat(heatmap::Drawing::new(hm)),
+        ));
     }
-    let omega = omega_chart(name, res, knots);
-    save_both(&omega, &omega, &format!("{name}_omega"), &mut out)?;
+    jobs.push((
+        format!("{name}_omega"),
+        Job::Line(omega_chart(name, res, knots)),
+    ));
     let (angles, vel) = joint_charts(name, res, knots);
-    save_both(&angles, &angles, &format!("{name}_joints"), &mut out)?;
-    save_both(&vel, &vel, &format!("{name}_velocities"), &mut out)?;
+    jobs.push((format!("{name}_joints"), Job::Line(angles)));
+    jobs.push((format!("{name}_velocities"), Job::Line(vel)));
     let path = path_chart(name, robot, samples, res, knots);
-    save_both(&path, &path, &format!("{name}_path"), &mut out)?;
-    Ok(out)
+    jobs.push((format!("{name}_path"), Job::Grid(path)));
+    let tasks: Vec<(usize, bool)> = (0..jobs.len())
+        .flat_map(|i| [(i, false), (i, true)])
+        .collect();
+    tasks
+        .par_iter()
+        .map(|&(i, svg)| {
+            let (stem, job) = &jobs[i];
+            let ext = if svg { "svg" } else { "png" };
+            Ok((format!("{stem}.{ext}"), render(job, svg)?))
+        })
+        .collect()
 }

@@ -1,11 +1,14 @@
 //! Grids of line charts.
 
+use super::legend;
 use super::{draw_err, text_style, Figure, LineChart, TITLE_FONT_PX};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// Several [`LineChart`]s stacked in rows, each row split evenly among its charts
 /// (e.g. layout `[1, 2]`: one wide chart above two), with an optional overall title.
+/// When every chart has a legend and all legends are the same, one legend strip is drawn
+/// below the grid instead of one per chart.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChartGrid {
     /// Title above the grid (empty: none).
@@ -65,16 +68,46 @@ impl Figure for ChartGrid {
             root.titled(&self.title, text_style(TITLE_FONT_PX + 4))
                 .map_err(draw_err)?
         };
+        let shared = self.shared_legend();
+        let area = if shared.is_empty() {
+            area
+        } else {
+            let (_, h) = area.dim_in_pixel();
+            let strip = legend::strip_height(&area, &shared)?;
+            let (top, bottom) = area.split_vertically(h.saturating_sub(strip));
+            legend::draw_below(&bottom, &shared)?;
+            top
+        };
         let rows = area.split_evenly((self.layout.len(), 1));
         let mut charts = self.charts.iter();
         for (row, &n) in rows.iter().zip(self.layout.iter()) {
             for cell in row.split_evenly((1, n)) {
                 match charts.next() {
-                    Some(chart) => chart.draw_on(&cell)?,
+                    Some(chart) if shared.is_empty() => chart.draw_on(&cell)?,
+                    Some(chart) => chart.draw_chart(&cell)?,
                     None => return Ok(()),
                 }
             }
         }
         Ok(())
+    }
+}
+
+impl ChartGrid {
+    /// The legend all charts share (every chart has one and they are equal), else empty.
+    fn shared_legend(&self) -> Vec<legend::Entry> {
+        let Some(first) = self.charts.first() else {
+            return Vec::new();
+        };
+        let entries = first.legend_entries();
+        let same = self
+            .charts
+            .iter()
+            .all(|c| c.legend.is_some() && c.legend_entries() == entries);
+        if same {
+            entries
+        } else {
+            Vec::new()
+        }
     }
 }

@@ -1,21 +1,26 @@
 //! The φ–ω heatmap (the paper's Figure 14, improved): x = t (s), y = φ (rad), colour = ω
-//! (mm³, viridis) with a colour bar; cells where the IK has no solution and cells excluded
-//! by the resolver (near a predicted singular φ, below the minimum ω, outside joint limits)
-//! drawn in two distinct greys; predicted singular φ as red dots; the chosen φ(t) as a line
-//! and the per-sample argmax of ω as markers.
+//! (mm³, viridis) with a colour bar; cells where the IK has no solution, cells excluded by
+//! joint limits and cells excluded near a predicted singular φ or below the minimum ω drawn
+//! three ways (light grey, hatched, mid grey); predicted singular φ as red dots; the chosen
+//! φ(t) as a line and the per-sample argmax of ω as rings. The legend is a strip below the
+//! figure, outside the data.
 //!
-//! The grid is drawn in blocks of cells (each block coloured by the mean admissible ω of its
-//! cells, or by the exclusion of its centre cell when none is admissible), at most
-//! [`HeatMap::max_blocks`] per axis, so an SVG stays a few MB while a PNG is drawn at about
-//! one block per pixel.
+//! The grid is drawn as one raster image **resampled to the plot area** (one image pixel
+//! per screen pixel of the data area): each pixel shows the mean admissible ω of the cells
+//! whose (t, φ) fall in it — or of the nearest cell where the grid is coarser than the
+//! screen — and, when none of them is admissible, the exclusion of its middle cell. The PNG
+//! gets the raster blitted in; the SVG embeds the same pixels as one base64 PNG `<image>`
+//! (the colour bar likewise), so it stays small. The rasters are computed once per
+//! [`Drawing`] and shared by its PNG and SVG.
 
-use super::{
-    draw_err, text_style, Figure, LABEL_FONT_PX, LEGEND_FONT_PX, TICK_FONT_PX, TITLE_FONT_PX,
-};
+use super::legend::{self, Entry, Glyph};
+use super::{draw_err, text_style, Figure, LABEL_FONT_PX, TICK_FONT_PX, TITLE_FONT_PX};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
+use rayon::prelude::*;
+use std::sync::{Arc, Mutex};
 
 /// What a cell shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -24,7 +29,9 @@ pub enum CellKind {
     Value,
     /// No IK solution (the triangle A-E-W does not close).
     Infeasible,
-    /// Excluded by the resolver (singular margin, minimum ω, joint limits).
+    /// Excluded because a joint is outside its limits (drawn hatched).
+    JointLimit,
+    /// Excluded by the resolver near a predicted singular φ or below the minimum ω.
     Excluded,
 }
 
@@ -47,15 +54,95 @@ pub struct HeatMap {
     pub chosen: Vec<(f64, f64)>,
     /// Per-sample argmax of ω (t, φ), drawn as markers (subsampled to ~60).
     pub argmax: Vec<(f64, f64)>,
-    /// Most blocks per axis (t, φ).
-    pub max_blocks: (usize, usize),
     /// Size, px.
     pub size: (u32, u32),
 }
 
 const INFEASIBLE: RGBColor = RGBColor(235, 235, 235);
 const EXCLUDED: RGBColor = RGBColor(150, 150, 150);
+const HATCH_LINE: RGBColor = RGBColor(70, 70, 70);
+const HATCH_FILL: RGBColor = RGBColor(205, 205, 205);
+/// Period of the joint-limit hatching (lines x + y ≡ 0 mod this, 3 px wide), px.
+pub(super) const HATCH_PERIOD: u32 = 10;
+const HATCH_WIDTH: u32 = 3;
 const SINGULAR: RGBColor = RGBColor(220, 20, 60);
+const CHOSEN: RGBColor = RGBColor(213, 94, 0);
+/// Colours of the SVG placeholders of the map and colour-bar rasters (no figure uses them).
+const MAP_PLACEHOLDER: RGBColor = RGBColor(1, 2, 3);
+const BAR_PLACEHOLDER: RGBColor = RGBColor(1, 2, 4);
+/// Entries of the viridis lookup table.
+const LUT: usize = 1024;
+
+/// Which raster.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Part {
+    Map,
+    Bar,
+}
+
+/// A raster drawn at a pixel rectangle.
+#[derive(Debug)]
+struct Image {
+    part: Part,
+    /// Upper-left corner (backend pixels) and size.
+    x: i32,
+    y: i32,
+    w: u32,
+    h: u32,
+    /// RGB, 3 bytes per pixel, row-major.
+    rgb: Arc<Vec<u8>>,
+}
+
+/// A [`HeatMap`] being drawn: draws it (any backend, [`Figure`]) and keeps the rasters it
+/// computed, so the PNG and the SVG of one figure compute them once.
+#[derive(Debug)]
+pub struct Drawing<'a> {
+    map: &'a HeatMap,
+    images: Mutex<Vec<Image>>,
+}
+
+impl<'a> Drawing<'a> {
+    /// A drawing of `map`.
+    #[must_use]
+    pub fn new(map: &'a HeatMap) -> Self {
+        Drawing {
+            map,
+            images: Mutex::new(Vec::new()),
+        }
+    }
+
+    /// The raster `part` at the rectangle (x, y, w, h), computed on first use.
+    fn image(
+        &self,
+        part: Part,
+        (x, y, w, h): (i32, i32, u32, u32),
+    ) -> Result<Arc<Vec<u8>>, String> {
+        let mut images = self
+            .images
+            .lock()
+            .map_err(|_| "heatmap raster cache poisoned".to_string())?;
+        if let Some(img) = images
+            .iter()
+            .find(|i| i.part == part && (i.x, i.y, i.w, i.h) == (x, y, w, h))
+        {
+            return Ok(Arc::clone(&img.rgb));
+        }
+        let range = self.map.value_range();
+        let rgb = Arc::new(match part {
+            Part::Map => self.map.raster(w, h, range)?,
+            Part::Bar => colorbar_raster(w, h),
+        });
+        images.push(Image {
+            part,
+            x,
+            y,
+            w,
+            h,
+            rgb: Arc::clone(&rgb),
+        });
+        Ok(rgb)
+    }
+}
 
 impl HeatMap {
     /// Range of ω over the shown cells (min, max); (0, 1) if none.
@@ -78,20 +165,216 @@ impl HeatMap {
         }
     }
 
-    fn draw_map<DB: DrawingBackend>(
-        &self,
-        area: &DrawingArea<DB, Shift>,
-        range: (f64, f64),
-    ) -> Result<(), String> {
+    /// The legend entries (all cell kinds, whether present or not, so every heatmap has
+    /// the same key).
+    #[must_use]
+    pub fn legend_entries(&self) -> Vec<Entry> {
+        vec![
+            Entry::new(
+                "chosen φ(t)",
+                Glyph::Line {
+                    color: CHOSEN,
+                    width: 4,
+                    dashed: false,
+                },
+            ),
+            Entry::new(
+                "argmax ω per sample",
+                Glyph::Ring {
+                    color: BLACK,
+                    radius: 6,
+                    width: 2,
+                },
+            ),
+            Entry::new(
+                "predicted singular φ",
+                Glyph::Dot {
+                    color: SINGULAR,
+                    radius: 5,
+                },
+            ),
+            Entry::new("no IK solution", Glyph::Swatch(INFEASIBLE)),
+            Entry::new(
+                "excluded: joint limits",
+                Glyph::Hatch {
+                    line: HATCH_LINE,
+                    fill: HATCH_FILL,
+                },
+            ),
+            Entry::new("excluded: singular margin / min ω", Glyph::Swatch(EXCLUDED)),
+        ]
+    }
+
+    fn check(&self) -> Result<(usize, usize), String> {
         let (n, m) = (self.times.len(), self.phis.len());
         if n == 0 || m == 0 || self.values.len() != n * m || self.kinds.len() != n * m {
             return Err("heatmap data has inconsistent sizes".into());
         }
+        Ok((n, m))
+    }
+
+    /// The data extent: t from the first to the last sample, φ over the grid's cells.
+    fn extent(&self) -> Result<((f64, f64), (f64, f64)), String> {
+        let (n, m) = self.check()?;
         let (t0, t1) = (self.times[0], self.times[n - 1].max(self.times[0] + 1e-9));
         let dphi = 2.0 * std::f64::consts::PI / m as f64;
-        let (p0, p1) = (self.phis[0] - dphi / 2.0, self.phis[m - 1] + dphi / 2.0);
+        Ok((
+            (t0, t1),
+            (self.phis[0] - dphi / 2.0, self.phis[m - 1] + dphi / 2.0),
+        ))
+    }
+
+    /// The map resampled to `w`×`h` pixels (RGB, row 0 at the top = largest φ), coloured
+    /// over `range` (see the module documentation).
+    fn raster(&self, w: u32, h: u32, range: (f64, f64)) -> Result<Vec<u8>, String> {
+        let (_, m) = self.check()?;
+        let ((t0, t1), (p0, p1)) = self.extent()?;
+        let cols = footprints(&self.times, t0, t1, w as usize, false);
+        let rows = footprints(&self.phis, p0, p1, h as usize, true);
+        let lut: Vec<RGBColor> = (0..LUT)
+            .map(|j| ViridisRGB::get_color_normalized((j as f64 + 0.5) / LUT as f64, 0.0, 1.0))
+            .collect();
+        let scale = LUT as f64 / (range.1 - range.0);
+        let mut rgb = vec![0u8; w as usize * h as usize * 3];
+        rgb.par_chunks_mut((w as usize * 3).max(1))
+            .zip(rows.par_iter())
+            .enumerate()
+            .for_each(|(r, (line, &(k0, k1)))| {
+                for (c, (px, &(i0, i1))) in line.chunks_exact_mut(3).zip(&cols).enumerate() {
+                    let (mut sum, mut cnt) = (0.0, 0u32);
+                    for i in i0..i1 {
+                        for idx in i * m + k0..i * m + k1 {
+                            if self.kinds[idx] == CellKind::Value && self.values[idx].is_finite() {
+                                sum += self.values[idx];
+                                cnt += 1;
+                            }
+                        }
+                    }
+                    let color = if cnt > 0 {
+                        let j = ((sum / f64::from(cnt) - range.0) * scale).floor();
+                        lut[if j > 0.0 {
+                            (j as usize).min(LUT - 1)
+                        } else {
+                            0
+                        }]
+                    } else {
+                        match self.kinds[(i0 + i1 - 1) / 2 * m + (k0 + k1 - 1) / 2] {
+                            CellKind::Infeasible => INFEASIBLE,
+                            CellKind::JointLimit => {
+                                if (c + r) % (HATCH_PERIOD as usize) < (HATCH_WIDTH as usize) {
+                                    HATCH_LINE
+                                } else {
+                                    HATCH_FILL
+                                }
+                            }
+                            _ => EXCLUDED,
+                        }
+                    };
+                    px.copy_from_slice(&[color.0, color.1, color.2]);
+                }
+            });
+        Ok(rgb)
+    }
+}
+
+/// For each of `n` pixels over [lo, hi] (reversed: pixel 0 at `hi`), the index range of the
+/// increasing `coords` inside it, or the single nearest one when none is.
+fn footprints(coords: &[f64], lo: f64, hi: f64, n: usize, reversed: bool) -> Vec<(usize, usize)> {
+    let d = (hi - lo) / n as f64;
+    (0..n)
+        .map(|p| {
+            let q = if reversed { n - 1 - p } else { p };
+            let a = lo + q as f64 * d;
+            let b = if q + 1 == n {
+                f64::INFINITY
+            } else {
+                lo + (q + 1) as f64 * d
+            };
+            let i0 = coords.partition_point(|&x| x < a);
+            let i1 = coords.partition_point(|&x| x < b);
+            if i1 > i0 {
+                (i0, i1)
+            } else {
+                let mid = a + 0.5 * d;
+                let k = coords.partition_point(|&x| x < mid);
+                let k = if k == 0 {
+                    0
+                } else if k >= coords.len() || mid - coords[k - 1] <= coords[k] - mid {
+                    k - 1
+                } else {
+                    k
+                };
+                (k, k + 1)
+            }
+        })
+        .collect()
+}
+
+/// The colour bar: viridis from the top (largest ω) down, `w`×`h` RGB.
+fn colorbar_raster(w: u32, h: u32) -> Vec<u8> {
+    let mut rgb = Vec::with_capacity(w as usize * h as usize * 3);
+    for r in 0..h {
+        let c =
+            ViridisRGB::get_color_normalized(1.0 - (f64::from(r) + 0.5) / f64::from(h), 0.0, 1.0);
+        for _ in 0..w {
+            rgb.extend_from_slice(&[c.0, c.1, c.2]);
+        }
+    }
+    rgb
+}
+
+fn is_svg<DB: DrawingBackend>() -> bool {
+    std::any::type_name::<DB>().contains("SVGBackend")
+}
+
+/// Draw raster `part` over the pixel range of `plot` (a plotting area), on `area`: blitted
+/// on a bitmap, as a placeholder rectangle (replaced by [`Drawing::finish_svg`]) in an SVG.
+fn put_image<DB: DrawingBackend, C: plotters::coord::CoordTranslate>(
+    drawing: &Drawing<'_>,
+    part: Part,
+    area: &DrawingArea<DB, Shift>,
+    plot: &DrawingArea<DB, C>,
+) -> Result<(), String> {
+    let (xr, yr) = plot.get_pixel_range();
+    let (w, h) = (
+        u32::try_from(xr.end - xr.start).unwrap_or(0),
+        u32::try_from(yr.end - yr.start).unwrap_or(0),
+    );
+    if w == 0 || h == 0 {
+        return Ok(());
+    }
+    let (bx, by) = area.get_base_pixel();
+    let at = (xr.start - bx, yr.start - by);
+    if is_svg::<DB>() {
+        let color = match part {
+            Part::Map => MAP_PLACEHOLDER,
+            Part::Bar => BAR_PLACEHOLDER,
+        };
+        // Computed now (shared with the PNG), put in place by finish_svg.
+        drawing.image(part, (xr.start, yr.start, w, h))?;
+        return area
+            .draw(&Rectangle::new(
+                [at, (at.0 + w as i32, at.1 + h as i32)],
+                color.filled(),
+            ))
+            .map_err(draw_err);
+    }
+    let rgb = drawing.image(part, (xr.start, yr.start, w, h))?;
+    let elem = BitMapElement::with_ref(at, (w, h), rgb.as_slice())
+        .ok_or_else(|| "heatmap raster has the wrong size".to_string())?;
+    area.draw(&elem).map_err(draw_err)
+}
+
+impl Drawing<'_> {
+    /// Draw the map with its overlays on `area`; returns the plot's pixel rows.
+    fn draw_map<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<std::ops::Range<i32>, String> {
+        let hm = self.map;
+        let ((t0, t1), (p0, p1)) = hm.extent()?;
         let mut chart = ChartBuilder::on(area)
-            .caption(&self.title, text_style(TITLE_FONT_PX))
+            .caption(&hm.title, text_style(TITLE_FONT_PX))
             .margin(16)
             .x_label_area_size(LABEL_FONT_PX + TICK_FONT_PX + 30)
             .y_label_area_size(LABEL_FONT_PX + TICK_FONT_PX * 3 + 20)
@@ -106,156 +389,26 @@ impl HeatMap {
             .label_style(text_style(TICK_FONT_PX))
             .draw()
             .map_err(draw_err)?;
-        let rects = self.blocks((t0, t1), dphi, range);
-        chart.draw_series(rects).map_err(draw_err)?;
-        self.draw_overlays(&mut chart, (t0, p0))?;
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(text_style(LEGEND_FONT_PX))
-            .draw()
-            .map_err(draw_err)?;
-        Ok(())
+        put_image(self, Part::Map, area, chart.plotting_area())?;
+        let rows = chart.plotting_area().get_pixel_range().1;
+        hm.draw_overlays(&mut chart)?;
+        Ok(rows)
     }
 
-    /// The coloured blocks: the grid averaged down to at most `max_blocks` (mean of the
-    /// admissible ω of each block; the kind of its middle cell when it has none).
-    fn blocks(
-        &self,
-        (t0, t1): (f64, f64),
-        dphi: f64,
-        range: (f64, f64),
-    ) -> Vec<Rectangle<(f64, f64)>> {
-        let (n, m) = (self.times.len(), self.phis.len());
-        let bx = n.min(self.max_blocks.0.max(1));
-        let by = m.min(self.max_blocks.1.max(1));
-        let mut rects = Vec::with_capacity(bx * by);
-        for a in 0..bx {
-            let (i0, i1) = (a * n / bx, ((a + 1) * n / bx).max(a * n / bx + 1));
-            let x0 = if i0 == 0 {
-                t0
-            } else {
-                0.5 * (self.times[i0 - 1] + self.times[i0])
-            };
-            let x1 = if i1 >= n {
-                t1
-            } else {
-                0.5 * (self.times[i1 - 1] + self.times[i1])
-            };
-            for b in 0..by {
-                let (k0, k1) = (b * m / by, ((b + 1) * m / by).max(b * m / by + 1));
-                let (mut sum, mut cnt) = (0.0, 0usize);
-                for i in i0..i1.min(n) {
-                    for k in k0..k1.min(m) {
-                        let c = i * m + k;
-                        if self.kinds[c] == CellKind::Value && self.values[c].is_finite() {
-                            sum += self.values[c];
-                            cnt += 1;
-                        }
-                    }
-                }
-                let color = if cnt > 0 {
-                    ViridisRGB::get_color_normalized(sum / cnt as f64, range.0, range.1)
-                } else {
-                    match self.kinds[((i0 + i1) / 2).min(n - 1) * m + ((k0 + k1) / 2).min(m - 1)] {
-                        CellKind::Infeasible => INFEASIBLE,
-                        _ => EXCLUDED,
-                    }
-                };
-                let y0 = self.phis[k0] - dphi / 2.0;
-                let y1 = self.phis[k1.min(m) - 1] + dphi / 2.0;
-                rects.push(Rectangle::new([(x0, y0), (x1, y1)], color.filled()));
-            }
-        }
-        rects
-    }
-
-    /// Singular φ, argmax ω, the chosen path and the legend entries of the block colours.
-    fn draw_overlays<'a, DB: DrawingBackend + 'a>(
-        &self,
-        chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
-        (t0, p0): (f64, f64),
-    ) -> Result<(), String> {
-        chart
-            .draw_series(
-                self.singular
-                    .iter()
-                    .map(|&(t, p)| Circle::new((t, p), 2, SINGULAR.filled())),
-            )
-            .map_err(draw_err)?
-            .label("predicted singular φ")
-            .legend(|(x, y)| Circle::new((x + 10, y), 5, SINGULAR.filled()));
-        let step = (self.argmax.len() / 60).max(1);
-        chart
-            .draw_series(
-                self.argmax
-                    .iter()
-                    .step_by(step)
-                    .map(|&(t, p)| Circle::new((t, p), 5, BLACK.stroke_width(2))),
-            )
-            .map_err(draw_err)?
-            .label("argmax ω per sample")
-            .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.stroke_width(2)));
-        // The chosen path, broken where it wraps through ±π.
-        let mut pieces: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
-        for w in self.chosen.windows(2) {
-            if let Some(last) = pieces.last_mut() {
-                if last.is_empty() {
-                    last.push(w[0]);
-                }
-                if (w[1].1 - w[0].1).abs() > std::f64::consts::PI {
-                    pieces.push(vec![w[1]]);
-                } else {
-                    last.push(w[1]);
-                }
-            }
-        }
-        for (idx, piece) in pieces.into_iter().enumerate() {
-            let s = chart
-                .draw_series(LineSeries::new(piece.clone(), WHITE.stroke_width(7)))
-                .map_err(draw_err)?;
-            let _ = s;
-            let s = chart
-                .draw_series(LineSeries::new(piece, RGBColor(213, 94, 0).stroke_width(4)))
-                .map_err(draw_err)?;
-            if idx == 0 {
-                s.label("chosen φ(t)").legend(|(x, y)| {
-                    PathElement::new(
-                        vec![(x, y), (x + 20, y)],
-                        RGBColor(213, 94, 0).stroke_width(4),
-                    )
-                });
-            }
-        }
-        chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [(t0, p0), (t0, p0)],
-                INFEASIBLE.filled(),
-            )))
-            .map_err(draw_err)?
-            .label("no IK solution")
-            .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], INFEASIBLE.filled()));
-        chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [(t0, p0), (t0, p0)],
-                EXCLUDED.filled(),
-            )))
-            .map_err(draw_err)?
-            .label("excluded (singular margin / min ω)")
-            .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], EXCLUDED.filled()));
-        Ok(())
-    }
-
+    /// The colour bar on `area`, its bar spanning the pixel rows `rows` (the map's).
     fn draw_colorbar<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,
-        range: (f64, f64),
+        rows: std::ops::Range<i32>,
     ) -> Result<(), String> {
+        let range = self.map.value_range();
+        let (_, h) = area.dim_in_pixel();
+        let by = area.get_base_pixel().1;
+        let top = u32::try_from(rows.start - by).unwrap_or(0);
+        let bottom = h.saturating_sub(u32::try_from(rows.end - by).unwrap_or(h));
         let mut chart = ChartBuilder::on(area)
-            .margin_top(16 + TITLE_FONT_PX + 10)
-            .margin_bottom(16 + LABEL_FONT_PX + TICK_FONT_PX + 30)
+            .margin_top(top)
+            .margin_bottom(bottom)
             .margin_right(8)
             .y_label_area_size(0)
             .right_y_label_area_size(TICK_FONT_PX * 4 + LABEL_FONT_PX + 10)
@@ -271,21 +424,118 @@ impl HeatMap {
             .y_label_formatter(&|v| format!("{v:.0}"))
             .draw()
             .map_err(draw_err)?;
-        let steps = 200;
-        let h = (range.1 - range.0) / steps as f64;
+        put_image(self, Part::Bar, area, chart.plotting_area())
+    }
+}
+
+impl HeatMap {
+    /// Singular φ, argmax ω and the chosen path.
+    fn draw_overlays<'a, DB: DrawingBackend + 'a>(
+        &self,
+        chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    ) -> Result<(), String> {
         chart
-            .draw_series((0..steps).map(|s| {
-                let v = range.0 + (s as f64 + 0.5) * h;
-                Rectangle::new(
-                    [
-                        (0.0, range.0 + s as f64 * h),
-                        (1.0, range.0 + (s + 1) as f64 * h),
-                    ],
-                    ViridisRGB::get_color_normalized(v, range.0, range.1).filled(),
-                )
-            }))
+            .draw_series(
+                self.singular
+                    .iter()
+                    .map(|&(t, p)| Circle::new((t, p), 2, SINGULAR.filled())),
+            )
             .map_err(draw_err)?;
+        let step = (self.argmax.len() / 60).max(1);
+        chart
+            .draw_series(
+                self.argmax
+                    .iter()
+                    .step_by(step)
+                    .map(|&(t, p)| Circle::new((t, p), 5, BLACK.stroke_width(2))),
+            )
+            .map_err(draw_err)?;
+        // The chosen path, broken where it wraps through ±π.
+        let mut pieces: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+        for w in self.chosen.windows(2) {
+            if let Some(last) = pieces.last_mut() {
+                if last.is_empty() {
+                    last.push(w[0]);
+                }
+                if (w[1].1 - w[0].1).abs() > std::f64::consts::PI {
+                    pieces.push(vec![w[1]]);
+                } else {
+                    last.push(w[1]);
+                }
+            }
+        }
+        for piece in pieces {
+            chart
+                .draw_series(LineSeries::new(piece.clone(), WHITE.stroke_width(7)))
+                .map_err(draw_err)?;
+            chart
+                .draw_series(LineSeries::new(piece, CHOSEN.stroke_width(4)))
+                .map_err(draw_err)?;
+        }
         Ok(())
+    }
+}
+
+impl Figure for Drawing<'_> {
+    fn size(&self) -> (u32, u32) {
+        self.map.size
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let entries = self.map.legend_entries();
+        let (w, h) = root.dim_in_pixel();
+        let strip = legend::strip_height(root, &entries)?;
+        let (top, bottom) = root.split_vertically(h.saturating_sub(strip));
+        let (map, bar) = top.split_horizontally(w.saturating_sub(190));
+        let rows = self.draw_map(&map)?;
+        self.draw_colorbar(&bar, rows)?;
+        legend::draw_below(&bottom, &entries)
+    }
+
+    fn finish_svg(&self, svg: String) -> Result<String, String> {
+        let svg = svg.replacen(
+            "xmlns=\"http://www.w3.org/2000/svg\"",
+            "xmlns=\"http://www.w3.org/2000/svg\" xmlns:xlink=\"http://www.w3.org/1999/xlink\"",
+            1,
+        );
+        let svg = self.embed(svg, Part::Map, MAP_PLACEHOLDER)?;
+        self.embed(svg, Part::Bar, BAR_PLACEHOLDER)
+    }
+}
+
+impl Drawing<'_> {
+    /// Replace the one placeholder `<rect>` of `color` in `svg` by raster `part` as an
+    /// embedded PNG `<image>`.
+    fn embed(&self, svg: String, part: Part, color: RGBColor) -> Result<String, String> {
+        let fill = format!("fill=\"#{:02X}{:02X}{:02X}\"", color.0, color.1, color.2);
+        let missing = || format!("SVG heatmap: the {part:?} placeholder is missing or repeated");
+        let at = svg.find(&fill).ok_or_else(missing)?;
+        if svg[at + fill.len()..].contains(&fill) {
+            return Err(missing());
+        }
+        let start = svg[..at].rfind("<rect").ok_or_else(missing)?;
+        let end = at + svg[at..].find("/>").ok_or_else(missing)? + 2;
+        let tag = &svg[start..end];
+        let attr = |name: &str| -> Result<i32, String> {
+            let key = format!(" {name}=\"");
+            let i = tag.find(&key).ok_or_else(missing)? + key.len();
+            let j = tag[i..].find('"').ok_or_else(missing)? + i;
+            tag[i..j].parse::<i32>().map_err(|_| missing())
+        };
+        let (x, y, w, h) = (attr("x")?, attr("y")?, attr("width")?, attr("height")?);
+        let (wu, hu) = (
+            u32::try_from(w).map_err(|_| missing())?,
+            u32::try_from(h).map_err(|_| missing())?,
+        );
+        let rgb = self.image(part, (x, y, wu, hu))?;
+        let png = super::encode_png(&rgb, wu, hu).map_err(|e| e.to_string())?;
+        use base64::Engine as _;
+        let b64 = base64::engine::general_purpose::STANDARD.encode(png);
+        let image = format!(
+            "<image x=\"{x}\" y=\"{y}\" width=\"{w}\" height=\"{h}\" preserveAspectRatio=\"none\" \
+             style=\"image-rendering:pixelated\" xlink:href=\"data:image/png;base64,{b64}\"/>"
+        );
+        Ok(format!("{}{}{}", &svg[..start], image, &svg[end..]))
     }
 }
 
@@ -295,10 +545,10 @@ impl Figure for HeatMap {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let range = self.value_range();
-        let (w, _) = root.dim_in_pixel();
-        let (map, bar) = root.split_horizontally(w.saturating_sub(190));
-        self.draw_map(&map, range)?;
-        self.draw_colorbar(&bar, range)
+        Drawing::new(self).draw(root)
+    }
+
+    fn finish_svg(&self, svg: String) -> Result<String, String> {
+        Drawing::new(self).finish_svg(svg)
     }
 }

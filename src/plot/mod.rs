@@ -19,6 +19,7 @@ mod clip;
 pub mod figures;
 mod grid;
 pub mod heatmap;
+pub mod legend;
 pub mod series;
 
 use crate::error::{Error, Result};
@@ -27,6 +28,7 @@ use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+pub use legend::Legend;
 pub use series::{ChartGrid, LineChart, Series, SeriesStyle, VMarker};
 
 /// Default figure size in pixels (width, height).
@@ -107,6 +109,11 @@ pub trait Figure {
         &self,
         root: &DrawingArea<DB, Shift>,
     ) -> std::result::Result<(), String>;
+    /// Post-process the SVG document [`render_svg`] drew (e.g. put embedded raster images
+    /// in place of their placeholders); the default returns it unchanged.
+    fn finish_svg(&self, svg: String) -> std::result::Result<String, String> {
+        Ok(svg)
+    }
 }
 
 /// Turn a plotters drawing error into text.
@@ -159,17 +166,18 @@ pub fn render_svg<F: Figure>(fig: &F) -> Result<String> {
         root.present()
             .map_err(|e| io_err(Path::new("<svg>"), draw_err(e)))?;
     }
-    Ok(s)
+    fig.finish_svg(s).map_err(|e| io_err(Path::new("<svg>"), e))
 }
 
-/// Encode an RGB buffer (3 bytes per pixel) as PNG.
+/// Encode an RGB buffer (3 bytes per pixel) as PNG (fast deflate with adaptive filtering:
+/// the best level spent ~0.4 s per Case 3 run for files ~25 % smaller).
 pub fn encode_png(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>> {
     let mut out = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut out, width, height);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
-        enc.set_compression(png::Compression::Best);
+        enc.set_compression(png::Compression::Fast);
         enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
         let mut writer = enc
             .write_header()

@@ -12,9 +12,8 @@
 
 use super::{
     bold_grid_style, draw_err, grid_style, palette, text_style, Figure, DEFAULT_SIZE,
-    LABEL_FONT_PX, LEGEND_FONT_PX, LINE_WIDTH, NOTE_FONT_PX, TICK_FONT_PX, TITLE_FONT_PX,
+    LABEL_FONT_PX, LINE_WIDTH, NOTE_FONT_PX, TICK_FONT_PX, TITLE_FONT_PX,
 };
-use plotters::chart::SeriesAnno;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -22,6 +21,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::clip::{decimate, join_pieces, segments, Rect2};
 pub use super::grid::ChartGrid;
+use super::legend::{self, Entry, Glyph, Legend};
 
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -165,15 +165,15 @@ pub struct LineChart {
     pub x_range: Option<(f64, f64)>,
     /// y range; `None` fits the data with a 5 % margin.
     pub y_range: Option<(f64, f64)>,
-    /// Legend position; `None` hides the legend.
-    pub legend: Option<SeriesLabelPosition>,
+    /// Where the legend goes (always outside the data area); `None` hides it.
+    pub legend: Option<Legend>,
     /// Size in pixels when drawn alone.
     pub size: (u32, u32),
 }
 
 impl LineChart {
     /// An empty chart with a title and axis descriptions, default size 1200×800 and the
-    /// legend at the upper right.
+    /// legend in a strip below the chart.
     #[must_use]
     pub fn new(
         title: impl Into<String>,
@@ -188,7 +188,7 @@ impl LineChart {
             markers: Vec::new(),
             x_range: None,
             y_range: None,
-            legend: Some(SeriesLabelPosition::UpperRight),
+            legend: Some(Legend::Below),
             size: DEFAULT_SIZE,
         }
     }
@@ -223,7 +223,7 @@ impl LineChart {
 
     /// Move (or, with `None`, hide) the legend.
     #[must_use]
-    pub fn with_legend(mut self, pos: Option<SeriesLabelPosition>) -> Self {
+    pub fn with_legend(mut self, pos: Option<Legend>) -> Self {
         self.legend = pos;
         self
     }
@@ -284,8 +284,84 @@ impl LineChart {
         (x, y)
     }
 
-    /// Draw this chart on `area` (any backend).
+    /// The legend entries: named series (in order), then one per distinct marker label.
+    #[must_use]
+    pub fn legend_entries(&self) -> Vec<Entry> {
+        let mut out = Vec::new();
+        for (i, s) in self.series.iter().enumerate() {
+            if s.name.is_empty() {
+                continue;
+            }
+            let color = s.color.unwrap_or_else(|| palette(i));
+            let glyph = match s.style {
+                SeriesStyle::Line => Glyph::Line {
+                    color,
+                    width: s.width,
+                    dashed: false,
+                },
+                SeriesStyle::Points => Glyph::Dot {
+                    color,
+                    radius: s.width,
+                },
+                SeriesStyle::LineAndPoints => Glyph::LineDot {
+                    color,
+                    width: s.width,
+                    radius: s.width + 2,
+                },
+            };
+            out.push(Entry::new(s.name.clone(), glyph));
+        }
+        let mut seen: Vec<&str> = Vec::new();
+        for m in &self.markers {
+            if !m.label.is_empty() && !seen.contains(&m.label.as_str()) {
+                seen.push(m.label.as_str());
+                out.push(Entry::new(
+                    m.label.clone(),
+                    Glyph::Line {
+                        color: m.color.unwrap_or(MARKER_GREY),
+                        width: 2,
+                        dashed: m.dashed,
+                    },
+                ));
+            }
+        }
+        out
+    }
+
+    /// Draw this chart on `area` (any backend), its legend (if any) outside the data area.
     pub fn draw_on<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> std::result::Result<(), String> {
+        let entries = match self.legend {
+            Some(_) => self.legend_entries(),
+            None => Vec::new(),
+        };
+        let (w, h) = area.dim_in_pixel();
+        match self.legend {
+            Some(Legend::Below) if !entries.is_empty() => {
+                let strip = legend::strip_height(area, &entries)?;
+                let (top, bottom) = area.split_vertically(h.saturating_sub(strip));
+                self.draw_chart(&top)?;
+                legend::draw_below(&bottom, &entries)
+            }
+            Some(Legend::Right) if !entries.is_empty() => {
+                let col = legend::column_width(area, &entries)?;
+                let (left, right) = area.split_horizontally(w.saturating_sub(col));
+                self.draw_chart(&left)?;
+                let top = if self.title.is_empty() {
+                    16
+                } else {
+                    16 + TITLE_FONT_PX as i32 + 12
+                };
+                legend::draw_right(&right, &entries, top)
+            }
+            _ => self.draw_chart(area),
+        }
+    }
+
+    /// Draw the axes, markers and series (no legend) on `area`.
+    pub(super) fn draw_chart<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,
     ) -> std::result::Result<(), String> {
@@ -318,73 +394,49 @@ impl LineChart {
             .map_err(draw_err)?;
 
         // Markers first, so data lines stay on top.
-        let seen_labels = self.draw_markers(&mut chart, ((x0, x1), (y0, y1)))?;
+        self.draw_markers(&mut chart, ((x0, x1), (y0, y1)))?;
         let (width_px, _) = chart.plotting_area().dim_in_pixel();
         let rect = Rect2 { x0, x1, y0, y1 };
         for (i, s) in self.series.iter().enumerate() {
             draw_series(&mut chart, s, i, rect, width_px)?;
         }
-
-        if let Some(pos) = self.legend.clone() {
-            let any = self.series.iter().any(|s| !s.name.is_empty()) || !seen_labels.is_empty();
-            if any {
-                chart
-                    .configure_series_labels()
-                    .position(pos)
-                    .margin(12)
-                    .legend_area_size(40)
-                    .label_font(text_style(LEGEND_FONT_PX))
-                    .background_style(WHITE.mix(0.9))
-                    .border_style(BLACK.mix(0.5))
-                    .draw()
-                    .map_err(draw_err)?;
-            }
-        }
         Ok(())
     }
 }
+
+/// Colour of markers without their own.
+const MARKER_GREY: RGBColor = RGBColor(60, 60, 60);
 
 /// The chart type every line chart draws on.
 type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 impl LineChart {
-    /// Draw the vertical markers within the x range; returns the legend labels used.
+    /// Draw the vertical markers within the x range (with their notes).
     fn draw_markers<'a, DB: DrawingBackend + 'a>(
         &self,
         chart: &mut Chart<'a, DB>,
         ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
-    ) -> std::result::Result<Vec<&str>, String> {
-        let mut seen_labels: Vec<&str> = Vec::new();
+    ) -> std::result::Result<(), String> {
         for m in self
             .markers
             .iter()
             .filter(|m| m.x.is_finite() && m.x >= x0 && m.x <= x1)
         {
-            let color = m.color.unwrap_or(RGBColor(60, 60, 60));
+            let color = m.color.unwrap_or(MARKER_GREY);
             let style = color.stroke_width(2);
             let (lo, hi) = match m.y_span {
                 Some((a, b)) if a.is_finite() && b.is_finite() => (a.max(y0), b.min(y1)),
                 _ => (y0, y1),
             };
             let pts = vec![(m.x, lo), (m.x, hi)];
-            let anno = if m.dashed {
+            if m.dashed {
                 chart
                     .draw_series(DashedLineSeries::new(pts, 12, 8, style))
-                    .map_err(draw_err)?
+                    .map_err(draw_err)?;
             } else {
                 chart
                     .draw_series(LineSeries::new(pts, style))
-                    .map_err(draw_err)?
-            };
-            if !m.label.is_empty() && !seen_labels.contains(&m.label.as_str()) {
-                seen_labels.push(m.label.as_str());
-                let dashed = m.dashed;
-                anno.label(m.label.as_str()).legend(move |(x, y)| {
-                    let gap = if dashed { 8 } else { 0 };
-                    EmptyElement::at((x, y))
-                        + PathElement::new(vec![(0, 0), (12, 0)], style)
-                        + PathElement::new(vec![(12 + gap, 0), (32, 0)], style)
-                });
+                    .map_err(draw_err)?;
             }
             if let Some(note) = &m.note {
                 // Right of the line, or left of it near the right edge.
@@ -402,7 +454,7 @@ impl LineChart {
                     .map_err(draw_err)?;
             }
         }
-        Ok(seen_labels)
+        Ok(())
     }
 }
 
@@ -418,7 +470,6 @@ fn draw_series<'a, DB: DrawingBackend + 'a>(
     let (x0, x1) = (rect.x0, rect.x1);
     let color = s.color.unwrap_or_else(|| palette(i));
     let line_style = color.stroke_width(s.width);
-    let mut labelled = s.name.is_empty();
     let draw_points = matches!(s.style, SeriesStyle::Points | SeriesStyle::LineAndPoints);
     if matches!(s.style, SeriesStyle::Line | SeriesStyle::LineAndPoints) {
         // Decimate to ≤ 4 points per pixel column (keeps spikes), clip to the
@@ -454,13 +505,9 @@ fn draw_series<'a, DB: DrawingBackend + 'a>(
             }
             pieces.iter().map(|[a, b]| vec![*a, *b]).collect()
         };
-        let anno = chart
+        chart
             .draw_series(paths.into_iter().map(|p| PathElement::new(p, line_style)))
             .map_err(draw_err)?;
-        if !labelled {
-            labelled = true;
-            set_legend(anno, &s.name, line_style, s.style);
-        }
     }
     if draw_points {
         let radius = if s.style == SeriesStyle::Points {
@@ -474,46 +521,14 @@ fn draw_series<'a, DB: DrawingBackend + 'a>(
             .copied()
             .filter(|&(x, y)| rect.contains((x, y)))
             .collect();
-        let anno = chart
+        chart
             .draw_series(
                 pts.into_iter()
                     .map(|p| Circle::new(p, radius, color.filled())),
             )
             .map_err(draw_err)?;
-        if !labelled {
-            set_legend(anno, &s.name, line_style, s.style);
-        }
     }
     Ok(())
-}
-
-/// Legend entry for a series: a line sample, with a dot when points are drawn.
-fn set_legend<'a, DB: DrawingBackend + 'a>(
-    anno: &mut SeriesAnno<'a, DB>,
-    name: &str,
-    style: ShapeStyle,
-    series_style: SeriesStyle,
-) {
-    let radius = if series_style == SeriesStyle::Line {
-        0
-    } else {
-        6
-    };
-    let end = if series_style == SeriesStyle::Points {
-        16
-    } else {
-        32
-    };
-    let start = if series_style == SeriesStyle::Points {
-        16
-    } else {
-        0
-    };
-    anno.label(name).legend(move |(x, y)| {
-        EmptyElement::at((x, y))
-            + PathElement::new(vec![(start, 0), (end, 0)], style)
-            + Circle::new((16, 0), radius, style.filled())
-    });
 }
 
 impl Figure for LineChart {
