@@ -14,7 +14,7 @@
 
 use super::heatmap::{self, CellKind, HeatMap};
 use super::{
-    encode_png, ensure_font, render_rgb, render_svg, ChartGrid, LineChart, Series, VMarker,
+    encode_png_with, ensure_font, render_rgb, render_svg, PngFilter, ChartGrid, LineChart, Series, VMarker,
 };
 use crate::error::Result;
 use crate::joints::Joints;
@@ -231,18 +231,18 @@ enum Job<'a> {
 
 /// Render `job` as PNG (`svg = false`) or SVG.
 fn render(job: &Job<'_>, svg: bool) -> Result<Vec<u8>> {
-    fn one<F: super::Figure>(f: &F, svg: bool) -> Result<Vec<u8>> {
+    fn one<F: super::Figure>(f: &F, svg: bool, filter: PngFilter) -> Result<Vec<u8>> {
         if svg {
             Ok(render_svg(f)?.into_bytes())
         } else {
             let (rgb, w, h) = render_rgb(f)?;
-            encode_png(&rgb, w, h)
+            encode_png_with(&rgb, w, h, filter)
         }
     }
     match job {
-        Job::Heat(f) => one(f, svg),
-        Job::Line(f) => one(f, svg),
-        Job::Grid(f) => one(f, svg),
+        Job::Heat(f) => one(f, svg, PngFilter::Paeth),
+        Job::Line(f) => one(f, svg, PngFilter::Adaptive),
+        Job::Grid(f) => one(f, svg, PngFilter::Adaptive),
     }
 }
 

@@ -528,7 +528,8 @@ impl Drawing<'_> {
             u32::try_from(h).map_err(|_| missing())?,
         );
         let rgb = self.image(part, (x, y, wu, hu))?;
-        let png = super::encode_png(&rgb, wu, hu).map_err(|e| e.to_string())?;
+        let png = super::encode_png_with(&rgb, wu, hu, super::PngFilter::Paeth)
+            .map_err(|e| e.to_string())?;
         use base64::Engine as _;
         let b64 = base64::engine::general_purpose::STANDARD.encode(png);
         let image = format!(

@@ -169,16 +169,37 @@ pub fn render_svg<F: Figure>(fig: &F) -> Result<String> {
     fig.finish_svg(s).map_err(|e| io_err(Path::new("<svg>"), e))
 }
 
-/// Encode an RGB buffer (3 bytes per pixel) as PNG (fast deflate with adaptive filtering:
-/// the best level spent ~0.4 s per Case 3 run for files ~25 % smaller).
+/// How [`encode_png_with`] filters the rows before deflating.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PngFilter {
+    /// The best of the five PNG filters per row: smallest files for line art (charts).
+    Adaptive,
+    /// Paeth on every row: as small for smooth colour fields (the heatmap) and faster.
+    Paeth,
+}
+
+/// Encode an RGB buffer (3 bytes per pixel) as PNG, [`PngFilter::Adaptive`].
 pub fn encode_png(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>> {
+    encode_png_with(rgb, width, height, PngFilter::Adaptive)
+}
+
+/// Encode an RGB buffer (3 bytes per pixel) as PNG with fast deflate (`fdeflate`) and
+/// `filter`. (The best zlib level made Case 3's PNGs about half the size but cost ~0.4 s
+/// of CPU per run.)
+pub fn encode_png_with(rgb: &[u8], width: u32, height: u32, filter: PngFilter) -> Result<Vec<u8>> {
     let mut out = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut out, width, height);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
         enc.set_compression(png::Compression::Fast);
-        enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+        match filter {
+            PngFilter::Adaptive => enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive),
+            PngFilter::Paeth => {
+                enc.set_adaptive_filter(png::AdaptiveFilterType::NonAdaptive);
+                enc.set_filter(png::FilterType::Paeth);
+            }
+        }
         let mut writer = enc
             .write_header()
             .map_err(|e| io_err(Path::new("<png>"), e))?;

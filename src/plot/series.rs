@@ -367,15 +367,23 @@ impl LineChart {
     ) -> std::result::Result<(), String> {
         let ((x0, x1), (y0, y1)) = self.ranges();
         let (area_w, area_h) = area.dim_in_pixel();
-        let mut builder = ChartBuilder::on(area);
+        // The title first, then (when markers carry notes) room for the notes above the
+        // plot, so they meet neither the title nor the data.
+        let area = if self.title.is_empty() {
+            area.clone()
+        } else {
+            area.margin(12, 0, 0, 0)
+                .titled(&self.title, text_style(TITLE_FONT_PX))
+                .map_err(draw_err)?
+        };
+        let notes = self.markers.iter().any(|m| m.note.is_some());
+        let mut builder = ChartBuilder::on(&area);
         builder
             .margin(16)
             .margin_right(32)
+            .margin_top(if notes { 16 + NOTE_FONT_PX + 8 } else { 16 })
             .x_label_area_size(LABEL_FONT_PX + TICK_FONT_PX + 30)
             .y_label_area_size(LABEL_FONT_PX + TICK_FONT_PX * 4 + 20);
-        if !self.title.is_empty() {
-            builder.caption(&self.title, text_style(TITLE_FONT_PX));
-        }
         let mut chart = builder
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(draw_err)?;
@@ -417,17 +425,55 @@ impl LineChart {
         chart: &mut Chart<'a, DB>,
         ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
     ) -> std::result::Result<(), String> {
-        for m in self
+        let shown: Vec<&VMarker> = self
             .markers
             .iter()
             .filter(|m| m.x.is_finite() && m.x >= x0 && m.x <= x1)
-        {
-            let color = m.color.unwrap_or(MARKER_GREY);
-            let style = color.stroke_width(2);
-            let (lo, hi) = match m.y_span {
+            .collect();
+        let spans: Vec<(f64, f64)> = shown
+            .iter()
+            .map(|m| match m.y_span {
                 Some((a, b)) if a.is_finite() && b.is_finite() => (a.max(y0), b.min(y1)),
                 _ => (y0, y1),
-            };
+            })
+            .collect();
+        // Each note right of its line, or left of it where it would pass the right edge of
+        // the plot; a note that would overlap one already placed is left out (the last
+        // marker's first, then from the first on), its line still drawn.
+        let right_px = chart.plotting_area().get_pixel_range().0.end;
+        let mut notes: Vec<Option<(i32, i32, bool)>> = Vec::with_capacity(shown.len());
+        for (m, &(_, hi)) in shown.iter().zip(&spans) {
+            notes.push(match &m.note {
+                Some(note) => {
+                    let (w, _) = chart
+                        .plotting_area()
+                        .estimate_text_size(note, &text_style(NOTE_FONT_PX))
+                        .map_err(draw_err)?;
+                    let w = i32::try_from(w).unwrap_or(i32::MAX / 4);
+                    let line = chart.backend_coord(&(m.x, hi)).0;
+                    if line + 6 + w > right_px {
+                        Some((line - 6 - w, line - 6, false))
+                    } else {
+                        Some((line + 6, line + 6 + w, true))
+                    }
+                }
+                None => None,
+            });
+        }
+        let mut keep = vec![false; shown.len()];
+        let mut placed: Vec<(i32, i32)> = Vec::new();
+        let order = shown.len().checked_sub(1).into_iter().chain(0..shown.len().saturating_sub(1));
+        for i in order {
+            if let Some((a, b, _)) = notes[i] {
+                if placed.iter().all(|&(c, d)| b + 8 <= c || d + 8 <= a) {
+                    placed.push((a, b));
+                    keep[i] = true;
+                }
+            }
+        }
+        for (i, (m, &(lo, hi))) in shown.iter().zip(&spans).enumerate() {
+            let color = m.color.unwrap_or(MARKER_GREY);
+            let style = color.stroke_width(2);
             let pts = vec![(m.x, lo), (m.x, hi)];
             if m.dashed {
                 chart
@@ -438,13 +484,11 @@ impl LineChart {
                     .draw_series(LineSeries::new(pts, style))
                     .map_err(draw_err)?;
             }
-            if let Some(note) = &m.note {
-                // Right of the line, or left of it near the right edge.
-                let right_edge = m.x > x0 + 0.75 * (x1 - x0);
-                let (pos, dx) = if right_edge {
-                    (Pos::new(HPos::Right, VPos::Bottom), -6)
-                } else {
+            if let (true, Some(note), Some((_, _, right))) = (keep[i], &m.note, notes[i]) {
+                let (pos, dx) = if right {
                     (Pos::new(HPos::Left, VPos::Bottom), 6)
+                } else {
+                    (Pos::new(HPos::Right, VPos::Bottom), -6)
                 };
                 let font = text_style(NOTE_FONT_PX).color(&color).pos(pos);
                 chart
