@@ -71,3 +71,169 @@ fn unwritable_path_is_an_error_not_a_panic() {
     let names: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
     assert_eq!(names.len(), 1, "temporary file left behind");
 }
+
+/// Rows (or, `by_column`, columns) of `rgb` (w × h) holding `c`, with their pixel counts.
+fn runs_of(rgb: &[u8], w: u32, h: u32, c: [u8; 3], by_column: bool) -> Vec<(u32, usize)> {
+    let (outer, inner) = if by_column { (w, h) } else { (h, w) };
+    (0..outer)
+        .filter_map(|a| {
+            let n = (0..inner)
+                .filter(|&b| {
+                    let (x, y) = if by_column { (a, b) } else { (b, a) };
+                    let i = ((y * w + x) * 3) as usize;
+                    rgb[i..i + 3] == c
+                })
+                .count();
+            (n > 0).then_some((a, n))
+        })
+        .collect()
+}
+
+#[test]
+fn legends_are_drawn_outside_the_data_area() {
+    use plotters::style::RGBColor;
+    let magenta = RGBColor(255, 0, 255);
+    let chart = |legend| {
+        LineChart::new("legend test", "x", "y")
+            .with_series(Series::line("flat", vec![(0.0, 0.0), (1.0, 0.0)]).with_color(magenta))
+            .with_series(Series::line("rising", vec![(0.0, -1.0), (1.0, 1.0)]))
+            .with_marker(VMarker::new(0.5, "marker"))
+            .with_y_range(-1.0, 1.0)
+            .with_legend(Some(legend))
+    };
+    for legend in [plot::Legend::Below, plot::Legend::Right] {
+        let (rgb, w, h) = plot::render_rgb(&chart(legend)).unwrap();
+        // The x axis: the lowest row with a long black run; the y axis: the leftmost such
+        // column; the data line: the rows of the long magenta run.
+        let black = |by_column| {
+            runs_of(&rgb, w, h, [0, 0, 0], by_column)
+                .into_iter()
+                .filter(|&(_, n)| n > 400)
+                .map(|(a, _)| a)
+                .collect::<Vec<u32>>()
+        };
+        let axis_row = *black(false).last().unwrap();
+        let magenta_rows = runs_of(&rgb, w, h, [255, 0, 255], false);
+        let data_rows: Vec<u32> = magenta_rows
+            .iter()
+            .filter(|&&(_, n)| n > 400)
+            .map(|&(r, _)| r)
+            .collect();
+        assert!(!data_rows.is_empty() && data_rows.iter().all(|&r| r < axis_row));
+        // Everything else of that colour is the legend sample: outside the data area.
+        let sample: Vec<(u32, usize)> = magenta_rows
+            .into_iter()
+            .filter(|&(r, n)| n <= 400 && !data_rows.iter().any(|&d| d.abs_diff(r) <= 2))
+            .collect();
+        assert!(!sample.is_empty(), "{legend:?}: no legend drawn");
+        match legend {
+            plot::Legend::Below => {
+                assert!(
+                    sample.iter().all(|&(r, _)| r > axis_row),
+                    "{legend:?}: {sample:?}"
+                );
+            }
+            plot::Legend::Right => {
+                // The data line spans the plot's columns in one block; the legend sample
+                // is a second block right of it (inside, it would fall in the first).
+                let cols: Vec<u32> = runs_of(&rgb, w, h, [255, 0, 255], true)
+                    .into_iter()
+                    .map(|(c, _)| c)
+                    .collect();
+                // (The rising line crosses it: gaps of a few px do not count.)
+                let breaks: Vec<&[u32]> = cols.windows(2).filter(|p| p[1] > p[0] + 10).collect();
+                assert_eq!(breaks.len(), 1, "{legend:?}: {breaks:?}");
+                let line_cols = cols.iter().filter(|&&c| c <= breaks[0][0]).count();
+                assert!(line_cols > 400, "{line_cols}");
+                assert!(sample.iter().all(|&(r, _)| r < axis_row));
+            }
+        }
+    }
+}
+
+/// Case 3 with 200 samples and θ1, θ6 limited to ±1.5 rad (some cells limit-excluded).
+fn limited_case3() -> (redres::config::Plan, redres::plan::PlanResult) {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/case3.toml"))
+        .unwrap();
+    let text = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("# limits = ") {
+                "limits = [[-1.5, 1.5], [-3.2, 3.2], [-3.2, 3.2], [-3.2, 3.2], [-3.2, 3.2], [-1.5, 1.5], [-3.2, 3.2]]".to_string()
+            } else if l.starts_with("samples = ") {
+                "samples = 200".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(
+        text.contains("limits = [[-1.5"),
+        "case3.toml changed: no `# limits` line"
+    );
+    let dir = out_dir("limited");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("limited.toml"), text).unwrap();
+    let plan = redres::config::load(&dir.join("limited.toml")).unwrap();
+    let run = redres::plan::run(&plan, &|| {}).unwrap();
+    (plan, run)
+}
+
+#[test]
+fn figures_are_the_same_bytes_at_1_and_2_threads_and_show_limit_exclusions() {
+    use redres::plot::heatmap::CellKind;
+    let (plan, run) = limited_case3();
+    let hm = plot::figures::heatmap(&run.resolution, &run.samples, "t").unwrap();
+    let count = |k: CellKind| hm.kinds.iter().filter(|&&c| c == k).count();
+    // The heatmap tells joint-limit exclusions from the other exclusions.
+    assert!(
+        count(CellKind::JointLimit) > 1000,
+        "{}",
+        count(CellKind::JointLimit)
+    );
+    assert!(count(CellKind::Excluded) > 0 && count(CellKind::Value) > 0);
+    let knots: Vec<f64> = plan.trajectory.waypoints().iter().map(|w| w.t).collect();
+    let draw = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                plot::figures::figure_files(
+                    &plan.output.name,
+                    &plan.robot,
+                    &run.samples,
+                    &run.resolution,
+                    &knots,
+                )
+                .unwrap()
+            })
+    };
+    let one = draw(1);
+    let two = draw(2);
+    let names: Vec<&str> = one.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "case3_heatmap.png",
+            "case3_heatmap.svg",
+            "case3_omega.png",
+            "case3_omega.svg",
+            "case3_joints.png",
+            "case3_joints.svg",
+            "case3_velocities.png",
+            "case3_velocities.svg",
+            "case3_path.png",
+            "case3_path.svg"
+        ]
+    );
+    for ((a, x), (b, y)) in one.iter().zip(&two) {
+        assert_eq!(a, b);
+        assert!(x == y, "{a} differs between 1 and 2 threads");
+    }
+    // The SVG heatmap embeds its raster: small, one <image> for the map, one for the bar.
+    let svg = std::str::from_utf8(&one[1].1).unwrap();
+    assert_eq!(svg.matches("<image ").count(), 2);
+    assert!(svg.len() < 600_000, "{} bytes", svg.len());
+}

@@ -14,7 +14,8 @@
 
 use super::heatmap::{self, CellKind, HeatMap};
 use super::{
-    encode_png_with, ensure_font, render_rgb, render_svg, PngFilter, ChartGrid, LineChart, Series, VMarker,
+    encode_png_with, ensure_font, render_rgb, render_svg, ChartGrid, LineChart, PngFilter, Series,
+    VMarker,
 };
 use crate::error::Result;
 use crate::joints::Joints;
@@ -289,4 +290,40 @@ pub fn figure_files(
             Ok((format!("{stem}.{ext}"), render(job, svg)?))
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{knot_markers, MAX_WAYPOINT_MARKERS};
+
+    #[test]
+    fn waypoint_markers_are_thinned_to_twelve_evenly_by_index() {
+        let few: Vec<f64> = (0..4).map(|i| 10.0 * f64::from(i)).collect();
+        let m = knot_markers(&few);
+        assert_eq!(m.len(), 4);
+        assert!(m.iter().all(|k| k.label == "waypoint"));
+        assert_eq!(m[3].note.as_deref(), Some("W3"));
+
+        let many: Vec<f64> = (0..2000).map(|i| 0.01 * f64::from(i)).collect();
+        let m = knot_markers(&many);
+        assert_eq!(m.len(), MAX_WAYPOINT_MARKERS);
+        assert!(m.iter().all(|k| k.label == "waypoint (12 of 2000 shown)"));
+        let idx: Vec<usize> = m
+            .iter()
+            .map(|k| k.note.as_deref().unwrap()[1..].parse().unwrap())
+            .collect();
+        assert_eq!((idx[0], idx[11]), (0, 1999));
+        for (k, i) in m.iter().zip(&idx) {
+            assert_eq!(k.x, many[*i]);
+        }
+        // Evenly spaced: gaps of 181 or 182 rows.
+        assert!(
+            idx.windows(2).all(|w| (181..=182).contains(&(w[1] - w[0]))),
+            "{idx:?}"
+        );
+        // 13 knots: also thinned, still first and last.
+        let m = knot_markers(&many[..13]);
+        assert_eq!(m.len(), 12);
+        assert_eq!(m[11].note.as_deref(), Some("W12"));
+    }
 }

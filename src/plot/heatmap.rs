@@ -553,3 +553,173 @@ impl Figure for HeatMap {
         Drawing::new(self).finish_svg(svg)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plot::{render_rgb, render_svg};
+
+    /// A 40 × 60 grid: t ∈ [0, 39], φ over (−π, π]. Columns 0-9 joint limits, 10-19
+    /// singular-margin exclusions, 20-29 no IK, 30-39 ω = 1000 + 10·k.
+    fn map() -> HeatMap {
+        let (n, m) = (40, 60);
+        let phis: Vec<f64> = (0..m)
+            .map(|k| -std::f64::consts::PI + (k + 1) as f64 * 2.0 * std::f64::consts::PI / m as f64)
+            .collect();
+        let mut kinds = Vec::new();
+        let mut values = Vec::new();
+        for i in 0..n {
+            for k in 0..m {
+                let (kind, v) = match i / 10 {
+                    0 => (CellKind::JointLimit, f64::NAN),
+                    1 => (CellKind::Excluded, 5.0),
+                    2 => (CellKind::Infeasible, f64::NAN),
+                    _ => (CellKind::Value, 1000.0 + 10.0 * k as f64),
+                };
+                kinds.push(kind);
+                values.push(v);
+            }
+        }
+        HeatMap {
+            title: "test".into(),
+            times: (0..n).map(|i| i as f64).collect(),
+            phis,
+            values,
+            kinds,
+            singular: vec![(15.0, 0.0)],
+            chosen: (0..n).map(|i| (i as f64, 1.0)).collect(),
+            argmax: vec![(35.0, 3.0)],
+            size: (900, 600),
+        }
+    }
+
+    fn px(rgb: &[u8], w: u32, x: u32, y: u32) -> RGBColor {
+        let i = ((y * w + x) * 3) as usize;
+        RGBColor(rgb[i], rgb[i + 1], rgb[i + 2])
+    }
+
+    #[test]
+    fn footprints_split_or_take_the_nearest() {
+        let c: Vec<f64> = (0..10).map(f64::from).collect();
+        // 5 pixels over [-0.5, 9.5]: two coordinates each.
+        assert_eq!(
+            footprints(&c, -0.5, 9.5, 5, false),
+            vec![(0, 2), (2, 4), (4, 6), (6, 8), (8, 10)]
+        );
+        // Reversed: pixel 0 holds the largest.
+        assert_eq!(footprints(&c, -0.5, 9.5, 5, true)[0], (8, 10));
+        // 20 pixels: each the one coordinate in it or nearest to its centre.
+        let f = footprints(&c, -0.5, 9.5, 20, false);
+        assert_eq!(f.len(), 20);
+        assert!(f.iter().all(|&(a, b)| b == a + 1));
+        assert_eq!((f[0], f[1], f[19]), ((0, 1), (0, 1), (9, 10)));
+    }
+
+    #[test]
+    fn raster_draws_each_exclusion_its_own_way() {
+        let hm = map();
+        let (w, h) = (80, 120); // 2 pixels per sample and per φ cell
+        let range = hm.value_range();
+        let rgb = hm.raster(w, h, range).unwrap();
+        let colours = |x0: u32, x1: u32| {
+            let mut v: Vec<RGBColor> = Vec::new();
+            for x in x0..x1 {
+                for y in 0..h {
+                    let c = px(&rgb, w, x, y);
+                    if !v.contains(&c) {
+                        v.push(c);
+                    }
+                }
+            }
+            v
+        };
+        // Sample i is near pixel column 80·i/39: keep a margin from the region borders.
+        let limits = colours(0, 17);
+        assert!(limits.contains(&HATCH_LINE) && limits.contains(&HATCH_FILL));
+        assert_eq!(limits.len(), 2, "{limits:?}");
+        assert_eq!(colours(23, 37), vec![EXCLUDED]);
+        assert_eq!(colours(44, 58), vec![INFEASIBLE]);
+        // ω grows with φ, i.e. upwards: the top row is the top of viridis, the bottom its
+        // bottom, and no grey in between.
+        let top = px(&rgb, w, 70, 0);
+        let bottom = px(&rgb, w, 70, h - 1);
+        assert_eq!(top, ViridisRGB::get_color_normalized(1.0, 0.0, 1.0));
+        assert_eq!(bottom, ViridisRGB::get_color_normalized(0.0, 0.0, 1.0));
+        let values = colours(64, 80);
+        assert!(!values.contains(&EXCLUDED) && !values.contains(&INFEASIBLE));
+        assert!(values.len() >= 50, "{}", values.len());
+    }
+
+    #[test]
+    fn png_and_svg_share_one_raster_and_the_svg_embeds_it() {
+        let hm = map();
+        let d = Drawing::new(&hm);
+        let (png, w, _) = render_rgb(&d).unwrap();
+        let svg = render_svg(&d).unwrap();
+        // Computed once for both formats: one map and one colour bar.
+        let images = d.images.lock().unwrap();
+        assert_eq!(images.len(), 2);
+        let map = images.iter().find(|i| i.part == Part::Map).unwrap();
+        // The SVG: one <image> per raster, no placeholder left, and few rectangles.
+        assert_eq!(svg.matches("<image ").count(), 2);
+        assert!(!svg.contains("#010203") && !svg.contains("#010204"));
+        assert!(svg.matches("<rect").count() < 50);
+        let tag = format!(
+            "<image x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\"",
+            map.x, map.y, map.w, map.h
+        );
+        let at = svg.find(&tag).unwrap();
+        let b64 = &svg[at..];
+        let b64 = &b64[b64.find("base64,").unwrap() + 7..];
+        let b64 = &b64[..b64.find('"').unwrap()];
+        use base64::Engine as _;
+        let bytes = base64::engine::general_purpose::STANDARD
+            .decode(b64)
+            .unwrap();
+        let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+            .read_info()
+            .unwrap();
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!((info.width, info.height), (map.w, map.h));
+        assert_eq!(&buf[..info.buffer_size()], map.rgb.as_slice());
+        // The PNG has the same raster where no overlay is drawn (the no-IK columns).
+        let x = map.x as u32 + map.w * 5 / 8;
+        for y in [map.y as u32 + 2, map.y as u32 + map.h / 2 + 40] {
+            assert_eq!(px(&png, w, x, y), INFEASIBLE, "({x}, {y})");
+        }
+    }
+
+    #[test]
+    fn the_legend_leaves_the_end_of_the_chosen_path_visible() {
+        // The chosen path ends at the lower right, where the legend sat before.
+        let mut hm = map();
+        let n = hm.times.len();
+        hm.chosen = (0..n).map(|i| (i as f64, -2.8 + 0.01 * i as f64)).collect();
+        let d = Drawing::new(&hm);
+        let (png, w, h) = render_rgb(&d).unwrap();
+        let images = d.images.lock().unwrap();
+        let map = images.iter().find(|i| i.part == Part::Map).unwrap();
+        let ((t0, t1), (p0, p1)) = hm.extent().unwrap();
+        let (t, p) = hm.chosen[n - 1];
+        let x = map.x as f64 + (t - t0) / (t1 - t0) * f64::from(map.w);
+        let y = map.y as f64 + (p1 - p) / (p1 - p0) * f64::from(map.h);
+        let near = |c: RGBColor, x: f64, y: f64, r: i32| {
+            (-r..=r).any(|dx| {
+                (-r..=r).any(|dy| {
+                    let (a, b) = (x as i32 + dx, y as i32 + dy);
+                    a >= 0
+                        && b >= 0
+                        && (a as u32) < w
+                        && (b as u32) < h
+                        && px(&png, w, a as u32, b as u32) == c
+                })
+            })
+        };
+        assert!(near(CHOSEN, x - 3.0, y, 3), "end of the chosen path hidden");
+        // The legend is below the plot: its chosen-path sample is under the map.
+        let below =
+            (map.y as u32 + map.h + 1..h).any(|yy| (0..w).any(|xx| px(&png, w, xx, yy) == CHOSEN));
+        assert!(below, "no legend below the map");
+    }
+}

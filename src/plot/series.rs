@@ -462,7 +462,11 @@ impl LineChart {
         }
         let mut keep = vec![false; shown.len()];
         let mut placed: Vec<(i32, i32)> = Vec::new();
-        let order = shown.len().checked_sub(1).into_iter().chain(0..shown.len().saturating_sub(1));
+        let order = shown
+            .len()
+            .checked_sub(1)
+            .into_iter()
+            .chain(0..shown.len().saturating_sub(1));
         for i in order {
             if let Some((a, b, _)) = notes[i] {
                 if placed.iter().all(|&(c, d)| b + 8 <= c || d + 8 <= a) {
