@@ -182,7 +182,7 @@ fn figure(
     let mut full = LineChart::new(title, "redundancy angle φ (rad)", y_label)
         .with_y_range(-0.02, 1.5)
         .with_x_range(-PI, PI)
-        .with_legend(Some(plotters::chart::SeriesLabelPosition::UpperRight));
+        .with_legend(Some(plot::Legend::Below));
     let mut zoomed: Vec<LineChart> = zooms
         .iter()
         .map(|&(lo, hi)| {

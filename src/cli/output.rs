@@ -517,7 +517,7 @@ pub fn sweep(a: &SweepArgs) -> Result<String, CliError> {
         .with_color(plotters::style::RGBColor(0, 0, 0))
         .with_width(8),
     );
-    // Margins: no point on the frame, and room above the points for the legend.
+    // Margins: no point on the frame (the legend is a strip below the chart).
     let all: Vec<(f64, f64)> = s
         .points
         .iter()
@@ -537,7 +537,7 @@ pub fn sweep(a: &SweepArgs) -> Result<String, CliError> {
     let (dx, dy) = ((x1 - x0).max(1e-9), (y1 - y0).max(1e-9));
     chart = chart
         .with_x_range(x0 - 0.08 * dx, x1 + 0.08 * dx)
-        .with_y_range(y0 - 0.08 * dy, y1 + 0.6 * dy);
+        .with_y_range(y0 - 0.08 * dy, y1 + 0.08 * dy);
     let png = {
         let (rgb, w, h) = redres::plot::render_rgb(&chart)?;
         redres::plot::encode_png(&rgb, w, h)?

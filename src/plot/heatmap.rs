@@ -80,6 +80,9 @@ enum Part {
     Bar,
 }
 
+/// (t range, φ range) of the data.
+type Extent = ((f64, f64), (f64, f64));
+
 /// A raster drawn at a pixel rectangle.
 #[derive(Debug)]
 struct Image {
@@ -214,7 +217,7 @@ impl HeatMap {
     }
 
     /// The data extent: t from the first to the last sample, φ over the grid's cells.
-    fn extent(&self) -> Result<((f64, f64), (f64, f64)), String> {
+    fn extent(&self) -> Result<Extent, String> {
         let (n, m) = self.check()?;
         let (t0, t1) = (self.times[0], self.times[n - 1].max(self.times[0] + 1e-9));
         let dphi = 2.0 * std::f64::consts::PI / m as f64;

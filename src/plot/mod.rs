@@ -1,4 +1,5 @@
-//! Figures: the shared style and the file writers; [`series`] draws line charts.
+//! Figures: the shared style and the file writers; [`series`] draws line charts,
+//! [`heatmap`] the φ–ω map, [`legend`] the legends (always outside the data area).
 //!
 //! Everything is drawn with plotters into an in-memory RGB buffer
 //! (`BitMapBackend::with_buffer`), encoded with the `png` crate, and, for the same
@@ -7,7 +8,8 @@
 //! Text uses DejaVu Sans (from the `dejavu` crate), registered once with plotters'
 //! `ab_glyph` font table under the family name [`FONT_FAMILY`]; no system font is needed.
 //!
-//! To add a figure kind (e.g. a heat map), implement [`Figure`] and call [`save`]; use
+//! To add a figure kind, implement [`Figure`] (and [`Figure::finish_svg`] if the SVG needs
+//! post-processing, as the heatmap's embedded raster does) and call [`save`]; use
 //! [`text_style`] with the `*_FONT_PX` sizes, [`palette`] and [`grid_style`] so all figures
 //! look alike.
 
