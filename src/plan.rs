@@ -138,13 +138,7 @@ pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
         .collect();
     let mut v = json!({
         "version": env!("CARGO_PKG_VERSION"),
-        "trajectory": {
-            "kind": plan.trajectory.kind().as_str(),
-            "timing": plan.trajectory.timing(),
-            "waypoints": plan.trajectory.waypoints(),
-            "samples": plan.samples,
-            "at_rows": plan.at_rows,
-        },
+        "trajectory": trajectory_json(plan),
         "joint_limits": limits,
         "method": res.method().as_str(),
         "branch": res.branch,
@@ -182,14 +176,37 @@ pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
     v
 }
 
+/// The path of `summary.json`: kind, timing, samples, and the waypoints — or, for a CSV
+/// path, the file and its row count (the rows are the user's file, not repeated here).
+fn trajectory_json(plan: &Plan) -> serde_json::Value {
+    let tr = &plan.trajectory;
+    match &plan.csv_file {
+        Some(file) => json!({
+            "kind": "csv",
+            "file": file.display().to_string(),
+            "rows": tr.knot_times().len(),
+            "between_rows": tr.kind().as_str(),
+            "timing": tr.timing(),
+            "samples": plan.samples,
+            "at_rows": plan.at_rows,
+        }),
+        None => json!({
+            "kind": tr.kind().as_str(),
+            "timing": tr.timing(),
+            "waypoints": tr.waypoints(),
+            "samples": plan.samples,
+            "at_rows": plan.at_rows,
+        }),
+    }
+}
+
 /// The names of the set written into `dir` by the previous run, from its `summary.json`
-/// (`files`); empty when there is none.
+/// (`files`), and [`VIEW_HTML`], which `redres view` derives from that set (it would show
+/// the previous plan beside the new one).
 fn previous_set(dir: &Path) -> Vec<String> {
-    let Ok(text) = std::fs::read_to_string(dir.join(SUMMARY)) else {
-        return Vec::new();
-    };
-    serde_json::from_str::<serde_json::Value>(&text)
+    let mut names: Vec<String> = std::fs::read_to_string(dir.join(SUMMARY))
         .ok()
+        .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
         .and_then(|v| {
             v.get("files")?.as_array().map(|a| {
                 a.iter()
@@ -197,8 +214,14 @@ fn previous_set(dir: &Path) -> Vec<String> {
                     .collect()
             })
         })
-        .unwrap_or_default()
+        .unwrap_or_default();
+    names.push(VIEW_HTML.to_string());
+    names
 }
+
+/// The page `redres view` writes into a plan directory (from `trajectory.csv` and
+/// `summary.json`); a new plan into the directory removes it.
+pub const VIEW_HTML: &str = "view.html";
 
 /// The results file.
 pub const TRAJECTORY: &str = "trajectory.csv";
