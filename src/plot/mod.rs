@@ -1,4 +1,5 @@
-//! Figures: the shared style and the file writers; [`series`] draws line charts.
+//! Figures: the shared style and the file writers; [`series`] draws line charts,
+//! [`heatmap`] the φ–ω map, [`legend`] the legends (always outside the data area).
 //!
 //! Everything is drawn with plotters into an in-memory RGB buffer
 //! (`BitMapBackend::with_buffer`), encoded with the `png` crate, and, for the same
@@ -7,7 +8,8 @@
 //! Text uses DejaVu Sans (from the `dejavu` crate), registered once with plotters'
 //! `ab_glyph` font table under the family name [`FONT_FAMILY`]; no system font is needed.
 //!
-//! To add a figure kind (e.g. a heat map), implement [`Figure`] and call [`save`]; use
+//! To add a figure kind, implement [`Figure`] (and [`Figure::finish_svg`] if the SVG needs
+//! post-processing, as the heatmap's embedded raster does) and call [`save`]; use
 //! [`text_style`] with the `*_FONT_PX` sizes, [`palette`] and [`grid_style`] so all figures
 //! look alike.
 
@@ -19,6 +21,7 @@ mod clip;
 pub mod figures;
 mod grid;
 pub mod heatmap;
+pub mod legend;
 pub mod series;
 
 use crate::error::{Error, Result};
@@ -27,6 +30,7 @@ use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+pub use legend::Legend;
 pub use series::{ChartGrid, LineChart, Series, SeriesStyle, VMarker};
 
 /// Default figure size in pixels (width, height).
@@ -107,6 +111,11 @@ pub trait Figure {
         &self,
         root: &DrawingArea<DB, Shift>,
     ) -> std::result::Result<(), String>;
+    /// Post-process the SVG document [`render_svg`] drew (e.g. put embedded raster images
+    /// in place of their placeholders); the default returns it unchanged.
+    fn finish_svg(&self, svg: String) -> std::result::Result<String, String> {
+        Ok(svg)
+    }
 }
 
 /// Turn a plotters drawing error into text.
@@ -159,18 +168,40 @@ pub fn render_svg<F: Figure>(fig: &F) -> Result<String> {
         root.present()
             .map_err(|e| io_err(Path::new("<svg>"), draw_err(e)))?;
     }
-    Ok(s)
+    fig.finish_svg(s).map_err(|e| io_err(Path::new("<svg>"), e))
 }
 
-/// Encode an RGB buffer (3 bytes per pixel) as PNG.
+/// How [`encode_png_with`] filters the rows before deflating.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PngFilter {
+    /// The best of the five PNG filters per row: smallest files for line art (charts).
+    Adaptive,
+    /// Paeth on every row: as small for smooth colour fields (the heatmap) and faster.
+    Paeth,
+}
+
+/// Encode an RGB buffer (3 bytes per pixel) as PNG, [`PngFilter::Adaptive`].
 pub fn encode_png(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>> {
+    encode_png_with(rgb, width, height, PngFilter::Adaptive)
+}
+
+/// Encode an RGB buffer (3 bytes per pixel) as PNG with fast deflate (`fdeflate`) and
+/// `filter`. (The best zlib level made Case 3's PNGs about half the size but cost ~0.4 s
+/// of CPU per run.)
+pub fn encode_png_with(rgb: &[u8], width: u32, height: u32, filter: PngFilter) -> Result<Vec<u8>> {
     let mut out = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut out, width, height);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
-        enc.set_compression(png::Compression::Best);
-        enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+        enc.set_compression(png::Compression::Fast);
+        match filter {
+            PngFilter::Adaptive => enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive),
+            PngFilter::Paeth => {
+                enc.set_adaptive_filter(png::AdaptiveFilterType::NonAdaptive);
+                enc.set_filter(png::FilterType::Paeth);
+            }
+        }
         let mut writer = enc
             .write_header()
             .map_err(|e| io_err(Path::new("<png>"), e))?;
