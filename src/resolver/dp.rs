@@ -97,8 +97,9 @@ pub(crate) fn window(max_step: f64, m: usize) -> usize {
         .clamp(1, m / 2)
 }
 
-/// Columns per parallel task of one DP row (at least; a row is split into about one
-/// task per thread).
+/// Columns per chunk when the tests relax a row in pieces (the result must not depend on
+/// the split).
+#[cfg(test)]
 const DP_CHUNK: usize = 256;
 
 /// Columns relaxed together, their running minima kept in registers (one AVX2 vector).
@@ -612,22 +613,13 @@ fn dp_with(
     let mut best = vec![0.0; m];
     let mut best_d = vec![0.0; m];
     prev.fill(m, grid.row_joints(0), Some(&v), 0, padded);
-    // About one task per thread (each column on its own: the same result whatever the
-    // split), in whole blocks.
-    let chunk = m
-        .div_ceil(rayon::current_num_threads().max(1))
-        .next_multiple_of(BLOCK)
-        .max(DP_CHUNK);
+    // One thread: a row is ~50 µs of work, and splitting it across threads (one fork-join
+    // per row, 1000 rows) made the DP slower, not faster: Case 3, 1001 × 1440, idle
+    // machine, `cargo bench --bench resolver -- dp_`: 52 ms on 1 thread, 67 ms on 2.
     for i in 1..n {
         row_model.speed_step = joint_step_limit(samples, i, settings);
         cur.fill(m, grid.row_joints(i), None, 0, padded);
-        let fallback = scalar_only
-            || best
-                .par_chunks_mut(chunk)
-                .zip(best_d.par_chunks_mut(chunk))
-                .enumerate()
-                .map(|(c, (b, bd))| row_model.relax(&prev, &cur, c * chunk, b, bd))
-                .reduce(|| false, |a, b| a || b);
+        let fallback = scalar_only || row_model.relax(&prev, &cur, 0, &mut best, &mut best_d);
         if fallback {
             row_model.relax_scalar(grid, i, &v, &mut best, &mut best_d);
         }
