@@ -54,7 +54,8 @@
 //! Optional sections `[resolver]` (`method = "position" | "velocity" | "online"`),
 //! `[velocity]` (`feedback_gain`, `null_space_gain`, `integrator = "heun" | "euler"`,
 //! `start_phi`), `[online]` (`horizon`, samples of lookahead, default 50),
-//! `[constraints]` (`hold_theta2 = "weighted" | "exact"`, `max_joint_speed`), `[dp]`
+//! `[constraints]` (`hold_theta2 = "weighted" | "exact"`, `max_joint_speed`,
+//! `max_joint_acceleration`), `[dp]`
 //! (`max_phi_step`), `[qp]` (`max_iterations`, `trust_region`, `tolerance`, `proximal`) and
 //! `[output]` (`dir`, `figures`, `name`, `animation`) take the defaults of [`ResolverSettings`],
 //! [`VelocitySettings`] and [`OutputSettings`] when absent. The velocity method
@@ -143,6 +144,9 @@ pub struct RawConstraints {
     /// rad/s: one number for every joint, or 7 numbers (θ1..θ7; `inf` = no limit), read
     /// by [`RawConfig::validate`] so that a wrong type names the key.
     pub max_joint_speed: Option<toml::Value>,
+    /// rad/s²: one number for every joint, or 7 numbers (θ1..θ7; `inf` = no limit), read
+    /// like `max_joint_speed`.
+    pub max_joint_acceleration: Option<toml::Value>,
 }
 
 /// `[resolver]`.
@@ -353,7 +357,13 @@ impl RawConfig {
                     .constraints
                     .max_joint_speed
                     .as_ref()
-                    .map(|v| per_joint("constraints.max_joint_speed", v))
+                    .map(|v| per_joint("constraints.max_joint_speed", "rad/s", v))
+                    .transpose()?,
+                max_joint_acceleration: self
+                    .constraints
+                    .max_joint_acceleration
+                    .as_ref()
+                    .map(|v| per_joint("constraints.max_joint_acceleration", "rad/s²", v))
                     .transpose()?,
             },
         }
@@ -590,14 +600,14 @@ fn csv_path(path: &Path) -> Result<Trajectory> {
     })
 }
 
-/// A number or 7 numbers (integers read as numbers) under `key`.
-fn per_joint(key: &str, v: &toml::Value) -> Result<[f64; 7]> {
+/// A number or 7 numbers (integers read as numbers) under `key`, in `unit`.
+fn per_joint(key: &str, unit: &str, v: &toml::Value) -> Result<[f64; 7]> {
     let num = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
     let wrong = || {
         cfg(
             key,
             format!(
-                "expected a number (rad/s, every joint) or 7 numbers (θ1..θ7, `inf` = no limit), got {}",
+                "expected a number ({unit}, every joint) or 7 numbers (θ1..θ7, `inf` = no limit), got {}",
                 v
             ),
         )

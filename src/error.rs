@@ -253,6 +253,36 @@ pub enum Error {
         /// What stopped the resolver with the limit (each branch tried, for `auto`).
         with_limit: Box<Error>,
     },
+    /// A joint acceleration limit cannot be kept on this path in this time: the path the
+    /// resolver picks without the speed and acceleration limits accelerates `joint` at
+    /// `needed` rad/s² (the `ddq` of `trajectory.csv`), over `allowed`. The same samples
+    /// over `duration` seconds keep every speed and acceleration limit (stretching the
+    /// times by k divides speeds by k and accelerations by k²).
+    #[error("joint {joint} needs {needed:.4} rad/s² at sample {index} (t = {t:.3} s), over its limit {allowed} rad/s² (QpSettings::max_joint_acceleration[{}]): the same path over at least {duration:.4} s keeps every speed and acceleration limit; with the limit the resolver stopped: {with_limit}", joint - 1)]
+    JointAcceleration {
+        /// The joint (1..=7).
+        joint: usize,
+        /// The sample where its acceleration is largest against its limit.
+        index: usize,
+        /// Its time, s.
+        t: f64,
+        /// |q̈| needed there, rad/s².
+        needed: f64,
+        /// The limit, rad/s².
+        allowed: f64,
+        /// The shortest span over which the unlimited path keeps every speed and
+        /// acceleration limit, s.
+        duration: f64,
+        /// What stopped the resolver with the limits.
+        with_limit: Box<Error>,
+    },
+    /// No branch of [`BranchChoice::Auto`](crate::resolver::BranchChoice::Auto) gave a
+    /// verified path: each branch tried, in order, with its own error.
+    #[error("no feasible branch: {}", list_branches(tried))]
+    NoFeasibleBranch {
+        /// Each branch tried and what stopped it.
+        tried: Vec<(crate::ik::Branch, Error)>,
+    },
     /// The start path handed to the SQP is not admissible at a sample.
     #[error("the start path is not admissible at sample {index}: phi = {phi:.6} rad ({reason})")]
     InadmissibleStart {
@@ -456,4 +486,13 @@ pub(crate) fn check_all_finite(what: &'static str, values: &[f64]) -> Result<()>
         }),
         None => Ok(()),
     }
+}
+
+/// `(+1,+1,+1): reason; (+1,-1,+1): reason` on one line.
+fn list_branches(tried: &[(crate::ik::Branch, Error)]) -> String {
+    tried
+        .iter()
+        .map(|(b, e)| format!("{b}: {}", e.to_string().replace('\n', " ")))
+        .collect::<Vec<_>>()
+        .join("; ")
 }

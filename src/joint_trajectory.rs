@@ -232,6 +232,37 @@ pub fn joint_derivatives(scales: &[TimeScale], q: &[[f64; 7]]) -> Result<JointDe
     })
 }
 
+/// The linear map behind q̈ of [`joint_derivatives`]: for each sample i, the first sample
+/// of its stencil and the weights c_ik with q̈_i = Σ_k c_ik·u_k (u: the joint unwrapped),
+/// i.e. the q″ weights times τ̇² plus the q′ weights times τ̈. `scales` as checked by
+/// [`joint_derivatives`] (finite, τ strictly increasing, ≥ 2 samples).
+pub(crate) fn acceleration_stencils(scales: &[TimeScale]) -> Vec<(usize, Vec<f64>)> {
+    let n = scales.len();
+    if n < 2 {
+        return Vec::new();
+    }
+    let tau: Vec<f64> = scales.iter().map(|s| s.tau).collect();
+    (0..n)
+        .map(|i| {
+            let r1 = stencil(i, n, 3);
+            let w1 = fornberg(tau[i], &tau[r1.clone()], 1);
+            let r2 = stencil(i, n, if i >= 2 && i + 2 < n { 5 } else { 4 });
+            let w2 = fornberg(tau[i], &tau[r2.clone()], 2);
+            let (rate, acc) = (scales[i].rate, scales[i].acceleration);
+            let lo = r1.start.min(r2.start);
+            let hi = r1.end.max(r2.end);
+            let mut c = vec![0.0; hi - lo];
+            for (k, w) in r2.zip(&w2) {
+                c[k - lo] += w[2] * rate * rate;
+            }
+            for (k, w) in r1.zip(&w1) {
+                c[k - lo] += w[1] * acc;
+            }
+            (lo, c)
+        })
+        .collect()
+}
+
 /// q̇ and q̈ by finite differences in t itself (the same stencils as
 /// [`joint_derivatives`] with τ = t): for q that is not smooth in the path time τ.
 ///
@@ -404,6 +435,21 @@ mod tests {
         assert_eq!([c[0][2], c[1][2], c[2][2]], [1.0, -2.0, 1.0]);
         let c = fornberg(0.0, &[0.0, 1.0, 2.0], 1);
         assert_eq!([c[0][1], c[1][1], c[2][1]], [-1.5, 2.0, -0.5]);
+    }
+
+    #[test]
+    fn acceleration_stencils_give_the_accelerations_of_joint_derivatives() {
+        let t: Vec<f64> = (0..9).map(|i| (i as f64 * 0.37).powf(1.3)).collect();
+        let scales: Vec<_> = t
+            .iter()
+            .map(|&x| crate::trajectory::Timing::RestToRest.scale(t[0], t[8], x))
+            .collect();
+        let q: Vec<[f64; 7]> = t.iter().map(|&t| [t.sin() + 0.3 * t * t; 7]).collect();
+        let d = joint_derivatives(&scales, &q).unwrap();
+        for (i, (lo, c)) in acceleration_stencils(&scales).iter().enumerate() {
+            let a: f64 = c.iter().enumerate().map(|(k, c)| c * q[lo + k][3]).sum();
+            assert!((a - d.accelerations[i][3]).abs() < 1e-9, "{i}: {a}");
+        }
     }
 
     #[test]

@@ -124,7 +124,11 @@ pub fn joint_trajectory(run: &PlanResult) -> Result<JointTrajectory> {
 /// [`Resolution::timings`] and the `redres plan` text output.
 ///
 /// Position method: `candidates_per_sample`, `status` (the SQP's
-/// [`crate::resolver::qp::StopReason`]), `qp`, `costs`, `start_costs`. Velocity method: `status` = `integrated`, `velocity` (start
+/// [`crate::resolver::qp::StopReason`]), `qp`, `costs`, `start_costs`, `branches` (every
+/// branch evaluated: `branch`, `outcome` = `feasible` with `costs` (unweighted terms,
+/// weighted total), `weighted`, `start_costs`, `omega_min`, `omega_mean`, `travel`
+/// (Σ|Δθ|, rad), `qp_stop`; or `infeasible` with `stage` and `reason`) and
+/// `branch_choice` (`rule`, `chosen`, `evaluated`, `feasible`, `runner_up`, `why`). Velocity method: `status` = `integrated`, `velocity` (start
 /// φ and branch, final drift, branch changes, limit violations) and `costs` (ω_ref = the
 /// path's own largest ω); `verification.max_pos_err`/`max_rot_err` are its drift.
 #[must_use]
@@ -169,6 +173,15 @@ pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
                 "solver_iterations": p.qp.solver_iterations,
             });
             v["start_costs"] = json!(p.qp.initial);
+            v["branches"] = json!(p.branches);
+            v["branch_choice"] = json!({
+                "rule": p.selection.rule,
+                "chosen": p.selection.chosen,
+                "evaluated": p.selection.evaluated,
+                "feasible": p.selection.feasible,
+                "runner_up": p.selection.runner_up.map(|(b, d)| json!({ "branch": b, "cost_above": d })),
+                "why": p.selection.why(),
+            });
         }
         MethodReport::Velocity(vel) => {
             v["status"] = json!("integrated");

@@ -356,7 +356,7 @@ fn automatic_branch_is_no_worse_than_a_fixed_one() {
         .modified(|s| s.branch = resolver::BranchChoice::Auto)
         .unwrap();
     let auto = plan::run(&p, &|| {}).unwrap().resolution;
-    // Auto compares the two elbow sides on the DP cost; the refined costs follow.
+    // Auto refines both elbow sides and keeps the lower final cost.
     assert!(
         auto.costs.total <= fixed.costs.total + 1e-9,
         "{} vs {}",

@@ -10,6 +10,7 @@ mod baseline;
 mod cli;
 mod errors;
 mod kinematics;
+mod limits;
 mod online;
 mod plot;
 mod props;

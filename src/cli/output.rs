@@ -328,6 +328,10 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
                 res.branch,
                 r.seconds
             );
+            for b in &pos.branches {
+                let _ = writeln!(s, "{}", branch_line(b));
+            }
+            let _ = writeln!(s, "chose {}", pos.selection.why());
             let qp = &pos.qp;
             let last = qp
                 .last_status
@@ -414,6 +418,34 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
         let _ = writeln!(s, "wrote {}", w.display());
     }
     Ok(s.trim_end().to_string())
+}
+
+/// One line of the per-branch report.
+fn branch_line(b: &redres::resolver::BranchReport) -> String {
+    use redres::resolver::BranchOutcome;
+    match &b.outcome {
+        BranchOutcome::Feasible(f) => {
+            let (c, w) = (&f.costs, &f.weighted);
+            let stop = serde_json::to_value(f.qp_stop)
+                .ok()
+                .and_then(|v| v.as_str().map(String::from))
+                .unwrap_or_default();
+            format!(
+                "branch {}: feasible, cost {:.6} (start {:.6}; weighted: manipulability {:.6}, travel {:.6}, theta2 hold {:.6}, smoothness {:.6}; unweighted: {:.6}, {:.6}, {:.6}, {:.6}), omega min {:.1} mean {:.1} mm^3, joint travel {:.4} rad, QP {stop}",
+                b.branch, c.total, f.start_costs.total,
+                w.manipulability, w.travel, w.theta2_hold, w.smoothness,
+                c.manipulability, c.travel, c.theta2_hold, c.smoothness,
+                f.omega_min, f.omega_mean, f.travel
+            )
+        }
+        BranchOutcome::Infeasible { stage, reason } => {
+            format!(
+                "branch {}: infeasible at {}: {reason}",
+                b.branch,
+                stage.as_str()
+            )
+        }
+    }
 }
 
 fn branch_count(p: &redres::config::Plan) -> u64 {

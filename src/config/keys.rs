@@ -23,6 +23,10 @@ const FIELD_KEYS: &[(&str, &str)] = &[
     ("QpSettings::tolerance", "qp.tolerance"),
     ("QpSettings::proximal", "qp.proximal"),
     ("QpSettings::max_joint_speed", "constraints.max_joint_speed"),
+    (
+        "QpSettings::max_joint_acceleration",
+        "constraints.max_joint_acceleration",
+    ),
     ("VelocitySettings::feedback_gain", "velocity.feedback_gain"),
     (
         "VelocitySettings::null_space_gain",
@@ -140,13 +144,15 @@ pub(super) fn config_error(e: Error, text: Option<&str>) -> Error {
             value,
             expected,
         } => {
-            let mut key = key_of_field(field).unwrap_or(field).to_string();
-            if let Some(i) = index {
-                key = format!("{key}[{i}]");
-            }
+            let base = key_of_field(field).unwrap_or(field).to_string();
+            let key = match index {
+                Some(i) => format!("{base}[{i}]"),
+                None => base.clone(),
+            };
             Error::Setting {
                 file: None,
-                line: line(&key),
+                // A per-joint setting given as one number has no element line: the key's.
+                line: line(&key).or_else(|| line(&base)),
                 key,
                 value,
                 expected,
@@ -213,6 +219,32 @@ pub(super) fn config_error(e: Error, text: Option<&str>) -> Error {
                 ),
             }
         }
+        Error::JointAcceleration {
+            joint,
+            index,
+            t,
+            needed,
+            allowed,
+            duration,
+            with_limit,
+        } => {
+            let key = "constraints.max_joint_acceleration";
+            Error::Config {
+                file: None,
+                line: line(key),
+                key: key.into(),
+                reason: format!(
+                    "joint {joint} needs {needed:.4} rad/s² at sample {index} (t = {t:.3} s), over its limit {allowed} rad/s²: the same path over a duration of at least {duration:.4} s keeps every speed and acceleration limit; with the limit the resolver stopped: {}",
+                    config_error(*with_limit, text)
+                ),
+            }
+        }
+        Error::NoFeasibleBranch { tried } => Error::NoFeasibleBranch {
+            tried: tried
+                .into_iter()
+                .map(|(b, e)| (b, config_error(e, text)))
+                .collect(),
+        },
         e @ Error::AllWeightsZero => config("weights", e.to_string()),
         e @ Error::TooFewWaypoints { .. } => config("trajectory.waypoints", e.to_string()),
         Error::Waypoint { index, source, .. } if text.is_some() => config(

@@ -20,6 +20,7 @@
 //! every pose exact. All return a [`Resolution`], whose [`MethodReport`] is the report
 //! of the method that ran.
 
+mod branches;
 pub mod candidates;
 #[cfg(test)]
 mod checks;
@@ -31,6 +32,9 @@ mod settings;
 pub mod velocity;
 mod verify;
 
+pub use branches::{
+    BranchOutcome, BranchReport, BranchSelection, BranchStage, ChoiceRule, FeasibleBranch,
+};
 pub use candidates::{CandidateGrid, Cell};
 pub use cost::{CostTerms, Weights};
 pub use online::{OnlineReport, OnlineSettings};
@@ -43,7 +47,7 @@ pub use velocity::{Integrator, VelocityReport, VelocitySettings};
 use crate::arm::Arm;
 use crate::error::{Error, Result};
 use crate::ik::Branch;
-use crate::trajectory::Sample;
+use crate::trajectory::{Sample, TimeScale};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -106,19 +110,20 @@ pub struct Timings {
     pub prepare: f64,
     /// Candidate grid(s); for the velocity method, the start search at sample 0.
     pub candidates: f64,
-    /// DP / θ2 scan.
+    /// DP / θ2 scan (of every branch evaluated, in parallel over the branches).
     pub global: f64,
-    /// SQP.
+    /// SQP (of every branch that reached it, in parallel over the branches).
     pub qp: f64,
     /// Velocity method: the integration along the samples; online method: the whole
     /// stream (row evaluation, window DP, SQP step, checks per sample).
     pub integrate: f64,
-    /// Verification.
+    /// Verification (position method: of every refined branch).
     pub verify: f64,
 }
 
 /// What the position method did: the candidate grid of the chosen branch (for the
-/// heatmap), the DP's start path and intervals, and the SQP's report.
+/// heatmap), the DP's start path and intervals, the SQP's report, and every branch
+/// evaluated with how one was chosen.
 #[derive(Debug, Clone)]
 pub struct PositionReport {
     /// The candidate grid of the chosen branch.
@@ -129,6 +134,11 @@ pub struct PositionReport {
     pub intervals: Vec<[f64; 2]>,
     /// The SQP's report.
     pub qp: QpReport,
+    /// Every branch evaluated, in order (one for a fixed branch): feasible with its
+    /// numbers, or the stage that failed and why.
+    pub branches: Vec<BranchReport>,
+    /// The branch chosen and why.
+    pub selection: BranchSelection,
 }
 
 /// The report of the method that ran.
@@ -279,57 +289,129 @@ pub fn resolve(
             max: MAX_CELLS,
         });
     }
+    let limited =
+        settings.qp.max_joint_speed.is_some() || settings.qp.max_joint_acceleration.is_some();
     match resolve_position(arm, samples, settings, progress) {
-        Err(e) if settings.qp.max_joint_speed.is_some() => {
-            Err(speed_diagnosis(arm, samples, settings, e))
-        }
+        Err(e) if limited => limit_diagnosis(arm, samples, settings, e),
         r => r,
     }
 }
 
-/// When a run with a joint speed limit fails: resolve without the limit, and if that path
-/// breaks a limit, name the joint, where, the speed needed and the span that would keep
-/// every limit ([`Error::JointSpeed`]); otherwise the error as it was.
-fn speed_diagnosis(
+/// When a run with a joint speed or acceleration limit fails: resolve without the limits.
+/// If that path keeps every limit (the limited run could not reach it), it is the result.
+/// If it breaks one, the error names the joint, where, the speed or acceleration needed
+/// and the shortest span that would keep every limit ([`Error::JointSpeed`] or
+/// [`Error::JointAcceleration`], whichever sets that span: stretching the times by k
+/// divides speeds by k and accelerations by k²); otherwise the error as it was.
+fn limit_diagnosis(
     arm: &Arm,
     samples: &[Sample],
     settings: &ResolverSettings,
     with_limit: Error,
-) -> Error {
-    let Some(limit) = settings.qp.max_joint_speed else {
-        return with_limit;
-    };
-    let Ok(free) = settings.modified(|s| s.qp.max_joint_speed = None) else {
-        return with_limit;
+) -> Result<Resolution> {
+    let Ok(free) = settings.modified(|s| {
+        s.qp.max_joint_speed = None;
+        s.qp.max_joint_acceleration = None;
+    }) else {
+        return Err(with_limit);
     };
     let Ok(res) = resolve_position(arm, samples, &free, &|| {}) else {
-        return with_limit;
+        return Err(with_limit);
     };
-    // (needed / allowed, joint, sample, needed)
-    let mut worst: (f64, usize, usize, f64) = (0.0, 0, 0, 0.0);
-    for i in 1..res.samples.len() {
-        let (a, b) = (&res.samples[i - 1], &res.samples[i]);
-        for j in 0..7 {
-            let v = crate::wrap_to_pi(b.joints[j] - a.joints[j]).abs() / (b.t - a.t);
-            let ratio = v / limit[j];
-            if ratio > worst.0 {
-                worst = (ratio, j, i, v);
+    // Speed: (needed / allowed, joint, sample, needed)
+    let mut speed: (f64, usize, usize, f64) = (0.0, 0, 0, 0.0);
+    if let Some(limit) = settings.qp.max_joint_speed {
+        for i in 1..res.samples.len() {
+            let (a, b) = (&res.samples[i - 1], &res.samples[i]);
+            for j in 0..7 {
+                let v = crate::wrap_to_pi(b.joints[j] - a.joints[j]).abs() / (b.t - a.t);
+                let ratio = v / limit[j];
+                if ratio > speed.0 {
+                    speed = (ratio, j, i, v);
+                }
             }
         }
     }
-    if !(worst.0 > 1.0) {
-        return with_limit;
+    // Acceleration: (sample, joint, q̈) of the largest |q̈| / limit.
+    let mut acc_ratio = 0.0;
+    let mut acc = (0, 0, 0.0);
+    if let Some(limit) = settings.qp.max_joint_acceleration {
+        match verify::worst_acceleration(&res.samples, samples, &limit) {
+            Ok(w) => {
+                acc = w;
+                acc_ratio = w.2.abs() / limit[w.1];
+            }
+            Err(_) => return Err(with_limit),
+        }
+    }
+    if !(speed.0 > 1.0 || acc_ratio > 1.0) {
+        // The unlimited path keeps every limit: it is the result, once checked.
+        return match verify::check_speed(&res.samples, samples, settings)
+            .and_then(|()| verify::check_acceleration(&res.samples, samples, settings))
+        {
+            Ok(()) => Ok(res),
+            Err(_) => Err(with_limit),
+        };
     }
     let span = samples[samples.len() - 1].t - samples[0].t;
-    Error::JointSpeed {
-        joint: worst.1 + 1,
-        index: worst.2,
-        t: samples[worst.2].t,
-        needed: worst.3,
-        allowed: limit[worst.1],
-        duration: span * worst.0,
-        with_limit: Box::new(with_limit),
-    }
+    let stretch = speed.0.max(acc_ratio.sqrt());
+    let duration = span * stretch;
+    let with_limit = Box::new(with_limit);
+    Err(if speed.0 >= acc_ratio.sqrt() {
+        let limit = settings.qp.max_joint_speed.unwrap_or([f64::INFINITY; 7]);
+        Error::JointSpeed {
+            joint: speed.1 + 1,
+            index: speed.2,
+            t: samples[speed.2].t,
+            needed: speed.3,
+            allowed: limit[speed.1],
+            duration,
+            with_limit,
+        }
+    } else {
+        let limit = settings
+            .qp
+            .max_joint_acceleration
+            .unwrap_or([f64::INFINITY; 7]);
+        Error::JointAcceleration {
+            joint: acc.1 + 1,
+            index: acc.0,
+            t: samples[acc.0].t,
+            needed: acc.2.abs(),
+            allowed: limit[acc.1],
+            duration,
+            with_limit,
+        }
+    })
+}
+
+/// One branch through the position method's stages after its grid.
+struct BranchRun {
+    grid: CandidateGrid,
+    start: dp::StartPath,
+    qp: QpReport,
+    out: Vec<ResolvedSample>,
+    verification: Verification,
+}
+
+/// A branch that failed: at which stage, and the error.
+type Failed = (BranchStage, Error);
+
+/// Run `f` on every branch still going (in parallel; the result in branch order), time it.
+fn stage<A: Send, B: Send>(
+    items: Vec<(Branch, std::result::Result<A, Failed>)>,
+    what: BranchStage,
+    seconds: &mut f64,
+    f: impl Fn(A) -> Result<B> + Sync,
+) -> Vec<(Branch, std::result::Result<B, Failed>)> {
+    use rayon::prelude::*;
+    let t = Instant::now();
+    let out = items
+        .into_par_iter()
+        .map(|(b, r)| (b, r.and_then(|a| f(a).map_err(|e| (what, e)))))
+        .collect();
+    *seconds = t.elapsed().as_secs_f64();
+    out
 }
 
 fn resolve_position(
@@ -344,31 +426,28 @@ fn resolve_position(
     timings.prepare = t.elapsed().as_secs_f64();
 
     let branches = settings.branch.branches(arm);
+    if branches.is_empty() {
+        return Err(Error::NoBranch);
+    }
     let t = Instant::now();
-    let mut grids = Vec::new();
-    let mut first_err = None;
-    for b in branches {
-        let g = candidates::evaluate(arm, samples, &problems, &singular, settings, b, progress);
-        match candidates::check_every_row_admissible(&g, samples) {
-            Ok(()) => grids.push(g),
-            Err(e) => {
-                first_err.get_or_insert(e);
-            }
-        }
-    }
+    let grids: Vec<(Branch, std::result::Result<CandidateGrid, Failed>)> = branches
+        .iter()
+        .map(|&b| {
+            let g = candidates::evaluate(arm, samples, &problems, &singular, settings, b, progress);
+            let ok = candidates::check_every_row_admissible(&g, samples);
+            (b, ok.map(|()| g).map_err(|e| (BranchStage::Candidates, e)))
+        })
+        .collect();
     timings.candidates = t.elapsed().as_secs_f64();
-    if grids.is_empty() {
-        return Err(first_err.unwrap_or(Error::NoBranch));
-    }
     let omega_ref = grids
         .iter()
+        .filter_map(|(_, g)| g.as_ref().ok())
         .map(CandidateGrid::omega_ref)
         .fold(0.0, f64::max);
 
-    let t = Instant::now();
-    let mut best: Option<(CandidateGrid, dp::StartPath)> = None;
-    let mut first_err = None;
-    for g in grids {
+    // Every branch through DP, SQP and verification, in parallel over the branches (each
+    // branch's computation does not depend on the thread count).
+    let starts = stage(grids, BranchStage::Dp, &mut timings.global, |g| {
         let start = match settings.hold_theta2 {
             HoldTheta2::Weighted => {
                 dp::dynamic_programming(&g, samples, &settings.weights, settings, omega_ref)
@@ -376,50 +455,102 @@ fn resolve_position(
             HoldTheta2::Exact => {
                 dp::theta2_constant(arm, &g, samples, &settings.weights, settings, omega_ref)
             }
-        };
-        match start {
-            Ok(s) => {
-                if best.as_ref().map_or(true, |(_, b)| s.cost < b.cost) {
-                    best = Some((g, s));
-                }
-            }
-            Err(e) => {
-                first_err.get_or_insert(e);
-            }
-        }
-    }
-    timings.global = t.elapsed().as_secs_f64();
-    let Some((grid, start)) = best else {
-        return Err(first_err.unwrap_or(Error::NoBranch));
-    };
-
-    let t = Instant::now();
+        }?;
+        Ok((g, start))
+    });
     let dt = (samples[samples.len() - 1].t - samples[0].t) / (samples.len() - 1) as f64;
-    let (phi, qp_report) = qp::refine(
-        arm,
-        &grid,
-        &start,
-        &settings.weights,
-        settings,
-        omega_ref,
-        dt,
-    )?;
-    timings.qp = t.elapsed().as_secs_f64();
+    let scales: Vec<TimeScale> = samples.iter().map(|s| s.time_scale).collect();
+    let refined = stage(starts, BranchStage::Qp, &mut timings.qp, |(g, start)| {
+        let (phi, qp) = qp::refine_timed(
+            arm,
+            &g,
+            &start,
+            &settings.weights,
+            settings,
+            omega_ref,
+            dt,
+            &scales,
+        )?;
+        Ok((g, start, phi, qp))
+    });
+    let runs = stage(
+        refined,
+        BranchStage::Verification,
+        &mut timings.verify,
+        |(grid, start, phi, qp)| {
+            let (out, verification) = verify::verify(arm, &grid, samples, settings, &phi)?;
+            Ok(BranchRun {
+                grid,
+                start,
+                qp,
+                out,
+                verification,
+            })
+        },
+    );
 
-    let t = Instant::now();
-    let (out, verification) = verify::verify(arm, &grid, samples, settings, &phi)?;
-    timings.verify = t.elapsed().as_secs_f64();
+    let reports: Vec<BranchReport> = runs
+        .iter()
+        .map(|(b, r)| BranchReport {
+            branch: *b,
+            outcome: match r {
+                Ok(run) => BranchOutcome::Feasible(FeasibleBranch {
+                    costs: run.qp.fin,
+                    weighted: branches::weighted(&run.qp.fin, &settings.weights),
+                    start_costs: run.qp.initial,
+                    omega_min: run.verification.omega_min,
+                    omega_mean: run.verification.omega_mean,
+                    travel: branches::joint_travel(&run.out),
+                    qp_stop: run.qp.stop,
+                }),
+                Err((stage, e)) => BranchOutcome::Infeasible {
+                    stage: *stage,
+                    reason: e.to_string(),
+                },
+            },
+        })
+        .collect();
+    let totals: Vec<Option<f64>> = runs
+        .iter()
+        .map(|(_, r)| r.as_ref().ok().map(|run| run.qp.fin.total))
+        .collect();
+    let Some((chosen, runner_up)) = branches::lowest(&totals) else {
+        let mut tried: Vec<(Branch, Error)> = runs
+            .into_iter()
+            .filter_map(|(b, r)| r.err().map(|(_, e)| (b, e)))
+            .collect();
+        return Err(match settings.branch {
+            // One branch: its own error.
+            BranchChoice::Fixed(_) if tried.len() == 1 => tried.remove(0).1,
+            _ => Error::NoFeasibleBranch { tried },
+        });
+    };
+    let selection = BranchSelection {
+        rule: match settings.branch {
+            BranchChoice::Fixed(_) => ChoiceRule::Fixed,
+            BranchChoice::Auto => ChoiceRule::LowestFinalCost,
+        },
+        chosen: runs[chosen].0,
+        evaluated: runs.len(),
+        feasible: totals.iter().flatten().count(),
+        runner_up: runner_up.map(|(i, d)| (runs[i].0, d)),
+    };
+    let Some((branch, Ok(run))) = runs.into_iter().nth(chosen) else {
+        return Err(Error::NoBranch);
+    };
     Ok(Resolution {
-        branch: grid.branch,
-        samples: out,
-        costs: qp_report.fin,
-        verification,
+        branch,
+        samples: run.out,
+        costs: run.qp.fin,
+        verification: run.verification,
         timings,
         report: MethodReport::Position(Box::new(PositionReport {
-            grid,
-            start_phi: start.phi,
-            intervals: start.intervals,
-            qp: qp_report,
+            grid: run.grid,
+            start_phi: run.start.phi,
+            intervals: run.start.intervals,
+            qp: run.qp,
+            branches: reports,
+            selection,
         })),
     })
 }

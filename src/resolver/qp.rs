@@ -30,11 +30,13 @@ use super::dp::{within_step, StartPath};
 use super::{HoldTheta2, ResolverSettings};
 use crate::arm::Arm;
 use crate::error::{Error, Result};
+use crate::joint_trajectory::{acceleration_stencils, joint_derivatives};
 use crate::joints::wrap_to_pi;
+use crate::trajectory::TimeScale;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
 };
-use model::{Bounds, Derivs, Linearisation, Model};
+use model::{AccelerationRows, Bounds, Derivs, Linearisation, Model};
 
 pub(crate) mod model;
 use rayon::prelude::*;
@@ -279,6 +281,8 @@ struct Iterate {
     phi: Vec<f64>,
     ev: Eval,
     terms: CostTerms,
+    /// Its acceleration-limit violation (0 without a limit).
+    violation: f64,
     /// Derivatives at `phi`; empty until computed (they change only with the iterate).
     derivs: Vec<Derivs>,
 }
@@ -354,6 +358,7 @@ struct StepContext<'a> {
     omega_ref: f64,
     step_limit: [f64; 7],
     n_ref: usize,
+    acc: Option<&'a AccelerationLimit<'a>>,
 }
 
 /// The iterate φ̄ + δ when it is admissible at every sample, keeps the joint-speed limit
@@ -373,10 +378,18 @@ fn try_step(ctx: &StepContext, it: &Iterate, delta: &[f64]) -> Option<Iterate> {
         ctx.omega_ref,
         ctx.n_ref,
     );
-    (t2.total <= it.terms.total).then_some(Iterate {
+    let violation = ctx.acc.map_or(0.0, |a| a.violation(&e2.joints));
+    let ok = if it.violation > ACCELERATION_TOLERANCE {
+        // Restoring the acceleration limit: any step that lowers the violation.
+        violation < it.violation
+    } else {
+        violation <= ACCELERATION_TOLERANCE && t2.total <= it.terms.total
+    };
+    ok.then_some(Iterate {
         phi: cand,
         ev: e2,
         terms: t2,
+        violation,
         derivs: Vec::new(),
     })
 }
@@ -391,6 +404,32 @@ pub fn refine(
     omega_ref: f64,
     dt: f64,
 ) -> Result<(Vec<f64>, QpReport)> {
+    if settings.qp.max_joint_acceleration.is_some() {
+        return Err(Error::Unsupported {
+            what: "QpSettings::max_joint_acceleration in qp::refine",
+            reason: "the acceleration rows need the samples' time laws: use qp::refine_timed",
+        });
+    }
+    refine_timed(arm, grid, start, weights, settings, omega_ref, dt, &[])
+}
+
+/// [`refine`] with the time law of each sample (`Sample::time_scale`, τ strictly
+/// increasing), which the rows of [`QpSettings::max_joint_acceleration`] need (q̈ as
+/// `trajectory.csv` computes it). `scales` may be empty when there is no acceleration
+/// limit.
+///
+/// [`QpSettings::max_joint_acceleration`]: super::QpSettings::max_joint_acceleration
+#[allow(clippy::too_many_arguments)]
+pub fn refine_timed(
+    arm: &Arm,
+    grid: &CandidateGrid,
+    start: &StartPath,
+    weights: &Weights,
+    settings: &ResolverSettings,
+    omega_ref: f64,
+    dt: f64,
+    scales: &[TimeScale],
+) -> Result<(Vec<f64>, QpReport)> {
     check_sizes(grid, start)?;
     let problem = WindowProblem {
         rows: grid.path_rows(),
@@ -399,7 +438,27 @@ pub fn refine(
         pinned: 0,
     };
     let qs = &settings.qp;
-    refine_rows(
+    let acc = match qs.max_joint_acceleration {
+        Some(limit) => {
+            if scales.len() != start.phi.len() {
+                return Err(Error::SizeMismatch {
+                    what: "time scales (one per sample) for the acceleration limit",
+                    expected: start.phi.len(),
+                    got: scales.len(),
+                });
+            }
+            // Checks the time laws (finite, τ increasing) once.
+            let zeros = vec![[0.0; 7]; scales.len()];
+            joint_derivatives(scales, &zeros)?;
+            Some(AccelerationLimit {
+                limit,
+                scales,
+                stencils: acceleration_stencils(scales),
+            })
+        }
+        None => None,
+    };
+    refine_rows_limited(
         arm,
         &problem,
         start.phi.clone(),
@@ -408,7 +467,57 @@ pub fn refine(
         omega_ref,
         dt,
         (qs.max_iterations, qs.trust_region),
+        acc.as_ref(),
     )
+}
+
+/// The joint-acceleration limit of an SQP run: limits, time laws, q̈ stencils.
+pub(crate) struct AccelerationLimit<'a> {
+    limit: [f64; 7],
+    scales: &'a [TimeScale],
+    stencils: Vec<(usize, Vec<f64>)>,
+}
+
+/// Violations up to this (relative to the limit) count as within it in the SQP (the
+/// verification allows 10⁻⁶).
+const ACCELERATION_TOLERANCE: f64 = 1e-7;
+
+impl AccelerationLimit<'_> {
+    /// max_ij |q̈_ij| / limit_j − 1 (≥ 0) of the path `joints`, q̈ by
+    /// [`joint_derivatives`] (what `trajectory.csv` writes); +∞ if it cannot be computed.
+    fn violation(&self, joints: &[[f64; 7]]) -> f64 {
+        match joint_derivatives(self.scales, joints) {
+            Ok(d) => violation_of(&d.accelerations, &self.limit),
+            Err(_) => f64::INFINITY,
+        }
+    }
+
+    /// q̈ at every sample from the stencils, on the joints unwrapped.
+    fn current(&self, joints: &[[f64; 7]]) -> Vec<[f64; 7]> {
+        let mut u = joints.to_vec();
+        for i in 1..u.len() {
+            for j in 0..7 {
+                u[i][j] = crate::trajectory::so3::unwrap_near(joints[i][j], u[i - 1][j]);
+            }
+        }
+        self.stencils
+            .iter()
+            .map(|(lo, c)| {
+                std::array::from_fn(|j| c.iter().enumerate().map(|(k, w)| w * u[lo + k][j]).sum())
+            })
+            .collect()
+    }
+}
+
+/// max_ij |a_ij| / limit_j − 1, at least 0 (joints with an infinite limit skipped).
+pub(crate) fn violation_of(acc: &[[f64; 7]], limit: &[f64; 7]) -> f64 {
+    let mut v = 0.0f64;
+    for a in acc {
+        for j in (0..7).filter(|&j| limit[j].is_finite()) {
+            v = v.max(a[j].abs() / limit[j] - 1.0);
+        }
+    }
+    v
 }
 
 /// A path to refine: its samples, the admissible interval of each, the sample count the
@@ -434,6 +543,26 @@ pub(crate) fn refine_rows(
     dt: f64,
     iterations: (usize, f64),
 ) -> Result<(Vec<f64>, QpReport)> {
+    refine_rows_limited(
+        arm, problem, phi, weights, settings, omega_ref, dt, iterations, None,
+    )
+}
+
+/// [`refine_rows`] with an optional joint-acceleration limit. While the iterate breaks
+/// it, a step is accepted when it lowers the violation (whatever the cost: restoring
+/// the limit first); within it, when it stays within and does not raise the cost.
+#[allow(clippy::too_many_arguments)]
+fn refine_rows_limited(
+    arm: &Arm,
+    problem: &WindowProblem,
+    phi: Vec<f64>,
+    weights: &Weights,
+    settings: &ResolverSettings,
+    omega_ref: f64,
+    dt: f64,
+    iterations: (usize, f64),
+    acc: Option<&AccelerationLimit>,
+) -> Result<(Vec<f64>, QpReport)> {
     let grid = problem.rows;
     let n = phi.len();
     if n < 2
@@ -457,10 +586,12 @@ pub(crate) fn refine_rows(
         })?;
     let n_ref = problem.n_ref;
     let terms = cost::evaluate_normalised(weights, &phi, &ev.joints, &ev.omega, omega_ref, n_ref);
+    let violation = acc.map_or(0.0, |a| a.violation(&ev.joints));
     let mut it = Iterate {
         phi,
         ev,
         terms,
+        violation,
         derivs: Vec::new(),
     };
     let mut report = QpReport::starting_at(terms);
@@ -487,8 +618,24 @@ pub(crate) fn refine_rows(
             dt,
             pinned: problem.pinned,
         };
-        let model = model::assemble(arm, weights, settings, omega_ref, &lin, &bounds);
-        let sol = solve(&model, &cl_settings)?;
+        let model = match acc {
+            Some(a) => {
+                let current = a.current(&it.ev.joints);
+                let v = violation_of(&current, &a.limit);
+                let rows = AccelerationRows {
+                    stencils: &a.stencils,
+                    limit: a.limit,
+                    current: &current,
+                    violation: if v > ACCELERATION_TOLERANCE { v } else { 0.0 },
+                };
+                model::assemble_with_acceleration(
+                    arm, weights, settings, omega_ref, &lin, &bounds, &rows,
+                )
+            }
+            None => model::assemble(arm, weights, settings, omega_ref, &lin, &bounds),
+        };
+        let mut sol = solve(&model, &cl_settings)?;
+        sol.delta.truncate(n);
         report.solve_seconds.push(t0.elapsed().as_secs_f64());
         report.solver_iterations.push(sol.iterations);
         report.last_status = Some(sol.status);
@@ -510,8 +657,10 @@ pub(crate) fn refine_rows(
             omega_ref,
             step_limit,
             n_ref,
+            acc,
         };
         let mut gain = 0.0;
+        let restoring = it.violation > ACCELERATION_TOLERANCE;
         let accepted = match try_step(&ctx, &it, &delta) {
             Some(next) => {
                 gain = it.terms.total - next.terms.total;
@@ -522,12 +671,15 @@ pub(crate) fn refine_rows(
         };
         if accepted {
             report.accepted += 1;
-            trust = (2.0 * trust).min(8.0 * qs.trust_region);
+            // Restoring the acceleration limit: no long steps (the linearised rows on q̈
+            // are poor far from the iterate).
+            let cap = if restoring { 1.0 } else { 8.0 };
+            trust = (2.0 * trust).min(cap * qs.trust_region);
             if step < qs.tolerance {
                 report.stop = StopReason::StepTolerance;
                 break;
             }
-            if gain <= COST_TOLERANCE * it.terms.total.abs().max(1.0) {
+            if !restoring && gain <= COST_TOLERANCE * it.terms.total.abs().max(1.0) {
                 // Gauss–Newton creeps on large-residual costs: stop when a whole accepted
                 // step no longer changes the cost.
                 report.stop = StopReason::CostTolerance;

@@ -45,8 +45,17 @@ pub enum BranchChoice {
     Fixed(Branch),
     /// The branch of least cost. Without joint limits only GK1·GK2 changes the cost (the
     /// other sign pairs are the same physical arm), so (+,+,+) and (+,−,+) are compared;
-    /// with joint limits all 8. Branches are compared on the cost of their DP (or θ2-scan)
-    /// start path, before the QP refines the winner.
+    /// with joint limits all 8. Every branch whose grid and DP (or θ2 scan) succeed is
+    /// refined by the SQP and verified (in parallel over the branches), and the branch of
+    /// the lowest final true cost wins; ties go to the first in this order. The costs share
+    /// one ω_ref (the largest admissible ω over all the grids), so they compare.
+    ///
+    /// Why not compare the DP start paths and refine only the winner: on Case 3 under seven
+    /// limits ±2.96 rad (8 branches, 2 feasible) the DP ranks (+1,+1,−1) first (start cost
+    /// −0.1748 against −0.1103) but after the SQP (+1,−1,+1) is lower (−0.28613 against
+    /// −0.28555); refining both took 3.5 s of SQP wall time against 2.5 s for the DP's pick
+    /// alone (2 cores, loaded). [`PositionReport::branches`](super::PositionReport) reports
+    /// every branch, [`PositionReport::selection`](super::PositionReport) the choice.
     Auto,
 }
 
@@ -87,6 +96,13 @@ pub struct QpSettings {
     /// Optional speed limit of each joint (θ1..θ7), rad/s (linearised per step; +∞ for a
     /// joint without one).
     pub max_joint_speed: Option<[f64; 7]>,
+    /// Optional acceleration limit of each joint (θ1..θ7), rad/s² (+∞ for a joint without
+    /// one), on the q̈ of [`crate::joint_trajectory::joint_derivatives`] (what
+    /// `trajectory.csv` writes). The DP cannot keep it (its state is first order): the
+    /// SQP's rows on q̈ (linearised) are relaxed to the start path's violation and the SQP
+    /// reduces it; a result that still breaks it is an error naming the joint, the
+    /// sample and the shortest duration that keeps every limit. Position method only.
+    pub max_joint_acceleration: Option<[f64; 7]>,
 }
 
 impl Default for QpSettings {
@@ -97,6 +113,7 @@ impl Default for QpSettings {
             tolerance: 1e-7,
             proximal: 1e-9,
             max_joint_speed: None,
+            max_joint_acceleration: None,
         }
     }
 }
@@ -223,6 +240,24 @@ impl ResolverSettingsBuilder {
                         expected: "must be > 0 (+∞: no limit)".into(),
                     });
                 }
+            }
+        }
+        if let Some(a) = self.qp.max_joint_acceleration {
+            for (j, &aj) in a.iter().enumerate() {
+                if !(aj > 0.0) || aj.is_nan() {
+                    return Err(Error::InvalidSetting {
+                        field: "QpSettings::max_joint_acceleration",
+                        index: Some(j),
+                        value: aj,
+                        expected: "must be > 0 (+∞: no limit)".into(),
+                    });
+                }
+            }
+            if self.method == Method::Online {
+                return Err(Error::Unsupported {
+                    what: "QpSettings::max_joint_acceleration with Method::Online",
+                    reason: "the online method does not enforce acceleration limits: use the position method",
+                });
             }
         }
         if self.qp.max_iterations == 0 {

@@ -1,5 +1,6 @@
 //! Verification of a resolved path: FK error, σ_min, distance to the singular set and the
-//! joint-speed limit at every sample, and the path statistics of [`Verification`].
+//! joint-speed and joint-acceleration limits at every sample, and the path statistics of
+//! [`Verification`].
 
 use super::candidates::{CandidateGrid, PathRows};
 use super::{dp, ResolvedSample, ResolverSettings, Verification};
@@ -31,6 +32,7 @@ pub(super) fn verify(
         .collect();
     let out: Vec<ResolvedSample> = rows.into_iter().collect::<Result<_>>()?;
     check_speed(&out, samples, settings)?;
+    check_acceleration(&out, samples, settings)?;
     let argmax_sum: f64 = grid
         .argmax()
         .iter()
@@ -73,6 +75,54 @@ pub(crate) fn check_speed(
         }
     }
     Ok(())
+}
+
+/// The joint-acceleration limit on q̈ as `trajectory.csv` writes it
+/// ([`crate::joint_trajectory::joint_derivatives`] with each sample's time law), within a
+/// relative 10⁻⁶. The error names the joint, the sample and time, q̈ and the limit.
+pub(crate) fn check_acceleration(
+    out: &[ResolvedSample],
+    samples: &[Sample],
+    settings: &ResolverSettings,
+) -> Result<()> {
+    let Some(limit) = settings.qp.max_joint_acceleration else {
+        return Ok(());
+    };
+    let (i, j, a) = worst_acceleration(out, samples, &limit)?;
+    if a.abs() > limit[j] * (1.0 + 1e-6) {
+        return Err(Error::Verification {
+            index: i,
+            t: samples[i].t,
+            reason: format!(
+                "joint {} accelerates at {a:.6e} rad/s², over its limit QpSettings::max_joint_acceleration[{j}] = {} rad/s²",
+                j + 1,
+                limit[j]
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// The sample, joint and q̈ of the largest |q̈_ij| / limit_j along `out` (q̈ as
+/// `trajectory.csv` writes it); (0, 0, 0) when no joint is limited.
+pub(crate) fn worst_acceleration(
+    out: &[ResolvedSample],
+    samples: &[Sample],
+    limit: &[f64; 7],
+) -> Result<(usize, usize, f64)> {
+    let scales: Vec<_> = samples.iter().map(|s| s.time_scale).collect();
+    let q: Vec<[f64; 7]> = out.iter().map(|s| s.joints).collect();
+    let d = crate::joint_trajectory::joint_derivatives(&scales, &q)?;
+    let mut worst = (0.0, 0, 0, 0.0);
+    for (i, a) in d.accelerations.iter().enumerate() {
+        for j in (0..7).filter(|&j| limit[j].is_finite()) {
+            let r = a[j].abs() / limit[j];
+            if r > worst.0 {
+                worst = (r, i, j, a[j]);
+            }
+        }
+    }
+    Ok((worst.1, worst.2, worst.3))
 }
 
 /// Row `i` of `rows` at `phi` (unwrapped), checked: closed-form IK, FK tracking error,

@@ -274,3 +274,104 @@ pub(crate) fn assemble(
         rows: con.rows,
     }
 }
+
+/// The joint-acceleration limit as one SQP iteration sees it.
+pub(crate) struct AccelerationRows<'a> {
+    /// Per sample: the first sample of its stencil and the weights c_ik of q̈_i = Σ c_ik u_k
+    /// (`joint_trajectory::acceleration_stencils`).
+    pub stencils: &'a [(usize, Vec<f64>)],
+    /// Limit per joint, rad/s² (+∞: none).
+    pub limit: [f64; 7],
+    /// q̈ at the iterate, per sample, rad/s² (from the same stencils).
+    pub current: &'a [[f64; 7]],
+    /// The largest violation at the iterate, max |q̈_ij| / limit_j − 1, or 0 when none.
+    pub violation: f64,
+}
+
+/// [`assemble`] with linearised rows on q̈ (|q̈̄_ij + Σ_k c_ik g_kj δ_k| ≤ limit_j, scaled by
+/// the limit). Within the limit (violation 0) the rows are added as they are. When the
+/// iterate breaks it, the rows are relaxed to limit_j·(1 + s) with one slack variable
+/// 0 ≤ s ≤ the current violation (so δ = 0 stays feasible and no step is linearly worse),
+/// and the QP minimises s first: the objective is scaled so that its largest possible
+/// change within the trust region is 10⁻³ of the violation. The step is the first `n`
+/// entries of the solution; the last is s.
+pub(crate) fn assemble_with_acceleration(
+    arm: &Arm,
+    weights: &Weights,
+    settings: &ResolverSettings,
+    omega_ref: f64,
+    lin: &Linearisation,
+    bounds: &Bounds,
+    acc: &AccelerationRows,
+) -> Model {
+    let n = lin.phi.len();
+    let mut obj = objective(weights, &settings.qp, omega_ref, lin);
+    scale_objective(&mut obj);
+    let mut con = constraints(arm, settings, lin, bounds);
+    let slack = acc.violation > 0.0;
+    let s_col = n;
+    let mut row = con.rows;
+    for (i, (lo, c)) in acc.stencils.iter().enumerate() {
+        if c.iter().all(|&w| w == 0.0) {
+            continue; // q̈ ≡ 0 here (e.g. at rest at the ends)
+        }
+        for j in (0..7).filter(|&j| acc.limit[j].is_finite()) {
+            let a = acc.limit[j];
+            let r = acc.current[i][j] / a;
+            for sign in [1.0, -1.0] {
+                for (k, w) in c.iter().enumerate() {
+                    let coef = sign * w * lin.derivs[lo + k].0[j] / a;
+                    if coef != 0.0 {
+                        con.a.push((row, lo + k, coef));
+                    }
+                }
+                if slack {
+                    con.a.push((row, s_col, -1.0));
+                    con.b.push(1.0 - sign * r);
+                } else {
+                    // A row over the limit by round-off is held where it is.
+                    con.b.push(r.abs().max(1.0) - sign * r);
+                }
+                row += 1;
+            }
+        }
+    }
+    let cols = if slack {
+        // 0 ≤ s ≤ violation.
+        con.a.push((row, s_col, -1.0));
+        con.b.push(0.0);
+        con.a.push((row + 1, s_col, 1.0));
+        con.b.push(acc.violation);
+        row += 2;
+        // Minimise s first: the objective's change over the trust region is at most
+        // B = Σ|q|·Δ + Σ|P|·Δ²; scale it to 10⁻³ of the violation.
+        let d = bounds.trust;
+        let b = obj.q.iter().map(|v| v.abs()).sum::<f64>() * d
+            + obj.p.iter().map(|e| e.2.abs()).sum::<f64>() * d * d;
+        let f = 1e-3 * acc.violation / b.max(1e-300);
+        for e in &mut obj.p {
+            e.2 *= f;
+        }
+        for v in &mut obj.q {
+            *v *= f;
+        }
+        obj.q.push(1.0);
+        n + 1
+    } else {
+        n
+    };
+    con.rows = row;
+    let mut cones = Vec::new();
+    if con.n_eq > 0 {
+        cones.push(SupportedConeT::ZeroConeT(con.n_eq));
+    }
+    cones.push(SupportedConeT::NonnegativeConeT(con.rows - con.n_eq));
+    Model {
+        p: csc(cols, cols, obj.p),
+        q: obj.q,
+        a: csc(con.rows, cols, con.a),
+        b: con.b,
+        cones,
+        rows: con.rows,
+    }
+}
