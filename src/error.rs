@@ -234,8 +234,10 @@ pub enum Error {
         reason: String,
     },
     /// A joint speed limit cannot be kept on this path in this time: the path the resolver
-    /// picks without the limit moves `joint` at `needed` rad/s, over `allowed`. The same
-    /// samples over `duration` seconds (the span stretched by needed / allowed) keep it.
+    /// picks without the speed and acceleration limits moves `joint` at `needed` rad/s,
+    /// over `allowed`. The same samples over `duration` seconds keep every speed and
+    /// acceleration limit (the span stretched by the larger of needed / allowed and, for
+    /// the accelerations, √(needed / allowed)).
     #[error("joint {joint} needs {needed:.4} rad/s at sample {index} (t = {t:.3} s), over its limit {allowed} rad/s (QpSettings::max_joint_speed[{}]): the same path over at least {duration:.4} s keeps every limit; with the limit the resolver stopped: {with_limit}", joint - 1)]
     JointSpeed {
         /// The joint (1..=7).
@@ -248,7 +250,8 @@ pub enum Error {
         needed: f64,
         /// The limit, rad/s.
         allowed: f64,
-        /// The shortest span over which the unlimited path keeps every limit, s.
+        /// The shortest span over which the unlimited path keeps every speed and
+        /// acceleration limit, s.
         duration: f64,
         /// What stopped the resolver with the limit (each branch tried, for `auto`).
         with_limit: Box<Error>,
