@@ -40,7 +40,8 @@
 //! [candidates]
 //! count = 1440                             # φ grid over (−π, π]
 //! singular_margin = 0.05                   # rad
-//! min_manipulability = 1.0                 # mm³
+//! min_manipulability_fraction = 0.01       # exclude φ with ω < 1 % of the grid's best ω
+//! # min_manipulability = 100.0             # or (and) an absolute floor, mm³
 //! branch = [1, 1, 1]                       # or "auto"
 //!
 //! [weights]
@@ -128,8 +129,10 @@ pub struct RawCandidates {
     pub count: usize,
     /// rad.
     pub singular_margin: f64,
-    /// mm³.
-    pub min_manipulability: f64,
+    /// mm³, absolute.
+    pub min_manipulability: Option<f64>,
+    /// Of ω_ref (scale-free). With neither key, 0.01 of ω_ref.
+    pub min_manipulability_fraction: Option<f64>,
     /// `"auto"` or `[g1, g2, g3]` (each 1 or −1), read as a [`BranchChoice`] by
     /// [`RawConfig::validate`] so that the error names the key and says what was expected.
     pub branch: toml::Value,
@@ -285,6 +288,9 @@ pub struct Plan {
     /// Sample at the path's own rows ([`Trajectory::knot_times`]) instead: a CSV path
     /// with neither `samples` nor `time_step` (then `samples` is the row count).
     pub at_rows: bool,
+    /// The CSV file the path was read from (`kind = "csv"`), as resolved against the
+    /// config's directory; `None` for waypoints.
+    pub csv_file: Option<PathBuf>,
     /// Resolver settings.
     pub settings: ResolverSettings,
     /// Outputs.
@@ -318,6 +324,14 @@ impl RawConfig {
 
     fn validate_inner(self) -> Result<Plan> {
         let robot = robot(&self.robot)?;
+        let csv_file = (self.trajectory.kind == RawKind::Csv)
+            .then(|| {
+                self.trajectory
+                    .file
+                    .as_deref()
+                    .map(|f| resolve_file(self.base_dir.as_deref(), f))
+            })
+            .flatten();
         let (trajectory, samples, at_rows) = trajectory(self.trajectory, self.base_dir.as_deref())?;
         let branch = BranchChoice::deserialize(self.candidates.branch.clone())
             .map_err(|e| cfg("candidates.branch", e.message().replace('\n', " ")))?;
@@ -343,7 +357,15 @@ impl RawConfig {
             },
             grid: c.count,
             singular_margin: c.singular_margin,
-            min_manipulability: c.min_manipulability,
+            // Either floor, or both (the higher excludes); with neither, the library's
+            // scale-free default.
+            min_manipulability: c.min_manipulability.unwrap_or(0.0),
+            min_manipulability_fraction: match (c.min_manipulability, c.min_manipulability_fraction)
+            {
+                (_, Some(f)) => f,
+                (Some(_), None) => 0.0,
+                (None, None) => d.min_manipulability_fraction,
+            },
             branch,
             weights: self.weights,
             hold_theta2: self.constraints.hold_theta2.unwrap_or_default(),
@@ -380,6 +402,7 @@ impl RawConfig {
             trajectory,
             samples,
             at_rows,
+            csv_file,
             settings,
             output,
         })
@@ -458,6 +481,11 @@ fn waypoint_pose(index: usize, v: &[f64]) -> Result<[f64; 6]> {
     }
 }
 
+/// A `trajectory.file` path, relative to the config's directory when there is one.
+fn resolve_file(base_dir: Option<&Path>, file: &str) -> PathBuf {
+    base_dir.map_or_else(|| PathBuf::from(file), |d| d.join(file))
+}
+
 /// `[trajectory]`: the path, its sample count and whether to sample at the rows.
 fn trajectory(tr: RawTrajectory, base_dir: Option<&Path>) -> Result<(Trajectory, usize, bool)> {
     let timing = tr.timing.unwrap_or_default();
@@ -472,7 +500,7 @@ fn trajectory(tr: RawTrajectory, base_dir: Option<&Path>) -> Result<(Trajectory,
             let Some(file) = tr.file.as_deref() else {
                 return Err(cfg("trajectory.file", "kind = \"csv\" needs `file = \"path.csv\"`"));
             };
-            csv_path(&base_dir.map_or_else(|| PathBuf::from(file), |d| d.join(file)))?
+            csv_path(&resolve_file(base_dir, file))?
         }
         kind => {
             if tr.file.is_some() {

@@ -11,6 +11,7 @@ mod cli;
 mod errors;
 mod kinematics;
 mod limits;
+mod omega_floor;
 mod online;
 mod plot;
 mod props;

@@ -430,7 +430,7 @@ fn resolve_position(
         return Err(Error::NoBranch);
     }
     let t = Instant::now();
-    let grids: Vec<(Branch, std::result::Result<CandidateGrid, Failed>)> = branches
+    let mut grids: Vec<(Branch, std::result::Result<CandidateGrid, Failed>)> = branches
         .iter()
         .map(|&b| {
             let g = candidates::evaluate(arm, samples, &problems, &singular, settings, b, progress);
@@ -444,6 +444,27 @@ fn resolve_position(
         .filter_map(|(_, g)| g.as_ref().ok())
         .map(CandidateGrid::omega_ref)
         .fold(0.0, f64::max);
+    // The relative ω floor, now that ω_ref is known: as if it had been the absolute one.
+    let floor = settings.min_manipulability_fraction * omega_ref;
+    let floored;
+    let settings = if floor > settings.min_manipulability {
+        floored = settings.modified(|s| s.min_manipulability = floor)?;
+        grids = grids
+            .into_iter()
+            .map(|(b, g)| {
+                let g = g.and_then(|mut g| {
+                    g.exclude_below(floor);
+                    candidates::check_every_row_admissible(&g, samples)
+                        .map(|()| g)
+                        .map_err(|e| (BranchStage::Candidates, e))
+                });
+                (b, g)
+            })
+            .collect();
+        &floored
+    } else {
+        settings
+    };
 
     // Every branch through DP, SQP and verification, in parallel over the branches (each
     // branch's computation does not depend on the thread count).

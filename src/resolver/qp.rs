@@ -358,6 +358,7 @@ struct StepContext<'a> {
     omega_ref: f64,
     step_limit: [f64; 7],
     n_ref: usize,
+    terminal: f64,
     acc: Option<&'a AccelerationLimit<'a>>,
 }
 
@@ -370,13 +371,14 @@ fn try_step(ctx: &StepContext, it: &Iterate, delta: &[f64]) -> Option<Iterate> {
     if !(1..n).all(|i| within_step(&e2.joints[i - 1], &e2.joints[i], &ctx.step_limit)) {
         return None;
     }
-    let t2 = cost::evaluate_normalised(
+    let t2 = cost::evaluate_window(
         ctx.weights,
         &cand,
         &e2.joints,
         &e2.omega,
         ctx.omega_ref,
         ctx.n_ref,
+        ctx.terminal,
     );
     let violation = ctx.acc.map_or(0.0, |a| a.violation(&e2.joints));
     let ok = if it.violation > ACCELERATION_TOLERANCE {
@@ -436,6 +438,7 @@ pub fn refine_timed(
         intervals: &start.intervals,
         n_ref: start.phi.len(),
         pinned: 0,
+        terminal: 0.0,
     };
     let qs = &settings.qp;
     let acc = match qs.max_joint_acceleration {
@@ -522,12 +525,15 @@ pub(crate) fn violation_of(acc: &[[f64; 7]], limit: &[f64; 7]) -> f64 {
 
 /// A path to refine: its samples, the admissible interval of each, the sample count the
 /// cost is normalised to (the path's own length offline; the whole trajectory's in a
-/// window of the online method) and how many leading samples are fixed.
+/// window of the online method), how many leading samples are fixed, and the terminal
+/// weight: how many more times the last sample's ω counts (0 offline; in an online
+/// window, the samples still to come, see [`cost::evaluate_window`]).
 pub(crate) struct WindowProblem<'a> {
     pub(crate) rows: PathRows<'a>,
     pub(crate) intervals: &'a [[f64; 2]],
     pub(crate) n_ref: usize,
     pub(crate) pinned: usize,
+    pub(crate) terminal: f64,
 }
 
 /// The trust-region loop on `problem` from `phi`, for at most `iterations.0` iterations
@@ -584,8 +590,10 @@ fn refine_rows_limited(
             phi: phi[i],
             reason: cell.describe(),
         })?;
-    let n_ref = problem.n_ref;
-    let terms = cost::evaluate_normalised(weights, &phi, &ev.joints, &ev.omega, omega_ref, n_ref);
+    let (n_ref, terminal) = (problem.n_ref, problem.terminal);
+    let terms = cost::evaluate_window(
+        weights, &phi, &ev.joints, &ev.omega, omega_ref, n_ref, terminal,
+    );
     let violation = acc.map_or(0.0, |a| a.violation(&ev.joints));
     let mut it = Iterate {
         phi,
@@ -611,6 +619,7 @@ fn refine_rows_limited(
             derivs: &it.derivs,
             gk1,
             n_ref,
+            terminal,
         };
         let bounds = Bounds {
             intervals: problem.intervals,
@@ -657,6 +666,7 @@ fn refine_rows_limited(
             omega_ref,
             step_limit,
             n_ref,
+            terminal,
             acc,
         };
         let mut gain = 0.0;
