@@ -23,7 +23,8 @@ fn case3_with(replace: &[(&str, &str)]) -> redres::Result<config::Plan> {
 
 const LIMITS_LINE: &str = "# limits = [[-3.1416, 3.1416], ...]   # optional: 7 × [min, max] in rad";
 const BRANCH_LINE: &str = "branch = [1, 1, 1]";
-const SPEED_LINE: &str = "# max_joint_speed = 0.5               # rad/s, optional: one number, or 7 (θ1..θ7, inf = none)";
+/// The commented acceleration key of case3.toml, up to its comment.
+const ACC_LINE: &str = "# max_joint_acceleration = 0.01       #";
 
 /// Seven joint limits ±`l` rad.
 fn seven_limits(l: f64) -> String {
@@ -227,9 +228,9 @@ fn the_cli_prints_one_line_per_branch_and_one_error_line_when_none_is_feasible()
 
 /// Case 3 (full, 1000 samples) with `max_joint_acceleration` on joint 5 and `duration` s.
 fn case3_acceleration(a5: f64, duration: f64) -> config::Plan {
-    let line = format!("max_joint_acceleration = [inf, inf, inf, inf, {a5}, inf, inf]");
+    let line = format!("max_joint_acceleration = [inf, inf, inf, inf, {a5}, inf, inf] #");
     let d = format!("duration = {duration} ");
-    case3_with(&[(SPEED_LINE, &line), ("duration = 100.0 ", &d)]).unwrap()
+    case3_with(&[(ACC_LINE, &line), ("duration = 100.0 ", &d)]).unwrap()
 }
 
 #[test]
@@ -310,7 +311,7 @@ fn an_acceleration_limit_on_joint_5_plans_within_it_or_names_the_joint_and_a_dur
 #[test]
 fn max_joint_acceleration_takes_a_number_or_seven_and_bad_input_names_the_key_and_line() {
     let with = |v: &str| {
-        let text = case3_text().replace(SPEED_LINE, &format!("max_joint_acceleration = {v}"));
+        let text = case3_text().replace(ACC_LINE, &format!("max_joint_acceleration = {v} #"));
         let line = text
             .lines()
             .position(|l| l.starts_with("max_joint_acceleration = "))
@@ -362,7 +363,7 @@ fn max_joint_acceleration_takes_a_number_or_seven_and_bad_input_names_the_key_an
     }
     // Not with the online method (it does not enforce it).
     let text = case3_text()
-        .replace(SPEED_LINE, "max_joint_acceleration = 1.0")
+        .replace(ACC_LINE, "max_joint_acceleration = 1.0 #")
         .replace("method = \"position\"", "method = \"online\"");
     let e = RawConfig::parse(&text)
         .unwrap()

@@ -47,7 +47,7 @@ pub use velocity::{Integrator, VelocityReport, VelocitySettings};
 use crate::arm::Arm;
 use crate::error::{Error, Result};
 use crate::ik::Branch;
-use crate::trajectory::{Sample, TimeScale};
+use crate::trajectory::Sample;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -479,18 +479,15 @@ fn resolve_position(
         }?;
         Ok((g, start))
     });
-    let dt = (samples[samples.len() - 1].t - samples[0].t) / (samples.len() - 1) as f64;
-    let scales: Vec<TimeScale> = samples.iter().map(|s| s.time_scale).collect();
     let refined = stage(starts, BranchStage::Qp, &mut timings.qp, |(g, start)| {
-        let (phi, qp) = qp::refine_timed(
+        let (phi, qp) = qp::refine(
             arm,
             &g,
             &start,
             &settings.weights,
             settings,
             omega_ref,
-            dt,
-            &scales,
+            samples,
         )?;
         Ok((g, start, phi, qp))
     });

@@ -14,7 +14,13 @@
 //! subject to lo_i ≤ φ̄_i + δ_i ≤ hi_i (the admissible run chosen by the DP), |δ_i| ≤ Δ
 //! (trust region), joint limits θ_min ≤ θ̄_i + g_i δ_i ≤ θ_max for limited joints, per-step
 //! joint change |Δθ| ≤ v_max·Δt if configured, and — when θ2 is held exactly — the
-//! equalities GK1 (δ_{i+1} − δ_i) = −Δθ̄_i2 (a zero cone).
+//! equalities GK1 (δ_{i+1} − δ_i) = −Δθ̄_i2 (a zero cone). With a joint-acceleration
+//! limit a_max (`QpSettings::max_joint_acceleration`), also |q̈̄_ij + Σ_k c_ik g_kj δ_k| ≤
+//! a_max,j, q̈ being the linear stencil of `trajectory.csv`'s ddq (`joint_trajectory`). The
+//! DP cannot keep it, so while the iterate breaks it the rows are relaxed by one slack
+//! variable bounded by the current violation, the QP minimises that slack first (with the
+//! trust region kept at its start), and a step is accepted when it lowers the true
+//! violation; once within, steps must stay within.
 //!
 //! P is pentadiagonal; Clarabel gets its upper triangle in CSC form. `model` assembles
 //! the QP of an iteration, one Clarabel solve gives a status and a step, and [`refine`] runs
@@ -32,7 +38,7 @@ use crate::arm::Arm;
 use crate::error::{Error, Result};
 use crate::joint_trajectory::{acceleration_stencils, joint_derivatives};
 use crate::joints::wrap_to_pi;
-use crate::trajectory::TimeScale;
+use crate::trajectory::{Sample, TimeScale};
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
 };
@@ -356,7 +362,8 @@ struct StepContext<'a> {
     settings: &'a ResolverSettings,
     weights: &'a Weights,
     omega_ref: f64,
-    step_limit: [f64; 7],
+    /// The joint-step limit of each step (from sample i to i + 1).
+    step_limits: &'a [[f64; 7]],
     n_ref: usize,
     terminal: f64,
     acc: Option<&'a AccelerationLimit<'a>>,
@@ -368,7 +375,7 @@ fn try_step(ctx: &StepContext, it: &Iterate, delta: &[f64]) -> Option<Iterate> {
     let n = it.phi.len();
     let cand: Vec<f64> = it.phi.iter().zip(delta).map(|(p, d)| p + d).collect();
     let e2 = evaluate_path(ctx.arm, ctx.grid, ctx.settings, &cand).ok()?;
-    if !(1..n).all(|i| within_step(&e2.joints[i - 1], &e2.joints[i], &ctx.step_limit)) {
+    if !(1..n).all(|i| within_step(&e2.joints[i - 1], &e2.joints[i], &ctx.step_limits[i - 1])) {
         return None;
     }
     let t2 = cost::evaluate_window(
@@ -396,7 +403,8 @@ fn try_step(ctx: &StepContext, it: &Iterate, delta: &[f64]) -> Option<Iterate> {
     })
 }
 
-/// Refine `start` by SQP (the trust-region loop). `dt` is the sample spacing in seconds.
+/// Refine `start` by SQP (the trust-region loop) on the path of `samples` (whose times
+/// set the joint-speed limit of each step).
 pub fn refine(
     arm: &Arm,
     grid: &CandidateGrid,
@@ -404,38 +412,22 @@ pub fn refine(
     weights: &Weights,
     settings: &ResolverSettings,
     omega_ref: f64,
-    dt: f64,
-) -> Result<(Vec<f64>, QpReport)> {
-    if settings.qp.max_joint_acceleration.is_some() {
-        return Err(Error::Unsupported {
-            what: "QpSettings::max_joint_acceleration in qp::refine",
-            reason: "the acceleration rows need the samples' time laws: use qp::refine_timed",
-        });
-    }
-    refine_timed(arm, grid, start, weights, settings, omega_ref, dt, &[])
-}
-
-/// [`refine`] with the time law of each sample (`Sample::time_scale`, τ strictly
-/// increasing), which the rows of [`QpSettings::max_joint_acceleration`] need (q̈ as
-/// `trajectory.csv` computes it). `scales` may be empty when there is no acceleration
-/// limit.
-///
-/// [`QpSettings::max_joint_acceleration`]: super::QpSettings::max_joint_acceleration
-#[allow(clippy::too_many_arguments)]
-pub fn refine_timed(
-    arm: &Arm,
-    grid: &CandidateGrid,
-    start: &StartPath,
-    weights: &Weights,
-    settings: &ResolverSettings,
-    omega_ref: f64,
-    dt: f64,
-    scales: &[TimeScale],
+    samples: &[Sample],
 ) -> Result<(Vec<f64>, QpReport)> {
     check_sizes(grid, start)?;
+    if samples.len() != start.phi.len() {
+        return Err(Error::SizeMismatch {
+            what: "samples (one per start-path sample)",
+            expected: start.phi.len(),
+            got: samples.len(),
+        });
+    }
+    let steps: Vec<f64> = samples.windows(2).map(|w| w[1].t - w[0].t).collect();
+    let scales: Vec<TimeScale> = samples.iter().map(|s| s.time_scale).collect();
     let problem = WindowProblem {
         rows: grid.path_rows(),
         intervals: &start.intervals,
+        steps: &steps,
         n_ref: start.phi.len(),
         pinned: 0,
         terminal: 0.0,
@@ -443,20 +435,12 @@ pub fn refine_timed(
     let qs = &settings.qp;
     let acc = match qs.max_joint_acceleration {
         Some(limit) => {
-            if scales.len() != start.phi.len() {
-                return Err(Error::SizeMismatch {
-                    what: "time scales (one per sample) for the acceleration limit",
-                    expected: start.phi.len(),
-                    got: scales.len(),
-                });
-            }
             // Checks the time laws (finite, τ increasing) once.
-            let zeros = vec![[0.0; 7]; scales.len()];
-            joint_derivatives(scales, &zeros)?;
+            joint_derivatives(&scales, &vec![[0.0; 7]; scales.len()])?;
             Some(AccelerationLimit {
                 limit,
-                scales,
-                stencils: acceleration_stencils(scales),
+                scales: &scales,
+                stencils: acceleration_stencils(&scales),
             })
         }
         None => None,
@@ -468,7 +452,6 @@ pub fn refine_timed(
         weights,
         settings,
         omega_ref,
-        dt,
         (qs.max_iterations, qs.trust_region),
         acc.as_ref(),
     )
@@ -523,14 +506,16 @@ pub(crate) fn violation_of(acc: &[[f64; 7]], limit: &[f64; 7]) -> f64 {
     v
 }
 
-/// A path to refine: its samples, the admissible interval of each, the sample count the
-/// cost is normalised to (the path's own length offline; the whole trajectory's in a
-/// window of the online method), how many leading samples are fixed, and the terminal
-/// weight: how many more times the last sample's ω counts (0 offline; in an online
-/// window, the samples still to come, see [`cost::evaluate_window`]).
+/// A path to refine: its samples, the admissible interval of each, the duration of each
+/// step (s), the sample count the cost is normalised to (the path's own length offline;
+/// the whole trajectory's in a window of the online method), how many leading samples
+/// are fixed, and the terminal weight: how many more times the last sample's ω counts (0
+/// offline; in an online window, the samples still to come, see
+/// [`cost::evaluate_window`]).
 pub(crate) struct WindowProblem<'a> {
     pub(crate) rows: PathRows<'a>,
     pub(crate) intervals: &'a [[f64; 2]],
+    pub(crate) steps: &'a [f64],
     pub(crate) n_ref: usize,
     pub(crate) pinned: usize,
     pub(crate) terminal: f64,
@@ -546,11 +531,10 @@ pub(crate) fn refine_rows(
     weights: &Weights,
     settings: &ResolverSettings,
     omega_ref: f64,
-    dt: f64,
     iterations: (usize, f64),
 ) -> Result<(Vec<f64>, QpReport)> {
     refine_rows_limited(
-        arm, problem, phi, weights, settings, omega_ref, dt, iterations, None,
+        arm, problem, phi, weights, settings, omega_ref, iterations, None,
     )
 }
 
@@ -565,7 +549,6 @@ fn refine_rows_limited(
     weights: &Weights,
     settings: &ResolverSettings,
     omega_ref: f64,
-    dt: f64,
     iterations: (usize, f64),
     acc: Option<&AccelerationLimit>,
 ) -> Result<(Vec<f64>, QpReport)> {
@@ -575,12 +558,21 @@ fn refine_rows_limited(
         || grid.problems.len() != n
         || grid.singular.len() != n
         || problem.intervals.len() != n
+        || problem.steps.len() + 1 != n
         || problem.pinned > n
     {
         return Err(Error::SizeMismatch {
-            what: "path (φ, intervals, IK problems, singular sets; ≥ 2 samples)",
+            what: "path (φ, intervals, IK problems, singular sets, steps + 1; ≥ 2 samples)",
             expected: n,
-            got: grid.problems.len(),
+            got: [
+                grid.problems.len(),
+                grid.singular.len(),
+                problem.intervals.len(),
+                problem.steps.len() + 1,
+            ]
+            .into_iter()
+            .find(|&l| l != n)
+            .unwrap_or(n),
         });
     }
     let qs = &settings.qp;
@@ -605,7 +597,11 @@ fn refine_rows_limited(
     let mut report = QpReport::starting_at(terms);
     let cl_settings = clarabel_settings()?;
     let (max_iterations, mut trust) = iterations;
-    let step_limit = super::dp::joint_step_limit_dt(dt, qs.max_joint_speed);
+    let step_limits: Vec<[f64; 7]> = problem
+        .steps
+        .iter()
+        .map(|&dt| super::dp::joint_step_limit_dt(dt, qs.max_joint_speed))
+        .collect();
     let gk1 = grid.branch.gk1.as_f64();
     for _ in 0..max_iterations {
         report.iterations += 1;
@@ -624,7 +620,7 @@ fn refine_rows_limited(
         let bounds = Bounds {
             intervals: problem.intervals,
             trust,
-            dt,
+            steps: problem.steps,
             pinned: problem.pinned,
         };
         let model = match acc {
@@ -644,6 +640,7 @@ fn refine_rows_limited(
             None => model::assemble(arm, weights, settings, omega_ref, &lin, &bounds),
         };
         let mut sol = solve(&model, &cl_settings)?;
+        // With the acceleration slack the solution has one more entry (s).
         sol.delta.truncate(n);
         report.solve_seconds.push(t0.elapsed().as_secs_f64());
         report.solver_iterations.push(sol.iterations);
@@ -664,7 +661,7 @@ fn refine_rows_limited(
             settings,
             weights,
             omega_ref,
-            step_limit,
+            step_limits: &step_limits,
             n_ref,
             terminal,
             acc,
