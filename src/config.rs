@@ -58,7 +58,7 @@
 //! `[constraints]` (`hold_theta2 = "weighted" | "exact"`, `max_joint_speed`,
 //! `max_joint_acceleration`), `[dp]`
 //! (`max_phi_step`), `[qp]` (`max_iterations`, `trust_region`, `tolerance`, `proximal`) and
-//! `[output]` (`dir`, `figures`, `name`, `animation`) take the defaults of [`ResolverSettings`],
+//! `[output]` (`dir`, `figures`, `name`, `animation`, `timings`) take the defaults of [`ResolverSettings`],
 //! [`VelocitySettings`] and [`OutputSettings`] when absent. The velocity method
 //! ([`crate::resolver::velocity`]) uses `[candidates]` for its start configuration
 //! (grid, margins, branch) and ignores `[dp]`, `[qp]` and `[constraints]`.
@@ -216,6 +216,8 @@ pub struct RawOutput {
     pub name: Option<String>,
     /// Whether to draw the GIF `{name}_arm.gif` (independent of `figures`).
     pub animation: Option<bool>,
+    /// Whether `summary.json` carries the stage wall times.
+    pub timings: Option<bool>,
 }
 
 /// The whole file.
@@ -273,6 +275,9 @@ pub struct OutputSettings {
     /// caller draws it, independently of `figures`). Off by default: it costs far more
     /// than the other figures.
     pub animation: bool,
+    /// Put the wall time of each stage in `summary.json` (`timings`). Off by default: wall
+    /// times differ from run to run, and without them the same config gives the same bytes.
+    pub timings: bool,
 }
 
 /// A validated planning run.
@@ -396,6 +401,7 @@ impl RawConfig {
             figures: o.figures.unwrap_or(true),
             name: o.name.unwrap_or_else(|| "plan".into()),
             animation: o.animation.unwrap_or(false),
+            timings: o.timings.unwrap_or(false),
         };
         Ok(Plan {
             robot,

@@ -37,6 +37,28 @@ pub struct PlanResult {
     pub seconds: f64,
     /// Wall time of sampling the trajectory, s.
     pub sampling_seconds: f64,
+    /// Wall time of drawing the figures, s: 0 from [`run`]; the caller that draws them
+    /// sets it (for [`stage_timings`]).
+    pub figure_seconds: f64,
+}
+
+/// The wall time of each stage of a run, s: `sampling`, `prediction` (poses prepared and
+/// singular sets predicted), `candidates`, `dp`, `qp`, `integration` (velocity and online
+/// methods), `verification`, `figures`. In `summary.json` only with `[output] timings =
+/// true` (or `redres plan --timings`): they differ from run to run.
+#[must_use]
+pub fn stage_timings(run: &PlanResult) -> serde_json::Value {
+    let t = &run.resolution.timings;
+    json!({
+        "sampling": run.sampling_seconds,
+        "prediction": t.prepare,
+        "candidates": t.candidates,
+        "dp": t.global,
+        "qp": t.qp,
+        "integration": t.integrate,
+        "verification": t.verify,
+        "figures": run.figure_seconds,
+    })
 }
 
 /// Sample the trajectory and resolve φ. Errors of the library that name a settings field
@@ -71,6 +93,7 @@ pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
         derivatives,
         seconds: t.elapsed().as_secs_f64(),
         sampling_seconds,
+        figure_seconds: 0.0,
     })
 }
 
@@ -259,6 +282,9 @@ pub fn output_files(
     names.extend(figures.iter().map(|(n, _)| n.clone()));
     let mut summary = summary_json(plan, &run.resolution);
     summary["files"] = json!(names);
+    if plan.output.timings {
+        summary["timings"] = stage_timings(run);
+    }
     let summary = serde_json::to_string_pretty(&summary).map_err(|e| Error::Serialize {
         what: SUMMARY,
         source: Box::new(e),

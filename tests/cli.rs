@@ -310,3 +310,36 @@ fn closed_stdout_pipe_is_not_a_panic() {
     assert!(!err.contains("panicked"), "stderr: {err}");
     assert!(status.success(), "status {status:?}, stderr: {err}");
 }
+
+/// Stage wall times go into summary.json only when asked for (they differ run to run).
+#[test]
+fn plan_timings_are_in_the_summary_only_with_timings() {
+    let dir = std::env::temp_dir().join(format!("redres-cli-timings-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.to_str().unwrap();
+    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/case1.toml");
+    let summary = || -> Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+    };
+    let out = redres(&["plan", config, "--no-figures", "--out", d]);
+    assert!(out.status.success());
+    assert!(summary().get("timings").is_none());
+    let out = redres(&["plan", config, "--no-figures", "--timings", "--out", d]);
+    assert!(out.status.success());
+    let t = summary()["timings"].clone();
+    for key in [
+        "sampling",
+        "prediction",
+        "candidates",
+        "dp",
+        "qp",
+        "integration",
+        "verification",
+        "figures",
+    ] {
+        let v = t[key].as_f64().unwrap_or(f64::NAN);
+        assert!(v.is_finite() && v >= 0.0, "{key}: {t}");
+    }
+    assert!(t["candidates"].as_f64().unwrap() > 0.0, "{t}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -155,6 +155,10 @@ pub struct PlanArgs {
     /// Also draw {name}_arm.gif, the arm moving along the path (overrides [output].animation).
     #[arg(long)]
     pub animation: bool,
+    /// Put each stage's wall time in summary.json (overrides [output].timings; the file is
+    /// then no longer the same bytes for the same config).
+    #[arg(long)]
+    pub timings: bool,
     /// Link lengths d1,d2,d3,d4 in mm (overrides [robot].geometry).
     #[arg(long, value_name = "D1,D2,D3,D4", allow_hyphen_values = true)]
     pub geometry: Option<String>,

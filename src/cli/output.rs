@@ -273,6 +273,9 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
     if a.animation {
         p.output.animation = true;
     }
+    if a.timings {
+        p.output.timings = true;
+    }
     if let Some(path) = &a.robot {
         p.robot = redres::config::load_robot(path)?;
     }
@@ -293,7 +296,7 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
         ProgressStyle::with_template("candidates {bar:40} {pos}/{len} samples {elapsed}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let r = redres::plan::run(&p, &|| bar.inc(1))?;
+    let mut r = redres::plan::run(&p, &|| bar.inc(1))?;
     bar.finish_and_clear();
     let res = &r.resolution;
     let figure_clock = std::time::Instant::now();
@@ -311,7 +314,8 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
             &p.output.name,
         )?);
     }
-    let figure_seconds = figure_clock.elapsed().as_secs_f64();
+    r.figure_seconds = figure_clock.elapsed().as_secs_f64();
+    let figure_seconds = r.figure_seconds;
     let written = redres::plan::write_outputs(&p.output.dir, &p, &r, figures)?;
     let v = &res.verification;
     if a.json {
