@@ -99,7 +99,7 @@ pub(crate) fn window(max_step: f64, m: usize) -> usize {
 
 /// Columns per chunk when the tests relax a row in pieces (the result must not depend on
 /// the split).
-#[cfg(test)]
+#[cfg(all(test, feature = "config"))]
 const DP_CHUNK: usize = 256;
 
 /// Columns relaxed together, their running minima kept in registers (one AVX2 vector).
@@ -357,7 +357,7 @@ impl RowModel<'_> {
     }
 
     /// [`Self::relax`] without the AVX2 copy (for the tests).
-    #[cfg(test)]
+    #[cfg(all(test, feature = "config"))]
     fn relax_lanes(
         &self,
         prev: &RowSoa,
