@@ -10,19 +10,12 @@
 //! the end), smallest σ_min and ω, mean ω, joint travel Σ_i Σ_j |Δθ_ij|, branch changes and
 //! the compute time (median of 3 runs; sampling + resolving, no figures, no files).
 
-use redres::resolver::{Integrator, Method, Resolution, VelocitySettings};
-use redres::{config, plan, wrap_to_pi};
+use redres::resolver::{self, Integrator, Method, Resolution, VelocitySettings};
+use redres::{config, plan};
 use std::path::PathBuf;
 
 fn travel(res: &Resolution) -> f64 {
-    res.samples
-        .windows(2)
-        .map(|w| {
-            (0..7)
-                .map(|j| wrap_to_pi(w[1].joints[j] - w[0].joints[j]).abs())
-                .sum::<f64>()
-        })
-        .sum()
+    resolver::joint_travel(&res.samples)
 }
 
 fn timed(p: &config::Plan) -> Result<(plan::PlanResult, f64), redres::Error> {

@@ -16,7 +16,6 @@
 use crate::config::Plan;
 use crate::error::{Error, Result};
 use crate::resolver::{Method, Resolution};
-use crate::wrap_to_pi;
 use rayon::prelude::*;
 use std::fmt::Write as _;
 
@@ -52,14 +51,7 @@ pub struct Sweep {
 /// Joint travel Σ_i Σ_j |Δθ_ij| of a resolution, rad.
 #[must_use]
 pub fn joint_travel(res: &Resolution) -> f64 {
-    res.samples
-        .windows(2)
-        .map(|w| {
-            (0..7)
-                .map(|j| wrap_to_pi(w[1].joints[j] - w[0].joints[j]).abs())
-                .sum::<f64>()
-        })
-        .sum()
+    crate::resolver::joint_travel(&res.samples)
 }
 
 fn point(value: Option<f64>, res: &Resolution) -> SweepPoint {

@@ -147,8 +147,9 @@ impl BranchSelection {
     }
 }
 
-/// Σ_i Σ_j |Δθ_ij|, differences wrapped, rad.
-pub(crate) fn joint_travel(samples: &[ResolvedSample]) -> f64 {
+/// Joint travel Σ_i Σ_j |Δθ_ij| of resolved samples, differences wrapped, rad.
+#[must_use]
+pub fn joint_travel(samples: &[ResolvedSample]) -> f64 {
     samples
         .windows(2)
         .map(|w| {

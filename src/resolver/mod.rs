@@ -33,7 +33,8 @@ pub mod velocity;
 mod verify;
 
 pub use branches::{
-    BranchOutcome, BranchReport, BranchSelection, BranchStage, ChoiceRule, FeasibleBranch,
+    joint_travel, BranchOutcome, BranchReport, BranchSelection, BranchStage, ChoiceRule,
+    FeasibleBranch,
 };
 pub use candidates::{CandidateGrid, Cell};
 pub use cost::{CostTerms, Weights};
