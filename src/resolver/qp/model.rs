@@ -266,15 +266,21 @@ pub(crate) fn assemble(
     let mut obj = objective(weights, &settings.qp, omega_ref, lin);
     scale_objective(&mut obj);
     let con = constraints(arm, settings, lin, bounds);
+    model(obj, con, n)
+}
+
+/// The model of `obj` and `con` over `cols` variables: the equality rows first (zero
+/// cone), then the inequalities (nonnegative cone).
+fn model(obj: Objective, con: Constraints, cols: usize) -> Model {
     let mut cones = Vec::new();
     if con.n_eq > 0 {
         cones.push(SupportedConeT::ZeroConeT(con.n_eq));
     }
     cones.push(SupportedConeT::NonnegativeConeT(con.rows - con.n_eq));
     Model {
-        p: csc(n, n, obj.p),
+        p: csc(cols, cols, obj.p),
         q: obj.q,
-        a: csc(con.rows, n, con.a),
+        a: csc(con.rows, cols, con.a),
         b: con.b,
         cones,
         rows: con.rows,
@@ -367,17 +373,5 @@ pub(crate) fn assemble_with_acceleration(
         n
     };
     con.rows = row;
-    let mut cones = Vec::new();
-    if con.n_eq > 0 {
-        cones.push(SupportedConeT::ZeroConeT(con.n_eq));
-    }
-    cones.push(SupportedConeT::NonnegativeConeT(con.rows - con.n_eq));
-    Model {
-        p: csc(cols, cols, obj.p),
-        q: obj.q,
-        a: csc(con.rows, cols, con.a),
-        b: con.b,
-        cones,
-        rows: con.rows,
-    }
+    model(obj, con, cols)
 }
