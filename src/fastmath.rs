@@ -36,7 +36,7 @@ const TAN_PI_8: f64 = 0.414_213_562_373_095_03; // tan(π/8)
 /// octant is unpredictable): reduce to u ∈ [−tan(π/8), tan(π/8)] by one division —
 /// u = min/max, or (min − max)/(min + max) with π/4 added back — then the Cephes rational
 /// approximation of atan(u), then undo the octant.
-#[inline]
+#[inline(always)]
 #[must_use]
 pub fn atan2(y: f64, x: f64) -> f64 {
     if atan2_is_edge(y, x) {
@@ -100,7 +100,7 @@ const DP3: f64 = 2.695_151_429_079_059_526_45e-15;
 
 /// (sin x, cos x) for |x| ≤ 1e4 by one shared reduction; libm beyond (and for NaN/∞).
 /// Agrees with `f64::sin_cos` to ~1e-16 absolute (tested on 10⁶ arguments).
-#[inline]
+#[inline(always)]
 #[must_use]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if !(x.abs() <= 1e4) {

@@ -15,16 +15,13 @@ use std::f64::consts::PI;
 /// assert!((wrap_to_pi(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-15);
 /// ```
 #[must_use]
+#[inline]
 pub fn wrap_to_pi(a: f64) -> f64 {
-    if a > -PI && a <= PI {
-        return a;
-    }
-    // One turn off (the common case after adding two wrapped angles): no fmod.
-    if a > PI && a <= 3.0 * PI {
-        return a - 2.0 * PI;
-    }
-    if a <= -PI && a > -3.0 * PI {
-        return a + 2.0 * PI;
+    // At most one turn off (the common case: the sum of two wrapped angles): selects, not
+    // jumps, since which side is unpredictable; the same operations as the reduction below.
+    if a > -3.0 * PI && a <= 3.0 * PI {
+        let down = if a > PI { a - 2.0 * PI } else { a };
+        return if a <= -PI { a + 2.0 * PI } else { down };
     }
     let mut w = a % (2.0 * PI); // in (-2π, 2π)
     if w <= -PI {

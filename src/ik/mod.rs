@@ -212,6 +212,7 @@ impl IkProblem {
         }
     }
 
+    #[inline(always)]
     fn planar(&self, phi: f64) -> Result<Planar> {
         let phi = check_finite("phi", phi)?;
         let (s, c) = crate::fastmath::sin_cos(phi);
@@ -261,6 +262,7 @@ impl IkProblem {
     ///
     /// For GK1 = −1 and the same physical elbow: θ3 → −θ3, θ4 → −θ4 − π, and frame 4 has
     /// x₄ → −x₄, z₄ → −z₄ (see [`Self::assemble`]).
+    #[inline(always)]
     fn elbow(&self, pl: &Planar, side: Sign) -> Elbow {
         let s = side.as_f64() * pl.across;
         let c = pl.along;
@@ -292,6 +294,7 @@ impl IkProblem {
     /// Wrist joints θ5, θ6, θ7 for GK1 = +1 (frame 4 from `el`) and GK3 = +1.
     ///
     /// For GK1 = −1 (same physical elbow) R⁴₇ → diag(−1, 1, −1)·R⁴₇, i.e. θ5 → θ5 + π.
+    #[inline(always)]
     fn wrist(&self, el: &Elbow) -> ([f64; 3], bool) {
         let (c, s) = (el.c234, el.s234);
         // R⁴₇ entries: x₄ = c·u + s·z₀, y₄ = c·z₀ − s·u, z₄ = k.
@@ -332,6 +335,7 @@ impl IkProblem {
     }
 
     /// Put the joints together for (GK1, elbow, wrist), mapping the GK1 = +1 quantities.
+    #[inline(always)]
     fn assemble(&self, pl: &Planar, gk1: Sign, el: &Elbow, w: ([f64; 3], bool)) -> IkSolution {
         let ([t5, t6, t7], aligned) = w;
         let q = match gk1 {
@@ -362,6 +366,27 @@ impl IkProblem {
 
     /// The joints for one branch at redundancy angle `phi` (rad).
     pub fn solve(&self, phi: f64, branch: Branch) -> Result<IkSolution> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { self.solve_avx2(phi, branch) };
+        }
+        self.solve_inline(phi, branch)
+    }
+
+    /// [`Self::solve`] compiled with AVX2 enabled: the same IEEE operations (no FMA: Rust
+    /// never contracts a·b + c), so the same bits, in three-operand VEX code.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn solve_avx2(&self, phi: f64, branch: Branch) -> Result<IkSolution> {
+        self.solve_inline(phi, branch)
+    }
+
+    #[inline(always)]
+    fn solve_inline(&self, phi: f64, branch: Branch) -> Result<IkSolution> {
         let pl = self.planar(phi)?;
         let el = self.elbow(&pl, branch.elbow_side());
         Ok(self.finish(&pl, &el, branch.gk1, branch.gk3))
@@ -401,6 +426,7 @@ impl IkProblem {
 
     /// Wrist and assembly for one (GK1, GK3) on a computed elbow. GK3 = −1 is derived from
     /// GK3 = +1 by (θ5 + π, −θ6, θ7 + π), so `solve` and `solve_all` agree to the bit.
+    #[inline(always)]
     fn finish(&self, pl: &Planar, el: &Elbow, gk1: Sign, gk3: Sign) -> IkSolution {
         let w = self.wrist(el);
         let ([t5, t6, t7], aligned) = w;
