@@ -57,6 +57,7 @@ pub mod config;
 pub mod error;
 mod fastmath;
 pub mod fk;
+mod hugepages;
 pub mod ik;
 pub mod jacobian;
 pub mod joint_trajectory;

@@ -430,6 +430,10 @@ pub fn evaluate(
     let mut cells = vec![Cell::Infeasible; n * m];
     let mut omega = vec![0.0; n * m];
     let mut joints = vec![[0.0; 7]; n * m];
+    // Not yet touched: ask for 2 MB pages, so the writers take ~50 page faults instead of
+    // ~25 000 (the 4 kB fault path was a fifth of the run's CPU time).
+    crate::hugepages::advise(&mut omega);
+    crate::hugepages::advise(&mut joints);
     cells
         .par_chunks_mut(m)
         .zip(omega.par_chunks_mut(m))

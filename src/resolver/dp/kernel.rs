@@ -1,0 +1,538 @@
+//! The DP's row relaxation: one row of the grid in structure-of-arrays form and the
+//! vectorised kernel that relaxes a run of its columns from the previous row, bit for bit
+//! as the scalar [`step_cost`] and [`within_step`] compute it.
+//!
+//! A row buffer ([`RowSoa`]) holds, at position t, the cell of column (t − pad) mod m, so
+//! that a window of columns that wraps through ±π is one contiguous slice. A relaxation
+//! names where its columns sit in the two buffers: `pp0`, the position in the previous
+//! row of the column K before the first, and `cp0`, the position in the current row of the
+//! first column.
+
+use super::within_step;
+use crate::resolver::candidates::CandidateGrid;
+use crate::resolver::cost::{step_cost, Weights};
+use std::f64::consts::PI;
+
+/// Columns per chunk when the tests relax a row in pieces (the result must not depend on
+/// the split).
+#[cfg(all(test, feature = "config"))]
+pub(super) const DP_CHUNK: usize = 256;
+
+/// Columns relaxed together, their running minima kept in registers (one AVX2 vector).
+pub(super) const BLOCK: usize = 4;
+
+/// One row of the grid in structure-of-arrays form (one array per joint): position t holds
+/// column (t − pad) mod m, so a buffer longer than the row repeats the circle and the
+/// window k + d of every column is one contiguous slice: the relaxation then runs as
+/// straight loops over k.
+pub(super) struct RowSoa {
+    pad: usize,
+    q: [Vec<f64>; 7],
+    /// V of the row (only for the previous row).
+    v: Vec<f64>,
+    /// Whether every joint filled in lies in [−π, π] (or is NaN): then the difference of
+    /// two joints lies in [−2π, 2π], where the kernel's wrap is exact.
+    in_range: bool,
+}
+
+impl RowSoa {
+    /// A row of `m` columns with `pad` ghost columns on each side (and `BLOCK` more at the
+    /// end, for the kernel's last vector).
+    pub(super) fn new(m: usize, pad: usize) -> Self {
+        Self::with_len(m + 2 * pad + BLOCK, pad % m.max(1))
+    }
+
+    /// A buffer of `len` positions, position t holding column (t − pad) mod m (pad < m).
+    pub(super) fn with_len(len: usize, pad: usize) -> Self {
+        RowSoa {
+            pad,
+            q: std::array::from_fn(|_| vec![0.0; len]),
+            v: vec![f64::INFINITY; len],
+            in_range: true,
+        }
+    }
+
+    /// Positions in the buffer.
+    pub(super) fn len(&self) -> usize {
+        self.v.len()
+    }
+
+    /// V at positions `t0..t0 + v.len()`, copied as they are.
+    pub(super) fn set_v(&mut self, t0: usize, v: &[f64]) {
+        self.v[t0..t0 + v.len()].copy_from_slice(v);
+    }
+
+    /// V at positions `t0..t1`.
+    pub(super) fn v(&self, t0: usize, t1: usize) -> &[f64] {
+        &self.v[t0..t1]
+    }
+
+    /// Fill padded positions `t0..t1` (position t holds column (t − pad) mod m) from the
+    /// joints `q` of a row of `m` columns, and V from `v` if given.
+    pub(super) fn fill(
+        &mut self,
+        m: usize,
+        q: &[[f64; 7]],
+        v: Option<&[f64]>,
+        t0: usize,
+        t1: usize,
+    ) {
+        let t1 = t1.min(self.v.len());
+        let q = &q[..m];
+        let mut in_range = true;
+        // Runs of consecutive columns (no wrap inside a run).
+        let mut t = t0;
+        while t < t1 {
+            let k = (t + m - self.pad % m) % m;
+            let run = (m - k).min(t1 - t);
+            let src = &q[k..k + run];
+            for j in 0..7 {
+                for (dst, qk) in self.q[j][t..t + run].iter_mut().zip(src) {
+                    *dst = qk[j];
+                }
+            }
+            in_range &= src
+                .as_flattened()
+                .iter()
+                .fold(true, |ok, x| ok & !(x.abs() > PI));
+            if let Some(v) = v {
+                self.v[t..t + run].copy_from_slice(&v[k..k + run]);
+            }
+            t += run;
+        }
+        self.in_range = in_range;
+    }
+
+    /// V of the row (m columns) into every padded position.
+    pub(super) fn fill_v(&mut self, v: &[f64]) {
+        let m = v.len();
+        let mut k = (m - self.pad % m) % m;
+        for x in self.v.iter_mut() {
+            *x = v[k];
+            k += 1;
+            if k == m {
+                k = 0;
+            }
+        }
+    }
+}
+
+/// The edge model of one DP step: weights, window, and the smoothness term of each offset
+/// d (which does not depend on the sample or the column).
+#[derive(Clone)]
+pub(super) struct RowModel<'a> {
+    pub(super) weights: &'a Weights,
+    pub(super) k_win: usize,
+    pub(super) scale: f64,
+    /// The joint-step limit of the current step (set per step: samples need not be
+    /// evenly spaced in time).
+    pub(super) speed_step: [f64; 7],
+    /// w_φ·(d·δφ)² for d = −K..=K.
+    pub(super) smooth: Vec<f64>,
+}
+
+/// The vectorised row relaxation of [`super::dynamic_programming`] on a band of columns,
+/// for the online method's window DP ([`crate::resolver::online`]): rows are loaded only
+/// over the band.
+pub(crate) struct BandRelax<'a> {
+    model: RowModel<'a>,
+    prev: RowSoa,
+    cur: RowSoa,
+    m: usize,
+}
+
+impl<'a> BandRelax<'a> {
+    /// The edge model of the offline DP with `scale` = N − 1 on a grid of `m` columns.
+    pub(crate) fn new(
+        weights: &'a Weights,
+        k_win: usize,
+        scale: f64,
+        speed_step: [f64; 7],
+        m: usize,
+    ) -> Self {
+        let dphi = 2.0 * PI / m as f64;
+        BandRelax {
+            model: RowModel::new(weights, k_win, scale, speed_step, dphi),
+            prev: RowSoa::new(m, k_win),
+            cur: RowSoa::new(m, 0),
+            m,
+        }
+    }
+
+    /// The joint-step limit of the following [`Self::relax`] calls.
+    pub(crate) fn set_speed_step(&mut self, speed_step: [f64; 7]) {
+        self.model.speed_step = speed_step;
+    }
+
+    /// Relax columns `k0..k0 + best.len()` (within 0..m) of the row with joints `cur`
+    /// from the row with joints `prev` and values `v` (+∞ where not reachable). Returns
+    /// true when a joint lies outside [−π, π] (where the kernel's wrap is not exact): the
+    /// caller must then relax those columns with the scalar `step_cost`.
+    pub(crate) fn relax(
+        &mut self,
+        prev: &[[f64; 7]],
+        v: &[f64],
+        cur: &[[f64; 7]],
+        k0: usize,
+        best: &mut [f64],
+        best_d: &mut [f64],
+    ) -> bool {
+        let (m, pad) = (self.m, self.model.k_win);
+        let len = best.len();
+        self.cur.fill(m, cur, None, k0, k0 + len + BLOCK);
+        self.prev
+            .fill(m, prev, Some(v), k0, k0 + len + 2 * pad + BLOCK);
+        self.model
+            .relax(&self.prev, &self.cur, k0, k0, best, best_d)
+    }
+}
+
+impl<'a> RowModel<'a> {
+    /// The row model of a window of ±`k_win` cells of width `dphi` (the smoothness term per
+    /// offset computed once).
+    pub(super) fn new(
+        weights: &'a Weights,
+        k_win: usize,
+        scale: f64,
+        speed_step: [f64; 7],
+        dphi: f64,
+    ) -> Self {
+        let k = k_win as isize;
+        RowModel {
+            weights,
+            k_win,
+            scale,
+            speed_step,
+            smooth: (-k..=k)
+                .map(|d| {
+                    let step = d as f64 * dphi;
+                    weights.smoothness * step * step
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Which terms of the edge cost a kernel copy computes (each copy specialised, so the
+/// terms that cannot change the result are not computed).
+#[derive(Clone, Copy)]
+struct Terms {
+    /// A joint-speed limit on some joint.
+    limited: bool,
+    /// The θ2 term w_2·Δθ_2² (left out only when it adds exactly +0).
+    hold: bool,
+    /// Every W_j = 1 (then W_j·Δθ_j·Δθ_j = Δθ_j·Δθ_j exactly).
+    unit: bool,
+}
+
+impl Terms {
+    fn of(w: &Weights, limit: &[f64; 7]) -> Self {
+        // With w_2 = +0 the term is +0 for finite Δθ_2 (NaN Δθ_2 makes the travel NaN
+        // anyway), and a + (+0) = a unless a = −0, which a = w_q·Σ W_j Δθ_j² with w_q
+        // and every W_j of positive sign cannot be.
+        let zero_hold = w.theta2_hold.to_bits() == 0
+            && !w.travel.is_sign_negative()
+            && w.joint_weights.iter().all(|x| !x.is_sign_negative());
+        Terms {
+            limited: limit.iter().any(|l| !l.is_infinite()),
+            hold: !zero_hold,
+            unit: w.joint_weights.iter().all(|&x| x == 1.0),
+        }
+    }
+}
+
+/// Calls `$f::<LIMITED, HOLD, UNIT>($args)` for the runtime `Terms`.
+macro_rules! dispatch_terms {
+    ($terms:expr, $f:ident, $($args:expr),*) => {
+        match ($terms.limited, $terms.hold, $terms.unit) {
+            (false, false, false) => $f::<false, false, false>($($args),*),
+            (false, false, true) => $f::<false, false, true>($($args),*),
+            (false, true, false) => $f::<false, true, false>($($args),*),
+            (false, true, true) => $f::<false, true, true>($($args),*),
+            (true, false, false) => $f::<true, false, false>($($args),*),
+            (true, false, true) => $f::<true, false, true>($($args),*),
+            (true, true, false) => $f::<true, true, false>($($args),*),
+            (true, true, true) => $f::<true, true, true>($($args),*),
+        }
+    };
+}
+
+impl RowModel<'_> {
+    /// For `best.len()` consecutive columns of the current row, the first at position
+    /// `cp0` of `cur`, the least V_{i−1}(k') + c_edge over the window (lowest offset on
+    /// ties) and its offset, bit for bit as [`step_cost`] and [`within_step`] compute them;
+    /// `pp0` is the position in `prev` of the column K before the first. Returns true (and
+    /// computes nothing) if a joint lies outside [−π, π], where the kernel's wrap is not
+    /// exact, or if a read would leave the buffers.
+    ///
+    /// Only |Δθ_j| enters the cost and the limit, and for a difference x of two angles in
+    /// [−π, π] the kernel takes |wrap(x)| as |x| if |x| ≤ π, else 2π − |x|: the same
+    /// rounding as |x − 2π| (x > π) or |x + 2π| (x ≤ −π), because rounding to nearest is
+    /// symmetric in sign; and W·d·d is the same for d and −d.
+    pub(super) fn relax(
+        &self,
+        prev: &RowSoa,
+        cur: &RowSoa,
+        pp0: usize,
+        cp0: usize,
+        best: &mut [f64],
+        best_d: &mut [f64],
+    ) -> bool {
+        if !(prev.in_range && cur.in_range) {
+            return true;
+        }
+        // Every read stays within the buffers (the kernel reads unchecked).
+        let blocks = best.len().div_ceil(BLOCK);
+        let need_prev = pp0 + blocks * BLOCK + 2 * self.k_win;
+        let need_cur = cp0 + blocks * BLOCK;
+        if best.len() != best_d.len()
+            || self.smooth.len() != 2 * self.k_win + 1
+            || prev.v.len() < need_prev
+            || prev.q.iter().any(|q| q.len() < need_prev)
+            || cur.q.iter().any(|q| q.len() < need_cur)
+        {
+            return true;
+        }
+        let terms = Terms::of(self.weights, &self.speed_step);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above) and every read is within the
+            // rows (checked above).
+            unsafe {
+                dispatch_terms!(terms, relax_avx2, self, prev, cur, pp0, cp0, best, best_d);
+            }
+            return false;
+        }
+        dispatch_terms!(
+            terms,
+            relax_portable,
+            self,
+            prev,
+            cur,
+            pp0,
+            cp0,
+            best,
+            best_d
+        );
+        false
+    }
+
+    /// [`Self::relax`] without the AVX2 copy (for the tests).
+    #[cfg(all(test, feature = "config"))]
+    pub(super) fn relax_lanes(
+        &self,
+        prev: &RowSoa,
+        cur: &RowSoa,
+        pp0: usize,
+        cp0: usize,
+        best: &mut [f64],
+        best_d: &mut [f64],
+    ) -> bool {
+        if !(prev.in_range && cur.in_range) {
+            return true;
+        }
+        let terms = Terms::of(self.weights, &self.speed_step);
+        dispatch_terms!(
+            terms,
+            relax_portable,
+            self,
+            prev,
+            cur,
+            pp0,
+            cp0,
+            best,
+            best_d
+        );
+        false
+    }
+}
+
+/// The kernel of [`RowModel::relax`] in plain Rust, lane by lane (any target).
+fn relax_portable<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
+    model: &RowModel,
+    prev: &RowSoa,
+    cur: &RowSoa,
+    pp0: usize,
+    cp0: usize,
+    best: &mut [f64],
+    best_d: &mut [f64],
+) {
+    let len = best.len();
+    let w = model.weights;
+    let limit = model.speed_step;
+    const TWO_PI: f64 = 2.0 * PI;
+    for k in (0..len).step_by(BLOCK) {
+        let kc = cp0 + k;
+        let mut bb = [f64::INFINITY; BLOCK];
+        let mut bd = [0.0; BLOCK];
+        for (off, &sm) in model.smooth.iter().enumerate() {
+            let d = off as f64 - model.k_win as f64;
+            // Column k's predecessor k + d (d = off − K) sits at pp0 + k + off.
+            let base = pp0 + k + off;
+            for l in 0..BLOCK {
+                let mut travel = 0.0;
+                let mut within = true;
+                let mut d2 = 0.0;
+                for j in 0..7 {
+                    let a = (cur.q[j][kc + l] - prev.q[j][base + l]).abs();
+                    let dj = if a > PI { TWO_PI - a } else { a };
+                    travel += if UNIT {
+                        dj * dj
+                    } else {
+                        w.joint_weights[j] * dj * dj
+                    };
+                    if LIMITED {
+                        within &= dj <= limit[j];
+                    }
+                    if HOLD && j == 1 {
+                        d2 = dj;
+                    }
+                }
+                let step = if HOLD {
+                    w.travel * travel + w.theta2_hold * (d2 * d2)
+                } else {
+                    w.travel * travel
+                };
+                let e = model.scale * (step + sm);
+                let vp = prev.v[base + l];
+                let cand = vp + e;
+                let ok = vp.is_finite() && within && cand < bb[l];
+                bb[l] = if ok { cand } else { bb[l] };
+                bd[l] = if ok { d } else { bd[l] };
+            }
+        }
+        let n_here = BLOCK.min(len - k);
+        best[k..k + n_here].copy_from_slice(&bb[..n_here]);
+        best_d[k..k + n_here].copy_from_slice(&bd[..n_here]);
+    }
+}
+
+/// The kernel of [`RowModel::relax`] with AVX2 intrinsics, four columns per vector: the
+/// same IEEE operations in the same order as [`relax_portable`] (no fused multiply-add),
+/// so the same bits.
+///
+/// # Safety
+/// The CPU must support AVX2, and the rows must hold every position read (checked by
+/// [`RowModel::relax`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn relax_avx2<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
+    model: &RowModel,
+    prev: &RowSoa,
+    cur: &RowSoa,
+    pp0: usize,
+    cp0: usize,
+    best: &mut [f64],
+    best_d: &mut [f64],
+) {
+    use std::arch::x86_64::*;
+    let len = best.len();
+    let w = model.weights;
+    let abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+    let pi = _mm256_set1_pd(PI);
+    let two_pi = _mm256_set1_pd(2.0 * PI);
+    let inf = _mm256_set1_pd(f64::INFINITY);
+    let scale = _mm256_set1_pd(model.scale);
+    let w_travel = _mm256_set1_pd(w.travel);
+    let w_hold = _mm256_set1_pd(w.theta2_hold);
+    let wj: [__m256d; 7] = std::array::from_fn(|j| _mm256_set1_pd(w.joint_weights[j]));
+    let lim: [__m256d; 7] = std::array::from_fn(|j| _mm256_set1_pd(model.speed_step[j]));
+    let pq: [*const f64; 7] = std::array::from_fn(|j| prev.q[j].as_ptr());
+    let pv = prev.v.as_ptr();
+    let cqp: [*const f64; 7] = std::array::from_fn(|j| cur.q[j].as_ptr().add(cp0));
+    for k in (0..len).step_by(BLOCK) {
+        let cq: [__m256d; 7] = std::array::from_fn(|j| _mm256_loadu_pd(cqp[j].add(k)));
+        let mut bb = inf;
+        let mut bd = _mm256_setzero_pd();
+        for (off, &sm) in model.smooth.iter().enumerate() {
+            let d = _mm256_set1_pd(off as f64 - model.k_win as f64);
+            let base = pp0 + k + off;
+            let mut travel = _mm256_setzero_pd();
+            let mut bad = _mm256_setzero_pd();
+            let mut d2 = _mm256_setzero_pd();
+            for j in 0..7 {
+                let x = _mm256_sub_pd(cq[j], _mm256_loadu_pd(pq[j].add(base)));
+                let a = _mm256_and_pd(x, abs_mask);
+                let far = _mm256_cmp_pd::<_CMP_GT_OQ>(a, pi);
+                let dj = _mm256_blendv_pd(a, _mm256_sub_pd(two_pi, a), far);
+                let sq = if UNIT {
+                    _mm256_mul_pd(dj, dj)
+                } else {
+                    _mm256_mul_pd(_mm256_mul_pd(wj[j], dj), dj)
+                };
+                travel = _mm256_add_pd(travel, sq);
+                if LIMITED {
+                    // Not (|Δθ_j| ≤ limit): NaN counts as over, as in `within_step`.
+                    bad = _mm256_or_pd(bad, _mm256_cmp_pd::<_CMP_NLE_UQ>(dj, lim[j]));
+                }
+                if HOLD && j == 1 {
+                    d2 = dj;
+                }
+            }
+            let mut step = _mm256_mul_pd(w_travel, travel);
+            if HOLD {
+                step = _mm256_add_pd(step, _mm256_mul_pd(w_hold, _mm256_mul_pd(d2, d2)));
+            }
+            let e = _mm256_mul_pd(scale, _mm256_add_pd(step, _mm256_set1_pd(sm)));
+            let vp = _mm256_loadu_pd(pv.add(base));
+            let cand = _mm256_add_pd(vp, e);
+            // vp finite: |vp| < ∞ (false for NaN).
+            let finite = _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(vp, abs_mask), inf);
+            let mut ok = _mm256_and_pd(finite, _mm256_cmp_pd::<_CMP_LT_OQ>(cand, bb));
+            if LIMITED {
+                ok = _mm256_andnot_pd(bad, ok);
+            }
+            bb = _mm256_blendv_pd(bb, cand, ok);
+            bd = _mm256_blendv_pd(bd, d, ok);
+        }
+        let n_here = BLOCK.min(len - k);
+        let mut ob = [0.0; BLOCK];
+        let mut od = [0.0; BLOCK];
+        _mm256_storeu_pd(ob.as_mut_ptr(), bb);
+        _mm256_storeu_pd(od.as_mut_ptr(), bd);
+        best[k..k + n_here].copy_from_slice(&ob[..n_here]);
+        best_d[k..k + n_here].copy_from_slice(&od[..n_here]);
+    }
+}
+
+impl RowModel<'_> {
+    /// The same as [`Self::relax`], one cell at a time with the scalar [`step_cost`] and
+    /// [`within_step`] (exact for any joint values): row `i` of `grid`, columns `first`,
+    /// `first + 1`, … (mod m) for `best.len()` columns, with `v_prev` the previous row's V
+    /// from the column K before the first on (`best.len() + 2K` values).
+    pub(super) fn relax_scalar(
+        &self,
+        grid: &CandidateGrid,
+        i: usize,
+        first: usize,
+        v_prev: &[f64],
+        best: &mut [f64],
+        best_d: &mut [f64],
+    ) {
+        let m = grid.cols();
+        let k_win = self.k_win as isize;
+        for (o, (b, bd)) in best.iter_mut().zip(best_d.iter_mut()).enumerate() {
+            let k = (first + o) % m;
+            let qk = &grid.joints[grid.idx(i, k)];
+            *b = f64::INFINITY;
+            *bd = 0.0;
+            for (off, &sm) in self.smooth.iter().enumerate() {
+                let d = off as isize - k_win;
+                let vp = v_prev[o + off];
+                if !vp.is_finite() {
+                    continue;
+                }
+                let kp = (k as isize + d).rem_euclid(m as isize) as usize;
+                let qp = &grid.joints[grid.idx(i - 1, kp)];
+                if !within_step(qp, qk, &self.speed_step) {
+                    continue;
+                }
+                let e = self.scale * (step_cost(self.weights, qp, qk) + sm);
+                if vp + e < *b {
+                    *b = vp + e;
+                    *bd = d as f64;
+                }
+            }
+        }
+    }
+}
