@@ -70,6 +70,39 @@ pub struct CandidateGrid {
     pub(crate) cells: Vec<Cell>,
     pub(crate) singular: Vec<SingularSet>,
     pub(crate) problems: Vec<IkProblem>,
+    /// Per row, its admissible ω at a glance (kept in step with `cells` by every change).
+    pub(crate) row_stats: Vec<RowStats>,
+}
+
+/// The admissible ω of one row at a glance: computed while the row is in cache, so that
+/// ω_ref and the argmax need no pass over the whole grid (a sequential ~1.4 M-cell scan
+/// each, several ms on Case 3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct RowStats {
+    /// The admissible column of largest ω (lowest index on ties), if any.
+    best: Option<usize>,
+    /// The largest admissible ω, 0 if none (`fold(0.0, f64::max)`).
+    max: f64,
+}
+
+impl RowStats {
+    /// The statistics of one row's cells and ω.
+    pub(crate) fn of(cells: &[Cell], omega: &[f64]) -> Self {
+        let mut best: Option<(usize, f64)> = None;
+        let mut max = 0.0;
+        for (k, (c, &w)) in cells.iter().zip(omega).enumerate() {
+            if *c == Cell::Admissible {
+                if best.map_or(true, |(_, b)| w > b) {
+                    best = Some((k, w));
+                }
+                max = f64::max(max, w);
+            }
+        }
+        RowStats {
+            best: best.map(|(k, _)| k),
+            max,
+        }
+    }
 }
 
 impl CandidateGrid {
@@ -133,13 +166,8 @@ impl CandidateGrid {
     /// none above 0 (so that ω/ω_ref never divides by zero).
     #[must_use]
     pub fn omega_ref(&self) -> f64 {
-        let w = self
-            .omega
-            .iter()
-            .zip(&self.cells)
-            .filter(|(_, c)| **c == Cell::Admissible)
-            .map(|(w, _)| *w)
-            .fold(0.0, f64::max);
+        // The same maximum as one fold over every admissible ω (max is exact).
+        let w = self.row_stats.iter().map(|r| r.max).fold(0.0, f64::max);
         if w > 0.0 && w.is_finite() {
             w
         } else {
@@ -152,26 +180,21 @@ impl CandidateGrid {
     /// ([`ResolverSettings::min_manipulability_fraction`] × ω_ref), applied once ω_ref is
     /// known. The cells are the same as if the absolute floor had been `floor`.
     pub(crate) fn exclude_below(&mut self, floor: f64) {
-        exclude_below(&mut self.cells, &self.omega, floor);
+        let m = self.cols();
+        self.cells
+            .par_chunks_mut(m)
+            .zip(self.omega.par_chunks(m))
+            .zip(self.row_stats.par_iter_mut())
+            .for_each(|((cells, omega), stats)| {
+                exclude_below(cells, omega, floor);
+                *stats = RowStats::of(cells, omega);
+            });
     }
 
     /// Per sample, the admissible column of largest ω (lowest index on ties), if any.
     #[must_use]
     pub fn argmax(&self) -> Vec<Option<usize>> {
-        (0..self.rows)
-            .map(|i| {
-                let mut best: Option<(usize, f64)> = None;
-                for k in 0..self.cols() {
-                    if self.admissible(i, k) {
-                        let w = self.omega[self.idx(i, k)];
-                        if best.map_or(true, |(_, b)| w > b) {
-                            best = Some((k, w));
-                        }
-                    }
-                }
-                best.map(|(k, _)| k)
-            })
-            .collect()
+        self.row_stats.iter().map(|r| r.best).collect()
     }
     /// The admissible φ intervals of sample `i`: maximal runs of admissible cells, as
     /// [φ of the first cell, φ of the last cell], in increasing φ. A run through ±π is
@@ -434,12 +457,12 @@ pub fn evaluate(
     // ~25 000 (the 4 kB fault path was a fifth of the run's CPU time).
     crate::hugepages::advise(&mut omega);
     crate::hugepages::advise(&mut joints);
-    cells
+    let row_stats = cells
         .par_chunks_mut(m)
         .zip(omega.par_chunks_mut(m))
         .zip(joints.par_chunks_mut(m))
         .enumerate()
-        .for_each(|(i, ((cells, omega), joints))| {
+        .map(|(i, ((cells, omega), joints))| {
             let out = RowOut {
                 cells,
                 omega,
@@ -455,7 +478,9 @@ pub fn evaluate(
                 out,
             );
             progress();
-        });
+            RowStats::of(cells, omega)
+        })
+        .collect();
     CandidateGrid {
         branch,
         phis,
@@ -465,6 +490,7 @@ pub fn evaluate(
         cells,
         singular: singular.to_vec(),
         problems: problems.to_vec(),
+        row_stats,
     }
 }
 
@@ -563,6 +589,66 @@ mod tests {
         assert!(
             counts[0] > 0 && counts[1] > 0 && counts[2] > 0 && counts[3] > 0,
             "{counts:?}"
+        );
+    }
+
+    /// ω_ref and the argmax from the per-row statistics against one scan of the whole grid
+    /// (the definitions), before and after a floor excludes cells: Case 3 with tight joint
+    /// limits on every branch (rows with and without admissible cells).
+    #[test]
+    fn row_statistics_agree_with_a_scan_of_the_grid() {
+        let p = config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml"))
+            .unwrap();
+        let samples = p.trajectory.sample(80).unwrap();
+        let settings = p.settings.modified(|b| b.grid = 360).unwrap();
+        let arm = p.robot.model_arm().with_limits(std::array::from_fn(|j| {
+            JointLimit::new(j + 1, -2.0 + 0.1 * j as f64, 1.5 + 0.1 * j as f64).unwrap()
+        }));
+        let (problems, singular) = prepare(&arm, &samples).unwrap();
+        let scan = |g: &CandidateGrid| {
+            let w = (0..g.len())
+                .filter(|&c| g.cells[c] == Cell::Admissible)
+                .map(|c| g.omega[c])
+                .fold(0.0, f64::max);
+            let best: Vec<Option<usize>> = (0..g.rows)
+                .map(|i| {
+                    let mut best: Option<(usize, f64)> = None;
+                    for k in 0..g.cols() {
+                        let w = g.omega[g.idx(i, k)];
+                        if g.admissible(i, k) && best.map_or(true, |(_, b)| w > b) {
+                            best = Some((k, w));
+                        }
+                    }
+                    best.map(|(k, _)| k)
+                })
+                .collect();
+            (if w > 0.0 { w } else { 1.0 }, best)
+        };
+        let (mut empty_rows, mut floors) = (0, 0);
+        for branch in Branch::ALL {
+            let mut g = evaluate(
+                &arm,
+                &samples,
+                &problems,
+                &singular,
+                &settings,
+                branch,
+                &|| {},
+            );
+            for fraction in [0.0, 0.6, 0.9, 1.5] {
+                if fraction > 0.0 {
+                    g.exclude_below(fraction * g.omega_ref());
+                    floors += 1;
+                }
+                let (w, best) = scan(&g);
+                assert_eq!(g.omega_ref().to_bits(), w.to_bits(), "{branch} {fraction}");
+                assert_eq!(g.argmax(), best, "{branch} {fraction}");
+                empty_rows += best.iter().filter(|b| b.is_none()).count();
+            }
+        }
+        assert!(
+            floors == 24 && empty_rows > 0,
+            "{empty_rows} rows without a cell"
         );
     }
 }

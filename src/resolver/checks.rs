@@ -275,7 +275,7 @@ fn random_grid(arm: &Arm, s: &[Sample], seed: u64) -> CandidateGrid {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let (problems, singular) = candidates::prepare(arm, s).unwrap();
     let (n, m) = (s.len(), 10);
-    let cells = (0..n * m)
+    let cells: Vec<Cell> = (0..n * m)
         .map(|_| {
             if rng.gen_bool(0.15) {
                 Cell::LowManipulability
@@ -284,17 +284,24 @@ fn random_grid(arm: &Arm, s: &[Sample], seed: u64) -> CandidateGrid {
             }
         })
         .collect();
+    let omega: Vec<f64> = (0..n * m).map(|_| rng.gen_range(0.0..100.0)).collect();
+    let row_stats = cells
+        .chunks(m)
+        .zip(omega.chunks(m))
+        .map(|(c, w)| candidates::RowStats::of(c, w))
+        .collect();
     CandidateGrid {
         branch: crate::ik::Branch::ALL[0],
         phis: candidates::phi_grid(m),
         rows: n,
-        omega: (0..n * m).map(|_| rng.gen_range(0.0..100.0)).collect(),
+        omega,
         joints: (0..n * m)
             .map(|_| std::array::from_fn(|_| rng.gen_range(-PI..PI)))
             .collect(),
         cells,
         singular,
         problems,
+        row_stats,
     }
 }
 
