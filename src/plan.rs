@@ -19,6 +19,7 @@ use crate::ik::Branch;
 use crate::joint_trajectory::{joint_derivatives, JointDerivatives, JointTrajectory};
 use crate::resolver::{MethodReport, Resolution};
 use crate::trajectory::Sample;
+use rayon::prelude::*;
 use serde_json::json;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -113,21 +114,35 @@ pub fn trajectory_csv(run: &PlanResult) -> String {
          dq1,dq2,dq3,dq4,dq5,dq6,dq7,ddq1,ddq2,ddq3,ddq4,ddq5,ddq6,ddq7\n",
     );
     let d = &run.derivatives;
-    for (i, r) in run.resolution.samples.iter().enumerate() {
-        let _ = write!(s, "{},{}", r.t, r.phi);
-        for q in r.joints {
-            let _ = write!(s, ",{q}");
-        }
-        let _ = write!(
-            s,
-            ",{},{},{},{}",
-            r.manipulability, r.singular_index, r.pos_err, r.rot_err
-        );
-        for v in d.velocities[i].iter().chain(&d.accelerations[i]) {
-            let _ = write!(s, ",{v}");
-        }
-        s.push('\n');
-    }
+    // Rows formatted in parallel, in chunks joined in order (the same text).
+    const ROWS: usize = 128;
+    let chunks: Vec<String> = run
+        .resolution
+        .samples
+        .par_chunks(ROWS)
+        .enumerate()
+        .map(|(c, rows)| {
+            let mut s = String::with_capacity(rows.len() * 600);
+            for (o, r) in rows.iter().enumerate() {
+                let i = c * ROWS + o;
+                let _ = write!(s, "{},{}", r.t, r.phi);
+                for q in r.joints {
+                    let _ = write!(s, ",{q}");
+                }
+                let _ = write!(
+                    s,
+                    ",{},{},{},{}",
+                    r.manipulability, r.singular_index, r.pos_err, r.rot_err
+                );
+                for v in d.velocities[i].iter().chain(&d.accelerations[i]) {
+                    let _ = write!(s, ",{v}");
+                }
+                s.push('\n');
+            }
+            s
+        })
+        .collect();
+    s.extend(chunks);
     s
 }
 
@@ -285,16 +300,29 @@ pub fn output_files(
     if plan.output.timings {
         summary["timings"] = stage_timings(run);
     }
-    let summary = serde_json::to_string_pretty(&summary).map_err(|e| Error::Serialize {
-        what: SUMMARY,
-        source: Box::new(e),
-    })?;
-    let jt = serde_json::to_string(&joint_trajectory(run)?).map_err(|e| Error::Serialize {
-        what: JOINT_TRAJECTORY,
-        source: Box::new(e),
-    })?;
+    // The three documents side by side (each the same text as built alone).
+    let (csv, (jt, summary)) = rayon::join(
+        || trajectory_csv(run),
+        || {
+            rayon::join(
+                || -> Result<String> {
+                    serde_json::to_string(&joint_trajectory(run)?).map_err(|e| Error::Serialize {
+                        what: JOINT_TRAJECTORY,
+                        source: Box::new(e),
+                    })
+                },
+                || {
+                    serde_json::to_string_pretty(&summary).map_err(|e| Error::Serialize {
+                        what: SUMMARY,
+                        source: Box::new(e),
+                    })
+                },
+            )
+        },
+    );
+    let (jt, summary) = (jt?, summary?);
     let mut files = vec![
-        (TRAJECTORY.to_string(), trajectory_csv(run).into_bytes()),
+        (TRAJECTORY.to_string(), csv.into_bytes()),
         (JOINT_TRAJECTORY.to_string(), (jt + "\n").into_bytes()),
         (SUMMARY.to_string(), (summary + "\n").into_bytes()),
     ];

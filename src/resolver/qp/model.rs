@@ -229,17 +229,49 @@ fn constraints(
     }
 }
 
-/// Triplets → CSC (entries summed, in the order given), `m × n`.
+/// Triplets → CSC, `m × n`: the matrix Clarabel's `CscMatrix::new_from_triplets` builds,
+/// to the bit (entries in a stable order by (column, row), repeated entries summed left to
+/// right), by a counting sort on the columns and a stable sort of each column's few rows.
+/// Hand-written because the generic comparison sort there was ~10 % of an SQP iteration
+/// (`perf record` of `cargo bench --bench resolver -- sqp_one`); tested against it.
 fn csc(m: usize, n: usize, t: Vec<(usize, usize, f64)>) -> CscMatrix<f64> {
-    let mut rows = Vec::with_capacity(t.len());
-    let mut cols = Vec::with_capacity(t.len());
-    let mut vals = Vec::with_capacity(t.len());
-    for (r, c, v) in t {
-        rows.push(r);
-        cols.push(c);
-        vals.push(v);
+    // start[c]..start[c + 1]: the entries of column c.
+    let mut start = vec![0usize; n + 1];
+    for &(_, c, _) in &t {
+        start[c + 1] += 1;
     }
-    CscMatrix::new_from_triplets(m, n, rows, cols, vals)
+    for c in 0..n {
+        start[c + 1] += start[c];
+    }
+    let mut next = start.clone();
+    let mut entries = vec![(0usize, 0.0f64); t.len()];
+    for &(r, c, v) in &t {
+        entries[next[c]] = (r, v);
+        next[c] += 1;
+    }
+    let mut colptr = Vec::with_capacity(n + 1);
+    let mut rowval = Vec::with_capacity(t.len());
+    let mut nzval: Vec<f64> = Vec::with_capacity(t.len());
+    colptr.push(0);
+    for c in 0..n {
+        let col = &mut entries[start[c]..start[c + 1]];
+        col.sort_by_key(|e| e.0); // stable
+        let first = rowval.len();
+        for &(r, v) in col.iter() {
+            match (rowval.len() > first).then(|| rowval[rowval.len() - 1]) {
+                Some(last) if last == r => {
+                    let at = nzval.len() - 1;
+                    nzval[at] += v;
+                }
+                _ => {
+                    rowval.push(r);
+                    nzval.push(v);
+                }
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(m, n, colptr, rowval, nzval)
 }
 
 /// The assembled QP, in Clarabel's form.
@@ -374,4 +406,46 @@ pub(crate) fn assemble_with_acceleration(
     };
     con.rows = row;
     model(obj, con, cols)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::csc;
+    use clarabel::algebra::CscMatrix;
+    use rand::{Rng, SeedableRng};
+
+    /// `csc` against Clarabel's `new_from_triplets`, to the bit, on random triplets with
+    /// many repeated entries (in random order, so that the summation order shows), empty
+    /// columns and rows, and no triplet at all.
+    #[test]
+    fn csc_is_new_from_triplets_to_the_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for (m, n, count) in [(1, 1, 0), (5, 3, 40), (40, 60, 500), (300, 200, 3000)] {
+            let t: Vec<(usize, usize, f64)> = (0..count)
+                .map(|_| {
+                    (
+                        rng.gen_range(0..m),
+                        rng.gen_range(0..n / 2 + 1).min(n - 1),
+                        rng.gen_range(-1.0..1.0) * 10f64.powi(rng.gen_range(-8..8)),
+                    )
+                })
+                .collect();
+            let ours = csc(m, n, t.clone());
+            let (i, j, v) = t.into_iter().fold(
+                (Vec::new(), Vec::new(), Vec::new()),
+                |(mut i, mut j, mut v), (r, c, x)| {
+                    i.push(r);
+                    j.push(c);
+                    v.push(x);
+                    (i, j, v)
+                },
+            );
+            let theirs = CscMatrix::new_from_triplets(m, n, i, j, v);
+            assert_eq!((ours.m, ours.n), (theirs.m, theirs.n));
+            assert_eq!(ours.colptr, theirs.colptr, "{m}×{n}");
+            assert_eq!(ours.rowval, theirs.rowval, "{m}×{n}");
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&ours.nzval), bits(&theirs.nzval), "{m}×{n}");
+        }
+    }
 }
