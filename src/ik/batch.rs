@@ -35,7 +35,32 @@ use crate::jacobian::{omega_planar, WristSq};
 use crate::joints::Joints;
 use std::f64::consts::PI;
 
-/// Candidates solved side by side: two AVX vectors (four SSE2 ones) of f64. 8 measured
+/// The instruction sets the batched loop is compiled for, fastest first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Isa {
+    Avx512,
+    Avx2,
+    Portable,
+}
+
+impl Isa {
+    pub(crate) const ALL: [Isa; 3] = [Isa::Avx512, Isa::Avx2, Isa::Portable];
+
+    /// Whether this CPU runs the copy for `self`.
+    pub(crate) fn available(self) -> bool {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            Isa::Portable => true,
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+}
+
+/// Candidates solved side by side: one AVX-512 vector, two AVX ones (four SSE2 ones) of f64. 8 measured
 /// faster than 4 (more independent chains in flight) and than 16 (register spills).
 pub const LANES: usize = 8;
 
@@ -149,13 +174,50 @@ impl IkProblem {
         branch: Branch,
         each: impl FnMut(usize, Option<(IkSolution, f64)>),
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above). The AVX2 copy of the loop
-            // computes the same IEEE operations (no fused multiply-add), so the same bits.
-            unsafe { self.solve_batch_avx2(phis, branch, each) };
-            return;
+        let isa = Isa::ALL
+            .into_iter()
+            .find(|i| i.available())
+            .unwrap_or(Isa::Portable);
+        self.solve_batch_on(isa, phis, branch, each);
+    }
+
+    /// [`Self::solve_batch`] with the copy of the loop compiled for `isa` (the portable one
+    /// if the CPU lacks it). Every copy computes the same IEEE operations (no fused
+    /// multiply-add: Rust does not contract a·b + c), so the same bits; the tests run each.
+    pub(crate) fn solve_batch_on(
+        &self,
+        isa: Isa,
+        phis: &PhiBatch,
+        branch: Branch,
+        each: impl FnMut(usize, Option<(IkSolution, f64)>),
+    ) {
+        match isa {
+            // SAFETY: the CPU has AVX-512F (`available` checked it).
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 if isa.available() => unsafe {
+                self.solve_batch_avx512(phis, branch, each)
+            },
+            // SAFETY: the CPU has AVX2 (`available` checked it).
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 if isa.available() => unsafe { self.solve_batch_avx2(phis, branch, each) },
+            _ => self.solve_batch_lanes(phis, branch, each),
         }
+    }
+
+    /// [`Self::solve_batch_lanes`] compiled for AVX-512F: the [`LANES`] = 8 lanes in one
+    /// 512-bit vector instead of two AVX2 ones, 1.5× faster on the candidate grid
+    /// (BENCHMARKS.md).
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn solve_batch_avx512(
+        &self,
+        phis: &PhiBatch,
+        branch: Branch,
+        each: impl FnMut(usize, Option<(IkSolution, f64)>),
+    ) {
         self.solve_batch_lanes(phis, branch, each);
     }
 
@@ -350,11 +412,11 @@ mod tests {
     fn compare(prob: &IkProblem, phis: &[f64]) -> (usize, usize) {
         let batch = PhiBatch::new(phis);
         let (mut solved, mut none) = (0, 0);
-        // Both copies of the loop: the one `solve_batch` dispatches to here (AVX2 where the
-        // CPU has it) and the portable one.
-        for (branch, portable) in Branch::ALL
+        // Every copy of the loop this CPU runs (AVX-512, AVX2, portable).
+        let isas: Vec<Isa> = Isa::ALL.into_iter().filter(|i| i.available()).collect();
+        for (branch, isa) in Branch::ALL
             .into_iter()
-            .flat_map(|b| [(b, false), (b, true)])
+            .flat_map(|b| isas.iter().map(move |&i| (b, i)))
         {
             let mut seen = 0;
             let check = |k: usize, got: Option<(IkSolution, f64)>| {
@@ -382,11 +444,7 @@ mod tests {
                     (g, w) => panic!("φ = {} on {branch}: batch {g:?}, scalar {w:?}", phis[k]),
                 }
             };
-            if portable {
-                prob.solve_batch_lanes(&batch, branch, check);
-            } else {
-                prob.solve_batch(&batch, branch, check);
-            }
+            prob.solve_batch_on(isa, &batch, branch, check);
             assert_eq!(seen, phis.len());
         }
         (solved, none)
