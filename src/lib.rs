@@ -59,6 +59,7 @@ mod fastmath;
 pub mod fk;
 mod hugepages;
 pub mod ik;
+mod isa;
 pub mod jacobian;
 pub mod joint_trajectory;
 pub mod joints;

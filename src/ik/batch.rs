@@ -31,34 +31,10 @@
 
 use super::{Branch, IkProblem, IkSolution, Sign, SplitColumn, WRIST_ALIGNED_TOL};
 use crate::fastmath::{atan2_core, atan2_is_edge, sin_cos};
+use crate::isa::Isa;
 use crate::jacobian::{omega_planar, WristSq};
 use crate::joints::Joints;
 use std::f64::consts::PI;
-
-/// The instruction sets the batched loop is compiled for, fastest first.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Isa {
-    Avx512,
-    Avx2,
-    Portable,
-}
-
-impl Isa {
-    pub(crate) const ALL: [Isa; 3] = [Isa::Avx512, Isa::Avx2, Isa::Portable];
-
-    /// Whether this CPU runs the copy for `self`.
-    pub(crate) fn available(self) -> bool {
-        match self {
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
-            Isa::Portable => true,
-            #[cfg(not(target_arch = "x86_64"))]
-            _ => false,
-        }
-    }
-}
 
 /// Candidates solved side by side: one AVX-512 vector, two AVX ones (four SSE2 ones) of f64. 8 measured
 /// faster than 4 (more independent chains in flight) and than 16 (register spills).
@@ -174,11 +150,7 @@ impl IkProblem {
         branch: Branch,
         each: impl FnMut(usize, Option<(IkSolution, f64)>),
     ) {
-        let isa = Isa::ALL
-            .into_iter()
-            .find(|i| i.available())
-            .unwrap_or(Isa::Portable);
-        self.solve_batch_on(isa, phis, branch, each);
+        self.solve_batch_on(Isa::best(), phis, branch, each);
     }
 
     /// [`Self::solve_batch`] with the copy of the loop compiled for `isa` (the portable one
@@ -413,7 +385,7 @@ mod tests {
         let batch = PhiBatch::new(phis);
         let (mut solved, mut none) = (0, 0);
         // Every copy of the loop this CPU runs (AVX-512, AVX2, portable).
-        let isas: Vec<Isa> = Isa::ALL.into_iter().filter(|i| i.available()).collect();
+        let isas = Isa::available_all();
         for (branch, isa) in Branch::ALL
             .into_iter()
             .flat_map(|b| isas.iter().map(move |&i| (b, i)))

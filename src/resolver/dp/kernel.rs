@@ -9,6 +9,7 @@
 //! first column.
 
 use super::within_step;
+use crate::isa::Isa;
 use crate::resolver::candidates::CandidateGrid;
 use crate::resolver::cost::{step_cost, Weights};
 use std::f64::consts::PI;
@@ -18,8 +19,13 @@ use std::f64::consts::PI;
 #[cfg(all(test, feature = "config"))]
 pub(super) const DP_CHUNK: usize = 256;
 
-/// Columns relaxed together, their running minima kept in registers (one AVX2 vector).
-pub(super) const BLOCK: usize = 4;
+/// Columns relaxed together, their running minima kept in registers (one AVX-512 vector,
+/// two AVX2 ones); the row buffers carry this many spare positions at the end.
+pub(super) const BLOCK: usize = 8;
+
+/// Columns per AVX2 vector.
+#[cfg(target_arch = "x86_64")]
+const AVX2_LANES: usize = 4;
 
 /// One row of the grid in structure-of-arrays form (one array per joint): position t holds
 /// column (t − pad) mod m, so a buffer longer than the row repeats the circle and the
@@ -278,6 +284,21 @@ impl RowModel<'_> {
         best: &mut [f64],
         best_d: &mut [f64],
     ) -> bool {
+        self.relax_isa(Isa::best(), prev, cur, pp0, cp0, best, best_d)
+    }
+
+    /// [`Self::relax`] with the kernel compiled for `isa` (for the tests, which run each).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn relax_isa(
+        &self,
+        isa: Isa,
+        prev: &RowSoa,
+        cur: &RowSoa,
+        pp0: usize,
+        cp0: usize,
+        best: &mut [f64],
+        best_d: &mut [f64],
+    ) -> bool {
         if !(prev.in_range && cur.in_range) {
             return true;
         }
@@ -293,57 +314,52 @@ impl RowModel<'_> {
         {
             return true;
         }
-        let terms = Terms::of(self.weights, &self.speed_step);
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above) and every read is within the
-            // rows (checked above).
-            unsafe {
-                dispatch_terms!(terms, relax_avx2, self, prev, cur, pp0, cp0, best, best_d);
-            }
-            return false;
-        }
-        dispatch_terms!(
-            terms,
-            relax_portable,
-            self,
-            prev,
-            cur,
-            pp0,
-            cp0,
-            best,
-            best_d
-        );
+        self.relax_on(isa, prev, cur, pp0, cp0, best, best_d);
         false
     }
 
-    /// [`Self::relax`] without the AVX2 copy (for the tests).
-    #[cfg(all(test, feature = "config"))]
-    pub(super) fn relax_lanes(
+    /// The kernel of [`Self::relax`] compiled for `isa` (the portable one where the CPU
+    /// lacks it); the reads must have been checked by the caller.
+    #[allow(clippy::too_many_arguments)]
+    fn relax_on(
         &self,
+        isa: Isa,
         prev: &RowSoa,
         cur: &RowSoa,
         pp0: usize,
         cp0: usize,
         best: &mut [f64],
         best_d: &mut [f64],
-    ) -> bool {
-        if !(prev.in_range && cur.in_range) {
-            return true;
-        }
+    ) {
         let terms = Terms::of(self.weights, &self.speed_step);
-        dispatch_terms!(
-            terms,
-            relax_portable,
-            self,
-            prev,
-            cur,
-            pp0,
-            cp0,
-            best,
-            best_d
-        );
-        false
+        match isa {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 if isa.available() => {
+                // SAFETY: the CPU has AVX-512F (`available` checked it) and every read is
+                // within the rows (checked by `relax`).
+                unsafe {
+                    dispatch_terms!(terms, relax_avx512, self, prev, cur, pp0, cp0, best, best_d);
+                }
+            }
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 if isa.available() => {
+                // SAFETY: as above, for AVX2.
+                unsafe {
+                    dispatch_terms!(terms, relax_avx2, self, prev, cur, pp0, cp0, best, best_d);
+                }
+            }
+            _ => dispatch_terms!(
+                terms,
+                relax_portable,
+                self,
+                prev,
+                cur,
+                pp0,
+                cp0,
+                best,
+                best_d
+            ),
+        }
     }
 }
 
@@ -440,7 +456,7 @@ unsafe fn relax_avx2<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
     let pq: [*const f64; 7] = std::array::from_fn(|j| prev.q[j].as_ptr());
     let pv = prev.v.as_ptr();
     let cqp: [*const f64; 7] = std::array::from_fn(|j| cur.q[j].as_ptr().add(cp0));
-    for k in (0..len).step_by(BLOCK) {
+    for k in (0..len).step_by(AVX2_LANES) {
         let cq: [__m256d; 7] = std::array::from_fn(|j| _mm256_loadu_pd(cqp[j].add(k)));
         let mut bb = inf;
         let mut bd = _mm256_setzero_pd();
@@ -485,11 +501,99 @@ unsafe fn relax_avx2<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
             bb = _mm256_blendv_pd(bb, cand, ok);
             bd = _mm256_blendv_pd(bd, d, ok);
         }
-        let n_here = BLOCK.min(len - k);
-        let mut ob = [0.0; BLOCK];
-        let mut od = [0.0; BLOCK];
+        let n_here = AVX2_LANES.min(len - k);
+        let mut ob = [0.0; AVX2_LANES];
+        let mut od = [0.0; AVX2_LANES];
         _mm256_storeu_pd(ob.as_mut_ptr(), bb);
         _mm256_storeu_pd(od.as_mut_ptr(), bd);
+        best[k..k + n_here].copy_from_slice(&ob[..n_here]);
+        best_d[k..k + n_here].copy_from_slice(&od[..n_here]);
+    }
+}
+
+/// The kernel of [`RowModel::relax`] with AVX-512F intrinsics, eight columns per vector:
+/// the operations of [`relax_avx2`] lane for lane (compares into mask registers, blends by
+/// mask), so the same bits.
+///
+/// # Safety
+/// The CPU must support AVX-512F, and the rows must hold every position read (checked by
+/// [`RowModel::relax`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn relax_avx512<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
+    model: &RowModel,
+    prev: &RowSoa,
+    cur: &RowSoa,
+    pp0: usize,
+    cp0: usize,
+    best: &mut [f64],
+    best_d: &mut [f64],
+) {
+    use std::arch::x86_64::*;
+    const LANES: usize = 8;
+    let len = best.len();
+    let w = model.weights;
+    let pi = _mm512_set1_pd(PI);
+    let two_pi = _mm512_set1_pd(2.0 * PI);
+    let inf = _mm512_set1_pd(f64::INFINITY);
+    let scale = _mm512_set1_pd(model.scale);
+    let w_travel = _mm512_set1_pd(w.travel);
+    let w_hold = _mm512_set1_pd(w.theta2_hold);
+    let wj: [__m512d; 7] = std::array::from_fn(|j| _mm512_set1_pd(w.joint_weights[j]));
+    let lim: [__m512d; 7] = std::array::from_fn(|j| _mm512_set1_pd(model.speed_step[j]));
+    let pq: [*const f64; 7] = std::array::from_fn(|j| prev.q[j].as_ptr());
+    let pv = prev.v.as_ptr();
+    let cqp: [*const f64; 7] = std::array::from_fn(|j| cur.q[j].as_ptr().add(cp0));
+    for k in (0..len).step_by(LANES) {
+        let cq: [__m512d; 7] = std::array::from_fn(|j| _mm512_loadu_pd(cqp[j].add(k)));
+        let mut bb = inf;
+        let mut bd = _mm512_setzero_pd();
+        for (off, &sm) in model.smooth.iter().enumerate() {
+            let d = _mm512_set1_pd(off as f64 - model.k_win as f64);
+            let base = pp0 + k + off;
+            let mut travel = _mm512_setzero_pd();
+            let mut bad: __mmask8 = 0;
+            let mut d2 = _mm512_setzero_pd();
+            for j in 0..7 {
+                let x = _mm512_sub_pd(cq[j], _mm512_loadu_pd(pq[j].add(base)));
+                let a = _mm512_abs_pd(x);
+                let far = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, pi);
+                let dj = _mm512_mask_blend_pd(far, a, _mm512_sub_pd(two_pi, a));
+                let sq = if UNIT {
+                    _mm512_mul_pd(dj, dj)
+                } else {
+                    _mm512_mul_pd(_mm512_mul_pd(wj[j], dj), dj)
+                };
+                travel = _mm512_add_pd(travel, sq);
+                if LIMITED {
+                    // Not (|Δθ_j| ≤ limit): NaN counts as over, as in `within_step`.
+                    bad |= _mm512_cmp_pd_mask::<_CMP_NLE_UQ>(dj, lim[j]);
+                }
+                if HOLD && j == 1 {
+                    d2 = dj;
+                }
+            }
+            let mut step = _mm512_mul_pd(w_travel, travel);
+            if HOLD {
+                step = _mm512_add_pd(step, _mm512_mul_pd(w_hold, _mm512_mul_pd(d2, d2)));
+            }
+            let e = _mm512_mul_pd(scale, _mm512_add_pd(step, _mm512_set1_pd(sm)));
+            let vp = _mm512_loadu_pd(pv.add(base));
+            let cand = _mm512_add_pd(vp, e);
+            // vp finite: |vp| < ∞ (false for NaN).
+            let finite = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(vp), inf);
+            let mut ok = finite & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(cand, bb);
+            if LIMITED {
+                ok &= !bad;
+            }
+            bb = _mm512_mask_blend_pd(ok, bb, cand);
+            bd = _mm512_mask_blend_pd(ok, bd, d);
+        }
+        let n_here = LANES.min(len - k);
+        let mut ob = [0.0; LANES];
+        let mut od = [0.0; LANES];
+        _mm512_storeu_pd(ob.as_mut_ptr(), bb);
+        _mm512_storeu_pd(od.as_mut_ptr(), bd);
         best[k..k + n_here].copy_from_slice(&ob[..n_here]);
         best_d[k..k + n_here].copy_from_slice(&od[..n_here]);
     }

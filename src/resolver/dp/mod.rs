@@ -374,6 +374,7 @@ mod tests {
     use super::kernel::{RowSoa, DP_CHUNK};
     use super::*;
     use crate::config;
+    use crate::isa::Isa;
     use crate::resolver::{candidates, BranchChoice};
     use std::path::Path;
 
@@ -431,7 +432,7 @@ mod tests {
         w: &Weights,
         st: &ResolverSettings,
         bare: bool,
-        portable: bool,
+        isa: Isa,
     ) -> usize {
         let m = g.cols();
         let k_win = window(st.max_phi_step, m);
@@ -471,11 +472,7 @@ mod tests {
                 .zip(d1.chunks_mut(DP_CHUNK))
                 .enumerate()
             {
-                fell_back |= if portable {
-                    model.relax_lanes(&prev, &cur, c * DP_CHUNK, c * DP_CHUNK, b, d)
-                } else {
-                    model.relax(&prev, &cur, c * DP_CHUNK, c * DP_CHUNK, b, d)
-                };
+                fell_back |= model.relax_isa(isa, &prev, &cur, c * DP_CHUNK, c * DP_CHUNK, b, d);
             }
             model.relax_scalar(g, i, 0, prev.v(0, m + 2 * k_win), &mut b2, &mut d2);
             if !fell_back {
@@ -507,13 +504,24 @@ mod tests {
         finite
     }
 
+    /// Every copy of the kernel against the scalar rows, to the bit: Cases 3 and 1, and
+    /// Case 3 with the joints of each row made equal, where offsets ±d tie exactly (the
+    /// lowest offset must win, as in the scalar rows).
     #[test]
     fn kernel_rows_match_the_scalar_rows_to_the_bit() {
-        for (name, n, m) in [
-            ("configs/case3.toml", 120, 720),
-            ("configs/case1.toml", 100, 1000),
+        for (name, n, m, flat) in [
+            ("configs/case3.toml", 120, 720, false),
+            ("configs/case1.toml", 100, 1000, false),
+            ("configs/case3.toml", 60, 360, true),
         ] {
-            let (p, s, g) = case(name, n, m);
+            let (p, s, mut g) = case(name, n, m);
+            if flat {
+                for row in g.joints.chunks_mut(m) {
+                    if let Some(&q) = row.iter().find(|q| q[0].is_finite()) {
+                        row.fill(q);
+                    }
+                }
+            }
             let mut settings = p.settings.clone();
             let mut w = settings.weights;
             w.travel = 1.0;
@@ -525,8 +533,12 @@ mod tests {
             ] {
                 settings = settings.modified(|b| b.qp.max_joint_speed = speed).unwrap();
                 w.theta2_hold = hold;
-                for (bare, portable) in [(false, false), (true, false), (true, true)] {
-                    let finite = rows_agree(&g, &s, &w, &settings, bare, portable);
+                // Every copy of the kernel this CPU runs, on V and on bare edge costs.
+                for (bare, isa) in [false, true]
+                    .into_iter()
+                    .flat_map(|b| Isa::available_all().into_iter().map(move |i| (b, i)))
+                {
+                    let finite = rows_agree(&g, &s, &w, &settings, bare, isa);
                     assert!(finite > 10 * n, "{name}: only {finite} cells compared");
                 }
             }
