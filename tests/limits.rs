@@ -82,7 +82,7 @@ fn auto_reports_every_branch_and_chooses_the_lowest_final_cost() {
                 assert!((wt - p.settings.weights.travel * ut).abs() < 1e-12, "{b}");
                 assert!(b["omega_min"].as_f64().unwrap() > 0.0, "{b}");
                 assert!(b["travel"].as_f64().unwrap() > 0.0, "{b}");
-                if best.as_ref().map_or(true, |(t, _)| total < *t) {
+                if best.as_ref().is_none_or(|(t, _)| total < *t) {
                     best = Some((total, b["branch"].clone()));
                 }
             }

@@ -175,7 +175,7 @@ fn jacobian_at_the_tcp_matches_central_differences_and_keeps_omega() {
 fn brute(q: f64, seed: f64, l: Option<JointLimit>) -> Option<f64> {
     (-6..=6)
         .map(|k| q + 2.0 * PI * f64::from(k))
-        .filter(|v| l.map_or(true, |l| *v >= l.min() && *v <= l.max()))
+        .filter(|v| l.is_none_or(|l| *v >= l.min() && *v <= l.max()))
         .min_by(|a, b| (a - seed).abs().total_cmp(&(b - seed).abs()))
 }
 

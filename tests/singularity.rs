@@ -542,10 +542,10 @@ fn distance_helper_and_json_shape() {
 
 fn finite_set(set: &SingularSet) -> bool {
     set.sw_len.is_finite()
-        && set.off_plane.map_or(true, f64::is_finite)
+        && set.off_plane.is_none_or(f64::is_finite)
         && set
             .feasible
-            .map_or(true, |f| f.lo().is_finite() && f.hi().is_finite())
+            .is_none_or(|f| f.lo().is_finite() && f.hi().is_finite())
         && set
             .singular_phis
             .iter()

@@ -177,7 +177,7 @@ pub(crate) fn lowest(totals: &[Option<f64>]) -> Option<(usize, Option<(usize, f6
     let mut best: Option<usize> = None;
     for (i, t) in totals.iter().enumerate() {
         if let Some(t) = t {
-            if best.map_or(true, |b| totals[b].map_or(true, |tb| *t < tb)) {
+            if best.is_none_or(|b| totals[b].is_none_or(|tb| *t < tb)) {
                 best = Some(i);
             }
         }
@@ -187,7 +187,7 @@ pub(crate) fn lowest(totals: &[Option<f64>]) -> Option<(usize, Option<(usize, f6
     let mut second: Option<(usize, f64)> = None;
     for (i, t) in totals.iter().enumerate() {
         if let (true, Some(t)) = (i != b, t) {
-            if second.map_or(true, |(_, d)| t - tb < d) {
+            if second.is_none_or(|(_, d)| t - tb < d) {
                 second = Some((i, t - tb));
             }
         }

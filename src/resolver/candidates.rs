@@ -92,7 +92,7 @@ impl RowStats {
         let mut max = 0.0;
         for (k, (c, &w)) in cells.iter().zip(omega).enumerate() {
             if *c == Cell::Admissible {
-                if best.map_or(true, |(_, b)| w > b) {
+                if best.is_none_or(|(_, b)| w > b) {
                     best = Some((k, w));
                 }
                 max = f64::max(max, w);
@@ -615,7 +615,7 @@ mod tests {
                     let mut best: Option<(usize, f64)> = None;
                     for k in 0..g.cols() {
                         let w = g.omega[g.idx(i, k)];
-                        if g.admissible(i, k) && best.map_or(true, |(_, b)| w > b) {
+                        if g.admissible(i, k) && best.is_none_or(|(_, b)| w > b) {
                             best = Some((k, w));
                         }
                     }

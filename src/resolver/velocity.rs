@@ -284,7 +284,7 @@ fn start_configuration(
         for &phi in &phis {
             let (cell, w, q) = evaluate_cell(arm, prob, set, settings, phi, b);
             last = cell;
-            if cell == Cell::Admissible && best.as_ref().map_or(true, |x| w > x.3) {
+            if cell == Cell::Admissible && best.as_ref().is_none_or(|x| w > x.3) {
                 best = Some((b, phi, q, w));
             }
         }

@@ -214,8 +214,8 @@ pub fn numeric_singular_phis(
             if !v.is_finite() {
                 continue;
             }
-            let is_min = left.map_or(true, |(l, _)| v < values[l])
-                && right.map_or(true, |(r, _)| v <= values[r]);
+            let is_min = left.is_none_or(|(l, _)| v < values[l])
+                && right.is_none_or(|(r, _)| v <= values[r]);
             if !is_min {
                 continue;
             }

@@ -244,7 +244,7 @@ impl SingularSet {
         let mut best: Option<(&SingularPhi, f64)> = None;
         for s in self.for_branch(branch) {
             let d = s.distance(phi);
-            if best.map_or(true, |(_, bd)| d < bd) {
+            if best.is_none_or(|(_, bd)| d < bd) {
                 best = Some((s, d));
             }
         }

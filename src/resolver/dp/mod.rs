@@ -334,7 +334,7 @@ pub fn theta2_constant(
     let mut best: Option<(usize, f64)> = None;
     for (k, s) in scored.iter().enumerate() {
         if let Ok(c) = s {
-            if best.map_or(true, |(_, b)| *c < b) {
+            if best.is_none_or(|(_, b)| *c < b) {
                 best = Some((k, *c));
             }
         }
