@@ -2,7 +2,7 @@
 //!
 //! The position method (candidate grid, DP, SQP; configs/case3.toml as it is), the online
 //! method (the same settings streamed through a lookahead window of `[online] horizon`
-//! samples, default 50), and the
+//! samples, default 50, and of 4× that), and the
 //! velocity-level baseline (resolved-rate control with the pseudo-inverse, pose-error
 //! feedback k_p and a null-space step k_ω·∇ω), started from the position method's first
 //! configuration (same φ, same branch), with its default settings and with a few variations
@@ -79,14 +79,19 @@ fn main() -> Result<(), redres::Error> {
         ),
     ];
     let mut rows = vec![("position (grid + DP + SQP)".to_string(), pos, pos_t)];
-    let mut o = p.clone();
-    o.settings = o.settings.modified(|s| s.method = Method::Online)?;
-    let (online, online_t) = timed(&o)?;
-    let name = format!(
-        "online (H = {}, DP + 1 SQP step per sample)",
-        o.settings.online.horizon
-    );
-    rows.push((name, online, online_t));
+    // The configured horizon, and a 4× longer one: the look-ahead trades latency (and the
+    // delay before a pose's joints are emitted) for closeness to the offline path.
+    let horizon = p.settings.online.horizon;
+    for h in [horizon, 4 * horizon] {
+        let mut o = p.clone();
+        o.settings = o.settings.modified(|s| {
+            s.method = Method::Online;
+            s.online.horizon = h;
+        })?;
+        let (online, online_t) = timed(&o)?;
+        let name = format!("online (H = {h}, DP + 1 SQP step per sample)");
+        rows.push((name, online, online_t));
+    }
     for (name, v) in variants {
         let mut q = p.clone();
         q.settings = q.settings.modified(|s| {
