@@ -76,6 +76,22 @@ pub(crate) fn atan2_core(y: f64, x: f64) -> f64 {
     r.copysign(y)
 }
 
+/// [`atan2`] of `N` independent pairs, lane by lane: the same operations per lane (so the
+/// same bits as `N` calls), laid out so that the compiler can run the lanes in one vector.
+/// The rare edge lanes (a zero or non-finite argument) go to libm as in [`atan2`].
+#[inline(always)]
+#[must_use]
+pub fn atan2_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
+    let core: [f64; N] = std::array::from_fn(|l| atan2_core(y[l], x[l]));
+    std::array::from_fn(|l| {
+        if atan2_is_edge(y[l], x[l]) {
+            y[l].atan2(x[l])
+        } else {
+            core[l]
+        }
+    })
+}
+
 // Cephes sin/cos (S. L. Moshier): polynomials on [−π/4, π/4] after reduction by π/2
 // split in three parts (Cody–Waite), exact for |x| up to ~1e5·π.
 const SINCOF: [f64; 6] = [

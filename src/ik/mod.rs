@@ -37,7 +37,7 @@ pub use recover::{recover, Recovered};
 
 use crate::arm::Arm;
 use crate::error::{check_finite, Error, Result};
-use crate::fastmath::atan2;
+use crate::fastmath::{atan2, atan2_lanes};
 use crate::jacobian::{omega_planar, WristSq};
 use crate::joints::{wrap_to_pi, Joints};
 use crate::pose::Pose;
@@ -273,10 +273,12 @@ impl IkProblem {
         // which sit on the critical path.
         let q = (ew[0] * ew[0] + ew[1] * ew[1]) * self.inv_d4 * self.inv_d4;
         let inv_ew = self.inv_d4 * (1.5 - 0.5 * q);
-        // θ3: angle from SA to AE about z₂ = k (counter-clockwise in (h, v)).
-        let theta3 = atan2(cross2(pl.a, ae), dot2(pl.a, ae));
-        // θ4: angle from AE to x₄ = rot90(EW)/|EW| about z₄ = k.
-        let theta4 = atan2(dot2(ae, ew), -cross2(ae, ew));
+        // θ3: angle from SA to AE about z₂ = k (counter-clockwise in (h, v)); θ4: angle from
+        // AE to x₄ = rot90(EW)/|EW| about z₄ = k. Side by side (independent).
+        let [theta3, theta4] = atan2_lanes(
+            [cross2(pl.a, ae), dot2(ae, ew)],
+            [dot2(pl.a, ae), -cross2(ae, ew)],
+        );
         // EW = d4·(s234·u − c234·z₀) for GK1 = +1.
         let (c234, s234) = (-ew[1] * inv_ew, ew[0] * inv_ew);
         let a = &self.cols[2];
@@ -316,9 +318,6 @@ impl IkProblem {
             return ([wrap_to_pi(t5), t6, wrap_to_pi(t7)], true);
         }
         let o47 = [x4(o), y4(o), o.k];
-        let t6 = atan2(s6_sq.sqrt(), ay);
-        // a₄₇ = (c5·s6, c6, s5·s6) with s6 > 0 for GK3 = +1.
-        let t5 = atan2(az, ax);
         // (a_x, a_y, a_z) is a unit vector: s6² + c6² = 1 up to round-off; one Newton step.
         let inv_n6 = 1.5 - 0.5 * (s6_sq + ay * ay);
         let c6 = ay * inv_n6;
@@ -331,7 +330,9 @@ impl IkProblem {
         let dot3 = |p: [f64; 3], q: [f64; 3]| p[0] * q[0] + p[1] * q[1] + p[2] * q[2];
         let s7 = dot3(m2, n47) - dot3(m0, o47);
         let c7 = dot3(m0, n47) + dot3(m2, o47);
-        ([t5, t6, atan2(s7, c7)], false)
+        // θ6, θ5 (a₄₇ = (c5·s6, c6, s5·s6) with s6 > 0 for GK3 = +1) and θ7 side by side.
+        let [t6, t5, t7, _] = atan2_lanes([s6_sq.sqrt(), az, s7, 1.0], [ay, ax, c7, 1.0]);
+        ([t5, t6, t7], false)
     }
 
     /// Put the joints together for (GK1, elbow, wrist), mapping the GK1 = +1 quantities.
