@@ -51,7 +51,7 @@
 
 use super::candidates::{self, evaluate_row, exclude_below, Cell, PathRows, RowOut};
 use super::cost::step_cost;
-use super::dp::{circular_run, joint_step_limit_dt, window, within_step, BandRelax};
+use super::dp::{circular_run, joint_step_limit_dt, window, within_step, BandRelax, BandRow};
 use super::qp::{refine_rows, WindowProblem};
 use super::verify::resolved_sample;
 use super::{HoldTheta2, ResolvedSample, ResolverSettings};
@@ -104,6 +104,8 @@ struct Row {
     cells: Vec<Cell>,
     omega: Vec<f64>,
     joints: Vec<[f64; 7]>,
+    /// The joints in the window DP's layout.
+    soa: BandRow,
     emitted: Option<ResolvedSample>,
     phi: f64,
 }
@@ -329,6 +331,7 @@ impl OnlineResolver {
             cells: vec![Cell::Infeasible; m],
             omega: vec![0.0; m],
             joints: vec![[0.0; 7]; m],
+            soa: BandRow::new(m, self.k_win),
             emitted: None,
             phi: 0.0,
         });
@@ -349,6 +352,7 @@ impl OnlineResolver {
             &self.batch,
             out,
         );
+        row.soa.load(&row.joints);
         row
     }
 
@@ -651,7 +655,8 @@ impl OnlineResolver {
         let mut best = vec![0.0; m];
         let mut best_d = vec![0.0; m];
         for j in js {
-            let (prev, cur) = (&self.rows[pinned + j - 1], &self.rows[pinned + j]);
+            let (before, after) = self.rows.split_at_mut(pinned + j);
+            let (prev, cur) = (&mut before[pinned + j - 1], &after[0]);
             // Each step's own duration (samples need not be evenly spaced in time).
             let speed_step = joint_step_limit_dt(cur.sample.t - prev.sample.t, speed);
             relax.set_speed_step(speed_step);
@@ -671,7 +676,7 @@ impl OnlineResolver {
                     continue;
                 }
                 let (b, bd) = (&mut best[..n], &mut best_d[..n]);
-                if relax.relax(&prev.joints, &self.v, &cur.joints, k0, b, bd) {
+                if relax.relax(&mut prev.soa, &self.v, &cur.soa, k0, b, bd) {
                     // A joint difference beyond the vectorised wrap's range: scalar cells.
                     for (c, col) in (k0..k0 + n).enumerate() {
                         let (bc, dc) = scalar_cell(

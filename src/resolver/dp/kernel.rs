@@ -109,6 +109,19 @@ impl RowSoa {
         self.in_range = in_range;
     }
 
+    /// V of the row (`m` columns) into positions `t0..t1` (clipped to the buffer).
+    pub(super) fn fill_v_range(&mut self, m: usize, v: &[f64], t0: usize, t1: usize) {
+        let t1 = t1.min(self.v.len());
+        let v = &v[..m];
+        let mut t = t0;
+        while t < t1 {
+            let k = (t + m - self.pad % m) % m;
+            let run = (m - k).min(t1 - t);
+            self.v[t..t + run].copy_from_slice(&v[k..k + run]);
+            t += run;
+        }
+    }
+
     /// V of the row (m columns) into every padded position.
     pub(super) fn fill_v(&mut self, v: &[f64]) {
         let m = v.len();
@@ -137,13 +150,28 @@ pub(super) struct RowModel<'a> {
     pub(super) smooth: Vec<f64>,
 }
 
+/// A row of the online method's window in the kernel's layout (K ghost columns on each
+/// side), transposed once when the row arrives: every later window relaxes it in place
+/// (transposing it again per window was a third of the time at H = 200).
+pub(crate) struct BandRow(RowSoa);
+
+impl BandRow {
+    /// A row of `m` columns for a window of ±`k_win` cells.
+    pub(crate) fn new(m: usize, k_win: usize) -> Self {
+        BandRow(RowSoa::new(m, k_win))
+    }
+
+    /// Load the joints of the row (`m` cells).
+    pub(crate) fn load(&mut self, joints: &[[f64; 7]]) {
+        let len = self.0.len();
+        self.0.fill(joints.len(), joints, None, 0, len);
+    }
+}
+
 /// The vectorised row relaxation of [`super::dynamic_programming`] on a band of columns,
-/// for the online method's window DP ([`crate::resolver::online`]): rows are loaded only
-/// over the band.
+/// for the online method's window DP ([`crate::resolver::online`]).
 pub(crate) struct BandRelax<'a> {
     model: RowModel<'a>,
-    prev: RowSoa,
-    cur: RowSoa,
     m: usize,
 }
 
@@ -159,8 +187,6 @@ impl<'a> BandRelax<'a> {
         let dphi = 2.0 * PI / m as f64;
         BandRelax {
             model: RowModel::new(weights, k_win, scale, speed_step, dphi),
-            prev: RowSoa::new(m, k_win),
-            cur: RowSoa::new(m, 0),
             m,
         }
     }
@@ -170,26 +196,24 @@ impl<'a> BandRelax<'a> {
         self.model.speed_step = speed_step;
     }
 
-    /// Relax columns `k0..k0 + best.len()` (within 0..m) of the row with joints `cur`
-    /// from the row with joints `prev` and values `v` (+∞ where not reachable). Returns
-    /// true when a joint lies outside [−π, π] (where the kernel's wrap is not exact): the
-    /// caller must then relax those columns with the scalar `step_cost`.
+    /// Relax columns `k0..k0 + best.len()` (within 0..m) of row `cur` from row `prev`, whose
+    /// V is `v` (m columns, +∞ where not reachable; copied into `prev` over the band).
+    /// Returns true when a joint lies outside [−π, π] (where the kernel's wrap is not
+    /// exact): the caller must then relax those columns with the scalar `step_cost`.
     pub(crate) fn relax(
         &mut self,
-        prev: &[[f64; 7]],
+        prev: &mut BandRow,
         v: &[f64],
-        cur: &[[f64; 7]],
+        cur: &BandRow,
         k0: usize,
         best: &mut [f64],
         best_d: &mut [f64],
     ) -> bool {
-        let (m, pad) = (self.m, self.model.k_win);
-        let len = best.len();
-        self.cur.fill(m, cur, None, k0, k0 + len + BLOCK);
-        self.prev
-            .fill(m, prev, Some(v), k0, k0 + len + 2 * pad + BLOCK);
-        self.model
-            .relax(&self.prev, &self.cur, k0, k0, best, best_d)
+        let k = self.model.k_win;
+        let t1 = k0 + best.len() + 2 * k + BLOCK;
+        prev.0.fill_v_range(self.m, v, k0, t1);
+        // Column k0 sits at position k0 + K of either row; K columns before it, at k0.
+        self.model.relax(&prev.0, &cur.0, k0, k0 + k, best, best_d)
     }
 }
 

@@ -19,8 +19,8 @@
 mod forward;
 mod kernel;
 
-pub(crate) use kernel::BandRelax;
 use kernel::RowModel;
+pub(crate) use kernel::{BandRelax, BandRow};
 
 use super::candidates::{evaluate_cell, CandidateGrid, Cell};
 use super::cost::{self, Weights};
