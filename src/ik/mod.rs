@@ -367,8 +367,9 @@ impl IkProblem {
 
     /// The joints for one branch at redundancy angle `phi` (rad).
     pub fn solve(&self, phi: f64, branch: Branch) -> Result<IkSolution> {
+        // AVX2, not AVX-512: the AVX-512 copy of this scalar code measured slower.
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if crate::isa::Isa::Avx2.available() {
             // SAFETY: the CPU has AVX2 (checked just above).
             return unsafe { self.solve_avx2(phi, branch) };
         }

@@ -19,7 +19,7 @@ use crate::resolver::ResolverSettings;
 use crate::trajectory::Sample;
 
 /// Rows a strip runs between two meetings when the columns are split.
-const STRIP_ROWS: usize = 16;
+pub(super) const STRIP_ROWS: usize = 16;
 
 /// Rows per block with a single strip (it has no halo; blocks only bound its buffers).
 const FULL_ROWS: usize = 64;
@@ -153,8 +153,8 @@ impl<'a> Strip<'a> {
         };
         let lo = o - halo(0) - k;
         let hi = (o + w + halo(0) + k + BLOCK).min(buf);
-        self.prev
-            .fill(m, grid.row_joints(i0 - 1), Some(v_prev), lo, hi);
+        self.prev.fill(m, grid.row_joints(i0 - 1), lo, hi);
+        self.prev.fill_v(m, v_prev, lo, hi);
         for r in 0..rows {
             let i = i0 + r;
             let e = halo(r);
@@ -166,7 +166,7 @@ impl<'a> Strip<'a> {
             let first = (self.first + m - e % m) % m;
             // (The kernel's last vector may read past the run: those lanes are dropped.)
             let (f0, f1) = if full { (0, buf) } else { (cp0, cp0 + len) };
-            self.cur.fill(m, grid.row_joints(i), None, f0, f1);
+            self.cur.fill(m, grid.row_joints(i), f0, f1);
             self.model.speed_step = joint_step_limit(pass.samples, i, pass.settings);
             let best = &mut self.best[..len];
             let best_d = &mut self.best_d[..len];
@@ -208,7 +208,7 @@ impl<'a> Strip<'a> {
                 block.v_rows.extend_from_slice(&self.vrow[e..e + w]);
             }
             if full {
-                self.cur.fill_v(&self.vrow[..m]);
+                self.cur.fill_v(m, &self.vrow[..m], 0, buf);
             } else {
                 self.cur.set_v(cp0, &self.vrow[..len]);
             }

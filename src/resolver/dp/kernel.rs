@@ -73,16 +73,9 @@ impl RowSoa {
         &self.v[t0..t1]
     }
 
-    /// Fill padded positions `t0..t1` (position t holds column (t − pad) mod m) from the
-    /// joints `q` of a row of `m` columns, and V from `v` if given.
-    pub(super) fn fill(
-        &mut self,
-        m: usize,
-        q: &[[f64; 7]],
-        v: Option<&[f64]>,
-        t0: usize,
-        t1: usize,
-    ) {
+    /// Fill positions `t0..t1` (clipped to the buffer; position t holds column
+    /// (t − pad) mod m) from the joints `q` of a row of `m` columns.
+    pub(super) fn fill(&mut self, m: usize, q: &[[f64; 7]], t0: usize, t1: usize) {
         let t1 = t1.min(self.v.len());
         let q = &q[..m];
         let mut in_range = true;
@@ -101,16 +94,13 @@ impl RowSoa {
                 .as_flattened()
                 .iter()
                 .fold(true, |ok, x| ok & !(x.abs() > PI));
-            if let Some(v) = v {
-                self.v[t..t + run].copy_from_slice(&v[k..k + run]);
-            }
             t += run;
         }
         self.in_range = in_range;
     }
 
     /// V of the row (`m` columns) into positions `t0..t1` (clipped to the buffer).
-    pub(super) fn fill_v_range(&mut self, m: usize, v: &[f64], t0: usize, t1: usize) {
+    pub(super) fn fill_v(&mut self, m: usize, v: &[f64], t0: usize, t1: usize) {
         let t1 = t1.min(self.v.len());
         let v = &v[..m];
         let mut t = t0;
@@ -119,19 +109,6 @@ impl RowSoa {
             let run = (m - k).min(t1 - t);
             self.v[t..t + run].copy_from_slice(&v[k..k + run]);
             t += run;
-        }
-    }
-
-    /// V of the row (m columns) into every padded position.
-    pub(super) fn fill_v(&mut self, v: &[f64]) {
-        let m = v.len();
-        let mut k = (m - self.pad % m) % m;
-        for x in self.v.iter_mut() {
-            *x = v[k];
-            k += 1;
-            if k == m {
-                k = 0;
-            }
         }
     }
 }
@@ -164,7 +141,7 @@ impl BandRow {
     /// Load the joints of the row (`m` cells).
     pub(crate) fn load(&mut self, joints: &[[f64; 7]]) {
         let len = self.0.len();
-        self.0.fill(joints.len(), joints, None, 0, len);
+        self.0.fill(joints.len(), joints, 0, len);
     }
 }
 
@@ -211,7 +188,7 @@ impl<'a> BandRelax<'a> {
     ) -> bool {
         let k = self.model.k_win;
         let t1 = k0 + best.len() + 2 * k + BLOCK;
-        prev.0.fill_v_range(self.m, v, k0, t1);
+        prev.0.fill_v(self.m, v, k0, t1);
         // Column k0 sits at position k0 + K of either row; K columns before it, at k0.
         self.model.relax(&prev.0, &cur.0, k0, k0 + k, best, best_d)
     }

@@ -123,7 +123,7 @@ pub fn dynamic_programming(
 /// Strips for a grid of `m` columns and window K on `threads` threads: one per thread while
 /// each strip stays at least [`MIN_STRIP_HALOS`] halos (R·K columns) wide, else fewer.
 fn strip_count(m: usize, k_win: usize, threads: usize) -> usize {
-    let halo = forward::block_rows(2) * k_win;
+    let halo = forward::STRIP_ROWS * k_win;
     threads.min(m / (MIN_STRIP_HALOS * halo).max(1)).max(1)
 }
 
@@ -462,8 +462,9 @@ mod tests {
         let mut finite = 0;
         for i in 1..g.rows {
             model.speed_step = joint_step_limit(s, i, st);
-            prev.fill(m, g.row_joints(i - 1), Some(&v), 0, usize::MAX);
-            cur.fill(m, g.row_joints(i), None, 0, usize::MAX);
+            prev.fill(m, g.row_joints(i - 1), 0, usize::MAX);
+            prev.fill_v(m, &v, 0, usize::MAX);
+            cur.fill(m, g.row_joints(i), 0, usize::MAX);
             let (mut b1, mut d1) = (vec![0.0; m], vec![0.0; m]);
             let (mut b2, mut d2) = (vec![0.0; m], vec![0.0; m]);
             let mut fell_back = false;
