@@ -92,6 +92,78 @@ pub fn atan2_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
     })
 }
 
+/// [`atan2_lanes`] of four pairs in one AVX vector: the operations of [`atan2_core`], lane
+/// by lane and in the same order (abs, min/max, compare, one division, the two Horner
+/// polynomials, a second division, the octant undone by selects, copysign), so the same
+/// bits; the edge lanes go to libm as in [`atan2`]. Written out with intrinsics because
+/// LLVM left `atan2_lanes` scalar in the scalar IK (`IkProblem::solve`): there the lanes
+/// cost four times the instructions.
+///
+/// # Safety
+/// The CPU must support AVX (callers hold an `isa::Avx2` token or run inside an
+/// `avx2`-enabled function).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+#[must_use]
+pub(crate) unsafe fn atan2_x4(y: [f64; 4], x: [f64; 4]) -> [f64; 4] {
+    use std::arch::x86_64::*;
+    // SAFETY (all intrinsics below): AVX is enabled on this function; the loads and the
+    // store use unaligned intrinsics on `[f64; 4]` arrays that live for the whole call.
+    let (vy, vx) = (_mm256_loadu_pd(y.as_ptr()), _mm256_loadu_pd(x.as_ptr()));
+    let sign = _mm256_set1_pd(-0.0);
+    let (ax, ay) = (_mm256_andnot_pd(sign, vx), _mm256_andnot_pd(sign, vy));
+    let (lo, hi) = (_mm256_min_pd(ax, ay), _mm256_max_pd(ax, ay));
+    let big = _mm256_cmp_pd::<_CMP_GT_OQ>(lo, _mm256_mul_pd(_mm256_set1_pd(TAN_PI_8), hi));
+    let num = _mm256_blendv_pd(lo, _mm256_sub_pd(lo, hi), big);
+    let den = _mm256_blendv_pd(hi, _mm256_add_pd(lo, hi), big);
+    let base = _mm256_and_pd(big, _mm256_set1_pd(FRAC_PI_4));
+    let more = _mm256_and_pd(big, _mm256_set1_pd(0.5 * MOREBITS));
+    let u = _mm256_div_pd(num, den);
+    let z = _mm256_mul_pd(u, u);
+    // One Horner step, acc·z + k.
+    macro_rules! step {
+        ($acc:expr, $k:expr) => {
+            _mm256_add_pd(_mm256_mul_pd($acc, z), _mm256_set1_pd($k))
+        };
+    }
+    let p = step!(
+        step!(step!(step!(_mm256_set1_pd(P[0]), P[1]), P[2]), P[3]),
+        P[4]
+    );
+    let q0 = _mm256_add_pd(z, _mm256_set1_pd(Q[0]));
+    let q = step!(step!(step!(step!(q0, Q[1]), Q[2]), Q[3]), Q[4]);
+    let frac = _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(u, z), p), q);
+    let r = _mm256_add_pd(base, _mm256_add_pd(_mm256_add_pd(frac, more), u));
+    let steep = _mm256_cmp_pd::<_CMP_GT_OQ>(ay, ax);
+    let r = _mm256_blendv_pd(r, _mm256_sub_pd(_mm256_set1_pd(FRAC_PI_2), r), steep);
+    let left = _mm256_cmp_pd::<_CMP_LT_OQ>(vx, _mm256_setzero_pd());
+    let r = _mm256_blendv_pd(r, _mm256_sub_pd(_mm256_set1_pd(PI), r), left);
+    let r = _mm256_or_pd(_mm256_andnot_pd(sign, r), _mm256_and_pd(sign, vy));
+    // Edge lanes: a zero or a non-finite argument (|·| < ∞ is false for ∞ and NaN).
+    let inf = _mm256_set1_pd(f64::INFINITY);
+    let finite = _mm256_and_pd(
+        _mm256_cmp_pd::<_CMP_LT_OQ>(ax, inf),
+        _mm256_cmp_pd::<_CMP_LT_OQ>(ay, inf),
+    );
+    let zero = _mm256_or_pd(
+        _mm256_cmp_pd::<_CMP_EQ_OQ>(vx, _mm256_setzero_pd()),
+        _mm256_cmp_pd::<_CMP_EQ_OQ>(vy, _mm256_setzero_pd()),
+    );
+    let ones = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
+    let edge = _mm256_movemask_pd(_mm256_or_pd(_mm256_xor_pd(finite, ones), zero)) != 0;
+    let mut out = [0.0; 4];
+    _mm256_storeu_pd(out.as_mut_ptr(), r);
+    if edge {
+        for l in 0..4 {
+            if atan2_is_edge(y[l], x[l]) {
+                out[l] = y[l].atan2(x[l]);
+            }
+        }
+    }
+    out
+}
+
 // Cephes sin/cos (S. L. Moshier): polynomials on [−π/4, π/4] after reduction by π/2
 // split in three parts (Cody–Waite), exact for |x| up to ~1e5·π.
 const SINCOF: [f64; 6] = [
@@ -232,5 +304,65 @@ mod tests {
             );
         }
         assert!(atan2(f64::NAN, 1.0).is_nan());
+    }
+
+    /// The AVX copy gives `atan2`'s bits in every lane: random arguments over many
+    /// magnitudes and signs, every octant boundary, and edge lanes (zeros of both signs,
+    /// infinities, NaN) mixed with ordinary ones.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx_lanes_are_atan2_to_the_bit() {
+        if !crate::isa::Isa::Avx2.available() {
+            return; // no AVX2: nothing on this CPU runs the copy
+        }
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        let check = |y: [f64; 4], x: [f64; 4]| {
+            // SAFETY: AVX2 checked above.
+            let v = unsafe { super::atan2_x4(y, x) };
+            for l in 0..4 {
+                assert!(
+                    same(v[l], atan2(y[l], x[l])),
+                    "lane {l}: atan2({}, {})",
+                    y[l],
+                    x[l]
+                );
+            }
+        };
+        let mut s: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        let arg = |next: &mut dyn FnMut() -> u64| {
+            let a = (next() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0;
+            a * 2f64.powi(((next() % 60) as i32) - 30)
+        };
+        for _ in 0..250_000 {
+            let y = [0; 4].map(|_| arg(&mut next));
+            let x = [0; 4].map(|_| arg(&mut next));
+            check(y, x);
+        }
+        let t = super::TAN_PI_8;
+        let special = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            t,
+            -t,
+            1.0 / t,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            1e-300,
+            -1e300,
+        ];
+        for &a in &special {
+            for &b in &special {
+                check([a, 0.5, b, -2.0], [b, -0.25, a, 3.0]);
+            }
+        }
     }
 }

@@ -45,6 +45,48 @@ use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 use std::f64::consts::PI;
 
+/// How the IK runs its independent atan2 calls side by side (the same bits either way).
+trait Atan2Lanes: Copy {
+    fn atan2_2(self, y: [f64; 2], x: [f64; 2]) -> [f64; 2];
+    fn atan2_4(self, y: [f64; 4], x: [f64; 4]) -> [f64; 4];
+}
+
+/// Lane arrays in plain Rust ([`atan2_lanes`]), for any target.
+#[derive(Clone, Copy)]
+struct PlainLanes;
+
+impl Atan2Lanes for PlainLanes {
+    #[inline(always)]
+    fn atan2_2(self, y: [f64; 2], x: [f64; 2]) -> [f64; 2] {
+        atan2_lanes(y, x)
+    }
+    #[inline(always)]
+    fn atan2_4(self, y: [f64; 4], x: [f64; 4]) -> [f64; 4] {
+        atan2_lanes(y, x)
+    }
+}
+
+/// One AVX vector ([`crate::fastmath::atan2_x4`]; two pairs are padded with (1, 1)).
+/// Only built where the CPU is known to have AVX2 (in the `*_avx2` copies of
+/// [`IkProblem`]'s solvers).
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct AvxLanes(());
+
+#[cfg(target_arch = "x86_64")]
+impl Atan2Lanes for AvxLanes {
+    #[inline(always)]
+    fn atan2_2(self, y: [f64; 2], x: [f64; 2]) -> [f64; 2] {
+        let [a, b, _, _] = self.atan2_4([y[0], y[1], 1.0, 1.0], [x[0], x[1], 1.0, 1.0]);
+        [a, b]
+    }
+    #[inline(always)]
+    fn atan2_4(self, y: [f64; 4], x: [f64; 4]) -> [f64; 4] {
+        // SAFETY: an `AvxLanes` exists only where the CPU has AVX2 (see the type).
+        unsafe { crate::fastmath::atan2_x4(y, x) }
+    }
+}
+
 /// Below this horizontal distance (mm) of W from the joint-1 axis, θ1 is undefined.
 pub const AXIS_TOLERANCE: f64 = 1e-9;
 
@@ -263,7 +305,7 @@ impl IkProblem {
     /// For GK1 = −1 and the same physical elbow: θ3 → −θ3, θ4 → −θ4 − π, and frame 4 has
     /// x₄ → −x₄, z₄ → −z₄ (see [`Self::assemble`]).
     #[inline(always)]
-    fn elbow(&self, pl: &Planar, side: Sign) -> Elbow {
+    fn elbow<L: Atan2Lanes>(&self, pl: &Planar, side: Sign, lanes: L) -> Elbow {
         let s = side.as_f64() * pl.across;
         let c = pl.along;
         let ae = [c * pl.aw[0] - s * pl.aw[1], s * pl.aw[0] + c * pl.aw[1]];
@@ -275,7 +317,7 @@ impl IkProblem {
         let inv_ew = self.inv_d4 * (1.5 - 0.5 * q);
         // θ3: angle from SA to AE about z₂ = k (counter-clockwise in (h, v)); θ4: angle from
         // AE to x₄ = rot90(EW)/|EW| about z₄ = k. Side by side (independent).
-        let [theta3, theta4] = atan2_lanes(
+        let [theta3, theta4] = lanes.atan2_2(
             [cross2(pl.a, ae), dot2(ae, ew)],
             [dot2(pl.a, ae), -cross2(ae, ew)],
         );
@@ -297,7 +339,7 @@ impl IkProblem {
     ///
     /// For GK1 = −1 (same physical elbow) R⁴₇ → diag(−1, 1, −1)·R⁴₇, i.e. θ5 → θ5 + π.
     #[inline(always)]
-    fn wrist(&self, el: &Elbow) -> ([f64; 3], bool) {
+    fn wrist<L: Atan2Lanes>(&self, el: &Elbow, lanes: L) -> ([f64; 3], bool) {
         let (c, s) = (el.c234, el.s234);
         // R⁴₇ entries: x₄ = c·u + s·z₀, y₄ = c·z₀ − s·u, z₄ = k.
         let x4 = |col: &SplitColumn| c * col.u + s * col.z;
@@ -331,7 +373,7 @@ impl IkProblem {
         let s7 = dot3(m2, n47) - dot3(m0, o47);
         let c7 = dot3(m0, n47) + dot3(m2, o47);
         // θ6, θ5 (a₄₇ = (c5·s6, c6, s5·s6) with s6 > 0 for GK3 = +1) and θ7 side by side.
-        let [t6, t5, t7, _] = atan2_lanes([s6_sq.sqrt(), az, s7, 1.0], [ay, ax, c7, 1.0]);
+        let [t6, t5, t7, _] = lanes.atan2_4([s6_sq.sqrt(), az, s7, 1.0], [ay, ax, c7, 1.0]);
         ([t5, t6, t7], false)
     }
 
@@ -373,7 +415,7 @@ impl IkProblem {
             // SAFETY: the CPU has AVX2 (checked just above).
             return unsafe { self.solve_avx2(phi, branch) };
         }
-        self.solve_inline(phi, branch)
+        self.solve_on(phi, branch, PlainLanes)
     }
 
     /// [`Self::solve`] compiled with AVX2 enabled: the same IEEE operations (no FMA: Rust
@@ -384,23 +426,54 @@ impl IkProblem {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn solve_avx2(&self, phi: f64, branch: Branch) -> Result<IkSolution> {
-        self.solve_inline(phi, branch)
+        // The token may be built here: the caller guarantees AVX2.
+        self.solve_on(phi, branch, AvxLanes(()))
     }
 
     #[inline(always)]
-    fn solve_inline(&self, phi: f64, branch: Branch) -> Result<IkSolution> {
+    fn solve_on<L: Atan2Lanes>(&self, phi: f64, branch: Branch, lanes: L) -> Result<IkSolution> {
         let pl = self.planar(phi)?;
-        let el = self.elbow(&pl, branch.elbow_side());
-        Ok(self.finish(&pl, &el, branch.gk1, branch.gk3))
+        let el = self.elbow(&pl, branch.elbow_side(), lanes);
+        Ok(self.finish(&pl, &el, branch.gk1, branch.gk3, lanes))
     }
 
     /// One branch's joints and the manipulability ω there (mm³), from the closed form of
     /// [`crate::jacobian::manipulability_closed_form`] on quantities the IK has already
     /// computed — no Jacobian. This is the resolver's candidate evaluation.
     pub fn solve_with_manipulability(&self, phi: f64, branch: Branch) -> Result<(IkSolution, f64)> {
+        #[cfg(target_arch = "x86_64")]
+        if crate::isa::Isa::Avx2.available() {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { self.solve_with_manipulability_avx2(phi, branch) };
+        }
+        self.solve_with_manipulability_on(phi, branch, PlainLanes)
+    }
+
+    /// [`Self::solve_with_manipulability`] compiled with AVX2 (as [`Self::solve_avx2`]).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn solve_with_manipulability_avx2(
+        &self,
+        phi: f64,
+        branch: Branch,
+    ) -> Result<(IkSolution, f64)> {
+        // The token may be built here: the caller guarantees AVX2.
+        self.solve_with_manipulability_on(phi, branch, AvxLanes(()))
+    }
+
+    #[inline(always)]
+    fn solve_with_manipulability_on<L: Atan2Lanes>(
+        &self,
+        phi: f64,
+        branch: Branch,
+        lanes: L,
+    ) -> Result<(IkSolution, f64)> {
         let pl = self.planar(phi)?;
-        let el = self.elbow(&pl, branch.elbow_side());
-        let sol = self.finish(&pl, &el, branch.gk1, branch.gk3);
+        let el = self.elbow(&pl, branch.elbow_side(), lanes);
+        let sol = self.finish(&pl, &el, branch.gk1, branch.gk3, lanes);
         let (s5, c5) = sol.joints.as_vector()[4].sin_cos();
         let w = if sol.wrist_aligned {
             // s6 = 0: ω² = r²·T²·2·s5².
@@ -429,11 +502,18 @@ impl IkProblem {
     /// Wrist and assembly for one (GK1, GK3) on a computed elbow. GK3 = −1 is derived from
     /// GK3 = +1 by (θ5 + π, −θ6, θ7 + π), so `solve` and `solve_all` agree to the bit.
     #[inline(always)]
-    fn finish(&self, pl: &Planar, el: &Elbow, gk1: Sign, gk3: Sign) -> IkSolution {
-        let w = self.wrist(el);
+    fn finish<L: Atan2Lanes>(
+        &self,
+        pl: &Planar,
+        el: &Elbow,
+        gk1: Sign,
+        gk3: Sign,
+        lanes: L,
+    ) -> IkSolution {
+        let w = self.wrist(el, lanes);
         let ([t5, t6, t7], aligned) = w;
         if aligned && gk1 == Sign::Neg {
-            return self.aligned_neg(pl, el);
+            return self.aligned_neg(pl, el, lanes);
         }
         let wr = if aligned || gk3 == Sign::Pos {
             w
@@ -444,8 +524,8 @@ impl IkProblem {
     }
 
     /// Aligned wrist for GK1 = −1: frame 4 has x₄, z₄ negated, so n₄₇ → (−n_x, n_y, −n_z).
-    fn aligned_neg(&self, pl: &Planar, el: &Elbow) -> IkSolution {
-        let ([t5, t6, t7], _) = self.wrist(el);
+    fn aligned_neg<L: Atan2Lanes>(&self, pl: &Planar, el: &Elbow, lanes: L) -> IkSolution {
+        let ([t5, t6, t7], _) = self.wrist(el, lanes);
         // θ6 = 0: θ5 − θ7 = atan2(n_z, n_x) shifts by π; θ6 = π: θ5 + θ7 shifts by π.
         let t5 = wrap_to_pi(t5 + PI);
         let mut sol = self.assemble(pl, Sign::Neg, el, ([t5, t6, t7], true));
@@ -458,14 +538,35 @@ impl IkProblem {
     /// solutions, and the rest by the symmetries GK3 → −GK3 (θ5 + π, −θ6, θ7 + π) and
     /// (GK1, GK2) → (−GK1, −GK2).
     pub fn solve_all(&self, phi: f64) -> Result<[IkSolution; 8]> {
+        #[cfg(target_arch = "x86_64")]
+        if crate::isa::Isa::Avx2.available() {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { self.solve_all_avx2(phi) };
+        }
+        self.solve_all_on(phi, PlainLanes)
+    }
+
+    /// [`Self::solve_all`] compiled with AVX2 (as [`Self::solve_avx2`]).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn solve_all_avx2(&self, phi: f64) -> Result<[IkSolution; 8]> {
+        // The token may be built here: the caller guarantees AVX2.
+        self.solve_all_on(phi, AvxLanes(()))
+    }
+
+    #[inline(always)]
+    fn solve_all_on<L: Atan2Lanes>(&self, phi: f64, lanes: L) -> Result<[IkSolution; 8]> {
         let pl = self.planar(phi)?;
         let mut out = [IkSolution {
             joints: Joints::new_unchecked([0.0; 7]),
             wrist_aligned: false,
         }; 8];
         for side in [Sign::Pos, Sign::Neg] {
-            let el = self.elbow(&pl, side);
-            let w = self.wrist(&el);
+            let el = self.elbow(&pl, side, lanes);
+            let w = self.wrist(&el, lanes);
             let ([t5, t6, t7], aligned) = w;
             let flipped = if aligned {
                 w
@@ -476,7 +577,7 @@ impl IkProblem {
                 let gk2 = gk1.times(side);
                 for (gk3, wr) in [(Sign::Pos, w), (Sign::Neg, flipped)] {
                     let sol = if aligned && gk1 == Sign::Neg {
-                        self.aligned_neg(&pl, &el)
+                        self.aligned_neg(&pl, &el, lanes)
                     } else {
                         self.assemble(&pl, gk1, &el, wr)
                     };
