@@ -1,5 +1,6 @@
 //! The per-branch report of `branch = "auto"` and `[constraints] max_joint_acceleration`.
 
+use crate::util::number_after;
 use redres::config::{self, RawConfig};
 use redres::plan;
 use redres::Error;
@@ -273,24 +274,13 @@ fn an_acceleration_limit_on_joint_5_plans_within_it_or_names_the_joint_and_a_dur
             assert_eq!(key, "constraints.max_joint_acceleration");
             assert!(line.is_none()); // raised after validation: no line
             assert!(reason.starts_with("joint 5 needs "), "{msg}");
-            let number_after = |tag: &str| -> f64 {
-                reason
-                    .split(tag)
-                    .nth(1)
-                    .unwrap()
-                    .split(' ')
-                    .next()
-                    .unwrap()
-                    .parse()
-                    .unwrap()
-            };
-            let needed = number_after("joint 5 needs ");
+            let needed = number_after(reason, "joint 5 needs ");
             assert!(
                 reason.contains(&format!("over its limit {a5} rad/s²")),
                 "{msg}"
             );
             assert!((needed - free_ddq5).abs() < 1e-4, "{needed} vs {free_ddq5}");
-            let duration = number_after("over a duration of at least ");
+            let duration = number_after(reason, "over a duration of at least ");
             // Accelerations scale with 1/T²: T = 100·√(needed / allowed).
             assert!(
                 (duration - 100.0 * (free_ddq5 / a5).sqrt()).abs() < 1e-3,

@@ -1,5 +1,6 @@
 //! Trajectories, config, the resolver on the paper's cases, weights, determinism, bad input.
 
+use crate::util::number_after;
 use redres::config::{self, RawConfig};
 use redres::resolver::{self, HoldTheta2};
 use redres::trajectory::{PathKind, Trajectory, Waypoint};
@@ -541,19 +542,8 @@ fn a_speed_limit_on_joint_5_plans_within_it_or_names_the_joint_the_speed_and_a_d
     println!("{msg}");
     let reason = msg.split("constraints.max_joint_speed: ").nth(1).unwrap();
     assert!(reason.starts_with("joint 5 needs "), "{msg}");
-    let number_after = |tag: &str| -> f64 {
-        reason
-            .split(tag)
-            .nth(1)
-            .unwrap()
-            .split(' ')
-            .next()
-            .unwrap()
-            .parse()
-            .unwrap()
-    };
-    let needed = number_after("joint 5 needs ");
-    let duration = number_after("over a duration of at least ");
+    let needed = number_after(reason, "joint 5 needs ");
+    let duration = number_after(reason, "over a duration of at least ");
     assert!(needed > 0.03 && duration > 100.0, "{msg}");
     let res = match plan_with(0.03, duration + 1e-3) {
         Ok(r) => r,

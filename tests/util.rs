@@ -56,3 +56,13 @@ pub fn random_branch(rng: &mut ChaCha8Rng) -> Branch {
 pub fn paper_x_e2() -> Pose {
     Pose::from_xyz_rpy([30.0, 0.0, 10.0, 0.2, 0.3, 0.5]).unwrap()
 }
+
+/// The number written right after `tag` in `text` (up to the next space), e.g. the speed in
+/// "joint 5 needs 0.0412 rad/s". Panics, naming the tag and the text, when there is none.
+pub fn number_after(text: &str, tag: &str) -> f64 {
+    text.split(tag)
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no number after {tag:?} in {text:?}"))
+}
