@@ -51,7 +51,7 @@
 
 use super::candidates::{self, evaluate_row, exclude_below, Cell, PathRows, RowOut};
 use super::cost::step_cost;
-use super::dp::{circular_run, joint_step_limit_dt, window, within_step, BandRelax, BandRow};
+use super::dp::{circular_runs, joint_step_limit_dt, window, within_step, BandRelax, BandRow};
 use super::qp::{refine_rows, WindowProblem};
 use super::verify::resolved_sample;
 use super::{HoldTheta2, ResolvedSample, ResolverSettings};
@@ -106,6 +106,9 @@ struct Row {
     joints: Vec<[f64; 7]>,
     /// The joints in the window DP's layout.
     soa: BandRow,
+    /// The admissible run around each column ([`circular_runs`]): the sample's interval
+    /// wherever the window's DP path passes.
+    runs: Vec<(u32, u32)>,
     emitted: Option<ResolvedSample>,
     phi: f64,
 }
@@ -279,6 +282,9 @@ impl OnlineResolver {
                 reason: format!("branch {}: every candidate is excluded", self.branch),
             });
         }
+        let m = self.settings.grid;
+        let cells = &row.cells;
+        circular_runs(m, |c| cells[c] == Cell::Admissible, &mut row.runs);
         self.rows.push(row);
         self.problems.push(problem);
         self.singular.push(set);
@@ -332,6 +338,7 @@ impl OnlineResolver {
             omega: vec![0.0; m],
             joints: vec![[0.0; 7]; m],
             soa: BandRow::new(m, self.k_win),
+            runs: Vec::new(),
             emitted: None,
             phi: 0.0,
         });
@@ -593,8 +600,8 @@ impl OnlineResolver {
         }
         let mut intervals: Vec<[f64; 2]> = self.rows[..pinned].iter().map(|r| [r.phi; 2]).collect();
         for j in 0..waiting {
-            let cells = &self.rows[pinned + j].cells;
-            let (left, right) = circular_run(m, cols[j], |c| cells[c] == Cell::Admissible);
+            let (left, right) = self.rows[pinned + j].runs[cols[j]];
+            let (left, right) = (left as usize, right as usize);
             intervals.push(if left + right + 1 >= m {
                 [phi[j] - PI + dphi, phi[j] + PI - dphi]
             } else {
@@ -654,6 +661,11 @@ impl OnlineResolver {
         let mut relax = BandRelax::new(w, self.k_win, scale, [f64::INFINITY; 7], m);
         let mut best = vec![0.0; m];
         let mut best_d = vec![0.0; m];
+        // V of the row being written is ∞ outside its band. The bands grow (each is the one
+        // before widened by K each way), so it is enough to reset the band itself before
+        // writing: what the buffer held, two rows back, lies inside it. Only the first row
+        // finds a buffer of unknown contents.
+        self.v_next.fill(f64::INFINITY);
         for j in js {
             let (before, after) = self.rows.split_at_mut(pinned + j);
             let (prev, cur) = (&mut before[pinned + j - 1], &after[0]);
@@ -665,16 +677,17 @@ impl OnlineResolver {
             } else {
                 (lo - k, hi + k)
             };
-            self.v_next.fill(f64::INFINITY);
             let back = &mut self.back[j * m..(j + 1) * m];
             // The band as at most two column ranges of 0..m.
             let start = nlo.rem_euclid(m as isize) as usize;
             let len = (nhi - nlo + 1) as usize;
             let first_len = len.min(m - start);
+            let mut reached = false;
             for (k0, n) in [(start, first_len), (0, len - first_len)] {
                 if n == 0 {
                     continue;
                 }
+                self.v_next[k0..k0 + n].fill(f64::INFINITY);
                 let (b, bd) = (&mut best[..n], &mut best_d[..n]);
                 if relax.relax(&mut prev.soa, &self.v, &cur.soa, k0, b, bd) {
                     // A joint difference beyond the vectorised wrap's range: scalar cells.
@@ -697,12 +710,14 @@ impl OnlineResolver {
                 }
                 for (c, col) in (k0..k0 + n).enumerate() {
                     if cur.cells[col] == Cell::Admissible && b[c].is_finite() {
-                        self.v_next[col] = b[c] - per_sample * cur.omega[col];
+                        let v = b[c] - per_sample * cur.omega[col];
+                        self.v_next[col] = v;
                         back[col] = bd[c] as i8;
+                        reached |= v.is_finite();
                     }
                 }
             }
-            if self.v_next.iter().all(|v| !v.is_finite()) {
+            if !reached {
                 return Err(Error::NoAdmissiblePhi {
                     index: cur.index,
                     t: cur.sample.t,
@@ -801,5 +816,115 @@ impl OnlineResolver {
             .rev()
             .find(|r| r.emitted.is_some())
             .map_or(f64::NAN, |r| r.phi)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trajectory::{PathKind, Trajectory, Waypoint};
+
+    impl OnlineResolver {
+        /// V of the window's last row by a plain DP: every column of every row, the scalar
+        /// cell, from the emitted sample (its row-0 values computed as `dp` does).
+        fn reference_last_v(&self, pinned: usize) -> Vec<f64> {
+            let m = self.settings.grid;
+            let k = self.k_win as isize;
+            let w = &self.settings.weights;
+            let scale = (self.n_ref - 1) as f64;
+            let per_sample = w.manipulability / self.omega_ref / self.n_ref as f64;
+            let speed = self.settings.qp.max_joint_speed;
+            let (e, first) = (&self.rows[pinned - 1], &self.rows[pinned]);
+            let qe = e.emitted.as_ref().map(|s| s.joints).unwrap();
+            let step0 = joint_step_limit_dt(first.sample.t - e.sample.t, speed);
+            let pe = wrap_to_pi(e.phi);
+            let c = nearest_column(pe, m) as isize;
+            let mut v = vec![f64::INFINITY; m];
+            for d in -k..=k {
+                let col = (c + d).rem_euclid(m as isize) as usize;
+                if first.cells[col] == Cell::Admissible
+                    && within_step(&qe, &first.joints[col], &step0)
+                {
+                    let step = wrap_to_pi(self.batch.phis()[col] - pe);
+                    let edge = scale
+                        * (step_cost(w, &qe, &first.joints[col]) + w.smoothness * step * step);
+                    v[col] = edge - per_sample * first.omega[col];
+                }
+            }
+            for j in pinned + 1..self.rows.len() {
+                let (prev, cur) = (&self.rows[j - 1], &self.rows[j]);
+                let limit = joint_step_limit_dt(cur.sample.t - prev.sample.t, speed);
+                let mut next = vec![f64::INFINITY; m];
+                for col in 0..m {
+                    if cur.cells[col] != Cell::Admissible {
+                        continue;
+                    }
+                    let (b, _) =
+                        scalar_cell(&v, prev, cur, col, k, &self.smooth, w, scale, limit, m);
+                    if b.is_finite() {
+                        next[col] = b - per_sample * cur.omega[col];
+                    }
+                }
+                v = next;
+            }
+            v
+        }
+    }
+
+    /// The window DP relaxes only the cone reachable from the emitted sample, resets only
+    /// each row's band, and runs the vectorised kernel; a DP over every column with the
+    /// scalar cells must give the same V in the window's last row, to the bit, at every
+    /// push (with and without speed limits, a θ2 weight, and H larger than the cone needs
+    /// to wrap the circle).
+    #[test]
+    fn window_dp_is_the_full_width_scalar_dp_to_the_bit() {
+        let w = |t, x, r| Waypoint {
+            t,
+            pose: [x, 10.0, 10.0, 0.6, 0.4, r],
+        };
+        let samples = Trajectory::new(
+            PathKind::CubicSpline,
+            &[w(0.0, 30.0, 1.2), w(5.0, 26.0, 0.2), w(10.0, 32.0, 1.0)],
+        )
+        .unwrap()
+        .sample(90)
+        .unwrap();
+        let base = ResolverSettings::builder().grid(180).build().unwrap();
+        let cases = [
+            (base.clone(), 12),
+            (
+                base.modified(|b| b.qp.max_joint_speed = Some([0.3; 7]))
+                    .unwrap(),
+                12,
+            ),
+            (
+                base.modified(|b| {
+                    b.weights.theta2_hold = 0.5;
+                    b.max_phi_step = 0.2;
+                })
+                .unwrap(),
+                30,
+            ),
+        ];
+        for (settings, horizon) in cases {
+            let online = OnlineSettings { horizon };
+            let mut r =
+                OnlineResolver::new(&Arm::paper(), &settings, online, samples.len()).unwrap();
+            let mut checked = 0;
+            for s in &samples {
+                r.push(*s).unwrap();
+                let pinned = r.emitted_rows();
+                if pinned == 0 || r.rows.len() == pinned {
+                    continue;
+                }
+                r.dp(pinned).unwrap();
+                let want = r.reference_last_v(pinned);
+                for (col, (a, b)) in r.v.iter().zip(&want).enumerate() {
+                    assert_eq!(a.to_bits(), b.to_bits(), "column {col}: {a} vs {b}");
+                }
+                checked += 1;
+            }
+            assert!(checked > 50, "{checked} windows checked");
+        }
     }
 }

@@ -267,6 +267,34 @@ pub(crate) fn circular_run(m: usize, k: usize, ok: impl Fn(usize) -> bool) -> (u
     (left, right)
 }
 
+/// [`circular_run`] for every column at once, in O(m) instead of O(run length) per column:
+/// `runs[k] = (left, right)`. The online method keeps one per window row, which it asks for
+/// its run once per window (H times) — there the per-column walk was the largest cost of a
+/// window solve after the DP kernel.
+pub(crate) fn circular_runs(m: usize, ok: impl Fn(usize) -> bool, runs: &mut Vec<(u32, u32)>) {
+    runs.clear();
+    let Some(z) = (0..m).find(|&c| !ok(c)) else {
+        // The whole circle: every count is capped at m − 1.
+        runs.resize(m, ((m - 1) as u32, (m - 1) as u32));
+        return;
+    };
+    runs.resize(m, (0, 0));
+    // From a failing cell z round the circle: left(k) = ok(k − 1) ? left(k − 1) + 1 : 0
+    // (left(z + 1) = 0), and right likewise the other way.
+    let mut run = 0u32;
+    for i in 1..=m {
+        let (k, before) = ((z + i) % m, (z + i - 1) % m);
+        run = if ok(before) { run + 1 } else { 0 };
+        runs[k].0 = run;
+    }
+    run = 0;
+    for i in 1..=m {
+        let (k, after) = ((z + m - i) % m, (z + m - i + 1) % m);
+        run = if ok(after) { run + 1 } else { 0 };
+        runs[k].1 = run;
+    }
+}
+
 /// The connected admissible run of row `i` containing column `k`, as an interval around the
 /// unwrapped `phi` of that column (cell centres of the run's end cells).
 fn run_interval(grid: &CandidateGrid, i: usize, k: usize, phi: f64) -> [f64; 2] {
@@ -700,5 +728,34 @@ mod tests {
             same(&a, &b);
         }
         assert!(checked >= 4, "only {checked} DP runs succeeded");
+    }
+
+    #[test]
+    fn circular_runs_agree_with_circular_run() {
+        let mut runs = Vec::new();
+        let mut seed: u64 = 7;
+        for m in [1usize, 2, 3, 8, 97] {
+            for pattern in 0..40u64 {
+                // Some rows all ok, some none, the rest random with several densities.
+                let ok: Vec<bool> = (0..m)
+                    .map(|_| {
+                        seed = seed
+                            .wrapping_mul(6364136223846793005)
+                            .wrapping_add(1442695040888963407);
+                        match pattern % 4 {
+                            0 => true,
+                            1 => pattern % 8 != 1,
+                            _ => (seed >> 33) % 10 < 3 + 2 * (pattern % 4),
+                        }
+                    })
+                    .collect();
+                circular_runs(m, |c| ok[c], &mut runs);
+                assert_eq!(runs.len(), m);
+                for k in 0..m {
+                    let (l, r) = circular_run(m, k, |c| ok[c]);
+                    assert_eq!(runs[k], (l as u32, r as u32), "m {m}, column {k}, {ok:?}");
+                }
+            }
+        }
     }
 }
