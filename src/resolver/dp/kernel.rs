@@ -23,10 +23,6 @@ pub(super) const DP_CHUNK: usize = 256;
 /// two AVX2 ones); the row buffers carry this many spare positions at the end.
 pub(super) const BLOCK: usize = 8;
 
-/// Columns per AVX2 vector.
-#[cfg(target_arch = "x86_64")]
-const AVX2_LANES: usize = 4;
-
 /// One row of the grid in structure-of-arrays form (one array per joint): position t holds
 /// column (t − pad) mod m, so a buffer longer than the row repeats the circle and the
 /// window k + d of every column is one contiguous slice: the relaxation then runs as
@@ -424,13 +420,96 @@ fn relax_portable<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
     }
 }
 
-/// The kernel of [`RowModel::relax`] with AVX2 intrinsics, four columns per vector: the
-/// same IEEE operations in the same order as [`relax_portable`] (no fused multiply-add),
-/// so the same bits.
+/// The kernel of [`RowModel::relax`] with vector intrinsics, `S::LANES` columns per vector:
+/// the same IEEE operations in the same order as [`relax_portable`] (no fused
+/// multiply-add), so the same bits. One body for every instruction set; [`relax_avx2`] and
+/// [`relax_avx512`] compile it with their features enabled.
 ///
 /// # Safety
-/// The CPU must support AVX2, and the rows must hold every position read (checked by
-/// [`RowModel::relax`]).
+/// The CPU must support `S`'s instruction set, and the rows must hold every position read
+/// (checked by [`RowModel::relax`]).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn relax_simd<S: simd::Simd, const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
+    s: S,
+    model: &RowModel,
+    prev: &RowSoa,
+    cur: &RowSoa,
+    pp0: usize,
+    cp0: usize,
+    best: &mut [f64],
+    best_d: &mut [f64],
+) {
+    let len = best.len();
+    let w = model.weights;
+    let pi = s.splat(PI);
+    let two_pi = s.splat(2.0 * PI);
+    let inf = s.splat(f64::INFINITY);
+    let scale = s.splat(model.scale);
+    let w_travel = s.splat(w.travel);
+    let w_hold = s.splat(w.theta2_hold);
+    let wj: [S::V; 7] = std::array::from_fn(|j| s.splat(w.joint_weights[j]));
+    let lim: [S::V; 7] = std::array::from_fn(|j| s.splat(model.speed_step[j]));
+    let pq: [*const f64; 7] = std::array::from_fn(|j| prev.q[j].as_ptr());
+    let pv = prev.v.as_ptr();
+    let cqp: [*const f64; 7] = std::array::from_fn(|j| cur.q[j].as_ptr().add(cp0));
+    for k in (0..len).step_by(S::LANES) {
+        let cq: [S::V; 7] = std::array::from_fn(|j| s.load(cqp[j].add(k)));
+        let mut bb = inf;
+        let mut bd = s.splat(0.0);
+        for (off, &sm) in model.smooth.iter().enumerate() {
+            let d = s.splat(off as f64 - model.k_win as f64);
+            let base = pp0 + k + off;
+            let mut travel = s.splat(0.0);
+            let mut bad = s.none();
+            let mut d2 = s.splat(0.0);
+            for j in 0..7 {
+                let a = s.abs(s.sub(cq[j], s.load(pq[j].add(base))));
+                let dj = s.select(s.gt(a, pi), a, s.sub(two_pi, a));
+                let sq = if UNIT {
+                    s.mul(dj, dj)
+                } else {
+                    s.mul(s.mul(wj[j], dj), dj)
+                };
+                travel = s.add(travel, sq);
+                if LIMITED {
+                    // Not (|Δθ_j| ≤ limit): NaN counts as over, as in `within_step`.
+                    bad = s.or(bad, s.not_le(dj, lim[j]));
+                }
+                if HOLD && j == 1 {
+                    d2 = dj;
+                }
+            }
+            let mut step = s.mul(w_travel, travel);
+            if HOLD {
+                step = s.add(step, s.mul(w_hold, s.mul(d2, d2)));
+            }
+            let e = s.mul(scale, s.add(step, s.splat(sm)));
+            let vp = s.load(pv.add(base));
+            let cand = s.add(vp, e);
+            // vp finite: |vp| < ∞ (false for NaN).
+            let mut ok = s.and(s.lt(s.abs(vp), inf), s.lt(cand, bb));
+            if LIMITED {
+                ok = s.and_not(ok, bad);
+            }
+            bb = s.select(ok, bb, cand);
+            bd = s.select(ok, bd, d);
+        }
+        let n_here = S::LANES.min(len - k);
+        let mut ob = [0.0; simd::MAX_LANES];
+        let mut od = [0.0; simd::MAX_LANES];
+        s.store(ob.as_mut_ptr(), bb);
+        s.store(od.as_mut_ptr(), bd);
+        best[k..k + n_here].copy_from_slice(&ob[..n_here]);
+        best_d[k..k + n_here].copy_from_slice(&od[..n_here]);
+    }
+}
+
+/// [`relax_simd`] with AVX2: four columns per vector.
+///
+/// # Safety
+/// The CPU must support AVX2, and the rows must hold every position read.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn relax_avx2<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
@@ -442,83 +521,15 @@ unsafe fn relax_avx2<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
     best: &mut [f64],
     best_d: &mut [f64],
 ) {
-    use std::arch::x86_64::*;
-    let len = best.len();
-    let w = model.weights;
-    let abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
-    let pi = _mm256_set1_pd(PI);
-    let two_pi = _mm256_set1_pd(2.0 * PI);
-    let inf = _mm256_set1_pd(f64::INFINITY);
-    let scale = _mm256_set1_pd(model.scale);
-    let w_travel = _mm256_set1_pd(w.travel);
-    let w_hold = _mm256_set1_pd(w.theta2_hold);
-    let wj: [__m256d; 7] = std::array::from_fn(|j| _mm256_set1_pd(w.joint_weights[j]));
-    let lim: [__m256d; 7] = std::array::from_fn(|j| _mm256_set1_pd(model.speed_step[j]));
-    let pq: [*const f64; 7] = std::array::from_fn(|j| prev.q[j].as_ptr());
-    let pv = prev.v.as_ptr();
-    let cqp: [*const f64; 7] = std::array::from_fn(|j| cur.q[j].as_ptr().add(cp0));
-    for k in (0..len).step_by(AVX2_LANES) {
-        let cq: [__m256d; 7] = std::array::from_fn(|j| _mm256_loadu_pd(cqp[j].add(k)));
-        let mut bb = inf;
-        let mut bd = _mm256_setzero_pd();
-        for (off, &sm) in model.smooth.iter().enumerate() {
-            let d = _mm256_set1_pd(off as f64 - model.k_win as f64);
-            let base = pp0 + k + off;
-            let mut travel = _mm256_setzero_pd();
-            let mut bad = _mm256_setzero_pd();
-            let mut d2 = _mm256_setzero_pd();
-            for j in 0..7 {
-                let x = _mm256_sub_pd(cq[j], _mm256_loadu_pd(pq[j].add(base)));
-                let a = _mm256_and_pd(x, abs_mask);
-                let far = _mm256_cmp_pd::<_CMP_GT_OQ>(a, pi);
-                let dj = _mm256_blendv_pd(a, _mm256_sub_pd(two_pi, a), far);
-                let sq = if UNIT {
-                    _mm256_mul_pd(dj, dj)
-                } else {
-                    _mm256_mul_pd(_mm256_mul_pd(wj[j], dj), dj)
-                };
-                travel = _mm256_add_pd(travel, sq);
-                if LIMITED {
-                    // Not (|Δθ_j| ≤ limit): NaN counts as over, as in `within_step`.
-                    bad = _mm256_or_pd(bad, _mm256_cmp_pd::<_CMP_NLE_UQ>(dj, lim[j]));
-                }
-                if HOLD && j == 1 {
-                    d2 = dj;
-                }
-            }
-            let mut step = _mm256_mul_pd(w_travel, travel);
-            if HOLD {
-                step = _mm256_add_pd(step, _mm256_mul_pd(w_hold, _mm256_mul_pd(d2, d2)));
-            }
-            let e = _mm256_mul_pd(scale, _mm256_add_pd(step, _mm256_set1_pd(sm)));
-            let vp = _mm256_loadu_pd(pv.add(base));
-            let cand = _mm256_add_pd(vp, e);
-            // vp finite: |vp| < ∞ (false for NaN).
-            let finite = _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(vp, abs_mask), inf);
-            let mut ok = _mm256_and_pd(finite, _mm256_cmp_pd::<_CMP_LT_OQ>(cand, bb));
-            if LIMITED {
-                ok = _mm256_andnot_pd(bad, ok);
-            }
-            bb = _mm256_blendv_pd(bb, cand, ok);
-            bd = _mm256_blendv_pd(bd, d, ok);
-        }
-        let n_here = AVX2_LANES.min(len - k);
-        let mut ob = [0.0; AVX2_LANES];
-        let mut od = [0.0; AVX2_LANES];
-        _mm256_storeu_pd(ob.as_mut_ptr(), bb);
-        _mm256_storeu_pd(od.as_mut_ptr(), bd);
-        best[k..k + n_here].copy_from_slice(&ob[..n_here]);
-        best_d[k..k + n_here].copy_from_slice(&od[..n_here]);
-    }
+    // The token may be built here: the caller guarantees AVX2.
+    let s = simd::Avx2(());
+    relax_simd::<_, LIMITED, HOLD, UNIT>(s, model, prev, cur, pp0, cp0, best, best_d);
 }
 
-/// The kernel of [`RowModel::relax`] with AVX-512F intrinsics, eight columns per vector:
-/// the operations of [`relax_avx2`] lane for lane (compares into mask registers, blends by
-/// mask), so the same bits.
+/// [`relax_simd`] with AVX-512F: eight columns per vector, compares into mask registers.
 ///
 /// # Safety
-/// The CPU must support AVX-512F, and the rows must hold every position read (checked by
-/// [`RowModel::relax`]).
+/// The CPU must support AVX-512F, and the rows must hold every position read.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn relax_avx512<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
@@ -530,73 +541,195 @@ unsafe fn relax_avx512<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
     best: &mut [f64],
     best_d: &mut [f64],
 ) {
+    // The token may be built here: the caller guarantees AVX-512F.
+    let s = simd::Avx512(());
+    relax_simd::<_, LIMITED, HOLD, UNIT>(s, model, prev, cur, pp0, cp0, best, best_d);
+}
+
+/// The vector operations of [`relax_simd`], one implementation per instruction set. The
+/// implementing types are tokens: they are built only inside functions compiled for (and
+/// called only on CPUs with) their instruction set, which makes the intrinsics sound.
+#[cfg(target_arch = "x86_64")]
+mod simd {
     use std::arch::x86_64::*;
-    const LANES: usize = 8;
-    let len = best.len();
-    let w = model.weights;
-    let pi = _mm512_set1_pd(PI);
-    let two_pi = _mm512_set1_pd(2.0 * PI);
-    let inf = _mm512_set1_pd(f64::INFINITY);
-    let scale = _mm512_set1_pd(model.scale);
-    let w_travel = _mm512_set1_pd(w.travel);
-    let w_hold = _mm512_set1_pd(w.theta2_hold);
-    let wj: [__m512d; 7] = std::array::from_fn(|j| _mm512_set1_pd(w.joint_weights[j]));
-    let lim: [__m512d; 7] = std::array::from_fn(|j| _mm512_set1_pd(model.speed_step[j]));
-    let pq: [*const f64; 7] = std::array::from_fn(|j| prev.q[j].as_ptr());
-    let pv = prev.v.as_ptr();
-    let cqp: [*const f64; 7] = std::array::from_fn(|j| cur.q[j].as_ptr().add(cp0));
-    for k in (0..len).step_by(LANES) {
-        let cq: [__m512d; 7] = std::array::from_fn(|j| _mm512_loadu_pd(cqp[j].add(k)));
-        let mut bb = inf;
-        let mut bd = _mm512_setzero_pd();
-        for (off, &sm) in model.smooth.iter().enumerate() {
-            let d = _mm512_set1_pd(off as f64 - model.k_win as f64);
-            let base = pp0 + k + off;
-            let mut travel = _mm512_setzero_pd();
-            let mut bad: __mmask8 = 0;
-            let mut d2 = _mm512_setzero_pd();
-            for j in 0..7 {
-                let x = _mm512_sub_pd(cq[j], _mm512_loadu_pd(pq[j].add(base)));
-                let a = _mm512_abs_pd(x);
-                let far = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, pi);
-                let dj = _mm512_mask_blend_pd(far, a, _mm512_sub_pd(two_pi, a));
-                let sq = if UNIT {
-                    _mm512_mul_pd(dj, dj)
-                } else {
-                    _mm512_mul_pd(_mm512_mul_pd(wj[j], dj), dj)
-                };
-                travel = _mm512_add_pd(travel, sq);
-                if LIMITED {
-                    // Not (|Δθ_j| ≤ limit): NaN counts as over, as in `within_step`.
-                    bad |= _mm512_cmp_pd_mask::<_CMP_NLE_UQ>(dj, lim[j]);
-                }
-                if HOLD && j == 1 {
-                    d2 = dj;
-                }
-            }
-            let mut step = _mm512_mul_pd(w_travel, travel);
-            if HOLD {
-                step = _mm512_add_pd(step, _mm512_mul_pd(w_hold, _mm512_mul_pd(d2, d2)));
-            }
-            let e = _mm512_mul_pd(scale, _mm512_add_pd(step, _mm512_set1_pd(sm)));
-            let vp = _mm512_loadu_pd(pv.add(base));
-            let cand = _mm512_add_pd(vp, e);
-            // vp finite: |vp| < ∞ (false for NaN).
-            let finite = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(vp), inf);
-            let mut ok = finite & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(cand, bb);
-            if LIMITED {
-                ok &= !bad;
-            }
-            bb = _mm512_mask_blend_pd(ok, bb, cand);
-            bd = _mm512_mask_blend_pd(ok, bd, d);
+
+    /// The widest vector, in f64 lanes.
+    pub(super) const MAX_LANES: usize = 8;
+
+    pub(super) trait Simd: Copy {
+        /// f64 lanes per vector (≤ [`MAX_LANES`]).
+        const LANES: usize;
+        type V: Copy;
+        /// A lane mask (a vector of all-ones/zero lanes, or a mask register).
+        type M: Copy;
+        fn splat(self, x: f64) -> Self::V;
+        /// # Safety
+        /// `p` must be valid for reading `LANES` values.
+        unsafe fn load(self, p: *const f64) -> Self::V;
+        /// # Safety
+        /// `p` must be valid for writing `LANES` values.
+        unsafe fn store(self, p: *mut f64, v: Self::V);
+        fn add(self, a: Self::V, b: Self::V) -> Self::V;
+        fn sub(self, a: Self::V, b: Self::V) -> Self::V;
+        fn mul(self, a: Self::V, b: Self::V) -> Self::V;
+        fn abs(self, a: Self::V) -> Self::V;
+        /// a > b (ordered: false with a NaN).
+        fn gt(self, a: Self::V, b: Self::V) -> Self::M;
+        /// a < b (ordered).
+        fn lt(self, a: Self::V, b: Self::V) -> Self::M;
+        /// Not (a ≤ b) (unordered: true with a NaN).
+        fn not_le(self, a: Self::V, b: Self::V) -> Self::M;
+        /// No lane set.
+        fn none(self) -> Self::M;
+        fn or(self, a: Self::M, b: Self::M) -> Self::M;
+        fn and(self, a: Self::M, b: Self::M) -> Self::M;
+        /// a and not b.
+        fn and_not(self, a: Self::M, b: Self::M) -> Self::M;
+        /// `b` where `m` is set, else `a`.
+        fn select(self, m: Self::M, a: Self::V, b: Self::V) -> Self::V;
+    }
+
+    /// AVX2: four lanes, masks as vectors.
+    #[derive(Clone, Copy)]
+    pub(super) struct Avx2(pub(super) ());
+
+    /// AVX-512F: eight lanes, masks in mask registers.
+    #[derive(Clone, Copy)]
+    pub(super) struct Avx512(pub(super) ());
+
+    // SAFETY (every `unsafe` block below): an `Avx2` / `Avx512` exists only where the CPU
+    // has the instruction set (see the types); loads and stores are unaligned and their
+    // pointers are the callers' obligation.
+    impl Simd for Avx2 {
+        const LANES: usize = 4;
+        type V = __m256d;
+        type M = __m256d;
+        #[inline(always)]
+        fn splat(self, x: f64) -> __m256d {
+            unsafe { _mm256_set1_pd(x) }
         }
-        let n_here = LANES.min(len - k);
-        let mut ob = [0.0; LANES];
-        let mut od = [0.0; LANES];
-        _mm512_storeu_pd(ob.as_mut_ptr(), bb);
-        _mm512_storeu_pd(od.as_mut_ptr(), bd);
-        best[k..k + n_here].copy_from_slice(&ob[..n_here]);
-        best_d[k..k + n_here].copy_from_slice(&od[..n_here]);
+        #[inline(always)]
+        unsafe fn load(self, p: *const f64) -> __m256d {
+            unsafe { _mm256_loadu_pd(p) }
+        }
+        #[inline(always)]
+        unsafe fn store(self, p: *mut f64, v: __m256d) {
+            unsafe { _mm256_storeu_pd(p, v) }
+        }
+        #[inline(always)]
+        fn add(self, a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_add_pd(a, b) }
+        }
+        #[inline(always)]
+        fn sub(self, a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_sub_pd(a, b) }
+        }
+        #[inline(always)]
+        fn mul(self, a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_mul_pd(a, b) }
+        }
+        #[inline(always)]
+        fn abs(self, a: __m256d) -> __m256d {
+            unsafe { _mm256_and_pd(a, _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX))) }
+        }
+        #[inline(always)]
+        fn gt(self, a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_cmp_pd::<_CMP_GT_OQ>(a, b) }
+        }
+        #[inline(always)]
+        fn lt(self, a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(a, b) }
+        }
+        #[inline(always)]
+        fn not_le(self, a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_cmp_pd::<_CMP_NLE_UQ>(a, b) }
+        }
+        #[inline(always)]
+        fn none(self) -> __m256d {
+            unsafe { _mm256_setzero_pd() }
+        }
+        #[inline(always)]
+        fn or(self, a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_or_pd(a, b) }
+        }
+        #[inline(always)]
+        fn and(self, a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_and_pd(a, b) }
+        }
+        #[inline(always)]
+        fn and_not(self, a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_andnot_pd(b, a) }
+        }
+        #[inline(always)]
+        fn select(self, m: __m256d, a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_blendv_pd(a, b, m) }
+        }
+    }
+
+    impl Simd for Avx512 {
+        const LANES: usize = 8;
+        type V = __m512d;
+        type M = __mmask8;
+        #[inline(always)]
+        fn splat(self, x: f64) -> __m512d {
+            unsafe { _mm512_set1_pd(x) }
+        }
+        #[inline(always)]
+        unsafe fn load(self, p: *const f64) -> __m512d {
+            unsafe { _mm512_loadu_pd(p) }
+        }
+        #[inline(always)]
+        unsafe fn store(self, p: *mut f64, v: __m512d) {
+            unsafe { _mm512_storeu_pd(p, v) }
+        }
+        #[inline(always)]
+        fn add(self, a: __m512d, b: __m512d) -> __m512d {
+            unsafe { _mm512_add_pd(a, b) }
+        }
+        #[inline(always)]
+        fn sub(self, a: __m512d, b: __m512d) -> __m512d {
+            unsafe { _mm512_sub_pd(a, b) }
+        }
+        #[inline(always)]
+        fn mul(self, a: __m512d, b: __m512d) -> __m512d {
+            unsafe { _mm512_mul_pd(a, b) }
+        }
+        #[inline(always)]
+        fn abs(self, a: __m512d) -> __m512d {
+            unsafe { _mm512_abs_pd(a) }
+        }
+        #[inline(always)]
+        fn gt(self, a: __m512d, b: __m512d) -> __mmask8 {
+            unsafe { _mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, b) }
+        }
+        #[inline(always)]
+        fn lt(self, a: __m512d, b: __m512d) -> __mmask8 {
+            unsafe { _mm512_cmp_pd_mask::<_CMP_LT_OQ>(a, b) }
+        }
+        #[inline(always)]
+        fn not_le(self, a: __m512d, b: __m512d) -> __mmask8 {
+            unsafe { _mm512_cmp_pd_mask::<_CMP_NLE_UQ>(a, b) }
+        }
+        #[inline(always)]
+        fn none(self) -> __mmask8 {
+            0
+        }
+        #[inline(always)]
+        fn or(self, a: __mmask8, b: __mmask8) -> __mmask8 {
+            a | b
+        }
+        #[inline(always)]
+        fn and(self, a: __mmask8, b: __mmask8) -> __mmask8 {
+            a & b
+        }
+        #[inline(always)]
+        fn and_not(self, a: __mmask8, b: __mmask8) -> __mmask8 {
+            a & !b
+        }
+        #[inline(always)]
+        fn select(self, m: __mmask8, a: __m512d, b: __m512d) -> __m512d {
+            unsafe { _mm512_mask_blend_pd(m, a, b) }
+        }
     }
 }
 
