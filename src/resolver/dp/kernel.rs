@@ -597,6 +597,37 @@ mod simd {
     #[derive(Clone, Copy)]
     pub(super) struct Avx512(pub(super) ());
 
+    /// The arithmetic of a [`Simd`] impl, the same for every vector type but for the
+    /// intrinsics' names.
+    macro_rules! vector_ops {
+        ($v:ty, $set1:ident, $load:ident, $store:ident, $add:ident, $sub:ident, $mul:ident) => {
+            #[inline(always)]
+            fn splat(self, x: f64) -> $v {
+                unsafe { $set1(x) }
+            }
+            #[inline(always)]
+            unsafe fn load(self, p: *const f64) -> $v {
+                unsafe { $load(p) }
+            }
+            #[inline(always)]
+            unsafe fn store(self, p: *mut f64, v: $v) {
+                unsafe { $store(p, v) }
+            }
+            #[inline(always)]
+            fn add(self, a: $v, b: $v) -> $v {
+                unsafe { $add(a, b) }
+            }
+            #[inline(always)]
+            fn sub(self, a: $v, b: $v) -> $v {
+                unsafe { $sub(a, b) }
+            }
+            #[inline(always)]
+            fn mul(self, a: $v, b: $v) -> $v {
+                unsafe { $mul(a, b) }
+            }
+        };
+    }
+
     // SAFETY (every `unsafe` block below): an `Avx2` / `Avx512` exists only where the CPU
     // has the instruction set (see the types); loads and stores are unaligned and their
     // pointers are the callers' obligation.
@@ -604,30 +635,15 @@ mod simd {
         const LANES: usize = 4;
         type V = __m256d;
         type M = __m256d;
-        #[inline(always)]
-        fn splat(self, x: f64) -> __m256d {
-            unsafe { _mm256_set1_pd(x) }
-        }
-        #[inline(always)]
-        unsafe fn load(self, p: *const f64) -> __m256d {
-            unsafe { _mm256_loadu_pd(p) }
-        }
-        #[inline(always)]
-        unsafe fn store(self, p: *mut f64, v: __m256d) {
-            unsafe { _mm256_storeu_pd(p, v) }
-        }
-        #[inline(always)]
-        fn add(self, a: __m256d, b: __m256d) -> __m256d {
-            unsafe { _mm256_add_pd(a, b) }
-        }
-        #[inline(always)]
-        fn sub(self, a: __m256d, b: __m256d) -> __m256d {
-            unsafe { _mm256_sub_pd(a, b) }
-        }
-        #[inline(always)]
-        fn mul(self, a: __m256d, b: __m256d) -> __m256d {
-            unsafe { _mm256_mul_pd(a, b) }
-        }
+        vector_ops!(
+            __m256d,
+            _mm256_set1_pd,
+            _mm256_loadu_pd,
+            _mm256_storeu_pd,
+            _mm256_add_pd,
+            _mm256_sub_pd,
+            _mm256_mul_pd
+        );
         #[inline(always)]
         fn abs(self, a: __m256d) -> __m256d {
             unsafe { _mm256_and_pd(a, _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX))) }
@@ -670,30 +686,15 @@ mod simd {
         const LANES: usize = 8;
         type V = __m512d;
         type M = __mmask8;
-        #[inline(always)]
-        fn splat(self, x: f64) -> __m512d {
-            unsafe { _mm512_set1_pd(x) }
-        }
-        #[inline(always)]
-        unsafe fn load(self, p: *const f64) -> __m512d {
-            unsafe { _mm512_loadu_pd(p) }
-        }
-        #[inline(always)]
-        unsafe fn store(self, p: *mut f64, v: __m512d) {
-            unsafe { _mm512_storeu_pd(p, v) }
-        }
-        #[inline(always)]
-        fn add(self, a: __m512d, b: __m512d) -> __m512d {
-            unsafe { _mm512_add_pd(a, b) }
-        }
-        #[inline(always)]
-        fn sub(self, a: __m512d, b: __m512d) -> __m512d {
-            unsafe { _mm512_sub_pd(a, b) }
-        }
-        #[inline(always)]
-        fn mul(self, a: __m512d, b: __m512d) -> __m512d {
-            unsafe { _mm512_mul_pd(a, b) }
-        }
+        vector_ops!(
+            __m512d,
+            _mm512_set1_pd,
+            _mm512_loadu_pd,
+            _mm512_storeu_pd,
+            _mm512_add_pd,
+            _mm512_sub_pd,
+            _mm512_mul_pd
+        );
         #[inline(always)]
         fn abs(self, a: __m512d) -> __m512d {
             unsafe { _mm512_abs_pd(a) }
