@@ -1,14 +1,14 @@
 //! Per-sample latency of the online method on Case 3 (configs/case3.toml: 1000 samples,
-//! M = 1440 candidates) at H = 50 (or `REDRES_BENCH_HORIZON`): every `OnlineResolver::push` is timed (row evaluation,
-//! window DP, one SQP step, checks of the emitted sample), then `finish` (the last H − 1
-//! samples, one window solve each). Prints the median, 90th and 99th percentiles and the
+//! M = 1440 candidates) at H = 50 (or `REDRES_BENCH_HORIZON`): every `OnlineResolver::push`
+//! is timed (row evaluation, window DP, one SQP step, checks of the emitted sample), then
+//! `finish` (the last H − 1 samples, one window solve each). Prints the median, 90th and 99th percentiles and the
 //! largest latency of the pushes that emit, and of the fill phase (pushes that only
 //! buffer). A latency distribution along a stream, not a repeated call: criterion's
 //! statistics do not fit, so this is a plain harness.
 //!
-//! `cargo bench --bench online` (1 thread and 2 threads; `REDRES_BENCH_HORIZON=N` for another
-//! H than the default 50); without `--bench` (as in
-//! `cargo test --all-targets`) it runs 120 samples at M = 360 once.
+//! `cargo bench --bench online` (1 thread and 2 threads; `REDRES_BENCH_HORIZON=N` for
+//! another H than the default 50); without `--bench` (as in `cargo test --all-targets`) it
+//! runs 120 samples at M = 360 once.
 #![allow(missing_docs)]
 
 use redres::config;
@@ -45,11 +45,17 @@ fn main() {
     let s = p.trajectory.sample(p.samples).unwrap();
     // `REDRES_BENCH_HORIZON=120 cargo bench --bench online`: another H than the default.
     let online = match std::env::var("REDRES_BENCH_HORIZON") {
-        Ok(h) => OnlineSettings {
-            horizon: h
-                .parse()
-                .expect("REDRES_BENCH_HORIZON: a whole number of samples"),
-        },
+        Ok(h) => {
+            let online = OnlineSettings {
+                horizon: h.parse().unwrap_or_else(|_| {
+                    panic!("REDRES_BENCH_HORIZON = {h:?}: not a whole number of samples")
+                }),
+            };
+            if let Err(e) = online.validate() {
+                panic!("REDRES_BENCH_HORIZON = {h}: {e}");
+            }
+            online
+        }
         Err(_) => OnlineSettings::default(),
     };
     println!(

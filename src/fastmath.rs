@@ -100,15 +100,15 @@ pub fn atan2_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
 /// cost four times the instructions.
 ///
 /// # Safety
-/// The CPU must support AVX (callers hold an `isa::Avx2` token or run inside an
-/// `avx2`-enabled function).
+/// The CPU must support AVX2 (the IK calls it only through a token built after checking
+/// `isa::Isa::Avx2`, inside functions compiled with AVX2).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
 #[must_use]
 pub(crate) unsafe fn atan2_x4(y: [f64; 4], x: [f64; 4]) -> [f64; 4] {
     use std::arch::x86_64::*;
-    // SAFETY (all intrinsics below): AVX is enabled on this function; the loads and the
+    // SAFETY (all intrinsics below): AVX2 is enabled on this function; the loads and the
     // store use unaligned intrinsics on `[f64; 4]` arrays that live for the whole call.
     let (vy, vx) = (_mm256_loadu_pd(y.as_ptr()), _mm256_loadu_pd(x.as_ptr()));
     let sign = _mm256_set1_pd(-0.0);
@@ -363,6 +363,15 @@ mod tests {
             for &b in &special {
                 check([a, 0.5, b, -2.0], [b, -0.25, a, 3.0]);
             }
+        }
+        // The octant boundaries themselves, where a compare off by equality changes the
+        // branch and the bits: lo = fl(tan(π/8)·hi) (the reduction's test), lo = hi (the
+        // steep test), for random hi and all signs.
+        for _ in 0..20_000 {
+            let h = arg(&mut next).abs().max(1e-300);
+            let lo = t * h;
+            check([lo, h, -lo, h], [h, lo, -h, -h]);
+            check([-lo, -h, h, -h], [-h, -lo, h, h]);
         }
     }
 }

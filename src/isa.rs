@@ -1,5 +1,5 @@
-//! The instruction sets the vectorised kernels (the batched IK, the DP's row relaxation)
-//! are compiled for, chosen at run time. Every copy of a kernel computes the same IEEE
+//! The instruction sets the vectorised kernels (the batched IK, the DP's row relaxation,
+//! the scalar IK's atan2 lanes) are compiled for, chosen at run time. Every copy of a kernel computes the same IEEE
 //! operations in the same order (no fused multiply-add: Rust never contracts a·b + c), so
 //! all copies give the same bits; the tests run each copy the CPU has.
 

@@ -66,12 +66,26 @@ impl Atan2Lanes for PlainLanes {
     }
 }
 
-/// One AVX vector ([`crate::fastmath::atan2_x4`]; two pairs are padded with (1, 1)).
-/// Only built where the CPU is known to have AVX2 (in the `*_avx2` copies of
-/// [`IkProblem`]'s solvers).
 #[cfg(target_arch = "x86_64")]
-#[derive(Clone, Copy)]
-struct AvxLanes(());
+use avx_lanes::AvxLanes;
+
+#[cfg(target_arch = "x86_64")]
+mod avx_lanes {
+    /// One AVX vector ([`crate::fastmath::atan2_x4`]; two pairs are padded with (1, 1)).
+    /// A token: its field is private to this module, so the only way to get one is the
+    /// unsafe [`AvxLanes::new`].
+    #[derive(Clone, Copy)]
+    pub(super) struct AvxLanes(());
+
+    impl AvxLanes {
+        /// # Safety
+        /// The CPU must support AVX2.
+        #[inline(always)]
+        pub(super) unsafe fn new() -> Self {
+            AvxLanes(())
+        }
+    }
+}
 
 #[cfg(target_arch = "x86_64")]
 impl Atan2Lanes for AvxLanes {
@@ -82,7 +96,7 @@ impl Atan2Lanes for AvxLanes {
     }
     #[inline(always)]
     fn atan2_4(self, y: [f64; 4], x: [f64; 4]) -> [f64; 4] {
-        // SAFETY: an `AvxLanes` exists only where the CPU has AVX2 (see the type).
+        // SAFETY: an `AvxLanes` exists only where the CPU has AVX2 (`AvxLanes::new`).
         unsafe { crate::fastmath::atan2_x4(y, x) }
     }
 }
@@ -418,16 +432,17 @@ impl IkProblem {
         self.solve_on(phi, branch, PlainLanes)
     }
 
-    /// [`Self::solve`] compiled with AVX2 enabled: the same IEEE operations (no FMA: Rust
-    /// never contracts a·b + c), so the same bits, in three-operand VEX code.
+    /// [`Self::solve`] compiled with AVX2 enabled, its independent atan2 calls in one
+    /// vector ([`crate::fastmath::atan2_x4`]): the same IEEE operations (no FMA: Rust never
+    /// contracts a·b + c), so the same bits, in three-operand VEX code.
     ///
     /// # Safety
     /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn solve_avx2(&self, phi: f64, branch: Branch) -> Result<IkSolution> {
-        // The token may be built here: the caller guarantees AVX2.
-        self.solve_on(phi, branch, AvxLanes(()))
+        // SAFETY (the token): the caller guarantees AVX2.
+        self.solve_on(phi, branch, unsafe { AvxLanes::new() })
     }
 
     #[inline(always)]
@@ -460,8 +475,8 @@ impl IkProblem {
         phi: f64,
         branch: Branch,
     ) -> Result<(IkSolution, f64)> {
-        // The token may be built here: the caller guarantees AVX2.
-        self.solve_with_manipulability_on(phi, branch, AvxLanes(()))
+        // SAFETY (the token): the caller guarantees AVX2.
+        self.solve_with_manipulability_on(phi, branch, unsafe { AvxLanes::new() })
     }
 
     #[inline(always)]
@@ -524,6 +539,7 @@ impl IkProblem {
     }
 
     /// Aligned wrist for GK1 = −1: frame 4 has x₄, z₄ negated, so n₄₇ → (−n_x, n_y, −n_z).
+    #[inline(always)]
     fn aligned_neg<L: Atan2Lanes>(&self, pl: &Planar, el: &Elbow, lanes: L) -> IkSolution {
         let ([t5, t6, t7], _) = self.wrist(el, lanes);
         // θ6 = 0: θ5 − θ7 = atan2(n_z, n_x) shifts by π; θ6 = π: θ5 + θ7 shifts by π.
@@ -553,8 +569,8 @@ impl IkProblem {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn solve_all_avx2(&self, phi: f64) -> Result<[IkSolution; 8]> {
-        // The token may be built here: the caller guarantees AVX2.
-        self.solve_all_on(phi, AvxLanes(()))
+        // SAFETY (the token): the caller guarantees AVX2.
+        self.solve_all_on(phi, unsafe { AvxLanes::new() })
     }
 
     #[inline(always)]
@@ -623,4 +639,85 @@ pub fn solve_all(arm: &Arm, pose: &Pose, phi: f64) -> Result<[IkSolution; 8]> {
 /// The feasible φ set of a pose (depends on the position only).
 pub fn feasible_phi(arm: &Arm, pose: &Pose) -> Result<FeasiblePhi> {
     Ok(IkProblem::new(arm, pose)?.feasible())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fk::fk;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn same(a: &IkSolution, b: &IkSolution) -> bool {
+        let (qa, qb) = (a.joints.to_array(), b.joints.to_array());
+        a.wrist_aligned == b.wrist_aligned && (0..7).all(|j| qa[j].to_bits() == qb[j].to_bits())
+    }
+
+    /// The AVX copies of `solve`, `solve_all` and `solve_with_manipulability` against the
+    /// plain ones (which the other tests see only on a CPU without AVX2), to the bit:
+    /// random poses and φ (some infeasible), the aligned wrist, φ outside (−π, π].
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx_copies_of_the_scalar_solvers_are_the_plain_ones_to_the_bit() {
+        assert!(
+            crate::isa::Isa::Avx2.available(),
+            "this test needs a CPU with AVX2 (the AVX copies are what it checks)"
+        );
+        let arm = Arm::paper();
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut cases: Vec<(IkProblem, f64)> = Vec::new();
+        while cases.len() < 20_000 {
+            let q: [f64; 7] = std::array::from_fn(|_| rng.gen_range(-PI..PI));
+            let Ok(prob) = IkProblem::new(&arm, &fk(&arm, &Joints::try_new(q).unwrap())) else {
+                continue;
+            };
+            cases.push((prob, rng.gen_range(-4.0..4.0)));
+        }
+        let q = Joints::try_new([0.3, 0.4, 0.5, 0.6, 0.7, 0.0, 0.2]).unwrap();
+        let aligned = recover(&arm, &q).unwrap();
+        let prob = IkProblem::new(&arm, &fk(&arm, &q)).unwrap();
+        for phi in [aligned.phi, -aligned.phi, 7.0, 0.0, PI, -PI] {
+            cases.push((prob, phi));
+        }
+        let (mut solved, mut failed, mut wrist_aligned) = (0, 0, 0);
+        for (prob, phi) in &cases {
+            // SAFETY: AVX2 checked above.
+            let all_avx = unsafe { prob.solve_all_avx2(*phi) };
+            match (all_avx, prob.solve_all_on(*phi, PlainLanes)) {
+                (Ok(a), Ok(b)) => assert!(a.iter().zip(&b).all(|(x, y)| same(x, y)), "φ = {phi}"),
+                (Err(_), Err(_)) => {}
+                (a, b) => panic!("φ = {phi}: {a:?} vs {b:?}"),
+            }
+            for branch in Branch::ALL {
+                // SAFETY: as above.
+                let (a, b) = (
+                    unsafe { prob.solve_avx2(*phi, branch) },
+                    prob.solve_on(*phi, branch, PlainLanes),
+                );
+                match (a, b) {
+                    (Ok(a), Ok(b)) => {
+                        assert!(same(&a, &b), "solve, φ = {phi}, {branch}");
+                        solved += 1;
+                        wrist_aligned += usize::from(a.wrist_aligned);
+                    }
+                    (Err(_), Err(_)) => failed += 1,
+                    (a, b) => panic!("φ = {phi}, {branch}: {a:?} vs {b:?}"),
+                }
+                // SAFETY: as above.
+                let a = unsafe { prob.solve_with_manipulability_avx2(*phi, branch) };
+                let b = prob.solve_with_manipulability_on(*phi, branch, PlainLanes);
+                match (a, b) {
+                    (Ok((a, wa)), Ok((b, wb))) => {
+                        assert!(same(&a, &b) && wa.to_bits() == wb.to_bits(), "ω, φ = {phi}");
+                    }
+                    (Err(_), Err(_)) => {}
+                    (a, b) => panic!("φ = {phi}, {branch}: {a:?} vs {b:?}"),
+                }
+            }
+        }
+        assert!(
+            solved > 50_000 && failed > 5_000 && wrist_aligned > 0,
+            "{solved} {failed} {wrist_aligned}"
+        );
+    }
 }

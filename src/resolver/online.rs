@@ -643,8 +643,8 @@ impl OnlineResolver {
     }
 
     /// Relax window rows `js` (indices after `pinned`) from `self.v` (the values of the row
-    /// before the first of them, reachable within columns `band`), writing back pointers
-    /// into `self.back` and leaving the last row's values in `self.v`.
+    /// before the first of them, reachable within columns `band`; ∞ outside it), writing
+    /// back pointers into `self.back` and leaving the last row's values in `self.v`.
     fn relax_rows(
         &mut self,
         pinned: usize,
@@ -716,6 +716,18 @@ impl OnlineResolver {
                         reached |= v.is_finite();
                     }
                 }
+            }
+            #[cfg(test)]
+            for col in 0..m {
+                // What the kernel did not reach, or reached at an excluded cell, is ∞, in the
+                // band and outside it (no value left over from an earlier row or window).
+                let written = cur.cells[col] == Cell::Admissible
+                    && (col as isize - nlo).rem_euclid(m as isize) < len as isize;
+                assert!(
+                    written || self.v_next[col] == f64::INFINITY,
+                    "row {j}, column {col}: V = {} left over",
+                    self.v_next[col]
+                );
             }
             if !reached {
                 return Err(Error::NoAdmissiblePhi {
@@ -901,6 +913,16 @@ mod tests {
                 base.modified(|b| {
                     b.weights.theta2_hold = 0.5;
                     b.max_phi_step = 0.2;
+                })
+                .unwrap(),
+                30,
+            ),
+            // The band wraps through ±π after a few rows, and the speed limit leaves cells
+            // of it unreached: the reset of the wrapped part is what keeps them at ∞.
+            (
+                base.modified(|b| {
+                    b.max_phi_step = 0.2;
+                    b.qp.max_joint_speed = Some([0.5; 7]);
                 })
                 .unwrap(),
                 30,

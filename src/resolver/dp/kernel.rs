@@ -19,9 +19,13 @@ use std::f64::consts::PI;
 #[cfg(all(test, feature = "config"))]
 pub(super) const DP_CHUNK: usize = 256;
 
-/// Columns relaxed together, their running minima kept in registers (one AVX-512 vector,
-/// two AVX2 ones); the row buffers carry this many spare positions at the end.
+/// Columns relaxed together by the portable kernel (its running minima in one array), and
+/// at least the lanes of the widest vector kernel; the row buffers carry this many spare
+/// positions at the end, so that a last, partial block or vector reads inside them.
 pub(super) const BLOCK: usize = 8;
+
+#[cfg(target_arch = "x86_64")]
+const _: () = assert!(simd::MAX_LANES <= BLOCK);
 
 /// One row of the grid in structure-of-arrays form (one array per joint): position t holds
 /// column (t − pad) mod m, so a buffer longer than the row repeats the circle and the
@@ -521,8 +525,8 @@ unsafe fn relax_avx2<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
     best: &mut [f64],
     best_d: &mut [f64],
 ) {
-    // The token may be built here: the caller guarantees AVX2.
-    let s = simd::Avx2(());
+    // SAFETY: the caller guarantees AVX2.
+    let s = unsafe { simd::Avx2::new() };
     relax_simd::<_, LIMITED, HOLD, UNIT>(s, model, prev, cur, pp0, cp0, best, best_d);
 }
 
@@ -541,8 +545,8 @@ unsafe fn relax_avx512<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
     best: &mut [f64],
     best_d: &mut [f64],
 ) {
-    // The token may be built here: the caller guarantees AVX-512F.
-    let s = simd::Avx512(());
+    // SAFETY: the caller guarantees AVX-512F.
+    let s = unsafe { simd::Avx512::new() };
     relax_simd::<_, LIMITED, HOLD, UNIT>(s, model, prev, cur, pp0, cp0, best, best_d);
 }
 
@@ -589,13 +593,32 @@ mod simd {
         fn select(self, m: Self::M, a: Self::V, b: Self::V) -> Self::V;
     }
 
-    /// AVX2: four lanes, masks as vectors.
+    /// AVX2: four lanes, masks as vectors. A token (its field is private to this module):
+    /// made only by the unsafe [`Avx2::new`].
     #[derive(Clone, Copy)]
-    pub(super) struct Avx2(pub(super) ());
+    pub(super) struct Avx2(());
 
-    /// AVX-512F: eight lanes, masks in mask registers.
+    /// AVX-512F: eight lanes, masks in mask registers. A token, as [`Avx2`].
     #[derive(Clone, Copy)]
-    pub(super) struct Avx512(pub(super) ());
+    pub(super) struct Avx512(());
+
+    impl Avx2 {
+        /// # Safety
+        /// The CPU must support AVX2.
+        #[inline(always)]
+        pub(super) unsafe fn new() -> Self {
+            Avx2(())
+        }
+    }
+
+    impl Avx512 {
+        /// # Safety
+        /// The CPU must support AVX-512F.
+        #[inline(always)]
+        pub(super) unsafe fn new() -> Self {
+            Avx512(())
+        }
+    }
 
     /// The arithmetic of a [`Simd`] impl, the same for every vector type but for the
     /// intrinsics' names.
@@ -629,8 +652,8 @@ mod simd {
     }
 
     // SAFETY (every `unsafe` block below): an `Avx2` / `Avx512` exists only where the CPU
-    // has the instruction set (see the types); loads and stores are unaligned and their
-    // pointers are the callers' obligation.
+    // has the instruction set (their unsafe `new`); loads and stores are unaligned and
+    // their pointers are the callers' obligation.
     impl Simd for Avx2 {
         const LANES: usize = 4;
         type V = __m256d;
