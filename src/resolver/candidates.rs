@@ -82,7 +82,7 @@ pub(crate) struct RowStats {
     /// The admissible column of largest ω (lowest index on ties), if any.
     best: Option<usize>,
     /// The largest admissible ω, 0 if none (`fold(0.0, f64::max)`).
-    max: f64,
+    pub(crate) max: f64,
 }
 
 impl RowStats {

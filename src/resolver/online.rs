@@ -49,9 +49,11 @@
 //! assert!(out.iter().all(|s| s.pos_err < 1e-9));
 //! ```
 
-use super::candidates::{self, evaluate_row, exclude_below, Cell, PathRows, RowOut};
+use super::candidates::{self, evaluate_row, exclude_below, Cell, PathRows, RowOut, RowStats};
 use super::cost::step_cost;
-use super::dp::{circular_runs, joint_step_limit_dt, window, within_step, BandRelax, BandRow};
+use super::dp::{
+    circular_runs, interval_of_run, joint_step_limit_dt, window, within_step, BandRelax, BandRow,
+};
 use super::qp::{refine_rows, WindowProblem};
 use super::verify::resolved_sample;
 use super::{HoldTheta2, ResolvedSample, ResolverSettings};
@@ -267,11 +269,7 @@ impl OnlineResolver {
             self.branch = self.first_branch(sample, &problem, &set);
         }
         let mut row = self.evaluate(sample, index, &problem, &set);
-        for (c, w) in row.cells.iter().zip(&row.omega) {
-            if *c == Cell::Admissible {
-                self.omega_ref = self.omega_ref.max(*w);
-            }
-        }
+        self.omega_ref = self.omega_ref.max(RowStats::of(&row.cells, &row.omega).max);
         // The relative ω floor against the largest admissible ω seen so far.
         let floor = self.settings.min_manipulability_fraction * self.omega_ref;
         exclude_below(&mut row.cells, &row.omega, floor);
@@ -314,12 +312,7 @@ impl OnlineResolver {
         for b in choices.iter().copied() {
             self.branch = b;
             let r = self.evaluate(sample, 0, problem, set);
-            let w = r
-                .cells
-                .iter()
-                .zip(&r.omega)
-                .filter(|(c, _)| **c == Cell::Admissible)
-                .fold(f64::NEG_INFINITY, |m, (_, w)| m.max(*w));
+            let w = RowStats::of(&r.cells, &r.omega).max;
             self.spare.push(r);
             if w > best.0 {
                 best = (w, b);
@@ -511,36 +504,13 @@ impl OnlineResolver {
         let m = self.settings.grid;
         let dphi = 2.0 * PI / m as f64;
         let waiting = self.rows.len() - pinned;
-        let first = &self.rows[pinned];
         if pinned > 0 {
             self.back.clear();
             self.back.resize(waiting * m, 0);
             let k = self.k_win as isize;
-            let w = &self.settings.weights;
-            let scale = (self.n_ref - 1) as f64;
-            let per_sample = w.manipulability / self.omega_ref / self.n_ref as f64;
-            // Row 0 from the emitted sample (its exact φ and joints).
-            self.v.fill(f64::INFINITY);
-            let e = &self.rows[pinned - 1];
-            let qe = e.emitted.as_ref().map_or([0.0; 7], |s| s.joints);
-            let speed_step = joint_step_limit_dt(
-                first.sample.t - e.sample.t,
-                self.settings.qp.max_joint_speed,
-            );
-            let pe = wrap_to_pi(e.phi);
-            let c = nearest_column(pe, m) as isize;
-            for d in -k..=k {
-                let col = (c + d).rem_euclid(m as isize) as usize;
-                if first.cells[col] != Cell::Admissible
-                    || !within_step(&qe, &first.joints[col], &speed_step)
-                {
-                    continue;
-                }
-                let step = wrap_to_pi(self.batch.phis()[col] - pe);
-                let edge =
-                    scale * (step_cost(w, &qe, &first.joints[col]) + w.smoothness * step * step);
-                self.v[col] = edge - per_sample * first.omega[col];
-            }
+            let mut v = std::mem::take(&mut self.v);
+            let c = self.seed_first_row(pinned, &mut v);
+            self.v = v;
             self.relax_rows(pinned, 1..waiting, (c - k, c + k))?;
         } else {
             // Nothing emitted yet: the forward pass over the first window, relaxed row by
@@ -601,12 +571,7 @@ impl OnlineResolver {
         let mut intervals: Vec<[f64; 2]> = self.rows[..pinned].iter().map(|r| [r.phi; 2]).collect();
         for j in 0..waiting {
             let (left, right) = self.rows[pinned + j].runs[cols[j]];
-            let (left, right) = (left as usize, right as usize);
-            intervals.push(if left + right + 1 >= m {
-                [phi[j] - PI + dphi, phi[j] + PI - dphi]
-            } else {
-                [phi[j] - left as f64 * dphi, phi[j] + right as f64 * dphi]
-            });
+            intervals.push(interval_of_run(m, (left as usize, right as usize), phi[j]));
         }
         Ok((phi, intervals))
     }
@@ -640,6 +605,38 @@ impl OnlineResolver {
         self.relax_rows(0, done.max(1)..rows, (0, m as isize - 1))?;
         self.filled = rows;
         Ok(())
+    }
+
+    /// V of the first waiting row (`rows[pinned]`), reached from the emitted sample before
+    /// it (its exact φ and joints): written into `v` (∞ elsewhere) for the columns within K
+    /// of the emitted φ's nearest column, which is returned.
+    fn seed_first_row(&self, pinned: usize, v: &mut [f64]) -> isize {
+        let m = self.settings.grid;
+        let k = self.k_win as isize;
+        let w = &self.settings.weights;
+        let scale = (self.n_ref - 1) as f64;
+        let per_sample = w.manipulability / self.omega_ref / self.n_ref as f64;
+        let (e, first) = (&self.rows[pinned - 1], &self.rows[pinned]);
+        let qe = e.emitted.as_ref().map_or([0.0; 7], |s| s.joints);
+        let speed_step = joint_step_limit_dt(
+            first.sample.t - e.sample.t,
+            self.settings.qp.max_joint_speed,
+        );
+        let pe = wrap_to_pi(e.phi);
+        let c = nearest_column(pe, m) as isize;
+        v.fill(f64::INFINITY);
+        for d in -k..=k {
+            let col = (c + d).rem_euclid(m as isize) as usize;
+            if first.cells[col] != Cell::Admissible
+                || !within_step(&qe, &first.joints[col], &speed_step)
+            {
+                continue;
+            }
+            let step = wrap_to_pi(self.batch.phis()[col] - pe);
+            let edge = scale * (step_cost(w, &qe, &first.joints[col]) + w.smoothness * step * step);
+            v[col] = edge - per_sample * first.omega[col];
+        }
+        c
     }
 
     /// Relax window rows `js` (indices after `pinned`) from `self.v` (the values of the row
@@ -838,7 +835,7 @@ mod tests {
 
     impl OnlineResolver {
         /// V of the window's last row by a plain DP: every column of every row, the scalar
-        /// cell, from the emitted sample (its row-0 values computed as `dp` does).
+        /// cell, from the emitted sample (its row-0 values from `dp`'s own seeding).
         fn reference_last_v(&self, pinned: usize) -> Vec<f64> {
             let m = self.settings.grid;
             let k = self.k_win as isize;
@@ -846,23 +843,8 @@ mod tests {
             let scale = (self.n_ref - 1) as f64;
             let per_sample = w.manipulability / self.omega_ref / self.n_ref as f64;
             let speed = self.settings.qp.max_joint_speed;
-            let (e, first) = (&self.rows[pinned - 1], &self.rows[pinned]);
-            let qe = e.emitted.as_ref().map(|s| s.joints).unwrap();
-            let step0 = joint_step_limit_dt(first.sample.t - e.sample.t, speed);
-            let pe = wrap_to_pi(e.phi);
-            let c = nearest_column(pe, m) as isize;
             let mut v = vec![f64::INFINITY; m];
-            for d in -k..=k {
-                let col = (c + d).rem_euclid(m as isize) as usize;
-                if first.cells[col] == Cell::Admissible
-                    && within_step(&qe, &first.joints[col], &step0)
-                {
-                    let step = wrap_to_pi(self.batch.phis()[col] - pe);
-                    let edge = scale
-                        * (step_cost(w, &qe, &first.joints[col]) + w.smoothness * step * step);
-                    v[col] = edge - per_sample * first.omega[col];
-                }
-            }
+            self.seed_first_row(pinned, &mut v);
             for j in pinned + 1..self.rows.len() {
                 let (prev, cur) = (&self.rows[j - 1], &self.rows[j]);
                 let limit = joint_step_limit_dt(cur.sample.t - prev.sample.t, speed);

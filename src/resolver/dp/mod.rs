@@ -299,8 +299,13 @@ pub(crate) fn circular_runs(m: usize, ok: impl Fn(usize) -> bool, runs: &mut Vec
 /// unwrapped `phi` of that column (cell centres of the run's end cells).
 fn run_interval(grid: &CandidateGrid, i: usize, k: usize, phi: f64) -> [f64; 2] {
     let m = grid.cols();
+    interval_of_run(m, circular_run(m, k, |c| grid.admissible(i, c)), phi)
+}
+
+/// The interval of a run of `left` cells left and `right` right of a column at the
+/// unwrapped `phi` (cell centres of the run's end cells), on a circle of `m` cells.
+pub(crate) fn interval_of_run(m: usize, (left, right): (usize, usize), phi: f64) -> [f64; 2] {
     let dphi = 2.0 * PI / m as f64;
-    let (left, right) = circular_run(m, k, |c| grid.admissible(i, c));
     if left + right + 1 >= m {
         // The whole circle is admissible: allow half a turn either way.
         return [phi - PI + dphi, phi + PI - dphi];
