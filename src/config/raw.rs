@@ -1,0 +1,193 @@
+//! The raw tables of a config file, as serde reads them (`deny_unknown_fields`).
+
+use crate::resolver::{HoldTheta2, Integrator, Method, Weights};
+use crate::robot::RobotSpec;
+use crate::trajectory::Timing;
+use serde::Deserialize;
+use std::path::PathBuf;
+
+/// `[trajectory] kind`: a [`PathKind`](crate::trajectory::PathKind) through TOML
+/// waypoints, or `"csv"`: a dense path read from `file` (rows joined by straight lines +
+/// slerp).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawKind {
+    /// [`PathKind::Linear`](crate::trajectory::PathKind::Linear).
+    Linear,
+    /// [`PathKind::CubicSpline`](crate::trajectory::PathKind::CubicSpline).
+    CubicSpline,
+    /// [`PathKind::RpyLinear`](crate::trajectory::PathKind::RpyLinear).
+    RpyLinear,
+    /// [`PathKind::RpyCubicSpline`](crate::trajectory::PathKind::RpyCubicSpline).
+    RpyCubicSpline,
+    /// Timed poses from a CSV file ([`crate::path_csv`]).
+    Csv,
+}
+
+/// `[trajectory]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTrajectory {
+    /// Interpolation, or `"csv"`.
+    pub kind: RawKind,
+    /// Pose waypoints of the TCP in the world (not with `kind = "csv"`): 6 numbers
+    /// `[x, y, z, roll, pitch, yaw]` or 12 (row-major rotation, then x, y, z; checked to be
+    /// a rotation).
+    pub waypoints: Option<Vec<Vec<f64>>>,
+    /// With `kind = "csv"`: the CSV file, relative to the config file.
+    pub file: Option<String>,
+    /// `"as_given"` (default) or `"rest_to_rest"` (quintic time law over the whole path).
+    pub timing: Option<Timing>,
+    /// Knot times, s (one per waypoint); or use `duration`.
+    pub times: Option<Vec<f64>>,
+    /// Total time, s, knots equally spaced (ignored when `times` is given).
+    pub duration: Option<f64>,
+    /// Number of samples (≥ 2), ends included; or give `time_step`. With `kind = "csv"`
+    /// and neither given, the path is sampled at its rows (`timing = "as_given"` only).
+    pub samples: Option<usize>,
+    /// Sample spacing, s: the span is divided into ⌈span / time_step⌉ equal steps (so the
+    /// spacing is at most this). Exclusive with `samples`.
+    pub time_step: Option<f64>,
+}
+
+/// `[candidates]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawCandidates {
+    /// Grid size M.
+    pub count: usize,
+    /// rad.
+    pub singular_margin: f64,
+    /// mm³, absolute.
+    pub min_manipulability: Option<f64>,
+    /// Of ω_ref (scale-free). With neither key, 0.01 of ω_ref.
+    pub min_manipulability_fraction: Option<f64>,
+    /// `"auto"` or `[g1, g2, g3]` (each 1 or −1), read as a
+    /// [`BranchChoice`](crate::resolver::BranchChoice) by
+    /// [`RawConfig::validate`] so that the error names the key and says what was expected.
+    pub branch: toml::Value,
+}
+
+/// `[constraints]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawConstraints {
+    /// `"weighted"` (default) or `"exact"`.
+    pub hold_theta2: Option<HoldTheta2>,
+    /// rad/s: one number for every joint, or 7 numbers (θ1..θ7; `inf` = no limit), read
+    /// by [`RawConfig::validate`] so that a wrong type names the key.
+    pub max_joint_speed: Option<toml::Value>,
+    /// rad/s²: one number for every joint, or 7 numbers (θ1..θ7; `inf` = no limit), read
+    /// like `max_joint_speed`.
+    pub max_joint_acceleration: Option<toml::Value>,
+}
+
+/// `[resolver]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawResolver {
+    /// `"position"` (default), `"velocity"` or `"online"`.
+    pub method: Option<Method>,
+}
+
+/// `[velocity]`: settings of the velocity method.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawVelocity {
+    /// k_p, 1/s.
+    pub feedback_gain: Option<f64>,
+    /// k_ω, rad²/(mm³·s).
+    pub null_space_gain: Option<f64>,
+    /// `"heun"` (default) or `"euler"`.
+    pub integrator: Option<Integrator>,
+    /// φ of the start configuration, rad.
+    pub start_phi: Option<f64>,
+}
+
+/// `[online]`: settings of the online method.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOnline {
+    /// H, samples of lookahead.
+    pub horizon: Option<usize>,
+}
+
+/// `[dp]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawDp {
+    /// rad per sample.
+    pub max_phi_step: Option<f64>,
+}
+
+/// `[qp]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawQp {
+    /// SQP iterations.
+    pub max_iterations: Option<usize>,
+    /// rad.
+    pub trust_region: Option<f64>,
+    /// rad.
+    pub tolerance: Option<f64>,
+    /// ρ.
+    pub proximal: Option<f64>,
+}
+
+/// `[output]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOutput {
+    /// Output directory (relative to the working directory).
+    pub dir: Option<String>,
+    /// Whether to draw figures.
+    pub figures: Option<bool>,
+    /// File-name prefix of the figures.
+    pub name: Option<String>,
+    /// Whether to draw the GIF `{name}_arm.gif` (independent of `figures`).
+    pub animation: Option<bool>,
+    /// Whether `summary.json` carries the stage wall times.
+    pub timings: Option<bool>,
+}
+
+/// The whole file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawConfig {
+    /// `[robot]`: geometry, base, tool, joint conventions, limits (all optional).
+    #[serde(default)]
+    pub robot: RobotSpec,
+    /// `[trajectory]`.
+    pub trajectory: RawTrajectory,
+    /// `[candidates]`.
+    pub candidates: RawCandidates,
+    /// `[weights]`.
+    pub weights: Weights,
+    /// `[resolver]`.
+    #[serde(default)]
+    pub resolver: RawResolver,
+    /// `[velocity]`.
+    #[serde(default)]
+    pub velocity: RawVelocity,
+    /// `[online]`.
+    #[serde(default)]
+    pub online: RawOnline,
+    /// `[constraints]`.
+    #[serde(default)]
+    pub constraints: RawConstraints,
+    /// `[dp]`.
+    #[serde(default)]
+    pub dp: RawDp,
+    /// `[qp]`.
+    #[serde(default)]
+    pub qp: RawQp,
+    /// `[output]`.
+    #[serde(default)]
+    pub output: RawOutput,
+    /// The text parsed, to give errors their line.
+    #[serde(skip)]
+    pub(super) text: Option<String>,
+    /// The directory of the config file (relative `trajectory.file` paths start there).
+    #[serde(skip)]
+    pub(super) base_dir: Option<PathBuf>,
+}
