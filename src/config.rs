@@ -52,6 +52,12 @@
 //! smoothness = 1e-6
 //! ```
 //!
+//! Only `[trajectory]` is required, and in it `kind` and `waypoints` (or `kind = "csv"` and
+//! `file`); every other table and key has a default (docs/CONFIG.md lists them all): the
+//! paper's arm, knots 1 s apart, [`DEFAULT_SAMPLES`] samples, the library's grid and margins,
+//! Case 3's weights ([`DEFAULT_WEIGHTS`], and why). A missing required key is named with
+//! the line of its table, a missing `[trajectory]` with the file's last line.
+//!
 //! Optional sections `[resolver]` (`method = "position" | "velocity" | "online"`),
 //! `[velocity]` (`feedback_gain`, `null_space_gain`, `integrator = "heun" | "euler"`,
 //! `start_phi`), `[online]` (`horizon`, samples of lookahead, default 50),
@@ -76,9 +82,9 @@ mod validate;
 pub use keys::key_of_field;
 pub use raw::{
     RawCandidates, RawConfig, RawConstraints, RawDp, RawKind, RawOnline, RawOutput, RawQp,
-    RawResolver, RawTrajectory, RawVelocity,
+    RawResolver, RawTrajectory, RawVelocity, RawWeights,
 };
-pub use validate::{OutputSettings, Plan};
+pub use validate::{OutputSettings, Plan, DEFAULT_SAMPLES, DEFAULT_WEIGHTS};
 
 fn cfg(key: impl Into<String>, reason: impl Into<String>) -> Error {
     Error::Config {

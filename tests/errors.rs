@@ -187,8 +187,8 @@ fn config_classes() {
     );
     plan_case(
         "missing key",
-        &g.replace("smoothness = 0.0\n", ""),
-        "missing field `smoothness`",
+        &g.replace("kind = \"linear\"\n", ""),
+        "line 2: trajectory.kind: missing",
     );
     plan_case(
         "wrong type",

@@ -279,8 +279,8 @@ fn config_errors_name_the_key_and_line() {
     );
     let e = error_of("samples = 21", "samples = \"many\"");
     assert!(e.contains("line 6"), "{e}");
-    let e = error_of("travel = 1.0\n", "");
-    assert!(e.contains("missing field `travel`"), "{e}");
+    let e = error_of("kind = \"linear\"\n", "");
+    assert!(e.contains("line 2: trajectory.kind: missing"), "{e}");
     let e = error_of("travel = 1.0", "travel = -1.0");
     assert!(e.contains("weights.travel"), "{e}");
     let e = error_of("count = 360", "count = 0");

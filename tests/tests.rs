@@ -8,6 +8,7 @@ mod util;
 mod baseline;
 
 mod cli;
+mod defaults;
 mod errors;
 mod kinematics;
 mod limits;

@@ -1,6 +1,6 @@
 //! The raw tables of a config file, as serde reads them (`deny_unknown_fields`).
 
-use crate::resolver::{HoldTheta2, Integrator, Method, Weights};
+use crate::resolver::{HoldTheta2, Integrator, Method};
 use crate::robot::RobotSpec;
 use crate::trajectory::Timing;
 use serde::Deserialize;
@@ -28,8 +28,8 @@ pub enum RawKind {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawTrajectory {
-    /// Interpolation, or `"csv"`.
-    pub kind: RawKind,
+    /// Interpolation, or `"csv"` (required).
+    pub kind: Option<RawKind>,
     /// Pose waypoints of the TCP in the world (not with `kind = "csv"`): 6 numbers
     /// `[x, y, z, roll, pitch, yaw]` or 12 (row-major rotation, then x, y, z; checked to be
     /// a rotation).
@@ -38,12 +38,14 @@ pub struct RawTrajectory {
     pub file: Option<String>,
     /// `"as_given"` (default) or `"rest_to_rest"` (quintic time law over the whole path).
     pub timing: Option<Timing>,
-    /// Knot times, s (one per waypoint); or use `duration`.
+    /// Knot times, s (one per waypoint); or use `duration`. With neither, the knots are
+    /// 1 s apart from t = 0.
     pub times: Option<Vec<f64>>,
     /// Total time, s, knots equally spaced (ignored when `times` is given).
     pub duration: Option<f64>,
-    /// Number of samples (≥ 2), ends included; or give `time_step`. With `kind = "csv"`
-    /// and neither given, the path is sampled at its rows (`timing = "as_given"` only).
+    /// Number of samples (≥ 2), ends included; or give `time_step`. With neither,
+    /// [`DEFAULT_SAMPLES`](super::DEFAULT_SAMPLES); with `kind = "csv"` and neither, the
+    /// path is sampled at its rows (`timing = "as_given"` only).
     pub samples: Option<usize>,
     /// Sample spacing, s: the span is divided into ⌈span / time_step⌉ equal steps (so the
     /// spacing is at most this). Exclusive with `samples`.
@@ -51,21 +53,37 @@ pub struct RawTrajectory {
 }
 
 /// `[candidates]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawCandidates {
-    /// Grid size M.
-    pub count: usize,
-    /// rad.
-    pub singular_margin: f64,
+    /// Grid size M (default 1440).
+    pub count: Option<usize>,
+    /// rad (default 0.05).
+    pub singular_margin: Option<f64>,
     /// mm³, absolute.
     pub min_manipulability: Option<f64>,
     /// Of ω_ref (scale-free). With neither key, 0.01 of ω_ref.
     pub min_manipulability_fraction: Option<f64>,
-    /// `"auto"` or `[g1, g2, g3]` (each 1 or −1), read as a
+    /// `"auto"` or `[g1, g2, g3]` (each 1 or −1; default `[1, 1, 1]`), read as a
     /// [`BranchChoice`](crate::resolver::BranchChoice) by
     /// [`RawConfig::validate`] so that the error names the key and says what was expected.
-    pub branch: toml::Value,
+    pub branch: Option<toml::Value>,
+}
+
+/// `[weights]`: each weight defaults to [`DEFAULT_WEIGHTS`](super::DEFAULT_WEIGHTS)'s.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawWeights {
+    /// w_ω.
+    pub manipulability: Option<f64>,
+    /// w_q.
+    pub travel: Option<f64>,
+    /// W_j, θ1..θ7.
+    pub joint_weights: Option<[f64; 7]>,
+    /// w_2.
+    pub theta2_hold: Option<f64>,
+    /// w_φ.
+    pub smoothness: Option<f64>,
 }
 
 /// `[constraints]`.
@@ -157,12 +175,14 @@ pub struct RawConfig {
     /// `[robot]`: geometry, base, tool, joint conventions, limits (all optional).
     #[serde(default)]
     pub robot: RobotSpec,
-    /// `[trajectory]`.
-    pub trajectory: RawTrajectory,
+    /// `[trajectory]` (required).
+    pub trajectory: Option<RawTrajectory>,
     /// `[candidates]`.
+    #[serde(default)]
     pub candidates: RawCandidates,
     /// `[weights]`.
-    pub weights: Weights,
+    #[serde(default)]
+    pub weights: RawWeights,
     /// `[resolver]`.
     #[serde(default)]
     pub resolver: RawResolver,

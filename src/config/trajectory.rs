@@ -30,12 +30,21 @@ pub(super) fn resolve_file(base_dir: Option<&Path>, file: &str) -> PathBuf {
 }
 
 /// `[trajectory]`: the path, its sample count and whether to sample at the rows.
+/// `kind` is `tr.kind`, given; `table_line` the line of `[trajectory]`, for a missing key.
 pub(super) fn trajectory(
     tr: RawTrajectory,
+    kind: RawKind,
+    table_line: Option<usize>,
     base_dir: Option<&Path>,
 ) -> Result<(Trajectory, usize, bool)> {
+    let missing = |key: &str, reason: &str| Error::Config {
+        file: None,
+        line: table_line,
+        key: key.into(),
+        reason: reason.into(),
+    };
     let timing = tr.timing.unwrap_or_default();
-    let trajectory = match tr.kind {
+    let trajectory = match kind {
         RawKind::Csv => {
             if tr.waypoints.is_some() || tr.times.is_some() || tr.duration.is_some() {
                 return Err(cfg(
@@ -44,7 +53,10 @@ pub(super) fn trajectory(
                 ));
             }
             let Some(file) = tr.file.as_deref() else {
-                return Err(cfg("trajectory.file", "kind = \"csv\" needs `file = \"path.csv\"`"));
+                return Err(missing(
+                    "trajectory.file",
+                    "missing: kind = \"csv\" needs `file = \"path.csv\"`",
+                ));
             };
             csv_path(&resolve_file(base_dir, file))?
         }
@@ -53,7 +65,10 @@ pub(super) fn trajectory(
                 return Err(cfg("trajectory.file", "`file` is read only with kind = \"csv\""));
             }
             let Some(wps) = tr.waypoints else {
-                return Err(cfg("trajectory", "give `waypoints` (or kind = \"csv\" and `file`)"));
+                return Err(missing(
+                    "trajectory.waypoints",
+                    "missing: the poses to pass through (or kind = \"csv\" and `file`)",
+                ));
             };
             let kind = match kind {
                 RawKind::Linear => PathKind::Linear,
@@ -70,7 +85,7 @@ pub(super) fn trajectory(
         }
     }
     .with_timing(timing);
-    if tr.kind == RawKind::Csv && tr.samples.is_none() && tr.time_step.is_none() {
+    if kind == RawKind::Csv && tr.samples.is_none() && tr.time_step.is_none() {
         if timing != Timing::AsGiven {
             return Err(cfg(
                 "trajectory.timing",
@@ -84,7 +99,7 @@ pub(super) fn trajectory(
         (Some(_), Some(_)) => {
             return Err(cfg("trajectory", "give `samples` or `time_step`, not both"));
         }
-        (None, None) => return Err(cfg("trajectory", "give `samples` or `time_step`")),
+        (None, None) => super::DEFAULT_SAMPLES,
         (Some(n), None) => n,
         (None, Some(dt)) => {
             let (t0, t1) = trajectory.time_span();
@@ -145,7 +160,8 @@ fn waypoint_path(
                 .map(|i| d * i as f64 / (n.max(2) - 1) as f64)
                 .collect()
         }
-        (None, None) => return Err(cfg("trajectory", "give `duration` or `times`")),
+        // Knots 1 s apart from t = 0.
+        (None, None) => (0..n).map(|i| i as f64).collect(),
     };
     let waypoints: Vec<Waypoint> = wps
         .iter()

@@ -1,12 +1,12 @@
 //! [`RawConfig::validate`]: the raw tables into a [`Plan`].
 
-use super::raw::{RawConfig, RawKind};
+use super::raw::{RawConfig, RawKind, RawWeights};
 use super::trajectory::{resolve_file, trajectory};
 use super::{cfg, keys, robot};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::resolver::{
     BranchChoice, OnlineSettings, QpSettings, ResolverSettings, ResolverSettingsBuilder,
-    VelocitySettings,
+    VelocitySettings, Weights,
 };
 use crate::robot::Robot;
 use crate::trajectory::Trajectory;
@@ -71,17 +71,41 @@ impl RawConfig {
 
     fn validate_inner(self) -> Result<Plan> {
         let robot = robot(&self.robot)?;
-        let csv_file = (self.trajectory.kind == RawKind::Csv)
+        let text = self.text.as_deref();
+        let Some(tr) = self.trajectory else {
+            return Err(Error::Config {
+                file: None,
+                line: text.map(|t| t.lines().count().max(1)),
+                key: "trajectory".into(),
+                reason: "the file ends without a [trajectory] table: a config needs the path \
+                         (`kind` and `waypoints`, or kind = \"csv\" and `file`)"
+                    .into(),
+            });
+        };
+        let table_line = text.and_then(|t| line_of_table(t, "trajectory"));
+        let Some(kind) = tr.kind else {
+            return Err(Error::Config {
+                file: None,
+                line: table_line,
+                key: "trajectory.kind".into(),
+                reason: "missing: linear | cubic_spline | rpy_linear | rpy_cubic_spline | csv"
+                    .into(),
+            });
+        };
+        let csv_file = (kind == RawKind::Csv)
             .then(|| {
-                self.trajectory
-                    .file
+                tr.file
                     .as_deref()
                     .map(|f| resolve_file(self.base_dir.as_deref(), f))
             })
             .flatten();
-        let (trajectory, samples, at_rows) = trajectory(self.trajectory, self.base_dir.as_deref())?;
-        let branch = BranchChoice::deserialize(self.candidates.branch.clone())
-            .map_err(|e| cfg("candidates.branch", e.message().replace('\n', " ")))?;
+        let (trajectory, samples, at_rows) =
+            trajectory(tr, kind, table_line, self.base_dir.as_deref())?;
+        let branch = match &self.candidates.branch {
+            None => d_branch(),
+            Some(b) => BranchChoice::deserialize(b.clone())
+                .map_err(|e| cfg("candidates.branch", e.message().replace('\n', " ")))?,
+        };
         let dv = VelocitySettings::default();
         let v = self.velocity;
         let velocity = VelocitySettings {
@@ -102,8 +126,8 @@ impl RawConfig {
                     .horizon
                     .unwrap_or(OnlineSettings::default().horizon),
             },
-            grid: c.count,
-            singular_margin: c.singular_margin,
+            grid: c.count.unwrap_or(d.grid),
+            singular_margin: c.singular_margin.unwrap_or(d.singular_margin),
             // Either floor, or both (the higher excludes); with neither, the library's
             // scale-free default.
             min_manipulability: c.min_manipulability.unwrap_or(0.0),
@@ -114,7 +138,7 @@ impl RawConfig {
                 (None, None) => d.min_manipulability_fraction,
             },
             branch,
-            weights: self.weights,
+            weights: weights(&self.weights),
             hold_theta2: self.constraints.hold_theta2.unwrap_or_default(),
             max_phi_step: self.dp.max_phi_step.unwrap_or(d.max_phi_step),
             qp: QpSettings {
@@ -155,6 +179,58 @@ impl RawConfig {
             output,
         })
     }
+}
+
+/// The weights of `[weights]` when it gives none: Case 3's (`configs/case3.toml`).
+///
+/// Every cost term is normalised (unitless weights whose meaning does not depend on the
+/// sample count, the arm's size or the path's duration), so one set carries over from one
+/// path to another. Case 3's is the tuned one: manipulability first (−0.75 of the cost on
+/// Case 3), a joint-travel term small enough not to fight it (0.002: ≈ 0.17; `redres sweep
+/// configs/case3.toml --weight travel=…` shows the trade-off) but enough to take the short
+/// way, a light φ smoothness (10⁻⁷), θ2 not held. The library's own [`Weights::default`]
+/// (travel 1, smoothness 10⁻⁴) is a neutral start for code, not a tuned plan.
+pub const DEFAULT_WEIGHTS: Weights = Weights {
+    manipulability: 1.0,
+    travel: 0.002,
+    joint_weights: [1.0; 7],
+    theta2_hold: 0.0,
+    smoothness: 1e-7,
+};
+
+/// `trajectory.samples` when neither `samples` nor `time_step` is given (and the path is
+/// not a CSV, which is then sampled at its rows): 1000 steps.
+pub const DEFAULT_SAMPLES: usize = 1001;
+
+/// `candidates.branch` by default: the library's (GK1, GK2, GK3) = (1, 1, 1).
+fn d_branch() -> BranchChoice {
+    ResolverSettingsBuilder::default().branch
+}
+
+/// `[weights]`, each missing weight from [`DEFAULT_WEIGHTS`].
+fn weights(w: &RawWeights) -> Weights {
+    let d = DEFAULT_WEIGHTS;
+    Weights {
+        manipulability: w.manipulability.unwrap_or(d.manipulability),
+        travel: w.travel.unwrap_or(d.travel),
+        joint_weights: w.joint_weights.unwrap_or(d.joint_weights),
+        theta2_hold: w.theta2_hold.unwrap_or(d.theta2_hold),
+        smoothness: w.smoothness.unwrap_or(d.smoothness),
+    }
+}
+
+/// The line of table `name` (its header, or its key for an inline table) in `text`.
+fn line_of_table(text: &str, name: &str) -> Option<usize> {
+    let root = toml::de::DeTable::parse(text).ok()?;
+    let (key, _) = root.get_ref().iter().find(|(k, _)| k.get_ref() == name)?;
+    let start = key.span().start.min(text.len());
+    Some(
+        text.as_bytes()[..start]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count()
+            + 1,
+    )
 }
 
 /// A number or 7 numbers (integers read as numbers) under `key`, in `unit`.
