@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Python package (python/): install what a fresh machine lacks, build and install the
-# package with pip (maturin backend), run its pytest suite. Called from .ci/run.
+# package with pip (maturin backend) when its sources changed since the last install, and
+# run its pytest suite. Run by `cargo test` (tests/python.rs) and usable alone.
 # Fails when pytest fails or collects no test (its exit code 5).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,19 +14,35 @@ PY="${PYTHON:-python3}"
 command -v "$PY" >/dev/null || { echo "$PY not found: install Python >= 3.9" >&2; exit 1; }
 "$PY" -m pip --version >/dev/null 2>&1 || "$PY" -m ensurepip --upgrade
 
-# Test requirements (the package itself pulls numpy; maturin comes with the build).
+# Test requirements: each installed only when its import fails (a second run installs
+# nothing). The package itself pulls numpy.
 need=()
 "$PY" -c "import pytest" 2>/dev/null || need+=("pytest>=7")
 "$PY" -c "import roboticstoolbox" 2>/dev/null || need+=("roboticstoolbox-python==1.5.0")
+"$PY" -c "import maturin" 2>/dev/null || need+=("maturin>=1.5,<2")
 if [ "${#need[@]}" -gt 0 ]; then
-  "$PY" -m pip install "${need[@]}"
+  echo "pip install ${need[*]}"
+  "$PY" -m pip install -q "${need[@]}"
 fi
 
-"$PY" -m pip install ./python
+# The package: rebuilt and reinstalled only when a file it is built from changed (the
+# stamp is a hash of those files, kept in target/).
+stamp_file=target/python-install.stamp
+stamp=$(find Cargo.toml Cargo.lock src python/Cargo.toml python/pyproject.toml python/src python/redres \
+          -type f ! -name '*.pyc' -print0 | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1)
+if [ -f "$stamp_file" ] && [ "$(cat "$stamp_file")" = "$stamp" ] \
+   && "$PY" -c "import redres" 2>/dev/null; then
+  echo "redres package up to date (stamp $stamp)"
+else
+  "$PY" -m pip uninstall -q -y redres 2>/dev/null || true
+  # No build isolation: maturin is installed above, so a second run needs no download.
+  "$PY" -m pip install -q --no-build-isolation ./python
+  mkdir -p target && echo "$stamp" > "$stamp_file"
+fi
 "$PY" -c "import redres; print('redres', redres.__version__, 'from', redres.__file__)"
 
 set +e
-"$PY" -m pytest -q python/tests
+"$PY" -m pytest -q -p no:cacheprovider python/tests
 rc=$?
 set -e
 if [ "$rc" -eq 5 ]; then

@@ -3,6 +3,7 @@
 // Index loops over samples and joints read like the formulas they check.
 #![allow(clippy::needless_range_loop)]
 
+mod setup;
 mod util;
 
 mod baseline;
@@ -15,6 +16,7 @@ mod omega_floor;
 mod online;
 mod plot;
 mod props;
+mod python;
 mod resolver;
 mod robot;
 mod robot_plan;

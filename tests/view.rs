@@ -1,5 +1,6 @@
 //! `redres view` and the GIF: the offline page checked in Debian's headless chromium
-//! (tests/browser/check_view.mjs, installed by .ci/view.sh), and the GIF's frames.
+//! (tests/browser/check_view.mjs; `setup::browser` runs .ci/view.sh, which installs Debian's
+//! chromium and playwright-core when they are missing), and the GIF's frames.
 
 use redres::plot::animation;
 use redres::view::{self, Scene};
@@ -34,10 +35,11 @@ fn ok(out: &Output) -> String {
 
 /// Run the browser check on `html`; the browser must start (a failed start is a failure).
 fn browser_check(html: &Path, screenshot: Option<&Path>) -> Output {
+    crate::setup::browser();
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/browser");
     assert!(
         dir.join("node_modules/playwright-core").is_dir(),
-        "tests/browser/node_modules is missing: run .ci/view.sh (apt-get install chromium; npm ci)"
+        "tests/browser/node_modules is missing after .ci/view.sh"
     );
     let mut cmd = Command::new("node");
     cmd.current_dir(&dir).arg("check_view.mjs").arg(html);
