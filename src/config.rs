@@ -76,6 +76,7 @@ use std::path::Path;
 
 mod keys;
 mod raw;
+mod tables;
 mod trajectory;
 mod validate;
 
@@ -84,6 +85,7 @@ pub use raw::{
     RawCandidates, RawConfig, RawConstraints, RawDp, RawKind, RawOnline, RawOutput, RawQp,
     RawResolver, RawTrajectory, RawVelocity, RawWeights,
 };
+pub use tables::{table_of_key, tables};
 pub use validate::{OutputSettings, Plan, DEFAULT_SAMPLES, DEFAULT_WEIGHTS};
 
 fn cfg(key: impl Into<String>, reason: impl Into<String>) -> Error {

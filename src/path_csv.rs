@@ -240,34 +240,17 @@ pub fn parse(text: &str) -> Result<PathRows, PathCsvError> {
                     text: field.to_string(),
                 })
             })?;
+            // Here too, so that the first bad field is the one named.
             if !v.is_finite() {
                 return Err(fail(RowProblem::NonFinite { column, value: *v }));
             }
         }
-        let t = values[0];
-        if let Some(prev) = rows.last().map(|r: &TimedPose| r.t) {
-            if !(t > prev) {
-                return Err(fail(RowProblem::TimeNotIncreasing { t, previous: prev }));
-            }
-        }
-        let pose = Pose::from_slice(&values[1..]).map_err(|e| match e {
-            Error::NotARotation {
-                deviation,
-                det,
-                tolerance,
-            } => fail(RowProblem::NotARotation {
-                deviation,
-                det,
-                tolerance,
-            }),
-            // Finite numbers of the right count: from_slice has no other failure; keep
-            // its message should that change.
-            other => PathCsvError::Syntax {
-                line,
-                reason: other.to_string(),
-            },
+        let previous = rows.last().map(|r: &TimedPose| r.t);
+        let row = timed_pose(layout, &values, previous).map_err(|e| match e {
+            RowError::Problem(p) => fail(p),
+            RowError::Other(reason) => PathCsvError::Syntax { line, reason },
         })?;
-        rows.push(TimedPose { t, pose });
+        rows.push(row);
         lines.push(line);
     }
     if rows.len() < 2 {
@@ -278,6 +261,73 @@ pub fn parse(text: &str) -> Result<PathRows, PathCsvError> {
         rows,
         lines,
     })
+}
+
+/// Why [`timed_pose`] refused a row.
+#[derive(Debug, Clone, PartialEq, ThisError)]
+#[non_exhaustive]
+pub enum RowError {
+    /// What is wrong with it.
+    #[error("{0}")]
+    Problem(RowProblem),
+    /// Not the layout's number of values, or another refusal of
+    /// [`Pose::from_slice`](crate::pose::Pose::from_slice).
+    #[error("{0}")]
+    Other(String),
+}
+
+/// One row of numbers in `layout` (`t` first, then the pose: 6 or 12 numbers), checked as
+/// [`parse`] checks a CSV row: finite, after the `previous` row's time, a proper rotation.
+/// [`parse`] reads every row through it, so dense poses given as numbers (e.g. from numpy)
+/// become the same [`TimedPose`]s as the same numbers written as CSV.
+///
+/// ```
+/// use redres::path_csv::{timed_pose, Layout};
+/// let a = timed_pose(Layout::Rpy, &[0.0, 30.0, 10.0, 10.0, 0.0, 0.0, 0.0], None).unwrap();
+/// let e = timed_pose(Layout::Rpy, &[0.0, 31.0, 10.0, 10.0, 0.0, 0.0, 0.0], Some(a.t));
+/// assert!(e.unwrap_err().to_string().starts_with("time 0 s is not after"));
+/// ```
+pub fn timed_pose(
+    layout: Layout,
+    values: &[f64],
+    previous: Option<f64>,
+) -> Result<TimedPose, RowError> {
+    let columns = layout.columns();
+    if values.len() != columns.len() {
+        return Err(RowError::Problem(RowProblem::FieldCount {
+            expected: columns.len(),
+            got: values.len(),
+        }));
+    }
+    for (&value, &column) in values.iter().zip(columns) {
+        if !value.is_finite() {
+            return Err(RowError::Problem(RowProblem::NonFinite { column, value }));
+        }
+    }
+    let t = values[0];
+    if let Some(prev) = previous {
+        if !(t > prev) {
+            return Err(RowError::Problem(RowProblem::TimeNotIncreasing {
+                t,
+                previous: prev,
+            }));
+        }
+    }
+    let pose = Pose::from_slice(&values[1..]).map_err(|e| match e {
+        Error::NotARotation {
+            deviation,
+            det,
+            tolerance,
+        } => RowError::Problem(RowProblem::NotARotation {
+            deviation,
+            det,
+            tolerance,
+        }),
+        // Finite numbers of the right count: from_slice has no other failure; keep its
+        // message should that change.
+        other => RowError::Other(other.to_string()),
+    })?;
+    Ok(TimedPose { t, pose })
 }
 
 #[cfg(test)]

@@ -228,13 +228,24 @@ pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
 }
 
 /// The path of `summary.json`: kind, timing, samples, and the waypoints — or, for a CSV
-/// path, the file and its row count (the rows are the user's file, not repeated here).
+/// path, the file and its row count (the rows are the user's file, not repeated here;
+/// `file` is null for dense poses given in code).
 fn trajectory_json(plan: &Plan) -> serde_json::Value {
     let tr = &plan.trajectory;
     match &plan.csv_file {
         Some(file) => json!({
             "kind": "csv",
             "file": file.display().to_string(),
+            "rows": tr.knot_times().len(),
+            "between_rows": tr.kind().as_str(),
+            "timing": tr.timing(),
+            "samples": plan.samples,
+            "at_rows": plan.at_rows,
+        }),
+        // Dense poses given in code: a CSV path without a file.
+        None if plan.poses_given => json!({
+            "kind": "csv",
+            "file": null,
             "rows": tr.knot_times().len(),
             "between_rows": tr.kind().as_str(),
             "timing": tr.timing(),

@@ -13,9 +13,11 @@ Units: mm and rad, as in the ``redres`` CLI.
 True
 """
 
-from ._redres import Arm, Plan, RedresError, __version__, plan, plan_toml
+from ._redres import (Arm, Config, OnlineResolver, Plan, RedresError, __version__, plan,
+                      plan_toml)
 
 #: The 8 IK branches (GK1, GK2, GK3) in the library's order (the rows of ``Arm.ik_all``).
 BRANCHES = Arm.branches()
 
-__all__ = ["Arm", "Plan", "RedresError", "BRANCHES", "plan", "plan_toml", "__version__"]
+__all__ = ["Arm", "Config", "OnlineResolver", "Plan", "RedresError", "BRANCHES", "plan",
+           "plan_toml", "__version__"]

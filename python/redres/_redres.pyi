@@ -114,6 +114,15 @@ class Plan:
     @property
     def q(self) -> npt.NDArray[np.float64]: ...
     @property
+    def dq(self) -> npt.NDArray[np.float64]:
+        """Joint velocities (N, 7), rad/s: trajectory.csv's dq1..dq7."""
+    @property
+    def ddq(self) -> npt.NDArray[np.float64]:
+        """Joint accelerations (N, 7), rad/s²: trajectory.csv's ddq1..ddq7."""
+    @property
+    def poses(self) -> npt.NDArray[np.float64]:
+        """The planned TCP poses of the samples in the world, (N, 4, 4)."""
+    @property
     def manipulability(self) -> npt.NDArray[np.float64]: ...
     @property
     def singular_index(self) -> npt.NDArray[np.float64]: ...
@@ -140,8 +149,55 @@ class Plan:
         """Write the same files as ``redres plan``; returns the paths."""
     def __len__(self) -> int: ...
 
-def plan(path: Path) -> Plan:
-    """Run the planning config at path (GIL released while it runs)."""
+Settings = Any  # a table dict (weights={"travel": 0.01}) or one key's value (travel=0.01)
+
+class Config:
+    """A validated planning config built from Python values: the TOML tables as dicts or
+    their keys by name, an arm, and numpy poses; checked by the library's own validation."""
+
+    def __init__(
+        self,
+        arm: Optional[Union["Arm", Dict[str, Any]]] = None,
+        path: Optional[ArrayLike] = None,
+        **settings: Settings,
+    ) -> None: ...
+    def plan(self) -> Plan:
+        """Sample the path and resolve phi."""
+    @property
+    def samples(self) -> int: ...
+    @property
+    def method(self) -> str: ...
+    @property
+    def arm(self) -> Arm: ...
+
+class OnlineResolver:
+    """The online method as a stream: push(pose) returns the joints of the pose
+    horizon - 1 pushes earlier once the look-ahead is full; finish() the rest."""
+
+    def __init__(
+        self,
+        arm: Optional[Union["Arm", Dict[str, Any]]] = None,
+        *,
+        samples: Optional[int] = None,
+        **settings: Settings,
+    ) -> None: ...
+    def push(self, pose: ArrayLike, t: Optional[float] = None) -> Optional[npt.NDArray[np.float64]]:
+        """The next TCP pose at time t (default its index); joints (7,) or None."""
+    def finish(self) -> npt.NDArray[np.float64]:
+        """The joints (M, 7) of the poses still waiting."""
+    @property
+    def received(self) -> int: ...
+    @property
+    def branch(self) -> Branch: ...
+
+@overload
+def plan(arm: Union[Path, Config]) -> Plan: ...
+@overload
+def plan(
+    arm: Optional[Union[Arm, Dict[str, Any]]] = None,
+    path: Optional[ArrayLike] = None,
+    **settings: Settings,
+) -> Plan: ...
 
 def plan_toml(text: str) -> Plan:
     """Run a planning config given as TOML text."""

@@ -1,12 +1,14 @@
 //! Python bindings of redres: `redres.Arm`, `redres.plan`, `redres.plan_toml`,
-//! `redres.Plan`, `redres.RedresError`. A thin layer: one binding per library entry point,
+//! `redres.Config`, `redres.OnlineResolver`, `redres.Plan`, `redres.RedresError`. A thin layer: one binding per library entry point,
 //! conversions in [`convert`], errors in [`error`].
 
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod arm;
+mod config;
 mod convert;
 mod error;
+mod online;
 mod plan;
 
 use pyo3::prelude::*;
@@ -18,7 +20,9 @@ fn _redres(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("RedresError", m.py().get_type::<error::RedresError>())?;
     m.add_class::<arm::PyArm>()?;
     m.add_class::<plan::PyPlan>()?;
-    m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
+    m.add_class::<config::PyConfig>()?;
+    m.add_class::<online::PyOnlineResolver>()?;
+    m.add_function(wrap_pyfunction!(config::plan, m)?)?;
     m.add_function(wrap_pyfunction!(plan::plan_toml, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

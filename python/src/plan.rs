@@ -1,9 +1,10 @@
-//! `redres.plan` / `redres.plan_toml` and the `Plan` result: `config::load` /
-//! `RawConfig::parse` + `validate`, then `plan::run`, with the GIL released.
+//! `redres.plan_toml` and the `Plan` result: `RawConfig::parse` + `validate`, then
+//! `plan::run`, with the GIL released (`redres.plan` and `redres.Config` are in
+//! [`crate::config`]).
 
 use crate::error::{value, BindError};
-use numpy::ndarray::{Array1, Array2};
-use numpy::{IntoPyArray, PyArray1, PyArray2};
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
 use pyo3::prelude::*;
 use redres::config::{Plan, RawConfig};
 use redres::plan::PlanResult;
@@ -13,7 +14,9 @@ use std::path::PathBuf;
 /// The result of a planning run (``redres.plan(path)`` or ``redres.plan_toml(text)``):
 /// one row per trajectory sample, as in ``trajectory.csv``.
 ///
-/// Arrays: ``t`` (s), ``phi`` (rad), ``q`` (N, 7) rad, ``manipulability`` (mm³),
+/// Arrays: ``t`` (s), ``phi`` (rad), ``q`` (N, 7) rad, ``dq`` (N, 7) rad/s, ``ddq``
+/// (N, 7) rad/s² (the numbers of ``trajectory.csv``), ``poses`` (N, 4, 4) the planned TCP
+/// poses, ``manipulability`` (mm³),
 /// ``singular_index``, ``sigma_min``, ``pos_err`` (mm), ``rot_err`` (rad),
 /// ``singular_distance`` (rad). ``summary`` is the dict of ``summary.json``; ``save(dir)``
 /// writes the same files as ``redres plan``.
@@ -23,22 +26,11 @@ pub struct PyPlan {
     run: PlanResult,
 }
 
-fn run_plan(py: Python<'_>, plan: Plan) -> PyResult<PyPlan> {
+pub fn run_plan(py: Python<'_>, plan: Plan) -> PyResult<PyPlan> {
     let run = py
         .detach(|| redres::plan::run(&plan, &|| {}))
         .map_err(BindError::from)?;
     Ok(PyPlan { plan, run })
-}
-
-/// plan(path) -> Plan
-///
-/// Run the planning config at ``path`` (TOML, as for ``redres plan``): sample the
-/// trajectory and resolve phi. The GIL is released while it runs. Raises RedresError
-/// naming the file and key on a bad config, or the sample where resolving failed.
-#[pyfunction]
-pub fn plan(py: Python<'_>, path: PathBuf) -> PyResult<PyPlan> {
-    let p = redres::config::load(&path).map_err(BindError::from)?;
-    run_plan(py, p)
 }
 
 /// plan_toml(text) -> Plan
@@ -50,6 +42,14 @@ pub fn plan_toml(py: Python<'_>, text: &str) -> PyResult<PyPlan> {
         .and_then(RawConfig::validate)
         .map_err(BindError::from)?;
     run_plan(py, p)
+}
+
+/// Rows of 7 as an (N, 7) array.
+fn rows7<'py>(py: Python<'py>, rows: &[[f64; 7]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    Ok(Array2::from_shape_vec((rows.len(), 7), flat)
+        .map_err(|e| value(e.to_string()))?
+        .into_pyarray(py))
 }
 
 impl PyPlan {
@@ -93,6 +93,30 @@ impl PyPlan {
         let s = &self.run.resolution.samples;
         let flat: Vec<f64> = s.iter().flat_map(|r| r.joints).collect();
         Ok(Array2::from_shape_vec((s.len(), 7), flat)
+            .map_err(|e| value(e.to_string()))?
+            .into_pyarray(py))
+    }
+    /// Joint velocities, (N, 7), rad/s: ``trajectory.csv``'s dq1..dq7 (q differentiated in
+    /// the path time, mapped to t by the chain rule).
+    #[getter]
+    fn dq<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows7(py, &self.run.derivatives.velocities)
+    }
+    /// Joint accelerations, (N, 7), rad/s²: ``trajectory.csv``'s ddq1..ddq7.
+    #[getter]
+    fn ddq<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows7(py, &self.run.derivatives.accelerations)
+    }
+    /// The planned TCP poses in the world, (N, 4, 4): the samples of the path.
+    #[getter]
+    fn poses<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let flat: Vec<f64> = self
+            .run
+            .samples
+            .iter()
+            .flat_map(|s| crate::convert::pose_matrix(&s.pose))
+            .collect();
+        Ok(Array3::from_shape_vec((self.run.samples.len(), 4, 4), flat)
             .map_err(|e| value(e.to_string()))?
             .into_pyarray(py))
     }

@@ -12,7 +12,8 @@ def test_docstring_examples():
     runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
     globs = {"np": np, "redres": redres}
     tests = finder.find(redres, "redres", globs=globs)
-    for obj in [redres.Arm, redres.Plan, redres.plan, redres.plan_toml]:
+    for obj in [redres.Arm, redres.Plan, redres.Config, redres.OnlineResolver, redres.plan,
+                redres.plan_toml]:
         tests += finder.find(obj, obj.__name__, module=False, globs=globs)
     examples = 0
     for t in tests:
@@ -48,7 +49,7 @@ def test_stubs_cover_the_runtime():
                for n in tree.body if isinstance(n, ast.ClassDef)}
     public = {k for k in dir(ext) if not k.startswith("_")} | {"__version__"}
     assert public <= top, public - top
-    for cls in ["Arm", "Plan"]:
+    for cls in ["Arm", "Plan", "Config", "OnlineResolver"]:
         members = {k for k in dir(getattr(ext, cls)) if not k.startswith("_")}
         assert members <= classes[cls], (cls, members - classes[cls])
 

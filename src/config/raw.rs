@@ -1,8 +1,8 @@
 //! The raw tables of a config file, as serde reads them (`deny_unknown_fields`).
 
 use crate::resolver::{HoldTheta2, Integrator, Method};
-use crate::robot::RobotSpec;
-use crate::trajectory::Timing;
+use crate::robot::{Robot, RobotSpec};
+use crate::trajectory::{TimedPose, Timing};
 use serde::Deserialize;
 use std::path::PathBuf;
 
@@ -210,4 +210,10 @@ pub struct RawConfig {
     /// The directory of the config file (relative `trajectory.file` paths start there).
     #[serde(skip)]
     pub(super) base_dir: Option<PathBuf>,
+    /// Dense poses given in code ([`RawConfig::with_poses`]), for `kind = "csv"`.
+    #[serde(skip)]
+    pub(super) poses: Option<Vec<TimedPose>>,
+    /// A robot given in code ([`RawConfig::with_robot`]) instead of `[robot]`.
+    #[serde(skip)]
+    pub(super) robot_given: Option<Robot>,
 }

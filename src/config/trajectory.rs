@@ -4,7 +4,7 @@ use super::raw::{RawKind, RawTrajectory};
 use super::{cfg, setting};
 use crate::error::{Error, Result};
 use crate::pose::Pose;
-use crate::trajectory::{PathKind, Timing, Trajectory, Waypoint};
+use crate::trajectory::{PathKind, TimedPose, Timing, Trajectory, Waypoint};
 use std::path::{Path, PathBuf};
 
 /// One waypoint's pose: 6 numbers (pose vector) or 12 (row-major rotation, then x, y, z,
@@ -30,10 +30,12 @@ pub(super) fn resolve_file(base_dir: Option<&Path>, file: &str) -> PathBuf {
 }
 
 /// `[trajectory]`: the path, its sample count and whether to sample at the rows.
-/// `kind` is `tr.kind`, given; `table_line` the line of `[trajectory]`, for a missing key.
+/// `kind` is `tr.kind`, given; `poses` a dense path given in code (`kind = "csv"`);
+/// `table_line` the line of `[trajectory]`, for a missing key.
 pub(super) fn trajectory(
     tr: RawTrajectory,
     kind: RawKind,
+    poses: Option<Vec<TimedPose>>,
     table_line: Option<usize>,
     base_dir: Option<&Path>,
 ) -> Result<(Trajectory, usize, bool)> {
@@ -52,6 +54,21 @@ pub(super) fn trajectory(
                     "kind = \"csv\" takes its poses and times from `file`: no `waypoints`, `times` or `duration`",
                 ));
             }
+            if let Some(rows) = poses {
+                if tr.file.is_some() {
+                    return Err(cfg(
+                        "trajectory.file",
+                        "the poses are given in code: no `file`",
+                    ));
+                }
+                Trajectory::from_poses(&rows).map_err(|e| match &e {
+                    Error::Trajectory(te) => match te.row() {
+                        Some(r) => cfg("trajectory.poses", format!("(row {r}): {te}")),
+                        None => cfg("trajectory.poses", te.to_string()),
+                    },
+                    _ => e,
+                })?
+            } else {
             let Some(file) = tr.file.as_deref() else {
                 return Err(missing(
                     "trajectory.file",
@@ -59,8 +76,15 @@ pub(super) fn trajectory(
                 ));
             };
             csv_path(&resolve_file(base_dir, file))?
+            }
         }
         kind => {
+            if poses.is_some() {
+                return Err(cfg(
+                    "trajectory.kind",
+                    "dense poses given in code make a kind = \"csv\" path",
+                ));
+            }
             if tr.file.is_some() {
                 return Err(cfg("trajectory.file", "`file` is read only with kind = \"csv\""));
             }

@@ -8,7 +8,7 @@ use crate::resolver::{
     BranchChoice, OnlineSettings, QpSettings, ResolverSettings, ResolverSettingsBuilder,
     VelocitySettings, Weights,
 };
-use crate::robot::Robot;
+use crate::robot::{Robot, RobotSpec};
 use crate::trajectory::Trajectory;
 use serde::Deserialize;
 use std::path::PathBuf;
@@ -47,6 +47,8 @@ pub struct Plan {
     /// The CSV file the path was read from (`kind = "csv"`), as resolved against the
     /// config's directory; `None` for waypoints.
     pub csv_file: Option<PathBuf>,
+    /// The path is dense poses given in code ([`RawConfig::with_poses`]), not a file.
+    pub poses_given: bool,
     /// Resolver settings.
     pub settings: ResolverSettings,
     /// Outputs.
@@ -69,10 +71,33 @@ impl RawConfig {
             .map_err(|e| keys::config_error(e, text.as_deref()))
     }
 
-    fn validate_inner(self) -> Result<Plan> {
-        let robot = robot(&self.robot)?;
-        let text = self.text.as_deref();
-        let Some(tr) = self.trajectory else {
+    /// Only the robot and the resolver settings, for a resolver fed pose by pose (e.g.
+    /// [`crate::resolver::online::OnlineResolver`]): every table but `[trajectory]` (not
+    /// read) and `[output]` is checked as by [`validate`](Self::validate).
+    pub fn validate_resolver(self) -> Result<(Robot, ResolverSettings)> {
+        let text = self.text.clone();
+        self.plan_robot()
+            .and_then(|robot| Ok((robot, self.resolver_settings()?)))
+            .map_err(|e| keys::config_error(e, text.as_deref()))
+    }
+
+    /// `[robot]`, or the robot given in code.
+    fn plan_robot(&self) -> Result<Robot> {
+        match &self.robot_given {
+            None => robot(&self.robot),
+            Some(_) if self.robot != RobotSpec::default() => Err(cfg(
+                "robot",
+                "the robot is given twice (as a robot and as a [robot] table): give one",
+            )),
+            Some(r) => Ok(r.clone()),
+        }
+    }
+
+    fn validate_inner(mut self) -> Result<Plan> {
+        let robot = self.plan_robot()?;
+        let text = self.text.clone();
+        let text = text.as_deref();
+        let Some(tr) = self.trajectory.take() else {
             return Err(Error::Config {
                 file: None,
                 line: text.map(|t| t.lines().count().max(1)),
@@ -92,22 +117,52 @@ impl RawConfig {
                     .into(),
             });
         };
-        let csv_file = (kind == RawKind::Csv)
+        let poses_given = kind == RawKind::Csv && self.poses.is_some();
+        let csv_file = (kind == RawKind::Csv && self.poses.is_none())
             .then(|| {
                 tr.file
                     .as_deref()
                     .map(|f| resolve_file(self.base_dir.as_deref(), f))
             })
             .flatten();
-        let (trajectory, samples, at_rows) =
-            trajectory(tr, kind, table_line, self.base_dir.as_deref())?;
+        let (trajectory, samples, at_rows) = trajectory(
+            tr,
+            kind,
+            self.poses.take(),
+            table_line,
+            self.base_dir.as_deref(),
+        )?;
+        let settings = self.resolver_settings()?;
+        let o = self.output;
+        let output = OutputSettings {
+            dir: PathBuf::from(o.dir.unwrap_or_else(|| "out".into())),
+            figures: o.figures.unwrap_or(true),
+            name: o.name.unwrap_or_else(|| "plan".into()),
+            animation: o.animation.unwrap_or(false),
+            timings: o.timings.unwrap_or(false),
+        };
+        Ok(Plan {
+            robot,
+            trajectory,
+            samples,
+            at_rows,
+            csv_file,
+            poses_given,
+            settings,
+            output,
+        })
+    }
+
+    /// Every table of the resolver (`[candidates]`, `[weights]`, `[resolver]`,
+    /// `[velocity]`, `[online]`, `[constraints]`, `[dp]`, `[qp]`) as checked settings.
+    fn resolver_settings(&self) -> Result<ResolverSettings> {
         let branch = match &self.candidates.branch {
             None => d_branch(),
             Some(b) => BranchChoice::deserialize(b.clone())
                 .map_err(|e| cfg("candidates.branch", e.message().replace('\n', " ")))?,
         };
         let dv = VelocitySettings::default();
-        let v = self.velocity;
+        let v = &self.velocity;
         let velocity = VelocitySettings {
             feedback_gain: v.feedback_gain.unwrap_or(dv.feedback_gain),
             null_space_gain: v.null_space_gain.unwrap_or(dv.null_space_gain),
@@ -115,9 +170,9 @@ impl RawConfig {
             start_phi: v.start_phi,
         };
         let d = ResolverSettingsBuilder::default();
-        let (dq, q) = (QpSettings::default(), self.qp);
-        let c = self.candidates;
-        let settings = ResolverSettingsBuilder {
+        let (dq, q) = (QpSettings::default(), &self.qp);
+        let c = &self.candidates;
+        ResolverSettingsBuilder {
             method: self.resolver.method.unwrap_or_default(),
             velocity,
             online: OnlineSettings {
@@ -160,24 +215,7 @@ impl RawConfig {
                     .transpose()?,
             },
         }
-        .build()?;
-        let o = self.output;
-        let output = OutputSettings {
-            dir: PathBuf::from(o.dir.unwrap_or_else(|| "out".into())),
-            figures: o.figures.unwrap_or(true),
-            name: o.name.unwrap_or_else(|| "plan".into()),
-            animation: o.animation.unwrap_or(false),
-            timings: o.timings.unwrap_or(false),
-        };
-        Ok(Plan {
-            robot,
-            trajectory,
-            samples,
-            at_rows,
-            csv_file,
-            settings,
-            output,
-        })
+        .build()
     }
 }
 
