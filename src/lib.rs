@@ -77,6 +77,7 @@ pub mod robot;
 pub mod singularity;
 #[cfg(feature = "config")]
 pub mod sweep;
+pub mod time_optimal;
 pub mod trajectory;
 pub mod urdf;
 #[cfg(feature = "config")]

@@ -1,0 +1,402 @@
+use super::*;
+use std::f64::consts::PI;
+
+/// One joint along q = L·s, s ∈ [0, 1], on `n` + 1 evenly spaced samples.
+fn line(length: f64, n: usize) -> JointPath {
+    let s: Vec<f64> = (0..=n).map(|k| k as f64 / n as f64).collect();
+    let q: Vec<[f64; 1]> = s.iter().map(|&s| [length * s]).collect();
+    JointPath::new(&s, &q).unwrap()
+}
+
+/// Seven joints along smooth curves with several zero-inertia points (q′_j = 0) each.
+fn curve(n: usize) -> JointPath {
+    let s: Vec<f64> = (0..=n).map(|k| k as f64 / n as f64).collect();
+    let q: Vec<[f64; 7]> = s
+        .iter()
+        .map(|&s| {
+            let mut q = [0.0; 7];
+            for (j, qj) in q.iter_mut().enumerate() {
+                let f = 1.0 + j as f64 * 0.5;
+                *qj = 0.8 * (2.0 * PI * f * s + j as f64).sin() + 0.3 * (j as f64 - 3.0) * s;
+            }
+            q
+        })
+        .collect();
+    JointPath::new(&s, &q).unwrap()
+}
+
+fn curve_limits() -> Limits {
+    Limits::new(
+        vec![1.0, 1.2, 0.9, 1.5, 2.0, 1.1, 1.3],
+        vec![2.0, 3.0, 2.5, 4.0, 3.5, 2.2, 5.0],
+    )
+}
+
+/// The largest |dq_j|/v_j and |ddq_j|/a_j by central differences of q(s(t)) on `m` + 1
+/// evenly spaced times.
+fn finite_difference_usage(
+    path: &JointPath,
+    law: &TimeLaw,
+    limits: &Limits,
+    m: usize,
+) -> (f64, f64) {
+    let dt = law.duration() / m as f64;
+    let q: Vec<Vec<f64>> = (0..=m)
+        .map(|k| path.joint_state(law.state_at(k as f64 * dt)).q)
+        .collect();
+    let (mut speed, mut acc) = (0.0f64, 0.0f64);
+    for k in 1..m {
+        for j in 0..path.dof() {
+            let dq = (q[k + 1][j] - q[k - 1][j]) / (2.0 * dt);
+            let ddq = (q[k + 1][j] - 2.0 * q[k][j] + q[k - 1][j]) / (dt * dt);
+            speed = speed.max(dq.abs() / limits.max_joint_speed[j]);
+            acc = acc.max(ddq.abs() / limits.max_joint_acceleration[j]);
+        }
+    }
+    (speed, acc)
+}
+
+/// The fraction of `m` + 1 evenly spaced times where some limit is used to within 1 %
+/// (analytic q̇, q̈ of the spline under the time law).
+fn active_fraction(path: &JointPath, law: &TimeLaw, limits: &Limits, m: usize) -> f64 {
+    let dt = law.duration() / m as f64;
+    let active = (0..=m)
+        .filter(|&k| {
+            let js = path.joint_state(law.state_at(k as f64 * dt));
+            (0..path.dof()).any(|j| {
+                js.dq[j].abs() >= 0.99 * limits.max_joint_speed[j]
+                    || js.ddq[j].abs() >= 0.99 * limits.max_joint_acceleration[j]
+            })
+        })
+        .count();
+    active as f64 / (m + 1) as f64
+}
+
+#[test]
+fn trapezoid_duration_is_the_bang_bang_optimum() {
+    // L = 1 rad, v = 0.5 rad/s, a = 1 rad/s²: L > v²/a, T = L/v + v/a = 2.5 s; the switches
+    // (s = 0.125 and 0.875) fall on the grid of 80 stages, where the discrete optimum is exact.
+    let (l, v, a) = (1.0, 0.5, 1.0);
+    let path = line(l, 80);
+    let limits = Limits::new(vec![v], vec![a]);
+    let law = parameterize(&path, &limits, path.knots()).unwrap();
+    let exact = l / v + v / a;
+    assert!(
+        (law.duration() - exact).abs() <= 1e-12 * exact,
+        "{}",
+        law.duration()
+    );
+    // Cruise at v in the middle, at rest at both ends, a bang at each end.
+    assert!((law.sdot[40] * l - v).abs() < 1e-12);
+    assert_eq!((law.sdot[0], law.sdot[80]), (0.0, 0.0));
+    assert!((law.sddot[0] * l - a).abs() < 1e-9 && (law.sddot[79] * l + a).abs() < 1e-9);
+    assert_eq!(law.binding[0].limit, Limit::Acceleration { joint: 1 });
+    assert_eq!(law.binding[40].limit, Limit::Speed { joint: 1 });
+    // Off the grid: never faster than the optimum, and the two kink stages cost little.
+    let path = line(l, 77);
+    let law = parameterize(&path, &limits, path.knots()).unwrap();
+    assert!(
+        law.duration() >= exact * (1.0 - 1e-12),
+        "{}",
+        law.duration()
+    );
+    assert!(law.duration() <= exact * (1.0 + 1e-3), "{}", law.duration());
+}
+
+#[test]
+fn triangle_duration_when_the_speed_limit_is_never_reached() {
+    // L < v²/a: accelerate to the middle, decelerate: T = 2·√(L/a).
+    let (l, v, a) = (0.5, 2.0, 2.0);
+    let path = line(l, 100);
+    let law = parameterize(&path, &Limits::new(vec![v], vec![a]), path.knots()).unwrap();
+    let exact = 2.0 * (l / a).sqrt();
+    assert!(
+        (law.duration() - exact).abs() <= 1e-12 * exact,
+        "{}",
+        law.duration()
+    );
+}
+
+#[test]
+fn a_curved_path_keeps_every_limit_between_grid_points() {
+    let path = curve(1000);
+    let limits = curve_limits();
+    let law = parameterize(&path, &limits, path.knots()).unwrap();
+    let m = 10 * (law.s.len() - 1);
+    let (speed, acc) = finite_difference_usage(&path, &law, &limits, m);
+    assert!(speed <= 1.0 + 1e-6, "speed usage {speed}");
+    assert!(acc <= 1.0 + 1e-6, "acceleration usage {acc}");
+    // The grid alone would not do: cuts between grid points were needed.
+    assert!(law.rounds > 0, "no refinement round");
+    // Time-optimal: some limit is active almost everywhere.
+    let active = active_fraction(&path, &law, &limits, m);
+    assert!(active >= 0.95, "active fraction {active}");
+    let stages = law.binding.iter().filter(|b| b.usage >= 0.99).count();
+    assert!(
+        stages as f64 >= 0.97 * law.binding.len() as f64,
+        "{stages} active stages"
+    );
+    // At rest at both ends.
+    for t in [0.0, law.duration()] {
+        let js = path.joint_state(law.state_at(t));
+        assert!(js.dq.iter().all(|&d| d == 0.0), "{:?}", js.dq);
+    }
+}
+
+#[test]
+fn the_analytic_derivatives_keep_the_limits_on_a_fine_resampling() {
+    let path = curve(300);
+    let limits = curve_limits();
+    let law = parameterize(&path, &limits, &path.subdivided_grid(2)).unwrap();
+    for ps in law.resample(law.duration() / 7919.0) {
+        let js = path.joint_state(ps);
+        for j in 0..7 {
+            assert!(
+                js.dq[j].abs() <= limits.max_joint_speed[j] * (1.0 + 1e-6),
+                "t {} j {j}",
+                ps.t
+            );
+            assert!(
+                js.ddq[j].abs() <= limits.max_joint_acceleration[j] * (1.0 + 1e-6),
+                "t {} j {j}: {}",
+                ps.t,
+                js.ddq[j]
+            );
+        }
+    }
+}
+
+#[test]
+fn a_path_at_rest_at_its_ends_in_s_has_a_bounded_first_stage() {
+    // q′ = 0 at both ends for both joints (smoothstep): nothing bounds u at σ = 0 there.
+    let n = 100;
+    let s: Vec<f64> = (0..=n).map(|k| k as f64 / n as f64).collect();
+    let q: Vec<[f64; 2]> = s
+        .iter()
+        .map(|&s| {
+            let h = s * s * (3.0 - 2.0 * s);
+            [h, -0.5 * h]
+        })
+        .collect();
+    let path = JointPath::new(&s, &q).unwrap();
+    let limits = Limits::new(vec![0.4, 0.4], vec![1.0, 1.0]);
+    let law = parameterize(&path, &limits, path.knots()).unwrap();
+    assert!(law.duration().is_finite() && law.duration() > 0.0);
+    let (speed, acc) = finite_difference_usage(&path, &law, &limits, 10 * n);
+    assert!(speed <= 1.0 + 1e-6 && acc <= 1.0 + 1e-6, "{speed} {acc}");
+    // The same joint motion as a line in s, whose optimum is 1/0.4 + 0.4 s: never faster,
+    // and slower only by the first and last stages, where ṡ must start from 0 although the
+    // joints could start at once (an O(Δ) cost that a finer grid removes).
+    let exact = 1.0 / 0.4 + 0.4;
+    assert!(
+        law.duration() >= exact * (1.0 - 1e-12),
+        "{}",
+        law.duration()
+    );
+    let fine = parameterize(&path, &limits, &path.subdivided_grid(16)).unwrap();
+    let rel = (fine.duration() - exact) / exact;
+    assert!((0.0..2e-3).contains(&rel), "{} vs {exact}", fine.duration());
+    assert!(fine.duration() < law.duration());
+}
+
+#[test]
+fn zero_inertia_points_do_not_make_the_acceleration_chatter() {
+    // q = sin(2πs): q′ = 0 at s = 1/4 and 3/4, where the acceleration limit bounds x only.
+    let n = 400;
+    let s: Vec<f64> = (0..=n).map(|k| k as f64 / n as f64).collect();
+    let q: Vec<[f64; 1]> = s.iter().map(|&s| [(2.0 * PI * s).sin()]).collect();
+    let path = JointPath::new(&s, &q).unwrap();
+    let limits = Limits::new(vec![10.0], vec![1.0]);
+    let law = parameterize(&path, &limits, path.knots()).unwrap();
+    // q̈ is the limit or a smooth tangent of the boundary: its sign changes only a few times
+    // (bang-bang through the two zero-inertia points), never from one stage to the next.
+    let ddq: Vec<f64> = (0..n)
+        .map(|i| {
+            let t = 0.5 * (law.t[i] + law.t[i + 1]);
+            path.joint_state(law.state_at(t)).ddq[0]
+        })
+        .collect();
+    let flips: Vec<usize> = (1..n)
+        .filter(|&i| ddq[i].signum() != ddq[i - 1].signum())
+        .collect();
+    assert!(
+        flips.len() <= 6,
+        "{} sign changes of q̈: {flips:?}",
+        flips.len()
+    );
+    assert!(flips.windows(2).all(|w| w[1] - w[0] > 5), "{flips:?}");
+    let (speed, acc) = finite_difference_usage(&path, &law, &limits, 10 * n);
+    assert!(speed <= 1.0 + 1e-6 && acc <= 1.0 + 1e-6, "{speed} {acc}");
+}
+
+#[test]
+fn a_joint_that_never_moves_is_no_constraint() {
+    // Joint 2 constant (q′ = q″ = 0 everywhere): the line's optimum is unchanged.
+    let s: Vec<f64> = (0..=80).map(|k| k as f64 / 80.0).collect();
+    let q: Vec<[f64; 2]> = s.iter().map(|&s| [s, 0.7]).collect();
+    let path = JointPath::new(&s, &q).unwrap();
+    let law = parameterize(
+        &path,
+        &Limits::new(vec![0.5, 1e-3], vec![1.0, 1e-3]),
+        path.knots(),
+    )
+    .unwrap();
+    assert!((law.duration() - 2.5).abs() < 1e-12, "{}", law.duration());
+}
+
+#[test]
+fn end_speeds_are_met() {
+    let path = line(1.0, 100);
+    let mut limits = Limits::new(vec![0.5], vec![1.0]);
+    limits.start_path_speed = 0.2;
+    limits.end_path_speed = 0.3;
+    let law = parameterize(&path, &limits, path.knots()).unwrap();
+    assert!((law.sdot[0] - 0.2).abs() < 1e-12 && (law.sdot[100] - 0.3).abs() < 1e-12);
+    // Speed at most 0.5 rad/s: from ṡ = 0.6 the limit is broken at once.
+    limits.start_path_speed = 0.6;
+    let e = parameterize(&path, &limits, path.knots()).unwrap_err();
+    assert!(matches!(e, TimingError::StartTooFast { .. }), "{e}");
+    limits.start_path_speed = 0.0;
+    limits.end_path_speed = 0.6;
+    let e = parameterize(&path, &limits, path.knots()).unwrap_err();
+    assert!(matches!(e, TimingError::EndUnreachable { .. }), "{e}");
+}
+
+#[test]
+fn the_resampling_inverts_the_time_law() {
+    let path = curve(100);
+    let law = parameterize(&path, &curve_limits(), path.knots()).unwrap();
+    for i in [0, 1, 37, 99, 100] {
+        let ps = law.state_at(law.t[i]);
+        assert!(
+            (ps.s - law.s[i]).abs() < 1e-12,
+            "{i}: {} vs {}",
+            ps.s,
+            law.s[i]
+        );
+        assert!((ps.sdot - law.sdot[i]).abs() < 1e-9, "{i}");
+    }
+    let r = law.resample(0.01);
+    assert_eq!(r[0].s, 0.0);
+    assert_eq!(r[r.len() - 1].s, 1.0);
+    assert!(r.windows(2).all(|w| w[1].t > w[0].t && w[1].s >= w[0].s));
+}
+
+#[test]
+fn bad_input_is_a_typed_error_naming_the_field() {
+    let path = line(1.0, 10);
+    let grid = path.knots().to_vec();
+    for (speed, acc, what, index) in [
+        (0.0, 1.0, "Limits::max_joint_speed", 0),
+        (-1.0, 1.0, "Limits::max_joint_speed", 0),
+        (f64::INFINITY, 1.0, "Limits::max_joint_speed", 0),
+        (1.0, 0.0, "Limits::max_joint_acceleration", 0),
+        (1.0, f64::NAN, "Limits::max_joint_acceleration", 0),
+    ] {
+        let e = parameterize(&path, &Limits::new(vec![speed], vec![acc]), &grid).unwrap_err();
+        match &e {
+            TimingError::InvalidLimit {
+                what: w, index: i, ..
+            } => {
+                assert_eq!((*w, *i), (what, index), "{e}")
+            }
+            other => panic!("{other}"),
+        }
+        assert!(e.to_string().contains(what), "{e}");
+    }
+    let e = parameterize(&path, &Limits::new(vec![1.0, 1.0], vec![1.0]), &grid).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            TimingError::LengthMismatch {
+                got: 2,
+                expected: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let mut limits = Limits::new(vec![1.0], vec![1.0]);
+    limits.end_path_speed = -0.1;
+    let e = parameterize(&path, &limits, &grid).unwrap_err();
+    assert!(e.to_string().contains("Limits::end_path_speed"), "{e}");
+    let limits = Limits::new(vec![1.0], vec![1.0]);
+    let e = parameterize(&path, &limits, &grid[..5]).unwrap_err();
+    assert!(matches!(e, TimingError::GridEnds { .. }), "{e}");
+    let mut bad = grid.clone();
+    bad.swap(3, 4);
+    let e = parameterize(&path, &limits, &bad).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            TimingError::NotIncreasing {
+                what: "grid",
+                index: 4,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = parameterize(&path, &limits, &[0.0, 1.0]).unwrap_err();
+    assert!(matches!(e, TimingError::Stalled { .. }), "{e}");
+    // The path itself.
+    let e = JointPath::new(&[0.0], &[[1.0]]).unwrap_err();
+    assert!(matches!(e, TimingError::TooFewSamples { got: 1 }), "{e}");
+    let e = JointPath::new(&[0.0, 0.0], &[[1.0], [2.0]]).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            TimingError::NotIncreasing {
+                what: "s",
+                index: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = JointPath::new(&[0.0, 1.0], &[[1.0], [f64::NAN]]).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            TimingError::NonFinite {
+                what: "q",
+                index: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = JointPath::new(&[0.0, 1.0], &[vec![1.0], vec![2.0, 3.0]]).unwrap_err();
+    assert!(matches!(e, TimingError::LengthMismatch { .. }), "{e}");
+    // A path that does not move: nothing bounds ṡ.
+    let still = JointPath::new(&[0.0, 0.5, 1.0], &[[1.0], [1.0], [1.0]]).unwrap();
+    let e = parameterize(&still, &limits, still.knots()).unwrap_err();
+    assert!(matches!(e, TimingError::Unbounded { .. }), "{e}");
+}
+
+#[test]
+fn the_spline_interpolates_and_is_natural() {
+    let path = curve(50);
+    let knots = path.knots().to_vec();
+    // Through every sample, exactly.
+    for (k, &s) in knots.iter().enumerate() {
+        let q = path.evaluate(s).q;
+        for j in 0..7 {
+            let f = 1.0 + j as f64 * 0.5;
+            let want = 0.8 * (2.0 * PI * f * s + j as f64).sin() + 0.3 * (j as f64 - 3.0) * s;
+            assert!((q[j] - want).abs() < 1e-15, "knot {k} joint {j}");
+        }
+    }
+    let p0 = path.evaluate(knots[0]);
+    let pn = path.evaluate(knots[50]);
+    assert!(p0.ddq.iter().chain(&pn.ddq).all(|&d| d == 0.0));
+    // q′ by central differences of the spline itself.
+    let h = 1e-6;
+    for &s in &[0.1234, 0.5051, 0.777] {
+        let (a, b, c) = (path.evaluate(s - h), path.evaluate(s), path.evaluate(s + h));
+        for j in 0..7 {
+            assert!(((c.q[j] - a.q[j]) / (2.0 * h) - b.dq[j]).abs() < 1e-6);
+            assert!(((c.dq[j] - a.dq[j]) / (2.0 * h) - b.ddq[j]).abs() < 1e-5);
+        }
+    }
+}
