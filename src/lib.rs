@@ -21,6 +21,8 @@
 //!   (`as_given`, `rest_to_rest`); [`path_csv`]: dense paths from CSV text;
 //! - [`joint_trajectory`]: joint velocities/accelerations of a resolved path and its ROS
 //!   `JointTrajectory` form;
+//! - [`time_optimal`]: the fastest timing of a joint path under joint speed and
+//!   acceleration limits (TOPP-RA);
 //! - [`resolver`]: φ(t) along a trajectory — candidate grid (rayon), dynamic programming,
 //!   sequential Clarabel QP, verification; or the velocity-level baseline
 //!   ([`resolver::velocity`]);
