@@ -108,9 +108,10 @@ pub fn atan2_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
 #[must_use]
 pub(crate) unsafe fn atan2_x4(y: [f64; 4], x: [f64; 4]) -> [f64; 4] {
     use std::arch::x86_64::*;
-    // SAFETY (all intrinsics below): AVX2 is enabled on this function; the loads and the
-    // store use unaligned intrinsics on `[f64; 4]` arrays that live for the whole call.
-    let (vy, vx) = (_mm256_loadu_pd(y.as_ptr()), _mm256_loadu_pd(x.as_ptr()));
+    // The arithmetic intrinsics are safe to call here: AVX2 is enabled on this function.
+    // SAFETY: unaligned loads of four f64 from `[f64; 4]` arrays that live for the whole
+    // call.
+    let (vy, vx) = unsafe { (_mm256_loadu_pd(y.as_ptr()), _mm256_loadu_pd(x.as_ptr())) };
     let sign = _mm256_set1_pd(-0.0);
     let (ax, ay) = (_mm256_andnot_pd(sign, vx), _mm256_andnot_pd(sign, vy));
     let (lo, hi) = (_mm256_min_pd(ax, ay), _mm256_max_pd(ax, ay));
@@ -153,7 +154,8 @@ pub(crate) unsafe fn atan2_x4(y: [f64; 4], x: [f64; 4]) -> [f64; 4] {
     let ones = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
     let edge = _mm256_movemask_pd(_mm256_or_pd(_mm256_xor_pd(finite, ones), zero)) != 0;
     let mut out = [0.0; 4];
-    _mm256_storeu_pd(out.as_mut_ptr(), r);
+    // SAFETY: an unaligned store of four f64 into `out`, a `[f64; 4]`.
+    unsafe { _mm256_storeu_pd(out.as_mut_ptr(), r) };
     if edge {
         for l in 0..4 {
             if atan2_is_edge(y[l], x[l]) {

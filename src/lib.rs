@@ -42,6 +42,9 @@
 //! The library never panics on bad input; it returns an [`Error`] saying what and where.
 
 #![deny(missing_docs)]
+// Every unsafe operation sits in its own `unsafe` block with a `// SAFETY:` comment saying
+// why it is sound (the CPU feature detected at run time, the pointer within the slice …).
+#![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
 // `!(x > y)` is used on purpose: it is true for NaN, which must be rejected too.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 // Index loops over samples and joints read like the formulas they implement.

@@ -108,6 +108,15 @@ impl PhiBatch {
     }
 }
 
+/// The branch as the kernel uses it: the elbow side GK1·GK2 (±1) and whether GK1 and GK3
+/// are −1.
+#[derive(Clone, Copy)]
+struct BranchSigns {
+    side: f64,
+    neg1: bool,
+    neg3: bool,
+}
+
 /// One block of solutions in structure-of-arrays form.
 struct Block {
     q: [Lanes; 7],
@@ -218,9 +227,11 @@ impl IkProblem {
         branch: Branch,
         mut each: impl FnMut(usize, Option<(IkSolution, f64)>),
     ) {
-        let side = branch.elbow_side().as_f64();
-        let neg1 = branch.gk1 == Sign::Neg;
-        let neg3 = branch.gk3 == Sign::Neg;
+        let signs = BranchSigns {
+            side: branch.elbow_side().as_f64(),
+            neg1: branch.gk1 == Sign::Neg,
+            neg3: branch.gk3 == Sign::Neg,
+        };
         let mut out = Block {
             q: [[0.0; LANES]; 7],
             omega: [0.0; LANES],
@@ -228,7 +239,7 @@ impl IkProblem {
             slow: [false; LANES],
         };
         for (b, ((phi, sin), cos)) in phis.phi.iter().zip(&phis.sin).zip(&phis.cos).enumerate() {
-            self.block(phi, sin, cos, side, neg1, neg3, &mut out);
+            self.block(phi, sin, cos, signs, &mut out);
             let base = b * LANES;
             for l in 0..LANES.min(phis.len - base) {
                 let got = if !out.feasible[l] {
@@ -251,17 +262,8 @@ impl IkProblem {
     /// The kernel: one block of [`LANES`] candidates, every step as in `planar`, `elbow`,
     /// `wrist`, `finish`/`assemble` and `solve_with_manipulability` (non-aligned path).
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn block(
-        &self,
-        phi: &Lanes,
-        sin: &Lanes,
-        cos: &Lanes,
-        side: f64,
-        neg1: bool,
-        neg3: bool,
-        out: &mut Block,
-    ) {
+    fn block(&self, phi: &Lanes, sin: &Lanes, cos: &Lanes, signs: BranchSigns, out: &mut Block) {
+        let BranchSigns { side, neg1, neg3 } = signs;
         let g = &self.geometry;
         let (d3, d4) = (g.d3(), g.d4());
         let kk = self.d2_over_sw;

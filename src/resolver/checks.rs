@@ -399,7 +399,13 @@ fn linearised_joint_limits_agree_with_the_ik() {
         steps: &vec![0.4; n - 1],
         pinned: 0,
     };
-    let m = model::assemble(&arm, &settings.weights, &settings, omega_ref, &lin, &bounds);
+    let ctx = super::context::Context {
+        arm: &arm,
+        weights: &settings.weights,
+        settings: &settings,
+        omega_ref,
+    };
+    let m = model::assemble(&ctx, &lin, &bounds);
     // Rows: 2n interval/trust rows, then (max, min) pairs per limited joint and sample.
     assert_eq!(m.rows, 2 * n + 2 * 7 * n);
     let worst = |size: f64| {

@@ -30,166 +30,30 @@
 //! quartered. The loop stops when max|δ| < tolerance, Δ < tolerance, or after
 //! `max_iterations`.
 
+mod acceleration;
+pub(crate) mod model;
+mod report;
+
+pub use report::{QpReport, SolveStatus, StopReason};
+
 use super::candidates::{evaluate_cell, CandidateGrid, Cell, PathRows};
+use super::context::Context;
 use super::cost::{self, CostTerms, Weights};
 use super::dp::{within_step, StartPath};
-use super::{HoldTheta2, ResolverSettings};
+use super::{HoldTheta2, QpSettings, ResolverSettings};
 use crate::arm::Arm;
 use crate::error::{Error, Result};
 use crate::joint_trajectory::{acceleration_stencils, joint_derivatives};
 use crate::joints::wrap_to_pi;
 use crate::trajectory::{Sample, TimeScale};
-use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
-};
+use acceleration::{violation_of, AccelerationLimit, ACCELERATION_TOLERANCE};
+use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver};
 use model::{AccelerationRows, Bounds, Derivs, Linearisation, Model};
-
-pub(crate) mod model;
 use rayon::prelude::*;
-use serde::Serialize;
 use std::time::Instant;
 
 /// Relative cost decrease below which an accepted step ends the SQP.
 pub const COST_TOLERANCE: f64 = 1e-10;
-
-/// Why the SQP stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum StopReason {
-    /// An accepted step was shorter than the tolerance: converged.
-    StepTolerance,
-    /// Steps kept being rejected until the trust region fell below the tolerance: no
-    /// further progress possible from this iterate (a stall, not a proof of optimality).
-    TrustRegionCollapsed,
-    /// An accepted step lowered the cost by less than [`COST_TOLERANCE`] (relative):
-    /// converged in cost.
-    CostTolerance,
-    /// `max_iterations` reached.
-    MaxIterations,
-    /// Clarabel stopped without a solution (numerical trouble or its iteration limit); the
-    /// last accepted iterate is kept. See `last_status`.
-    SolverStopped,
-}
-
-/// Clarabel's status of one QP solve (its `SolverStatus`, named the same way).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum SolveStatus {
-    /// Not solved (no solve finished).
-    Unsolved,
-    /// Solved to the requested accuracy.
-    Solved,
-    /// Primal infeasibility certificate found.
-    PrimalInfeasible,
-    /// Dual infeasibility certificate found.
-    DualInfeasible,
-    /// Solved to reduced accuracy.
-    AlmostSolved,
-    /// Primal infeasible, to reduced accuracy.
-    AlmostPrimalInfeasible,
-    /// Dual infeasible, to reduced accuracy.
-    AlmostDualInfeasible,
-    /// Clarabel's iteration limit.
-    MaxIterations,
-    /// Clarabel's time limit.
-    MaxTime,
-    /// Numerical error.
-    NumericalError,
-    /// No more progress possible.
-    InsufficientProgress,
-    /// Stopped by a callback.
-    CallbackTerminated,
-}
-
-impl From<SolverStatus> for SolveStatus {
-    fn from(s: SolverStatus) -> Self {
-        match s {
-            SolverStatus::Unsolved => SolveStatus::Unsolved,
-            SolverStatus::Solved => SolveStatus::Solved,
-            SolverStatus::PrimalInfeasible => SolveStatus::PrimalInfeasible,
-            SolverStatus::DualInfeasible => SolveStatus::DualInfeasible,
-            SolverStatus::AlmostSolved => SolveStatus::AlmostSolved,
-            SolverStatus::AlmostPrimalInfeasible => SolveStatus::AlmostPrimalInfeasible,
-            SolverStatus::AlmostDualInfeasible => SolveStatus::AlmostDualInfeasible,
-            SolverStatus::MaxIterations => SolveStatus::MaxIterations,
-            SolverStatus::MaxTime => SolveStatus::MaxTime,
-            SolverStatus::NumericalError => SolveStatus::NumericalError,
-            SolverStatus::InsufficientProgress => SolveStatus::InsufficientProgress,
-            SolverStatus::CallbackTerminated => SolveStatus::CallbackTerminated,
-        }
-    }
-}
-
-impl SolveStatus {
-    /// A solution came back (to full or reduced accuracy).
-    #[must_use]
-    pub fn is_solved(self) -> bool {
-        matches!(self, SolveStatus::Solved | SolveStatus::AlmostSolved)
-    }
-
-    /// Clarabel claims the QP is infeasible (primal or dual, full or reduced accuracy).
-    #[must_use]
-    pub fn is_infeasible(self) -> bool {
-        matches!(
-            self,
-            SolveStatus::PrimalInfeasible
-                | SolveStatus::DualInfeasible
-                | SolveStatus::AlmostPrimalInfeasible
-                | SolveStatus::AlmostDualInfeasible
-        )
-    }
-}
-
-impl std::fmt::Display for SolveStatus {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{self:?}")
-    }
-}
-
-/// What the SQP did.
-#[derive(Debug, Clone, Serialize)]
-pub struct QpReport {
-    /// SQP iterations (QP solves).
-    pub iterations: usize,
-    /// Accepted steps.
-    pub accepted: usize,
-    /// Why the loop stopped.
-    pub stop: StopReason,
-    /// Clarabel's status of the last solve (`None`: no solve ran).
-    pub last_status: Option<SolveStatus>,
-    /// Clarabel interior-point iterations of each solve.
-    pub solver_iterations: Vec<u32>,
-    /// Wall time of each QP solve (setup + solve), s.
-    pub solve_seconds: Vec<f64>,
-    /// Cost terms before the first and after the last iteration.
-    pub initial: CostTerms,
-    /// Cost terms at the result.
-    pub fin: CostTerms,
-}
-
-impl QpReport {
-    /// Before the first iteration, at cost `terms`.
-    fn starting_at(terms: CostTerms) -> Self {
-        QpReport {
-            iterations: 0,
-            accepted: 0,
-            stop: StopReason::MaxIterations,
-            last_status: None,
-            solver_iterations: Vec::new(),
-            solve_seconds: Vec::new(),
-            initial: terms,
-            fin: terms,
-        }
-    }
-
-    /// Whether the SQP converged (in step or in cost), as opposed to stalling or stopping.
-    #[must_use]
-    pub fn converged(&self) -> bool {
-        matches!(
-            self.stop,
-            StopReason::StepTolerance | StopReason::CostTolerance
-        )
-    }
-}
 
 /// The iterate's evaluation: joints, ω per sample.
 pub(crate) struct Eval {
@@ -357,11 +221,8 @@ fn linearise(grid: PathRows, it: &Iterate) -> Vec<Derivs> {
 
 /// What a step is judged with.
 struct StepContext<'a> {
-    arm: &'a Arm,
+    ctx: &'a Context<'a>,
     grid: PathRows<'a>,
-    settings: &'a ResolverSettings,
-    weights: &'a Weights,
-    omega_ref: f64,
     /// The joint-step limit of each step (from sample i to i + 1).
     step_limits: &'a [[f64; 7]],
     n_ref: usize,
@@ -371,11 +232,12 @@ struct StepContext<'a> {
 
 /// The iterate φ̄ + δ when it is admissible at every sample, keeps the joint-speed limit
 /// and does not raise the true cost; `None` otherwise.
-fn try_step(ctx: &StepContext, it: &Iterate, delta: &[f64]) -> Option<Iterate> {
+fn try_step(judge: &StepContext, it: &Iterate, delta: &[f64]) -> Option<Iterate> {
+    let ctx = judge.ctx;
     let n = it.phi.len();
     let cand: Vec<f64> = it.phi.iter().zip(delta).map(|(p, d)| p + d).collect();
-    let e2 = evaluate_path(ctx.arm, ctx.grid, ctx.settings, &cand).ok()?;
-    if !(1..n).all(|i| within_step(&e2.joints[i - 1], &e2.joints[i], &ctx.step_limits[i - 1])) {
+    let e2 = evaluate_path(ctx.arm, judge.grid, ctx.settings, &cand).ok()?;
+    if !(1..n).all(|i| within_step(&e2.joints[i - 1], &e2.joints[i], &judge.step_limits[i - 1])) {
         return None;
     }
     let t2 = cost::evaluate_window(
@@ -384,10 +246,10 @@ fn try_step(ctx: &StepContext, it: &Iterate, delta: &[f64]) -> Option<Iterate> {
         &e2.joints,
         &e2.omega,
         ctx.omega_ref,
-        ctx.n_ref,
-        ctx.terminal,
+        judge.n_ref,
+        judge.terminal,
     );
-    let violation = ctx.acc.map_or(0.0, |a| a.violation(&e2.joints));
+    let violation = judge.acc.map_or(0.0, |a| a.violation(&e2.joints));
     let ok = if it.violation > ACCELERATION_TOLERANCE {
         // Restoring the acceleration limit: any step that lowers the violation.
         violation < it.violation
@@ -445,65 +307,19 @@ pub fn refine(
         }
         None => None,
     };
-    refine_rows_limited(
+    let ctx = Context {
         arm,
-        &problem,
-        start.phi.clone(),
         weights,
         settings,
         omega_ref,
+    };
+    refine_rows_limited(
+        &ctx,
+        &problem,
+        start.phi.clone(),
         (qs.max_iterations, qs.trust_region),
         acc.as_ref(),
     )
-}
-
-/// The joint-acceleration limit of an SQP run: limits, time laws, q̈ stencils.
-pub(crate) struct AccelerationLimit<'a> {
-    limit: [f64; 7],
-    scales: &'a [TimeScale],
-    stencils: Vec<(usize, Vec<f64>)>,
-}
-
-/// Violations up to this (relative to the limit) count as within it in the SQP (the
-/// verification allows 10⁻⁶).
-const ACCELERATION_TOLERANCE: f64 = 1e-7;
-
-impl AccelerationLimit<'_> {
-    /// max_ij |q̈_ij| / limit_j − 1 (≥ 0) of the path `joints`, q̈ by
-    /// [`joint_derivatives`] (what `trajectory.csv` writes); +∞ if it cannot be computed.
-    fn violation(&self, joints: &[[f64; 7]]) -> f64 {
-        match joint_derivatives(self.scales, joints) {
-            Ok(d) => violation_of(&d.accelerations, &self.limit),
-            Err(_) => f64::INFINITY,
-        }
-    }
-
-    /// q̈ at every sample from the stencils, on the joints unwrapped.
-    fn current(&self, joints: &[[f64; 7]]) -> Vec<[f64; 7]> {
-        let mut u = joints.to_vec();
-        for i in 1..u.len() {
-            for j in 0..7 {
-                u[i][j] = crate::trajectory::so3::unwrap_near(joints[i][j], u[i - 1][j]);
-            }
-        }
-        self.stencils
-            .iter()
-            .map(|(lo, c)| {
-                std::array::from_fn(|j| c.iter().enumerate().map(|(k, w)| w * u[lo + k][j]).sum())
-            })
-            .collect()
-    }
-}
-
-/// max_ij |a_ij| / limit_j − 1, at least 0 (joints with an infinite limit skipped).
-pub(crate) fn violation_of(acc: &[[f64; 7]], limit: &[f64; 7]) -> f64 {
-    let mut v = 0.0f64;
-    for a in acc {
-        for j in (0..7).filter(|&j| limit[j].is_finite()) {
-            v = v.max(a[j].abs() / limit[j] - 1.0);
-        }
-    }
-    v
 }
 
 /// A path to refine: its samples, the admissible interval of each, the duration of each
@@ -523,37 +339,104 @@ pub(crate) struct WindowProblem<'a> {
 
 /// The trust-region loop on `problem` from `phi`, for at most `iterations.0` iterations
 /// starting at trust region `iterations.1`.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn refine_rows(
-    arm: &Arm,
+    ctx: &Context,
     problem: &WindowProblem,
     phi: Vec<f64>,
-    weights: &Weights,
-    settings: &ResolverSettings,
-    omega_ref: f64,
     iterations: (usize, f64),
 ) -> Result<(Vec<f64>, QpReport)> {
-    refine_rows_limited(
-        arm, problem, phi, weights, settings, omega_ref, iterations, None,
-    )
+    refine_rows_limited(ctx, problem, phi, iterations, None)
 }
 
 /// [`refine_rows`] with an optional joint-acceleration limit. While the iterate breaks
 /// it, a step is accepted when it lowers the violation (whatever the cost: restoring
 /// the limit first); within it, when it stays within and does not raise the cost.
-#[allow(clippy::too_many_arguments)]
+///
+/// The stages of one iteration: linearise at the iterate (once per iterate), assemble the
+/// QP ([`iteration_model`]), solve it, judge the step on the true cost ([`try_step`]),
+/// and grow or shrink the trust region ([`next_trust`]).
 fn refine_rows_limited(
-    arm: &Arm,
+    ctx: &Context,
     problem: &WindowProblem,
     phi: Vec<f64>,
-    weights: &Weights,
-    settings: &ResolverSettings,
-    omega_ref: f64,
     iterations: (usize, f64),
     acc: Option<&AccelerationLimit>,
 ) -> Result<(Vec<f64>, QpReport)> {
     let grid = problem.rows;
     let n = phi.len();
+    check_window(problem, n)?;
+    let qs = &ctx.settings.qp;
+    let mut it = start_iterate(ctx, problem, phi, acc)?;
+    let mut report = QpReport::starting_at(it.terms);
+    let cl_settings = clarabel_settings()?;
+    let (max_iterations, mut trust) = iterations;
+    let step_limits: Vec<[f64; 7]> = problem
+        .steps
+        .iter()
+        .map(|&dt| super::dp::joint_step_limit_dt(dt, qs.max_joint_speed))
+        .collect();
+    let judge = StepContext {
+        ctx,
+        grid,
+        step_limits: &step_limits,
+        n_ref: problem.n_ref,
+        terminal: problem.terminal,
+        acc,
+    };
+    for _ in 0..max_iterations {
+        report.iterations += 1;
+        if it.derivs.is_empty() {
+            it.derivs = linearise(grid, &it);
+        }
+        let t0 = Instant::now();
+        let model = iteration_model(ctx, problem, &it, trust, acc);
+        let mut sol = solve(&model, &cl_settings)?;
+        // With the acceleration slack the solution has one more entry (s).
+        sol.delta.truncate(n);
+        report.solve_seconds.push(t0.elapsed().as_secs_f64());
+        report.solver_iterations.push(sol.iterations);
+        report.last_status = Some(sol.status);
+        if let Some(stop) = unusable(&sol, &report, ctx.settings, model.rows)? {
+            report.stop = stop;
+            break;
+        }
+        let mut delta = sol.delta;
+        // Pinned samples do not move (the equality rows hold them to round-off).
+        for d in delta.iter_mut().take(problem.pinned) {
+            *d = 0.0;
+        }
+        let step = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        let restoring = it.violation > ACCELERATION_TOLERANCE;
+        let gain = match try_step(&judge, &it, &delta) {
+            Some(next) => {
+                let gain = it.terms.total - next.terms.total;
+                it = next;
+                report.accepted += 1;
+                Some(gain)
+            }
+            None => None,
+        };
+        let outcome = Outcome {
+            gain,
+            restoring,
+            step,
+            total: it.terms.total,
+        };
+        match next_trust(&outcome, trust, qs) {
+            Ok(t) => trust = t,
+            Err(stop) => {
+                report.stop = stop;
+                break;
+            }
+        }
+    }
+    report.fin = it.terms;
+    Ok((it.phi, report))
+}
+
+/// The sizes of a window problem must agree with the `n` samples of φ (≥ 2).
+fn check_window(problem: &WindowProblem, n: usize) -> Result<()> {
+    let grid = problem.rows;
     if n < 2
         || grid.problems.len() != n
         || grid.singular.len() != n
@@ -575,131 +458,117 @@ fn refine_rows_limited(
             .unwrap_or(n),
         });
     }
-    let qs = &settings.qp;
-    let ev =
-        evaluate_path(arm, grid, settings, &phi).map_err(|(i, cell)| Error::InadmissibleStart {
+    Ok(())
+}
+
+/// The first iterate: `phi` evaluated (every sample must be admissible), its cost and its
+/// acceleration-limit violation.
+fn start_iterate(
+    ctx: &Context,
+    problem: &WindowProblem,
+    phi: Vec<f64>,
+    acc: Option<&AccelerationLimit>,
+) -> Result<Iterate> {
+    let ev = evaluate_path(ctx.arm, problem.rows, ctx.settings, &phi).map_err(|(i, cell)| {
+        Error::InadmissibleStart {
             index: i,
             phi: phi[i],
             reason: cell.describe(),
-        })?;
-    let (n_ref, terminal) = (problem.n_ref, problem.terminal);
+        }
+    })?;
     let terms = cost::evaluate_window(
-        weights, &phi, &ev.joints, &ev.omega, omega_ref, n_ref, terminal,
+        ctx.weights,
+        &phi,
+        &ev.joints,
+        &ev.omega,
+        ctx.omega_ref,
+        problem.n_ref,
+        problem.terminal,
     );
     let violation = acc.map_or(0.0, |a| a.violation(&ev.joints));
-    let mut it = Iterate {
+    Ok(Iterate {
         phi,
         ev,
         terms,
         violation,
         derivs: Vec::new(),
+    })
+}
+
+/// The QP of one iteration at `it` (linearised) within trust region `trust`, with the
+/// acceleration rows when there is a limit.
+fn iteration_model(
+    ctx: &Context,
+    problem: &WindowProblem,
+    it: &Iterate,
+    trust: f64,
+    acc: Option<&AccelerationLimit>,
+) -> Model {
+    let lin = Linearisation {
+        phi: &it.phi,
+        joints: &it.ev.joints,
+        derivs: &it.derivs,
+        gk1: problem.rows.branch.gk1.as_f64(),
+        n_ref: problem.n_ref,
+        terminal: problem.terminal,
     };
-    let mut report = QpReport::starting_at(terms);
-    let cl_settings = clarabel_settings()?;
-    let (max_iterations, mut trust) = iterations;
-    let step_limits: Vec<[f64; 7]> = problem
-        .steps
-        .iter()
-        .map(|&dt| super::dp::joint_step_limit_dt(dt, qs.max_joint_speed))
-        .collect();
-    let gk1 = grid.branch.gk1.as_f64();
-    for _ in 0..max_iterations {
-        report.iterations += 1;
-        if it.derivs.is_empty() {
-            it.derivs = linearise(grid, &it);
+    let bounds = Bounds {
+        intervals: problem.intervals,
+        trust,
+        steps: problem.steps,
+        pinned: problem.pinned,
+    };
+    match acc {
+        Some(a) => {
+            let current = a.current(&it.ev.joints);
+            let v = violation_of(&current, &a.limit);
+            let rows = AccelerationRows {
+                stencils: &a.stencils,
+                limit: a.limit,
+                current: &current,
+                violation: if v > ACCELERATION_TOLERANCE { v } else { 0.0 },
+            };
+            model::assemble_with_acceleration(ctx, &lin, &bounds, &rows)
         }
-        let t0 = Instant::now();
-        let lin = Linearisation {
-            phi: &it.phi,
-            joints: &it.ev.joints,
-            derivs: &it.derivs,
-            gk1,
-            n_ref,
-            terminal,
-        };
-        let bounds = Bounds {
-            intervals: problem.intervals,
-            trust,
-            steps: problem.steps,
-            pinned: problem.pinned,
-        };
-        let model = match acc {
-            Some(a) => {
-                let current = a.current(&it.ev.joints);
-                let v = violation_of(&current, &a.limit);
-                let rows = AccelerationRows {
-                    stencils: &a.stencils,
-                    limit: a.limit,
-                    current: &current,
-                    violation: if v > ACCELERATION_TOLERANCE { v } else { 0.0 },
-                };
-                model::assemble_with_acceleration(
-                    arm, weights, settings, omega_ref, &lin, &bounds, &rows,
-                )
-            }
-            None => model::assemble(arm, weights, settings, omega_ref, &lin, &bounds),
-        };
-        let mut sol = solve(&model, &cl_settings)?;
-        // With the acceleration slack the solution has one more entry (s).
-        sol.delta.truncate(n);
-        report.solve_seconds.push(t0.elapsed().as_secs_f64());
-        report.solver_iterations.push(sol.iterations);
-        report.last_status = Some(sol.status);
-        if let Some(stop) = unusable(&sol, &report, settings, model.rows)? {
-            report.stop = stop;
-            break;
-        }
-        let mut delta = sol.delta;
-        // Pinned samples do not move (the equality rows hold them to round-off).
-        for d in delta.iter_mut().take(problem.pinned) {
-            *d = 0.0;
-        }
-        let step = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-        let ctx = StepContext {
-            arm,
-            grid,
-            settings,
-            weights,
-            omega_ref,
-            step_limits: &step_limits,
-            n_ref,
-            terminal,
-            acc,
-        };
-        let mut gain = 0.0;
-        let restoring = it.violation > ACCELERATION_TOLERANCE;
-        let accepted = match try_step(&ctx, &it, &delta) {
-            Some(next) => {
-                gain = it.terms.total - next.terms.total;
-                it = next;
-                true
-            }
-            None => false,
-        };
-        if accepted {
-            report.accepted += 1;
+        None => model::assemble(ctx, &lin, &bounds),
+    }
+}
+
+/// What one iteration did: the cost decrease of the accepted step (`None`: rejected),
+/// whether it was restoring the acceleration limit, max|δ|, and the cost after it.
+struct Outcome {
+    gain: Option<f64>,
+    restoring: bool,
+    step: f64,
+    total: f64,
+}
+
+/// The trust region after an iteration, or why the loop stops: an accepted step doubles
+/// it (up to 8× its start, 1× while restoring the acceleration limit), a rejected one
+/// quarters it.
+fn next_trust(o: &Outcome, trust: f64, qs: &QpSettings) -> std::result::Result<f64, StopReason> {
+    match o.gain {
+        Some(gain) => {
             // Restoring the acceleration limit: no long steps (the linearised rows on q̈
             // are poor far from the iterate).
-            let cap = if restoring { 1.0 } else { 8.0 };
-            trust = (2.0 * trust).min(cap * qs.trust_region);
-            if step < qs.tolerance {
-                report.stop = StopReason::StepTolerance;
-                break;
+            let cap = if o.restoring { 1.0 } else { 8.0 };
+            let trust = (2.0 * trust).min(cap * qs.trust_region);
+            if o.step < qs.tolerance {
+                return Err(StopReason::StepTolerance);
             }
-            if !restoring && gain <= COST_TOLERANCE * it.terms.total.abs().max(1.0) {
+            if !o.restoring && gain <= COST_TOLERANCE * o.total.abs().max(1.0) {
                 // Gauss–Newton creeps on large-residual costs: stop when a whole accepted
                 // step no longer changes the cost.
-                report.stop = StopReason::CostTolerance;
-                break;
+                return Err(StopReason::CostTolerance);
             }
-        } else {
-            trust *= 0.25;
-            if trust < qs.tolerance || step < qs.tolerance {
-                report.stop = StopReason::TrustRegionCollapsed;
-                break;
+            Ok(trust)
+        }
+        None => {
+            let trust = trust * 0.25;
+            if trust < qs.tolerance || o.step < qs.tolerance {
+                return Err(StopReason::TrustRegionCollapsed);
             }
+            Ok(trust)
         }
     }
-    report.fin = it.terms;
-    Ok((it.phi, report))
 }

@@ -13,7 +13,7 @@
 //! columns on each side) and V is copied into the ghosts after every row.
 
 use super::joint_step_limit;
-use super::kernel::{RowModel, RowSoa, BLOCK};
+use super::kernel::{RowModel, RowSoa, Span, BLOCK};
 use crate::resolver::candidates::{CandidateGrid, Cell};
 use crate::resolver::ResolverSettings;
 use crate::trajectory::Sample;
@@ -170,10 +170,13 @@ impl<'a> Strip<'a> {
             self.model.speed_step = joint_step_limit(pass.samples, i, pass.settings);
             let best = &mut self.best[..len];
             let best_d = &mut self.best_d[..len];
-            let fallback = pass.scalar_only
-                || self
-                    .model
-                    .relax(&self.prev, &self.cur, pp0, cp0, best, best_d);
+            let span = Span {
+                prev: &self.prev,
+                cur: &self.cur,
+                pp0,
+                cp0,
+            };
+            let fallback = pass.scalar_only || self.model.relax(span, best, best_d);
             if fallback {
                 let v_prev = self.prev.v(pp0, pp0 + len + 2 * k);
                 self.model

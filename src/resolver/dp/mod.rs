@@ -116,7 +116,12 @@ pub fn dynamic_programming(
     let k_win = window(settings.max_phi_step, grid.cols());
     let strips = strip_count(grid.cols(), k_win, rayon::current_num_threads());
     dp_with(
-        grid, samples, weights, settings, omega_ref, strips, false, None,
+        grid,
+        samples,
+        weights,
+        settings,
+        omega_ref,
+        DpRun::strips(strips),
     )
 }
 
@@ -130,20 +135,40 @@ fn strip_count(m: usize, k_win: usize, threads: usize) -> usize {
 /// A strip is at least this many halos wide (the halo work is then ≲ 1/(2·this) of it).
 const MIN_STRIP_HALOS: usize = 4;
 
-/// [`dynamic_programming`] on `strips` column strips. For the tests: `scalar_only` relaxes
+/// How [`dp_with`] runs: on `strips` column strips; for the tests, `scalar_only` relaxes
 /// every row with the scalar reference (`RowModel::relax_scalar`) instead of the
 /// vectorised kernel, and `record` receives V of every cell (row-major N×M).
-#[allow(clippy::too_many_arguments)]
+struct DpRun<'r> {
+    strips: usize,
+    scalar_only: bool,
+    record: Option<&'r mut Vec<f64>>,
+}
+
+impl<'r> DpRun<'r> {
+    /// On `strips` strips, the vectorised kernel, nothing recorded.
+    fn strips(strips: usize) -> Self {
+        DpRun {
+            strips,
+            scalar_only: false,
+            record: None,
+        }
+    }
+}
+
+/// [`dynamic_programming`] as `run` says.
 fn dp_with(
     grid: &CandidateGrid,
     samples: &[Sample],
     weights: &Weights,
     settings: &ResolverSettings,
     omega_ref: f64,
-    strips: usize,
-    scalar_only: bool,
-    mut record: Option<&mut Vec<f64>>,
+    run: DpRun,
 ) -> Result<StartPath> {
+    let DpRun {
+        strips,
+        scalar_only,
+        mut record,
+    } = run;
     let (n, m) = (grid.rows, grid.cols());
     check_sizes(grid, samples)?;
     let k_win = window(settings.max_phi_step, m);
@@ -404,7 +429,7 @@ pub fn theta2_constant(
 // These tests read the paper's case configs, so they need the `config` layer.
 #[cfg(all(test, feature = "config"))]
 mod tests {
-    use super::kernel::{RowSoa, DP_CHUNK};
+    use super::kernel::{RowSoa, Span, DP_CHUNK};
     use super::*;
     use crate::config;
     use crate::isa::Isa;
@@ -506,7 +531,13 @@ mod tests {
                 .zip(d1.chunks_mut(DP_CHUNK))
                 .enumerate()
             {
-                fell_back |= model.relax_isa(isa, &prev, &cur, c * DP_CHUNK, c * DP_CHUNK, b, d);
+                let span = Span {
+                    prev: &prev,
+                    cur: &cur,
+                    pp0: c * DP_CHUNK,
+                    cp0: c * DP_CHUNK,
+                };
+                fell_back |= model.relax_isa(isa, span, b, d);
             }
             model.relax_scalar(g, i, 0, prev.v(0, m + 2 * k_win), &mut b2, &mut d2);
             if !fell_back {
@@ -623,9 +654,11 @@ mod tests {
                         &weights,
                         &settings,
                         omega_ref,
-                        1,
-                        scalar,
-                        Some(&mut v1),
+                        DpRun {
+                            strips: 1,
+                            scalar_only: scalar,
+                            record: Some(&mut v1),
+                        },
                     );
                     for strips in [2, 3, 5] {
                         let many = dp_with(
@@ -634,9 +667,11 @@ mod tests {
                             &weights,
                             &settings,
                             omega_ref,
-                            strips,
-                            scalar,
-                            Some(&mut vs),
+                            DpRun {
+                                strips,
+                                scalar_only: scalar,
+                                record: Some(&mut vs),
+                            },
                         );
                         same(&one, &many);
                         // Every cell's V, up to the row where the DP stopped (if it did).
@@ -700,8 +735,30 @@ mod tests {
                 settings = settings.modified(|b| b.qp.max_joint_speed = speed).unwrap();
                 weights.theta2_hold = hold;
                 weights.joint_weights = jw;
-                let a = dp_with(&g, &s, &weights, &settings, omega_ref, 1, false, None);
-                let b = dp_with(&g, &s, &weights, &settings, omega_ref, 1, true, None);
+                let a = dp_with(
+                    &g,
+                    &s,
+                    &weights,
+                    &settings,
+                    omega_ref,
+                    DpRun {
+                        strips: 1,
+                        scalar_only: false,
+                        record: None,
+                    },
+                );
+                let b = dp_with(
+                    &g,
+                    &s,
+                    &weights,
+                    &settings,
+                    omega_ref,
+                    DpRun {
+                        strips: 1,
+                        scalar_only: true,
+                        record: None,
+                    },
+                );
                 same(&a, &b);
                 checked += usize::from(a.is_ok());
             }
@@ -716,9 +773,11 @@ mod tests {
                 &p.settings.weights,
                 &p.settings,
                 omega_ref,
-                1,
-                false,
-                None,
+                DpRun {
+                    strips: 1,
+                    scalar_only: false,
+                    record: None,
+                },
             );
             let b = dp_with(
                 &g,
@@ -726,9 +785,11 @@ mod tests {
                 &p.settings.weights,
                 &p.settings,
                 omega_ref,
-                1,
-                true,
-                None,
+                DpRun {
+                    strips: 1,
+                    scalar_only: true,
+                    record: None,
+                },
             );
             same(&a, &b);
         }

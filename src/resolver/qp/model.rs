@@ -1,6 +1,7 @@
 //! The QP of one SQP iteration: objective ½δᵀPδ + qᵀδ and constraints Aδ + s = b, s in
 //! the cones, linearised at the current iterate (see the parent module for the formulas).
 
+use super::super::context::Context;
 use super::super::cost::Weights;
 use super::super::{HoldTheta2, QpSettings, ResolverSettings};
 use crate::arm::Arm;
@@ -286,18 +287,11 @@ pub(crate) struct Model {
 }
 
 /// Assemble the QP of one iteration.
-pub(crate) fn assemble(
-    arm: &Arm,
-    weights: &Weights,
-    settings: &ResolverSettings,
-    omega_ref: f64,
-    lin: &Linearisation,
-    bounds: &Bounds,
-) -> Model {
+pub(crate) fn assemble(ctx: &Context, lin: &Linearisation, bounds: &Bounds) -> Model {
     let n = lin.phi.len();
-    let mut obj = objective(weights, &settings.qp, omega_ref, lin);
+    let mut obj = objective(ctx.weights, &ctx.settings.qp, ctx.omega_ref, lin);
     scale_objective(&mut obj);
-    let con = constraints(arm, settings, lin, bounds);
+    let con = constraints(ctx.arm, ctx.settings, lin, bounds);
     model(obj, con, n)
 }
 
@@ -340,18 +334,15 @@ pub(crate) struct AccelerationRows<'a> {
 /// change within the trust region is 10⁻³ of the violation. The step is the first `n`
 /// entries of the solution; the last is s.
 pub(crate) fn assemble_with_acceleration(
-    arm: &Arm,
-    weights: &Weights,
-    settings: &ResolverSettings,
-    omega_ref: f64,
+    ctx: &Context,
     lin: &Linearisation,
     bounds: &Bounds,
     acc: &AccelerationRows,
 ) -> Model {
     let n = lin.phi.len();
-    let mut obj = objective(weights, &settings.qp, omega_ref, lin);
+    let mut obj = objective(ctx.weights, &ctx.settings.qp, ctx.omega_ref, lin);
     scale_objective(&mut obj);
-    let mut con = constraints(arm, settings, lin, bounds);
+    let mut con = constraints(ctx.arm, ctx.settings, lin, bounds);
     let slack = acc.violation > 0.0;
     let s_col = n;
     let mut row = con.rows;

@@ -8,6 +8,12 @@
 //! row of the column K before the first, and `cp0`, the position in the current row of the
 //! first column.
 
+mod row;
+#[cfg(target_arch = "x86_64")]
+mod simd;
+
+pub(super) use row::RowSoa;
+
 use super::within_step;
 use crate::isa::Isa;
 use crate::resolver::candidates::CandidateGrid;
@@ -26,92 +32,6 @@ pub(super) const BLOCK: usize = 8;
 
 #[cfg(target_arch = "x86_64")]
 const _: () = assert!(simd::MAX_LANES <= BLOCK);
-
-/// One row of the grid in structure-of-arrays form (one array per joint): position t holds
-/// column (t − pad) mod m, so a buffer longer than the row repeats the circle and the
-/// window k + d of every column is one contiguous slice: the relaxation then runs as
-/// straight loops over k.
-pub(super) struct RowSoa {
-    pad: usize,
-    q: [Vec<f64>; 7],
-    /// V of the row (only for the previous row).
-    v: Vec<f64>,
-    /// Whether every joint filled in lies in [−π, π] (or is NaN): then the difference of
-    /// two joints lies in [−2π, 2π], where the kernel's wrap is exact.
-    in_range: bool,
-}
-
-impl RowSoa {
-    /// A row of `m` columns with `pad` ghost columns on each side (and `BLOCK` more at the
-    /// end, for the kernel's last vector).
-    pub(super) fn new(m: usize, pad: usize) -> Self {
-        Self::with_len(m + 2 * pad + BLOCK, pad % m.max(1))
-    }
-
-    /// A buffer of `len` positions, position t holding column (t − pad) mod m (pad < m).
-    pub(super) fn with_len(len: usize, pad: usize) -> Self {
-        RowSoa {
-            pad,
-            q: std::array::from_fn(|_| vec![0.0; len]),
-            v: vec![f64::INFINITY; len],
-            in_range: true,
-        }
-    }
-
-    /// Positions in the buffer.
-    pub(super) fn len(&self) -> usize {
-        self.v.len()
-    }
-
-    /// V at positions `t0..t0 + v.len()`, copied as they are.
-    pub(super) fn set_v(&mut self, t0: usize, v: &[f64]) {
-        self.v[t0..t0 + v.len()].copy_from_slice(v);
-    }
-
-    /// V at positions `t0..t1`.
-    pub(super) fn v(&self, t0: usize, t1: usize) -> &[f64] {
-        &self.v[t0..t1]
-    }
-
-    /// Fill positions `t0..t1` (clipped to the buffer; position t holds column
-    /// (t − pad) mod m) from the joints `q` of a row of `m` columns.
-    pub(super) fn fill(&mut self, m: usize, q: &[[f64; 7]], t0: usize, t1: usize) {
-        let t1 = t1.min(self.v.len());
-        let q = &q[..m];
-        let mut in_range = true;
-        // Runs of consecutive columns (no wrap inside a run).
-        let mut t = t0;
-        while t < t1 {
-            let k = (t + m - self.pad % m) % m;
-            let run = (m - k).min(t1 - t);
-            let src = &q[k..k + run];
-            for j in 0..7 {
-                for (dst, qk) in self.q[j][t..t + run].iter_mut().zip(src) {
-                    *dst = qk[j];
-                }
-            }
-            in_range &= src
-                .as_flattened()
-                .iter()
-                .fold(true, |ok, x| ok & !(x.abs() > PI));
-            t += run;
-        }
-        self.in_range = in_range;
-    }
-
-    /// V of the row (`m` columns) into positions `t0..t1` (clipped to the buffer).
-    pub(super) fn fill_v(&mut self, m: usize, v: &[f64], t0: usize, t1: usize) {
-        let t1 = t1.min(self.v.len());
-        let v = &v[..m];
-        let mut t = t0;
-        while t < t1 {
-            let k = (t + m - self.pad % m) % m;
-            let run = (m - k).min(t1 - t);
-            self.v[t..t + run].copy_from_slice(&v[k..k + run]);
-            t += run;
-        }
-    }
-}
 
 /// The edge model of one DP step: weights, window, and the smoothness term of each offset
 /// d (which does not depend on the sample or the column).
@@ -190,7 +110,13 @@ impl<'a> BandRelax<'a> {
         let t1 = k0 + best.len() + 2 * k + BLOCK;
         prev.0.fill_v(self.m, v, k0, t1);
         // Column k0 sits at position k0 + K of either row; K columns before it, at k0.
-        self.model.relax(&prev.0, &cur.0, k0, k0 + k, best, best_d)
+        let span = Span {
+            prev: &prev.0,
+            cur: &cur.0,
+            pp0: k0,
+            cp0: k0 + k,
+        };
+        self.model.relax(span, best, best_d)
     }
 }
 
@@ -218,6 +144,16 @@ impl<'a> RowModel<'a> {
                 .collect(),
         }
     }
+}
+
+/// Where the columns of one relaxation sit in the two row buffers: `pp0`, the position in
+/// `prev` of the column K before the first, and `cp0`, the position in `cur` of the first.
+#[derive(Clone, Copy)]
+pub(super) struct Span<'r> {
+    pub(super) prev: &'r RowSoa,
+    pub(super) cur: &'r RowSoa,
+    pub(super) pp0: usize,
+    pub(super) cp0: usize,
 }
 
 /// Which terms of the edge cost a kernel copy computes (each copy specialised, so the
@@ -276,30 +212,24 @@ impl RowModel<'_> {
     /// [−π, π] the kernel takes |wrap(x)| as |x| if |x| ≤ π, else 2π − |x|: the same
     /// rounding as |x − 2π| (x > π) or |x + 2π| (x ≤ −π), because rounding to nearest is
     /// symmetric in sign; and W·d·d is the same for d and −d.
-    pub(super) fn relax(
-        &self,
-        prev: &RowSoa,
-        cur: &RowSoa,
-        pp0: usize,
-        cp0: usize,
-        best: &mut [f64],
-        best_d: &mut [f64],
-    ) -> bool {
-        self.relax_isa(Isa::best(), prev, cur, pp0, cp0, best, best_d)
+    pub(super) fn relax(&self, span: Span, best: &mut [f64], best_d: &mut [f64]) -> bool {
+        self.relax_isa(Isa::best(), span, best, best_d)
     }
 
     /// [`Self::relax`] with the kernel compiled for `isa` (for the tests, which run each).
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn relax_isa(
         &self,
         isa: Isa,
-        prev: &RowSoa,
-        cur: &RowSoa,
-        pp0: usize,
-        cp0: usize,
+        span: Span,
         best: &mut [f64],
         best_d: &mut [f64],
     ) -> bool {
+        let Span {
+            prev,
+            cur,
+            pp0,
+            cp0,
+        } = span;
         if !(prev.in_range && cur.in_range) {
             return true;
         }
@@ -315,51 +245,32 @@ impl RowModel<'_> {
         {
             return true;
         }
-        self.relax_on(isa, prev, cur, pp0, cp0, best, best_d);
+        self.relax_on(isa, span, best, best_d);
         false
     }
 
     /// The kernel of [`Self::relax`] compiled for `isa` (the portable one where the CPU
     /// lacks it); the reads must have been checked by the caller.
-    #[allow(clippy::too_many_arguments)]
-    fn relax_on(
-        &self,
-        isa: Isa,
-        prev: &RowSoa,
-        cur: &RowSoa,
-        pp0: usize,
-        cp0: usize,
-        best: &mut [f64],
-        best_d: &mut [f64],
-    ) {
+    fn relax_on(&self, isa: Isa, span: Span, best: &mut [f64], best_d: &mut [f64]) {
         let terms = Terms::of(self.weights, &self.speed_step);
         match isa {
             #[cfg(target_arch = "x86_64")]
             Isa::Avx512 if isa.available() => {
-                // SAFETY: the CPU has AVX-512F (`available` checked it) and every read is
-                // within the rows (checked by `relax`).
+                // SAFETY: the CPU has AVX-512F (`available` detected it at run time) and
+                // every read is within the rows (checked by `relax_isa` just before).
                 unsafe {
-                    dispatch_terms!(terms, relax_avx512, self, prev, cur, pp0, cp0, best, best_d);
+                    dispatch_terms!(terms, relax_avx512, self, span, best, best_d);
                 }
             }
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 if isa.available() => {
-                // SAFETY: as above, for AVX2.
+                // SAFETY: the CPU has AVX2 (`available` detected it at run time) and every
+                // read is within the rows (checked by `relax_isa` just before).
                 unsafe {
-                    dispatch_terms!(terms, relax_avx2, self, prev, cur, pp0, cp0, best, best_d);
+                    dispatch_terms!(terms, relax_avx2, self, span, best, best_d);
                 }
             }
-            _ => dispatch_terms!(
-                terms,
-                relax_portable,
-                self,
-                prev,
-                cur,
-                pp0,
-                cp0,
-                best,
-                best_d
-            ),
+            _ => dispatch_terms!(terms, relax_portable, self, span, best, best_d),
         }
     }
 }
@@ -367,13 +278,16 @@ impl RowModel<'_> {
 /// The kernel of [`RowModel::relax`] in plain Rust, lane by lane (any target).
 fn relax_portable<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
     model: &RowModel,
-    prev: &RowSoa,
-    cur: &RowSoa,
-    pp0: usize,
-    cp0: usize,
+    span: Span,
     best: &mut [f64],
     best_d: &mut [f64],
 ) {
+    let Span {
+        prev,
+        cur,
+        pp0,
+        cp0,
+    } = span;
     let len = best.len();
     let w = model.weights;
     let limit = model.speed_step;
@@ -434,17 +348,19 @@ fn relax_portable<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
 /// (checked by [`RowModel::relax`]).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 unsafe fn relax_simd<S: simd::Simd, const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
     s: S,
     model: &RowModel,
-    prev: &RowSoa,
-    cur: &RowSoa,
-    pp0: usize,
-    cp0: usize,
+    span: Span,
     best: &mut [f64],
     best_d: &mut [f64],
 ) {
+    let Span {
+        prev,
+        cur,
+        pp0,
+        cp0,
+    } = span;
     let len = best.len();
     let w = model.weights;
     let pi = s.splat(PI);
@@ -457,9 +373,14 @@ unsafe fn relax_simd<S: simd::Simd, const LIMITED: bool, const HOLD: bool, const
     let lim: [S::V; 7] = std::array::from_fn(|j| s.splat(model.speed_step[j]));
     let pq: [*const f64; 7] = std::array::from_fn(|j| prev.q[j].as_ptr());
     let pv = prev.v.as_ptr();
-    let cqp: [*const f64; 7] = std::array::from_fn(|j| cur.q[j].as_ptr().add(cp0));
+    // SAFETY: `cp0` is within each of `cur`'s buffers (`relax_isa` checked that they hold
+    // `cp0` plus every block read).
+    let cqp: [*const f64; 7] = std::array::from_fn(|j| unsafe { cur.q[j].as_ptr().add(cp0) });
     for k in (0..len).step_by(S::LANES) {
-        let cq: [S::V; 7] = std::array::from_fn(|j| s.load(cqp[j].add(k)));
+        // SAFETY: positions cp0 + k .. cp0 + k + LANES lie within `cur`'s buffers: k < len
+        // and `relax_isa` checked that they hold cp0 + ⌈len / BLOCK⌉·BLOCK ≥ cp0 + k + LANES
+        // positions (LANES ≤ BLOCK divides BLOCK).
+        let cq: [S::V; 7] = std::array::from_fn(|j| unsafe { s.load(cqp[j].add(k)) });
         let mut bb = inf;
         let mut bd = s.splat(0.0);
         for (off, &sm) in model.smooth.iter().enumerate() {
@@ -469,7 +390,10 @@ unsafe fn relax_simd<S: simd::Simd, const LIMITED: bool, const HOLD: bool, const
             let mut bad = s.none();
             let mut d2 = s.splat(0.0);
             for j in 0..7 {
-                let a = s.abs(s.sub(cq[j], s.load(pq[j].add(base))));
+                // SAFETY: base + LANES ≤ pp0 + ⌈len / BLOCK⌉·BLOCK + 2K, which `relax_isa`
+                // checked `prev`'s buffers hold (off ≤ 2K).
+                let p = unsafe { s.load(pq[j].add(base)) };
+                let a = s.abs(s.sub(cq[j], p));
                 let dj = s.select(s.gt(a, pi), a, s.sub(two_pi, a));
                 let sq = if UNIT {
                     s.mul(dj, dj)
@@ -490,7 +414,8 @@ unsafe fn relax_simd<S: simd::Simd, const LIMITED: bool, const HOLD: bool, const
                 step = s.add(step, s.mul(w_hold, s.mul(d2, d2)));
             }
             let e = s.mul(scale, s.add(step, s.splat(sm)));
-            let vp = s.load(pv.add(base));
+            // SAFETY: as for the joints above: `prev.v` holds base + LANES positions.
+            let vp = unsafe { s.load(pv.add(base)) };
             let cand = s.add(vp, e);
             // vp finite: |vp| < ∞ (false for NaN).
             let mut ok = s.and(s.lt(s.abs(vp), inf), s.lt(cand, bb));
@@ -503,8 +428,11 @@ unsafe fn relax_simd<S: simd::Simd, const LIMITED: bool, const HOLD: bool, const
         let n_here = S::LANES.min(len - k);
         let mut ob = [0.0; simd::MAX_LANES];
         let mut od = [0.0; simd::MAX_LANES];
-        s.store(ob.as_mut_ptr(), bb);
-        s.store(od.as_mut_ptr(), bd);
+        // SAFETY: `ob` and `od` hold MAX_LANES ≥ LANES values.
+        unsafe {
+            s.store(ob.as_mut_ptr(), bb);
+            s.store(od.as_mut_ptr(), bd);
+        }
         best[k..k + n_here].copy_from_slice(&ob[..n_here]);
         best_d[k..k + n_here].copy_from_slice(&od[..n_here]);
     }
@@ -518,16 +446,15 @@ unsafe fn relax_simd<S: simd::Simd, const LIMITED: bool, const HOLD: bool, const
 #[target_feature(enable = "avx2")]
 unsafe fn relax_avx2<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
     model: &RowModel,
-    prev: &RowSoa,
-    cur: &RowSoa,
-    pp0: usize,
-    cp0: usize,
+    span: Span,
     best: &mut [f64],
     best_d: &mut [f64],
 ) {
-    // SAFETY: the caller guarantees AVX2.
+    // SAFETY: the caller guarantees AVX2 (this function's own contract).
     let s = unsafe { simd::Avx2::new() };
-    relax_simd::<_, LIMITED, HOLD, UNIT>(s, model, prev, cur, pp0, cp0, best, best_d);
+    // SAFETY: the token `s` proves AVX2; the caller guarantees that the rows hold every
+    // position read.
+    unsafe { relax_simd::<_, LIMITED, HOLD, UNIT>(s, model, span, best, best_d) };
 }
 
 /// [`relax_simd`] with AVX-512F: eight columns per vector, compares into mask registers.
@@ -538,223 +465,15 @@ unsafe fn relax_avx2<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
 #[target_feature(enable = "avx512f")]
 unsafe fn relax_avx512<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
     model: &RowModel,
-    prev: &RowSoa,
-    cur: &RowSoa,
-    pp0: usize,
-    cp0: usize,
+    span: Span,
     best: &mut [f64],
     best_d: &mut [f64],
 ) {
-    // SAFETY: the caller guarantees AVX-512F.
+    // SAFETY: the caller guarantees AVX-512F (this function's own contract).
     let s = unsafe { simd::Avx512::new() };
-    relax_simd::<_, LIMITED, HOLD, UNIT>(s, model, prev, cur, pp0, cp0, best, best_d);
-}
-
-/// The vector operations of [`relax_simd`], one implementation per instruction set. The
-/// implementing types are tokens: they are built only inside functions compiled for (and
-/// called only on CPUs with) their instruction set, which makes the intrinsics sound.
-#[cfg(target_arch = "x86_64")]
-mod simd {
-    use std::arch::x86_64::*;
-
-    /// The widest vector, in f64 lanes.
-    pub(super) const MAX_LANES: usize = 8;
-
-    pub(super) trait Simd: Copy {
-        /// f64 lanes per vector (≤ [`MAX_LANES`]).
-        const LANES: usize;
-        type V: Copy;
-        /// A lane mask (a vector of all-ones/zero lanes, or a mask register).
-        type M: Copy;
-        fn splat(self, x: f64) -> Self::V;
-        /// # Safety
-        /// `p` must be valid for reading `LANES` values.
-        unsafe fn load(self, p: *const f64) -> Self::V;
-        /// # Safety
-        /// `p` must be valid for writing `LANES` values.
-        unsafe fn store(self, p: *mut f64, v: Self::V);
-        fn add(self, a: Self::V, b: Self::V) -> Self::V;
-        fn sub(self, a: Self::V, b: Self::V) -> Self::V;
-        fn mul(self, a: Self::V, b: Self::V) -> Self::V;
-        fn abs(self, a: Self::V) -> Self::V;
-        /// a > b (ordered: false with a NaN).
-        fn gt(self, a: Self::V, b: Self::V) -> Self::M;
-        /// a < b (ordered).
-        fn lt(self, a: Self::V, b: Self::V) -> Self::M;
-        /// Not (a ≤ b) (unordered: true with a NaN).
-        fn not_le(self, a: Self::V, b: Self::V) -> Self::M;
-        /// No lane set.
-        fn none(self) -> Self::M;
-        fn or(self, a: Self::M, b: Self::M) -> Self::M;
-        fn and(self, a: Self::M, b: Self::M) -> Self::M;
-        /// a and not b.
-        fn and_not(self, a: Self::M, b: Self::M) -> Self::M;
-        /// `b` where `m` is set, else `a`.
-        fn select(self, m: Self::M, a: Self::V, b: Self::V) -> Self::V;
-    }
-
-    /// AVX2: four lanes, masks as vectors. A token (its field is private to this module):
-    /// made only by the unsafe [`Avx2::new`].
-    #[derive(Clone, Copy)]
-    pub(super) struct Avx2(());
-
-    /// AVX-512F: eight lanes, masks in mask registers. A token, as [`Avx2`].
-    #[derive(Clone, Copy)]
-    pub(super) struct Avx512(());
-
-    impl Avx2 {
-        /// # Safety
-        /// The CPU must support AVX2.
-        #[inline(always)]
-        pub(super) unsafe fn new() -> Self {
-            Avx2(())
-        }
-    }
-
-    impl Avx512 {
-        /// # Safety
-        /// The CPU must support AVX-512F.
-        #[inline(always)]
-        pub(super) unsafe fn new() -> Self {
-            Avx512(())
-        }
-    }
-
-    /// The arithmetic of a [`Simd`] impl, the same for every vector type but for the
-    /// intrinsics' names.
-    macro_rules! vector_ops {
-        ($v:ty, $set1:ident, $load:ident, $store:ident, $add:ident, $sub:ident, $mul:ident) => {
-            #[inline(always)]
-            fn splat(self, x: f64) -> $v {
-                unsafe { $set1(x) }
-            }
-            #[inline(always)]
-            unsafe fn load(self, p: *const f64) -> $v {
-                unsafe { $load(p) }
-            }
-            #[inline(always)]
-            unsafe fn store(self, p: *mut f64, v: $v) {
-                unsafe { $store(p, v) }
-            }
-            #[inline(always)]
-            fn add(self, a: $v, b: $v) -> $v {
-                unsafe { $add(a, b) }
-            }
-            #[inline(always)]
-            fn sub(self, a: $v, b: $v) -> $v {
-                unsafe { $sub(a, b) }
-            }
-            #[inline(always)]
-            fn mul(self, a: $v, b: $v) -> $v {
-                unsafe { $mul(a, b) }
-            }
-        };
-    }
-
-    // SAFETY (every `unsafe` block below): an `Avx2` / `Avx512` exists only where the CPU
-    // has the instruction set (their unsafe `new`); loads and stores are unaligned and
-    // their pointers are the callers' obligation.
-    impl Simd for Avx2 {
-        const LANES: usize = 4;
-        type V = __m256d;
-        type M = __m256d;
-        vector_ops!(
-            __m256d,
-            _mm256_set1_pd,
-            _mm256_loadu_pd,
-            _mm256_storeu_pd,
-            _mm256_add_pd,
-            _mm256_sub_pd,
-            _mm256_mul_pd
-        );
-        #[inline(always)]
-        fn abs(self, a: __m256d) -> __m256d {
-            unsafe { _mm256_and_pd(a, _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX))) }
-        }
-        #[inline(always)]
-        fn gt(self, a: __m256d, b: __m256d) -> __m256d {
-            unsafe { _mm256_cmp_pd::<_CMP_GT_OQ>(a, b) }
-        }
-        #[inline(always)]
-        fn lt(self, a: __m256d, b: __m256d) -> __m256d {
-            unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(a, b) }
-        }
-        #[inline(always)]
-        fn not_le(self, a: __m256d, b: __m256d) -> __m256d {
-            unsafe { _mm256_cmp_pd::<_CMP_NLE_UQ>(a, b) }
-        }
-        #[inline(always)]
-        fn none(self) -> __m256d {
-            unsafe { _mm256_setzero_pd() }
-        }
-        #[inline(always)]
-        fn or(self, a: __m256d, b: __m256d) -> __m256d {
-            unsafe { _mm256_or_pd(a, b) }
-        }
-        #[inline(always)]
-        fn and(self, a: __m256d, b: __m256d) -> __m256d {
-            unsafe { _mm256_and_pd(a, b) }
-        }
-        #[inline(always)]
-        fn and_not(self, a: __m256d, b: __m256d) -> __m256d {
-            unsafe { _mm256_andnot_pd(b, a) }
-        }
-        #[inline(always)]
-        fn select(self, m: __m256d, a: __m256d, b: __m256d) -> __m256d {
-            unsafe { _mm256_blendv_pd(a, b, m) }
-        }
-    }
-
-    impl Simd for Avx512 {
-        const LANES: usize = 8;
-        type V = __m512d;
-        type M = __mmask8;
-        vector_ops!(
-            __m512d,
-            _mm512_set1_pd,
-            _mm512_loadu_pd,
-            _mm512_storeu_pd,
-            _mm512_add_pd,
-            _mm512_sub_pd,
-            _mm512_mul_pd
-        );
-        #[inline(always)]
-        fn abs(self, a: __m512d) -> __m512d {
-            unsafe { _mm512_abs_pd(a) }
-        }
-        #[inline(always)]
-        fn gt(self, a: __m512d, b: __m512d) -> __mmask8 {
-            unsafe { _mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, b) }
-        }
-        #[inline(always)]
-        fn lt(self, a: __m512d, b: __m512d) -> __mmask8 {
-            unsafe { _mm512_cmp_pd_mask::<_CMP_LT_OQ>(a, b) }
-        }
-        #[inline(always)]
-        fn not_le(self, a: __m512d, b: __m512d) -> __mmask8 {
-            unsafe { _mm512_cmp_pd_mask::<_CMP_NLE_UQ>(a, b) }
-        }
-        #[inline(always)]
-        fn none(self) -> __mmask8 {
-            0
-        }
-        #[inline(always)]
-        fn or(self, a: __mmask8, b: __mmask8) -> __mmask8 {
-            a | b
-        }
-        #[inline(always)]
-        fn and(self, a: __mmask8, b: __mmask8) -> __mmask8 {
-            a & b
-        }
-        #[inline(always)]
-        fn and_not(self, a: __mmask8, b: __mmask8) -> __mmask8 {
-            a & !b
-        }
-        #[inline(always)]
-        fn select(self, m: __mmask8, a: __m512d, b: __m512d) -> __m512d {
-            unsafe { _mm512_mask_blend_pd(m, a, b) }
-        }
-    }
+    // SAFETY: the token `s` proves AVX-512F; the caller guarantees that the rows hold every
+    // position read.
+    unsafe { relax_simd::<_, LIMITED, HOLD, UNIT>(s, model, span, best, best_d) };
 }
 
 impl RowModel<'_> {

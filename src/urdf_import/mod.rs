@@ -1,0 +1,174 @@
+//! URDF import: any serial chain with this arm's topology, whatever its link frames, as a
+//! [`Robot`] (geometry d1..d4, base, tool, joint offsets and directions, limits).
+//!
+//! # What is accepted
+//!
+//! The chain runs from a base link (default: the root) to a tip link (default: the single
+//! leaf) through exactly seven `revolute` or `continuous` joints and any number of `fixed`
+//! ones. At the zero configuration the seven joint axes (lines in the base link's frame)
+//! must have the structure of the model's D-H table — its α column and its zero entries,
+//! only d1..d4 free:
+//!
+//! 1. axis 1 ⟂ axis 2, meeting at S;
+//! 2. axes 2 ∥ 3 ∥ 4, with no offset along them: axis 5 meets axis 4 (at E) in the plane P
+//!    through S perpendicular to them (A is where axis 3 crosses P);
+//! 3. axis 5 ⟂ axis 4;
+//! 4. axes 5, 6, 7 meet at one point W, with 5 ⟂ 6 and 6 ⟂ 7;
+//! 5. d2 = |SA|, d3 = |AE|, d4 = |EW| are not zero.
+//!
+//! Checks are made in that order, to [`ANGLE_TOLERANCE`] and [`DISTANCE_TOLERANCE`]; the
+//! first that fails is the error, naming the pair of axes and by how much
+//! (e.g. "axes 3 and 4 are not parallel: 0.12 rad").
+//!
+//! # What is extracted
+//!
+//! The URDF only fixes the product base·Trans(0, 0, d1)·RotZ(offset1), and the sign of the
+//! model axes 2, 6 and 7 only together with the offsets before them; redres takes:
+//!
+//! - frame 0: z0 along axis 1, pointing from the foot of the origin of joint 1's parent
+//!   link on axis 1 towards S, and d1 the distance between the two (if they coincide:
+//!   z0 as the axis rule below, d1 = d2); x0 the parent link's x axis (else y axis)
+//!   made perpendicular to z0;
+//! - the model axes z2, z6, z7: the child link's z axis if the URDF axis lies along it (an
+//!   axis `0 0 -1` is a reversed joint), else the URDF axis;
+//! - x7: the x axis (else y axis) of joint 7's child link made perpendicular to z7; the
+//!   tool is then frame 7 → the tip link;
+//! - every joint's direction: the sign of (URDF axis · model axis); its offset: the model's
+//!   angle at the URDF's zero; the limits as written (`continuous`: no limit).
+//!
+//! A URDF written by [`crate::urdf::robot_to_urdf`] has link i = D-H frame i, so these
+//! rules give back the robot that was exported.
+//!
+//! # Self-check
+//!
+//! The imported robot's FK is compared with the URDF chain's own FK (composed here from the
+//! joint origins and axes) on [`SELF_CHECK_SAMPLES`] joint vectors (deterministic,
+//! uniform in [−π, π]); beyond 1e-9 m or 1e-9 rad the import is refused.
+
+mod chain;
+mod error;
+mod toml_table;
+mod topology;
+
+pub use error::{Defect, UrdfImportError};
+pub use toml_table::robot_toml;
+
+use crate::robot::Robot;
+use chain::{LinkTree, ZeroChain};
+
+/// Angular tolerance of the topology checks, rad.
+pub const ANGLE_TOLERANCE: f64 = 1e-9;
+/// Distance tolerance of the topology checks, mm (1e-9 m).
+pub const DISTANCE_TOLERANCE: f64 = 1e-6;
+/// Number of joint vectors of the self-check.
+pub const SELF_CHECK_SAMPLES: usize = 1000;
+/// Self-check tolerance on the TCP position, mm (1e-9 m).
+pub const SELF_CHECK_POSITION: f64 = 1e-6;
+/// Self-check tolerance on the TCP orientation, rad.
+pub const SELF_CHECK_ROTATION: f64 = 1e-9;
+
+/// An imported robot and what the import measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Imported {
+    /// The robot.
+    pub robot: Robot,
+    /// The base link used.
+    pub base_link: String,
+    /// The tip link used.
+    pub tip_link: String,
+    /// The seven moving joints, in chain order.
+    pub joint_names: [String; 7],
+    /// Largest self-check TCP position difference, mm.
+    pub self_check_position_mm: f64,
+    /// Largest self-check TCP orientation difference, rad.
+    pub self_check_rotation_rad: f64,
+}
+
+/// Read a URDF file and import it ([`import_urdf`]).
+pub fn import_urdf_file(
+    path: &std::path::Path,
+    base_link: Option<&str>,
+    tip_link: Option<&str>,
+) -> Result<Imported, UrdfImportError> {
+    let text = std::fs::read_to_string(path).map_err(|e| UrdfImportError::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    import_urdf(&text, base_link, tip_link)
+}
+
+/// Import the chain `base_link` → `tip_link` (defaults: the root and the single leaf) of a
+/// URDF document as a [`Robot`], checking its topology and its FK (module docs).
+///
+/// The stages: parse; index the link tree; pick the base and tip links; the joint path
+/// between them; the chain at zero (axes as lines); the topology checks and the
+/// extraction of the model; the self-check.
+///
+/// ```
+/// use redres::{robot::Robot, urdf, urdf_import};
+/// let text = urdf::robot_to_urdf(&Robot::paper());
+/// let imported = urdf_import::import_urdf(&text, None, None).unwrap();
+/// assert!(imported.self_check_position_mm < 1e-9);
+/// let g = imported.robot.arm().geometry();
+/// assert!((g.d3() - 30.0).abs() < 1e-12);
+/// ```
+pub fn import_urdf(
+    text: &str,
+    base_link: Option<&str>,
+    tip_link: Option<&str>,
+) -> Result<Imported, UrdfImportError> {
+    let doc = urdf_rs::read_from_string(text).map_err(|e| UrdfImportError::Parse {
+        reason: e.to_string(),
+    })?;
+    let tree = LinkTree::new(&doc)?;
+    let base = tree.base(base_link)?;
+    let tip = tree.tip(tip_link)?;
+    let path = tree.path(&base, &tip)?;
+    let zero = ZeroChain::new(&path)?;
+    if zero.lines.len() != 7 {
+        return Err(UrdfImportError::JointCount {
+            got: zero.lines.len(),
+            base,
+            tip,
+        });
+    }
+    let robot = topology::extract(
+        &zero.lines,
+        &zero.child_frames,
+        zero.parent_of_first,
+        &zero.tip,
+        &zero.limits,
+    )?;
+    let (pos, rot) = chain::self_check(&robot, &zero.chain)?;
+    let joint_names: [String; 7] = std::array::from_fn(|i| zero.names[i].clone());
+    Ok(Imported {
+        robot,
+        base_link: base,
+        tip_link: tip,
+        joint_names,
+        self_check_position_mm: pos,
+        self_check_rotation_rad: rot,
+    })
+}
+
+/// What `redres import-urdf FILE [--base-link NAME] [--tip-link NAME]` prints: the robot
+/// TOML of the imported chain, headed by a comment naming the file's chain and the
+/// self-check.
+pub fn import_urdf_toml(
+    text: &str,
+    base_link: Option<&str>,
+    tip_link: Option<&str>,
+) -> Result<String, UrdfImportError> {
+    let imp = import_urdf(text, base_link, tip_link)?;
+    let comment = format!(
+        "Imported by redres {} from the URDF chain '{}' -> '{}' (joints {}).\nSelf-check on {} joint vectors: FK agrees to {:.1e} mm and {:.1e} rad.",
+        env!("CARGO_PKG_VERSION"),
+        imp.base_link,
+        imp.tip_link,
+        imp.joint_names.join(", "),
+        SELF_CHECK_SAMPLES,
+        imp.self_check_position_mm,
+        imp.self_check_rotation_rad
+    );
+    Ok(robot_toml(&imp.robot, &comment))
+}
