@@ -1,6 +1,8 @@
-//! The immutable arm model: link lengths d1..d4 and optional joint limits.
+//! The immutable arm model: link lengths d1..d4 and optional joint limits
+//! ([`JointLimit`], defined in [`crate::joints`]).
 
 use crate::error::{Error, Result};
+pub use crate::joints::JointLimit;
 use serde::{Deserialize, Serialize};
 
 /// Link lengths of the arm, in millimetres (docs/CONVENTIONS.md, "Units and frames"):
@@ -92,92 +94,6 @@ impl<'de> Deserialize<'de> for Geometry {
     fn deserialize<D: serde::Deserializer<'de>>(de: D) -> std::result::Result<Self, D::Error> {
         let d = <[f64; 4]>::deserialize(de)?;
         Geometry::new(d[0], d[1], d[2], d[3]).map_err(serde::de::Error::custom)
-    }
-}
-
-/// A closed interval `[min, max]` of one joint's angle, in radians.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct JointLimit {
-    min: f64,
-    max: f64,
-}
-
-impl JointLimit {
-    /// Checked constructor: −π ≤ min ≤ max ≤ π (joint angles are compared wrapped to
-    /// (−π, π]). `joint` (1-based) is used in the error.
-    pub fn new(joint: usize, min: f64, max: f64) -> Result<Self> {
-        use std::f64::consts::PI;
-        if min.is_finite() && max.is_finite() && min <= max && min >= -PI && max <= PI {
-            Ok(JointLimit { min, max })
-        } else {
-            Err(Error::InvalidLimits { joint, min, max })
-        }
-    }
-    /// No limit: the whole circle (−π, π].
-    pub const FREE: JointLimit = JointLimit {
-        min: -std::f64::consts::PI,
-        max: std::f64::consts::PI,
-    };
-    /// Lower bound, rad.
-    #[must_use]
-    pub fn min(&self) -> f64 {
-        self.min
-    }
-    /// Upper bound, rad.
-    #[must_use]
-    pub fn max(&self) -> f64 {
-        self.max
-    }
-    /// Whether this is the whole circle [−π, π].
-    #[must_use]
-    pub fn is_free(&self) -> bool {
-        self.min <= -std::f64::consts::PI && self.max >= std::f64::consts::PI
-    }
-
-    /// Whether `q` (already wrapped to (−π, π]) lies in the interval.
-    #[must_use]
-    pub fn contains(&self, q: f64) -> bool {
-        q >= self.min && q <= self.max
-    }
-
-    /// Checked constructor for any finite interval `min ≤ max`, also beyond [−π, π]
-    /// (a joint with a range of ±170°, ±2π or [−3.2, 3.2] in the user's joint space, see
-    /// [`crate::robot`]). `joint` (1-based) is used in the error.
-    ///
-    /// ```
-    /// use redres::JointLimit;
-    /// use std::f64::consts::PI;
-    /// let l = JointLimit::new_any(2, -2.0 * PI, 2.0 * PI).unwrap();
-    /// assert!(l.admits(3.0 * PI / 2.0));
-    /// assert!(JointLimit::new_any(2, 1.0, -1.0).is_err());
-    /// assert!(JointLimit::new_any(2, f64::NEG_INFINITY, 1.0).is_err());
-    /// ```
-    pub fn new_any(
-        joint: usize,
-        min: f64,
-        max: f64,
-    ) -> std::result::Result<Self, crate::robot::RobotError> {
-        if min.is_finite() && max.is_finite() && min <= max {
-            Ok(JointLimit { min, max })
-        } else {
-            Err(crate::robot::RobotError::InvalidLimit { joint, min, max })
-        }
-    }
-
-    /// Whether the interval lies within [−π, π] (a limit [`Self::new`] accepts).
-    #[must_use]
-    pub fn is_within_pi(&self) -> bool {
-        use std::f64::consts::PI;
-        self.min >= -PI && self.max <= PI
-    }
-
-    /// Whether some 2π-representative `q + 2πk` of `q` lies in the interval.
-    ///
-    /// For a limit within [−π, π] and `q` wrapped to (−π, π] this is [`Self::contains`]
-    /// except at the single point q = π when min = −π (the same physical angle).
-    #[must_use]
-    pub fn admits(&self, q: f64) -> bool {
-        crate::robot::representative_near(q, self.min, Some(*self)).is_some()
     }
 }
 

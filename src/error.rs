@@ -83,6 +83,17 @@ pub enum Error {
         /// Upper limit given.
         max: f64,
     },
+    /// A joint limit in the user's joint space that is not a finite interval min ≤ max
+    /// ([`crate::JointLimit::new_any`]).
+    #[error("joint {joint}: [{min}, {max}] is not a finite interval min ≤ max")]
+    NotAnInterval {
+        /// 1-based joint number.
+        joint: usize,
+        /// Lower bound given.
+        min: f64,
+        /// Upper bound given.
+        max: f64,
+    },
     /// The wrist centre W lies on the joint-1 axis: θ1 is undefined (singular condition 3).
     #[error("wrist centre on the joint-1 axis (horizontal distance {radius:.3e} mm): θ1 is undefined (singular condition 3)")]
     OnJoint1Axis {
@@ -233,50 +244,32 @@ pub enum Error {
         /// Why every candidate was excluded.
         reason: String,
     },
-    /// A joint speed limit cannot be kept on this path in this time: the path the resolver
-    /// picks without the speed and acceleration limits moves `joint` at `needed` rad/s,
-    /// over `allowed`. The same samples over `duration` seconds keep every speed and
-    /// acceleration limit (the span stretched by the larger of needed / allowed and, for
+    /// A joint speed or acceleration limit cannot be kept on this path in this time: the
+    /// path the resolver picks without the speed and acceleration limits moves `joint` at
+    /// `needed` rad/s (or accelerates it at `needed` rad/s², the `ddq` of
+    /// `trajectory.csv`), over `allowed`. The same samples over `duration` seconds keep
+    /// every speed and acceleration limit (stretching the times by k divides speeds by k
+    /// and accelerations by k²; the span is set by the larger of needed / allowed and, for
     /// the accelerations, √(needed / allowed)).
-    #[error("joint {joint} needs {needed:.4} rad/s at sample {index} (t = {t:.3} s), over its limit {allowed} rad/s (QpSettings::max_joint_speed[{}]): the same path over at least {duration:.4} s keeps every limit; with the limit the resolver stopped: {with_limit}", joint - 1)]
-    JointSpeed {
+    #[error("joint {joint} needs {needed:.4} {unit} at sample {index} (t = {t:.3} s), over its limit {allowed} {unit} (QpSettings::{field}[{}]): the same path over at least {duration:.4} s keeps every {kept}; with the limit the resolver stopped: {with_limit}", joint - 1, unit = kind.unit(), field = kind.field(), kept = kind.kept())]
+    JointRate {
+        /// Speed or acceleration.
+        kind: RateKind,
         /// The joint (1..=7).
         joint: usize,
-        /// The sample where it is fastest (the end of that step).
+        /// The sample where it is largest against its limit (for a speed: the end of that
+        /// step).
         index: usize,
         /// Its time, s.
         t: f64,
-        /// The speed needed there, rad/s.
+        /// The speed (rad/s) or |q̈| (rad/s²) needed there.
         needed: f64,
-        /// The limit, rad/s.
+        /// The limit, rad/s or rad/s².
         allowed: f64,
         /// The shortest span over which the unlimited path keeps every speed and
         /// acceleration limit, s.
         duration: f64,
         /// What stopped the resolver with the limit (each branch tried, for `auto`).
-        with_limit: Box<Error>,
-    },
-    /// A joint acceleration limit cannot be kept on this path in this time: the path the
-    /// resolver picks without the speed and acceleration limits accelerates `joint` at
-    /// `needed` rad/s² (the `ddq` of `trajectory.csv`), over `allowed`. The same samples
-    /// over `duration` seconds keep every speed and acceleration limit (stretching the
-    /// times by k divides speeds by k and accelerations by k²).
-    #[error("joint {joint} needs {needed:.4} rad/s² at sample {index} (t = {t:.3} s), over its limit {allowed} rad/s² (QpSettings::max_joint_acceleration[{}]): the same path over at least {duration:.4} s keeps every speed and acceleration limit; with the limit the resolver stopped: {with_limit}", joint - 1)]
-    JointAcceleration {
-        /// The joint (1..=7).
-        joint: usize,
-        /// The sample where its acceleration is largest against its limit.
-        index: usize,
-        /// Its time, s.
-        t: f64,
-        /// |q̈| needed there, rad/s².
-        needed: f64,
-        /// The limit, rad/s².
-        allowed: f64,
-        /// The shortest span over which the unlimited path keeps every speed and
-        /// acceleration limit, s.
-        duration: f64,
-        /// What stopped the resolver with the limits.
         with_limit: Box<Error>,
     },
     /// No branch of [`BranchChoice::Auto`](crate::resolver::BranchChoice::Auto) gave a
@@ -414,6 +407,43 @@ impl From<crate::robot::RobotError> for Error {
 impl From<crate::urdf_import::UrdfImportError> for Error {
     fn from(e: crate::urdf_import::UrdfImportError) -> Self {
         Error::UrdfImport(Box::new(e))
+    }
+}
+
+/// Which joint rate limit [`Error::JointRate`] is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RateKind {
+    /// The joint speed, rad/s (`QpSettings::max_joint_speed`).
+    Speed,
+    /// The joint acceleration, rad/s² (`QpSettings::max_joint_acceleration`).
+    Acceleration,
+}
+
+impl RateKind {
+    /// The unit of the rate: `rad/s` or `rad/s²`.
+    #[must_use]
+    pub fn unit(self) -> &'static str {
+        match self {
+            RateKind::Speed => "rad/s",
+            RateKind::Acceleration => "rad/s²",
+        }
+    }
+
+    /// The [`crate::resolver::QpSettings`] field of the limit.
+    #[must_use]
+    pub fn field(self) -> &'static str {
+        match self {
+            RateKind::Speed => "max_joint_speed",
+            RateKind::Acceleration => "max_joint_acceleration",
+        }
+    }
+
+    /// What the stretched path keeps (the end of the message).
+    pub(crate) fn kept(self) -> &'static str {
+        match self {
+            RateKind::Speed => "limit",
+            RateKind::Acceleration => "speed and acceleration limit",
+        }
     }
 }
 

@@ -46,7 +46,7 @@
 
 use crate::error::Result;
 use crate::trajectory::TimeScale;
-use crate::urdf::JOINT_NAMES;
+use crate::joints::JOINT_NAMES;
 use serde::{Deserialize, Serialize};
 use thiserror::Error as ThisError;
 

@@ -1,9 +1,17 @@
-//! Joint vectors θ1..θ7 (radians), finite by construction.
+//! Joint vectors θ1..θ7 (radians), finite by construction; one joint's limits
+//! ([`JointLimit`]); the 2π-representatives of an angle ([`representative_near`],
+//! [`continue_from`]); the joints' names ([`JOINT_NAMES`]).
 
-use crate::error::{check_all_finite, Result};
+use crate::error::{check_all_finite, Error, Result};
 use nalgebra::SVector;
 use serde::Serialize;
-use std::f64::consts::PI;
+use std::f64::consts::{PI, TAU};
+
+/// Names of the seven revolute joints, θ1..θ7 in order (the exported URDF's and the ROS
+/// joint trajectory's).
+pub const JOINT_NAMES: [&str; 7] = [
+    "joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7",
+];
 
 /// Wrap an angle to (−π, π].
 ///
@@ -55,7 +63,7 @@ impl Joints {
 
     /// From a slice of exactly seven angles.
     pub fn from_slice(q: &[f64]) -> Result<Self> {
-        let arr: [f64; 7] = q.try_into().map_err(|_| crate::Error::WrongCount {
+        let arr: [f64; 7] = q.try_into().map_err(|_| Error::WrongCount {
             what: "joints",
             expected: "7",
             got: q.len(),
@@ -127,4 +135,152 @@ pub fn unwrap_angles(v: impl Iterator<Item = f64>) -> Vec<f64> {
         out.push(y);
     }
     out
+}
+
+/// A closed interval `[min, max]` of one joint's angle, in radians.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct JointLimit {
+    min: f64,
+    max: f64,
+}
+
+impl JointLimit {
+    /// Checked constructor: −π ≤ min ≤ max ≤ π (joint angles are compared wrapped to
+    /// (−π, π]). `joint` (1-based) is used in the error.
+    pub fn new(joint: usize, min: f64, max: f64) -> Result<Self> {
+        use std::f64::consts::PI;
+        if min.is_finite() && max.is_finite() && min <= max && min >= -PI && max <= PI {
+            Ok(JointLimit { min, max })
+        } else {
+            Err(Error::InvalidLimits { joint, min, max })
+        }
+    }
+    /// No limit: the whole circle (−π, π].
+    pub const FREE: JointLimit = JointLimit {
+        min: -std::f64::consts::PI,
+        max: std::f64::consts::PI,
+    };
+    /// Lower bound, rad.
+    #[must_use]
+    pub fn min(&self) -> f64 {
+        self.min
+    }
+    /// Upper bound, rad.
+    #[must_use]
+    pub fn max(&self) -> f64 {
+        self.max
+    }
+    /// Whether this is the whole circle [−π, π].
+    #[must_use]
+    pub fn is_free(&self) -> bool {
+        self.min <= -std::f64::consts::PI && self.max >= std::f64::consts::PI
+    }
+
+    /// Whether `q` (already wrapped to (−π, π]) lies in the interval.
+    #[must_use]
+    pub fn contains(&self, q: f64) -> bool {
+        q >= self.min && q <= self.max
+    }
+
+    /// Checked constructor for any finite interval `min ≤ max`, also beyond [−π, π]
+    /// (a joint with a range of ±170°, ±2π or [−3.2, 3.2] in the user's joint space, see
+    /// [`crate::robot`]). `joint` (1-based) is used in the error.
+    ///
+    /// ```
+    /// use redres::JointLimit;
+    /// use std::f64::consts::PI;
+    /// let l = JointLimit::new_any(2, -2.0 * PI, 2.0 * PI).unwrap();
+    /// assert!(l.admits(3.0 * PI / 2.0));
+    /// assert!(JointLimit::new_any(2, 1.0, -1.0).is_err());
+    /// assert!(JointLimit::new_any(2, f64::NEG_INFINITY, 1.0).is_err());
+    /// ```
+    pub fn new_any(
+        joint: usize,
+        min: f64,
+        max: f64,
+    ) -> Result<Self> {
+        if min.is_finite() && max.is_finite() && min <= max {
+            Ok(JointLimit { min, max })
+        } else {
+            Err(Error::NotAnInterval { joint, min, max })
+        }
+    }
+
+    /// Whether the interval lies within [−π, π] (a limit [`Self::new`] accepts).
+    #[must_use]
+    pub fn is_within_pi(&self) -> bool {
+        use std::f64::consts::PI;
+        self.min >= -PI && self.max <= PI
+    }
+
+    /// Whether some 2π-representative `q + 2πk` of `q` lies in the interval.
+    ///
+    /// For a limit within [−π, π] and `q` wrapped to (−π, π] this is [`Self::contains`]
+    /// except at the single point q = π when min = −π (the same physical angle).
+    #[must_use]
+    pub fn admits(&self, q: f64) -> bool {
+        representative_near(q, self.min, Some(*self)).is_some()
+    }
+}
+
+/// The 2π-representative `q + 2πk` of `q` nearest `seed` that lies within `limit`
+/// (`None`: a continuous joint, every representative allowed), or `None` if no
+/// representative lies within the limit.
+///
+/// Ties (`q + 2πk` and `q + 2π(k+1)` equally far from `seed`) go to the upper one, so
+/// with seed 0 and no limit an angle in (−π, π] is returned unchanged, bit for bit.
+///
+/// ```
+/// use redres::{joints::representative_near, JointLimit};
+/// use std::f64::consts::PI;
+/// // Continuous joint: the representative nearest the seed.
+/// let q = representative_near(-3.0, 3.0, None).unwrap();
+/// assert!((q - (2.0 * PI - 3.0)).abs() < 1e-15);
+/// // Limited to [0, 4]: −1 has the representative 2π − 1 ≈ 5.28, outside; −2.5 has 3.78.
+/// let l = JointLimit::new_any(1, 0.0, 4.0).unwrap();
+/// assert!(representative_near(-1.0, 0.0, Some(l)).is_none());
+/// assert!((representative_near(-2.5, 0.0, Some(l)).unwrap() - (2.0 * PI - 2.5)).abs() < 1e-15);
+/// ```
+#[must_use]
+pub fn representative_near(q: f64, seed: f64, limit: Option<JointLimit>) -> Option<f64> {
+    if !(q.is_finite() && seed.is_finite()) {
+        return None;
+    }
+    let nearest = ((seed - q) / TAU + 0.5).floor();
+    let at = |k: f64| if k == 0.0 { q } else { q + TAU * k };
+    let Some(l) = limit else {
+        return Some(at(nearest));
+    };
+    let (lo, hi) = (l.min(), l.max());
+    let k_lo = ((lo - q) / TAU).ceil();
+    let k_hi = ((hi - q) / TAU).floor();
+    let k = nearest.clamp(k_lo.min(k_hi), k_hi.max(k_lo));
+    // The k from the divisions can be one off at the ends in floating point: try the
+    // neighbours, nearest the seed first, and keep the first inside [lo, hi].
+    let mut best: Option<f64> = None;
+    for cand in [k, k - 1.0, k + 1.0] {
+        let v = at(cand);
+        if v >= lo && v <= hi {
+            let better = match best {
+                None => true,
+                Some(b) => (v - seed).abs() < (b - seed).abs(),
+            };
+            if better {
+                best = Some(v);
+            }
+        }
+    }
+    best
+}
+
+/// The 2π-representative of `q` nearest `prev` (no limit applied): the angle reached from
+/// `prev` by a move of at most π. Ties go to the upper representative.
+#[must_use]
+pub fn continue_from(q: f64, prev: f64) -> f64 {
+    let k = ((prev - q) / TAU + 0.5).floor();
+    if k == 0.0 {
+        q
+    } else {
+        q + TAU * k
+    }
 }

@@ -48,9 +48,7 @@ use std::f64::consts::FRAC_PI_2;
 use std::fmt::Write as _;
 
 /// Names of the seven revolute joints in the exported URDF, θ1..θ7 in order.
-pub const JOINT_NAMES: [&str; 7] = [
-    "joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7",
-];
+pub use crate::joints::JOINT_NAMES;
 
 /// Name of the fixed joint from `link7` to the tip frame.
 pub const TIP_JOINT: &str = "tip_joint";

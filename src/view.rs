@@ -285,4 +285,5 @@ pub fn write_view(dir: &Path) -> Result<PathBuf> {
         .unwrap_or_else(|| dir.join(VIEW_HTML)))
 }
 
+#[cfg(feature = "config")]
 pub use crate::plan::VIEW_HTML;

@@ -7,6 +7,7 @@ mod util;
 
 mod baseline;
 
+mod candidates;
 mod cli;
 mod errors;
 mod kinematics;

@@ -3,6 +3,7 @@
 
 use nalgebra::{Rotation3, Vector3};
 use redres::resolver::Resolution;
+use redres::error::RateKind;
 use redres::{wrap_to_pi, Error, Pose};
 use std::f64::consts::TAU;
 use std::fmt::Write as _;
@@ -126,7 +127,8 @@ fn the_speed_limit_holds_per_step_on_unevenly_timed_csv_rows() {
         let tight = 2.0 * per_mean;
         match plan(&format!("{method}-tight"), method, Some(tight)) {
             Ok(run) => assert_within(&run, tight),
-            Err(Error::JointSpeed {
+            Err(Error::JointRate {
+                kind: RateKind::Speed,
                 joint,
                 needed,
                 allowed,

@@ -1,7 +1,7 @@
 //! Where a config error is: the TOML key of a Rust field, the line of a key, the key at
 //! a parse error.
 
-use crate::error::Error;
+use crate::error::{Error, RateKind};
 use std::path::Path;
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
@@ -203,7 +203,8 @@ pub(super) fn config_error(e: Error, text: Option<&str>) -> Error {
             value,
             expected,
         },
-        Error::JointSpeed {
+        Error::JointRate {
+            kind,
             joint,
             index,
             t,
@@ -212,33 +213,17 @@ pub(super) fn config_error(e: Error, text: Option<&str>) -> Error {
             duration,
             with_limit,
         } => {
-            let key = "constraints.max_joint_speed";
+            let key = match kind {
+                RateKind::Speed => "constraints.max_joint_speed",
+                RateKind::Acceleration => "constraints.max_joint_acceleration",
+            };
+            let (unit, kept) = (kind.unit(), kind.kept());
             Error::Config {
                 file: None,
                 line: line(key),
                 key: key.into(),
                 reason: format!(
-                    "joint {joint} needs {needed:.4} rad/s at sample {index} (t = {t:.3} s), over its limit {allowed} rad/s: the same path over a duration of at least {duration:.4} s keeps every limit; with the limit the resolver stopped: {}",
-                    config_error(*with_limit, text)
-                ),
-            }
-        }
-        Error::JointAcceleration {
-            joint,
-            index,
-            t,
-            needed,
-            allowed,
-            duration,
-            with_limit,
-        } => {
-            let key = "constraints.max_joint_acceleration";
-            Error::Config {
-                file: None,
-                line: line(key),
-                key: key.into(),
-                reason: format!(
-                    "joint {joint} needs {needed:.4} rad/s² at sample {index} (t = {t:.3} s), over its limit {allowed} rad/s²: the same path over a duration of at least {duration:.4} s keeps every speed and acceleration limit; with the limit the resolver stopped: {}",
+                    "joint {joint} needs {needed:.4} {unit} at sample {index} (t = {t:.3} s), over its limit {allowed} {unit}: the same path over a duration of at least {duration:.4} s keeps every {kept}; with the limit the resolver stopped: {}",
                     config_error(*with_limit, text)
                 ),
             }

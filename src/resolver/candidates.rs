@@ -179,7 +179,7 @@ impl CandidateGrid {
     /// [`Cell::LowManipulability`]: the relative floor
     /// ([`ResolverSettings::min_manipulability_fraction`] × ω_ref), applied once ω_ref is
     /// known. The cells are the same as if the absolute floor had been `floor`.
-    pub(crate) fn exclude_below(&mut self, floor: f64) {
+    pub fn exclude_below(&mut self, floor: f64) {
         let m = self.cols();
         self.cells
             .par_chunks_mut(m)
@@ -264,9 +264,11 @@ pub fn prepare(arm: &Arm, samples: &[Sample]) -> Result<(Vec<IkProblem>, Vec<Sin
     Ok((problems, sets))
 }
 
-/// Classify one candidate: IK, limits, singular margin, ω.
+/// Classify one candidate: IK, limits, singular margin, ω. The scalar reference of
+/// [`evaluate`], which gives the same cells, ω and joints bit for bit.
 #[inline]
-pub(crate) fn evaluate_cell(
+#[must_use]
+pub fn evaluate_cell(
     arm: &Arm,
     prob: &IkProblem,
     set: &SingularSet,
@@ -529,126 +531,4 @@ pub fn check_every_row_admissible(grid: &CandidateGrid, samples: &[Sample]) -> R
         });
     }
     Ok(())
-}
-
-// These tests read the paper's case configs, so they need the `config` layer.
-#[cfg(all(test, feature = "config"))]
-mod tests {
-    use super::*;
-    use crate::arm::JointLimit;
-    use crate::config;
-    use crate::resolver::BranchChoice;
-    use std::path::Path;
-
-    /// The batched, row-hoisted grid against the scalar `evaluate_cell`, cell by cell and
-    /// bit by bit: Cases 1 and 3 as configured, and with joint limits tight enough to
-    /// exclude cells, on every branch.
-    #[test]
-    fn evaluate_matches_evaluate_cell_to_the_bit() {
-        let mut counts = [0usize; 5];
-        for name in ["configs/case1.toml", "configs/case3.toml"] {
-            let p = config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(name)).unwrap();
-            let samples = p.trajectory.sample(60).unwrap();
-            let settings = p.settings.modified(|b| b.grid = 301).unwrap();
-            let BranchChoice::Fixed(b0) = p.settings.branch else {
-                panic!("{name}: fixed branch expected")
-            };
-            let tight = p.robot.model_arm().with_limits(std::array::from_fn(|j| {
-                JointLimit::new(j + 1, -2.5 + 0.1 * j as f64, 2.0 + 0.1 * j as f64).unwrap()
-            }));
-            for (arm, branch) in [(p.robot.model_arm(), b0), (tight.clone(), b0)]
-                .into_iter()
-                .chain(Branch::ALL.into_iter().map(|b| (tight.clone(), b)))
-            {
-                let (problems, singular) = prepare(&arm, &samples).unwrap();
-                let g = evaluate(
-                    &arm,
-                    &samples,
-                    &problems,
-                    &singular,
-                    &settings,
-                    branch,
-                    &|| {},
-                );
-                for i in 0..g.rows {
-                    for (k, &phi) in g.phis.iter().enumerate() {
-                        let (c, w, q) =
-                            evaluate_cell(&arm, &problems[i], &singular[i], &settings, phi, branch);
-                        let at = g.idx(i, k);
-                        assert_eq!(g.cells[at], c, "{name} {branch} ({i}, {k})");
-                        assert_eq!(g.omega[at].to_bits(), w.to_bits());
-                        for j in 0..7 {
-                            assert_eq!(g.joints[at][j].to_bits(), q[j].to_bits());
-                        }
-                        counts[c as usize] += 1;
-                    }
-                }
-            }
-        }
-        // Every kind of cell but the rarest occurred, so each test in the chain was taken.
-        assert!(
-            counts[0] > 0 && counts[1] > 0 && counts[2] > 0 && counts[3] > 0,
-            "{counts:?}"
-        );
-    }
-
-    /// ω_ref and the argmax from the per-row statistics against one scan of the whole grid
-    /// (the definitions), before and after a floor excludes cells: Case 3 with tight joint
-    /// limits on every branch (rows with and without admissible cells).
-    #[test]
-    fn row_statistics_agree_with_a_scan_of_the_grid() {
-        let p = config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml"))
-            .unwrap();
-        let samples = p.trajectory.sample(80).unwrap();
-        let settings = p.settings.modified(|b| b.grid = 360).unwrap();
-        let arm = p.robot.model_arm().with_limits(std::array::from_fn(|j| {
-            JointLimit::new(j + 1, -2.0 + 0.1 * j as f64, 1.5 + 0.1 * j as f64).unwrap()
-        }));
-        let (problems, singular) = prepare(&arm, &samples).unwrap();
-        let scan = |g: &CandidateGrid| {
-            let w = (0..g.len())
-                .filter(|&c| g.cells[c] == Cell::Admissible)
-                .map(|c| g.omega[c])
-                .fold(0.0, f64::max);
-            let best: Vec<Option<usize>> = (0..g.rows)
-                .map(|i| {
-                    let mut best: Option<(usize, f64)> = None;
-                    for k in 0..g.cols() {
-                        let w = g.omega[g.idx(i, k)];
-                        if g.admissible(i, k) && best.is_none_or(|(_, b)| w > b) {
-                            best = Some((k, w));
-                        }
-                    }
-                    best.map(|(k, _)| k)
-                })
-                .collect();
-            (if w > 0.0 { w } else { 1.0 }, best)
-        };
-        let (mut empty_rows, mut floors) = (0, 0);
-        for branch in Branch::ALL {
-            let mut g = evaluate(
-                &arm,
-                &samples,
-                &problems,
-                &singular,
-                &settings,
-                branch,
-                &|| {},
-            );
-            for fraction in [0.0, 0.6, 0.9, 1.5] {
-                if fraction > 0.0 {
-                    g.exclude_below(fraction * g.omega_ref());
-                    floors += 1;
-                }
-                let (w, best) = scan(&g);
-                assert_eq!(g.omega_ref().to_bits(), w.to_bits(), "{branch} {fraction}");
-                assert_eq!(g.argmax(), best, "{branch} {fraction}");
-                empty_rows += best.iter().filter(|b| b.is_none()).count();
-            }
-        }
-        assert!(
-            floors == 24 && empty_rows > 0,
-            "{empty_rows} rows without a cell"
-        );
-    }
 }

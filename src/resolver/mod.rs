@@ -46,7 +46,7 @@ pub use settings::{
 pub use velocity::{Integrator, VelocityReport, VelocitySettings};
 
 use crate::arm::Arm;
-use crate::error::{Error, Result};
+use crate::error::{Error, RateKind, Result};
 use crate::ik::Branch;
 use crate::trajectory::Sample;
 use serde::Serialize;
@@ -301,8 +301,8 @@ pub fn resolve(
 /// When a run with a joint speed or acceleration limit fails: resolve without the limits.
 /// If that path keeps every limit (the limited run could not reach it), it is the result.
 /// If it breaks one, the error names the joint, where, the speed or acceleration needed
-/// and the shortest span that would keep every limit ([`Error::JointSpeed`] or
-/// [`Error::JointAcceleration`], whichever sets that span: stretching the times by k
+/// and the shortest span that would keep every limit ([`Error::JointRate`], of the
+/// speed or the acceleration, whichever sets that span: stretching the times by k
 /// divides speeds by k and accelerations by k²); otherwise the error as it was.
 fn limit_diagnosis(
     arm: &Arm,
@@ -360,7 +360,8 @@ fn limit_diagnosis(
     let with_limit = Box::new(with_limit);
     Err(if speed.0 >= acc_ratio.sqrt() {
         let limit = settings.qp.max_joint_speed.unwrap_or([f64::INFINITY; 7]);
-        Error::JointSpeed {
+        Error::JointRate {
+            kind: RateKind::Speed,
             joint: speed.1 + 1,
             index: speed.2,
             t: samples[speed.2].t,
@@ -374,7 +375,8 @@ fn limit_diagnosis(
             .qp
             .max_joint_acceleration
             .unwrap_or([f64::INFINITY; 7]);
-        Error::JointAcceleration {
+        Error::JointRate {
+            kind: RateKind::Acceleration,
             joint: acc.1 + 1,
             index: acc.0,
             t: samples[acc.0].t,

@@ -61,7 +61,9 @@ mod joint_map;
 mod resolve;
 
 pub use error::RobotError;
-pub use joint_map::{continue_from, representative_near, JointMap};
+pub use joint_map::JointMap;
+// Kept until resolver/qp/model.rs imports them from `joints`.
+pub(crate) use crate::joints::{continue_from, representative_near};
 pub use resolve::{model_resolution, resolve};
 
 use crate::arm::{Arm, Geometry, JointLimit};
@@ -474,7 +476,11 @@ impl Robot {
             let mut lim = [None; 7];
             for (j, (spec, slot)) in l.iter().zip(lim.iter_mut()).enumerate() {
                 if let LimitSpec::Range([lo, hi]) = spec {
-                    *slot = Some(JointLimit::new_any(j + 1, *lo, *hi)?);
+                    let (joint, min, max) = (j + 1, *lo, *hi);
+                    *slot = Some(
+                        JointLimit::new_any(joint, min, max)
+                            .map_err(|_| RobotError::InvalidLimit { joint, min, max })?,
+                    );
                 }
             }
             robot = robot.with_limits(lim);
