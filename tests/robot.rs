@@ -190,7 +190,7 @@ fn representative_is_the_nearest_within_limits_by_brute_force() {
         let hi = lo + g.gen_range(0.0..9.0);
         let l = JointLimit::new_any(1, lo, hi).unwrap();
         for lim in [None, Some(l)] {
-            let got = redres::robot::representative_near(q, seed, lim);
+            let got = redres::joints::representative_near(q, seed, lim);
             let want = brute(q, seed, lim);
             match (got, want) {
                 (Some(a), Some(b)) => assert!(
