@@ -8,6 +8,7 @@ mod util;
 
 mod baseline;
 
+mod candidates;
 mod cli;
 mod errors;
 mod kinematics;
