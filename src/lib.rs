@@ -21,6 +21,8 @@
 //!   (`as_given`, `rest_to_rest`); [`path_csv`]: dense paths from CSV text;
 //! - [`joint_trajectory`]: joint velocities/accelerations of a resolved path and its ROS
 //!   `JointTrajectory` form;
+//! - [`time_optimal`]: the fastest timing of a joint path under joint speed and
+//!   acceleration limits (TOPP-RA);
 //! - [`resolver`]: φ(t) along a trajectory — candidate grid (rayon), dynamic programming,
 //!   sequential Clarabel QP, verification; or the velocity-level baseline
 //!   ([`resolver::velocity`]);
@@ -42,6 +44,9 @@
 //! The library never panics on bad input; it returns an [`Error`] saying what and where.
 
 #![deny(missing_docs)]
+// Every unsafe operation sits in its own `unsafe` block with a `// SAFETY:` comment saying
+// why it is sound (the CPU feature detected at run time, the pointer within the slice …).
+#![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
 // `!(x > y)` is used on purpose: it is true for NaN, which must be rejected too.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 // Index loops over samples and joints read like the formulas they implement.
@@ -77,6 +82,7 @@ pub mod robot;
 pub mod singularity;
 #[cfg(feature = "config")]
 pub mod sweep;
+pub mod time_optimal;
 pub mod trajectory;
 pub mod urdf;
 #[cfg(feature = "config")]
