@@ -64,16 +64,18 @@
 //! (grid, margins, branch) and ignores `[dp]`, `[qp]` and `[constraints]`.
 
 use crate::error::{Error, Result};
-use crate::robot::{Robot, RobotError, RobotSpec};
+use crate::robot::Robot;
 use serde::Deserialize;
 use std::path::Path;
 
 mod keys;
 mod raw;
+mod robot;
 mod trajectory;
 mod validate;
 
 pub use keys::key_of_field;
+pub use robot::{Continuous, LimitSpec, RobotSpec};
 pub use raw::{
     RawCandidates, RawConfig, RawConstraints, RawDp, RawKind, RawOnline, RawOutput, RawQp,
     RawResolver, RawTrajectory, RawVelocity,
@@ -101,31 +103,7 @@ fn setting(key: &str, value: f64, expected: &str) -> Error {
 
 /// `[robot]`: the robot, the paper's arm by default. A field's error names its key.
 fn robot(spec: &RobotSpec) -> Result<Robot> {
-    Robot::from_spec(spec).map_err(robot_error)
-}
-
-/// A [`RobotError`] of [`Robot::from_spec`] under the `robot.*` key it concerns.
-fn robot_error(e: RobotError) -> Error {
-    let key = match &e {
-        RobotError::NonFinite { field, index, .. } => format!("robot.{field}[{index}]"),
-        RobotError::WrongCount { field, .. } => format!("robot.{field}"),
-        RobotError::InvalidDirection { index, .. } => format!("robot.joint_directions[{index}]"),
-        RobotError::InvalidLimit { joint, .. } => format!("robot.limits[{}]", joint - 1),
-        RobotError::Geometry(_) => "robot.geometry".into(),
-        _ => "robot".into(),
-    };
-    // The message without its own `robot.<field>` prefix: the key says where.
-    let text = match &e {
-        RobotError::InvalidDirection { value, .. } => {
-            format!("{value} is not a direction (1 or -1)")
-        }
-        _ => e.to_string(),
-    };
-    let reason = text
-        .split_once(": ")
-        .filter(|(head, _)| key.starts_with(head))
-        .map_or(text.clone(), |(_, rest)| rest.to_string());
-    cfg(key, reason)
+    spec.to_robot()
 }
 
 /// A robot file: a TOML with a `[robot]` table (a plan config works too; its other

@@ -118,13 +118,13 @@ pub enum Error {
         /// The feasible set, formatted.
         feasible: String,
     },
-    /// A setting outside its range, named by its Rust field (`"ResolverSettings::grid"`,
-    /// `"Weights::joint_weights"` with `index`). The `config` module reports the
+    /// A setting outside its range, named by its Rust field (`ResolverSettings::grid`,
+    /// `Weights::joint_weights` with `index`). The `config` module reports the
     /// same problem as [`Error::Setting`], under its TOML key.
     #[error("{field}{} = {value}: {expected}", index_suffix(*index))]
     InvalidSetting {
-        /// The field, as `Type::field`.
-        field: &'static str,
+        /// The field (shown as `Type::field`).
+        field: crate::resolver::SettingField,
         /// The position in an array field.
         index: Option<usize>,
         /// The value given.
@@ -464,7 +464,9 @@ fn location(file: &Option<PathBuf>, line: Option<usize>) -> String {
 
 impl Error {
     /// An [`Error::InvalidSetting`] for a scalar field.
-    pub(crate) fn setting(field: &'static str, value: f64, expected: impl Into<String>) -> Self {
+    pub(crate) fn setting(
+        field: crate::resolver::SettingField,
+        value: f64, expected: impl Into<String>) -> Self {
         Error::InvalidSetting {
             field,
             index: None,
@@ -484,7 +486,11 @@ impl Error {
 }
 
 /// Check a setting: finite and > 0 (or ≥ 0 with `allow_zero`).
-pub(crate) fn check_positive(field: &'static str, value: f64, allow_zero: bool) -> Result<()> {
+pub(crate) fn check_positive(
+    field: crate::resolver::SettingField,
+    value: f64,
+    allow_zero: bool,
+) -> Result<()> {
     if value.is_finite() && (value > 0.0 || (allow_zero && value == 0.0)) {
         Ok(())
     } else {

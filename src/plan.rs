@@ -83,7 +83,7 @@ pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
     }
     .map_err(config::field_error_to_key)?;
     let sampling_seconds = t.elapsed().as_secs_f64();
-    let resolution = crate::robot::resolve(&plan.robot, &samples, &plan.settings, progress)
+    let resolution = crate::resolver::resolve(&plan.robot, &samples, &plan.settings, progress)
         .map_err(config::field_error_to_key)?;
     let scales: Vec<_> = samples.iter().map(|s| s.time_scale).collect();
     let q: Vec<[f64; 7]> = resolution.samples.iter().map(|r| r.joints).collect();
@@ -192,7 +192,7 @@ pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
     });
     // The robot's frames, conventions and limits, when they are not the model's defaults.
     if plan.robot != crate::robot::Robot::new(*plan.robot.arm().geometry()) {
-        v["robot"] = json!(plan.robot.to_spec());
+        v["robot"] = json!(crate::config::RobotSpec::of(&plan.robot));
     }
     match &res.report {
         MethodReport::Position(p) => {

@@ -204,9 +204,10 @@ impl Trajectory {
     /// A trajectory through `waypoints` (at least 2, times finite and strictly increasing,
     /// poses finite), timed [`Timing::AsGiven`].
     ///
-    /// Errors: [`Error::Config`] for the count and the times (key `trajectory.waypoints` /
-    /// `trajectory.times[i]`), [`Error::Waypoint`] naming the waypoint for a bad pose or a
-    /// half turn to the waypoint before it ([`TrajectoryError::HalfTurn`]).
+    /// Errors: [`Error::TooFewWaypoints`] for the count, [`Error::NonFinite`] and
+    /// [`Error::NotIncreasing`] for the times (`Waypoint::t`; the `config` layer names
+    /// their keys), [`Error::Waypoint`] naming the waypoint for a bad pose or a half turn
+    /// to the waypoint before it ([`TrajectoryError::HalfTurn`]).
     ///
     /// ```
     /// use redres::trajectory::{PathKind, Trajectory, Waypoint};

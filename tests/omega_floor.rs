@@ -21,7 +21,7 @@ fn run(k: f64, absolute: f64, fraction: f64) -> resolver::Resolution {
     let mut b = ResolverSettings::builder().grid(720);
     b.min_manipulability = absolute;
     b.min_manipulability_fraction = fraction;
-    resolver::resolve(&arm, &samples, &b.build().unwrap(), &|| {}).unwrap()
+    resolver::resolve_model(&arm, &samples, &b.build().unwrap(), &|| {}).unwrap()
 }
 
 fn low_cells(r: &resolver::Resolution) -> usize {

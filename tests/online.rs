@@ -48,7 +48,7 @@ fn worst_tracking(
 #[test]
 fn online_is_exact_at_every_sample_without_drift() {
     let (p, s) = case3(300, 720, 30);
-    let res = resolver::resolve(&p.robot.model_arm(), &s, &p.settings, &|| {}).unwrap();
+    let res = resolver::resolve_model(&p.robot.model_arm(), &s, &p.settings, &|| {}).unwrap();
     assert_eq!(res.method(), Method::Online);
     assert_eq!(res.samples.len(), s.len());
     let (pos, rot) = worst_tracking(&p.robot.model_arm(), &s, &res.samples);
@@ -63,7 +63,7 @@ fn online_is_exact_at_every_sample_without_drift() {
         .settings
         .modified(|b| b.method = Method::Velocity)
         .unwrap();
-    let v = resolver::resolve(&p.robot.model_arm(), &s, &vel, &|| {}).unwrap();
+    let v = resolver::resolve_model(&p.robot.model_arm(), &s, &vel, &|| {}).unwrap();
     eprintln!(
         "velocity: max pos err {:.2e} mm",
         v.verification.max_pos_err
@@ -92,7 +92,7 @@ fn streaming_emits_after_the_horizon_and_matches_resolve() {
     assert_eq!(out.len(), s.len() - 24);
     out.extend(r.finish().unwrap());
     assert_eq!(out.len(), s.len());
-    let res = resolver::resolve(&p.robot.model_arm(), &s, &p.settings, &|| {}).unwrap();
+    let res = resolver::resolve_model(&p.robot.model_arm(), &s, &p.settings, &|| {}).unwrap();
     for (a, b) in out.iter().zip(&res.samples) {
         assert_eq!(a.t.to_bits(), b.t.to_bits());
         assert_eq!(a.phi.to_bits(), b.phi.to_bits());
@@ -108,7 +108,7 @@ fn online_is_deterministic_whatever_the_thread_count() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| resolver::resolve(&p.robot.model_arm(), &s, &p.settings, &|| {}).unwrap())
+            .install(|| resolver::resolve_model(&p.robot.model_arm(), &s, &p.settings, &|| {}).unwrap())
     };
     let a = run(1);
     let b = run(2);
@@ -126,7 +126,7 @@ fn online_is_deterministic_whatever_the_thread_count() {
 #[test]
 fn online_path_is_continuous() {
     let (p, s) = case3(300, 720, 30);
-    let res = resolver::resolve(&p.robot.model_arm(), &s, &p.settings, &|| {}).unwrap();
+    let res = resolver::resolve_model(&p.robot.model_arm(), &s, &p.settings, &|| {}).unwrap();
     let mut worst_joint = 0.0f64;
     let mut worst_phi = 0.0f64;
     for w in res.samples.windows(2) {

@@ -5,7 +5,8 @@ use crate::util::rng;
 use nalgebra::{Matrix3, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use redres::robot::{Limits, Robot, RobotError, RobotSpec};
+use redres::config::RobotSpec;
+use redres::robot::{Limits, Robot, RobotError};
 use redres::{fk, ik, jacobian, Branch, Geometry, JointLimit, Joints, Pose, Sign};
 use std::f64::consts::PI;
 
@@ -306,7 +307,7 @@ fn spec_errors_name_the_field_and_index() {
                 joint_directions: Some(vec![1, 1, 2, 1, 1, 1, 1]),
                 ..Default::default()
             },
-            "robot.joint_directions[2] = 2",
+            "robot.joint_directions[2]: 2 is not a direction (1 or -1)",
         ),
         (
             RobotSpec {
@@ -317,14 +318,14 @@ fn spec_errors_name_the_field_and_index() {
         ),
         (
             RobotSpec {
-                limits: Some(vec![redres::robot::LimitSpec::Range([1.0, -1.0]); 7]),
+                limits: Some(vec![redres::config::LimitSpec::Range([1.0, -1.0]); 7]),
                 ..Default::default()
             },
             "joint 1",
         ),
     ];
     for (spec, want) in cases {
-        let e = Robot::from_spec(&spec).unwrap_err().to_string();
+        let e = spec.to_robot().unwrap_err().to_string();
         assert!(e.contains(want), "{e:?} lacks {want:?}");
     }
 }
@@ -334,7 +335,7 @@ fn spec_round_trip_and_wide_limits_on_the_model_arm() {
     let mut g = rng(104);
     for _ in 0..200 {
         let robot = random_robot(&mut g);
-        let back = Robot::from_spec(&robot.to_spec()).unwrap();
+        let back = RobotSpec::of(&robot).to_robot().unwrap();
         assert_eq!(back.joint_maps(), robot.joint_maps());
         assert!(back.base().position_error(robot.base()) < 1e-12);
         assert!(back.base().rotation_error(robot.base()) < 1e-12);

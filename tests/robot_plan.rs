@@ -7,7 +7,7 @@ use crate::util::rng;
 use rand::Rng;
 use redres::config::{self, RawConfig};
 use redres::ik::Sign;
-use redres::robot::{self, Robot};
+use redres::robot::Robot;
 use redres::trajectory::Sample;
 use redres::{plan, resolver, Joints, Pose};
 use std::f64::consts::{PI, TAU};
@@ -75,7 +75,7 @@ fn case3_is_continuous_with_no_limits_with_two_pi_limits_and_with_3_2_rad() {
     // The wrapped model angle q5 jumps by 2π twice (samples 272 and 333); the CSV does not.
     let model = {
         let p = case3_with_limits(None);
-        resolver::resolve(&p.robot.model_arm(), &free.samples, &p.settings, &|| {}).unwrap()
+        resolver::resolve_model(&p.robot.model_arm(), &free.samples, &p.settings, &|| {}).unwrap()
     };
     assert!(max_step(&model) > 6.0, "the wrapped path jumps");
     let cases = [
@@ -242,8 +242,8 @@ fn tool_and_base_frames_resolve_the_model_path_and_track_the_tcp() {
             }
         })
         .collect();
-    let model = resolver::resolve(robot.arm(), &wrist, &p.settings, &|| {}).unwrap();
-    let res = robot::resolve(&robot, &tcp, &p.settings, &|| {}).unwrap();
+    let model = resolver::resolve_model(robot.arm(), &wrist, &p.settings, &|| {}).unwrap();
+    let res = resolver::resolve(&robot, &tcp, &p.settings, &|| {}).unwrap();
     assert!(
         res.verification.max_pos_err < 1e-9,
         "{:?}",
@@ -273,7 +273,7 @@ fn wrist_sample_twist_is_the_derivative_of_the_wrist_pose() {
         config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml")).unwrap();
     let robot = odd_robot();
     let samples = p.trajectory.sample(4001).unwrap();
-    let w: Vec<Sample> = samples.iter().map(|s| robot.wrist_sample(s)).collect();
+    let w: Vec<Sample> = samples.iter().map(|s| resolver::wrist_sample(&robot, s)).collect();
     let mut worst: f64 = 0.0;
     for i in (1..w.len() - 1).step_by(97) {
         let dt = w[i + 1].t - w[i - 1].t;

@@ -12,6 +12,7 @@ mod candidates;
 mod cli;
 mod errors;
 mod kinematics;
+mod layers;
 mod limits;
 mod omega_floor;
 mod online;

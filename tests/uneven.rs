@@ -75,7 +75,7 @@ fn plan(tag: &str, method: &str, limit: Option<f64>) -> redres::Result<Resolutio
     std::fs::remove_dir_all(&dir).unwrap();
     let samples = p.trajectory.sample_at(&p.trajectory.knot_times()).unwrap();
     assert_eq!(samples.len(), 61);
-    redres::resolver::resolve(&p.robot.model_arm(), &samples, &p.settings, &|| {})
+    redres::resolver::resolve_model(&p.robot.model_arm(), &samples, &p.settings, &|| {})
 }
 
 /// (largest joint speed over the steps, largest |Δθ| / mean step): rad/s.

@@ -6,7 +6,8 @@ use crate::robot::random_robot;
 use crate::util::rng;
 use nalgebra::{Matrix3, Vector3};
 use rand::Rng;
-use redres::robot::{Robot, RobotSpec};
+use redres::config::RobotSpec;
+use redres::robot::Robot;
 use redres::urdf_import::{import_urdf, import_urdf_toml, Defect, UrdfImportError};
 use redres::{urdf, JointLimit, Joints, Pose, Sign};
 use std::f64::consts::PI;
@@ -310,7 +311,7 @@ fn import_urdf_toml_reads_back_as_the_imported_robot() {
         assert!(toml_text.contains(key), "{key} missing in\n{toml_text}");
     }
     let back: File = toml::from_str(&toml_text).unwrap();
-    let robot = Robot::from_spec(&back.robot).unwrap();
+    let robot = back.robot.to_robot().unwrap();
     let imported = import_urdf(&text, None, Some("flange_tool")).unwrap().robot;
     assert_same_robot(&imported, &robot, 1e-13);
     assert_eq!(robot.joint_maps()[2].direction(), Sign::Neg);

@@ -32,7 +32,7 @@ fn run(path: PathBuf) -> Result<(), redres::Error> {
         // is off in the configs so that `redres plan` stays fast).
         files.push(redres::plot::animation::gif_file(
             &p.robot.model_arm(),
-            &redres::robot::model_resolution(&p.robot, res),
+            &redres::resolver::model_resolution(&p.robot, res),
             &p.output.name,
         )?);
         written.extend(redres::output::write_set(

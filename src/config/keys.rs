@@ -2,63 +2,47 @@
 //! a parse error.
 
 use crate::error::{Error, RateKind};
+use crate::resolver::SettingField;
 use std::path::Path;
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
 
-/// The config key of each settings field named by the library's errors.
-const FIELD_KEYS: &[(&str, &str)] = &[
-    ("ResolverSettings::grid", "candidates.count"),
-    (
-        "ResolverSettings::singular_margin",
-        "candidates.singular_margin",
-    ),
-    (
-        "ResolverSettings::min_manipulability",
-        "candidates.min_manipulability",
-    ),
-    (
-        "ResolverSettings::min_manipulability_fraction",
-        "candidates.min_manipulability_fraction",
-    ),
-    ("ResolverSettings::max_phi_step", "dp.max_phi_step"),
-    ("QpSettings::max_iterations", "qp.max_iterations"),
-    ("QpSettings::trust_region", "qp.trust_region"),
-    ("QpSettings::tolerance", "qp.tolerance"),
-    ("QpSettings::proximal", "qp.proximal"),
-    ("QpSettings::max_joint_speed", "constraints.max_joint_speed"),
-    (
-        "QpSettings::max_joint_acceleration",
-        "constraints.max_joint_acceleration",
-    ),
-    ("VelocitySettings::feedback_gain", "velocity.feedback_gain"),
-    (
-        "VelocitySettings::null_space_gain",
-        "velocity.null_space_gain",
-    ),
-    ("VelocitySettings::start_phi", "velocity.start_phi"),
-    ("OnlineSettings::horizon", "online.horizon"),
-    ("Weights::manipulability", "weights.manipulability"),
-    ("Weights::travel", "weights.travel"),
-    ("Weights::joint_weights", "weights.joint_weights"),
-    ("Weights::theta2_hold", "weights.theta2_hold"),
-    ("Weights::smoothness", "weights.smoothness"),
-    ("Waypoint::t", "trajectory.times"),
-];
-
-/// The config key of a settings field (`"ResolverSettings::grid"` → `"candidates.count"`).
+/// The config key of a settings field (`ResolverSettings::grid` → `candidates.count`);
+/// `None` for a field no config sets (the online resolver's reference sample count).
 ///
 /// ```
 /// use redres::config::key_of_field;
-/// assert_eq!(key_of_field("QpSettings::max_joint_speed"), Some("constraints.max_joint_speed"));
-/// assert_eq!(key_of_field("Nothing::here"), None);
+/// use redres::resolver::SettingField;
+/// assert_eq!(key_of_field(SettingField::MaxJointSpeed), Some("constraints.max_joint_speed"));
+/// assert_eq!(key_of_field(SettingField::OnlineReferenceSamples), None);
 /// ```
 #[must_use]
-pub fn key_of_field(field: &str) -> Option<&'static str> {
-    FIELD_KEYS
-        .iter()
-        .find(|(f, _)| *f == field)
-        .map(|(_, k)| *k)
+pub fn key_of_field(field: SettingField) -> Option<&'static str> {
+    // Exhaustive, no wildcard: a new field does not compile until it has its key (or
+    // `None`).
+    Some(match field {
+        SettingField::Grid => "candidates.count",
+        SettingField::SingularMargin => "candidates.singular_margin",
+        SettingField::MinManipulability => "candidates.min_manipulability",
+        SettingField::MinManipulabilityFraction => "candidates.min_manipulability_fraction",
+        SettingField::MaxPhiStep => "dp.max_phi_step",
+        SettingField::MaxIterations => "qp.max_iterations",
+        SettingField::TrustRegion => "qp.trust_region",
+        SettingField::Tolerance => "qp.tolerance",
+        SettingField::Proximal => "qp.proximal",
+        SettingField::MaxJointSpeed => "constraints.max_joint_speed",
+        SettingField::MaxJointAcceleration => "constraints.max_joint_acceleration",
+        SettingField::FeedbackGain => "velocity.feedback_gain",
+        SettingField::NullSpaceGain => "velocity.null_space_gain",
+        SettingField::StartPhi => "velocity.start_phi",
+        SettingField::Horizon => "online.horizon",
+        SettingField::OnlineReferenceSamples => return None,
+        SettingField::WeightManipulability => "weights.manipulability",
+        SettingField::WeightTravel => "weights.travel",
+        SettingField::JointWeights => "weights.joint_weights",
+        SettingField::WeightTheta2Hold => "weights.theta2_hold",
+        SettingField::WeightSmoothness => "weights.smoothness",
+    })
 }
 
 /// 1-based line of a byte offset.
@@ -148,7 +132,7 @@ pub(super) fn config_error(e: Error, text: Option<&str>) -> Error {
             value,
             expected,
         } => {
-            let base = key_of_field(field).unwrap_or(field).to_string();
+            let base = key_of_field(field).unwrap_or(field.rust_path()).to_string();
             let key = match index {
                 Some(i) => format!("{base}[{i}]"),
                 None => base.clone(),

@@ -134,7 +134,7 @@ pub fn omega_chart(name: &str, res: &Resolution, knots: &[f64]) -> LineChart {
 }
 
 /// Joint angles and joint velocities (central differences), as two charts. The angles are
-/// drawn as resolved — for a robot run ([`crate::robot::resolve`]) the continuous user
+/// drawn as resolved — for a robot run ([`crate::resolver::resolve`]) the continuous user
 /// joints of `trajectory.csv`, number for number.
 #[must_use]
 pub fn joint_charts(name: &str, res: &Resolution, knots: &[f64]) -> (LineChart, LineChart) {

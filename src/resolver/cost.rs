@@ -13,6 +13,7 @@
 //! Joint differences are wrapped to (−π, π]. The total is
 //! w_ω·J_ω + w_q·J_q + w_2·J_2 + w_φ·J_φ.
 
+use super::SettingField;
 use crate::error::{check_positive, Error, Result};
 use crate::joints::wrap_to_pi;
 use serde::{Deserialize, Serialize};
@@ -50,10 +51,10 @@ impl Weights {
     /// name the field (`Weights::travel`, `Weights::joint_weights[j]`).
     pub fn validate(&self) -> Result<()> {
         let named = [
-            ("Weights::manipulability", self.manipulability),
-            ("Weights::travel", self.travel),
-            ("Weights::theta2_hold", self.theta2_hold),
-            ("Weights::smoothness", self.smoothness),
+            (SettingField::WeightManipulability, self.manipulability),
+            (SettingField::WeightTravel, self.travel),
+            (SettingField::WeightTheta2Hold, self.theta2_hold),
+            (SettingField::WeightSmoothness, self.smoothness),
         ];
         for (field, v) in named {
             check_positive(field, v, true)?;
@@ -61,7 +62,7 @@ impl Weights {
         for (j, &v) in self.joint_weights.iter().enumerate() {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(Error::InvalidSetting {
-                    field: "Weights::joint_weights",
+                    field: SettingField::JointWeights,
                     index: Some(j),
                     value: v,
                     expected: "must be finite and ≥ 0".into(),

@@ -21,6 +21,7 @@
 //! of the method that ran.
 
 mod branches;
+mod field;
 pub mod candidates;
 #[cfg(test)]
 mod checks;
@@ -28,6 +29,7 @@ pub mod cost;
 pub mod dp;
 pub mod online;
 pub mod qp;
+mod robot;
 mod settings;
 pub mod velocity;
 mod verify;
@@ -37,9 +39,11 @@ pub use branches::{
     FeasibleBranch,
 };
 pub use candidates::{CandidateGrid, Cell};
+pub use field::SettingField;
 pub use cost::{CostTerms, Weights};
 pub use online::{OnlineReport, OnlineSettings};
 pub use qp::QpReport;
+pub use robot::{model_resolution, resolve, wrist_sample};
 pub use settings::{
     BranchChoice, HoldTheta2, Method, QpSettings, ResolverSettings, ResolverSettingsBuilder,
 };
@@ -226,7 +230,9 @@ impl Resolution {
 /// Most candidate-grid cells one run may hold (samples × candidates × branches), ~2 GB.
 pub const MAX_CELLS: f64 = 3e7;
 
-/// Resolve φ along `samples` with `settings.method`. `progress` is called once per
+/// Resolve φ along `samples` (wrist poses in frame 0) on the model `arm` with
+/// `settings.method`; [`resolve`] does it for a [`crate::robot::Robot`] (TCP poses in the
+/// world, the user's joints). `progress` is called once per
 /// evaluated grid row (position) or integrated sample (velocity). The settings are valid
 /// by construction; the samples must be ≥ 2 with finite, strictly increasing times.
 ///
@@ -241,14 +247,14 @@ pub const MAX_CELLS: f64 = 3e7;
 ///     .sample(21)
 ///     .unwrap();
 /// let settings = ResolverSettings::builder().grid(360).build().unwrap();
-/// let res = resolver::resolve(&arm, &samples, &settings, &|| {}).unwrap();
+/// let res = resolver::resolve_model(&arm, &samples, &settings, &|| {}).unwrap();
 /// assert_eq!(res.samples.len(), 21);
 /// // Every pose is tracked exactly, clear of the predicted singular φ.
 /// assert!(res.verification.max_pos_err < 1e-9);
 /// assert!(res.verification.min_singular_distance >= settings.singular_margin);
 /// println!("SQP: {:?}", res.qp().unwrap().stop);
 /// ```
-pub fn resolve(
+pub fn resolve_model(
     arm: &Arm,
     samples: &[Sample],
     settings: &ResolverSettings,

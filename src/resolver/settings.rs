@@ -7,6 +7,7 @@ use super::cost::Weights;
 use super::online::OnlineSettings;
 use super::velocity::VelocitySettings;
 use crate::arm::Arm;
+use super::SettingField;
 use crate::error::{check_positive, Error, Result};
 use crate::ik::Branch;
 use serde::{de, Deserialize, Deserializer, Serialize, Serializer};
@@ -218,38 +219,38 @@ impl ResolverSettingsBuilder {
     pub fn validate(&self) -> Result<()> {
         if self.grid < 8 || self.grid > 1 << 20 {
             return Err(Error::setting(
-                "ResolverSettings::grid",
+                SettingField::Grid,
                 self.grid as f64,
                 "must be in 8..=1048576",
             ));
         }
         check_positive(
-            "ResolverSettings::singular_margin",
+            SettingField::SingularMargin,
             self.singular_margin,
             false,
         )?;
         check_positive(
-            "ResolverSettings::min_manipulability",
+            SettingField::MinManipulability,
             self.min_manipulability,
             true,
         )?;
         let f = self.min_manipulability_fraction;
         if !(0.0..1.0).contains(&f) {
             return Err(Error::setting(
-                "ResolverSettings::min_manipulability_fraction",
+                SettingField::MinManipulabilityFraction,
                 f,
                 "must be in [0, 1)",
             ));
         }
-        check_positive("ResolverSettings::max_phi_step", self.max_phi_step, false)?;
-        check_positive("QpSettings::trust_region", self.qp.trust_region, false)?;
-        check_positive("QpSettings::tolerance", self.qp.tolerance, false)?;
-        check_positive("QpSettings::proximal", self.qp.proximal, true)?;
+        check_positive(SettingField::MaxPhiStep, self.max_phi_step, false)?;
+        check_positive(SettingField::TrustRegion, self.qp.trust_region, false)?;
+        check_positive(SettingField::Tolerance, self.qp.tolerance, false)?;
+        check_positive(SettingField::Proximal, self.qp.proximal, true)?;
         if let Some(v) = self.qp.max_joint_speed {
             for (j, &vj) in v.iter().enumerate() {
                 if !(vj > 0.0) || vj.is_nan() {
                     return Err(Error::InvalidSetting {
-                        field: "QpSettings::max_joint_speed",
+                        field: SettingField::MaxJointSpeed,
                         index: Some(j),
                         value: vj,
                         expected: "must be > 0 (+∞: no limit)".into(),
@@ -261,7 +262,7 @@ impl ResolverSettingsBuilder {
             for (j, &aj) in a.iter().enumerate() {
                 if !(aj > 0.0) || aj.is_nan() {
                     return Err(Error::InvalidSetting {
-                        field: "QpSettings::max_joint_acceleration",
+                        field: SettingField::MaxJointAcceleration,
                         index: Some(j),
                         value: aj,
                         expected: "must be > 0 (+∞: no limit)".into(),
@@ -277,7 +278,7 @@ impl ResolverSettingsBuilder {
         }
         if self.qp.max_iterations == 0 {
             return Err(Error::setting(
-                "QpSettings::max_iterations",
+                SettingField::MaxIterations,
                 0.0,
                 "must be ≥ 1",
             ));

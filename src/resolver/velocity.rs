@@ -48,6 +48,7 @@ use super::candidates::{self, evaluate_cell, phi_grid, Cell};
 use super::verify::summarize;
 use super::{cost, MethodReport, Resolution, ResolvedSample, ResolverSettings, Timings};
 use crate::arm::Arm;
+use super::SettingField;
 use crate::error::{check_positive, Error, Result};
 use crate::fk::fk;
 use crate::ik::{recover, Branch, IkProblem};
@@ -113,16 +114,16 @@ impl Default for VelocitySettings {
 impl VelocitySettings {
     /// Check: gains finite and ≥ 0, `start_phi` finite. Errors name the field.
     pub fn validate(&self) -> Result<()> {
-        check_positive("VelocitySettings::feedback_gain", self.feedback_gain, true)?;
+        check_positive(SettingField::FeedbackGain, self.feedback_gain, true)?;
         check_positive(
-            "VelocitySettings::null_space_gain",
+            SettingField::NullSpaceGain,
             self.null_space_gain,
             true,
         )?;
         if let Some(p) = self.start_phi {
             if !p.is_finite() {
                 return Err(Error::setting(
-                    "VelocitySettings::start_phi",
+                    SettingField::StartPhi,
                     p,
                     "must be finite",
                 ));
@@ -292,7 +293,7 @@ fn start_configuration(
     let Some((b, phi, q, _)) = best else {
         return Err(match settings.velocity.start_phi {
             Some(p) => Error::setting(
-                "VelocitySettings::start_phi",
+                SettingField::StartPhi,
                 p,
                 format!(
                     "not admissible at sample 0 on any branch ({} on the last)",

@@ -58,13 +58,11 @@
 
 mod error;
 mod joint_map;
-mod resolve;
 
 pub use error::RobotError;
 pub use joint_map::JointMap;
 // Kept until resolver/qp/model.rs imports them from `joints`.
 pub(crate) use crate::joints::{continue_from, representative_near};
-pub use resolve::{model_resolution, resolve};
 
 use crate::arm::{Arm, Geometry, JointLimit};
 use crate::fk::frames;
@@ -73,7 +71,7 @@ use crate::jacobian::{self, Dexterity, Jacobian};
 use crate::joints::Joints;
 use crate::pose::Pose;
 use nalgebra::{Matrix3, Rotation3, Vector3};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 /// A rigid transform (rotation matrix, translation in mm).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -194,92 +192,10 @@ pub struct RobotRecovered {
     pub branch: Branch,
 }
 
-/// A limit as plain data: `[min, max]` (rad) or the word `"continuous"`.
-///
-/// ```
-/// use redres::robot::LimitSpec;
-/// #[derive(serde::Deserialize)]
-/// struct T { l: Vec<LimitSpec> }
-/// let ok: T = toml::from_str(r#"l = [[-3.2, 3.2], "continuous"]"#).unwrap();
-/// assert_eq!(ok.l[0], LimitSpec::Range([-3.2, 3.2]));
-/// let e = toml::from_str::<T>(r#"l = [[1.0]]"#).err().unwrap().to_string();
-/// assert!(e.contains("[min, max]"), "{e}");
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(untagged, try_from = "RawLimit")]
-pub enum LimitSpec {
-    /// `[min, max]`, rad, in the user's joint space.
-    Range([f64; 2]),
-    /// `"continuous"`: no limit.
-    Continuous(Continuous),
-}
-
-/// What a limit entry may be before it is checked.
-#[derive(Deserialize)]
-#[serde(untagged)]
-enum RawLimit {
-    Numbers(Vec<f64>),
-    Word(String),
-}
-
-impl TryFrom<RawLimit> for LimitSpec {
-    type Error = String;
-    fn try_from(r: RawLimit) -> Result<Self, String> {
-        match r {
-            RawLimit::Numbers(v) => match v.as_slice() {
-                [a, b] => Ok(LimitSpec::Range([*a, *b])),
-                _ => Err(format!(
-                    "a limit is [min, max] or \"continuous\", got {} numbers",
-                    v.len()
-                )),
-            },
-            RawLimit::Word(w) if w == "continuous" => {
-                Ok(LimitSpec::Continuous(Continuous::Continuous))
-            }
-            RawLimit::Word(w) => Err(format!(
-                "a limit is [min, max] or \"continuous\", got \"{w}\""
-            )),
-        }
-    }
-}
-
-/// The word `"continuous"`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Continuous {
-    /// `"continuous"`.
-    #[serde(rename = "continuous")]
-    Continuous,
-}
-
-/// A robot as plain numbers (what a `[robot]` table holds); [`Robot::from_spec`] checks it
-/// and names the field at fault. Every field is optional and defaults to the paper's arm.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RobotSpec {
-    /// d1..d4, mm.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub geometry: Option<Vec<f64>>,
-    /// Frame 0 in the world: `[x, y, z, roll, pitch, yaw]`, mm and rad.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub base: Option<Vec<f64>>,
-    /// The TCP in frame 7: `[x, y, z, roll, pitch, yaw]`, mm and rad.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub tool: Option<Vec<f64>>,
-    /// Seven offsets, rad: θ_model = direction·θ_user + offset.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub joint_offsets: Option<Vec<f64>>,
-    /// Seven directions, each 1 or −1.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub joint_directions: Option<Vec<i64>>,
-    /// Seven limits in the user's joint space, each `[min, max]` or `"continuous"`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub limits: Option<Vec<LimitSpec>>,
-}
-
 /// The robot: the paper's arm (the model) with base, tool, joint conventions and limits.
 ///
-/// Immutable and `Send + Sync`; build it with [`Robot::new`] and the `with_*` methods, or
-/// from plain numbers with [`Robot::from_spec`].
+/// Immutable and `Send + Sync`; build it with [`Robot::new`] and the `with_*` methods (the
+/// `config` layer reads one from a `[robot]` table).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Robot {
     arm: Arm,
@@ -300,33 +216,6 @@ impl Default for Robot {
     fn default() -> Self {
         Self::paper()
     }
-}
-
-fn six(field: &'static str, v: &[f64]) -> Result<Pose, RobotError> {
-    if v.len() != 6 {
-        return Err(RobotError::WrongCount {
-            field,
-            expected: 6,
-            got: v.len(),
-        });
-    }
-    if let Some(index) = v.iter().position(|x| !x.is_finite()) {
-        return Err(RobotError::NonFinite {
-            field,
-            index,
-            value: v[index],
-        });
-    }
-    let a = [v[0], v[1], v[2], v[3], v[4], v[5]];
-    Ok(Pose::from_xyz_rpy(a)?)
-}
-
-fn seven<T: Copy>(field: &'static str, v: &[T]) -> Result<[T; 7], RobotError> {
-    <[T; 7]>::try_from(v).map_err(|_| RobotError::WrongCount {
-        field,
-        expected: 7,
-        got: v.len(),
-    })
 }
 
 impl Robot {
@@ -393,11 +282,11 @@ impl Robot {
     /// The same robot with these joint offsets (rad, finite; any size).
     pub fn with_joint_offsets(mut self, offsets: [f64; 7]) -> Result<Self, RobotError> {
         if let Some(index) = offsets.iter().position(|x| !x.is_finite()) {
-            return Err(RobotError::NonFinite {
-                field: "joint_offsets",
+            return Err(RobotError::Kinematics(crate::Error::NonFinite {
+                what: "joint_offsets",
                 index,
                 value: offsets[index],
-            });
+            }));
         }
         for (m, o) in self.joints.iter_mut().zip(offsets) {
             m.offset = o;
@@ -420,99 +309,6 @@ impl Robot {
     pub fn with_limits(mut self, limits: [Option<JointLimit>; 7]) -> Self {
         self.limits = limits;
         self
-    }
-
-    /// From plain numbers, every field checked and named in the error.
-    ///
-    /// ```
-    /// use redres::robot::{Robot, RobotSpec, RobotError};
-    /// let mut spec = RobotSpec::default();
-    /// spec.joint_directions = Some(vec![1, 1, -1, 1, 1, 1, 0]);
-    /// let e = Robot::from_spec(&spec).unwrap_err();
-    /// assert!(matches!(e, RobotError::InvalidDirection { index: 6, value: 0 }));
-    /// assert_eq!(Robot::from_spec(&RobotSpec::default()).unwrap(), Robot::paper());
-    /// ```
-    pub fn from_spec(spec: &RobotSpec) -> Result<Self, RobotError> {
-        let geometry = match &spec.geometry {
-            None => Geometry::PAPER,
-            Some(g) => {
-                if let Some(index) = g.iter().position(|x| !x.is_finite()) {
-                    return Err(RobotError::NonFinite {
-                        field: "geometry",
-                        index,
-                        value: g[index],
-                    });
-                }
-                let [d1, d2, d3, d4] =
-                    <[f64; 4]>::try_from(g.as_slice()).map_err(|_| RobotError::WrongCount {
-                        field: "geometry",
-                        expected: 4,
-                        got: g.len(),
-                    })?;
-                Geometry::new(d1, d2, d3, d4).map_err(RobotError::Geometry)?
-            }
-        };
-        let mut robot = Robot::new(geometry);
-        if let Some(b) = &spec.base {
-            robot = robot.with_base(six("base", b)?);
-        }
-        if let Some(t) = &spec.tool {
-            robot = robot.with_tool(six("tool", t)?);
-        }
-        if let Some(o) = &spec.joint_offsets {
-            robot = robot.with_joint_offsets(seven("joint_offsets", o)?)?;
-        }
-        if let Some(d) = &spec.joint_directions {
-            let d = seven("joint_directions", d)?;
-            let mut dirs = [Sign::Pos; 7];
-            for (index, (&value, slot)) in d.iter().zip(dirs.iter_mut()).enumerate() {
-                *slot =
-                    Sign::from_i64(value).ok_or(RobotError::InvalidDirection { index, value })?;
-            }
-            robot = robot.with_joint_directions(dirs);
-        }
-        if let Some(l) = &spec.limits {
-            let l = seven("limits", l)?;
-            let mut lim = [None; 7];
-            for (j, (spec, slot)) in l.iter().zip(lim.iter_mut()).enumerate() {
-                if let LimitSpec::Range([lo, hi]) = spec {
-                    let (joint, min, max) = (j + 1, *lo, *hi);
-                    *slot = Some(
-                        JointLimit::new_any(joint, min, max)
-                            .map_err(|_| RobotError::InvalidLimit { joint, min, max })?,
-                    );
-                }
-            }
-            robot = robot.with_limits(lim);
-        }
-        Ok(robot)
-    }
-
-    /// As plain numbers (every field written; rpy by [`rpy_of`]). `from_spec(to_spec())`
-    /// gives the robot back (base and tool to round-off of the rpy conversion).
-    #[must_use]
-    pub fn to_spec(&self) -> RobotSpec {
-        RobotSpec {
-            geometry: Some(self.arm.geometry().as_array().to_vec()),
-            base: Some(xyz_rpy_of(&self.base).to_vec()),
-            tool: Some(xyz_rpy_of(&self.tool).to_vec()),
-            joint_offsets: Some(self.joints.iter().map(|m| m.offset).collect()),
-            joint_directions: Some(
-                self.joints
-                    .iter()
-                    .map(|m| i64::from(m.direction.as_i8()))
-                    .collect(),
-            ),
-            limits: Some(
-                self.limits
-                    .iter()
-                    .map(|l| match l {
-                        Some(l) => LimitSpec::Range([l.min(), l.max()]),
-                        None => LimitSpec::Continuous(Continuous::Continuous),
-                    })
-                    .collect(),
-            ),
-        }
     }
 
     /// The model: the paper's arm with this geometry and no joint limits (limits are the
@@ -590,6 +386,34 @@ impl Robot {
         Joints::new_unchecked(std::array::from_fn(|j| {
             self.joints[j].to_user(theta.as_vector()[j])
         }))
+    }
+
+    /// Whether the base and the tool are both the identity (the TCP is the model's W in
+    /// frame 0).
+    #[must_use]
+    pub fn frames_are_identity(&self) -> bool {
+        self.base_identity && self.tool_identity
+    }
+
+    /// The wrist pose and twist (frame 7 in frame 0) for a TCP pose and twist in the world
+    /// (angular velocity ω, linear velocity v_tcp, both in the world): pose
+    /// base⁻¹·T·tool⁻¹, ω_W = ω, v_W = v_tcp − ω × (p_tcp − p_W), both rotated into
+    /// frame 0. Returns (pose, ω_W, v_W).
+    #[must_use]
+    pub fn wrist_twist(
+        &self,
+        tcp: &Pose,
+        angular_velocity: [f64; 3],
+        linear_velocity: [f64; 3],
+    ) -> (Pose, [f64; 3], [f64; 3]) {
+        let pose = self.wrist_pose(tcp);
+        let w = Vector3::from(angular_velocity);
+        let wrist_world = Rigid::of(&self.base).then(&Rigid::of(&pose));
+        let r = tcp.position() - wrist_world.p;
+        let vw = Vector3::from(linear_velocity) - w.cross(&r);
+        let rbt = self.base.rotation().transpose();
+        let (w0, v0) = (rbt * w, rbt * vw);
+        (pose, [w0.x, w0.y, w0.z], [v0.x, v0.y, v0.z])
     }
 
     /// The wrist pose in frame 0 for a TCP pose in the world: base⁻¹ · T · tool⁻¹.

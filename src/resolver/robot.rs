@@ -7,52 +7,46 @@
 //! each sample is the 2π-representative nearest the previous one, the first the one within
 //! the limits nearest 0, and the limits are checked on those representatives — so no joint
 //! moves more than π between samples, and a path that winds out of a limit is an error
-//! naming the sample and the joint (position and online methods). The velocity method does not enforce limits: its path
-//! is made continuous the same way and the samples outside a limit are counted.
+//! naming the sample and the joint (position and online methods). The velocity method does
+//! not enforce limits: its path is made continuous the same way and the samples outside a
+//! limit are counted.
 //!
 //! With an identity base and tool, the samples go to the resolver unchanged and the
 //! tracking errors are the resolver's (at W = the TCP); otherwise they are recomputed at
 //! the TCP in the world.
 
-use super::Robot;
+use super::{resolve_model, MethodReport, ResolvedSample, Resolution, ResolverSettings};
 use crate::error::Result;
-use crate::joints::Joints;
-use crate::resolver::{self, MethodReport, Resolution, ResolverSettings};
+use crate::joints::{continue_from, Joints};
+use crate::robot::Robot;
 use crate::trajectory::Sample;
-use nalgebra::Vector3;
 use std::borrow::Cow;
 
-impl Robot {
-    /// The sample of the wrist (frame 7 in frame 0) for a sample of the TCP in the world:
-    /// pose base⁻¹·T·tool⁻¹, and its twist ω_W = ω, v_W = v_tcp − ω × (p_tcp − p_W), both
-    /// rotated into frame 0. `xyz_rpy` is the wrist pose's (not unwrapped along a path).
-    #[must_use]
-    pub fn wrist_sample(&self, s: &Sample) -> Sample {
-        let pose = self.wrist_pose(&s.pose);
-        let w = Vector3::from(s.angular_velocity);
-        let wrist_world = super::Rigid::of(&self.base).then(&super::Rigid::of(&pose));
-        let r = s.pose.position() - wrist_world.p;
-        let vw = Vector3::from(s.linear_velocity) - w.cross(&r);
-        let rbt = self.base.rotation().transpose();
-        let (w0, v0) = (rbt * w, rbt * vw);
-        Sample {
-            t: s.t,
-            xyz_rpy: pose.to_xyz_rpy(),
-            linear_velocity: [v0.x, v0.y, v0.z],
-            angular_velocity: [w0.x, w0.y, w0.z],
-            time_scale: s.time_scale,
-            pose,
-        }
+/// The sample of the wrist (frame 7 in frame 0) for a sample of the TCP in the world:
+/// pose base⁻¹·T·tool⁻¹, and its twist ω_W = ω, v_W = v_tcp − ω × (p_tcp − p_W), both
+/// rotated into frame 0 ([`Robot::wrist_twist`]). `xyz_rpy` is the wrist pose's (not
+/// unwrapped along a path).
+#[must_use]
+pub fn wrist_sample(robot: &Robot, s: &Sample) -> Sample {
+    let (pose, angular_velocity, linear_velocity) =
+        robot.wrist_twist(&s.pose, s.angular_velocity, s.linear_velocity);
+    Sample {
+        t: s.t,
+        xyz_rpy: pose.to_xyz_rpy(),
+        linear_velocity,
+        angular_velocity,
+        time_scale: s.time_scale,
+        pose,
     }
 }
 
 /// Resolve φ along `samples` (TCP poses in the world) for `robot`: the resolver on the
-/// model with the wrist poses, then the user's joints, continuous (see the module docs).
-/// The result's joints, errors and verification are the robot's.
+/// model with the wrist poses ([`resolve_model`]), then the user's joints, continuous (see
+/// the module docs). The result's joints, errors and verification are the robot's.
 ///
 /// ```
-/// use redres::resolver::ResolverSettings;
-/// use redres::robot::{self, Robot};
+/// use redres::resolver::{self, ResolverSettings};
+/// use redres::robot::Robot;
 /// use redres::trajectory::{PathKind, Trajectory, Waypoint};
 /// use redres::Pose;
 /// let robot = Robot::paper().with_tool(Pose::from_xyz_rpy([0.0, 0.0, 4.0, 0.0, 0.0, 0.0]).unwrap());
@@ -62,7 +56,7 @@ impl Robot {
 ///     .sample(21)
 ///     .unwrap();
 /// let settings = ResolverSettings::builder().grid(360).build().unwrap();
-/// let res = robot::resolve(&robot, &samples, &settings, &|| {}).unwrap();
+/// let res = resolver::resolve(&robot, &samples, &settings, &|| {}).unwrap();
 /// assert!(res.verification.max_pos_err < 1e-9); // at the TCP
 /// ```
 pub fn resolve(
@@ -71,13 +65,13 @@ pub fn resolve(
     settings: &ResolverSettings,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Resolution> {
-    let frames_identity = robot.base_identity && robot.tool_identity;
+    let frames_identity = robot.frames_are_identity();
     let wrist: Cow<[Sample]> = if frames_identity {
         Cow::Borrowed(samples)
     } else {
-        Cow::Owned(samples.iter().map(|s| robot.wrist_sample(s)).collect())
+        Cow::Owned(samples.iter().map(|s| wrist_sample(robot, s)).collect())
     };
-    let mut res = resolver::resolve(&robot.model_arm(), &wrist, settings, progress)?;
+    let mut res = resolve_model(&robot.model_arm(), &wrist, settings, progress)?;
     let user: Vec<Joints> = res
         .samples
         .iter()
@@ -123,7 +117,7 @@ fn continuous_unchecked(robot: &Robot, user: &[Joints]) -> Vec<Joints> {
         let next = match out.last() {
             None => robot.representatives(q, None).0,
             Some(prev) => Joints::new_unchecked(std::array::from_fn(|j| {
-                super::continue_from(q.as_vector()[j], prev.as_vector()[j])
+                continue_from(q.as_vector()[j], prev.as_vector()[j])
             })),
         };
         out.push(next);
@@ -138,9 +132,7 @@ fn tcp_errors(robot: &Robot, samples: &[Sample], res: &mut Resolution) {
         s.pos_err = tcp.position_error(&planned.pose);
         s.rot_err = tcp.rotation_error(&planned.pose);
     }
-    let max = |f: &dyn Fn(&resolver::ResolvedSample) -> f64| {
-        res.samples.iter().map(f).fold(0.0, f64::max)
-    };
+    let max = |f: &dyn Fn(&ResolvedSample) -> f64| res.samples.iter().map(f).fold(0.0, f64::max);
     res.verification.max_pos_err = max(&|s| s.pos_err);
     res.verification.max_rot_err = max(&|s| s.rot_err);
     if let (MethodReport::Velocity(v), Some(last)) = (&mut res.report, res.samples.last()) {

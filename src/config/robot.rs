@@ -1,0 +1,231 @@
+//! The `[robot]` table: a robot as plain numbers ([`RobotSpec`]), checked into a
+//! [`Robot`] with every error under its `robot.*` key ([`RobotSpec::to_robot`]), and
+//! written back from a robot ([`RobotSpec::of`]).
+
+use crate::arm::Geometry;
+use crate::error::{Error, Result};
+use crate::ik::Sign;
+use crate::joints::JointLimit;
+use crate::pose::Pose;
+use crate::robot::{xyz_rpy_of, Robot};
+use serde::{Deserialize, Serialize};
+
+/// A limit as plain data: `[min, max]` (rad) or the word `"continuous"`.
+///
+/// ```
+/// use redres::config::LimitSpec;
+/// #[derive(serde::Deserialize)]
+/// struct T { l: Vec<LimitSpec> }
+/// let ok: T = toml::from_str(r#"l = [[-3.2, 3.2], "continuous"]"#).unwrap();
+/// assert_eq!(ok.l[0], LimitSpec::Range([-3.2, 3.2]));
+/// let e = toml::from_str::<T>(r#"l = [[1.0]]"#).err().unwrap().to_string();
+/// assert!(e.contains("[min, max]"), "{e}");
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged, try_from = "RawLimit")]
+pub enum LimitSpec {
+    /// `[min, max]`, rad, in the user's joint space.
+    Range([f64; 2]),
+    /// `"continuous"`: no limit.
+    Continuous(Continuous),
+}
+
+/// What a limit entry may be before it is checked.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum RawLimit {
+    Numbers(Vec<f64>),
+    Word(String),
+}
+
+impl TryFrom<RawLimit> for LimitSpec {
+    type Error = String;
+    fn try_from(r: RawLimit) -> std::result::Result<Self, String> {
+        match r {
+            RawLimit::Numbers(v) => match v.as_slice() {
+                [a, b] => Ok(LimitSpec::Range([*a, *b])),
+                _ => Err(format!(
+                    "a limit is [min, max] or \"continuous\", got {} numbers",
+                    v.len()
+                )),
+            },
+            RawLimit::Word(w) if w == "continuous" => {
+                Ok(LimitSpec::Continuous(Continuous::Continuous))
+            }
+            RawLimit::Word(w) => Err(format!(
+                "a limit is [min, max] or \"continuous\", got \"{w}\""
+            )),
+        }
+    }
+}
+
+/// The word `"continuous"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Continuous {
+    /// `"continuous"`.
+    #[serde(rename = "continuous")]
+    Continuous,
+}
+
+/// A robot as plain numbers (what a `[robot]` table holds); [`RobotSpec::to_robot`]
+/// checks it and names the key at fault. Every field is optional and defaults to the
+/// paper's arm.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// d1..d4, mm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub geometry: Option<Vec<f64>>,
+    /// Frame 0 in the world: `[x, y, z, roll, pitch, yaw]`, mm and rad.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub base: Option<Vec<f64>>,
+    /// The TCP in frame 7: `[x, y, z, roll, pitch, yaw]`, mm and rad.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tool: Option<Vec<f64>>,
+    /// Seven offsets, rad: θ_model = direction·θ_user + offset.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub joint_offsets: Option<Vec<f64>>,
+    /// Seven directions, each 1 or −1.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub joint_directions: Option<Vec<i64>>,
+    /// Seven limits in the user's joint space, each `[min, max]` or `"continuous"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub limits: Option<Vec<LimitSpec>>,
+}
+
+/// An error under `key` (its line is added by the caller that has the text).
+fn at(key: String, reason: impl Into<String>) -> Error {
+    Error::Config {
+        file: None,
+        line: None,
+        key,
+        reason: reason.into(),
+    }
+}
+
+/// `robot.<field>[i] is not finite` for the first non-finite number of `v`.
+fn finite(field: &str, v: &[f64]) -> Result<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => {
+            let key = format!("robot.{field}[{index}]");
+            Err(at(
+                key.clone(),
+                format!("{key} is not finite ({})", v[index]),
+            ))
+        }
+        None => Ok(()),
+    }
+}
+
+/// Exactly `N` entries of `field`.
+fn count<T: Copy, const N: usize>(field: &str, v: &[T]) -> Result<[T; N]> {
+    <[T; N]>::try_from(v).map_err(|_| {
+        at(
+            format!("robot.{field}"),
+            format!("expected {N} entries, got {}", v.len()),
+        )
+    })
+}
+
+/// A pose `[x, y, z, roll, pitch, yaw]` of `field`.
+fn six(field: &str, v: &[f64]) -> Result<Pose> {
+    let a = count::<f64, 6>(field, v)?;
+    finite(field, v)?;
+    Pose::from_xyz_rpy(a).map_err(|e| at("robot".into(), e.to_string()))
+}
+
+impl RobotSpec {
+    /// The robot, every field checked; an error names its `robot.*` key.
+    ///
+    /// ```
+    /// use redres::config::RobotSpec;
+    /// use redres::robot::Robot;
+    /// let mut spec = RobotSpec::default();
+    /// spec.joint_directions = Some(vec![1, 1, -1, 1, 1, 1, 0]);
+    /// let e = spec.to_robot().unwrap_err().to_string();
+    /// assert!(e.contains("robot.joint_directions[6]: 0 is not a direction (1 or -1)"), "{e}");
+    /// assert_eq!(RobotSpec::default().to_robot().unwrap(), Robot::paper());
+    /// ```
+    pub fn to_robot(&self) -> Result<Robot> {
+        let geometry = match &self.geometry {
+            None => Geometry::PAPER,
+            Some(g) => {
+                finite("geometry", g)?;
+                let [d1, d2, d3, d4] = count::<f64, 4>("geometry", g)?;
+                Geometry::new(d1, d2, d3, d4)
+                    .map_err(|e| at("robot.geometry".into(), e.to_string()))?
+            }
+        };
+        let mut robot = Robot::new(geometry);
+        if let Some(b) = &self.base {
+            robot = robot.with_base(six("base", b)?);
+        }
+        if let Some(t) = &self.tool {
+            robot = robot.with_tool(six("tool", t)?);
+        }
+        if let Some(o) = &self.joint_offsets {
+            let offsets = count::<f64, 7>("joint_offsets", o)?;
+            finite("joint_offsets", o)?;
+            robot = robot
+                .with_joint_offsets(offsets)
+                .map_err(|e| at("robot".into(), e.to_string()))?;
+        }
+        if let Some(d) = &self.joint_directions {
+            let d = count::<i64, 7>("joint_directions", d)?;
+            let mut dirs = [Sign::Pos; 7];
+            for (index, (&value, slot)) in d.iter().zip(dirs.iter_mut()).enumerate() {
+                *slot = Sign::from_i64(value).ok_or_else(|| {
+                    at(
+                        format!("robot.joint_directions[{index}]"),
+                        format!("{value} is not a direction (1 or -1)"),
+                    )
+                })?;
+            }
+            robot = robot.with_joint_directions(dirs);
+        }
+        if let Some(l) = &self.limits {
+            let l = count::<LimitSpec, 7>("limits", l)?;
+            let mut lim = [None; 7];
+            for (j, (spec, slot)) in l.iter().zip(lim.iter_mut()).enumerate() {
+                if let LimitSpec::Range([lo, hi]) = spec {
+                    *slot = Some(
+                        JointLimit::new_any(j + 1, *lo, *hi)
+                            .map_err(|e| at(format!("robot.limits[{j}]"), e.to_string()))?,
+                    );
+                }
+            }
+            robot = robot.with_limits(lim);
+        }
+        Ok(robot)
+    }
+
+    /// A robot as plain numbers (every field written; rpy by
+    /// [`crate::robot::rpy_of`]). `RobotSpec::of(&r).to_robot()` gives `r` back (base and
+    /// tool to round-off of the rpy conversion).
+    #[must_use]
+    pub fn of(robot: &Robot) -> RobotSpec {
+        RobotSpec {
+            geometry: Some(robot.arm().geometry().as_array().to_vec()),
+            base: Some(xyz_rpy_of(robot.base()).to_vec()),
+            tool: Some(xyz_rpy_of(robot.tool()).to_vec()),
+            joint_offsets: Some(robot.joint_maps().iter().map(|m| m.offset()).collect()),
+            joint_directions: Some(
+                robot
+                    .joint_maps()
+                    .iter()
+                    .map(|m| i64::from(m.direction().as_i8()))
+                    .collect(),
+            ),
+            limits: Some(
+                robot
+                    .limits()
+                    .iter()
+                    .map(|l| match l {
+                        Some(l) => LimitSpec::Range([l.min(), l.max()]),
+                        None => LimitSpec::Continuous(Continuous::Continuous),
+                    })
+                    .collect(),
+            ),
+        }
+    }
+}
