@@ -75,11 +75,11 @@ mod trajectory;
 mod validate;
 
 pub use keys::key_of_field;
-pub use robot::{Continuous, LimitSpec, RobotSpec};
 pub use raw::{
     RawCandidates, RawConfig, RawConstraints, RawDp, RawKind, RawOnline, RawOutput, RawQp,
     RawResolver, RawTrajectory, RawVelocity,
 };
+pub use robot::{Continuous, LimitSpec, RobotSpec};
 pub use validate::{OutputSettings, Plan};
 
 fn cfg(key: impl Into<String>, reason: impl Into<String>) -> Error {

@@ -466,7 +466,9 @@ impl Error {
     /// An [`Error::InvalidSetting`] for a scalar field.
     pub(crate) fn setting(
         field: crate::resolver::SettingField,
-        value: f64, expected: impl Into<String>) -> Self {
+        value: f64,
+        expected: impl Into<String>,
+    ) -> Self {
         Error::InvalidSetting {
             field,
             index: None,

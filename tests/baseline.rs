@@ -78,7 +78,8 @@ fn trajectory_csv_is_the_baseline_made_continuous() {
         let p = config::load(&path).unwrap();
         let run = plan::run(&p, &|| {}).unwrap();
         let model =
-            resolver::resolve_model(&p.robot.model_arm(), &run.samples, &p.settings, &|| {}).unwrap();
+            resolver::resolve_model(&p.robot.model_arm(), &run.samples, &p.settings, &|| {})
+                .unwrap();
         let model_run = plan::PlanResult {
             resolution: model,
             ..run.clone()

@@ -238,9 +238,9 @@ fn toml_keys(s: &str) -> Vec<String> {
                 continue;
             }
             let after = &s[i + t.len()..];
-            let key = after.strip_prefix('.').is_some_and(|a| {
-                a.chars().next().is_some_and(|c| c.is_ascii_lowercase())
-            });
+            let key = after
+                .strip_prefix('.')
+                .is_some_and(|a| a.chars().next().is_some_and(|c| c.is_ascii_lowercase()));
             let header = before == Some('[') && after.starts_with(']');
             if key || header {
                 found.push(format!("{t}{}", &after[..after.len().min(24)]));
@@ -341,7 +341,12 @@ fn find_cycle(graph: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>>
 #[test]
 fn core_modules_import_only_their_layer_or_below_and_hold_no_toml_key() {
     let (_, bad) = scan();
-    assert!(bad.is_empty(), "{} violations:\n{}", bad.len(), bad.join("\n"));
+    assert!(
+        bad.is_empty(),
+        "{} violations:\n{}",
+        bad.len(),
+        bad.join("\n")
+    );
 }
 
 #[test]
@@ -363,7 +368,10 @@ fn the_checker_sees_each_kind_of_violation() {
          #[cfg(test)]\nmod tests { use crate::cli; }\n",
     );
     assert_eq!(crate_paths(&code), ["config::Plan"]);
-    let keys: Vec<String> = string_literals(&code).iter().flat_map(|s| toml_keys(s)).collect();
+    let keys: Vec<String> = string_literals(&code)
+        .iter()
+        .flat_map(|s| toml_keys(s))
+        .collect();
     assert_eq!(keys.len(), 2, "{keys:?}");
     assert!(toml_keys("QpSettings::max_joint_speed[0] and trajectory.csv").len() == 1);
     assert_eq!(
@@ -371,7 +379,10 @@ fn the_checker_sees_each_kind_of_violation() {
         ["arm::Arm", "Joints"]
     );
     assert_eq!(node_of_import(&["Joints"]), "joints");
-    assert_eq!(node_of_import(&["error", "kinematics", "X"]), "error/kinematics");
+    assert_eq!(
+        node_of_import(&["error", "kinematics", "X"]),
+        "error/kinematics"
+    );
     assert_eq!(node_of_import(&["error", "Error"]), "error");
     let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     g.entry("a".into()).or_default().insert("b".into());

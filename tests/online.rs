@@ -108,7 +108,9 @@ fn online_is_deterministic_whatever_the_thread_count() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| resolver::resolve_model(&p.robot.model_arm(), &s, &p.settings, &|| {}).unwrap())
+            .install(|| {
+                resolver::resolve_model(&p.robot.model_arm(), &s, &p.settings, &|| {}).unwrap()
+            })
     };
     let a = run(1);
     let b = run(2);

@@ -306,7 +306,9 @@ fn config_errors_name_the_key_and_line() {
 fn resolver_rejects_too_few_samples() {
     let p = load("case1.toml");
     let samples = p.trajectory.sample(2).unwrap();
-    assert!(resolver::resolve_model(&p.robot.model_arm(), &samples[..1], &p.settings, &|| {}).is_err());
+    assert!(
+        resolver::resolve_model(&p.robot.model_arm(), &samples[..1], &p.settings, &|| {}).is_err()
+    );
 }
 
 #[test]

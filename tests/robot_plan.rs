@@ -273,7 +273,10 @@ fn wrist_sample_twist_is_the_derivative_of_the_wrist_pose() {
         config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml")).unwrap();
     let robot = odd_robot();
     let samples = p.trajectory.sample(4001).unwrap();
-    let w: Vec<Sample> = samples.iter().map(|s| resolver::wrist_sample(&robot, s)).collect();
+    let w: Vec<Sample> = samples
+        .iter()
+        .map(|s| resolver::wrist_sample(&robot, s))
+        .collect();
     let mut worst: f64 = 0.0;
     for i in (1..w.len() - 1).step_by(97) {
         let dt = w[i + 1].t - w[i - 1].t;

@@ -310,7 +310,7 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
         // The GIF draws the model (frame 0, W) from the model's joints.
         figures.push(redres::plot::animation::gif_file(
             &p.robot.model_arm(),
-            &redres::robot::model_resolution(&p.robot, res),
+            &redres::resolver::model_resolution(&p.robot, res),
             &p.output.name,
         )?);
     }

@@ -1,7 +1,7 @@
 //! The raw tables of a config file, as serde reads them (`deny_unknown_fields`).
 
-use crate::resolver::{HoldTheta2, Integrator, Method, Weights};
 use super::robot::RobotSpec;
+use crate::resolver::{HoldTheta2, Integrator, Method, Weights};
 use crate::trajectory::Timing;
 use serde::Deserialize;
 use std::path::PathBuf;

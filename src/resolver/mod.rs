@@ -21,13 +21,15 @@
 //! of the method that ran.
 
 mod branches;
-mod field;
 pub mod candidates;
+#[cfg(test)]
+mod cases;
 #[cfg(test)]
 mod checks;
 mod context;
 pub mod cost;
 pub mod dp;
+mod field;
 pub mod online;
 mod position;
 pub mod qp;
@@ -41,8 +43,8 @@ pub use branches::{
     FeasibleBranch,
 };
 pub use candidates::{CandidateGrid, Cell};
-pub use field::SettingField;
 pub use cost::{CostTerms, Weights};
+pub use field::SettingField;
 pub use online::{OnlineReport, OnlineSettings};
 pub use qp::QpReport;
 pub use robot::{model_resolution, resolve, wrist_sample};

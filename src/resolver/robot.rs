@@ -15,7 +15,7 @@
 //! tracking errors are the resolver's (at W = the TCP); otherwise they are recomputed at
 //! the TCP in the world.
 
-use super::{resolve_model, MethodReport, ResolvedSample, Resolution, ResolverSettings};
+use super::{resolve_model, MethodReport, Resolution, ResolvedSample, ResolverSettings};
 use crate::error::Result;
 use crate::joints::{continue_from, Joints};
 use crate::robot::Robot;

@@ -6,8 +6,8 @@
 use super::cost::Weights;
 use super::online::OnlineSettings;
 use super::velocity::VelocitySettings;
-use crate::arm::Arm;
 use super::SettingField;
+use crate::arm::Arm;
 use crate::error::{check_positive, Error, Result};
 use crate::ik::Branch;
 use serde::{de, Deserialize, Deserializer, Serialize, Serializer};
@@ -224,11 +224,7 @@ impl ResolverSettingsBuilder {
                 "must be in 8..=1048576",
             ));
         }
-        check_positive(
-            SettingField::SingularMargin,
-            self.singular_margin,
-            false,
-        )?;
+        check_positive(SettingField::SingularMargin, self.singular_margin, false)?;
         check_positive(
             SettingField::MinManipulability,
             self.min_manipulability,

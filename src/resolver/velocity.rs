@@ -46,9 +46,9 @@
 
 use super::candidates::{self, evaluate_cell, phi_grid, Cell};
 use super::verify::summarize;
+use super::SettingField;
 use super::{cost, MethodReport, Resolution, ResolvedSample, ResolverSettings, Timings};
 use crate::arm::Arm;
-use super::SettingField;
 use crate::error::{check_positive, Error, Result};
 use crate::fk::fk;
 use crate::ik::{recover, Branch, IkProblem};
@@ -115,18 +115,10 @@ impl VelocitySettings {
     /// Check: gains finite and ≥ 0, `start_phi` finite. Errors name the field.
     pub fn validate(&self) -> Result<()> {
         check_positive(SettingField::FeedbackGain, self.feedback_gain, true)?;
-        check_positive(
-            SettingField::NullSpaceGain,
-            self.null_space_gain,
-            true,
-        )?;
+        check_positive(SettingField::NullSpaceGain, self.null_space_gain, true)?;
         if let Some(p) = self.start_phi {
             if !p.is_finite() {
-                return Err(Error::setting(
-                    SettingField::StartPhi,
-                    p,
-                    "must be finite",
-                ));
+                return Err(Error::setting(SettingField::StartPhi, p, "must be finite"));
             }
         }
         Ok(())

@@ -7,9 +7,6 @@ use thiserror::Error as ThisError;
 #[derive(Debug, ThisError)]
 #[non_exhaustive]
 pub enum RobotError {
-    /// The link lengths d1..d4 are invalid (see [`crate::Geometry::new`]).
-    #[error("robot.geometry: {0}")]
-    Geometry(crate::Error),
     /// No 2π-representative of a joint angle lies within the joint's limits.
     #[error("joint {joint}: no 2π-representative of {value:.9} rad lies within its limits [{min}, {max}]")]
     OutsideLimits {

@@ -61,14 +61,12 @@ mod joint_map;
 
 pub use error::RobotError;
 pub use joint_map::JointMap;
-// Kept until resolver/qp/model.rs imports them from `joints`.
-pub(crate) use crate::joints::{continue_from, representative_near};
 
 use crate::arm::{Arm, Geometry, JointLimit};
 use crate::fk::frames;
 use crate::ik::{Branch, IkProblem, Sign};
 use crate::jacobian::{self, Dexterity, Jacobian};
-use crate::joints::Joints;
+use crate::joints::{continue_from, representative_near, Joints};
 use crate::pose::Pose;
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use serde::Serialize;

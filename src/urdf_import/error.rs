@@ -120,6 +120,10 @@ pub enum UrdfImportError {
         /// Largest TCP orientation difference, rad.
         rotation_rad: f64,
     },
+    /// The extracted link lengths d1..d4 are invalid (the `geometry` of the `[robot]`
+    /// table it would write).
+    #[error("URDF: robot.geometry: {0}")]
+    Geometry(crate::Error),
     /// The extracted robot is invalid.
     #[error("URDF: {0}")]
     Robot(#[from] RobotError),

@@ -1,5 +1,6 @@
 //! The imported robot written as a TOML `[robot]` table.
 
+use crate::config::{LimitSpec, RobotSpec};
 use crate::robot::Robot;
 
 /// The robot as a TOML `[robot]` table (geometry, base, tool, joint_offsets,
@@ -7,16 +8,16 @@ use crate::robot::Robot;
 /// `redres import-urdf` prints. Base and tool rpy by [`crate::robot::rpy_of`].
 ///
 /// ```
-/// use redres::{robot::{Robot, RobotSpec}, urdf_import};
+/// use redres::{config::RobotSpec, robot::Robot, urdf_import};
 /// let text = urdf_import::robot_toml(&Robot::paper(), "");
 /// #[derive(serde::Deserialize)]
 /// struct File { robot: RobotSpec }
 /// let back: File = toml::from_str(&text).unwrap();
-/// assert_eq!(Robot::from_spec(&back.robot).unwrap(), Robot::paper());
+/// assert_eq!(back.robot.to_robot().unwrap(), Robot::paper());
 /// ```
 #[must_use]
 pub fn robot_toml(robot: &Robot, comment: &str) -> String {
-    let spec = robot.to_spec();
+    let spec = RobotSpec::of(robot);
     let list = |v: &[f64]| {
         let items: Vec<String> = v.iter().map(|x| fmt_f64(*x)).collect();
         format!("[{}]", items.join(", "))
@@ -55,8 +56,8 @@ pub fn robot_toml(robot: &Robot, comment: &str) -> String {
         .unwrap_or_default()
         .iter()
         .map(|l| match l {
-            crate::robot::LimitSpec::Range([a, b]) => format!("[{}, {}]", fmt_f64(*a), fmt_f64(*b)),
-            crate::robot::LimitSpec::Continuous(_) => "\"continuous\"".into(),
+            LimitSpec::Range([a, b]) => format!("[{}, {}]", fmt_f64(*a), fmt_f64(*b)),
+            LimitSpec::Continuous(_) => "\"continuous\"".into(),
         })
         .collect();
     s.push_str(&format!(

@@ -131,7 +131,8 @@ pub(super) fn extract(
     let pts = check_topology(l)?;
     let f0 = frame0(l, child, parent_of_first, &pts);
     let (theta, dirs) = zero_angles(l, child, &f0.r, &pts);
-    let geometry = Geometry::new(f0.d1, pts.d2, pts.d3, pts.d4).map_err(RobotError::Geometry)?;
+    let geometry =
+        Geometry::new(f0.d1, pts.d2, pts.d3, pts.d4).map_err(UrdfImportError::Geometry)?;
     let base = Pose::try_from_matrix(f0.r, f0.origin).map_err(RobotError::Kinematics)?;
     let lim: [Option<JointLimit>; 7] = std::array::from_fn(|i| limits[i]);
     let no_tool = Robot::new(geometry)

@@ -426,32 +426,31 @@ pub fn theta2_constant(
     })
 }
 
-// These tests read the paper's case configs, so they need the `config` layer.
-#[cfg(all(test, feature = "config"))]
+// The paper's Cases 1 and 3, built in code (`resolver::cases`).
+#[cfg(test)]
 mod tests {
     use super::kernel::{RowSoa, Span, DP_CHUNK};
     use super::*;
-    use crate::config;
     use crate::isa::Isa;
-    use crate::resolver::{candidates, BranchChoice};
-    use std::path::Path;
+    use crate::resolver::candidates;
+    use crate::resolver::cases::{self, Case};
 
-    fn case(name: &str, samples: usize, grid: usize) -> (config::Plan, Vec<Sample>, CandidateGrid) {
-        let mut p = config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(name)).unwrap();
-        p.samples = samples;
-        p.settings = p.settings.modified(|b| b.grid = grid).unwrap();
-        let s = p.trajectory.sample(p.samples).unwrap();
-        let BranchChoice::Fixed(branch) = p.settings.branch else {
-            panic!("{name}: fixed branch expected")
+    fn case(name: &str, samples: usize, grid: usize) -> (Case, Vec<Sample>, CandidateGrid) {
+        let mut p = match name {
+            "case1" => cases::case1(),
+            "case3" => cases::case3(),
+            _ => panic!("no case {name}"),
         };
-        let (problems, singular) = candidates::prepare(&p.robot.model_arm(), &s).unwrap();
+        p.settings = p.settings.modified(|b| b.grid = grid).unwrap();
+        let s = p.trajectory.sample(samples).unwrap();
+        let (problems, singular) = candidates::prepare(&p.arm, &s).unwrap();
         let g = candidates::evaluate(
-            &p.robot.model_arm(),
+            &p.arm,
             &s,
             &problems,
             &singular,
             &p.settings,
-            branch,
+            p.branch,
             &|| {},
         );
         (p, s, g)
@@ -575,9 +574,9 @@ mod tests {
     #[test]
     fn kernel_rows_match_the_scalar_rows_to_the_bit() {
         for (name, n, m, flat) in [
-            ("configs/case3.toml", 120, 720, false),
-            ("configs/case1.toml", 100, 1000, false),
-            ("configs/case3.toml", 60, 360, true),
+            ("case3", 120, 720, false),
+            ("case1", 100, 1000, false),
+            ("case3", 60, 360, true),
         ] {
             let (p, s, mut g) = case(name, n, m);
             if flat {
@@ -618,10 +617,10 @@ mod tests {
     fn strips_give_the_one_strip_result_to_the_bit() {
         let mut compared = 0;
         for (name, n, m) in [
-            ("configs/case3.toml", 181, 1440),
-            ("configs/case1.toml", 130, 1000),
-            ("configs/case3.toml", 90, 64),
-            ("configs/case3.toml", 70, 32),
+            ("case3", 181, 1440),
+            ("case1", 130, 1000),
+            ("case3", 90, 64),
+            ("case3", 70, 32),
         ] {
             let (p, s, g0) = case(name, n, m);
             let omega_ref = g0.omega_ref();
@@ -713,10 +712,7 @@ mod tests {
     #[test]
     fn vectorised_rows_match_the_scalar_reference_to_the_bit() {
         let mut checked = 0;
-        for (name, n, m) in [
-            ("configs/case3.toml", 150, 720),
-            ("configs/case1.toml", 120, 1000),
-        ] {
+        for (name, n, m) in [("case3", 150, 720), ("case1", 120, 1000)] {
             let (p, s, mut g) = case(name, n, m);
             let omega_ref = g.omega_ref();
             let mut settings = p.settings.clone();

@@ -56,7 +56,7 @@ use super::context::Context;
 use super::dp::{circular_runs, joint_step_limit_dt, window, within_step, BandRow};
 use super::qp::{refine_rows, WindowProblem};
 use super::verify::resolved_sample;
-use super::{HoldTheta2, ResolvedSample, ResolverSettings};
+use super::{HoldTheta2, ResolvedSample, ResolverSettings, SettingField};
 use crate::arm::Arm;
 use crate::error::{Error, Result};
 use crate::ik::{Branch, IkProblem, PhiBatch};
@@ -88,7 +88,7 @@ impl OnlineSettings {
     pub fn validate(&self) -> Result<()> {
         if self.horizon < 2 || self.horizon > MAX_HORIZON {
             return Err(Error::setting(
-                "OnlineSettings::horizon",
+                SettingField::Horizon,
                 self.horizon as f64,
                 format!("must be in 2..={MAX_HORIZON} samples"),
             ));
@@ -173,7 +173,7 @@ impl OnlineResolver {
         online.validate()?;
         if n_ref < 2 {
             return Err(Error::setting(
-                "OnlineResolver::n_ref",
+                SettingField::OnlineReferenceSamples,
                 n_ref as f64,
                 "must be ≥ 2 samples",
             ));

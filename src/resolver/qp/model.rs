@@ -6,7 +6,7 @@ use super::super::cost::Weights;
 use super::super::{HoldTheta2, QpSettings, ResolverSettings};
 use crate::arm::Arm;
 use crate::joints::wrap_to_pi;
-use crate::robot::{continue_from, representative_near};
+use crate::joints::{continue_from, representative_near};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
 use std::f64::consts::TAU;

@@ -22,7 +22,7 @@ use std::f64::consts::PI;
 
 /// Columns per chunk when the tests relax a row in pieces (the result must not depend on
 /// the split).
-#[cfg(all(test, feature = "config"))]
+#[cfg(test)]
 pub(super) const DP_CHUNK: usize = 256;
 
 /// Columns relaxed together by the portable kernel (its running minima in one array), and
