@@ -45,8 +45,8 @@
 //! ```
 
 use crate::error::Result;
-use crate::trajectory::TimeScale;
 use crate::joints::JOINT_NAMES;
+use crate::trajectory::TimeScale;
 use serde::{Deserialize, Serialize};
 use thiserror::Error as ThisError;
 

@@ -194,11 +194,7 @@ impl JointLimit {
     /// assert!(JointLimit::new_any(2, 1.0, -1.0).is_err());
     /// assert!(JointLimit::new_any(2, f64::NEG_INFINITY, 1.0).is_err());
     /// ```
-    pub fn new_any(
-        joint: usize,
-        min: f64,
-        max: f64,
-    ) -> Result<Self> {
+    pub fn new_any(joint: usize, min: f64, max: f64) -> Result<Self> {
         if min.is_finite() && max.is_finite() && min <= max {
             Ok(JointLimit { min, max })
         } else {

@@ -3,6 +3,8 @@
 //! conversions in [`convert`], errors in [`error`].
 
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+// As in the library: every unsafe operation in its own block with a `// SAFETY:` comment.
+#![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
 
 mod arm;
 mod convert;
