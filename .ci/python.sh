@@ -25,11 +25,13 @@ if [ "${#need[@]}" -gt 0 ]; then
   "$PY" -m pip install -q "${need[@]}"
 fi
 
-# The package: rebuilt and reinstalled only when a file it is built from changed (the
-# stamp is a hash of those files, kept in target/).
-stamp_file=target/python-install.stamp
-stamp=$(find Cargo.toml Cargo.lock src python/Cargo.toml python/pyproject.toml python/src python/redres \
-          -type f ! -name '*.pyc' -print0 | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1)
+# The package: rebuilt and reinstalled only when a file it is built from changed since the
+# installed copy was built. The stamp (a hash of those files and the checkout's path) is
+# written next to the installed package, so that another checkout's install, or a change
+# here, is always rebuilt.
+stamp=$( { pwd; find Cargo.toml Cargo.lock src python/Cargo.toml python/pyproject.toml python/src python/redres \
+          -type f ! -name '*.pyc' -print0 | sort -z | xargs -0 sha256sum; } | sha256sum | cut -d' ' -f1)
+stamp_file=$("$PY" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/redres-source.stamp
 if [ -f "$stamp_file" ] && [ "$(cat "$stamp_file")" = "$stamp" ] \
    && "$PY" -c "import redres" 2>/dev/null; then
   echo "redres package up to date (stamp $stamp)"
@@ -37,7 +39,7 @@ else
   "$PY" -m pip uninstall -q -y redres 2>/dev/null || true
   # No build isolation: maturin is installed above, so a second run needs no download.
   "$PY" -m pip install -q --no-build-isolation ./python
-  mkdir -p target && echo "$stamp" > "$stamp_file"
+  echo "$stamp" > "$stamp_file"
 fi
 "$PY" -c "import redres; print('redres', redres.__version__, 'from', redres.__file__)"
 
