@@ -23,13 +23,22 @@ struct Row {
     b: f64,
 }
 
-/// A stage [s_i, s_i + Δ]: its points σ and their constraints.
+/// A stage [s_i, s_i + Δ]: its cuts and its constraints (every limit at σ = 0 and σ = Δ,
+/// each cut's limit at its σ).
 #[derive(Debug, Clone)]
 struct Stage {
     s0: f64,
     delta: f64,
-    sigmas: Vec<f64>,
+    cuts: Vec<Cut>,
     rows: Vec<Row>,
+}
+
+/// One limit (joint `joint`, from 0; speed or acceleration) kept at σ inside a stage.
+#[derive(Debug, Clone, Copy)]
+struct Cut {
+    sigma: f64,
+    joint: usize,
+    speed: bool,
 }
 
 /// The time-optimal time law of `path` under `limits` on `grid` (strictly increasing,
@@ -52,7 +61,7 @@ pub fn parameterize(
             Stage {
                 s0: w[0],
                 delta,
-                sigmas: vec![0.0, delta],
+                cuts: Vec::new(),
                 rows: Vec::new(),
             }
         })
@@ -88,15 +97,20 @@ pub fn parameterize(
             let u = (x[i + 1] - x[i]) / (2.0 * st.delta);
             let check = check_stage(path, st, x[i], u, limits);
             binding.push(check.binding);
-            let before = st.sigmas.len();
+            let before = st.cuts.len();
             for &(joint, kind, sigma, usage) in &check.excess {
                 if worst.is_none_or(|w| usage > w.3) {
                     worst = Some((joint, kind, st.s0 + sigma, usage));
                 }
-                add_cut(&mut st.sigmas, sigma, st.delta);
+                let cut = Cut {
+                    sigma,
+                    joint: joint - 1,
+                    speed: kind == "speed",
+                };
+                add_cut(&mut st.cuts, cut, st.delta);
             }
-            if st.sigmas.len() > before {
-                cuts += st.sigmas.len() - before;
+            if st.cuts.len() > before {
+                cuts += st.cuts.len() - before;
                 st.rows = stage_rows(path, st, limits, &speed2);
             }
         }
@@ -116,24 +130,32 @@ pub fn parameterize(
     }
 }
 
-/// Add σ to a stage's points, with points toward its two neighbours (at 1/2, 3/4, 7/8 of
-/// the way): where the excess sits next to an active point, the next round's excess lies
-/// about halfway to it, so these save rounds. Points within 1e-9·Δ of one already there
-/// are not added.
-fn add_cut(sigmas: &mut Vec<f64>, sigma: f64, delta: f64) {
-    let left = sigmas
+/// Add a cut, with cuts of the same limit toward its two neighbours (the stage's ends and
+/// that limit's other cuts; at 1/2, 3/4, 7/8 of the way): where the excess sits next to an
+/// active point, the next round's excess lies about halfway to it, so these save rounds.
+/// Cuts within 1e-9·Δ of a point already there are not added.
+fn add_cut(cuts: &mut Vec<Cut>, cut: Cut, delta: f64) {
+    let mut seen: Vec<f64> = cuts
+        .iter()
+        .filter(|c| c.joint == cut.joint && c.speed == cut.speed)
+        .map(|c| c.sigma)
+        .chain([0.0, delta])
+        .collect();
+    let sigma = cut.sigma;
+    let left = seen
         .iter()
         .copied()
         .filter(|&p| p < sigma)
         .fold(0.0, f64::max);
-    let right = sigmas
+    let right = seen
         .iter()
         .copied()
         .filter(|&p| p > sigma)
         .fold(delta, f64::min);
     let mut push = |p: f64| {
-        if !sigmas.iter().any(|&q| (q - p).abs() <= 1e-9 * delta) {
-            sigmas.push(p);
+        if !seen.iter().any(|&q| (q - p).abs() <= 1e-9 * delta) {
+            seen.push(p);
+            cuts.push(Cut { sigma: p, ..cut });
         }
     };
     push(sigma);
@@ -178,31 +200,39 @@ fn check_grid(path: &JointPath, grid: &[f64]) -> Result<(), TimingError> {
     Ok(())
 }
 
-/// The constraints of a stage at each of its points σ, on (u, x) = (u_i, x_i):
-/// ±[(q′ + 2σq″)·u + q″·x] ≤ a_j and 2σq′²·u + q′²·x ≤ v_j², plus x ≥ 0.
+/// The constraints of a stage on (u, x) = (u_i, x_i), at σ = 0 and σ = Δ for every joint
+/// and at each cut for its joint: ±[(q′ + 2σq″)·u + q″·x] ≤ a_j and
+/// 2σq′²·u + q′²·x ≤ v_j², plus x ≥ 0.
 fn stage_rows(path: &JointPath, st: &Stage, limits: &Limits, speed2: &[f64]) -> Vec<Row> {
-    let mut rows = Vec::with_capacity(st.sigmas.len() * 3 * path.dof() + 1);
+    let mut rows = Vec::with_capacity(6 * path.dof() + 2 * st.cuts.len() + 1);
     rows.push(Row {
         p: 0.0,
         r: -1.0,
         b: 0.0,
     });
-    for &sigma in &st.sigmas {
-        let at = path.locate(st.s0 + sigma);
-        for j in 0..path.dof() {
-            let (_, d1, d2) = path.joint(at, j);
+    let mut push = |sigma: f64, j: usize, speed: bool, acceleration: bool| {
+        let (_, d1, d2) = path.joint(path.locate(st.s0 + sigma), j);
+        if acceleration {
             let (p, r, a) = (d1 + 2.0 * sigma * d2, d2, limits.max_joint_acceleration[j]);
             rows.push(Row { p, r, b: a });
             rows.push(Row { p: -p, r: -r, b: a });
-            let w = d1 * d1;
-            if w > 0.0 {
-                rows.push(Row {
-                    p: 2.0 * sigma * w,
-                    r: w,
-                    b: speed2[j],
-                });
-            }
         }
+        let w = d1 * d1;
+        if speed && w > 0.0 {
+            rows.push(Row {
+                p: 2.0 * sigma * w,
+                r: w,
+                b: speed2[j],
+            });
+        }
+    };
+    for sigma in [0.0, st.delta] {
+        for j in 0..path.dof() {
+            push(sigma, j, true, true);
+        }
+    }
+    for c in &st.cuts {
+        push(c.sigma, c.joint, c.speed, !c.speed);
     }
     rows
 }
@@ -250,6 +280,29 @@ fn project(rows: &[Row]) -> Option<(f64, f64)> {
     Some((lo, hi))
 }
 
+/// The rows of a stage that can bind, into `out`: those not satisfied on the whole box
+/// x ∈ [0, x_cap], u ∈ [(lo − x_cap)/2Δ, hi/2Δ] that holds the stage's polygon (x_cap the
+/// tightest bound on x alone; x + 2Δu ∈ [lo, hi]). A row satisfied on the box is redundant
+/// on the polygon, so the projection is unchanged; without a bound on x alone, all rows.
+fn prune(rows: &[Row], lo: f64, hi: f64, two_delta: f64, out: &mut Vec<Row>) {
+    out.clear();
+    let x_cap = rows
+        .iter()
+        .filter(|r| r.p == 0.0 && r.r > 0.0)
+        .map(|r| r.b / r.r)
+        .fold(f64::INFINITY, f64::min);
+    if !x_cap.is_finite() {
+        out.extend_from_slice(rows);
+        return;
+    }
+    let (u_lo, u_hi) = ((lo - x_cap) / two_delta, hi / two_delta);
+    out.extend(rows.iter().filter(|r| {
+        let u = if r.p > 0.0 { u_hi } else { u_lo };
+        let x = if r.r > 0.0 { x_cap } else { 0.0 };
+        r.p == 0.0 || r.p * u + r.r * x > r.b
+    }));
+}
+
 /// The controllable sets K_0..K_N, backward from K_N = {x_end}.
 fn controllable_sets(
     stages: &[Stage],
@@ -264,9 +317,8 @@ fn controllable_sets(
     for i in (0..n).rev() {
         let st = &stages[i];
         let (lo, hi) = sets[i + 1];
-        rows.clear();
-        rows.extend_from_slice(&st.rows);
         let two_delta = 2.0 * st.delta;
+        prune(&st.rows, lo, hi, two_delta, &mut rows);
         rows.push(Row {
             p: two_delta,
             r: 1.0,
