@@ -64,8 +64,8 @@ fn evaluate_matches_evaluate_cell_to_the_bit() {
 /// limits on every branch (rows with and without admissible cells).
 #[test]
 fn row_statistics_agree_with_a_scan_of_the_grid() {
-    let p = config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml"))
-        .unwrap();
+    let p =
+        config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml")).unwrap();
     let samples = p.trajectory.sample(80).unwrap();
     let settings = p.settings.modified(|b| b.grid = 360).unwrap();
     let arm = p.robot.model_arm().with_limits(std::array::from_fn(|j| {

@@ -8,10 +8,17 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 /// Run `bash <script>` from the repository root once per process; `Err` holds its output.
-fn run_once(cell: &'static OnceLock<Result<String, String>>, script: &str) -> Result<String, String> {
+fn run_once(
+    cell: &'static OnceLock<Result<String, String>>,
+    script: &str,
+) -> Result<String, String> {
     cell.get_or_init(|| {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-        match Command::new("bash").arg(root.join(script)).current_dir(root).output() {
+        match Command::new("bash")
+            .arg(root.join(script))
+            .current_dir(root)
+            .output()
+        {
             Ok(out) => {
                 let text = format!(
                     "{script}: exit {:?}\n--- stdout\n{}\n--- stderr\n{}",

@@ -2,8 +2,8 @@
 //! two samples is max_joint_speed · (t_i − t_{i−1}), not the mean step of the path.
 
 use nalgebra::{Rotation3, Vector3};
-use redres::resolver::Resolution;
 use redres::error::RateKind;
+use redres::resolver::Resolution;
 use redres::{wrap_to_pi, Error, Pose};
 use std::f64::consts::TAU;
 use std::fmt::Write as _;
