@@ -3,6 +3,8 @@
 # package with pip (maturin backend) when its sources changed since the last install, and
 # run its pytest suite. Run by `cargo test` (tests/python.rs) and usable alone.
 # Fails when pytest fails or collects no test (its exit code 5).
+# `.ci/python.sh deps` only installs the Python packages the tests need (pytest, the peers
+# the suites compare with, maturin): tests/setup.rs runs it once before any test uses them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -20,10 +22,13 @@ need=()
 "$PY" -c "import pytest" 2>/dev/null || need+=("pytest>=7")
 "$PY" -c "import roboticstoolbox" 2>/dev/null || need+=("roboticstoolbox-python==1.5.0")
 "$PY" -c "import maturin" 2>/dev/null || need+=("maturin>=1.5,<2")
+# toppra 0.6.10: the first 0.6 release with a wheel built against NumPy 2 (tests/time_optimal.rs).
+"$PY" -c "import toppra" 2>/dev/null || need+=("toppra==0.6.10")
 if [ "${#need[@]}" -gt 0 ]; then
   echo "pip install ${need[*]}"
   "$PY" -m pip install -q "${need[@]}"
 fi
+[ "${1:-}" = deps ] && exit 0
 
 # The package: rebuilt and reinstalled only when a file it is built from changed since the
 # installed copy was built. The stamp (a hash of those files and the checkout's path) is

@@ -14,8 +14,11 @@ fn run_once(
 ) -> Result<String, String> {
     cell.get_or_init(|| {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut words = script.split_whitespace();
+        let file = words.next().unwrap_or(script);
         match Command::new("bash")
-            .arg(root.join(script))
+            .arg(root.join(file))
+            .args(words)
             .current_dir(root)
             .output()
         {
@@ -47,9 +50,19 @@ pub fn browser() {
     }
 }
 
-/// Build and install the Python package and run its pytest suite (`.ci/python.sh`:
-/// installs pytest and the peers the suite compares with when they are missing).
+/// The Python packages the tests use (pytest, the Robotics Toolbox, toppra, maturin),
+/// pip-installed when missing (`.ci/python.sh deps`). Every test that runs python3 calls
+/// this first, so that no two pip processes install into one environment at once.
+pub fn python_packages() {
+    static CELL: OnceLock<Result<String, String>> = OnceLock::new();
+    if let Err(log) = run_once(&CELL, ".ci/python.sh deps") {
+        panic!("python set-up failed:\n{log}");
+    }
+}
+
+/// Build and install the Python package and run its pytest suite (`.ci/python.sh`).
 pub fn python_suite() -> Result<String, String> {
+    python_packages();
     static CELL: OnceLock<Result<String, String>> = OnceLock::new();
     run_once(&CELL, ".ci/python.sh")
 }

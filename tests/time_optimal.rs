@@ -2,7 +2,7 @@
 //! `toppra` Python package (TOPP-RA, its SplineInterpolator with natural end conditions
 //! through the same samples, the same grid, JointVelocityConstraint and
 //! JointAccelerationConstraint, at rest at both ends). `toppra` is pip-installed when
-//! python3 lacks it; the test never skips.
+//! python3 lacks it (`.ci/python.sh deps`); the test never skips.
 
 use redres::time_optimal::{parameterize, JointPath, Limit, Limits, TimeLaw};
 use redres::{config, plan};
@@ -10,11 +10,6 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 use std::time::Instant;
-
-/// The version installed when python3 has none (0.6.10: the first 0.6 release with a wheel
-/// built against NumPy 2; 0.6.0 builds from source against NumPy 1 and then fails to import
-/// under NumPy 2).
-const TOPPRA: &str = "toppra==0.6.10";
 
 /// (t, q1..q7) of Case 3's `trajectory.csv`, planned once per test process.
 fn case3_joint_path() -> &'static (Vec<f64>, Vec<[f64; 7]>) {
@@ -42,30 +37,16 @@ fn case3_joint_path() -> &'static (Vec<f64>, Vec<[f64; 7]>) {
     })
 }
 
-/// python3 with `toppra` importable, installing it with pip if needed (once per process).
+/// python3 with `toppra` importable: `setup::python_packages` pip-installs it when missing
+/// (once per test process, shared with the Python suite).
 fn ensure_toppra() {
-    static READY: OnceLock<()> = OnceLock::new();
-    READY.get_or_init(|| {
-        let import = || {
-            Command::new("python3")
-                .args(["-c", "import toppra, numpy"])
-                .output()
-                .map(|o| o.status.success())
-                .unwrap_or(false)
-        };
-        if !import() {
-            let out = Command::new("python3")
-                .args(["-m", "pip", "install", TOPPRA])
-                .output()
-                .expect("python3 is needed to compare with toppra");
-            assert!(
-                out.status.success(),
-                "pip install {TOPPRA} failed:\n{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-            assert!(import(), "toppra still does not import after pip install");
-        }
-    });
+    crate::setup::python_packages();
+    let ok = Command::new("python3")
+        .args(["-c", "import toppra, numpy"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    assert!(ok, "toppra does not import after .ci/python.sh deps");
 }
 
 /// toppra's duration on the same samples, grid and limits, and its best wall time, s.
