@@ -64,8 +64,8 @@
 //! `[constraints]` (`hold_theta2 = "weighted" | "exact"`, `max_joint_speed`,
 //! `max_joint_acceleration`), `[dp]`
 //! (`max_phi_step`), `[qp]` (`max_iterations`, `trust_region`, `tolerance`, `proximal`) and
-//! `[output]` (`dir`, `figures`, `name`, `animation`, `timings`) take the defaults of [`ResolverSettings`],
-//! [`VelocitySettings`] and [`OutputSettings`] when absent. The velocity method
+//! `[output]` (`dir`, `figures`, `name`, `animation`, `timings`) take the defaults of [`ResolverSettings`](crate::resolver::ResolverSettings),
+//! [`VelocitySettings`](crate::resolver::VelocitySettings) and [`OutputSettings`] when absent. The velocity method
 //! ([`crate::resolver::velocity`]) uses `[candidates]` for its start configuration
 //! (grid, margins, branch) and ignores `[dp]`, `[qp]` and `[constraints]`.
 

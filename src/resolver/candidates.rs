@@ -177,7 +177,7 @@ impl CandidateGrid {
 
     /// Exclude the admissible cells with ω below `floor` (mm³) as
     /// [`Cell::LowManipulability`]: the relative floor
-    /// ([`ResolverSettings::min_manipulability_fraction`] × ω_ref), applied once ω_ref is
+    /// ([`ResolverSettingsBuilder::min_manipulability_fraction`](crate::resolver::ResolverSettingsBuilder::min_manipulability_fraction) × ω_ref), applied once ω_ref is
     /// known. The cells are the same as if the absolute floor had been `floor`.
     pub fn exclude_below(&mut self, floor: f64) {
         let m = self.cols();
