@@ -22,6 +22,7 @@ mod resolver;
 mod robot;
 mod robot_plan;
 mod singularity;
+mod size;
 mod trajectory;
 mod uneven;
 mod urdf;
