@@ -2,8 +2,8 @@
 //! two samples is max_joint_speed · (t_i − t_{i−1}), not the mean step of the path.
 
 use nalgebra::{Rotation3, Vector3};
-use redres::resolver::Resolution;
 use redres::error::RateKind;
+use redres::resolver::Resolution;
 use redres::{wrap_to_pi, Error, Pose};
 use std::f64::consts::TAU;
 use std::fmt::Write as _;
@@ -75,7 +75,7 @@ fn plan(tag: &str, method: &str, limit: Option<f64>) -> redres::Result<Resolutio
     std::fs::remove_dir_all(&dir).unwrap();
     let samples = p.trajectory.sample_at(&p.trajectory.knot_times()).unwrap();
     assert_eq!(samples.len(), 61);
-    redres::resolver::resolve(&p.robot.model_arm(), &samples, &p.settings, &|| {})
+    redres::resolver::resolve_model(&p.robot.model_arm(), &samples, &p.settings, &|| {})
 }
 
 /// (largest joint speed over the steps, largest |Δθ| / mean step): rad/s.

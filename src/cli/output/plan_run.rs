@@ -85,7 +85,7 @@ fn figures(p: &Plan, r: &PlanResult) -> Result<Vec<(String, Vec<u8>)>, CliError>
         // The GIF draws the model (frame 0, W) from the model's joints.
         figures.push(redres::plot::animation::gif_file(
             &p.robot.model_arm(),
-            &redres::robot::model_resolution(&p.robot, res),
+            &redres::resolver::model_resolution(&p.robot, res),
             &p.output.name,
         )?);
     }
