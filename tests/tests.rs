@@ -24,6 +24,7 @@ mod resolver;
 mod robot;
 mod robot_plan;
 mod singularity;
+mod size;
 mod time_optimal;
 mod trajectory;
 mod uneven;
