@@ -45,8 +45,8 @@
 //! ```
 
 use crate::error::Result;
+use crate::joints::JOINT_NAMES;
 use crate::trajectory::TimeScale;
-use crate::urdf::JOINT_NAMES;
 use serde::{Deserialize, Serialize};
 use thiserror::Error as ThisError;
 

@@ -8,10 +8,20 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 /// Run `bash <script>` from the repository root once per process; `Err` holds its output.
-fn run_once(cell: &'static OnceLock<Result<String, String>>, script: &str) -> Result<String, String> {
+fn run_once(
+    cell: &'static OnceLock<Result<String, String>>,
+    script: &str,
+) -> Result<String, String> {
     cell.get_or_init(|| {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-        match Command::new("bash").arg(root.join(script)).current_dir(root).output() {
+        let mut words = script.split_whitespace();
+        let file = words.next().unwrap_or(script);
+        match Command::new("bash")
+            .arg(root.join(file))
+            .args(words)
+            .current_dir(root)
+            .output()
+        {
             Ok(out) => {
                 let text = format!(
                     "{script}: exit {:?}\n--- stdout\n{}\n--- stderr\n{}",
@@ -40,9 +50,19 @@ pub fn browser() {
     }
 }
 
-/// Build and install the Python package and run its pytest suite (`.ci/python.sh`:
-/// installs pytest and the peers the suite compares with when they are missing).
+/// The Python packages the tests use (pytest, the Robotics Toolbox, toppra, maturin),
+/// pip-installed when missing (`.ci/python.sh deps`). Every test that runs python3 calls
+/// this first, so that no two pip processes install into one environment at once.
+pub fn python_packages() {
+    static CELL: OnceLock<Result<String, String>> = OnceLock::new();
+    if let Err(log) = run_once(&CELL, ".ci/python.sh deps") {
+        panic!("python set-up failed:\n{log}");
+    }
+}
+
+/// Build and install the Python package and run its pytest suite (`.ci/python.sh`).
 pub fn python_suite() -> Result<String, String> {
+    python_packages();
     static CELL: OnceLock<Result<String, String>> = OnceLock::new();
     run_once(&CELL, ".ci/python.sh")
 }

@@ -8,10 +8,12 @@ mod util;
 
 mod baseline;
 
+mod candidates;
 mod cli;
 mod defaults;
 mod errors;
 mod kinematics;
+mod layers;
 mod limits;
 mod omega_floor;
 mod online;
@@ -22,6 +24,8 @@ mod resolver;
 mod robot;
 mod robot_plan;
 mod singularity;
+mod size;
+mod time_optimal;
 mod trajectory;
 mod uneven;
 mod urdf;

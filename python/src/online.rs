@@ -160,7 +160,7 @@ impl PyOnlineResolver {
             },
             pose,
         };
-        let wrist = self.robot.wrist_sample(&sample);
+        let wrist = redres::resolver::wrist_sample(&self.robot, &sample);
         let index = self.received;
         let out = py
             .detach(|| self.inner.push(wrist))

@@ -1,7 +1,8 @@
 //! The raw tables of a config file, as serde reads them (`deny_unknown_fields`).
 
+use super::robot::RobotSpec;
 use crate::resolver::{HoldTheta2, Integrator, Method};
-use crate::robot::{Robot, RobotSpec};
+use crate::robot::Robot;
 use crate::trajectory::{TimedPose, Timing};
 use serde::Deserialize;
 use std::path::PathBuf;

@@ -7,7 +7,8 @@ use super::raw::{
     RawTrajectory, RawVelocity, RawWeights,
 };
 use crate::error::{Error, Result};
-use crate::robot::{Robot, RobotSpec};
+use super::robot::RobotSpec;
+use crate::robot::Robot;
 use crate::trajectory::TimedPose;
 use serde::de::{self, Deserialize, Deserializer, Visitor};
 

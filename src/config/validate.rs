@@ -1,6 +1,7 @@
 //! [`RawConfig::validate`]: the raw tables into a [`Plan`].
 
 use super::raw::{RawConfig, RawKind, RawWeights};
+use super::robot::RobotSpec;
 use super::trajectory::{resolve_file, trajectory};
 use super::{cfg, keys, robot};
 use crate::error::{Error, Result};
@@ -8,7 +9,7 @@ use crate::resolver::{
     BranchChoice, OnlineSettings, QpSettings, ResolverSettings, ResolverSettingsBuilder,
     VelocitySettings, Weights,
 };
-use crate::robot::{Robot, RobotSpec};
+use crate::robot::Robot;
 use crate::trajectory::Trajectory;
 use serde::Deserialize;
 use std::path::PathBuf;

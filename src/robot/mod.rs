@@ -58,20 +58,19 @@
 
 mod error;
 mod joint_map;
-mod resolve;
+mod kinematics;
 
 pub use error::RobotError;
-pub use joint_map::{continue_from, representative_near, JointMap};
-pub use resolve::{model_resolution, resolve};
+pub use joint_map::JointMap;
 
 use crate::arm::{Arm, Geometry, JointLimit};
 use crate::fk::frames;
 use crate::ik::{Branch, IkProblem, Sign};
 use crate::jacobian::{self, Dexterity, Jacobian};
-use crate::joints::Joints;
+use crate::joints::{continue_from, representative_near, Joints};
 use crate::pose::Pose;
 use nalgebra::{Matrix3, Rotation3, Vector3};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 /// A rigid transform (rotation matrix, translation in mm).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -192,92 +191,10 @@ pub struct RobotRecovered {
     pub branch: Branch,
 }
 
-/// A limit as plain data: `[min, max]` (rad) or the word `"continuous"`.
-///
-/// ```
-/// use redres::robot::LimitSpec;
-/// #[derive(serde::Deserialize)]
-/// struct T { l: Vec<LimitSpec> }
-/// let ok: T = toml::from_str(r#"l = [[-3.2, 3.2], "continuous"]"#).unwrap();
-/// assert_eq!(ok.l[0], LimitSpec::Range([-3.2, 3.2]));
-/// let e = toml::from_str::<T>(r#"l = [[1.0]]"#).err().unwrap().to_string();
-/// assert!(e.contains("[min, max]"), "{e}");
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(untagged, try_from = "RawLimit")]
-pub enum LimitSpec {
-    /// `[min, max]`, rad, in the user's joint space.
-    Range([f64; 2]),
-    /// `"continuous"`: no limit.
-    Continuous(Continuous),
-}
-
-/// What a limit entry may be before it is checked.
-#[derive(Deserialize)]
-#[serde(untagged)]
-enum RawLimit {
-    Numbers(Vec<f64>),
-    Word(String),
-}
-
-impl TryFrom<RawLimit> for LimitSpec {
-    type Error = String;
-    fn try_from(r: RawLimit) -> Result<Self, String> {
-        match r {
-            RawLimit::Numbers(v) => match v.as_slice() {
-                [a, b] => Ok(LimitSpec::Range([*a, *b])),
-                _ => Err(format!(
-                    "a limit is [min, max] or \"continuous\", got {} numbers",
-                    v.len()
-                )),
-            },
-            RawLimit::Word(w) if w == "continuous" => {
-                Ok(LimitSpec::Continuous(Continuous::Continuous))
-            }
-            RawLimit::Word(w) => Err(format!(
-                "a limit is [min, max] or \"continuous\", got \"{w}\""
-            )),
-        }
-    }
-}
-
-/// The word `"continuous"`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Continuous {
-    /// `"continuous"`.
-    #[serde(rename = "continuous")]
-    Continuous,
-}
-
-/// A robot as plain numbers (what a `[robot]` table holds); [`Robot::from_spec`] checks it
-/// and names the field at fault. Every field is optional and defaults to the paper's arm.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RobotSpec {
-    /// d1..d4, mm.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub geometry: Option<Vec<f64>>,
-    /// Frame 0 in the world: `[x, y, z, roll, pitch, yaw]`, mm and rad.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub base: Option<Vec<f64>>,
-    /// The TCP in frame 7: `[x, y, z, roll, pitch, yaw]`, mm and rad.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub tool: Option<Vec<f64>>,
-    /// Seven offsets, rad: θ_model = direction·θ_user + offset.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub joint_offsets: Option<Vec<f64>>,
-    /// Seven directions, each 1 or −1.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub joint_directions: Option<Vec<i64>>,
-    /// Seven limits in the user's joint space, each `[min, max]` or `"continuous"`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub limits: Option<Vec<LimitSpec>>,
-}
-
 /// The robot: the paper's arm (the model) with base, tool, joint conventions and limits.
 ///
-/// Immutable and `Send + Sync`; build it with [`Robot::new`] and the `with_*` methods, or
-/// from plain numbers with [`Robot::from_spec`].
+/// Immutable and `Send + Sync`; build it with [`Robot::new`] and the `with_*` methods (the
+/// `config` layer reads one from a `[robot]` table).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Robot {
     arm: Arm,
@@ -298,33 +215,6 @@ impl Default for Robot {
     fn default() -> Self {
         Self::paper()
     }
-}
-
-fn six(field: &'static str, v: &[f64]) -> Result<Pose, RobotError> {
-    if v.len() != 6 {
-        return Err(RobotError::WrongCount {
-            field,
-            expected: 6,
-            got: v.len(),
-        });
-    }
-    if let Some(index) = v.iter().position(|x| !x.is_finite()) {
-        return Err(RobotError::NonFinite {
-            field,
-            index,
-            value: v[index],
-        });
-    }
-    let a = [v[0], v[1], v[2], v[3], v[4], v[5]];
-    Ok(Pose::from_xyz_rpy(a)?)
-}
-
-fn seven<T: Copy>(field: &'static str, v: &[T]) -> Result<[T; 7], RobotError> {
-    <[T; 7]>::try_from(v).map_err(|_| RobotError::WrongCount {
-        field,
-        expected: 7,
-        got: v.len(),
-    })
 }
 
 impl Robot {
@@ -391,11 +281,11 @@ impl Robot {
     /// The same robot with these joint offsets (rad, finite; any size).
     pub fn with_joint_offsets(mut self, offsets: [f64; 7]) -> Result<Self, RobotError> {
         if let Some(index) = offsets.iter().position(|x| !x.is_finite()) {
-            return Err(RobotError::NonFinite {
-                field: "joint_offsets",
+            return Err(RobotError::Kinematics(crate::Error::NonFinite {
+                what: "joint_offsets",
                 index,
                 value: offsets[index],
-            });
+            }));
         }
         for (m, o) in self.joints.iter_mut().zip(offsets) {
             m.offset = o;
@@ -418,95 +308,6 @@ impl Robot {
     pub fn with_limits(mut self, limits: [Option<JointLimit>; 7]) -> Self {
         self.limits = limits;
         self
-    }
-
-    /// From plain numbers, every field checked and named in the error.
-    ///
-    /// ```
-    /// use redres::robot::{Robot, RobotSpec, RobotError};
-    /// let mut spec = RobotSpec::default();
-    /// spec.joint_directions = Some(vec![1, 1, -1, 1, 1, 1, 0]);
-    /// let e = Robot::from_spec(&spec).unwrap_err();
-    /// assert!(matches!(e, RobotError::InvalidDirection { index: 6, value: 0 }));
-    /// assert_eq!(Robot::from_spec(&RobotSpec::default()).unwrap(), Robot::paper());
-    /// ```
-    pub fn from_spec(spec: &RobotSpec) -> Result<Self, RobotError> {
-        let geometry = match &spec.geometry {
-            None => Geometry::PAPER,
-            Some(g) => {
-                if let Some(index) = g.iter().position(|x| !x.is_finite()) {
-                    return Err(RobotError::NonFinite {
-                        field: "geometry",
-                        index,
-                        value: g[index],
-                    });
-                }
-                let [d1, d2, d3, d4] =
-                    <[f64; 4]>::try_from(g.as_slice()).map_err(|_| RobotError::WrongCount {
-                        field: "geometry",
-                        expected: 4,
-                        got: g.len(),
-                    })?;
-                Geometry::new(d1, d2, d3, d4).map_err(RobotError::Geometry)?
-            }
-        };
-        let mut robot = Robot::new(geometry);
-        if let Some(b) = &spec.base {
-            robot = robot.with_base(six("base", b)?);
-        }
-        if let Some(t) = &spec.tool {
-            robot = robot.with_tool(six("tool", t)?);
-        }
-        if let Some(o) = &spec.joint_offsets {
-            robot = robot.with_joint_offsets(seven("joint_offsets", o)?)?;
-        }
-        if let Some(d) = &spec.joint_directions {
-            let d = seven("joint_directions", d)?;
-            let mut dirs = [Sign::Pos; 7];
-            for (index, (&value, slot)) in d.iter().zip(dirs.iter_mut()).enumerate() {
-                *slot =
-                    Sign::from_i64(value).ok_or(RobotError::InvalidDirection { index, value })?;
-            }
-            robot = robot.with_joint_directions(dirs);
-        }
-        if let Some(l) = &spec.limits {
-            let l = seven("limits", l)?;
-            let mut lim = [None; 7];
-            for (j, (spec, slot)) in l.iter().zip(lim.iter_mut()).enumerate() {
-                if let LimitSpec::Range([lo, hi]) = spec {
-                    *slot = Some(JointLimit::new_any(j + 1, *lo, *hi)?);
-                }
-            }
-            robot = robot.with_limits(lim);
-        }
-        Ok(robot)
-    }
-
-    /// As plain numbers (every field written; rpy by [`rpy_of`]). `from_spec(to_spec())`
-    /// gives the robot back (base and tool to round-off of the rpy conversion).
-    #[must_use]
-    pub fn to_spec(&self) -> RobotSpec {
-        RobotSpec {
-            geometry: Some(self.arm.geometry().as_array().to_vec()),
-            base: Some(xyz_rpy_of(&self.base).to_vec()),
-            tool: Some(xyz_rpy_of(&self.tool).to_vec()),
-            joint_offsets: Some(self.joints.iter().map(|m| m.offset).collect()),
-            joint_directions: Some(
-                self.joints
-                    .iter()
-                    .map(|m| i64::from(m.direction.as_i8()))
-                    .collect(),
-            ),
-            limits: Some(
-                self.limits
-                    .iter()
-                    .map(|l| match l {
-                        Some(l) => LimitSpec::Range([l.min(), l.max()]),
-                        None => LimitSpec::Continuous(Continuous::Continuous),
-                    })
-                    .collect(),
-            ),
-        }
     }
 
     /// The model: the paper's arm with this geometry and no joint limits (limits are the
@@ -586,6 +387,34 @@ impl Robot {
         }))
     }
 
+    /// Whether the base and the tool are both the identity (the TCP is the model's W in
+    /// frame 0).
+    #[must_use]
+    pub fn frames_are_identity(&self) -> bool {
+        self.base_identity && self.tool_identity
+    }
+
+    /// The wrist pose and twist (frame 7 in frame 0) for a TCP pose and twist in the world
+    /// (angular velocity ω, linear velocity v_tcp, both in the world): pose
+    /// base⁻¹·T·tool⁻¹, ω_W = ω, v_W = v_tcp − ω × (p_tcp − p_W), both rotated into
+    /// frame 0. Returns (pose, ω_W, v_W).
+    #[must_use]
+    pub fn wrist_twist(
+        &self,
+        tcp: &Pose,
+        angular_velocity: [f64; 3],
+        linear_velocity: [f64; 3],
+    ) -> (Pose, [f64; 3], [f64; 3]) {
+        let pose = self.wrist_pose(tcp);
+        let w = Vector3::from(angular_velocity);
+        let wrist_world = Rigid::of(&self.base).then(&Rigid::of(&pose));
+        let r = tcp.position() - wrist_world.p;
+        let vw = Vector3::from(linear_velocity) - w.cross(&r);
+        let rbt = self.base.rotation().transpose();
+        let (w0, v0) = (rbt * w, rbt * vw);
+        (pose, [w0.x, w0.y, w0.z], [v0.x, v0.y, v0.z])
+    }
+
     /// The wrist pose in frame 0 for a TCP pose in the world: base⁻¹ · T · tool⁻¹.
     #[must_use]
     pub fn wrist_pose(&self, tcp: &Pose) -> Pose {
@@ -622,246 +451,5 @@ impl Robot {
             w.then(&Rigid::of(&self.tool))
         };
         (tcp.to_pose(), w.to_pose())
-    }
-
-    /// Forward kinematics of the user's joints: the TCP and the wrist (frame 7 at W), both
-    /// in the world.
-    #[must_use]
-    pub fn fk(&self, q: &Joints) -> RobotFk {
-        let w0 = crate::fk::fk(&self.arm, &self.to_model(q));
-        let (tcp, wrist) = self.tcp_and_wrist(&w0);
-        RobotFk { tcp, wrist }
-    }
-
-    /// The geometric Jacobian at W in the world frame, columns for the user's joints
-    /// (rows: angular velocity, then linear velocity of W; mm).
-    #[must_use]
-    pub fn jacobian_wrist(&self, q: &Joints) -> Jacobian {
-        let mut j = jacobian::jacobian(&self.arm, &self.to_model(q));
-        if !self.base_identity {
-            let r = *self.base.rotation();
-            let top = r * j.fixed_view::<3, 7>(0, 0);
-            let bottom = r * j.fixed_view::<3, 7>(3, 0);
-            j.fixed_view_mut::<3, 7>(0, 0).copy_from(&top);
-            j.fixed_view_mut::<3, 7>(3, 0).copy_from(&bottom);
-        }
-        for (c, m) in self.joints.iter().enumerate() {
-            if m.direction == Sign::Neg {
-                let col = -j.column(c);
-                j.set_column(c, &col);
-            }
-        }
-        j
-    }
-
-    /// The geometric Jacobian at the TCP in the world frame, columns for the user's joints:
-    /// v_tcp = v_W + ω × (p_tcp − p_W). Same rank and same ω = √det(JJᵀ) as
-    /// [`Self::jacobian_wrist`] (see the module docs).
-    #[must_use]
-    pub fn jacobian_tcp(&self, q: &Joints) -> Jacobian {
-        let mut j = self.jacobian_wrist(q);
-        if self.tool_identity {
-            return j;
-        }
-        let f = self.fk(q);
-        let r = f.tcp.position() - f.wrist.position();
-        for c in 0..7 {
-            let w = Vector3::new(j[(0, c)], j[(1, c)], j[(2, c)]);
-            let dv = w.cross(&r);
-            for k in 0..3 {
-                j[(3 + k, c)] += dv[k];
-            }
-        }
-        j
-    }
-
-    /// ω, λ and σ_min at W (the model's, independent of base, tool and joint conventions).
-    #[must_use]
-    pub fn dexterity(&self, q: &Joints) -> Dexterity {
-        jacobian::dexterity(&self.arm, &self.to_model(q))
-    }
-
-    /// The model's IK problem for a TCP pose in the world (wrist pose base⁻¹·T·tool⁻¹).
-    pub fn ik_problem(&self, tcp: &Pose) -> Result<IkProblem, RobotError> {
-        Ok(IkProblem::new(&self.arm, &self.wrist_pose(tcp))?)
-    }
-
-    /// IK for one branch at redundancy angle `phi`: the user's joints putting the TCP at
-    /// `tcp`, each the 2π-representative within the limits nearest `seed` (default 0).
-    pub fn ik(
-        &self,
-        tcp: &Pose,
-        phi: f64,
-        branch: Branch,
-        seed: Option<&Joints>,
-    ) -> Result<RobotIkSolution, RobotError> {
-        let sol = self.ik_problem(tcp)?.solve(phi, branch)?;
-        Ok(self.user_solution(&sol, seed))
-    }
-
-    /// IK for all 8 branches at `phi`, in the order of [`Branch::ALL`].
-    pub fn ik_all(
-        &self,
-        tcp: &Pose,
-        phi: f64,
-        seed: Option<&Joints>,
-    ) -> Result<[RobotIkSolution; 8], RobotError> {
-        let all = self.ik_problem(tcp)?.solve_all(phi)?;
-        Ok(all.map(|s| self.user_solution(&s, seed)))
-    }
-
-    /// A model IK solution in the user's joint space, representatives chosen near `seed`.
-    #[must_use]
-    pub fn user_solution(
-        &self,
-        sol: &crate::ik::IkSolution,
-        seed: Option<&Joints>,
-    ) -> RobotIkSolution {
-        let user = self.to_user(&sol.joints);
-        let (joints, limits) = self.representatives(&user, seed);
-        RobotIkSolution {
-            joints,
-            limits,
-            wrist_aligned: sol.wrist_aligned,
-        }
-    }
-
-    /// Per joint, the 2π-representative of `q` within the limits nearest `seed` (default
-    /// 0); a joint with none keeps the representative nearest the seed and is reported
-    /// (the first such joint) in [`Limits::Outside`].
-    #[must_use]
-    pub fn representatives(&self, q: &Joints, seed: Option<&Joints>) -> (Joints, Limits) {
-        let mut out = [0.0; 7];
-        let mut limits = Limits::Within;
-        for j in 0..7 {
-            let s = seed.map_or(0.0, |s| s.as_vector()[j]);
-            out[j] = match representative_near(q.as_vector()[j], s, self.limits[j]) {
-                Some(v) => v,
-                None => {
-                    if limits == Limits::Within {
-                        limits = Limits::Outside { joint: j + 1 };
-                    }
-                    continue_from(q.as_vector()[j], s)
-                }
-            };
-        }
-        (Joints::new_unchecked(out), limits)
-    }
-
-    /// [`Self::representatives`] as a `Result`: the first joint with no representative
-    /// within its limits is an error naming it.
-    pub fn representative_within_limits(
-        &self,
-        q: &Joints,
-        seed: Option<&Joints>,
-    ) -> Result<Joints, RobotError> {
-        let (joints, limits) = self.representatives(q, seed);
-        match limits {
-            Limits::Within => Ok(joints),
-            Limits::Outside { joint } => {
-                let l = self.limits[joint - 1].unwrap_or(JointLimit::FREE);
-                Err(RobotError::OutsideLimits {
-                    joint,
-                    value: q.as_vector()[joint - 1],
-                    min: l.min(),
-                    max: l.max(),
-                })
-            }
-        }
-    }
-
-    /// The continuity step of a path: each joint's 2π-representative of `q` nearest `prev`
-    /// (so no joint moves more than π), then the limits checked on it. `sample` is used in
-    /// the error.
-    pub fn continue_joints(
-        &self,
-        q: &Joints,
-        prev: &Joints,
-        sample: usize,
-    ) -> Result<Joints, RobotError> {
-        let mut out = [0.0; 7];
-        for j in 0..7 {
-            let v = continue_from(q.as_vector()[j], prev.as_vector()[j]);
-            if let Some(l) = self.limits[j] {
-                if !(v >= l.min() && v <= l.max()) {
-                    return Err(RobotError::PathOutsideLimits {
-                        sample,
-                        joint: j + 1,
-                        value: v,
-                        min: l.min(),
-                        max: l.max(),
-                    });
-                }
-            }
-            out[j] = v;
-        }
-        Ok(Joints::new_unchecked(out))
-    }
-
-    /// A continuous joint path in the user's space from any 2π-representatives (e.g. the
-    /// resolver's wrapped model joints mapped by [`Self::to_user`]): sample 0 is the
-    /// representative within the limits nearest `seed` (default 0), every later sample the
-    /// one nearest its predecessor ([`Self::continue_joints`]).
-    pub fn continuous_path(
-        &self,
-        path: &[Joints],
-        seed: Option<&Joints>,
-    ) -> Result<Vec<Joints>, RobotError> {
-        let mut out = Vec::with_capacity(path.len());
-        let Some(first) = path.first() else {
-            return Ok(out);
-        };
-        let mut prev = self
-            .representative_within_limits(first, seed)
-            .map_err(|e| match e {
-                RobotError::OutsideLimits {
-                    joint,
-                    value,
-                    min,
-                    max,
-                } => RobotError::PathOutsideLimits {
-                    sample: 0,
-                    joint,
-                    value,
-                    min,
-                    max,
-                },
-                other => other,
-            })?;
-        out.push(prev);
-        for (i, q) in path.iter().enumerate().skip(1) {
-            prev = self.continue_joints(q, &prev, i)?;
-            out.push(prev);
-        }
-        Ok(out)
-    }
-
-    /// The way back: the user's joints → (TCP pose in the world, φ, branch), so that
-    /// [`Self::ik`] at (pose, φ, branch) gives the joints back (mod 2π).
-    pub fn recover(&self, q: &Joints) -> Result<RobotRecovered, RobotError> {
-        let r = crate::ik::recover(&self.arm, &self.to_model(q))?;
-        Ok(RobotRecovered {
-            tcp: self.tcp_pose(&r.pose),
-            phi: r.phi,
-            branch: r.branch,
-        })
-    }
-
-    /// The model's frames {1}..{7} in the world for the user's joints.
-    #[must_use]
-    pub fn frames_world(&self, q: &Joints) -> [crate::fk::Frame; 7] {
-        let mut f = frames(&self.arm, &self.to_model(q));
-        if !self.base_identity {
-            let b = Rigid::of(&self.base);
-            for fr in &mut f {
-                let t = b.then(&Rigid {
-                    r: fr.rotation,
-                    p: fr.origin,
-                });
-                fr.rotation = t.r;
-                fr.origin = t.p;
-            }
-        }
-        f
     }
 }
