@@ -74,6 +74,7 @@ use crate::robot::Robot;
 use serde::Deserialize;
 use std::path::Path;
 
+mod given;
 mod keys;
 mod raw;
 mod robot;
@@ -81,6 +82,7 @@ mod tables;
 mod trajectory;
 mod validate;
 
+pub use given::PathPoses;
 pub use keys::key_of_field;
 pub use raw::{
     RawCandidates, RawConfig, RawConstraints, RawDp, RawKind, RawOnline, RawOutput, RawQp,
@@ -125,6 +127,36 @@ fn robot(spec: &RobotSpec) -> Result<Robot> {
 pub fn load_robot(path: &Path) -> Result<Robot> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     parse_robot(&text).map_err(|e| keys::with_file(e, path))
+}
+
+/// The robot of a TOML file that is a robot file (`[robot]` alone: any other table is an
+/// error naming it) or a whole plan config (then validated as [`load`] does, every
+/// table). Stricter than [`load_robot`], which reads `[robot]` and ignores the rest.
+///
+/// ```
+/// let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+/// let robot = redres::config::load_robot_file(&dir.join("configs/case1.toml")).unwrap();
+/// assert_eq!(robot, redres::robot::Robot::paper());
+/// let e = redres::config::load_robot_file(&dir.join("Cargo.toml")).unwrap_err().to_string();
+/// assert!(e.contains(": unknown section (a robot file has only [robot]"), "{e}");
+/// ```
+pub fn load_robot_file(path: &Path) -> Result<Robot> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let table: toml::Table =
+        toml::from_str(&text).map_err(|e| keys::with_file(keys::parse_error(&text, &e), path))?;
+    if table.contains_key("trajectory") {
+        return Ok(load(path)?.robot);
+    }
+    if let Some(k) = table.keys().find(|k| k.as_str() != "robot") {
+        return Err(keys::with_file(
+            cfg(
+                k.as_str(),
+                "unknown section (a robot file has only [robot]; a plan config has [trajectory])",
+            ),
+            path,
+        ));
+    }
+    load_robot(path)
 }
 
 /// [`load_robot`] on text.

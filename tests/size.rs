@@ -1,5 +1,5 @@
-//! No source file of the library and binary (`src/`) is over [`MAX_LINES`] non-test lines
-//! (issue 20, "Size and shape").
+//! No source file of the library and binary (`src/`) nor of the Python crate
+//! (`python/src/`) is over [`MAX_LINES`] non-test lines (issue 20, "Size and shape").
 //!
 //! Non-test lines: every line of the file except the lines of its test modules. A test
 //! module is an attribute line `#[cfg(test)]` or `#[cfg(all(test, …))]` at the start of a
@@ -59,23 +59,42 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-#[test]
-fn no_source_file_is_over_600_non_test_lines() {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+/// The files under `dir` (relative to the crate) over [`MAX_LINES`] non-test lines, with
+/// their counts; at least `min_files` files must be there (the walk found the tree).
+fn files_over_the_limit(dir: &str, min_files: usize) -> Vec<String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
     let mut files = Vec::new();
-    rust_files(&src, &mut files);
-    assert!(files.len() > 50, "only {} files under src/", files.len());
-    let over: Vec<String> = files
+    rust_files(&root, &mut files);
+    assert!(
+        files.len() >= min_files,
+        "only {} files under {dir}/",
+        files.len()
+    );
+    files
         .iter()
         .filter(|p| p.file_name().is_some_and(|n| n != "tests.rs"))
         .filter_map(|p| {
             let n = non_test_lines(&std::fs::read_to_string(p).unwrap());
-            (n > MAX_LINES).then(|| format!("{}: {n}", p.strip_prefix(&src).unwrap().display()))
+            (n > MAX_LINES).then(|| format!("{}: {n}", p.strip_prefix(&root).unwrap().display()))
         })
-        .collect();
+        .collect()
+}
+
+#[test]
+fn no_source_file_is_over_600_non_test_lines() {
+    let over = files_over_the_limit("src", 50);
     assert!(
         over.is_empty(),
-        "files over {MAX_LINES} non-test lines: {over:?}"
+        "files of src/ over {MAX_LINES} non-test lines: {over:?}"
+    );
+}
+
+#[test]
+fn no_python_crate_file_is_over_600_non_test_lines() {
+    let over = files_over_the_limit("python/src", 8);
+    assert!(
+        over.is_empty(),
+        "files of python/src/ over {MAX_LINES} non-test lines: {over:?}"
     );
 }
 

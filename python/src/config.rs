@@ -1,19 +1,18 @@
 //! `redres.Config` and `redres.plan(arm, path, **settings)`: a config built from Python
-//! values (dicts mirroring the TOML tables, or their keys flat), converted to TOML values
-//! and read by the library's own parse and validation (`RawConfig::from_table`), so that
-//! it is checked by the same code and fails with the same errors as a file.
+//! values (dicts mirroring the TOML tables, or their keys flat; numpy poses), converted to
+//! TOML values and numbers here and checked by the library's config layer
+//! (`RawConfig::from_settings`, `with_path`, `validate`), so that it fails with a file's
+//! errors. Nothing is checked here but the Python types and shapes.
 
 use crate::arm::PyArm;
-use crate::convert::{pose_rows, PoseRow, BOTTOM_ROW_TOLERANCE};
+use crate::convert::{pose_rows, PoseRow};
 use crate::error::{value, BindError};
 use crate::plan::{run_plan, PyPlan};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
-use redres::config::{table_of_key, tables, Plan, RawConfig};
-use redres::path_csv::{timed_pose, Layout};
+use redres::config::{PathPoses, Plan, RawConfig};
 use redres::robot::Robot;
-use redres::trajectory::TimedPose;
 use std::path::PathBuf;
 
 /// A Python value as a TOML value, for the key `key` (named in errors).
@@ -78,117 +77,26 @@ fn table_of(d: &Bound<'_, PyDict>, key: &str) -> PyResult<toml::Table> {
     Ok(t)
 }
 
-/// Put `value` at `table.key`, refusing a key given twice.
-fn put(root: &mut toml::Table, table: &str, key: &str, v: toml::Value) -> PyResult<()> {
-    let t = root
-        .entry(table)
-        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-    let Some(t) = t.as_table_mut() else {
-        return Err(value(format!("{table}: expected a dict")).into());
-    };
-    if t.insert(key.to_string(), v).is_some() {
-        return Err(value(format!("{table}.{key}: given twice")).into());
-    }
-    Ok(())
-}
-
-/// The settings (table dicts, or keys by name) as the config's tables.
-pub fn settings_tables(settings: Option<&Bound<'_, PyDict>>) -> PyResult<toml::Table> {
-    let mut root = toml::Table::new();
-    let Some(settings) = settings else {
-        return Ok(root);
-    };
-    let names: Vec<&str> = tables().iter().map(|(t, _)| *t).collect();
-    for (k, v) in settings.iter() {
+/// The settings (tables as dicts, or keys by name) as TOML values, in order (`None`: the
+/// default, left out). The library sorts them into tables and checks them
+/// (`RawConfig::from_settings`).
+pub fn settings_list(settings: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, toml::Value)>> {
+    let mut out = Vec::new();
+    for (k, v) in settings.into_iter().flat_map(|s| s.iter()) {
         let k: String = k.extract()?;
-        if v.is_none() {
-            continue;
+        if !v.is_none() {
+            let v = to_toml(&v, &k)?;
+            out.push((k, v));
         }
-        if names.contains(&k.as_str()) {
-            let Ok(d) = v.cast::<PyDict>() else {
-                return Err(value(format!(
-                    "{k}: a table is a dict of its keys, got {}",
-                    v.get_type().name()?
-                ))
-                .into());
-            };
-            for (key, val) in table_of(d, &k)? {
-                put(&mut root, &k, &key, val)?;
-            }
-        } else if let Some(table) = table_of_key(&k) {
-            let val = to_toml(&v, &format!("{table}.{k}"))?;
-            put(&mut root, table, &k, val)?;
-        } else {
-            return Err(value(format!(
-                "{k}: unknown setting: not a table ({}) nor a key of one",
-                names.join(", ")
-            ))
-            .into());
-        }
-    }
-    Ok(root)
-}
-
-/// The rows of an (N, 4, 4) or (N, 6) pose array with their times, checked as the rows of
-/// a CSV path are ([`timed_pose`]).
-fn dense_rows(poses: &[PoseRow], times: &[f64]) -> PyResult<Vec<TimedPose>> {
-    let mut out: Vec<TimedPose> = Vec::with_capacity(poses.len());
-    for (i, (row, &t)) in poses.iter().zip(times).enumerate() {
-        let (layout, values) = match row {
-            PoseRow::Xyzrpy(v) => (
-                Layout::Rpy,
-                std::iter::once(t).chain(*v).collect::<Vec<_>>(),
-            ),
-            PoseRow::Matrix(m) => {
-                bottom_row(m, i)?;
-                let r = [m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]];
-                let p = [m[3], m[7], m[11]];
-                (
-                    Layout::Matrix,
-                    std::iter::once(t).chain(r).chain(p).collect(),
-                )
-            }
-        };
-        let row = timed_pose(layout, &values, out.last().map(|r| r.t))
-            .map_err(|e| value(format!("path[{i}]: {e}")))?;
-        out.push(row);
     }
     Ok(out)
 }
 
-fn bottom_row(m: &[f64; 16], i: usize) -> PyResult<()> {
-    let bottom = [m[12], m[13], m[14], m[15] - 1.0];
-    if bottom.iter().any(|d| !(d.abs() <= BOTTOM_ROW_TOLERANCE)) {
-        return Err(value(format!(
-            "path[{i}]: bottom row must be [0, 0, 0, 1] (within {BOTTOM_ROW_TOLERANCE:.0e}), got [{}, {}, {}, {}]",
-            m[12], m[13], m[14], m[15]
-        ))
-        .into());
-    }
-    Ok(())
-}
-
-/// A pose as the numbers of a TOML waypoint: 6, or 12 (row-major rotation, then x, y, z).
-fn waypoint(row: &PoseRow, i: usize) -> PyResult<toml::Value> {
-    let nums: Vec<f64> = match row {
-        PoseRow::Xyzrpy(v) => v.to_vec(),
-        PoseRow::Matrix(m) => {
-            bottom_row(m, i)?;
-            vec![
-                m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10], m[3], m[7], m[11],
-            ]
-        }
-    };
-    Ok(toml::Value::Array(
-        nums.into_iter().map(toml::Value::Float).collect(),
-    ))
-}
-
 /// `arm`: a `redres.Arm`, returned (the config takes it as its robot), or a dict of the
-/// `[robot]` keys, put into `root`.
+/// `[robot]` keys, put first into `settings` as the `robot` table.
 pub fn arm_input(
     arm: Option<&Bound<'_, PyAny>>,
-    root: &mut toml::Table,
+    settings: &mut Vec<(String, toml::Value)>,
 ) -> PyResult<Option<Robot>> {
     let Some(arm) = arm.filter(|a| !a.is_none()) else {
         return Ok(None);
@@ -202,93 +110,52 @@ pub fn arm_input(
             arm.get_type().name()?
         )));
     };
-    if root.contains_key("robot") {
-        return Err(value("robot: given twice (as `arm` and as `robot`)").into());
-    }
-    root.insert("robot".into(), toml::Value::Table(table_of(d, "robot")?));
+    settings.insert(
+        0,
+        ("robot".into(), toml::Value::Table(table_of(d, "robot")?)),
+    );
     Ok(None)
 }
 
-/// Validate a config from Python values (see [`PyConfig`]).
+/// `path`: N poses, (N, 4, 4) or (N, 6), as numbers (the library checks them).
+fn path_poses(path: &Bound<'_, PyAny>) -> PyResult<PathPoses> {
+    let rows = pose_rows(path, "path")?;
+    if !rows.batch {
+        return Err(value("path: expected N poses, shape (N, 4, 4) or (N, 6), got one").into());
+    }
+    let mut matrices = Vec::new();
+    let mut vectors = Vec::new();
+    for r in rows.rows {
+        match r {
+            PoseRow::Matrix(m) => matrices.push(m),
+            PoseRow::Xyzrpy(v) => vectors.push(v),
+        }
+    }
+    Ok(if matrices.is_empty() {
+        PathPoses::XyzRpy(vectors)
+    } else {
+        PathPoses::Matrix(matrices)
+    })
+}
+
+/// Validate a config from Python values (see [`PyConfig`]): converted here, checked by
+/// the library (`RawConfig::from_settings`, `with_path`, `with_robot`, `validate`).
 pub fn build(
     arm: Option<&Bound<'_, PyAny>>,
     path: Option<&Bound<'_, PyAny>>,
     settings: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Plan> {
-    let mut root = settings_tables(settings)?;
-    let robot = arm_input(arm, &mut root)?;
-    let mut poses = None;
-    if let Some(path) = path.filter(|p| !p.is_none()) {
-        let rows = pose_rows(path, "path")?;
-        if !rows.batch {
-            return Err(value("path: expected N poses, shape (N, 4, 4) or (N, 6), got one").into());
-        }
-        let tr = root
-            .entry("trajectory")
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-            .as_table_mut()
-            .ok_or_else(|| value("trajectory: expected a dict"))?;
-        let kind = tr
-            .get("kind")
-            .and_then(toml::Value::as_str)
-            .unwrap_or("csv");
-        if kind == "csv" {
-            // A dense path: the rows of a CSV file, given as numbers.
-            let n = rows.rows.len();
-            let times: Vec<f64> = match tr.remove("times") {
-                None => (0..n).map(|i| i as f64).collect(),
-                Some(v) => times_of(&v, n)?,
-            };
-            tr.insert("kind".into(), toml::Value::String("csv".into()));
-            poses = Some(dense_rows(&rows.rows, &times)?);
-        } else {
-            if tr.contains_key("waypoints") {
-                return Err(
-                    value("trajectory.waypoints: the path is given as `path`: give one").into(),
-                );
-            }
-            let wps = rows
-                .rows
-                .iter()
-                .enumerate()
-                .map(|(i, r)| waypoint(r, i))
-                .collect::<PyResult<Vec<_>>>()?;
-            tr.insert("waypoints".into(), toml::Value::Array(wps));
-        }
-    }
-    let mut raw = RawConfig::from_table(root).map_err(BindError::from)?;
+    let mut list = settings_list(settings)?;
+    let robot = arm_input(arm, &mut list)?;
+    let poses = path.filter(|p| !p.is_none()).map(path_poses).transpose()?;
+    let mut raw = RawConfig::from_settings(list).map_err(BindError::from)?;
     if let Some(p) = poses {
-        raw = raw.with_poses(p);
+        raw = raw.with_path(p).map_err(BindError::from)?;
     }
     if let Some(r) = robot {
         raw = raw.with_robot(r);
     }
     Ok(raw.validate().map_err(BindError::from)?)
-}
-
-/// `trajectory.times` for N poses: N finite numbers (their order is checked per row).
-fn times_of(v: &toml::Value, n: usize) -> PyResult<Vec<f64>> {
-    let wrong = || {
-        value(format!(
-            "trajectory.times: expected {n} numbers (s), one per pose of `path`"
-        ))
-    };
-    let a = v.as_array().ok_or_else(wrong)?;
-    if a.len() != n {
-        return Err(value(format!(
-            "trajectory.times: {} times for {n} poses of `path`",
-            a.len()
-        ))
-        .into());
-    }
-    a.iter()
-        .map(|x| {
-            x.as_float()
-                .or_else(|| x.as_integer().map(|i| i as f64))
-                .ok_or_else(wrong)
-        })
-        .collect::<Result<_, _>>()
-        .map_err(Into::into)
 }
 
 /// A validated planning config, built from Python values instead of a TOML file.
@@ -326,7 +193,7 @@ fn times_of(v: &toml::Value, n: usize) -> PyResult<Vec<f64>> {
 /// >>> redres.Config(path=poses, trvel=1)
 /// Traceback (most recent call last):
 /// ...
-/// redres.RedresError: trvel: unknown setting: not a table (robot, trajectory, candidates, weights, resolver, velocity, online, constraints, dp, qp, output) nor a key of one
+/// redres.RedresError: config trvel: unknown setting: not a table (robot, trajectory, candidates, weights, resolver, velocity, online, constraints, dp, qp, output) nor a key of one
 #[pyclass(name = "Config", module = "redres", frozen)]
 pub struct PyConfig {
     pub plan: Plan,

@@ -1,6 +1,7 @@
 //! Python bindings of redres: `redres.Arm`, `redres.plan`, `redres.plan_toml`,
-//! `redres.Config`, `redres.OnlineResolver`, `redres.Plan`, `redres.RedresError`. A thin layer: one binding per library entry point,
-//! conversions in [`convert`], errors in [`error`].
+//! `redres.Config`, `redres.OnlineResolver`, `redres.Plan`, `redres.RedresError`. A thin
+//! layer: one binding per library entry point, conversions in [`convert`], errors in
+//! [`error`]; settings and paths are checked by the library's config layer.
 
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 // As in the library: every unsafe operation in its own block with a `// SAFETY:` comment.

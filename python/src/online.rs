@@ -1,21 +1,17 @@
 //! `redres.OnlineResolver`: the online method as a stream, one pose in, the joints of an
-//! earlier pose out once the look-ahead is full (`redres::resolver::online::OnlineResolver`
-//! on the robot's model, with the robot's wrist poses and user joints, as `redres.plan`
-//! with ``method="online"`` runs it).
+//! earlier pose out once the look-ahead is full: the library's
+//! `config::RawConfig::online_resolver` (the settings checked as a config's) and
+//! `resolver::RobotOnlineResolver` (what `redres.plan` with ``method="online"`` runs).
 
-use crate::config::{arm_input, settings_tables};
+use crate::config::{arm_input, settings_list};
 use crate::convert::one_pose;
-use crate::error::{value, BindError, BindResult};
-use numpy::ndarray::{Array1, Array2};
+use crate::error::{value, BindError};
+use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use redres::config::RawConfig;
-use redres::resolver::online::OnlineResolver;
-use redres::resolver::ResolvedSample;
-use redres::robot::Robot;
-use redres::trajectory::{Sample, TimeScale};
-use redres::Joints;
+use redres::resolver::{ResolvedSample, RobotOnlineResolver};
 
 /// The online resolver as a stream of poses.
 ///
@@ -29,8 +25,10 @@ use redres::Joints;
 /// yaw]``) at time ``t`` (default: the pose's index, s) and returns the joints (7,) of
 /// the pose ``horizon - 1`` pushes earlier once the look-ahead is full, else ``None``.
 /// ``finish()`` returns the joints of the poses still waiting, (M, 7). The joints are
-/// those ``redres.plan(..., method="online")`` gives for the same poses and times, to the
-/// bit.
+/// those ``redres.plan(..., method="online")`` gives for the same sample poses and times
+/// (its ``Plan.poses`` and ``Plan.t``), to the bit. (A plan samples its path: at the rows
+/// of a dense path it gives them back only to ~1e-13, so streaming the rows themselves
+/// gives joints within the SQP's tolerance of the plan's, not its bits.)
 ///
 /// >>> import numpy as np, redres
 /// >>> r = redres.OnlineResolver(samples=20, horizon=5, count=360)
@@ -43,38 +41,21 @@ use redres::Joints;
 /// >>> redres.OnlineResolver(horizon=1)
 /// Traceback (most recent call last):
 /// ...
-/// redres.RedresError: config online.horizon = 1: must be ≥ 2 samples
+/// redres.RedresError: config online.horizon = 1: must be in 2..=100000 samples
 #[pyclass(name = "OnlineResolver", module = "redres")]
 pub struct PyOnlineResolver {
-    robot: Robot,
-    inner: OnlineResolver,
-    /// Poses pushed.
-    received: usize,
-    /// Samples emitted, and the last one's user joints (the next continues from them).
-    emitted: usize,
-    previous: Option<Joints>,
-    /// The last time pushed.
-    last_t: Option<f64>,
+    inner: RobotOnlineResolver,
 }
 
-impl PyOnlineResolver {
-    /// The user's joints of an emitted sample, continuous with the previous one (as
-    /// `robot::resolve` makes the offline path: the first within the limits nearest 0).
-    fn user_joints(&mut self, s: &ResolvedSample) -> BindResult<[f64; 7]> {
-        let user = self.robot.to_user(&Joints::try_new(s.joints)?);
-        let q = match &self.previous {
-            None => self
-                .robot
-                .continuous_path(&[user], None)?
-                .into_iter()
-                .next()
-                .ok_or_else(|| value("online: no joints emitted"))?,
-            Some(prev) => self.robot.continue_joints(&user, prev, self.emitted)?,
-        };
-        self.previous = Some(q);
-        self.emitted += 1;
-        Ok(q.to_array())
-    }
+/// Emitted samples' joints as an (M, 7) array.
+fn joint_rows<'py>(
+    py: Python<'py>,
+    samples: &[ResolvedSample],
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat: Vec<f64> = samples.iter().flat_map(|s| s.joints).collect();
+    Ok(Array2::from_shape_vec((samples.len(), 7), flat)
+        .map_err(|e| value(e.to_string()))?
+        .into_pyarray(py))
 }
 
 #[pymethods]
@@ -86,44 +67,14 @@ impl PyOnlineResolver {
         samples: Option<usize>,
         settings: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let mut root = settings_tables(settings)?;
-        if root.contains_key("trajectory") {
-            return Err(value(
-                "trajectory: the online resolver takes its poses from push() (give `samples`, the expected count, only)",
-            )
-            .into());
-        }
-        let resolver = root
-            .entry("resolver")
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        if let Some(t) = resolver.as_table_mut() {
-            t.entry("method")
-                .or_insert_with(|| toml::Value::String("online".into()));
-        }
-        let robot = arm_input(arm, &mut root)?;
-        let mut raw = RawConfig::from_table(root).map_err(BindError::from)?;
+        let mut list = settings_list(settings)?;
+        let robot = arm_input(arm, &mut list)?;
+        let mut raw = RawConfig::from_settings(list).map_err(BindError::from)?;
         if let Some(r) = robot {
             raw = raw.with_robot(r);
         }
-        let (robot, settings) = raw.validate_resolver().map_err(BindError::from)?;
-        if settings.method != redres::resolver::Method::Online {
-            return Err(value(format!(
-                "resolver.method = \"{}\": the OnlineResolver runs the online method",
-                settings.method.as_str()
-            ))
-            .into());
-        }
-        let n_ref = samples.unwrap_or(redres::config::DEFAULT_SAMPLES);
-        let inner = OnlineResolver::new(&robot.model_arm(), &settings, settings.online, n_ref)
-            .map_err(|e| BindError::from(redres::config::field_error_to_key(e)))?;
-        Ok(PyOnlineResolver {
-            robot,
-            inner,
-            received: 0,
-            emitted: 0,
-            previous: None,
-            last_t: None,
-        })
+        let inner = raw.online_resolver(samples).map_err(BindError::from)?;
+        Ok(PyOnlineResolver { inner })
     }
 
     /// push(pose, t=None) -> numpy.ndarray or None
@@ -138,64 +89,30 @@ impl PyOnlineResolver {
         t: Option<f64>,
     ) -> PyResult<Option<Bound<'py, PyArray1<f64>>>> {
         let pose = one_pose(pose, "pose")?;
-        let t = t.unwrap_or(self.received as f64);
-        if let Some(prev) = self.last_t {
-            if !(t > prev) {
-                return Err(value(format!(
-                    "t = {t}: must be after the previous pose's t = {prev} (times increase strictly)"
-                ))
-                .into());
-            }
-        }
-        // Only the pose and the time matter to the online method (no velocities).
-        let sample = Sample {
-            t,
-            xyz_rpy: pose.to_xyz_rpy(),
-            linear_velocity: [0.0; 3],
-            angular_velocity: [0.0; 3],
-            time_scale: TimeScale {
-                tau: t,
-                rate: 1.0,
-                acceleration: 0.0,
-            },
-            pose,
-        };
-        let wrist = redres::resolver::wrist_sample(&self.robot, &sample);
-        let index = self.received;
+        let index = self.inner.received();
+        let t = t.unwrap_or(index as f64);
+        let inner = &mut self.inner;
         let out = py
-            .detach(|| self.inner.push(wrist))
+            .detach(|| inner.push(t, pose))
             .map_err(|e| BindError::from(e).at(&format!("push #{index}")))?;
-        self.received += 1;
-        self.last_t = Some(t);
-        match out {
-            None => Ok(None),
-            Some(s) => {
-                let q = self.user_joints(&s)?;
-                Ok(Some(Array1::from_vec(q.to_vec()).into_pyarray(py)))
-            }
-        }
+        Ok(out.map(|s| PyArray1::from_slice(py, &s.joints)))
     }
 
     /// finish() -> numpy.ndarray
     ///
     /// No more poses: the joints of every pose still waiting, (M, 7).
     fn finish<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let inner = &mut self.inner;
         let rest = py
-            .detach(|| self.inner.finish())
+            .detach(|| inner.finish())
             .map_err(|e| BindError::from(e).at("finish"))?;
-        let mut flat = Vec::with_capacity(rest.len() * 7);
-        for s in &rest {
-            flat.extend(self.user_joints(s)?);
-        }
-        Ok(Array2::from_shape_vec((rest.len(), 7), flat)
-            .map_err(|e| value(e.to_string()))?
-            .into_pyarray(py))
+        joint_rows(py, &rest)
     }
 
     /// Poses pushed so far.
     #[getter]
     fn received(&self) -> usize {
-        self.received
+        self.inner.received()
     }
 
     /// The branch resolved on (fixed at the first pose), (g1, g2, g3).

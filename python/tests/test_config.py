@@ -4,6 +4,7 @@ same saved files, to the bit; the same errors; and redres.OnlineResolver against
 plan(method="online")."""
 
 import json
+import subprocess
 
 import numpy as np
 import pytest
@@ -167,22 +168,32 @@ def test_bad_input_names_the_key():
     assert py_error(kind="linear").startswith("config trajectory.waypoints: missing")
     assert py_error(waypoints=[[30, 20, 10, 0, 0, 0]] * 2).startswith("config trajectory.kind: missing")
     assert py_error().startswith("config trajectory: ")
-    assert py_error(path=p, trvel=1).startswith("trvel: unknown setting")
-    assert py_error(path=p, times=[0, 1]).startswith("trajectory.times: 2 times for 41 poses")
-    assert py_error(path=p, times=[0.0] * N).startswith("path[1]: time 0 s is not after")
+    assert py_error(path=p, trvel=1).startswith("config trvel: unknown setting")
+    assert py_error(path=p, times=[0, 1]) == "config trajectory.times: 2 times for the 41 poses of the path"
+    assert py_error(path=p, times=[0.0] * N).startswith("config path[1]: time 0 s is not after")
     assert py_error(path=p[:, :5]).startswith("path: expected shape")
-    assert py_error(path=p, file="x.csv").startswith("config trajectory.file: the poses are given")
+    assert py_error(path=p, file="x.csv").startswith("config trajectory.file: the path is given as poses")
     bad = np.array([redres.Arm.pose(r) for r in p])
     bad[3, 3, 3] = 2.0
-    assert py_error(path=bad).startswith("path[3]: bottom row must be [0, 0, 0, 1]")
-    assert py_error(path=p, kind="linear", waypoints=[[0] * 6] * 2).startswith("trajectory.waypoints: the path is given")
+    assert py_error(path=bad).startswith("config path[3]: bottom row must be [0, 0, 0, 1]")
+    assert py_error(path=p, kind="linear", waypoints=[[0] * 6] * 2).startswith("config trajectory.waypoints: the path is given as poses")
     assert py_error(arm={"geometry": [10, -1, 30, 20]}, path=p).startswith("config robot.geometry")
     assert py_error(arm=redres.Arm(), robot={"geometry": [10, 20, 30, 20]}, path=p) \
         .startswith("config robot: the robot is given twice")
     with pytest.raises(TypeError, match="arm: expected a redres.Arm"):
         redres.Config(arm=3, path=p)
-    with pytest.raises(TypeError, match="trajectory.times.0.: .*no TOML form"):
+    assert py_error(arm={"geometry": [10, 20, 30, 20]}, robot={"tool": [0, 0, 1, 0, 0, 0]}, path=p) \
+        == "config robot: given twice"
+    assert py_error(path=p, weights={"travel": 1.0}, travel=2.0) == "config weights.travel: given twice"
+    assert py_error(path=p, weights=3).startswith("config weights: a table is a table (dict) of its keys")
+    with pytest.raises(TypeError, match=r"times\[0\]: .*no TOML form"):
         redres.Config(path=p, times=[object()] * N)
+
+
+def streamed(r, poses, ts):
+    """Push every pose; the joints emitted, then finish()'s."""
+    out = [r.push(pose, ti) for pose, ti in zip(poses, ts)]
+    return out, np.vstack([q for q in out if q is not None] + [r.finish()])
 
 
 def test_online_resolver_streams_what_plan_online_gives():
@@ -192,28 +203,100 @@ def test_online_resolver_streams_what_plan_online_gives():
     settings = dict(count=360, horizon=8)
     offline = redres.plan(arm, T, times=t, method="online", **settings)
     assert offline.summary["method"] == "online"
+    # The plan's samples (its poses and times) stream to its joints, to the bit.
     r = redres.OnlineResolver(arm, samples=N, **settings)
-    out = [r.push(pose, ti) for pose, ti in zip(T, t)]
-    assert all(q is None for q in out[:7]) and all(q is not None for q in out[7:])
-    streamed = np.vstack([q for q in out if q is not None] + [r.finish()])
-    assert streamed.shape == (N, 7)
-    assert np.array_equal(streamed, offline.q)
-    # The planned sample poses stream to the same joints too.
-    r = redres.OnlineResolver(arm, samples=N, **settings)
-    again = [r.push(pose, ti) for pose, ti in zip(offline.poses, offline.t)]
-    assert np.array_equal(np.vstack([q for q in again if q is not None] + [r.finish()]), offline.q)
+    out, q = streamed(r, offline.poses, offline.t)
+    assert all(x is None for x in out[:7]) and all(x is not None for x in out[7:])
+    assert q.shape == (N, 7) and r.received == N
+    assert np.array_equal(q, offline.q)
+    # The rows themselves: the plan samples its path at them, which gives them back only
+    # to ~1e-13 mm (interpolation), and the SQP stops within its tolerance (qp.tolerance,
+    # 1e-7 rad by default), so the joints agree to that and not to the bit.
+    assert not np.array_equal(offline.poses, T) and np.abs(offline.poses - T).max() < 1e-11
+    _, q_rows = streamed(redres.OnlineResolver(arm, samples=N, **settings), T, t)
+    assert np.abs(q_rows - offline.q).max() < 1e-6
 
 
 def test_online_resolver_refuses_bad_input():
-    with pytest.raises(redres.RedresError, match="trajectory: the online resolver takes"):
+    with pytest.raises(redres.RedresError, match="config trajectory: an online resolver takes its poses one by one"):
         redres.OnlineResolver(kind="linear")
-    with pytest.raises(redres.RedresError, match="resolver.method = \"position\""):
+    with pytest.raises(redres.RedresError, match="config resolver.method: \"position\": an online resolver runs the online method"):
         redres.OnlineResolver(method="position")
     with pytest.raises(redres.RedresError, match="config candidates.count = 0"):
         redres.OnlineResolver(count=0)
     r = redres.OnlineResolver(count=360, horizon=3)
     r.push([30, 20, 10, 0, 0.6, 0.4], 1.0)
-    with pytest.raises(redres.RedresError, match="t = 1: must be after"):
+    with pytest.raises(redres.RedresError, match=r"push #1: Sample::t\[1\] = 1 after 1: times must increase strictly"):
         r.push([30, 20, 10, 0, 0.6, 0.4], 1.0)
     with pytest.raises(redres.RedresError, match="pose: expected shape"):
         r.push([30, 20, 10], 2.0)
+
+
+def cli(*args):
+    """The CLI of this checkout (cargo builds it if needed, as in test_plan.py)."""
+    return subprocess.run(["cargo", "run", "--release", "--quiet", "--bin", "redres", "--", *args],
+                          cwd=REPO, capture_output=True, text=True)
+
+
+def cli_error(cfg, out):
+    r = cli("plan", str(cfg), "--out", str(out), "--no-figures")
+    assert r.returncode == 2, r
+    assert r.stderr.startswith("error: ") and r.stderr.count("\n") == 1, r.stderr
+    return r.stderr[len("error: "):-1]
+
+
+def test_a_bad_setting_is_the_cli_s_message_on_every_route(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(f'[trajectory]\nkind = "linear"\n{WPS}\n\n[weights]\ntravel = -1.0\n')
+    msg = cli_error(cfg, tmp_path / "out")
+    with pytest.raises(redres.RedresError) as e:
+        redres.plan(cfg)
+    assert str(e.value) == msg  # the file from Python: the CLI's line, to the byte
+    assert msg.startswith(f"config {cfg}: line 6: weights.travel = -1")
+    # From Python values: the same message without the file and line (there are none).
+    wps = [[30, 20, 10, 0, 0.6, 0.4], [30, 10, 10, 0.6, 0.4, 1.2]]
+    p = py_error(kind="linear", waypoints=wps, travel=-1.0)
+    assert p == msg.replace(f"{cfg}: line 6: ", "")
+    assert py_error(path=np.array(wps), kind="linear", weights={"travel": -1}) == p
+
+
+def test_a_path_out_of_reach_fails_alike_on_every_route(tmp_path):
+    """An error of the run (no file, no line) is the same message on every route."""
+    far = [[30, 20, 10, 0, 0.6, 0.4], [300, 10, 10, 0.6, 0.4, 1.2]]
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(f'[trajectory]\nkind = "linear"\nwaypoints = {far}\nsamples = 11\n\n{SMALL}')
+    msg = cli_error(cfg, tmp_path / "out")
+    assert "reach" in msg, msg
+    routes = [lambda: redres.plan(cfg), lambda: redres.plan_toml(cfg.read_text()),
+              lambda: redres.plan(kind="linear", waypoints=far, samples=11, count=360),
+              lambda: redres.plan(None, np.array(far), kind="linear", samples=11, count=360)]
+    for run in routes:
+        with pytest.raises(redres.RedresError) as e:
+            run()
+        assert str(e.value) == msg
+
+
+def test_a_bad_dense_row_is_the_csv_row_s_problem(tmp_path):
+    t, p = times(), poses6()
+    t[5] = t[4]
+    (tmp_path / "path.csv").write_text(csv_text(t, p, "t,x,y,z,roll,pitch,yaw"))
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(f'[trajectory]\nkind = "csv"\nfile = "path.csv"\n\n{SMALL}')
+    msg = cli_error(cfg, tmp_path / "out")
+    py = py_error(path=p, times=t)
+    assert py.startswith("config path[5]: time ")
+    problem = py[len("config path[5]: "):]
+    assert msg.endswith(f": {problem}") and "line 7" in msg, (msg, py)
+
+
+def test_online_resolver_with_a_robot_dict_and_identity_frames():
+    t, p = times(), poses6()
+    offline = redres.plan(path=p, times=t, method="online", count=360, horizon=6)
+    r = redres.OnlineResolver({"geometry": [10, 20, 30, 20]}, samples=N, count=360, horizon=6)
+    _, q = streamed(r, offline.poses, offline.t)
+    assert r.received == N and r.branch == offline.branch
+    assert np.array_equal(q, offline.q)
+    with pytest.raises(redres.RedresError, match=r"OnlineResolver::n_ref = 1: must be ≥ 2"):
+        redres.OnlineResolver(samples=1)
+    with pytest.raises(redres.RedresError, match="config robot.geometry"):
+        redres.OnlineResolver({"geometry": [10, -20, 30, 20]})

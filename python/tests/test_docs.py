@@ -3,6 +3,7 @@
 import doctest
 
 import numpy as np
+import pytest
 
 import redres
 
@@ -54,16 +55,21 @@ def test_stubs_cover_the_runtime():
         assert members <= classes[cls], (cls, members - classes[cls])
 
 
-def test_readme_example_runs(tmp_path, monkeypatch):
-    """The Python block of python/README.md runs as written (from a directory with configs/)."""
+@pytest.mark.parametrize("readme", ["python/README.md", "README.md"])
+def test_readme_example_runs(tmp_path, monkeypatch, readme):
+    """The Python block of python/README.md and of README.md's Python section runs as
+    written (from a directory with configs/)."""
     import re
 
     from conftest import REPO
 
-    text = (REPO / "python" / "README.md").read_text()
+    text = (REPO / readme).read_text()
     blocks = re.findall(r"```python\n(.*?)```", text, re.S)
     assert len(blocks) == 1
     (tmp_path / "configs").symlink_to(REPO / "configs")
     monkeypatch.chdir(tmp_path)
-    exec(compile(blocks[0], "README.md", "exec"), {})
+    scope = {}
+    exec(compile(blocks[0], readme, "exec"), scope)
     assert (tmp_path / "out" / "case3" / "trajectory.csv").is_file()
+    # The numpy plan and the stream ran, with the shapes the comments say.
+    assert scope["p"].q.shape == (201, 7) and scope["q"].shape == (41, 7)

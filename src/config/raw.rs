@@ -26,7 +26,7 @@ pub enum RawKind {
 }
 
 /// `[trajectory]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawTrajectory {
     /// Interpolation, or `"csv"` (required).

@@ -1,15 +1,13 @@
 //! A config from tables built in code (the Python package's `redres.Config`), through the
-//! same parse and validation as a file, plus what a file cannot hold: dense poses given as
-//! numbers and a robot given as a [`Robot`].
+//! same parse and validation as a file; the tables and their keys.
 
+use super::cfg;
 use super::raw::{
     RawCandidates, RawConfig, RawConstraints, RawDp, RawOnline, RawOutput, RawQp, RawResolver,
     RawTrajectory, RawVelocity, RawWeights,
 };
-use crate::error::{Error, Result};
 use super::robot::RobotSpec;
-use crate::robot::Robot;
-use crate::trajectory::TimedPose;
+use crate::error::{Error, Result};
 use serde::de::{self, Deserialize, Deserializer, Visitor};
 
 impl RawConfig {
@@ -40,20 +38,70 @@ impl RawConfig {
         Ok(raw)
     }
 
-    /// The path as dense timed poses (rows joined by straight lines + slerp, as a CSV file
-    /// is), for `kind = "csv"` without `file`: e.g. numbers checked row by row with
-    /// [`crate::path_csv::timed_pose`], as a CSV file's rows are.
-    #[must_use]
-    pub fn with_poses(mut self, poses: Vec<TimedPose>) -> Self {
-        self.poses = Some(poses);
-        self
-    }
-
-    /// This robot instead of a `[robot]` table (which must then be absent or empty).
-    #[must_use]
-    pub fn with_robot(mut self, robot: Robot) -> Self {
-        self.robot_given = Some(robot);
-        self
+    /// A config from settings in any order, each a table (`("weights", {travel = 0.01})`)
+    /// or a key of one by its name alone (`("travel", 0.01)`: no key name is in two
+    /// tables, [`table_of_key`]), then [`Self::from_table`]. A name that is neither, a key
+    /// given twice (by its table and by its name) or a table given twice is an error
+    /// naming it.
+    ///
+    /// ```
+    /// use redres::config::RawConfig;
+    /// use toml::Value;
+    /// let s = |k: &str, v: Value| (k.to_string(), v);
+    /// let weights: toml::Table = toml::from_str("travel = 0.5").unwrap();
+    /// let raw = RawConfig::from_settings([s("weights", Value::Table(weights.clone())), s("count", Value::Integer(360))]).unwrap();
+    /// assert_eq!((raw.weights.travel, raw.candidates.count), (Some(0.5), Some(360)));
+    /// let e = RawConfig::from_settings([s("weights", Value::Table(weights)), s("travel", Value::Float(1.0))]);
+    /// assert_eq!(e.unwrap_err().to_string(), "config weights.travel: given twice");
+    /// let e = RawConfig::from_settings([s("trvel", Value::Float(1.0))]).unwrap_err().to_string();
+    /// assert!(e.starts_with("config trvel: unknown setting: not a table (robot, trajectory, "), "{e}");
+    /// ```
+    pub fn from_settings(
+        settings: impl IntoIterator<Item = (String, toml::Value)>,
+    ) -> Result<Self> {
+        let all = tables();
+        let mut root = toml::Table::new();
+        let mut whole: Vec<String> = Vec::new();
+        for (name, value) in settings {
+            let entries = if all.iter().any(|(t, _)| *t == name) {
+                if whole.contains(&name) {
+                    return Err(cfg(name, "given twice"));
+                }
+                whole.push(name.clone());
+                let toml::Value::Table(t) = value else {
+                    return Err(cfg(
+                        name,
+                        format!(
+                            "a table is a table (dict) of its keys, got a {}",
+                            value.type_str()
+                        ),
+                    ));
+                };
+                t.into_iter().map(|(k, v)| (name.clone(), k, v)).collect()
+            } else if let Some(table) = table_of_key(&name) {
+                vec![(table.to_string(), name, value)]
+            } else {
+                let names: Vec<&str> = all.iter().map(|(t, _)| *t).collect();
+                return Err(cfg(
+                    name,
+                    format!(
+                        "unknown setting: not a table ({}) nor a key of one",
+                        names.join(", ")
+                    ),
+                ));
+            };
+            for (table, key, v) in entries {
+                let t = root
+                    .entry(table.clone())
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+                if let toml::Value::Table(t) = t {
+                    if t.insert(key.clone(), v).is_some() {
+                        return Err(cfg(format!("{table}.{key}"), "given twice"));
+                    }
+                }
+            }
+        }
+        Self::from_table(root)
     }
 }
 

@@ -48,41 +48,39 @@ pub(super) fn trajectory(
     let timing = tr.timing.unwrap_or_default();
     let trajectory = match kind {
         RawKind::Csv => {
+            let from = if poses.is_some() { "the path given" } else { "`file`" };
             if tr.waypoints.is_some() || tr.times.is_some() || tr.duration.is_some() {
                 return Err(cfg(
                     "trajectory",
-                    "kind = \"csv\" takes its poses and times from `file`: no `waypoints`, `times` or `duration`",
+                    format!("kind = \"csv\" takes its poses and times from {from}: no `waypoints`, `times` or `duration`"),
                 ));
             }
-            if let Some(rows) = poses {
-                if tr.file.is_some() {
-                    return Err(cfg(
-                        "trajectory.file",
-                        "the poses are given in code: no `file`",
-                    ));
+            match poses {
+                Some(rows) => {
+                    if tr.file.is_some() {
+                        return Err(cfg("trajectory.file", "the path is given as poses: no `file`"));
+                    }
+                    Trajectory::from_poses(&rows).map_err(|e| match e {
+                        Error::Trajectory(te) => cfg("path", te.to_string()),
+                        e => e,
+                    })?
                 }
-                Trajectory::from_poses(&rows).map_err(|e| match &e {
-                    Error::Trajectory(te) => match te.row() {
-                        Some(r) => cfg("trajectory.poses", format!("(row {r}): {te}")),
-                        None => cfg("trajectory.poses", te.to_string()),
-                    },
-                    _ => e,
-                })?
-            } else {
-            let Some(file) = tr.file.as_deref() else {
-                return Err(missing(
-                    "trajectory.file",
-                    "missing: kind = \"csv\" needs `file = \"path.csv\"`",
-                ));
-            };
-            csv_path(&resolve_file(base_dir, file))?
+                None => {
+                    let Some(file) = tr.file.as_deref() else {
+                        return Err(missing(
+                            "trajectory.file",
+                            "missing: kind = \"csv\" needs `file = \"path.csv\"`",
+                        ));
+                    };
+                    csv_path(&resolve_file(base_dir, file))?
+                }
             }
         }
         kind => {
             if poses.is_some() {
                 return Err(cfg(
                     "trajectory.kind",
-                    "dense poses given in code make a kind = \"csv\" path",
+                    "dense timed poses make a kind = \"csv\" path",
                 ));
             }
             if tr.file.is_some() {

@@ -34,6 +34,7 @@ pub mod online;
 mod position;
 pub mod qp;
 mod robot;
+mod robot_online;
 mod settings;
 pub mod velocity;
 mod verify;
@@ -48,6 +49,7 @@ pub use field::SettingField;
 pub use online::{OnlineReport, OnlineSettings};
 pub use qp::QpReport;
 pub use robot::{model_resolution, resolve, wrist_sample};
+pub use robot_online::RobotOnlineResolver;
 pub use settings::{
     BranchChoice, HoldTheta2, Method, QpSettings, ResolverSettings, ResolverSettingsBuilder,
 };

@@ -2,21 +2,23 @@
 //! [`redres::robot::Robot`] (the paper's arm with base, tool, joint conventions and limits),
 //! one method per library entry point (`Robot::fk`, `Robot::jacobian_tcp`, `Robot::ik`,
 //! `Robot::recover`, `ik::feasible_phi` and `singularity::predict` on the wrist pose,
-//! `urdf::robot_to_urdf`).
+//! `urdf::robot_to_urdf`). The class and its methods are here; the work of the larger
+//! ones is in concept modules: [`build`] (the constructor), [`solve`] (IK) and
+//! [`phi_sets`] (feasible and singular φ).
 
-use crate::convert::{
-    branch as parse_branch, branch_tuple, f64_array, joint_rows, joints, one_pose, pose_matrix,
-    pose_rows, scalar, PoseRow,
-};
-use crate::error::{value, BindError, BindResult};
+mod build;
+mod phi_sets;
+mod solve;
+
+use crate::convert::{branch_tuple, joint_rows, joints, one_pose, pose_matrix};
+use crate::error::{value, BindError};
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use rayon::prelude::*;
-use redres::robot::{Limits, Robot, RobotError, RobotIkSolution};
-use redres::{ik, jacobian, singularity, Arm, Branch, Geometry, JointLimit, Joints, Pose, Sign};
-use std::path::{Path, PathBuf};
+use redres::robot::Robot;
+use redres::{jacobian, Arm, Branch, Pose};
+use std::path::PathBuf;
 
 /// The arm: link lengths d1..d4 (mm), where it stands (base), what it holds (tool), the
 /// user's joint zeros and directions, and joint limits.
@@ -86,175 +88,10 @@ impl PyArm {
     }
 }
 
-/// `ik_batch`'s result: joints (N, 7) and ok (N,).
-type BatchOut<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>);
-
 /// `recover`'s result: T, phi, branch.
 type RecoverOut<'py> = (Bound<'py, PyAny>, f64, (i8, i8, i8));
 
-/// A solution whose joints all fit their limits, or the error naming the first that does
-/// not.
-fn within_limits(robot: &Robot, sol: RobotIkSolution) -> BindResult<[f64; 7]> {
-    match sol.limits {
-        Limits::Within => Ok(sol.joints.to_array()),
-        Limits::Outside { joint } => {
-            let l = robot.limits()[joint - 1].unwrap_or(JointLimit::FREE);
-            Err(RobotError::OutsideLimits {
-                joint,
-                value: sol.joints.to_array()[joint - 1],
-                min: l.min(),
-                max: l.max(),
-            }
-            .into())
-        }
-    }
-}
-
-/// One IK solve from plain data: what `ik` and every row of `ik_batch` run.
-fn solve_row(
-    robot: &Robot,
-    pose: &PoseRow,
-    phi: f64,
-    br: Branch,
-    seed: Option<&Joints>,
-) -> BindResult<[f64; 7]> {
-    let pose = pose.to_pose()?;
-    let sol = robot.ik(&pose, phi, br, seed)?;
-    within_limits(robot, sol)
-}
-
-/// One limit from a row `[min, max]`: `[-inf, inf]` is continuous (`None`).
-fn limit_of(j: usize, lo: f64, hi: f64) -> BindResult<Option<JointLimit>> {
-    if lo == f64::NEG_INFINITY && hi == f64::INFINITY {
-        return Ok(None);
-    }
-    Ok(Some(JointLimit::new_any(j + 1, lo, hi)?))
-}
-
-/// `limits`: a list of 7 entries (`None` or `[min, max]`), or a (7, 2) array.
-fn limits_from(obj: &Bound<'_, PyAny>) -> PyResult<[Option<JointLimit>; 7]> {
-    let mut lim = [None; 7];
-    let is_array = obj.cast::<numpy::PyUntypedArray>().is_ok();
-    if !is_array {
-        if let Ok(items) = obj.extract::<Vec<Bound<'_, PyAny>>>() {
-            if items.len() != 7 {
-                return Err(value(format!(
-                    "limits: expected 7 entries ([min, max] or None per joint), got {}",
-                    items.len()
-                ))
-                .into());
-            }
-            for (j, (item, slot)) in items.iter().zip(lim.iter_mut()).enumerate() {
-                if item.is_none() {
-                    continue;
-                }
-                let a = f64_array(item, &format!("limits[{j}]"))?;
-                let [lo, hi] = a.data.as_slice() else {
-                    return Err(value(format!(
-                        "limits[{j}]: expected [min, max] or None, got shape {:?}",
-                        a.shape
-                    ))
-                    .into());
-                };
-                *slot = limit_of(j, *lo, *hi)?;
-            }
-            return Ok(lim);
-        }
-    }
-    let a = f64_array(obj, "limits")?;
-    if a.shape != [7, 2] {
-        return Err(value(format!(
-            "limits: expected shape (7, 2) ([min, max] per joint, rad), got {:?}",
-            a.shape
-        ))
-        .into());
-    }
-    for (j, slot) in lim.iter_mut().enumerate() {
-        *slot = limit_of(j, a.data[2 * j], a.data[2 * j + 1])?;
-    }
-    Ok(lim)
-}
-
-/// Seven numbers (`what`: offsets, seed).
-fn seven(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 7]> {
-    let a = f64_array(obj, what)?;
-    <[f64; 7]>::try_from(a.data.as_slice())
-        .ok()
-        .filter(|_| a.shape.len() == 1)
-        .ok_or_else(|| {
-            value(format!(
-                "{what}: expected 7 numbers, got shape {:?}",
-                a.shape
-            ))
-            .into()
-        })
-}
-
-/// Seven joint directions, each 1 or -1.
-fn directions(obj: &Bound<'_, PyAny>) -> PyResult<[Sign; 7]> {
-    let v = seven(obj, "joint_directions")?;
-    let mut out = [Sign::Pos; 7];
-    for (j, (&d, slot)) in v.iter().zip(out.iter_mut()).enumerate() {
-        *slot = if d == 1.0 {
-            Sign::Pos
-        } else if d == -1.0 {
-            Sign::Neg
-        } else {
-            return Err(value(format!(
-                "joint_directions[{j}] = {d}: a direction is 1 or -1"
-            ))
-            .into());
-        };
-    }
-    Ok(out)
-}
-
-/// The wrist pose (frame {7} in frame {0}) of a TCP pose in the world.
-fn wrist_of(robot: &Robot, obj: &Bound<'_, PyAny>) -> PyResult<Pose> {
-    let tcp = one_pose(obj, "T")?;
-    Ok(robot.wrist_pose(&tcp))
-}
-
-/// A config error in the library's form (`config FILE: line N: KEY: REASON`).
-fn config_error(file: &Path, line: Option<usize>, key: &str, reason: String) -> redres::Error {
-    redres::Error::Config {
-        file: Some(file.to_path_buf()),
-        line,
-        key: key.to_string(),
-        reason,
-    }
-}
-
-/// The `[robot]` table of the TOML file at `path` (a robot file, or a whole plan config)
-/// as a robot: geometry, base, tool, joint conventions and limits.
-fn robot_from_toml(path: &Path) -> BindResult<Robot> {
-    let text = std::fs::read_to_string(path).map_err(|e| redres::Error::Io {
-        path: path.to_path_buf(),
-        source: e,
-    })?;
-    let table: toml::Table = toml::from_str(&text).map_err(|e| {
-        let line = e
-            .span()
-            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-        config_error(path, line, "<file>", e.message().replace('\n', " "))
-    })?;
-    if table.contains_key("trajectory") {
-        // A plan config: the library's own validation, all of it.
-        return Ok(redres::config::load(path)?.robot);
-    }
-    if let Some(k) = table.keys().find(|k| k.as_str() != "robot") {
-        return Err(config_error(
-            path,
-            None,
-            k,
-            "unknown section (a robot file has only [robot]; a plan config has [trajectory])"
-                .into(),
-        )
-        .into());
-    }
-    Ok(redres::config::load_robot(path)?)
-}
-
+/// Poses as one (4, 4) array, or (N, 4, 4) for a batch.
 fn matrices<'py>(
     py: Python<'py>,
     mats: Vec<[f64; 16]>,
@@ -272,6 +109,7 @@ fn matrices<'py>(
     }
 }
 
+/// Rows of 7 numbers (flat) as an (N, 7) array.
 fn rows7<'py>(py: Python<'py>, flat: Vec<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let n = flat.len() / 7;
     Ok(Array2::from_shape_vec((n, 7), flat)
@@ -279,6 +117,7 @@ fn rows7<'py>(py: Python<'py>, flat: Vec<f64>) -> PyResult<Bound<'py, PyArray2<f
         .into_pyarray(py))
 }
 
+/// `what[i]` in a batch, `what` alone otherwise.
 fn where_(batch: bool, what: &str, i: usize) -> String {
     if batch {
         format!("{what}[{i}]")
@@ -300,39 +139,16 @@ impl PyArm {
         joint_directions: Option<&Bound<'_, PyAny>>,
         limits: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let g = match given(geometry) {
-            None => Geometry::PAPER,
-            Some(obj) => {
-                let a = f64_array(obj, "geometry")?;
-                if a.shape.len() != 1 {
-                    return Err(value(format!(
-                        "geometry: expected 4 numbers [d1, d2, d3, d4], got shape {:?}",
-                        a.shape
-                    ))
-                    .into());
-                }
-                Geometry::from_slice(&a.data).map_err(BindError::from)?
-            }
-        };
-        let mut robot = Robot::new(g);
-        if let Some(t) = given(tool) {
-            robot = robot.with_tool(one_pose(t, "tool")?);
-        }
-        if let Some(b) = given(base) {
-            robot = robot.with_base(one_pose(b, "base")?);
-        }
-        if let Some(o) = given(joint_offsets) {
-            robot = robot
-                .with_joint_offsets(seven(o, "joint_offsets")?)
-                .map_err(BindError::from)?;
-        }
-        if let Some(d) = given(joint_directions) {
-            robot = robot.with_joint_directions(directions(d)?);
-        }
-        if let Some(l) = given(limits) {
-            robot = robot.with_limits(limits_from(l)?);
-        }
-        Ok(PyArm { robot })
+        Ok(PyArm {
+            robot: build::robot(
+                geometry,
+                tool,
+                base,
+                joint_offsets,
+                joint_directions,
+                limits,
+            )?,
+        })
     }
 
     /// Arm.from_toml(path)
@@ -344,7 +160,7 @@ impl PyArm {
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyResult<Self> {
         Ok(PyArm {
-            robot: robot_from_toml(&path)?,
+            robot: redres::config::load_robot_file(&path).map_err(BindError::from)?,
         })
     }
 
@@ -531,21 +347,7 @@ impl PyArm {
         branch: Option<&Bound<'py, PyAny>>,
         seed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let rows = pose_rows(pose, "T")?;
-        let br = parse_branch(branch)?;
-        let phi = scalar(phi, "phi")?;
-        let seed = seed_of(seed)?;
-        match (rows.batch, rows.rows.first()) {
-            (false, Some(row)) => {
-                let q = solve_row(&self.robot, row, phi, br, seed.as_ref())?;
-                Ok(PyArray1::from_slice(py, &q))
-            }
-            _ => Err(value(format!(
-                "T: ik takes one pose, (4, 4) or (6,); use ik_batch for {} poses",
-                rows.rows.len()
-            ))
-            .into()),
-        }
+        solve::ik(&self.robot, py, pose, phi, branch, seed)
     }
 
     /// ik_all(T, phi, *, seed=None) -> (8, 7) array
@@ -561,19 +363,7 @@ impl PyArm {
         phi: &Bound<'py, PyAny>,
         seed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let pose = one_pose(pose, "T")?;
-        let phi = scalar(phi, "phi")?;
-        let seed = seed_of(seed)?;
-        let sols = self
-            .robot
-            .ik_all(&pose, phi, seed.as_ref())
-            .map_err(BindError::from)?;
-        rows7(
-            py,
-            sols.iter()
-                .flat_map(|s| within_limits(&self.robot, *s).unwrap_or([f64::NAN; 7]))
-                .collect(),
-        )
+        solve::ik_all(&self.robot, py, pose, phi, seed)
     }
 
     /// ik_batch(Ts, phis, branch=(1, 1, 1)) -> (Q, ok)
@@ -591,43 +381,8 @@ impl PyArm {
         poses: &Bound<'py, PyAny>,
         phis: &Bound<'py, PyAny>,
         branch: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<BatchOut<'py>> {
-        let rows = pose_rows(poses, "Ts")?;
-        if !rows.batch {
-            return Err(value(
-                "Ts: ik_batch takes a batch of poses, (N, 4, 4) or (N, 6); use ik for one pose",
-            )
-            .into());
-        }
-        let br = parse_branch(branch)?;
-        let n = rows.rows.len();
-        let phi_arr = f64_array(phis, "phis")?;
-        let phis: Vec<f64> = match (phi_arr.shape.as_slice(), phi_arr.data.as_slice()) {
-            ([], [one]) => vec![*one; n],
-            ([m], all) if *m == n => all.to_vec(),
-            (s, _) => {
-                return Err(value(format!(
-                    "phis: expected shape ({n},) to match Ts, or one number, got {s:?}"
-                ))
-                .into())
-            }
-        };
-        let robot = &self.robot;
-        let (q, ok) = py.detach(move || {
-            let mut q = vec![f64::NAN; n * 7];
-            let mut ok = vec![false; n];
-            q.par_chunks_mut(7)
-                .zip(ok.par_iter_mut())
-                .zip(rows.rows.par_iter().zip(phis.par_iter()))
-                .for_each(|((qrow, okv), (pose, &phi))| {
-                    if let Ok(sol) = solve_row(robot, pose, phi, br, None) {
-                        qrow.copy_from_slice(&sol);
-                        *okv = true;
-                    }
-                });
-            (q, ok)
-        });
-        Ok((rows7(py, q)?, Array1::from(ok).into_pyarray(py)))
+    ) -> PyResult<solve::BatchOut<'py>> {
+        solve::ik_batch(&self.robot, py, poses, phis, branch)
     }
 
     /// feasible_phi(T) -> list of (lo, hi)
@@ -638,9 +393,7 @@ impl PyArm {
     /// >>> [(round(a, 6), round(b, 6)) for a, b in redres.Arm().feasible_phi([30, 10, 10, 0.6, 0.4, 1.2])]
     /// [(-2.625241, 2.625241)]
     fn feasible_phi(&self, pose: &Bound<'_, PyAny>) -> PyResult<Vec<(f64, f64)>> {
-        let wrist = wrist_of(&self.robot, pose)?;
-        let f = ik::feasible_phi(self.robot.arm(), &wrist).map_err(BindError::from)?;
-        Ok(f.intervals().into_iter().map(|[a, b]| (a, b)).collect())
+        phi_sets::feasible_phi(&self.robot, pose)
     }
 
     /// singular_phis(T) -> list of dict
@@ -658,9 +411,7 @@ impl PyArm {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyList>> {
-        let wrist = wrist_of(&self.robot, pose)?;
-        let set = singularity::predict(self.robot.arm(), &wrist).map_err(BindError::from)?;
-        singular_list(py, &set)
+        phi_sets::singular_phis(&self.robot, py, pose)
     }
 
     /// singular_set(T) -> dict
@@ -672,13 +423,7 @@ impl PyArm {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let wrist = wrist_of(&self.robot, pose)?;
-        let set = singularity::predict(self.robot.arm(), &wrist).map_err(BindError::from)?;
-        let d = PyDict::new(py);
-        d.set_item("singular_phis", singular_list(py, &set)?)?;
-        let pc: Vec<u8> = set.pose_conditions.iter().map(|k| k.number()).collect();
-        d.set_item("pose_conditions", pc)?;
-        Ok(d)
+        phi_sets::singular_set(&self.robot, py, pose)
     }
 
     /// recover(q) -> (T, phi, branch)
@@ -734,34 +479,4 @@ impl PyArm {
         let p: Pose = one_pose(xyzrpy, "pose")?;
         matrices(py, vec![pose_matrix(&p)], false)
     }
-}
-
-/// An argument that was given and is not `None`.
-fn given<'a, 'py>(o: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, PyAny>> {
-    o.filter(|o| !o.is_none())
-}
-
-/// A seed for IK: 7 angles, rad.
-fn seed_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Joints>> {
-    match obj.filter(|o| !o.is_none()) {
-        None => Ok(None),
-        Some(o) => Ok(Some(joints(&seven(o, "seed")?).map_err(|e| e.at("seed"))?)),
-    }
-}
-
-fn singular_list<'py>(
-    py: Python<'py>,
-    set: &singularity::SingularSet,
-) -> PyResult<Bound<'py, PyList>> {
-    let out = PyList::empty(py);
-    for s in &set.singular_phis {
-        let d = PyDict::new(py);
-        d.set_item("phi", s.phi)?;
-        d.set_item("condition", s.condition.number())?;
-        d.set_item("type", s.singularity_type().as_str())?;
-        let brs: Vec<(i8, i8, i8)> = s.branches.iter().map(branch_tuple).collect();
-        d.set_item("branches", brs)?;
-        out.append(d)?;
-    }
-    Ok(out)
 }
