@@ -1,7 +1,7 @@
 //! The immutable arm model: link lengths d1..d4 and optional joint limits
 //! ([`JointLimit`], defined in [`crate::joints`]).
 
-use crate::error::{Error, Result};
+use crate::error::kinematics::{KinematicsError, Result};
 pub use crate::joints::JointLimit;
 use serde::{Deserialize, Serialize};
 
@@ -36,7 +36,7 @@ impl Geometry {
         let d = [d1, d2, d3, d4];
         for (i, &v) in d.iter().enumerate() {
             if !(v.is_finite() && v > 0.0 && v <= Self::MAX_LENGTH) {
-                return Err(Error::InvalidGeometry {
+                return Err(KinematicsError::InvalidGeometry {
                     index: i + 1,
                     value: v,
                 });
@@ -49,7 +49,7 @@ impl Geometry {
     pub fn from_slice(d: &[f64]) -> Result<Self> {
         match d {
             [d1, d2, d3, d4] => Self::new(*d1, *d2, *d3, *d4),
-            _ => Err(Error::WrongCount {
+            _ => Err(KinematicsError::WrongCount {
                 what: "geometry",
                 expected: "4 (d1,d2,d3,d4)",
                 got: d.len(),

@@ -3,7 +3,7 @@
 //! [`RawConfig::validate`] into domain types ([`Plan`]).
 //!
 //! This is the only module that knows the key names. The library below it names Rust
-//! fields in its errors ([`Error::InvalidSetting`], e.g. `ResolverSettings::grid`); this
+//! fields in its errors ([`ResolveError::InvalidSetting`](crate::resolver::ResolveError::InvalidSetting), e.g. `ResolverSettings::grid`); this
 //! module reports them under their key and line ([`Error::Setting`], e.g.
 //! `line 17: candidates.count = 0: must be in 8..=1048576`).
 //!
@@ -161,6 +161,6 @@ pub fn load(path: &Path) -> Result<Plan> {
 /// Report an error of the library below (naming a Rust field) under its config key, with
 /// no line (for errors raised after validation, e.g. by [`crate::plan::run`]).
 #[must_use]
-pub fn field_error_to_key(e: Error) -> Error {
-    keys::config_error(e, None)
+pub fn field_error_to_key(e: impl Into<Error>) -> Error {
+    keys::config_error(e.into(), None)
 }

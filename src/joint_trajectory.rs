@@ -44,7 +44,8 @@
 //! assert!((d.accelerations[5][6] - 2.0).abs() < 1e-9);
 //! ```
 
-use crate::error::Result;
+/// The result type of the joint trajectory module.
+type Result<T, E = JointTrajectoryError> = std::result::Result<T, E>;
 use crate::joints::JOINT_NAMES;
 use crate::trajectory::TimeScale;
 use serde::{Deserialize, Serialize};
@@ -158,15 +159,14 @@ fn stencil(i: usize, n: usize, width: usize) -> std::ops::Range<usize> {
 pub fn joint_derivatives(scales: &[TimeScale], q: &[[f64; 7]]) -> Result<JointDerivatives> {
     let n = q.len();
     if n < 2 {
-        return Err(JointTrajectoryError::TooFewSamples { got: n }.into());
+        return Err(JointTrajectoryError::TooFewSamples { got: n });
     }
     if scales.len() != n {
         return Err(JointTrajectoryError::LengthMismatch {
             what: "time scales",
             got: scales.len(),
             expected: n,
-        }
-        .into());
+        });
     }
     for (i, s) in scales.iter().enumerate() {
         for (what, value) in [
@@ -179,8 +179,7 @@ pub fn joint_derivatives(scales: &[TimeScale], q: &[[f64; 7]]) -> Result<JointDe
                     sample: i,
                     what: what.into(),
                     value,
-                }
-                .into());
+                });
             }
         }
         if i > 0 && !(s.tau > scales[i - 1].tau) {
@@ -189,8 +188,7 @@ pub fn joint_derivatives(scales: &[TimeScale], q: &[[f64; 7]]) -> Result<JointDe
                 what: "tau",
                 value: s.tau,
                 previous: scales[i - 1].tau,
-            }
-            .into());
+            });
         }
     }
     // Unwrapped copies, joint by joint.
@@ -202,8 +200,7 @@ pub fn joint_derivatives(scales: &[TimeScale], q: &[[f64; 7]]) -> Result<JointDe
                     sample: i,
                     what: format!("q{}", j + 1),
                     value: q[i][j],
-                }
-                .into());
+                });
             }
             if i > 0 {
                 u[i][j] = crate::trajectory::so3::unwrap_near(q[i][j], u[i - 1][j]);
@@ -367,7 +364,7 @@ impl JointTrajectory {
     pub fn new(t: &[f64], positions: &[[f64; 7]], d: &JointDerivatives) -> Result<Self> {
         let n = t.len();
         if n < 2 {
-            return Err(JointTrajectoryError::TooFewSamples { got: n }.into());
+            return Err(JointTrajectoryError::TooFewSamples { got: n });
         }
         for (what, got) in [
             ("positions", positions.len()),
@@ -379,8 +376,7 @@ impl JointTrajectory {
                     what,
                     got,
                     expected: n,
-                }
-                .into());
+                });
             }
         }
         let mut points = Vec::with_capacity(n);
@@ -390,8 +386,7 @@ impl JointTrajectory {
                     sample: i,
                     what: "t".into(),
                     value: t[i],
-                }
-                .into());
+                });
             }
             if i > 0 && !(t[i] > t[i - 1]) {
                 return Err(JointTrajectoryError::NotIncreasing {
@@ -399,8 +394,7 @@ impl JointTrajectory {
                     what: "t",
                     value: t[i],
                     previous: t[i - 1],
-                }
-                .into());
+                });
             }
             let seconds = t[i] - t[0];
             let time_from_start = Duration::from_seconds(seconds)

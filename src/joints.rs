@@ -2,7 +2,7 @@
 //! ([`JointLimit`]); the 2π-representatives of an angle ([`representative_near`],
 //! [`continue_from`]); the joints' names ([`JOINT_NAMES`]).
 
-use crate::error::{check_all_finite, Error, Result};
+use crate::error::kinematics::{check_all_finite, KinematicsError, Result};
 use nalgebra::SVector;
 use serde::Serialize;
 use std::f64::consts::{PI, TAU};
@@ -63,7 +63,7 @@ impl Joints {
 
     /// From a slice of exactly seven angles.
     pub fn from_slice(q: &[f64]) -> Result<Self> {
-        let arr: [f64; 7] = q.try_into().map_err(|_| Error::WrongCount {
+        let arr: [f64; 7] = q.try_into().map_err(|_| KinematicsError::WrongCount {
             what: "joints",
             expected: "7",
             got: q.len(),
@@ -152,7 +152,7 @@ impl JointLimit {
         if min.is_finite() && max.is_finite() && min <= max && min >= -PI && max <= PI {
             Ok(JointLimit { min, max })
         } else {
-            Err(Error::InvalidLimits { joint, min, max })
+            Err(KinematicsError::InvalidLimits { joint, min, max })
         }
     }
     /// No limit: the whole circle (−π, π].
@@ -198,7 +198,7 @@ impl JointLimit {
         if min.is_finite() && max.is_finite() && min <= max {
             Ok(JointLimit { min, max })
         } else {
-            Err(Error::NotAnInterval { joint, min, max })
+            Err(KinematicsError::NotAnInterval { joint, min, max })
         }
     }
 

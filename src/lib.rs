@@ -92,7 +92,7 @@ mod vec2;
 pub mod view;
 
 pub use arm::{Arm, Geometry, JointLimit};
-pub use error::{Error, Result};
+pub use error::{Error, KinematicsError, Result};
 pub use ik::{Branch, Sign};
 pub use joints::{wrap_to_pi, Joints};
 pub use pose::{Pose, Rpy};

@@ -26,7 +26,7 @@
 //! assert!(e.starts_with("line 3 (row 2)"), "{e}");
 //! ```
 
-use crate::error::Error;
+use crate::error::KinematicsError;
 use crate::pose::Pose;
 use crate::trajectory::TimedPose;
 use thiserror::Error as ThisError;
@@ -251,7 +251,7 @@ pub fn parse(text: &str) -> Result<PathRows, PathCsvError> {
             }
         }
         let pose = Pose::from_slice(&values[1..]).map_err(|e| match e {
-            Error::NotARotation {
+            KinematicsError::NotARotation {
                 deviation,
                 det,
                 tolerance,

@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 use crate::ik::Branch;
 use crate::joint_trajectory::{joint_derivatives, JointDerivatives, JointTrajectory};
 use crate::resolver::{MethodReport, Resolution};
-use crate::trajectory::Sample;
+use crate::trajectory::{Sample, TrajectoryError};
 use rayon::prelude::*;
 use serde_json::json;
 use std::fmt::Write as _;
@@ -152,7 +152,7 @@ pub fn trajectory_csv(run: &PlanResult) -> String {
 pub fn joint_trajectory(run: &PlanResult) -> Result<JointTrajectory> {
     let t: Vec<f64> = run.resolution.samples.iter().map(|r| r.t).collect();
     let q: Vec<[f64; 7]> = run.resolution.samples.iter().map(|r| r.joints).collect();
-    JointTrajectory::new(&t, &q, &run.derivatives)
+    Ok(JointTrajectory::new(&t, &q, &run.derivatives)?)
 }
 
 /// `summary.json`: `version`, the trajectory (kind, timing, waypoints or rows, samples),
@@ -386,7 +386,7 @@ fn malformed(path: &Path, line: Option<usize>, reason: impl Into<String>) -> Err
 /// Parse a plan's `trajectory.csv` (with the `csv` crate): its first nine columns must be
 /// `t,phi,q1..q7`, every field a finite number, the times strictly increasing. `path`
 /// only names the file in errors ([`Error::Malformed`] with the line and the column;
-/// [`Error::InFile`] around [`Error::NotIncreasing`] for the times).
+/// [`Error::InFile`] around [`TrajectoryError::NotIncreasing`] for the times).
 ///
 /// ```
 /// use redres::plan::parse_trajectory_csv;
@@ -447,12 +447,15 @@ pub fn parse_trajectory_csv(path: &Path, text: &str) -> Result<Vec<TrajectoryRow
                 return Err(Error::InFile {
                     path: path.to_path_buf(),
                     line: Some(line),
-                    source: Box::new(Error::NotIncreasing {
-                        what: "t",
-                        index: rows.len(),
-                        value: v[0],
-                        previous: prev.t,
-                    }),
+                    source: Box::new(
+                        TrajectoryError::NotIncreasing {
+                            what: "t",
+                            index: rows.len(),
+                            value: v[0],
+                            previous: prev.t,
+                        }
+                        .into(),
+                    ),
                 });
             }
         }
@@ -485,7 +488,7 @@ pub fn parse_summary(path: &Path, text: &str) -> Result<(Geometry, Branch)> {
     let geometry = Geometry::from_slice(&geometry).map_err(|e| Error::InFile {
         path: path.to_path_buf(),
         line: None,
-        source: Box::new(e),
+        source: Box::new(e.into()),
     })?;
     let b = v
         .get("branch")

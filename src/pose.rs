@@ -4,7 +4,7 @@
 //! R = Rz(yaw) · Ry(pitch) · Rx(roll): roll about the base x axis first, then pitch about
 //! the base y axis, then yaw about the base z axis (docs/CONVENTIONS.md, "Pose vector").
 
-use crate::error::{check_all_finite, Error, Result};
+use crate::error::kinematics::{check_all_finite, KinematicsError, Result};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use serde::Serialize;
 
@@ -80,7 +80,7 @@ impl Pose {
         let deviation = (r.transpose() * r - Matrix3::identity()).norm();
         let det = r.determinant();
         if !(deviation <= ROTATION_TOLERANCE) || !(det > 0.0) {
-            return Err(Error::NotARotation {
+            return Err(KinematicsError::NotARotation {
                 deviation,
                 det,
                 tolerance: ROTATION_TOLERANCE,
@@ -105,7 +105,7 @@ impl Pose {
                 let r = Matrix3::from_row_slice(&v[..9]);
                 Self::try_from_matrix(r, Vector3::new(v[9], v[10], v[11]))
             }
-            n => Err(Error::WrongCount {
+            n => Err(KinematicsError::WrongCount {
                 what: "pose",
                 expected: "6 (x,y,z,roll,pitch,yaw) or 12 (rotation row-major, then x,y,z)",
                 got: n,

@@ -54,7 +54,10 @@ pub mod timing;
 
 pub use timing::{TimeScale, Timing};
 
-use crate::error::{check_all_finite, Error, Result};
+use crate::error::kinematics::{check_all_finite, KinematicsError};
+
+/// The result type of the trajectory module.
+type Result<T, E = TrajectoryError> = std::result::Result<T, E>;
 use crate::pose::Pose;
 use path::Path;
 use serde::{Deserialize, Serialize};
@@ -174,6 +177,44 @@ pub enum TrajectoryError {
         /// End of the span.
         t1: f64,
     },
+    /// Fewer than two waypoints for a trajectory.
+    #[error("need at least 2 waypoints, got {got}")]
+    TooFewWaypoints {
+        /// The number given.
+        got: usize,
+    },
+    /// Fewer than two samples along a trajectory.
+    #[error("need at least 2 samples, got {got}")]
+    TooFewSamples {
+        /// The number given.
+        got: usize,
+    },
+    /// Times that must increase strictly do not (a duplicate, a zero-length segment or a
+    /// step back).
+    #[error("{what}[{index}] = {value} after {previous}: times must increase strictly")]
+    NotIncreasing {
+        /// Which times (`"Waypoint::t"`, `"Sample::t"`).
+        what: &'static str,
+        /// Position of the offending time.
+        index: usize,
+        /// The offending time, s.
+        value: f64,
+        /// The time before it, s.
+        previous: f64,
+    },
+    /// A waypoint (or a sample) of the path failed; `source` says how.
+    #[error("waypoint {index} (t = {t:.6} s): {source}")]
+    Waypoint {
+        /// Waypoint (or sample) index.
+        index: usize,
+        /// Its time, in seconds.
+        t: f64,
+        /// What went wrong there.
+        source: Box<TrajectoryError>,
+    },
+    /// A pose or number the model refuses (a non-finite number, not a rotation).
+    #[error(transparent)]
+    Kinematics(#[from] KinematicsError),
 }
 
 impl TrajectoryError {
@@ -204,10 +245,11 @@ impl Trajectory {
     /// A trajectory through `waypoints` (at least 2, times finite and strictly increasing,
     /// poses finite), timed [`Timing::AsGiven`].
     ///
-    /// Errors: [`Error::TooFewWaypoints`] for the count, [`Error::NonFinite`] and
-    /// [`Error::NotIncreasing`] for the times (`Waypoint::t`; the `config` layer names
-    /// their keys), [`Error::Waypoint`] naming the waypoint for a bad pose or a half turn
-    /// to the waypoint before it ([`TrajectoryError::HalfTurn`]).
+    /// Errors: [`TrajectoryError::TooFewWaypoints`] for the count,
+    /// [`KinematicsError::NonFinite`] and [`TrajectoryError::NotIncreasing`] for the times
+    /// (`Waypoint::t`; the `config` layer names their keys), [`TrajectoryError::Waypoint`]
+    /// naming the waypoint for a bad pose or a half turn to the waypoint before it
+    /// ([`TrajectoryError::HalfTurn`]).
     ///
     /// ```
     /// use redres::trajectory::{PathKind, Trajectory, Waypoint};
@@ -218,25 +260,26 @@ impl Trajectory {
     /// ```
     pub fn new(kind: PathKind, waypoints: &[Waypoint]) -> Result<Self> {
         if waypoints.len() < 2 {
-            return Err(Error::TooFewWaypoints {
+            return Err(TrajectoryError::TooFewWaypoints {
                 got: waypoints.len(),
             });
         }
         for (i, w) in waypoints.iter().enumerate() {
-            check_all_finite("waypoint pose", &w.pose).map_err(|e| Error::Waypoint {
+            check_all_finite("waypoint pose", &w.pose).map_err(|e| TrajectoryError::Waypoint {
                 index: i,
                 t: w.t,
-                source: Box::new(e),
+                source: Box::new(e.into()),
             })?;
             if !w.t.is_finite() {
-                return Err(Error::NonFinite {
+                return Err(KinematicsError::NonFinite {
                     what: "Waypoint::t",
                     index: i,
                     value: w.t,
-                });
+                }
+                .into());
             }
             if i > 0 && !(w.t > waypoints[i - 1].t) {
-                return Err(Error::NotIncreasing {
+                return Err(TrajectoryError::NotIncreasing {
                     what: "Waypoint::t",
                     index: i,
                     value: w.t,
@@ -258,12 +301,12 @@ impl Trajectory {
                 .collect()
         };
         let half_turn = |e: TrajectoryError| match e {
-            TrajectoryError::HalfTurn { to, t, .. } => Error::Waypoint {
+            TrajectoryError::HalfTurn { to, t, .. } => TrajectoryError::Waypoint {
                 index: to,
                 t,
-                source: Box::new(Error::Trajectory(e)),
+                source: Box::new(e),
             },
-            other => Error::Trajectory(other),
+            other => other,
         };
         let path = match kind {
             PathKind::RpyLinear => Path::Rpy(spline::Spline::linear(times, values)),
@@ -283,7 +326,7 @@ impl Trajectory {
     /// A dense path through timed poses (e.g. the rows of a CSV file, see
     /// `path_csv`): straight lines + slerp between successive rows, timed
     /// [`Timing::AsGiven`]. At least 2 rows, times finite and strictly increasing, no half
-    /// turn between successive rows; errors ([`Error::Trajectory`]) name the row (from 0).
+    /// turn between successive rows; errors ([`TrajectoryError`]) name the row (from 0).
     ///
     /// ```
     /// use redres::trajectory::{TimedPose, Trajectory};
@@ -386,7 +429,7 @@ impl Trajectory {
     /// `count` ≥ 2 samples equally spaced in time over the whole span, ends included.
     pub fn sample(&self, count: usize) -> Result<Vec<Sample>> {
         if count < 2 {
-            return Err(Error::TooFewSamples { got: count });
+            return Err(TrajectoryError::TooFewSamples { got: count });
         }
         let (t0, t1) = self.span;
         let times: Vec<f64> = (0..count)
@@ -421,11 +464,11 @@ impl Trajectory {
     /// ```
     pub fn sample_at(&self, times: &[f64]) -> Result<Vec<Sample>> {
         if times.len() < 2 {
-            return Err(Error::TooFewSamples { got: times.len() });
+            return Err(TrajectoryError::TooFewSamples { got: times.len() });
         }
         for (i, w) in times.windows(2).enumerate() {
             if !(w[1] > w[0]) {
-                return Err(Error::NotIncreasing {
+                return Err(TrajectoryError::NotIncreasing {
                     what: "sample time",
                     index: i + 1,
                     value: w[1],
@@ -439,7 +482,7 @@ impl Trajectory {
     fn samples_at(&self, times: &[f64]) -> Result<Vec<Sample>> {
         let mut out: Vec<Sample> = Vec::with_capacity(times.len());
         for (i, &t) in times.iter().enumerate() {
-            let mut s = self.evaluate(t).map_err(|e| Error::Waypoint {
+            let mut s = self.evaluate(t).map_err(|e| TrajectoryError::Waypoint {
                 index: i,
                 t,
                 source: Box::new(e),

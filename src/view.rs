@@ -32,12 +32,13 @@
 //! ```
 
 use crate::arm::Arm;
-use crate::error::{Error, Result};
+use crate::error::{Error, KinematicsError, Result};
 use crate::fk;
 use crate::ik::{Branch, IkProblem};
 use crate::jacobian;
 use crate::joints::Joints;
 use crate::singularity;
+use crate::trajectory::TrajectoryError;
 use serde::Serialize;
 use std::f64::consts::PI;
 #[cfg(feature = "config")]
@@ -117,32 +118,34 @@ impl Scene {
     /// with W on the joint-1 axis.
     pub fn new(arm: &Arm, branch: Branch, samples: &[(f64, f64, [f64; 7])]) -> Result<Scene> {
         if samples.len() < 2 {
-            return Err(Error::TooFewSamples { got: samples.len() });
+            return Err(TrajectoryError::TooFewSamples { got: samples.len() }.into());
         }
         let mut out = Vec::with_capacity(samples.len());
         let mut poses = Vec::with_capacity(samples.len());
         for (i, &(t, phi, q)) in samples.iter().enumerate() {
             for (what, v) in [("Scene sample t", t), ("Scene sample phi", phi)] {
                 if !v.is_finite() {
-                    return Err(Error::NonFinite {
+                    return Err(KinematicsError::NonFinite {
                         what,
                         index: i,
                         value: v,
-                    });
+                    }
+                    .into());
                 }
             }
             if i > 0 && !(t > samples[i - 1].0) {
-                return Err(Error::NotIncreasing {
+                return Err(TrajectoryError::NotIncreasing {
                     what: "Scene sample t",
                     index: i,
                     value: t,
                     previous: samples[i - 1].0,
-                });
+                }
+                .into());
             }
-            let at = |e: Error| Error::AtSample {
+            let at = |e: KinematicsError| Error::AtSample {
                 index: i,
                 t,
-                source: Box::new(e),
+                source: Box::new(e.into()),
             };
             let joints = Joints::try_new(q).map_err(at)?;
             let p = fk::points(arm, &joints);
@@ -186,7 +189,7 @@ impl Scene {
             let prob = IkProblem::new(arm, pose).map_err(|e| Error::AtSample {
                 index: i,
                 t: samples[i].0,
-                source: Box::new(e),
+                source: Box::new(e.into()),
             })?;
             for &phi in &phis {
                 let w = prob
@@ -256,8 +259,10 @@ pub fn read_plan_dir(dir: &Path) -> Result<Scene> {
     Scene::new(&Arm::new(out.geometry), out.branch, &samples).map_err(|e| {
         let line = match &e {
             Error::AtSample { index, .. }
-            | Error::NotIncreasing { index, .. }
-            | Error::NonFinite { index, .. } => out.rows.get(*index).map(|r| r.line),
+            | Error::Trajectory(TrajectoryError::NotIncreasing { index, .. })
+            | Error::Kinematics(KinematicsError::NonFinite { index, .. }) => {
+                out.rows.get(*index).map(|r| r.line)
+            }
             _ => None,
         };
         Error::InFile {

@@ -3,7 +3,7 @@
 use crate::util::*;
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
-use redres::{fk, ik, jacobian, Arm, Branch, Error, Geometry, JointLimit, Joints, Pose};
+use redres::{fk, ik, jacobian, Arm, Branch, Geometry, JointLimit, Joints, KinematicsError, Pose};
 use std::f64::consts::PI;
 
 #[test]
@@ -218,7 +218,7 @@ fn feasible_set_at_outer_boundary_is_phi_zero() {
     assert!(fk::fk(&arm, &sol.joints).position_error(&pose) < 1e-9);
     assert!(matches!(
         ik::solve(&arm, &pose, 0.1, Branch::ALL[0]),
-        Err(Error::PhiOutOfRange { .. })
+        Err(KinematicsError::PhiOutOfRange { .. })
     ));
 }
 
@@ -232,7 +232,7 @@ fn two_interval_feasible_set() {
     assert_eq!(f.intervals().len(), 2);
     assert!(matches!(
         ik::solve(&arm, &pose, 0.0, Branch::ALL[0]),
-        Err(Error::PhiOutOfRange { .. })
+        Err(KinematicsError::PhiOutOfRange { .. })
     ));
     let phi = 0.5 * (f.lo() + f.hi());
     for sol in ik::solve_all(&arm, &pose, phi).unwrap() {
@@ -289,7 +289,7 @@ fn every_error_variant_is_produced() {
     assert!(
         matches!(
             e,
-            Error::NonFinite {
+            KinematicsError::NonFinite {
                 what: "pose",
                 index: 1,
                 ..
@@ -299,40 +299,49 @@ fn every_error_variant_is_produced() {
     );
     let e = ik::solve(&arm, &pose, f64::INFINITY, Branch::ALL[0]).unwrap_err();
     assert!(
-        matches!(e, Error::NonFiniteScalar { what: "phi", .. }),
+        matches!(e, KinematicsError::NonFiniteScalar { what: "phi", .. }),
         "{e}"
     );
     let e = Pose::from_slice(&[1.0, 2.0, 3.0]).unwrap_err();
-    assert!(matches!(e, Error::WrongCount { got: 3, .. }), "{e}");
+    assert!(
+        matches!(e, KinematicsError::WrongCount { got: 3, .. }),
+        "{e}"
+    );
     let skew = Matrix3::new(1.0, 0.01, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
     let e = Pose::try_from_matrix(skew, Vector3::new(30.0, 0.0, 10.0)).unwrap_err();
-    assert!(matches!(e, Error::NotARotation { .. }), "{e}");
+    assert!(matches!(e, KinematicsError::NotARotation { .. }), "{e}");
     assert!(e.to_string().contains("1.414e-2"), "{e}");
     let reflect = Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0);
     assert!(matches!(
         Pose::try_from_matrix(reflect, Vector3::zeros()),
-        Err(Error::NotARotation { .. })
+        Err(KinematicsError::NotARotation { .. })
     ));
     let e = Geometry::new(10.0, 0.0, 30.0, 20.0).unwrap_err();
-    assert!(matches!(e, Error::InvalidGeometry { index: 2, .. }), "{e}");
+    assert!(
+        matches!(e, KinematicsError::InvalidGeometry { index: 2, .. }),
+        "{e}"
+    );
     let e = JointLimit::new(3, 1.0, -1.0).unwrap_err();
-    assert!(matches!(e, Error::InvalidLimits { joint: 3, .. }), "{e}");
+    assert!(
+        matches!(e, KinematicsError::InvalidLimits { joint: 3, .. }),
+        "{e}"
+    );
     let on_axis = Pose::from_xyz_rpy([0.0, 0.0, 40.0, 0.0, 0.0, 0.0]).unwrap();
     assert!(matches!(
         ik::solve(&arm, &on_axis, 0.0, Branch::ALL[0]),
-        Err(Error::OnJoint1Axis { .. })
+        Err(KinematicsError::OnJoint1Axis { .. })
     ));
     let far = Pose::from_xyz_rpy([80.0, 0.0, 10.0, 0.0, 0.0, 0.0]).unwrap();
     let e = ik::solve(&arm, &far, 0.0, Branch::ALL[0]).unwrap_err();
-    assert!(matches!(e, Error::Unreachable { .. }), "{e}");
+    assert!(matches!(e, KinematicsError::Unreachable { .. }), "{e}");
     let type1_position = Pose::from_xyz_rpy([30.0, 10.0, 10.0, 0.0, 0.0, 0.0]).unwrap();
     let e = ik::solve(&arm, &type1_position, 3.0, Branch::ALL[0]).unwrap_err();
-    assert!(matches!(e, Error::PhiOutOfRange { .. }), "{e}");
+    assert!(matches!(e, KinematicsError::PhiOutOfRange { .. }), "{e}");
     let e = Joints::try_new([0.0, 0.0, 0.0, f64::NEG_INFINITY, 0.0, 0.0, 0.0]).unwrap_err();
     assert!(
         matches!(
             e,
-            Error::NonFinite {
+            KinematicsError::NonFinite {
                 what: "joints",
                 index: 3,
                 ..
@@ -351,7 +360,7 @@ fn recover_on_axis_is_an_error() {
     assert!(w.x.hypot(w.y) < 1e-9, "W = {w}");
     assert!(matches!(
         ik::recover(&arm, &q),
-        Err(Error::OnJoint1Axis { .. })
+        Err(KinematicsError::OnJoint1Axis { .. })
     ));
 }
 

@@ -15,6 +15,7 @@ const CORE: &[(&str, (u8, u8))] = &[
     ("isa", (0, 1)),
     ("vec2", (0, 2)),
     ("hugepages", (0, 3)),
+    ("error/kinematics", (0, 4)),
     ("joints", (1, 0)),
     ("pose", (1, 1)),
     ("arm", (1, 2)),
@@ -27,10 +28,6 @@ const CORE: &[(&str, (u8, u8))] = &[
     ("joint_trajectory", (4, 1)),
     ("resolver", (4, 2)),
 ];
-
-/// The crate-wide error module: one enum for every layer, which the core still imports
-/// (issue 20 splits it by layer; until then it is neither scanned nor a violation).
-const UMBRELLA: &str = "error";
 
 /// The crate root's re-exports (`crate::Joints`) and the module each comes from.
 const ROOT_NAMES: &[(&str, &str)] = &[
@@ -274,7 +271,7 @@ fn scan() -> (BTreeMap<String, BTreeSet<String>>, Vec<String>) {
                 continue;
             }
             let to = node_of_import(&segments);
-            if to == node || to == UMBRELLA {
+            if to == node {
                 continue;
             }
             match rank.get(to.as_str()) {

@@ -2,8 +2,8 @@
 
 use crate::util::number_after;
 use redres::config::{self, RawConfig};
-use redres::resolver::{self, HoldTheta2};
-use redres::trajectory::{PathKind, Trajectory, Waypoint};
+use redres::resolver::{self, HoldTheta2, ResolveError};
+use redres::trajectory::{PathKind, Trajectory, TrajectoryError, Waypoint};
 use redres::{plan, Error};
 use std::path::{Path, PathBuf};
 
@@ -68,17 +68,17 @@ fn trajectory_rejects_bad_waypoints() {
     };
     assert!(matches!(
         Trajectory::new(PathKind::Linear, &[w(0.0)]),
-        Err(Error::TooFewWaypoints { got: 1 })
+        Err(TrajectoryError::TooFewWaypoints { got: 1 })
     ));
     assert!(matches!(
         Trajectory::new(PathKind::Linear, &[w(0.0), w(0.0)]),
-        Err(Error::NotIncreasing { index: 1, .. })
+        Err(TrajectoryError::NotIncreasing { index: 1, .. })
     ));
     let mut bad = w(1.0);
     bad.pose[2] = f64::NAN;
     assert!(matches!(
         Trajectory::new(PathKind::Linear, &[w(0.0), bad]),
-        Err(Error::Waypoint { index: 1, .. })
+        Err(TrajectoryError::Waypoint { index: 1, .. })
     ));
     let tr = Trajectory::new(PathKind::Linear, &[w(0.0), w(1.0)]).unwrap();
     assert!(tr.sample(1).is_err());
@@ -408,7 +408,8 @@ fn joint_limits_are_respected() {
         .with_limits(limits.map(|l| (!l.is_free()).then_some(l)));
     let e = plan::run(&p, &|| {}).unwrap_err();
     assert!(
-        matches!(e, Error::NoAdmissiblePhi { .. }) && e.to_string().contains("joint limits"),
+        matches!(&e, Error::Resolve(r) if matches!(**r, ResolveError::NoAdmissiblePhi { .. }))
+            && e.to_string().contains("joint limits"),
         "{e}"
     );
 }

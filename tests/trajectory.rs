@@ -4,8 +4,10 @@
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use redres::joint_trajectory::{joint_derivatives, Duration, JointTrajectory};
 use redres::path_csv;
-use redres::trajectory::{PathKind, Sample, TimedPose, Timing, Trajectory, Waypoint};
-use redres::{wrap_to_pi, Error, Pose};
+use redres::trajectory::{
+    PathKind, Sample, TimedPose, Timing, Trajectory, TrajectoryError, Waypoint,
+};
+use redres::{wrap_to_pi, Pose};
 use std::f64::consts::{PI, TAU};
 use std::fmt::Write as _;
 
@@ -116,7 +118,7 @@ fn a_half_turn_between_successive_poses_is_refused_naming_them() {
         let e = Trajectory::new(kind, &[wp(0.0, a), wp(1.0, a), wp(2.0, b)]).unwrap_err();
         let msg = e.to_string();
         assert!(
-            matches!(e, Error::Waypoint { index: 2, .. }) && msg.contains("half turn"),
+            matches!(e, TrajectoryError::Waypoint { index: 2, .. }) && msg.contains("half turn"),
             "{msg}"
         );
     }

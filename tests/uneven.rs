@@ -2,9 +2,9 @@
 //! two samples is max_joint_speed · (t_i − t_{i−1}), not the mean step of the path.
 
 use nalgebra::{Rotation3, Vector3};
-use redres::error::RateKind;
 use redres::resolver::Resolution;
-use redres::{wrap_to_pi, Error, Pose};
+use redres::resolver::{RateKind, ResolveError};
+use redres::{wrap_to_pi, Pose};
 use std::f64::consts::TAU;
 use std::fmt::Write as _;
 
@@ -60,7 +60,7 @@ max_phi_step = 0.1
 /// Plan the uneven path with `method` and, if given, a speed limit (rad/s, every joint).
 /// The resolver is called directly, so that its typed error is seen (the config layer
 /// would wrap it).
-fn plan(tag: &str, method: &str, limit: Option<f64>) -> redres::Result<Resolution> {
+fn plan(tag: &str, method: &str, limit: Option<f64>) -> Result<Resolution, ResolveError> {
     let dir = std::env::temp_dir().join(format!("redres-uneven-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -127,7 +127,7 @@ fn the_speed_limit_holds_per_step_on_unevenly_timed_csv_rows() {
         let tight = 2.0 * per_mean;
         match plan(&format!("{method}-tight"), method, Some(tight)) {
             Ok(run) => assert_within(&run, tight),
-            Err(Error::JointRate {
+            Err(ResolveError::JointRate {
                 kind: RateKind::Speed,
                 joint,
                 needed,
@@ -140,7 +140,7 @@ fn the_speed_limit_holds_per_step_on_unevenly_timed_csv_rows() {
             }
             // The online method names the sample where its window runs out of reachable
             // cells (it has no diagnosis of the limit yet).
-            Err(Error::NoAdmissiblePhi { index, .. }) if method == "online" => {
+            Err(ResolveError::NoAdmissiblePhi { index, .. }) if method == "online" => {
                 assert!(index > 0 && index < 61);
             }
             Err(e) => panic!("{method}: unexpected error {e}"),

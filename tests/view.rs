@@ -169,7 +169,13 @@ fn view_errors_name_the_file_and_the_line() {
             source,
             ..
         } => assert!(
-            matches!(*source, redres::Error::NotIncreasing { index: 1, .. }),
+            matches!(
+                *source,
+                redres::Error::Trajectory(redres::trajectory::TrajectoryError::NotIncreasing {
+                    index: 1,
+                    ..
+                })
+            ),
             "{source}"
         ),
         other => panic!("{other:?}"),

@@ -31,10 +31,28 @@ impl From<redres::Error> for BindError {
     }
 }
 
+impl From<redres::KinematicsError> for BindError {
+    fn from(e: redres::KinematicsError) -> Self {
+        BindError::Lib(e.into())
+    }
+}
+
+impl From<redres::resolver::ResolveError> for BindError {
+    fn from(e: redres::resolver::ResolveError) -> Self {
+        BindError::Lib(e.into())
+    }
+}
+
+impl From<redres::trajectory::TrajectoryError> for BindError {
+    fn from(e: redres::trajectory::TrajectoryError) -> Self {
+        BindError::Lib(e.into())
+    }
+}
+
 impl From<redres::robot::RobotError> for BindError {
     fn from(e: redres::robot::RobotError) -> Self {
         match e {
-            redres::robot::RobotError::Kinematics(e) => BindError::Lib(e),
+            redres::robot::RobotError::Kinematics(e) => BindError::Lib(e.into()),
             e => BindError::Value(e.to_string()),
         }
     }

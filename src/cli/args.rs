@@ -116,7 +116,7 @@ impl UrdfArgs {
         };
         let v = parse_list("limits", text)?;
         if v.len() != 14 {
-            return Err(redres::Error::WrongCount {
+            return Err(redres::KinematicsError::WrongCount {
                 what: "limits",
                 expected: "14 (min1,max1,...,min7,max7)",
                 got: v.len(),

@@ -33,6 +33,12 @@ impl From<redres::Error> for CliError {
     }
 }
 
+impl From<redres::KinematicsError> for CliError {
+    fn from(e: redres::KinematicsError) -> Self {
+        CliError::Lib(e.into())
+    }
+}
+
 /// Parse the command line and run the subcommand.
 pub fn run() -> Result<ExitCode, CliError> {
     let cli = match Cli::try_parse() {

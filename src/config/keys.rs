@@ -1,8 +1,10 @@
 //! Where a config error is: the TOML key of a Rust field, the line of a key, the key at
 //! a parse error.
 
-use crate::error::{Error, RateKind};
+use crate::error::Error;
 use crate::resolver::SettingField;
+use crate::resolver::{RateKind, ResolveError};
+use crate::trajectory::TrajectoryError;
 use std::path::Path;
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
@@ -126,32 +128,13 @@ pub(super) fn config_error(e: Error, text: Option<&str>) -> Error {
         reason,
     };
     match e {
-        Error::InvalidSetting {
-            field,
-            index,
-            value,
-            expected,
-        } => {
-            let base = key_of_field(field).unwrap_or(field.rust_path()).to_string();
-            let key = match index {
-                Some(i) => format!("{base}[{i}]"),
-                None => base.clone(),
-            };
-            Error::Setting {
-                file: None,
-                // A per-joint setting given as one number has no element line: the key's.
-                line: line(&key).or_else(|| line(&base)),
-                key,
-                value,
-                expected,
-            }
-        }
-        Error::NotIncreasing {
+        Error::Resolve(r) => resolve_error(*r, text),
+        Error::Trajectory(TrajectoryError::NotIncreasing {
             what: "Waypoint::t",
             index,
             value,
             previous,
-        } => {
+        }) => {
             let key = format!("trajectory.times[{index}]");
             Error::Setting {
                 file: None,
@@ -162,6 +145,15 @@ pub(super) fn config_error(e: Error, text: Option<&str>) -> Error {
                     "must be > the previous time {previous} (times increase strictly: no duplicate or zero-length segment)"
                 ),
             }
+        }
+        Error::Trajectory(e @ TrajectoryError::TooFewWaypoints { .. }) => {
+            config("trajectory.waypoints", e.to_string())
+        }
+        Error::Trajectory(TrajectoryError::Waypoint { index, source, .. }) if text.is_some() => {
+            config(
+                &format!("trajectory.waypoints[{index}]"),
+                source.to_string(),
+            )
         }
         Error::Config {
             file,
@@ -187,7 +179,41 @@ pub(super) fn config_error(e: Error, text: Option<&str>) -> Error {
             value,
             expected,
         },
-        Error::JointRate {
+        other => other,
+    }
+}
+
+/// A resolver error under the config key of the setting it names.
+fn resolve_error(e: ResolveError, text: Option<&str>) -> Error {
+    let line = |key: &str| text.and_then(|t| line_of_key(t, key));
+    let config = |key: &str, reason: String| Error::Config {
+        file: None,
+        line: line(key),
+        key: key.into(),
+        reason,
+    };
+    match e {
+        ResolveError::InvalidSetting {
+            field,
+            index,
+            value,
+            expected,
+        } => {
+            let base = key_of_field(field).unwrap_or(field.rust_path()).to_string();
+            let key = match index {
+                Some(i) => format!("{base}[{i}]"),
+                None => base.clone(),
+            };
+            Error::Setting {
+                file: None,
+                // A per-joint setting given as one number has no element line: the key's.
+                line: line(&key).or_else(|| line(&base)),
+                key,
+                value,
+                expected,
+            }
+        }
+        ResolveError::JointRate {
             kind,
             joint,
             index,
@@ -208,26 +234,26 @@ pub(super) fn config_error(e: Error, text: Option<&str>) -> Error {
                 key: key.into(),
                 reason: format!(
                     "joint {joint} needs {needed:.4} {unit} at sample {index} (t = {t:.3} s), over its limit {allowed} {unit}: the same path over a duration of at least {duration:.4} s keeps every {kept}; with the limit the resolver stopped: {}",
-                    config_error(*with_limit, text)
+                    resolve_error(*with_limit, text)
                 ),
             }
         }
-        Error::NoFeasibleBranch { tried } => Error::NoFeasibleBranch {
+        ResolveError::NoFeasibleBranch { tried } => Error::NoFeasibleBranch {
             tried: tried
                 .into_iter()
-                .map(|(b, e)| (b, config_error(e, text)))
+                .map(|(b, e)| (b, resolve_error(e, text)))
                 .collect(),
         },
-        e @ Error::AllWeightsZero => config("weights", e.to_string()),
-        e @ Error::TooFewWaypoints { .. } => config("trajectory.waypoints", e.to_string()),
-        Error::Waypoint { index, source, .. } if text.is_some() => config(
-            &format!("trajectory.waypoints[{index}]"),
-            source.to_string(),
-        ),
-        e @ Error::TooManyCells { .. } => {
+        e @ ResolveError::AllWeightsZero => config("weights", e.to_string()),
+        e @ ResolveError::TooManyCells { .. } => {
             config("trajectory.samples, candidates.count", e.to_string())
         }
-        other => other,
+        // A lower layer's error inside the resolver's, under its key if it has one.
+        e @ (ResolveError::Kinematics(_)
+        | ResolveError::Robot(_)
+        | ResolveError::Trajectory(_)
+        | ResolveError::JointTrajectory(_)) => config_error(Error::from(e), text),
+        other => Error::Resolve(Box::new(other)),
     }
 }
 

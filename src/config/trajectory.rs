@@ -168,7 +168,7 @@ fn waypoint_path(
         .zip(&times)
         .map(|(p, &t)| Waypoint { t, pose: *p })
         .collect();
-    Trajectory::new(kind, &waypoints)
+    Ok(Trajectory::new(kind, &waypoints)?)
 }
 
 /// A dense path from a CSV file; errors name the file and the line (and row).
@@ -181,11 +181,8 @@ fn csv_path(path: &Path) -> Result<Trajectory> {
     };
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let rows = crate::path_csv::parse(&text).map_err(|e| in_file(None, e.to_string()))?;
-    Trajectory::from_poses(&rows.rows).map_err(|e| match &e {
-        Error::Trajectory(te) => match te.row() {
-            Some(r) => in_file(rows.lines.get(r).copied(), format!("(row {r}): {te}")),
-            None => in_file(None, te.to_string()),
-        },
-        _ => e,
+    Trajectory::from_poses(&rows.rows).map_err(|te| match te.row() {
+        Some(r) => in_file(rows.lines.get(r).copied(), format!("(row {r}): {te}")),
+        None => in_file(None, te.to_string()),
     })
 }

@@ -38,7 +38,7 @@ pub use phi::{reach, FeasiblePhi, COS_TOLERANCE};
 pub use recover::{recover, Recovered};
 
 use crate::arm::Arm;
-use crate::error::{check_finite, Error, Result};
+use crate::error::kinematics::{check_finite, KinematicsError, Result};
 use crate::jacobian::{omega_planar, WristSq};
 use crate::joints::{wrap_to_pi, Joints};
 use crate::pose::Pose;
@@ -116,7 +116,7 @@ impl IkProblem {
         let p = pose.position();
         let r = (p.x * p.x + p.y * p.y).sqrt();
         if !(r > AXIS_TOLERANCE) {
-            return Err(Error::OnJoint1Axis { radius: r });
+            return Err(KinematicsError::OnJoint1Axis { radius: r });
         }
         let sw = [r, p.z - g.d1()];
         let sw_len = (sw[0] * sw[0] + sw[1] * sw[1]).sqrt();

@@ -5,7 +5,7 @@
 //! {φ : φ_lo ≤ |φ| ≤ φ_hi}: one interval around 0 when φ_lo = 0, else two symmetric ones.
 
 use crate::arm::Geometry;
-use crate::error::{Error, Result};
+use crate::error::kinematics::{KinematicsError, Result};
 use serde::Serialize;
 use std::f64::consts::PI;
 use std::fmt;
@@ -47,13 +47,13 @@ impl CosBounds {
         let (d2, d3, d4) = (g.d2(), g.d3(), g.d4());
         let (min, max) = reach(g);
         if !sw.is_finite() || sw > max * (1.0 + REACH_TOLERANCE) || sw < min || sw <= 0.0 {
-            return Err(Error::Unreachable { sw, min, max });
+            return Err(KinematicsError::Unreachable { sw, min, max });
         }
         let denom = 2.0 * d2 * sw;
         let c_far = (d2 * d2 + sw * sw - (d3 + d4) * (d3 + d4)) / denom;
         let c_near = (d2 * d2 + sw * sw - (d3 - d4) * (d3 - d4)) / denom;
         if c_far > 1.0 + COS_TOLERANCE || c_near < -1.0 - COS_TOLERANCE {
-            return Err(Error::Unreachable { sw, min, max });
+            return Err(KinematicsError::Unreachable { sw, min, max });
         }
         Ok(CosBounds { c_far, c_near })
     }

@@ -2,7 +2,7 @@
 
 use super::{Branch, Sign, AXIS_TOLERANCE};
 use crate::arm::Arm;
-use crate::error::{Error, Result};
+use crate::error::kinematics::{KinematicsError, Result};
 use crate::fk::{fk, points};
 use crate::joints::{wrap_to_pi, Joints};
 use crate::pose::Pose;
@@ -29,7 +29,7 @@ pub struct Recovered {
 ///   the line AW (c4 = 0: the branches meet there).
 /// - GK3 = sign(θ6), with θ6 wrapped to (−π, π] and 0, π counted as +1.
 ///
-/// Fails with [`Error::OnJoint1Axis`] when W is on the joint-1 axis (k undefined).
+/// Fails with [`KinematicsError::OnJoint1Axis`] when W is on the joint-1 axis (k undefined).
 ///
 /// ```
 /// use redres::{Arm, Joints, ik};
@@ -45,7 +45,7 @@ pub fn recover(arm: &Arm, q: &Joints) -> Result<Recovered> {
     let w = pts.wrist;
     let r = w.x.hypot(w.y);
     if !(r > AXIS_TOLERANCE) {
-        return Err(Error::OnJoint1Axis { radius: r });
+        return Err(KinematicsError::OnJoint1Axis { radius: r });
     }
     let u = [w.x / r, w.y / r];
     let hv = |p: nalgebra::Vector3<f64>| {

@@ -4,12 +4,12 @@
 
 use super::lanes::Atan2Lanes;
 use super::{IkProblem, IkSolution, SplitColumn, WRIST_ALIGNED_TOL};
-use crate::error::{check_finite, Error};
+use crate::error::kinematics::Result;
+use crate::error::kinematics::{check_finite, KinematicsError};
 use crate::fastmath::atan2;
 use crate::ik::Sign;
 use crate::joints::{wrap_to_pi, Joints};
 use crate::vec2::{cross as cross2, dot as dot2};
-use crate::Result;
 use std::f64::consts::PI;
 
 /// Planar (φ-dependent, branch-independent) part of a solution, plane coordinates (h, v).
@@ -38,8 +38,8 @@ pub(super) struct Elbow {
 }
 
 impl IkProblem {
-    pub(super) fn out_of_range(&self, phi: f64, note: &str) -> Error {
-        Error::PhiOutOfRange {
+    pub(super) fn out_of_range(&self, phi: f64, note: &str) -> KinematicsError {
+        KinematicsError::PhiOutOfRange {
             phi: wrap_to_pi(phi),
             feasible: format!("{}{note}", self.feasible()),
         }

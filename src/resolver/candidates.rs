@@ -5,8 +5,9 @@
 
 use super::ResolverSettings;
 use crate::arm::Arm;
-use crate::error::{Error, Result};
+use crate::error::kinematics::KinematicsError;
 use crate::ik::{Branch, IkProblem, IkSolution, PhiBatch};
+use crate::resolver::error::{ResolveError, Result};
 use crate::singularity::{predict, SingularPhi, SingularSet};
 use crate::trajectory::Sample;
 use rayon::prelude::*;
@@ -244,10 +245,10 @@ pub fn prepare(arm: &Arm, samples: &[Sample]) -> Result<(Vec<IkProblem>, Vec<Sin
         .par_iter()
         .enumerate()
         .map(|(i, s)| {
-            let wrap = |e: Error| Error::Waypoint {
+            let wrap = |e: KinematicsError| ResolveError::Waypoint {
                 index: i,
                 t: s.t,
-                source: Box::new(e),
+                source: Box::new(e.into()),
             };
             let prob = IkProblem::new(arm, &s.pose).map_err(wrap)?;
             let set = predict(arm, &s.pose).map_err(wrap)?;
@@ -519,7 +520,7 @@ pub fn check_every_row_admissible(grid: &CandidateGrid, samples: &[Sample]) -> R
             .filter(|(_, &c)| c > 0)
             .map(|(r, c)| format!("{c} {}", CELLS[r].describe()))
             .collect();
-        return Err(Error::NoAdmissiblePhi {
+        return Err(ResolveError::NoAdmissiblePhi {
             index: i,
             t: samples[i].t,
             reason: format!(

@@ -14,8 +14,8 @@
 //! w_ω·J_ω + w_q·J_q + w_2·J_2 + w_φ·J_φ.
 
 use super::SettingField;
-use crate::error::{check_positive, Error, Result};
 use crate::joints::wrap_to_pi;
+use crate::resolver::error::{check_positive, ResolveError, Result};
 use serde::{Deserialize, Serialize};
 
 /// Weights of the cost terms (unitless, ≥ 0, not all zero).
@@ -61,7 +61,7 @@ impl Weights {
         }
         for (j, &v) in self.joint_weights.iter().enumerate() {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::InvalidSetting {
+                return Err(ResolveError::InvalidSetting {
                     field: SettingField::JointWeights,
                     index: Some(j),
                     value: v,
@@ -70,7 +70,7 @@ impl Weights {
             }
         }
         if named.iter().all(|(_, v)| *v == 0.0) {
-            return Err(Error::AllWeightsZero);
+            return Err(ResolveError::AllWeightsZero);
         }
         Ok(())
     }

@@ -29,6 +29,7 @@ mod checks;
 mod context;
 pub mod cost;
 pub mod dp;
+pub(crate) mod error;
 mod field;
 pub mod online;
 mod position;
@@ -44,6 +45,7 @@ pub use branches::{
 };
 pub use candidates::{CandidateGrid, Cell};
 pub use cost::{CostTerms, Weights};
+pub use error::{RateKind, ResolveError};
 pub use field::SettingField;
 pub use online::{OnlineReport, OnlineSettings};
 pub use qp::QpReport;
@@ -54,9 +56,9 @@ pub use settings::{
 pub use velocity::{Integrator, VelocityReport, VelocitySettings};
 
 use crate::arm::Arm;
-use crate::error::{Error, Result};
 use crate::ik::Branch;
-use crate::trajectory::Sample;
+use crate::trajectory::{Sample, TrajectoryError};
+use error::Result;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -265,23 +267,25 @@ pub fn resolve_model(
     progress: &(dyn Fn() + Sync),
 ) -> Result<Resolution> {
     if samples.len() < 2 {
-        return Err(Error::TooFewSamples { got: samples.len() });
+        return Err(TrajectoryError::TooFewSamples { got: samples.len() }.into());
     }
     for (i, s) in samples.iter().enumerate() {
         if !s.t.is_finite() {
-            return Err(Error::NonFinite {
+            return Err(crate::error::kinematics::KinematicsError::NonFinite {
                 what: "Sample::t",
                 index: i,
                 value: s.t,
-            });
+            }
+            .into());
         }
         if i > 0 && !(s.t > samples[i - 1].t) {
-            return Err(Error::NotIncreasing {
+            return Err(TrajectoryError::NotIncreasing {
                 what: "Sample::t",
                 index: i,
                 value: s.t,
                 previous: samples[i - 1].t,
-            });
+            }
+            .into());
         }
     }
     match settings.method {
@@ -292,7 +296,7 @@ pub fn resolve_model(
     let branches = settings.branch.branches(arm).len();
     let cells = samples.len() as f64 * settings.grid as f64 * branches as f64;
     if cells > MAX_CELLS {
-        return Err(Error::TooManyCells {
+        return Err(ResolveError::TooManyCells {
             samples: samples.len(),
             candidates: settings.grid,
             branches,

@@ -11,8 +11,8 @@ use super::{
     PositionReport, QpReport, Resolution, ResolvedSample, ResolverSettings, Timings, Verification,
 };
 use crate::arm::Arm;
-use crate::error::{Error, RateKind, Result};
 use crate::ik::Branch;
+use crate::resolver::error::{RateKind, ResolveError, Result};
 use crate::trajectory::Sample;
 use std::time::Instant;
 
@@ -26,7 +26,7 @@ struct BranchRun {
 }
 
 /// A branch that failed: at which stage, and the error.
-type Failed = (BranchStage, Error);
+type Failed = (BranchStage, ResolveError);
 
 /// Per branch: what it has reached, or where it failed.
 type PerBranch<T> = Vec<(Branch, std::result::Result<T, Failed>)>;
@@ -90,7 +90,7 @@ fn candidate_grids(
     let (problems, singular) = candidates::prepare(arm, samples)?;
     timings.prepare = t.elapsed().as_secs_f64();
     if branches.is_empty() {
-        return Err(Error::NoBranch);
+        return Err(ResolveError::NoBranch);
     }
     let t = Instant::now();
     let grids = branches
@@ -220,14 +220,14 @@ fn choose(
         .map(|(_, r)| r.as_ref().ok().map(|run| run.qp.fin.total))
         .collect();
     let Some((chosen, runner_up)) = branches::lowest(&totals) else {
-        let mut tried: Vec<(Branch, Error)> = runs
+        let mut tried: Vec<(Branch, ResolveError)> = runs
             .into_iter()
             .filter_map(|(b, r)| r.err().map(|(_, e)| (b, e)))
             .collect();
         return Err(match settings.branch {
             // One branch: its own error.
             BranchChoice::Fixed(_) if tried.len() == 1 => tried.remove(0).1,
-            _ => Error::NoFeasibleBranch { tried },
+            _ => ResolveError::NoFeasibleBranch { tried },
         });
     };
     let selection = BranchSelection {
@@ -241,7 +241,7 @@ fn choose(
         runner_up: runner_up.map(|(i, d)| (runs[i].0, d)),
     };
     let Some((branch, Ok(run))) = runs.into_iter().nth(chosen) else {
-        return Err(Error::NoBranch);
+        return Err(ResolveError::NoBranch);
     };
     Ok(Resolution {
         branch,
@@ -263,14 +263,14 @@ fn choose(
 /// When a run with a joint speed or acceleration limit fails: resolve without the limits.
 /// If that path keeps every limit (the limited run could not reach it), it is the result.
 /// If it breaks one, the error names the joint, where, the speed or acceleration needed
-/// and the shortest span that would keep every limit ([`Error::JointRate`], of the
+/// and the shortest span that would keep every limit ([`ResolveError::JointRate`], of the
 /// speed or the acceleration, whichever sets that span: stretching the times by k
 /// divides speeds by k and accelerations by k²); otherwise the error as it was.
 pub(super) fn limit_diagnosis(
     arm: &Arm,
     samples: &[Sample],
     settings: &ResolverSettings,
-    with_limit: Error,
+    with_limit: ResolveError,
 ) -> Result<Resolution> {
     let Ok(free) = settings.modified(|s| {
         s.qp.max_joint_speed = None;
@@ -322,7 +322,7 @@ pub(super) fn limit_diagnosis(
     let with_limit = Box::new(with_limit);
     Err(if speed.0 >= acc_ratio.sqrt() {
         let limit = settings.qp.max_joint_speed.unwrap_or([f64::INFINITY; 7]);
-        Error::JointRate {
+        ResolveError::JointRate {
             kind: RateKind::Speed,
             joint: speed.1 + 1,
             index: speed.2,
@@ -337,7 +337,7 @@ pub(super) fn limit_diagnosis(
             .qp
             .max_joint_acceleration
             .unwrap_or([f64::INFINITY; 7]);
-        Error::JointRate {
+        ResolveError::JointRate {
             kind: RateKind::Acceleration,
             joint: acc.1 + 1,
             index: acc.0,

@@ -42,9 +42,9 @@ use super::cost::{self, CostTerms, Weights};
 use super::dp::{within_step, StartPath};
 use super::{HoldTheta2, QpSettings, ResolverSettings};
 use crate::arm::Arm;
-use crate::error::{Error, Result};
 use crate::joint_trajectory::{acceleration_stencils, joint_derivatives};
 use crate::joints::wrap_to_pi;
+use crate::resolver::error::{ResolveError, Result};
 use crate::trajectory::{Sample, TimeScale};
 use acceleration::{violation_of, AccelerationLimit, ACCELERATION_TOLERANCE};
 use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver};
@@ -135,7 +135,7 @@ fn solve(model: &Model, settings: &DefaultSettings<f64>) -> Result<Solve> {
         &model.cones,
         settings.clone(),
     )
-    .map_err(|e| Error::Solver {
+    .map_err(|e| ResolveError::Solver {
         status: format!("problem data rejected: {e:?}"),
     })?;
     solver.solve();
@@ -161,7 +161,7 @@ struct Iterate {
 fn check_sizes(grid: &CandidateGrid, start: &StartPath) -> Result<()> {
     let n = start.phi.len();
     if n < 2 || n != grid.rows || start.intervals.len() != n {
-        return Err(Error::SizeMismatch {
+        return Err(ResolveError::SizeMismatch {
             what: "start path (φ and intervals, ≥ 2 samples) against the grid's rows",
             expected: grid.rows,
             got: if n == grid.rows {
@@ -185,7 +185,7 @@ fn unusable(
 ) -> Result<Option<StopReason>> {
     if sol.status.is_infeasible() && report.accepted == 0 {
         let exact = settings.hold_theta2 == HoldTheta2::Exact;
-        return Err(Error::Solver {
+        return Err(ResolveError::Solver {
             status: format!(
                 "{} at SQP iteration {} ({} samples, {rows} constraints{})",
                 sol.status,
@@ -206,7 +206,7 @@ fn clarabel_settings() -> Result<DefaultSettings<f64>> {
         .verbose(false)
         .max_iter(200)
         .build()
-        .map_err(|e| Error::Solver {
+        .map_err(|e| ResolveError::Solver {
             status: format!("settings: {e:?}"),
         })
 }
@@ -278,7 +278,7 @@ pub fn refine(
 ) -> Result<(Vec<f64>, QpReport)> {
     check_sizes(grid, start)?;
     if samples.len() != start.phi.len() {
-        return Err(Error::SizeMismatch {
+        return Err(ResolveError::SizeMismatch {
             what: "samples (one per start-path sample)",
             expected: start.phi.len(),
             got: samples.len(),
@@ -444,7 +444,7 @@ fn check_window(problem: &WindowProblem, n: usize) -> Result<()> {
         || problem.steps.len() + 1 != n
         || problem.pinned > n
     {
-        return Err(Error::SizeMismatch {
+        return Err(ResolveError::SizeMismatch {
             what: "path (φ, intervals, IK problems, singular sets, steps + 1; ≥ 2 samples)",
             expected: n,
             got: [
@@ -470,7 +470,7 @@ fn start_iterate(
     acc: Option<&AccelerationLimit>,
 ) -> Result<Iterate> {
     let ev = evaluate_path(ctx.arm, problem.rows, ctx.settings, &phi).map_err(|(i, cell)| {
-        Error::InadmissibleStart {
+        ResolveError::InadmissibleStart {
             index: i,
             phi: phi[i],
             reason: cell.describe(),

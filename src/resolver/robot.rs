@@ -16,8 +16,9 @@
 //! the TCP in the world.
 
 use super::{resolve_model, MethodReport, Resolution, ResolvedSample, ResolverSettings};
-use crate::error::Result;
+use crate::error::kinematics::KinematicsError;
 use crate::joints::{continue_from, Joints};
+use crate::resolver::error::Result;
 use crate::robot::Robot;
 use crate::trajectory::Sample;
 use std::borrow::Cow;
@@ -76,7 +77,7 @@ pub fn resolve(
         .samples
         .iter()
         .map(|s| Joints::try_new(s.joints).map(|q| robot.to_user(&q)))
-        .collect::<Result<_>>()?;
+        .collect::<Result<_, KinematicsError>>()?;
     let path = match &mut res.report {
         MethodReport::Velocity(v) => {
             let path = continuous_unchecked(robot, &user);

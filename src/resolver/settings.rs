@@ -8,8 +8,8 @@ use super::online::OnlineSettings;
 use super::velocity::VelocitySettings;
 use super::SettingField;
 use crate::arm::Arm;
-use crate::error::{check_positive, Error, Result};
 use crate::ik::Branch;
+use crate::resolver::error::{check_positive, ResolveError, Result};
 use serde::{de, Deserialize, Deserializer, Serialize, Serializer};
 use std::ops::Deref;
 
@@ -180,7 +180,7 @@ impl Default for ResolverSettingsBuilder {
 
 impl ResolverSettingsBuilder {
     /// Check every number and make the settings. Errors name the field
-    /// ([`Error::InvalidSetting`], e.g. `ResolverSettings::grid`).
+    /// ([`ResolveError::InvalidSetting`], e.g. `ResolverSettings::grid`).
     pub fn build(self) -> Result<ResolverSettings> {
         self.validate()?;
         Ok(ResolverSettings(self))
@@ -215,10 +215,10 @@ impl ResolverSettingsBuilder {
     }
 
     /// Check every number without building; errors name the field
-    /// ([`Error::InvalidSetting`]). Always `Ok` on a built [`ResolverSettings`].
+    /// ([`ResolveError::InvalidSetting`]). Always `Ok` on a built [`ResolverSettings`].
     pub fn validate(&self) -> Result<()> {
         if self.grid < 8 || self.grid > 1 << 20 {
-            return Err(Error::setting(
+            return Err(ResolveError::setting(
                 SettingField::Grid,
                 self.grid as f64,
                 "must be in 8..=1048576",
@@ -232,7 +232,7 @@ impl ResolverSettingsBuilder {
         )?;
         let f = self.min_manipulability_fraction;
         if !(0.0..1.0).contains(&f) {
-            return Err(Error::setting(
+            return Err(ResolveError::setting(
                 SettingField::MinManipulabilityFraction,
                 f,
                 "must be in [0, 1)",
@@ -245,7 +245,7 @@ impl ResolverSettingsBuilder {
         if let Some(v) = self.qp.max_joint_speed {
             for (j, &vj) in v.iter().enumerate() {
                 if !(vj > 0.0) || vj.is_nan() {
-                    return Err(Error::InvalidSetting {
+                    return Err(ResolveError::InvalidSetting {
                         field: SettingField::MaxJointSpeed,
                         index: Some(j),
                         value: vj,
@@ -257,7 +257,7 @@ impl ResolverSettingsBuilder {
         if let Some(a) = self.qp.max_joint_acceleration {
             for (j, &aj) in a.iter().enumerate() {
                 if !(aj > 0.0) || aj.is_nan() {
-                    return Err(Error::InvalidSetting {
+                    return Err(ResolveError::InvalidSetting {
                         field: SettingField::MaxJointAcceleration,
                         index: Some(j),
                         value: aj,
@@ -266,14 +266,14 @@ impl ResolverSettingsBuilder {
                 }
             }
             if self.method == Method::Online {
-                return Err(Error::Unsupported {
+                return Err(ResolveError::Unsupported {
                     what: "QpSettings::max_joint_acceleration with Method::Online",
                     reason: "the online method does not enforce acceleration limits: use the position method",
                 });
             }
         }
         if self.qp.max_iterations == 0 {
-            return Err(Error::setting(
+            return Err(ResolveError::setting(
                 SettingField::MaxIterations,
                 0.0,
                 "must be ≥ 1",

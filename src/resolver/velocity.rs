@@ -49,12 +49,12 @@ use super::verify::summarize;
 use super::SettingField;
 use super::{cost, MethodReport, Resolution, ResolvedSample, ResolverSettings, Timings};
 use crate::arm::Arm;
-use crate::error::{check_positive, Error, Result};
 use crate::fk::fk;
 use crate::ik::{recover, Branch, IkProblem};
 use crate::jacobian::{manipulability_closed_form, sigma_min, singular_index};
 use crate::joints::{unwrap_angles, wrap_to_pi, Joints};
 use crate::pose::Pose;
+use crate::resolver::error::{check_positive, ResolveError, Result};
 use crate::singularity::SingularSet;
 use crate::trajectory::Sample;
 use nalgebra::SVector;
@@ -118,7 +118,11 @@ impl VelocitySettings {
         check_positive(SettingField::NullSpaceGain, self.null_space_gain, true)?;
         if let Some(p) = self.start_phi {
             if !p.is_finite() {
-                return Err(Error::setting(SettingField::StartPhi, p, "must be finite"));
+                return Err(ResolveError::setting(
+                    SettingField::StartPhi,
+                    p,
+                    "must be finite",
+                ));
             }
         }
         Ok(())
@@ -249,7 +253,7 @@ impl VelocityTracker {
         };
         let next: [f64; 7] = next.into();
         if !next.iter().all(|v| v.is_finite()) {
-            return Err(Error::Integration {
+            return Err(ResolveError::Integration {
                 reason: "joints are not finite".into(),
             });
         }
@@ -284,7 +288,7 @@ fn start_configuration(
     }
     let Some((b, phi, q, _)) = best else {
         return Err(match settings.velocity.start_phi {
-            Some(p) => Error::setting(
+            Some(p) => ResolveError::setting(
                 SettingField::StartPhi,
                 p,
                 format!(
@@ -292,7 +296,7 @@ fn start_configuration(
                     last.describe()
                 ),
             ),
-            None => Error::NoAdmissiblePhi {
+            None => ResolveError::NoAdmissiblePhi {
                 index: 0,
                 t: sample.t,
                 reason: format!(
@@ -332,7 +336,7 @@ pub fn resolve(
     for (i, pair) in samples.windows(2).enumerate() {
         let q = tracker
             .step(&pair[0], &pair[1])
-            .map_err(|e| Error::Waypoint {
+            .map_err(|e| ResolveError::Waypoint {
                 index: i + 1,
                 t: pair[1].t,
                 source: Box::new(e),
@@ -348,10 +352,10 @@ pub fn resolve(
         .enumerate()
         .map(|(i, q)| {
             let pose = fk(arm, q);
-            let rec = recover(arm, q).map_err(|e| Error::Waypoint {
+            let rec = recover(arm, q).map_err(|e| ResolveError::Waypoint {
                 index: i,
                 t: samples[i].t,
-                source: Box::new(e),
+                source: Box::new(e.into()),
             })?;
             let w = manipulability_closed_form(arm, q);
             Ok((

@@ -5,10 +5,10 @@
 use super::candidates::{CandidateGrid, PathRows};
 use super::{dp, ResolvedSample, ResolverSettings, Verification};
 use crate::arm::Arm;
-use crate::error::{Error, Result};
 use crate::fk::fk;
 use crate::jacobian::{sigma_min, singular_index};
 use crate::joints::{unwrap_angles, wrap_to_pi, Joints};
+use crate::resolver::error::{ResolveError, Result};
 use crate::trajectory::Sample;
 
 /// Tolerances a result must meet: tracking error (mm, rad) and the smallest σ_min(J) that
@@ -64,7 +64,7 @@ pub(crate) fn check_speed(
             let j = (0..7)
                 .find(|&j| wrap_to_pi(out[i].joints[j] - out[i - 1].joints[j]).abs() > loose[j])
                 .unwrap_or(0);
-            return Err(Error::Verification {
+            return Err(ResolveError::Verification {
                 index: i,
                 t: samples[i].t,
                 reason: format!(
@@ -91,7 +91,7 @@ pub(crate) fn check_acceleration(
     };
     let (i, j, a) = worst_acceleration(out, samples, &limit)?;
     if a.abs() > limit[j] * (1.0 + 1e-6) {
-        return Err(Error::Verification {
+        return Err(ResolveError::Verification {
             index: i,
             t: samples[i].t,
             reason: format!(
@@ -137,7 +137,7 @@ pub(crate) fn resolved_sample(
     settings: &ResolverSettings,
     phi: f64,
 ) -> Result<ResolvedSample> {
-    let fail = |reason: String| Error::Verification {
+    let fail = |reason: String| ResolveError::Verification {
         index,
         t: sample.t,
         reason,

@@ -36,5 +36,5 @@ pub enum RobotError {
     /// The model's kinematics refused (pose unreachable, W on the joint-1 axis, φ outside
     /// the feasible set, …).
     #[error(transparent)]
-    Kinematics(#[from] crate::Error),
+    Kinematics(#[from] crate::error::kinematics::KinematicsError),
 }

@@ -281,11 +281,13 @@ impl Robot {
     /// The same robot with these joint offsets (rad, finite; any size).
     pub fn with_joint_offsets(mut self, offsets: [f64; 7]) -> Result<Self, RobotError> {
         if let Some(index) = offsets.iter().position(|x| !x.is_finite()) {
-            return Err(RobotError::Kinematics(crate::Error::NonFinite {
-                what: "joint_offsets",
-                index,
-                value: offsets[index],
-            }));
+            return Err(RobotError::Kinematics(
+                crate::error::kinematics::KinematicsError::NonFinite {
+                    what: "joint_offsets",
+                    index,
+                    value: offsets[index],
+                },
+            ));
         }
         for (m, o) in self.joints.iter_mut().zip(offsets) {
             m.offset = o;

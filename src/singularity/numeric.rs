@@ -6,7 +6,7 @@
 //! the resolver, which should call [`super::SingularSet::distance`].
 
 use crate::arm::Arm;
-use crate::error::{check_finite, Error, Result};
+use crate::error::kinematics::{check_finite, KinematicsError, Result};
 use crate::ik::{Branch, FeasiblePhi, IkProblem};
 use crate::jacobian::dexterity;
 use crate::joints::wrap_to_pi;
@@ -99,7 +99,7 @@ impl PhiGrid {
 pub fn phi_grid(feasible: &FeasiblePhi, step: f64) -> Result<PhiGrid> {
     let step = check_finite("step", step)?;
     if !(step > 0.0) {
-        return Err(Error::NotPositive {
+        return Err(KinematicsError::NotPositive {
             what: "step",
             value: step,
         });

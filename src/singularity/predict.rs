@@ -5,7 +5,7 @@
 
 use super::conditions::{SingularityKind, SingularityType};
 use crate::arm::Arm;
-use crate::error::{Error, Result};
+use crate::error::kinematics::{KinematicsError, Result};
 use crate::ik::{reach, Branch, FeasiblePhi, Sign, AXIS_TOLERANCE};
 use crate::joints::wrap_to_pi;
 use crate::pose::Pose;
@@ -279,7 +279,7 @@ fn norm(a: V2) -> f64 {
 
 /// The singular φ of `pose`, per branch, with the condition behind each, and the pose-level
 /// conditions. Fails only when the position is out of reach
-/// ([`Error::Unreachable`]); W on the joint-1 axis is the pose condition 3, not an error.
+/// ([`KinematicsError::Unreachable`]); W on the joint-1 axis is the pose condition 3, not an error.
 ///
 /// Never panics; every number in an `Ok` result is finite (candidates whose arithmetic
 /// overflows are dropped).
@@ -295,7 +295,7 @@ pub fn predict_with(arm: &Arm, pose: &Pose, tol: &PredictTolerance) -> Result<Si
     let sw_len = r.hypot(p.z - d1);
     if !sw_len.is_finite() {
         let (min, max) = reach(&g);
-        return Err(Error::Unreachable {
+        return Err(KinematicsError::Unreachable {
             sw: sw_len,
             min,
             max,
@@ -304,7 +304,7 @@ pub fn predict_with(arm: &Arm, pose: &Pose, tol: &PredictTolerance) -> Result<Si
     // Reachability first (also for W on the axis).
     let feasible = FeasiblePhi::for_distance(&g, sw_len)?;
     if !(feasible.lo().is_finite() && feasible.hi().is_finite()) {
-        return Err(Error::NonFiniteScalar {
+        return Err(KinematicsError::NonFiniteScalar {
             what: "feasible phi bound (the lengths overflow f64 arithmetic)",
             value: feasible.lo() + feasible.hi(),
         });

@@ -110,7 +110,10 @@ impl Path {
     }
 
     /// Pose and τ-derivatives at `tau` (inside the span: the caller checks).
-    pub fn evaluate(&self, tau: f64) -> Result<PathPoint, crate::Error> {
+    pub fn evaluate(
+        &self,
+        tau: f64,
+    ) -> Result<PathPoint, crate::error::kinematics::KinematicsError> {
         match self {
             Path::Rpy(s) => {
                 let (x, d, _) = s.evaluate(tau);

@@ -123,7 +123,7 @@ pub enum UrdfImportError {
     /// The extracted link lengths d1..d4 are invalid (the `geometry` of the `[robot]`
     /// table it would write).
     #[error("URDF: robot.geometry: {0}")]
-    Geometry(crate::Error),
+    Geometry(crate::error::KinematicsError),
     /// The extracted robot is invalid.
     #[error("URDF: {0}")]
     Robot(#[from] RobotError),

@@ -160,7 +160,7 @@ pub fn ik(a: &IkArgs) -> Result<(String, Option<CliError>), CliError> {
     let pose = Pose::from_slice(&parse_list("pose", &a.pose)?)?;
     let phi = parse_number("phi", &a.phi)?;
     if !phi.is_finite() {
-        return Err(redres::Error::NonFiniteScalar {
+        return Err(redres::KinematicsError::NonFiniteScalar {
             what: "phi",
             value: phi,
         }
@@ -210,7 +210,7 @@ pub fn ik(a: &IkArgs) -> Result<(String, Option<CliError>), CliError> {
         solutions,
     };
     let fail = if failures.len() == branches.len() {
-        failures.into_iter().next().map(CliError::Lib)
+        failures.into_iter().next().map(CliError::from)
     } else {
         None
     };

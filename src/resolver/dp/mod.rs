@@ -26,8 +26,8 @@ use super::candidates::{evaluate_cell, CandidateGrid, Cell};
 use super::cost::{self, Weights};
 use super::ResolverSettings;
 use crate::arm::Arm;
-use crate::error::{Error, Result};
 use crate::joints::{unwrap_angles, wrap_to_pi};
+use crate::resolver::error::{ResolveError, Result};
 use crate::trajectory::Sample;
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -54,7 +54,7 @@ pub(crate) fn check_sizes(grid: &CandidateGrid, samples: &[Sample]) -> Result<()
     if ok {
         Ok(())
     } else {
-        Err(Error::SizeMismatch {
+        Err(ResolveError::SizeMismatch {
             what: "candidate grid rows (≥ 2) against samples",
             expected: samples.len(),
             got: grid.rows,
@@ -236,7 +236,7 @@ fn dp_with(
         }
         if let Some(r) = (0..i1 - i0).find(|&r| !blocks.iter().any(|b| b.live[r])) {
             let i = i0 + r;
-            return Err(Error::NoAdmissiblePhi {
+            return Err(ResolveError::NoAdmissiblePhi {
                 index: i,
                 t: samples[i].t,
                 reason: format!(
@@ -404,7 +404,7 @@ pub fn theta2_constant(
             .enumerate()
             .filter_map(|(k, s)| s.err().map(|e| (k, e)))
             .fold((0, (0, "")), |a, b| if b.1 .0 > a.1 .0 { b } else { a });
-        return Err(Error::NoAdmissiblePhi {
+        return Err(ResolveError::NoAdmissiblePhi {
             index,
             t: samples.get(index).map_or(0.0, |s| s.t),
             reason: format!(
@@ -676,7 +676,9 @@ mod tests {
                         // Every cell's V, up to the row where the DP stopped (if it did).
                         let rows = match &one {
                             Ok(_) => n,
-                            Err(Error::NoAdmissiblePhi { index, .. }) if *index == dead => dead,
+                            Err(ResolveError::NoAdmissiblePhi { index, .. }) if *index == dead => {
+                                dead
+                            }
                             Err(e) => panic!("{e}"),
                         };
                         if let Some(x) = (0..rows * m).find(|&x| v1[x].to_bits() != vs[x].to_bits())

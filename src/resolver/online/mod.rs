@@ -58,10 +58,11 @@ use super::qp::{refine_rows, WindowProblem};
 use super::verify::resolved_sample;
 use super::{HoldTheta2, ResolvedSample, ResolverSettings, SettingField};
 use crate::arm::Arm;
-use crate::error::{Error, Result};
+use crate::error::kinematics::KinematicsError;
 use crate::ik::{Branch, IkProblem, PhiBatch};
+use crate::resolver::error::{ResolveError, Result};
 use crate::singularity::{predict, SingularSet};
-use crate::trajectory::Sample;
+use crate::trajectory::{Sample, TrajectoryError};
 use serde::Serialize;
 use std::f64::consts::PI;
 
@@ -87,7 +88,7 @@ impl OnlineSettings {
     /// (`OnlineSettings::horizon`).
     pub fn validate(&self) -> Result<()> {
         if self.horizon < 2 || self.horizon > MAX_HORIZON {
-            return Err(Error::setting(
+            return Err(ResolveError::setting(
                 SettingField::Horizon,
                 self.horizon as f64,
                 format!("must be in 2..={MAX_HORIZON} samples"),
@@ -162,8 +163,8 @@ impl OnlineResolver {
     /// `n_ref`-sample trajectory (the offline run's N; for a stream of unknown length, its
     /// expected length: it sets the balance of the terms like the offline N).
     /// `settings.branch = Auto` takes the branch with the largest admissible ω at the first
-    /// pose. Errors: bad horizon or `n_ref` < 2 ([`Error::InvalidSetting`]), θ2 held
-    /// exactly ([`Error::Unsupported`]).
+    /// pose. Errors: bad horizon or `n_ref` < 2 ([`ResolveError::InvalidSetting`]), θ2 held
+    /// exactly ([`ResolveError::Unsupported`]).
     pub fn new(
         arm: &Arm,
         settings: &ResolverSettings,
@@ -172,14 +173,14 @@ impl OnlineResolver {
     ) -> Result<Self> {
         online.validate()?;
         if n_ref < 2 {
-            return Err(Error::setting(
+            return Err(ResolveError::setting(
                 SettingField::OnlineReferenceSamples,
                 n_ref as f64,
                 "must be ≥ 2 samples",
             ));
         }
         if settings.hold_theta2 == HoldTheta2::Exact {
-            return Err(Error::Unsupported {
+            return Err(ResolveError::Unsupported {
                 what: "ResolverSettings::hold_theta2 = exact with the online method",
                 reason: "the θ2 scan needs the whole path; use hold_theta2 = weighted",
             });
@@ -241,26 +242,28 @@ impl OnlineResolver {
     pub fn push(&mut self, sample: Sample) -> Result<Option<ResolvedSample>> {
         let index = self.received;
         if !sample.t.is_finite() {
-            return Err(Error::NonFinite {
+            return Err(KinematicsError::NonFinite {
                 what: "Sample::t",
                 index,
                 value: sample.t,
-            });
+            }
+            .into());
         }
         if let Some(last) = self.rows.last() {
             if !(sample.t > last.sample.t) {
-                return Err(Error::NotIncreasing {
+                return Err(TrajectoryError::NotIncreasing {
                     what: "Sample::t",
                     index,
                     value: sample.t,
                     previous: last.sample.t,
-                });
+                }
+                .into());
             }
         }
-        let wrap = |e: Error| Error::Waypoint {
+        let wrap = |e: KinematicsError| ResolveError::Waypoint {
             index,
             t: sample.t,
-            source: Box::new(e),
+            source: Box::new(e.into()),
         };
         let problem = IkProblem::new(&self.arm, &sample.pose).map_err(wrap)?;
         let set = predict(&self.arm, &sample.pose).map_err(wrap)?;
@@ -273,7 +276,7 @@ impl OnlineResolver {
         let floor = self.settings.min_manipulability_fraction * self.omega_ref;
         exclude_below(&mut row.cells, &row.omega, floor);
         if !row.cells.contains(&Cell::Admissible) {
-            return Err(Error::NoAdmissiblePhi {
+            return Err(ResolveError::NoAdmissiblePhi {
                 index,
                 t: sample.t,
                 reason: format!("branch {}: every candidate is excluded", self.branch),
@@ -435,7 +438,7 @@ impl OnlineResolver {
         let iterations = (1, self.settings.qp.trust_region);
         match refine_rows(&ctx, &problem, start, iterations) {
             Ok((phi, r)) => Ok((phi, r.accepted, false)),
-            Err(Error::InadmissibleStart { .. }) => {
+            Err(ResolveError::InadmissibleStart { .. }) => {
                 let (phi, r) = refine_rows(&ctx, &problem, cold, iterations)?;
                 Ok((phi, r.accepted, true))
             }
@@ -482,7 +485,7 @@ impl OnlineResolver {
                     let j = (0..7)
                         .find(|&j| crate::wrap_to_pi(out.joints[j] - q[j]).abs() > loose[j])
                         .unwrap_or(0);
-                    return Err(Error::Verification {
+                    return Err(ResolveError::Verification {
                         index: row.index,
                         t: row.sample.t,
                         reason: format!(

@@ -3,11 +3,11 @@
 //! intervals along its path, and the first window's rows relaxed as they arrive.
 
 use super::{OnlineResolver, Row};
-use crate::error::{Error, Result};
 use crate::joints::wrap_to_pi;
 use crate::resolver::candidates::Cell;
 use crate::resolver::cost::{step_cost, Weights};
 use crate::resolver::dp::{interval_of_run, joint_step_limit_dt, within_step, BandRelax};
+use crate::resolver::error::{ResolveError, Result};
 use std::f64::consts::PI;
 
 impl OnlineResolver {
@@ -35,7 +35,7 @@ impl OnlineResolver {
         let phis = self.batch.phis();
         let first = &self.rows[pinned];
         if self.v.iter().all(|v| !v.is_finite()) {
-            return Err(Error::NoAdmissiblePhi {
+            return Err(ResolveError::NoAdmissiblePhi {
                 index: first.index,
                 t: first.sample.t,
                 reason: format!(
@@ -237,7 +237,7 @@ impl OnlineResolver {
                 );
             }
             if !reached {
-                return Err(Error::NoAdmissiblePhi {
+                return Err(ResolveError::NoAdmissiblePhi {
                     index: cur.index,
                     t: cur.sample.t,
                     reason: format!(

@@ -3,11 +3,11 @@
 
 use super::{VelocitySettings, PINV_TOLERANCE};
 use crate::arm::Arm;
-use crate::error::{Error, Result};
 use crate::fk::fk;
 use crate::jacobian::{jacobian, manipulability_closed_form, Jacobian};
 use crate::joints::Joints;
 use crate::pose::Pose;
+use crate::resolver::error::{ResolveError, Result};
 use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, SVector, Vector3, Vector6};
 
 /// Step of the central differences of ω, rad.
@@ -98,7 +98,7 @@ pub(super) fn rate_parts(
     if ff.iter().chain(fb.iter()).all(|v| v.is_finite()) {
         Ok((ff, fb))
     } else {
-        Err(Error::Integration {
+        Err(ResolveError::Integration {
             reason: "joint rates are not finite".into(),
         })
     }
