@@ -341,19 +341,18 @@ impl Trajectory {
     /// ```
     pub fn from_poses(rows: &[TimedPose]) -> Result<Self> {
         if rows.len() < 2 {
-            return Err(TrajectoryError::TooFewPoses { got: rows.len() }.into());
+            return Err(TrajectoryError::TooFewPoses { got: rows.len() });
         }
         for (i, r) in rows.iter().enumerate() {
             if !r.t.is_finite() {
-                return Err(TrajectoryError::TimeNotFinite { index: i, t: r.t }.into());
+                return Err(TrajectoryError::TimeNotFinite { index: i, t: r.t });
             }
             if i > 0 && !(r.t > rows[i - 1].t) {
                 return Err(TrajectoryError::TimesNotIncreasing {
                     index: i,
                     t: r.t,
                     previous: rows[i - 1].t,
-                }
-                .into());
+                });
             }
         }
         let waypoints = rows
@@ -409,7 +408,7 @@ impl Trajectory {
     pub fn evaluate(&self, t: f64) -> Result<Sample> {
         let (t0, t1) = self.span;
         if !(t >= t0 && t <= t1) {
-            return Err(TrajectoryError::OutsideSpan { t, t0, t1 }.into());
+            return Err(TrajectoryError::OutsideSpan { t, t0, t1 });
         }
         let scale = self.timing.scale(t0, t1, t);
         let p = self.path.evaluate(scale.tau)?;

@@ -1,11 +1,38 @@
 //! The candidate grid of the resolver against its scalar reference and against the
 //! definitions of its row statistics, on the paper's Cases 1 and 3.
 
-use redres::config;
+use redres::config::{self, Plan};
+use redres::ik::IkProblem;
 use redres::resolver::candidates::{evaluate, evaluate_cell, prepare, CandidateGrid, Cell};
-use redres::resolver::BranchChoice;
-use redres::{Branch, JointLimit};
+use redres::resolver::{BranchChoice, ResolverSettings};
+use redres::singularity::SingularSet;
+use redres::trajectory::Sample;
+use redres::{Arm, Branch, JointLimit};
 use std::path::Path;
+
+/// A case config of `configs/`.
+fn load(name: &str) -> Plan {
+    config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(name)).unwrap()
+}
+
+/// Limits [lo + 0.1 j, hi + 0.1 j] on joint j (from 0): tight enough to exclude cells.
+fn tight(lo: f64, hi: f64) -> [JointLimit; 7] {
+    std::array::from_fn(|j| {
+        JointLimit::new(j + 1, lo + 0.1 * j as f64, hi + 0.1 * j as f64).unwrap()
+    })
+}
+
+/// The prepared samples and the grid of one branch.
+fn grid(
+    arm: &Arm,
+    samples: &[Sample],
+    settings: &ResolverSettings,
+    branch: Branch,
+) -> (Vec<IkProblem>, Vec<SingularSet>, CandidateGrid) {
+    let (problems, singular) = prepare(arm, samples).unwrap();
+    let g = evaluate(arm, samples, &problems, &singular, settings, branch, &|| {});
+    (problems, singular, g)
+}
 
 /// The batched, row-hoisted grid against the scalar `evaluate_cell`, cell by cell and
 /// bit by bit: Cases 1 and 3 as configured, and with joint limits tight enough to
@@ -14,29 +41,18 @@ use std::path::Path;
 fn evaluate_matches_evaluate_cell_to_the_bit() {
     let mut counts = [0usize; 5];
     for name in ["configs/case1.toml", "configs/case3.toml"] {
-        let p = config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(name)).unwrap();
+        let p = load(name);
         let samples = p.trajectory.sample(60).unwrap();
         let settings = p.settings.modified(|b| b.grid = 301).unwrap();
         let BranchChoice::Fixed(b0) = p.settings.branch else {
             panic!("{name}: fixed branch expected")
         };
-        let tight = p.robot.model_arm().with_limits(std::array::from_fn(|j| {
-            JointLimit::new(j + 1, -2.5 + 0.1 * j as f64, 2.0 + 0.1 * j as f64).unwrap()
-        }));
+        let tight = p.robot.model_arm().with_limits(tight(-2.5, 2.0));
         for (arm, branch) in [(p.robot.model_arm(), b0), (tight.clone(), b0)]
             .into_iter()
             .chain(Branch::ALL.into_iter().map(|b| (tight.clone(), b)))
         {
-            let (problems, singular) = prepare(&arm, &samples).unwrap();
-            let g = evaluate(
-                &arm,
-                &samples,
-                &problems,
-                &singular,
-                &settings,
-                branch,
-                &|| {},
-            );
+            let (problems, singular, g) = grid(&arm, &samples, &settings, branch);
             for i in 0..g.rows() {
                 for (k, &phi) in g.phis().iter().enumerate() {
                     let (c, w, q) =
@@ -64,14 +80,10 @@ fn evaluate_matches_evaluate_cell_to_the_bit() {
 /// limits on every branch (rows with and without admissible cells).
 #[test]
 fn row_statistics_agree_with_a_scan_of_the_grid() {
-    let p =
-        config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml")).unwrap();
+    let p = load("configs/case3.toml");
     let samples = p.trajectory.sample(80).unwrap();
     let settings = p.settings.modified(|b| b.grid = 360).unwrap();
-    let arm = p.robot.model_arm().with_limits(std::array::from_fn(|j| {
-        JointLimit::new(j + 1, -2.0 + 0.1 * j as f64, 1.5 + 0.1 * j as f64).unwrap()
-    }));
-    let (problems, singular) = prepare(&arm, &samples).unwrap();
+    let arm = p.robot.model_arm().with_limits(tight(-2.0, 1.5));
     let scan = |g: &CandidateGrid| {
         let w = (0..g.len())
             .filter(|&c| g.cells()[c] == Cell::Admissible)
@@ -93,15 +105,7 @@ fn row_statistics_agree_with_a_scan_of_the_grid() {
     };
     let (mut empty_rows, mut floors) = (0, 0);
     for branch in Branch::ALL {
-        let mut g = evaluate(
-            &arm,
-            &samples,
-            &problems,
-            &singular,
-            &settings,
-            branch,
-            &|| {},
-        );
+        let (_, _, mut g) = grid(&arm, &samples, &settings, branch);
         for fraction in [0.0, 0.6, 0.9, 1.5] {
             if fraction > 0.0 {
                 g.exclude_below(fraction * g.omega_ref());

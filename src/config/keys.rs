@@ -117,16 +117,33 @@ pub(super) fn parse_error(text: &str, e: &toml::de::Error) -> Error {
     }
 }
 
+/// The config text an error is reported against (none after validation).
+struct Keys<'a> {
+    text: Option<&'a str>,
+}
+
+impl Keys<'_> {
+    /// The line of `key`, when there is a text and it holds the key.
+    fn line(&self, key: &str) -> Option<usize> {
+        self.text.and_then(|t| line_of_key(t, key))
+    }
+
+    /// An [`Error::Config`] at `key` (and its line).
+    fn config(&self, key: &str, reason: String) -> Error {
+        Error::Config {
+            file: None,
+            line: self.line(key),
+            key: key.into(),
+            reason,
+        }
+    }
+}
+
 /// An error of the library below `config` reported under the config key it concerns,
 /// with the key's line when `text` is given. Errors that name no setting pass unchanged.
 pub(super) fn config_error(e: Error, text: Option<&str>) -> Error {
-    let line = |key: &str| text.and_then(|t| line_of_key(t, key));
-    let config = |key: &str, reason: String| Error::Config {
-        file: None,
-        line: line(key),
-        key: key.into(),
-        reason,
-    };
+    let at = Keys { text };
+    let (line, config) = (|key: &str| at.line(key), |key: &str, r| at.config(key, r));
     match e {
         Error::Resolve(r) => resolve_error(*r, text),
         Error::Trajectory(TrajectoryError::NotIncreasing {
@@ -185,13 +202,8 @@ pub(super) fn config_error(e: Error, text: Option<&str>) -> Error {
 
 /// A resolver error under the config key of the setting it names.
 fn resolve_error(e: ResolveError, text: Option<&str>) -> Error {
-    let line = |key: &str| text.and_then(|t| line_of_key(t, key));
-    let config = |key: &str, reason: String| Error::Config {
-        file: None,
-        line: line(key),
-        key: key.into(),
-        reason,
-    };
+    let at = Keys { text };
+    let (line, config) = (|key: &str| at.line(key), |key: &str, r| at.config(key, r));
     match e {
         ResolveError::InvalidSetting {
             field,

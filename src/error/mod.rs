@@ -40,7 +40,7 @@ pub enum Error {
     #[error(transparent)]
     Resolve(Box<ResolveError>),
     /// A path's poses or times, or a request to a trajectory, are wrong.
-    #[error("trajectory: {0}")]
+    #[error(transparent)]
     Trajectory(crate::trajectory::TrajectoryError),
     /// The input of the joint derivatives or of the ROS joint trajectory is wrong.
     #[error("joint trajectory: {0}")]

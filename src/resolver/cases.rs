@@ -28,6 +28,33 @@ fn knots(duration: f64, poses: &[[f64; 6]]) -> Vec<Waypoint> {
         .collect()
 }
 
+/// The settings the two cases share (grid, margins, the SQP's), with their own weights,
+/// θ2 rule, φ step and SQP tolerance.
+fn case_settings(
+    weights: Weights,
+    hold_theta2: HoldTheta2,
+    max_phi_step: f64,
+    tolerance: f64,
+) -> ResolverSettings {
+    let mut b = ResolverSettings::builder();
+    b.grid = 1440;
+    b.singular_margin = 0.05;
+    b.min_manipulability = 100.0;
+    b.min_manipulability_fraction = 0.0;
+    b.branch = BranchChoice::Fixed(Branch::new(Sign::Pos, Sign::Pos, Sign::Pos));
+    b.weights = weights;
+    b.hold_theta2 = hold_theta2;
+    b.max_phi_step = max_phi_step;
+    b.qp = QpSettings {
+        max_iterations: 30,
+        trust_region: 0.05,
+        tolerance,
+        proximal: 1e-9,
+        ..QpSettings::default()
+    };
+    b.build().unwrap()
+}
+
 /// Case 1 (`configs/case1.toml`): a straight line in the six numbers, θ2 held exactly,
 /// the shortest trip.
 pub(crate) fn case1() -> Case {
@@ -35,38 +62,18 @@ pub(crate) fn case1() -> Case {
         [30.0, 30.0, 30.0, 0.6, 0.4, 1.2],
         [40.0, 10.0, 10.0, 0.0, 0.0, 0.0],
     ];
-    let trajectory = Trajectory::new(PathKind::RpyLinear, &knots(10.0, &poses)).unwrap();
-    let branch = Branch::new(Sign::Pos, Sign::Pos, Sign::Pos);
-    let settings = {
-        let mut b = ResolverSettings::builder();
-        b.grid = 1440;
-        b.singular_margin = 0.05;
-        b.min_manipulability = 100.0;
-        b.min_manipulability_fraction = 0.0;
-        b.branch = BranchChoice::Fixed(branch);
-        b.weights = Weights {
-            manipulability: 0.0,
-            travel: 1.0,
-            joint_weights: [1.0; 7],
-            theta2_hold: 1.0,
-            smoothness: 0.0,
-        };
-        b.hold_theta2 = HoldTheta2::Exact;
-        b.max_phi_step = 0.05;
-        b.qp = QpSettings {
-            max_iterations: 30,
-            trust_region: 0.05,
-            tolerance: 1e-9,
-            proximal: 1e-9,
-            ..QpSettings::default()
-        };
-        b.build().unwrap()
+    let weights = Weights {
+        manipulability: 0.0,
+        travel: 1.0,
+        joint_weights: [1.0; 7],
+        theta2_hold: 1.0,
+        smoothness: 0.0,
     };
     Case {
         arm: Arm::paper(),
-        trajectory,
-        settings,
-        branch,
+        trajectory: Trajectory::new(PathKind::RpyLinear, &knots(10.0, &poses)).unwrap(),
+        settings: case_settings(weights, HoldTheta2::Exact, 0.05, 1e-9),
+        branch: Branch::new(Sign::Pos, Sign::Pos, Sign::Pos),
     }
 }
 
@@ -86,37 +93,17 @@ pub(crate) fn case3() -> Case {
         [30.0, 0.0, 10.0, 0.2, 0.3, 0.5],
         [30.0, 10.0, 10.0, 0.6, 0.4, 1.2],
     ];
-    let trajectory = Trajectory::new(PathKind::RpyCubicSpline, &knots(100.0, &poses)).unwrap();
-    let branch = Branch::new(Sign::Pos, Sign::Pos, Sign::Pos);
-    let settings = {
-        let mut b = ResolverSettings::builder();
-        b.grid = 1440;
-        b.singular_margin = 0.05;
-        b.min_manipulability = 100.0;
-        b.min_manipulability_fraction = 0.0;
-        b.branch = BranchChoice::Fixed(branch);
-        b.weights = Weights {
-            manipulability: 1.0,
-            travel: 0.002,
-            joint_weights: [1.0; 7],
-            theta2_hold: 0.0,
-            smoothness: 1e-7,
-        };
-        b.hold_theta2 = HoldTheta2::Weighted;
-        b.max_phi_step = 0.02;
-        b.qp = QpSettings {
-            max_iterations: 30,
-            trust_region: 0.05,
-            tolerance: 1e-7,
-            proximal: 1e-9,
-            ..QpSettings::default()
-        };
-        b.build().unwrap()
+    let weights = Weights {
+        manipulability: 1.0,
+        travel: 0.002,
+        joint_weights: [1.0; 7],
+        theta2_hold: 0.0,
+        smoothness: 1e-7,
     };
     Case {
         arm: Arm::paper(),
-        trajectory,
-        settings,
-        branch,
+        trajectory: Trajectory::new(PathKind::RpyCubicSpline, &knots(100.0, &poses)).unwrap(),
+        settings: case_settings(weights, HoldTheta2::Weighted, 0.02, 1e-7),
+        branch: Branch::new(Sign::Pos, Sign::Pos, Sign::Pos),
     }
 }

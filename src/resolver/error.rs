@@ -165,7 +165,7 @@ pub enum ResolveError {
     #[error("joint trajectory: {0}")]
     JointTrajectory(#[from] crate::joint_trajectory::JointTrajectoryError),
     /// The trajectory refused (its samples, its times).
-    #[error("trajectory: {0}")]
+    #[error(transparent)]
     Trajectory(#[from] TrajectoryError),
 }
 

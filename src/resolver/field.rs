@@ -1,4 +1,4 @@
-//! The settings fields that the resolver's errors name ([`crate::Error::InvalidSetting`]):
+//! The settings fields that the resolver's errors name ([`ResolveError::InvalidSetting`](crate::resolver::ResolveError::InvalidSetting)):
 //! one variant per checked field, shown as its Rust path (`ResolverSettings::grid`). The
 //! `config` layer maps each to its TOML key with an exhaustive `match`.
 
