@@ -57,6 +57,7 @@
 )]
 
 pub mod arm;
+pub mod chain;
 #[cfg(feature = "config")]
 pub mod config;
 pub mod error;

@@ -22,6 +22,7 @@ const CORE: &[(&str, (u8, u8))] = &[
     ("jacobian", (2, 1)),
     ("ik", (2, 2)),
     ("singularity", (2, 3)),
+    ("chain", (2, 4)),
     ("robot", (3, 0)),
     ("trajectory", (4, 0)),
     ("joint_trajectory", (4, 1)),

@@ -37,4 +37,8 @@ pub enum RobotError {
     /// the feasible set, …).
     #[error(transparent)]
     Kinematics(#[from] crate::Error),
+    /// The true chain, or the exact IK on it, failed (non-convergence names the iterations
+    /// and the residual).
+    #[error(transparent)]
+    Chain(#[from] crate::chain::ChainError),
 }

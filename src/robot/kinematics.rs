@@ -8,6 +8,9 @@ impl Robot {
     /// in the world.
     #[must_use]
     pub fn fk(&self, q: &Joints) -> RobotFk {
+        if let Some(c) = &self.chain {
+            return Self::chain_fk(c, &self.tool, q);
+        }
         let w0 = crate::fk::fk(&self.arm, &self.to_model(q));
         let (tcp, wrist) = self.tcp_and_wrist(&w0);
         RobotFk { tcp, wrist }
@@ -17,6 +20,9 @@ impl Robot {
     /// (rows: angular velocity, then linear velocity of W; mm).
     #[must_use]
     pub fn jacobian_wrist(&self, q: &Joints) -> Jacobian {
+        if let Some(c) = &self.chain {
+            return c.jacobian_wrist(&q.to_array());
+        }
         let mut j = jacobian::jacobian(&self.arm, &self.to_model(q));
         if !self.base_identity {
             let r = *self.base.rotation();
@@ -39,6 +45,9 @@ impl Robot {
     /// [`Self::jacobian_wrist`] (see the module docs).
     #[must_use]
     pub fn jacobian_tcp(&self, q: &Joints) -> Jacobian {
+        if let Some(c) = &self.chain {
+            return c.jacobian(&q.to_array());
+        }
         let mut j = self.jacobian_wrist(q);
         if self.tool_identity {
             return j;
@@ -55,9 +64,19 @@ impl Robot {
         j
     }
 
-    /// ω, λ and σ_min at W (the model's, independent of base, tool and joint conventions).
+    /// ω, λ and σ_min at W (the model's, independent of base, tool and joint conventions;
+    /// on a robot with a true chain, the chain's at its W).
     #[must_use]
     pub fn dexterity(&self, q: &Joints) -> Dexterity {
+        if let Some(c) = &self.chain {
+            let j = c.jacobian_wrist(&q.to_array());
+            let w = jacobian::manipulability_of(&j);
+            return Dexterity {
+                manipulability: w,
+                singular_index: jacobian::singular_index(w),
+                sigma_min: jacobian::sigma_min_of(&j),
+            };
+        }
         jacobian::dexterity(&self.arm, &self.to_model(q))
     }
 
@@ -75,7 +94,12 @@ impl Robot {
         branch: Branch,
         seed: Option<&Joints>,
     ) -> Result<RobotIkSolution, RobotError> {
-        let sol = self.ik_problem(tcp)?.solve(phi, branch)?;
+        let problem = self.ik_problem(tcp)?;
+        if let Some(c) = &self.chain {
+            let (q, wrist_aligned) = self.exact_ik(c, &problem, tcp, phi, branch)?;
+            return Ok(self.user_joints_solution(&q, wrist_aligned, seed));
+        }
+        let sol = problem.solve(phi, branch)?;
         Ok(self.user_solution(&sol, seed))
     }
 
@@ -86,7 +110,22 @@ impl Robot {
         phi: f64,
         seed: Option<&Joints>,
     ) -> Result<[RobotIkSolution; 8], RobotError> {
-        let all = self.ik_problem(tcp)?.solve_all(phi)?;
+        let problem = self.ik_problem(tcp)?;
+        if let Some(c) = &self.chain {
+            let mut out = Vec::with_capacity(8);
+            for b in Branch::ALL {
+                let (q, aligned) = self.exact_ik(c, &problem, tcp, phi, b)?;
+                out.push(self.user_joints_solution(&q, aligned, seed));
+            }
+            return out.try_into().map_err(|_| {
+                RobotError::Kinematics(crate::Error::WrongCount {
+                    what: "ik_all",
+                    expected: "8",
+                    got: 0,
+                })
+            });
+        }
+        let all = problem.solve_all(phi)?;
         Ok(all.map(|s| self.user_solution(&s, seed)))
     }
 
@@ -103,6 +142,21 @@ impl Robot {
             joints,
             limits,
             wrist_aligned: sol.wrist_aligned,
+        }
+    }
+
+    /// User joints (already on the true chain) as a solution, representatives near `seed`.
+    fn user_joints_solution(
+        &self,
+        user: &Joints,
+        wrist_aligned: bool,
+        seed: Option<&Joints>,
+    ) -> RobotIkSolution {
+        let (joints, limits) = self.representatives(user, seed);
+        RobotIkSolution {
+            joints,
+            limits,
+            wrist_aligned,
         }
     }
 
@@ -219,6 +273,9 @@ impl Robot {
     /// The way back: the user's joints → (TCP pose in the world, φ, branch), so that
     /// [`Self::ik`] at (pose, φ, branch) gives the joints back (mod 2π).
     pub fn recover(&self, q: &Joints) -> Result<RobotRecovered, RobotError> {
+        if let Some(c) = &self.chain {
+            return self.chain_recover(c, q);
+        }
         let r = crate::ik::recover(&self.arm, &self.to_model(q))?;
         Ok(RobotRecovered {
             tcp: self.tcp_pose(&r.pose),

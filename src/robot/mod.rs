@@ -56,6 +56,7 @@
 //! assert!(back.joints.max_angle_diff(&q) < 1e-9);
 //! ```
 
+mod calibrated;
 mod error;
 mod joint_map;
 mod kinematics;
@@ -108,22 +109,7 @@ impl Rigid {
     }
 }
 
-/// Roll, pitch, yaw of a rotation matrix (R = Rz(yaw)·Ry(pitch)·Rx(roll)), accurate to
-/// round-off everywhere, also at pitch = ±π/2 where an `asin` loses half the digits: yaw
-/// from the first column, then pitch and roll from Rz(−yaw)·R = Ry(pitch)·Rx(roll), whose
-/// entries used are all of unit size.
-#[must_use]
-pub fn rpy_of(r: &Matrix3<f64>) -> [f64; 3] {
-    let yaw = r[(1, 0)].atan2(r[(0, 0)]);
-    let (sy, cy) = yaw.sin_cos();
-    // M = Rz(−yaw)·R: rows 0 and 1 rotated back.
-    let m00 = cy * r[(0, 0)] + sy * r[(1, 0)];
-    let m11 = -sy * r[(0, 1)] + cy * r[(1, 1)];
-    let m12 = -sy * r[(0, 2)] + cy * r[(1, 2)];
-    let pitch = (-r[(2, 0)]).atan2(m00);
-    let roll = (-m12).atan2(m11);
-    [roll, pitch, yaw]
-}
+pub use crate::chain::rpy_of;
 
 /// `[x, y, z, roll, pitch, yaw]` of a pose with [`rpy_of`] (accurate at pitch = ±π/2).
 #[must_use]
@@ -209,6 +195,19 @@ pub struct Robot {
     tool_inv: Rigid,
     joints: [JointMap; 7],
     limits: [Option<JointLimit>; 7],
+    /// The true chain, when it is not the nominal arm itself ([`Robot::from_chain`]).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "serialize_chain"
+    )]
+    chain: Option<std::sync::Arc<crate::chain::Chain>>,
+}
+
+fn serialize_chain<S: serde::Serializer>(
+    c: &Option<std::sync::Arc<crate::chain::Chain>>,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    c.as_deref().serialize(s)
 }
 
 impl Default for Robot {
@@ -239,6 +238,7 @@ impl Robot {
             tool_inv: Rigid::IDENTITY,
             joints: [JointMap::IDENTITY; 7],
             limits: [None; 7],
+            chain: None,
         }
     }
 
@@ -254,15 +254,23 @@ impl Robot {
     }
 
     /// The same robot on a model arm of this geometry (frames, conventions, limits kept).
+    ///
+    /// These `with_*` setters define the ideal robot: on a robot with a true chain
+    /// ([`Robot::from_chain`]) they drop the chain (the robot becomes ideal).
     #[must_use]
     pub fn with_geometry(mut self, geometry: Geometry) -> Self {
+        self.chain = None;
         self.arm = Arm::new(geometry);
         self
     }
 
     /// The same robot with frame 0 at `base` in the world.
+    ///
+    /// These `with_*` setters define the ideal robot: on a robot with a true chain
+    /// ([`Robot::from_chain`]) they drop the chain (the robot becomes ideal).
     #[must_use]
     pub fn with_base(mut self, base: Pose) -> Self {
+        self.chain = None;
         self.base_identity = is_identity(&base);
         self.base_inv = Rigid::of(&base).inverse();
         self.base = base;
@@ -270,8 +278,12 @@ impl Robot {
     }
 
     /// The same robot with the TCP at `tool` in frame 7.
+    ///
+    /// These `with_*` setters define the ideal robot: on a robot with a true chain
+    /// ([`Robot::from_chain`]) they drop the chain (the robot becomes ideal).
     #[must_use]
     pub fn with_tool(mut self, tool: Pose) -> Self {
+        self.chain = None;
         self.tool_identity = is_identity(&tool);
         self.tool_inv = Rigid::of(&tool).inverse();
         self.tool = tool;
@@ -279,7 +291,11 @@ impl Robot {
     }
 
     /// The same robot with these joint offsets (rad, finite; any size).
+    ///
+    /// This setter defines the ideal robot: on a robot with a true chain
+    /// ([`Robot::from_chain`]) it drops the chain (the robot becomes ideal).
     pub fn with_joint_offsets(mut self, offsets: [f64; 7]) -> Result<Self, RobotError> {
+        self.chain = None;
         if let Some(index) = offsets.iter().position(|x| !x.is_finite()) {
             return Err(RobotError::Kinematics(crate::Error::NonFinite {
                 what: "joint_offsets",
@@ -294,8 +310,12 @@ impl Robot {
     }
 
     /// The same robot with these joint directions.
+    ///
+    /// These `with_*` setters define the ideal robot: on a robot with a true chain
+    /// ([`Robot::from_chain`]) they drop the chain (the robot becomes ideal).
     #[must_use]
     pub fn with_joint_directions(mut self, directions: [Sign; 7]) -> Self {
+        self.chain = None;
         for (m, d) in self.joints.iter_mut().zip(directions) {
             m.direction = d;
         }

@@ -1,0 +1,80 @@
+//! The true chain (issue 21): exact IK on a calibrated arm (the nominal closed form, then
+//! Newton on the true chain, one branch), against the closed form on the ideal arm, and the
+//! chain's FK and Jacobian.
+#![allow(missing_docs)]
+//!
+//! `cargo bench --bench chain`. A 0.1–0.3 m arm, every joint origin moved by up to 2 mm and
+//! 0.01 rad; the poses are FK of seeded random joints on the true chain.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use redres::robot::Robot;
+use redres::{Geometry, Joints, Pose};
+use std::f64::consts::PI;
+
+fn bench(c: &mut Criterion) {
+    let ideal = Robot::new(Geometry::new(150.0, 280.0, 240.0, 120.0).unwrap())
+        .with_base(Pose::from_xyz_rpy([10.0, -20.0, 30.0, 0.1, -0.05, 0.3]).unwrap())
+        .with_tool(Pose::from_xyz_rpy([0.0, 5.0, 60.0, 0.0, 0.2, 0.0]).unwrap());
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let corr: [[f64; 6]; 7] = std::array::from_fn(|_| {
+        [
+            rng.gen_range(-1.1..1.1),
+            rng.gen_range(-1.1..1.1),
+            rng.gen_range(-1.1..1.1),
+            rng.gen_range(-0.0055..0.0055),
+            rng.gen_range(-0.0055..0.0055),
+            rng.gen_range(-0.0055..0.0055),
+        ]
+    });
+    let cal = ideal.with_corrections(&corr).unwrap();
+    let mut cases = Vec::new();
+    while cases.len() < 256 {
+        let q = Joints::try_new(std::array::from_fn(|_| rng.gen_range(-PI..PI))).unwrap();
+        let (Ok(rc), Ok(ri)) = (cal.recover(&q), ideal.recover(&q)) else {
+            continue;
+        };
+        // Only pairs the exact IK solves (away from the singular sets).
+        if cal.ik(&rc.tcp, rc.phi, rc.branch, None).is_err() {
+            continue;
+        }
+        cases.push((q, rc, ri));
+    }
+    let chain = cal.chain().unwrap().clone();
+    let mut g = c.benchmark_group("chain");
+    let mut i = 0;
+    g.bench_function("ik one branch, ideal arm (closed form)", |b| {
+        b.iter(|| {
+            i = (i + 1) % cases.len();
+            let r = &cases[i].2;
+            black_box(ideal.ik(black_box(&r.tcp), r.phi, r.branch, None).unwrap())
+        })
+    });
+    g.bench_function(
+        "ik one branch, calibrated arm (closed form + Newton)",
+        |b| {
+            b.iter(|| {
+                i = (i + 1) % cases.len();
+                let r = &cases[i].1;
+                black_box(cal.ik(black_box(&r.tcp), r.phi, r.branch, None).unwrap())
+            })
+        },
+    );
+    g.bench_function("fk true chain", |b| {
+        b.iter(|| {
+            i = (i + 1) % cases.len();
+            black_box(chain.fk(black_box(&cases[i].0.to_array())))
+        })
+    });
+    g.bench_function("jacobian true chain", |b| {
+        b.iter(|| {
+            i = (i + 1) % cases.len();
+            black_box(chain.jacobian(black_box(&cases[i].0.to_array())))
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,225 @@
+//! Exact IK on the true chain: Newton's method on the six pose equations and φ(q) = φ*,
+//! damped (Levenberg–Marquardt) when a full step does not reduce the residual.
+//!
+//! Unknowns: the seven user joints. Residual r ∈ ℝ⁷ = (log(R*·Rᵀ), (p* − p)/L, φ* − φ(q))
+//! with L the chain's length scale ([`Chain::scale`]); its Jacobian is the geometric
+//! Jacobian at the TCP (linear rows / L) and ∂φ/∂q from [`Chain::phi_at`] with W held at
+//! the target's wrist centre (φ depends on q₁, q₂ only then). Converged when the rotation
+//! and φ residuals are ≤ [`TOLERANCE`] rad and the position residual ≤ [`TOLERANCE`]·L mm;
+//! otherwise [`ChainError::NotConverged`] with the iterations and the residual.
+
+use super::kin::{jacobian_of, log_so3};
+use super::{Chain, ChainError, Transform};
+use crate::joints::wrap_to_pi;
+use crate::pose::Pose;
+use nalgebra::{SMatrix, SVector, Vector3};
+
+/// The convergence tolerance (rad; relative to [`Chain::scale`] for positions).
+pub const TOLERANCE: f64 = 1e-12;
+
+/// Most Newton / LM iterations before [`ChainError::NotConverged`].
+pub const MAX_ITERATIONS: usize = 40;
+
+type V7 = SVector<f64, 7>;
+type M7 = SMatrix<f64, 7, 7>;
+
+/// An exact IK solution on the true chain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExactIk {
+    /// The user's joints (continued from the seed, not wrapped).
+    pub joints: [f64; 7],
+    /// Newton / LM iterations made (0: the seed was already exact).
+    pub iterations: usize,
+    /// The final TCP position residual, mm.
+    pub position_mm: f64,
+    /// The final TCP orientation residual, rad.
+    pub rotation_rad: f64,
+    /// The final φ residual, rad.
+    pub phi_rad: f64,
+}
+
+/// The seventh equation: φ(q) = φ*, or one joint held at a value.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Seventh {
+    Phi(f64),
+    Joint(usize, f64),
+}
+
+pub(super) struct Eval {
+    pub(super) r: V7,
+    pub(super) jac: M7,
+    pos: f64,
+    rot: f64,
+    phi: f64,
+}
+
+impl Chain {
+    pub(super) fn eval(
+        &self,
+        q: &[f64; 7],
+        target: &Transform,
+        w: &Vector3<f64>,
+        seventh: Seventh,
+        it: usize,
+    ) -> Result<Eval, ChainError> {
+        let f = self.frames(q);
+        let (g, phi) = match seventh {
+            Seventh::Phi(phi) => (
+                self.phi_at(&f, w)
+                    .ok_or(ChainError::PhiUndefined { iteration: it })?,
+                phi,
+            ),
+            Seventh::Joint(j, v) => {
+                let mut d = [0.0; 2];
+                if j < 2 {
+                    d[j] = 1.0;
+                }
+                (super::phi::PhiGrad { phi: q[j], d }, v)
+            }
+        };
+        let er = log_so3(&(target.r * f.tcp.r.transpose()));
+        let ep = target.p - f.tcp.p;
+        let eph = wrap_to_pi(phi - g.phi);
+        let inv = 1.0 / self.scale;
+        let r = V7::from([er.x, er.y, er.z, ep.x * inv, ep.y * inv, ep.z * inv, eph]);
+        let j6 = jacobian_of(&f, &f.tcp.p);
+        let mut jac = M7::zeros();
+        for c in 0..7 {
+            for k in 0..3 {
+                jac[(k, c)] = j6[(k, c)];
+                jac[(3 + k, c)] = j6[(3 + k, c)] * inv;
+            }
+        }
+        match seventh {
+            Seventh::Joint(j, _) if j >= 2 => jac[(6, j)] = 1.0,
+            _ => {
+                jac[(6, 0)] = g.d[0];
+                jac[(6, 1)] = g.d[1];
+            }
+        }
+        Ok(Eval {
+            r,
+            jac,
+            pos: ep.norm(),
+            rot: er.norm(),
+            phi: eph.abs(),
+        })
+    }
+}
+
+/// Exact IK on `chain`: the user's joints that put the TCP at `target` (world) with φ =
+/// `phi` on the true chain, by Newton / LM from `seed` (the nominal closed form's joints).
+/// The branch is the seed's as long as the iteration stays near it; the caller checks it.
+pub fn solve(
+    chain: &Chain,
+    target: &Pose,
+    phi: f64,
+    seed: &[f64; 7],
+) -> Result<ExactIk, ChainError> {
+    check_inputs(phi, seed)?;
+    let t = Transform::of(target);
+    let w = t.apply(&chain.wrist_in_tool);
+    iterate(chain, &t, &w, Seventh::Phi(phi), seed, TOLERANCE)
+}
+
+/// [`solve`] in two stages, for seeds near the fold of φ (the elbow nearly straight, where
+/// φ parametrises the self-motion badly): first the pose with joint 4 held at the seed's
+/// value (the elbow's side kept), then the pose and φ from there.
+pub fn solve_staged(
+    chain: &Chain,
+    target: &Pose,
+    phi: f64,
+    seed: &[f64; 7],
+) -> Result<ExactIk, ChainError> {
+    check_inputs(phi, seed)?;
+    let t = Transform::of(target);
+    let w = t.apply(&chain.wrist_in_tool);
+    let first = iterate(chain, &t, &w, Seventh::Joint(3, seed[3]), seed, 1e-9)?;
+    let mut second = iterate(chain, &t, &w, Seventh::Phi(phi), &first.joints, TOLERANCE)?;
+    second.iterations += first.iterations;
+    Ok(second)
+}
+
+fn check_inputs(phi: f64, seed: &[f64; 7]) -> Result<(), ChainError> {
+    if !phi.is_finite() {
+        return Err(ChainError::NonFiniteInput { what: "phi" });
+    }
+    if seed.iter().any(|x| !x.is_finite()) {
+        return Err(ChainError::NonFiniteInput { what: "seed" });
+    }
+    Ok(())
+}
+
+fn converged(e: &Eval, scale: f64, tol: f64) -> bool {
+    e.rot <= tol && e.phi <= tol && e.pos <= tol * scale
+}
+
+fn iterate(
+    chain: &Chain,
+    t: &Transform,
+    w: &Vector3<f64>,
+    seventh: Seventh,
+    seed: &[f64; 7],
+    tol: f64,
+) -> Result<ExactIk, ChainError> {
+    let mut q = *seed;
+    let mut e = chain.eval(&q, t, w, seventh, 0)?;
+    let mut lambda = 0.0f64;
+    let mut it = 0;
+    while !converged(&e, chain.scale, tol) {
+        if it >= MAX_ITERATIONS {
+            return Err(not_converged(it, &e));
+        }
+        it += 1;
+        let cost = e.r.norm_squared();
+        let mut accepted = false;
+        for _ in 0..12 {
+            let step = if lambda == 0.0 {
+                e.jac.lu().solve(&e.r)
+            } else {
+                let jt = e.jac.transpose();
+                (jt * e.jac + M7::identity() * lambda)
+                    .cholesky()
+                    .map(|c| c.solve(&(jt * e.r)))
+            };
+            let Some(dq) = step.filter(|d| d.iter().all(|x| x.is_finite())) else {
+                lambda = (lambda * 10.0).max(1e-12);
+                continue;
+            };
+            let qn: [f64; 7] = std::array::from_fn(|i| q[i] + dq[i]);
+            match chain.eval(&qn, t, w, seventh, it) {
+                Ok(en) if en.r.norm_squared() < cost || converged(&en, chain.scale, tol) => {
+                    q = qn;
+                    e = en;
+                    lambda *= 0.1;
+                    if lambda < 1e-12 {
+                        lambda = 0.0;
+                    }
+                    accepted = true;
+                    break;
+                }
+                _ => lambda = (lambda * 10.0).max(1e-9),
+            }
+        }
+        if !accepted {
+            return Err(not_converged(it, &e));
+        }
+    }
+    Ok(ExactIk {
+        joints: q,
+        iterations: it,
+        position_mm: e.pos,
+        rotation_rad: e.rot,
+        phi_rad: e.phi,
+    })
+}
+
+fn not_converged(iterations: usize, e: &Eval) -> ChainError {
+    ChainError::NotConverged {
+        iterations,
+        position_mm: e.pos,
+        rotation_rad: e.rot,
+        phi_rad: e.phi,
+        tolerance: TOLERANCE,
+    }
+}

@@ -1,0 +1,357 @@
+//! The true chain (issue 21): FK against the `k` crate, the Jacobian against finite
+//! differences, φ and the branches on ideal chains against the closed form, and exact IK
+//! on random calibrated chains (every joint origin moved by up to 2 mm and 0.01 rad).
+
+use nalgebra::{Matrix3, Rotation3, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use redres::chain::{Chain, Transform};
+use redres::robot::Robot;
+use redres::{Branch, Geometry, Joints, Pose, Sign};
+use std::f64::consts::PI;
+
+fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+fn random_q(g: &mut ChaCha8Rng) -> [f64; 7] {
+    std::array::from_fn(|_| g.gen_range(-PI..PI))
+}
+
+/// A random ideal robot on a 0.1–0.3 m arm: links 100–300 mm, a base within 200 mm, a
+/// tool within 100 mm, any offsets and directions.
+fn random_ideal(g: &mut ChaCha8Rng) -> Robot {
+    let d: [f64; 4] = std::array::from_fn(|_| g.gen_range(100.0..300.0));
+    let pose = |g: &mut ChaCha8Rng, r: f64| {
+        Pose::from_xyz_rpy([
+            g.gen_range(-r..r),
+            g.gen_range(-r..r),
+            g.gen_range(-r..r),
+            g.gen_range(-PI..PI),
+            g.gen_range(-1.5..1.5),
+            g.gen_range(-PI..PI),
+        ])
+        .unwrap()
+    };
+    let base = pose(g, 200.0);
+    let tool = pose(g, 100.0);
+    let offs: [f64; 7] = std::array::from_fn(|_| g.gen_range(-PI..PI));
+    let dirs: [Sign; 7] = std::array::from_fn(|_| {
+        if g.gen_bool(0.5) {
+            Sign::Pos
+        } else {
+            Sign::Neg
+        }
+    });
+    Robot::new(Geometry::new(d[0], d[1], d[2], d[3]).unwrap())
+        .with_base(base)
+        .with_tool(tool)
+        .with_joint_offsets(offs)
+        .unwrap()
+        .with_joint_directions(dirs)
+}
+
+/// Corrections of every joint origin: a translation of up to `mm` and a rotation of up to
+/// `rad` (random directions), as [dx, dy, dz, droll, dpitch, dyaw].
+fn random_corrections(g: &mut ChaCha8Rng, mm: f64, rad: f64) -> [[f64; 6]; 7] {
+    std::array::from_fn(|_| {
+        let dir = |g: &mut ChaCha8Rng| -> Vector3<f64> {
+            loop {
+                let v = Vector3::new(
+                    g.gen_range(-1.0..1.0),
+                    g.gen_range(-1.0..1.0),
+                    g.gen_range(-1.0..1.0),
+                );
+                let n = v.norm();
+                if n > 0.1 && n <= 1.0 {
+                    return v / n;
+                }
+            }
+        };
+        let t = dir(g) * g.gen_range(0.0..mm);
+        let w = dir(g) * g.gen_range(0.0..rad);
+        let r = Rotation3::new(w);
+        let (roll, pitch, yaw) = r.euler_angles();
+        [t.x, t.y, t.z, roll, pitch, yaw]
+    })
+}
+
+fn calibrated(seed: u64) -> (Robot, Robot) {
+    let mut g = rng(seed);
+    let ideal = random_ideal(&mut g);
+    let c = random_corrections(&mut g, 2.0, 0.01);
+    let cal = ideal.with_corrections(&c).unwrap();
+    (ideal, cal)
+}
+
+/// k's chain of the same joints (origins by xyz/rpy, axes), FK in mm.
+fn k_fk(chain: &Chain, q: &[f64; 7]) -> Pose {
+    use k::nalgebra as kn;
+    let iso = |t: &Transform| {
+        let (xyz, rpy) = t.xyz_rpy();
+        kn::Isometry3::from_parts(
+            kn::Translation3::new(xyz[0], xyz[1], xyz[2]),
+            kn::UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]),
+        )
+    };
+    let mut nodes = Vec::new();
+    for (i, j) in chain.joints().iter().enumerate() {
+        let a = j.axis();
+        let node: k::Node<f64> = k::NodeBuilder::new()
+            .name(&format!("j{i}"))
+            .origin(iso(j.origin()))
+            .joint_type(k::JointType::Rotational {
+                axis: kn::Unit::new_normalize(kn::Vector3::new(a[0], a[1], a[2])),
+            })
+            .into_node();
+        nodes.push(node);
+    }
+    let tip: k::Node<f64> = k::NodeBuilder::new()
+        .name("tip")
+        .origin(iso(chain.tool()))
+        .joint_type(k::JointType::Fixed)
+        .into_node();
+    nodes.push(tip);
+    for i in 1..nodes.len() {
+        nodes[i].set_parent(&nodes[i - 1]);
+    }
+    let kc = k::Chain::from_root(nodes[0].clone());
+    kc.set_joint_positions_unchecked(q);
+    kc.update_transforms();
+    let t = nodes[7].world_transform().unwrap();
+    let r = t.rotation.to_rotation_matrix();
+    let m = Matrix3::from_fn(|i, j| r[(i, j)]);
+    let p = t.translation.vector;
+    Pose::try_from_matrix(m, Vector3::new(p[0], p[1], p[2])).unwrap()
+}
+
+#[test]
+fn fk_agrees_with_the_k_crate_on_calibrated_chains() {
+    let mut worst = (0.0f64, 0.0f64);
+    for seed in 0..5 {
+        let (_, cal) = calibrated(seed);
+        let chain = cal.chain().expect("calibrated");
+        let mut g = rng(100 + seed);
+        for _ in 0..1000 {
+            let q = random_q(&mut g);
+            let ours = cal.fk(&Joints::try_new(q).unwrap()).tcp;
+            let theirs = k_fk(chain, &q);
+            worst.0 = worst.0.max(ours.position_error(&theirs));
+            worst.1 = worst.1.max(ours.rotation_error(&theirs));
+        }
+    }
+    println!(
+        "FK vs k over 5000 q: {:.2e} mm, {:.2e} rad",
+        worst.0, worst.1
+    );
+    assert!(worst.0 < 1e-9 && worst.1 < 1e-12, "{worst:?}");
+}
+
+#[test]
+fn ideal_chain_is_the_robot() {
+    for seed in 0..20 {
+        let mut g = rng(seed);
+        let robot = random_ideal(&mut g);
+        let chain = robot.true_chain().unwrap();
+        let mut worst = 0.0f64;
+        for _ in 0..200 {
+            let q = Joints::try_new(random_q(&mut g)).unwrap();
+            let a = robot.fk(&q).tcp;
+            let b = chain.fk(&q.to_array());
+            worst = worst.max(a.position_error(&b)).max(a.rotation_error(&b));
+            // φ of the chain is the closed form's φ; the branch signature is recover's.
+            let r = robot.recover(&q).unwrap();
+            let phi = chain.phi(&q.to_array()).unwrap();
+            assert!(
+                redres::wrap_to_pi(phi - r.phi).abs() < 1e-10,
+                "{phi} {}",
+                r.phi
+            );
+            assert_eq!(robot.chain_branch(&chain, &q).unwrap(), r.branch);
+        }
+        assert!(worst < 1e-9, "seed {seed}: {worst}");
+        // The robot of an ideal chain is ideal (no chain kept), and the fit gives it back
+        // (d2..d4; d1 trades with the base along axis 1, the gauge the fit fixes).
+        let back = Robot::from_chain(chain).unwrap();
+        assert!(!back.is_calibrated(), "seed {seed}");
+        let (ga, gb) = (
+            robot.arm().geometry().as_array(),
+            back.arm().geometry().as_array(),
+        );
+        for k in 1..4 {
+            assert!((ga[k] - gb[k]).abs() < 1e-9, "{ga:?} {gb:?}");
+        }
+        // Same results as the robot itself: the nominal closed form.
+        let q = Joints::try_new(random_q(&mut g)).unwrap();
+        let r = robot.recover(&q).unwrap();
+        let s1 = robot.ik(&r.tcp, r.phi, r.branch, None).unwrap();
+        let s2 = back.ik(&r.tcp, r.phi, r.branch, None).unwrap();
+        assert!(s1.joints.max_angle_diff(&s2.joints) < 1e-9);
+    }
+}
+
+#[test]
+fn paper_robot_unchanged_bit_for_bit() {
+    // A robot never given a chain takes the closed-form path: the same bits as crate::ik.
+    let robot = Robot::paper();
+    assert!(!robot.is_calibrated());
+    let pose = Pose::from_xyz_rpy([30.0, 0.0, 10.0, 0.2, 0.3, 0.5]).unwrap();
+    let a = robot.ik(&pose, 0.5, Branch::ALL[0], None).unwrap();
+    let b = redres::ik::solve(robot.arm(), &pose, 0.5, Branch::ALL[0]).unwrap();
+    assert_eq!(a.joints, b.joints);
+}
+
+#[test]
+fn jacobian_matches_finite_differences() {
+    let mut worst = 0.0f64;
+    for seed in 0..10 {
+        let (_, cal) = calibrated(seed);
+        let chain = cal.chain().unwrap();
+        let mut g = rng(200 + seed);
+        for _ in 0..50 {
+            let q = random_q(&mut g);
+            let j = chain.jacobian(&q);
+            let t0 = Transform::of(&chain.fk(&q));
+            let h = 1e-6;
+            for c in 0..7 {
+                let mut qp = q;
+                let mut qm = q;
+                qp[c] += h;
+                qm[c] -= h;
+                let (tp, tm) = (Transform::of(&chain.fk(&qp)), Transform::of(&chain.fk(&qm)));
+                let dp = (tp.p - tm.p) / (2.0 * h);
+                let dr = (tp.r - tm.r) / (2.0 * h) * t0.r.transpose();
+                let w = Vector3::new(dr[(2, 1)], dr[(0, 2)], dr[(1, 0)]);
+                for k in 0..3 {
+                    worst = worst.max((w[k] - j[(k, c)]).abs());
+                    worst = worst.max((dp[k] - j[(3 + k, c)]).abs() / 1000.0);
+                }
+            }
+        }
+    }
+    println!("Jacobian vs central differences: {worst:.2e} (rad; mm/1000)");
+    assert!(worst < 1e-6, "{worst}");
+}
+
+/// What is near a failure: the distances to the singular sets.
+fn singular_report(cal: &Robot, q: &Joints) -> String {
+    let nominal = cal.nominal();
+    let m = nominal.to_model(q).to_array();
+    let d = cal.dexterity(q);
+    let w = cal.fk(q).wrist;
+    let s = cal.chain().unwrap().shoulder();
+    let r = (w.position() - s).cross(&cal.chain().unwrap().z0()).norm() / (w.position() - s).norm();
+    format!(
+        "σ_min {:.2e}, |sin θ6| {:.2e}, |cos θ4| {:.2e} (elbow), W off axis 1 {:.2e} (sin)",
+        d.sigma_min,
+        m[5].sin().abs(),
+        m[3].cos().abs(),
+        r
+    )
+}
+
+/// The nominal arm's distance (mm) of a (pose, φ) pair from the fold of φ: how far |AW|
+/// is from d3 + d4 (elbow straight) and from |d3 − d4| (elbow folded). On the true chain
+/// the folds move by about the chain's deviation, so a branch may have no solution there.
+fn fold_distance(cal: &Robot, tcp: &Pose, phi: f64) -> f64 {
+    let g = cal.arm().geometry();
+    let Ok(p) = cal.ik_problem(tcp) else {
+        return 0.0;
+    };
+    let Ok(a) = p.point_a(phi) else { return 0.0 };
+    let w = *cal.wrist_pose(tcp).position();
+    let aw = (w - a).norm();
+    ((g.d3() + g.d4()) - aw).min(aw - (g.d3() - g.d4()).abs())
+}
+
+/// Pairs at least this far (mm) from the nominal fold must converge on all 8 branches.
+const FOLD_MARGIN: f64 = 10.0;
+/// ... and W at least this far (mm) from axis 1 (the nominal's; φ's k is undefined on it)
+const AXIS1_MARGIN: f64 = 10.0;
+/// ... and the nominal wrist at least this far from aligned (|sin θ6|).
+const WRIST_MARGIN: f64 = 0.05;
+
+#[test]
+fn exact_ik_on_random_calibrated_chains() {
+    let chains = 100u64;
+    let pairs_per_chain = 100;
+    let (mut ok, mut total, mut ok_far, mut total_far) = (0usize, 0usize, 0usize, 0usize);
+    let (mut worst_pos, mut worst_rot, mut worst_phi) = (0.0f64, 0.0f64, 0.0f64);
+    let mut failures = Vec::new();
+    for seed in 0..chains {
+        let (_, cal) = calibrated(1000 + seed);
+        let chain = cal.chain().unwrap().clone();
+        let mut g = rng(5000 + seed);
+        let mut pairs = 0;
+        while pairs < pairs_per_chain {
+            let q = Joints::try_new(random_q(&mut g)).unwrap();
+            let Ok(rec) = cal.recover(&q) else { continue };
+            pairs += 1;
+            let fold = fold_distance(&cal, &rec.tcp, rec.phi);
+            let w0 = *cal.wrist_pose(&rec.tcp).position();
+            let axis1 = w0.x.hypot(w0.y);
+            for b in Branch::ALL {
+                let wrist = cal
+                    .nominal()
+                    .ik(&rec.tcp, rec.phi, b, None)
+                    .map_or(0.0, |s| cal.to_model(&s.joints).to_array()[5].sin().abs());
+                let far = fold >= FOLD_MARGIN && axis1 >= AXIS1_MARGIN && wrist >= WRIST_MARGIN;
+                total += 1;
+                total_far += usize::from(far);
+                match cal.ik(&rec.tcp, rec.phi, b, None) {
+                    Ok(sol) => {
+                        let a = sol.joints.to_array();
+                        let back = chain.fk(&a);
+                        let pe = back.position_error(&rec.tcp);
+                        let re = back.rotation_error(&rec.tcp);
+                        let fe = redres::wrap_to_pi(chain.phi(&a).unwrap() - rec.phi).abs();
+                        worst_pos = worst_pos.max(pe);
+                        worst_rot = worst_rot.max(re);
+                        worst_phi = worst_phi.max(fe);
+                        assert_eq!(cal.recover(&sol.joints).unwrap().branch, b);
+                        assert!(
+                            pe <= 1e-9 && re <= 1e-9 && fe <= 1e-9,
+                            "inexact: {pe:e} {re:e} {fe:e}"
+                        );
+                        ok += 1;
+                        ok_far += usize::from(far);
+                    }
+                    Err(e) => {
+                        failures.push((fold.min(axis1).min(wrist * 100.0), format!(
+                            "chain {seed}, branch {b}: {} fold {fold:.2} mm, W from axis 1 {axis1:.2} mm, |sin θ6| {wrist:.3}; {}; {e}",
+                            if far { "FAR" } else { "near" },
+                            singular_report(&cal, &q)
+                        )));
+                    }
+                }
+            }
+        }
+    }
+    println!(
+        "exact IK: {ok}/{total} converged ({:.3} %); {ok_far}/{total_far} ({:.3} %) of those at least {FOLD_MARGIN} mm from the nominal fold, {AXIS1_MARGIN} mm from axis 1 and |sin θ6| ≥ {WRIST_MARGIN}; worst {worst_pos:.2e} mm, {worst_rot:.2e} rad, φ {worst_phi:.2e} rad",
+        100.0 * ok as f64 / total as f64,
+        100.0 * ok_far as f64 / total_far as f64
+    );
+    failures.sort_by(|a, b| {
+        b.1.starts_with("chain")
+            .cmp(&true)
+            .then(b.0.total_cmp(&a.0))
+    });
+    failures.sort_by_key(|f| !f.1.contains(" FAR "));
+    println!("  (distance below: min(fold mm, axis-1 mm, 100·|sin θ6|))");
+    let hist = [0.5, 1.0, 2.0, 5.0, 10.0, f64::INFINITY];
+    let mut lo = 0.0;
+    for h in hist {
+        let n = failures.iter().filter(|f| f.0 >= lo && f.0 < h).count();
+        println!("  failures with fold distance in [{lo}, {h}) mm: {n}");
+        lo = h;
+    }
+    for f in failures.iter().take(15) {
+        println!("  {}", f.1);
+    }
+    assert!(worst_pos <= 1e-9 && worst_rot <= 1e-9);
+    assert!(
+        ok_far as f64 >= 0.999 * total_far as f64,
+        "{ok_far}/{total_far}"
+    );
+}
