@@ -28,7 +28,7 @@ pub const IDEAL_SAMPLES: usize = 64;
 /// Largest TCP position (mm) and orientation (rad) differences between the chain and the
 /// robot's nominal arm on `n` deterministic joint vectors (uniform in [−π, π]).
 fn nominal_deviation(robot: &Robot, chain: &Chain, n: usize) -> (f64, f64) {
-    let mut state = 0x6368_6169_6eu64;
+    let mut state = 0x0063_6861_696e_u64;
     let mut next = || {
         state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = state;
