@@ -355,3 +355,137 @@ fn exact_ik_on_random_calibrated_chains() {
         "{ok_far}/{total_far}"
     );
 }
+
+/// A URDF of `chain` with odd link frames (each link frame turned by a random rotation, the
+/// kinematics unchanged), its numbers printed with `digits` decimals (metres, radians).
+/// `tilt`: joint 3's axis tilted by this angle; `miss`: joint 7's origin moved this far (mm)
+/// perpendicular to its axis.
+fn odd_urdf(chain: &Chain, seed: u64, digits: usize, tilt: f64, miss: f64) -> String {
+    let mut g = rng(seed);
+    let frames: Vec<Matrix3<f64>> = (0..7)
+        .map(|_| {
+            let w = Vector3::new(
+                g.gen_range(-PI..PI),
+                g.gen_range(-1.5..1.5),
+                g.gen_range(-PI..PI),
+            );
+            *Rotation3::from_euler_angles(w.x, w.y, w.z).matrix()
+        })
+        .collect();
+    let f = |x: f64| format!("{x:.digits$}");
+    let mut s =
+        String::from("<?xml version=\"1.0\"?>\n<robot name=\"odd\">\n  <link name=\"link0\"/>\n");
+    let mut prev = Matrix3::identity();
+    for (i, j) in chain.joints().iter().enumerate() {
+        // Link i+1's frame is the joint frame turned by frames[i]: origin' = prev⁻¹·O·F,
+        // axis' = Fᵀ·axis.
+        let o = j.origin();
+        let r = prev.transpose() * o.r * frames[i];
+        let mut p = prev.transpose() * o.p;
+        let mut axis = frames[i].transpose() * Vector3::from(j.axis());
+        if i == 2 && tilt != 0.0 {
+            let perp = axis.cross(&Vector3::new(0.3, -0.7, 0.2)).normalize();
+            axis = Rotation3::new(perp * tilt) * axis;
+        }
+        if i == 6 && miss != 0.0 {
+            let a = r * axis;
+            let perp = a.cross(&Vector3::new(0.3, -0.7, 0.2)).normalize();
+            p += perp * miss;
+        }
+        let (roll, pitch, yaw) = Rotation3::from_matrix_unchecked(r).euler_angles();
+        s += &format!(
+            "  <link name=\"link{}\"/>\n  <joint name=\"j{}\" type=\"continuous\">\n    <parent link=\"link{i}\"/>\n    <child link=\"link{}\"/>\n    <origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>\n    <axis xyz=\"{} {} {}\"/>\n  </joint>\n",
+            i + 1, i + 1, i + 1,
+            f(p.x / 1000.0), f(p.y / 1000.0), f(p.z / 1000.0),
+            f(roll), f(pitch), f(yaw),
+            f(axis.x), f(axis.y), f(axis.z)
+        );
+        prev = frames[i];
+    }
+    let t = chain.tool();
+    let r = prev.transpose() * t.r;
+    let p = prev.transpose() * t.p;
+    let (roll, pitch, yaw) = Rotation3::from_matrix_unchecked(r).euler_angles();
+    s += &format!(
+        "  <link name=\"tip\"/>\n  <joint name=\"tool_joint\" type=\"fixed\">\n    <parent link=\"link7\"/>\n    <child link=\"tip\"/>\n    <origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>\n  </joint>\n</robot>\n",
+        f(p.x / 1000.0), f(p.y / 1000.0), f(p.z / 1000.0), f(roll), f(pitch), f(yaw)
+    );
+    s
+}
+
+/// The 0.1 / 0.3 / 0.25 / 0.08 m arm of the issue, with a base, a tool and offsets.
+fn issue_arm() -> Chain {
+    Robot::new(Geometry::new(100.0, 300.0, 250.0, 80.0).unwrap())
+        .with_base(Pose::from_xyz_rpy([20.0, -10.0, 35.0, 0.02, -0.01, 0.4]).unwrap())
+        .with_tool(Pose::from_xyz_rpy([0.0, 0.0, 45.0, 0.0, 0.0, 0.3]).unwrap())
+        .with_joint_offsets([0.2, -0.4, 0.9, 0.3, -1.1, 0.5, 0.7])
+        .unwrap()
+        .true_chain()
+        .unwrap()
+}
+
+#[test]
+fn rounded_cad_urdfs_import_as_near_ideal_and_keep_their_fk() {
+    use redres::urdf_import::{deviation_lines, import_urdf, ChainClass};
+    let chain = issue_arm();
+    for digits in [6, 5, 4] {
+        let text = odd_urdf(&chain, 42, digits, 0.0, 0.0);
+        // Today's tolerance (1e-9 rad) refuses these; the near-ideal class takes them.
+        let imp =
+            import_urdf(&text, None, None).unwrap_or_else(|e| panic!("{digits} decimals: {e}"));
+        assert_eq!(imp.class, ChainClass::NearIdeal, "{digits} decimals");
+        assert!(imp.robot.is_calibrated());
+        println!("{digits} decimals:\n{}", deviation_lines(&imp.deviations));
+        // FK of the imported robot equals the URDF's as the k crate reads it.
+        let mut g = rng(digits as u64);
+        let (mut pos, mut rot) = (0.0f64, 0.0f64);
+        let path = std::env::temp_dir().join(format!(
+            "redres-chain-r{digits}-{}.urdf",
+            std::process::id()
+        ));
+        std::fs::write(&path, &text).unwrap();
+        let kc = k::Chain::<f64>::from_urdf_file(&path).unwrap();
+        let _ = std::fs::remove_file(&path);
+        let sc = k::SerialChain::from_end(kc.find("tool_joint").unwrap());
+        for _ in 0..1000 {
+            let q = random_q(&mut g);
+            sc.set_joint_positions_unchecked(&q);
+            let t = sc.end_transform();
+            let r = t.rotation.to_rotation_matrix();
+            let theirs = Pose::try_from_matrix(
+                Matrix3::from_fn(|i, j| r[(i, j)]),
+                Vector3::new(
+                    t.translation.vector[0],
+                    t.translation.vector[1],
+                    t.translation.vector[2],
+                ) * 1000.0,
+            )
+            .unwrap();
+            let ours = imp.robot.fk(&Joints::try_new(q).unwrap()).tcp;
+            pos = pos.max(ours.position_error(&theirs));
+            rot = rot.max(ours.rotation_error(&theirs));
+        }
+        println!("{digits} decimals: FK vs k over 1000 q: {pos:.2e} mm, {rot:.2e} rad");
+        assert!(pos < 1e-9 && rot < 1e-12, "{pos:e} {rot:e}");
+        // And the exact IK works on it.
+        let q = Joints::try_new([0.3, -0.6, 1.2, 0.7, -0.5, 0.9, 0.2]).unwrap();
+        let r = imp.robot.recover(&q).unwrap();
+        let s = imp.robot.ik(&r.tcp, r.phi, r.branch, None).unwrap();
+        assert!(imp.robot.fk(&s.joints).tcp.position_error(&r.tcp) < 1e-9);
+    }
+}
+
+#[test]
+fn far_from_ideal_urdfs_are_refused_naming_the_pair() {
+    use redres::urdf_import::{import_urdf, UrdfImportError};
+    let chain = issue_arm();
+    let tilted = odd_urdf(&chain, 42, 9, 0.12, 0.0);
+    let e = import_urdf(&tilted, None, None).unwrap_err();
+    println!("tilted 0.12 rad: {e}");
+    assert!(matches!(e, UrdfImportError::Topology { .. }), "{e}");
+    let reach = 100.0 + 300.0 + 250.0 + 80.0;
+    let missing = odd_urdf(&chain, 42, 9, 0.0, 0.1 * reach);
+    let e = import_urdf(&missing, None, None).unwrap_err();
+    println!("wrist axis 7 missing W by {:.0} mm: {e}", 0.1 * reach);
+    assert!(matches!(e, UrdfImportError::Topology { .. }), "{e}");
+}

@@ -333,3 +333,37 @@ impl SplitMix {
         (2.0 * unit - 1.0) * std::f64::consts::PI
     }
 }
+
+impl Chain {
+    /// The URDF chain as a true chain: fixed joints folded into the next moving joint's
+    /// origin (or into the tool after joint 7).
+    pub(super) fn to_true_chain(&self) -> Result<crate::chain::Chain, UrdfImportError> {
+        use crate::chain::{ChainJoint, Transform};
+        let mut acc = Transform::IDENTITY;
+        let mut joints = Vec::with_capacity(7);
+        for s in &self.steps {
+            match s {
+                Step::Fixed(o) => acc = acc.then(&Transform { r: o.r, p: o.p }),
+                Step::Revolute { origin, axis } => {
+                    let o = acc.then(&Transform {
+                        r: origin.r,
+                        p: origin.p,
+                    });
+                    joints.push(
+                        ChainJoint::from_transform(joints.len(), o, [axis.x, axis.y, axis.z])
+                            .map_err(crate::robot::RobotError::from)?,
+                    );
+                    acc = Transform::IDENTITY;
+                }
+            }
+        }
+        let joints: [ChainJoint; 7] =
+            joints
+                .try_into()
+                .map_err(|v: Vec<ChainJoint>| UrdfImportError::BadJoint {
+                    joint: String::new(),
+                    reason: format!("{} moving joints, 7 expected", v.len()),
+                })?;
+        Ok(crate::chain::Chain::new(joints, acc).map_err(crate::robot::RobotError::from)?)
+    }
+}

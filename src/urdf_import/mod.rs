@@ -47,10 +47,12 @@
 
 mod chain;
 mod error;
+mod near;
 mod toml_table;
 mod topology;
 
 pub use error::{Defect, UrdfImportError};
+pub use near::{PairDeviation, NEAR_ANGLE, NEAR_DISTANCE};
 pub use toml_table::robot_toml;
 
 use crate::robot::Robot;
@@ -82,6 +84,21 @@ pub struct Imported {
     pub self_check_position_mm: f64,
     /// Largest self-check TCP orientation difference, rad.
     pub self_check_rotation_rad: f64,
+    /// How the chain was classified.
+    pub class: ChainClass,
+    /// The deviation of each pair of axes from its ideal relation.
+    pub deviations: Vec<PairDeviation>,
+}
+
+/// How an imported chain relates to the ideal topology.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ChainClass {
+    /// Within the topology tolerances ([`ANGLE_TOLERANCE`], [`DISTANCE_TOLERANCE`]): the robot
+    /// is the ideal arm.
+    Ideal,
+    /// Within [`NEAR_ANGLE`] and [`NEAR_DISTANCE`]: the robot keeps its true chain and a
+    /// fitted nominal arm ([`Robot::from_chain`]).
+    NearIdeal,
 }
 
 /// Read a URDF file and import it ([`import_urdf`]).
@@ -132,13 +149,26 @@ pub fn import_urdf(
             tip,
         });
     }
-    let robot = topology::extract(
+    let deviations = near::deviations(&zero.lines);
+    let lim: [Option<crate::arm::JointLimit>; 7] = std::array::from_fn(|i| zero.limits[i]);
+    let (robot, class) = match topology::extract(
         &zero.lines,
         &zero.child_frames,
         zero.parent_of_first,
         &zero.tip,
         &zero.limits,
-    )?;
+    ) {
+        Ok(r) => (r, ChainClass::Ideal),
+        Err(e @ UrdfImportError::Topology { .. }) => {
+            if !near::within_bound(&deviations) {
+                return Err(e);
+            }
+            let true_chain = zero.chain.to_true_chain()?;
+            let robot = Robot::from_chain(true_chain)?.with_limits(lim);
+            (robot, ChainClass::NearIdeal)
+        }
+        Err(e) => return Err(e),
+    };
     let (pos, rot) = chain::self_check(&robot, &zero.chain)?;
     let joint_names: [String; 7] = std::array::from_fn(|i| zero.names[i].clone());
     Ok(Imported {
@@ -148,6 +178,8 @@ pub fn import_urdf(
         joint_names,
         self_check_position_mm: pos,
         self_check_rotation_rad: rot,
+        class,
+        deviations,
     })
 }
 
@@ -160,6 +192,11 @@ pub fn import_urdf_toml(
     tip_link: Option<&str>,
 ) -> Result<String, UrdfImportError> {
     let imp = import_urdf(text, base_link, tip_link)?;
+    if imp.class == ChainClass::NearIdeal {
+        return Err(UrdfImportError::NearIdealNotWritable {
+            deviations: deviation_lines(&imp.deviations),
+        });
+    }
     let comment = format!(
         "Imported by redres {} from the URDF chain '{}' -> '{}' (joints {}).\nSelf-check on {} joint vectors: FK agrees to {:.1e} mm and {:.1e} rad.",
         env!("CARGO_PKG_VERSION"),
@@ -171,4 +208,19 @@ pub fn import_urdf_toml(
         imp.self_check_rotation_rad
     );
     Ok(robot_toml(&imp.robot, &comment))
+}
+
+/// One line per pair: `axes i-k (relation): angle rad, distance mm`.
+#[must_use]
+pub fn deviation_lines(d: &[PairDeviation]) -> String {
+    let lines: Vec<String> = d
+        .iter()
+        .map(|p| {
+            format!(
+                "  axes {}-{} ({}): {:.3e} rad, {:.3e} mm",
+                p.first, p.second, p.relation, p.angle, p.distance
+            )
+        })
+        .collect();
+    lines.join("\n")
 }
