@@ -57,6 +57,7 @@
 )]
 
 pub mod arm;
+pub mod chain;
 #[cfg(feature = "config")]
 pub mod config;
 pub mod error;
@@ -92,7 +93,7 @@ mod vec2;
 pub mod view;
 
 pub use arm::{Arm, Geometry, JointLimit};
-pub use error::{Error, Result};
+pub use error::{Error, KinematicsError, Result};
 pub use ik::{Branch, Sign};
 pub use joints::{wrap_to_pi, Joints};
 pub use pose::{Pose, Rpy};

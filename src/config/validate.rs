@@ -173,7 +173,7 @@ impl RawConfig {
         let d = ResolverSettingsBuilder::default();
         let (dq, q) = (QpSettings::default(), &self.qp);
         let c = &self.candidates;
-        ResolverSettingsBuilder {
+        Ok(ResolverSettingsBuilder {
             method: self.resolver.method.unwrap_or_default(),
             velocity,
             online: OnlineSettings {
@@ -216,7 +216,7 @@ impl RawConfig {
                     .transpose()?,
             },
         }
-        .build()
+        .build()?)
     }
 }
 

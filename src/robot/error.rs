@@ -36,5 +36,9 @@ pub enum RobotError {
     /// The model's kinematics refused (pose unreachable, W on the joint-1 axis, φ outside
     /// the feasible set, …).
     #[error(transparent)]
-    Kinematics(#[from] crate::Error),
+    Kinematics(#[from] crate::error::kinematics::KinematicsError),
+    /// The true chain, or the exact IK on it, failed (non-convergence names the iterations
+    /// and the residual).
+    #[error(transparent)]
+    Chain(#[from] crate::chain::ChainError),
 }
