@@ -180,6 +180,6 @@ impl RawConfig {
         }
         let (robot, settings) = self.validate_resolver()?;
         RobotOnlineResolver::new(&robot, &settings, samples.unwrap_or(DEFAULT_SAMPLES))
-            .map_err(|e| keys::config_error(e, None))
+            .map_err(|e| keys::config_error(e.into(), None))
     }
 }

@@ -8,9 +8,9 @@
 //! so a stream of the poses and times of a path's samples gives the joints `resolve` gives
 //! for those samples, to the bit.
 
+use super::error::Result;
 use super::online::{OnlineReport, OnlineResolver};
 use super::{wrist_sample, ResolvedSample, ResolverSettings};
-use crate::error::Result;
 use crate::ik::Branch;
 use crate::joints::Joints;
 use crate::pose::Pose;
@@ -96,18 +96,18 @@ impl RobotOnlineResolver {
         let out = self.inner.push(model)?;
         self.received += 1;
         self.waiting.push_back(pose);
-        out.map(|s| self.to_robot(s)).transpose()
+        out.map(|s| self.emit(s)).transpose()
     }
 
     /// No more poses: every waiting sample, oldest first.
     pub fn finish(&mut self) -> Result<Vec<ResolvedSample>> {
         let rest = self.inner.finish()?;
-        rest.into_iter().map(|s| self.to_robot(s)).collect()
+        rest.into_iter().map(|s| self.emit(s)).collect()
     }
 
     /// An emitted model sample as the robot's: user joints continuous with the previous
     /// sample's, tracking errors at the TCP.
-    fn to_robot(&mut self, mut s: ResolvedSample) -> Result<ResolvedSample> {
+    fn emit(&mut self, mut s: ResolvedSample) -> Result<ResolvedSample> {
         let user = self.robot.to_user(&Joints::try_new(s.joints)?);
         let q = match &self.previous {
             // One sample in, one out.
