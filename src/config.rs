@@ -77,6 +77,7 @@ use std::path::Path;
 mod keys;
 mod raw;
 mod robot;
+mod robot_chain;
 mod trajectory;
 mod validate;
 
@@ -85,7 +86,10 @@ pub use raw::{
     RawCandidates, RawConfig, RawConstraints, RawDp, RawKind, RawOnline, RawOutput, RawQp,
     RawResolver, RawTrajectory, RawVelocity, RawWeights,
 };
-pub use robot::{Continuous, LimitSpec, RobotSpec};
+pub use robot::{
+    CalibrationSpec, ChainJointSpec, ChainSpec, ChainToolSpec, Continuous, CorrectionSpec,
+    LimitSpec, RobotSpec,
+};
 pub use validate::{OutputSettings, Plan, DEFAULT_SAMPLES, DEFAULT_WEIGHTS};
 
 fn cfg(key: impl Into<String>, reason: impl Into<String>) -> Error {

@@ -489,3 +489,146 @@ fn far_from_ideal_urdfs_are_refused_naming_the_pair() {
     println!("wrist axis 7 missing W by {:.0} mm: {e}", 0.1 * reach);
     assert!(matches!(e, UrdfImportError::Topology { .. }), "{e}");
 }
+
+/// k's FK of a URDF text (the chain ending at `tool_joint`), TCP in mm.
+fn k_urdf_fk(text: &str, tag: &str) -> impl Fn(&[f64; 7]) -> Pose {
+    let path = std::env::temp_dir().join(format!("redres-chain-{tag}-{}.urdf", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    let kc = k::Chain::<f64>::from_urdf_file(&path).unwrap();
+    let _ = std::fs::remove_file(&path);
+    let sc = k::SerialChain::from_end(kc.find("tool_joint").unwrap());
+    move |q: &[f64; 7]| {
+        sc.set_joint_positions_unchecked(q);
+        let t = sc.end_transform();
+        let r = t.rotation.to_rotation_matrix();
+        Pose::try_from_matrix(
+            Matrix3::from_fn(|i, j| r[(i, j)]),
+            Vector3::new(
+                t.translation.vector[0],
+                t.translation.vector[1],
+                t.translation.vector[2],
+            ) * 1000.0,
+        )
+        .unwrap()
+    }
+}
+
+#[test]
+fn rounded_cad_urdfs_write_robot_files_with_their_true_chain() {
+    use redres::urdf_import::import_urdf_toml;
+    let chain = issue_arm();
+    for digits in [6, 5, 4] {
+        let text = odd_urdf(&chain, 7 + digits as u64, digits, 0.0, 0.0);
+        let toml_text = import_urdf_toml(&text, None, None)
+            .unwrap_or_else(|e| panic!("{digits} decimals: {e}"));
+        for want in ["[robot.chain]", "joint7 = { xyz = ", "tool = { xyz = ", "axes 2-3 (parallel): "] {
+            assert!(toml_text.contains(want), "{want} missing in\n{toml_text}");
+        }
+        if digits == 5 {
+            println!("{toml_text}");
+        }
+        let robot = redres::config::parse_robot(&toml_text).unwrap();
+        assert!(robot.is_calibrated(), "{digits} decimals");
+        let theirs = k_urdf_fk(&text, &format!("file{digits}"));
+        let mut g = rng(100 + digits as u64);
+        let (mut pos, mut rot) = (0.0f64, 0.0f64);
+        for _ in 0..1000 {
+            let q = random_q(&mut g);
+            let ours = robot.fk(&Joints::try_new(q).unwrap()).tcp;
+            let t = theirs(&q);
+            pos = pos.max(ours.position_error(&t));
+            rot = rot.max(ours.rotation_error(&t));
+        }
+        println!("{digits} decimals: robot file FK vs k over 1000 q: {pos:.2e} mm, {rot:.2e} rad");
+        assert!(pos < 1e-9 && rot < 1e-12, "{digits} decimals: {pos:e} mm {rot:e} rad");
+        // The file written back from the loaded robot loads as the same robot.
+        let again = redres::urdf_import::robot_toml(&robot, "");
+        let back = redres::config::parse_robot(&again).unwrap();
+        let q = Joints::try_new([0.3, -0.6, 1.2, 0.7, -0.5, 0.9, 0.2]).unwrap();
+        assert!(back.fk(&q).tcp.position_error(&robot.fk(&q).tcp) < 1e-9);
+    }
+}
+
+/// A robot file: the issue arm's nominal fields and a calibration table.
+fn calibrated_file(calibration: &str) -> String {
+    format!(
+        "[robot]\ngeometry = [100.0, 300.0, 250.0, 80.0]\nbase = [20.0, -10.0, 35.0, 0.02, -0.01, 0.4]\n\
+         joint_offsets = [0.2, -0.4, 0.9, 0.3, -1.1, 0.5, 0.7]\n\n[robot.calibration]\n{calibration}"
+    )
+}
+
+#[test]
+fn calibration_tables_apply_the_corrections() {
+    let text = calibrated_file(
+        "joint2 = { dx = 0.8, dpitch = 0.002 }\njoint4 = { dy = -1.5, droll = -0.004, dyaw = 0.003 }\n\
+         joint6 = { dz = 0.3, dx = -0.2, dy = 0.1, droll = 0.001, dpitch = -0.0012, dyaw = 0.0 }\n",
+    );
+    let robot = redres::config::parse_robot(&text).unwrap();
+    assert!(robot.is_calibrated());
+    let ideal = Robot::new(Geometry::new(100.0, 300.0, 250.0, 80.0).unwrap())
+        .with_base(Pose::from_xyz_rpy([20.0, -10.0, 35.0, 0.02, -0.01, 0.4]).unwrap())
+        .with_joint_offsets([0.2, -0.4, 0.9, 0.3, -1.1, 0.5, 0.7])
+        .unwrap();
+    let mut c = [[0.0; 6]; 7];
+    c[1] = [0.8, 0.0, 0.0, 0.0, 0.002, 0.0];
+    c[3] = [0.0, -1.5, 0.0, -0.004, 0.0, 0.003];
+    c[5] = [-0.2, 0.1, 0.3, 0.001, -0.0012, 0.0];
+    let want = ideal.with_corrections(&c).unwrap();
+    let mut g = rng(5);
+    for _ in 0..200 {
+        let q = Joints::try_new(random_q(&mut g)).unwrap();
+        assert_eq!(robot.fk(&q).tcp, want.fk(&q).tcp);
+        // And it is not the ideal arm.
+        assert!(robot.fk(&q).tcp.position_error(&ideal.fk(&q).tcp) > 1e-3);
+    }
+    // All-zero corrections: the ideal robot itself (byte-identical results).
+    let zero = redres::config::parse_robot(&calibrated_file("joint3 = { dx = 0.0 }\n")).unwrap();
+    assert!(!zero.is_calibrated());
+    assert_eq!(zero, ideal);
+    // A calibrated robot's file (RobotSpec::of) carries its chain.
+    let again = redres::urdf_import::robot_toml(&robot, "");
+    assert!(again.contains("[robot.chain]"), "{again}");
+    let back = redres::config::parse_robot(&again).unwrap();
+    let q = Joints::try_new([0.3, -0.6, 1.2, 0.7, -0.5, 0.9, 0.2]).unwrap();
+    assert!(back.fk(&q).tcp.position_error(&robot.fk(&q).tcp) < 1e-9);
+}
+
+#[test]
+fn bad_chain_and_calibration_tables_name_key_and_line() {
+    let parse = |t: &str| redres::config::parse_robot(t).unwrap_err().to_string();
+    // Line 7 of the file is the calibration's joint3 line.
+    let cases = [
+        (calibrated_file("joint1 = { dx = 0.1 }\njoint3 = { dpitch = nan }\n"), "line 8", "robot.calibration.joint3.dpitch", "not finite"),
+        (calibrated_file("joint3 = { dpitch = inf }\n"), "line 7", "robot.calibration.joint3.dpitch", "not finite"),
+        (calibrated_file("joint3 = { dtheta = 0.1 }\n"), "line 7", "robot.calibration.joint3", "unknown field `dtheta`"),
+        (calibrated_file("joint3 = { dx = \"1 mm\" }\n"), "line 7", "robot.calibration.joint3.dx", "invalid type"),
+        (calibrated_file("joint8 = { dx = 0.1 }\n"), "line 7", "robot.calibration", "unknown field `joint8`"),
+        (calibrated_file("joint3 = { dpitch = 0.2 }\n"), "line 6", "robot.calibration", "not near-ideal"),
+    ];
+    for (text, line, key, why) in cases {
+        let e = parse(&text);
+        assert!(e.contains(line) && e.contains(key) && e.contains(why), "{e}\nwants {line}, {key}, {why}");
+    }
+    // [robot.chain]: fitted fields beside it, missing joints, bad entries.
+    let imported = redres::urdf_import::import_urdf_toml(&odd_urdf(&issue_arm(), 3, 5, 0.0, 0.0), None, None).unwrap();
+    let with = |from: &str, to: &str| {
+        assert!(imported.contains(from), "{from}");
+        imported.replacen(from, to, 1)
+    };
+    let line_of = |text: &str, pat: &str| text.lines().position(|l| l.starts_with(pat)).unwrap() + 1;
+    let t = with("[robot]\n", "[robot]\ngeometry = [100.0, 300.0, 250.0, 80.0]\n");
+    let e = parse(&t);
+    assert!(e.contains("robot.geometry") && e.contains(&format!("line {}", line_of(&t, "geometry"))) && e.contains("beside [robot.chain]"), "{e}");
+    let t = with("joint4 = { xyz = [", "joint4 = { xyz = [nan, ");
+    let e = parse(&t);
+    assert!(e.contains("robot.chain.joint4.xyz"), "{e}");
+    let t = with("joint4 = {", "joint4x = {");
+    let e = parse(&t);
+    assert!(e.contains("unknown field `joint4x`") && e.contains(&format!("line {}", line_of(&t, "joint4x"))), "{e}");
+    let t = with("joint5 = { xyz = [", "joint5 = { xyz = [0.1, 0.2, ");
+    let e = parse(&t);
+    assert!(e.contains("robot.chain.joint5.xyz: expected 3 entries, got 5") && e.contains(&format!("line {}", line_of(&t, "joint5"))), "{e}");
+    let t = with("joint7 = {", "# joint7 = {");
+    let e = parse(&t);
+    assert!(e.contains("robot.chain.joint7") && e.contains("missing"), "{e}");
+}

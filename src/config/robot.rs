@@ -10,6 +10,10 @@ use crate::pose::Pose;
 use crate::robot::{xyz_rpy_of, Robot};
 use serde::{Deserialize, Serialize};
 
+pub use super::robot_chain::{
+    CalibrationSpec, ChainJointSpec, ChainSpec, ChainToolSpec, CorrectionSpec,
+};
+
 /// A limit as plain data: `[min, max]` (rad) or the word `"continuous"`.
 ///
 /// ```
@@ -91,6 +95,15 @@ pub struct RobotSpec {
     /// Seven limits in the user's joint space, each `[min, max]` or `"continuous"`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub limits: Option<Vec<LimitSpec>>,
+    /// `[robot.chain]`: the true chain ([`ChainSpec`]); the nominal arm is fitted to it,
+    /// so `geometry`, `base`, `tool`, `joint_offsets` and `joint_directions` are refused
+    /// beside it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub chain: Option<ChainSpec>,
+    /// `[robot.calibration]`: per-joint origin corrections ([`CalibrationSpec`]) applied to
+    /// the robot's true chain (the ideal chain of the other fields, or `[robot.chain]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub calibration: Option<CalibrationSpec>,
 }
 
 /// An error under `key` (its line is added by the caller that has the text).
@@ -147,6 +160,47 @@ impl RobotSpec {
     /// assert_eq!(RobotSpec::default().to_robot().unwrap(), Robot::paper());
     /// ```
     pub fn to_robot(&self) -> Result<Robot> {
+        let mut robot = match &self.chain {
+            None => self.nominal_robot()?,
+            Some(chain) => {
+                let fitted = [
+                    ("geometry", self.geometry.is_some()),
+                    ("base", self.base.is_some()),
+                    ("tool", self.tool.is_some()),
+                    ("joint_offsets", self.joint_offsets.is_some()),
+                    ("joint_directions", self.joint_directions.is_some()),
+                ];
+                if let Some((field, _)) = fitted.iter().find(|(_, given)| *given) {
+                    return Err(at(
+                        format!("robot.{field}"),
+                        "not allowed beside [robot.chain]: the nominal arm is fitted to the chain",
+                    ));
+                }
+                Robot::from_chain(chain.to_chain()?)
+                    .map_err(|e| at("robot.chain".into(), e.to_string()))?
+            }
+        };
+        if let Some(l) = &self.limits {
+            let l = count::<LimitSpec, 7>("limits", l)?;
+            let mut lim = [None; 7];
+            for (j, (spec, slot)) in l.iter().zip(lim.iter_mut()).enumerate() {
+                if let LimitSpec::Range([lo, hi]) = spec {
+                    *slot = Some(
+                        JointLimit::new_any(j + 1, *lo, *hi)
+                            .map_err(|e| at(format!("robot.limits[{j}]"), e.to_string()))?,
+                    );
+                }
+            }
+            robot = robot.with_limits(lim);
+        }
+        if let Some(c) = &self.calibration {
+            robot = c.apply(&robot)?;
+        }
+        Ok(robot)
+    }
+
+    /// The ideal robot of the fields beside `chain` and `calibration` (limits not applied).
+    fn nominal_robot(&self) -> Result<Robot> {
         let geometry = match &self.geometry {
             None => Geometry::PAPER,
             Some(g) => {
@@ -183,27 +237,31 @@ impl RobotSpec {
             }
             robot = robot.with_joint_directions(dirs);
         }
-        if let Some(l) = &self.limits {
-            let l = count::<LimitSpec, 7>("limits", l)?;
-            let mut lim = [None; 7];
-            for (j, (spec, slot)) in l.iter().zip(lim.iter_mut()).enumerate() {
-                if let LimitSpec::Range([lo, hi]) = spec {
-                    *slot = Some(
-                        JointLimit::new_any(j + 1, *lo, *hi)
-                            .map_err(|e| at(format!("robot.limits[{j}]"), e.to_string()))?,
-                    );
-                }
-            }
-            robot = robot.with_limits(lim);
-        }
         Ok(robot)
     }
 
     /// A robot as plain numbers (every field written; rpy by
-    /// [`crate::robot::rpy_of`]). `RobotSpec::of(&r).to_robot()` gives `r` back (base and
+    /// [`crate::robot::rpy_of`]; a robot with a true chain as its `chain` and `limits`). `RobotSpec::of(&r).to_robot()` gives `r` back (base and
     /// tool to round-off of the rpy conversion).
     #[must_use]
     pub fn of(robot: &Robot) -> RobotSpec {
+        let limits = Some(
+            robot
+                .limits()
+                .iter()
+                .map(|l| match l {
+                    Some(l) => LimitSpec::Range([l.min(), l.max()]),
+                    None => LimitSpec::Continuous(Continuous::Continuous),
+                })
+                .collect(),
+        );
+        if let Some(chain) = robot.chain() {
+            return RobotSpec {
+                limits,
+                chain: Some(ChainSpec::of(chain)),
+                ..RobotSpec::default()
+            };
+        }
         RobotSpec {
             geometry: Some(robot.arm().geometry().as_array().to_vec()),
             base: Some(xyz_rpy_of(robot.base()).to_vec()),
@@ -216,16 +274,9 @@ impl RobotSpec {
                     .map(|m| i64::from(m.direction().as_i8()))
                     .collect(),
             ),
-            limits: Some(
-                robot
-                    .limits()
-                    .iter()
-                    .map(|l| match l {
-                        Some(l) => LimitSpec::Range([l.min(), l.max()]),
-                        None => LimitSpec::Continuous(Continuous::Continuous),
-                    })
-                    .collect(),
-            ),
+            limits,
+            chain: None,
+            calibration: None,
         }
     }
 }

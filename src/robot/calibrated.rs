@@ -71,8 +71,12 @@ impl Robot {
 
     /// The same robot with per-joint origin corrections `[dx, dy, dz, droll, dpitch, dyaw]`
     /// (mm, rad; [`Chain::with_corrections`]) applied to its true chain (the ideal chain of
-    /// the robot if it has none). Limits are kept.
+    /// the robot if it has none). Limits are kept. All-zero corrections give the robot back
+    /// unchanged (an ideal robot stays bit for bit the same).
     pub fn with_corrections(&self, corrections: &[[f64; 6]; 7]) -> Result<Robot, RobotError> {
+        if corrections.iter().flatten().all(|&c| c == 0.0) {
+            return Ok(self.clone());
+        }
         let chain = self.true_chain()?.with_corrections(corrections)?;
         Ok(Robot::from_chain(chain)?.with_limits(self.limits))
     }

@@ -127,13 +127,6 @@ pub enum UrdfImportError {
     /// The extracted robot is invalid.
     #[error("URDF: {0}")]
     Robot(#[from] RobotError),
-    /// A near-ideal chain imports as a robot with its true chain, which the robot-file
-    /// form (the `[robot]` table) cannot carry yet.
-    #[error("URDF: the chain is near-ideal (within the documented bound) and imports as its true chain with a fitted nominal arm, but a robot file cannot carry the true chain yet; deviations:\n{deviations}")]
-    NearIdealNotWritable {
-        /// One line per pair of axes.
-        deviations: String,
-    },
     /// The file could not be read.
     #[error("{path}: {reason}")]
     Io {

@@ -52,7 +52,7 @@ mod toml_table;
 mod topology;
 
 pub use error::{Defect, UrdfImportError};
-pub use near::{PairDeviation, NEAR_ANGLE, NEAR_DISTANCE};
+pub use near::{chain_deviations, within_bound, PairDeviation, NEAR_ANGLE, NEAR_DISTANCE};
 pub use toml_table::robot_toml;
 
 use crate::robot::Robot;
@@ -192,17 +192,17 @@ pub fn import_urdf_toml(
     tip_link: Option<&str>,
 ) -> Result<String, UrdfImportError> {
     let imp = import_urdf(text, base_link, tip_link)?;
-    if imp.class == ChainClass::NearIdeal {
-        return Err(UrdfImportError::NearIdealNotWritable {
-            deviations: deviation_lines(&imp.deviations),
-        });
-    }
+    let class = match imp.class {
+        ChainClass::Ideal => "ideal (within the topology tolerances)",
+        ChainClass::NearIdeal => "near-ideal: kept as its true chain with a fitted nominal arm",
+    };
     let comment = format!(
-        "Imported by redres {} from the URDF chain '{}' -> '{}' (joints {}).\nSelf-check on {} joint vectors: FK agrees to {:.1e} mm and {:.1e} rad.",
+        "Imported by redres {} from the URDF chain '{}' -> '{}' (joints {}).\nThe chain is {class}; deviation of each axis pair from its ideal relation:\n{}\nSelf-check on {} joint vectors: FK agrees to {:.1e} mm and {:.1e} rad.",
         env!("CARGO_PKG_VERSION"),
         imp.base_link,
         imp.tip_link,
         imp.joint_names.join(", "),
+        deviation_lines(&imp.deviations),
         SELF_CHECK_SAMPLES,
         imp.self_check_position_mm,
         imp.self_check_rotation_rad

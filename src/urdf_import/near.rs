@@ -115,3 +115,18 @@ pub fn within_bound(d: &[PairDeviation]) -> bool {
     d.iter()
         .all(|p| p.angle <= NEAR_ANGLE && p.distance <= NEAR_DISTANCE)
 }
+
+/// The deviation of every pair of axes of a true chain at its zero configuration
+/// ([`deviations`] on its axis lines): how a robot file's `[robot.chain]` or
+/// `[robot.calibration]` is checked against the near-ideal bound.
+#[must_use]
+pub fn chain_deviations(chain: &crate::chain::Chain) -> Vec<PairDeviation> {
+    let f = chain.frames(&[0.0; 7]);
+    let lines: Vec<Line> = (0..7)
+        .map(|i| Line {
+            p: f.origins[i],
+            u: f.axes[i],
+        })
+        .collect();
+    deviations(&lines)
+}
