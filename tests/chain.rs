@@ -521,7 +521,12 @@ fn rounded_cad_urdfs_write_robot_files_with_their_true_chain() {
         let text = odd_urdf(&chain, 7 + digits as u64, digits, 0.0, 0.0);
         let toml_text = import_urdf_toml(&text, None, None)
             .unwrap_or_else(|e| panic!("{digits} decimals: {e}"));
-        for want in ["[robot.chain]", "joint7 = { xyz = ", "tool = { xyz = ", "axes 2-3 (parallel): "] {
+        for want in [
+            "[robot.chain]",
+            "joint7 = { xyz = ",
+            "tool = { xyz = ",
+            "axes 2-3 (parallel): ",
+        ] {
             assert!(toml_text.contains(want), "{want} missing in\n{toml_text}");
         }
         if digits == 5 {
@@ -540,7 +545,10 @@ fn rounded_cad_urdfs_write_robot_files_with_their_true_chain() {
             rot = rot.max(ours.rotation_error(&t));
         }
         println!("{digits} decimals: robot file FK vs k over 1000 q: {pos:.2e} mm, {rot:.2e} rad");
-        assert!(pos < 1e-9 && rot < 1e-12, "{digits} decimals: {pos:e} mm {rot:e} rad");
+        assert!(
+            pos < 1e-9 && rot < 1e-12,
+            "{digits} decimals: {pos:e} mm {rot:e} rad"
+        );
         // The file written back from the loaded robot loads as the same robot.
         let again = redres::urdf_import::robot_toml(&robot, "");
         let back = redres::config::parse_robot(&again).unwrap();
@@ -598,37 +606,92 @@ fn bad_chain_and_calibration_tables_name_key_and_line() {
     let parse = |t: &str| redres::config::parse_robot(t).unwrap_err().to_string();
     // Line 7 of the file is the calibration's joint3 line.
     let cases = [
-        (calibrated_file("joint1 = { dx = 0.1 }\njoint3 = { dpitch = nan }\n"), "line 8", "robot.calibration.joint3.dpitch", "not finite"),
-        (calibrated_file("joint3 = { dpitch = inf }\n"), "line 7", "robot.calibration.joint3.dpitch", "not finite"),
-        (calibrated_file("joint3 = { dtheta = 0.1 }\n"), "line 7", "robot.calibration.joint3", "unknown field `dtheta`"),
-        (calibrated_file("joint3 = { dx = \"1 mm\" }\n"), "line 7", "robot.calibration.joint3.dx", "invalid type"),
-        (calibrated_file("joint8 = { dx = 0.1 }\n"), "line 7", "robot.calibration", "unknown field `joint8`"),
-        (calibrated_file("joint3 = { dpitch = 0.2 }\n"), "line 6", "robot.calibration", "not near-ideal"),
+        (
+            calibrated_file("joint1 = { dx = 0.1 }\njoint3 = { dpitch = nan }\n"),
+            "line 8",
+            "robot.calibration.joint3.dpitch",
+            "not finite",
+        ),
+        (
+            calibrated_file("joint3 = { dpitch = inf }\n"),
+            "line 7",
+            "robot.calibration.joint3.dpitch",
+            "not finite",
+        ),
+        (
+            calibrated_file("joint3 = { dtheta = 0.1 }\n"),
+            "line 7",
+            "robot.calibration.joint3",
+            "unknown field `dtheta`",
+        ),
+        (
+            calibrated_file("joint3 = { dx = \"1 mm\" }\n"),
+            "line 7",
+            "robot.calibration.joint3.dx",
+            "invalid type",
+        ),
+        (
+            calibrated_file("joint8 = { dx = 0.1 }\n"),
+            "line 7",
+            "robot.calibration",
+            "unknown field `joint8`",
+        ),
+        (
+            calibrated_file("joint3 = { dpitch = 0.2 }\n"),
+            "line 6",
+            "robot.calibration",
+            "not near-ideal",
+        ),
     ];
     for (text, line, key, why) in cases {
         let e = parse(&text);
-        assert!(e.contains(line) && e.contains(key) && e.contains(why), "{e}\nwants {line}, {key}, {why}");
+        assert!(
+            e.contains(line) && e.contains(key) && e.contains(why),
+            "{e}\nwants {line}, {key}, {why}"
+        );
     }
     // [robot.chain]: fitted fields beside it, missing joints, bad entries.
-    let imported = redres::urdf_import::import_urdf_toml(&odd_urdf(&issue_arm(), 3, 5, 0.0, 0.0), None, None).unwrap();
+    let imported =
+        redres::urdf_import::import_urdf_toml(&odd_urdf(&issue_arm(), 3, 5, 0.0, 0.0), None, None)
+            .unwrap();
     let with = |from: &str, to: &str| {
         assert!(imported.contains(from), "{from}");
         imported.replacen(from, to, 1)
     };
-    let line_of = |text: &str, pat: &str| text.lines().position(|l| l.starts_with(pat)).unwrap() + 1;
-    let t = with("[robot]\n", "[robot]\ngeometry = [100.0, 300.0, 250.0, 80.0]\n");
+    let line_of =
+        |text: &str, pat: &str| text.lines().position(|l| l.starts_with(pat)).unwrap() + 1;
+    let t = with(
+        "[robot]\n",
+        "[robot]\ngeometry = [100.0, 300.0, 250.0, 80.0]\n",
+    );
     let e = parse(&t);
-    assert!(e.contains("robot.geometry") && e.contains(&format!("line {}", line_of(&t, "geometry"))) && e.contains("beside [robot.chain]"), "{e}");
+    assert!(
+        e.contains("robot.geometry")
+            && e.contains(&format!("line {}", line_of(&t, "geometry")))
+            && e.contains("beside [robot.chain]"),
+        "{e}"
+    );
     let t = with("joint4 = { xyz = [", "joint4 = { xyz = [nan, ");
     let e = parse(&t);
     assert!(e.contains("robot.chain.joint4.xyz"), "{e}");
     let t = with("joint4 = {", "joint4x = {");
     let e = parse(&t);
-    assert!(e.contains("unknown field `joint4x`") && e.contains(&format!("line {}", line_of(&t, "joint4x"))), "{e}");
+    assert!(
+        e.contains("unknown field `joint4x`")
+            && e.contains(&format!("line {}", line_of(&t, "joint4x"))),
+        "{e}"
+    );
     let t = with("joint5 = { xyz = [", "joint5 = { xyz = [0.1, 0.2, ");
     let e = parse(&t);
-    assert!(e.contains("robot.chain.joint5.xyz: expected 3 entries, got 5") && e.contains(&format!("line {}", line_of(&t, "joint5"))), "{e}");
+    assert!(
+        e.contains("robot.chain.joint5.xyz: expected 3 entries, got 5")
+            && e.contains(&format!("line {}", line_of(&t, "joint5"))),
+        "{e}"
+    );
     let t = with("joint7 = {", "# joint7 = {");
     let e = parse(&t);
-    assert!(e.contains("robot.chain.joint7") && e.contains("missing"), "{e}");
+    assert!(
+        e.contains("robot.chain.joint7") && e.contains("missing"),
+        "{e}"
+    );
 }

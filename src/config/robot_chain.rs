@@ -159,7 +159,8 @@ impl ChainSpec {
             ),
         };
         let joints: [ChainJoint; 7] = std::array::from_fn(|i| joints[i]);
-        let chain = Chain::new(joints, tool).map_err(|e| at("robot.chain".into(), e.to_string()))?;
+        let chain =
+            Chain::new(joints, tool).map_err(|e| at("robot.chain".into(), e.to_string()))?;
         near_ideal("robot.chain", &chain)?;
         Ok(chain)
     }

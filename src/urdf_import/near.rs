@@ -117,7 +117,7 @@ pub fn within_bound(d: &[PairDeviation]) -> bool {
 }
 
 /// The deviation of every pair of axes of a true chain at its zero configuration
-/// ([`deviations`] on its axis lines): how a robot file's `[robot.chain]` or
+/// (the deviations of its axis lines, as a URDF import measures them): how a robot file's `[robot.chain]` or
 /// `[robot.calibration]` is checked against the near-ideal bound.
 #[must_use]
 pub fn chain_deviations(chain: &crate::chain::Chain) -> Vec<PairDeviation> {

@@ -76,7 +76,9 @@ fn limits_line(limits: &[LimitSpec]) -> String {
 /// fitted nominal arm as a comment.
 fn chain_toml(mut s: String, robot: &Robot, chain: &ChainSpec, limits: &[LimitSpec]) -> String {
     s.push_str(&limits_line(limits));
-    s.push_str("\n# The true chain: joint i's origin in link i-1 (xyz mm, rpy rad, as in a URDF) and\n");
+    s.push_str(
+        "\n# The true chain: joint i's origin in link i-1 (xyz mm, rpy rad, as in a URDF) and\n",
+    );
     s.push_str("# its axis; the tool is the TCP in link 7. The nominal arm is fitted to it:\n");
     let nominal = RobotSpec::of(&robot.nominal());
     s.push_str(&format!(
