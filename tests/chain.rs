@@ -695,3 +695,103 @@ fn bad_chain_and_calibration_tables_name_key_and_line() {
         "{e}"
     );
 }
+
+/// Case 3 (configs/case3.toml) on the paper arm with every joint origin moved by up to
+/// `mm` and `rad` (seeded): the ideal and the calibrated resolutions.
+fn case3_calibrated(mm: f64, rad: f64) -> (redres::config::Plan, Robot, [[f64; 6]; 7]) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml");
+    let plan = redres::config::load(&path).unwrap();
+    let c = random_corrections(&mut rng(2021), mm, rad);
+    let cal = plan.robot.with_corrections(&c).unwrap();
+    assert!(cal.is_calibrated());
+    (plan, cal, c)
+}
+
+#[test]
+fn case3_on_a_calibrated_arm_is_exact_on_the_true_chain() {
+    use redres::resolver;
+    for (mm, rad) in [(0.2, 0.001), (2.0, 0.01)] {
+        let (plan, cal, _) = case3_calibrated(mm, rad);
+        let samples = plan.trajectory.sample(plan.samples).unwrap();
+        let ideal = resolver::resolve(&plan.robot, &samples, &plan.settings, &|| {}).unwrap();
+        let res = match resolver::resolve(&cal, &samples, &plan.settings, &|| {}) {
+            Ok(r) => r,
+            Err(e) => panic!("{mm} mm / {rad} rad: {e}"),
+        };
+        let nominal = resolver::resolve(&cal.nominal(), &samples, &plan.settings, &|| {}).unwrap();
+        // Every sample exact on the true chain, checked here by the chain's own FK.
+        let chain = cal.chain().unwrap();
+        let mut worst = (0.0f64, 0.0f64);
+        for (s, want) in res.samples.iter().zip(&samples) {
+            let tcp = chain.fk(&s.joints);
+            worst.0 = worst.0.max(tcp.position_error(&want.pose));
+            worst.1 = worst.1.max(tcp.rotation_error(&want.pose));
+        }
+        assert!(worst.0 <= 1e-9 && worst.1 <= 1e-9, "{worst:?}");
+        assert!(res.verification.max_pos_err <= 1e-9);
+        // The nominal path's cost against the true one: ω per sample and the joints.
+        let (mut dw, mut dq) = (0.0f64, 0.0f64);
+        for (a, b) in res.samples.iter().zip(&nominal.samples) {
+            assert_eq!(a.phi, b.phi);
+            dw = dw.max((a.manipulability - b.manipulability).abs() / b.manipulability);
+            for j in 0..7 {
+                dq = dq.max((a.joints[j] - b.joints[j]).abs());
+            }
+        }
+        let rel = (res.verification.omega_mean - ideal.verification.omega_mean).abs()
+            / ideal.verification.omega_mean;
+        println!(
+            "{mm} mm / {rad} rad: FK on the chain {:.2e} mm {:.2e} rad; mean ω {:.4} vs ideal {:.4} ({:.3} %); \
+             per-sample |ω_true − ω_nominal|/ω_nominal ≤ {dw:.3e}, |q_true − q_nominal| ≤ {dq:.3e} rad",
+            worst.0,
+            worst.1,
+            res.verification.omega_mean,
+            ideal.verification.omega_mean,
+            rel * 100.0
+        );
+        // 2 mm and 0.01 rad on a 300 mm arm is 0.2 mm and 0.001 rad on the paper's 30 mm
+        // arm: there mean ω stays within 1 % of the ideal arm's. At 2 mm on the 30 mm arm
+        // (links changed by up to 10 %, ω ∝ size³) it does not; the path stays exact.
+        if mm <= 0.2 {
+            assert!(
+                rel < 0.01,
+                "{mm} mm / {rad} rad: mean ω off by {:.3} %",
+                rel * 100.0
+            );
+        }
+    }
+}
+
+#[test]
+fn case3_plans_with_a_robot_file_holding_a_calibration() {
+    let (_, cal, c) = case3_calibrated(0.2, 0.001);
+    let names = ["dx", "dy", "dz", "droll", "dpitch", "dyaw"];
+    let mut table = String::from("\n[robot.calibration]\n");
+    for (i, row) in c.iter().enumerate() {
+        let items: Vec<String> = names
+            .iter()
+            .zip(row)
+            .map(|(n, v)| format!("{n} = {v:?}"))
+            .collect();
+        table += &format!("joint{} = {{ {} }}\n", i + 1, items.join(", "));
+    }
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml");
+    let text = std::fs::read_to_string(&path).unwrap() + &table;
+    let file = std::env::temp_dir().join(format!("redres-case3-cal-{}.toml", std::process::id()));
+    std::fs::write(&file, &text).unwrap();
+    let plan = redres::config::load(&file);
+    let _ = std::fs::remove_file(&file);
+    let plan = plan.unwrap();
+    assert!(plan.robot.is_calibrated());
+    let q = Joints::try_new([0.3, -0.6, 1.2, 0.7, -0.5, 0.9, 0.2]).unwrap();
+    assert_eq!(plan.robot.fk(&q).tcp, cal.fk(&q).tcp);
+    let out = redres::plan::run(&plan, &|| {}).unwrap();
+    let chain = plan.robot.chain().unwrap();
+    for (s, want) in out.resolution.samples.iter().zip(&out.samples) {
+        assert!(chain.fk(&s.joints).position_error(&want.pose) <= 1e-9);
+    }
+    println!(
+        "plan with [robot.calibration]: {:?}",
+        out.resolution.verification
+    );
+}

@@ -161,6 +161,18 @@ pub enum ResolveError {
     /// The robot model refused (a joint outside its limits, a path that leaves them).
     #[error(transparent)]
     Robot(Box<RobotError>),
+    /// The exact IK on a calibrated robot's true chain failed at a sample of a path
+    /// resolved on its nominal arm (not converged: iterations and residual; or the branch
+    /// changed).
+    #[error("exact IK on the true chain failed at sample {index} (t = {t:.6} s): {source}")]
+    TrueChain {
+        /// The sample.
+        index: usize,
+        /// Its time, s.
+        t: f64,
+        /// What the robot reported.
+        source: Box<RobotError>,
+    },
     /// The joint derivatives refused (their samples, their time laws).
     #[error("joint trajectory: {0}")]
     JointTrajectory(#[from] crate::joint_trajectory::JointTrajectoryError),

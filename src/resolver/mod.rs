@@ -32,6 +32,7 @@ pub mod dp;
 pub(crate) mod error;
 mod field;
 pub mod online;
+mod polish;
 mod position;
 pub mod qp;
 mod robot;

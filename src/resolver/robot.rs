@@ -11,6 +11,10 @@
 //! not enforce limits: its path is made continuous the same way and the samples outside a
 //! limit are counted.
 //!
+//! On a calibrated robot ([`Robot::chain`]) the path is resolved on the nominal arm and
+//! polished onto the true chain (`polish`: exact IK at every sample's φ and branch, FK on
+//! the chain verified for every sample).
+//!
 //! With an identity base and tool, the samples go to the resolver unchanged and the
 //! tracking errors are the resolver's (at W = the TCP); otherwise they are recomputed at
 //! the TCP in the world.
@@ -73,11 +77,15 @@ pub fn resolve(
         Cow::Owned(samples.iter().map(|s| wrist_sample(robot, s)).collect())
     };
     let mut res = resolve_model(&robot.model_arm(), &wrist, settings, progress)?;
-    let user: Vec<Joints> = res
+    let mut user: Vec<Joints> = res
         .samples
         .iter()
         .map(|s| Joints::try_new(s.joints).map(|q| robot.to_user(&q)))
         .collect::<Result<_, KinematicsError>>()?;
+    let nominal_omega_sum: f64 = res.samples.iter().map(|s| s.manipulability).sum();
+    if robot.is_calibrated() {
+        user = super::polish::polish(robot, samples, &mut res, &user)?;
+    }
     let path = match &mut res.report {
         MethodReport::Velocity(v) => {
             let path = continuous_unchecked(robot, &user);
@@ -93,8 +101,11 @@ pub fn resolve(
     for (s, q) in res.samples.iter_mut().zip(&path) {
         s.joints = q.to_array();
     }
-    if !frames_identity {
+    if !frames_identity || robot.is_calibrated() {
         tcp_errors(robot, samples, &mut res);
+    }
+    if robot.is_calibrated() {
+        super::polish::verify(&mut res, nominal_omega_sum)?;
     }
     Ok(res)
 }
