@@ -78,6 +78,7 @@ mod given;
 mod keys;
 mod raw;
 mod robot;
+mod robot_chain;
 mod tables;
 mod trajectory;
 mod validate;
@@ -88,7 +89,10 @@ pub use raw::{
     RawCandidates, RawConfig, RawConstraints, RawDp, RawKind, RawOnline, RawOutput, RawQp,
     RawResolver, RawTrajectory, RawVelocity, RawWeights,
 };
-pub use robot::{Continuous, LimitSpec, RobotSpec};
+pub use robot::{
+    CalibrationSpec, ChainJointSpec, ChainSpec, ChainToolSpec, Continuous, CorrectionSpec,
+    LimitSpec, RobotSpec,
+};
 pub use tables::{table_of_key, tables};
 pub use validate::{OutputSettings, Plan, DEFAULT_SAMPLES, DEFAULT_WEIGHTS};
 

@@ -8,7 +8,7 @@
 //! so a stream of the poses and times of a path's samples gives the joints `resolve` gives
 //! for those samples, to the bit.
 
-use super::error::Result;
+use super::error::{ResolveError, Result};
 use super::online::{OnlineReport, OnlineResolver};
 use super::{wrist_sample, ResolvedSample, ResolverSettings};
 use crate::ik::Branch;
@@ -54,8 +54,17 @@ pub struct RobotOnlineResolver {
 impl RobotOnlineResolver {
     /// A stream for `robot` with `settings` (its `online.horizon` the look-ahead), the cost
     /// normalised for `n_ref` samples (the expected length of the stream). Errors: those of
-    /// [`OnlineResolver::new`].
+    /// [`OnlineResolver::new`], and a calibrated robot ([`Robot::is_calibrated`]:
+    /// [`ResolveError::Unsupported`](super::ResolveError::Unsupported), as
+    /// [`resolve`](super::resolve) polishes its path onto the true chain, which the stream
+    /// does not yet).
     pub fn new(robot: &Robot, settings: &ResolverSettings, n_ref: usize) -> Result<Self> {
+        if robot.is_calibrated() {
+            return Err(ResolveError::Unsupported {
+                what: "RobotOnlineResolver on a calibrated robot (a true chain)",
+                reason: "the stream does not polish its joints onto the true chain yet; resolve the whole path (resolver::resolve with Method::Online)",
+            });
+        }
         let inner = OnlineResolver::new(&robot.model_arm(), settings, settings.online, n_ref)?;
         Ok(RobotOnlineResolver {
             robot: robot.clone(),
