@@ -38,6 +38,13 @@ use std::collections::VecDeque;
 /// out.extend(r.finish().unwrap());
 /// assert_eq!(out.len(), 20);
 /// assert!(out.iter().all(|s| s.pos_err < 1e-9)); // at the TCP
+/// // Not yet on a calibrated robot (a true chain): refused, not silently nominal.
+/// let mut c = [[0.0; 6]; 7];
+/// c[1][0] = 0.2; // joint 2's origin moved 0.2 mm along x
+/// let calibrated = Robot::paper().with_corrections(&c).unwrap();
+/// assert!(calibrated.is_calibrated());
+/// let e = RobotOnlineResolver::new(&calibrated, &settings, 20).err().unwrap();
+/// assert!(e.to_string().contains("calibrated robot"), "{e}");
 /// ```
 pub struct RobotOnlineResolver {
     robot: Robot,
