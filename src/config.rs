@@ -77,6 +77,7 @@ use std::path::Path;
 mod keys;
 mod raw;
 mod robot;
+mod time_optimal;
 mod trajectory;
 mod validate;
 
@@ -156,6 +157,14 @@ pub fn load(path: &Path) -> Result<Plan> {
             raw.validate()
         })
         .map_err(|e| keys::with_file(e, path))
+}
+
+/// [`field_error_to_key`] of an [`Error::JointRate`], naming beside the shortest uniform
+/// duration that keeps the limits the duration of the time-optimal timing of the same
+/// path, `time_optimal` s, when it is known.
+#[must_use]
+pub fn joint_rate_error_to_key(e: Error, time_optimal: Option<f64>) -> Error {
+    keys::joint_rate(e, time_optimal, None)
 }
 
 /// Report an error of the library below (naming a Rust field) under its config key, with

@@ -317,6 +317,9 @@ pub enum Error {
     /// The input of the joint derivatives or of the ROS joint trajectory is wrong.
     #[error("joint trajectory: {0}")]
     JointTrajectory(#[from] crate::joint_trajectory::JointTrajectoryError),
+    /// A time-optimal parameterisation's input is wrong, or it has none.
+    #[error("time-optimal timing: {0}")]
+    Timing(#[from] crate::time_optimal::TimingError),
     /// A figure could not be drawn or encoded.
     #[error("figure {name}: {reason}")]
     Figure {

@@ -25,6 +25,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+mod timed;
+pub use timed::{figure_inputs, retime, retime_resolution, time_optimal_json, TimedRun};
+
 /// A finished run.
 #[derive(Debug, Clone)]
 pub struct PlanResult {
@@ -41,11 +44,13 @@ pub struct PlanResult {
     /// Wall time of drawing the figures, s: 0 from [`run`]; the caller that draws them
     /// sets it (for [`stage_timings`]).
     pub figure_seconds: f64,
+    /// With a time-optimal timing: the time law and the rows written ([`TimedRun`]).
+    pub timed: Option<TimedRun>,
 }
 
 /// The wall time of each stage of a run, s: `sampling`, `prediction` (poses prepared and
 /// singular sets predicted), `candidates`, `dp`, `qp`, `integration` (velocity and online
-/// methods), `verification`, `figures`. In `summary.json` only with `[output] timings =
+/// methods), `verification`, `retiming` (a time-optimal timing; 0 without), `figures`. In `summary.json` only with `[output] timings =
 /// true` (or `redres plan --timings`): they differ from run to run.
 #[must_use]
 pub fn stage_timings(run: &PlanResult) -> serde_json::Value {
@@ -58,6 +63,7 @@ pub fn stage_timings(run: &PlanResult) -> serde_json::Value {
         "qp": t.qp,
         "integration": t.integrate,
         "verification": t.verify,
+        "retiming": run.timed.as_ref().map_or(0.0, |t| t.seconds),
         "figures": run.figure_seconds,
     })
 }
@@ -83,11 +89,26 @@ pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
     }
     .map_err(config::field_error_to_key)?;
     let sampling_seconds = t.elapsed().as_secs_f64();
-    let resolution = crate::resolver::resolve(&plan.robot, &samples, &plan.settings, progress)
-        .map_err(config::field_error_to_key)?;
+    let resolution = match crate::resolver::resolve(&plan.robot, &samples, &plan.settings, progress)
+    {
+        Ok(r) => r,
+        // Beside the uniform slow-down, the time-optimal timing of the same path.
+        Err(e @ Error::JointRate { .. }) => {
+            let fastest = timed::time_optimal_duration(plan, &samples);
+            return Err(config::joint_rate_error_to_key(e, fastest));
+        }
+        Err(e) => return Err(config::field_error_to_key(e)),
+    };
     let scales: Vec<_> = samples.iter().map(|s| s.time_scale).collect();
     let q: Vec<[f64; 7]> = resolution.samples.iter().map(|r| r.joints).collect();
     let derivatives = joint_derivatives(&scales, &q)?;
+    let timed = match &plan.time_optimal {
+        Some(settings) => Some(
+            retime_resolution(plan, &samples, &resolution, settings, plan.output.rate_hz)
+                .map_err(config::field_error_to_key)?,
+        ),
+        None => None,
+    };
     Ok(PlanResult {
         samples,
         resolution,
@@ -95,6 +116,7 @@ pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
         seconds: t.elapsed().as_secs_f64(),
         sampling_seconds,
         figure_seconds: 0.0,
+        timed,
     })
 }
 
@@ -107,8 +129,15 @@ pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
 /// two first and last samples) and mapped to t by the chain rule q̇ = q′τ̇, q̈ = q″τ̇² + q′τ̈.
 /// Under `timing = "as_given"` (τ = t) that is a plain second-order difference in t; under
 /// `rest_to_rest` τ̇ = τ̈ = 0 at both ends, so dq = ddq = 0 there exactly.
+///
+/// A retimed run ([`PlanResult::timed`]) has a row per row of its time law (its samples, or
+/// at `output.rate_hz`), the same columns with dq, ddq from the time law, and `s,sdot,sddot`
+/// (the path time and its first two time derivatives) after them.
 #[must_use]
 pub fn trajectory_csv(run: &PlanResult) -> String {
+    if let Some(timed) = &run.timed {
+        return timed::timed_csv(timed);
+    }
     let mut s = String::from(
         "t,phi,q1,q2,q3,q4,q5,q6,q7,manipulability,singular_index,pos_err,rot_err,\
          dq1,dq2,dq3,dq4,dq5,dq6,dq7,ddq1,ddq2,ddq3,ddq4,ddq5,ddq6,ddq7\n",
@@ -150,6 +179,9 @@ pub fn trajectory_csv(run: &PlanResult) -> String {
 /// per sample, positions as in `trajectory.csv`, velocities and accelerations its dq, ddq,
 /// `joint_names` as in `redres urdf`.
 pub fn joint_trajectory(run: &PlanResult) -> Result<JointTrajectory> {
+    if let Some(timed) = &run.timed {
+        return timed::timed_joint_trajectory(timed);
+    }
     let t: Vec<f64> = run.resolution.samples.iter().map(|r| r.t).collect();
     let q: Vec<[f64; 7]> = run.resolution.samples.iter().map(|r| r.joints).collect();
     JointTrajectory::new(&t, &q, &run.derivatives)
@@ -227,6 +259,17 @@ pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
     v
 }
 
+/// [`summary_json`] of a run, with `time_optimal` ([`time_optimal_json`]) when it is
+/// retimed: what `summary.json` holds (but `files` and `timings`).
+#[must_use]
+pub fn summary(plan: &Plan, run: &PlanResult) -> serde_json::Value {
+    let mut v = summary_json(plan, &run.resolution);
+    if let Some(timed) = &run.timed {
+        v["time_optimal"] = time_optimal_json(timed);
+    }
+    v
+}
+
 /// The path of `summary.json`: kind, timing, samples, and the waypoints — or, for a CSV
 /// path, the file and its row count (the rows are the user's file, not repeated here).
 fn trajectory_json(plan: &Plan) -> serde_json::Value {
@@ -295,7 +338,7 @@ pub fn output_files(
         SUMMARY.to_string(),
     ];
     names.extend(figures.iter().map(|(n, _)| n.clone()));
-    let mut summary = summary_json(plan, &run.resolution);
+    let mut summary = summary(plan, run);
     summary["files"] = json!(names);
     if plan.output.timings {
         summary["timings"] = stage_timings(run);

@@ -25,7 +25,8 @@ const CORE: &[(&str, (u8, u8))] = &[
     ("robot", (3, 0)),
     ("trajectory", (4, 0)),
     ("joint_trajectory", (4, 1)),
-    ("resolver", (4, 2)),
+    ("time_optimal", (4, 2)),
+    ("resolver", (4, 3)),
 ];
 
 /// The crate-wide error module: one enum for every layer, which the core still imports

@@ -547,6 +547,10 @@ fn a_speed_limit_on_joint_5_plans_within_it_or_names_the_joint_the_speed_and_a_d
     let needed = number_after(reason, "joint 5 needs ");
     let duration = number_after(reason, "over a duration of at least ");
     assert!(needed > 0.03 && duration > 100.0, "{msg}");
+    // Beside it, the time-optimal timing of the same path: slowed only where joint 5's
+    // speed binds, far shorter (toppra: 231.1 s, issue 23).
+    let fastest = number_after(reason, "it takes ");
+    assert!(fastest > 100.0 && fastest < 0.5 * duration, "{msg}");
     let res = match plan_with(0.03, duration + 1e-3) {
         Ok(r) => r,
         Err(e) => panic!("{e}"),

@@ -55,7 +55,7 @@ fn line_of(text: &str, offset: usize) -> usize {
 }
 
 /// The line of `key` (`"a.b"` or `"a.b[i]"`) in `text`, if it is there.
-fn line_of_key(text: &str, key: &str) -> Option<usize> {
+pub(super) fn line_of_key(text: &str, key: &str) -> Option<usize> {
     let root = DeTable::parse(text).ok()?;
     let (path, index) = match key.split_once('[') {
         Some((p, rest)) => (p, rest.trim_end_matches(']').parse::<usize>().ok()),
@@ -187,37 +187,14 @@ pub(super) fn config_error(e: Error, text: Option<&str>) -> Error {
             value,
             expected,
         },
-        Error::JointRate {
-            kind,
-            joint,
-            index,
-            t,
-            needed,
-            allowed,
-            duration,
-            with_limit,
-        } => {
-            let key = match kind {
-                RateKind::Speed => "constraints.max_joint_speed",
-                RateKind::Acceleration => "constraints.max_joint_acceleration",
-            };
-            let (unit, kept) = (kind.unit(), kind.kept());
-            Error::Config {
-                file: None,
-                line: line(key),
-                key: key.into(),
-                reason: format!(
-                    "joint {joint} needs {needed:.4} {unit} at sample {index} (t = {t:.3} s), over its limit {allowed} {unit}: the same path over a duration of at least {duration:.4} s keeps every {kept}; with the limit the resolver stopped: {}",
-                    config_error(*with_limit, text)
-                ),
-            }
-        }
+        e @ Error::JointRate { .. } => joint_rate(e, None, text),
         Error::NoFeasibleBranch { tried } => Error::NoFeasibleBranch {
             tried: tried
                 .into_iter()
                 .map(|(b, e)| (b, config_error(e, text)))
                 .collect(),
         },
+        Error::Timing(te) => super::time_optimal::timing_error(te, &line),
         e @ Error::AllWeightsZero => config("weights", e.to_string()),
         e @ Error::TooFewWaypoints { .. } => config("trajectory.waypoints", e.to_string()),
         Error::Waypoint { index, source, .. } if text.is_some() => config(
@@ -228,6 +205,44 @@ pub(super) fn config_error(e: Error, text: Option<&str>) -> Error {
             config("trajectory.samples, candidates.count", e.to_string())
         }
         other => other,
+    }
+}
+
+/// [`Error::JointRate`] under its key, with the duration of the time-optimal timing of the
+/// same path when it is known; any other error as [`config_error`] reports it.
+pub(super) fn joint_rate(e: Error, time_optimal: Option<f64>, text: Option<&str>) -> Error {
+    let Error::JointRate {
+        kind,
+        joint,
+        index,
+        t,
+        needed,
+        allowed,
+        duration,
+        with_limit,
+    } = e
+    else {
+        return config_error(e, text);
+    };
+    let key = match kind {
+        RateKind::Speed => "constraints.max_joint_speed",
+        RateKind::Acceleration => "constraints.max_joint_acceleration",
+    };
+    let (unit, kept) = (kind.unit(), kind.kept());
+    let fastest = time_optimal.map_or(String::new(), |d| {
+        format!(
+            " (slowed uniformly); timed time-optimally, slowed only where a limit binds \
+             (trajectory.timing = \"time_optimal\"), it takes {d:.4} s"
+        )
+    });
+    Error::Config {
+        file: None,
+        line: text.and_then(|t| line_of_key(t, key)),
+        key: key.into(),
+        reason: format!(
+            "joint {joint} needs {needed:.4} {unit} at sample {index} (t = {t:.3} s), over its limit {allowed} {unit}: the same path over a duration of at least {duration:.4} s keeps every {kept}{fastest}; with the limit the resolver stopped: {}",
+            config_error(*with_limit, text)
+        ),
     }
 }
 

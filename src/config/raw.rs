@@ -36,7 +36,8 @@ pub struct RawTrajectory {
     pub waypoints: Option<Vec<Vec<f64>>>,
     /// With `kind = "csv"`: the CSV file, relative to the config file.
     pub file: Option<String>,
-    /// `"as_given"` (default) or `"rest_to_rest"` (quintic time law over the whole path).
+    /// `"as_given"` (default), `"rest_to_rest"` (quintic time law over the whole path) or
+    /// `"time_optimal"` (the fastest time law within the joint limits of `[constraints]`).
     pub timing: Option<Timing>,
     /// Knot times, s (one per waypoint); or use `duration`. With neither, the knots are
     /// 1 s apart from t = 0.
@@ -50,6 +51,11 @@ pub struct RawTrajectory {
     /// Sample spacing, s: the span is divided into ⌈span / time_step⌉ equal steps (so the
     /// spacing is at most this). Exclusive with `samples`.
     pub time_step: Option<f64>,
+    /// With `timing = "time_optimal"`: the path speed ṡ at the start (≥ 0, default 0: at
+    /// rest; 1: the path's own speed there).
+    pub start_path_speed: Option<f64>,
+    /// With `timing = "time_optimal"`: ṡ at the end (≥ 0, default 0).
+    pub end_path_speed: Option<f64>,
 }
 
 /// `[candidates]`.
@@ -98,6 +104,10 @@ pub struct RawConstraints {
     /// rad/s²: one number for every joint, or 7 numbers (θ1..θ7; `inf` = no limit), read
     /// like `max_joint_speed`.
     pub max_joint_acceleration: Option<toml::Value>,
+    /// mm/s, the TCP's linear speed (`timing = "time_optimal"` only).
+    pub max_tcp_speed: Option<f64>,
+    /// rad/s, the TCP's angular speed (`timing = "time_optimal"` only).
+    pub max_tcp_angular_speed: Option<f64>,
 }
 
 /// `[resolver]`.
@@ -166,6 +176,8 @@ pub struct RawOutput {
     pub animation: Option<bool>,
     /// Whether `summary.json` carries the stage wall times.
     pub timings: Option<bool>,
+    /// With `timing = "time_optimal"`: resample the output at this rate, Hz.
+    pub rate_hz: Option<f64>,
 }
 
 /// The whole file.

@@ -86,7 +86,7 @@ pub(super) fn trajectory(
     }
     .with_timing(timing);
     if kind == RawKind::Csv && tr.samples.is_none() && tr.time_step.is_none() {
-        if timing != Timing::AsGiven {
+        if timing == Timing::RestToRest {
             return Err(cfg(
                 "trajectory.timing",
                 "rest_to_rest re-times the path: give `samples` or `time_step` (rows are sampled as given only)",

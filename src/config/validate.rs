@@ -1,6 +1,7 @@
 //! [`RawConfig::validate`]: the raw tables into a [`Plan`].
 
 use super::raw::{RawConfig, RawKind, RawWeights};
+use super::time_optimal::TimeOptimalKeys;
 use super::trajectory::{resolve_file, trajectory};
 use super::{cfg, keys, robot};
 use crate::error::{Error, Result};
@@ -9,6 +10,7 @@ use crate::resolver::{
     VelocitySettings, Weights,
 };
 use crate::robot::Robot;
+use crate::time_optimal::RetimeSettings;
 use crate::trajectory::Trajectory;
 use serde::Deserialize;
 use std::path::PathBuf;
@@ -29,6 +31,9 @@ pub struct OutputSettings {
     /// Put the wall time of each stage in `summary.json` (`timings`). Off by default: wall
     /// times differ from run to run, and without them the same config gives the same bytes.
     pub timings: bool,
+    /// With a time-optimal timing: write the output at this rate, Hz (each sample the
+    /// exact IK at the interpolated φ); `None`: one row per trajectory sample.
+    pub rate_hz: Option<f64>,
 }
 
 /// A validated planning run.
@@ -47,8 +52,13 @@ pub struct Plan {
     /// The CSV file the path was read from (`kind = "csv"`), as resolved against the
     /// config's directory; `None` for waypoints.
     pub csv_file: Option<PathBuf>,
-    /// Resolver settings.
+    /// Resolver settings. With a time-optimal timing, without the joint speed and
+    /// acceleration limits: those are the retiming's ([`Plan::time_optimal`]), and the
+    /// path is resolved in its own time.
     pub settings: ResolverSettings,
+    /// With `trajectory.timing = "time_optimal"`: what the retiming of the resolved path
+    /// keeps ([`crate::time_optimal::retime`]); `None` otherwise.
+    pub time_optimal: Option<RetimeSettings>,
     /// Outputs.
     pub output: OutputSettings,
 }
@@ -99,8 +109,42 @@ impl RawConfig {
                     .map(|f| resolve_file(self.base_dir.as_deref(), f))
             })
             .flatten();
+        let timed_keys = TimeOptimalKeys {
+            start_path_speed: tr.start_path_speed,
+            end_path_speed: tr.end_path_speed,
+            max_tcp_speed: self.constraints.max_tcp_speed,
+            max_tcp_angular_speed: self.constraints.max_tcp_angular_speed,
+            rate_hz: self.output.rate_hz,
+        };
         let (trajectory, samples, at_rows) =
             trajectory(tr, kind, table_line, self.base_dir.as_deref())?;
+        let joint_limits = |key: &str, unit: &str, v: &Option<toml::Value>| {
+            v.as_ref().map(|v| per_joint(key, unit, v)).transpose()
+        };
+        let max_joint_speed = joint_limits(
+            "constraints.max_joint_speed",
+            "rad/s",
+            &self.constraints.max_joint_speed,
+        )?;
+        let max_joint_acceleration = joint_limits(
+            "constraints.max_joint_acceleration",
+            "rad/s²",
+            &self.constraints.max_joint_acceleration,
+        )?;
+        let seven = |v: &Option<toml::Value>| v.as_ref().is_some_and(toml::Value::is_array);
+        let time_optimal = super::time_optimal::settings(
+            trajectory.timing(),
+            &timed_keys,
+            max_joint_speed.map(|v| (v, seven(&self.constraints.max_joint_speed))),
+            max_joint_acceleration.map(|v| (v, seven(&self.constraints.max_joint_acceleration))),
+            text.and_then(|t| keys::line_of_key(t, "trajectory.timing")),
+        )?;
+        // A time-optimal timing keeps the joint limits itself: the resolver runs without.
+        let resolver_limits = if time_optimal.is_some() {
+            (None, None)
+        } else {
+            (max_joint_speed, max_joint_acceleration)
+        };
         let branch = match &self.candidates.branch {
             None => d_branch(),
             Some(b) => BranchChoice::deserialize(b.clone())
@@ -146,18 +190,8 @@ impl RawConfig {
                 trust_region: q.trust_region.unwrap_or(dq.trust_region),
                 tolerance: q.tolerance.unwrap_or(dq.tolerance),
                 proximal: q.proximal.unwrap_or(dq.proximal),
-                max_joint_speed: self
-                    .constraints
-                    .max_joint_speed
-                    .as_ref()
-                    .map(|v| per_joint("constraints.max_joint_speed", "rad/s", v))
-                    .transpose()?,
-                max_joint_acceleration: self
-                    .constraints
-                    .max_joint_acceleration
-                    .as_ref()
-                    .map(|v| per_joint("constraints.max_joint_acceleration", "rad/s²", v))
-                    .transpose()?,
+                max_joint_speed: resolver_limits.0,
+                max_joint_acceleration: resolver_limits.1,
             },
         }
         .build()?;
@@ -168,6 +202,7 @@ impl RawConfig {
             name: o.name.unwrap_or_else(|| "plan".into()),
             animation: o.animation.unwrap_or(false),
             timings: o.timings.unwrap_or(false),
+            rate_hz: timed_keys.rate_hz,
         };
         Ok(Plan {
             robot,
@@ -176,6 +211,7 @@ impl RawConfig {
             at_rows,
             csv_file,
             settings,
+            time_optimal,
             output,
         })
     }

@@ -22,6 +22,7 @@ pub mod figures;
 mod grid;
 pub mod heatmap;
 pub mod legend;
+pub mod mvc;
 pub mod series;
 
 use crate::error::{Error, Result};

@@ -5,8 +5,8 @@
 use super::spline::{JointPath, PathPoint};
 use serde::Serialize;
 
-/// A joint limit.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+/// A limit of a time-optimal parameterisation: a joint's, or a [`RateLimit`](super::RateLimit).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
 #[serde(rename_all = "snake_case", tag = "kind")]
 pub enum Limit {
     /// The speed limit of `joint` (1-based).
@@ -19,6 +19,22 @@ pub enum Limit {
         /// The joint (1-based).
         joint: usize,
     },
+    /// The rate limit `index` (from 0) of those given to
+    /// [`parameterize_with`](super::parameterize_with).
+    Rate {
+        /// Its index in the list (from 0).
+        index: usize,
+    },
+}
+
+impl std::fmt::Display for Limit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Limit::Speed { joint } => write!(f, "joint {joint}'s speed limit"),
+            Limit::Acceleration { joint } => write!(f, "joint {joint}'s acceleration limit"),
+            Limit::Rate { index } => write!(f, "rate limit {index}"),
+        }
+    }
 }
 
 /// The limit closest to binding on one stage, and how close.
@@ -103,13 +119,43 @@ impl TimeLaw {
         }
     }
 
-    /// The states at t = 0, dt, 2dt, … and at the duration (the last step shorter). `dt`
-    /// must be finite and > 0 (else only the two ends are returned).
+    /// The time at which the path reaches `s` (clamped to the grid's span): on stage i,
+    /// ṡ(s)² = ṡ_i² + 2s̈_i(s − s_i) and t = t_i + 2(s − s_i)/(ṡ_i + ṡ(s)).
+    #[must_use]
+    pub fn time_at(&self, s: f64) -> f64 {
+        let n = self.s.len();
+        let s = if s.is_nan() {
+            self.s[0]
+        } else {
+            s.clamp(self.s[0], self.s[n - 1])
+        };
+        let i = match self.s.partition_point(|&x| x <= s) {
+            0 => 0,
+            p => (p - 1).min(n - 2),
+        };
+        let d = s - self.s[i];
+        if d <= 0.0 {
+            return self.t[i];
+        }
+        let v = (self.sdot[i] * self.sdot[i] + 2.0 * self.sddot[i] * d)
+            .max(0.0)
+            .sqrt();
+        let mean = self.sdot[i] + v;
+        if mean > 0.0 {
+            (self.t[i] + 2.0 * d / mean).min(self.t[i + 1])
+        } else {
+            self.t[i]
+        }
+    }
+
+    /// The states at t = 0, dt, 2dt, … and at the duration (the last step shorter, or up to
+    /// 1e-9·dt longer). `dt` must be finite and > 0 (else only the two ends are returned).
     #[must_use]
     pub fn resample(&self, dt: f64) -> Vec<PathState> {
         let total = self.duration();
         let steps = if dt.is_finite() && dt > 0.0 {
-            (total / dt).ceil().max(1.0) as usize
+            // A last step under 1e-9·dt is merged into the one before.
+            ((total / dt) - 1e-9).ceil().max(1.0) as usize
         } else {
             1
         };

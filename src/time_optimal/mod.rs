@@ -10,14 +10,17 @@
 //!
 //! ṡ ≥ 0, and ṡ(s₀), ṡ(s_N) given (0 by default: at rest at both ends). With x = ṡ² and
 //! u = s̈ (so dx/ds = 2u), the speed limit is a bound on x and the acceleration limit is
-//! linear in (u, x).
+//! linear in (u, x). A limit of +∞ is none. First-order limits on other quantities,
+//! |w(s)|·ṡ ≤ max ([`RateLimit`], e.g. the TCP's speed), are bounds on x like the joint
+//! speeds ([`parameterize_with`]).
 //!
 //! # What is interpolated
-//! q(s) is a natural cubic spline per joint through the samples ([`JointPath`]): it passes
-//! through every sample exactly (for a resolved plan: the exact IK at each sample), and q′,
-//! q″ are its derivatives (C², q′ quadratic and q″ linear between knots). The limits are
-//! kept by this spline; between samples it is an O(h⁴) interpolation of the underlying
-//! path, not its exact IK.
+//! q(s) is a cubic spline per joint through the samples ([`JointPath`], natural or
+//! not-a-knot ends): it passes through every sample exactly, and q′, q″ are its derivatives
+//! (C², q′ quadratic and q″ linear between knots). The limits are kept by this spline. For
+//! a resolved plan, [`retime`] makes the samples of that spline dense enough that it is
+//! within 1e-12 rad of the exact path (the IK at the interpolated φ) between them, and
+//! writes the exact IK at every output row.
 //!
 //! # The algorithm
 //! A grid s₀ < s₁ < … < s_N (the knots, or finer: [`JointPath::subdivided_grid`]); on stage
@@ -39,7 +42,11 @@
 //!    by more than 1e-9 relative, the point where it does (and points toward its
 //!    neighbours) is added to that stage's points: a cutting plane, exact, not a margin.
 //!    Steps 1–2 then run again, until no stage exceeds 1e-9, or for at most 10 rounds, after
-//!    which an excess over 1e-7 is [`TimingError::GridTooCoarse`].
+//!    which an excess over 1e-7 is [`TimingError::GridTooCoarse`]. A rate limit's w(s) is
+//!    any smooth function: it is sampled at 5 points per stage and at the vertex of the
+//!    parabola through the largest (a check, not a proof, between grid points; exact on
+//!    them). A stage whose ends and cuts did not change since the last round keeps its
+//!    controllable set and its check (the same numbers), so later rounds cost little.
 //!
 //! Every stage starts with σ = 0 and σ = Δ_i (the "first-order interpolation" scheme of
 //! the paper, the default of the `toppra` package): the acceleration at the far end of a
@@ -68,22 +75,50 @@
 //! assert!((law.duration() - 2.5).abs() < 1e-9);
 //! ```
 
+mod check;
+mod curves;
+mod exact;
 mod law;
 mod spline;
 mod toppra;
 
+pub use curves::{limit_curves, LimitCurves};
+pub use exact::{
+    limit_name, retime, Knot, RetimeSettings, Retimed, TimedSample, ACTIVE,
+    INTERPOLATION_TOLERANCE, MAX_SUBDIVISIONS, TCP_ANGULAR_SPEED, TCP_SPEED,
+};
 pub use law::{JointState, Limit, PathState, StageLimit, TimeLaw};
-pub use spline::{JointPath, PathPoint};
-pub use toppra::parameterize;
+pub use spline::{Ends, JointPath, PathPoint};
+pub use toppra::{parameterize, parameterize_with};
+
+/// A first-order limit on another quantity than a joint: |w(s)|·ṡ ≤ `max`, where `rate`
+/// gives |w(s)| ≥ 0, the quantity's rate per unit path speed at s (e.g. the TCP's speed
+/// along the path, mm per unit s, with `max` in mm/s). It is kept at every grid point
+/// exactly and checked between them by sampling ([`parameterize_with`]).
+#[derive(Clone, Copy)]
+pub struct RateLimit<'a> {
+    /// The largest |w|·ṡ (> 0; +∞: none).
+    pub max: f64,
+    /// |w(s)|, finite and ≥ 0 for s on the path.
+    pub rate: &'a dyn Fn(f64) -> f64,
+}
+
+impl std::fmt::Debug for RateLimit<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RateLimit")
+            .field("max", &self.max)
+            .finish_non_exhaustive()
+    }
+}
 
 use thiserror::Error as ThisError;
 
 /// The limits of a time-optimal parameterisation, per joint, and the path speeds at the ends.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Limits {
-    /// |q̇_j| ≤ this, rad/s, one per joint (finite, > 0).
+    /// |q̇_j| ≤ this, rad/s, one per joint (> 0; +∞: no limit).
     pub max_joint_speed: Vec<f64>,
-    /// |q̈_j| ≤ this, rad/s², one per joint (finite, > 0).
+    /// |q̈_j| ≤ this, rad/s², one per joint (> 0; +∞: no limit).
     pub max_joint_acceleration: Vec<f64>,
     /// ṡ at the start (finite, ≥ 0; 0: at rest).
     pub start_path_speed: f64,
@@ -119,7 +154,7 @@ impl Limits {
                     expected: dof,
                 });
             }
-            if let Some(j) = v.iter().position(|&x| !(x.is_finite() && x > 0.0)) {
+            if let Some(j) = v.iter().position(|&x| !(x > 0.0)) {
                 return Err(TimingError::InvalidLimit {
                     what,
                     index: j,
@@ -193,12 +228,13 @@ pub enum TimingError {
         /// The path's last knot.
         end: f64,
     },
-    /// A joint limit that is zero, negative or not finite.
-    #[error("{what}[{index}] = {value} (joint {}): must be finite and > 0", index + 1)]
+    /// A limit that is zero, negative or NaN.
+    #[error("{what}[{index}] = {value}: must be > 0 (+inf: no limit)")]
     InvalidLimit {
-        /// The field (`"Limits::max_joint_speed"`, `"Limits::max_joint_acceleration"`).
+        /// The field (`"Limits::max_joint_speed"`, `"Limits::max_joint_acceleration"`,
+        /// `"RateLimit::max"`).
         what: &'static str,
-        /// The joint's index (from 0).
+        /// The joint's index (from 0), or the rate limit's.
         index: usize,
         /// The value given.
         value: f64,
@@ -249,18 +285,73 @@ pub enum TimingError {
         to: f64,
     },
     /// A limit is still exceeded between grid points after the refinement rounds.
-    #[error("joint {joint}'s {kind} limit is exceeded {:.2e} relative between grid points near s = {s} after {rounds} refinement rounds: raise the grid resolution (more samples, or a subdivided grid)", usage - 1.0)]
+    #[error("{limit} is exceeded {:.2e} relative between grid points near s = {s} after {rounds} refinement rounds: raise the grid resolution (more samples, or a subdivided grid)", usage - 1.0)]
     GridTooCoarse {
-        /// The joint (1-based).
-        joint: usize,
-        /// `"speed"` or `"acceleration"`.
-        kind: &'static str,
+        /// The limit.
+        limit: Limit,
         /// Where.
         s: f64,
-        /// The largest |q̇_j|/v_j or |q̈_j|/a_j there.
+        /// The largest usage there (|q̇_j|/v_j, |q̈_j|/a_j or |w|ṡ/max).
         usage: f64,
         /// Refinement rounds run.
         rounds: usize,
+    },
+    /// No IK at a point of the resolved path between its samples.
+    #[error("no IK at s = {s} (phi = {phi:.9} rad): {reason}")]
+    Ik {
+        /// Path time.
+        s: f64,
+        /// The interpolated φ there, rad.
+        phi: f64,
+        /// Why.
+        reason: String,
+    },
+    /// A joint of the resolved path leaves its limits between samples.
+    #[error("joint {joint} leaves its limits at s = {s} between the samples")]
+    OutsideJointLimits {
+        /// Path time.
+        s: f64,
+        /// The joint (1-based).
+        joint: usize,
+    },
+    /// A sample's joints are not the IK of its pose at its φ (a path that drifts, as the
+    /// velocity method's).
+    #[error("sample {index}: its joints are {deviation:.3e} rad from the IK of its pose at its phi: retiming needs an exact path (the position or online method)")]
+    NotExact {
+        /// The sample.
+        index: usize,
+        /// The largest difference, rad.
+        deviation: f64,
+    },
+    /// The joint spline stays too far from the exact IK even on the finest grid.
+    #[error("the joint spline is {error:.3e} rad from the exact IK in the sample interval from s = {s}, cut into {subdivisions} pieces: the path bends too fast for its samples, raise the sample count")]
+    InterpolationTooCoarse {
+        /// Start of the sample interval.
+        s: f64,
+        /// The distance there, rad.
+        error: f64,
+        /// Pieces it was cut into.
+        subdivisions: usize,
+    },
+    /// A resampling rate that is not finite and > 0.
+    #[error("a resampling rate of {value} Hz: must be finite and > 0")]
+    InvalidRate {
+        /// The rate given, Hz.
+        value: f64,
+    },
+    /// The path speed asked for at an end breaks a first-order limit there.
+    #[error("{what} = {path_speed}: {limit} would be at {value:.6e} there, over its {max}")]
+    EndSpeedOverLimit {
+        /// `"Limits::start_path_speed"` or `"Limits::end_path_speed"`.
+        what: &'static str,
+        /// ṡ asked for.
+        path_speed: f64,
+        /// The limit broken (a joint's speed or a rate limit).
+        limit: Limit,
+        /// Its value at that path speed (|q′_j|·ṡ or |w|·ṡ).
+        value: f64,
+        /// The limit's maximum.
+        max: f64,
     },
 }
 

@@ -7,10 +7,28 @@
 //!
 //! so q′ is quadratic and q″ = a·M_k + b·M_{k+1} linear in s on each interval, and q, q′,
 //! q″ are continuous everywhere (C²). The spline passes through every sample exactly.
+//!
+//! The end conditions ([`Ends`]): natural (M₀ = M_n = 0, the default, as `toppra`'s
+//! `bc_type = "natural"`), or not-a-knot (q‴ continuous at the second and the last but one
+//! knot). A natural spline is O(h²) near the ends of a path whose q″ is not 0 there, a
+//! not-a-knot spline O(h⁴) everywhere: the one to use when the samples come from a smooth
+//! function evaluated exactly (the resolved path, [`retime`](super::retime)).
 
 use super::TimingError;
 
-/// A joint path q(s) through samples (s_k, q_k): a natural cubic spline per joint.
+/// The end conditions of a [`JointPath`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Ends {
+    /// q″ = 0 at both ends.
+    #[default]
+    Natural,
+    /// q‴ continuous at the second and the last but one knot (with 3 samples: the parabola
+    /// through them; with 2: the line).
+    NotAKnot,
+}
+
+/// A joint path q(s) through samples (s_k, q_k): a cubic spline per joint (natural by
+/// default, [`Ends`]).
 ///
 /// The numbers are interpolated as given: a revolute joint that crosses ±π must be
 /// unwrapped first (e.g. with [`crate::joints::unwrap_angles`]), or the spline sees a 2π
@@ -60,6 +78,21 @@ impl JointPath {
     /// The natural cubic spline through `q[k]` at `s[k]`: at least 2 samples, `s` strictly
     /// increasing, every number finite, every sample with the same number (≥ 1) of joints.
     pub fn new<Q: AsRef<[f64]>>(s: &[f64], q: &[Q]) -> Result<Self, TimingError> {
+        Self::with_ends(s, q, Ends::Natural)
+    }
+
+    /// The cubic spline through `q[k]` at `s[k]` with the end conditions `ends` (the
+    /// samples as for [`Self::new`]).
+    ///
+    /// ```
+    /// use redres::time_optimal::{Ends, JointPath};
+    /// // A cubic is its own not-a-knot spline (not its natural one).
+    /// let s: Vec<f64> = (0..6).map(|k| k as f64 * 0.2).collect();
+    /// let q: Vec<[f64; 1]> = s.iter().map(|&s| [s * s * s]).collect();
+    /// let p = JointPath::with_ends(&s, &q, Ends::NotAKnot).unwrap().evaluate(0.1);
+    /// assert!((p.q[0] - 1e-3).abs() < 1e-15 && (p.ddq[0] - 0.6).abs() < 1e-12);
+    /// ```
+    pub fn with_ends<Q: AsRef<[f64]>>(s: &[f64], q: &[Q], ends: Ends) -> Result<Self, TimingError> {
         let n = s.len();
         if n < 2 {
             return Err(TimingError::TooFewSamples { got: n });
@@ -113,7 +146,7 @@ impl JointPath {
             }
             flat.extend_from_slice(qk);
         }
-        let m = natural_second_derivatives(s, &flat, dof);
+        let m = second_derivatives(s, &flat, dof, ends);
         Ok(JointPath {
             dof,
             s: s.to_vec(),
@@ -194,46 +227,99 @@ impl JointPath {
         (q, dq, a * m0 + b * m1)
     }
 
-    /// The knots strictly inside (lo, hi).
-    pub(crate) fn knots_between(&self, lo: f64, hi: f64) -> &[f64] {
-        let first = self.s.partition_point(|&x| x <= lo);
-        let last = self.s.partition_point(|&x| x < hi);
-        &self.s[first..last.max(first)]
+    /// Joint `j` on knot interval `k` as polynomials in τ = s − s_k ∈ [0, h]:
+    /// (h, q′(s_k), q″(s_k), dq″/ds), so that q′ = q′(s_k) + q″(s_k)·τ + (dq″/ds)·τ²/2 and
+    /// q″ = q″(s_k) + (dq″/ds)·τ.
+    pub(crate) fn piece(&self, k: usize, j: usize) -> (f64, f64, f64, f64) {
+        let h = self.s[k + 1] - self.s[k];
+        let (i0, i1) = (k * self.dof + j, (k + 1) * self.dof + j);
+        let (y0, y1, m0, m1) = (self.q[i0], self.q[i1], self.m[i0], self.m[i1]);
+        let d0 = (y1 - y0) / h - (2.0 * m0 + m1) * h / 6.0;
+        (h, d0, m0, (m1 - m0) / h)
+    }
+
+    /// The knot interval holding `s` (clamped to the span; a knot opens its interval).
+    pub(crate) fn interval(&self, s: f64) -> usize {
+        let n = self.s.len();
+        match self.s.partition_point(|&x| x <= s) {
+            0 => 0,
+            p => (p - 1).min(n - 2),
+        }
+    }
+
+    /// The knot s_k.
+    pub(crate) fn knot(&self, k: usize) -> f64 {
+        self.s[k]
     }
 }
 
-/// Second derivatives M of the natural cubic spline (M₀ = M_{n−1} = 0) through `(s, y)`,
-/// each joint on its own: interior equations
-/// h_{k−1} M_{k−1} + 2(h_{k−1} + h_k) M_k + h_k M_{k+1} = 6(Δ_k − Δ_{k−1}), a diagonally
-/// dominant tridiagonal system solved by the Thomas algorithm (no pivoting needed).
-fn natural_second_derivatives(s: &[f64], y: &[f64], dof: usize) -> Vec<f64> {
+/// Second derivatives M of the cubic spline through `(s, y)` with end conditions `ends`,
+/// each joint on its own. Interior equations
+/// h_{k−1} M_{k−1} + 2(h_{k−1} + h_k) M_k + h_k M_{k+1} = 6(Δ_k − Δ_{k−1}); natural:
+/// M₀ = M_{n−1} = 0; not-a-knot: M₀ = ((h₀ + h₁)M₁ − h₀M₂)/h₁ (and its mirror at the end)
+/// substituted into the first (last) equation. Either way a diagonally dominant
+/// tridiagonal system, solved by the Thomas algorithm (no pivoting needed).
+fn second_derivatives(s: &[f64], y: &[f64], dof: usize, ends: Ends) -> Vec<f64> {
     let n = s.len();
     let mut m = vec![0.0; n * dof];
     if n < 3 {
         return m;
     }
     let h: Vec<f64> = s.windows(2).map(|w| w[1] - w[0]).collect();
+    let at = |k: usize, j: usize| y[k * dof + j];
+    if n == 3 && ends == Ends::NotAKnot {
+        // The parabola: q″ = 2 × the second divided difference, everywhere.
+        for j in 0..dof {
+            let d = ((at(2, j) - at(1, j)) / h[1] - (at(1, j) - at(0, j)) / h[0]) / (h[0] + h[1]);
+            for k in 0..3 {
+                m[k * dof + j] = 2.0 * d;
+            }
+        }
+        return m;
+    }
     let rows = n - 2;
-    let mut diag = vec![0.0; rows];
+    // Row r (knot r + 1): sub[r]·M_r + diag[r]·M_{r+1} + sup[r]·M_{r+2}.
+    let mut sub: Vec<f64> = (0..rows).map(|r| h[r]).collect();
+    let mut diag: Vec<f64> = (0..rows).map(|r| 2.0 * (h[r] + h[r + 1])).collect();
+    let mut sup: Vec<f64> = (0..rows).map(|r| h[r + 1]).collect();
+    if ends == Ends::NotAKnot {
+        let (h0, h1) = (h[0], h[1]);
+        diag[0] = (h0 + h1) * (h0 + 2.0 * h1) / h1;
+        sup[0] = (h1 * h1 - h0 * h0) / h1;
+        sub[0] = 0.0;
+        let (a, b) = (h[n - 3], h[n - 2]);
+        let last = rows - 1;
+        sub[last] = (a * a - b * b) / a;
+        diag[last] = (a + b) * (2.0 * a + b) / a;
+        sup[last] = 0.0;
+    }
+    let mut d = vec![0.0; rows];
     let mut rhs = vec![0.0; rows];
     for j in 0..dof {
-        let at = |k: usize| y[k * dof + j];
         for r in 0..rows {
             let k = r + 1;
-            diag[r] = 2.0 * (h[k - 1] + h[k]);
-            rhs[r] = 6.0 * ((at(k + 1) - at(k)) / h[k] - (at(k) - at(k - 1)) / h[k - 1]);
+            rhs[r] =
+                6.0 * ((at(k + 1, j) - at(k, j)) / h[k] - (at(k, j) - at(k - 1, j)) / h[k - 1]);
         }
-        // Forward sweep: row r has h[r] below the diagonal and h[r + 1] above it.
+        d.copy_from_slice(&diag);
+        // Forward sweep.
         for r in 1..rows {
-            let w = h[r] / diag[r - 1];
-            diag[r] -= w * h[r];
+            let w = sub[r] / d[r - 1];
+            d[r] -= w * sup[r - 1];
             rhs[r] -= w * rhs[r - 1];
         }
         let mut next = 0.0;
         for r in (0..rows).rev() {
-            let x = (rhs[r] - h[r + 1] * next) / diag[r];
+            let x = (rhs[r] - sup[r] * next) / d[r];
             m[(r + 1) * dof + j] = x;
             next = x;
+        }
+        if ends == Ends::NotAKnot {
+            let (m1, m2) = (m[dof + j], m[2 * dof + j]);
+            m[j] = ((h[0] + h[1]) * m1 - h[0] * m2) / h[1];
+            let (a, b) = (h[n - 3], h[n - 2]);
+            let (mb, ma) = (m[(n - 2) * dof + j], m[(n - 3) * dof + j]);
+            m[(n - 1) * dof + j] = ((a + b) * mb - b * ma) / a;
         }
     }
     m

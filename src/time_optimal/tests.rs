@@ -252,14 +252,178 @@ fn end_speeds_are_met() {
     limits.end_path_speed = 0.3;
     let law = parameterize(&path, &limits, path.knots()).unwrap();
     assert!((law.sdot[0] - 0.2).abs() < 1e-12 && (law.sdot[100] - 0.3).abs() < 1e-12);
-    // Speed at most 0.5 rad/s: from ṡ = 0.6 the limit is broken at once.
-    limits.start_path_speed = 0.6;
-    let e = parameterize(&path, &limits, path.knots()).unwrap_err();
+    // Speed at most 0.5 rad/s: from ṡ = 0.6 the limit is broken at once, at either end.
+    for (start, end, what) in [
+        (0.6, 0.0, "Limits::start_path_speed"),
+        (0.0, 0.6, "Limits::end_path_speed"),
+    ] {
+        limits.start_path_speed = start;
+        limits.end_path_speed = end;
+        let e = parameterize(&path, &limits, path.knots()).unwrap_err();
+        match &e {
+            TimingError::EndSpeedOverLimit {
+                what: w,
+                limit,
+                value,
+                max,
+                ..
+            } => {
+                assert_eq!((*w, *limit), (what, Limit::Speed { joint: 1 }), "{e}");
+                assert!((value - 0.6).abs() < 1e-12 && *max == 0.5, "{e}");
+            }
+            other => panic!("{other}"),
+        }
+        assert!(e.to_string().starts_with(what), "{e}");
+    }
+    // A short line (0.05 rad) entered at 0.45 rad/s: within the speed limit, but it cannot
+    // stop in time (0.45²/2 = 0.10 rad at 1 rad/s²).
+    let short = line(0.05, 100);
+    limits.start_path_speed = 9.0;
+    limits.end_path_speed = 0.0;
+    let e = parameterize(&short, &limits, short.knots()).unwrap_err();
     assert!(matches!(e, TimingError::StartTooFast { .. }), "{e}");
+    // Leaving at 0.45 rad/s: it cannot get that fast in time.
     limits.start_path_speed = 0.0;
-    limits.end_path_speed = 0.6;
-    let e = parameterize(&path, &limits, path.knots()).unwrap_err();
+    limits.end_path_speed = 9.0;
+    let e = parameterize(&short, &limits, short.knots()).unwrap_err();
     assert!(matches!(e, TimingError::EndUnreachable { .. }), "{e}");
+}
+
+#[test]
+fn an_infinite_limit_is_no_limit() {
+    // Joint 2 moves, but with +∞ limits it does not constrain: the line's optimum of joint 1.
+    let s: Vec<f64> = (0..=80).map(|k| k as f64 / 80.0).collect();
+    let q: Vec<[f64; 2]> = s.iter().map(|&s| [s, 50.0 * s * s]).collect();
+    let path = JointPath::new(&s, &q).unwrap();
+    let limits = Limits::new(vec![0.5, f64::INFINITY], vec![1.0, f64::INFINITY]);
+    let law = parameterize(&path, &limits, path.knots()).unwrap();
+    assert!((law.duration() - 2.5).abs() < 1e-12, "{}", law.duration());
+    // Speed limits only (no acceleration limit): ṡ jumps to the speed limit at once.
+    let limits = Limits::new(vec![0.5, f64::INFINITY], vec![f64::INFINITY; 2]);
+    let law = parameterize(&path, &limits, path.knots()).unwrap();
+    // The first and last stages start and end at rest (mean ṡ half the cruise).
+    let exact = 2.0 + 2.0 * (1.0 / 80.0) / 0.5;
+    assert!((law.duration() - exact).abs() < 1e-12, "{}", law.duration());
+}
+
+/// |w(s)| of a planar point driven by the two joints of [`two_link`] (unit links): the
+/// speed of its tip per unit ṡ.
+fn tip_rate(path: &JointPath, s: f64) -> f64 {
+    let p = path.evaluate(s);
+    let (a, b) = (p.q[0], p.q[0] + p.q[1]);
+    let (da, db) = (p.dq[0], p.dq[0] + p.dq[1]);
+    let vx = -a.sin() * da - b.sin() * db;
+    let vy = a.cos() * da + b.cos() * db;
+    vx.hypot(vy)
+}
+
+/// Two joints along smooth curves (a planar two-link arm's).
+fn two_link(n: usize) -> JointPath {
+    let s: Vec<f64> = (0..=n).map(|k| k as f64 / n as f64).collect();
+    let q: Vec<[f64; 2]> = s
+        .iter()
+        .map(|&s| [1.5 * s + 0.3 * (4.0 * s).sin(), 0.4 + (3.0 * s).cos()])
+        .collect();
+    JointPath::new(&s, &q).unwrap()
+}
+
+#[test]
+fn a_rate_limit_holds_between_grid_points_and_binds() {
+    let path = two_link(400);
+    let limits = Limits::new(vec![3.0, 3.0], vec![4.0, 4.0]);
+    let free = parameterize(&path, &limits, path.knots()).unwrap();
+    let rate = |s: f64| tip_rate(&path, s);
+    let tip = RateLimit {
+        max: 1.0,
+        rate: &rate,
+    };
+    let law = parameterize_with(&path, &limits, &[tip], path.knots()).unwrap();
+    assert!(
+        law.duration() > free.duration() * 1.25,
+        "{} vs {}",
+        law.duration(),
+        free.duration()
+    );
+    // On a resampling 10× finer than the grid: the tip speed |w(s)|·ṡ within the limit.
+    let mut worst = 0.0f64;
+    for ps in law.resample(law.duration() / (10.0 * 400.0)) {
+        worst = worst.max(tip_rate(&path, ps.s) * ps.sdot);
+    }
+    println!("tip speed usage at most {worst}, {} rounds", law.rounds);
+    assert!(worst <= 1.0 + 1e-6, "{worst}");
+    assert!(worst >= 0.999, "{worst}");
+    let rate_stages = law
+        .binding
+        .iter()
+        .filter(|b| b.limit == Limit::Rate { index: 0 } && b.usage >= 0.99)
+        .count();
+    assert!(rate_stages > 100, "{rate_stages}");
+    // Entering at a path speed that breaks it: the error names the rate limit.
+    let mut fast = limits.clone();
+    fast.start_path_speed = 2.0 / rate(0.0);
+    let e = parameterize_with(&path, &fast, &[tip], path.knots()).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            TimingError::EndSpeedOverLimit {
+                limit: Limit::Rate { index: 0 },
+                ..
+            }
+        ),
+        "{e}"
+    );
+    // A bad maximum, and a rate that is not a number.
+    let bad = RateLimit {
+        max: 0.0,
+        rate: &rate,
+    };
+    let e = parameterize_with(&path, &limits, &[bad], path.knots()).unwrap_err();
+    assert!(e.to_string().contains("RateLimit::max[0] = 0"), "{e}");
+    let nan = |_: f64| f64::NAN;
+    let bad = RateLimit {
+        max: 1.0,
+        rate: &nan,
+    };
+    let e = parameterize_with(&path, &limits, &[bad], path.knots()).unwrap_err();
+    assert!(
+        matches!(e, TimingError::NonFinite { what: "rate", .. }),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_not_a_knot_spline_is_fourth_order_up_to_its_ends() {
+    // q = e^s: q″ = e^s ≠ 0 at the ends, where a natural spline is only O(h²).
+    let err = |n: usize, ends: Ends| {
+        let s: Vec<f64> = (0..=n).map(|k| k as f64 / n as f64).collect();
+        let q: Vec<[f64; 1]> = s.iter().map(|&s| [s.exp()]).collect();
+        let path = JointPath::with_ends(&s, &q, ends).unwrap();
+        (0..n)
+            .map(|k| {
+                let x = (k as f64 + 0.5) / n as f64;
+                (path.evaluate(x).q[0] - x.exp()).abs()
+            })
+            .fold(0.0f64, f64::max)
+    };
+    let (n1, n2) = (err(20, Ends::NotAKnot), err(40, Ends::NotAKnot));
+    let (m1, m2) = (err(20, Ends::Natural), err(40, Ends::Natural));
+    println!("not-a-knot {n1:.2e} -> {n2:.2e}, natural {m1:.2e} -> {m2:.2e}");
+    assert!(n1 / n2 > 14.0, "{n1} {n2}");
+    assert!(m1 / m2 < 5.0, "{m1} {m2}");
+    assert!(n2 < m2 / 100.0);
+    // Three samples: the parabola through them; a cubic is reproduced exactly.
+    let p = JointPath::with_ends(&[0.0, 0.5, 2.0], &[[0.0], [0.25], [4.0]], Ends::NotAKnot)
+        .unwrap()
+        .evaluate(1.3);
+    assert!((p.q[0] - 1.69).abs() < 1e-14 && (p.ddq[0] - 2.0).abs() < 1e-14);
+    let s = [0.0, 0.3, 0.5, 0.9, 1.4];
+    let q: Vec<[f64; 1]> = s.iter().map(|&s| [s * s * s - s]).collect();
+    let path = JointPath::with_ends(&s, &q, Ends::NotAKnot).unwrap();
+    for x in [0.05, 0.7, 1.35] {
+        let p = path.evaluate(x);
+        assert!((p.q[0] - (x * x * x - x)).abs() < 1e-13, "{x}");
+        assert!((p.ddq[0] - 6.0 * x).abs() < 1e-12, "{x}");
+    }
 }
 
 #[test]
@@ -289,7 +453,7 @@ fn bad_input_is_a_typed_error_naming_the_field() {
     for (speed, acc, what, index) in [
         (0.0, 1.0, "Limits::max_joint_speed", 0),
         (-1.0, 1.0, "Limits::max_joint_speed", 0),
-        (f64::INFINITY, 1.0, "Limits::max_joint_speed", 0),
+        (f64::NAN, 1.0, "Limits::max_joint_speed", 0),
         (1.0, 0.0, "Limits::max_joint_acceleration", 0),
         (1.0, f64::NAN, "Limits::max_joint_acceleration", 0),
     ] {

@@ -1,44 +1,84 @@
 //! TOPP-RA on a grid: the stage constraints, the closed-form two-variable projection, the
-//! backward and forward passes, and the exact check between grid points that adds cuts.
-//! The method and its guarantees are stated in the [module docs](super).
+//! backward and forward passes, and the check between grid points that adds cuts
+//! ([`super::check`]). The method and its guarantees are stated in the [module docs](super).
 
+use super::check::{check_end_speeds, check_stage, rate_squared, StageCheck};
 use super::law::{Limit, StageLimit, TimeLaw};
 use super::spline::JointPath;
-use super::{Limits, TimingError};
+use super::{Limits, RateLimit, TimingError};
 
 /// Relative excess over a limit, between grid points, that triggers a cut.
-const CUT_TOLERANCE: f64 = 1e-9;
+pub(super) const CUT_TOLERANCE: f64 = 1e-9;
 /// Relative excess accepted when the rounds run out (else [`TimingError::GridTooCoarse`]).
 pub(crate) const TOLERANCE: f64 = 1e-7;
 /// Refinement rounds at most.
 const MAX_ROUNDS: usize = 10;
 /// Slack of each constraint in the forward pass, relative to its own size.
 const SLACK: f64 = 1e-12;
+/// Points per stage (σ = kΔ/(RATE_POINTS − 1)) where each rate limit's w² is sampled.
+pub(super) const RATE_POINTS: usize = 5;
 
 /// One linear constraint p·u + r·x ≤ b on a stage's (u, x).
 #[derive(Debug, Clone, Copy)]
-struct Row {
-    p: f64,
-    r: f64,
-    b: f64,
+pub(super) struct Row {
+    pub(super) p: f64,
+    pub(super) r: f64,
+    pub(super) b: f64,
 }
 
-/// A stage [s_i, s_i + Δ]: its cuts and its constraints (every limit at σ = 0 and σ = Δ,
-/// each cut's limit at its σ).
+/// A stage [s_i, s_i + Δ]: its cuts, its constraints (every limit at σ = 0 and σ = Δ, each
+/// cut's limit at its σ) and each rate limit's w² at [`RATE_POINTS`] points.
 #[derive(Debug, Clone)]
-struct Stage {
-    s0: f64,
-    delta: f64,
+pub(super) struct Stage {
+    pub(super) s0: f64,
+    pub(super) delta: f64,
     cuts: Vec<Cut>,
     rows: Vec<Row>,
+    pub(super) rate_w2: Vec<[f64; RATE_POINTS]>,
+    /// The last check: (x_i, x_{i+1}, cuts then, its result), reused while they stay.
+    checked: Option<(f64, f64, usize, StageCheck)>,
+    /// The last projection: (K_{i+1}, rows then, K_i), reused while they stay.
+    projected: Option<Projected>,
 }
 
-/// One limit (joint `joint`, from 0; speed or acceleration) kept at σ inside a stage.
+/// A stage's last projection: K_{i+1}, its row count then, and K_i.
+type Projected = ((f64, f64), usize, (f64, f64));
+
+/// Which limit a cut keeps: a joint's speed or acceleration (joint from 0), or rate limit
+/// `index` with its w² at the cut.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum CutKind {
+    Speed(usize),
+    Acceleration(usize),
+    Rate(usize, f64),
+}
+
+impl CutKind {
+    /// The same limit (the w² of a rate cut aside).
+    fn same_limit(self, other: CutKind) -> bool {
+        match (self, other) {
+            (CutKind::Speed(a), CutKind::Speed(b))
+            | (CutKind::Acceleration(a), CutKind::Acceleration(b))
+            | (CutKind::Rate(a, _), CutKind::Rate(b, _)) => a == b,
+            _ => false,
+        }
+    }
+
+    /// The limit, as reported (joints 1-based).
+    pub(super) fn limit(self) -> Limit {
+        match self {
+            CutKind::Speed(j) => Limit::Speed { joint: j + 1 },
+            CutKind::Acceleration(j) => Limit::Acceleration { joint: j + 1 },
+            CutKind::Rate(i, _) => Limit::Rate { index: i },
+        }
+    }
+}
+
+/// One limit kept at σ inside a stage.
 #[derive(Debug, Clone, Copy)]
-struct Cut {
-    sigma: f64,
-    joint: usize,
-    speed: bool,
+pub(super) struct Cut {
+    pub(super) sigma: f64,
+    pub(super) kind: CutKind,
 }
 
 /// The time-optimal time law of `path` under `limits` on `grid` (strictly increasing,
@@ -51,29 +91,62 @@ pub fn parameterize(
     limits: &Limits,
     grid: &[f64],
 ) -> Result<TimeLaw, TimingError> {
+    parameterize_with(path, limits, &[], grid)
+}
+
+/// [`parameterize`] with first-order limits on other quantities too ([`RateLimit`]: e.g.
+/// the TCP's speed, |w(s)|·ṡ ≤ max). Their binding stages are reported as
+/// [`Limit::Rate`] with their index in `rates`.
+pub fn parameterize_with(
+    path: &JointPath,
+    limits: &Limits,
+    rates: &[RateLimit<'_>],
+    grid: &[f64],
+) -> Result<TimeLaw, TimingError> {
     limits.validate(path.dof())?;
+    for (i, r) in rates.iter().enumerate() {
+        if !(r.max > 0.0) {
+            return Err(TimingError::InvalidLimit {
+                what: "RateLimit::max",
+                index: i,
+                value: r.max,
+            });
+        }
+    }
     check_grid(path, grid)?;
     let speed2: Vec<f64> = limits.max_joint_speed.iter().map(|v| v * v).collect();
-    let mut stages: Vec<Stage> = grid
-        .windows(2)
-        .map(|w| {
-            let delta = w[1] - w[0];
-            Stage {
-                s0: w[0],
-                delta,
-                cuts: Vec::new(),
-                rows: Vec::new(),
+    let mut stages = Vec::with_capacity(grid.len() - 1);
+    for w in grid.windows(2) {
+        let delta = w[1] - w[0];
+        let mut rate_w2 = Vec::with_capacity(rates.len());
+        for r in rates.iter() {
+            let mut w2 = [0.0; RATE_POINTS];
+            // A limit of +∞ is none: its rate is not evaluated.
+            for (k, slot) in w2.iter_mut().enumerate().filter(|_| r.max.is_finite()) {
+                let sigma = delta * k as f64 / (RATE_POINTS - 1) as f64;
+                *slot = rate_squared(r, w[0] + sigma)?;
             }
-        })
-        .collect();
-    for st in &mut stages {
-        st.rows = stage_rows(path, st, limits, &speed2);
+            rate_w2.push(w2);
+        }
+        stages.push(Stage {
+            s0: w[0],
+            delta,
+            cuts: Vec::new(),
+            rows: Vec::new(),
+            rate_w2,
+            checked: None,
+            projected: None,
+        });
     }
+    for st in &mut stages {
+        st.rows = stage_rows(path, st, limits, &speed2, rates);
+    }
+    check_end_speeds(path, limits, rates, grid)?;
     let x_start = limits.start_path_speed * limits.start_path_speed;
     let x_end = limits.end_path_speed * limits.end_path_speed;
     let mut rounds = 0;
     loop {
-        let sets = controllable_sets(&stages, grid, x_end, limits.end_path_speed)?;
+        let sets = controllable_sets(&mut stages, grid, x_end, limits.end_path_speed)?;
         let (lo0, hi0) = sets[0];
         if x_start > hi0 * (1.0 + 1e-12) {
             return Err(TimingError::StartTooFast {
@@ -89,37 +162,41 @@ pub fn parameterize(
             });
         }
         let x = forward(&stages, &sets, x_start);
-        // (joint, kind, s, usage) of the largest excess between grid points.
-        let mut worst: Option<(usize, &'static str, f64, f64)> = None;
+        // (limit, s, usage) of the largest excess between grid points.
+        let mut worst: Option<(Limit, f64, f64)> = None;
         let mut binding = Vec::with_capacity(stages.len());
         let mut cuts = 0;
         for (i, st) in stages.iter_mut().enumerate() {
-            let u = (x[i + 1] - x[i]) / (2.0 * st.delta);
-            let check = check_stage(path, st, x[i], u, limits);
+            // The same x at both ends and no new cut since: the same check.
+            let check = match st.checked.take() {
+                Some((a, b, n, c)) if a == x[i] && b == x[i + 1] && n == st.cuts.len() => c,
+                _ => {
+                    let u = (x[i + 1] - x[i]) / (2.0 * st.delta);
+                    check_stage(path, st, x[i], u, limits, rates)
+                }
+            };
             binding.push(check.binding);
             let before = st.cuts.len();
-            for &(joint, kind, sigma, usage) in &check.excess {
-                if worst.is_none_or(|w| usage > w.3) {
-                    worst = Some((joint, kind, st.s0 + sigma, usage));
+            for &(kind, sigma, usage) in &check.excess {
+                if worst.is_none_or(|w| usage > w.2) {
+                    worst = Some((kind.limit(), st.s0 + sigma, usage));
                 }
-                let cut = Cut {
-                    sigma,
-                    joint: joint - 1,
-                    speed: kind == "speed",
-                };
-                add_cut(&mut st.cuts, cut, st.delta);
+                add_cut(st, Cut { sigma, kind }, rates)?;
             }
             if st.cuts.len() > before {
                 cuts += st.cuts.len() - before;
-                st.rows = stage_rows(path, st, limits, &speed2);
+                for k in before..st.cuts.len() {
+                    let c = st.cuts[k];
+                    cut_rows(path, st.s0, c, limits, &speed2, rates, &mut st.rows);
+                }
             }
+            st.checked = Some((x[i], x[i + 1], st.cuts.len(), check));
         }
         match worst {
             Some(_) if cuts > 0 && rounds < MAX_ROUNDS => rounds += 1,
-            Some((joint, kind, s, usage)) if usage > 1.0 + TOLERANCE => {
+            Some((limit, s, usage)) if usage > 1.0 + TOLERANCE => {
                 return Err(TimingError::GridTooCoarse {
-                    joint,
-                    kind,
+                    limit,
                     s,
                     usage,
                     rounds,
@@ -133,11 +210,14 @@ pub fn parameterize(
 /// Add a cut, with cuts of the same limit toward its two neighbours (the stage's ends and
 /// that limit's other cuts; at 1/2, 3/4, 7/8 of the way): where the excess sits next to an
 /// active point, the next round's excess lies about halfway to it, so these save rounds.
-/// Cuts within 1e-9·Δ of a point already there are not added.
-fn add_cut(cuts: &mut Vec<Cut>, cut: Cut, delta: f64) {
-    let mut seen: Vec<f64> = cuts
+/// Cuts within 1e-9·Δ of a point already there are not added. A rate cut's w² is
+/// evaluated at each point added.
+fn add_cut(st: &mut Stage, cut: Cut, rates: &[RateLimit<'_>]) -> Result<(), TimingError> {
+    let delta = st.delta;
+    let mut seen: Vec<f64> = st
+        .cuts
         .iter()
-        .filter(|c| c.joint == cut.joint && c.speed == cut.speed)
+        .filter(|c| c.kind.same_limit(cut.kind))
         .map(|c| c.sigma)
         .chain([0.0, delta])
         .collect();
@@ -152,17 +232,24 @@ fn add_cut(cuts: &mut Vec<Cut>, cut: Cut, delta: f64) {
         .copied()
         .filter(|&p| p > sigma)
         .fold(delta, f64::min);
-    let mut push = |p: f64| {
-        if !seen.iter().any(|&q| (q - p).abs() <= 1e-9 * delta) {
-            seen.push(p);
-            cuts.push(Cut { sigma: p, ..cut });
-        }
-    };
-    push(sigma);
+    let mut points = vec![sigma];
     for f in [0.5, 0.75, 0.875] {
-        push(sigma + (left - sigma) * f);
-        push(sigma + (right - sigma) * f);
+        points.push(sigma + (left - sigma) * f);
+        points.push(sigma + (right - sigma) * f);
     }
+    for p in points {
+        if seen.iter().any(|&q| (q - p).abs() <= 1e-9 * delta) {
+            continue;
+        }
+        seen.push(p);
+        let kind = match cut.kind {
+            CutKind::Rate(i, w2) if p == sigma => CutKind::Rate(i, w2),
+            CutKind::Rate(i, _) => CutKind::Rate(i, rate_squared(&rates[i], st.s0 + p)?),
+            k => k,
+        };
+        st.cuts.push(Cut { sigma: p, kind });
+    }
+    Ok(())
 }
 
 fn check_grid(path: &JointPath, grid: &[f64]) -> Result<(), TimingError> {
@@ -200,41 +287,98 @@ fn check_grid(path: &JointPath, grid: &[f64]) -> Result<(), TimingError> {
     Ok(())
 }
 
-/// The constraints of a stage on (u, x) = (u_i, x_i), at σ = 0 and σ = Δ for every joint
-/// and at each cut for its joint: ±[(q′ + 2σq″)·u + q″·x] ≤ a_j and
-/// 2σq′²·u + q′²·x ≤ v_j², plus x ≥ 0.
-fn stage_rows(path: &JointPath, st: &Stage, limits: &Limits, speed2: &[f64]) -> Vec<Row> {
-    let mut rows = Vec::with_capacity(6 * path.dof() + 2 * st.cuts.len() + 1);
+/// The constraints of a stage on (u, x) = (u_i, x_i) at σ = 0 and σ = Δ for every limit
+/// (its cuts add theirs, [`cut_rows`]): ±[(q′ + 2σq″)·u + q″·x] ≤ a_j,
+/// 2σq′²·u + q′²·x ≤ v_j² and 2σw²·u + w²·x ≤ max² of a rate limit, plus x ≥ 0. A limit
+/// that is +∞ gives no row.
+fn stage_rows(
+    path: &JointPath,
+    st: &Stage,
+    limits: &Limits,
+    speed2: &[f64],
+    rates: &[RateLimit<'_>],
+) -> Vec<Row> {
+    let mut rows = Vec::with_capacity(6 * path.dof() + 2 * rates.len() + 1);
     rows.push(Row {
         p: 0.0,
         r: -1.0,
         b: 0.0,
     });
-    let mut push = |sigma: f64, j: usize, speed: bool, acceleration: bool| {
-        let (_, d1, d2) = path.joint(path.locate(st.s0 + sigma), j);
-        if acceleration {
-            let (p, r, a) = (d1 + 2.0 * sigma * d2, d2, limits.max_joint_acceleration[j]);
-            rows.push(Row { p, r, b: a });
-            rows.push(Row { p: -p, r: -r, b: a });
-        }
-        let w = d1 * d1;
-        if speed && w > 0.0 {
-            rows.push(Row {
-                p: 2.0 * sigma * w,
-                r: w,
-                b: speed2[j],
-            });
-        }
-    };
-    for sigma in [0.0, st.delta] {
+    for (k, sigma) in [(0, 0.0), (RATE_POINTS - 1, st.delta)] {
         for j in 0..path.dof() {
-            push(sigma, j, true, true);
+            joint_rows(
+                path,
+                st.s0,
+                sigma,
+                j,
+                (true, true),
+                limits,
+                speed2,
+                &mut rows,
+            );
         }
-    }
-    for c in &st.cuts {
-        push(c.sigma, c.joint, c.speed, !c.speed);
+        for (i, r) in rates.iter().enumerate() {
+            first_order(sigma, st.rate_w2[i][k], r.max * r.max, &mut rows);
+        }
     }
     rows
+}
+
+/// The row of a first-order limit w²·x(σ) ≤ b (none if w = 0 or b = +∞).
+fn first_order(sigma: f64, w2: f64, b: f64, rows: &mut Vec<Row>) {
+    if w2 > 0.0 && b.is_finite() {
+        rows.push(Row {
+            p: 2.0 * sigma * w2,
+            r: w2,
+            b,
+        });
+    }
+}
+
+/// Joint `j`'s speed and/or acceleration rows at σ of the stage from `s0`.
+#[allow(clippy::too_many_arguments)]
+fn joint_rows(
+    path: &JointPath,
+    s0: f64,
+    sigma: f64,
+    j: usize,
+    (speed, acceleration): (bool, bool),
+    limits: &Limits,
+    speed2: &[f64],
+    rows: &mut Vec<Row>,
+) {
+    let (_, d1, d2) = path.joint(path.locate(s0 + sigma), j);
+    let a = limits.max_joint_acceleration[j];
+    if acceleration && a.is_finite() {
+        let (p, r) = (d1 + 2.0 * sigma * d2, d2);
+        rows.push(Row { p, r, b: a });
+        rows.push(Row { p: -p, r: -r, b: a });
+    }
+    if speed {
+        first_order(sigma, d1 * d1, speed2[j], rows);
+    }
+}
+
+/// The rows of one cut.
+fn cut_rows(
+    path: &JointPath,
+    s0: f64,
+    c: Cut,
+    limits: &Limits,
+    speed2: &[f64],
+    rates: &[RateLimit<'_>],
+    rows: &mut Vec<Row>,
+) {
+    match c.kind {
+        CutKind::Speed(j) => joint_rows(path, s0, c.sigma, j, (true, false), limits, speed2, rows),
+        CutKind::Acceleration(j) => {
+            joint_rows(path, s0, c.sigma, j, (false, true), limits, speed2, rows);
+        }
+        CutKind::Rate(i, w2) => {
+            let m = rates[i].max;
+            first_order(c.sigma, w2, m * m, rows);
+        }
+    }
 }
 
 /// Tighten [lo, hi] by c·x ≤ d; `false` if it cannot hold (c = 0, d < 0).
@@ -252,7 +396,7 @@ fn bound(lo: &mut f64, hi: &mut f64, c: f64, d: f64) -> bool {
 /// The projection on x of {(u, x): rows} (Fourier–Motzkin on u): `None` if empty. Each
 /// pair of rows bounding u from above (p_k > 0) and from below (p_l < 0) gives
 /// (p_k·r_l − p_l·r_k)·x ≤ p_k·b_l − p_l·b_k; rows without u bound x directly.
-fn project(rows: &[Row]) -> Option<(f64, f64)> {
+pub(super) fn project(rows: &[Row]) -> Option<(f64, f64)> {
     let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
     let mut ok = true;
     for rk in rows {
@@ -303,9 +447,10 @@ fn prune(rows: &[Row], lo: f64, hi: f64, two_delta: f64, out: &mut Vec<Row>) {
     }));
 }
 
-/// The controllable sets K_0..K_N, backward from K_N = {x_end}.
+/// The controllable sets K_0..K_N, backward from K_N = {x_end}. A stage whose rows and
+/// K_{i+1} are those of the last round keeps its K_i (the same numbers).
 fn controllable_sets(
-    stages: &[Stage],
+    stages: &mut [Stage],
     grid: &[f64],
     x_end: f64,
     end_speed: f64,
@@ -315,8 +460,14 @@ fn controllable_sets(
     sets[n] = (x_end, x_end);
     let mut rows = Vec::new();
     for i in (0..n).rev() {
-        let st = &stages[i];
+        let st = &mut stages[i];
         let (lo, hi) = sets[i + 1];
+        if let Some((next, count, set)) = st.projected {
+            if next == (lo, hi) && count == st.rows.len() {
+                sets[i] = set;
+                continue;
+            }
+        }
         let two_delta = 2.0 * st.delta;
         prune(&st.rows, lo, hi, two_delta, &mut rows);
         rows.push(Row {
@@ -343,6 +494,7 @@ fn controllable_sets(
             });
         }
         sets[i] = (lo_i.max(0.0), hi_i);
+        st.projected = Some(((lo, hi), st.rows.len(), sets[i]));
     }
     Ok(sets)
 }
@@ -367,104 +519,6 @@ fn forward(stages: &[Stage], sets: &[(f64, f64)], x_start: f64) -> Vec<f64> {
         x.push(next);
     }
     x
-}
-
-/// What [`check_stage`] found: the limit closest to binding, and each excess over a limit
-/// with its place σ in the stage's interior.
-struct StageCheck {
-    binding: StageLimit,
-    excess: Vec<(usize, &'static str, f64, f64)>,
-}
-
-/// The largest |q̈_j|/a_j and |q̇_j|/v_j of each joint over a stage with (u, x_i), found
-/// exactly: on each piece between knots q̈_j is a quadratic in σ; the candidates are the
-/// piece's ends, the quadratic's vertex (for q̈) and roots (for q̇, whose square has
-/// derivative 2q′·q̈ in s).
-fn check_stage(path: &JointPath, st: &Stage, x0: f64, u: f64, limits: &Limits) -> StageCheck {
-    let mut breaks = vec![0.0];
-    breaks.extend(
-        path.knots_between(st.s0, st.s0 + st.delta)
-            .iter()
-            .map(|k| k - st.s0),
-    );
-    breaks.push(st.delta);
-    let mut binding = StageLimit {
-        limit: Limit::Speed { joint: 1 },
-        usage: f64::NEG_INFINITY,
-    };
-    let mut excess = Vec::new();
-    let mut cands = Vec::with_capacity(8);
-    for j in 0..path.dof() {
-        let (amax, vmax) = (limits.max_joint_acceleration[j], limits.max_joint_speed[j]);
-        // (q̈, q̇) at σ.
-        let eval = |sigma: f64| {
-            let (_, d1, d2) = path.joint(path.locate(st.s0 + sigma), j);
-            let xs = (x0 + 2.0 * sigma * u).max(0.0);
-            (d1 * u + d2 * xs, d1 * xs.sqrt())
-        };
-        let mut best_acc = (f64::NEG_INFINITY, 0.0);
-        let mut best_speed = (f64::NEG_INFINITY, 0.0);
-        for w in breaks.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            let len = b - a;
-            cands.clear();
-            cands.extend([a, b]);
-            let (f0, fm, f1) = (eval(a).0, eval(a + 0.5 * len).0, eval(b).0);
-            let c2 = 2.0 * (f0 - 2.0 * fm + f1) / (len * len);
-            let c1 = (f1 - f0) / len - c2 * len;
-            if c2 != 0.0 {
-                cands.push(a - c1 / (2.0 * c2));
-            }
-            cands.extend(
-                quadratic_roots(c2, c1, f0)
-                    .into_iter()
-                    .flatten()
-                    .map(|r| a + r),
-            );
-            for &sigma in cands.iter().filter(|&&c| c >= a && c <= b) {
-                let (acc, speed) = eval(sigma);
-                let (ua, us) = (acc.abs() / amax, speed.abs() / vmax);
-                if ua > best_acc.0 {
-                    best_acc = (ua, sigma);
-                }
-                if us > best_speed.0 {
-                    best_speed = (us, sigma);
-                }
-            }
-        }
-        for (kind, (usage, sigma), limit) in [
-            (
-                "acceleration",
-                best_acc,
-                Limit::Acceleration { joint: j + 1 },
-            ),
-            ("speed", best_speed, Limit::Speed { joint: j + 1 }),
-        ] {
-            if usage > binding.usage {
-                binding = StageLimit { limit, usage };
-            }
-            if usage > 1.0 + CUT_TOLERANCE {
-                excess.push((j + 1, kind, sigma, usage));
-            }
-        }
-    }
-    StageCheck { binding, excess }
-}
-
-/// The real roots of c2·τ² + c1·τ + c0 (stable form), if any.
-fn quadratic_roots(c2: f64, c1: f64, c0: f64) -> [Option<f64>; 2] {
-    if c2 == 0.0 {
-        return [(c1 != 0.0).then(|| -c0 / c1), None];
-    }
-    let disc = c1 * c1 - 4.0 * c2 * c0;
-    if disc < 0.0 {
-        return [None, None];
-    }
-    let q = -0.5 * (c1 + c1.signum() * disc.sqrt());
-    if q == 0.0 {
-        return [Some(0.0), None];
-    }
-    [Some(q / c2), Some(c0 / q)]
 }
 
 /// The time law of x on the grid; [`TimingError::Stalled`] if a stage starts and ends at

@@ -5,7 +5,10 @@
 //! - [`Timing::RestToRest`]: τ = t₀ + T·s(u), u = (t − t₀)/T, T = t₁ − t₀, with the quintic
 //!   s(u) = 10u³ − 15u⁴ + 6u⁵: s(0) = 0, s(1) = 1, s′ = s″ = 0 at both ends, so velocity and
 //!   acceleration are zero at both ends whatever the path (the path then passes its waypoint
-//!   k at t = τ⁻¹(t_k), not at t_k). Peak speed factor s′(½) = 15/8.
+//!   k at t = τ⁻¹(t_k), not at t_k). Peak speed factor s′(½) = 15/8;
+//! - [`Timing::TimeOptimal`]: τ = t while the path is sampled and resolved; the fastest
+//!   time law within joint (and TCP) limits is then found from the resolved joint path
+//!   ([`crate::time_optimal::retime`]), so it is not a function of τ alone.
 
 use serde::{Deserialize, Serialize};
 
@@ -18,6 +21,10 @@ pub enum Timing {
     AsGiven,
     /// A quintic time law over the whole span: zero velocity and acceleration at both ends.
     RestToRest,
+    /// The path's own times for sampling and resolving ([`Timing::scale`] as
+    /// [`Timing::AsGiven`]); the output is retimed afterwards, time-optimally
+    /// ([`crate::time_optimal::retime`]).
+    TimeOptimal,
 }
 
 /// τ(t) and its first two time derivatives.
@@ -44,7 +51,7 @@ impl Timing {
     #[must_use]
     pub fn scale(self, t0: f64, t1: f64, t: f64) -> TimeScale {
         match self {
-            Timing::AsGiven => TimeScale {
+            Timing::AsGiven | Timing::TimeOptimal => TimeScale {
                 tau: t,
                 rate: 1.0,
                 acceleration: 0.0,

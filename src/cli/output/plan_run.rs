@@ -20,7 +20,7 @@ pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
     r.figure_seconds = figure_clock.elapsed().as_secs_f64();
     let written = redres::plan::write_outputs(&p.output.dir, &p, &r, figures)?;
     if a.json {
-        return to_json(&redres::plan::summary_json(&p, &r.resolution));
+        return to_json(&redres::plan::summary(&p, &r));
     }
     Ok(report(&p, &r, &written))
 }
@@ -76,8 +76,19 @@ fn progress_bar(p: &Plan) -> indicatif::ProgressBar {
 fn figures(p: &Plan, r: &PlanResult) -> Result<Vec<(String, Vec<u8>)>, CliError> {
     let res = &r.resolution;
     let mut figures = if p.output.figures {
-        let knots: Vec<f64> = p.trajectory.waypoints().iter().map(|w| w.t).collect();
-        redres::plot::figures::figure_files(&p.output.name, &p.robot, &r.samples, res, &knots)?
+        // In the time of the run's time law (retimed: the new times).
+        let (samples, drawn, knots) = redres::plan::figure_inputs(p, r);
+        let mut f = redres::plot::figures::figure_files(
+            &p.output.name,
+            &p.robot,
+            &samples,
+            &drawn,
+            &knots,
+        )?;
+        if let Some(t) = &r.timed {
+            f.extend(redres::plot::mvc::mvc_files(&p.output.name, &t.retimed)?);
+        }
+        f
     } else {
         Vec::new()
     };
@@ -116,16 +127,38 @@ fn report(p: &Plan, r: &PlanResult, written: &[PathBuf]) -> String {
         "omega min/mean/max {:.1}/{:.1}/{:.1} mm^3, max |dphi| {:.2e} rad, theta2 range {:.2e} rad",
         v.omega_min, v.omega_mean, v.omega_max, v.max_dphi, v.theta2_range
     );
+    if let Some(t) = &r.timed {
+        time_optimal_line(&mut s, t);
+    }
     let tm = &res.timings;
     let _ = writeln!(
         s,
-        "wall time (s): sampling {:.3}, prediction {:.3}, candidates {:.3}, DP {:.3}, QP {:.3}, integration {:.3}, verification {:.3}, figures {:.3}",
-        r.sampling_seconds, tm.prepare, tm.candidates, tm.global, tm.qp, tm.integrate, tm.verify, r.figure_seconds
+        "wall time (s): sampling {:.3}, prediction {:.3}, candidates {:.3}, DP {:.3}, QP {:.3}, integration {:.3}, verification {:.3}, retiming {:.3}, figures {:.3}",
+        r.sampling_seconds, tm.prepare, tm.candidates, tm.global, tm.qp, tm.integrate, tm.verify,
+        r.timed.as_ref().map_or(0.0, |t| t.seconds), r.figure_seconds
     );
     for w in written {
         let _ = writeln!(s, "wrote {}", w.display());
     }
     s.trim_end().to_string()
+}
+
+/// The line of a time-optimal timing: its duration beside the uniform one, how much of
+/// it a limit binds, the rows written.
+fn time_optimal_line(s: &mut String, t: &redres::plan::TimedRun) {
+    let v = redres::plan::time_optimal_json(t);
+    let rows = match t.rate_hz {
+        Some(hz) => format!("{} rows at {hz} Hz", t.rows.len()),
+        None => format!("{} rows (one per sample)", t.rows.len()),
+    };
+    let _ = writeln!(
+        s,
+        "time-optimal timing: {:.4} s (a uniform slow-down keeping the same limits: {:.4} s; the path's own: {:.4} s); a limit active {:.1} % of the time; {rows}",
+        t.retimed.duration(),
+        t.retimed.uniform_duration(),
+        v["path_duration"].as_f64().unwrap_or(f64::NAN),
+        100.0 * v["active_fraction"].as_f64().unwrap_or(f64::NAN),
+    );
 }
 
 /// The lines of the method that ran: samples, branch and time; per branch and the SQP's
