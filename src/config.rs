@@ -3,7 +3,7 @@
 //! [`RawConfig::validate`] into domain types ([`Plan`]).
 //!
 //! This is the only module that knows the key names. The library below it names Rust
-//! fields in its errors ([`Error::InvalidSetting`], e.g. `ResolverSettings::grid`); this
+//! fields in its errors ([`ResolveError::InvalidSetting`](crate::resolver::ResolveError::InvalidSetting), e.g. `ResolverSettings::grid`); this
 //! module reports them under their key and line ([`Error::Setting`], e.g.
 //! `line 17: candidates.count = 0: must be in 8..=1048576`).
 //!
@@ -77,6 +77,7 @@ use std::path::Path;
 mod keys;
 mod raw;
 mod robot;
+mod robot_chain;
 mod time_optimal;
 mod trajectory;
 mod validate;
@@ -86,7 +87,10 @@ pub use raw::{
     RawCandidates, RawConfig, RawConstraints, RawDp, RawKind, RawOnline, RawOutput, RawQp,
     RawResolver, RawTrajectory, RawVelocity, RawWeights,
 };
-pub use robot::{Continuous, LimitSpec, RobotSpec};
+pub use robot::{
+    CalibrationSpec, ChainJointSpec, ChainSpec, ChainToolSpec, Continuous, CorrectionSpec,
+    LimitSpec, RobotSpec,
+};
 pub use validate::{OutputSettings, Plan, DEFAULT_SAMPLES, DEFAULT_WEIGHTS};
 
 fn cfg(key: impl Into<String>, reason: impl Into<String>) -> Error {
@@ -159,17 +163,20 @@ pub fn load(path: &Path) -> Result<Plan> {
         .map_err(|e| keys::with_file(e, path))
 }
 
-/// [`field_error_to_key`] of an [`Error::JointRate`], naming beside the shortest uniform
+/// [`field_error_to_key`] of a [`ResolveError::JointRate`](crate::resolver::ResolveError::JointRate), naming beside the shortest uniform
 /// duration that keeps the limits the duration of the time-optimal timing of the same
 /// path, `time_optimal` s, when it is known.
 #[must_use]
-pub fn joint_rate_error_to_key(e: Error, time_optimal: Option<f64>) -> Error {
+pub fn joint_rate_error_to_key(
+    e: crate::resolver::ResolveError,
+    time_optimal: Option<f64>,
+) -> Error {
     keys::joint_rate(e, time_optimal, None)
 }
 
 /// Report an error of the library below (naming a Rust field) under its config key, with
 /// no line (for errors raised after validation, e.g. by [`crate::plan::run`]).
 #[must_use]
-pub fn field_error_to_key(e: Error) -> Error {
-    keys::config_error(e, None)
+pub fn field_error_to_key(e: impl Into<Error>) -> Error {
+    keys::config_error(e.into(), None)
 }

@@ -15,6 +15,7 @@ const CORE: &[(&str, (u8, u8))] = &[
     ("isa", (0, 1)),
     ("vec2", (0, 2)),
     ("hugepages", (0, 3)),
+    ("error/kinematics", (0, 4)),
     ("joints", (1, 0)),
     ("pose", (1, 1)),
     ("arm", (1, 2)),
@@ -22,16 +23,13 @@ const CORE: &[(&str, (u8, u8))] = &[
     ("jacobian", (2, 1)),
     ("ik", (2, 2)),
     ("singularity", (2, 3)),
+    ("chain", (2, 4)),
     ("robot", (3, 0)),
     ("trajectory", (4, 0)),
     ("joint_trajectory", (4, 1)),
     ("time_optimal", (4, 2)),
     ("resolver", (4, 3)),
 ];
-
-/// The crate-wide error module: one enum for every layer, which the core still imports
-/// (issue 20 splits it by layer; until then it is neither scanned nor a violation).
-const UMBRELLA: &str = "error";
 
 /// The crate root's re-exports (`crate::Joints`) and the module each comes from.
 const ROOT_NAMES: &[(&str, &str)] = &[
@@ -275,7 +273,7 @@ fn scan() -> (BTreeMap<String, BTreeSet<String>>, Vec<String>) {
                 continue;
             }
             let to = node_of_import(&segments);
-            if to == node || to == UMBRELLA {
+            if to == node {
                 continue;
             }
             match rank.get(to.as_str()) {

@@ -186,7 +186,7 @@ pub(super) fn timed_joint_trajectory(timed: &TimedRun) -> Result<JointTrajectory
         velocities: rows.iter().map(|r| r.dq).collect(),
         accelerations: rows.iter().map(|r| r.ddq).collect(),
     };
-    JointTrajectory::new(&t, &q, &d)
+    Ok(JointTrajectory::new(&t, &q, &d)?)
 }
 
 /// `summary.json`'s `time_optimal`: the duration, the uniform one beside it, the limits,
