@@ -676,3 +676,54 @@ fn tcp_limits_slow_the_path_and_hold() {
         "{bt}"
     );
 }
+
+#[test]
+fn a_calibrated_robot_is_retimed_exactly_on_its_true_chain() {
+    use redres::time_optimal::RetimeSettings;
+    let mut p =
+        redres::config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml"))
+            .unwrap();
+    // Every joint origin moved by up to 0.2 mm and 0.001 rad (fixed numbers).
+    let c: [[f64; 6]; 7] = std::array::from_fn(|j| {
+        let x = j as f64 + 1.0;
+        [
+            0.2 * x.sin(),
+            0.2 * (2.0 * x).cos(),
+            -0.1 * (3.0 * x).sin(),
+            0.001 * (0.5 * x).cos(),
+            -0.001 * (1.5 * x).sin(),
+            0.0007 * x.cos(),
+        ]
+    });
+    p.robot = p.robot.with_corrections(&c).unwrap();
+    assert!(p.robot.is_calibrated());
+    p.trajectory = p
+        .trajectory
+        .clone()
+        .with_timing(redres::trajectory::Timing::TimeOptimal);
+    let mut v = [1.0; 7];
+    v[4] = 0.03;
+    p.time_optimal = Some(RetimeSettings::new(v, [1.0; 7]));
+    p.output.rate_hz = Some(20.0);
+    let r = plan::run(&p, &|| {}).unwrap();
+    let timed = r.timed.as_ref().unwrap();
+    let chain = p.robot.chain().unwrap();
+    let mut worst = (0.0f64, 0.0f64);
+    for row in &timed.rows {
+        let tcp = chain.fk(&row.joints);
+        let want = p.trajectory.evaluate(row.state.s).unwrap().pose;
+        worst.0 = worst.0.max(tcp.position_error(&want));
+        worst.1 = worst.1.max(tcp.rotation_error(&want));
+        for j in 0..7 {
+            assert!(row.dq[j].abs() <= v[j] * (1.0 + 1e-6), "{row:?}");
+        }
+    }
+    println!(
+        "calibrated Case 3: {:.4} s, {} rows at 20 Hz, FK on the true chain ≤ {:.2e} mm, {:.2e} rad",
+        timed.retimed.duration(),
+        timed.rows.len(),
+        worst.0,
+        worst.1
+    );
+    assert!(worst.0 <= 1e-9 && worst.1 <= 1e-9, "{worst:?}");
+}

@@ -161,7 +161,7 @@ pub(super) fn timed_csv(timed: &TimedRun) -> String {
                     s,
                     ",{},{},{},{}",
                     omega,
-                    1.0 / (omega + 1.0),
+                    crate::jacobian::singular_index(omega),
                     r.pos_err,
                     r.rot_err
                 );

@@ -126,36 +126,27 @@ pub struct Retimed {
     pub subdivisions: Vec<usize>,
 }
 
-/// The exact IK (user joints, representatives near `seed`) at path time `s` and φ.
+/// The exact IK at path time `s` and φ ([`Robot::ik`]: on the true chain of a calibrated
+/// robot), the user joints each the representative nearest `seed`; an error if there is
+/// none, or one lies outside its limit.
 fn exact_ik(
     robot: &Robot,
     trajectory: &Trajectory,
     branch: Branch,
     s: f64,
     phi: f64,
-) -> Result<crate::ik::IkSolution, TimingError> {
+    seed: &[f64; 7],
+) -> Result<[f64; 7], TimingError> {
     let fail = |reason: String| TimingError::Ik { s, phi, reason };
     let sample = trajectory.evaluate(s).map_err(|e| fail(e.to_string()))?;
-    let problem = robot
-        .ik_problem(&sample.pose)
-        .map_err(|e| fail(e.to_string()))?;
-    problem.solve(phi, branch).map_err(|e| fail(e.to_string()))
-}
-
-/// The user joints of a model solution, each the representative near `seed`; an error if
-/// one lies outside its limit.
-fn user_joints(
-    robot: &Robot,
-    sol: &crate::ik::IkSolution,
-    seed: &[f64; 7],
-    s: f64,
-) -> Result<[f64; 7], TimingError> {
     let seed = Joints::new_unchecked(*seed);
-    let user = robot.user_solution(sol, Some(&seed));
-    if let crate::robot::Limits::Outside { joint } = user.limits {
+    let sol = robot
+        .ik(&sample.pose, phi, branch, Some(&seed))
+        .map_err(|e| fail(e.to_string()))?;
+    if let crate::robot::Limits::Outside { joint } = sol.limits {
         return Err(TimingError::OutsideJointLimits { s, joint });
     }
-    Ok(user.joints.to_array())
+    Ok(sol.joints.to_array())
 }
 
 /// |dX/ds| (mm per unit s) or, `angular`, |ω(s)| (rad per unit s) of the TCP along the
@@ -282,43 +273,45 @@ fn dense_path(
     }
     knot_index.push(s.len());
     s.push(knots[knots.len() - 1].tau);
-    // The model's IK in parallel, each point on its own; the representatives in order.
-    let sols: Vec<Result<crate::ik::IkSolution, TimingError>> = s
+    // Each point on its own (in parallel), its representatives nearest the straight line
+    // between the two samples around it; at a sample, its own joints (checked).
+    let q: Vec<Result<[f64; 7], TimingError>> = s
         .par_iter()
-        .map(|&si| exact_ik(robot, trajectory, branch, si, phi.evaluate(si).q[0]))
-        .collect();
-    let mut q: Vec<[f64; 7]> = Vec::with_capacity(s.len());
-    let mut next_knot = 0;
-    for (i, sol) in sols.into_iter().enumerate() {
-        let sol = sol?;
-        let seed = q.last().copied().unwrap_or(knots[0].joints);
-        let mut joints = user_joints(robot, &sol, &seed, s[i])?;
-        if knot_index.get(next_knot) == Some(&i) {
-            let own = knots[next_knot].joints;
-            let joints_at = user_joints(robot, &sol, &own, s[i])?;
-            let deviation = (0..7)
-                .map(|j| (joints_at[j] - own[j]).abs())
-                .fold(0.0, f64::max);
-            if !(deviation <= EXACT_TOLERANCE) {
-                return Err(TimingError::NotExact {
-                    index: next_knot,
-                    deviation,
-                });
+        .enumerate()
+        .map(|(i, &si)| {
+            let k = owner.get(i).copied().unwrap_or(knots.len() - 2);
+            let (a, b) = (&knots[k], &knots[k + 1]);
+            let f = ((si - a.tau) / (b.tau - a.tau)).clamp(0.0, 1.0);
+            let seed: [f64; 7] =
+                std::array::from_fn(|j| a.joints[j] + f * (b.joints[j] - a.joints[j]));
+            let joints = exact_ik(robot, trajectory, branch, si, phi.evaluate(si).q[0], &seed)?;
+            match knot_index.binary_search(&i) {
+                Ok(n) => {
+                    let own = knots[n].joints;
+                    let deviation = (0..7)
+                        .map(|j| (joints[j] - own[j]).abs())
+                        .fold(0.0, f64::max);
+                    if !(deviation <= EXACT_TOLERANCE) {
+                        return Err(TimingError::NotExact {
+                            index: n,
+                            deviation,
+                        });
+                    }
+                    Ok(own)
+                }
+                Err(_) => Ok(joints),
             }
-            joints = own;
-            next_knot += 1;
-        }
-        q.push(joints);
-    }
+        })
+        .collect();
+    let q: Vec<[f64; 7]> = q.into_iter().collect::<Result<_, _>>()?;
     let path = JointPath::with_ends(&s, &q, Ends::NotAKnot)?;
     let mids: Vec<f64> = s.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
     let errors: Vec<Result<f64, TimingError>> = mids
         .par_iter()
         .map(|&m| {
-            let sol = exact_ik(robot, trajectory, branch, m, phi.evaluate(m).q[0])?;
             let spline = path.evaluate(m).q;
             let seed: [f64; 7] = std::array::from_fn(|j| spline[j]);
-            let exact = user_joints(robot, &sol, &seed, m)?;
+            let exact = exact_ik(robot, trajectory, branch, m, phi.evaluate(m).q[0], &seed)?;
             Ok((0..7)
                 .map(|j| (exact[j] - spline[j]).abs())
                 .fold(0.0, f64::max))
@@ -397,10 +390,16 @@ impl Retimed {
     /// nearest the joint spline.
     pub fn sample(&self, state: PathState) -> Result<TimedSample, TimingError> {
         let phi = self.phi.evaluate(state.s).q[0];
-        let sol = exact_ik(&self.robot, &self.trajectory, self.branch, state.s, phi)?;
         let spline = self.path.evaluate(state.s).q;
         let seed: [f64; 7] = std::array::from_fn(|j| spline[j]);
-        let joints = user_joints(&self.robot, &sol, &seed, state.s)?;
+        let joints = exact_ik(
+            &self.robot,
+            &self.trajectory,
+            self.branch,
+            state.s,
+            phi,
+            &seed,
+        )?;
         Ok(self.timed(state, joints, wrap_to_pi(phi)))
     }
 
