@@ -266,6 +266,9 @@ fn dh_link_shapes(d2: f64, d3: f64, d4: f64, radius: f64) -> [(Cylinder, &'stati
 /// user's limits (any finite range), the others `continuous`. Lengths in metres.
 /// [`crate::urdf_import::import_urdf`] reads this back as the same robot.
 ///
+/// A robot with a true chain ([`crate::robot::Robot::chain`]) is written as that chain
+/// (see [`chain_to_urdf`]).
+///
 /// ```
 /// use redres::{robot::Robot, urdf};
 /// let text = urdf::robot_to_urdf(&Robot::paper());
@@ -273,6 +276,9 @@ fn dh_link_shapes(d2: f64, d3: f64, d4: f64, radius: f64) -> [(Cylinder, &'stati
 /// ```
 #[must_use]
 pub fn robot_to_urdf(robot: &crate::robot::Robot) -> String {
+    if let Some(chain) = robot.chain() {
+        return chain_to_urdf(robot, chain);
+    }
     use crate::robot::rpy_of;
     use nalgebra::{Matrix3, Rotation3, Vector3};
     let g = robot.arm().geometry();
@@ -350,24 +356,7 @@ pub fn robot_to_urdf(robot: &crate::robot::Robot) -> String {
         } else {
             rpy_of(&r)
         };
-        let (kind, limit) = match robot.limits()[i] {
-            Some(l) => (
-                "revolute",
-                format!(
-                    "<limit lower=\"{}\" upper=\"{}\" effort=\"1\" velocity=\"{}\"/>",
-                    l.min(),
-                    l.max(),
-                    std::f64::consts::PI
-                ),
-            ),
-            None => (
-                "continuous",
-                format!(
-                    "<limit effort=\"1\" velocity=\"{}\"/>",
-                    std::f64::consts::PI
-                ),
-            ),
-        };
+        let (kind, limit) = limit_tag(robot, i);
         let _ = writeln!(
             s,
             "  <joint name=\"{}\" type=\"{kind}\">\n    <parent link=\"link{i}\"/>\n    <child link=\"link{}\"/>\n    {}\n    <axis xyz=\"0 0 {}\"/>\n    {limit}\n  </joint>",
@@ -387,6 +376,81 @@ pub fn robot_to_urdf(robot: &crate::robot::Robot) -> String {
         s,
         "  <joint name=\"{TOOL_JOINT}\" type=\"fixed\">\n    <parent link=\"{TIP_LINK}\"/>\n    <child link=\"{TOOL_LINK}\"/>\n    {}\n  </joint>",
         origin(xyz_m(tool.position()), rpy_of(tool.rotation()))
+    );
+    let _ = writeln!(s, "</robot>");
+    s
+}
+
+/// The URDF joint type and `<limit>` of joint `i` (0-based): `revolute` with the user's
+/// limits, or `continuous`.
+fn limit_tag(robot: &crate::robot::Robot, i: usize) -> (&'static str, String) {
+    match robot.limits()[i] {
+        Some(l) => (
+            "revolute",
+            format!(
+                "<limit lower=\"{}\" upper=\"{}\" effort=\"1\" velocity=\"{}\"/>",
+                l.min(),
+                l.max(),
+                std::f64::consts::PI
+            ),
+        ),
+        None => (
+            "continuous",
+            format!(
+                "<limit effort=\"1\" velocity=\"{}\"/>",
+                std::f64::consts::PI
+            ),
+        ),
+    }
+}
+
+/// The true chain of a calibrated robot as a URDF: `base_link` (the chain's world),
+/// `joint1` … `joint7` with the chain's origins (metres, rpy by [`crate::chain::rpy_of`])
+/// and axes, links `link1` … `link7` (link i the frame of joint i, no geometry: redres
+/// knows the chain, not the shapes), and a fixed `tool_joint` to the link `tool` (the
+/// TCP). Limits as in [`robot_to_urdf`]. [`crate::urdf_import::import_urdf`] reads it back
+/// as the same chain (to round-off of the metre and rpy conversions).
+#[must_use]
+pub fn chain_to_urdf(robot: &crate::robot::Robot, chain: &crate::chain::Chain) -> String {
+    let m = |p: [f64; 3]| p.map(|x| x / 1000.0);
+    let mut s = String::new();
+    let _ = writeln!(s, "<?xml version=\"1.0\"?>");
+    let _ = writeln!(
+        s,
+        "<!-- 7-DOF arm of Shi et al. (Sensors 2021), its true (calibrated) chain exported by\n     redres {}: joint i's origin in link i-1 and its axis, as redres holds them (metres).\n     joint1..joint7 are the user's joints; \"tool\" is the TCP. Links carry no geometry.\n     Effort and velocity limits are placeholders (redres has no dynamics). -->",
+        env!("CARGO_PKG_VERSION")
+    );
+    let _ = writeln!(s, "<robot name=\"redres_robot\">");
+    let _ = writeln!(s, "  <link name=\"base_link\"/>");
+    for i in 1..=7 {
+        let _ = writeln!(s, "  <link name=\"link{i}\"/>");
+    }
+    let _ = writeln!(s, "  <link name=\"{TOOL_LINK}\"/>");
+    for (i, j) in chain.joints().iter().enumerate() {
+        let (xyz, rpy) = j.origin().xyz_rpy();
+        let a = j.axis();
+        let (kind, limit) = limit_tag(robot, i);
+        let parent = if i == 0 {
+            "base_link".to_string()
+        } else {
+            format!("link{i}")
+        };
+        let _ = writeln!(
+            s,
+            "  <joint name=\"{}\" type=\"{kind}\">\n    <parent link=\"{parent}\"/>\n    <child link=\"link{}\"/>\n    {}\n    <axis xyz=\"{} {} {}\"/>\n    {limit}\n  </joint>",
+            JOINT_NAMES[i],
+            i + 1,
+            origin(m(xyz), rpy),
+            a[0],
+            a[1],
+            a[2]
+        );
+    }
+    let (xyz, rpy) = chain.tool().xyz_rpy();
+    let _ = writeln!(
+        s,
+        "  <joint name=\"{TOOL_JOINT}\" type=\"fixed\">\n    <parent link=\"link7\"/>\n    <child link=\"{TOOL_LINK}\"/>\n    {}\n  </joint>",
+        origin(m(xyz), rpy)
     );
     let _ = writeln!(s, "</robot>");
     s

@@ -795,3 +795,57 @@ fn case3_plans_with_a_robot_file_holding_a_calibration() {
         out.resolution.verification
     );
 }
+
+/// Largest difference between two chains' joint origins (rotation entries, translation mm)
+/// and axes, and the tools.
+fn chain_difference(a: &Chain, b: &Chain) -> f64 {
+    let t = |x: &Transform, y: &Transform| (x.r - y.r).amax().max((x.p - y.p).amax());
+    let mut d = t(a.tool(), b.tool());
+    for (x, y) in a.joints().iter().zip(b.joints()) {
+        d = d.max(t(x.origin(), y.origin()));
+        for k in 0..3 {
+            d = d.max((x.axis()[k] - y.axis()[k]).abs());
+        }
+    }
+    d
+}
+
+#[test]
+fn urdf_export_of_a_true_chain_round_trips() {
+    use redres::urdf_import::{import_urdf, ChainClass};
+    // A rounded CAD URDF and a calibrated arm with limits.
+    let cad = import_urdf(&odd_urdf(&issue_arm(), 11, 5, 0.0, 0.0), None, None)
+        .unwrap()
+        .robot;
+    let (_, cal) = calibrated(77);
+    let lim = std::array::from_fn(|j| {
+        (j % 2 == 0)
+            .then(|| redres::JointLimit::new_any(j + 1, -2.5 - j as f64 * 0.1, 2.9).unwrap())
+    });
+    let cal = cal.with_limits(lim);
+    for (name, robot) in [("cad", cad), ("calibrated", cal)] {
+        let text = redres::urdf::robot_to_urdf(&robot);
+        let back = import_urdf(&text, None, None).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(back.class, ChainClass::NearIdeal, "{name}");
+        assert_eq!(back.tip_link, redres::urdf::TOOL_LINK);
+        let d = chain_difference(robot.chain().unwrap(), back.robot.chain().unwrap());
+        assert_eq!(back.robot.limits(), robot.limits(), "{name}");
+        // Exported and imported once more: the same chain again.
+        let again = redres::urdf::robot_to_urdf(&back.robot);
+        let back2 = import_urdf(&again, None, None).unwrap();
+        let d2 = chain_difference(back.robot.chain().unwrap(), back2.robot.chain().unwrap());
+        // FK: ours against k reading the exported file.
+        let theirs = k_urdf_fk(&text, &format!("export-{name}"));
+        let mut g = rng(9);
+        let mut pos = 0.0f64;
+        for _ in 0..1000 {
+            let q = random_q(&mut g);
+            let jq = Joints::try_new(q).unwrap();
+            pos = pos.max(robot.fk(&jq).tcp.position_error(&theirs(&q)));
+            pos = pos.max(back.robot.fk(&jq).tcp.position_error(&robot.fk(&jq).tcp));
+        }
+        println!("{name}: chain import->export->import differs by {d:.2e} (again {d2:.2e}); FK vs k and re-import {pos:.2e} mm");
+        assert!(d < 1e-12 && d2 < 1e-12, "{name}: {d:e} {d2:e}");
+        assert!(pos < 1e-9, "{name}: {pos:e}");
+    }
+}
