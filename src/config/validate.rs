@@ -2,6 +2,7 @@
 
 use super::raw::{RawConfig, RawKind, RawWeights};
 use super::robot::RobotSpec;
+use super::time_optimal::TimeOptimalKeys;
 use super::trajectory::{resolve_file, trajectory};
 use super::{cfg, keys, robot};
 use crate::error::{Error, Result};
@@ -10,6 +11,7 @@ use crate::resolver::{
     VelocitySettings, Weights,
 };
 use crate::robot::Robot;
+use crate::time_optimal::RetimeSettings;
 use crate::trajectory::Trajectory;
 use serde::Deserialize;
 use std::path::PathBuf;
@@ -30,6 +32,9 @@ pub struct OutputSettings {
     /// Put the wall time of each stage in `summary.json` (`timings`). Off by default: wall
     /// times differ from run to run, and without them the same config gives the same bytes.
     pub timings: bool,
+    /// With a time-optimal timing: write the output at this rate, Hz (each sample the
+    /// exact IK at the interpolated φ); `None`: one row per trajectory sample.
+    pub rate_hz: Option<f64>,
 }
 
 /// A validated planning run.
@@ -50,8 +55,13 @@ pub struct Plan {
     pub csv_file: Option<PathBuf>,
     /// The path is dense poses given in code ([`RawConfig::with_poses`]), not a file.
     pub poses_given: bool,
-    /// Resolver settings.
+    /// Resolver settings. With a time-optimal timing, without the joint speed and
+    /// acceleration limits: those are the retiming's ([`Plan::time_optimal`]), and the
+    /// path is resolved in its own time.
     pub settings: ResolverSettings,
+    /// With `trajectory.timing = "time_optimal"`: what the retiming of the resolved path
+    /// keeps ([`crate::time_optimal::retime`]); `None` otherwise.
+    pub time_optimal: Option<RetimeSettings>,
     /// Outputs.
     pub output: OutputSettings,
 }
@@ -78,7 +88,10 @@ impl RawConfig {
     pub fn validate_resolver(self) -> Result<(Robot, ResolverSettings)> {
         let text = self.text.clone();
         self.plan_robot()
-            .and_then(|robot| Ok((robot, self.resolver_settings()?)))
+            .and_then(|robot| {
+                let limits = self.joint_limits()?;
+                Ok((robot, self.resolver_settings(limits)?))
+            })
             .map_err(|e| keys::config_error(e, text.as_deref()))
     }
 
@@ -126,6 +139,13 @@ impl RawConfig {
                     .map(|f| resolve_file(self.base_dir.as_deref(), f))
             })
             .flatten();
+        let timed_keys = TimeOptimalKeys {
+            start_path_speed: tr.start_path_speed,
+            end_path_speed: tr.end_path_speed,
+            max_tcp_speed: self.constraints.max_tcp_speed,
+            max_tcp_angular_speed: self.constraints.max_tcp_angular_speed,
+            rate_hz: self.output.rate_hz,
+        };
         let (trajectory, samples, at_rows) = trajectory(
             tr,
             kind,
@@ -133,7 +153,22 @@ impl RawConfig {
             table_line,
             self.base_dir.as_deref(),
         )?;
-        let settings = self.resolver_settings()?;
+        let (max_joint_speed, max_joint_acceleration) = self.joint_limits()?;
+        let seven = |v: &Option<toml::Value>| v.as_ref().is_some_and(toml::Value::is_array);
+        let time_optimal = super::time_optimal::settings(
+            trajectory.timing(),
+            &timed_keys,
+            max_joint_speed.map(|v| (v, seven(&self.constraints.max_joint_speed))),
+            max_joint_acceleration.map(|v| (v, seven(&self.constraints.max_joint_acceleration))),
+            text.and_then(|t| keys::line_of_key(t, "trajectory.timing")),
+        )?;
+        // A time-optimal timing keeps the joint limits itself: the resolver runs without.
+        let resolver_limits = if time_optimal.is_some() {
+            (None, None)
+        } else {
+            (max_joint_speed, max_joint_acceleration)
+        };
+        let settings = self.resolver_settings(resolver_limits)?;
         let o = self.output;
         let output = OutputSettings {
             dir: PathBuf::from(o.dir.unwrap_or_else(|| "out".into())),
@@ -141,6 +176,7 @@ impl RawConfig {
             name: o.name.unwrap_or_else(|| "plan".into()),
             animation: o.animation.unwrap_or(false),
             timings: o.timings.unwrap_or(false),
+            rate_hz: timed_keys.rate_hz,
         };
         Ok(Plan {
             robot,
@@ -150,13 +186,37 @@ impl RawConfig {
             csv_file,
             poses_given,
             settings,
+            time_optimal,
             output,
         })
     }
 
+    /// `constraints.max_joint_speed` and `max_joint_acceleration`, each a number or 7.
+    fn joint_limits(&self) -> Result<(Option<[f64; 7]>, Option<[f64; 7]>)> {
+        let limit = |key: &str, unit: &str, v: &Option<toml::Value>| {
+            v.as_ref().map(|v| per_joint(key, unit, v)).transpose()
+        };
+        Ok((
+            limit(
+                "constraints.max_joint_speed",
+                "rad/s",
+                &self.constraints.max_joint_speed,
+            )?,
+            limit(
+                "constraints.max_joint_acceleration",
+                "rad/s²",
+                &self.constraints.max_joint_acceleration,
+            )?,
+        ))
+    }
+
     /// Every table of the resolver (`[candidates]`, `[weights]`, `[resolver]`,
-    /// `[velocity]`, `[online]`, `[constraints]`, `[dp]`, `[qp]`) as checked settings.
-    fn resolver_settings(&self) -> Result<ResolverSettings> {
+    /// `[velocity]`, `[online]`, `[constraints]`, `[dp]`, `[qp]`) as checked settings, with
+    /// these joint speed and acceleration limits.
+    fn resolver_settings(
+        &self,
+        (max_joint_speed, max_joint_acceleration): (Option<[f64; 7]>, Option<[f64; 7]>),
+    ) -> Result<ResolverSettings> {
         let branch = match &self.candidates.branch {
             None => d_branch(),
             Some(b) => BranchChoice::deserialize(b.clone())
@@ -202,18 +262,8 @@ impl RawConfig {
                 trust_region: q.trust_region.unwrap_or(dq.trust_region),
                 tolerance: q.tolerance.unwrap_or(dq.tolerance),
                 proximal: q.proximal.unwrap_or(dq.proximal),
-                max_joint_speed: self
-                    .constraints
-                    .max_joint_speed
-                    .as_ref()
-                    .map(|v| per_joint("constraints.max_joint_speed", "rad/s", v))
-                    .transpose()?,
-                max_joint_acceleration: self
-                    .constraints
-                    .max_joint_acceleration
-                    .as_ref()
-                    .map(|v| per_joint("constraints.max_joint_acceleration", "rad/s²", v))
-                    .transpose()?,
+                max_joint_speed,
+                max_joint_acceleration,
             },
         }
         .build()?)
