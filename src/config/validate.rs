@@ -16,6 +16,9 @@ use crate::trajectory::Trajectory;
 use serde::Deserialize;
 use std::path::PathBuf;
 
+/// Joint speed and acceleration limits (rad/s, rad/s², θ1..θ7), each optional.
+type JointLimits = (Option<[f64; 7]>, Option<[f64; 7]>);
+
 /// Where and what to write.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OutputSettings {
@@ -192,7 +195,7 @@ impl RawConfig {
     }
 
     /// `constraints.max_joint_speed` and `max_joint_acceleration`, each a number or 7.
-    fn joint_limits(&self) -> Result<(Option<[f64; 7]>, Option<[f64; 7]>)> {
+    fn joint_limits(&self) -> Result<JointLimits> {
         let limit = |key: &str, unit: &str, v: &Option<toml::Value>| {
             v.as_ref().map(|v| per_joint(key, unit, v)).transpose()
         };
@@ -215,7 +218,7 @@ impl RawConfig {
     /// these joint speed and acceleration limits.
     fn resolver_settings(
         &self,
-        (max_joint_speed, max_joint_acceleration): (Option<[f64; 7]>, Option<[f64; 7]>),
+        (max_joint_speed, max_joint_acceleration): JointLimits,
     ) -> Result<ResolverSettings> {
         let branch = match &self.candidates.branch {
             None => d_branch(),
