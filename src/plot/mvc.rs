@@ -33,7 +33,7 @@ pub fn mvc_figure(name: &str, retimed: &Retimed) -> Result<ChartGrid> {
     let rows = panels.len();
     Ok(ChartGrid::new(
         format!(
-            "{name}: path speed ṡ(s) against the limit curves (time-optimal timing, {:.2} s)",
+            "{name}: ṡ(s) and the limit curves, time-optimal {:.2} s",
             retimed.duration()
         ),
         panels,
@@ -45,7 +45,7 @@ pub fn mvc_figure(name: &str, retimed: &Retimed) -> Result<ChartGrid> {
 
 /// The chart: ṡ(s) of the time law (black), the curve of each kind of limit (the largest ṡ
 /// it admits alone: joint speeds min_j v_j/|q′_j|, joint accelerations, the TCP limits),
-/// and ṡ again, in thick points coloured by the limit active (within 1 %) on each stage.
+/// and ṡ again, a thick line coloured by the limit active (within 1 %) on each stage.
 /// The y range is 0 to `top`; curves above it leave the plot.
 pub fn mvc_chart(retimed: &Retimed, top: f64) -> Result<LineChart> {
     let law = &retimed.law;
@@ -90,33 +90,43 @@ pub fn mvc_chart(retimed: &Retimed, top: f64) -> Result<LineChart> {
         .with_color(RGBColor(0, 0, 0))
         .with_width(2),
     );
-    // Where each limit binds: ṡ at the middle of each stage where it is active.
-    // (limit, seconds it binds, points).
-    type Binds = (Limit, f64, Vec<(f64, f64)>);
+    // Where each limit binds: ṡ over each stage where it is active, a thick line.
+    // (limit, seconds it binds, its stages).
+    type Binds = (Limit, f64, Vec<usize>);
     let mut by_limit: Vec<Binds> = Vec::new();
     for (i, b) in law.binding.iter().enumerate() {
         if b.usage < ACTIVE {
             continue;
         }
-        let point = (
-            0.5 * (s[i] + s[i + 1]),
-            0.5 * (law.sdot[i] + law.sdot[i + 1]),
-        );
         let dt = law.t[i + 1] - law.t[i];
         match by_limit.iter_mut().find(|(l, _, _)| *l == b.limit) {
-            Some((_, t, pts)) => {
+            Some((_, t, stages)) => {
                 *t += dt;
-                pts.push(point);
+                stages.push(i);
             }
-            None => by_limit.push((b.limit, dt, vec![point])),
+            None => by_limit.push((b.limit, dt, vec![i])),
         }
     }
     by_limit.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    // ṡ over the stages, in runs of consecutive stages, the runs apart (NaN breaks).
+    let runs = |stages: &[usize]| -> Vec<(f64, f64)> {
+        let mut pts = Vec::new();
+        for (k, &i) in stages.iter().enumerate() {
+            if k == 0 || stages[k - 1] + 1 != i {
+                if k > 0 {
+                    pts.push((f64::NAN, f64::NAN));
+                }
+                pts.push((s[i], law.sdot[i]));
+            }
+            pts.push((s[i + 1], law.sdot[i + 1]));
+        }
+        pts
+    };
     let total = retimed.duration();
-    let mut rest: Vec<(f64, f64)> = Vec::new();
+    let mut rest: Vec<usize> = Vec::new();
     let mut rest_time = 0.0;
     let colors = [5, 4, 2, 3, 6, 1];
-    for (k, (limit, t, pts)) in by_limit.into_iter().enumerate() {
+    for (k, (limit, t, stages)) in by_limit.into_iter().enumerate() {
         if k < MAX_BINDING_SERIES {
             let label = format!(
                 "binds: {} ({:.1} % of the time)",
@@ -124,27 +134,27 @@ pub fn mvc_chart(retimed: &Retimed, top: f64) -> Result<LineChart> {
                 100.0 * t / total
             );
             chart = chart.with_series(
-                Series::points(label, pts)
+                Series::line(label, runs(&stages))
                     .with_color(palette(colors[k]))
-                    .with_width(3),
+                    .with_width(7),
             );
         } else {
-            rest.extend(pts);
+            rest.extend(stages);
             rest_time += t;
         }
     }
     if !rest.is_empty() {
-        rest.sort_by(|a, b| a.0.total_cmp(&b.0));
+        rest.sort_unstable();
         chart = chart.with_series(
-            Series::points(
+            Series::line(
                 format!(
                     "binds: another limit ({:.1} % of the time)",
                     100.0 * rest_time / total
                 ),
-                rest,
+                runs(&rest),
             )
             .with_color(RGBColor(128, 128, 128))
-            .with_width(3),
+            .with_width(7),
         );
     }
     Ok(chart)
