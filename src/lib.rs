@@ -28,6 +28,9 @@
 //!   ([`resolver::velocity`]);
 //! - [`robot`]: a real robot above the arm — base and tool frames, the manufacturer's joint
 //!   zeros and directions, limits in the user's joint space, continuous joints;
+//! - [`collision`]: the arm's link capsules, obstacles (sphere, box, capsule, cylinder,
+//!   half-space) and the clearance (signed distance, pair, witness points), self-collision
+//!   included;
 //! - [`urdf`]: export of the arm as a URDF robot description; [`urdf_import`]: a URDF
 //!   chain with this arm's topology as a [`robot::Robot`];
 //! - [`config`] and [`plan`]: TOML runs and their outputs; [`plot`]: the figures (and the
@@ -58,6 +61,7 @@
 
 pub mod arm;
 pub mod chain;
+pub mod collision;
 #[cfg(feature = "config")]
 pub mod config;
 pub mod error;

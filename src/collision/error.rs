@@ -1,0 +1,94 @@
+//! The collision geometry's errors: a link radius, an obstacle's numbers, an ignore list,
+//! a robot whose links this module cannot place. They name the Rust field, never a config
+//! key (the config layer adds the key and the line).
+
+use super::{Link, Pair};
+use thiserror::Error;
+
+/// What is wrong with a link radius, an obstacle, a self-collision setting or a query.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum CollisionError {
+    /// A link radius is negative or not a number.
+    #[error("link radius of {link} is {value}: it must be finite and >= 0 mm")]
+    LinkRadius {
+        /// The link.
+        link: Link,
+        /// The value given.
+        value: f64,
+    },
+    /// A coordinate of an obstacle is not finite.
+    #[error("{shape} {field}[{index}] is {value}: it must be finite")]
+    NotFinite {
+        /// The shape's name (`sphere`, `box`, `capsule`, `cylinder`, `half-space`).
+        shape: &'static str,
+        /// The field (`center`, `half_extents`, `rpy`, `a`, `b`, `point`, `normal`).
+        field: &'static str,
+        /// The component, 0-based.
+        index: usize,
+        /// The value given.
+        value: f64,
+    },
+    /// An obstacle's radius is negative or not a number (a cylinder's must be > 0).
+    #[error("{shape} radius is {value}: it must be finite and {bound}")]
+    Radius {
+        /// The shape's name.
+        shape: &'static str,
+        /// The value given.
+        value: f64,
+        /// The bound it breaks (`>= 0 mm`, `> 0 mm`).
+        bound: &'static str,
+    },
+    /// A box's half extent is negative.
+    #[error("box half_extents[{axis}] is {value}: it must be >= 0 mm")]
+    HalfExtent {
+        /// The axis, 0-based (x, y, z of the box).
+        axis: usize,
+        /// The value given.
+        value: f64,
+    },
+    /// A half-space's normal is the zero vector.
+    #[error("half-space normal is the zero vector: it has no direction")]
+    ZeroNormal,
+    /// A cylinder's end points coincide: its axis has no direction.
+    #[error("cylinder a = b: its axis has zero length and no direction")]
+    ZeroAxis,
+    /// A pair to ignore that is never checked (the same link twice, or adjacent links,
+    /// which share a joint and are never checked).
+    #[error(
+        "self-collision pair {a}/{b} is never checked (same or adjacent links): nothing to ignore"
+    )]
+    NotChecked {
+        /// The first link of the pair.
+        a: Link,
+        /// The second link of the pair.
+        b: Link,
+    },
+    /// A point of the arm's skeleton is not finite.
+    #[error("link point {index} ({name}) is not finite")]
+    Point {
+        /// 0-based: O, S, A, E, W, TCP.
+        index: usize,
+        /// Its name.
+        name: &'static str,
+    },
+    /// The robot has a true chain apart from its nominal arm; its link capsules are not
+    /// placed from the chain yet.
+    #[error("the robot has a true (calibrated) chain: its link capsules are not placed from the chain yet")]
+    TrueChain,
+    /// A pair names an obstacle the scene does not have.
+    #[error("obstacle {index} does not exist: the scene has {count}")]
+    NoSuchObstacle {
+        /// The index given.
+        index: usize,
+        /// The number of obstacles.
+        count: usize,
+    },
+    /// The distance library has no distance for this pair of shapes (no query for the
+    /// pair, or no contact where the shapes overlap).
+    #[error("the distance library gave no distance for the pair {pair}")]
+    Unsupported {
+        /// The pair.
+        pair: Pair,
+    },
+}
