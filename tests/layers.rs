@@ -29,7 +29,8 @@ const CORE: &[(&str, (u8, u8))] = &[
     ("collision", (3, 1)),
     ("trajectory", (4, 0)),
     ("joint_trajectory", (4, 1)),
-    ("resolver", (4, 2)),
+    ("time_optimal", (4, 2)),
+    ("resolver", (4, 3)),
 ];
 
 /// The crate root's re-exports (`crate::Joints`) and the module each comes from.

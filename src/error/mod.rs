@@ -45,6 +45,9 @@ pub enum Error {
     /// The input of the joint derivatives or of the ROS joint trajectory is wrong.
     #[error("joint trajectory: {0}")]
     JointTrajectory(#[from] crate::joint_trajectory::JointTrajectoryError),
+    /// A time-optimal parameterisation's input is wrong, or it has none.
+    #[error("time-optimal timing: {0}")]
+    Timing(#[from] crate::time_optimal::TimingError),
     /// The robot model refused (a bad `[robot]` field, a joint outside its limits, a path
     /// that leaves them); boxed because [`crate::robot::RobotError`] can hold an `Error`.
     #[error(transparent)]
