@@ -91,6 +91,7 @@ pub use robot::{
     CalibrationSpec, ChainJointSpec, ChainSpec, ChainToolSpec, Continuous, CorrectionSpec,
     LimitSpec, RobotSpec,
 };
+pub use time_optimal::retime_settings;
 pub use validate::{OutputSettings, Plan, DEFAULT_SAMPLES, DEFAULT_WEIGHTS};
 
 fn cfg(key: impl Into<String>, reason: impl Into<String>) -> Error {

@@ -226,3 +226,73 @@ pub(super) fn timing_error(te: TimingError, line: &dyn Fn(&str) -> Option<usize>
         other => Error::Timing(other),
     }
 }
+
+/// The settings of a time-optimal retiming from keys given by name (e.g. Python's
+/// `Plan.retime(**kw)`): `max_joint_speed` and `max_joint_acceleration` (required: a number
+/// or 7, `inf` = no limit), `max_tcp_speed`, `max_tcp_angular_speed`, `start_path_speed`,
+/// `end_path_speed` and `rate_hz` (optional). Each is checked as in a config file and
+/// named by its config key; another key is an error. Returns the settings and the rate.
+///
+/// ```
+/// let t: toml::Table = toml::from_str("max_joint_speed = 0.5\nmax_joint_acceleration = [1, 1, 1, 1, 1, 1, inf]\nrate_hz = 100").unwrap();
+/// let (s, rate) = redres::config::retime_settings(&t).unwrap();
+/// assert_eq!((s.limits.max_joint_speed[3], rate), (0.5, Some(100.0)));
+/// let t: toml::Table = toml::from_str("max_joint_speed = 0.5").unwrap();
+/// let e = redres::config::retime_settings(&t).unwrap_err().to_string();
+/// assert!(e.contains("constraints.max_joint_acceleration") && e.contains("missing"), "{e}");
+/// ```
+pub fn retime_settings(keys: &toml::Table) -> Result<(RetimeSettings, Option<f64>)> {
+    const KNOWN: [&str; 7] = [
+        "max_joint_speed",
+        "max_joint_acceleration",
+        "max_tcp_speed",
+        "max_tcp_angular_speed",
+        "start_path_speed",
+        "end_path_speed",
+        "rate_hz",
+    ];
+    if let Some(k) = keys.keys().find(|k| !KNOWN.contains(&k.as_str())) {
+        return Err(cfg(
+            k.as_str(),
+            format!(
+                "not a retiming setting (expected one of {})",
+                KNOWN.join(", ")
+            ),
+        ));
+    }
+    let number = |key: &str, full: &str| -> Result<Option<f64>> {
+        match keys.get(key) {
+            None => Ok(None),
+            Some(v) => v
+                .as_float()
+                .or_else(|| v.as_integer().map(|i| i as f64))
+                .map(Some)
+                .ok_or_else(|| cfg(full, format!("expected a number, got {v}"))),
+        }
+    };
+    let joints = |key: &str, unit: &str| -> Result<Option<([f64; 7], bool)>> {
+        let full = format!("constraints.{key}");
+        keys.get(key)
+            .map(|v| super::validate::per_joint(&full, unit, v).map(|a| (a, v.is_array())))
+            .transpose()
+    };
+    let given = TimeOptimalKeys {
+        start_path_speed: number("start_path_speed", "trajectory.start_path_speed")?,
+        end_path_speed: number("end_path_speed", "trajectory.end_path_speed")?,
+        max_tcp_speed: number("max_tcp_speed", "constraints.max_tcp_speed")?,
+        max_tcp_angular_speed: number(
+            "max_tcp_angular_speed",
+            "constraints.max_tcp_angular_speed",
+        )?,
+        rate_hz: number("rate_hz", "output.rate_hz")?,
+    };
+    let s = settings(
+        Timing::TimeOptimal,
+        &given,
+        joints("max_joint_speed", "rad/s")?,
+        joints("max_joint_acceleration", "rad/s²")?,
+        None,
+    )?;
+    let s = s.ok_or_else(|| cfg("trajectory.timing", "no time-optimal settings"))?;
+    Ok((s, given.rate_hz))
+}

@@ -270,7 +270,7 @@ fn line_of_table(text: &str, name: &str) -> Option<usize> {
 }
 
 /// A number or 7 numbers (integers read as numbers) under `key`, in `unit`.
-fn per_joint(key: &str, unit: &str, v: &toml::Value) -> Result<[f64; 7]> {
+pub(super) fn per_joint(key: &str, unit: &str, v: &toml::Value) -> Result<[f64; 7]> {
     let num = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
     let wrong = || {
         cfg(
