@@ -95,6 +95,7 @@ pub use robot::{
     LimitSpec, RobotSpec,
 };
 pub use tables::{table_of_key, tables};
+pub use time_optimal::retime_settings;
 pub use validate::{OutputSettings, Plan, DEFAULT_SAMPLES, DEFAULT_WEIGHTS};
 
 fn cfg(key: impl Into<String>, reason: impl Into<String>) -> Error {
