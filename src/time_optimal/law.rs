@@ -137,6 +137,9 @@ impl TimeLaw {
         if d <= 0.0 {
             return self.t[i];
         }
+        if s >= self.s[i + 1] {
+            return self.t[i + 1];
+        }
         let v = (self.sdot[i] * self.sdot[i] + 2.0 * self.sddot[i] * d)
             .max(0.0)
             .sqrt();

@@ -564,3 +564,38 @@ fn the_spline_interpolates_and_is_natural() {
         }
     }
 }
+
+#[test]
+fn time_at_inverts_state_at() {
+    let path = curve(200);
+    let law = parameterize(&path, &curve_limits(), path.knots()).unwrap();
+    for i in [0, 1, 57, 199, 200] {
+        assert_eq!(law.time_at(law.s[i]), law.t[i], "{i}");
+    }
+    for k in 1..400 {
+        let s = k as f64 / 400.0 + 1e-4;
+        let t = law.time_at(s);
+        let back = law.state_at(t).s;
+        assert!((back - s).abs() < 1e-9, "{s}: {back}");
+    }
+}
+
+#[test]
+fn the_limit_curves_bound_the_time_optimal_path_speed() {
+    let path = curve(300);
+    let limits = curve_limits();
+    let law = parameterize(&path, &limits, path.knots()).unwrap();
+    let c = limit_curves(&path, &limits, &[], &law.s).unwrap();
+    let mut touches = 0;
+    for i in 0..law.s.len() {
+        let mvc = c.speed[i].min(c.acceleration[i]);
+        assert!(
+            law.sdot[i] <= mvc * (1.0 + 1e-9),
+            "{i}: {} > {mvc}",
+            law.sdot[i]
+        );
+        touches += usize::from(law.sdot[i] >= 0.999 * c.speed[i]);
+    }
+    // The speed curve is v_j/|q′_j| itself: it binds somewhere.
+    assert!(touches > 10, "{touches}");
+}
