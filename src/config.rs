@@ -74,6 +74,7 @@ use crate::robot::Robot;
 use serde::Deserialize;
 use std::path::Path;
 
+mod collision;
 mod given;
 mod keys;
 mod raw;
@@ -84,6 +85,7 @@ mod time_optimal;
 mod trajectory;
 mod validate;
 
+pub use collision::{RawCollision, RawObstacle};
 pub use given::PathPoses;
 pub use keys::key_of_field;
 pub use raw::{

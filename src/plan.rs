@@ -25,6 +25,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+mod clearance;
 mod timed;
 pub use timed::{figure_inputs, retime, retime_resolution, time_optimal_json, TimedRun};
 
@@ -89,8 +90,13 @@ pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
     }
     .map_err(config::field_error_to_key)?;
     let sampling_seconds = t.elapsed().as_secs_f64();
-    let resolution = match crate::resolver::resolve(&plan.robot, &samples, &plan.settings, progress)
-    {
+    let resolution = match crate::resolver::resolve_with(
+        &plan.robot,
+        &samples,
+        &plan.settings,
+        plan.collision.as_ref(),
+        progress,
+    ) {
         Ok(r) => r,
         // Beside the uniform slow-down, the time-optimal timing of the same path.
         Err(e @ crate::resolver::ResolveError::JointRate { .. }) => {
@@ -130,6 +136,10 @@ pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<PlanResult> {
 /// Under `timing = "as_given"` (τ = t) that is a plain second-order difference in t; under
 /// `rest_to_rest` τ̇ = τ̈ = 0 at both ends, so dq = ddq = 0 there exactly.
 ///
+/// With a collision check ([`Plan::collision`]), two more columns: `clearance` (mm, the
+/// least over the checked pairs, recomputed from the sample's joints) and `closest_pair`
+/// (e.g. `E-W/obstacle 0`, `O-S/A-E`).
+///
 /// A retimed run ([`PlanResult::timed`]) has a row per row of its time law (its samples, or
 /// at `output.rate_hz`), the same columns with dq, ddq from the time law, and `s,sdot,sddot`
 /// (the path time and its first two time derivatives) after them.
@@ -138,10 +148,16 @@ pub fn trajectory_csv(run: &PlanResult) -> String {
     if let Some(timed) = &run.timed {
         return timed::timed_csv(timed);
     }
+    let clearance = run.resolution.clearance.as_deref();
     let mut s = String::from(
         "t,phi,q1,q2,q3,q4,q5,q6,q7,manipulability,singular_index,pos_err,rot_err,\
-         dq1,dq2,dq3,dq4,dq5,dq6,dq7,ddq1,ddq2,ddq3,ddq4,ddq5,ddq6,ddq7\n",
+         dq1,dq2,dq3,dq4,dq5,dq6,dq7,ddq1,ddq2,ddq3,ddq4,ddq5,ddq6,ddq7",
     );
+    s.push_str(if clearance.is_some() {
+        ",clearance,closest_pair\n"
+    } else {
+        "\n"
+    });
     let d = &run.derivatives;
     // Rows formatted in parallel, in chunks joined in order (the same text).
     const ROWS: usize = 128;
@@ -165,6 +181,9 @@ pub fn trajectory_csv(run: &PlanResult) -> String {
                 );
                 for v in d.velocities[i].iter().chain(&d.accelerations[i]) {
                     let _ = write!(s, ",{v}");
+                }
+                if let Some(c) = clearance.and_then(|c| c.get(i)) {
+                    let _ = write!(s, ",{},{}", c.distance, c.pair);
                 }
                 s.push('\n');
             }
@@ -222,6 +241,9 @@ pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
         "settings": plan.settings,
         "geometry": plan.robot.arm().geometry().as_array(),
     });
+    if let (Some(check), Some(c)) = (&plan.collision, &res.clearance) {
+        v["clearance"] = clearance::clearance_json(check, res, c);
+    }
     // The robot's frames, conventions and limits, when they are not the model's defaults.
     if plan.robot != crate::robot::Robot::new(*plan.robot.arm().geometry()) {
         v["robot"] = json!(crate::config::RobotSpec::of(&plan.robot));

@@ -10,6 +10,8 @@ mod baseline;
 
 mod candidates;
 mod cli;
+mod collision_geometry;
+mod collision_plan;
 mod defaults;
 mod errors;
 mod kinematics;

@@ -44,6 +44,7 @@ pub fn key_of_field(field: SettingField) -> Option<&'static str> {
         SettingField::JointWeights => "weights.joint_weights",
         SettingField::WeightTheta2Hold => "weights.theta2_hold",
         SettingField::WeightSmoothness => "weights.smoothness",
+        SettingField::MinClearance => "constraints.min_clearance",
     })
 }
 
@@ -56,23 +57,30 @@ fn line_of(text: &str, offset: usize) -> usize {
         + 1
 }
 
-/// The line of `key` (`"a.b"` or `"a.b[i]"`) in `text`, if it is there.
+/// The line of `key` (`"a.b"`, `"a.b[i]"`, or any path of names and indices such as
+/// `"obstacles[1].normal[2]"`) in `text`, if it is there.
 pub(super) fn line_of_key(text: &str, key: &str) -> Option<usize> {
     let root = DeTable::parse(text).ok()?;
-    let (path, index) = match key.split_once('[') {
-        Some((p, rest)) => (p, rest.trim_end_matches(']').parse::<usize>().ok()),
-        None => (key, None),
-    };
-    let mut parts = path.split('.');
-    let first = parts.next()?;
-    let mut cur: &Spanned<DeValue> = root.get_ref().get(first)?;
-    for p in parts {
-        cur = cur.get_ref().as_table()?.get(p)?;
+    let mut cur: Option<&Spanned<DeValue>> = None;
+    for part in key.split('.') {
+        let (name, indices) = match part.split_once('[') {
+            Some((n, rest)) => (n, Some(rest)),
+            None => (part, None),
+        };
+        let table = match cur {
+            None => root.get_ref(),
+            Some(v) => v.get_ref().as_table()?,
+        };
+        let mut v = table.get(name)?;
+        if let Some(rest) = indices {
+            for i in rest.split('[') {
+                let i = i.trim_end_matches(']').parse::<usize>().ok()?;
+                v = v.get_ref().as_array()?.get(i)?;
+            }
+        }
+        cur = Some(v);
     }
-    if let Some(i) = index {
-        cur = cur.get_ref().as_array()?.get(i)?;
-    }
-    Some(line_of(text, cur.span().start))
+    Some(line_of(text, cur?.span().start))
 }
 
 /// The dotted key whose entry holds byte `offset` (the deepest one).

@@ -1,5 +1,6 @@
 //! The raw tables of a config file, as serde reads them (`deny_unknown_fields`).
 
+use super::collision::{RawCollision, RawObstacle};
 use super::robot::RobotSpec;
 use crate::resolver::{HoldTheta2, Integrator, Method};
 use crate::robot::Robot;
@@ -109,6 +110,9 @@ pub struct RawConstraints {
     pub max_tcp_speed: Option<f64>,
     /// rad/s, the TCP's angular speed (`timing = "time_optimal"` only).
     pub max_tcp_angular_speed: Option<f64>,
+    /// mm: the least clearance of every sample (to the obstacles and between the arm's
+    /// non-adjacent links); turns the collision check on (default 0 with obstacles).
+    pub min_clearance: Option<f64>,
 }
 
 /// `[resolver]`.
@@ -217,6 +221,12 @@ pub struct RawConfig {
     /// `[output]`.
     #[serde(default)]
     pub output: RawOutput,
+    /// `[[obstacles]]`: one table per obstacle (world frame, mm).
+    #[serde(default)]
+    pub obstacles: Vec<RawObstacle>,
+    /// `[collision]`: the self-collision check.
+    #[serde(default)]
+    pub collision: RawCollision,
     /// The text parsed, to give errors their line.
     #[serde(skip)]
     pub(super) text: Option<String>,

@@ -104,6 +104,10 @@ pub struct RobotSpec {
     /// the robot's true chain (the ideal chain of the other fields, or `[robot.chain]`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub calibration: Option<CalibrationSpec>,
+    /// The radii of the link capsules O-S, S-A, A-E, E-W, W-TCP, mm (default 2 each,
+    /// [`crate::collision::LinkRadii::DEFAULT`]); read by the collision check only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link_radii: Option<Vec<f64>>,
 }
 
 /// An error under `key` (its line is added by the caller that has the text).
@@ -277,6 +281,7 @@ impl RobotSpec {
             limits,
             chain: None,
             calibration: None,
+            link_radii: None,
         }
     }
 }

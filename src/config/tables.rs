@@ -186,6 +186,8 @@ pub fn tables() -> Vec<(&'static str, &'static [&'static str])> {
         ("dp", fields_of::<RawDp>()),
         ("qp", fields_of::<RawQp>()),
         ("output", fields_of::<RawOutput>()),
+        ("obstacles", fields_of::<super::collision::RawObstacle>()),
+        ("collision", fields_of::<super::collision::RawCollision>()),
     ]
 }
 

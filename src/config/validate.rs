@@ -67,6 +67,10 @@ pub struct Plan {
     pub time_optimal: Option<RetimeSettings>,
     /// Outputs.
     pub output: OutputSettings,
+    /// The collision check (`[[obstacles]]`, `[robot] link_radii`, `[collision]`,
+    /// `constraints.min_clearance`), when obstacles or a minimum clearance are given;
+    /// `None` otherwise (nothing is computed and no output changes).
+    pub collision: Option<crate::resolver::ClearanceSettings>,
 }
 
 impl RawConfig {
@@ -172,6 +176,7 @@ impl RawConfig {
             (max_joint_speed, max_joint_acceleration)
         };
         let settings = self.resolver_settings(resolver_limits)?;
+        let collision = self.clearance_settings()?;
         let o = self.output;
         let output = OutputSettings {
             dir: PathBuf::from(o.dir.unwrap_or_else(|| "out".into())),
@@ -191,6 +196,7 @@ impl RawConfig {
             settings,
             time_optimal,
             output,
+            collision,
         })
     }
 

@@ -45,6 +45,7 @@ pub fn heatmap(res: &Resolution, samples: &[Sample], title: &str) -> Option<Heat
             Cell::Infeasible => CellKind::Infeasible,
             Cell::JointLimit => CellKind::JointLimit,
             Cell::NearSingular | Cell::LowManipulability => CellKind::Excluded,
+            Cell::Collision => CellKind::Collision,
         })
         .collect();
     let mut singular = Vec::new();

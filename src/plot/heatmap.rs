@@ -33,6 +33,8 @@ pub enum CellKind {
     JointLimit,
     /// Excluded by the resolver near a predicted singular φ or below the minimum ω.
     Excluded,
+    /// Excluded by the collision check: closer than the minimum clearance (drawn purple).
+    Collision,
 }
 
 /// A φ–ω heatmap with overlays.
@@ -60,6 +62,7 @@ pub struct HeatMap {
 
 const INFEASIBLE: RGBColor = RGBColor(235, 235, 235);
 const EXCLUDED: RGBColor = RGBColor(150, 150, 150);
+const COLLISION: RGBColor = RGBColor(150, 90, 190);
 const HATCH_LINE: RGBColor = RGBColor(70, 70, 70);
 const HATCH_FILL: RGBColor = RGBColor(205, 205, 205);
 /// Period of the joint-limit hatching (lines x + y ≡ 0 mod this, 3 px wide), px.
@@ -169,10 +172,10 @@ impl HeatMap {
     }
 
     /// The legend entries (all cell kinds, whether present or not, so every heatmap has
-    /// the same key).
+    /// the same key; the collision cells' only on a map that has them).
     #[must_use]
     pub fn legend_entries(&self) -> Vec<Entry> {
-        vec![
+        let mut entries = vec![
             Entry::new(
                 "chosen φ(t)",
                 Glyph::Line {
@@ -205,7 +208,14 @@ impl HeatMap {
                 },
             ),
             Entry::new("excluded: singular margin / min ω", Glyph::Swatch(EXCLUDED)),
-        ]
+        ];
+        if self.kinds.contains(&CellKind::Collision) {
+            entries.push(Entry::new(
+                "excluded: collision (below min clearance)",
+                Glyph::Swatch(COLLISION),
+            ));
+        }
+        entries
     }
 
     fn check(&self) -> Result<(usize, usize), String> {
@@ -270,6 +280,7 @@ impl HeatMap {
                                     HATCH_FILL
                                 }
                             }
+                            CellKind::Collision => COLLISION,
                             _ => EXCLUDED,
                         }
                     };

@@ -4,6 +4,7 @@
 //! does not depend on the thread count.
 
 use super::ResolverSettings;
+use crate::collision::Pair;
 use crate::arm::Arm;
 use crate::error::kinematics::KinematicsError;
 use crate::ik::{Branch, IkProblem, IkSolution, PhiBatch};
@@ -28,6 +29,9 @@ pub enum Cell {
     NearSingular,
     /// ω below the configured minimum.
     LowManipulability,
+    /// Closer than the minimum clearance to an obstacle or to the arm itself (the pair:
+    /// [`CandidateGrid::collision`]).
+    Collision,
 }
 
 impl Cell {
@@ -40,6 +44,7 @@ impl Cell {
             Cell::JointLimit => "joint limits",
             Cell::NearSingular => "within the singular margin",
             Cell::LowManipulability => "below the minimum manipulability",
+            Cell::Collision => "in collision",
         }
     }
 }
@@ -73,6 +78,9 @@ pub struct CandidateGrid {
     pub(crate) problems: Vec<IkProblem>,
     /// Per row, its admissible ω at a glance (kept in step with `cells` by every change).
     pub(crate) row_stats: Vec<RowStats>,
+    /// Per cell, the closest pair and its clearance (mm) where the cell is
+    /// [`Cell::Collision`]; empty when no clearance was checked.
+    pub(crate) collisions: Vec<Option<(Pair, f64)>>,
 }
 
 /// The admissible ω of one row at a glance: computed while the row is in cache, so that
@@ -157,6 +165,16 @@ impl CandidateGrid {
     #[must_use]
     pub fn idx(&self, i: usize, k: usize) -> usize {
         i * self.phis.len() + k
+    }
+    /// The closest pair and its clearance (mm) of a [`Cell::Collision`] cell (i, k);
+    /// `None` for any other cell.
+    #[must_use]
+    pub fn collision(&self, i: usize, k: usize) -> Option<(Pair, f64)> {
+        if i < self.rows && k < self.phis.len() {
+            self.collisions.get(self.idx(i, k)).copied().flatten()
+        } else {
+            None
+        }
     }
     /// Whether cell (i, k) is admissible (false outside the grid).
     #[must_use]
@@ -494,6 +512,7 @@ pub fn evaluate(
         singular: singular.to_vec(),
         problems: problems.to_vec(),
         row_stats,
+        collisions: Vec::new(),
     }
 }
 
@@ -503,14 +522,15 @@ pub fn check_every_row_admissible(grid: &CandidateGrid, samples: &[Sample]) -> R
         if (0..grid.cols()).any(|k| grid.admissible(i, k)) {
             continue;
         }
-        const CELLS: [Cell; 5] = [
+        const CELLS: [Cell; 6] = [
             Cell::Admissible,
             Cell::Infeasible,
             Cell::JointLimit,
             Cell::NearSingular,
             Cell::LowManipulability,
+            Cell::Collision,
         ];
-        let mut counts = [0usize; 5];
+        let mut counts = [0usize; 6];
         for k in 0..grid.cols() {
             counts[grid.cells[grid.idx(i, k)] as usize] += 1;
         }

@@ -4,6 +4,7 @@
 //! (`crate::Error::Setting`), the plan layer with their files.
 
 use super::SettingField;
+use crate::collision::{CollisionError, Pair};
 use crate::error::kinematics::KinematicsError;
 use crate::ik::Branch;
 use crate::robot::RobotError;
@@ -172,6 +173,69 @@ pub enum ResolveError {
         t: f64,
         /// What the robot reported.
         source: Box<RobotError>,
+    },
+    /// The collision geometry refused (a robot whose link capsules it cannot place, a
+    /// pair it has no distance for).
+    #[error("collision: {0}")]
+    Collision(#[from] CollisionError),
+    /// Every candidate φ of sample `index` that passed the other checks is closer than
+    /// the minimum clearance; `pair` blocks the best of them (the largest clearance,
+    /// `clearance` mm). At sample 0 this is [`ResolveError::StartInCollision`].
+    #[error("no collision-free phi at sample {index} (t = {t:.6} s): the best candidate has clearance {clearance:.4} mm < {min} mm, blocked by {pair}")]
+    NoCollisionFreePhi {
+        /// Sample index.
+        index: usize,
+        /// Its time, s.
+        t: f64,
+        /// The pair of the best candidate.
+        pair: Pair,
+        /// The best candidate's clearance, mm.
+        clearance: f64,
+        /// The minimum clearance, mm.
+        min: f64,
+    },
+    /// The start pose (sample 0) is in collision at every φ that passed the other checks.
+    #[error("the start pose (t = {t:.6} s) is in collision at every phi: the best candidate has clearance {clearance:.4} mm < {min} mm, blocked by {pair}")]
+    StartInCollision {
+        /// Its time, s.
+        t: f64,
+        /// The pair of the best candidate.
+        pair: Pair,
+        /// The best candidate's clearance, mm.
+        clearance: f64,
+        /// The minimum clearance, mm.
+        min: f64,
+    },
+    /// A pair that no φ moves (the base column O-S or the tool W-TCP against an obstacle,
+    /// or against each other) is closer than the minimum clearance at sample `index`: the
+    /// path of the TCP (or the base) itself is blocked, whatever φ.
+    #[error("sample {index} (t = {t:.6} s): {pair} has clearance {clearance:.4} mm < {min} mm, and no phi moves it (the tool path or the base itself is blocked)")]
+    PathBlocked {
+        /// Sample index.
+        index: usize,
+        /// Its time, s.
+        t: f64,
+        /// The pair.
+        pair: Pair,
+        /// Its clearance, mm.
+        clearance: f64,
+        /// The minimum clearance, mm.
+        min: f64,
+    },
+    /// A resolved sample's clearance, recomputed from its joints independently of the
+    /// optimiser, is below the minimum.
+    #[error("clearance check failed at sample {index} (t = {t:.6} s): {pair} at {clearance:.6} mm < {min} mm")]
+    Clearance {
+        /// Sample index.
+        index: usize,
+        /// Its time, s.
+        t: f64,
+        /// The closest pair.
+        pair: Pair,
+        /// Its clearance, mm.
+        clearance: f64,
+        /// The minimum clearance, mm.
+        min: f64,
     },
     /// The joint derivatives refused (their samples, their time laws).
     #[error("joint trajectory: {0}")]

@@ -50,6 +50,8 @@ pub enum SettingField {
     WeightTheta2Hold,
     /// `Weights::smoothness`.
     WeightSmoothness,
+    /// `ClearanceSettings::min_clearance`.
+    MinClearance,
 }
 
 impl SettingField {
@@ -80,6 +82,7 @@ impl SettingField {
             SettingField::JointWeights => "Weights::joint_weights",
             SettingField::WeightTheta2Hold => "Weights::theta2_hold",
             SettingField::WeightSmoothness => "Weights::smoothness",
+            SettingField::MinClearance => "ClearanceSettings::min_clearance",
         }
     }
 }

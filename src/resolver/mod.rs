@@ -26,6 +26,7 @@ pub mod candidates;
 mod cases;
 #[cfg(test)]
 mod checks;
+mod clearance;
 mod context;
 pub mod cost;
 pub mod dp;
@@ -46,12 +47,13 @@ pub use branches::{
     FeasibleBranch,
 };
 pub use candidates::{CandidateGrid, Cell};
+pub use clearance::ClearanceSettings;
 pub use cost::{CostTerms, Weights};
 pub use error::{RateKind, ResolveError};
 pub use field::SettingField;
 pub use online::{OnlineReport, OnlineSettings};
 pub use qp::QpReport;
-pub use robot::{model_resolution, resolve, wrist_sample};
+pub use robot::{model_resolution, resolve, resolve_with, wrist_sample};
 pub use robot_online::RobotOnlineResolver;
 pub use settings::{
     BranchChoice, HoldTheta2, Method, QpSettings, ResolverSettings, ResolverSettingsBuilder,
@@ -183,6 +185,10 @@ pub struct Resolution {
     pub timings: Timings,
     /// What the method did.
     pub report: MethodReport,
+    /// With a collision check ([`resolve_with`]): every sample's clearance, recomputed
+    /// from its joints after the resolution (the least over the checked pairs, with the
+    /// pair and witness points); `None` without one.
+    pub clearance: Option<Vec<crate::collision::Clearance>>,
 }
 
 impl Resolution {
@@ -269,6 +275,18 @@ pub fn resolve_model(
     settings: &ResolverSettings,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Resolution> {
+    resolve_model_with(arm, samples, settings, None, progress)
+}
+
+/// [`resolve_model`], the position method's grid without the candidates closer than the
+/// minimum clearance of `collision` (when given).
+pub(crate) fn resolve_model_with(
+    arm: &Arm,
+    samples: &[Sample],
+    settings: &ResolverSettings,
+    collision: Option<clearance::GridClearance>,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Resolution> {
     if samples.len() < 2 {
         return Err(TrajectoryError::TooFewSamples { got: samples.len() }.into());
     }
@@ -309,8 +327,8 @@ pub fn resolve_model(
     }
     let limited =
         settings.qp.max_joint_speed.is_some() || settings.qp.max_joint_acceleration.is_some();
-    match position::resolve_position(arm, samples, settings, progress) {
-        Err(e) if limited => position::limit_diagnosis(arm, samples, settings, e),
+    match position::resolve_position(arm, samples, settings, collision, progress) {
+        Err(e) if limited => position::limit_diagnosis(arm, samples, settings, collision, e),
         r => r,
     }
 }
@@ -345,5 +363,6 @@ fn resolve_online(
         verification,
         timings,
         report: MethodReport::Online(report),
+        clearance: None,
     })
 }

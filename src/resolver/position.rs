@@ -4,6 +4,7 @@
 //! the diagnosis by the unlimited run.
 
 use super::branches;
+use super::clearance::GridClearance;
 use super::context::Context;
 use super::{
     candidates, dp, qp, verify, BranchChoice, BranchOutcome, BranchReport, BranchSelection,
@@ -54,11 +55,20 @@ pub(super) fn resolve_position(
     arm: &Arm,
     samples: &[Sample],
     settings: &ResolverSettings,
+    collision: Option<GridClearance>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Resolution> {
     let mut timings = Timings::default();
     let branches = settings.branch.branches(arm);
-    let grids = candidate_grids(arm, samples, settings, &branches, progress, &mut timings)?;
+    let grids = candidate_grids(
+        arm,
+        samples,
+        settings,
+        &branches,
+        collision,
+        progress,
+        &mut timings,
+    )?;
     let omega_ref = grids
         .iter()
         .filter_map(|(_, g)| g.as_ref().ok())
@@ -77,12 +87,14 @@ pub(super) fn resolve_position(
 }
 
 /// The IK problems and singular sets of the samples, then the candidate grid of each
-/// branch (a grid with a row of no admissible cell fails its branch).
+/// branch (a grid with a row of no admissible cell fails its branch); with a collision
+/// check, without the cells closer than its minimum clearance.
 fn candidate_grids(
     arm: &Arm,
     samples: &[Sample],
     settings: &ResolverSettings,
     branches: &[Branch],
+    collision: Option<GridClearance>,
     progress: &(dyn Fn() + Sync),
     timings: &mut Timings,
 ) -> Result<PerBranch<CandidateGrid>> {
@@ -96,8 +108,13 @@ fn candidate_grids(
     let grids = branches
         .iter()
         .map(|&b| {
-            let g = candidates::evaluate(arm, samples, &problems, &singular, settings, b, progress);
-            let ok = candidates::check_every_row_admissible(&g, samples);
+            let mut g =
+                candidates::evaluate(arm, samples, &problems, &singular, settings, b, progress);
+            let ok = match &collision {
+                Some(c) => g.exclude_collisions(c, samples),
+                None => Ok(()),
+            }
+            .and_then(|()| candidates::check_every_row_admissible(&g, samples));
             (b, ok.map(|()| g).map_err(|e| (BranchStage::Candidates, e)))
         })
         .collect();
@@ -257,6 +274,7 @@ fn choose(
             branches: reports,
             selection,
         })),
+        clearance: None,
     })
 }
 
@@ -270,6 +288,7 @@ pub(super) fn limit_diagnosis(
     arm: &Arm,
     samples: &[Sample],
     settings: &ResolverSettings,
+    collision: Option<GridClearance>,
     with_limit: ResolveError,
 ) -> Result<Resolution> {
     let Ok(free) = settings.modified(|s| {
@@ -278,7 +297,7 @@ pub(super) fn limit_diagnosis(
     }) else {
         return Err(with_limit);
     };
-    let Ok(res) = resolve_position(arm, samples, &free, &|| {}) else {
+    let Ok(res) = resolve_position(arm, samples, &free, collision, &|| {}) else {
         return Err(with_limit);
     };
     // Speed: (needed / allowed, joint, sample, needed)

@@ -19,7 +19,8 @@
 //! tracking errors are the resolver's (at W = the TCP); otherwise they are recomputed at
 //! the TCP in the world.
 
-use super::{resolve_model, MethodReport, Resolution, ResolvedSample, ResolverSettings};
+use super::clearance::{ClearanceSettings, GridClearance};
+use super::{resolve_model_with, MethodReport, Resolution, ResolvedSample, ResolverSettings};
 use crate::error::kinematics::KinematicsError;
 use crate::joints::{continue_from, Joints};
 use crate::resolver::error::Result;
@@ -70,13 +71,54 @@ pub fn resolve(
     settings: &ResolverSettings,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Resolution> {
+    resolve_with(robot, samples, settings, None, progress)
+}
+
+/// [`resolve`] with a collision check (when `collision` is given): the position method's
+/// candidates closer than the minimum clearance are excluded from its grid (the first
+/// sample with none left is an error naming the blocking pair), and every resolved
+/// sample's clearance is recomputed from the robot's joints and checked
+/// ([`Resolution::clearance`]; a sample below the minimum is
+/// [`ResolveError::Clearance`](super::ResolveError::Clearance)). The velocity and online
+/// methods do not avoid obstacles: their result is checked the same way.
+///
+/// ```
+/// use nalgebra::Vector3;
+/// use redres::collision::{LinkRadii, Obstacle, Scene, Shape};
+/// use redres::resolver::{self, ClearanceSettings, ResolverSettings};
+/// use redres::robot::Robot;
+/// use redres::trajectory::{PathKind, Trajectory, Waypoint};
+/// let w = |t, x| Waypoint { t, pose: [x, 10.0, 10.0, 0.6, 0.4, 1.2] };
+/// let samples = Trajectory::new(PathKind::Linear, &[w(0.0, 30.0), w(10.0, 32.0)])
+///     .unwrap()
+///     .sample(11)
+///     .unwrap();
+/// let table = Obstacle::new(Shape::HalfSpace {
+///     point: Vector3::new(0.0, 0.0, -40.0),
+///     normal: Vector3::z(),
+/// })
+/// .unwrap();
+/// let check = ClearanceSettings::new(Scene::new(LinkRadii::DEFAULT, vec![table]), 1.0).unwrap();
+/// let settings = ResolverSettings::builder().grid(360).build().unwrap();
+/// let res = resolver::resolve_with(&Robot::paper(), &samples, &settings, Some(&check), &|| {})
+///     .unwrap();
+/// assert!(res.clearance.unwrap().iter().all(|c| c.distance >= 1.0));
+/// ```
+pub fn resolve_with(
+    robot: &Robot,
+    samples: &[Sample],
+    settings: &ResolverSettings,
+    collision: Option<&ClearanceSettings>,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Resolution> {
     let frames_identity = robot.frames_are_identity();
     let wrist: Cow<[Sample]> = if frames_identity {
         Cow::Borrowed(samples)
     } else {
         Cow::Owned(samples.iter().map(|s| wrist_sample(robot, s)).collect())
     };
-    let mut res = resolve_model(&robot.model_arm(), &wrist, settings, progress)?;
+    let grid_check = collision.map(|settings| GridClearance { robot, settings });
+    let mut res = resolve_model_with(&robot.model_arm(), &wrist, settings, grid_check, progress)?;
     let mut user: Vec<Joints> = res
         .samples
         .iter()
@@ -106,6 +148,9 @@ pub fn resolve(
     }
     if robot.is_calibrated() {
         super::polish::verify(&mut res, nominal_omega_sum)?;
+    }
+    if let Some(c) = collision {
+        super::clearance::verify(robot, c, &mut res)?;
     }
     Ok(res)
 }

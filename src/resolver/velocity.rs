@@ -411,5 +411,6 @@ pub fn resolve(
         verification,
         timings,
         report: MethodReport::Velocity(report),
+        clearance: None,
     })
 }

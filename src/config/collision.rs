@@ -1,0 +1,270 @@
+//! `[robot] link_radii`, `[[obstacles]]`, `[collision]` and `[constraints] min_clearance`:
+//! the collision check of a plan ([`ClearanceSettings`]), every error under its key and line.
+//!
+//! ```toml
+//! [robot]
+//! link_radii = [2, 2, 2, 2, 2]   # mm: O-S, S-A, A-E, E-W, W-TCP (default 2 each)
+//!
+//! [[obstacles]]                  # world frame, mm
+//! shape = "sphere"
+//! center = [30, 0, 20]
+//! radius = 5
+//!
+//! [[obstacles]]
+//! shape = "box"                  # or "capsule"/"cylinder" (a, b, radius), "half_space" (point, normal)
+//! center = [0, 40, 0]
+//! half_extents = [10, 5, 5]
+//! rpy = [0, 0, 0.3]              # rad, optional (default 0)
+//!
+//! [collision]
+//! ignore_pairs = [["O-S", "E-W"]]  # self-collision pairs not checked
+//! # self_collision = true          # false: no self-collision check at all
+//!
+//! [constraints]
+//! min_clearance = 1.0            # mm (default 0 when obstacles are given)
+//! ```
+//!
+//! The check is on when `[[obstacles]]` or `min_clearance` is given; otherwise nothing is
+//! computed and no output changes.
+
+use super::cfg;
+use super::raw::RawConfig;
+use crate::collision::{CollisionError, Link, LinkRadii, Obstacle, Scene, Shape};
+use crate::error::{Error, Result};
+use crate::resolver::ClearanceSettings;
+use nalgebra::Vector3;
+use serde::Deserialize;
+
+/// One `[[obstacles]]` table, as read: `shape` and the keys of that shape.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawObstacle {
+    /// `"sphere"`, `"box"`, `"capsule"`, `"cylinder"` or `"half_space"` (required).
+    pub shape: Option<String>,
+    /// Sphere, box: the centre, 3 numbers, mm.
+    pub center: Option<Vec<f64>>,
+    /// Sphere, capsule, cylinder: mm.
+    pub radius: Option<f64>,
+    /// Box: half its edge lengths, 3 numbers ≥ 0, mm.
+    pub half_extents: Option<Vec<f64>>,
+    /// Box: roll, pitch, yaw of its axes, rad (default 0).
+    pub rpy: Option<Vec<f64>>,
+    /// Capsule, cylinder: one end of the axis, mm.
+    pub a: Option<Vec<f64>>,
+    /// Capsule, cylinder: the other end, mm.
+    pub b: Option<Vec<f64>>,
+    /// Half-space: a point of its boundary plane, mm.
+    pub point: Option<Vec<f64>>,
+    /// Half-space: the outward normal (into free space), any length > 0.
+    pub normal: Option<Vec<f64>>,
+}
+
+/// `[collision]`: the self-collision check.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawCollision {
+    /// Pairs of links (`"O-S"`, `"S-A"`, `"A-E"`, `"E-W"`, `"W-TCP"`) whose self-collision
+    /// is not checked; only non-adjacent pairs are ever checked.
+    pub ignore_pairs: Option<Vec<Vec<String>>>,
+    /// `false`: no self-collision check (default `true`).
+    pub self_collision: Option<bool>,
+}
+
+/// The keys each shape takes (besides `shape`), required unless marked optional.
+fn keys_of(shape: &str) -> Option<&'static [&'static str]> {
+    Some(match shape {
+        "sphere" => &["center", "radius"],
+        "box" => &["center", "half_extents", "rpy"],
+        "capsule" | "cylinder" => &["a", "b", "radius"],
+        "half_space" => &["point", "normal"],
+        _ => return None,
+    })
+}
+
+impl RawObstacle {
+    /// The keys given, by name.
+    fn given(&self) -> Vec<&'static str> {
+        let mut out = Vec::new();
+        let v = |b: bool, k: &'static str, out: &mut Vec<&'static str>| {
+            if b {
+                out.push(k);
+            }
+        };
+        v(self.center.is_some(), "center", &mut out);
+        v(self.radius.is_some(), "radius", &mut out);
+        v(self.half_extents.is_some(), "half_extents", &mut out);
+        v(self.rpy.is_some(), "rpy", &mut out);
+        v(self.a.is_some(), "a", &mut out);
+        v(self.b.is_some(), "b", &mut out);
+        v(self.point.is_some(), "point", &mut out);
+        v(self.normal.is_some(), "normal", &mut out);
+        out
+    }
+
+    /// The checked obstacle; errors name `obstacles[i].<key>`.
+    fn obstacle(&self, i: usize) -> Result<Obstacle> {
+        let key = |k: &str| format!("obstacles[{i}].{k}");
+        let Some(shape) = self.shape.as_deref() else {
+            return Err(cfg(
+                format!("obstacles[{i}]"),
+                "missing `shape`: sphere | box | capsule | cylinder | half_space",
+            ));
+        };
+        let Some(allowed) = keys_of(shape) else {
+            return Err(cfg(
+                key("shape"),
+                format!(
+                    "unknown shape \"{shape}\": sphere | box | capsule | cylinder | half_space"
+                ),
+            ));
+        };
+        if let Some(k) = self.given().into_iter().find(|k| !allowed.contains(k)) {
+            return Err(cfg(
+                key(k),
+                format!("not a key of a {shape} (it takes {})", allowed.join(", ")),
+            ));
+        }
+        let vec3 = |k: &str, v: &Option<Vec<f64>>| -> Result<Vector3<f64>> {
+            match v {
+                None => Err(cfg(
+                    format!("obstacles[{i}]"),
+                    format!("a {shape} needs `{k}`"),
+                )),
+                Some(v) if v.len() == 3 => Ok(Vector3::new(v[0], v[1], v[2])),
+                Some(v) => Err(cfg(key(k), format!("expected 3 numbers, got {}", v.len()))),
+            }
+        };
+        let radius = || {
+            self.radius
+                .ok_or_else(|| cfg(format!("obstacles[{i}]"), format!("a {shape} needs `radius`")))
+        };
+        let s = match shape {
+            "sphere" => Shape::Sphere {
+                center: vec3("center", &self.center)?,
+                radius: radius()?,
+            },
+            "box" => {
+                let rpy = match &self.rpy {
+                    None => [0.0; 3],
+                    Some(_) => vec3("rpy", &self.rpy)?.into(),
+                };
+                Shape::Box {
+                    center: vec3("center", &self.center)?,
+                    half_extents: vec3("half_extents", &self.half_extents)?,
+                    rpy,
+                }
+            }
+            "capsule" => Shape::Capsule {
+                a: vec3("a", &self.a)?,
+                b: vec3("b", &self.b)?,
+                radius: radius()?,
+            },
+            "cylinder" => Shape::Cylinder {
+                a: vec3("a", &self.a)?,
+                b: vec3("b", &self.b)?,
+                radius: radius()?,
+            },
+            _ => Shape::HalfSpace {
+                point: vec3("point", &self.point)?,
+                normal: vec3("normal", &self.normal)?,
+            },
+        };
+        Obstacle::new(s).map_err(|e| obstacle_error(i, e))
+    }
+}
+
+/// A shape's error under its `obstacles[i].*` key.
+fn obstacle_error(i: usize, e: CollisionError) -> Error {
+    let key = match &e {
+        CollisionError::NotFinite { field, index, .. } => format!("{field}[{index}]"),
+        CollisionError::Radius { .. } => "radius".into(),
+        CollisionError::HalfExtent { axis, .. } => format!("half_extents[{axis}]"),
+        CollisionError::ZeroNormal => "normal".into(),
+        CollisionError::ZeroAxis => "b".into(),
+        _ => String::new(),
+    };
+    let key = if key.is_empty() {
+        format!("obstacles[{i}]")
+    } else {
+        format!("obstacles[{i}].{key}")
+    };
+    cfg(key, e.to_string())
+}
+
+/// A link by its name (`O-S`, …).
+fn link_named(name: &str) -> Option<Link> {
+    Link::ALL.into_iter().find(|l| l.name() == name)
+}
+
+impl RawConfig {
+    /// The collision check, when `[[obstacles]]` or `constraints.min_clearance` is given.
+    pub(super) fn clearance_settings(&self) -> Result<Option<ClearanceSettings>> {
+        let radii = match &self.robot.link_radii {
+            None => LinkRadii::DEFAULT,
+            Some(v) => {
+                let r: [f64; 5] = v.as_slice().try_into().map_err(|_| {
+                    cfg(
+                        "robot.link_radii",
+                        format!(
+                            "expected 5 numbers (O-S, S-A, A-E, E-W, W-TCP, mm), got {}",
+                            v.len()
+                        ),
+                    )
+                })?;
+                LinkRadii::try_new(r).map_err(|e| match e {
+                    CollisionError::LinkRadius { link, .. } => {
+                        cfg(format!("robot.link_radii[{}]", link.index()), e.to_string())
+                    }
+                    other => cfg("robot.link_radii", other.to_string()),
+                })?
+            }
+        };
+        let obstacles = self
+            .obstacles
+            .iter()
+            .enumerate()
+            .map(|(i, o)| o.obstacle(i))
+            .collect::<Result<Vec<_>>>()?;
+        let min = self.constraints.min_clearance;
+        if obstacles.is_empty() && min.is_none() {
+            return Ok(None);
+        }
+        let mut scene = Scene::new(radii, obstacles);
+        let c = &self.collision;
+        if c.self_collision == Some(false) {
+            scene = scene.without_self_collision();
+        }
+        let mut ignore = Vec::new();
+        for (k, pair) in c.ignore_pairs.iter().flatten().enumerate() {
+            let key = format!("collision.ignore_pairs[{k}]");
+            let names = || {
+                format!(
+                    "expected two link names (O-S, S-A, A-E, E-W, W-TCP), got {:?}",
+                    pair
+                )
+            };
+            let [a, b] = pair.as_slice() else {
+                return Err(cfg(key, names()));
+            };
+            let (Some(a), Some(b)) = (link_named(a), link_named(b)) else {
+                return Err(cfg(key, names()));
+            };
+            if a.adjacent_or_same(b) {
+                return Err(cfg(key, CollisionError::NotChecked { a, b }.to_string()));
+            }
+            ignore.push((a, b));
+        }
+        scene = scene
+            .ignoring(&ignore)
+            .map_err(|e| cfg("collision.ignore_pairs", e.to_string()))?;
+        let min = min.unwrap_or(0.0);
+        ClearanceSettings::new(scene, min)
+            .map(Some)
+            .map_err(|e| match e {
+                crate::resolver::ResolveError::InvalidSetting { value, expected, .. } => {
+                    super::setting("constraints.min_clearance", value, &expected)
+                }
+                other => cfg("constraints.min_clearance", other.to_string()),
+            })
+    }
+}

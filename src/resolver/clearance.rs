@@ -1,0 +1,267 @@
+//! Collision-aware resolution: the candidates closer than the minimum clearance are
+//! excluded from the grid ([`Cell::Collision`], with the pair), and every resolved sample's
+//! clearance is recomputed from its joints, independently of the optimiser, and checked.
+//!
+//! Nothing here runs unless a [`ClearanceSettings`] is given
+//! ([`super::resolve_with`]): an obstacle-free plan costs nothing extra.
+//!
+//! The base column O–S and the tool W–TCP do not move with φ (S is on the joint-1 axis,
+//! W and the TCP are fixed by the pose): their pairs are checked once per sample, and one
+//! below the minimum is [`ResolveError::PathBlocked`] (no φ can avoid it).
+
+use super::candidates::{CandidateGrid, Cell, RowStats};
+use super::{Resolution, SettingField};
+use crate::collision::{Clearance, CollisionError, Link, Pair, Scene, Skeleton};
+use crate::joints::Joints;
+use crate::resolver::error::{ResolveError, Result};
+use crate::robot::Robot;
+use crate::trajectory::Sample;
+use rayon::prelude::*;
+
+/// What a collision-aware run checks: the scene (link radii, obstacles, self-collision
+/// pairs) and the least clearance every sample keeps, mm.
+///
+/// ```
+/// use redres::collision::{LinkRadii, Scene};
+/// use redres::resolver::ClearanceSettings;
+/// let s = ClearanceSettings::new(Scene::new(LinkRadii::DEFAULT, vec![]), 1.0).unwrap();
+/// assert_eq!(s.min_clearance(), 1.0);
+/// assert!(ClearanceSettings::new(Scene::new(LinkRadii::DEFAULT, vec![]), f64::NAN).is_err());
+/// ```
+#[derive(Debug, Clone)]
+pub struct ClearanceSettings {
+    scene: Scene,
+    min_clearance: f64,
+}
+
+impl ClearanceSettings {
+    /// Checked: `min_clearance` finite and ≥ 0 mm, and the scene checks at least one pair.
+    pub fn new(scene: Scene, min_clearance: f64) -> Result<Self> {
+        if !(min_clearance.is_finite() && min_clearance >= 0.0) {
+            return Err(ResolveError::InvalidSetting {
+                field: SettingField::MinClearance,
+                index: None,
+                value: min_clearance,
+                expected: "must be finite and >= 0 mm".into(),
+            });
+        }
+        if scene.pairs().is_empty() {
+            return Err(ResolveError::Unsupported {
+                what: "a minimum clearance",
+                reason: "the scene checks no pair (no obstacle and no self-collision pair)",
+            });
+        }
+        Ok(ClearanceSettings {
+            scene,
+            min_clearance,
+        })
+    }
+
+    /// The scene.
+    #[must_use]
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The least clearance every sample keeps, mm.
+    #[must_use]
+    pub fn min_clearance(&self) -> f64 {
+        self.min_clearance
+    }
+}
+
+/// The clearance of the model's candidates: the robot places them in the world.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct GridClearance<'a> {
+    pub(crate) robot: &'a Robot,
+    pub(crate) settings: &'a ClearanceSettings,
+}
+
+/// What one row's check found.
+enum RowCheck {
+    /// At least one candidate is clear (or none passed the other checks).
+    Fine,
+    /// A pair no φ moves is too close.
+    Blocked(Pair, f64),
+    /// Every candidate that passed the other checks is too close; the best one's pair.
+    AllBlocked(Pair, f64),
+}
+
+impl GridClearance<'_> {
+    /// The skeleton of the model's joints `q` (the robot's joints `to_user(q)`).
+    fn skeleton(&self, q: &[f64; 7]) -> std::result::Result<Skeleton, CollisionError> {
+        Skeleton::of(self.robot, &self.robot.to_user(&Joints::new_unchecked(*q)))
+    }
+
+    /// The closest of the pairs that no φ moves, at this skeleton.
+    fn fixed(&self, s: &Skeleton) -> std::result::Result<Option<Clearance>, CollisionError> {
+        let scene = &self.settings.scene;
+        let mut pairs: Vec<Pair> = Vec::new();
+        for link in [Link::BaseShoulder, Link::WristTcp] {
+            pairs.extend((0..scene.obstacles().len()).map(|obstacle| Pair::Obstacle { link, obstacle }));
+        }
+        let fixed_self = (Link::BaseShoulder, Link::WristTcp);
+        if scene.self_pairs().contains(&fixed_self) {
+            pairs.push(Pair::SelfCollision {
+                a: fixed_self.0,
+                b: fixed_self.1,
+            });
+        }
+        let mut best: Option<Clearance> = None;
+        for p in pairs {
+            let c = scene.distance(s, p)?;
+            if best.is_none_or(|b| c.distance < b.distance) {
+                best = Some(c);
+            }
+        }
+        Ok(best)
+    }
+
+    /// Check one row: mark its admissible cells closer than the minimum as collisions.
+    fn row(
+        &self,
+        cells: &mut [Cell],
+        joints: &[[f64; 7]],
+        pairs: &mut [Option<(Pair, f64)>],
+    ) -> std::result::Result<RowCheck, CollisionError> {
+        let min = self.settings.min_clearance;
+        let Some(first) = cells.iter().position(|c| *c == Cell::Admissible) else {
+            return Ok(RowCheck::Fine);
+        };
+        if let Some(c) = self.fixed(&self.skeleton(&joints[first])?)? {
+            if c.distance < min {
+                return Ok(RowCheck::Blocked(c.pair, c.distance));
+            }
+        }
+        let mut free = false;
+        let mut best: Option<(Pair, f64)> = None;
+        for k in first..cells.len() {
+            if cells[k] != Cell::Admissible {
+                continue;
+            }
+            let Some(c) = self.settings.scene.clearance(&self.skeleton(&joints[k])?)? else {
+                free = true;
+                continue;
+            };
+            if c.distance >= min {
+                free = true;
+                continue;
+            }
+            cells[k] = Cell::Collision;
+            pairs[k] = Some((c.pair, c.distance));
+            if best.is_none_or(|b| c.distance > b.1) {
+                best = Some((c.pair, c.distance));
+            }
+        }
+        Ok(match (free, best) {
+            (false, Some((p, d))) => RowCheck::AllBlocked(p, d),
+            _ => RowCheck::Fine,
+        })
+    }
+}
+
+impl CandidateGrid {
+    /// Exclude the admissible cells closer than the minimum clearance as
+    /// [`Cell::Collision`] (rows in parallel, each written in place: the same cells for
+    /// any thread count). The first sample (in order) whose every remaining candidate is
+    /// blocked is an error naming the pair: [`ResolveError::PathBlocked`] for a pair no
+    /// φ moves, [`ResolveError::StartInCollision`] at sample 0,
+    /// [`ResolveError::NoCollisionFreePhi`] elsewhere.
+    pub(crate) fn exclude_collisions(
+        &mut self,
+        check: &GridClearance,
+        samples: &[Sample],
+    ) -> Result<()> {
+        let m = self.cols();
+        let mut pairs = vec![None; self.cells.len()];
+        let rows: Vec<std::result::Result<RowCheck, CollisionError>> = self
+            .cells
+            .par_chunks_mut(m)
+            .zip(self.joints.par_chunks(m))
+            .zip(pairs.par_chunks_mut(m))
+            .zip(self.omega.par_chunks(m))
+            .zip(self.row_stats.par_iter_mut())
+            .map(|((((cells, joints), pairs), omega), stats)| {
+                let r = check.row(cells, joints, pairs);
+                *stats = RowStats::of(cells, omega);
+                r
+            })
+            .collect();
+        self.collisions = pairs;
+        let min = check.settings.min_clearance;
+        for (index, r) in rows.into_iter().enumerate() {
+            let t = samples[index].t;
+            match r? {
+                RowCheck::Fine => {}
+                RowCheck::Blocked(pair, clearance) => {
+                    return Err(ResolveError::PathBlocked {
+                        index,
+                        t,
+                        pair,
+                        clearance,
+                        min,
+                    })
+                }
+                RowCheck::AllBlocked(pair, clearance) if index == 0 => {
+                    return Err(ResolveError::StartInCollision {
+                        t,
+                        pair,
+                        clearance,
+                        min,
+                    })
+                }
+                RowCheck::AllBlocked(pair, clearance) => {
+                    return Err(ResolveError::NoCollisionFreePhi {
+                        index,
+                        t,
+                        pair,
+                        clearance,
+                        min,
+                    })
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Recompute every resolved sample's clearance from its (the robot's) joints, by the
+/// scene alone (no grid, no optimiser), into [`Resolution::clearance`]; a sample below the
+/// minimum is [`ResolveError::Clearance`].
+pub(crate) fn verify(
+    robot: &Robot,
+    settings: &ClearanceSettings,
+    res: &mut Resolution,
+) -> Result<()> {
+    let per: Vec<std::result::Result<Option<Clearance>, CollisionError>> = res
+        .samples
+        .par_iter()
+        .map(|s| {
+            settings
+                .scene
+                .clearance_of(robot, &Joints::new_unchecked(s.joints))
+        })
+        .collect();
+    let mut out = Vec::with_capacity(per.len());
+    for (index, c) in per.into_iter().enumerate() {
+        // `new` refuses a scene with no pair, so every sample has a clearance.
+        let Some(c) = c? else {
+            return Err(ResolveError::Unsupported {
+                what: "a minimum clearance",
+                reason: "the scene checks no pair (no obstacle and no self-collision pair)",
+            });
+        };
+        if c.distance < settings.min_clearance {
+            return Err(ResolveError::Clearance {
+                index,
+                t: res.samples[index].t,
+                pair: c.pair,
+                clearance: c.distance,
+                min: settings.min_clearance,
+            });
+        }
+        out.push(c);
+    }
+    res.clearance = Some(out);
+    Ok(())
+}

@@ -1,0 +1,61 @@
+//! The test side's own distance code (not parry's): segment–segment and point–segment
+//! distances, shared by tests/collision.rs and tests/collision_plan.rs.
+
+use nalgebra::Vector3;
+
+type V = Vector3<f64>;
+
+/// The closest points of segments p1–q1 and p2–q2 (Ericson, Real-Time Collision
+/// Detection, 5.1.9), and their distance.
+pub fn seg_seg(p1: V, q1: V, p2: V, q2: V) -> f64 {
+    let (d1, d2, r) = (q1 - p1, q2 - p2, p1 - p2);
+    let (a, e, f) = (d1.dot(&d1), d2.dot(&d2), d2.dot(&r));
+    let eps = 1e-24;
+    let (s, t);
+    if a <= eps && e <= eps {
+        return (p1 - p2).norm();
+    }
+    if a <= eps {
+        s = 0.0;
+        t = (f / e).clamp(0.0, 1.0);
+    } else {
+        let c = d1.dot(&r);
+        if e <= eps {
+            t = 0.0;
+            s = (-c / a).clamp(0.0, 1.0);
+        } else {
+            let b = d1.dot(&d2);
+            let denom = a * e - b * b;
+            let s0 = if denom > 0.0 {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let t0 = (b * s0 + f) / e;
+            if t0 < 0.0 {
+                t = 0.0;
+                s = (-c / a).clamp(0.0, 1.0);
+            } else if t0 > 1.0 {
+                t = 1.0;
+                s = ((b - c) / a).clamp(0.0, 1.0);
+            } else {
+                t = t0;
+                s = s0;
+            }
+        }
+    }
+    ((p1 + d1 * s) - (p2 + d2 * t)).norm()
+}
+
+/// The distance from point p to segment a–b.
+pub fn point_seg(p: V, a: V, b: V) -> f64 {
+    let ab = b - a;
+    let l2 = ab.dot(&ab);
+    let t = if l2 > 0.0 {
+        ((p - a).dot(&ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab * t)).norm()
+}
+
