@@ -58,4 +58,3 @@ pub fn point_seg(p: V, a: V, b: V) -> f64 {
     };
     (p - (a + ab * t)).norm()
 }
-

@@ -9,7 +9,7 @@ use nalgebra::Vector3;
 use redres::collision::{Link, Skeleton};
 use redres::config::RawConfig;
 use redres::resolver::ResolveError;
-use redres::{plan, Joints, Error};
+use redres::{plan, Error, Joints};
 use std::path::Path;
 
 type V = Vector3<f64>;
@@ -81,7 +81,10 @@ fn an_obstacle_on_the_free_plan_s_elbow_is_avoided_and_every_sample_keeps_the_cl
         .map(|s| own_clearance(&skeleton(&s.joints), 2.0, e, rs))
         .collect();
     let worst_free = free_clear.iter().copied().fold(f64::INFINITY, f64::min);
-    assert!(worst_free < -4.0, "the free plan does not collide: {worst_free}");
+    assert!(
+        worst_free < -4.0,
+        "the free plan does not collide: {worst_free}"
+    );
 
     let text = with_min(&config(&sphere(e, rs)), min);
     let aware = run(&text).unwrap();
@@ -174,7 +177,10 @@ fn a_start_in_collision_and_a_sample_with_no_free_phi_name_the_pair() {
         "geometry = [10.0, 20.0, 30.0, 20.0]\nlink_radii = [0.1, 16.0, 0.1, 16.0, 0.1]",
     );
     let e = resolve_error(&with_min(&fat, 0.0));
-    let ResolveError::StartInCollision { pair, clearance, .. } = e else {
+    let ResolveError::StartInCollision {
+        pair, clearance, ..
+    } = e
+    else {
         panic!("{e}")
     };
     assert!(clearance < 0.0);
@@ -187,7 +193,13 @@ fn a_start_in_collision_and_a_sample_with_no_free_phi_name_the_pair() {
         "geometry = [10.0, 20.0, 30.0, 20.0]\nlink_radii = [0.1, 0.1, 0.1, 32.9, 0.1]",
     );
     let e = resolve_error(&with_min(&fat, 0.0));
-    let ResolveError::NoCollisionFreePhi { index, pair, clearance, .. } = e else {
+    let ResolveError::NoCollisionFreePhi {
+        index,
+        pair,
+        clearance,
+        ..
+    } = e
+    else {
         panic!("{e}")
     };
     assert_eq!(pair.to_string(), "O-S/E-W", "{e}");
@@ -203,11 +215,17 @@ fn a_start_in_collision_and_a_sample_with_no_free_phi_name_the_pair() {
             point_seg(p[4], p[0], p[1]) < 33.0
         })
         .unwrap();
-    assert!(index > 0 && index <= first, "blocked at {index}, W within 33 mm from {first}");
+    assert!(
+        index > 0 && index <= first,
+        "blocked at {index}, W within 33 mm from {first}"
+    );
 }
 
 fn config_error(extra: &str) -> String {
-    let e = run(&config(extra)).err().expect("accepted").to_string();
+    let e = match run(&config(extra)) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("accepted: {extra}"),
+    };
     assert_eq!(e.lines().count(), 1, "{e}");
     e
 }
@@ -275,7 +293,13 @@ fn bad_collision_input_names_the_key_and_line() {
     let text = with_min(&bad_radii, 1.0);
     let e = run(&text).err().unwrap().to_string();
     let line = line_of(&text, "link_radii");
-    assert!(e.contains("robot.link_radii[2]") && e.contains(&format!("line {line}")), "{e}");
-    let e = run(&with_min(&config(""), "nan")).err().unwrap().to_string();
+    assert!(
+        e.contains("robot.link_radii[2]") && e.contains(&format!("line {line}")),
+        "{e}"
+    );
+    let e = run(&with_min(&config(""), "nan"))
+        .err()
+        .unwrap()
+        .to_string();
     assert!(e.contains("constraints.min_clearance"), "{e}");
 }

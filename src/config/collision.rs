@@ -135,8 +135,12 @@ impl RawObstacle {
             }
         };
         let radius = || {
-            self.radius
-                .ok_or_else(|| cfg(format!("obstacles[{i}]"), format!("a {shape} needs `radius`")))
+            self.radius.ok_or_else(|| {
+                cfg(
+                    format!("obstacles[{i}]"),
+                    format!("a {shape} needs `radius`"),
+                )
+            })
         };
         let s = match shape {
             "sphere" => Shape::Sphere {
@@ -261,9 +265,9 @@ impl RawConfig {
         ClearanceSettings::new(scene, min)
             .map(Some)
             .map_err(|e| match e {
-                crate::resolver::ResolveError::InvalidSetting { value, expected, .. } => {
-                    super::setting("constraints.min_clearance", value, &expected)
-                }
+                crate::resolver::ResolveError::InvalidSetting {
+                    value, expected, ..
+                } => super::setting("constraints.min_clearance", value, &expected),
                 other => cfg("constraints.min_clearance", other.to_string()),
             })
     }

@@ -11,13 +11,13 @@ pub(super) fn clearance_json(
     res: &Resolution,
     per: &[crate::collision::Clearance],
 ) -> serde_json::Value {
-    let worst = per
-        .iter()
-        .enumerate()
-        .fold(None::<(usize, &crate::collision::Clearance)>, |b, (i, c)| match b {
+    let worst = per.iter().enumerate().fold(
+        None::<(usize, &crate::collision::Clearance)>,
+        |b, (i, c)| match b {
             Some((_, w)) if w.distance <= c.distance => b,
             _ => Some((i, c)),
-        });
+        },
+    );
     let scene = check.scene();
     let pairs: Vec<String> = scene
         .self_pairs()
@@ -39,4 +39,3 @@ pub(super) fn clearance_json(
     }
     v
 }
-

@@ -4,8 +4,8 @@
 //! does not depend on the thread count.
 
 use super::ResolverSettings;
-use crate::collision::Pair;
 use crate::arm::Arm;
+use crate::collision::Pair;
 use crate::error::kinematics::KinematicsError;
 use crate::ik::{Branch, IkProblem, IkSolution, PhiBatch};
 use crate::resolver::error::{ResolveError, Result};

@@ -98,7 +98,9 @@ impl GridClearance<'_> {
         let scene = &self.settings.scene;
         let mut pairs: Vec<Pair> = Vec::new();
         for link in [Link::BaseShoulder, Link::WristTcp] {
-            pairs.extend((0..scene.obstacles().len()).map(|obstacle| Pair::Obstacle { link, obstacle }));
+            pairs.extend(
+                (0..scene.obstacles().len()).map(|obstacle| Pair::Obstacle { link, obstacle }),
+            );
         }
         let fixed_self = (Link::BaseShoulder, Link::WristTcp);
         if scene.self_pairs().contains(&fixed_self) {

@@ -47,7 +47,7 @@ pub fn wrist_sample(robot: &Robot, s: &Sample) -> Sample {
 }
 
 /// Resolve φ along `samples` (TCP poses in the world) for `robot`: the resolver on the
-/// model with the wrist poses ([`resolve_model`]), then the user's joints, continuous (see
+/// model with the wrist poses ([`resolve_model`](super::resolve_model)), then the user's joints, continuous (see
 /// the module docs). The result's joints, errors and verification are the robot's.
 ///
 /// ```
