@@ -622,7 +622,21 @@ fn bad_time_optimal_input_is_a_one_line_error_naming_the_key() {
         let e = config_error(&plain.replace(from, to));
         assert!(e.contains(key) && e.contains("time_optimal"), "{e}");
     }
-    // A grid too coarse says what to raise.
+    // A grid too coarse for the path's curvature says what to raise: Case 3 at 6 samples,
+    // where the joint spline stays 3.6e-10 rad from the exact IK even at 256 pieces per
+    // sample interval (it is within 1e-12 rad from about 31 samples).
+    let e = config_error(&case3_time_optimal(
+        "1",
+        "1",
+        &[("samples = 1000 ", "samples = 6 ")],
+    ));
+    assert!(
+        e.starts_with("config trajectory.samples: ")
+            && e.contains("cut into 256 pieces")
+            && e.contains("raise the sample count"),
+        "{e}"
+    );
+    // The stage check's own error, after its refinement rounds, says so too.
     let e = redres::config::field_error_to_key(redres::Error::Timing(
         redres::time_optimal::TimingError::GridTooCoarse {
             limit: Limit::Acceleration { joint: 3 },

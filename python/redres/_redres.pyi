@@ -120,8 +120,17 @@ class Plan:
     def ddq(self) -> npt.NDArray[np.float64]:
         """Joint accelerations (N, 7), rad/s²: trajectory.csv's ddq1..ddq7."""
     @property
+    def s(self) -> npt.NDArray[np.float64]:
+        """The path time of each row, s (retimed: s of the time law)."""
+    @property
+    def sdot(self) -> npt.NDArray[np.float64]:
+        """The path speed ds/dt of each row."""
+    @property
+    def sddot(self) -> npt.NDArray[np.float64]:
+        """d²s/dt² of each row, 1/s."""
+    @property
     def poses(self) -> npt.NDArray[np.float64]:
-        """The planned TCP poses of the samples in the world, (N, 4, 4)."""
+        """The planned TCP poses of the rows in the world, (N, 4, 4)."""
     @property
     def manipulability(self) -> npt.NDArray[np.float64]: ...
     @property
@@ -143,6 +152,19 @@ class Plan:
     @property
     def summary(self) -> Dict[str, Any]:
         """The dict of summary.json."""
+    def retime(
+        self,
+        *,
+        max_joint_speed: Optional[Union[float, ArrayLike]] = None,
+        max_joint_acceleration: Optional[Union[float, ArrayLike]] = None,
+        max_tcp_speed: Optional[float] = None,
+        max_tcp_angular_speed: Optional[float] = None,
+        start_path_speed: Optional[float] = None,
+        end_path_speed: Optional[float] = None,
+        rate_hz: Optional[float] = None,
+    ) -> "Plan":
+        """A new plan: the same resolved path with its time-optimal timing (TOPP-RA) within
+        the joint (and TCP) limits; both joint limits are required."""
     def csv(self) -> str:
         """The text of trajectory.csv."""
     def save(self, dir: Optional[Path] = None, *, figures: Optional[bool] = None) -> List[str]:

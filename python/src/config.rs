@@ -16,7 +16,7 @@ use redres::robot::Robot;
 use std::path::PathBuf;
 
 /// A Python value as a TOML value, for the key `key` (named in errors).
-fn to_toml(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
+pub fn to_toml(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
     if obj.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(obj.extract()?));
     }
