@@ -385,8 +385,15 @@ impl PyPlan {
     }
     fn __repr__(&self) -> String {
         let r = &self.run.resolution;
+        let timed = self.run.timed.as_ref().map_or(String::new(), |t| {
+            format!(
+                ", time-optimal: {:.3} s in {} rows",
+                t.retimed.duration(),
+                t.rows.len()
+            )
+        });
         format!(
-            "redres.Plan({} samples, method {}, branch {}, {:.3} s)",
+            "redres.Plan({} samples, method {}, branch {}, {:.3} s{timed})",
             r.samples.len(),
             r.method().as_str(),
             r.branch,

@@ -117,6 +117,7 @@ def test_retime_is_the_plan_of_the_time_optimal_config(plain, timed, tmp_path):
     timed.save(tmp_path / "t", figures=False)
     for f in FILES:
         assert (tmp_path / "r" / f).read_bytes() == (tmp_path / "t" / f).read_bytes(), f
+    assert repr(r).endswith(f", time-optimal: {r.t[-1]:.3f} s in 201 rows)"), repr(r)
     # The plain plan is unchanged; the same limits as a numpy array or 7 numbers.
     assert plain.summary["trajectory"]["timing"] == "as_given" and "time_optimal" not in plain.summary
     again = plain.retime(max_joint_speed=np.array(V5, dtype=float),
@@ -265,6 +266,11 @@ def test_bad_retime_input_is_a_one_line_error_naming_the_key(plain):
     coarse = redres.plan_toml(case3_text(timed=False, extra=[("samples = 201 ", "samples = 6 ")]))
     e = retime_error(coarse, **ok)
     assert e.startswith("config trajectory.samples: ") and "raise the sample count" in e, e
+    # A path that is not exact (the velocity method drifts): the key that chose it.
+    wps = [[30, 20, 10, 0, 0.6, 0.4], [30, 10, 10, 0.6, 0.4, 1.2]]
+    drift = redres.plan(kind="linear", waypoints=wps, samples=41, count=360, method="velocity")
+    e = retime_error(drift, **ok)
+    assert e.startswith("config resolver.method: sample ") and "needs an exact path" in e, e
     # An unknown keyword (None or not) is named, with the keys there are.
     for bad in [1.0, None]:
         e = retime_error(plain, **ok, max_joint_jerk=bad)
@@ -272,3 +278,27 @@ def test_bad_retime_input_is_a_one_line_error_naming_the_key(plain):
                             "max_joint_speed, max_joint_acceleration,"), e
     with pytest.raises(TypeError):
         plain.retime(1.0, 1.0)  # keywords only
+
+
+def test_retime_is_the_same_bytes_at_1_and_2_threads(tmp_path):
+    """Plan.retime from Python under RAYON_NUM_THREADS=1 and 2: the same files."""
+    import hashlib
+    import os
+    import sys
+
+    cfg = tmp_path / "case3.toml"
+    cfg.write_text(case3_text(timed=False))
+    code = (
+        "import hashlib, sys, redres\n"
+        f"p = redres.plan({str(cfg)!r})\n"
+        f"r = p.retime(max_joint_speed={V5!r}, max_joint_acceleration={A!r}, rate_hz=20)\n"
+        "r.save(sys.argv[1], figures=False)\n"
+    )
+    digests = []
+    for threads in ["1", "2"]:
+        out = tmp_path / f"out{threads}"
+        env = dict(os.environ, RAYON_NUM_THREADS=threads)
+        subprocess.run([sys.executable, "-c", code, str(out)], env=env, check=True)
+        digests.append([hashlib.sha256((out / f).read_bytes()).hexdigest() for f in FILES])
+    assert digests[0] == digests[1]
+    assert (tmp_path / "out1" / "trajectory.csv").stat().st_size > 10_000
