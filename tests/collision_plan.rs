@@ -126,6 +126,46 @@ fn an_obstacle_on_the_free_plan_s_elbow_is_avoided_and_every_sample_keeps_the_cl
 }
 
 #[test]
+fn thin_links_round_a_thin_ball_on_a_coarse_grid_keep_the_clearance() {
+    // 60 candidates (6° apart, the elbow moves ~1.5 mm from one to the next) and thin
+    // links (0.1 mm) round a thin ball (0.1 mm) exactly where the free plan's elbow is, so
+    // that the ball can fit between two admissible grid φ. Every sample keeps the minimum
+    // by this test's own distances. (Measured: this case also holds with the SQP's
+    // clearance rows and step check switched off — the plan keeps 0.47 mm or more — so
+    // it does not isolate them; `resolver::checks` checks their linearisation.)
+    let thin = |extra: &str| {
+        config(extra)
+            .replace("count = 360 ", "count = 60 ")
+            .replace(
+                "geometry = [10.0, 20.0, 30.0, 20.0]",
+                "geometry = [10.0, 20.0, 30.0, 20.0]\nlink_radii = [0.1, 0.1, 0.1, 0.1, 0.1]",
+            )
+    };
+    let free = run(&thin("")).unwrap();
+    let (r, rs, min) = (0.1, 0.1, 0.05);
+    for i in [20, 50, 80] {
+        let e = skeleton(&free.resolution.samples[i].joints)[Link::ElbowWrist.index()];
+        let worst_free = free
+            .resolution
+            .samples
+            .iter()
+            .map(|s| own_clearance(&skeleton(&s.joints), r, e, rs))
+            .fold(f64::INFINITY, f64::min);
+        assert!(worst_free < 0.0, "{worst_free}");
+        let aware = run(&with_min(&thin(&sphere(e, rs)), min)).unwrap();
+        let qp = aware.resolution.qp().unwrap();
+        assert!(qp.accepted > 0, "the SQP made no step");
+        let mut worst = f64::INFINITY;
+        for (k, s) in aware.resolution.samples.iter().enumerate() {
+            let own = own_clearance(&skeleton(&s.joints), r, e, rs);
+            assert!(own >= min - 1e-9, "elbow at {i}, sample {k}: {own} < {min}");
+            worst = worst.min(own);
+        }
+        println!("elbow at {i}: free {worst_free:.4}, aware {worst:.4} mm (min {min})");
+    }
+}
+
+#[test]
 fn a_collision_aware_plan_has_the_same_bytes_at_1_and_2_threads() {
     let free = run(&config("")).unwrap();
     let e = skeleton(&free.resolution.samples[60].joints)[Link::ElbowWrist.index()];

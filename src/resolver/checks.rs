@@ -4,7 +4,10 @@
 //!   the cost of the linearised path (θ̄ + gδ, ω̄ + ω′δ + ½min(ω″, 0)δ²), which the model
 //!   must reproduce exactly;
 //! - the DP against brute force over every path of a 6 × 10 grid;
-//! - the linearised joint limits of the assembled QP against the IK at φ̄ + δ.
+//! - the linearised joint limits of the assembled QP against the IK at φ̄ + δ;
+//! - the clearance's slope along the self-motion (witness points and the joints' motion,
+//!   `clearance::GridClearance::slope`) against differences of the distance through the
+//!   IK, and the check refusing a perturbed slope.
 
 use super::candidates::{self, CandidateGrid, Cell};
 use super::cost::{self, step_cost, Weights};
@@ -405,6 +408,7 @@ fn linearised_joint_limits_agree_with_the_ik() {
         weights: &settings.weights,
         settings: &settings,
         omega_ref,
+        collision: None,
     };
     let m = model::assemble(&ctx, &lin, &bounds);
     // Rows: 2n interval/trust rows, then (max, min) pairs per limited joint and sample.
@@ -440,4 +444,121 @@ fn linearised_joint_limits_agree_with_the_ik() {
     assert!(e1 < 1e-4, "linearisation error {e1} at |δ| = 1e-3");
     // Second order: halving δ quarters the error.
     assert!(e2 < 0.35 * e1, "error {e1} → {e2} when δ halves: not O(δ²)");
+}
+
+/// Whether an analytic slope agrees with a (Richardson) central difference: within a
+/// relative 10⁻⁴ of the larger plus 10⁻⁶ mm/rad.
+fn slope_agrees(analytic: f64, fd: f64) -> bool {
+    (analytic - fd).abs() <= 1e-4 * analytic.abs().max(fd.abs()) + 1e-6
+}
+
+#[test]
+fn clearance_slope_along_the_self_motion_matches_finite_differences() {
+    use super::clearance::{ClearanceSettings, GridClearance};
+    use crate::collision::{LinkRadii, Obstacle, Scene, Shape, Skeleton};
+    use crate::ik::IkProblem;
+    use crate::joints::Joints;
+    use crate::robot::Robot;
+    use nalgebra::Vector3;
+    use rand::{Rng, SeedableRng};
+    // A robot with a base and a tool frame, so that the world placement is exercised.
+    let robot = Robot::paper()
+        .with_base(crate::Pose::from_xyz_rpy([5.0, -3.0, 2.0, 0.1, -0.2, 0.3]).unwrap())
+        .with_tool(crate::Pose::from_xyz_rpy([0.0, 0.0, 4.0, 0.0, 0.0, 0.0]).unwrap());
+    let arm = robot.model_arm();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(22);
+    let (mut checked, mut obstacle_pairs, mut self_pairs) = (0, 0, 0);
+    let mut perturbed_fails = 0;
+    for _ in 0..400 {
+        let q0: [f64; 7] = std::array::from_fn(|_| rng.gen_range(-PI..PI));
+        let pose = crate::fk::fk(&arm, &Joints::new_unchecked(q0));
+        let Ok(prob) = IkProblem::new(&arm, &pose) else {
+            continue;
+        };
+        let rec = crate::ik::recover(&arm, &Joints::new_unchecked(q0)).unwrap();
+        let branch = rec.branch;
+        let at = |phi: f64| {
+            prob.solve_with_manipulability(phi, branch)
+                .ok()
+                .map(|(s, _)| s.joints.to_array())
+        };
+        let phi = rec.phi;
+        let h = 1e-5;
+        let (Some(q), Some(qp), Some(qm)) = (at(phi), at(phi + h), at(phi - h)) else {
+            continue;
+        };
+        let dq: [f64; 7] = std::array::from_fn(|j| wrap_to_pi(qp[j] - qm[j]) / (2.0 * h));
+        if dq.iter().any(|v| v.abs() > 20.0) {
+            continue; // near a singular φ (which the resolver keeps away from): dq/dφ is
+                      // large and its own difference inaccurate
+        }
+        // A random ball near the arm, and the arm's own non-adjacent links.
+        let s = Skeleton::of(&robot, &robot.to_user(&Joints::new_unchecked(q))).unwrap();
+        let k = rng.gen_range(1..6);
+        let centre = s.points()[k]
+            + Vector3::new(
+                rng.gen_range(-15.0..15.0),
+                rng.gen_range(-15.0..15.0),
+                rng.gen_range(-15.0..15.0),
+            );
+        let ball = Obstacle::new(Shape::Sphere {
+            center: centre,
+            radius: rng.gen_range(0.5..4.0),
+        })
+        .unwrap();
+        let radii = LinkRadii::try_new(std::array::from_fn(|_| rng.gen_range(0.2..2.0))).unwrap();
+        let settings = ClearanceSettings::new(Scene::new(radii, vec![ball]), 0.0).unwrap();
+        let check = GridClearance {
+            robot: &robot,
+            settings: &settings,
+        };
+        let Some((c, slope)) = check.slope(&q, &dq).unwrap() else {
+            continue;
+        };
+        // The same pair's distance at φ ± η and φ ± η/2, through the IK (Richardson: the
+        // difference's error is O(η⁴); near a singular pose dq/dφ is large and d curves
+        // fast: η shrinks with |dq/dφ|).
+        let eta = 1e-4 / (1.0 + dq.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+        let d_at = |p: f64| {
+            at(p).map(|q| {
+                let s = Skeleton::of(&robot, &robot.to_user(&Joints::new_unchecked(q))).unwrap();
+                settings.scene().distance(&s, c.pair).unwrap().distance
+            })
+        };
+        let (Some(dp), Some(dm), Some(dp2), Some(dm2)) = (
+            d_at(phi + eta),
+            d_at(phi - eta),
+            d_at(phi + eta / 2.0),
+            d_at(phi - eta / 2.0),
+        ) else {
+            continue;
+        };
+        if dp.min(dm) <= 0.0 {
+            continue; // touching: no unique normal
+        }
+        let fd = (4.0 * (dp2 - dm2) / eta - (dp - dm) / (2.0 * eta)) / 3.0;
+        assert!(
+            slope_agrees(slope, fd),
+            "pair {}: analytic {slope}, finite difference {fd}",
+            c.pair
+        );
+        // The check is seen failing on a perturbed gradient (where the slope is not ~0).
+        if fd.abs() > 1e-2 {
+            assert!(!slope_agrees(slope * 1.01, fd));
+            assert!(!slope_agrees(-slope, fd));
+            perturbed_fails += 1;
+        }
+        checked += 1;
+        match c.pair {
+            crate::collision::Pair::Obstacle { .. } => obstacle_pairs += 1,
+            crate::collision::Pair::SelfCollision { .. } => self_pairs += 1,
+        }
+    }
+    println!(
+        "clearance slope: {checked} checked ({obstacle_pairs} obstacle, {self_pairs} self pairs), {perturbed_fails} perturbed gradients refused"
+    );
+    assert!(
+        obstacle_pairs >= 30 && self_pairs >= 30 && perturbed_fails >= 50,
+        "checked {checked}: {obstacle_pairs} obstacle pairs, {self_pairs} self pairs, {perturbed_fails} perturbed"
+    );
 }

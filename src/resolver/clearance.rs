@@ -16,6 +16,7 @@ use crate::joints::Joints;
 use crate::resolver::error::{ResolveError, Result};
 use crate::robot::Robot;
 use crate::trajectory::Sample;
+use nalgebra::Vector3;
 use rayon::prelude::*;
 
 /// What a collision-aware run checks: the scene (link radii, obstacles, self-collision
@@ -158,6 +159,114 @@ impl GridClearance<'_> {
         Ok(match (free, best) {
             (false, Some((p, d))) => RowCheck::AllBlocked(p, d),
             _ => RowCheck::Fine,
+        })
+    }
+}
+
+/// The velocity along the self-motion (per unit φ) of the link's core point nearest
+/// `core` on segment a–b whose ends move at `va`, `vb`.
+fn point_velocity(core: Vector3<f64>, (a, b): (V3, V3), (va, vb): (V3, V3)) -> V3 {
+    let ab = b - a;
+    let l2 = ab.norm_squared();
+    let s = if l2 > 0.0 {
+        ((core - a).dot(&ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    va * (1.0 - s) + vb * s
+}
+
+type V3 = Vector3<f64>;
+
+impl GridClearance<'_> {
+    /// The clearance at the model's joints `q` and its derivative along the self-motion,
+    /// dd/dφ, from the witness points and the Jacobian: with `dq` = ∂θ/∂φ (model joints),
+    /// each skeleton point P moves at Σ_j dq_j z_j × (P − o_j) over the joints j before it
+    /// (z_j, o_j the axis and origin of joint j in the world); a witness point on a link's
+    /// core moves as the point of its segment it is on; and dd/dφ = n·(v₂ − v₁), n the unit
+    /// vector from the first witness to the second (the envelope theorem: the witness
+    /// points' own motion along the surfaces does not change d to first order).
+    ///
+    /// `None` where nothing is checked or the shapes touch or overlap (no unique normal).
+    pub(crate) fn slope(
+        &self,
+        q: &[f64; 7],
+        dq: &[f64; 7],
+    ) -> std::result::Result<Option<(Clearance, f64)>, CollisionError> {
+        let user = self.robot.to_user(&Joints::new_unchecked(*q));
+        let s = Skeleton::of(self.robot, &user)?;
+        let Some(c) = self.settings.scene.clearance(&s)? else {
+            return Ok(None);
+        };
+        let gap = c.witness[1] - c.witness[0];
+        let len = gap.norm();
+        if !(c.distance > 0.0 && len > 0.0) {
+            return Ok(None);
+        }
+        let n = gap / len;
+        let f = self.robot.frames_world(&user);
+        let p = s.points();
+        // Point k of the skeleton (O, S, A, E, W, TCP) is moved by the joints before it:
+        // S = origin of frame 2 by joint 1, A (frame 3) by 1-2, E (4) by 1-3, W (5) by
+        // 1-4, the TCP by all seven; O by none.
+        let moved_by = [0, 1, 2, 3, 4, 7];
+        let v: [V3; 6] = std::array::from_fn(|k| {
+            (0..moved_by[k]).fold(V3::zeros(), |acc, j| {
+                let z = f[j].rotation.column(2).into_owned();
+                acc + z.cross(&(p[k] - f[j].origin)) * dq[j]
+            })
+        });
+        let radius = |l: Link| self.settings.scene.radii().get(l);
+        let link_v = |l: Link, core: V3| {
+            let i = l.index();
+            point_velocity(core, (p[i], p[i + 1]), (v[i], v[i + 1]))
+        };
+        let v1 = match c.pair {
+            Pair::Obstacle { link, .. } | Pair::SelfCollision { a: link, .. } => {
+                link_v(link, c.witness[0] - n * radius(link))
+            }
+        };
+        let v2 = match c.pair {
+            Pair::Obstacle { .. } => V3::zeros(),
+            Pair::SelfCollision { b, .. } => link_v(b, c.witness[1] + n * radius(b)),
+        };
+        Ok(Some((c, n.dot(&(v2 - v1)))))
+    }
+}
+
+impl GridClearance<'_> {
+    /// The linearised clearance rows of an SQP iteration at the model's joints `joints`
+    /// with the derivatives `derivs` (∂θ/∂φ first): per sample (in parallel, collected in
+    /// order) whose closest pair has a slope ([`Self::slope`]), (sample, ∂d/∂φ, d − d_min)
+    /// with d − d_min at least 0, so that δ = 0 stays feasible. A sample with no slope (a
+    /// query error, or shapes touching) has no row: every step is checked on the true
+    /// clearance anyway ([`Self::path_clear`]), and the result by [`verify`].
+    pub(crate) fn linear_rows(
+        &self,
+        joints: &[[f64; 7]],
+        derivs: &[([f64; 7], f64, f64)],
+    ) -> Vec<(usize, f64, f64)> {
+        let min = self.settings.min_clearance;
+        let rows: Vec<Option<(usize, f64, f64)>> = joints
+            .par_iter()
+            .zip(derivs)
+            .enumerate()
+            .map(|(i, (q, d))| match self.slope(q, &d.0) {
+                Ok(Some((c, slope))) => Some((i, slope, (c.distance - min).max(0.0))),
+                _ => None,
+            })
+            .collect();
+        rows.into_iter().flatten().collect()
+    }
+
+    /// Whether every sample of a path (the model's joints) keeps the minimum clearance (a
+    /// query error counts as not clear).
+    pub(crate) fn path_clear(&self, joints: &[[f64; 7]]) -> bool {
+        joints.par_iter().all(|q| {
+            matches!(
+                self.skeleton(q).and_then(|s| self.settings.scene.clearance(&s)),
+                Ok(c) if c.is_none_or(|c| c.distance >= self.settings.min_clearance)
+            )
         })
     }
 }

@@ -1,5 +1,6 @@
 //! What the stages of one resolution measure and constrain a path with.
 
+use super::clearance::GridClearance;
 use super::{ResolverSettings, Weights};
 use crate::arm::Arm;
 
@@ -15,4 +16,7 @@ pub(crate) struct Context<'a> {
     pub(crate) settings: &'a ResolverSettings,
     /// ω_ref, mm³.
     pub(crate) omega_ref: f64,
+    /// The collision check, when there is one: the SQP keeps every sample's clearance
+    /// (linearised rows, and no accepted step below the minimum).
+    pub(crate) collision: Option<GridClearance<'a>>,
 }

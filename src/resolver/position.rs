@@ -81,6 +81,7 @@ pub(super) fn resolve_position(
         weights: &settings.weights,
         settings,
         omega_ref,
+        collision,
     };
     let runs = run_branches(&ctx, samples, grids, &mut timings);
     choose(runs, settings, timings)
@@ -172,14 +173,13 @@ fn run_branches(
         Ok((g, start))
     });
     let refined = stage(starts, BranchStage::Qp, &mut timings.qp, |(g, start)| {
-        let (phi, qp) = qp::refine(
+        let (phi, qp) = qp::refine_with(
             arm,
             &g,
             &start,
-            &settings.weights,
-            settings,
-            omega_ref,
+            (&settings.weights, settings, omega_ref),
             samples,
+            ctx.collision,
         )?;
         Ok((g, start, phi, qp))
     });

@@ -29,6 +29,11 @@
 //! every sample admissible is accepted and Δ doubles (up to 8× its start), otherwise Δ is
 //! quartered. The loop stops when max|δ| < tolerance, Δ < tolerance, or after
 //! `max_iterations`.
+//!
+//! With a collision check ([`super::resolve_with`]), also d_i + (∂d/∂φ)_i δ_i ≥ d_min per
+//! sample (the clearance's slope from its witness points and the joints' motion along the
+//! self-motion), and a step is accepted only if every sample keeps d_min on the true
+//! clearance.
 
 mod acceleration;
 pub(crate) mod model;
@@ -37,6 +42,7 @@ mod report;
 pub use report::{QpReport, SolveStatus, StopReason};
 
 use super::candidates::{evaluate_cell, CandidateGrid, Cell, PathRows};
+use super::clearance::GridClearance;
 use super::context::Context;
 use super::cost::{self, CostTerms, Weights};
 use super::dp::{within_step, StartPath};
@@ -237,6 +243,9 @@ fn try_step(judge: &StepContext, it: &Iterate, delta: &[f64]) -> Option<Iterate>
     let n = it.phi.len();
     let cand: Vec<f64> = it.phi.iter().zip(delta).map(|(p, d)| p + d).collect();
     let e2 = evaluate_path(ctx.arm, judge.grid, ctx.settings, &cand).ok()?;
+    if !ctx.collision.is_none_or(|c| c.path_clear(&e2.joints)) {
+        return None;
+    }
     if !(1..n).all(|i| within_step(&e2.joints[i - 1], &e2.joints[i], &judge.step_limits[i - 1])) {
         return None;
     }
@@ -276,6 +285,19 @@ pub fn refine(
     omega_ref: f64,
     samples: &[Sample],
 ) -> Result<(Vec<f64>, QpReport)> {
+    let cost = (weights, settings, omega_ref);
+    refine_with(arm, grid, start, cost, samples, None)
+}
+
+/// [`refine`] keeping the clearance of `collision` (when given) at every sample.
+pub(crate) fn refine_with(
+    arm: &Arm,
+    grid: &CandidateGrid,
+    start: &StartPath,
+    (weights, settings, omega_ref): (&Weights, &ResolverSettings, f64),
+    samples: &[Sample],
+    collision: Option<GridClearance>,
+) -> Result<(Vec<f64>, QpReport)> {
     check_sizes(grid, start)?;
     if samples.len() != start.phi.len() {
         return Err(ResolveError::SizeMismatch {
@@ -312,6 +334,7 @@ pub fn refine(
         weights,
         settings,
         omega_ref,
+        collision,
     };
     refine_rows_limited(
         &ctx,

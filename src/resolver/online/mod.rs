@@ -434,6 +434,7 @@ impl OnlineResolver {
             weights: &self.settings.weights,
             settings: &self.settings,
             omega_ref: self.omega_ref,
+            collision: None,
         };
         let iterations = (1, self.settings.qp.trust_region);
         match refine_rows(&ctx, &problem, start, iterations) {

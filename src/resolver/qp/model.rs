@@ -230,6 +230,20 @@ fn constraints(
     }
 }
 
+/// With a collision check, the linearised clearance rows d_i + (∂d/∂φ)_i δ_i ≥ d_min
+/// ([`GridClearance::linear_rows`](super::super::clearance::GridClearance)), as
+/// −(∂d/∂φ)_i δ_i ≤ d_i − d_min.
+fn clearance_rows(ctx: &Context, lin: &Linearisation, con: &mut Constraints) {
+    let Some(c) = &ctx.collision else {
+        return;
+    };
+    for (i, slope, rhs) in c.linear_rows(lin.joints, lin.derivs) {
+        con.a.push((con.rows, i, -slope));
+        con.b.push(rhs);
+        con.rows += 1;
+    }
+}
+
 /// Triplets → CSC, `m × n`: the matrix Clarabel's `CscMatrix::new_from_triplets` builds,
 /// to the bit (entries in a stable order by (column, row), repeated entries summed left to
 /// right), by a counting sort on the columns and a stable sort of each column's few rows.
@@ -291,7 +305,8 @@ pub(crate) fn assemble(ctx: &Context, lin: &Linearisation, bounds: &Bounds) -> M
     let n = lin.phi.len();
     let mut obj = objective(ctx.weights, &ctx.settings.qp, ctx.omega_ref, lin);
     scale_objective(&mut obj);
-    let con = constraints(ctx.arm, ctx.settings, lin, bounds);
+    let mut con = constraints(ctx.arm, ctx.settings, lin, bounds);
+    clearance_rows(ctx, lin, &mut con);
     model(obj, con, n)
 }
 
@@ -343,6 +358,7 @@ pub(crate) fn assemble_with_acceleration(
     let mut obj = objective(ctx.weights, &ctx.settings.qp, ctx.omega_ref, lin);
     scale_objective(&mut obj);
     let mut con = constraints(ctx.arm, ctx.settings, lin, bounds);
+    clearance_rows(ctx, lin, &mut con);
     let slack = acc.violation > 0.0;
     let s_col = n;
     let mut row = con.rows;
