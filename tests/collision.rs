@@ -250,6 +250,23 @@ fn capsule_capsule_clearance_matches_own_segment_distances() {
             "pair {} is not the closest",
             c.pair
         );
+        // The grid's question, at thresholds around the least distance: a pair below the
+        // threshold (by the own distance too) exactly when the least one is below it.
+        for t in [best - 1.0, best - 1e-6, best + 1e-6, best + 0.5, best + 5.0] {
+            match scene.first_below(&s, t).unwrap() {
+                None => assert!(best >= t - 1e-9, "none below {t}, own least {best}"),
+                Some(f) => {
+                    assert!(f.distance < t && best < t + 1e-9, "{} at {t}", f.distance);
+                    let d = scene.distance(&s, f.pair).unwrap().distance;
+                    assert!(
+                        (d - f.distance).abs() < 1e-9,
+                        "{}: {d} vs {}",
+                        f.pair,
+                        f.distance
+                    );
+                }
+            }
+        }
         match c.pair {
             Pair::Obstacle { link, obstacle } => {
                 hits[0] += 1;

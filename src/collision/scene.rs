@@ -314,6 +314,53 @@ impl Scene {
         Ok(best.map(|(c, _)| c))
     }
 
+    /// A checked pair closer than `threshold` (mm), with its distance and witness points,
+    /// or `None` when every pair is at least `threshold` apart: the question a candidate
+    /// grid asks. Pairs are measured in the order of their lower bounds (then of
+    /// [`Scene::pairs`]), each only within `threshold`, so a pair whose boxes are
+    /// `threshold` apart costs no distance query; the pair returned is the first found
+    /// below it in that order (not necessarily the closest).
+    pub fn first_below(
+        &self,
+        s: &Skeleton,
+        threshold: f64,
+    ) -> Result<Option<Clearance>, CollisionError> {
+        let links = Link::ALL.map(|l| LinkCore::new(s, &self.radii, l));
+        let pairs = self.pairs();
+        let mut order: Vec<(f64, usize)> = pairs
+            .iter()
+            .enumerate()
+            .map(|(k, p)| (self.bound(&links, *p), k))
+            .filter(|(lb, _)| !(*lb >= threshold))
+            .collect();
+        order.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        for (_, k) in order {
+            if let Some((d, w1, w2)) = self.measure(&links, pairs[k], threshold)? {
+                if d < threshold {
+                    return Ok(Some(Clearance {
+                        distance: d,
+                        pair: pairs[k],
+                        witness: [to_nalgebra(w1), to_nalgebra(w2)],
+                    }));
+                }
+            }
+        }
+        Ok(None)
+    }
+
+    /// The lower bound of one pair's distance (the gap between the boxes).
+    fn bound(&self, links: &[LinkCore; 5], p: Pair) -> f64 {
+        match p {
+            Pair::Obstacle { link, obstacle } => lower_bound(
+                &links[link.index()].bounds,
+                &self.obstacles[obstacle].bounds,
+            ),
+            Pair::SelfCollision { a, b } => {
+                lower_bound(&links[a.index()].bounds, &links[b.index()].bounds)
+            }
+        }
+    }
+
     /// The signed distance of one pair (checked or not), with its witness points.
     pub fn distance(&self, s: &Skeleton, pair: Pair) -> Result<Clearance, CollisionError> {
         if let Pair::Obstacle { obstacle, .. } = pair {

@@ -78,8 +78,9 @@ pub struct CandidateGrid {
     pub(crate) problems: Vec<IkProblem>,
     /// Per row, its admissible ω at a glance (kept in step with `cells` by every change).
     pub(crate) row_stats: Vec<RowStats>,
-    /// Per cell, the closest pair and its clearance (mm) where the cell is
-    /// [`Cell::Collision`]; empty when no clearance was checked.
+    /// Per cell, a pair below the minimum clearance and its distance (mm) where the cell
+    /// is [`Cell::Collision`] (the first found, [`crate::collision::Scene::first_below`]);
+    /// empty when no clearance was checked.
     pub(crate) collisions: Vec<Option<(Pair, f64)>>,
 }
 
@@ -166,7 +167,8 @@ impl CandidateGrid {
     pub fn idx(&self, i: usize, k: usize) -> usize {
         i * self.phis.len() + k
     }
-    /// The closest pair and its clearance (mm) of a [`Cell::Collision`] cell (i, k);
+    /// A pair below the minimum clearance and its distance (mm) at a [`Cell::Collision`]
+    /// cell (i, k) (the first found: not necessarily the closest);
     /// `None` for any other cell.
     #[must_use]
     pub fn collision(&self, i: usize, k: usize) -> Option<(Pair, f64)> {

@@ -84,7 +84,8 @@ enum RowCheck {
     Fine,
     /// A pair no φ moves is too close.
     Blocked(Pair, f64),
-    /// Every candidate that passed the other checks is too close; the best one's pair.
+    /// Every candidate that passed the other checks is too close; the closest pair and
+    /// clearance of the best of them (the largest clearance).
     AllBlocked(Pair, f64),
 }
 
@@ -137,28 +138,34 @@ impl GridClearance<'_> {
             }
         }
         let mut free = false;
-        let mut best: Option<(Pair, f64)> = None;
         for k in first..cells.len() {
             if cells[k] != Cell::Admissible {
                 continue;
             }
-            let Some(c) = self.settings.scene.clearance(&self.skeleton(&joints[k])?)? else {
+            let s = self.skeleton(&joints[k])?;
+            let Some(c) = self.settings.scene.first_below(&s, min)? else {
                 free = true;
                 continue;
             };
-            if c.distance >= min {
-                free = true;
-                continue;
-            }
             cells[k] = Cell::Collision;
             pairs[k] = Some((c.pair, c.distance));
-            if best.is_none_or(|b| c.distance > b.1) {
-                best = Some((c.pair, c.distance));
+        }
+        if free {
+            return Ok(RowCheck::Fine);
+        }
+        // Every candidate is blocked (an error follows): the best of them by its true
+        // clearance (the closest pair), in column order on ties.
+        let mut best: Option<(Pair, f64)> = None;
+        for k in (first..cells.len()).filter(|&k| cells[k] == Cell::Collision) {
+            if let Some(c) = self.settings.scene.clearance(&self.skeleton(&joints[k])?)? {
+                if best.is_none_or(|b| c.distance > b.1) {
+                    best = Some((c.pair, c.distance));
+                }
             }
         }
-        Ok(match (free, best) {
-            (false, Some((p, d))) => RowCheck::AllBlocked(p, d),
-            _ => RowCheck::Fine,
+        Ok(match best {
+            Some((p, d)) => RowCheck::AllBlocked(p, d),
+            None => RowCheck::Fine,
         })
     }
 }
@@ -263,9 +270,11 @@ impl GridClearance<'_> {
     /// query error counts as not clear).
     pub(crate) fn path_clear(&self, joints: &[[f64; 7]]) -> bool {
         joints.par_iter().all(|q| {
+            let min = self.settings.min_clearance;
             matches!(
-                self.skeleton(q).and_then(|s| self.settings.scene.clearance(&s)),
-                Ok(c) if c.is_none_or(|c| c.distance >= self.settings.min_clearance)
+                self.skeleton(q)
+                    .and_then(|s| self.settings.scene.first_below(&s, min)),
+                Ok(None)
             )
         })
     }
