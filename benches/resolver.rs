@@ -102,7 +102,7 @@ fn dp_scalar_rows(
                 if !grid.admissible(i, k) {
                     return (f64::INFINITY, 0);
                 }
-                let qk = &grid.joints()[grid.idx(i, k)];
+                let qk = &grid.joints_at(i, k);
                 let (mut best, mut best_d) = (f64::INFINITY, 0);
                 for d in -k_win..=k_win {
                     let kp = (k as isize + d).rem_euclid(m as isize) as usize;
@@ -110,7 +110,7 @@ fn dp_scalar_rows(
                     if !vp.is_finite() {
                         continue;
                     }
-                    let qp = &grid.joints()[grid.idx(i - 1, kp)];
+                    let qp = &grid.joints_at(i - 1, kp);
                     let step = d as f64 * dphi;
                     let e = scale * (step_cost(qp, qk) + w.smoothness * step * step);
                     if vp + e < best {
@@ -205,8 +205,8 @@ fn bench(c: &mut Criterion) {
         assert!(cells == grid.cells() && bits(&omega) == bits(grid.omega()));
         assert!(joints
             .iter()
-            .zip(grid.joints())
-            .all(|(a, b)| bits(a) == bits(b)));
+            .zip((0..grid.rows()).flat_map(|i| grid.row_joints(i)))
+            .all(|(a, b)| bits(a) == bits(&b)));
     }
     let v_end =
         dp::dynamic_programming(&grid, &samples, &p.settings.weights, &p.settings, omega_ref)

@@ -54,6 +54,8 @@ fn evaluate_matches_evaluate_cell_to_the_bit() {
         {
             let (problems, singular, g) = grid(&arm, &samples, &settings, branch);
             for i in 0..g.rows() {
+                let row = g.row_joints(i);
+                assert_eq!(row.len(), g.cols());
                 for (k, &phi) in g.phis().iter().enumerate() {
                     let (c, w, q) =
                         evaluate_cell(&arm, &problems[i], &singular[i], &settings, phi, branch);
@@ -61,7 +63,8 @@ fn evaluate_matches_evaluate_cell_to_the_bit() {
                     assert_eq!(g.cells()[at], c, "{name} {branch} ({i}, {k})");
                     assert_eq!(g.omega()[at].to_bits(), w.to_bits());
                     for j in 0..7 {
-                        assert_eq!(g.joints()[at][j].to_bits(), q[j].to_bits());
+                        assert_eq!(row[k][j].to_bits(), q[j].to_bits());
+                        assert_eq!(g.joints_at(i, k)[j].to_bits(), q[j].to_bits());
                     }
                     counts[c as usize] += 1;
                 }

@@ -15,6 +15,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::f64::consts::PI;
 
+mod joints;
+
 /// Why a cell of the grid was excluded (or not).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -72,7 +74,12 @@ pub struct CandidateGrid {
     pub(crate) rows: usize,
     /// Row-major N×M; NaN where IK has no solution.
     pub(crate) omega: Vec<f64>,
+    /// Joints per cell (row-major N×M) only where a test stored them
+    /// ([`Self::store_joints`]); empty otherwise: the joints are recomputed from `batch` on
+    /// demand ([`Self::fill_joints`], the same bits), which keeps a cell at 9 bytes.
     pub(crate) joints: Vec<[f64; 7]>,
+    /// sin φ and cos φ of the grid, for recomputing the joints.
+    pub(crate) batch: PhiBatch,
     pub(crate) cells: Vec<Cell>,
     pub(crate) singular: Vec<SingularSet>,
     pub(crate) problems: Vec<IkProblem>,
@@ -135,11 +142,6 @@ impl CandidateGrid {
     #[must_use]
     pub fn omega(&self) -> &[f64] {
         &self.omega
-    }
-    /// Joint angles per cell (row-major), NaN where IK has no solution.
-    #[must_use]
-    pub fn joints(&self) -> &[[f64; 7]] {
-        &self.joints
     }
     /// Admissibility per cell (row-major).
     #[must_use]
@@ -236,12 +238,6 @@ impl CandidateGrid {
             out.push([self.phis[s], self.phis[self.cols() - 1]]);
         }
         out
-    }
-
-    /// The joints of row `i` (M cells).
-    pub(crate) fn row_joints(&self, i: usize) -> &[[f64; 7]] {
-        let m = self.cols();
-        &self.joints[i * m..(i + 1) * m]
     }
 
     /// The number of cells evaluated.
@@ -408,7 +404,8 @@ pub(crate) fn exclude_below(cells: &mut [Cell], omega: &[f64], floor: f64) {
 pub(crate) struct RowOut<'a> {
     pub(crate) cells: &'a mut [Cell],
     pub(crate) omega: &'a mut [f64],
-    pub(crate) joints: &'a mut [[f64; 7]],
+    /// The joints, where they are kept (the online method's rows; the grid does not).
+    pub(crate) joints: Option<&'a mut [[f64; 7]]>,
 }
 
 /// Evaluate one row of the grid (one sample, every φ of `batch`) into `out`: the batched
@@ -424,11 +421,18 @@ pub(crate) fn evaluate_row(
 ) {
     let row = RowClassifier::new(arm, set, settings, branch);
     let phis = batch.phis();
+    let RowOut {
+        cells,
+        omega,
+        mut joints,
+    } = out;
     problem.solve_batch(batch, branch, |k, solved| {
         let (c, w, q) = row.classify(phis[k], solved);
-        out.cells[k] = c;
-        out.omega[k] = w;
-        out.joints[k] = q;
+        cells[k] = c;
+        omega[k] = w;
+        if let Some(j) = joints.as_deref_mut() {
+            j[k] = q;
+        }
     });
 }
 
@@ -472,22 +476,20 @@ pub fn evaluate(
     // Zero-initialised buffers come from the allocator already zeroed (calloc), so their
     // pages are first touched by the parallel writers; every cell is overwritten below.
     let mut cells = vec![Cell::Infeasible; n * m];
+    // The joints are not stored (recomputed on demand: `fill_joints`).
     let mut omega = vec![0.0; n * m];
-    let mut joints = vec![[0.0; 7]; n * m];
-    // Not yet touched: ask for 2 MB pages, so the writers take ~50 page faults instead of
-    // ~25 000 (the 4 kB fault path was a fifth of the run's CPU time).
+    // Not yet touched: ask for 2 MB pages, so the writers take few page faults (the 4 kB
+    // fault path was a fifth of the run's CPU time).
     crate::hugepages::advise(&mut omega);
-    crate::hugepages::advise(&mut joints);
     let row_stats = cells
         .par_chunks_mut(m)
         .zip(omega.par_chunks_mut(m))
-        .zip(joints.par_chunks_mut(m))
         .enumerate()
-        .map(|(i, ((cells, omega), joints))| {
+        .map(|(i, (cells, omega))| {
             let out = RowOut {
                 cells,
                 omega,
-                joints,
+                joints: None,
             };
             evaluate_row(
                 arm,
@@ -507,7 +509,8 @@ pub fn evaluate(
         phis,
         rows: n,
         omega,
-        joints,
+        joints: Vec::new(),
+        batch,
         cells,
         singular: singular.to_vec(),
         problems: problems.to_vec(),

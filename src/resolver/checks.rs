@@ -256,9 +256,9 @@ fn brute_force(
                     continue 'paths;
                 }
                 let step = d as f64 * dphi;
-                let qa = &grid.joints[grid.idx(i - 1, cols[i - 1])];
-                let qb = &grid.joints[grid.idx(i, cols[i])];
-                cost += scale * (step_cost(w, qa, qb) + w.smoothness * step * step);
+                let qa = grid.joints_at(i - 1, cols[i - 1]);
+                let qb = grid.joints_at(i, cols[i]);
+                cost += scale * (step_cost(w, &qa, &qb) + w.smoothness * step * step);
             }
         }
         feasible += 1;
@@ -290,9 +290,11 @@ fn random_grid(arm: &Arm, s: &[Sample], seed: u64) -> CandidateGrid {
         .zip(omega.chunks(m))
         .map(|(c, w)| candidates::RowStats::of(c, w))
         .collect();
+    let phis = candidates::phi_grid(m);
     CandidateGrid {
         branch: crate::ik::Branch::ALL[0],
-        phis: candidates::phi_grid(m),
+        batch: crate::ik::PhiBatch::new(&phis),
+        phis,
         rows: n,
         omega,
         joints: (0..n * m)

@@ -176,19 +176,28 @@ impl CandidateGrid {
     ) -> Result<()> {
         let m = self.cols();
         let mut pairs = vec![None; self.cells.len()];
-        let rows: Vec<std::result::Result<RowCheck, CollisionError>> = self
-            .cells
+        // The grid does not store the joints: each row's are recomputed into a buffer of
+        // the worker's (from the problems and φ, not the cells taken out meanwhile).
+        let mut cells = std::mem::take(&mut self.cells);
+        let mut stats = std::mem::take(&mut self.row_stats);
+        let grid = &*self;
+        let rows: Vec<std::result::Result<RowCheck, CollisionError>> = cells
             .par_chunks_mut(m)
-            .zip(self.joints.par_chunks(m))
             .zip(pairs.par_chunks_mut(m))
-            .zip(self.omega.par_chunks(m))
-            .zip(self.row_stats.par_iter_mut())
-            .map(|((((cells, joints), pairs), omega), stats)| {
-                let r = check.row(cells, joints, pairs);
-                *stats = RowStats::of(cells, omega);
-                r
-            })
+            .zip(stats.par_iter_mut())
+            .enumerate()
+            .map_init(
+                || vec![[0.0; 7]; m],
+                |joints, (i, ((cells, pairs), stats))| {
+                    grid.fill_joints(i, joints);
+                    let r = check.row(cells, joints, pairs);
+                    *stats = RowStats::of(cells, &grid.omega[i * m..(i + 1) * m]);
+                    r
+                },
+            )
             .collect();
+        self.cells = cells;
+        self.row_stats = stats;
         self.collisions = pairs;
         let min = check.settings.min_clearance;
         for (index, r) in rows.into_iter().enumerate() {

@@ -242,7 +242,8 @@ impl Resolution {
     }
 }
 
-/// Most candidate-grid cells one run may hold (samples × candidates × branches), ~2 GB.
+/// Most candidate-grid cells one run may hold (samples × candidates × branches): ~10 bytes
+/// a cell (ω, the cell, a DP back-pointer; the joints are recomputed), ~300 MB.
 pub const MAX_CELLS: f64 = 3e7;
 
 /// Resolve φ along `samples` (wrist poses in frame 0) on the model `arm` with

@@ -135,8 +135,15 @@ impl<'a> Strip<'a> {
     }
 
     /// Relax rows `i0..i1` (at most [`block_rows`] of them) from V of row `i0 − 1`
-    /// (`v_prev`, all m columns).
-    pub(super) fn run(&mut self, pass: &Pass, i0: usize, i1: usize, v_prev: &[f64]) -> Block {
+    /// (`v_prev`, all m columns); `q` holds the joints of rows `i0 − 1..i1` (m cells each).
+    pub(super) fn run(
+        &mut self,
+        pass: &Pass,
+        i0: usize,
+        i1: usize,
+        v_prev: &[f64],
+        q: &[[f64; 7]],
+    ) -> Block {
         let grid = pass.grid;
         let m = grid.cols();
         let k = self.model.k_win;
@@ -153,7 +160,9 @@ impl<'a> Strip<'a> {
         };
         let lo = o - halo(0) - k;
         let hi = (o + w + halo(0) + k + BLOCK).min(buf);
-        self.prev.fill(m, grid.row_joints(i0 - 1), lo, hi);
+        // The joints of row i (i0 − 1 ≤ i < i1).
+        let row_q = |i: usize| &q[(i + 1 - i0) * m..(i + 2 - i0) * m];
+        self.prev.fill(m, row_q(i0 - 1), lo, hi);
         self.prev.fill_v(m, v_prev, lo, hi);
         for r in 0..rows {
             let i = i0 + r;
@@ -166,7 +175,7 @@ impl<'a> Strip<'a> {
             let first = (self.first + m - e % m) % m;
             // (The kernel's last vector may read past the run: those lanes are dropped.)
             let (f0, f1) = if full { (0, buf) } else { (cp0, cp0 + len) };
-            self.cur.fill(m, grid.row_joints(i), f0, f1);
+            self.cur.fill(m, row_q(i), f0, f1);
             self.model.speed_step = joint_step_limit(pass.samples, i, pass.settings);
             let best = &mut self.best[..len];
             let best_d = &mut self.best_d[..len];
@@ -180,7 +189,7 @@ impl<'a> Strip<'a> {
             if fallback {
                 let v_prev = self.prev.v(pp0, pp0 + len + 2 * k);
                 self.model
-                    .relax_scalar(grid, i, first, v_prev, best, best_d);
+                    .relax_scalar(row_q(i - 1), row_q(i), first, v_prev, best, best_d);
             }
             let back = &mut block.back[r * w..(r + 1) * w];
             let mut live = false;

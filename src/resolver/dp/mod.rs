@@ -155,6 +155,45 @@ impl<'r> DpRun<'r> {
     }
 }
 
+/// The back-pointer offsets d ∈ [−K, K] of every cell (row-major N×M): one byte a cell
+/// when K ≤ 127 (the offsets then fit exactly), else four.
+enum BackTable {
+    Narrow(Vec<i8>),
+    Wide(Vec<i32>),
+}
+
+impl BackTable {
+    /// `len` offsets of 0, for a window of ±`k_win`.
+    fn new(len: usize, k_win: usize) -> Self {
+        if k_win <= i8::MAX as usize {
+            BackTable::Narrow(vec![0; len])
+        } else {
+            BackTable::Wide(vec![0; len])
+        }
+    }
+
+    /// Offsets `d` (each within ±K) from position `at` on.
+    fn set(&mut self, at: usize, d: &[i32]) {
+        match self {
+            BackTable::Narrow(b) => {
+                for (x, &d) in b[at..at + d.len()].iter_mut().zip(d) {
+                    // |d| ≤ K ≤ 127: exact.
+                    *x = d as i8;
+                }
+            }
+            BackTable::Wide(b) => b[at..at + d.len()].copy_from_slice(d),
+        }
+    }
+
+    /// The offset at `at`.
+    fn get(&self, at: usize) -> i32 {
+        match self {
+            BackTable::Narrow(b) => i32::from(b[at]),
+            BackTable::Wide(b) => b[at],
+        }
+    }
+}
+
 /// [`dynamic_programming`] as `run` says.
 fn dp_with(
     grid: &CandidateGrid,
@@ -197,7 +236,7 @@ fn dp_with(
             }
         })
         .collect();
-    let mut back: Vec<i32> = vec![0; n * m];
+    let mut back = BackTable::new(n * m, k_win);
     if let Some(table) = record.as_deref_mut() {
         table.clear();
         table.resize(n * m, f64::NAN);
@@ -206,18 +245,23 @@ fn dp_with(
     let model = RowModel::new(weights, k_win, scale, [f64::INFINITY; 7], dphi);
     let mut strips = forward::Strip::split(m, strips, &model);
     let rows = forward::block_rows(strips.len());
+    // The joints of a block's rows and the row before (the grid does not store them).
+    let mut block_q = vec![[0.0; 7]; (rows + 1) * m];
     let mut i0 = 1;
     while i0 < n {
         let i1 = (i0 + rows).min(n);
+        let q = &mut block_q[..(i1 - i0 + 1) * m];
+        grid.fill_joints_par(i0 - 1, q);
+        let q = &*q;
         let blocks: Vec<forward::Block> = if strips.len() == 1 {
             strips
                 .iter_mut()
-                .map(|s| s.run(&pass, i0, i1, &v))
+                .map(|s| s.run(&pass, i0, i1, &v, q))
                 .collect()
         } else {
             strips
                 .par_iter_mut()
-                .map(|s| s.run(&pass, i0, i1, &v))
+                .map(|s| s.run(&pass, i0, i1, &v, q))
                 .collect()
         };
         for (s, b) in strips.iter().zip(&blocks) {
@@ -225,7 +269,7 @@ fn dp_with(
             v[a..a + w].copy_from_slice(&b.v);
             for (r, own) in b.back.chunks_exact(w).enumerate() {
                 let row = (i0 + r) * m;
-                back[row + a..row + a + w].copy_from_slice(own);
+                back.set(row + a, own);
             }
             if let Some(table) = record.as_deref_mut() {
                 for (r, own) in b.v_rows.chunks_exact(w).enumerate() {
@@ -260,13 +304,13 @@ fn dp_with(
     let mut cols = vec![0usize; n];
     cols[n - 1] = k_end;
     for i in (1..n).rev() {
-        let d = back[i * m + cols[i]] as isize;
+        let d = back.get(i * m + cols[i]) as isize;
         cols[i - 1] = (cols[i] as isize + d).rem_euclid(m as isize) as usize;
     }
     // Unwrap with the DP's own steps: φ_i = φ_{i−1} − d_i·δφ (k_{i−1} = k_i + d_i).
     let mut phi = vec![grid.phis[cols[0]]; n];
     for i in 1..n {
-        phi[i] = phi[i - 1] - back[i * m + cols[i]] as f64 * dphi;
+        phi[i] = phi[i - 1] - back.get(i * m + cols[i]) as f64 * dphi;
     }
     let intervals = (0..n)
         .map(|i| run_interval(grid, i, cols[i], phi[i]))
@@ -519,9 +563,12 @@ mod tests {
         let mut finite = 0;
         for i in 1..g.rows {
             model.speed_step = joint_step_limit(s, i, st);
-            prev.fill(m, g.row_joints(i - 1), 0, usize::MAX);
+            let mut q = vec![[0.0; 7]; 2 * m];
+            g.fill_joints(i - 1, &mut q);
+            let (prev_q, cur_q) = q.split_at(m);
+            prev.fill(m, prev_q, 0, usize::MAX);
             prev.fill_v(m, &v, 0, usize::MAX);
-            cur.fill(m, g.row_joints(i), 0, usize::MAX);
+            cur.fill(m, cur_q, 0, usize::MAX);
             let (mut b1, mut d1) = (vec![0.0; m], vec![0.0; m]);
             let (mut b2, mut d2) = (vec![0.0; m], vec![0.0; m]);
             let mut fell_back = false;
@@ -538,7 +585,7 @@ mod tests {
                 };
                 fell_back |= model.relax_isa(isa, span, b, d);
             }
-            model.relax_scalar(g, i, 0, prev.v(0, m + 2 * k_win), &mut b2, &mut d2);
+            model.relax_scalar(prev_q, cur_q, 0, prev.v(0, m + 2 * k_win), &mut b2, &mut d2);
             if !fell_back {
                 for k in 0..m {
                     assert_eq!(
@@ -580,6 +627,7 @@ mod tests {
         ] {
             let (p, s, mut g) = case(name, n, m);
             if flat {
+                g.store_joints();
                 for row in g.joints.chunks_mut(m) {
                     if let Some(&q) = row.iter().find(|q| q[0].is_finite()) {
                         row.fill(q);
@@ -762,6 +810,7 @@ mod tests {
             }
             // Joints a full turn off (still the same angles mod 2π, so the same costs up to
             // round-off): the kernel's wrap is not exact there, the scalar row is.
+            g.store_joints();
             for q in g.joints.iter_mut().step_by(7) {
                 q[3] += 6.0 * PI;
             }

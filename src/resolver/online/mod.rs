@@ -343,7 +343,7 @@ impl OnlineResolver {
         let out = RowOut {
             cells: &mut row.cells,
             omega: &mut row.omega,
-            joints: &mut row.joints,
+            joints: Some(&mut row.joints),
         };
         evaluate_row(
             &self.arm,

@@ -16,7 +16,6 @@ pub(super) use row::RowSoa;
 
 use super::within_step;
 use crate::isa::Isa;
-use crate::resolver::candidates::CandidateGrid;
 use crate::resolver::cost::{step_cost, Weights};
 use std::f64::consts::PI;
 
@@ -478,23 +477,24 @@ unsafe fn relax_avx512<const LIMITED: bool, const HOLD: bool, const UNIT: bool>(
 
 impl RowModel<'_> {
     /// The same as [`Self::relax`], one cell at a time with the scalar [`step_cost`] and
-    /// [`within_step`] (exact for any joint values): row `i` of `grid`, columns `first`,
-    /// `first + 1`, … (mod m) for `best.len()` columns, with `v_prev` the previous row's V
-    /// from the column K before the first on (`best.len() + 2K` values).
+    /// [`within_step`] (exact for any joint values): the row whose joints are `cur_q` (M
+    /// cells) from the row before it (`prev_q`), columns `first`, `first + 1`, … (mod m)
+    /// for `best.len()` columns, with `v_prev` the previous row's V from the column K before
+    /// the first on (`best.len() + 2K` values).
     pub(super) fn relax_scalar(
         &self,
-        grid: &CandidateGrid,
-        i: usize,
+        prev_q: &[[f64; 7]],
+        cur_q: &[[f64; 7]],
         first: usize,
         v_prev: &[f64],
         best: &mut [f64],
         best_d: &mut [f64],
     ) {
-        let m = grid.cols();
+        let m = cur_q.len();
         let k_win = self.k_win as isize;
         for (o, (b, bd)) in best.iter_mut().zip(best_d.iter_mut()).enumerate() {
             let k = (first + o) % m;
-            let qk = &grid.joints[grid.idx(i, k)];
+            let qk = &cur_q[k];
             *b = f64::INFINITY;
             *bd = 0.0;
             for (off, &sm) in self.smooth.iter().enumerate() {
@@ -504,7 +504,7 @@ impl RowModel<'_> {
                     continue;
                 }
                 let kp = (k as isize + d).rem_euclid(m as isize) as usize;
-                let qp = &grid.joints[grid.idx(i - 1, kp)];
+                let qp = &prev_q[kp];
                 if !within_step(qp, qk, &self.speed_step) {
                     continue;
                 }

@@ -1,0 +1,70 @@
+//! The grid's joints, recomputed on demand: the grid keeps ω and the cell of every
+//! candidate (9 bytes), not its seven joints (56 more); the batched IK recomputes a row's
+//! joints bit for bit as [`evaluate`](super::evaluate) computed them (its module docs: the
+//! batch and the scalar solve agree to the bit), so every stage that reads them decides
+//! as if they had been stored.
+
+use super::CandidateGrid;
+use rayon::prelude::*;
+
+impl CandidateGrid {
+    /// The joint angles of cell (i, k), NaN where IK has no solution (recomputed: the grid
+    /// does not store them; the same bits as the grid was evaluated with). NaN outside the
+    /// grid.
+    #[must_use]
+    pub fn joints_at(&self, i: usize, k: usize) -> [f64; 7] {
+        if i >= self.rows || k >= self.cols() {
+            return [f64::NAN; 7];
+        }
+        if let Some(q) = self.joints.get(self.idx(i, k)) {
+            return *q;
+        }
+        let solved = self.problems[i].solve_with_manipulability(self.phis[k], self.branch);
+        solved.map_or([f64::NAN; 7], |(s, _)| s.joints.to_array())
+    }
+
+    /// The joint angles of row `i` (M cells, NaN where IK has no solution), recomputed by
+    /// the batched IK as [`evaluate`](super::evaluate) computed them; empty outside the grid.
+    #[must_use]
+    pub fn row_joints(&self, i: usize) -> Vec<[f64; 7]> {
+        if i >= self.rows {
+            return Vec::new();
+        }
+        let mut q = vec![[0.0; 7]; self.cols()];
+        self.fill_joints(i, &mut q);
+        q
+    }
+
+    /// The joints of the rows `i0`, `i0 + 1`, … into `out` (M cells a row, as many rows as
+    /// `out` holds, at most the rows left): copied where stored, else recomputed by the
+    /// batched IK, bit for bit as [`evaluate`](super::evaluate) computed them.
+    pub(crate) fn fill_joints(&self, i0: usize, out: &mut [[f64; 7]]) {
+        let m = self.cols();
+        let (a, b) = (i0 * m, (i0 * m + out.len()).min(self.rows * m));
+        if let Some(src) = self.joints.get(a..b) {
+            out[..src.len()].copy_from_slice(src);
+            return;
+        }
+        for (row, p) in out.chunks_mut(m).zip(&self.problems[i0.min(self.rows)..]) {
+            p.solve_batch(&self.batch, self.branch, |k, s| {
+                row[k] = s.map_or([f64::NAN; 7], |(s, _)| s.joints.to_array());
+            });
+        }
+    }
+
+    /// [`Self::fill_joints`] with the rows in parallel (the same values).
+    pub(crate) fn fill_joints_par(&self, i0: usize, out: &mut [[f64; 7]]) {
+        let m = self.cols();
+        out.par_chunks_mut(m)
+            .enumerate()
+            .for_each(|(r, row)| self.fill_joints(i0 + r, row));
+    }
+
+    /// Store the joints of every cell (for the tests that change them).
+    #[cfg(test)]
+    pub(crate) fn store_joints(&mut self) {
+        let mut q = vec![[0.0; 7]; self.cells.len()];
+        self.fill_joints(0, &mut q);
+        self.joints = q;
+    }
+}
