@@ -21,6 +21,8 @@ command -v "$PY" >/dev/null || { echo "$PY not found: install Python >= 3.9" >&2
 need=()
 "$PY" -c "import pytest" 2>/dev/null || need+=("pytest>=7")
 "$PY" -c "import roboticstoolbox" 2>/dev/null || need+=("roboticstoolbox-python==1.5.0")
+# eaik: an independent analytic IK (python/tests/test_eaik.py, python/bench/peers.py).
+"$PY" -c "import eaik" 2>/dev/null || need+=("eaik==1.2.2")
 "$PY" -c "import maturin" 2>/dev/null || need+=("maturin>=1.5,<2")
 # toppra 0.6.10: the first 0.6 release with a wheel built against NumPy 2 (tests/time_optimal.rs).
 "$PY" -c "import toppra" 2>/dev/null || need+=("toppra==0.6.10")

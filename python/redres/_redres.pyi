@@ -71,21 +71,31 @@ class Arm:
         branch: Optional[Sequence[int]] = None,
         *,
         seed: Optional[ArrayLike] = None,
+        out: Optional[npt.NDArray[np.float64]] = None,
     ) -> npt.NDArray[np.float64]:
         """The joints (7,) for TCP pose T at redundancy angle phi on branch (default
-        (1, 1, 1)), each the representative within its limits nearest seed (default 0)."""
+        (1, 1, 1)), each the representative within its limits nearest seed (default 0);
+        written into ``out`` (C-contiguous float64 (7,)) and returned when given."""
     def ik_all(
-        self, pose: ArrayLike, phi: float, *, seed: Optional[ArrayLike] = None
+        self,
+        pose: ArrayLike,
+        phi: float,
+        *,
+        seed: Optional[ArrayLike] = None,
+        out: Optional[npt.NDArray[np.float64]] = None,
     ) -> npt.NDArray[np.float64]:
         """(8, 7): all branches at phi, rows in the order of ``Arm.branches()``; NaN rows
-        where a joint has no angle within its limits."""
+        where a joint has no angle within its limits; into ``out`` (8, 7) when given."""
     def ik_batch(
         self,
         poses: ArrayLike,
         phis: Union[float, ArrayLike],
         branch: Optional[Sequence[int]] = None,
+        *,
+        out: Optional[npt.NDArray[np.float64]] = None,
     ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
-        """Ts (N, 4, 4) or (N, 6), phis (N,) -> Q (N, 7) (NaN rows where not ok), ok (N,)."""
+        """Ts (N, 4, 4) or (N, 6), phis (N,) -> Q (N, 7) (NaN rows where not ok), ok (N,);
+        Q is ``out`` (C-contiguous float64 (N, 7)) when given."""
     def feasible_phi(self, pose: ArrayLike) -> List[Tuple[float, float]]:
         """Feasible phi as closed intervals within [-pi, pi]."""
     def singular_phis(self, pose: ArrayLike) -> List[Dict[str, Any]]:

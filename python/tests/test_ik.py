@@ -152,3 +152,105 @@ def test_ik_batch_releases_the_gil(arm):
     inside = [t for t in ticks if t0 < t < t1]
     assert t1 - t0 > 0.02, "batch too short to observe"
     assert len(inside) >= 3, (len(inside), t1 - t0)
+
+
+def test_fast_and_general_input_paths_agree_bit_for_bit(arm, joints_1000):
+    """A C-contiguous float64 (4, 4) is read directly; Fortran order, a strided view,
+    float32 widened, big-endian, a nested list all go the general way and must give the
+    same bits (float32 is compared against its own widened float64)."""
+    for q in joints_1000[:100]:
+        T, phi, br = arm.recover(q)
+        ref = arm.ik(T, phi, br)
+        big = np.zeros((4, 8))
+        big[:, ::2] = T
+        for other in [np.asfortranarray(T), big[:, ::2], T.astype(">f8"), T.tolist(),
+                      np.float64(phi)]:
+            if isinstance(other, np.float64):
+                assert np.array_equal(arm.ik(T, other, br), ref)
+            else:
+                assert np.array_equal(arm.ik(other, phi, br), ref)
+                assert np.array_equal(arm.ik_all(other, phi), arm.ik_all(T, phi))
+        T32 = T.astype(np.float32)
+        try:
+            want = arm.ik(T32.astype(np.float64), phi, br)
+        except redres.RedresError as e:  # float32 may not be a rotation within 1e-9
+            with pytest.raises(redres.RedresError, match=str(e).split(":")[0]):
+                arm.ik(T32, phi, br)
+        else:
+            assert np.array_equal(arm.ik(T32, phi, br), want)
+    Ts, phis = batch_inputs(arm, 200, 8)
+    Q, ok = arm.ik_batch(Ts, phis)
+    assert ok.all()
+    for other in [np.asfortranarray(Ts), np.repeat(Ts, 2, axis=0)[::2], Ts.astype(">f8"),
+                  Ts.tolist(), list(Ts)]:
+        Q2, ok2 = arm.ik_batch(other, phis)
+        assert np.array_equal(Q2, Q) and ok2.all()
+    for phi_other in [phis.tolist(), np.repeat(phis, 2)[::2], phis.astype(">f8")]:
+        assert np.array_equal(arm.ik_batch(Ts, phi_other)[0], Q)
+
+
+def test_out_arrays_are_filled_and_returned(arm, joints_1000):
+    o7, o87 = np.full(7, 5.0), np.full((8, 7), 5.0)
+    for q in joints_1000[:50]:
+        T, phi, br = arm.recover(q)
+        r = arm.ik(T, phi, br, out=o7)
+        assert r is o7 and np.array_equal(o7, arm.ik(T, phi, br))
+        r = arm.ik_all(T, phi, out=o87)
+        assert r is o87 and np.array_equal(o87, arm.ik_all(T, phi))
+    Ts, phis = batch_inputs(arm, 300, 9)
+    ref, ok_ref = arm.ik_batch(Ts, phis)
+    Q = np.full((len(Ts), 7), 5.0)
+    Q2, ok = arm.ik_batch(Ts, phis, out=Q)
+    assert Q2 is Q and np.array_equal(Q, ref, equal_nan=True) and np.array_equal(ok, ok_ref)
+    # A failing row is written NaN, not left as it was.
+    bad = Ts.copy()
+    bad[0, 0, 3] = 1e6
+    Q2, ok = arm.ik_batch(bad, phis, out=Q)
+    assert not ok[0] and np.isnan(Q[0]).all() and np.array_equal(Q[1:], ref[1:])
+    # The arm with a tool, base, offsets, directions and limits: same results.
+    a = redres.Arm(tool=[5, -3, 15, 0.2, -0.1, 0.4], base=[100, 50, 20, 0.1, 0.2, 0.3],
+                   joint_offsets=[0.1, -0.2, 0.3, 0, 0.5, -0.4, 0.2],
+                   joint_directions=[1, -1, 1, 1, -1, 1, 1], limits=[(-4, 4)] * 7)
+    for q in joints_1000[:50]:
+        T, phi, br = a.recover(q)
+        assert np.array_equal(a.ik_all(T, phi, out=o87), a.ik_all(T, phi), equal_nan=True)
+        assert np.array_equal(a.ik(T, phi, br, out=o7), a.ik(T, phi, br))
+
+
+def test_a_wrong_out_is_refused_and_left_untouched(arm):
+    T = arm.pose([30, 0, 10, 0.2, 0.3, 0.5])
+    ro = np.full(7, 5.0)
+    ro.flags.writeable = False
+    cases = [
+        (np.full(8, 5.0), redres.RedresError, r"out: expected shape \(7,\), got \(8,\)"),
+        (np.full((1, 7), 5.0), redres.RedresError, r"out: expected shape \(7,\), got \(1, 7\)"),
+        (np.full(7, 5.0, np.float32), TypeError, "out: expected a numpy float64 array of shape \\(7,\\), got an array of dtype float32"),
+        (np.full(7, 5, np.int64), TypeError, "dtype int64"),
+        ([5.0] * 7, TypeError, "got list"),
+        (np.full(14, 5.0)[::2], redres.RedresError, "out: must be C-contiguous"),
+        (ro, redres.RedresError, "out: the array is read-only"),
+    ]
+    for out, err, msg in cases:
+        before = np.array(out, dtype=np.float64, copy=True)
+        with pytest.raises(err, match=msg):
+            arm.ik(T, 0.5, out=out)
+        assert np.array_equal(np.asarray(out, dtype=np.float64), before)
+    with pytest.raises(redres.RedresError, match=r"out: expected shape \(8, 7\), got \(7, 8\)"):
+        arm.ik_all(T, 0.5, out=np.empty((7, 8)))
+    with pytest.raises(redres.RedresError, match=r"out: expected shape \(8, 7\), got \(56,\)"):
+        arm.ik_all(T, 0.5, out=np.empty(56))
+    with pytest.raises(redres.RedresError, match=r"out: must be C-contiguous"):
+        arm.ik_all(T, 0.5, out=np.empty((7, 8)).T)
+    Ts = np.stack([T, T, T])
+    for shape in [(2, 7), (3, 6), (4, 7), (21,)]:
+        with pytest.raises(redres.RedresError, match=r"out: expected shape \(3, 7\)"):
+            arm.ik_batch(Ts, 0.5, out=np.empty(shape))
+    with pytest.raises(TypeError, match="out: expected a numpy float64 array of shape \\(3, 7\\)"):
+        arm.ik_batch(Ts, 0.5, out=np.empty((3, 7), np.float32))
+    # A failed solve leaves out as it was; the error is the one without out.
+    o = np.full(7, 5.0)
+    with pytest.raises(redres.RedresError, match="outside the feasible set"):
+        arm.ik([30, 10, 10, 0.6, 0.4, 1.2], 3.0, out=o)
+    assert (o == 5.0).all()
+    # out=None is the default.
+    assert np.array_equal(arm.ik(T, 0.5, out=None), arm.ik(T, 0.5))

@@ -7,13 +7,14 @@
 //! [`phi_sets`] (feasible and singular φ).
 
 mod build;
+mod fast;
 mod phi_sets;
 mod solve;
 
 use crate::convert::{branch_tuple, joint_rows, joints, one_pose, pose_matrix};
 use crate::error::{value, BindError};
 use numpy::ndarray::{Array1, Array2, Array3};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use redres::robot::Robot;
@@ -107,14 +108,6 @@ fn matrices<'py>(
         let m = mats.first().copied().unwrap_or([f64::NAN; 16]);
         Ok(PyArray1::from_slice(py, &m).reshape([4, 4])?.into_any())
     }
-}
-
-/// Rows of 7 numbers (flat) as an (N, 7) array.
-fn rows7<'py>(py: Python<'py>, flat: Vec<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let n = flat.len() / 7;
-    Ok(Array2::from_shape_vec((n, 7), flat)
-        .map_err(|e| value(e.to_string()))?
-        .into_pyarray(py))
 }
 
 /// `what[i]` in a batch, `what` alone otherwise.
@@ -321,7 +314,7 @@ impl PyArm {
         }
     }
 
-    /// ik(T, phi, branch=(1, 1, 1), *, seed=None) -> q
+    /// ik(T, phi, branch=(1, 1, 1), *, seed=None, out=None) -> q
     ///
     /// Closed-form IK: the 7 user joints (rad) that put the TCP at the pose T ((4, 4) or
     /// ``[x, y, z, roll, pitch, yaw]``, in the world) with redundancy angle ``phi`` (rad) on
@@ -338,7 +331,24 @@ impl PyArm {
     /// Traceback (most recent call last):
     /// ...
     /// redres.RedresError: phi = 3.000000 rad is outside the feasible set [-2.625241, 2.625241] of this pose
-    #[pyo3(signature = (pose, phi, branch=None, *, seed=None))]
+    ///
+    /// ``out``: a preallocated C-contiguous, writeable float64 array of shape (7,) to write
+    /// q into (then returned, no new array is made); a wrong dtype is a TypeError, a wrong
+    /// shape, a non-contiguous or read-only array a RedresError, raised before anything
+    /// is written. On a failed solve ``out`` is left as it was. A C-contiguous float64
+    /// (4, 4) ``T`` and a Python float ``phi`` are read directly (the fastest call); any
+    /// other array-like gives the same result through the general conversion.
+    ///
+    /// >>> a, q = redres.Arm(), np.empty(7)
+    /// >>> a.ik([30, 0, 10, 0.2, 0.3, 0.5], 0.5, out=q) is q
+    /// True
+    /// >>> bool(np.array_equal(q, a.ik([30, 0, 10, 0.2, 0.3, 0.5], 0.5)))
+    /// True
+    /// >>> a.ik([30, 0, 10, 0.2, 0.3, 0.5], 0.5, out=np.empty(8))
+    /// Traceback (most recent call last):
+    /// ...
+    /// redres.RedresError: out: expected shape (7,), got (8,)
+    #[pyo3(signature = (pose, phi, branch=None, *, seed=None, out=None))]
     fn ik<'py>(
         &self,
         py: Python<'py>,
@@ -346,43 +356,63 @@ impl PyArm {
         phi: &Bound<'py, PyAny>,
         branch: Option<&Bound<'py, PyAny>>,
         seed: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        solve::ik(&self.robot, py, pose, phi, branch, seed)
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        solve::ik(&self.robot, py, pose, phi, branch, seed, out)
     }
 
-    /// ik_all(T, phi, *, seed=None) -> (8, 7) array
+    /// ik_all(T, phi, *, seed=None, out=None) -> (8, 7) array
     ///
     /// The joints of all 8 branches at ``phi``, rows in the order of ``Arm.branches()``;
     /// a row is NaN when one of its joints has no angle within its limits (never with
-    /// continuous joints).
-    #[pyo3(signature = (pose, phi, *, seed=None))]
+    /// continuous joints). ``out``: a preallocated C-contiguous, writeable float64 (8, 7)
+    /// array to write into and return, checked as in ``ik``.
+    ///
+    /// >>> Q = np.empty((8, 7))
+    /// >>> redres.Arm().ik_all(redres.Arm.pose([30, 0, 10, 0.2, 0.3, 0.5]), 0.5, out=Q) is Q
+    /// True
+    /// >>> redres.Arm().ik_all([30, 0, 10, 0.2, 0.3, 0.5], 0.5, out=np.empty((8, 7), np.float32))
+    /// Traceback (most recent call last):
+    /// ...
+    /// TypeError: out: expected a numpy float64 array of shape (8, 7), got an array of dtype float32
+    #[pyo3(signature = (pose, phi, *, seed=None, out=None))]
     fn ik_all<'py>(
         &self,
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
         phi: &Bound<'py, PyAny>,
         seed: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        solve::ik_all(&self.robot, py, pose, phi, seed)
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        solve::ik_all(&self.robot, py, pose, phi, seed, out)
     }
 
-    /// ik_batch(Ts, phis, branch=(1, 1, 1)) -> (Q, ok)
+    /// ik_batch(Ts, phis, branch=(1, 1, 1), *, out=None) -> (Q, ok)
     ///
     /// IK for N poses at once, in parallel (rayon) with the GIL released. ``Ts``: (N, 4, 4)
     /// or (N, 6); ``phis``: (N,) or one number for all. Returns Q (N, 7) and ok (N,) bool;
     /// rows that have no solution (out of reach, phi infeasible, outside the limits, a
     /// non-finite number, not a rotation) are NaN with ok False — ``ik(Ts[i], phis[i],
     /// branch)`` raises with the reason. Row i equals ``ik(Ts[i], phis[i], branch)`` bit
-    /// for bit.
-    #[pyo3(signature = (poses, phis, branch=None))]
+    /// for bit. ``out``: a preallocated C-contiguous, writeable float64 (N, 7) array that
+    /// becomes Q (checked as in ``ik``; every row is written, NaN where not ok); it is
+    /// written with the GIL released, so no other thread may use it during the call.
+    ///
+    /// >>> Ts = redres.Arm().fk(np.full((3, 7), 0.4))
+    /// >>> Q = np.empty((3, 7))
+    /// >>> Q2, ok = redres.Arm().ik_batch(Ts, 0.1, out=Q)
+    /// >>> Q2 is Q, ok.tolist()
+    /// (True, [True, True, True])
+    #[pyo3(signature = (poses, phis, branch=None, *, out=None))]
     fn ik_batch<'py>(
         &self,
         py: Python<'py>,
         poses: &Bound<'py, PyAny>,
         phis: &Bound<'py, PyAny>,
         branch: Option<&Bound<'py, PyAny>>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<solve::BatchOut<'py>> {
-        solve::ik_batch(&self.robot, py, poses, phis, branch)
+        solve::ik_batch(&self.robot, py, poses, phis, branch, out)
     }
 
     /// feasible_phi(T) -> list of (lo, hi)
