@@ -13,7 +13,7 @@ if ! command -v cargo >/dev/null 2>&1; then
 fi
 command -v cargo >/dev/null || { echo "cargo not found: install Rust with rustup" >&2; exit 1; }
 PY="${PYTHON:-python3}"
-command -v "$PY" >/dev/null || { echo "$PY not found: install Python >= 3.9" >&2; exit 1; }
+command -v "$PY" >/dev/null || { echo "$PY not found: install Python >= 3.10" >&2; exit 1; }
 "$PY" -m pip --version >/dev/null 2>&1 || "$PY" -m ensurepip --upgrade
 
 # Test requirements: each installed only when its import fails (a second run installs

@@ -242,7 +242,7 @@ pub fn representative_near(q: f64, seed: f64, limit: Option<JointLimit>) -> Opti
     if !(q.is_finite() && seed.is_finite()) {
         return None;
     }
-    let nearest = ((seed - q) / TAU + 0.5).floor();
+    let nearest = floor_near_zero((seed - q) / TAU + 0.5);
     let at = |k: f64| if k == 0.0 { q } else { q + TAU * k };
     let Some(l) = limit else {
         return Some(at(nearest));
@@ -269,14 +269,63 @@ pub fn representative_near(q: f64, seed: f64, limit: Option<JointLimit>) -> Opti
     best
 }
 
+/// `x.floor()`, with the common case `0 ≤ x < 1` (an angle already nearest its seed)
+/// answered by a comparison: exactly the same value (floor(x) is ±0 there, and callers
+/// only compare it with 0 or add it), without the call `floor` is on a baseline x86-64
+/// target.
+#[inline]
+fn floor_near_zero(x: f64) -> f64 {
+    if (0.0..1.0).contains(&x) {
+        0.0
+    } else {
+        x.floor()
+    }
+}
+
 /// The 2π-representative of `q` nearest `prev` (no limit applied): the angle reached from
 /// `prev` by a move of at most π. Ties go to the upper representative.
 #[must_use]
 pub fn continue_from(q: f64, prev: f64) -> f64 {
-    let k = ((prev - q) / TAU + 0.5).floor();
+    let k = floor_near_zero((prev - q) / TAU + 0.5);
     if k == 0.0 {
         q
     } else {
         q + TAU * k
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floor_near_zero_is_floor() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.5,
+            f64::EPSILON,
+            1.0 - f64::EPSILON / 2.0,
+            -f64::MIN_POSITIVE,
+            f64::MIN_POSITIVE,
+            1.0 + f64::EPSILON,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1e300,
+            -1e300,
+        ];
+        let mut x = -3.0;
+        while x < 3.0 {
+            xs.push(x);
+            xs.push(f64::from_bits(x.to_bits() + 1));
+            x += 0.125;
+        }
+        for x in xs {
+            // Equal as numbers (the sign of a zero is not used by the callers).
+            assert_eq!(floor_near_zero(x), x.floor(), "{x}");
+        }
+        assert!(floor_near_zero(f64::NAN).is_nan());
     }
 }
