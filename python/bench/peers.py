@@ -39,10 +39,11 @@ import platform
 import statistics
 import time
 
-# numpy's OpenBLAS keeps worker threads that spin on the other core after a BLAS call (the
-# pose checks here make some), which slowed redres `ik_all` 2.5× in one process on this
-# 2-core machine; no timed call uses BLAS. Set before numpy is imported; override by
-# setting it yourself.
+# numpy's OpenBLAS keeps worker threads that can spin on the other core (they showed in
+# profiles of redres calls; a loop of `ik_all` alone ran 3.3 µs a call with them and 1.3
+# without, on the 2-core machine of 2026-12-21; in this script the difference was within
+# the noise). No timed call uses BLAS. Set before numpy is imported; set it yourself to
+# override.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
