@@ -117,9 +117,10 @@ fn setting(key: &str, value: f64, expected: &str) -> Error {
     }
 }
 
-/// `[robot]`: the robot, the paper's arm by default. A field's error names its key.
-fn robot(spec: &RobotSpec) -> Result<Robot> {
-    spec.to_robot()
+/// `[robot]`: the robot, the paper's arm by default, a `urdf` file read relative to `dir`.
+/// A field's error names its key.
+fn robot(spec: &RobotSpec, dir: Option<&Path>) -> Result<Robot> {
+    spec.to_robot_in(dir)
 }
 
 /// A robot file: a TOML with a `[robot]` table (a plan config works too; its other
@@ -132,7 +133,7 @@ fn robot(spec: &RobotSpec) -> Result<Robot> {
 /// ```
 pub fn load_robot(path: &Path) -> Result<Robot> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    parse_robot(&text).map_err(|e| keys::with_file(e, path))
+    parse_robot_in(&text, path.parent()).map_err(|e| keys::with_file(e, path))
 }
 
 /// The robot of a TOML file that is a robot file (`[robot]` alone: any other table is an
@@ -165,8 +166,13 @@ pub fn load_robot_file(path: &Path) -> Result<Robot> {
     load_robot(path)
 }
 
-/// [`load_robot`] on text.
+/// [`load_robot`] on text (a `urdf` file relative to the working directory).
 pub fn parse_robot(text: &str) -> Result<Robot> {
+    parse_robot_in(text, None)
+}
+
+/// [`load_robot`] on text, a `urdf` file read relative to `dir`.
+fn parse_robot_in(text: &str, dir: Option<&Path>) -> Result<Robot> {
     #[derive(Deserialize)]
     struct RobotFile {
         robot: Option<RobotSpec>,
@@ -175,7 +181,7 @@ pub fn parse_robot(text: &str) -> Result<Robot> {
     let Some(spec) = file.robot else {
         return Err(cfg("robot", "no [robot] table in this file"));
     };
-    robot(&spec).map_err(|e| keys::config_error(e, Some(text)))
+    robot(&spec, dir).map_err(|e| keys::config_error(e, Some(text)))
 }
 
 /// Read, parse and validate a config file. Errors name the file (and the key and line).

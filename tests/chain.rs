@@ -849,3 +849,131 @@ fn urdf_export_of_a_true_chain_round_trips() {
         assert!(pos < 1e-9, "{name}: {pos:e}");
     }
 }
+
+#[test]
+fn robot_files_read_a_urdf_relative_to_themselves() {
+    use redres::urdf_import::import_urdf;
+    // Case 3 on a calibrated paper arm, given as a CAD-rounded URDF (6 decimals, odd link
+    // frames) in a folder below the config; the config's [robot] names it.
+    let (_, cal, _) = case3_calibrated(0.2, 0.001);
+    let urdf = odd_urdf(cal.chain().unwrap(), 31, 6, 0.0, 0.0);
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("cell")).unwrap();
+    std::fs::write(dir.path().join("cell/arm.urdf"), &urdf).unwrap();
+    let case3 = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml");
+    let text = std::fs::read_to_string(&case3).unwrap();
+    let geometry = "geometry = [10.0, 20.0, 30.0, 20.0]   # d1, d2, d3, d4 in mm (the paper's)";
+    assert!(text.contains(geometry));
+    let text = text.replace(geometry, "urdf = \"cell/arm.urdf\"");
+    let config = dir.path().join("case3_urdf.toml");
+    std::fs::write(&config, &text).unwrap();
+    let plan = redres::config::load(&config).unwrap();
+    let imported = import_urdf(&urdf, None, None).unwrap().robot;
+    assert_eq!(plan.robot, imported);
+    assert!(plan.robot.is_calibrated());
+    // A robot file naming the URDF loads the same robot, base and tip links given.
+    let robot_file = dir.path().join("cell/robot.toml");
+    std::fs::write(
+        &robot_file,
+        "[robot]\nurdf = \"arm.urdf\"\nbase_link = \"link0\"\ntip_link = \"tip\"\n",
+    )
+    .unwrap();
+    assert_eq!(
+        redres::config::load_robot_file(&robot_file).unwrap(),
+        imported
+    );
+    // The plan is exact on the URDF itself, checked by the `k` crate's FK of the file.
+    let out = redres::plan::run(&plan, &|| {}).unwrap();
+    let theirs = k_urdf_fk(&urdf, "urdf-key");
+    let mut worst = 0.0f64;
+    for (s, want) in out.resolution.samples.iter().zip(&out.samples) {
+        let t = theirs(&s.joints);
+        worst = worst.max(t.position_error(&want.pose));
+        worst = worst.max(t.rotation_error(&want.pose) * 1000.0);
+    }
+    println!("Case 3 planned on a URDF robot file: FK of the URDF (k) within {worst:.2e} mm");
+    assert!(worst <= 1e-9, "{worst:e}");
+}
+
+#[test]
+fn urdf_robot_files_report_errors_with_key_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let chain = issue_arm();
+    std::fs::write(dir.path().join("ok.urdf"), odd_urdf(&chain, 3, 6, 0.0, 0.0)).unwrap();
+    std::fs::write(
+        dir.path().join("tilted.urdf"),
+        odd_urdf(&chain, 3, 6, 0.12, 0.0),
+    )
+    .unwrap();
+    let load = |body: &str| {
+        let f = dir.path().join("robot.toml");
+        std::fs::write(&f, body).unwrap();
+        redres::config::load_robot_file(&f).unwrap_err().to_string()
+    };
+    let cases = [
+        (
+            "[robot]\n\nurdf = \"missing.urdf\"\n",
+            vec!["robot.urdf", "line 3", "missing.urdf"],
+        ),
+        (
+            "[robot]\nurdf = \"tilted.urdf\"\n",
+            vec!["robot.urdf", "line 2", "tilted.urdf", "1.200e-1 rad", "from parallel, beyond the near-ideal bound (0.01 rad, 1 mm)"],
+        ),
+        (
+            "[robot]\ngeometry = [100.0, 300.0, 250.0, 80.0]\nurdf = \"ok.urdf\"\n",
+            vec!["robot.geometry", "line 2", "not allowed beside `urdf`"],
+        ),
+        (
+            "[robot]\nbase_link = \"link0\"\n",
+            vec!["robot.base_link", "line 2", "only with `urdf"],
+        ),
+        (
+            "[robot]\nurdf = \"ok.urdf\"\ntip_link = \"nowhere\"\n",
+            vec!["robot.urdf", "nowhere"],
+        ),
+        (
+            "[robot]\nurdf = \"ok.urdf\"\n\n[robot.chain]\njoint1 = { xyz = [0, 0, 0], rpy = [0, 0, 0], axis = [0, 0, 1] }\n",
+            vec!["robot.urdf", "beside [robot.chain]"],
+        ),
+    ];
+    for (body, wants) in cases {
+        let e = load(body);
+        assert_eq!(e.lines().count(), 1, "{e}");
+        for w in wants {
+            assert!(e.contains(w), "{w:?} not in {e:?} (from {body:?})");
+        }
+    }
+}
+
+#[test]
+fn rounded_urdfs_beyond_the_bound_are_refused_naming_the_pair_beyond_it() {
+    // At 6 decimals the rounding alone breaks the ideal tolerances (axes 1-2 by ~1e-6
+    // rad): the refusal must name the pair beyond the near-ideal bound, not the rounding.
+    use redres::urdf_import::{import_urdf, UrdfImportError};
+    let chain = issue_arm();
+    let e = import_urdf(&odd_urdf(&chain, 3, 6, 0.12, 0.0), None, None).unwrap_err();
+    println!("tilted 0.12 rad, 6 decimals: {e}");
+    match &e {
+        UrdfImportError::NotNearIdeal {
+            first,
+            second,
+            angle,
+            ..
+        } => {
+            assert!([(2, 3), (3, 4)].contains(&(*first, *second)), "{e}");
+            assert!((angle - 0.12).abs() < 1e-4, "{e}");
+        }
+        other => panic!("not NotNearIdeal: {other}"),
+    }
+    let reach = 100.0 + 300.0 + 250.0 + 80.0;
+    let e = import_urdf(&odd_urdf(&chain, 3, 6, 0.0, 0.1 * reach), None, None).unwrap_err();
+    println!(
+        "wrist axis 7 missing W by {:.0} mm, 6 decimals: {e}",
+        0.1 * reach
+    );
+    assert!(e.to_string().contains("beyond the near-ideal bound"), "{e}");
+    assert!(
+        matches!(e, UrdfImportError::NotNearIdeal { second: 7, .. }),
+        "{e}"
+    );
+}

@@ -9,6 +9,7 @@ use crate::joints::JointLimit;
 use crate::pose::Pose;
 use crate::robot::{xyz_rpy_of, Robot};
 use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
 
 pub use super::robot_chain::{
     CalibrationSpec, ChainJointSpec, ChainSpec, ChainToolSpec, CorrectionSpec,
@@ -104,6 +105,20 @@ pub struct RobotSpec {
     /// the robot's true chain (the ideal chain of the other fields, or `[robot.chain]`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub calibration: Option<CalibrationSpec>,
+    /// A URDF file holding the robot, relative to the config file's directory (to the
+    /// working directory when the text has no file): read when the config loads, imported
+    /// as `redres import-urdf` does (ideal or near-ideal, [`crate::urdf_import`]). Like
+    /// `[robot.chain]`, it refuses `geometry`, `base`, `tool`, `joint_offsets` and
+    /// `joint_directions` beside it; `limits` replace the URDF's, `[robot.calibration]`
+    /// applies on top.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub urdf: Option<String>,
+    /// With `urdf`: the chain's first link (default: the URDF's root).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub base_link: Option<String>,
+    /// With `urdf`: the chain's last link (default: the URDF's single leaf).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tip_link: Option<String>,
 }
 
 /// An error under `key` (its line is added by the caller that has the text).
@@ -160,24 +175,46 @@ impl RobotSpec {
     /// assert_eq!(RobotSpec::default().to_robot().unwrap(), Robot::paper());
     /// ```
     pub fn to_robot(&self) -> Result<Robot> {
-        let mut robot = match &self.chain {
-            None => self.nominal_robot()?,
-            Some(chain) => {
-                let fitted = [
-                    ("geometry", self.geometry.is_some()),
-                    ("base", self.base.is_some()),
-                    ("tool", self.tool.is_some()),
-                    ("joint_offsets", self.joint_offsets.is_some()),
-                    ("joint_directions", self.joint_directions.is_some()),
-                ];
-                if let Some((field, _)) = fitted.iter().find(|(_, given)| *given) {
-                    return Err(at(
-                        format!("robot.{field}"),
-                        "not allowed beside [robot.chain]: the nominal arm is fitted to the chain",
-                    ));
-                }
+        self.to_robot_in(None)
+    }
+
+    /// [`Self::to_robot`] with a `urdf` file read relative to `dir` (the config file's
+    /// directory; `None`: the working directory).
+    pub fn to_robot_in(&self, dir: Option<&Path>) -> Result<Robot> {
+        for (field, given) in [
+            ("base_link", self.base_link.is_some()),
+            ("tip_link", self.tip_link.is_some()),
+        ] {
+            if given && self.urdf.is_none() {
+                return Err(at(
+                    format!("robot.{field}"),
+                    "read only with `urdf = \"file.urdf\"`",
+                ));
+            }
+        }
+        let mut robot = match (&self.chain, &self.urdf) {
+            (None, None) => self.nominal_robot()?,
+            (Some(_), Some(_)) => {
+                return Err(at(
+                    "robot.urdf".into(),
+                    "not allowed beside [robot.chain]: give the robot once",
+                ))
+            }
+            (Some(chain), None) => {
+                self.refuse_fitted("[robot.chain]")?;
                 Robot::from_chain(chain.to_chain()?)
                     .map_err(|e| at("robot.chain".into(), e.to_string()))?
+            }
+            (None, Some(file)) => {
+                self.refuse_fitted("`urdf`")?;
+                let path = dir.map_or_else(|| PathBuf::from(file), |d| d.join(file));
+                crate::urdf_import::import_urdf_file(
+                    &path,
+                    self.base_link.as_deref(),
+                    self.tip_link.as_deref(),
+                )
+                .map_err(|e| at("robot.urdf".into(), format!("{}: {e}", path.display())))?
+                .robot
             }
         };
         if let Some(l) = &self.limits {
@@ -197,6 +234,25 @@ impl RobotSpec {
             robot = c.apply(&robot)?;
         }
         Ok(robot)
+    }
+
+    /// Beside a chain (`[robot.chain]` or `urdf`), the fields of the fitted nominal arm
+    /// are refused.
+    fn refuse_fitted(&self, beside: &str) -> Result<()> {
+        let fitted = [
+            ("geometry", self.geometry.is_some()),
+            ("base", self.base.is_some()),
+            ("tool", self.tool.is_some()),
+            ("joint_offsets", self.joint_offsets.is_some()),
+            ("joint_directions", self.joint_directions.is_some()),
+        ];
+        match fitted.iter().find(|(_, given)| *given) {
+            Some((field, _)) => Err(at(
+                format!("robot.{field}"),
+                format!("not allowed beside {beside}: the nominal arm is fitted to the chain"),
+            )),
+            None => Ok(()),
+        }
     }
 
     /// The ideal robot of the fields beside `chain` and `calibration` (limits not applied).
@@ -277,6 +333,9 @@ impl RobotSpec {
             limits,
             chain: None,
             calibration: None,
+            urdf: None,
+            base_link: None,
+            tip_link: None,
         }
     }
 }

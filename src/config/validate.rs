@@ -101,7 +101,7 @@ impl RawConfig {
     /// `[robot]`, or the robot given in code.
     fn plan_robot(&self) -> Result<Robot> {
         match &self.robot_given {
-            None => robot(&self.robot),
+            None => robot(&self.robot, self.base_dir.as_deref()),
             Some(_) if self.robot != RobotSpec::default() => Err(cfg(
                 "robot",
                 "the robot is given twice (as a robot and as a [robot] table): give one",

@@ -100,6 +100,21 @@ pub enum UrdfImportError {
         /// What is wrong.
         reason: String,
     },
+    /// The chain is neither ideal nor near-ideal: the pair of axes farthest beyond the
+    /// near-ideal bound ([`super::NEAR_ANGLE`], [`super::NEAR_DISTANCE`]).
+    #[error("axes {first} and {second} are {angle:.3e} rad and {distance:.3e} mm from {relation}, beyond the near-ideal bound ({} rad, {} mm)", super::NEAR_ANGLE, super::NEAR_DISTANCE)]
+    NotNearIdeal {
+        /// First axis (1-based).
+        first: usize,
+        /// Second axis (1-based).
+        second: usize,
+        /// The ideal relation of the pair.
+        relation: &'static str,
+        /// Angle from it, rad.
+        angle: f64,
+        /// Distance from it, mm.
+        distance: f64,
+    },
     /// The chain does not have this arm's topology.
     #[error("axes {first} and {second} {}", defect.describe(*amount))]
     Topology {

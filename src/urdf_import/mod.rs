@@ -52,7 +52,9 @@ mod toml_table;
 mod topology;
 
 pub use error::{Defect, UrdfImportError};
-pub use near::{chain_deviations, within_bound, PairDeviation, NEAR_ANGLE, NEAR_DISTANCE};
+pub use near::{
+    chain_deviations, within_bound, worst_beyond_bound, PairDeviation, NEAR_ANGLE, NEAR_DISTANCE,
+};
 pub use toml_table::robot_toml;
 
 use crate::robot::Robot;
@@ -160,8 +162,25 @@ pub fn import_urdf(
     ) {
         Ok(r) => (r, ChainClass::Ideal),
         Err(e @ UrdfImportError::Topology { .. }) => {
-            if !near::within_bound(&deviations) {
-                return Err(e);
+            // Refused: name the pair beyond the bound (the first topology defect found
+            // may be a rounding well within it).
+            if let Some(w) = near::worst_beyond_bound(&deviations) {
+                let beyond = |first: usize, second: usize| {
+                    deviations.iter().any(|p| {
+                        (p.first, p.second) == (first, second)
+                            && !near::within_bound(std::slice::from_ref(p))
+                    })
+                };
+                return Err(match e {
+                    UrdfImportError::Topology { first, second, .. } if beyond(first, second) => e,
+                    _ => UrdfImportError::NotNearIdeal {
+                        first: w.first,
+                        second: w.second,
+                        relation: w.relation,
+                        angle: w.angle,
+                        distance: w.distance,
+                    },
+                });
             }
             let true_chain = zero.chain.to_true_chain()?;
             let robot = Robot::from_chain(true_chain)?.with_limits(lim);

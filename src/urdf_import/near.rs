@@ -109,6 +109,16 @@ pub fn deviations(l: &[Line]) -> Vec<PairDeviation> {
     out
 }
 
+/// The pair farthest beyond the near-ideal bound (the largest of angle / [`NEAR_ANGLE`]
+/// and distance / [`NEAR_DISTANCE`]), or `None` when every pair is within it.
+#[must_use]
+pub fn worst_beyond_bound(d: &[PairDeviation]) -> Option<&PairDeviation> {
+    let excess = |p: &PairDeviation| (p.angle / NEAR_ANGLE).max(p.distance / NEAR_DISTANCE);
+    d.iter()
+        .filter(|p| !(p.angle <= NEAR_ANGLE && p.distance <= NEAR_DISTANCE))
+        .max_by(|a, b| excess(a).total_cmp(&excess(b)))
+}
+
 /// Whether every deviation is within the near-ideal bound.
 #[must_use]
 pub fn within_bound(d: &[PairDeviation]) -> bool {
