@@ -119,6 +119,10 @@ pub struct RobotSpec {
     /// With `urdf`: the chain's last link (default: the URDF's single leaf).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tip_link: Option<String>,
+    /// The radii of the link capsules O-S, S-A, A-E, E-W, W-TCP, mm (default 2 each,
+    /// [`crate::collision::LinkRadii::DEFAULT`]); read by the collision check only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link_radii: Option<Vec<f64>>,
 }
 
 /// An error under `key` (its line is added by the caller that has the text).
@@ -336,6 +340,7 @@ impl RobotSpec {
             urdf: None,
             base_link: None,
             tip_link: None,
+            link_radii: None,
         }
     }
 }
