@@ -343,7 +343,7 @@ impl OnlineResolver {
         let out = RowOut {
             cells: &mut row.cells,
             omega: &mut row.omega,
-            joints: &mut row.joints,
+            joints: Some(&mut row.joints),
         };
         evaluate_row(
             &self.arm,
@@ -434,6 +434,7 @@ impl OnlineResolver {
             weights: &self.settings.weights,
             settings: &self.settings,
             omega_ref: self.omega_ref,
+            collision: None,
         };
         let iterations = (1, self.settings.qp.trust_region);
         match refine_rows(&ctx, &problem, start, iterations) {
