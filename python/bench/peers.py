@@ -28,8 +28,15 @@ directly in the loop, the ``out=`` ones and the other peers through a ``lambda``
 more); a batch call is timed whole, the median over
 ``--repeats`` calls divided by N.
 
+With ``--calibrated``, only redres against TRAC-IK on two calibrated arms (the paper's arm
+with seeded per-joint corrections of up to 0.2 mm / 1 mrad and 0.5 mm / 3 mrad, loaded from a
+``[robot.calibration]`` robot file): TRAC-IK reads ``Arm.urdf()``, the true chain, from
+``base_link`` to ``tool``; the poses are the chain's FK of the seeded joints; redres solves at
+each pose's own phi and branch (``recover``), exact IK on the chain; success by the chain's
+FK.
+
 Run: ``python python/bench/peers.py [--n 2000] [--seed 12] [--repeats 15] [--block 20]
-[--urdf FILE]`` (needs ``pip install ./python pytracik==0.0.3 roboticstoolbox-python==1.5.0
+[--urdf FILE] [--calibrated]`` (needs ``pip install ./python pytracik==0.0.3 roboticstoolbox-python==1.5.0
 eaik==1.2.2 scipy``). ``OPENBLAS_NUM_THREADS`` is 1 unless set (see below).
 """
 
@@ -136,6 +143,100 @@ def eaik_hp(arm):
     return H, P, F[:3, :3]
 
 
+def calibrated_arm(mm, rad, seed):
+    """The paper's arm with per-joint calibration corrections (seeded, uniform within ±mm
+    and ±rad per component) as a ``[robot.calibration]`` robot file loads it."""
+    import tempfile
+
+    g = np.random.default_rng(seed)
+    c = g.uniform(-1, 1, (7, 6)) * np.array([mm] * 3 + [rad] * 3)
+    names = ["dx", "dy", "dz", "droll", "dpitch", "dyaw"]
+    text = "[robot]\ngeometry = [10.0, 20.0, 30.0, 20.0]\n\n[robot.calibration]\n"
+    for i, row in enumerate(c):
+        text += f"joint{i + 1} = {{ " + ", ".join(f"{k} = {float(v)!r}" for k, v in zip(names, row)) + " }\n"
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "robot.toml")
+        with open(path, "w") as f:
+            f.write(text)
+        arm = redres.Arm.from_toml(path)
+    assert arm.is_calibrated
+    return arm
+
+
+def calibrated(args):
+    """redres against TRAC-IK on a calibrated arm: the same true chain (``Arm.urdf()`` of a
+    calibrated robot writes it), the same poses (its FK of seeded random joints), success by
+    the chain's FK."""
+    import pytracik
+
+    n, B = args.n, args.block
+    rows = []
+    for mm, rad in [(0.2, 1e-3), (0.5, 3e-3)]:
+        arm = calibrated_arm(mm, rad, args.seed)
+        q_true = np.random.default_rng(args.seed).uniform(-np.pi, np.pi, (n, 7))
+        Ts = arm.fk(q_true)
+        rec = [arm.recover(q) for q in q_true]
+        Tl = [np.ascontiguousarray(T) for T in Ts]
+        pl = [float(r[1]) for r in rec]
+        brs = [r[2] for r in rec]
+        label = f"{mm} mm / {rad} rad"
+
+        def record(name, qs, us, note=""):
+            errs = [pose_error(arm, q, T) for q, T in zip(qs, Ts)]
+            ok = sum(1 for dp, dr in errs if dp <= POS_TOL and dr <= ROT_TOL)
+            finite = [dp for dp, _ in errs if np.isfinite(dp)]
+            rows.append((label, name, float(np.median(us)), float(np.mean(us)), 100.0 * ok / n,
+                         max(finite) if finite else np.inf, note))
+
+        def ik(i):  # the pose's own phi and branch; a typed error is a failure
+            try:
+                return arm.ik(Tl[i], pl[i], brs[i])
+            except redres.RedresError:
+                return None
+
+        qs, us = timed_calls(ik, n, 1)  # blocks of one call: the median is per pose
+        fails = sum(q is None for q in qs)
+        record("redres `ik` (exact IK on the chain, per call)", qs, us,
+               f"own branch and phi of each pose; {fails} raised")
+        # ik_batch per branch group (one call per branch present), timed whole.
+        t0 = time.perf_counter_ns()
+        Qb = np.full((n, 7), np.nan)
+        for b in set(brs):
+            idx = [i for i in range(n) if brs[i] == b]
+            Q, ok = arm.ik_batch(Ts[idx], np.array(pl)[idx], b)
+            Qb[idx] = Q
+        dt = (time.perf_counter_ns() - t0) / 1e3 / n
+        same = all(np.array_equal(a, b) for a, b in zip(qs, Qb) if a is not None)
+        assert same, "ik_batch differs from ik"
+        record("redres `ik_batch` (per pose)", list(Qb), np.array([dt]),
+               "one call per branch, rows equal to `ik`; timed whole (a mean), 2 threads")
+        urdf = arm.urdf()
+        quats = Rotation.from_matrix(Ts[:, :3, :3]).as_quat()
+        pos_m = Ts[:, :3, 3] / 1000.0
+        seed = np.zeros(7)
+        for st_label, st in [("Speed", pytracik.SolveType.Speed),
+                             ("Distance", pytracik.SolveType.Distance)]:
+            solver = pytracik.TRAC_IK("base_link", "tool", urdf, 0.005, 1e-5, st)
+            assert pytracik.get_num_joints(solver) == 7
+
+            def tracik(i, solver=solver):
+                r = pytracik.ik(solver, seed, *pos_m[i], *quats[i])
+                return r[1:] if r[0] >= 0 else None
+
+            qs_t, us_t = timed_calls(tracik, n, B)
+            own = sum(q is not None for q in qs_t)
+            record(f"TRAC-IK {st_label}", qs_t, us_t,
+                   f"same URDF (true chain), seed q = 0; own success (eps 1e-5 m) {100.0 * own / n:.1f} %")
+    load = os.getloadavg()
+    print(f"calibrated arm: {n} poses, seed {args.seed}; {os.cpu_count()} cores, load average "
+          f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f} at the end; redres {redres.__version__}")
+    print()
+    print("| corrections | solver | median µs per solve | mean µs per solve | success (1e-6 mm, 1e-6 rad, chain FK) | worst position error of returned solutions, mm | note |")
+    print("|---|---|---:|---:|---:|---:|---|")
+    for label, name, m, mean, succ, worst, note in rows:
+        print(f"| {label} | {name} | {m:.3f} | {mean:.3f} | {succ:.1f} % | {worst:.1e} | {note} |")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=2000)
@@ -145,7 +246,11 @@ def main():
     ap.add_argument("--q4", type=float, default=0.7, help="EAIK's locked joint 4, rad")
     ap.add_argument("--urdf", default=None,
                     help="URDF file for TRAC-IK (e.g. from `redres urdf`); default Arm().urdf()")
+    ap.add_argument("--calibrated", action="store_true",
+                    help="only redres vs TRAC-IK on calibrated arms (the true chain's URDF)")
     args = ap.parse_args()
+    if args.calibrated:
+        return calibrated(args)
 
     import pytracik
     from eaik.IK_HP import HPRobot

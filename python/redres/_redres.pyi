@@ -38,8 +38,14 @@ class Arm:
     def from_toml(path: Path) -> "Arm":
         """The arm of a ``[robot]`` section, or of a whole plan config."""
     @property
+    def is_calibrated(self) -> bool:
+        """Whether the arm has a true chain apart from its nominal arm (FK, Jacobian, IK
+        and recover are then the chain's)."""
+    def nominal(self) -> "Arm":
+        """The nominal (fitted ideal) arm; the arm itself when not calibrated."""
+    @property
     def geometry(self) -> Tuple[float, float, float, float]:
-        """(d1, d2, d3, d4), mm."""
+        """(d1, d2, d3, d4), mm (the nominal arm's on a calibrated robot)."""
     @property
     def tool(self) -> npt.NDArray[np.float64]:
         """(4, 4): the TCP in frame {7} (origin W)."""

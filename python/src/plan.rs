@@ -257,10 +257,13 @@ impl PyPlan {
     fn seconds(&self) -> f64 {
         self.run.seconds
     }
-    /// The arm of the config.
+    /// The arm of the config: its robot (base, tool, joint conventions, limits and, on a
+    /// calibrated robot, the true chain), in whose joints ``q`` is.
     #[getter]
     fn arm(&self) -> crate::arm::PyArm {
-        crate::arm::PyArm::from_arm(&self.plan.robot.model_arm())
+        crate::arm::PyArm {
+            robot: self.plan.robot.clone(),
+        }
     }
     /// The dict of ``summary.json`` (method, branch, status, costs, verification,
     /// settings), parsed from the bytes ``save(dir, figures=False)`` writes.

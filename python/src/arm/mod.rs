@@ -18,7 +18,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use redres::robot::Robot;
-use redres::{jacobian, Arm, Branch, Pose};
+use redres::{jacobian, Branch, Pose};
 use std::path::PathBuf;
 
 /// The arm: link lengths d1..d4 (mm), where it stands (base), what it holds (tool), the
@@ -80,15 +80,6 @@ pub struct PyArm {
     pub robot: Robot,
 }
 
-impl PyArm {
-    /// The arm of a library [`Arm`] (as a plan config gives it).
-    pub fn from_arm(arm: &Arm) -> Self {
-        PyArm {
-            robot: Robot::from_arm(arm),
-        }
-    }
-}
-
 /// `recover`'s result: T, phi, branch.
 type RecoverOut<'py> = (Bound<'py, PyAny>, f64, (i8, i8, i8));
 
@@ -147,9 +138,18 @@ impl PyArm {
     /// Arm.from_toml(path)
     ///
     /// The arm of a TOML file: a ``[robot]`` section (``geometry``, ``base``, ``tool``,
-    /// ``joint_offsets``, ``joint_directions``, ``limits``) alone, or
+    /// ``joint_offsets``, ``joint_directions``, ``limits``; or ``urdf = "arm.urdf"``, a
+    /// ``[robot.chain]`` table, a ``[robot.calibration]`` table) alone, or
     /// a whole plan config (then validated as ``redres plan`` does). Errors name the file
     /// and the key.
+    ///
+    /// A robot whose true chain is not an ideal arm (``is_calibrated``) keeps both models:
+    /// ``fk``, ``jacobian``, ``manipulability``, ``ik``, ``ik_all``, ``ik_batch``,
+    /// ``recover`` and ``urdf`` are those of the true chain (IK: the nominal arm's closed
+    /// form as the seed, then Newton / LM on the chain to 1e-12; a failure raises, nothing
+    /// approximate is returned), while ``geometry``, ``base``, ``tool``, the joint
+    /// conventions, ``feasible_phi`` and the singular sets are the nominal arm's
+    /// (``nominal()``).
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyResult<Self> {
         Ok(PyArm {
@@ -157,7 +157,25 @@ impl PyArm {
         })
     }
 
-    /// Link lengths ``(d1, d2, d3, d4)``, mm.
+    /// Whether the arm has a true chain apart from its nominal arm (a ``[robot.calibration]``,
+    /// a ``[robot.chain]`` or a URDF that is not ideal): then FK, the Jacobian, ω, IK and
+    /// ``recover`` are those of the true chain.
+    #[getter]
+    fn is_calibrated(&self) -> bool {
+        self.robot.is_calibrated()
+    }
+
+    /// nominal() -> Arm
+    ///
+    /// The nominal arm: the ideal arm fitted to the true chain (this arm itself when it is
+    /// not calibrated). Its closed-form results are those the exact IK starts from.
+    fn nominal(&self) -> Self {
+        PyArm {
+            robot: self.robot.nominal(),
+        }
+    }
+
+    /// Link lengths ``(d1, d2, d3, d4)``, mm (the nominal arm's on a calibrated robot).
     #[getter]
     fn geometry(&self) -> (f64, f64, f64, f64) {
         let [a, b, c, d] = self.robot.arm().geometry().as_array();
@@ -222,6 +240,9 @@ impl PyArm {
         }
         if r.limits().iter().any(Option::is_some) {
             s.push_str(", limits=...");
+        }
+        if r.is_calibrated() {
+            s.push_str(", chain=...");
         }
         s + ")"
     }
@@ -291,7 +312,8 @@ impl PyArm {
     /// ω = √det(J Jᵀ) in mm³, from its closed form (exactly 0 on the singular set), as in
     /// ``redres fk`` and ``trajectory.csv``. The same number at W and at the TCP, in any
     /// base frame and for any joint directions (the Jacobians differ by a factor of
-    /// determinant 1).
+    /// determinant 1). On a calibrated robot (``is_calibrated``): √det(J Jᵀ) of the true
+    /// chain's Jacobian at its W, computed numerically (no closed form exists there).
     fn manipulability<'py>(
         &self,
         py: Python<'py>,
@@ -301,11 +323,13 @@ impl PyArm {
         let mut out = Vec::with_capacity(jr.rows.len());
         for (i, row) in jr.rows.iter().enumerate() {
             let qj = joints(row).map_err(|e| e.at(&where_(jr.batch, "q", i)))?;
-            let model = self.robot.to_model(&qj);
-            out.push(jacobian::manipulability_closed_form(
-                self.robot.arm(),
-                &model,
-            ));
+            out.push(if self.robot.is_calibrated() {
+                // The true chain has no closed form: √det(J Jᵀ) of its Jacobian at W.
+                self.robot.dexterity(&qj).manipulability
+            } else {
+                let model = self.robot.to_model(&qj);
+                jacobian::manipulability_closed_form(self.robot.arm(), &model)
+            });
         }
         if jr.batch {
             Ok(Array1::from(out).into_pyarray(py).into_any())
@@ -418,7 +442,9 @@ impl PyArm {
     /// feasible_phi(T) -> list of (lo, hi)
     ///
     /// The feasible redundancy angles of the TCP pose as closed intervals within [−π, π],
-    /// in increasing order (they depend on the position of W only).
+    /// in increasing order (they depend on the position of W only). On a calibrated robot
+    /// these are the nominal arm's (``nominal().feasible_phi``): the true chain's feasible
+    /// set differs from them by about its deviation, and ``ik`` near a bound may raise.
     ///
     /// >>> [(round(a, 6), round(b, 6)) for a, b in redres.Arm().feasible_phi([30, 10, 10, 0.6, 0.4, 1.2])]
     /// [(-2.625241, 2.625241)]
@@ -431,7 +457,8 @@ impl PyArm {
     /// The predicted singular redundancy angles of the TCP pose, sorted by phi: dicts with
     /// ``phi`` (rad), ``condition`` (1-4), ``type`` ("I" or "II") and ``branches`` (the
     /// (g1, g2, g3) that are singular there). Conditions holding at every phi (e.g. W on
-    /// the joint-1 axis) are in ``singular_set(T)["pose_conditions"]``.
+    /// the joint-1 axis) are in ``singular_set(T)["pose_conditions"]``. On a calibrated
+    /// robot: the nominal arm's predictions (the true chain's singular φ are near them).
     ///
     /// >>> s = redres.Arm().singular_phis([30, 0, 10, 0.2, 0.3, 0.5])  # the paper's X_e2
     /// >>> [(d["phi"], d["condition"], d["type"], len(d["branches"])) for d in s]
