@@ -343,3 +343,118 @@ fn bad_collision_input_names_the_key_and_line() {
         .to_string();
     assert!(e.contains("constraints.min_clearance"), "{e}");
 }
+
+/// `[weights] clearance = w` and `[constraints] clearance_band = band` (TOML text), in
+/// the tables Case 3 already has.
+fn with_soft(text: &str, band: f64, w: f64) -> String {
+    text.replace(
+        "[constraints]\n",
+        &format!("[constraints]\nclearance_band = {band:?}\n"),
+    )
+    .replace("[weights]\n", &format!("[weights]\nclearance = {w:?}\n"))
+}
+
+#[test]
+fn the_soft_clearance_cost_raises_the_least_clearance_with_its_weight() {
+    let free = run(&config("")).unwrap();
+    let e = skeleton(&free.resolution.samples[40].joints)[Link::AElbow.index() + 1];
+    let (rs, min, band) = (3.0, 0.5, 20.0);
+    let base = with_min(&config(&sphere(e, rs)), min);
+    let mut last: Option<(f64, f64)> = None;
+    let mut omega0 = f64::NAN;
+    for w in [0.0, 0.1, 0.3] {
+        let text = with_soft(&base, band, w);
+        let r = run(&text).unwrap();
+        let res = &r.resolution;
+        // The least clearance by this file's own distance code.
+        let worst = res
+            .samples
+            .iter()
+            .map(|s| own_clearance(&skeleton(&s.joints), 2.0, e, rs))
+            .fold(f64::INFINITY, f64::min);
+        let mean = res.verification.omega_mean;
+        if w == 0.0 {
+            omega0 = mean;
+            // Off is the plan without the keys, to the byte.
+            let plain = run(&base).unwrap();
+            assert!(plan::trajectory_csv(&plain) == plan::trajectory_csv(&r));
+        }
+        println!(
+            "clearance weight {w}: least clearance {worst:.3} mm, mean ω {mean:.2} ({:.1} % of w = 0)",
+            100.0 * mean / omega0
+        );
+        assert!(worst >= min - 1e-9);
+        if let Some((prev_worst, prev_mean)) = last {
+            assert!(worst > prev_worst + 0.5, "w {w}: {prev_worst} → {worst}");
+            assert!(mean < prev_mean, "w {w}: mean ω {prev_mean} → {mean}");
+            assert!(mean > 0.85 * omega0, "w {w}: mean ω {mean} of {omega0}");
+        }
+        last = Some((worst, mean));
+    }
+}
+
+#[test]
+fn bad_soft_clearance_input_names_the_key_and_line() {
+    let ball = sphere(V::new(0.0, 0.0, 90.0), 1.0);
+    let cases: [(String, &str, &str); 5] = [
+        (
+            with_soft(&config(&ball), 10.0, -1.0),
+            "weights.clearance",
+            "clearance = -1.0",
+        ),
+        (
+            with_soft(&config(&ball), -2.0, 1.0),
+            "constraints.clearance_band",
+            "clearance_band = -2.0",
+        ),
+        (
+            with_soft(&config(&ball), f64::NAN, 1.0),
+            "constraints.clearance_band",
+            "clearance_band = NaN",
+        ),
+        (
+            with_soft(&config(""), 10.0, 1.0),
+            "constraints.clearance_band",
+            "clearance_band = 10.0",
+        ),
+        (
+            with_min(&with_soft(&config(&ball), 1.0, 1.0), 2.0),
+            "constraints.clearance_band",
+            "clearance_band = 1.0",
+        ),
+    ];
+    for (text, key, needle) in cases {
+        let text = text.replace("NaN", "nan");
+        let needle = needle.replace("NaN", "nan");
+        let e = match run(&text) {
+            Err(e) => e.to_string(),
+            Ok(_) => panic!("accepted: {key}"),
+        };
+        assert_eq!(e.lines().count(), 1, "{e}");
+        let line = 1 + text.lines().position(|l| l.contains(&needle)).unwrap();
+        assert!(
+            e.contains(key) && e.contains(&format!("line {line}")),
+            "{key}: {e}"
+        );
+    }
+}
+
+#[test]
+fn a_plan_with_the_soft_clearance_cost_has_the_same_bytes_at_1_and_2_threads() {
+    let free = run(&config("")).unwrap();
+    let e = skeleton(&free.resolution.samples[40].joints)[Link::AElbow.index() + 1];
+    let text = with_soft(&with_min(&config(&sphere(e, 3.0)), 0.5), 20.0, 0.3);
+    let p = RawConfig::parse(&text).unwrap().validate().unwrap();
+    let at = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let r = plan::run(&p, &|| {}).unwrap();
+                let s = serde_json::to_string(&plan::summary(&p, &r)).unwrap();
+                (plan::trajectory_csv(&r), s)
+            })
+    };
+    assert!(at(1) == at(2), "outputs differ between 1 and 2 threads");
+}

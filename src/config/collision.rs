@@ -230,8 +230,19 @@ impl RawConfig {
             .map(|(i, o)| o.obstacle(i))
             .collect::<Result<Vec<_>>>()?;
         let min = self.constraints.min_clearance;
+        let (band, weight) = (self.constraints.clearance_band, self.weights.clearance);
         if obstacles.is_empty() && min.is_none() {
-            return Ok(None);
+            return match (band, weight) {
+                (Some(_), _) => Err(cfg(
+                    "constraints.clearance_band",
+                    "a clearance band needs [[obstacles]] or constraints.min_clearance",
+                )),
+                (None, Some(w)) if w != 0.0 => Err(cfg(
+                    "weights.clearance",
+                    "a clearance weight needs [[obstacles]] and constraints.clearance_band",
+                )),
+                _ => Ok(None),
+            };
         }
         let mut scene = Scene::new(radii, obstacles);
         let c = &self.collision;
@@ -262,13 +273,34 @@ impl RawConfig {
             .ignoring(&ignore)
             .map_err(|e| cfg("collision.ignore_pairs", e.to_string()))?;
         let min = min.unwrap_or(0.0);
-        ClearanceSettings::new(scene, min)
+        let settings = ClearanceSettings::new(scene, min).map_err(|e| match e {
+            crate::resolver::ResolveError::InvalidSetting {
+                value, expected, ..
+            } => super::setting("constraints.min_clearance", value, &expected),
+            other => cfg("constraints.min_clearance", other.to_string()),
+        })?;
+        let weight = weight.unwrap_or(0.0);
+        if weight != 0.0 && band.is_none() {
+            return Err(cfg(
+                "weights.clearance",
+                "a clearance weight needs constraints.clearance_band (mm)",
+            ));
+        }
+        settings
+            .with_soft_cost(band.unwrap_or(0.0), weight)
             .map(Some)
             .map_err(|e| match e {
                 crate::resolver::ResolveError::InvalidSetting {
-                    value, expected, ..
-                } => super::setting("constraints.min_clearance", value, &expected),
-                other => cfg("constraints.min_clearance", other.to_string()),
+                    field,
+                    value,
+                    expected,
+                    ..
+                } => super::setting(
+                    super::key_of_field(field).unwrap_or("weights.clearance"),
+                    value,
+                    &expected,
+                ),
+                other => cfg("weights.clearance", other.to_string()),
             })
     }
 }

@@ -45,6 +45,8 @@ pub fn key_of_field(field: SettingField) -> Option<&'static str> {
         SettingField::WeightTheta2Hold => "weights.theta2_hold",
         SettingField::WeightSmoothness => "weights.smoothness",
         SettingField::MinClearance => "constraints.min_clearance",
+        SettingField::ClearanceBand => "constraints.clearance_band",
+        SettingField::WeightClearance => "weights.clearance",
     })
 }
 

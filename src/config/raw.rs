@@ -92,6 +92,8 @@ pub struct RawWeights {
     pub theta2_hold: Option<f64>,
     /// w_φ.
     pub smoothness: Option<f64>,
+    /// w_c: the soft clearance cost (needs `[constraints] clearance_band`; default 0, off).
+    pub clearance: Option<f64>,
 }
 
 /// `[constraints]`.
@@ -113,6 +115,9 @@ pub struct RawConstraints {
     /// mm: the least clearance of every sample (to the obstacles and between the arm's
     /// non-adjacent links); turns the collision check on (default 0 with obstacles).
     pub min_clearance: Option<f64>,
+    /// mm: the soft clearance cost (`[weights] clearance`) rises as the clearance falls
+    /// below this band.
+    pub clearance_band: Option<f64>,
 }
 
 /// `[resolver]`.

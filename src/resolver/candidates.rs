@@ -89,6 +89,9 @@ pub struct CandidateGrid {
     /// is [`Cell::Collision`] (the first found, [`crate::collision::Scene::first_below`]);
     /// empty when no clearance was checked.
     pub(crate) collisions: Vec<Option<(Pair, f64)>>,
+    /// Per cell, the weighted soft clearance cost of an admissible cell (the DP's node
+    /// cost adds it); empty when the term is off.
+    pub(crate) soft: Vec<f64>,
 }
 
 /// The admissible ω of one row at a glance: computed while the row is in cache, so that
@@ -518,6 +521,7 @@ pub fn evaluate(
         problems: problems.to_vec(),
         row_stats,
         collisions: Vec::new(),
+        soft: Vec::new(),
     }
 }
 

@@ -33,6 +33,8 @@ use rayon::prelude::*;
 pub struct ClearanceSettings {
     scene: Scene,
     min_clearance: f64,
+    /// The soft cost's (band mm, weight), when its weight is > 0 ([`Self::with_soft_cost`]).
+    soft: Option<(f64, f64)>,
 }
 
 impl ClearanceSettings {
@@ -55,7 +57,62 @@ impl ClearanceSettings {
         Ok(ClearanceSettings {
             scene,
             min_clearance,
+            soft: None,
         })
+    }
+
+    /// With the soft clearance cost w_c·J_c, J_c = Δs·Σ_i max(0, (band − d_i)/band)²
+    /// (d_i the sample's clearance, mm; Δs = 1/(N−1)): unitless, independent of N and of
+    /// the arm's size. Checked: `weight` finite and ≥ 0, `band` finite and ≥ 0, and when
+    /// `weight` > 0, `band` > the minimum clearance (else the term is 0 on every
+    /// admissible φ). `weight` = 0 is no term at all.
+    pub fn with_soft_cost(mut self, band: f64, weight: f64) -> Result<Self> {
+        let bad = |field, value, expected: &str| ResolveError::InvalidSetting {
+            field,
+            index: None,
+            value,
+            expected: expected.into(),
+        };
+        if !(weight.is_finite() && weight >= 0.0) {
+            return Err(bad(
+                SettingField::WeightClearance,
+                weight,
+                "must be finite and >= 0",
+            ));
+        }
+        if !(band.is_finite() && band >= 0.0) {
+            return Err(bad(
+                SettingField::ClearanceBand,
+                band,
+                "must be finite and >= 0 mm",
+            ));
+        }
+        if weight > 0.0 && band <= self.min_clearance {
+            return Err(bad(
+                SettingField::ClearanceBand,
+                band,
+                "must be > the minimum clearance when the clearance weight is > 0",
+            ));
+        }
+        self.soft = (weight > 0.0).then_some((band, weight));
+        Ok(self)
+    }
+
+    /// The soft cost's band (mm) and weight, when it is on.
+    #[must_use]
+    pub fn soft_cost(&self) -> Option<(f64, f64)> {
+        self.soft
+    }
+
+    /// The weighted soft cost of one sample at clearance `d` (mm) on an `n`-sample path:
+    /// w_c·Δs·max(0, (band − d)/band)², and its derivative in d; 0 when the term is off.
+    pub(crate) fn soft_term(&self, d: f64, n: usize) -> (f64, f64) {
+        let Some((band, w)) = self.soft else {
+            return (0.0, 0.0);
+        };
+        let c = w / (n.max(2) - 1) as f64;
+        let r = ((band - d) / band).max(0.0);
+        (c * r * r, -2.0 * c * r / band)
     }
 
     /// The scene.
@@ -266,6 +323,58 @@ impl GridClearance<'_> {
         rows.into_iter().flatten().collect()
     }
 
+    /// The soft clearance cost's model at an SQP iterate (Gauss–Newton): per sample whose
+    /// closest pair has a slope s = ∂d/∂φ ([`Self::slope`], the clearance rows' own) and
+    /// lies inside the band, (sample, gradient, curvature) of w_c·Δs·r(δ)², with
+    /// r(δ) = (band − d − s·δ)/band linear in δ: gradient −2w_cΔs·r·s/band, curvature
+    /// 2w_cΔs·s²/band². Empty when the term is off.
+    pub(crate) fn soft_model(
+        &self,
+        joints: &[[f64; 7]],
+        derivs: &[([f64; 7], f64, f64)],
+        n_ref: usize,
+    ) -> Vec<(usize, f64, f64)> {
+        let Some((band, w)) = self.settings.soft else {
+            return Vec::new();
+        };
+        let c = w / (n_ref.max(2) - 1) as f64;
+        let rows: Vec<Option<(usize, f64, f64)>> = joints
+            .par_iter()
+            .zip(derivs)
+            .enumerate()
+            .map(|(i, (q, d))| match self.slope(q, &d.0) {
+                Ok(Some((cl, slope))) if cl.distance < band => {
+                    let (_, dv) = self.settings.soft_term(cl.distance, n_ref);
+                    Some((i, dv * slope, 2.0 * c * slope * slope / (band * band)))
+                }
+                _ => None,
+            })
+            .collect();
+        rows.into_iter().flatten().collect()
+    }
+
+    /// The soft clearance cost of a path (the model's joints) on an `n_ref`-sample path,
+    /// from each sample's true clearance (summed in order; +∞ on a query error); 0 off.
+    pub(crate) fn soft_total(&self, joints: &[[f64; 7]], n_ref: usize) -> f64 {
+        if self.settings.soft.is_none() {
+            return 0.0;
+        }
+        let per: Vec<f64> = joints
+            .par_iter()
+            .map(|q| {
+                match self
+                    .skeleton(q)
+                    .and_then(|s| self.settings.scene.clearance(&s))
+                {
+                    Ok(Some(c)) => self.settings.soft_term(c.distance, n_ref).0,
+                    Ok(None) => 0.0,
+                    Err(_) => f64::INFINITY,
+                }
+            })
+            .collect();
+        per.iter().sum()
+    }
+
     /// Whether every sample of a path (the model's joints) keeps the minimum clearance (a
     /// query error counts as not clear).
     pub(crate) fn path_clear(&self, joints: &[[f64; 7]]) -> bool {
@@ -317,6 +426,9 @@ impl CandidateGrid {
         self.cells = cells;
         self.row_stats = stats;
         self.collisions = pairs;
+        if check.settings.soft.is_some() {
+            self.fill_soft(check)?;
+        }
         let min = check.settings.min_clearance;
         for (index, r) in rows.into_iter().enumerate() {
             let t = samples[index].t;
@@ -350,6 +462,41 @@ impl CandidateGrid {
                 }
             }
         }
+        Ok(())
+    }
+}
+
+impl CandidateGrid {
+    /// The weighted soft clearance cost of every admissible cell into `soft` (rows in
+    /// parallel, each written in place), from the cell's clearance (the closest pair).
+    fn fill_soft(&mut self, check: &GridClearance) -> Result<()> {
+        let (n, m) = (self.rows, self.cols());
+        let mut soft = vec![0.0; self.cells.len()];
+        let grid = &*self;
+        let rows: Vec<std::result::Result<(), CollisionError>> = soft
+            .par_chunks_mut(m)
+            .enumerate()
+            .map_init(
+                || vec![[0.0; 7]; m],
+                |joints, (i, row)| {
+                    grid.fill_joints(i, joints);
+                    for (k, out) in row.iter_mut().enumerate() {
+                        if grid.cells[i * m + k] != Cell::Admissible {
+                            continue;
+                        }
+                        let s = check.skeleton(&joints[k])?;
+                        if let Some(c) = check.settings.scene.clearance(&s)? {
+                            *out = check.settings.soft_term(c.distance, n).0;
+                        }
+                    }
+                    Ok(())
+                },
+            )
+            .collect();
+        for r in rows {
+            r?;
+        }
+        self.soft = soft;
         Ok(())
     }
 }

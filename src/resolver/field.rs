@@ -52,6 +52,10 @@ pub enum SettingField {
     WeightSmoothness,
     /// `ClearanceSettings::min_clearance`.
     MinClearance,
+    /// The soft clearance cost's band, mm.
+    ClearanceBand,
+    /// The soft clearance cost's weight.
+    WeightClearance,
 }
 
 impl SettingField {
@@ -83,6 +87,8 @@ impl SettingField {
             SettingField::WeightTheta2Hold => "Weights::theta2_hold",
             SettingField::WeightSmoothness => "Weights::smoothness",
             SettingField::MinClearance => "ClearanceSettings::min_clearance",
+            SettingField::ClearanceBand => "ClearanceSettings::clearance_band",
+            SettingField::WeightClearance => "ClearanceSettings::clearance_weight",
         }
     }
 }

@@ -249,7 +249,7 @@ fn try_step(judge: &StepContext, it: &Iterate, delta: &[f64]) -> Option<Iterate>
     if !(1..n).all(|i| within_step(&e2.joints[i - 1], &e2.joints[i], &judge.step_limits[i - 1])) {
         return None;
     }
-    let t2 = cost::evaluate_window(
+    let mut t2 = cost::evaluate_window(
         ctx.weights,
         &cand,
         &e2.joints,
@@ -258,6 +258,9 @@ fn try_step(judge: &StepContext, it: &Iterate, delta: &[f64]) -> Option<Iterate>
         judge.n_ref,
         judge.terminal,
     );
+    t2.total += ctx
+        .collision
+        .map_or(0.0, |c| c.soft_total(&e2.joints, judge.n_ref));
     let violation = judge.acc.map_or(0.0, |a| a.violation(&e2.joints));
     let ok = if it.violation > ACCELERATION_TOLERANCE {
         // Restoring the acceleration limit: any step that lowers the violation.
@@ -499,7 +502,7 @@ fn start_iterate(
             reason: cell.describe(),
         }
     })?;
-    let terms = cost::evaluate_window(
+    let mut terms = cost::evaluate_window(
         ctx.weights,
         &phi,
         &ev.joints,
@@ -508,6 +511,9 @@ fn start_iterate(
         problem.n_ref,
         problem.terminal,
     );
+    terms.total += ctx
+        .collision
+        .map_or(0.0, |c| c.soft_total(&ev.joints, problem.n_ref));
     let violation = acc.map_or(0.0, |a| a.violation(&ev.joints));
     Ok(Iterate {
         phi,

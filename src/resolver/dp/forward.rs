@@ -43,7 +43,12 @@ impl Pass<'_> {
     /// The node cost of cell `c` (flat index), as the DP has always computed it.
     #[inline]
     pub(super) fn node(&self, c: usize) -> f64 {
-        -self.w_omega * self.grid.omega[c] / self.omega_ref * self.per_sample
+        let node = -self.w_omega * self.grid.omega[c] / self.omega_ref * self.per_sample;
+        // Plus the soft clearance cost, when it is on (nothing added otherwise: the same bits).
+        match self.grid.soft.get(c) {
+            Some(soft) => node + soft,
+            None => node,
+        }
     }
 }
 

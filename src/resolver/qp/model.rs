@@ -244,6 +244,19 @@ fn clearance_rows(ctx: &Context, lin: &Linearisation, con: &mut Constraints) {
     }
 }
 
+/// With the soft clearance cost on, its Gauss–Newton model
+/// ([`GridClearance::soft_model`](super::super::clearance::GridClearance)) added to the
+/// objective (before scaling).
+fn soft_clearance(ctx: &Context, lin: &Linearisation, obj: &mut Objective) {
+    let Some(c) = &ctx.collision else {
+        return;
+    };
+    for (i, g, h) in c.soft_model(lin.joints, lin.derivs, lin.n_ref) {
+        obj.q[i] += g;
+        obj.p.push((i, i, h));
+    }
+}
+
 /// Triplets → CSC, `m × n`: the matrix Clarabel's `CscMatrix::new_from_triplets` builds,
 /// to the bit (entries in a stable order by (column, row), repeated entries summed left to
 /// right), by a counting sort on the columns and a stable sort of each column's few rows.
@@ -304,6 +317,7 @@ pub(crate) struct Model {
 pub(crate) fn assemble(ctx: &Context, lin: &Linearisation, bounds: &Bounds) -> Model {
     let n = lin.phi.len();
     let mut obj = objective(ctx.weights, &ctx.settings.qp, ctx.omega_ref, lin);
+    soft_clearance(ctx, lin, &mut obj);
     scale_objective(&mut obj);
     let mut con = constraints(ctx.arm, ctx.settings, lin, bounds);
     clearance_rows(ctx, lin, &mut con);
@@ -356,6 +370,7 @@ pub(crate) fn assemble_with_acceleration(
 ) -> Model {
     let n = lin.phi.len();
     let mut obj = objective(ctx.weights, &ctx.settings.qp, ctx.omega_ref, lin);
+    soft_clearance(ctx, lin, &mut obj);
     scale_objective(&mut obj);
     let mut con = constraints(ctx.arm, ctx.settings, lin, bounds);
     clearance_rows(ctx, lin, &mut con);
