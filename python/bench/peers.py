@@ -143,6 +143,28 @@ def eaik_hp(arm):
     return H, P, F[:3, :3]
 
 
+def tracik_solves(urdf, tip, Ts, n, block):
+    """TRAC-IK (Speed, then Distance) on `urdf` from base_link to `tip`, the poses `Ts` (mm)
+    in metres, seed q = 0: yields (solve type, joints or None per pose, µs per block,
+    success % by its own eps of 1e-5 m)."""
+    import pytracik
+
+    quats = Rotation.from_matrix(Ts[:, :3, :3]).as_quat()  # x, y, z, w
+    pos_m = Ts[:, :3, 3] / 1000.0
+    seed = np.zeros(7)
+    for label, st in [("Speed", pytracik.SolveType.Speed), ("Distance", pytracik.SolveType.Distance)]:
+        solver = pytracik.TRAC_IK("base_link", tip, urdf, 0.005, 1e-5, st)
+        assert pytracik.get_num_joints(solver) == 7
+
+        def tracik(i, solver=solver):
+            r = pytracik.ik(solver, seed, *pos_m[i], *quats[i])
+            return r[1:] if r[0] >= 0 else None
+
+        qs, us = timed_calls(tracik, n, block)
+        own = sum(q is not None for q in qs)
+        yield label, qs, us, 100.0 * own / n
+
+
 def calibrated_arm(mm, rad, seed):
     """The paper's arm with per-joint calibration corrections (seeded, uniform within ±mm
     and ±rad per component) as a ``[robot.calibration]`` robot file loads it."""
@@ -167,7 +189,6 @@ def calibrated(args):
     """redres against TRAC-IK on a calibrated arm: the same true chain (``Arm.urdf()`` of a
     calibrated robot writes it), the same poses (its FK of seeded random joints), success by
     the chain's FK."""
-    import pytracik
 
     n, B = args.n, args.block
     rows = []
@@ -211,22 +232,9 @@ def calibrated(args):
         record("redres `ik_batch` (per pose)", list(Qb), np.array([dt]),
                "one call per branch, rows equal to `ik`; timed whole (a mean), 2 threads")
         urdf = arm.urdf()
-        quats = Rotation.from_matrix(Ts[:, :3, :3]).as_quat()
-        pos_m = Ts[:, :3, 3] / 1000.0
-        seed = np.zeros(7)
-        for st_label, st in [("Speed", pytracik.SolveType.Speed),
-                             ("Distance", pytracik.SolveType.Distance)]:
-            solver = pytracik.TRAC_IK("base_link", "tool", urdf, 0.005, 1e-5, st)
-            assert pytracik.get_num_joints(solver) == 7
-
-            def tracik(i, solver=solver):
-                r = pytracik.ik(solver, seed, *pos_m[i], *quats[i])
-                return r[1:] if r[0] >= 0 else None
-
-            qs_t, us_t = timed_calls(tracik, n, B)
-            own = sum(q is not None for q in qs_t)
+        for st_label, qs_t, us_t, own in tracik_solves(urdf, "tool", Ts, n, B):
             record(f"TRAC-IK {st_label}", qs_t, us_t,
-                   f"same URDF (true chain), seed q = 0; own success (eps 1e-5 m) {100.0 * own / n:.1f} %")
+                   f"same URDF (true chain), seed q = 0; own success (eps 1e-5 m) {own:.1f} %")
     load = os.getloadavg()
     print(f"calibrated arm: {n} poses, seed {args.seed}; {os.cpu_count()} cores, load average "
           f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f} at the end; redres {redres.__version__}")
@@ -252,7 +260,6 @@ def main():
     if args.calibrated:
         return calibrated(args)
 
-    import pytracik
     from eaik.IK_HP import HPRobot
     from roboticstoolbox import DHRobot, RevoluteMDH
 
@@ -360,20 +367,8 @@ def main():
             urdf = f.read()
     else:
         urdf = arm.urdf()
-    quats = Rotation.from_matrix(Ts[:, :3, :3]).as_quat()  # x, y, z, w
-    pos_m = Ts[:, :3, 3] / 1000.0
-    seed = np.zeros(7)
-    for label, st in [("Speed", pytracik.SolveType.Speed), ("Distance", pytracik.SolveType.Distance)]:
-        solver = pytracik.TRAC_IK("base_link", "tip", urdf, 0.005, 1e-5, st)
-        assert pytracik.get_num_joints(solver) == 7
-
-        def tracik(i, solver=solver):
-            r = pytracik.ik(solver, seed, *pos_m[i], *quats[i])
-            return r[1:] if r[0] >= 0 else None
-
-        qs_t, us_t = timed_calls(tracik, n, B)
-        own = sum(q is not None for q in qs_t)
-        record(f"TRAC-IK {label}", qs_t, us_t, f"own success (eps 1e-5 m) {100.0 * own / n:.1f} %")
+    for label, qs_t, us_t, own in tracik_solves(urdf, "tip", Ts, n, B):
+        record(f"TRAC-IK {label}", qs_t, us_t, f"own success (eps 1e-5 m) {own:.1f} %")
 
     # Robotics Toolbox, same D-H table in mm.
     d1, d2, d3, d4 = arm.geometry
