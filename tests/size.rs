@@ -9,7 +9,8 @@
 //! module in its own file (`#[cfg(test)] mod tests;`) is a file of its own: files named
 //! `tests.rs` are not counted. Doc comments, blank lines and everything else count.
 
-use std::path::{Path, PathBuf};
+use crate::util::rust_files;
+use std::path::Path;
 
 /// The most non-test lines a file may have.
 const MAX_LINES: usize = 600;
@@ -41,22 +42,6 @@ fn non_test_lines(text: &str) -> usize {
         i += 1;
     }
     count
-}
-
-/// Every `.rs` file under `dir`, sorted.
-fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
-        .map(|e| e.unwrap().path())
-        .collect();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            rust_files(&p, out);
-        } else if p.extension().is_some_and(|x| x == "rs") {
-            out.push(p);
-        }
-    }
 }
 
 /// The files under `dir` (relative to the crate) over [`MAX_LINES`] non-test lines, with

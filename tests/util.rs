@@ -1,4 +1,4 @@
-//! Shared helpers: seeded random inputs.
+//! Shared helpers: seeded random inputs, and the walk of a source tree (layers, size).
 
 #![allow(dead_code)]
 
@@ -65,4 +65,20 @@ pub fn number_after(text: &str, tag: &str) -> f64 {
         .and_then(|rest| rest.split(' ').next())
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("no number after {tag:?} in {text:?}"))
+}
+
+/// Every `.rs` file under `dir`, sorted by path (directories walked depth first).
+pub fn rust_files(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+    let mut entries: Vec<std::path::PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            rust_files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
 }
