@@ -9,6 +9,7 @@ mod util;
 mod baseline;
 
 mod candidates;
+mod case4;
 mod cli;
 mod collision_geometry;
 mod collision_plan;

@@ -17,6 +17,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod animation;
+pub mod clearance;
 mod clip;
 pub mod figures;
 mod grid;
