@@ -28,10 +28,9 @@ fn own_clearance(p: &[V; 6], r: &[f64; 5], balls: &[(V, f64)]) -> f64 {
 }
 
 #[test]
-fn the_free_plan_collides_and_the_collision_aware_plan_keeps_min_clearance_at_95_percent_omega(
-) {
-    let p = config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case4.toml"))
-        .unwrap();
+fn the_free_plan_collides_and_the_collision_aware_plan_keeps_min_clearance_at_95_percent_omega() {
+    let p =
+        config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case4.toml")).unwrap();
     let check = p.collision.clone().expect("case4 has a collision check");
     let min = check.min_clearance();
     assert!(min > 0.0);
@@ -64,21 +63,31 @@ fn the_free_plan_collides_and_the_collision_aware_plan_keeps_min_clearance_at_95
     assert!(free.resolution.clearance.is_none());
 
     // The obstacle-free plan runs into both balls.
-    let free_clear: Vec<f64> = free.resolution.samples.iter().map(|s| own(&s.joints)).collect();
+    let free_clear: Vec<f64> = free
+        .resolution
+        .samples
+        .iter()
+        .map(|s| own(&s.joints))
+        .collect();
     let worst_free = free_clear.iter().copied().fold(f64::INFINITY, f64::min);
-    assert!(worst_free < 0.0, "the free plan does not collide: {worst_free}");
+    assert!(
+        worst_free < 0.0,
+        "the free plan does not collide: {worst_free}"
+    );
     for (k, &(c, rs)) in balls.iter().enumerate() {
         let worst = free
             .resolution
             .samples
             .iter()
-            .map(|s| own_clearance(
-                Skeleton::of(&p.robot, &Joints::try_new(s.joints).unwrap())
-                    .unwrap()
-                    .points(),
-                &radii,
-                &[(c, rs)],
-            ))
+            .map(|s| {
+                own_clearance(
+                    Skeleton::of(&p.robot, &Joints::try_new(s.joints).unwrap())
+                        .unwrap()
+                        .points(),
+                    &radii,
+                    &[(c, rs)],
+                )
+            })
             .fold(f64::INFINITY, f64::min);
         assert!(worst < 0.0, "the free plan misses ball {k}: {worst}");
     }

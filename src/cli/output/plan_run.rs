@@ -91,7 +91,12 @@ fn figures(p: &Plan, r: &PlanResult) -> Result<Vec<(String, Vec<u8>)>, CliError>
         if let (Some(check), Some(c)) = (&p.collision, &drawn.clearance) {
             let curve = redres::plot::clearance::ClearanceCurve {
                 label: "least clearance of the plan".to_string(),
-                points: drawn.samples.iter().zip(c).map(|(s, c)| (s.t, c.distance)).collect(),
+                points: drawn
+                    .samples
+                    .iter()
+                    .zip(c)
+                    .map(|(s, c)| (s.t, c.distance))
+                    .collect(),
             };
             f.extend(redres::plot::clearance::clearance_files(
                 &p.output.name,
