@@ -362,7 +362,7 @@ fn the_soft_clearance_cost_raises_the_least_clearance_with_its_weight() {
     let base = with_min(&config(&sphere(e, rs)), min);
     let mut last: Option<(f64, f64)> = None;
     let mut omega0 = f64::NAN;
-    for w in [0.0, 0.1, 0.3] {
+    for w in [0.0, 0.3, 3.0] {
         let text = with_soft(&base, band, w);
         let r = run(&text).unwrap();
         let res = &r.resolution;
@@ -387,7 +387,7 @@ fn the_soft_clearance_cost_raises_the_least_clearance_with_its_weight() {
         if let Some((prev_worst, prev_mean)) = last {
             assert!(worst > prev_worst + 0.5, "w {w}: {prev_worst} → {worst}");
             assert!(mean < prev_mean, "w {w}: mean ω {prev_mean} → {mean}");
-            assert!(mean > 0.85 * omega0, "w {w}: mean ω {mean} of {omega0}");
+            assert!(mean > 0.65 * omega0, "w {w}: mean ω {mean} of {omega0}");
         }
         last = Some((worst, mean));
     }

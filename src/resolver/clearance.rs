@@ -501,6 +501,11 @@ impl CandidateGrid {
     }
 }
 
+/// [`GridClearance::soft_total`] of the check, when there is one (0 otherwise).
+pub(crate) fn soft_total(check: Option<GridClearance>, joints: &[[f64; 7]], n_ref: usize) -> f64 {
+    check.map_or(0.0, |c| c.soft_total(joints, n_ref))
+}
+
 /// Recompute every resolved sample's clearance from its (the robot's) joints, by the
 /// scene alone (no grid, no optimiser), into [`Resolution::clearance`]; a sample below the
 /// minimum is [`ResolveError::Clearance`].
@@ -540,4 +545,103 @@ pub(crate) fn verify(
     }
     res.clearance = Some(out);
     Ok(())
+}
+
+/// The soft clearance cost's gradient (the SQP's model) against differences of the true
+/// cost through the IK, and the check refusing a perturbed gradient.
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn soft_clearance_gradient_matches_finite_differences() {
+        use super::{ClearanceSettings, GridClearance};
+        use crate::joints::wrap_to_pi;
+        use std::f64::consts::PI;
+        // Within a relative 10⁻⁴ of the larger plus 10⁻⁶ (as the slope check in `checks`).
+        let slope_agrees = |a: f64, fd: f64| (a - fd).abs() <= 1e-4 * a.abs().max(fd.abs()) + 1e-6;
+        use crate::collision::{LinkRadii, Obstacle, Scene, Shape, Skeleton};
+        use crate::ik::IkProblem;
+        use crate::joints::Joints;
+        use crate::robot::Robot;
+        use nalgebra::Vector3;
+        use rand::{Rng, SeedableRng};
+        let robot = Robot::paper();
+        let arm = robot.model_arm();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+        let (mut checked, mut refused) = (0, 0);
+        for _ in 0..400 {
+            let q0: [f64; 7] = std::array::from_fn(|_| rng.gen_range(-PI..PI));
+            let pose = crate::fk::fk(&arm, &Joints::new_unchecked(q0));
+            let Ok(prob) = IkProblem::new(&arm, &pose) else {
+                continue;
+            };
+            let rec = crate::ik::recover(&arm, &Joints::new_unchecked(q0)).unwrap();
+            let at = |phi: f64| {
+                prob.solve_with_manipulability(phi, rec.branch)
+                    .ok()
+                    .map(|(s, _)| s.joints.to_array())
+            };
+            let (phi, h) = (rec.phi, 1e-5);
+            let (Some(q), Some(qp), Some(qm)) = (at(phi), at(phi + h), at(phi - h)) else {
+                continue;
+            };
+            let dq: [f64; 7] = std::array::from_fn(|j| wrap_to_pi(qp[j] - qm[j]) / (2.0 * h));
+            if dq.iter().any(|v| v.abs() > 20.0) {
+                continue;
+            }
+            let s = Skeleton::of(&robot, &robot.to_user(&Joints::new_unchecked(q))).unwrap();
+            let centre = s.points()[rng.gen_range(1..6)]
+                + Vector3::new(rng.gen_range(-15.0..15.0), rng.gen_range(-15.0..15.0), 0.0);
+            let ball = Obstacle::new(Shape::Sphere {
+                center: centre,
+                radius: 2.0,
+            })
+            .unwrap();
+            let scene = Scene::new(LinkRadii::DEFAULT, vec![ball]).without_self_collision();
+            let Ok(Some(c)) = scene.clearance(&s) else {
+                continue;
+            };
+            if c.distance <= 0.0 {
+                continue;
+            }
+            let band = c.distance + rng.gen_range(1.0..10.0);
+            let settings = ClearanceSettings::new(scene, 0.0)
+                .unwrap()
+                .with_soft_cost(band, 2.0)
+                .unwrap();
+            let check = GridClearance {
+                robot: &robot,
+                settings: &settings,
+            };
+            let n_ref = 11;
+            let model = check.soft_model(&[q], &[(dq, 0.0, 0.0)], n_ref);
+            let [(0, grad, _)] = model.as_slice() else {
+                continue;
+            };
+            let eta = 1e-4 / (1.0 + dq.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+            let cost = |p: f64| at(p).map(|q| check.soft_total(&[q], n_ref));
+            let (Some(cp), Some(cm), Some(cp2), Some(cm2)) = (
+                cost(phi + eta),
+                cost(phi - eta),
+                cost(phi + eta / 2.0),
+                cost(phi - eta / 2.0),
+            ) else {
+                continue;
+            };
+            let fd = (4.0 * (cp2 - cm2) / eta - (cp - cm) / (2.0 * eta)) / 3.0;
+            assert!(
+                slope_agrees(*grad, fd),
+                "analytic {grad}, finite difference {fd}"
+            );
+            if fd.abs() > 1e-3 {
+                assert!(!slope_agrees(grad * 1.01, fd) && !slope_agrees(-grad, fd));
+                refused += 1;
+            }
+            checked += 1;
+        }
+        println!("soft clearance gradient: {checked} checked, {refused} perturbed refused");
+        assert!(
+            checked >= 30 && refused >= 20,
+            "{checked} checked, {refused} refused"
+        );
+    }
 }

@@ -258,9 +258,7 @@ fn try_step(judge: &StepContext, it: &Iterate, delta: &[f64]) -> Option<Iterate>
         judge.n_ref,
         judge.terminal,
     );
-    t2.total += ctx
-        .collision
-        .map_or(0.0, |c| c.soft_total(&e2.joints, judge.n_ref));
+    t2.total += super::clearance::soft_total(ctx.collision, &e2.joints, judge.n_ref);
     let violation = judge.acc.map_or(0.0, |a| a.violation(&e2.joints));
     let ok = if it.violation > ACCELERATION_TOLERANCE {
         // Restoring the acceleration limit: any step that lowers the violation.
@@ -511,9 +509,7 @@ fn start_iterate(
         problem.n_ref,
         problem.terminal,
     );
-    terms.total += ctx
-        .collision
-        .map_or(0.0, |c| c.soft_total(&ev.joints, problem.n_ref));
+    terms.total += super::clearance::soft_total(ctx.collision, &ev.joints, problem.n_ref);
     let violation = acc.map_or(0.0, |a| a.violation(&ev.joints));
     Ok(Iterate {
         phi,
