@@ -159,29 +159,50 @@ impl IkProblem {
         branch: Branch,
         each: impl FnMut(usize, Option<(IkSolution, f64)>),
     ) {
-        self.solve_batch_on(Isa::best(), phis, branch, each);
+        self.solve_batch_on::<true>(Isa::best(), phis, branch, |_| false, each);
+    }
+
+    /// [`Self::solve_batch`]'s joints only, `each(k, Some(joints))` or `each(k, None)`:
+    /// the same kernel without its ω step (the joints' operations are untouched, so the
+    /// same bits; the compact grid's recomputation, which does not need ω). Where
+    /// `skip(b)` holds, the caller knows that no φ of block `b` (φ `b·LANES..`, at most
+    /// [`LANES`]) has a solution: they are reported `None` without solving.
+    pub(crate) fn solve_batch_joints(
+        &self,
+        phis: &PhiBatch,
+        branch: Branch,
+        skip: impl Fn(usize) -> bool,
+        mut each: impl FnMut(usize, Option<[f64; 7]>),
+    ) {
+        self.solve_batch_on::<false>(Isa::best(), phis, branch, skip, |k, s| {
+            each(k, s.map(|(s, _)| s.joints.to_array()));
+        });
     }
 
     /// [`Self::solve_batch`] with the copy of the loop compiled for `isa` (the portable one
     /// if the CPU lacks it). Every copy computes the same IEEE operations (no fused
     /// multiply-add: Rust does not contract a·b + c), so the same bits; the tests run each.
-    pub(crate) fn solve_batch_on(
+    /// With `OMEGA` false the kernel skips ω and reports it as NaN (the joints alone).
+    pub(crate) fn solve_batch_on<const OMEGA: bool>(
         &self,
         isa: Isa,
         phis: &PhiBatch,
         branch: Branch,
+        skip: impl Fn(usize) -> bool,
         each: impl FnMut(usize, Option<(IkSolution, f64)>),
     ) {
         match isa {
             // SAFETY: the CPU has AVX-512F (`available` checked it).
             #[cfg(target_arch = "x86_64")]
             Isa::Avx512 if isa.available() => unsafe {
-                self.solve_batch_avx512(phis, branch, each)
+                self.solve_batch_avx512::<OMEGA>(phis, branch, skip, each)
             },
             // SAFETY: the CPU has AVX2 (`available` checked it).
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 if isa.available() => unsafe { self.solve_batch_avx2(phis, branch, each) },
-            _ => self.solve_batch_lanes(phis, branch, each),
+            Isa::Avx2 if isa.available() => unsafe {
+                self.solve_batch_avx2::<OMEGA>(phis, branch, skip, each)
+            },
+            _ => self.solve_batch_lanes::<OMEGA>(phis, branch, skip, each),
         }
     }
 
@@ -193,13 +214,14 @@ impl IkProblem {
     /// The CPU must support AVX-512F.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
-    unsafe fn solve_batch_avx512(
+    unsafe fn solve_batch_avx512<const OMEGA: bool>(
         &self,
         phis: &PhiBatch,
         branch: Branch,
+        skip: impl Fn(usize) -> bool,
         each: impl FnMut(usize, Option<(IkSolution, f64)>),
     ) {
-        self.solve_batch_lanes(phis, branch, each);
+        self.solve_batch_lanes::<OMEGA>(phis, branch, skip, each);
     }
 
     /// [`Self::solve_batch_lanes`] compiled for AVX2 (4-wide vectors instead of SSE2's
@@ -210,21 +232,23 @@ impl IkProblem {
     /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn solve_batch_avx2(
+    unsafe fn solve_batch_avx2<const OMEGA: bool>(
         &self,
         phis: &PhiBatch,
         branch: Branch,
+        skip: impl Fn(usize) -> bool,
         each: impl FnMut(usize, Option<(IkSolution, f64)>),
     ) {
-        self.solve_batch_lanes(phis, branch, each);
+        self.solve_batch_lanes::<OMEGA>(phis, branch, skip, each);
     }
 
     /// The body of [`Self::solve_batch`] for the instruction set of the caller.
     #[inline(always)]
-    pub(crate) fn solve_batch_lanes(
+    pub(crate) fn solve_batch_lanes<const OMEGA: bool>(
         &self,
         phis: &PhiBatch,
         branch: Branch,
+        skip: impl Fn(usize) -> bool,
         mut each: impl FnMut(usize, Option<(IkSolution, f64)>),
     ) {
         let signs = BranchSigns {
@@ -239,8 +263,14 @@ impl IkProblem {
             slow: [false; LANES],
         };
         for (b, ((phi, sin), cos)) in phis.phi.iter().zip(&phis.sin).zip(&phis.cos).enumerate() {
-            self.block(phi, sin, cos, signs, &mut out);
             let base = b * LANES;
+            if skip(b) {
+                for l in 0..LANES.min(phis.len - base) {
+                    each(base + l, None);
+                }
+                continue;
+            }
+            self.block::<OMEGA>(phi, sin, cos, signs, &mut out);
             for l in 0..LANES.min(phis.len - base) {
                 let got = if !out.feasible[l] {
                     None
@@ -252,7 +282,7 @@ impl IkProblem {
                         joints: Joints::new_unchecked(q),
                         wrist_aligned: false,
                     };
-                    Some((sol, out.omega[l]))
+                    Some((sol, if OMEGA { out.omega[l] } else { f64::NAN }))
                 };
                 each(base + l, got);
             }
@@ -262,7 +292,14 @@ impl IkProblem {
     /// The kernel: one block of [`LANES`] candidates, every step as in `planar`, `elbow`,
     /// `wrist`, `finish`/`assemble` and `solve_with_manipulability` (non-aligned path).
     #[inline(always)]
-    fn block(&self, phi: &Lanes, sin: &Lanes, cos: &Lanes, signs: BranchSigns, out: &mut Block) {
+    fn block<const OMEGA: bool>(
+        &self,
+        phi: &Lanes,
+        sin: &Lanes,
+        cos: &Lanes,
+        signs: BranchSigns,
+        out: &mut Block,
+    ) {
         let BranchSigns { side, neg1, neg3 } = signs;
         let g = &self.geometry;
         let (d3, d4) = (g.d3(), g.d4());
@@ -357,14 +394,16 @@ impl IkProblem {
                 out.q[j][l] = q[j];
             }
             // ω, non-aligned wrist.
-            let n6 = s6_sq + ay * ay;
-            let w = WristSq {
-                s5: az * az / s6_sq,
-                c5: ax * ax / s6_sq,
-                s6: s6_sq / n6,
-                c6: ay * ay / n6,
-            };
-            out.omega[l] = omega_planar(h, a, ae, ew, w);
+            if OMEGA {
+                let n6 = s6_sq + ay * ay;
+                let w = WristSq {
+                    s5: az * az / s6_sq,
+                    c5: ax * ax / s6_sq,
+                    s6: s6_sq / n6,
+                    c6: ay * ay / n6,
+                };
+                out.omega[l] = omega_planar(h, a, ae, ew, w);
+            }
             out.slow[l] = slow;
         }
     }
@@ -418,7 +457,25 @@ mod tests {
                     (g, w) => panic!("φ = {} on {branch}: batch {g:?}, scalar {w:?}", phis[k]),
                 }
             };
-            prob.solve_batch_on(isa, &batch, branch, check);
+            prob.solve_batch_on::<true>(isa, &batch, branch, |_| false, check);
+            assert_eq!(seen, phis.len());
+            // The joints-only copy (no ω): the same joints, the same lanes without one.
+            let mut seen = 0;
+            prob.solve_batch_on::<false>(
+                isa,
+                &batch,
+                branch,
+                |_| false,
+                |k, got| {
+                    assert_eq!(k, seen);
+                    seen += 1;
+                    let want = prob.solve_with_manipulability(phis[k], branch).ok();
+                    let bits = |s: Option<(IkSolution, f64)>| {
+                        s.map(|(s, _)| s.joints.to_array().map(f64::to_bits))
+                    };
+                    assert_eq!(bits(got), bits(want), "φ = {} on {branch}", phis[k]);
+                },
+            );
             assert_eq!(seen, phis.len());
         }
         (solved, none)

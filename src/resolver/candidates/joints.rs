@@ -4,7 +4,8 @@
 //! batch and the scalar solve agree to the bit), so every stage that reads them decides
 //! as if they had been stored.
 
-use super::CandidateGrid;
+use super::{CandidateGrid, Cell};
+use crate::ik::LANES;
 use rayon::prelude::*;
 
 impl CandidateGrid {
@@ -45,9 +46,20 @@ impl CandidateGrid {
             out[..src.len()].copy_from_slice(src);
             return;
         }
-        for (row, p) in out.chunks_mut(m).zip(&self.problems[i0.min(self.rows)..]) {
-            p.solve_batch(&self.batch, self.branch, |k, s| {
-                row[k] = s.map_or([f64::NAN; 7], |(s, _)| s.joints.to_array());
+        let first = i0.min(self.rows);
+        for (i, (row, p)) in out.chunks_mut(m).zip(&self.problems[first..]).enumerate() {
+            // A block of φ all Infeasible (the IK had no solution there) is not solved
+            // again: NaN, as the solve would give.
+            let cells = &self.cells[(first + i) * m..(first + i + 1) * m];
+            let skip = |b: usize| {
+                cells
+                    .iter()
+                    .skip(b * LANES)
+                    .take(LANES)
+                    .all(|&c| c == Cell::Infeasible)
+            };
+            p.solve_batch_joints(&self.batch, self.branch, skip, |k, s| {
+                row[k] = s.unwrap_or([f64::NAN; 7]);
             });
         }
     }

@@ -245,14 +245,17 @@ fn dp_with(
     let model = RowModel::new(weights, k_win, scale, [f64::INFINITY; 7], dphi);
     let mut strips = forward::Strip::split(m, strips, &model);
     let rows = forward::block_rows(strips.len());
-    // The joints of a block's rows and the row before (the grid does not store them).
+    // The joints of a block's rows and the row before (the grid does not store them):
+    // each block recomputes its own rows, the row before is the last one of the block
+    // before, moved to the front.
     let mut block_q = vec![[0.0; 7]; (rows + 1) * m];
+    grid.fill_joints(0, &mut block_q[..m]);
     let mut i0 = 1;
     while i0 < n {
         let i1 = (i0 + rows).min(n);
-        let q = &mut block_q[..(i1 - i0 + 1) * m];
-        grid.fill_joints_par(i0 - 1, q);
-        let q = &*q;
+        let len = (i1 - i0 + 1) * m;
+        grid.fill_joints_par(i0, &mut block_q[m..len]);
+        let q = &block_q[..len];
         let blocks: Vec<forward::Block> = if strips.len() == 1 {
             strips
                 .iter_mut()
@@ -291,6 +294,7 @@ fn dp_with(
                 ),
             });
         }
+        block_q.copy_within(len - m..len, 0);
         i0 = i1;
     }
     // Best end cell (lowest index on ties), then backtrack.
