@@ -49,14 +49,16 @@ impl CandidateGrid {
         let first = i0.min(self.rows);
         for (i, (row, p)) in out.chunks_mut(m).zip(&self.problems[first..]).enumerate() {
             // A block of φ all Infeasible (the IK had no solution there) is not solved
-            // again: NaN, as the solve would give.
-            let cells = &self.cells[(first + i) * m..(first + i + 1) * m];
+            // again: NaN, as the solve would give. (No cells while the collision check
+            // holds them: every block is solved.)
+            let cells = self.cells.get((first + i) * m..(first + i + 1) * m);
             let skip = |b: usize| {
-                cells
-                    .iter()
-                    .skip(b * LANES)
-                    .take(LANES)
-                    .all(|&c| c == Cell::Infeasible)
+                cells.is_some_and(|c| {
+                    c.iter()
+                        .skip(b * LANES)
+                        .take(LANES)
+                        .all(|&c| c == Cell::Infeasible)
+                })
             };
             p.solve_batch_joints(&self.batch, self.branch, skip, |k, s| {
                 row[k] = s.unwrap_or([f64::NAN; 7]);
