@@ -33,7 +33,22 @@ class Arm:
         joint_offsets: Optional[ArrayLike] = None,
         joint_directions: Optional[Sequence[int]] = None,
         limits: Optional[Union[ArrayLike, Sequence[Optional[Sequence[float]]]]] = None,
+        link_radii: Optional[Sequence[float]] = None,
     ) -> None: ...
+    @property
+    def link_radii(self) -> Tuple[float, float, float, float, float]:
+        """The link capsules' radii, mm: (O-S, S-A, A-E, E-W, W-TCP) (default 2 each)."""
+    def clearance(
+        self,
+        q: ArrayLike,
+        obstacles: Optional[Sequence[Dict[str, Any]]] = None,
+        *,
+        ignore_pairs: Optional[Sequence[Sequence[str]]] = None,
+        self_collision: bool = True,
+    ) -> Tuple[float, Tuple[str, str], Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]]:
+        """Least signed distance (mm) of the link capsules at q to the obstacles (the
+        ``[[obstacles]]`` tables as dicts) and between non-adjacent links: (distance,
+        (link, "obstacles[i]" or link), (witness on the link, witness on the other))."""
     @staticmethod
     def from_toml(path: Path) -> "Arm":
         """The arm of a ``[robot]`` section, or of a whole plan config."""
@@ -159,6 +174,12 @@ class Plan:
     def rot_err(self) -> npt.NDArray[np.float64]: ...
     @property
     def singular_distance(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def clearance(self) -> npt.NDArray[np.float64]:
+        """Per sample, mm (trajectory.csv's ``clearance``); raises without a collision check."""
+    @property
+    def closest_pair(self) -> List[str]:
+        """Per sample, the pair of ``clearance`` (``"E-W/obstacle 0"``, ``"O-S/A-E"``)."""
     @property
     def branch(self) -> Branch: ...
     @property

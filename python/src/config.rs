@@ -102,7 +102,10 @@ pub fn arm_input(
         return Ok(None);
     };
     if let Ok(a) = arm.cast::<PyArm>() {
-        return Ok(Some(a.get().robot.clone()));
+        let a = a.get();
+        // Its link radii go to the collision check, as `[robot] link_radii`.
+        settings.extend(crate::arm::radii_setting(&a.radii));
+        return Ok(Some(a.robot.clone()));
     }
     let Ok(d) = arm.cast::<PyDict>() else {
         return Err(PyTypeError::new_err(format!(
@@ -239,9 +242,7 @@ impl PyConfig {
     /// The arm planned for.
     #[getter]
     fn arm(&self) -> PyArm {
-        PyArm {
-            robot: self.plan.robot.clone(),
-        }
+        PyArm::of_plan(&self.plan)
     }
 
     fn __repr__(&self) -> String {

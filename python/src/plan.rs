@@ -114,6 +114,25 @@ impl PyPlan {
         Ok(self.column(py, f))
     }
 
+    /// Every sample's clearance, or an error naming `name` when the check is off or the
+    /// rows are resampled.
+    fn clearances(&self, name: &str) -> PyResult<&[redres::collision::Clearance]> {
+        if let Some(rate) = self.run.timed.as_ref().and_then(|t| t.rate_hz) {
+            return Err(value(format!(
+                "{name}: computed at the trajectory samples only, and this plan's rows are \
+                 resampled at output.rate_hz = {rate}; retime without rate_hz for a row per sample"
+            ))
+            .into());
+        }
+        self.run.resolution.clearance.as_deref().ok_or_else(|| {
+            value(format!(
+                "{name}: this plan has no collision check (give obstacles or \
+                 constraints.min_clearance)"
+            ))
+            .into()
+        })
+    }
+
     fn column<'py>(
         &self,
         py: Python<'py>,
@@ -125,6 +144,26 @@ impl PyPlan {
 
 #[pymethods]
 impl PyPlan {
+    /// Clearance, mm: per sample, the least signed distance between the link capsules and
+    /// the obstacles or each other (``trajectory.csv``'s ``clearance``). Raises when the
+    /// plan has no collision check (no ``obstacles``, no ``min_clearance``).
+    #[getter]
+    fn clearance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let c = self.clearances("clearance")?;
+        Ok(Array1::from_iter(c.iter().map(|c| c.distance)).into_pyarray(py))
+    }
+
+    /// The pair attaining ``clearance`` per sample, as in ``trajectory.csv``'s
+    /// ``closest_pair`` (``"E-W/obstacle 0"``, ``"O-S/A-E"``). Raises as ``clearance``.
+    #[getter]
+    fn closest_pair(&self) -> PyResult<Vec<String>> {
+        Ok(self
+            .clearances("closest_pair")?
+            .iter()
+            .map(|c| c.pair.to_string())
+            .collect())
+    }
+
     /// Sample times, s.
     #[getter]
     fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
@@ -261,9 +300,7 @@ impl PyPlan {
     /// calibrated robot, the true chain), in whose joints ``q`` is.
     #[getter]
     fn arm(&self) -> crate::arm::PyArm {
-        crate::arm::PyArm {
-            robot: self.plan.robot.clone(),
-        }
+        crate::arm::PyArm::of_plan(&self.plan)
     }
     /// The dict of ``summary.json`` (method, branch, status, costs, verification,
     /// settings), parsed from the bytes ``save(dir, figures=False)`` writes.

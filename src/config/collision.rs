@@ -201,8 +201,11 @@ fn link_named(name: &str) -> Option<Link> {
 }
 
 impl RawConfig {
-    /// The collision check, when `[[obstacles]]` or `constraints.min_clearance` is given.
-    pub(super) fn clearance_settings(&self) -> Result<Option<ClearanceSettings>> {
+    /// The collision check, when `[[obstacles]]` or `constraints.min_clearance` is given
+    /// (`None` otherwise), from `[robot] link_radii`, `[[obstacles]]`, `[collision]` and
+    /// `[constraints] min_clearance`; errors name the key (the Python `Arm.clearance`
+    /// reads its obstacles through it).
+    pub fn clearance_settings(&self) -> Result<Option<ClearanceSettings>> {
         let radii = match &self.robot.link_radii {
             None => LinkRadii::DEFAULT,
             Some(v) => {

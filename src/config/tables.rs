@@ -63,6 +63,13 @@ impl RawConfig {
         let mut root = toml::Table::new();
         let mut whole: Vec<String> = Vec::new();
         for (name, value) in settings {
+            // `[[obstacles]]` is an array of tables: given whole, as a list of them.
+            if name == "obstacles" && value.is_array() {
+                if root.insert(name.clone(), value).is_some() {
+                    return Err(cfg(name, "given twice"));
+                }
+                continue;
+            }
             let entries = if all.iter().any(|(t, _)| *t == name) {
                 if whole.contains(&name) {
                     return Err(cfg(name, "given twice"));

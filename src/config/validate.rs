@@ -106,10 +106,18 @@ impl RawConfig {
     fn plan_robot(&self) -> Result<Robot> {
         match &self.robot_given {
             None => robot(&self.robot, self.base_dir.as_deref()),
-            Some(_) if self.robot != RobotSpec::default() => Err(cfg(
-                "robot",
-                "the robot is given twice (as a robot and as a [robot] table): give one",
-            )),
+            // `link_radii` is the collision check's, not the robot's: it may go with one.
+            Some(_)
+                if RobotSpec {
+                    link_radii: None,
+                    ..self.robot.clone()
+                } != RobotSpec::default() =>
+            {
+                Err(cfg(
+                    "robot",
+                    "the robot is given twice (as a robot and as a [robot] table): give one",
+                ))
+            }
             Some(r) => Ok(r.clone()),
         }
     }

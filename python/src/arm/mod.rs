@@ -7,6 +7,7 @@
 //! [`phi_sets`] (feasible and singular φ).
 
 mod build;
+mod collide;
 mod fast;
 mod phi_sets;
 mod solve;
@@ -17,6 +18,7 @@ use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use redres::collision::LinkRadii;
 use redres::robot::Robot;
 use redres::{jacobian, Branch, Pose};
 use std::path::PathBuf;
@@ -78,7 +80,33 @@ use std::path::PathBuf;
 #[derive(Clone, PartialEq)]
 pub struct PyArm {
     pub robot: Robot,
+    /// The link capsules' radii (O-S, S-A, A-E, E-W, W-TCP), mm: for `clearance` and plans.
+    pub radii: LinkRadii,
 }
+
+impl PyArm {
+    /// The arm of a robot, with the default link radii.
+    pub fn of(robot: Robot) -> Self {
+        PyArm {
+            robot,
+            radii: LinkRadii::DEFAULT,
+        }
+    }
+
+    /// The arm of a validated config: its robot, and the link radii of its collision check
+    /// (the default without one).
+    pub fn of_plan(plan: &redres::config::Plan) -> Self {
+        PyArm {
+            robot: plan.robot.clone(),
+            radii: plan
+                .collision
+                .as_ref()
+                .map_or(LinkRadii::DEFAULT, |c| *c.scene().radii()),
+        }
+    }
+}
+
+pub use collide::radii_setting;
 
 /// `recover`'s result: T, phi, branch.
 type RecoverOut<'py> = (Bound<'py, PyAny>, f64, (i8, i8, i8));
@@ -114,7 +142,7 @@ fn where_(batch: bool, what: &str, i: usize) -> String {
 impl PyArm {
     // Documented on the class (Python shows the class docstring for the constructor).
     #[new]
-    #[pyo3(signature = (geometry=None, *, tool=None, base=None, joint_offsets=None, joint_directions=None, limits=None))]
+    #[pyo3(signature = (geometry=None, *, tool=None, base=None, joint_offsets=None, joint_directions=None, limits=None, link_radii=None))]
     fn new(
         geometry: Option<&Bound<'_, PyAny>>,
         tool: Option<&Bound<'_, PyAny>>,
@@ -122,7 +150,12 @@ impl PyArm {
         joint_offsets: Option<&Bound<'_, PyAny>>,
         joint_directions: Option<&Bound<'_, PyAny>>,
         limits: Option<&Bound<'_, PyAny>>,
+        link_radii: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let radii = match build::given(link_radii) {
+            None => LinkRadii::DEFAULT,
+            Some(r) => collide::link_radii(r)?,
+        };
         Ok(PyArm {
             robot: build::robot(
                 geometry,
@@ -132,7 +165,69 @@ impl PyArm {
                 joint_directions,
                 limits,
             )?,
+            radii,
         })
+    }
+
+    /// The link capsules' radii, mm: ``(O-S, S-A, A-E, E-W, W-TCP)``.
+    #[getter]
+    fn link_radii(&self) -> (f64, f64, f64, f64, f64) {
+        let [a, b, c, d, e] = self.radii.to_array();
+        (a, b, c, d, e)
+    }
+
+    /// clearance(q, obstacles=None, *, ignore_pairs=None, self_collision=True)
+    /// -> (distance, (name, name), (p, p))
+    ///
+    /// The least signed distance (mm; < 0: overlapping, by the penetration depth) between
+    /// the arm's link capsules at the user's joints ``q`` (7,) and ``obstacles`` (a list of
+    /// dicts, each a ``[[obstacles]]`` table of a config: ``shape`` and its keys), and
+    /// between its non-adjacent links unless ``self_collision=False`` or the pair is in
+    /// ``ignore_pairs`` (pairs of link names). Returns the distance, the pair (the link's
+    /// name, then ``"obstacles[i]"`` or the other link's) and its witness points (two (3,)
+    /// arrays, world mm: on the link, then on the other shape). Errors are the config's,
+    /// naming the key (``obstacles[1].radius``). A calibrated robot raises (the capsules
+    /// are the ideal arm's).
+    ///
+    /// >>> d, pair, (p, o) = redres.Arm().clearance(np.zeros(7), [{"shape": "half_space",
+    /// ...     "point": [0, 0, -30], "normal": [0, 0, 1]}], self_collision=False)
+    /// >>> round(d, 9), pair
+    /// (18.0, ('E-W', 'obstacles[0]'))
+    #[pyo3(signature = (q, obstacles=None, *, ignore_pairs=None, self_collision=true))]
+    #[allow(clippy::type_complexity)]
+    fn clearance<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        obstacles: Option<&Bound<'py, PyAny>>,
+        ignore_pairs: Option<&Bound<'py, PyAny>>,
+        self_collision: bool,
+    ) -> PyResult<(
+        f64,
+        (String, String),
+        (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>),
+    )> {
+        let jr = joint_rows(q, "q")?;
+        let (false, Some(row)) = (jr.batch, jr.rows.first()) else {
+            return Err(value(format!(
+                "q: clearance takes one joint vector (7,), got {} rows",
+                jr.rows.len()
+            ))
+            .into());
+        };
+        let qj = joints(row).map_err(|e| e.at("q"))?;
+        let c = collide::clearance(
+            &self.robot,
+            &self.radii,
+            &qj,
+            obstacles,
+            ignore_pairs,
+            self_collision,
+        )?;
+        let [a, b] = c
+            .witness
+            .map(|w| PyArray1::from_slice(py, &[w.x, w.y, w.z]));
+        Ok((c.distance, collide::pair_names(c.pair), (a, b)))
     }
 
     /// Arm.from_toml(path)
@@ -152,9 +247,9 @@ impl PyArm {
     /// (``nominal()``).
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyResult<Self> {
-        Ok(PyArm {
-            robot: redres::config::load_robot_file(&path).map_err(BindError::from)?,
-        })
+        Ok(PyArm::of(
+            redres::config::load_robot_file(&path).map_err(BindError::from)?,
+        ))
     }
 
     /// Whether the arm has a true chain apart from its nominal arm (a ``[robot.calibration]``,
@@ -172,6 +267,7 @@ impl PyArm {
     fn nominal(&self) -> Self {
         PyArm {
             robot: self.robot.nominal(),
+            radii: self.radii,
         }
     }
 
