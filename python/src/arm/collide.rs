@@ -3,13 +3,14 @@
 //! by the library's config layer (`RawConfig::from_settings`, `clearance_settings`), so
 //! that every error is the config's, naming its key; then `Scene::clearance_of`.
 
+use super::PyArm;
 use crate::config::to_toml;
+use crate::convert::{joint_rows, joints};
 use crate::error::{value, BindError};
 use pyo3::prelude::*;
 use redres::collision::{Clearance, LinkRadii, Pair, Scene};
 use redres::config::RawConfig;
 use redres::robot::Robot;
-use redres::Joints;
 
 /// The collision check of these settings (`min_clearance` 0, so that it is always on).
 fn scene_of(settings: Vec<(String, toml::Value)>) -> PyResult<Scene> {
@@ -21,8 +22,11 @@ fn scene_of(settings: Vec<(String, toml::Value)>) -> PyResult<Scene> {
     Ok(check.scene().clone())
 }
 
-/// `link_radii`: 5 numbers, checked as `[robot] link_radii`.
-pub fn link_radii(obj: &Bound<'_, PyAny>) -> PyResult<LinkRadii> {
+/// `link_radii`: 5 numbers, checked as `[robot] link_radii` (default when not given).
+pub fn link_radii(obj: Option<&Bound<'_, PyAny>>) -> PyResult<LinkRadii> {
+    let Some(obj) = obj else {
+        return Ok(LinkRadii::DEFAULT);
+    };
     let v = to_toml(obj, "link_radii")?;
     Ok(*scene_of(vec![("link_radii".into(), v)])?.radii())
 }
@@ -50,13 +54,22 @@ pub fn pair_names(p: Pair) -> (String, String) {
 /// The clearance of `robot` at `q` among `obstacles` (a list of `[[obstacles]]` tables)
 /// and the self-collision pairs.
 pub fn clearance(
-    robot: &Robot,
-    radii: &LinkRadii,
-    q: &Joints,
+    arm: &PyArm,
+    q: &Bound<'_, PyAny>,
     obstacles: Option<&Bound<'_, PyAny>>,
     ignore_pairs: Option<&Bound<'_, PyAny>>,
     self_collision: bool,
 ) -> PyResult<Clearance> {
+    let (robot, radii) = (&arm.robot, &arm.radii);
+    let jr = joint_rows(q, "q")?;
+    let (false, Some(row)) = (jr.batch, jr.rows.first()) else {
+        return Err(value(format!(
+            "q: clearance takes one joint vector (7,), got {} rows",
+            jr.rows.len()
+        ))
+        .into());
+    };
+    let q = &joints(row).map_err(|e| e.at("q"))?;
     let mut settings: Vec<(String, toml::Value)> = radii_setting(radii).into_iter().collect();
     if let Some(o) = obstacles.filter(|o| !o.is_none()) {
         let v = to_toml(o, "obstacles")?;
@@ -93,4 +106,26 @@ pub fn clearance(
         .ok_or_else(|| {
             value("clearance: nothing to check (no obstacles, and no self-collision pairs)").into()
         })
+}
+
+impl PyArm {
+    /// The arm of a robot, with the default link radii.
+    pub fn of(robot: Robot) -> Self {
+        PyArm {
+            robot,
+            radii: LinkRadii::DEFAULT,
+        }
+    }
+
+    /// The arm of a validated config: its robot, and the link radii of its collision check
+    /// (the default without one).
+    pub fn of_plan(plan: &redres::config::Plan) -> Self {
+        PyArm {
+            robot: plan.robot.clone(),
+            radii: plan
+                .collision
+                .as_ref()
+                .map_or(LinkRadii::DEFAULT, |c| *c.scene().radii()),
+        }
+    }
 }

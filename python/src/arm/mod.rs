@@ -84,28 +84,6 @@ pub struct PyArm {
     pub radii: LinkRadii,
 }
 
-impl PyArm {
-    /// The arm of a robot, with the default link radii.
-    pub fn of(robot: Robot) -> Self {
-        PyArm {
-            robot,
-            radii: LinkRadii::DEFAULT,
-        }
-    }
-
-    /// The arm of a validated config: its robot, and the link radii of its collision check
-    /// (the default without one).
-    pub fn of_plan(plan: &redres::config::Plan) -> Self {
-        PyArm {
-            robot: plan.robot.clone(),
-            radii: plan
-                .collision
-                .as_ref()
-                .map_or(LinkRadii::DEFAULT, |c| *c.scene().radii()),
-        }
-    }
-}
-
 pub use collide::radii_setting;
 
 /// `recover`'s result: T, phi, branch.
@@ -152,10 +130,7 @@ impl PyArm {
         limits: Option<&Bound<'_, PyAny>>,
         link_radii: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let radii = match build::given(link_radii) {
-            None => LinkRadii::DEFAULT,
-            Some(r) => collide::link_radii(r)?,
-        };
+        let radii = collide::link_radii(build::given(link_radii))?;
         Ok(PyArm {
             robot: build::robot(
                 geometry,
@@ -207,23 +182,7 @@ impl PyArm {
         (String, String),
         (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>),
     )> {
-        let jr = joint_rows(q, "q")?;
-        let (false, Some(row)) = (jr.batch, jr.rows.first()) else {
-            return Err(value(format!(
-                "q: clearance takes one joint vector (7,), got {} rows",
-                jr.rows.len()
-            ))
-            .into());
-        };
-        let qj = joints(row).map_err(|e| e.at("q"))?;
-        let c = collide::clearance(
-            &self.robot,
-            &self.radii,
-            &qj,
-            obstacles,
-            ignore_pairs,
-            self_collision,
-        )?;
+        let c = collide::clearance(self, q, obstacles, ignore_pairs, self_collision)?;
         let [a, b] = c
             .witness
             .map(|w| PyArray1::from_slice(py, &[w.x, w.y, w.z]));
