@@ -5,10 +5,9 @@
 //! obstacle-free plan of the same path, measured against the same obstacles).
 
 use super::figures::{knot_markers, File};
-use super::{encode_png_with, ensure_font, render_rgb, render_svg, LineChart, PngFilter, Series};
+use super::{LineChart, Series};
 use crate::error::Result;
 use plotters::style::RGBColor;
-use rayon::prelude::*;
 
 /// One clearance curve: legend text and (t s, clearance mm) points.
 #[derive(Debug, Clone, PartialEq)]
@@ -75,21 +74,8 @@ pub fn clearance_files(
     min_clearance: f64,
     knots: &[f64],
 ) -> Result<Vec<File>> {
-    ensure_font()?;
     let chart = clearance_chart(name, curves, min_clearance, knots);
-    [false, true]
-        .par_iter()
-        .map(|&svg| {
-            let bytes = if svg {
-                render_svg(&chart)?.into_bytes()
-            } else {
-                let (rgb, w, h) = render_rgb(&chart)?;
-                encode_png_with(&rgb, w, h, PngFilter::Adaptive)?
-            };
-            let ext = if svg { "svg" } else { "png" };
-            Ok((format!("{name}_clearance.{ext}"), bytes))
-        })
-        .collect()
+    super::png_and_svg(&format!("{name}_clearance"), &chart)
 }
 
 #[cfg(test)]

@@ -158,6 +158,25 @@ pub fn render_rgb<F: Figure>(fig: &F) -> Result<(Vec<u8>, u32, u32)> {
     Ok((buf, w, h))
 }
 
+/// `{stem}.png` (adaptive PNG filtering) and `{stem}.svg` of `fig`, drawn in parallel.
+pub fn png_and_svg<F: Figure + Sync>(stem: &str, fig: &F) -> Result<Vec<(String, Vec<u8>)>> {
+    use rayon::prelude::*;
+    ensure_font()?;
+    [false, true]
+        .par_iter()
+        .map(|&svg| {
+            let bytes = if svg {
+                render_svg(fig)?.into_bytes()
+            } else {
+                let (rgb, w, h) = render_rgb(fig)?;
+                encode_png_with(&rgb, w, h, PngFilter::Adaptive)?
+            };
+            let ext = if svg { "svg" } else { "png" };
+            Ok((format!("{stem}.{ext}"), bytes))
+        })
+        .collect()
+}
+
 /// Render `fig` as an SVG document.
 pub fn render_svg<F: Figure>(fig: &F) -> Result<String> {
     ensure_font()?;

@@ -2,12 +2,11 @@
 //! "maximum velocity curve" of the TOPP literature), with the limit that binds marked.
 
 use super::figures::File;
-use super::{encode_png_with, ensure_font, palette, render_rgb, render_svg, PngFilter};
+use super::palette;
 use super::{ChartGrid, LineChart, Series};
 use crate::error::Result;
 use crate::time_optimal::{limit_name, Limit, Retimed, ACTIVE};
 use plotters::style::RGBColor;
-use rayon::prelude::*;
 
 /// Binding limits drawn one by one (by the time they bind, longest first); the others
 /// share one series.
@@ -162,19 +161,6 @@ pub fn mvc_chart(retimed: &Retimed, top: f64) -> Result<LineChart> {
 
 /// `{name}_mvc.png` and `.svg` of a retimed run ([`mvc_figure`]), drawn in parallel.
 pub fn mvc_files(name: &str, retimed: &Retimed) -> Result<Vec<File>> {
-    ensure_font()?;
     let chart = mvc_figure(name, retimed)?;
-    [false, true]
-        .par_iter()
-        .map(|&svg| {
-            let bytes = if svg {
-                render_svg(&chart)?.into_bytes()
-            } else {
-                let (rgb, w, h) = render_rgb(&chart)?;
-                encode_png_with(&rgb, w, h, PngFilter::Adaptive)?
-            };
-            let ext = if svg { "svg" } else { "png" };
-            Ok((format!("{name}_mvc.{ext}"), bytes))
-        })
-        .collect()
+    super::png_and_svg(&format!("{name}_mvc"), &chart)
 }
