@@ -165,23 +165,26 @@ fn thin_links_round_a_thin_ball_on_a_coarse_grid_keep_the_clearance() {
     }
 }
 
+/// `trajectory.csv` and `summary.json` of the plan `p` run on `threads` threads.
+fn outputs_at(p: &redres::config::Plan, threads: usize) -> (String, String) {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| {
+            let r = plan::run(p, &|| {}).unwrap();
+            let s = serde_json::to_string(&plan::summary(p, &r)).unwrap();
+            (plan::trajectory_csv(&r), s)
+        })
+}
+
 #[test]
 fn a_collision_aware_plan_has_the_same_bytes_at_1_and_2_threads() {
     let free = run(&config("")).unwrap();
     let e = skeleton(&free.resolution.samples[60].joints)[Link::ElbowWrist.index()];
     let text = with_min(&config(&sphere(e, 2.5)), 1.0);
     let p = RawConfig::parse(&text).unwrap().validate().unwrap();
-    let at = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| {
-                let r = plan::run(&p, &|| {}).unwrap();
-                let s = serde_json::to_string(&plan::summary(&p, &r)).unwrap();
-                (plan::trajectory_csv(&r), s)
-            })
-    };
+    let at = |threads: usize| outputs_at(&p, threads);
     let (one, two) = (at(1), at(2));
     assert!(one.0.contains("clearance"));
     assert!(one == two, "outputs differ between 1 and 2 threads");
@@ -445,16 +448,6 @@ fn a_plan_with_the_soft_clearance_cost_has_the_same_bytes_at_1_and_2_threads() {
     let e = skeleton(&free.resolution.samples[40].joints)[Link::AElbow.index() + 1];
     let text = with_soft(&with_min(&config(&sphere(e, 3.0)), 0.5), 20.0, 0.3);
     let p = RawConfig::parse(&text).unwrap().validate().unwrap();
-    let at = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| {
-                let r = plan::run(&p, &|| {}).unwrap();
-                let s = serde_json::to_string(&plan::summary(&p, &r)).unwrap();
-                (plan::trajectory_csv(&r), s)
-            })
-    };
+    let at = |threads: usize| outputs_at(&p, threads);
     assert!(at(1) == at(2), "outputs differ between 1 and 2 threads");
 }
