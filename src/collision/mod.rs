@@ -19,10 +19,12 @@
 mod error;
 mod obstacle;
 mod scene;
+mod sweep;
 
 pub use error::CollisionError;
 pub use obstacle::{Obstacle, Shape};
 pub use scene::{Clearance, Pair, Scene};
+pub(crate) use sweep::{Reach, RowSweep};
 
 use crate::joints::Joints;
 use crate::robot::Robot;

@@ -101,7 +101,7 @@ fn lower_bound(a: &Bounds, b: &Bounds) -> f64 {
 }
 
 /// One link's core (a segment, or a point where its ends coincide) and its bounds.
-struct LinkCore {
+pub(super) struct LinkCore {
     segment: Segment,
     point: Ball,
     degenerate: bool,
@@ -110,7 +110,7 @@ struct LinkCore {
 }
 
 impl LinkCore {
-    fn new(s: &Skeleton, radii: &LinkRadii, link: Link) -> Self {
+    pub(super) fn new(s: &Skeleton, radii: &LinkRadii, link: Link) -> Self {
         let (a, b) = s.segment(link);
         let (a, b) = (to_glam(&a), to_glam(&b));
         let r = radii.get(link);
@@ -349,7 +349,7 @@ impl Scene {
     }
 
     /// The lower bound of one pair's distance (the gap between the boxes).
-    fn bound(&self, links: &[LinkCore; 5], p: Pair) -> f64 {
+    pub(super) fn bound(&self, links: &[LinkCore; 5], p: Pair) -> f64 {
         match p {
             Pair::Obstacle { link, obstacle } => lower_bound(
                 &links[link.index()].bounds,
@@ -383,7 +383,7 @@ impl Scene {
     }
 
     /// The signed distance of one pair, `None` beyond `cutoff`.
-    fn measure(
+    pub(super) fn measure(
         &self,
         links: &[LinkCore; 5],
         pair: Pair,

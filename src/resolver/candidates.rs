@@ -85,9 +85,9 @@ pub struct CandidateGrid {
     pub(crate) problems: Vec<IkProblem>,
     /// Per row, its admissible ω at a glance (kept in step with `cells` by every change).
     pub(crate) row_stats: Vec<RowStats>,
-    /// Per cell, a pair below the minimum clearance and its distance (mm) where the cell
-    /// is [`Cell::Collision`] (the first found, [`crate::collision::Scene::first_below`]);
-    /// empty when no clearance was checked.
+    /// Per cell, a pair below the minimum clearance and its distance (mm; or an upper
+    /// bound of it, still below the minimum) where the cell is [`Cell::Collision`] (the
+    /// collision check's row sweep); empty when no clearance was checked.
     pub(crate) collisions: Vec<Option<(Pair, f64)>>,
     /// Per cell, the weighted soft clearance cost of an admissible cell (the DP's node
     /// cost adds it); empty when the term is off.
@@ -172,9 +172,11 @@ impl CandidateGrid {
     pub fn idx(&self, i: usize, k: usize) -> usize {
         i * self.phis.len() + k
     }
-    /// A pair below the minimum clearance and its distance (mm) at a [`Cell::Collision`]
-    /// cell (i, k) (the first found: not necessarily the closest);
-    /// `None` for any other cell.
+    /// A pair below the minimum clearance at a [`Cell::Collision`] cell (i, k), not
+    /// necessarily the closest, and its distance (mm) where the row's sweep measured it
+    /// there, else an upper bound of it (its distance at a candidate before, plus how far
+    /// its links can have moved since), below the minimum either way; `None` for any
+    /// other cell.
     #[must_use]
     pub fn collision(&self, i: usize, k: usize) -> Option<(Pair, f64)> {
         if i < self.rows && k < self.phis.len() {

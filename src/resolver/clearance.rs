@@ -8,10 +8,15 @@
 //! The base column O–S and the tool W–TCP do not move with φ (S is on the joint-1 axis,
 //! W and the TCP are fixed by the pose): their pairs are checked once per sample, and one
 //! below the minimum is [`ResolveError::PathBlocked`] (no φ can avoid it).
+//!
+//! A row's candidates are swept in φ order ([`crate::collision::RowSweep`]): each pair's
+//! distance is bounded from its last measurement and how far its links can have moved
+//! (from the joints alone), so that most candidates cost no FK and no distance query; the
+//! cells are those of asking [`Scene::first_below`] at every candidate.
 
 use super::candidates::{CandidateGrid, Cell, RowStats};
 use super::{Resolution, SettingField};
-use crate::collision::{Clearance, CollisionError, Link, Pair, Scene, Skeleton};
+use crate::collision::{Clearance, CollisionError, Link, Pair, Reach, RowSweep, Scene, Skeleton};
 use crate::joints::Joints;
 use crate::resolver::error::{ResolveError, Result};
 use crate::robot::Robot;
@@ -148,8 +153,14 @@ enum RowCheck {
 
 impl GridClearance<'_> {
     /// The skeleton of the model's joints `q` (the robot's joints `to_user(q)`).
+    /// Without a true chain, the points come from one pass of the frames
+    /// ([`Robot::nominal_points`]: the same numbers as [`Skeleton::of`], half its work).
     fn skeleton(&self, q: &[f64; 7]) -> std::result::Result<Skeleton, CollisionError> {
-        Skeleton::of(self.robot, &self.robot.to_user(&Joints::new_unchecked(*q)))
+        let user = self.robot.to_user(&Joints::new_unchecked(*q));
+        if self.robot.chain().is_some() {
+            return Skeleton::of(self.robot, &user);
+        }
+        Skeleton::from_points(self.robot.nominal_points(&user))
     }
 
     /// The closest of the pairs that no φ moves, at this skeleton.
@@ -184,6 +195,7 @@ impl GridClearance<'_> {
         cells: &mut [Cell],
         joints: &[[f64; 7]],
         pairs: &mut [Option<(Pair, f64)>],
+        sweep: &mut RowSweep,
     ) -> std::result::Result<RowCheck, CollisionError> {
         let min = self.settings.min_clearance;
         let Some(first) = cells.iter().position(|c| *c == Cell::Admissible) else {
@@ -195,17 +207,18 @@ impl GridClearance<'_> {
             }
         }
         let mut free = false;
+        sweep.reset();
         for k in first..cells.len() {
             if cells[k] != Cell::Admissible {
                 continue;
             }
-            let s = self.skeleton(&joints[k])?;
-            let Some(c) = self.settings.scene.first_below(&s, min)? else {
+            let q = &joints[k];
+            let Some(c) = sweep.first_below(q, min, || self.skeleton(q))? else {
                 free = true;
                 continue;
             };
             cells[k] = Cell::Collision;
-            pairs[k] = Some((c.pair, c.distance));
+            pairs[k] = Some(c);
         }
         if free {
             return Ok(RowCheck::Fine);
@@ -408,16 +421,20 @@ impl CandidateGrid {
         let mut cells = std::mem::take(&mut self.cells);
         let mut stats = std::mem::take(&mut self.row_stats);
         let grid = &*self;
+        let reach = Reach::of(check.robot);
         let rows: Vec<std::result::Result<RowCheck, CollisionError>> = cells
             .par_chunks_mut(m)
             .zip(pairs.par_chunks_mut(m))
             .zip(stats.par_iter_mut())
             .enumerate()
             .map_init(
-                || vec![[0.0; 7]; m],
-                |joints, (i, ((cells, pairs), stats))| {
+                || {
+                    let sweep = RowSweep::new(&check.settings.scene, reach);
+                    (vec![[0.0; 7]; m], sweep)
+                },
+                |(joints, sweep), (i, ((cells, pairs), stats))| {
                     grid.fill_joints(i, joints);
-                    let r = check.row(cells, joints, pairs);
+                    let r = check.row(cells, joints, pairs, sweep);
                     *stats = RowStats::of(cells, &grid.omega[i * m..(i + 1) * m]);
                     r
                 },
@@ -463,6 +480,20 @@ impl CandidateGrid {
             }
         }
         Ok(())
+    }
+}
+
+impl CandidateGrid {
+    /// [`Self::exclude_collisions`] for `robot` and `settings` (the public entry of the
+    /// benchmarks): `samples` are the model's, as [`super::resolve_with`] passes them (the
+    /// wrist's samples when the robot has a base or tool frame).
+    pub fn exclude_collisions_of(
+        &mut self,
+        robot: &Robot,
+        settings: &ClearanceSettings,
+        samples: &[Sample],
+    ) -> Result<()> {
+        self.exclude_collisions(&GridClearance { robot, settings }, samples)
     }
 }
 

@@ -301,4 +301,35 @@ impl Robot {
         }
         f
     }
+
+    /// The points O, S, A, E, W, TCP (world, mm) of the nominal model at the user's joints,
+    /// from one pass of the frames: the same numbers as [`Self::frames_world`]'s origins
+    /// of frames {2}..{5} and [`Self::fk`]'s TCP, each of which runs the frames again (the
+    /// collision grid's skeletons; the true chain is not used).
+    #[must_use]
+    pub(crate) fn nominal_points(&self, q: &Joints) -> [Vector3<f64>; 6] {
+        let m = frames(&self.arm, &self.to_model(q));
+        let w0 = Pose::new_unchecked(Rotation3::from_matrix_unchecked(m[6].rotation), m[6].origin);
+        let tcp = *self.tcp_and_wrist(&w0).0.position();
+        let b = Rigid::of(&self.base);
+        let world = |f: &crate::fk::Frame| {
+            if self.base_identity {
+                f.origin
+            } else {
+                b.then(&Rigid {
+                    r: f.rotation,
+                    p: f.origin,
+                })
+                .p
+            }
+        };
+        [
+            *self.base.position(),
+            world(&m[1]),
+            world(&m[2]),
+            world(&m[3]),
+            world(&m[4]),
+            tcp,
+        ]
+    }
 }
