@@ -273,11 +273,16 @@ const WRIST_MARGIN: f64 = 0.05;
 
 #[test]
 fn exact_ik_on_random_calibrated_chains() {
+    use redres::chain::ChainError;
+    use redres::robot::RobotError;
     let chains = 100u64;
     let pairs_per_chain = 100;
     let (mut ok, mut total, mut ok_far, mut total_far) = (0usize, 0usize, 0usize, 0usize);
+    let (mut own_ok, mut own_total) = (0usize, 0usize);
+    let mut infeasible = 0usize;
     let (mut worst_pos, mut worst_rot, mut worst_phi) = (0.0f64, 0.0f64, 0.0f64);
     let mut failures = Vec::new();
+    let mut beyond = Vec::new();
     for seed in 0..chains {
         let (_, cal) = calibrated(1000 + seed);
         let chain = cal.chain().unwrap().clone();
@@ -296,8 +301,10 @@ fn exact_ik_on_random_calibrated_chains() {
                     .ik(&rec.tcp, rec.phi, b, None)
                     .map_or(0.0, |s| cal.to_model(&s.joints).to_array()[5].sin().abs());
                 let far = fold >= FOLD_MARGIN && axis1 >= AXIS1_MARGIN && wrist >= WRIST_MARGIN;
+                let own = b == rec.branch;
                 total += 1;
                 total_far += usize::from(far);
+                own_total += usize::from(own);
                 match cal.ik(&rec.tcp, rec.phi, b, None) {
                     Ok(sol) => {
                         let a = sol.joints.to_array();
@@ -315,10 +322,27 @@ fn exact_ik_on_random_calibrated_chains() {
                         );
                         ok += 1;
                         ok_far += usize::from(far);
+                        own_ok += usize::from(own);
+                    }
+                    // What following the self-motion found instead: a fold of the true
+                    // chain before φ, or only other branches' signatures at φ. Local
+                    // evidence, not a proof: on 20 own branches (where a solution exists
+                    // by construction) the curve followed was not the solution's.
+                    Err(RobotError::Chain(ChainError::NoSolutionNear {
+                        beyond_rad,
+                        rejected,
+                        ..
+                    })) if !own => {
+                        assert!(beyond_rad.is_finite() || rejected > 0);
+                        infeasible += 1;
+                        if beyond_rad.is_finite() {
+                            beyond.push((beyond_rad, fold));
+                        }
                     }
                     Err(e) => {
                         failures.push((fold.min(axis1).min(wrist * 100.0), format!(
-                            "chain {seed}, branch {b}: {} fold {fold:.2} mm, W from axis 1 {axis1:.2} mm, |sin θ6| {wrist:.3}; {}; {e}",
+                            "chain {seed}, branch {b}{}: {} fold {fold:.2} mm, W from axis 1 {axis1:.2} mm, |sin θ6| {wrist:.3}; {}; {e}",
+                            if own { " (own)" } else { "" },
                             if far { "FAR" } else { "near" },
                             singular_report(&cal, &q)
                         )));
@@ -327,32 +351,60 @@ fn exact_ik_on_random_calibrated_chains() {
             }
         }
     }
+    let feasible = total - infeasible;
     println!(
-        "exact IK: {ok}/{total} converged ({:.3} %); {ok_far}/{total_far} ({:.3} %) of those at least {FOLD_MARGIN} mm from the nominal fold, {AXIS1_MARGIN} mm from axis 1 and |sin θ6| ≥ {WRIST_MARGIN}; worst {worst_pos:.2e} mm, {worst_rot:.2e} rad, φ {worst_phi:.2e} rad",
+        "exact IK over {} (pose, φ) pairs × 8 branches: {ok}/{total} converged ({:.3} %); \
+         on {infeasible} other branches the self-motion followed folds before φ or has only other \
+         branches' signatures at φ; {ok}/{feasible} ({:.3} %) of the rest; \
+         own branch {own_ok}/{own_total} ({:.3} %); {ok_far}/{total_far} ({:.3} %) of those at \
+         least {FOLD_MARGIN} mm from the nominal fold, {AXIS1_MARGIN} mm from axis 1 and \
+         |sin θ6| ≥ {WRIST_MARGIN}; worst {worst_pos:.2e} mm, {worst_rot:.2e} rad, φ {worst_phi:.2e} rad",
+        chains as usize * pairs_per_chain,
         100.0 * ok as f64 / total as f64,
+        100.0 * ok as f64 / feasible as f64,
+        100.0 * own_ok as f64 / own_total as f64,
         100.0 * ok_far as f64 / total_far as f64
     );
-    failures.sort_by(|a, b| {
-        b.1.starts_with("chain")
-            .cmp(&true)
-            .then(b.0.total_cmp(&a.0))
-    });
-    failures.sort_by_key(|f| !f.1.contains(" FAR "));
-    println!("  (distance below: min(fold mm, axis-1 mm, 100·|sin θ6|))");
+    beyond.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let fold_max = beyond.iter().map(|b| b.1).fold(0.0f64, f64::max);
+    if let (Some(lo), Some(hi)) = (beyond.first(), beyond.last()) {
+        println!(
+            "  no-solution cases with a fold: φ lies {:.2e} to {:.2e} rad beyond it (median {:.2e}); \
+             all within {fold_max:.2} mm of the nominal fold",
+            lo.0,
+            hi.0,
+            beyond[beyond.len() / 2].0
+        );
+    }
+    failures.sort_by(|a, b| a.0.total_cmp(&b.0));
+    println!("  the other failures by min(fold mm, axis-1 mm, 100·|sin θ6|):");
     let hist = [0.5, 1.0, 2.0, 5.0, 10.0, f64::INFINITY];
     let mut lo = 0.0;
     for h in hist {
         let n = failures.iter().filter(|f| f.0 >= lo && f.0 < h).count();
-        println!("  failures with fold distance in [{lo}, {h}) mm: {n}");
+        println!("    in [{lo}, {h}): {n}");
         lo = h;
     }
-    for f in failures.iter().take(15) {
+    for f in failures.iter().rev().take(25) {
+        println!("  {}", f.1);
+    }
+    println!("  on the pairs' own branches:");
+    for f in failures.iter().filter(|f| f.1.contains("(own)")) {
         println!("  {}", f.1);
     }
     assert!(worst_pos <= 1e-9 && worst_rot <= 1e-9);
     assert!(
         ok_far as f64 >= 0.999 * total_far as f64,
         "{ok_far}/{total_far}"
+    );
+    // Measured (seeded, deterministic): 97.79 % of all, 99.68 % without the fold reports,
+    // 99.64 % of the own branches. The issue's 99.9 % is missed (BENCHMARKS.md); these
+    // guard the measurement.
+    assert!(ok as f64 >= 0.9775 * total as f64, "{ok}/{total}");
+    assert!(ok as f64 >= 0.996 * feasible as f64, "{ok}/{feasible}");
+    assert!(
+        own_ok as f64 >= 0.996 * own_total as f64,
+        "{own_ok}/{own_total}"
     );
 }
 

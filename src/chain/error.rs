@@ -64,4 +64,29 @@ pub enum ChainError {
         /// The branch of the solution.
         got: String,
     },
+    /// Following the self-motion of the pose from a solution nearby (the fallback of the
+    /// exact IK) found no solution at φ on the branch asked for: the curve followed folds
+    /// before φ (φ lies outside the true chain's feasible set on that curve, `beyond_rad`
+    /// past the fold), or the solutions at φ it met have another branch's signature.
+    /// Local evidence, not a proof: another stretch of the self-motion may hold one.
+    #[error("exact IK: no solution found at φ = {phi:.6} on this branch: the self-motion followed of the pose folds at φ = {fold_phi:.6} ({beyond_rad:.3e} rad short of φ; NaN: no fold), {rejected} solution(s) at φ on another branch ({steps} continuation steps)")]
+    NoSolutionNear {
+        /// The φ asked for.
+        phi: f64,
+        /// φ at the fold of the self-motion (NaN if none was met).
+        fold_phi: f64,
+        /// |φ − fold_phi|, rad (NaN if no fold).
+        beyond_rad: f64,
+        /// Solutions at φ found with another branch's signature.
+        rejected: usize,
+        /// Continuation steps made.
+        steps: usize,
+    },
+    /// Following the self-motion of the pose failed (steps too small, or the tangent
+    /// undefined) before reaching φ or a fold.
+    #[error("exact IK: following the self-motion failed after {steps} continuation steps")]
+    TraceFailed {
+        /// Continuation steps made.
+        steps: usize,
+    },
 }

@@ -47,11 +47,13 @@ mod fit;
 mod kin;
 mod phi;
 mod solve;
+mod trace;
 
 pub use error::ChainError;
 pub use fit::{fit_nominal, NominalParts};
 pub use kin::ChainFrames;
 pub use solve::{solve, solve_staged, ExactIk, MAX_ITERATIONS, TOLERANCE};
+pub use trace::{solve_pose_holding, solve_traced};
 
 use crate::arm::Geometry;
 use crate::fk::dh_table;

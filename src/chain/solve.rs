@@ -140,7 +140,7 @@ pub fn solve_staged(
     Ok(second)
 }
 
-fn check_inputs(phi: f64, seed: &[f64; 7]) -> Result<(), ChainError> {
+pub(super) fn check_inputs(phi: f64, seed: &[f64; 7]) -> Result<(), ChainError> {
     if !phi.is_finite() {
         return Err(ChainError::NonFiniteInput { what: "phi" });
     }
@@ -154,7 +154,7 @@ fn converged(e: &Eval, scale: f64, tol: f64) -> bool {
     e.rot <= tol && e.phi <= tol && e.pos <= tol * scale
 }
 
-fn iterate(
+pub(super) fn iterate(
     chain: &Chain,
     t: &Transform,
     w: &Vector3<f64>,

@@ -20,7 +20,14 @@
 
 use super::*;
 use crate::chain::{self, fit_nominal, Chain, ChainError, Transform};
+use std::f64::consts::{FRAC_PI_2, PI};
 use std::sync::Arc;
+
+/// Where the fallback of the exact IK may start (module docs): φ ± these (rad).
+const TRACE_STARTS: [f64; 4] = [0.02, 0.1, 0.3, 0.6];
+
+/// Most corrections of the target in [`Robot::corrected_seed_ik`].
+const CORRECTED_SEED_ITERATIONS: usize = 8;
 
 /// Joint vectors of the ideal test of [`Robot::from_chain`].
 pub const IDEAL_SAMPLES: usize = 64;
@@ -151,8 +158,37 @@ impl Robot {
         phi: f64,
         branch: Branch,
     ) -> Result<(Joints, bool), RobotError> {
-        // The true φ may lie just outside the nominal arm's feasible set (by about the
-        // chain's deviation): the seed is then taken at the nearest nominal φ.
+        let seed = self.seed(problem, phi, branch)?;
+        let q0 = self.to_user(&seed.joints).to_array();
+        // Newton from the seed; near the fold of φ (elbow nearly straight) it may stall or
+        // cross to the other elbow: then the two-stage solve, which holds the elbow first.
+        let direct = chain::solve(chain, tcp, phi, &q0)
+            .map_err(RobotError::from)
+            .and_then(|ex| self.checked_branch(chain, ex.joints, branch));
+        let newton = match direct {
+            Ok(q) => Ok(q),
+            Err(_) => chain::solve_staged(chain, tcp, phi, &q0)
+                .map_err(RobotError::from)
+                .and_then(|ex| self.checked_branch(chain, ex.joints, branch)),
+        };
+        match newton {
+            Ok(q) => Ok((q, seed.wrist_aligned)),
+            Err(first) => match self.traced_ik(chain, problem, tcp, phi, branch) {
+                Ok(q) => Ok((q, seed.wrist_aligned)),
+                Err(e @ RobotError::Chain(ChainError::NoSolutionNear { .. })) => Err(e),
+                Err(_) => Err(first),
+            },
+        }
+    }
+
+    /// The nominal closed form at φ, or at the nearest nominal φ when the true φ lies just
+    /// outside the nominal arm's feasible set (by about the chain's deviation).
+    fn seed(
+        &self,
+        problem: &IkProblem,
+        phi: f64,
+        branch: Branch,
+    ) -> Result<crate::ik::IkSolution, RobotError> {
         let f = problem.feasible();
         let seed_phi = if f.contains(phi) {
             phi
@@ -167,21 +203,165 @@ impl Robot {
                 a
             }
         };
-        let seed = problem.solve(seed_phi, branch)?;
-        let q0 = self.to_user(&seed.joints).to_array();
-        // Newton from the seed; near the fold of φ (elbow nearly straight) it may stall or
-        // cross to the other elbow: then the two-stage solve, which holds the elbow first.
-        let direct = chain::solve(chain, tcp, phi, &q0)
-            .map_err(RobotError::from)
-            .and_then(|ex| self.checked_branch(chain, ex.joints, branch));
-        let q = match direct {
-            Ok(q) => q,
-            Err(_) => {
-                let ex = chain::solve_staged(chain, tcp, phi, &q0)?;
-                self.checked_branch(chain, ex.joints, branch)?
+        Ok(problem.solve(seed_phi, branch)?)
+    }
+
+    /// The fallbacks when Newton from the seed fails (module docs): the closed form at a
+    /// corrected target ([`Self::corrected_seed_ik`]), Newton from the seeds
+    /// of the other branches, one sign away first (near a singular set the true chain's
+    /// solution may lie nearer the neighbour's seed; near axis 1 the nominal θ1 may be the
+    /// true one's mirror), then, from starts that solve the pose on this branch
+    /// (the pose with the elbow or joint 1 held at the seed's, or pose and φ at φ's
+    /// nearby with the most room from the nominal fold), following the self-motion of the
+    /// pose on the true chain to φ ([`chain::solve_traced`]). Its
+    /// [`ChainError::NoSolutionNear`] reports what the curve followed showed instead (a
+    /// fold of the true chain before φ, or only other branches' signatures there): local
+    /// evidence, not a proof that the branch has no solution at φ.
+    fn traced_ik(
+        &self,
+        chain: &Chain,
+        problem: &IkProblem,
+        tcp: &Pose,
+        phi: f64,
+        branch: Branch,
+    ) -> Result<Joints, RobotError> {
+        if let Some(q) = self.corrected_seed_ik(chain, tcp, phi, branch) {
+            return Ok(q);
+        }
+        // One sign away first (near its singular set), then the rest (W near axis 1, where
+        // the nominal θ1 may be the true one's mirror).
+        let mut others = Branch::ALL;
+        others.sort_by_key(|o| {
+            [
+                o.gk1 != branch.gk1,
+                o.gk2 != branch.gk2,
+                o.gk3 != branch.gk3,
+            ]
+            .iter()
+            .filter(|&&d| d)
+            .count()
+        });
+        for &other in others.iter().skip(1) {
+            let Ok(seed) = self.seed(problem, phi, other) else {
+                continue;
+            };
+            let q0 = self.to_user(&seed.joints).to_array();
+            if let Ok(ex) = chain::solve(chain, tcp, phi, &q0) {
+                if let Ok(q) = self.checked_branch(chain, ex.joints, branch) {
+                    return Ok(q);
+                }
+            }
+        }
+        let phi = crate::joints::wrap_to_pi(phi);
+        let mut starts: Vec<[f64; 7]> = Vec::new();
+        let mut last = RobotError::from(ChainError::TraceFailed { steps: 0 });
+        let mut evidence = None;
+        let mut try_start = |start: [f64; 7], starts: &mut Vec<[f64; 7]>| -> Option<Joints> {
+            if self.checked_branch(chain, start, branch).is_err() {
+                return None;
+            }
+            // Another start on the same stretch of the curve says nothing new.
+            if starts
+                .iter()
+                .any(|s| (0..7).all(|i| (s[i] - start[i]).abs() < 1e-6))
+            {
+                return None;
+            }
+            starts.push(start);
+            let mut accept = |q: &[f64; 7]| {
+                self.chain_branch(chain, &Joints::new_unchecked(*q)).ok() == Some(branch)
+            };
+            match chain::solve_traced(chain, tcp, phi, &start, &mut accept) {
+                Ok(ex) => self.checked_branch(chain, ex.joints, branch).ok(),
+                Err(e @ ChainError::NoSolutionNear { .. }) => {
+                    evidence.get_or_insert(e);
+                    None
+                }
+                Err(e) => {
+                    last = e.into();
+                    None
+                }
             }
         };
-        Ok((q, seed.wrist_aligned))
+        if let Ok(seed) = self.seed(problem, phi, branch) {
+            let q0 = self.to_user(&seed.joints).to_array();
+            // The elbow held, then joint 1 held at the seed's and turned by quarter turns
+            // (near axis 1 joint 1 moves along the self-motion and the nominal θ1 may be
+            // far from the true one).
+            let holds = [(3, 0.0), (0, 0.0), (0, PI), (0, FRAC_PI_2), (0, -FRAC_PI_2)];
+            for (joint, turn) in holds {
+                let mut from = q0;
+                from[joint] += turn;
+                if let Ok(ex) = chain::solve_pose_holding(chain, tcp, joint, &from) {
+                    if let Some(q) = try_start(ex.joints, &mut starts) {
+                        return Ok(q);
+                    }
+                }
+            }
+        }
+        // φ's nearby, the most room from the nominal fold first.
+        let mut near: Vec<(f64, f64)> = TRACE_STARTS
+            .iter()
+            .flat_map(|d| [phi + d, phi - d])
+            .filter_map(|p| self.fold_room(problem, tcp, p).map(|r| (r, p)))
+            .collect();
+        near.sort_by(|a, b| b.0.total_cmp(&a.0));
+        for (_, start_phi) in near {
+            let Ok(seed) = problem.solve(start_phi, branch) else {
+                continue;
+            };
+            let q0 = self.to_user(&seed.joints).to_array();
+            let Ok(start) = chain::solve(chain, tcp, start_phi, &q0) else {
+                continue;
+            };
+            if let Some(q) = try_start(start.joints, &mut starts) {
+                return Ok(q);
+            }
+        }
+        Err(evidence.map_or(last, RobotError::from))
+    }
+
+    /// The closed form at a corrected target (module docs): the nominal arm solved at T′
+    /// and φ′, moved by the true chain's error at the last solution (T′ ← T*·T(q)⁻¹·T′,
+    /// φ′ ← φ′ + φ* − φ(q)) until that error is below 1e-3 (rad, and relative to the
+    /// chain's scale), then Newton on the true chain from there. Near axis 1, where the
+    /// nominal W may lie across the axis from the true one, this moves the seed to the true
+    /// side.
+    fn corrected_seed_ik(
+        &self,
+        chain: &Chain,
+        tcp: &Pose,
+        phi: f64,
+        branch: Branch,
+    ) -> Option<Joints> {
+        let target = Transform::of(tcp);
+        let (mut t_nom, mut phi_nom) = (target, phi);
+        for _ in 0..CORRECTED_SEED_ITERATIONS {
+            let problem = self.ik_problem(&t_nom.to_pose()).ok()?;
+            let seed = self.seed(&problem, phi_nom, branch).ok()?;
+            let q = self.to_user(&seed.joints).to_array();
+            let t = chain.tcp_transform(&q);
+            let err_phi = crate::joints::wrap_to_pi(phi - chain.phi(&q)?);
+            let err_pos = (t.p - target.p).norm() / chain.scale();
+            let err_rot = t.to_pose().rotation_error(tcp);
+            if err_pos.max(err_rot).max(err_phi.abs()) < 1e-3 {
+                let ex = chain::solve(chain, tcp, phi, &q).ok()?;
+                return self.checked_branch(chain, ex.joints, branch).ok();
+            }
+            t_nom = target.then(&t.inverse()).then(&t_nom);
+            phi_nom += err_phi;
+        }
+        None
+    }
+
+    /// How far (mm) the nominal arm at (pose, φ) is from the fold of φ: from |AW| = d3 + d4
+    /// (elbow straight) and |AW| = |d3 − d4| (folded); `None` outside the feasible set.
+    fn fold_room(&self, problem: &IkProblem, tcp: &Pose, phi: f64) -> Option<f64> {
+        let g = self.arm.geometry();
+        let a = problem.point_a(phi).ok()?;
+        let aw = (self.wrist_pose(tcp).position() - a).norm();
+        let room = ((g.d3() + g.d4()) - aw).min(aw - (g.d3() - g.d4()).abs());
+        (room > 0.0).then_some(room)
     }
 
     fn checked_branch(

@@ -1,0 +1,250 @@
+//! The fallback of exact IK when Newton from the nominal seed fails: follow the self-motion
+//! of the target pose on the true chain (pseudo-arclength continuation of the six pose
+//! equations) from a solved φ nearby to the target φ.
+//!
+//! For a fixed pose the solutions of the six pose equations form a curve in joint space
+//! (the self-motion); φ is a function on it, and the exact IK's solutions at φ* are the
+//! curve's crossings of φ = φ*. Where φ is extremal on the curve (a fold: the 7 × 7
+//! system is singular there, as at the elbow-straight configuration of the ideal arm),
+//! the two solutions beyond it do not exist. The continuation walks the curve with steps
+//! in joint space, so it passes through folds: it either meets a crossing of φ* that the
+//! caller accepts (its branch), which full Newton then polishes to [`super::TOLERANCE`],
+//! or it reports what it saw: [`ChainError::NoSolutionNear`] with the fold's φ (how far φ*
+//! lies beyond it) and the crossings it rejected (another branch's signature).
+
+use super::solve::{iterate, Seventh};
+use super::{Chain, ChainError, ExactIk, Transform, TOLERANCE};
+use crate::joints::wrap_to_pi;
+use nalgebra::{SMatrix, SVector, Vector3};
+
+type V7 = SVector<f64, 7>;
+type M7 = SMatrix<f64, 7, 7>;
+
+/// Most continuation steps.
+const MAX_STEPS: usize = 400;
+/// The first and the largest step (rad in joint space, the arc length of the curve).
+const STEP: f64 = 0.02;
+const MAX_STEP: f64 = 0.1;
+/// The largest change of φ in one step, rad.
+const MAX_PHI_STEP: f64 = 0.05;
+/// The smallest step before giving up.
+const MIN_STEP: f64 = 1e-7;
+/// The corrector's tolerance (the scaled pose residual).
+const CORRECTOR_TOL: f64 = 1e-11;
+
+/// What the continuation saw when no accepted solution was found.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Trace {
+    /// φ at the first fold met on the way to φ* (NaN if none).
+    pub(super) fold_phi: f64,
+    /// Crossings of φ* found and rejected by the caller (another branch).
+    pub(super) rejected: usize,
+    /// Continuation steps made.
+    pub(super) steps: usize,
+}
+
+/// The pose rows of the residual and Jacobian at q, and ∇φ, φ* − φ.
+struct Point {
+    q: [f64; 7],
+    r: V7,
+    jac: M7,
+}
+
+impl Point {
+    fn pose_norm(&self) -> f64 {
+        self.r.fixed_rows::<6>(0).norm()
+    }
+    fn dphi(&self, tau: &V7) -> f64 {
+        (0..7).map(|c| self.jac[(6, c)] * tau[c]).sum()
+    }
+}
+
+fn at(
+    chain: &Chain,
+    q: [f64; 7],
+    t: &Transform,
+    w: &Vector3<f64>,
+    phi: f64,
+) -> Result<Point, ChainError> {
+    let e = chain.eval(&q, t, w, Seventh::Phi(phi), 0)?;
+    Ok(Point {
+        q,
+        r: e.r,
+        jac: e.jac,
+    })
+}
+
+/// The unit tangent of the self-motion at p: the null vector of the six pose rows,
+/// oriented along `along`.
+fn tangent(p: &Point, along: &V7) -> Option<V7> {
+    let mut m = p.jac;
+    for c in 0..7 {
+        m[(6, c)] = along[c];
+    }
+    let mut e7 = V7::zeros();
+    e7[6] = 1.0;
+    let t = m.lu().solve(&e7)?;
+    let n = t.norm();
+    (n.is_finite() && n > 0.0).then(|| {
+        let t = t / n;
+        if t.dot(along) < 0.0 {
+            -t
+        } else {
+            t
+        }
+    })
+}
+
+/// Newton on the six pose equations and τ·(q − pred) = 0 from `pred`.
+fn correct(
+    chain: &Chain,
+    pred: [f64; 7],
+    tau: &V7,
+    t: &Transform,
+    w: &Vector3<f64>,
+    phi: f64,
+) -> Option<Point> {
+    let mut p = at(chain, pred, t, w, phi).ok()?;
+    for _ in 0..8 {
+        let mut m = p.jac;
+        let mut r = p.r;
+        for c in 0..7 {
+            m[(6, c)] = tau[c];
+        }
+        r[6] = -(0..7).map(|c| tau[c] * (p.q[c] - pred[c])).sum::<f64>();
+        let dq = m.lu().solve(&r)?;
+        let q: [f64; 7] = std::array::from_fn(|i| p.q[i] + dq[i]);
+        let before = p.pose_norm();
+        p = at(chain, q, t, w, phi).ok()?;
+        if p.pose_norm() <= CORRECTOR_TOL && dq.norm() < 1e-9 {
+            return Some(p);
+        }
+        if p.pose_norm() > 2.0 * before && before < 1e-3 {
+            return None;
+        }
+    }
+    (p.pose_norm() <= CORRECTOR_TOL).then_some(p)
+}
+
+/// Follow the self-motion of the target from `start` (a solution of the pose, any φ) to φ
+/// = `phi`; the first crossing that full Newton solves and `accept` takes is returned.
+pub(super) fn trace(
+    chain: &Chain,
+    t: &Transform,
+    w: &Vector3<f64>,
+    phi: f64,
+    start: &[f64; 7],
+    accept: &mut dyn FnMut(&[f64; 7]) -> bool,
+) -> Result<Result<ExactIk, Trace>, ChainError> {
+    let mut seen = Trace {
+        fold_phi: f64::NAN,
+        rejected: 0,
+        steps: 0,
+    };
+    let mut p = at(chain, *start, t, w, phi)?;
+    if p.pose_norm() > 1e-9 {
+        return Ok(Err(seen));
+    }
+    let grad = V7::from_fn(|i, _| p.jac[(6, i)]);
+    let Some(mut tau) = tangent(&p, &grad) else {
+        return Ok(Err(seen));
+    };
+    // Towards φ*.
+    if p.dphi(&tau) * p.r[6] < 0.0 {
+        tau = -tau;
+    }
+    let mut h = STEP;
+    let mut folded = false;
+    while seen.steps < MAX_STEPS {
+        let pred: [f64; 7] = std::array::from_fn(|i| p.q[i] + h * tau[i]);
+        let Some(n) = correct(chain, pred, &tau, t, w, phi) else {
+            h *= 0.5;
+            if h < MIN_STEP {
+                break;
+            }
+            continue;
+        };
+        let (d0, d1) = (wrap_to_pi(p.r[6]), wrap_to_pi(n.r[6]));
+        // φ may turn fast along the curve (W near axis 1): keep its steps small.
+        if wrap_to_pi(d1 - d0).abs() > MAX_PHI_STEP && h > MIN_STEP {
+            h *= 0.5;
+            continue;
+        }
+        let Some(tau_n) = tangent(&n, &tau) else {
+            break;
+        };
+        seen.steps += 1;
+        // A crossing of φ* (not the wrap of ±π).
+        if d0 * d1 <= 0.0 && (d0 - d1).abs() < 2.0 * MAX_PHI_STEP {
+            let from = if d0.abs() < d1.abs() { &p.q } else { &n.q };
+            if let Ok(ex) = iterate(chain, t, w, Seventh::Phi(phi), from, TOLERANCE) {
+                if accept(&ex.joints) {
+                    return Ok(Ok(ex));
+                }
+                seen.rejected += 1;
+            }
+        }
+        let (s0, s1) = (p.dphi(&tau), n.dphi(&tau_n));
+        if s0 * s1 < 0.0 && !folded {
+            folded = true;
+            seen.fold_phi = phi - d1;
+        }
+        // Past a fold or a rejected crossing and moving away from φ* again: nothing more
+        // near here.
+        let away = s1 * d1 < 0.0;
+        if away && ((folded && d1.abs() > 0.05) || (seen.rejected > 0 && d1.abs() > 0.3)) {
+            break;
+        }
+        p = n;
+        tau = tau_n;
+        h = (h * 1.5).min(MAX_STEP);
+    }
+    Ok(Err(seen))
+}
+
+/// Exact IK by following the self-motion of `target` on `chain` from `start` (joints that
+/// put the TCP at `target`, to 1e-9 scaled, at any φ: usually a solution at a φ near
+/// `phi`) to φ = `phi` (module docs). The first solution at `phi` that `accept` takes (the
+/// caller's branch check) is returned, converged to [`TOLERANCE`]. Otherwise
+/// [`ChainError::NoSolutionNear`] when the curve folds before `phi` or its crossings of
+/// `phi` were all rejected (evidence that there is no such solution on this stretch of
+/// the curve, not a proof), or [`ChainError::TraceFailed`].
+pub fn solve_traced(
+    chain: &Chain,
+    target: &crate::pose::Pose,
+    phi: f64,
+    start: &[f64; 7],
+    accept: &mut dyn FnMut(&[f64; 7]) -> bool,
+) -> Result<ExactIk, ChainError> {
+    super::solve::check_inputs(phi, start)?;
+    let t = Transform::of(target);
+    let w = t.apply(&chain.wrist_in_tool);
+    match trace(chain, &t, &w, phi, start, accept)? {
+        Ok(ex) => Ok(ex),
+        Err(seen) if seen.fold_phi.is_finite() || seen.rejected > 0 => {
+            Err(ChainError::NoSolutionNear {
+                phi,
+                fold_phi: seen.fold_phi,
+                beyond_rad: wrap_to_pi(phi - seen.fold_phi).abs(),
+                rejected: seen.rejected,
+                steps: seen.steps,
+            })
+        }
+        Err(seen) => Err(ChainError::TraceFailed { steps: seen.steps }),
+    }
+}
+
+/// The six pose equations solved with joint `joint` (0-based) held at its value in `seed`
+/// (to 1e-10): a start for [`solve_traced`] at whatever φ that gives.
+pub fn solve_pose_holding(
+    chain: &Chain,
+    target: &crate::pose::Pose,
+    joint: usize,
+    seed: &[f64; 7],
+) -> Result<ExactIk, ChainError> {
+    super::solve::check_inputs(0.0, seed)?;
+    let t = Transform::of(target);
+    let w = t.apply(&chain.wrist_in_tool);
+    let j = joint.min(6);
+    iterate(chain, &t, &w, Seventh::Joint(j, seed[j]), seed, 1e-10)
+}
