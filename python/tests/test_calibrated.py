@@ -279,3 +279,119 @@ def test_case3_planned_on_a_calibrated_robot(cal, files, true_fk, tmp_path):
     plan.save(py_out, figures=False)
     for f in ["joint_trajectory.json", "summary.json", "trajectory.csv"]:
         assert (py_out / f).read_bytes() == (cli_out / f).read_bytes(), f
+
+
+def urdf_axes(text):
+    """The world origins and unit axes of the 7 revolute joints of a serial URDF at q (a
+    function of q), from its text as ``urdf_fk``."""
+    root = ET.fromstring(text)
+    joints = {j.find("parent").get("link"): j for j in root.findall("joint")}
+    children = {j.find("child").get("link") for j in root.findall("joint")}
+    link = next(l.get("name") for l in root.findall("link") if l.get("name") not in children)
+    chain = []
+    while link in joints:
+        j = joints[link]
+        o = j.find("origin")
+        xyz = np.array([float(v) for v in o.get("xyz").split()]) * 1000.0
+        rpy = [float(v) for v in o.get("rpy").split()]
+        axis = None if j.get("type") == "fixed" else [float(v) for v in j.find("axis").get("xyz").split()]
+        chain.append((xyz, rpy_matrix(*rpy), axis))
+        link = j.find("child").get("link")
+
+    def axes(q):
+        T, k, out = np.eye(4), 0, []
+        for xyz, r, axis in chain:
+            step = np.eye(4)
+            step[:3, :3], step[:3, 3] = r, xyz
+            T = T @ step
+            if axis is not None:
+                a = np.asarray(axis, float) / np.linalg.norm(axis)
+                out.append((T[:3, 3].copy(), T[:3, :3] @ a))
+                m = np.eye(4)
+                m[:3, :3] = axis_angle(axis, q[k])
+                T, k = T @ m, k + 1
+        return out, T
+
+    return axes
+
+
+def foot(p, u, q, v):
+    """The foot on line (p, u) of the common perpendicular with line (q, v)."""
+    w, c = p - q, u @ v
+    return p + u * ((c * (v @ w) - u @ w) / (1 - c * c))
+
+
+def cross_plane(o, a, s, n):
+    return o + a * (((s - o) @ n) / (a @ n))
+
+
+def point_seg(p, a, b):
+    ab = b - a
+    t = float(np.clip((p - a) @ ab / (ab @ ab), 0, 1)) if ab @ ab > 0 else 0.0
+    return float(np.linalg.norm(p - (a + t * ab)))
+
+
+def test_clearance_is_measured_on_the_true_chain(cal, qs):
+    """Arm.clearance on a calibrated arm: the link capsules around this file's own points of
+    the true chain (S the foot on axis 1 of the common perpendicular of axes 1 and 2, A and E
+    where axes 3 and 4 cross the plane through S normal to axis 2, W the foot on axis 7 of
+    the common perpendicular of axes 6 and 7, the TCP, O the foot of the world origin on
+    axis 1), not the nominal arm's."""
+    axes = urdf_axes(cal.urdf())
+    (z, _) = axes(np.zeros(7))
+    s = foot(z[0][0], z[0][1], z[1][0], z[1][1])
+    o = z[0][0] - z[0][1] * (z[0][0] @ z[0][1])
+    nominal = cal.nominal()
+    g = np.random.default_rng(5)
+    moved = 0.0
+    for q in qs[:30]:
+        ax, T = axes(q)
+        n = ax[1][1]
+        a = cross_plane(*ax[2], s, n)
+        e = cross_plane(*ax[3], s, n)
+        w = foot(ax[6][0], ax[6][1], ax[5][0], ax[5][1])
+        pts = [o, s, a, e, w, T[:3, 3]]
+        c = pts[g.integers(1, 6)] + g.uniform(-8, 8, 3)
+        ball = {"shape": "sphere", "center": [float(x) for x in c], "radius": 1.0}
+        d, pair, (p1, p2) = cal.clearance(q, [ball], self_collision=False)
+        own = min(point_seg(c, pts[i], pts[i + 1]) - 2.0 - 1.0 for i in range(5))
+        assert abs(d - own) <= 1e-9, (d, own, pair)
+        assert pair[1] == "obstacles[0]"
+        moved = max(moved, abs(d - nominal.clearance(q, [ball], self_collision=False)[0]))
+    # The calibration matters: the nominal arm's capsules give other distances.
+    assert moved > 1e-3, moved
+
+
+def test_case4_planned_on_a_calibrated_robot(tmp_path):
+    """Case 4's obstacles on the calibrated arm: every sample exact on the true chain and
+    at least min_clearance from the balls by this file's own points and distances, the
+    same bytes as ``redres plan``."""
+    text = (REPO / "configs" / "case4.toml").read_text()
+    text = text.replace("samples = 1000 ", "samples = 120 ").replace("count = 1440 ", "count = 360 ")
+    assert "samples = 120" in text and "count = 360" in text
+    cfg = tmp_path / "case4_calibrated.toml"
+    cfg.write_text(text + calibration_table(corrections()))
+    plan = redres.plan(cfg)
+    assert plan.arm.is_calibrated
+    true_fk = urdf_fk(plan.arm.urdf())
+    axes = urdf_axes(plan.arm.urdf())
+    assert max(pos_err(true_fk(q), T) for q, T in zip(plan.q, plan.poses)) <= 1e-9
+    (z, _) = axes(np.zeros(7))
+    s = foot(z[0][0], z[0][1], z[1][0], z[1][1])
+    o = z[0][0] - z[0][1] * (z[0][0] @ z[0][1])
+    balls = [(np.array([24.82, 13.22, 29.12]), 1.0), (np.array([24.11, 1.59, 18.07]), 1.0)]
+    worst = np.inf
+    for q, d in zip(plan.q, plan.clearance):
+        ax, T = axes(q)
+        n = ax[1][1]
+        pts = [o, s, cross_plane(*ax[2], s, n), cross_plane(*ax[3], s, n),
+               foot(ax[6][0], ax[6][1], ax[5][0], ax[5][1]), T[:3, 3]]
+        own = min(point_seg(c, pts[i], pts[i + 1]) - 2.0 - r for i in range(5) for c, r in balls)
+        assert own >= 1.0 - 1e-9 and d <= own + 1e-9, (own, d)
+        worst = min(worst, own)
+    cli_out = tmp_path / "cli"
+    cli_plan(cfg, cli_out, figures=False)
+    py_out = tmp_path / "py"
+    plan.save(py_out, figures=False)
+    for f in ["joint_trajectory.json", "summary.json", "trajectory.csv"]:
+        assert (py_out / f).read_bytes() == (cli_out / f).read_bytes(), f

@@ -45,12 +45,14 @@
 mod error;
 mod fit;
 mod kin;
+mod motion;
 mod phi;
 mod solve;
 
 pub use error::ChainError;
 pub use fit::{fit_nominal, NominalParts};
 pub use kin::ChainFrames;
+pub use motion::{LinkPoints, UndefinedPoint};
 pub use solve::{solve, solve_staged, ExactIk, MAX_ITERATIONS, TOLERANCE};
 
 use crate::arm::Geometry;

@@ -72,10 +72,20 @@ pub enum CollisionError {
         /// Its name.
         name: &'static str,
     },
-    /// The robot has a true chain apart from its nominal arm; its link capsules are not
-    /// placed from the chain yet.
-    #[error("the robot has a true (calibrated) chain: its link capsules are not placed from the chain yet")]
-    TrueChain,
+    /// The robot's true chain does not define a point of the skeleton (A: axis 3, E: axis
+    /// 4 parallel to the plane through S perpendicular to axis 2).
+    #[error("the true chain does not define the link point {name}: its axis is parallel to the plane through S perpendicular to axis 2")]
+    ChainPoint {
+        /// `A` or `E`.
+        name: &'static str,
+    },
+    /// A calibrated robot's exact IK on its true chain has no solution at a candidate the
+    /// nominal arm has (near a singular set): the candidate cannot be placed.
+    #[error("no exact IK on the true chain at this candidate: {reason}")]
+    TrueChainIk {
+        /// The IK's error, in words.
+        reason: String,
+    },
     /// A pair names an obstacle the scene does not have.
     #[error("obstacle {index} does not exist: the scene has {count}")]
     NoSuchObstacle {

@@ -5,7 +5,8 @@
 //! - The arm's links are capsules around the segments O–S, S–A, A–E, E–W and W–TCP
 //!   ([`Link`]), with one radius each ([`LinkRadii`]). O is the origin of the robot's base
 //!   frame, S, A, E, W the named points of [`crate::fk::points`] placed by the base frame,
-//!   TCP the tool centre point ([`crate::robot::Robot::fk`]); [`Skeleton::of`] computes them.
+//!   TCP the tool centre point ([`crate::robot::Robot::fk`]); [`Skeleton::of`] computes them,
+//!   on a calibrated robot from its true chain.
 //! - Obstacles ([`Obstacle`]): spheres, boxes, capsules, cylinders and half-spaces.
 //! - [`Scene::clearance`] is the least signed distance over every link–obstacle pair and
 //!   every self-collision pair (non-adjacent links, less an ignore list): negative when the
@@ -24,6 +25,7 @@ pub use error::CollisionError;
 pub use obstacle::{Obstacle, Shape};
 pub use scene::{Clearance, Pair, Scene};
 
+use crate::chain::UndefinedPoint;
 use crate::joints::Joints;
 use crate::robot::Robot;
 use nalgebra::Vector3;
@@ -144,8 +146,13 @@ impl Skeleton {
     /// The skeleton of `robot` at the user's joints `q`: O the base frame's origin, S, A,
     /// E, W the model's points placed by the base frame, TCP by the tool frame.
     ///
-    /// A robot with a true chain ([`Robot::chain`]) is refused
-    /// ([`CollisionError::TrueChain`]): its points are not those of the nominal arm.
+    /// On a robot with a true chain ([`Robot::chain`]) the points are the chain's
+    /// ([`crate::chain::Chain::link_points`]): S, A, W of φ's definition, E where axis 4
+    /// crosses the plane through S perpendicular to axis 2, the TCP of the chain's FK, and
+    /// O the nominal arm's frame-0 origin, which the fit puts on the true axis 1, d1 below S
+    /// (the foot of the world origin on axis 1). On an ideal chain these are the points
+    /// above; an ideal robot keeps no chain and takes the first path, bit for bit.
+    /// [`CollisionError::ChainPoint`] where the chain does not define A or E.
     ///
     /// ```
     /// use redres::collision::{Link, Skeleton};
@@ -155,8 +162,17 @@ impl Skeleton {
     /// assert_eq!((o.z, shoulder.z), (0.0, 10.0)); // the column is d1 = 10 mm high
     /// ```
     pub fn of(robot: &Robot, q: &Joints) -> Result<Self, CollisionError> {
-        if robot.chain().is_some() {
-            return Err(CollisionError::TrueChain);
+        if let Some(chain) = robot.chain() {
+            let p = chain
+                .link_points(&q.to_array())
+                .map_err(|e| CollisionError::ChainPoint {
+                    name: match e {
+                        UndefinedPoint::A => "A",
+                        UndefinedPoint::E => "E",
+                    },
+                })?;
+            let [s, a, e, w, tcp] = p.points;
+            return Self::from_points([*robot.base().position(), s, a, e, w, tcp]);
         }
         let f = robot.frames_world(q);
         let tcp = robot.fk(q).tcp;

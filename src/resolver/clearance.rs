@@ -10,6 +10,7 @@
 //! below the minimum is [`ResolveError::PathBlocked`] (no φ can avoid it).
 
 use super::candidates::{CandidateGrid, Cell, RowStats};
+use super::clearance_chain::{chain_point_velocities, placed};
 use super::{Resolution, SettingField};
 use crate::collision::{Clearance, CollisionError, Link, Pair, Scene, Skeleton};
 use crate::joints::Joints;
@@ -147,9 +148,10 @@ enum RowCheck {
 }
 
 impl GridClearance<'_> {
-    /// The skeleton of the model's joints `q` (the robot's joints `to_user(q)`).
+    /// The skeleton of the model's joints `q` at the robot's joints [`placed`] (`to_user(q)`
+    /// on an ideal robot).
     fn skeleton(&self, q: &[f64; 7]) -> std::result::Result<Skeleton, CollisionError> {
-        Skeleton::of(self.robot, &self.robot.to_user(&Joints::new_unchecked(*q)))
+        Skeleton::of(self.robot, &placed(self.robot, q)?)
     }
 
     /// The closest of the pairs that no φ moves, at this skeleton.
@@ -186,6 +188,7 @@ impl GridClearance<'_> {
         pairs: &mut [Option<(Pair, f64)>],
     ) -> std::result::Result<RowCheck, CollisionError> {
         let min = self.settings.min_clearance;
+        super::clearance_chain::mark_unplaced(self.robot, cells, joints);
         let Some(first) = cells.iter().position(|c| *c == Cell::Admissible) else {
             return Ok(RowCheck::Fine);
         };
@@ -251,13 +254,16 @@ impl GridClearance<'_> {
     /// vector from the first witness to the second (the envelope theorem: the witness
     /// points' own motion along the surfaces does not change d to first order).
     ///
+    /// On a calibrated robot the skeleton and its motion are the true chain's at the placed
+    /// joints, and `dq` is not used ([`super::clearance_chain`]).
+    ///
     /// `None` where nothing is checked or the shapes touch or overlap (no unique normal).
     pub(crate) fn slope(
         &self,
         q: &[f64; 7],
         dq: &[f64; 7],
     ) -> std::result::Result<Option<(Clearance, f64)>, CollisionError> {
-        let user = self.robot.to_user(&Joints::new_unchecked(*q));
+        let user = placed(self.robot, q)?;
         let s = Skeleton::of(self.robot, &user)?;
         let Some(c) = self.settings.scene.clearance(&s)? else {
             return Ok(None);
@@ -280,6 +286,15 @@ impl GridClearance<'_> {
                 acc + z.cross(&(p[k] - f[j].origin)) * dq[j]
             })
         });
+        // On a calibrated robot: the true chain's points moving along its self-motion.
+        let v = match (
+            self.robot.is_calibrated(),
+            chain_point_velocities(self.robot, &user),
+        ) {
+            (false, _) => v,
+            (true, Some(v)) => v,
+            (true, None) => return Ok(None),
+        };
         let radius = |l: Link| self.settings.scene.radii().get(l);
         let link_v = |l: Link, core: V3| {
             let i = l.index();

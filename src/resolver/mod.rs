@@ -27,6 +27,7 @@ mod cases;
 #[cfg(test)]
 mod checks;
 mod clearance;
+mod clearance_chain;
 mod context;
 pub mod cost;
 pub mod dp;

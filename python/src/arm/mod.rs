@@ -161,8 +161,9 @@ impl PyArm {
     /// ``ignore_pairs`` (pairs of link names). Returns the distance, the pair (the link's
     /// name, then ``"obstacles[i]"`` or the other link's) and its witness points (two (3,)
     /// arrays, world mm: on the link, then on the other shape). Errors are the config's,
-    /// naming the key (``obstacles[1].radius``). A calibrated robot raises (the capsules
-    /// are the ideal arm's).
+    /// naming the key (``obstacles[1].radius``). On a calibrated robot (``is_calibrated``)
+    /// the capsules are around the true chain's points (docs/CONVENTIONS.md, "The true
+    /// chain").
     ///
     /// >>> d, pair, (p, o) = redres.Arm().clearance(np.zeros(7), [{"shape": "half_space",
     /// ...     "point": [0, 0, -30], "normal": [0, 0, 1]}], self_collision=False)
