@@ -7,8 +7,10 @@
 //! 0.01 rad; the poses are FK of seeded random joints on the true chain.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use nalgebra::{SMatrix, SVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use redres::chain;
 use redres::robot::Robot;
 use redres::{Geometry, Joints, Pose};
 use std::f64::consts::PI;
@@ -42,6 +44,41 @@ fn bench(c: &mut Criterion) {
         cases.push((q, rc, ri));
     }
     let chain = cal.chain().unwrap().clone();
+    // The cases Newton solves from the nominal seed (the polished closed form, no
+    // fallback): the others take the fallbacks of the exact IK, tens of µs each.
+    let direct: Vec<_> = cases
+        .iter()
+        .filter(|(_, rc, _)| {
+            cal.nominal()
+                .ik(&rc.tcp, rc.phi, rc.branch, None)
+                .is_ok_and(|s| chain::solve(&chain, &rc.tcp, rc.phi, &s.joints.to_array()).is_ok())
+        })
+        .cloned()
+        .collect();
+    println!(
+        "chain: {} of {} cases solved by Newton from the nominal seed",
+        direct.len(),
+        cases.len()
+    );
+    // 7 × 7 systems of the Newton step's shape: the TCP Jacobian and a φ row.
+    let systems: Vec<(SMatrix<f64, 7, 7>, SVector<f64, 7>)> = cases
+        .iter()
+        .map(|(q, _, _)| {
+            let j = chain.jacobian(&q.to_array());
+            let mut m = SMatrix::<f64, 7, 7>::zeros();
+            for c in 0..7 {
+                for r in 0..6 {
+                    m[(r, c)] = j[(r, c)] * if r < 3 { 1.0 } else { 1e-3 };
+                }
+            }
+            m[(6, 0)] = 0.8;
+            m[(6, 1)] = -0.4;
+            (
+                m,
+                SVector::<f64, 7>::from_fn(|i, _| (i as f64 * 0.37).sin()),
+            )
+        })
+        .collect();
     let mut g = c.benchmark_group("chain");
     let mut i = 0;
     g.bench_function("ik one branch, ideal arm (closed form)", |b| {
@@ -61,6 +98,30 @@ fn bench(c: &mut Criterion) {
             })
         },
     );
+    g.bench_function(
+        "ik one branch, calibrated arm, Newton from the seed converges",
+        |b| {
+            b.iter(|| {
+                i = (i + 1) % direct.len();
+                let r = &direct[i].1;
+                black_box(cal.ik(black_box(&r.tcp), r.phi, r.branch, None).unwrap())
+            })
+        },
+    );
+    g.bench_function("7x7 solve, nalgebra lu", |b| {
+        b.iter(|| {
+            i = (i + 1) % systems.len();
+            let (m, r) = &systems[i];
+            black_box(black_box(m).lu().solve(r))
+        })
+    });
+    g.bench_function("7x7 solve, chain::solve7", |b| {
+        b.iter(|| {
+            i = (i + 1) % systems.len();
+            let (m, r) = &systems[i];
+            black_box(chain::solve7(black_box(m), r))
+        })
+    });
     g.bench_function("fk true chain", |b| {
         b.iter(|| {
             i = (i + 1) % cases.len();

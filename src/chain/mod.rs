@@ -54,7 +54,7 @@ pub use error::ChainError;
 pub use fit::{fit_nominal, NominalParts};
 pub use kin::ChainFrames;
 pub use motion::{LinkPoints, UndefinedPoint};
-pub use solve::{solve, solve_staged, ExactIk, MAX_ITERATIONS, TOLERANCE};
+pub use solve::{solve, solve7, solve_staged, ExactIk, MAX_ITERATIONS, TOLERANCE};
 pub use trace::{solve_pose_holding, solve_traced};
 
 use crate::arm::Geometry;

@@ -175,7 +175,7 @@ pub(super) fn iterate(
         let mut accepted = false;
         for _ in 0..12 {
             let step = if lambda == 0.0 {
-                e.jac.lu().solve(&e.r)
+                solve7(&e.jac, &e.r)
             } else {
                 let jt = e.jac.transpose();
                 (jt * e.jac + M7::identity() * lambda)
@@ -222,4 +222,49 @@ fn not_converged(iterations: usize, e: &Eval) -> ChainError {
         phi_rad: e.phi,
         tolerance: TOLERANCE,
     }
+}
+
+/// x with a·x = b by Gaussian elimination with partial pivoting on a fixed 7 × 7 array
+/// (`None` if a pivot is zero or the result not finite): the algorithm of nalgebra's
+/// `lu().solve`, without its generic storage. The Newton step of [`solve`] spends its time
+/// here and in the FK; `benches/chain.rs` ("7x7 solve") measures the two side by side.
+#[must_use]
+pub fn solve7(a: &SMatrix<f64, 7, 7>, b: &SVector<f64, 7>) -> Option<SVector<f64, 7>> {
+    let mut m = [[0.0f64; 8]; 7];
+    for (i, row) in m.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().take(7).enumerate() {
+            *v = a[(i, j)];
+        }
+        row[7] = b[i];
+    }
+    for k in 0..7 {
+        let mut p = k;
+        for i in k + 1..7 {
+            if m[i][k].abs() > m[p][k].abs() {
+                p = i;
+            }
+        }
+        if !(m[p][k] != 0.0) {
+            return None;
+        }
+        m.swap(k, p);
+        let inv = 1.0 / m[k][k];
+        for i in k + 1..7 {
+            let f = m[i][k] * inv;
+            if f != 0.0 {
+                for j in k + 1..8 {
+                    m[i][j] -= f * m[k][j];
+                }
+            }
+        }
+    }
+    let mut x = SVector::<f64, 7>::zeros();
+    for k in (0..7).rev() {
+        let mut s = m[k][7];
+        for j in k + 1..7 {
+            s -= m[k][j] * x[j];
+        }
+        x[k] = s / m[k][k];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
 }

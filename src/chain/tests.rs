@@ -75,3 +75,34 @@ fn residual_jacobian_matches_finite_differences() {
     }
     let _ = Vector3::<f64>::zeros();
 }
+
+#[test]
+fn solve7_agrees_with_nalgebra_lu() {
+    let c = skewed();
+    for k in 0..50 {
+        let f = k as f64;
+        let q = [
+            0.3 * f,
+            -0.7 + 0.1 * f,
+            1.0 - 0.05 * f,
+            0.8,
+            -0.5 * f,
+            1.1,
+            0.4 + f,
+        ];
+        let target = Transform::of(&c.fk(&[0.2, -0.7, 1.0, 0.8, -0.5, 1.1, 0.4]));
+        let w = target.apply(&c.wrist_in_tool);
+        let Ok(e) = c.eval(&q, &target, &w, solve::Seventh::Phi(0.3), 0) else {
+            continue;
+        };
+        let ours = solve7(&e.jac, &e.r).unwrap();
+        let theirs = e.jac.lu().solve(&e.r).unwrap();
+        let scale = theirs.norm().max(1.0);
+        assert!((ours - theirs).norm() <= 1e-12 * scale, "{ours} {theirs}");
+    }
+    assert!(solve7(
+        &nalgebra::SMatrix::<f64, 7, 7>::zeros(),
+        &nalgebra::SVector::zeros()
+    )
+    .is_none());
+}
