@@ -15,6 +15,7 @@
 //! cells are those of asking [`Scene::first_below`] at every candidate.
 
 use super::candidates::{CandidateGrid, Cell, RowStats};
+use super::clearance_chain::{chain_point_velocities, placed};
 use super::{Resolution, SettingField};
 use crate::collision::{Clearance, CollisionError, Link, Pair, Reach, RowSweep, Scene, Skeleton};
 use crate::joints::Joints;
@@ -152,14 +153,14 @@ enum RowCheck {
 }
 
 impl GridClearance<'_> {
-    /// The skeleton of the model's joints `q` (the robot's joints `to_user(q)`).
-    /// Without a true chain, the points come from one pass of the frames
-    /// ([`Robot::nominal_points`]: the same numbers as [`Skeleton::of`], half its work).
+    /// The skeleton of the model's joints `q` at the robot's joints [`placed`] (`to_user(q)`
+    /// on an ideal robot, whose points come from one pass of the frames:
+    /// [`Robot::nominal_points`], the same numbers as [`Skeleton::of`], half its work).
     fn skeleton(&self, q: &[f64; 7]) -> std::result::Result<Skeleton, CollisionError> {
-        let user = self.robot.to_user(&Joints::new_unchecked(*q));
         if self.robot.chain().is_some() {
-            return Skeleton::of(self.robot, &user);
+            return Skeleton::of(self.robot, &placed(self.robot, q)?);
         }
+        let user = self.robot.to_user(&Joints::new_unchecked(*q));
         Skeleton::from_points(self.robot.nominal_points(&user))
     }
 
@@ -198,6 +199,7 @@ impl GridClearance<'_> {
         sweep: &mut RowSweep,
     ) -> std::result::Result<RowCheck, CollisionError> {
         let min = self.settings.min_clearance;
+        super::clearance_chain::mark_unplaced(self.robot, cells, joints);
         let Some(first) = cells.iter().position(|c| *c == Cell::Admissible) else {
             return Ok(RowCheck::Fine);
         };
@@ -264,13 +266,16 @@ impl GridClearance<'_> {
     /// vector from the first witness to the second (the envelope theorem: the witness
     /// points' own motion along the surfaces does not change d to first order).
     ///
+    /// On a calibrated robot the skeleton and its motion are the true chain's at the placed
+    /// joints, and `dq` is not used ([`super::clearance_chain`]).
+    ///
     /// `None` where nothing is checked or the shapes touch or overlap (no unique normal).
     pub(crate) fn slope(
         &self,
         q: &[f64; 7],
         dq: &[f64; 7],
     ) -> std::result::Result<Option<(Clearance, f64)>, CollisionError> {
-        let user = self.robot.to_user(&Joints::new_unchecked(*q));
+        let user = placed(self.robot, q)?;
         let s = Skeleton::of(self.robot, &user)?;
         let Some(c) = self.settings.scene.clearance(&s)? else {
             return Ok(None);
@@ -293,6 +298,15 @@ impl GridClearance<'_> {
                 acc + z.cross(&(p[k] - f[j].origin)) * dq[j]
             })
         });
+        // On a calibrated robot: the true chain's points moving along its self-motion.
+        let v = match (
+            self.robot.is_calibrated(),
+            chain_point_velocities(self.robot, &user),
+        ) {
+            (false, _) => v,
+            (true, Some(v)) => v,
+            (true, None) => return Ok(None),
+        };
         let radius = |l: Link| self.settings.scene.radii().get(l);
         let link_v = |l: Link, core: V3| {
             let i = l.index();
