@@ -498,9 +498,11 @@ impl CandidateGrid {
 }
 
 impl CandidateGrid {
-    /// [`Self::exclude_collisions`] for `robot` and `settings` (the public entry of the
-    /// benchmarks): `samples` are the model's, as [`super::resolve_with`] passes them (the
-    /// wrist's samples when the robot has a base or tool frame).
+    /// Exclude the admissible cells closer than `settings`' minimum clearance for `robot`
+    /// as [`Cell::Collision`], as [`super::resolve_with`] does after evaluating the grid
+    /// (the public entry of the benchmarks), with its errors for a sample with no free φ:
+    /// `samples` are the model's, as it passes them (the wrist's samples when the robot
+    /// has a base or tool frame).
     pub fn exclude_collisions_of(
         &mut self,
         robot: &Robot,
