@@ -26,6 +26,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 mod clearance;
+mod report;
 mod timed;
 pub use timed::{figure_inputs, retime, retime_resolution, time_optimal_json, TimedRun};
 
@@ -249,26 +250,8 @@ pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
         v["robot"] = json!(crate::config::RobotSpec::of(&plan.robot));
     }
     match &res.report {
-        MethodReport::Position(p) => {
-            v["candidates_per_sample"] = json!(p.grid.cols());
-            v["status"] = json!(p.qp.stop);
-            v["qp"] = json!({
-                "iterations": p.qp.iterations,
-                "accepted_steps": p.qp.accepted,
-                "last_solver_status": p.qp.last_status,
-                "solver_iterations": p.qp.solver_iterations,
-            });
-            v["start_costs"] = json!(p.qp.initial);
-            v["branches"] = json!(p.branches);
-            v["branch_choice"] = json!({
-                "rule": p.selection.rule,
-                "chosen": p.selection.chosen,
-                "evaluated": p.selection.evaluated,
-                "feasible": p.selection.feasible,
-                "runner_up": p.selection.runner_up.map(|(b, d)| json!({ "branch": b, "cost_above": d })),
-                "why": p.selection.why(),
-            });
-        }
+        MethodReport::Position(p) => report::position(&mut v, p),
+        MethodReport::CoarseToFine(c) => report::coarse_to_fine(&mut v, &plan.settings, c),
         MethodReport::Velocity(vel) => {
             v["status"] = json!("integrated");
             v["velocity"] = json!(vel);

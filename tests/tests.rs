@@ -11,6 +11,7 @@ mod baseline;
 mod candidates;
 mod case4;
 mod cli;
+mod coarse_to_fine;
 mod collision_geometry;
 mod collision_plan;
 mod defaults;

@@ -39,6 +39,8 @@ pub fn key_of_field(field: SettingField) -> Option<&'static str> {
         SettingField::StartPhi => "velocity.start_phi",
         SettingField::Horizon => "online.horizon",
         SettingField::OnlineReferenceSamples => return None,
+        SettingField::CoarseKnots => "coarse_to_fine.knots",
+        SettingField::CoarseMaxRefinements => "coarse_to_fine.max_refinements",
         SettingField::WeightManipulability => "weights.manipulability",
         SettingField::WeightTravel => "weights.travel",
         SettingField::JointWeights => "weights.joint_weights",

@@ -124,7 +124,7 @@ pub struct RawConstraints {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawResolver {
-    /// `"position"` (default), `"velocity"` or `"online"`.
+    /// `"position"` (default), `"velocity"`, `"online"` or `"coarse_to_fine"`.
     pub method: Option<Method>,
 }
 
@@ -148,6 +148,16 @@ pub struct RawVelocity {
 pub struct RawOnline {
     /// H, samples of lookahead.
     pub horizon: Option<usize>,
+}
+
+/// `[coarse_to_fine]`: settings of the coarse-to-fine method.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawCoarseToFine {
+    /// R, coarse knots before refinement.
+    pub knots: Option<usize>,
+    /// Most refinement rounds.
+    pub max_refinements: Option<usize>,
 }
 
 /// `[dp]`.
@@ -214,6 +224,9 @@ pub struct RawConfig {
     /// `[online]`.
     #[serde(default)]
     pub online: RawOnline,
+    /// `[coarse_to_fine]`.
+    #[serde(default)]
+    pub coarse_to_fine: RawCoarseToFine,
     /// `[constraints]`.
     #[serde(default)]
     pub constraints: RawConstraints,

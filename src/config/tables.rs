@@ -3,7 +3,7 @@
 
 use super::cfg;
 use super::raw::{
-    RawCandidates, RawConfig, RawConstraints, RawDp, RawOnline, RawOutput, RawQp, RawResolver,
+    RawCandidates, RawCoarseToFine, RawConfig, RawConstraints, RawDp, RawOnline, RawOutput, RawQp, RawResolver,
     RawTrajectory, RawVelocity, RawWeights,
 };
 use super::robot::RobotSpec;
@@ -189,6 +189,7 @@ pub fn tables() -> Vec<(&'static str, &'static [&'static str])> {
         ("resolver", fields_of::<RawResolver>()),
         ("velocity", fields_of::<RawVelocity>()),
         ("online", fields_of::<RawOnline>()),
+        ("coarse_to_fine", fields_of::<RawCoarseToFine>()),
         ("constraints", fields_of::<RawConstraints>()),
         ("dp", fields_of::<RawDp>()),
         ("qp", fields_of::<RawQp>()),

@@ -7,7 +7,7 @@ use super::trajectory::{resolve_file, trajectory};
 use super::{cfg, keys, robot};
 use crate::error::{Error, Result};
 use crate::resolver::{
-    BranchChoice, OnlineSettings, QpSettings, ResolverSettings, ResolverSettingsBuilder,
+    BranchChoice, CoarseSettings, OnlineSettings, QpSettings, ResolverSettings, ResolverSettingsBuilder,
     VelocitySettings, Weights,
 };
 use crate::robot::Robot;
@@ -228,7 +228,7 @@ impl RawConfig {
     }
 
     /// Every table of the resolver (`[candidates]`, `[weights]`, `[resolver]`,
-    /// `[velocity]`, `[online]`, `[constraints]`, `[dp]`, `[qp]`) as checked settings, with
+    /// `[velocity]`, `[online]`, `[coarse_to_fine]`, `[constraints]`, `[dp]`, `[qp]`) as checked settings, with
     /// these joint speed and acceleration limits.
     fn resolver_settings(
         &self,
@@ -258,6 +258,13 @@ impl RawConfig {
                     .online
                     .horizon
                     .unwrap_or(OnlineSettings::default().horizon),
+            },
+            coarse_to_fine: CoarseSettings {
+                knots: self.coarse_to_fine.knots.unwrap_or(d.coarse_to_fine.knots),
+                max_refinements: self
+                    .coarse_to_fine
+                    .max_refinements
+                    .unwrap_or(d.coarse_to_fine.max_refinements),
             },
             grid: c.count.unwrap_or(d.grid),
             singular_margin: c.singular_margin.unwrap_or(d.singular_margin),

@@ -108,6 +108,7 @@ pub fn omega_chart(name: &str, res: &Resolution, knots: &[f64]) -> LineChart {
         Method::Position => "ω on the chosen φ(t)",
         Method::Velocity => "ω along the velocity-method path",
         Method::Online => "ω along the online-method path",
+        Method::CoarseToFine => "ω on the coarse-to-fine φ(t)",
     };
     let mut omega = LineChart::new(
         format!("{name}: manipulability along the path"),

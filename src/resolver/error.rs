@@ -143,6 +143,21 @@ pub enum ResolveError {
         /// The check that failed, with the numbers.
         reason: String,
     },
+    /// Coarse-to-fine: a sample of the interpolated path still fails a check after the
+    /// coarse knots were refined around it as often as allowed (or down to every sample).
+    #[error("coarse-to-fine: sample {index} (t = {t:.6} s) fails a check after {refinements} refinement(s) of the coarse knots ({knots} knots): {reason}")]
+    NotRefined {
+        /// Sample index (of the fine path).
+        index: usize,
+        /// Its time, in seconds.
+        t: f64,
+        /// The check that failed, with the numbers.
+        reason: String,
+        /// Refinements made.
+        refinements: usize,
+        /// Coarse knots at the last attempt.
+        knots: usize,
+    },
     /// The QP solver did not produce a solution.
     #[error("QP solver failed: {status}")]
     Solver {

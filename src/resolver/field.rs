@@ -38,6 +38,10 @@ pub enum SettingField {
     StartPhi,
     /// `OnlineSettings::horizon`.
     Horizon,
+    /// `CoarseSettings::knots`.
+    CoarseKnots,
+    /// `CoarseSettings::max_refinements`.
+    CoarseMaxRefinements,
     /// The reference sample count of [`super::online::OnlineResolver::new`].
     OnlineReferenceSamples,
     /// `Weights::manipulability`.
@@ -80,6 +84,8 @@ impl SettingField {
             SettingField::NullSpaceGain => "VelocitySettings::null_space_gain",
             SettingField::StartPhi => "VelocitySettings::start_phi",
             SettingField::Horizon => "OnlineSettings::horizon",
+            SettingField::CoarseKnots => "CoarseSettings::knots",
+            SettingField::CoarseMaxRefinements => "CoarseSettings::max_refinements",
             SettingField::OnlineReferenceSamples => "OnlineResolver::n_ref",
             SettingField::WeightManipulability => "Weights::manipulability",
             SettingField::WeightTravel => "Weights::travel",

@@ -17,7 +17,9 @@
 //! resolved-rate control with a null-space ω gradient, no grid, no look-ahead; its tracking
 //! error is reported, not enforced. [`Method::Online`] streams the poses through a
 //! lookahead window ([`online`]): the position method's stages on H samples at a time,
-//! every pose exact. All return a [`Resolution`], whose [`MethodReport`] is the report
+//! every pose exact. [`Method::CoarseToFine`] plans long, dense paths: the position method
+//! on a coarse subset of the samples, φ interpolated to every sample and checked there,
+//! refined where a check fails ([`coarse`]). All return a [`Resolution`], whose [`MethodReport`] is the report
 //! of the method that ran.
 
 mod branches;
@@ -26,6 +28,7 @@ pub mod candidates;
 mod cases;
 #[cfg(test)]
 mod checks;
+pub mod coarse;
 mod clearance;
 mod context;
 pub mod cost;
@@ -48,6 +51,7 @@ pub use branches::{
 };
 pub use candidates::{CandidateGrid, Cell};
 pub use clearance::ClearanceSettings;
+pub use coarse::{CoarseReport, CoarseSettings, Refinement};
 pub use cost::{CostTerms, Weights};
 pub use error::{RateKind, ResolveError};
 pub use field::SettingField;
@@ -166,6 +170,8 @@ pub enum MethodReport {
     Velocity(VelocityReport),
     /// [`Method::Online`].
     Online(OnlineReport),
+    /// [`Method::CoarseToFine`]: the position method's report on the coarse knots.
+    CoarseToFine(Box<CoarseReport>),
 }
 
 /// The resolver's result, for either [`Method`].
@@ -199,6 +205,7 @@ impl Resolution {
             MethodReport::Position(_) => Method::Position,
             MethodReport::Velocity(_) => Method::Velocity,
             MethodReport::Online(_) => Method::Online,
+            MethodReport::CoarseToFine(_) => Method::CoarseToFine,
         }
     }
 
@@ -225,6 +232,15 @@ impl Resolution {
     pub fn online(&self) -> Option<&OnlineReport> {
         match &self.report {
             MethodReport::Online(o) => Some(o),
+            _ => None,
+        }
+    }
+
+    /// The coarse-to-fine method's report.
+    #[must_use]
+    pub fn coarse_to_fine(&self) -> Option<&CoarseReport> {
+        match &self.report {
+            MethodReport::CoarseToFine(c) => Some(c),
             _ => None,
         }
     }
@@ -313,6 +329,9 @@ pub(crate) fn resolve_model_with(
     match settings.method {
         Method::Velocity => return velocity::resolve(arm, samples, settings, progress),
         Method::Online => return resolve_online(arm, samples, settings, progress),
+        Method::CoarseToFine => {
+            return coarse::resolve(arm, samples, settings, collision, progress);
+        }
         Method::Position => {}
     }
     let branches = settings.branch.branches(arm).len();

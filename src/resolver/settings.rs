@@ -4,6 +4,7 @@
 //! with [`ResolverSettings::modified`] or a builder.
 
 use super::cost::Weights;
+use super::coarse::CoarseSettings;
 use super::online::OnlineSettings;
 use super::velocity::VelocitySettings;
 use super::SettingField;
@@ -25,16 +26,21 @@ pub enum Method {
     /// Streaming position level with a lookahead window ([`super::online`]); every pose
     /// exact.
     Online,
+    /// The position method on a coarse subset of the samples, φ interpolated to every
+    /// sample and checked there, refined where a check fails ([`super::coarse`]): for
+    /// long, dense paths; every pose exact.
+    CoarseToFine,
 }
 
 impl Method {
-    /// `"position"`, `"velocity"` or `"online"` (its serialised name).
+    /// `"position"`, `"velocity"`, `"online"` or `"coarse_to_fine"` (its serialised name).
     #[must_use]
     pub fn as_str(self) -> &'static str {
         match self {
             Method::Position => "position",
             Method::Velocity => "velocity",
             Method::Online => "online",
+            Method::CoarseToFine => "coarse_to_fine",
         }
     }
 }
@@ -135,6 +141,10 @@ pub struct ResolverSettingsBuilder {
     pub velocity: VelocitySettings,
     /// Settings of the online method (unused by the others).
     pub online: OnlineSettings,
+    /// Settings of the coarse-to-fine method (unused by the others; serialised only when
+    /// not the defaults).
+    #[serde(skip_serializing_if = "CoarseSettings::is_default")]
+    pub coarse_to_fine: CoarseSettings,
     /// φ candidates per sample, M ≥ 8 (grid spacing 2π/M).
     pub grid: usize,
     /// Exclude φ closer than this to a predicted singular φ, rad.
@@ -165,6 +175,7 @@ impl Default for ResolverSettingsBuilder {
             method: Method::Position,
             velocity: VelocitySettings::default(),
             online: OnlineSettings::default(),
+            coarse_to_fine: CoarseSettings::default(),
             grid: 1440,
             singular_margin: 0.05,
             min_manipulability: 0.0,
@@ -281,6 +292,7 @@ impl ResolverSettingsBuilder {
         }
         self.velocity.validate()?;
         self.online.validate()?;
+        self.coarse_to_fine.validate()?;
         self.weights.validate()
     }
 }

@@ -58,7 +58,9 @@ fn progress_bar(p: &Plan) -> indicatif::ProgressBar {
     use std::io::IsTerminal;
     let rows = match p.settings.method {
         redres::resolver::Method::Position => p.samples as u64 * branch_count(p),
-        redres::resolver::Method::Velocity | redres::resolver::Method::Online => p.samples as u64,
+        redres::resolver::Method::Velocity
+        | redres::resolver::Method::Online
+        | redres::resolver::Method::CoarseToFine => p.samples as u64,
     };
     let bar = if std::io::stderr().is_terminal() {
         ProgressBar::with_draw_target(Some(rows), ProgressDrawTarget::stderr())
@@ -184,6 +186,16 @@ fn method_lines(s: &mut String, p: &Plan, r: &PlanResult) {
     let res = &r.resolution;
     match &res.report {
         MethodReport::Position(pos) => position_lines(s, res, pos, r.seconds),
+        MethodReport::CoarseToFine(c) => {
+            let _ = writeln!(
+                s,
+                "coarse to fine: {} knots of {} samples, {} refinement(s)",
+                c.knots.len(),
+                res.samples.len(),
+                c.refinements.len()
+            );
+            position_lines(s, res, &c.coarse, r.seconds);
+        }
         MethodReport::Velocity(vel) => {
             let _ = writeln!(
                 s,
