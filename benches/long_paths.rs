@@ -6,7 +6,9 @@
 //! plans, in this process:
 //!
 //! - `full_10000.toml`: the position method on every one of the 10 000 rows (the
-//!   full-resolution reference);
+//!   full-resolution reference), with the default 30 SQP iterations, and
+//!   `full_conv_10000.toml` the same with up to 400 (its SQP converges: the default stops
+//!   at the iteration cap on this path);
 //! - `c2f_10000.toml`, `c2f_100000.toml`: `method = "coarse_to_fine"` (1000 knots);
 //!
 //! and prints each plan's wall time, joint travel Σ|Δq| (rad), its difference from the
@@ -37,7 +39,11 @@ fn write_csv(dir: &Path, n: usize) -> PathBuf {
     s.push_str("t,x,y,z,roll,pitch,yaw\n");
     for x in &samples {
         let p = x.xyz_rpy;
-        let _ = writeln!(s, "{},{},{},{},{},{},{}", x.t, p[0], p[1], p[2], p[3], p[4], p[5]);
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{}",
+            x.t, p[0], p[1], p[2], p[3], p[4], p[5]
+        );
     }
     let path = dir.join(format!("case3_{n}.csv"));
     std::fs::write(&path, s).unwrap();
@@ -45,7 +51,7 @@ fn write_csv(dir: &Path, n: usize) -> PathBuf {
 }
 
 /// A config of Case 3's tables on the CSV of `n` rows with `method`.
-fn write_config(dir: &Path, n: usize, method: &str, name: &str) -> PathBuf {
+fn write_config(dir: &Path, n: usize, method: &str, name: &str, extra: &str) -> PathBuf {
     let text = format!(
         "[robot]\ngeometry = [10.0, 20.0, 30.0, 20.0]\n\
          [trajectory]\nkind = \"csv\"\nfile = \"case3_{n}.csv\"\n\
@@ -53,7 +59,7 @@ fn write_config(dir: &Path, n: usize, method: &str, name: &str) -> PathBuf {
          [weights]\nmanipulability = 1.0\ntravel = 0.002\ntheta2_hold = 0.0\nsmoothness = 1e-7\n\
          [resolver]\nmethod = \"{method}\"\n\
          [dp]\nmax_phi_step = 0.02\n\
-         [output]\ndir = \"out_{name}\"\nfigures = false\n"
+         [output]\ndir = \"out_{name}\"\nfigures = false\n{extra}"
     );
     let path = dir.join(format!("{name}.toml"));
     std::fs::write(&path, text).unwrap();
@@ -102,35 +108,47 @@ fn main() {
     for n in [small, large] {
         write_csv(&dir, n);
     }
-    let reference = write_config(&dir, small, "position", &format!("full_{small}"));
-    let c2f_small = write_config(&dir, small, "coarse_to_fine", &format!("c2f_{small}"));
-    let c2f_large = write_config(&dir, large, "coarse_to_fine", &format!("c2f_{large}"));
+    let reference = write_config(&dir, small, "position", &format!("full_{small}"), "");
+    let converged = write_config(
+        &dir,
+        small,
+        "position",
+        &format!("full_conv_{small}"),
+        "[qp]\nmax_iterations = 400\n",
+    );
+    let c2f_small = write_config(&dir, small, "coarse_to_fine", &format!("c2f_{small}"), "");
+    let c2f_large = write_config(&dir, large, "coarse_to_fine", &format!("c2f_{large}"), "");
     println!("wrote {} (rows {small} and {large})", dir.display());
     if write_only {
         return;
     }
     let r = run(&reference, 2);
     println!(
-        "full resolution, {small} rows: {:.3} s, travel {:.6} rad, max FK error {:.1e} mm",
+        "full resolution, {small} rows, 30 SQP iterations: {:.3} s, travel {:.6} rad, max FK error {:.1e} mm",
         r.seconds, r.travel, r.max_pos_err
+    );
+    let rc = run(&converged, 2);
+    println!(
+        "full resolution, {small} rows, SQP converged: {:.3} s, travel {:.6} rad, max FK error {:.1e} mm",
+        rc.seconds, rc.travel, rc.max_pos_err
     );
     for (path, n) in [(&c2f_small, small), (&c2f_large, large)] {
         let c = run(path, 2);
         let (knots, refinements) = c.knots.unwrap_or((0, 0));
+        let pct = |x: f64| 100.0 * (c.travel - x) / x;
         println!(
-            "coarse to fine, {n} rows: {:.3} s, {knots} knots, {refinements} refinement(s), travel {:.6} rad ({:+.4} % against the full {small}-row plan), max FK error {:.1e} mm",
+            "coarse to fine, {n} rows: {:.3} s, {knots} knots, {refinements} refinement(s), travel {:.6} rad ({:+.4} % against the converged full {small}-row plan, {:+.4} % against the 30-iteration one), max FK error {:.1e} mm",
             c.seconds,
             c.travel,
-            100.0 * (c.travel - r.travel) / r.travel,
+            pct(rc.travel),
+            pct(r.travel),
             c.max_pos_err
         );
-        if n == small {
-            let one = run(path, 1);
-            println!(
-                "coarse to fine, {n} rows, 1 thread: {:.3} s; trajectory.csv the same bytes at 1 and 2 threads: {}",
-                one.seconds,
-                one.csv == c.csv
-            );
-        }
+        let one = run(path, 1);
+        println!(
+            "coarse to fine, {n} rows, 1 thread: {:.3} s; trajectory.csv the same bytes at 1 and 2 threads: {}",
+            one.seconds,
+            one.csv == c.csv
+        );
     }
 }

@@ -16,7 +16,12 @@ fn case3_csv(n: usize) -> String {
     let mut s = String::from("t,x,y,z,roll,pitch,yaw\n");
     for x in base.trajectory.sample(n).unwrap() {
         let p = x.xyz_rpy;
-        writeln!(s, "{},{},{},{},{},{},{}", x.t, p[0], p[1], p[2], p[3], p[4], p[5]).unwrap();
+        writeln!(
+            s,
+            "{},{},{},{},{},{},{}",
+            x.t, p[0], p[1], p[2], p[3], p[4], p[5]
+        )
+        .unwrap();
     }
     s
 }
@@ -41,7 +46,13 @@ fn plan_of(n: usize, name: &str, method: &str, extra: &str) -> Result<Plan, redr
 }
 
 /// [`plan_of`] with the robot's `limits = …` line.
-fn plan_with(n: usize, name: &str, method: &str, limits: &str, extra: &str) -> Result<Plan, redres::Error> {
+fn plan_with(
+    n: usize,
+    name: &str,
+    method: &str,
+    limits: &str,
+    extra: &str,
+) -> Result<Plan, redres::Error> {
     let d = dir_with_csv(n);
     let text = format!(
         "[robot]\ngeometry = [10.0, 20.0, 30.0, 20.0]\n{robot}\n\
@@ -71,8 +82,15 @@ fn check_every_row(p: &Plan, run: &plan::PlanResult, max_speed: Option<f64>) {
         let tcp = p.robot.fk(&q).tcp;
         assert!(tcp.position_error(&s.pose) < 1e-9, "row {i}");
         assert!(tcp.rotation_error(&s.pose) < 1e-9, "row {i}");
-        assert!(p.robot.limit_violation(&q).is_none(), "row {i}: {:?}", r.joints);
-        assert!(r.singular_distance >= p.settings.singular_margin * (1.0 - 1e-9), "row {i}");
+        assert!(
+            p.robot.limit_violation(&q).is_none(),
+            "row {i}: {:?}",
+            r.joints
+        );
+        assert!(
+            r.singular_distance >= p.settings.singular_margin * (1.0 - 1e-9),
+            "row {i}"
+        );
         if let (Some(v), Some(prev)) = (max_speed, i.checked_sub(1).map(|j| &res.samples[j])) {
             let dt = r.t - prev.t;
             for j in 0..7 {
@@ -85,31 +103,66 @@ fn check_every_row(p: &Plan, run: &plan::PlanResult, max_speed: Option<f64>) {
 
 #[test]
 fn a_long_csv_path_is_exact_at_every_row_and_travels_as_the_full_plan() {
-    let n = 6000;
-    let c2f = plan_of(n, "c2f", "coarse_to_fine", "[coarse_to_fine]\nknots = 400\n").unwrap();
+    // 20 000 rows from 400 knots, every row checked, within joint limits around the
+    // plan's range (they do not bind: the same optimum as without them).
+    let n = 20_000;
+    let c2f = plan_of(
+        n,
+        "c2f",
+        "coarse_to_fine",
+        "[coarse_to_fine]\nknots = 400\n",
+    )
+    .unwrap();
     let run = plan::run(&c2f, &|| {}).unwrap();
     check_every_row(&c2f, &run, None);
     let report = run.resolution.coarse_to_fine().unwrap();
-    // Every 16th row (⌈5999/399⌉) and the last, unless refined.
-    assert!(report.knots.len() >= 376 && report.knots.len() < n / 4, "{}", report.knots.len());
+    // Every 51st row (⌈19 999/399⌉: 0, 51, …, 19 992) and the last: 394 knots, none
+    // refined.
+    assert_eq!(report.knots.len(), 394);
+    assert!(report.refinements.is_empty(), "{:?}", report.refinements);
     assert_eq!((report.knots[0], *report.knots.last().unwrap()), (0, n - 1));
-    // The full-resolution plan of the same rows.
-    // Enough SQP iterations to converge (the default 30 stop short of it on long paths).
-    let full = plan_of(n, "full", "position", "[qp]\nmax_iterations = 400\n").unwrap();
+    // The full-resolution plan (the position method on every row, its SQP converged) of
+    // a 3000-row version of the same path, and the coarse-to-fine plan of those rows.
+    let (m, free) = (3000, "");
+    let full = plan_with(m, "full", "position", free, "[qp]\nmax_iterations = 400\n").unwrap();
     let reference = plan::run(&full, &|| {}).unwrap();
-    let (a, b) = (
-        resolver::joint_travel(&run.resolution.samples),
-        resolver::joint_travel(&reference.resolution.samples),
+    use resolver::qp::StopReason::{CostTolerance, StepTolerance};
+    let stop = reference.resolution.qp().map(|q| q.stop);
+    assert!(
+        matches!(stop, Some(CostTolerance | StepTolerance)),
+        "{stop:?}"
     );
-    assert!(((a - b) / b).abs() < 0.01, "travel {a} against {b}");
-    // The cost of the same functional is close too.
-    let (ca, cb) = (run.resolution.costs.total, reference.resolution.costs.total);
-    assert!((ca - cb).abs() < 0.01 * cb.abs(), "cost {ca} against {cb}");
+    let same_rows = plan_with(
+        m,
+        "c2f_free",
+        "coarse_to_fine",
+        free,
+        "[coarse_to_fine]\nknots = 200\n",
+    )
+    .unwrap();
+    let same_rows = plan::run(&same_rows, &|| {}).unwrap();
+    let b = resolver::joint_travel(&reference.resolution.samples);
+    for (what, r) in [("20 000 rows", &run), ("the same 3000 rows", &same_rows)] {
+        let a = resolver::joint_travel(&r.resolution.samples);
+        assert!(((a - b) / b).abs() < 0.01, "{what}: travel {a} against {b}");
+        // The same functional, close to the same value.
+        let (ca, cb) = (r.resolution.costs.total, reference.resolution.costs.total);
+        assert!(
+            (ca - cb).abs() < 0.01 * cb.abs(),
+            "{what}: cost {ca} against {cb}"
+        );
+    }
 }
 
 #[test]
 fn coarse_to_fine_gives_the_same_bytes_at_one_and_two_threads() {
-    let p = plan_of(3000, "threads", "coarse_to_fine", "[coarse_to_fine]\nknots = 200\n").unwrap();
+    let p = plan_of(
+        3000,
+        "threads",
+        "coarse_to_fine",
+        "[coarse_to_fine]\nknots = 200\n",
+    )
+    .unwrap();
     let at = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -147,21 +200,36 @@ fn a_failing_row_refines_the_knots_around_it() {
     let summary = plan::summary(&p, &run);
     assert_eq!(summary["method"], "coarse_to_fine");
     assert_eq!(
-        summary["coarse_to_fine"]["refinements"].as_array().unwrap().len(),
+        summary["coarse_to_fine"]["refinements"]
+            .as_array()
+            .unwrap()
+            .len(),
         report.refinements.len()
     );
     // Without refinements allowed, the same rows fail: an error naming the row and check.
     let extra = "[coarse_to_fine]\nknots = 5\nmax_refinements = 0\n";
     let p = plan_with(3000, "norefine", "coarse_to_fine", TIGHT_Q6, extra).unwrap();
     let e = plan::run(&p, &|| {}).unwrap_err().to_string();
-    assert!(e.contains("coarse-to-fine: sample ") && e.contains("after 0 refinement(s)"), "{e}");
-    assert!(e.contains(&format!("sample {} ", first.index)) && e.contains("joint 6 at "), "{e}");
+    assert!(
+        e.contains("coarse-to-fine: sample ") && e.contains("after 0 refinement(s)"),
+        "{e}"
+    );
+    assert!(
+        e.contains(&format!("sample {} ", first.index)) && e.contains("joint 6 at "),
+        "{e}"
+    );
 }
 
 #[test]
 fn a_speed_limit_holds_at_every_row() {
     // Case 3's plan moves joint 5 at up to 0.164 rad/s here; a limit of 0.16 binds.
-    let free = plan_of(3000, "free", "coarse_to_fine", "[coarse_to_fine]\nknots = 100\n").unwrap();
+    let free = plan_of(
+        3000,
+        "free",
+        "coarse_to_fine",
+        "[coarse_to_fine]\nknots = 100\n",
+    )
+    .unwrap();
     let fastest = |run: &plan::PlanResult| {
         run.resolution
             .samples
@@ -176,7 +244,10 @@ fn a_speed_limit_holds_at_every_row() {
     let run = plan::run(&p, &|| {}).unwrap();
     check_every_row(&p, &run, None);
     let limited = fastest(&run);
-    assert!(limited <= 0.16 * (1.0 + 1e-6) && limited > 0.15, "{limited}");
+    assert!(
+        limited <= 0.16 * (1.0 + 1e-6) && limited > 0.15,
+        "{limited}"
+    );
 }
 
 #[test]
@@ -189,7 +260,10 @@ fn bad_coarse_to_fine_settings_name_their_key() {
             .unwrap_or_default()
     };
     let rows = e("[coarse_to_fine]\nknots = 2\n");
-    assert!(rows.contains("coarse_to_fine.knots") && rows.contains("3..=1000000"), "{rows}");
+    assert!(
+        rows.contains("coarse_to_fine.knots") && rows.contains("3..=1000000"),
+        "{rows}"
+    );
     let r = e("[coarse_to_fine]\nmax_refinements = 65\n");
     assert!(r.contains("coarse_to_fine.max_refinements"), "{r}");
     let unknown = e("[coarse_to_fine]\nstride = 5\n");

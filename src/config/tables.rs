@@ -3,8 +3,8 @@
 
 use super::cfg;
 use super::raw::{
-    RawCandidates, RawCoarseToFine, RawConfig, RawConstraints, RawDp, RawOnline, RawOutput, RawQp, RawResolver,
-    RawTrajectory, RawVelocity, RawWeights,
+    RawCandidates, RawCoarseToFine, RawConfig, RawConstraints, RawDp, RawOnline, RawOutput, RawQp,
+    RawResolver, RawTrajectory, RawVelocity, RawWeights,
 };
 use super::robot::RobotSpec;
 use crate::error::{Error, Result};

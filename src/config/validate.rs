@@ -7,8 +7,8 @@ use super::trajectory::{resolve_file, trajectory};
 use super::{cfg, keys, robot};
 use crate::error::{Error, Result};
 use crate::resolver::{
-    BranchChoice, CoarseSettings, OnlineSettings, QpSettings, ResolverSettings, ResolverSettingsBuilder,
-    VelocitySettings, Weights,
+    BranchChoice, CoarseSettings, OnlineSettings, QpSettings, ResolverSettings,
+    ResolverSettingsBuilder, VelocitySettings, Weights,
 };
 use crate::robot::Robot;
 use crate::time_optimal::RetimeSettings;

@@ -33,11 +33,14 @@
 //! (5/384)·h⁴·max|φ⁗| for a φ with a bounded fourth derivative (an ideal clamped spline;
 //! O(h²) near the two natural ends). The joint travel changes by the travel of that
 //! difference: on Case 3 (BENCHMARKS.md, "Coarse to fine") the 100 000-sample path from
-//! 1000 knots travels within 0.06 % of the full-resolution plan on 10 000 samples.
+//! 992 knots travels +0.08 % against the full-resolution plan on 10 000 samples with its
+//! SQP converged (+1.0 % against that plan at the default 30 SQP iterations, which stops
+//! short of convergence there).
 //!
 //! Memory: the coarse grid's R·M·B cells (~10 bytes each, [`super::MAX_CELLS`]; B the
 //! branches evaluated) plus, per sample, its resolved sample and φ (~160 bytes: 16 MB
-//! for 10⁵ samples), beside the caller's samples. The IK problem and the singular set of
+//! for 10⁵ samples), beside the caller's samples (and, in a plan, the outputs: the
+//! 100 000-row plan of the CLI peaks at ~305 MB, most of it the CSV text in and out). The IK problem and the singular set of
 //! each fine sample are made and dropped as it is checked, in parallel, and collected
 //! in order, so the result is the same for any thread count.
 //!
@@ -63,8 +66,8 @@ mod spline;
 use super::candidates::PathRows;
 use super::clearance::GridClearance;
 use super::{
-    cost, position, verify, Method, MethodReport, PositionReport, Resolution,
-    ResolvedSample, ResolverSettings, SettingField, Timings,
+    cost, position, verify, Method, MethodReport, PositionReport, Resolution, ResolvedSample,
+    ResolverSettings, SettingField, Timings,
 };
 use crate::arm::Arm;
 use crate::ik::{Branch, IkProblem};
@@ -209,7 +212,10 @@ fn refine(knots: &[usize], failing: &[usize]) -> Option<Vec<usize>> {
     let intervals = knots.len() - 1;
     let mut split = vec![false; intervals];
     for &i in failing {
-        let k = knots.partition_point(|&x| x <= i).saturating_sub(1).min(intervals - 1);
+        let k = knots
+            .partition_point(|&x| x <= i)
+            .saturating_sub(1)
+            .min(intervals - 1);
         for j in k.saturating_sub(1)..=(k + 1).min(intervals - 1) {
             split[j] = true;
         }
@@ -232,11 +238,36 @@ fn to_fine(e: ResolveError, knots: &[usize]) -> ResolveError {
     let f = |i: usize| knots.get(i).copied().unwrap_or(i);
     use ResolveError as E;
     match e {
-        E::Waypoint { index, t, source } => E::Waypoint { index: f(index), t, source },
-        E::NoAdmissiblePhi { index, t, reason } => E::NoAdmissiblePhi { index: f(index), t, reason },
-        E::InadmissibleStart { index, phi, reason } => E::InadmissibleStart { index: f(index), phi, reason },
-        E::Verification { index, t, reason } => E::Verification { index: f(index), t, reason },
-        E::JointRate { kind, joint, index, t, needed, allowed, duration, with_limit } => E::JointRate {
+        E::Waypoint { index, t, source } => E::Waypoint {
+            index: f(index),
+            t,
+            source,
+        },
+        E::NoAdmissiblePhi { index, t, reason } => E::NoAdmissiblePhi {
+            index: f(index),
+            t,
+            reason,
+        },
+        E::InadmissibleStart { index, phi, reason } => E::InadmissibleStart {
+            index: f(index),
+            phi,
+            reason,
+        },
+        E::Verification { index, t, reason } => E::Verification {
+            index: f(index),
+            t,
+            reason,
+        },
+        E::JointRate {
+            kind,
+            joint,
+            index,
+            t,
+            needed,
+            allowed,
+            duration,
+            with_limit,
+        } => E::JointRate {
             kind,
             joint,
             index: f(index),
@@ -246,11 +277,50 @@ fn to_fine(e: ResolveError, knots: &[usize]) -> ResolveError {
             duration,
             with_limit: Box::new(to_fine(*with_limit, knots)),
         },
-        E::NoCollisionFreePhi { index, t, pair, clearance, min } => E::NoCollisionFreePhi { index: f(index), t, pair, clearance, min },
-        E::PathBlocked { index, t, pair, clearance, min } => E::PathBlocked { index: f(index), t, pair, clearance, min },
-        E::Clearance { index, t, pair, clearance, min } => E::Clearance { index: f(index), t, pair, clearance, min },
+        E::NoCollisionFreePhi {
+            index,
+            t,
+            pair,
+            clearance,
+            min,
+        } => E::NoCollisionFreePhi {
+            index: f(index),
+            t,
+            pair,
+            clearance,
+            min,
+        },
+        E::PathBlocked {
+            index,
+            t,
+            pair,
+            clearance,
+            min,
+        } => E::PathBlocked {
+            index: f(index),
+            t,
+            pair,
+            clearance,
+            min,
+        },
+        E::Clearance {
+            index,
+            t,
+            pair,
+            clearance,
+            min,
+        } => E::Clearance {
+            index: f(index),
+            t,
+            pair,
+            clearance,
+            min,
+        },
         E::NoFeasibleBranch { tried } => E::NoFeasibleBranch {
-            tried: tried.into_iter().map(|(b, e)| (b, to_fine(e, knots))).collect(),
+            tried: tried
+                .into_iter()
+                .map(|(b, e)| (b, to_fine(e, knots)))
+                .collect(),
         },
         e => e,
     }
@@ -343,13 +413,27 @@ fn check_rows(
                 )));
             }
             if r.manipulability < floor {
-                return Ok(Err((i, format!("manipulability {:.6e} is below the floor {floor:.6e} at phi {p:.6}", r.manipulability))));
+                return Ok(Err((
+                    i,
+                    format!(
+                        "manipulability {:.6e} is below the floor {floor:.6e} at phi {p:.6}",
+                        r.manipulability
+                    ),
+                )));
             }
             if let Some(c) = collision {
                 let q = c.robot.to_user(&Joints::new_unchecked(r.joints));
                 if let Some(cl) = c.settings.scene().clearance_of(c.robot, &q)? {
                     if cl.distance < c.settings.min_clearance() {
-                        return Ok(Err((i, format!("clearance {:.6} mm of {} is below {} mm", cl.distance, cl.pair, c.settings.min_clearance()))));
+                        return Ok(Err((
+                            i,
+                            format!(
+                                "clearance {:.6} mm of {} is below {} mm",
+                                cl.distance,
+                                cl.pair,
+                                c.settings.min_clearance()
+                            ),
+                        )));
                     }
                 }
             }
@@ -366,13 +450,24 @@ fn check_rows(
     }
     if failing.is_empty() {
         // The checks between samples: φ step, joint speed, joint acceleration.
-        if let Some(i) = (1..phi.len()).find(|&i| (phi[i] - phi[i - 1]).abs() > settings.max_phi_step) {
-            failing.push((i, format!("|Δφ| = {:.6e} rad over max_phi_step {}", (phi[i] - phi[i - 1]).abs(), settings.max_phi_step)));
+        if let Some(i) =
+            (1..phi.len()).find(|&i| (phi[i] - phi[i - 1]).abs() > settings.max_phi_step)
+        {
+            failing.push((
+                i,
+                format!(
+                    "|Δφ| = {:.6e} rad over max_phi_step {}",
+                    (phi[i] - phi[i - 1]).abs(),
+                    settings.max_phi_step
+                ),
+            ));
         }
         for check in [verify::check_speed, verify::check_acceleration] {
             match check(&out, samples, settings) {
                 Ok(()) => {}
-                Err(ResolveError::Verification { index, reason, .. }) => failing.push((index, reason)),
+                Err(ResolveError::Verification { index, reason, .. }) => {
+                    failing.push((index, reason))
+                }
                 Err(e) => return Err(e),
             }
         }
@@ -411,7 +506,9 @@ pub(super) fn resolve(
             .max(settings.min_manipulability_fraction * omega_ref);
         let started = Instant::now();
         let phi = interpolate(samples, &knots, &knot_phi);
-        let fine = check_rows(arm, samples, &phi, res.branch, settings, floor, collision, progress)?;
+        let fine = check_rows(
+            arm, samples, &phi, res.branch, settings, floor, collision, progress,
+        )?;
         timings.verify += started.elapsed().as_secs_f64();
         let Some((index, reason)) = fine.failing.first().cloned() else {
             let joints: Vec<[f64; 7]> = fine.out.iter().map(|s| s.joints).collect();
@@ -472,7 +569,10 @@ mod tests {
         assert_eq!(*k.last().unwrap(), 99);
         // A failure at sample 35 halves intervals 2, 3 and 4 only.
         let r = refine(&initial_knots(101, 11), &[35]).unwrap();
-        assert_eq!(r, vec![0, 10, 20, 25, 30, 35, 40, 45, 50, 60, 70, 80, 90, 100]);
+        assert_eq!(
+            r,
+            vec![0, 10, 20, 25, 30, 35, 40, 45, 50, 60, 70, 80, 90, 100]
+        );
         // Nothing to split: every sample a knot.
         assert_eq!(refine(&[0, 1, 2], &[1]), None);
     }

@@ -28,8 +28,8 @@ pub mod candidates;
 mod cases;
 #[cfg(test)]
 mod checks;
-pub mod coarse;
 mod clearance;
+pub mod coarse;
 mod context;
 pub mod cost;
 pub mod dp;

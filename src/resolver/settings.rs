@@ -3,8 +3,8 @@
 //! does not check them again. Read the values through `Deref` (`settings.grid`); change them
 //! with [`ResolverSettings::modified`] or a builder.
 
-use super::cost::Weights;
 use super::coarse::CoarseSettings;
+use super::cost::Weights;
 use super::online::OnlineSettings;
 use super::velocity::VelocitySettings;
 use super::SettingField;

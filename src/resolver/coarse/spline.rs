@@ -66,7 +66,9 @@ mod tests {
     /// with zero end curvature… a straight line and a sine are reproduced to O(h⁴).
     #[test]
     fn natural_spline_interpolates_and_is_c2() {
-        let t: Vec<f64> = (0..21).map(|i| f64::from(i) * 0.1 + 0.01 * f64::from(i % 3)).collect();
+        let t: Vec<f64> = (0..21)
+            .map(|i| f64::from(i) * 0.1 + 0.01 * f64::from(i % 3))
+            .collect();
         let y: Vec<f64> = t.iter().map(|x: &f64| x.sin()).collect();
         let s = Spline::natural(&t, &y);
         for k in 0..t.len() - 1 {
@@ -81,8 +83,12 @@ mod tests {
         // Second derivative continuous at an inner knot (one-sided differences).
         let e = 1e-4;
         let k = 10;
-        let left = (s.eval_in(k - 1, t[k]) - 2.0 * s.eval_in(k - 1, t[k] - e) + s.eval_in(k - 1, t[k] - 2.0 * e)) / (e * e);
-        let right = (s.eval_in(k, t[k] + 2.0 * e) - 2.0 * s.eval_in(k, t[k] + e) + s.eval_in(k, t[k])) / (e * e);
+        let left = (s.eval_in(k - 1, t[k]) - 2.0 * s.eval_in(k - 1, t[k] - e)
+            + s.eval_in(k - 1, t[k] - 2.0 * e))
+            / (e * e);
+        let right = (s.eval_in(k, t[k] + 2.0 * e) - 2.0 * s.eval_in(k, t[k] + e)
+            + s.eval_in(k, t[k]))
+            / (e * e);
         assert!((left - right).abs() < 1e-2, "{left} {right}");
         // A line stays a line.
         let line: Vec<f64> = t.iter().map(|x| 2.0 * x - 1.0).collect();
