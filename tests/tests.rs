@@ -12,6 +12,7 @@ mod candidates;
 mod case4;
 mod cli;
 mod coarse_to_fine;
+mod collision_calibrated;
 mod collision_geometry;
 mod collision_plan;
 mod defaults;

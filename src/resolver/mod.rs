@@ -29,6 +29,7 @@ mod cases;
 #[cfg(test)]
 mod checks;
 mod clearance;
+mod clearance_chain;
 pub mod coarse;
 mod context;
 pub mod cost;
