@@ -233,7 +233,7 @@ impl PyConfig {
         }
     }
 
-    /// The resolver method: ``"position"``, ``"velocity"`` or ``"online"``.
+    /// The resolver method: ``"position"``, ``"velocity"``, ``"online"`` or ``"coarse_to_fine"``.
     #[getter]
     fn method(&self) -> &'static str {
         self.plan.settings.method.as_str()

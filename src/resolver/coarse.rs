@@ -1,4 +1,4 @@
-//! Coarse-to-fine planning of long, dense paths ([`Method::CoarseToFine`](super::Method::CoarseToFine)).
+//! Coarse-to-fine planning of long, dense paths ([`super::Method::CoarseToFine`]).
 //!
 //! The position method's grid holds N × M cells, too many for a 100 000-sample path at
 //! M = 1440 (1.4 × 10⁸). This method resolves φ(t) on a subset of the samples and carries
@@ -365,14 +365,14 @@ struct Fine {
     failing: Vec<(usize, String)>,
 }
 
-/// Closed-form IK and the per-sample checks at every sample on the interpolated φ.
+/// Closed-form IK and the per-sample checks at every sample on the interpolated φ, on
+/// `branch` with the ω floor `floor`.
 fn check_rows(
     arm: &Arm,
     samples: &[Sample],
     phi: &[f64],
-    branch: Branch,
+    (branch, floor): (Branch, f64),
     settings: &ResolverSettings,
-    floor: f64,
     collision: Option<GridClearance>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Fine> {
@@ -476,7 +476,7 @@ fn check_rows(
     Ok(Fine { out, failing })
 }
 
-/// [`Method::CoarseToFine`](super::Method::CoarseToFine) on the model `arm` (see the module docs).
+/// [`super::Method::CoarseToFine`] on the model `arm` (see the module docs).
 pub(super) fn resolve(
     arm: &Arm,
     samples: &[Sample],
@@ -507,7 +507,13 @@ pub(super) fn resolve(
         let started = Instant::now();
         let phi = interpolate(samples, &knots, &knot_phi);
         let fine = check_rows(
-            arm, samples, &phi, res.branch, settings, floor, collision, progress,
+            arm,
+            samples,
+            &phi,
+            (res.branch, floor),
+            settings,
+            collision,
+            progress,
         )?;
         timings.verify += started.elapsed().as_secs_f64();
         let Some((index, reason)) = fine.failing.first().cloned() else {
