@@ -14,14 +14,13 @@ fn bench(c: &mut Criterion) {
         config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml")).unwrap();
     let run = plan::run(&p, &|| {}).unwrap();
     let res = &run.resolution;
-    let arm = p.robot.model_arm();
-    let scene = animation::resolution_scene(&arm, res).unwrap();
+    let scene = animation::resolution_scene(&p.robot, res, None).unwrap();
     let mut g = c.benchmark_group("case3_gif");
     g.sample_size(10)
         .measurement_time(Duration::from_secs(10))
         .warm_up_time(Duration::from_secs(1));
     g.bench_function("scene", |b| {
-        b.iter(|| animation::resolution_scene(&arm, res).unwrap())
+        b.iter(|| animation::resolution_scene(&p.robot, res, None).unwrap())
     });
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new()

@@ -35,3 +35,4 @@ mod urdf;
 mod urdf_import;
 mod velocity;
 mod view;
+mod view_scene;

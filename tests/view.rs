@@ -8,21 +8,21 @@ use redres::{fk, ik, Arm, Branch, Joints, Pose};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn tmpdir(tag: &str) -> PathBuf {
+pub(crate) fn tmpdir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("redres-view-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
 }
 
-fn redres(args: &[&str]) -> Output {
+pub(crate) fn redres(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_redres"))
         .args(args)
         .output()
         .expect("run redres")
 }
 
-fn ok(out: &Output) -> String {
+pub(crate) fn ok(out: &Output) -> String {
     assert!(
         out.status.success(),
         "exit {:?}\nstdout: {}\nstderr: {}",
@@ -34,7 +34,7 @@ fn ok(out: &Output) -> String {
 }
 
 /// Run the browser check on `html`; the browser must start (a failed start is a failure).
-fn browser_check(html: &Path, screenshot: Option<&Path>) -> Output {
+pub(crate) fn browser_check(html: &Path, screenshot: Option<&Path>) -> Output {
     crate::setup::browser();
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/browser");
     assert!(
@@ -50,7 +50,7 @@ fn browser_check(html: &Path, screenshot: Option<&Path>) -> Output {
 }
 
 /// Frames of a GIF and their rectangles, decoded with the `gif` crate.
-fn gif_frames(bytes: &[u8]) -> Vec<(u16, u16, u16, u16)> {
+pub(crate) fn gif_frames(bytes: &[u8]) -> Vec<(u16, u16, u16, u16)> {
     let mut opts = gif::DecodeOptions::new();
     opts.set_color_output(gif::ColorOutput::Indexed);
     let mut dec = opts.read_info(bytes).unwrap();
@@ -195,7 +195,7 @@ fn view_errors_name_the_file_and_the_line() {
 }
 
 /// A short scene: a straight wrist line at fixed φ on one branch, by the closed-form IK.
-fn line_scene(n: usize) -> (Arm, Scene) {
+pub(crate) fn line_scene(n: usize) -> (Arm, Scene) {
     let arm = Arm::paper();
     let b = Branch::ALL[0];
     let samples: Vec<(f64, f64, [f64; 7])> = (0..n)

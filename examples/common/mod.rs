@@ -31,8 +31,9 @@ fn run(path: PathBuf) -> Result<(), redres::Error> {
         // The case examples draw the GIF of the arm whatever `[output] animation` says (it
         // is off in the configs so that `redres plan` stays fast).
         files.push(redres::plot::animation::gif_file(
-            &p.robot.model_arm(),
-            &redres::resolver::model_resolution(&p.robot, res),
+            &p.robot,
+            res,
+            p.collision.as_ref(),
             &p.output.name,
         )?);
         written.extend(redres::output::write_set(

@@ -102,7 +102,7 @@ impl RawObstacle {
     }
 
     /// The checked obstacle; errors name `obstacles[i].<key>`.
-    fn obstacle(&self, i: usize) -> Result<Obstacle> {
+    pub(crate) fn obstacle(&self, i: usize) -> Result<Obstacle> {
         let key = |k: &str| format!("obstacles[{i}].{k}");
         let Some(shape) = self.shape.as_deref() else {
             return Err(cfg(

@@ -1,11 +1,14 @@
 //! `summary.json`'s collision check.
 
+use crate::collision::Shape;
 use crate::resolver::Resolution;
 use serde_json::json;
 
 /// `summary.json`'s `clearance` (with a collision check): `min` (mm), where (`sample`,
 /// `t`), which `pair`, its `witness` points (world, mm), and the check's `min_clearance`,
-/// `link_radii`, `obstacles` (count) and `self_pairs` (the self-collision pairs checked).
+/// `link_radii`, `obstacles` (count), `shapes` (each obstacle as its `[[obstacles]]` table
+/// gives it: `shape` and its keys; `redres view` draws them) and `self_pairs` (the
+/// self-collision pairs checked).
 pub(super) fn clearance_json(
     check: &crate::resolver::ClearanceSettings,
     res: &Resolution,
@@ -28,6 +31,7 @@ pub(super) fn clearance_json(
         "min_clearance": check.min_clearance(),
         "link_radii": scene.radii().to_array(),
         "obstacles": scene.obstacles().len(),
+        "shapes": scene.obstacles().iter().map(|o| shape_json(o.shape())).collect::<Vec<_>>(),
         "self_pairs": pairs,
     });
     if let Some((i, c)) = worst {
@@ -38,4 +42,30 @@ pub(super) fn clearance_json(
         v["witness"] = json!(c.witness.map(|w| [w.x, w.y, w.z]));
     }
     v
+}
+
+/// An obstacle as its `[[obstacles]]` table gives it (world frame, mm, rad).
+fn shape_json(s: &Shape) -> serde_json::Value {
+    let v = |x: &nalgebra::Vector3<f64>| [x.x, x.y, x.z];
+    match s {
+        Shape::Sphere { center, radius } => {
+            json!({ "shape": "sphere", "center": v(center), "radius": radius })
+        }
+        Shape::Box {
+            center,
+            half_extents,
+            rpy,
+        } => json!({
+            "shape": "box", "center": v(center), "half_extents": v(half_extents), "rpy": rpy
+        }),
+        Shape::Capsule { a, b, radius } => {
+            json!({ "shape": "capsule", "a": v(a), "b": v(b), "radius": radius })
+        }
+        Shape::Cylinder { a, b, radius } => {
+            json!({ "shape": "cylinder", "a": v(a), "b": v(b), "radius": radius })
+        }
+        Shape::HalfSpace { point, normal } => {
+            json!({ "shape": "half_space", "point": v(point), "normal": v(normal) })
+        }
+    }
 }

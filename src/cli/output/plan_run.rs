@@ -110,10 +110,11 @@ fn figures(p: &Plan, r: &PlanResult) -> Result<Vec<(String, Vec<u8>)>, CliError>
         Vec::new()
     };
     if p.output.animation {
-        // The GIF draws the model (frame 0, W) from the model's joints.
+        // The GIF draws the robot (base, tool, true chain) and the collision check.
         figures.push(redres::plot::animation::gif_file(
-            &p.robot.model_arm(),
-            &redres::resolver::model_resolution(&p.robot, res),
+            &p.robot,
+            res,
+            p.collision.as_ref(),
             &p.output.name,
         )?);
     }

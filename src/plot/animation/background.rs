@@ -58,12 +58,29 @@ pub(super) fn draw_background(
         ))
         .map_err(draw_err)?;
     }
+    if let Some(b) = &lay.base {
+        // The base frame at O, when the arm is drawn in the world.
+        for k in 0..3 {
+            let e = [0, 1, 2].map(|c| b[0][c] + 12.0 * b[k + 1][c]);
+            path(
+                area,
+                vec![lay.project(b[0]), lay.project(e)],
+                AXIS_COLOURS[k].stroke_width(3),
+            )?;
+        }
+        let o = lay.project(b[0]);
+        text(area, "base", 16, (o.0 - 44, o.1 + 4))?;
+    }
+    if let Some(c) = &scene.collision {
+        // The obstacles are drawn with each frame, over plane P.
+        shapes::draw_clearance_bar(area, c, lay)?;
+    }
     path(
         area,
         scene
             .samples
             .iter()
-            .map(|s| lay.project(s.points[4]))
+            .map(|s| lay.project(drawn(s)[4]))
             .collect(),
         grey(185).stroke_width(2),
     )?;
@@ -76,6 +93,14 @@ pub(super) fn draw_background(
         16,
         (12, lay.arm.b - 24),
     )?;
+    if scene.frames.as_ref().is_some_and(|f| f.true_chain) {
+        text(
+            area,
+            "the calibrated robot's true chain (world frame, mm)",
+            16,
+            (12, lay.arm.b - 46),
+        )?;
+    }
     draw_map_background(area, scene, lay)?;
     // Four-bar panel frame.
     let p = lay.plane;

@@ -23,8 +23,14 @@ pub(super) fn draw_frame(
             h1 = h1.max(h);
             v1 = v1.max(v);
         }
-        let (h0, h1, v0, v1) = (h0 - 5.0, h1 + 5.0, lay.ground, v1 + 5.0);
-        let c = |h: f64, v: f64| lay.project([h * u[0], h * u[1], v]);
+        // Drawn in the world: the plane from the base frame's floor (z = 0 of frame 0, or
+        // the lowest point below it).
+        let floor = match lay.base {
+            None => lay.ground,
+            Some(_) => s.points.iter().fold(0.0f64, |z, p| z.min(p[2])),
+        };
+        let (h0, h1, v0, v1) = (h0 - 5.0, h1 + 5.0, floor, v1 + 5.0);
+        let c = |h: f64, v: f64| lay.project(lay.to_world([h * u[0], h * u[1], v]));
         let quad = vec![c(h0, v0), c(h1, v0), c(h1, v1), c(h0, v1)];
         area.draw(&Polygon::new(quad.clone(), PALETTE[2].mix(0.12).filled()))
             .map_err(draw_err)?;
@@ -32,25 +38,35 @@ pub(super) fn draw_frame(
         closed.push(quad[0]);
         path(area, closed, PALETTE[2].mix(0.5).stroke_width(1))?;
     }
+    if let Some(c) = &scene.collision {
+        shapes::draw_obstacles(area, c, lay)?;
+    }
     // Path so far, shadow, links, joints.
     path(
         area,
         scene.samples[..=i]
             .iter()
-            .map(|x| lay.project(x.points[4]))
+            .map(|x| lay.project(drawn(x)[4]))
             .collect(),
         ORANGE.stroke_width(3),
     )?;
+    let pts = drawn(s);
     path(
         area,
-        s.points
-            .iter()
+        pts.iter()
             .map(|p| lay.project([p[0], p[1], lay.ground]))
             .collect(),
         grey(205).stroke_width(4),
     )?;
-    let px: Vec<Px> = s.points.iter().map(|p| lay.project(*p)).collect();
-    path(area, px.clone(), PALETTE[0].stroke_width(6))?;
+    let px: Vec<Px> = pts.iter().map(|p| lay.project(*p)).collect();
+    let link_width = match &scene.collision {
+        Some(c) => {
+            shapes::draw_capsules(area, c, lay, &pts, s.link_clearance.as_ref())?;
+            3
+        }
+        None => 6,
+    };
+    path(area, px.clone(), PALETTE[0].stroke_width(link_width))?;
     area.draw(&DashedPathElement::new(
         vec![px[1], px[4]],
         6,
@@ -58,7 +74,7 @@ pub(super) fn draw_frame(
         grey(120).stroke_width(1),
     ))
     .map_err(draw_err)?;
-    for (k, p) in px.iter().enumerate() {
+    for (k, p) in px.iter().enumerate().take(5) {
         area.draw(&Circle::new(
             *p,
             if k == 0 { 4 } else { 6 },
@@ -67,17 +83,28 @@ pub(super) fn draw_frame(
         .map_err(draw_err)?;
         text(area, ["O", "S", "A", "E", "W"][k], 18, (p.0 + 8, p.1 - 24))?;
     }
+    // The TCP, where it is not W, and its frame (frame 7 at W without a tool).
+    let (at, tcp_axes) = match s.tcp_axes {
+        Some(a) => (5, a),
+        None => (4, s.tool),
+    };
+    let o = pts[at];
     for k in 0..3 {
-        let a = s.tool[k];
+        let a = tcp_axes[k];
         let l = if k == 2 { 10.0 } else { 6.0 };
         path(
             area,
             vec![
-                px[4],
-                lay.project([w[0] + l * a[0], w[1] + l * a[1], w[2] + l * a[2]]),
+                px[at],
+                lay.project([o[0] + l * a[0], o[1] + l * a[1], o[2] + l * a[2]]),
             ],
             AXIS_COLOURS[k].stroke_width(3),
         )?;
+    }
+    if at == 5 && px[5] != px[4] {
+        area.draw(&Circle::new(px[5], 5, grey(30).filled()))
+            .map_err(draw_err)?;
+        text(area, "TCP", 18, (px[5].0 + 8, px[5].1 + 4))?;
     }
     text(
         area,
@@ -131,6 +158,19 @@ pub(super) fn draw_frame(
         (Some(p), Some(d)) => format!("nearest singular φ {p:+.3} rad (Δ {d:.3})"),
         _ => "no singular φ on this branch".to_string(),
     });
+    if let Some(d) = &s.link_clearance {
+        let least = (0..5).filter_map(|k| d[k].map(|x| (x, k))).fold(
+            None::<(f64, usize)>,
+            |b, x| match b {
+                Some(b) if b.0 <= x.0 => Some(b),
+                _ => Some(x),
+            },
+        );
+        if let Some((x, k)) = least {
+            let name = crate::collision::Link::ALL[k].name();
+            lines.push(format!("least link clearance {x:.3} mm ({name})"));
+        }
+    }
     for (k, l) in lines.iter().enumerate() {
         text(area, l, 15, (tx.l, tx.t + 22 * k as i32))?;
     }

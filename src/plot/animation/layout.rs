@@ -25,6 +25,14 @@ impl Rect {
 pub(super) struct Layout {
     /// 3-D panel.
     pub(super) arm: Rect,
+    /// The part of it the arm is projected into (all of it, but the clearance bar's strip).
+    pub(super) view: Rect,
+    /// The clearance colour bar, with a collision check.
+    pub(super) bar: Option<Rect>,
+    /// The box of everything drawn (world, mm), grown by a tenth: a half-space's patch.
+    pub(super) bounds: ([f64; 3], [f64; 3]),
+    /// The base frame (origin, rotation columns) when the scene is drawn in the world.
+    pub(super) base: Option<[[f64; 3]; 4]>,
     pub(super) centre: [f64; 3],
     pub(super) scale: f64,
     pub(super) ground: f64,
@@ -52,27 +60,47 @@ impl Layout {
             r: 620,
             b: 640,
         };
+        let (view, bar) = if scene.collision.is_some() {
+            let bar = Rect {
+                l: 560,
+                t: 130,
+                r: 574,
+                b: 560,
+            };
+            (Rect { r: 540, ..arm }, Some(bar))
+        } else {
+            (arm, None)
+        };
+        // Every point drawn, with the radius of the solid around it (mm).
+        let mut pts: Vec<([f64; 3], f64)> = Vec::new();
+        for s in &scene.samples {
+            pts.extend(drawn(s).into_iter().map(|p| (p, 0.0)));
+        }
+        if let Some(c) = &scene.collision {
+            pts.extend(c.obstacles.iter().flat_map(solid_points));
+        }
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
-        for s in &scene.samples {
-            for p in &s.points {
-                for k in 0..3 {
-                    lo[k] = lo[k].min(p[k]);
-                    hi[k] = hi[k].max(p[k]);
-                }
+        for (p, r) in &pts {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k] - r);
+                hi[k] = hi[k].max(p[k] + r);
             }
         }
         let centre = [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]));
         let mut radius = 1e-9f64;
-        for s in &scene.samples {
-            for p in &s.points {
-                let d = ((p[0] - centre[0]).powi(2)
-                    + (p[1] - centre[1]).powi(2)
-                    + (p[2] - centre[2]).powi(2))
-                .sqrt();
-                radius = radius.max(d);
-            }
+        for (p, r) in &pts {
+            let d = ((p[0] - centre[0]).powi(2)
+                + (p[1] - centre[1]).powi(2)
+                + (p[2] - centre[2]).powi(2))
+            .sqrt();
+            radius = radius.max(d + r);
         }
+        let grow = [0, 1, 2].map(|k| (0.1 * (hi[k] - lo[k])).max(5.0));
+        let bounds = (
+            [0, 1, 2].map(|k| lo[k] - grow[k]),
+            [0, 1, 2].map(|k| hi[k] + grow[k]),
+        );
         let g = 10.0;
         let grid = [
             (lo[0].min(-g) / g).floor() * g,
@@ -107,8 +135,12 @@ impl Layout {
         let n = scene.samples.len();
         Layout {
             arm,
+            view,
+            bar,
+            bounds,
+            base: scene.frames.as_ref().map(|f| f.base),
             centre,
-            scale: 0.44 * arm.w().min(arm.h()) / radius,
+            scale: 0.44 * view.w().min(view.h()) / radius,
             ground: lo[2].min(0.0),
             grid,
             map: Rect {
@@ -131,6 +163,20 @@ impl Layout {
     }
 
     pub(super) fn project(&self, p: [f64; 3]) -> Px {
+        let (x, y) = self.project_f(p);
+        to_px(x, y)
+    }
+
+    /// A point of frame 0 in the world (the base frame's pose; itself without one).
+    pub(super) fn to_world(&self, p: [f64; 3]) -> [f64; 3] {
+        match &self.base {
+            None => p,
+            Some([o, x, y, z]) => [0, 1, 2].map(|k| o[k] + x[k] * p[0] + y[k] * p[1] + z[k] * p[2]),
+        }
+    }
+
+    /// [`Self::project`] before rounding to pixels.
+    pub(super) fn project_f(&self, p: [f64; 3]) -> (f64, f64) {
         let (az, el) = VIEW;
         let (sa, ca) = az.sin_cos();
         let (se, ce) = el.sin_cos();
@@ -142,9 +188,9 @@ impl Layout {
         let sx = -sa * x + ca * y;
         let fwd = ca * x + sa * y;
         let sy = -se * fwd + ce * z;
-        let cx = 0.5 * f64::from(self.arm.l + self.arm.r);
-        let cy = 0.5 * f64::from(self.arm.t + self.arm.b);
-        to_px(cx + self.scale * sx, cy - self.scale * sy)
+        let cx = 0.5 * f64::from(self.view.l + self.view.r);
+        let cy = 0.5 * f64::from(self.view.t + self.view.b);
+        (cx + self.scale * sx, cy - self.scale * sy)
     }
 
     pub(super) fn map_px(&self, t: f64, phi: f64) -> Px {
@@ -172,5 +218,36 @@ pub(super) fn plane_coords(w: [f64; 3], p: [f64; 3]) -> (f64, f64) {
         ((p[0] * w[0] + p[1] * w[1]) / r, p[2])
     } else {
         (p[0].hypot(p[1]), p[2])
+    }
+}
+
+/// The points O, S, A, E, W, TCP a sample is drawn with: its world points, or (a robot
+/// with the model's frames) its points and W.
+pub(super) fn drawn(s: &SceneSample) -> [[f64; 3]; 6] {
+    match s.world {
+        Some(w) => w,
+        None => {
+            let p = s.points;
+            [p[0], p[1], p[2], p[3], p[4], p[4]]
+        }
+    }
+}
+
+/// Points of an obstacle with the radius around each that covers it (none for a
+/// half-space, which is unbounded).
+fn solid_points(s: &crate::collision::Shape) -> Vec<([f64; 3], f64)> {
+    use crate::collision::Shape;
+    let v = |p: &nalgebra::Vector3<f64>| [p.x, p.y, p.z];
+    match s {
+        Shape::Sphere { center, radius } => vec![(v(center), *radius)],
+        Shape::Box {
+            center,
+            half_extents,
+            ..
+        } => vec![(v(center), half_extents.norm())],
+        Shape::Capsule { a, b, radius } | Shape::Cylinder { a, b, radius } => {
+            vec![(v(a), *radius), (v(b), *radius)]
+        }
+        Shape::HalfSpace { .. } => Vec::new(),
     }
 }

@@ -21,19 +21,21 @@ mod encode;
 mod frame;
 mod layout;
 mod paint;
+mod shapes;
 
 pub use encode::gif;
+pub use shapes::{clearance_colour, OBSTACLE};
 
 use background::draw_background;
 use frame::draw_frame;
-use layout::{plane_coords, Layout};
+use layout::{drawn, plane_coords, to_px, Layout, Rect};
 use paint::{grey, path, text, text_pos, AXIS_COLOURS, ORANGE, SINGULAR};
 
 use super::{draw_err, ensure_font, text_style, PALETTE};
-use crate::arm::Arm;
 use crate::error::{Error, Result};
-use crate::resolver::Resolution;
-use crate::view::Scene;
+use crate::resolver::{ClearanceSettings, Resolution};
+use crate::robot::Robot;
+use crate::view::{Scene, SceneSample};
 use color_quant::NeuQuant;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
@@ -116,18 +118,35 @@ pub fn frame_rgb(scene: &Scene, title: &str, i: usize) -> Result<Vec<u8>> {
     render_on(&render_background(scene, &lay, title)?, scene, &lay, i)
 }
 
-/// The scene of a resolution on `arm` (its samples on its branch).
-pub fn resolution_scene(arm: &Arm, res: &Resolution) -> Result<Scene> {
-    let samples: Vec<(f64, f64, [f64; 7])> =
-        res.samples.iter().map(|s| (s.t, s.phi, s.joints)).collect();
-    Scene::new(arm, res.branch, &samples)
+/// Where the world point `p` (mm) falls in the 3-D panel of the scene's frames, px (x
+/// right, y down): for looking up what a frame drew there.
+#[must_use]
+pub fn frame_point(scene: &Scene, p: [f64; 3]) -> (i32, i32) {
+    Layout::new(scene).project(p)
 }
 
-/// The GIF of a resolution on `arm`, titled `title`, as the file `{title}_arm.gif`
-/// (name, bytes) for [`crate::output::write_set`].
-pub fn gif_file(arm: &Arm, res: &Resolution, title: &str) -> Result<(String, Vec<u8>)> {
+/// The scene of a resolution on `robot` (its samples, the user's joints, on its branch),
+/// with the geometry of its collision check ([`Scene::of_robot`]).
+pub fn resolution_scene(
+    robot: &Robot,
+    res: &Resolution,
+    check: Option<&ClearanceSettings>,
+) -> Result<Scene> {
+    let samples: Vec<(f64, f64, [f64; 7])> =
+        res.samples.iter().map(|s| (s.t, s.phi, s.joints)).collect();
+    Scene::of_robot(robot, res.branch, &samples, check)
+}
+
+/// The GIF of a resolution on `robot` with its collision check, titled `title`, as the
+/// file `{title}_arm.gif` (name, bytes) for [`crate::output::write_set`].
+pub fn gif_file(
+    robot: &Robot,
+    res: &Resolution,
+    check: Option<&ClearanceSettings>,
+    title: &str,
+) -> Result<(String, Vec<u8>)> {
     Ok((
         format!("{title}_arm.gif"),
-        gif(&resolution_scene(arm, res)?, title)?,
+        gif(&resolution_scene(robot, res, check)?, title)?,
     ))
 }
