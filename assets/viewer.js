@@ -66,8 +66,7 @@
       lg.appendChild(document.createTextNode(text));
     };
     entry("rgb(120, 96, 72)", "obstacle");
-    entry("rgba(252, 141, 89, 0.8)", col.coloured ? "link capsules, coloured by clearance (bar, mm)" :
-      "link capsules (clearance unknown on this true chain)");
+    entry("rgba(252, 141, 89, 0.8)", "link capsules, coloured by clearance (bar, mm)");
   }
 
   // ---------------------------------------------------------------- 3-D arm
@@ -250,7 +249,7 @@
   const rgb = (c, a) => (a === undefined ? "rgb(" + c.join(",") + ")" : "rgba(" + c.join(",") + "," + a + ")");
   const LINKS = ["O-S", "S-A", "A-E", "E-W", "W-TCP"];
   function drawBar() {
-    if (!col || !col.coloured) return;
+    if (!col) return;
     const [lo, hi] = col.scale;
     const x0 = arm.width - 56, x1 = arm.width - 42, t = 70, b = arm.height - 60;
     line(ac, [[viewW(), 0], [viewW(), arm.height]], "#dddddd", 1);

@@ -161,7 +161,6 @@ fn each_links_clearance_is_the_least_over_its_pairs_by_the_tests_own_distances()
     let robot = Robot::paper();
     let scene = Scene::of_robot(&robot, Branch::ALL[0], &samples(40), Some(&c)).unwrap();
     let col = scene.collision.as_ref().unwrap();
-    assert!(col.coloured);
     assert_eq!(col.obstacles.len(), 3);
     assert_eq!(col.link_radii, [3.0, 2.5, 2.0, 1.5, 1.0]);
     let radii = col.link_radii;

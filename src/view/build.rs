@@ -5,7 +5,6 @@ use super::{
     PhiOmegaMap, Scene, SceneCollision, SceneFrames, SceneSample, HEATMAP_PHIS, HEATMAP_TIMES,
 };
 use crate::arm::Arm;
-use crate::chain::Chain;
 use crate::collision::{self, CollisionError, Pair, Skeleton};
 use crate::error::{Error, KinematicsError, Result};
 use crate::fk;
@@ -70,31 +69,6 @@ fn model_kin(arm: &Arm, q: &Joints) -> Kin {
     }
 }
 
-fn undefined(what: &'static str, index: usize) -> Error {
-    KinematicsError::NonFinite {
-        what,
-        index,
-        value: f64::NAN,
-    }
-    .into()
-}
-
-/// O, S, A, E, W, TCP of a true chain at the user's joints `q` (module docs of
-/// [`super`]); sample `i` names an error (A or E undefined: an axis parallel to plane P).
-fn chain_points(robot: &Robot, chain: &Chain, q: &Joints, i: usize) -> Result<[Vector3<f64>; 6]> {
-    let qa = q.to_array();
-    let (s, a, w) = chain.points(&qa);
-    let a = a.ok_or_else(|| undefined("true-chain point A", i))?;
-    let f = chain.frames(&qa);
-    let (o4, a4, n) = (f.origins[3], f.axes[3], f.axes[1]);
-    let den = a4.dot(&n);
-    if !(den.abs() > 1e-9) {
-        return Err(undefined("true-chain point E", i));
-    }
-    let e = o4 + a4 * ((s - o4).dot(&n) / den);
-    Ok([*robot.base().position(), s, a, e, w, f.tcp.p])
-}
-
 /// Each link's least clearance over the checked pairs it is in.
 fn link_clearance(
     scene: &collision::Scene,
@@ -115,26 +89,14 @@ fn link_clearance(
     Ok(out.map(|d| d.map(r6)))
 }
 
-/// The robot's kinematics at the user's joints `q` (sample `i`).
-fn robot_kin(
-    robot: &Robot,
-    q: &Joints,
-    check: Option<&ClearanceSettings>,
-    i: usize,
-) -> Result<Kin> {
+/// The robot's kinematics at the user's joints `q`.
+fn robot_kin(robot: &Robot, q: &Joints, check: Option<&ClearanceSettings>) -> Result<Kin> {
     let collision = |e: CollisionError| Error::from(ResolveError::from(e));
-    let skeleton = match Skeleton::of(robot, q) {
-        Ok(s) => Some(s),
-        Err(CollisionError::TrueChain) => None,
-        Err(e) => return Err(collision(e)),
-    };
+    let skeleton = Skeleton::of(robot, q).map_err(collision)?;
     let mut k = match robot.chain() {
         None => model_kin(robot.arm(), &robot.to_model(q)),
-        Some(chain) => {
-            let world = match &skeleton {
-                Some(s) => *s.points(),
-                None => chain_points(robot, chain, q, i)?,
-            };
+        Some(_) => {
+            let world = *skeleton.points();
             let f = robot.fk(q);
             let base = robot.base();
             let (rb, pb) = (base.rotation(), base.position());
@@ -153,13 +115,11 @@ fn robot_kin(
         }
     };
     if k.world.is_none() && !robot.frames_are_identity() {
-        if let Some(s) = &skeleton {
-            k.world = Some(s.points().map(|p| v3(&p).map(r6)));
-        }
+        k.world = Some(skeleton.points().map(|p| v3(&p).map(r6)));
         k.tcp_axes = Some(axes(robot.fk(q).tcp.rotation()));
     }
-    if let (Some(c), Some(s)) = (check, &skeleton) {
-        k.link_clearance = Some(link_clearance(c.scene(), s).map_err(collision)?);
+    if let Some(c) = check {
+        k.link_clearance = Some(link_clearance(c.scene(), &skeleton).map_err(collision)?);
     }
     Ok(k)
 }
@@ -184,7 +144,7 @@ impl Scene {
         check: Option<&ClearanceSettings>,
     ) -> Result<Scene> {
         let arm = robot.arm();
-        let mut scene = build(arm, branch, samples, &|i, q| robot_kin(robot, q, check, i))?;
+        let mut scene = build(arm, branch, samples, &|_, q| robot_kin(robot, q, check))?;
         if scene.samples.iter().any(|s| s.world.is_some()) {
             let b = robot.base();
             let r = axes(b.rotation());
@@ -196,9 +156,7 @@ impl Scene {
         if let Some(c) = check {
             let s = c.scene();
             let (mut lo, mut hi) = (0.0f64.min(c.min_clearance()), f64::NEG_INFINITY);
-            let mut coloured = false;
             for d in scene.samples.iter().filter_map(|s| s.link_clearance) {
-                coloured = true;
                 for x in d.into_iter().flatten() {
                     lo = lo.min(x);
                     hi = hi.max(x);
@@ -209,7 +167,6 @@ impl Scene {
                 min_clearance: c.min_clearance(),
                 obstacles: s.obstacles().iter().map(|o| *o.shape()).collect(),
                 scale: [lo, hi.max(c.min_clearance()).max(lo + 1.0)],
-                coloured,
             });
         }
         Ok(scene)

@@ -16,15 +16,13 @@
 //!   also gets, per sample, the points O, S, A, E, W, TCP in the world
 //!   ([`SceneSample::world`]) and the TCP frame ([`SceneSample::tcp_axes`]), and the scene
 //!   its base frame ([`Scene::frames`]). The points are the collision skeleton's
-//!   ([`crate::collision::Skeleton::of`]); on a true chain that the skeleton refuses, they
-//!   are the chain's own: O the base frame's origin, S the chain's shoulder, A and W of
-//!   [`crate::chain::Chain::points`], E where axis 4 meets the plane through S normal to
-//!   axis 2 (as A on axis 3), TCP the chain's FK. ω and σ_min are then the true chain's;
-//!   the φ–ω map and the singular φ stay the nominal arm's at the true wrist pose.
+//!   ([`crate::collision::Skeleton::of`]: on a true chain the chain's own points,
+//!   [`crate::chain::Chain::link_points`]). ω and σ_min are then the true chain's; the φ–ω
+//!   map and the singular φ stay the nominal arm's at the true wrist pose.
 //! - With a collision check, the scene holds the obstacles, the link radii and
 //!   `min_clearance` ([`Scene::collision`]), and each sample the least clearance of each
-//!   link over the checked pairs it is in ([`SceneSample::link_clearance`]; `None` on a
-//!   true chain until the skeleton takes one).
+//!   link over the checked pairs it is in ([`SceneSample::link_clearance`]), on the same
+//!   skeleton as the drawn points.
 //!
 //! Neither is written for a robot with the model's frames and no collision check: their
 //! scenes (and pages and GIFs) are those of [`Scene::new`] on the model arm, byte for byte.
@@ -159,9 +157,6 @@ pub struct SceneCollision {
     /// link clearance, min_clearance) and hi = the largest (at least lo + 1); every value
     /// of [`SceneSample::link_clearance`] lies in it.
     pub scale: [f64; 2],
-    /// Whether the links' clearances are known ([`SceneSample::link_clearance`]): `false`
-    /// on a true chain the collision skeleton does not take yet.
-    pub coloured: bool,
 }
 
 const TEMPLATE: &str = include_str!("../../assets/viewer.html");

@@ -10,8 +10,7 @@ use nalgebra::{Rotation3, Vector3};
 
 /// The obstacles' fill (opaque; a half-space's plane is drawn translucent).
 pub const OBSTACLE: RGBColor = RGBColor(120, 96, 72);
-/// A link capsule whose clearance is not known (a true chain the collision skeleton does
-/// not take).
+/// A link capsule in no checked pair (its clearance is not measured).
 const UNCOLOURED: RGBColor = RGBColor(170, 170, 170);
 
 /// The clearance colour scale, low (red) to high (blue): five stops, linearly interpolated.
@@ -266,49 +265,47 @@ pub(super) fn draw_clearance_bar(
     let Some(b) = lay.bar else { return Ok(()) };
     let [lo, hi] = c.scale;
     let y_of = |d: f64| f64::from(b.b) - (d - lo) / (hi - lo) * b.h();
-    if c.coloured {
-        for y in b.t..b.b {
-            let d = lo + f64::from(b.b - y) / b.h() * (hi - lo);
-            area.draw(&Rectangle::new(
-                [(b.l, y), (b.r, y + 1)],
-                clearance_colour(d, c.scale).filled(),
-            ))
-            .map_err(draw_err)?;
-        }
+    for y in b.t..b.b {
+        let d = lo + f64::from(b.b - y) / b.h() * (hi - lo);
         area.draw(&Rectangle::new(
-            [(b.l, b.t), (b.r, b.b)],
-            BLACK.stroke_width(1),
+            [(b.l, y), (b.r, y + 1)],
+            clearance_colour(d, c.scale).filled(),
         ))
         .map_err(draw_err)?;
-        for k in 0..=4 {
-            let d = lo + f64::from(k) / 4.0 * (hi - lo);
-            let y = y_of(d).round() as i32;
-            path(area, vec![(b.r, y), (b.r + 4, y)], BLACK.stroke_width(1))?;
-            text_pos(
-                area,
-                &format!("{d:.1}"),
-                13,
-                (b.r + 6, y),
-                Pos::new(HPos::Left, VPos::Center),
-            )?;
-        }
-        let y = y_of(c.min_clearance).round() as i32;
-        path(area, vec![(b.l - 6, y), (b.r, y)], BLACK.stroke_width(2))?;
+    }
+    area.draw(&Rectangle::new(
+        [(b.l, b.t), (b.r, b.b)],
+        BLACK.stroke_width(1),
+    ))
+    .map_err(draw_err)?;
+    for k in 0..=4 {
+        let d = lo + f64::from(k) / 4.0 * (hi - lo);
+        let y = y_of(d).round() as i32;
+        path(area, vec![(b.r, y), (b.r + 4, y)], BLACK.stroke_width(1))?;
         text_pos(
             area,
-            "min",
+            &format!("{d:.1}"),
             13,
-            (b.l - 8, y),
-            Pos::new(HPos::Right, VPos::Center),
-        )?;
-        text_pos(
-            area,
-            "link clearance (mm)",
-            14,
-            (b.r + 30, b.t - 8),
-            Pos::new(HPos::Right, VPos::Bottom),
+            (b.r + 6, y),
+            Pos::new(HPos::Left, VPos::Center),
         )?;
     }
+    let y = y_of(c.min_clearance).round() as i32;
+    path(area, vec![(b.l - 6, y), (b.r, y)], BLACK.stroke_width(2))?;
+    text_pos(
+        area,
+        "min",
+        13,
+        (b.l - 8, y),
+        Pos::new(HPos::Right, VPos::Center),
+    )?;
+    text_pos(
+        area,
+        "link clearance (mm)",
+        14,
+        (b.r + 30, b.t - 8),
+        Pos::new(HPos::Right, VPos::Bottom),
+    )?;
     // Legend, in the band above the data.
     let (x, y) = (16, lay.arm.t + 30);
     area.draw(&Rectangle::new(
@@ -318,23 +315,15 @@ pub(super) fn draw_clearance_bar(
     .map_err(draw_err)?;
     text(area, "obstacle", 15, (x + 20, y - 1))?;
     let x = x + 100;
-    let swatch = if c.coloured {
-        clearance_colour(c.scale[0] + 0.5 * (c.scale[1] - c.scale[0]), c.scale)
-    } else {
-        UNCOLOURED
-    };
+    let swatch = clearance_colour(c.scale[0] + 0.5 * (c.scale[1] - c.scale[0]), c.scale);
     area.draw(&Rectangle::new(
         [(x, y), (x + 14, y + 14)],
         swatch.mix(0.8).filled(),
     ))
     .map_err(draw_err)?;
-    let what = if c.coloured {
-        format!(
-            "link capsules, coloured by clearance (bar; min_clearance {} mm)",
-            c.min_clearance
-        )
-    } else {
-        "link capsules (clearance unknown on this true chain)".to_string()
-    };
+    let what = format!(
+        "link capsules, coloured by clearance (bar; min_clearance {} mm)",
+        c.min_clearance
+    );
     text(area, &what, 15, (x + 20, y - 1))
 }
