@@ -2,7 +2,9 @@
 //! Reads `configs/case4.toml` (Case 3's path with obstacles), plans it with the collision
 //! check and without it (the same config, obstacles and `min_clearance` removed), measures
 //! both plans' clearance against the same obstacles, writes `out/case4/`, the figures in
-//! `plots/` (`case4_clearance.png` shows both plans) and prints the mean ω of both.
+//! `plots/` (`case4_clearance.png` shows both plans; `case4_arm.gif` the collision-aware
+//! plan with the obstacles and its capsules coloured by clearance) and prints the mean ω
+//! of both.
 
 use redres::collision::Skeleton;
 use redres::plot::clearance::{clearance_files, ClearanceCurve};
@@ -77,7 +79,14 @@ fn run(path: PathBuf) -> Result<(), Box<dyn std::error::Error>> {
         check.min_clearance(),
         &knots,
     )?);
-    // No GIF: the animation does not draw the obstacles yet.
+    // The GIF of the collision-aware plan: the obstacles and the link capsules coloured by
+    // their clearance.
+    files.push(redres::plot::animation::gif_file(
+        &p.robot,
+        res,
+        Some(&check),
+        &p.output.name,
+    )?);
     let mut written = plan::write_outputs(&p.output.dir, &p, &aware, Vec::new())?;
     written.extend(redres::output::write_set(Path::new("plots"), &files, &[])?);
 

@@ -58,7 +58,9 @@ fn progress_bar(p: &Plan) -> indicatif::ProgressBar {
     use std::io::IsTerminal;
     let rows = match p.settings.method {
         redres::resolver::Method::Position => p.samples as u64 * branch_count(p),
-        redres::resolver::Method::Velocity | redres::resolver::Method::Online => p.samples as u64,
+        redres::resolver::Method::Velocity
+        | redres::resolver::Method::Online
+        | redres::resolver::Method::CoarseToFine => p.samples as u64,
     };
     let bar = if std::io::stderr().is_terminal() {
         ProgressBar::with_draw_target(Some(rows), ProgressDrawTarget::stderr())
@@ -110,10 +112,11 @@ fn figures(p: &Plan, r: &PlanResult) -> Result<Vec<(String, Vec<u8>)>, CliError>
         Vec::new()
     };
     if p.output.animation {
-        // The GIF draws the model (frame 0, W) from the model's joints.
+        // The GIF draws the robot (base, tool, true chain) and the collision check.
         figures.push(redres::plot::animation::gif_file(
-            &p.robot.model_arm(),
-            &redres::resolver::model_resolution(&p.robot, res),
+            &p.robot,
+            res,
+            p.collision.as_ref(),
             &p.output.name,
         )?);
     }
@@ -184,6 +187,16 @@ fn method_lines(s: &mut String, p: &Plan, r: &PlanResult) {
     let res = &r.resolution;
     match &res.report {
         MethodReport::Position(pos) => position_lines(s, res, pos, r.seconds),
+        MethodReport::CoarseToFine(c) => {
+            let _ = writeln!(
+                s,
+                "coarse to fine: {} knots of {} samples, {} refinement(s)",
+                c.knots.len(),
+                res.samples.len(),
+                c.refinements.len()
+            );
+            position_lines(s, res, &c.coarse, r.seconds);
+        }
         MethodReport::Velocity(vel) => {
             let _ = writeln!(
                 s,
