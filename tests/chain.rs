@@ -326,7 +326,7 @@ fn exact_ik_on_random_calibrated_chains() {
                     }
                     // What following the self-motion found instead: a fold of the true
                     // chain before φ, or only other branches' signatures at φ. Local
-                    // evidence, not a proof: on 20 own branches (where a solution exists
+                    // evidence, not a proof: on some own branches (where a solution exists
                     // by construction) the curve followed was not the solution's.
                     Err(RobotError::Chain(ChainError::NoSolutionNear {
                         beyond_rad,
@@ -397,8 +397,8 @@ fn exact_ik_on_random_calibrated_chains() {
         ok_far as f64 >= 0.999 * total_far as f64,
         "{ok_far}/{total_far}"
     );
-    // Measured (seeded, deterministic): 97.79 % of all, 99.68 % without the fold reports,
-    // 99.64 % of the own branches. The 99.9 % is missed (BENCHMARKS.md); these
+    // Measured (seeded, deterministic): 97.82 % of all, 99.71 % without the fold reports,
+    // 99.69 % of the own branches. The 99.9 % is missed (BENCHMARKS.md); these
     // guard the measurement.
     assert!(ok as f64 >= 0.9775 * total as f64, "{ok}/{total}");
     assert!(ok as f64 >= 0.996 * feasible as f64, "{ok}/{feasible}");

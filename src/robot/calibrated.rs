@@ -20,11 +20,17 @@
 
 use super::*;
 use crate::chain::{self, fit_nominal, Chain, ChainError, Transform};
+use nalgebra::Vector3;
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::sync::Arc;
 
 /// Where the fallback of the exact IK may start (module docs): φ ± these (rad).
 const TRACE_STARTS: [f64; 4] = [0.02, 0.1, 0.3, 0.6];
+
+/// W nearer than this (mm) to nominal axis 1 is also tried reflected through it
+/// ([`Robot::moved_target_ik`]): 10× the largest joint-origin translation of the issue's
+/// calibrated chains (2 mm), summed over a few joints.
+pub const AXIS1_REFLECT: f64 = 20.0;
 
 /// Most corrections of the target in [`Robot::corrected_seed_ik`].
 const CORRECTED_SEED_ITERATIONS: usize = 8;
@@ -228,6 +234,9 @@ impl Robot {
         if let Some(q) = self.corrected_seed_ik(chain, tcp, phi, branch) {
             return Ok(q);
         }
+        if let Some(q) = self.moved_target_ik(chain, tcp, phi, branch) {
+            return Ok(q);
+        }
         // One sign away first (near its singular set), then the rest (W near axis 1, where
         // the nominal θ1 may be the true one's mirror).
         let mut others = Branch::ALL;
@@ -350,6 +359,57 @@ impl Robot {
             }
             t_nom = target.then(&t.inverse()).then(&t_nom);
             phi_nom += err_phi;
+        }
+        None
+    }
+
+    /// Seeds from the nominal closed form at a moved target, Newton on the true one: W
+    /// reflected through nominal axis 1 when it lies within [`AXIS1_REFLECT`] mm of it (the
+    /// true W may lie across the true axis: the nominal θ1 is then the mirror of the true
+    /// one), and W pulled into the nominal reach when it lies beyond (the true chain may
+    /// reach a little farther). Every branch's seed, this branch's first.
+    pub(super) fn moved_target_ik(
+        &self,
+        chain: &Chain,
+        tcp: &Pose,
+        phi: f64,
+        branch: Branch,
+    ) -> Option<Joints> {
+        let w = self.wrist_pose(tcp);
+        let p = *w.position();
+        let g = self.arm.geometry();
+        let s = Vector3::new(0.0, 0.0, g.d1());
+        let mut moved = Vec::with_capacity(2);
+        if p.x.hypot(p.y) < AXIS1_REFLECT {
+            moved.push(Vector3::new(-p.x, -p.y, p.z));
+        }
+        let (lo, hi) = crate::ik::reach(g);
+        let sw = p - s;
+        let len = sw.norm();
+        let slack = 1e-9 * hi;
+        if len > 0.0 && (len > hi - slack || len < lo + slack) {
+            let to = len.clamp(lo + 2.0 * slack, hi - 2.0 * slack);
+            moved.push(s + sw * (to / len));
+        }
+        let mut others = Branch::ALL;
+        others.sort_by_key(|o| *o != branch);
+        for p2 in moved {
+            let rot = nalgebra::Rotation3::from_matrix_unchecked(*w.rotation());
+            let tcp2 = self.tcp_pose(&Pose::new_unchecked(rot, p2));
+            let Ok(problem) = self.ik_problem(&tcp2) else {
+                continue;
+            };
+            for &b in &others {
+                let Ok(seed) = self.seed(&problem, phi, b) else {
+                    continue;
+                };
+                let q0 = self.to_user(&seed.joints).to_array();
+                if let Ok(ex) = chain::solve(chain, tcp, phi, &q0) {
+                    if let Ok(q) = self.checked_branch(chain, ex.joints, branch) {
+                        return Some(q);
+                    }
+                }
+            }
         }
         None
     }

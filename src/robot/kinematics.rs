@@ -94,7 +94,15 @@ impl Robot {
         branch: Branch,
         seed: Option<&Joints>,
     ) -> Result<RobotIkSolution, RobotError> {
-        let problem = self.ik_problem(tcp)?;
+        let problem = match (self.ik_problem(tcp), &self.chain) {
+            (Ok(p), _) => p,
+            // Beyond the nominal reach, maybe not the true chain's.
+            (Err(e), Some(c)) => {
+                let q = self.moved_target_ik(c, tcp, phi, branch).ok_or(e)?;
+                return Ok(self.user_joints_solution(&q, false, seed));
+            }
+            (Err(e), None) => return Err(e),
+        };
         if let Some(c) = &self.chain {
             let (q, wrist_aligned) = self.exact_ik(c, &problem, tcp, phi, branch)?;
             return Ok(self.user_joints_solution(&q, wrist_aligned, seed));
@@ -110,7 +118,20 @@ impl Robot {
         phi: f64,
         seed: Option<&Joints>,
     ) -> Result<[RobotIkSolution; 8], RobotError> {
-        let problem = self.ik_problem(tcp)?;
+        let problem = match (self.ik_problem(tcp), &self.chain) {
+            (Ok(p), _) => p,
+            (Err(e), Some(c)) => {
+                let mut out = Vec::with_capacity(8);
+                for b in Branch::ALL {
+                    match self.moved_target_ik(c, tcp, phi, b) {
+                        Some(q) => out.push(self.user_joints_solution(&q, false, seed)),
+                        None => return Err(e),
+                    }
+                }
+                return out.try_into().map_err(|_| e);
+            }
+            (Err(e), None) => return Err(e),
+        };
         if let Some(c) = &self.chain {
             let mut out = Vec::with_capacity(8);
             for b in Branch::ALL {
