@@ -33,6 +33,7 @@ mod time_optimal;
 mod trajectory;
 mod uneven;
 mod urdf;
+mod urdf_collision;
 mod urdf_import;
 mod velocity;
 mod view;

@@ -201,13 +201,30 @@ fn link_named(name: &str) -> Option<Link> {
 }
 
 impl RawConfig {
+    /// The link radii of a robot without `link_radii`: those of its URDF's `<collision>`
+    /// geometry with `urdf = "file.urdf"` (the default for the links it has none for;
+    /// [`crate::urdf_import::CollisionImport`]), else the default.
+    fn urdf_link_radii(&self) -> Result<LinkRadii> {
+        let Some(file) = &self.robot.urdf else {
+            return Ok(LinkRadii::DEFAULT);
+        };
+        let path = super::trajectory::resolve_file(self.base_dir.as_deref(), file);
+        let imp = crate::urdf_import::import_urdf_file(
+            &path,
+            self.robot.base_link.as_deref(),
+            self.robot.tip_link.as_deref(),
+        )
+        .map_err(|e| cfg("robot.urdf", format!("{}: {e}", path.display())))?;
+        Ok(imp.collision.link_radii().unwrap_or(LinkRadii::DEFAULT))
+    }
+
     /// The collision check, when `[[obstacles]]` or `constraints.min_clearance` is given
     /// (`None` otherwise), from `[robot] link_radii`, `[[obstacles]]`, `[collision]` and
     /// `[constraints] min_clearance`; errors name the key (the Python `Arm.clearance`
     /// reads its obstacles through it).
     pub fn clearance_settings(&self) -> Result<Option<ClearanceSettings>> {
         let radii = match &self.robot.link_radii {
-            None => LinkRadii::DEFAULT,
+            None => self.urdf_link_radii()?,
             Some(v) => {
                 let r: [f64; 5] = v.as_slice().try_into().map_err(|_| {
                     cfg(

@@ -120,7 +120,8 @@ pub struct RobotSpec {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tip_link: Option<String>,
     /// The radii of the link capsules O-S, S-A, A-E, E-W, W-TCP, mm (default 2 each,
-    /// [`crate::collision::LinkRadii::DEFAULT`]); read by the collision check only.
+    /// [`crate::collision::LinkRadii::DEFAULT`]; with `urdf`, the URDF's `<collision>`
+    /// radii, [`crate::urdf_import::CollisionImport`]); read by the collision check only.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub link_radii: Option<Vec<f64>>,
 }

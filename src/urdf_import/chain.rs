@@ -48,7 +48,7 @@ impl Chain {
     }
 }
 
-fn origin_of(joint: &str, o: &urdf_rs::Pose) -> Result<Rigid, UrdfImportError> {
+pub(super) fn origin_of(joint: &str, o: &urdf_rs::Pose) -> Result<Rigid, UrdfImportError> {
     let v = [o.xyz[0], o.xyz[1], o.xyz[2], o.rpy[0], o.rpy[1], o.rpy[2]];
     if v.iter().any(|x| !x.is_finite()) {
         return Err(UrdfImportError::BadJoint {

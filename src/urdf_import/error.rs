@@ -142,6 +142,17 @@ pub enum UrdfImportError {
     /// The extracted robot is invalid.
     #[error("URDF: {0}")]
     Robot(#[from] RobotError),
+    /// A link's `<collision>` element is invalid (a negative or non-finite size, a mesh
+    /// that cannot be parsed).
+    #[error("URDF: link '{link}' <collision> {index}: {reason}")]
+    Collision {
+        /// The URDF link.
+        link: String,
+        /// The `<collision>` element's index in the link, 0-based.
+        index: usize,
+        /// What is wrong.
+        reason: String,
+    },
     /// The file could not be read.
     #[error("{path}: {reason}")]
     Io {

@@ -46,11 +46,13 @@
 //! uniform in [−π, π]); beyond 1e-9 m or 1e-9 rad the import is refused.
 
 mod chain;
+mod collision;
 mod error;
 mod near;
 mod toml_table;
 mod topology;
 
+pub use collision::{CollisionImport, ShapeRadius, SkippedShape};
 pub use error::{Defect, UrdfImportError};
 pub use near::{
     chain_deviations, within_bound, worst_beyond_bound, PairDeviation, NEAR_ANGLE, NEAR_DISTANCE,
@@ -90,6 +92,8 @@ pub struct Imported {
     pub class: ChainClass,
     /// The deviation of each pair of axes from its ideal relation.
     pub deviations: Vec<PairDeviation>,
+    /// The link radii read from the `<collision>` elements ([`collision`]).
+    pub collision: CollisionImport,
 }
 
 /// How an imported chain relates to the ideal topology.
@@ -113,7 +117,7 @@ pub fn import_urdf_file(
         path: path.display().to_string(),
         reason: e.to_string(),
     })?;
-    import_urdf(&text, base_link, tip_link)
+    import_urdf_in(&text, base_link, tip_link, path.parent())
 }
 
 /// Import the chain `base_link` → `tip_link` (defaults: the root and the single leaf) of a
@@ -135,6 +139,17 @@ pub fn import_urdf(
     text: &str,
     base_link: Option<&str>,
     tip_link: Option<&str>,
+) -> Result<Imported, UrdfImportError> {
+    import_urdf_in(text, base_link, tip_link, None)
+}
+
+/// [`import_urdf`] of a URDF read from the directory `dir`, where its mesh files are
+/// looked up (`None`: meshes are skipped as not found; [`collision`]).
+pub fn import_urdf_in(
+    text: &str,
+    base_link: Option<&str>,
+    tip_link: Option<&str>,
+    dir: Option<&std::path::Path>,
 ) -> Result<Imported, UrdfImportError> {
     let doc = urdf_rs::read_from_string(text).map_err(|e| UrdfImportError::Parse {
         reason: e.to_string(),
@@ -189,6 +204,7 @@ pub fn import_urdf(
         Err(e) => return Err(e),
     };
     let (pos, rot) = chain::self_check(&robot, &zero.chain)?;
+    let collision = collision::collision_radii(&doc, &base, &path, &robot, dir)?;
     let joint_names: [String; 7] = std::array::from_fn(|i| zero.names[i].clone());
     Ok(Imported {
         robot,
@@ -199,6 +215,7 @@ pub fn import_urdf(
         self_check_rotation_rad: rot,
         class,
         deviations,
+        collision,
     })
 }
 
@@ -210,7 +227,20 @@ pub fn import_urdf_toml(
     base_link: Option<&str>,
     tip_link: Option<&str>,
 ) -> Result<String, UrdfImportError> {
-    let imp = import_urdf(text, base_link, tip_link)?;
+    import_urdf_toml_in(text, base_link, tip_link, None)
+}
+
+/// [`import_urdf_toml`] of a URDF read from the directory `dir` (its meshes, [`collision`]).
+/// With `<collision>` geometry the `[robot]` table gets `link_radii`, and the heading says
+/// which URDF shapes gave each radius, which links kept the default and which shapes were
+/// skipped.
+pub fn import_urdf_toml_in(
+    text: &str,
+    base_link: Option<&str>,
+    tip_link: Option<&str>,
+    dir: Option<&std::path::Path>,
+) -> Result<String, UrdfImportError> {
+    let imp = import_urdf_in(text, base_link, tip_link, dir)?;
     let class = match imp.class {
         ChainClass::Ideal => "ideal (within the topology tolerances)",
         ChainClass::NearIdeal => "near-ideal: kept as its true chain with a fitted nominal arm",
@@ -226,7 +256,32 @@ pub fn import_urdf_toml(
         imp.self_check_position_mm,
         imp.self_check_rotation_rad
     );
-    Ok(robot_toml(&imp.robot, &comment))
+    let comment = format!("{comment}\n{}", imp.collision.describe());
+    let toml = robot_toml(&imp.robot, &comment);
+    let Some(radii) = imp.collision.link_radii() else {
+        return Ok(toml);
+    };
+    // Round-off (a cylinder along its segment gives 2.0000000000000013): written to 1e-6
+    // mm where that moves the radius by at most 1e-9 mm.
+    let r: Vec<String> = radii
+        .to_array()
+        .iter()
+        .map(|&v| {
+            let r6 = (v * 1e6).round() / 1e6;
+            format!("{:?}", if (v - r6).abs() <= 1e-9 { r6 } else { v })
+        })
+        .collect();
+    let line = format!(
+        "link_radii = [{}]  # mm, O-S, S-A, A-E, E-W, W-TCP: from <collision> (above)\n",
+        r.join(", ")
+    );
+    Ok(match toml.split_once("\n[robot]\n") {
+        Some((head, tail)) => format!("{head}\n[robot]\n{line}{tail}"),
+        None => match toml.strip_prefix("[robot]\n") {
+            Some(tail) => format!("[robot]\n{line}{tail}"),
+            None => toml,
+        },
+    })
 }
 
 /// One line per pair: `axes i-k (relation): angle rad, distance mm`.

@@ -318,9 +318,13 @@ pub fn import_urdf(a: &ImportUrdfArgs) -> Result<String, CliError> {
         path: a.file.clone(),
         source,
     })?;
-    let toml =
-        redres::urdf_import::import_urdf_toml(&text, a.base_link.as_deref(), a.tip_link.as_deref())
-            .map_err(|e| CliError::Lib(redres::Error::from(e)))?;
+    let toml = redres::urdf_import::import_urdf_toml_in(
+        &text,
+        a.base_link.as_deref(),
+        a.tip_link.as_deref(),
+        a.file.parent(),
+    )
+    .map_err(|e| CliError::Lib(redres::Error::from(e)))?;
     Ok(toml.trim_end().to_string())
 }
 
