@@ -46,7 +46,7 @@
 //! uniform in [−π, π]); beyond 1e-9 m or 1e-9 rad the import is refused.
 
 mod chain;
-mod collision;
+pub mod collision;
 mod error;
 mod near;
 mod toml_table;
