@@ -37,3 +37,4 @@ mod urdf_collision;
 mod urdf_import;
 mod velocity;
 mod view;
+mod view_scene;
