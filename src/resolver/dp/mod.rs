@@ -20,7 +20,7 @@ mod forward;
 mod kernel;
 
 use kernel::RowModel;
-pub(crate) use kernel::{BandRelax, BandRow};
+pub(crate) use kernel::{BandEdges, BandRelax, BandRow};
 
 use super::candidates::{evaluate_cell, CandidateGrid, Cell};
 use super::cost::{self, Weights};

@@ -53,7 +53,9 @@ mod window_dp;
 
 use super::candidates::{self, evaluate_row, exclude_below, Cell, PathRows, RowOut, RowStats};
 use super::context::Context;
-use super::dp::{circular_runs, joint_step_limit_dt, window, within_step, BandRow};
+use super::dp::{
+    circular_runs, joint_step_limit_dt, window, within_step, BandEdges, BandRelax, BandRow,
+};
 use super::qp::{refine_rows, WindowProblem};
 use super::verify::resolved_sample;
 use super::{HoldTheta2, ResolvedSample, ResolverSettings, SettingField};
@@ -64,7 +66,6 @@ use crate::resolver::error::{ResolveError, Result};
 use crate::singularity::{predict, SingularSet};
 use crate::trajectory::{Sample, TrajectoryError};
 use serde::Serialize;
-use std::f64::consts::PI;
 
 /// Settings of the online method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -108,6 +109,9 @@ struct Row {
     joints: Vec<[f64; 7]>,
     /// The joints in the window DP's layout.
     soa: BandRow,
+    /// The window DP's edges from the sample before into this one (unused in the first
+    /// row), computed when the row arrives: a row is part of H windows.
+    edges: BandEdges,
     /// The admissible run around each column ([`circular_runs`]): the sample's interval
     /// wherever the window's DP path passes.
     runs: Vec<(u32, u32)>,
@@ -136,9 +140,8 @@ pub struct OnlineResolver {
     n_ref: usize,
     branch: Branch,
     batch: PhiBatch,
-    /// DP window K (cells) and w_φ·(d·δφ)² for d = −K..=K.
+    /// DP window K (cells).
     k_win: usize,
-    smooth: Vec<f64>,
     /// The (≤ 2) emitted samples still in the window, then the waiting ones.
     rows: Vec<Row>,
     problems: Vec<IkProblem>,
@@ -187,14 +190,6 @@ impl OnlineResolver {
         }
         let m = settings.grid;
         let k_win = window(settings.max_phi_step, m);
-        let dphi = 2.0 * PI / m as f64;
-        let k = k_win as isize;
-        let smooth = (-k..=k)
-            .map(|d| {
-                let step = d as f64 * dphi;
-                settings.weights.smoothness * step * step
-            })
-            .collect();
         Ok(OnlineResolver {
             arm: arm.clone(),
             settings: settings.clone(),
@@ -203,7 +198,6 @@ impl OnlineResolver {
             branch: Branch::ALL[0],
             batch: PhiBatch::new(&candidates::phi_grid(m)),
             k_win,
-            smooth,
             rows: Vec::new(),
             problems: Vec::new(),
             singular: Vec::new(),
@@ -265,12 +259,22 @@ impl OnlineResolver {
             t: sample.t,
             source: Box::new(e.into()),
         };
+        let m = self.settings.grid;
         let problem = IkProblem::new(&self.arm, &sample.pose).map_err(wrap)?;
         let set = predict(&self.arm, &sample.pose).map_err(wrap)?;
         if index == 0 {
             self.branch = self.first_branch(sample, &problem, &set);
         }
         let mut row = self.evaluate(sample, index, &problem, &set);
+        if let Some(prev) = self.rows.last() {
+            let w = &self.settings.weights;
+            let scale = (self.n_ref - 1) as f64;
+            let speed = self.settings.qp.max_joint_speed;
+            let mut relax = BandRelax::new(w, self.k_win, scale, [f64::INFINITY; 7], m);
+            relax.set_speed_step(joint_step_limit_dt(sample.t - prev.sample.t, speed));
+            let from = (&prev.soa, prev.joints.as_slice());
+            relax.edges(from, (&row.soa, row.joints.as_slice()), &mut row.edges);
+        }
         self.omega_ref = self.omega_ref.max(RowStats::of(&row.cells, &row.omega).max);
         // The relative ω floor against the largest admissible ω seen so far.
         let floor = self.settings.min_manipulability_fraction * self.omega_ref;
@@ -282,7 +286,6 @@ impl OnlineResolver {
                 reason: format!("branch {}: every candidate is excluded", self.branch),
             });
         }
-        let m = self.settings.grid;
         let cells = &row.cells;
         circular_runs(m, |c| cells[c] == Cell::Admissible, &mut row.runs);
         self.rows.push(row);
@@ -333,6 +336,7 @@ impl OnlineResolver {
             omega: vec![0.0; m],
             joints: vec![[0.0; 7]; m],
             soa: BandRow::new(m, self.k_win),
+            edges: BandEdges::new(m, self.k_win),
             runs: Vec::new(),
             emitted: None,
             phi: 0.0,

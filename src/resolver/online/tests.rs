@@ -1,6 +1,8 @@
 //! Tests of the online method's window DP.
 
 use super::*;
+use crate::resolver::cost::{step_cost, Weights};
+use std::f64::consts::PI;
 use crate::trajectory::{PathKind, Trajectory, Waypoint};
 
 impl OnlineResolver {
@@ -13,6 +15,10 @@ impl OnlineResolver {
         let scale = (self.n_ref - 1) as f64;
         let per_sample = w.manipulability / self.omega_ref / self.n_ref as f64;
         let speed = self.settings.qp.max_joint_speed;
+        let dphi = 2.0 * PI / m as f64;
+        let smooth: Vec<f64> = (-k..=k)
+            .map(|d| w.smoothness * (d as f64 * dphi) * (d as f64 * dphi))
+            .collect();
         let mut v = vec![f64::INFINITY; m];
         self.seed_first_row(pinned, &mut v);
         for j in pinned + 1..self.rows.len() {
@@ -23,8 +29,8 @@ impl OnlineResolver {
                 if cur.cells[col] != Cell::Admissible {
                     continue;
                 }
-                let edges = window_dp::ScalarEdges {
-                    smooth: &self.smooth,
+                let edges = ScalarEdges {
+                    smooth: &smooth,
                     weights: w,
                     scale,
                     speed_step: limit,
@@ -105,5 +111,42 @@ fn window_dp_is_the_full_width_scalar_dp_to_the_bit() {
             checked += 1;
         }
         assert!(checked > 50, "{checked} windows checked");
+    }
+}
+
+/// The window DP's edges with the scalar `step_cost` (exact for any joint values): the
+/// smoothness term of each offset d = −K..=K, the weights, the cost scale N − 1, the
+/// step's joint-speed limit, K and M.
+struct ScalarEdges<'a> {
+    smooth: &'a [f64],
+    weights: &'a Weights,
+    scale: f64,
+    speed_step: [f64; 7],
+    k: isize,
+    m: usize,
+}
+
+impl ScalarEdges<'_> {
+    /// One cell: the least V + edge over the window into column `col` of `cur` from `prev`
+    /// (whose V is `v`), and its offset.
+    fn cell(&self, v: &[f64], prev: &Row, cur: &Row, col: usize) -> (f64, f64) {
+        let (k, m, scale, w) = (self.k, self.m, self.scale, self.weights);
+        let qk = &cur.joints[col];
+        let mut best = f64::INFINITY;
+        let mut best_d = 0.0;
+        for (off, &sm) in self.smooth.iter().enumerate() {
+            let d = off as isize - k;
+            let kp = (col as isize + d).rem_euclid(m as isize) as usize;
+            let vp = v[kp];
+            if !vp.is_finite() || !within_step(&prev.joints[kp], qk, &self.speed_step) {
+                continue;
+            }
+            let e = scale * (step_cost(w, &prev.joints[kp], qk) + sm);
+            if vp + e < best {
+                best = vp + e;
+                best_d = d as f64;
+            }
+        }
+        (best, best_d)
     }
 }

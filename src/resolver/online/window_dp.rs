@@ -2,10 +2,10 @@
 //! emitted sample, within the cone it reaches), its back pointers, the admissible
 //! intervals along its path, and the first window's rows relaxed as they arrive.
 
-use super::{OnlineResolver, Row};
+use super::OnlineResolver;
 use crate::joints::wrap_to_pi;
 use crate::resolver::candidates::Cell;
-use crate::resolver::cost::{step_cost, Weights};
+use crate::resolver::cost::step_cost;
 use crate::resolver::dp::{interval_of_run, joint_step_limit_dt, within_step, BandRelax};
 use crate::resolver::error::{ResolveError, Result};
 use std::f64::consts::PI;
@@ -154,7 +154,8 @@ impl OnlineResolver {
 
     /// Relax window rows `js` (indices after `pinned`) from `self.v` (the values of the row
     /// before the first of them, reachable within columns `band`; ∞ outside it), writing
-    /// back pointers into `self.back` and leaving the last row's values in `self.v`.
+    /// back pointers into `self.back` and leaving the last row's values in `self.v`. The
+    /// edges come from each row's table (`Row::edges`, computed once when it arrived).
     pub(super) fn relax_rows(
         &mut self,
         pinned: usize,
@@ -166,9 +167,8 @@ impl OnlineResolver {
         let w = &self.settings.weights;
         let scale = (self.n_ref - 1) as f64;
         let per_sample = w.manipulability / self.omega_ref / self.n_ref as f64;
-        let speed = self.settings.qp.max_joint_speed;
         let (mut lo, mut hi) = band;
-        let mut relax = BandRelax::new(w, self.k_win, scale, [f64::INFINITY; 7], m);
+        let relax = BandRelax::new(w, self.k_win, scale, [f64::INFINITY; 7], m);
         let mut best = vec![0.0; m];
         let mut best_d = vec![0.0; m];
         // V of the row being written is ∞ outside its band. The bands grow (each is the one
@@ -179,9 +179,6 @@ impl OnlineResolver {
         for j in js {
             let (before, after) = self.rows.split_at_mut(pinned + j);
             let (prev, cur) = (&mut before[pinned + j - 1], &after[0]);
-            // Each step's own duration (samples need not be evenly spaced in time).
-            let speed_step = joint_step_limit_dt(cur.sample.t - prev.sample.t, speed);
-            relax.set_speed_step(speed_step);
             let (nlo, nhi) = if hi - lo + 1 + 2 * k >= m as isize {
                 (0, m as isize - 1)
             } else {
@@ -197,31 +194,21 @@ impl OnlineResolver {
                 if n == 0 {
                     continue;
                 }
-                self.v_next[k0..k0 + n].fill(f64::INFINITY);
                 let (b, bd) = (&mut best[..n], &mut best_d[..n]);
-                if relax.relax(&mut prev.soa, &self.v, &cur.soa, k0, b, bd) {
-                    // A joint difference beyond the vectorised wrap's range: scalar cells.
-                    for (c, col) in (k0..k0 + n).enumerate() {
-                        let edges = ScalarEdges {
-                            smooth: &self.smooth,
-                            weights: w,
-                            scale,
-                            speed_step,
-                            k,
-                            m,
-                        };
-                        let (bc, dc) = edges.cell(&self.v, prev, cur, col);
-                        b[c] = bc;
-                        bd[c] = dc;
-                    }
-                }
-                for (c, col) in (k0..k0 + n).enumerate() {
-                    if cur.cells[col] == Cell::Admissible && b[c].is_finite() {
-                        let v = b[c] - per_sample * cur.omega[col];
-                        self.v_next[col] = v;
-                        back[col] = bd[c] as i8;
-                        reached |= v.is_finite();
-                    }
+                relax.relax_cached(&cur.edges, &mut prev.soa, &self.v, k0, b, bd);
+                // V = the least V + edge − ω's reward at an admissible cell reached, ∞
+                // elsewhere; its back pointer where it is written (straight-line code, no
+                // branch per cell).
+                let cells = &cur.cells[k0..k0 + n];
+                let omega = &cur.omega[k0..k0 + n];
+                let vn = &mut self.v_next[k0..k0 + n];
+                let bk = &mut back[k0..k0 + n];
+                for c in 0..n {
+                    let ok = (cells[c] == Cell::Admissible) & b[c].is_finite();
+                    let v = b[c] - per_sample * omega[c];
+                    vn[c] = if ok { v } else { f64::INFINITY };
+                    bk[c] = if ok { bd[c] as i8 } else { bk[c] };
+                    reached |= ok & v.is_finite();
                 }
             }
             #[cfg(test)]
@@ -267,43 +254,6 @@ impl OnlineResolver {
             .rev()
             .find(|r| r.emitted.is_some())
             .map_or(f64::NAN, |r| r.phi)
-    }
-}
-
-/// The window DP's edges with the scalar `step_cost` (exact for any joint values): the
-/// smoothness term of each offset d = −K..=K, the weights, the cost scale N − 1, the
-/// step's joint-speed limit, K and M.
-pub(super) struct ScalarEdges<'a> {
-    pub(super) smooth: &'a [f64],
-    pub(super) weights: &'a Weights,
-    pub(super) scale: f64,
-    pub(super) speed_step: [f64; 7],
-    pub(super) k: isize,
-    pub(super) m: usize,
-}
-
-impl ScalarEdges<'_> {
-    /// One cell: the least V + edge over the window into column `col` of `cur` from `prev`
-    /// (whose V is `v`), and its offset.
-    pub(super) fn cell(&self, v: &[f64], prev: &Row, cur: &Row, col: usize) -> (f64, f64) {
-        let (k, m, scale, w) = (self.k, self.m, self.scale, self.weights);
-        let qk = &cur.joints[col];
-        let mut best = f64::INFINITY;
-        let mut best_d = 0.0;
-        for (off, &sm) in self.smooth.iter().enumerate() {
-            let d = off as isize - k;
-            let kp = (col as isize + d).rem_euclid(m as isize) as usize;
-            let vp = v[kp];
-            if !vp.is_finite() || !within_step(&prev.joints[kp], qk, &self.speed_step) {
-                continue;
-            }
-            let e = scale * (step_cost(w, &prev.joints[kp], qk) + sm);
-            if vp + e < best {
-                best = vp + e;
-                best_d = d as f64;
-            }
-        }
-        (best, best_d)
     }
 }
 

@@ -91,32 +91,6 @@ impl<'a> BandRelax<'a> {
     pub(crate) fn set_speed_step(&mut self, speed_step: [f64; 7]) {
         self.model.speed_step = speed_step;
     }
-
-    /// Relax columns `k0..k0 + best.len()` (within 0..m) of row `cur` from row `prev`, whose
-    /// V is `v` (m columns, +∞ where not reachable; copied into `prev` over the band).
-    /// Returns true when a joint lies outside [−π, π] (where the kernel's wrap is not
-    /// exact): the caller must then relax those columns with the scalar `step_cost`.
-    pub(crate) fn relax(
-        &mut self,
-        prev: &mut BandRow,
-        v: &[f64],
-        cur: &BandRow,
-        k0: usize,
-        best: &mut [f64],
-        best_d: &mut [f64],
-    ) -> bool {
-        let k = self.model.k_win;
-        let t1 = k0 + best.len() + 2 * k + BLOCK;
-        prev.0.fill_v(self.m, v, k0, t1);
-        // Column k0 sits at position k0 + K of either row; K columns before it, at k0.
-        let span = Span {
-            prev: &prev.0,
-            cur: &cur.0,
-            pp0: k0,
-            cp0: k0 + k,
-        };
-        self.model.relax(span, best, best_d)
-    }
 }
 
 impl<'a> RowModel<'a> {
@@ -198,6 +172,10 @@ macro_rules! dispatch_terms {
         }
     };
 }
+
+// After `dispatch_terms`, which it uses.
+mod edges;
+pub(crate) use edges::BandEdges;
 
 impl RowModel<'_> {
     /// For `best.len()` consecutive columns of the current row, the first at position
