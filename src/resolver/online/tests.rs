@@ -2,8 +2,8 @@
 
 use super::*;
 use crate::resolver::cost::{step_cost, Weights};
-use std::f64::consts::PI;
 use crate::trajectory::{PathKind, Trajectory, Waypoint};
+use std::f64::consts::PI;
 
 impl OnlineResolver {
     /// V of the window's last row by a plain DP: every column of every row, the scalar

@@ -177,7 +177,12 @@ unsafe fn min_plus_simd<S: Simd>(s: S, c: &Cached, best: &mut [f64], best_d: &mu
             let d = s.splat(off as f64 - c.k_win as f64);
             // SAFETY: col + LANES ≤ k0 + ⌈len / BLOCK⌉·BLOCK ≤ stride, and off ≤ 2K: within
             // the table (the caller's contract); likewise col + off + LANES within V.
-            let (e, vp) = unsafe { (s.load(ep.add(off * c.stride + col)), s.load(pv.add(col + off))) };
+            let (e, vp) = unsafe {
+                (
+                    s.load(ep.add(off * c.stride + col)),
+                    s.load(pv.add(col + off)),
+                )
+            };
             let cand = s.add(vp, e);
             let ok = s.and(s.lt(s.abs(vp), inf), s.lt(cand, bb));
             bb = s.select(ok, bb, cand);
@@ -221,7 +226,14 @@ unsafe fn min_plus_avx512(c: &Cached, best: &mut [f64], best_d: &mut [f64]) {
 /// Every edge of a step into `out` with the kernel for `isa` (the portable one where the
 /// CPU lacks it); the buffers must have been checked by the caller (M + 2K + BLOCK
 /// positions per row, a table of (2K + 1)·stride values, stride ≥ m + BLOCK).
-fn edges_on(isa: Isa, model: &RowModel, prev: &RowSoa, cur: &RowSoa, m: usize, out: &mut BandEdges) {
+fn edges_on(
+    isa: Isa,
+    model: &RowModel,
+    prev: &RowSoa,
+    cur: &RowSoa,
+    m: usize,
+    out: &mut BandEdges,
+) {
     let terms = Terms::of(model.weights, &model.speed_step);
     match isa {
         #[cfg(target_arch = "x86_64")]
