@@ -51,7 +51,7 @@
   const sign = (g) => (g > 0 ? "+1" : "−1");
   status.textContent = N + " samples, t = " + fmt(S[0].t, 2) + " … " + fmt(S[N - 1].t, 2) +
     " s, branch (" + scene.branch.map(sign).join(", ") + "), d1..d4 = " +
-    scene.geometry.join(", ") + " mm" +
+    scene.geometry.map((x) => +x.toFixed(3)).join(", ") + " mm" +
     (frames ? (frames.true_chain ? "; the calibrated robot's true chain" : "; base and tool frames") +
       " in the world" : "") +
     (col ? "; " + col.obstacles.length + " obstacles, min_clearance " + col.min_clearance + " mm" : "");
