@@ -34,6 +34,7 @@ mod time_optimal;
 mod trajectory;
 mod uneven;
 mod urdf;
+mod urdf_collision;
 mod urdf_import;
 mod velocity;
 mod view;
