@@ -196,7 +196,7 @@ pub fn build(
 /// >>> redres.Config(path=poses, trvel=1)
 /// Traceback (most recent call last):
 /// ...
-/// redres.RedresError: config trvel: unknown setting: not a table (robot, trajectory, candidates, weights, resolver, velocity, online, constraints, dp, qp, output, obstacles, collision) nor a key of one
+/// redres.RedresError: config trvel: unknown setting: not a table (robot, trajectory, candidates, weights, resolver, velocity, online, coarse_to_fine, constraints, dp, qp, output, obstacles, collision) nor a key of one
 #[pyclass(name = "Config", module = "redres", frozen)]
 pub struct PyConfig {
     pub plan: Plan,

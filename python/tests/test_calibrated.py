@@ -171,8 +171,14 @@ def test_recover_ik_round_trip_exact_on_the_chain(cal, true_fk, qs):
         assert np.abs(q2 - q).max() <= 1e-7, (q, q2)
         T3, phi3, br3 = cal.recover(q2)
         assert br3 == br and abs(phi3 - phi) <= 1e-10
-        # The nominal closed form at the same (T, phi, branch) is not on the chain.
-        qn = nominal.ik(T, phi, br, seed=q)
+        # The nominal closed form at the same (T, phi, branch) is not on the chain: either
+        # it has no solution there (phi outside the nominal arm's feasible set of this
+        # pose, which the true chain may exceed) or its joints miss the pose on the chain.
+        try:
+            qn = nominal.ik(T, phi, br, seed=q)
+        except redres.RedresError as e:
+            assert "outside the feasible set" in str(e) or "unreachable" in str(e), str(e)
+            continue
         assert pos_err(true_fk(qn), T) > 1e-6
     assert worst <= 1e-9, worst
     assert n >= 50, n
