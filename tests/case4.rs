@@ -4,28 +4,13 @@
 //! them (negative clearance), the collision-aware plan keeps `min_clearance` at every
 //! sample, and its mean ω is at least 95 % of the obstacle-free plan's (issue 22's target).
 
-use crate::collision_geometry::{point_seg, seg_seg};
+use crate::collision_geometry::own_clearance;
 use nalgebra::Vector3;
 use redres::collision::{Link, Shape, Skeleton};
 use redres::{config, plan, Joints};
 use std::path::Path;
 
 type V = Vector3<f64>;
-
-/// The test's own least clearance (mm) of a skeleton: every link capsule (radius `r[k]`)
-/// against every ball (`c`, `rs`), and every pair of non-adjacent links.
-fn own_clearance(p: &[V; 6], r: &[f64; 5], balls: &[(V, f64)]) -> f64 {
-    let mut d = f64::INFINITY;
-    for i in 0..5 {
-        for &(c, rs) in balls {
-            d = d.min(point_seg(c, p[i], p[i + 1]) - r[i] - rs);
-        }
-        for j in i + 2..5 {
-            d = d.min(seg_seg(p[i], p[i + 1], p[j], p[j + 1]) - r[i] - r[j]);
-        }
-    }
-    d
-}
 
 #[test]
 fn the_free_plan_collides_and_the_collision_aware_plan_keeps_min_clearance_at_95_percent_omega() {

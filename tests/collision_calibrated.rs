@@ -7,7 +7,7 @@
 //! perpendicular to axis 2, W the foot on axis 7 of the common perpendicular of axes 6 and
 //! 7, the TCP of the chain's FK, O the foot of the world origin on axis 1.
 
-use crate::collision_geometry::{point_seg, seg_seg};
+use crate::collision_geometry::own_clearance;
 use nalgebra::Vector3;
 use rand::Rng;
 use redres::chain::Chain;
@@ -40,19 +40,6 @@ fn own_points(chain: &Chain, q: &[f64; 7]) -> [V; 6] {
     let e = cross_plane(f.origins[3], f.axes[3], s, n);
     let w = foot(f.origins[6], f.axes[6], f.origins[5], f.axes[5]);
     [o, s, a, e, w, *chain.fk(q).position()]
-}
-
-fn own_clearance(p: &[V; 6], r: &[f64; 5], balls: &[(V, f64)]) -> f64 {
-    let mut d = f64::INFINITY;
-    for i in 0..5 {
-        for &(c, rs) in balls {
-            d = d.min(point_seg(c, p[i], p[i + 1]) - r[i] - rs);
-        }
-        for j in i + 2..5 {
-            d = d.min(seg_seg(p[i], p[i + 1], p[j], p[j + 1]) - r[i] - r[j]);
-        }
-    }
-    d
 }
 
 /// Case 4 on a shorter path and a coarser grid (the true chain's IK at every candidate

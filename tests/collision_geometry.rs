@@ -1,5 +1,6 @@
 //! The test side's own distance code (not parry's): segment–segment and point–segment
-//! distances, shared by tests/collision.rs and tests/collision_plan.rs.
+//! distances, shared by tests/collision.rs, tests/collision_plan.rs, tests/case4.rs and
+//! tests/collision_calibrated.rs.
 
 use nalgebra::Vector3;
 
@@ -57,4 +58,19 @@ pub fn point_seg(p: V, a: V, b: V) -> f64 {
         0.0
     };
     (p - (a + ab * t)).norm()
+}
+
+/// The test's own least clearance (mm) of a skeleton: every link capsule (radius `r[k]`)
+/// against every ball (`c`, `rs`), and every pair of non-adjacent links.
+pub fn own_clearance(p: &[V; 6], r: &[f64; 5], balls: &[(V, f64)]) -> f64 {
+    let mut d = f64::INFINITY;
+    for i in 0..5 {
+        for &(c, rs) in balls {
+            d = d.min(point_seg(c, p[i], p[i + 1]) - r[i] - rs);
+        }
+        for j in i + 2..5 {
+            d = d.min(seg_seg(p[i], p[i + 1], p[j], p[j + 1]) - r[i] - r[j]);
+        }
+    }
+    d
 }
