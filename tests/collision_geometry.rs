@@ -1,6 +1,9 @@
 //! The test side's own distance code (not parry's): segment–segment and point–segment
 //! distances, shared by tests/collision.rs, tests/collision_plan.rs, tests/case4.rs and
 //! tests/collision_calibrated.rs.
+//!
+//! Each test binary that includes this file uses only some of its functions.
+#![allow(dead_code)]
 
 use nalgebra::Vector3;
 
