@@ -50,6 +50,7 @@ fn main() {
                 horizon: h.parse().unwrap_or_else(|_| {
                     panic!("REDRES_BENCH_HORIZON = {h:?}: not a whole number of samples")
                 }),
+                auto: None,
             };
             if let Err(e) = online.validate() {
                 panic!("REDRES_BENCH_HORIZON = {h}: {e}");

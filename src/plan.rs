@@ -258,7 +258,11 @@ pub fn summary_json(plan: &Plan, res: &Resolution) -> serde_json::Value {
         }
         MethodReport::Online(o) => {
             v["status"] = json!("streamed");
-            v["online"] = json!({ "horizon": plan.settings.online.horizon, "report": o });
+            // The horizon run: the configured one, or the one `horizon = "auto"` chose.
+            let horizon = o
+                .auto
+                .map_or(plan.settings.online.horizon, |a| a.chosen.horizon);
+            v["online"] = json!({ "horizon": horizon, "report": o });
         }
     }
     v

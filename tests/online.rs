@@ -4,6 +4,7 @@
 
 use redres::config::{self, RawConfig};
 use redres::fk::fk;
+use redres::resolver::online::auto::{self, AutoHorizon};
 use redres::resolver::online::{OnlineResolver, OnlineSettings};
 use redres::resolver::{self, HoldTheta2, Method, ResolvedSample};
 use redres::{wrap_to_pi, Joints};
@@ -22,7 +23,10 @@ fn case3(
         .modified(|b| {
             b.grid = grid;
             b.method = Method::Online;
-            b.online = OnlineSettings { horizon };
+            b.online = OnlineSettings {
+                horizon,
+                auto: None,
+            };
         })
         .unwrap();
     let s = p.trajectory.sample(samples).unwrap();
@@ -152,14 +156,22 @@ fn bad_horizons_and_unsupported_settings_are_refused() {
     for h in [0, 1, 100_001] {
         let e = p
             .settings
-            .modified(|b| b.online = OnlineSettings { horizon: h })
+            .modified(|b| {
+                b.online = OnlineSettings {
+                    horizon: h,
+                    auto: None,
+                }
+            })
             .unwrap_err()
             .to_string();
         assert!(e.contains("OnlineSettings::horizon"), "{e}");
         let e = OnlineResolver::new(
             &p.robot.model_arm(),
             &p.settings,
-            OnlineSettings { horizon: h },
+            OnlineSettings {
+                horizon: h,
+                auto: None,
+            },
             50,
         )
         .err()
@@ -170,7 +182,10 @@ fn bad_horizons_and_unsupported_settings_are_refused() {
     let e = OnlineResolver::new(
         &p.robot.model_arm(),
         &p.settings,
-        OnlineSettings { horizon: 5 },
+        OnlineSettings {
+            horizon: 5,
+            auto: None,
+        },
         1,
     )
     .err()
@@ -191,7 +206,10 @@ fn bad_horizons_and_unsupported_settings_are_refused() {
     let mut r = OnlineResolver::new(
         &p.robot.model_arm(),
         &p.settings,
-        OnlineSettings { horizon: 5 },
+        OnlineSettings {
+            horizon: 5,
+            auto: None,
+        },
         10,
     )
     .unwrap();
@@ -225,4 +243,132 @@ fn online_config_keys() {
     assert!(e.contains("horizon"), "{e}");
     let e = with("lookahead = 3").unwrap_err().to_string();
     assert!(e.contains("lookahead"), "{e}");
+}
+
+#[test]
+fn auto_horizon_config_keys_are_checked() {
+    let base =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml"))
+            .unwrap();
+    let with = |extra: &str| {
+        RawConfig::parse(&format!(
+            "{}\n[online]\n{extra}\n",
+            base.replace("method = \"position\"", "method = \"online\"")
+        ))
+        .and_then(RawConfig::validate)
+    };
+    let p = with("horizon = \"auto\"").unwrap();
+    assert_eq!(p.settings.online.auto, Some(AutoHorizon::default()));
+    let p = with("horizon = \"auto\"\nauto_probe = 0.5\nauto_travel = 0.1\nauto_omega = 0.02\nauto_max_horizon = 60").unwrap();
+    let a = p.settings.online.auto.unwrap();
+    assert_eq!(
+        (a.probe, a.travel, a.omega, a.max_horizon),
+        (0.5, 0.1, 0.02, 60)
+    );
+    // Each error names its key.
+    for (bad, key) in [
+        ("horizon = \"fast\"", "online.horizon"),
+        ("horizon = 2.5", "online.horizon"),
+        ("horizon = -3", "online.horizon"),
+        ("horizon = 40\nauto_travel = 0.1", "online.auto_travel"),
+        ("auto_probe = 0.5", "online.auto_probe"),
+        ("horizon = \"auto\"\nauto_probe = 0.0", "online.auto_probe"),
+        ("horizon = \"auto\"\nauto_probe = 1.5", "online.auto_probe"),
+        (
+            "horizon = \"auto\"\nauto_travel = -0.1",
+            "online.auto_travel",
+        ),
+        ("horizon = \"auto\"\nauto_omega = nan", "online.auto_omega"),
+        (
+            "horizon = \"auto\"\nauto_max_horizon = 5",
+            "online.auto_max_horizon",
+        ),
+        (
+            "horizon = \"auto\"\nauto_max_horizon = 100001",
+            "online.auto_max_horizon",
+        ),
+    ] {
+        let e = with(bad).unwrap_err().to_string();
+        assert!(e.contains(key), "{bad}: {e}");
+    }
+    // A stream cannot probe its own future: refused, not silently a fixed horizon.
+    let s = with("horizon = \"auto\"").unwrap().settings;
+    let e = OnlineResolver::new(&redres::Arm::paper(), &s, s.online, 100)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("OnlineSettings::auto"), "{e}");
+}
+
+/// `auto` takes the smallest horizon tried whose probe meets both tolerances (each smaller
+/// one measured fails one), and the plan is then the plan at that fixed horizon, to the bit.
+#[test]
+fn auto_horizon_is_the_smallest_meeting_the_tolerances() {
+    let (p, s) = case3(240, 360, 10);
+    let arm = p.robot.model_arm();
+    let all = AutoHorizon {
+        probe: 1.0,
+        travel: 0.0,
+        omega: 0.0,
+        max_horizon: 120,
+    };
+    let hs = auto::horizons(&all, s.len());
+    assert_eq!(hs, (1..=12).map(|i| 10 * i).collect::<Vec<_>>());
+    let measured = auto::probe(&arm, &s, &p.settings, &all, &hs, false).unwrap();
+    eprintln!("{measured:?}");
+    // A travel tolerance between the measurements: the first horizon at or below it.
+    let mut excess: Vec<f64> = measured.iter().map(|r| r.travel_excess).collect();
+    excess.sort_by(f64::total_cmp);
+    let tol = 0.5 * (excess[excess.len() / 2] + excess[excess.len() / 2 + 1]);
+    let auto = AutoHorizon {
+        travel: tol,
+        omega: 1.0,
+        ..all
+    };
+    let want = measured.iter().find(|r| r.meets(&auto)).unwrap();
+    let c = auto::choose(&arm, &s, &p.settings, &auto).unwrap();
+    assert!(c.met);
+    assert_eq!(c.chosen, *want);
+    assert_eq!(c.probe, s.len());
+    assert!(measured
+        .iter()
+        .take_while(|r| r.horizon < c.chosen.horizon)
+        .all(|r| r.travel_excess > tol));
+    assert_eq!(
+        c.tried,
+        hs.iter().position(|&h| h == c.chosen.horizon).unwrap() + 1
+    );
+    // No horizon meets an impossible tolerance: the largest tried is taken, and said so.
+    let none = AutoHorizon {
+        travel: -1.0,
+        ..all
+    };
+    let c_none = auto::choose(
+        &arm,
+        &s,
+        &p.settings,
+        &AutoHorizon {
+            travel: 0.0,
+            omega: 0.0,
+            ..none
+        },
+    )
+    .unwrap();
+    if !c_none.met {
+        assert_eq!(c_none.chosen.horizon, 120);
+    }
+    assert!(none.validate().is_err());
+    // The whole plan with `auto` is the plan at the chosen horizon.
+    let with_auto = p.settings.modified(|b| b.online.auto = Some(auto)).unwrap();
+    let fixed = p
+        .settings
+        .modified(|b| b.online.horizon = c.chosen.horizon)
+        .unwrap();
+    let a = resolver::resolve_model(&arm, &s, &with_auto, &|| {}).unwrap();
+    let f = resolver::resolve_model(&arm, &s, &fixed, &|| {}).unwrap();
+    assert_eq!(a.online().unwrap().auto, Some(c));
+    assert_eq!(f.online().unwrap().auto, None);
+    for (x, y) in a.samples.iter().zip(&f.samples) {
+        assert_eq!(x.joints.map(f64::to_bits), y.joints.map(f64::to_bits));
+    }
 }

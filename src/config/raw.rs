@@ -146,8 +146,16 @@ pub struct RawVelocity {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawOnline {
-    /// H, samples of lookahead.
-    pub horizon: Option<usize>,
+    /// H, samples of lookahead, or `"auto"`.
+    pub horizon: Option<toml::Value>,
+    /// `horizon = "auto"`: the part of the path (its start) the horizon is chosen on.
+    pub auto_probe: Option<f64>,
+    /// `horizon = "auto"`: the largest joint-travel excess on the probe (fraction).
+    pub auto_travel: Option<f64>,
+    /// `horizon = "auto"`: the largest mean-ω deviation on the probe (fraction).
+    pub auto_omega: Option<f64>,
+    /// `horizon = "auto"`: the largest horizon tried.
+    pub auto_max_horizon: Option<usize>,
 }
 
 /// `[coarse_to_fine]`: settings of the coarse-to-fine method.

@@ -6,6 +6,7 @@ use super::time_optimal::TimeOptimalKeys;
 use super::trajectory::{resolve_file, trajectory};
 use super::{cfg, keys, robot};
 use crate::error::{Error, Result};
+use crate::resolver::online::auto::AutoHorizon;
 use crate::resolver::{
     BranchChoice, CoarseSettings, OnlineSettings, QpSettings, ResolverSettings,
     ResolverSettingsBuilder, VelocitySettings, Weights,
@@ -253,12 +254,7 @@ impl RawConfig {
         Ok(ResolverSettingsBuilder {
             method: self.resolver.method.unwrap_or_default(),
             velocity,
-            online: OnlineSettings {
-                horizon: self
-                    .online
-                    .horizon
-                    .unwrap_or(OnlineSettings::default().horizon),
-            },
+            online: online_settings(&self.online)?,
             coarse_to_fine: CoarseSettings {
                 knots: self.coarse_to_fine.knots.unwrap_or(d.coarse_to_fine.knots),
                 max_refinements: self
@@ -314,6 +310,56 @@ pub const DEFAULT_WEIGHTS: Weights = Weights {
 /// `trajectory.samples` when neither `samples` nor `time_step` is given (and the path is
 /// not a CSV, which is then sampled at its rows): 1000 steps.
 pub const DEFAULT_SAMPLES: usize = 1001;
+
+/// `[online]`: `horizon` an integer (its range checked with the resolver's settings) or
+/// `"auto"`, with the `auto_*` keys, which need it.
+fn online_settings(o: &super::raw::RawOnline) -> Result<OnlineSettings> {
+    let d = OnlineSettings::default();
+    let auto_key = [
+        o.auto_probe.map(|_| "auto_probe"),
+        o.auto_travel.map(|_| "auto_travel"),
+        o.auto_omega.map(|_| "auto_omega"),
+        o.auto_max_horizon.map(|_| "auto_max_horizon"),
+    ]
+    .into_iter()
+    .flatten()
+    .next();
+    let horizon = match &o.horizon {
+        Some(toml::Value::String(s)) if s == "auto" => None,
+        None => Some(d.horizon),
+        Some(toml::Value::Integer(h)) => Some(usize::try_from(*h).map_err(|_| {
+            cfg(
+                "online.horizon",
+                format!("{h}: must be an integer ≥ 2 or \"auto\""),
+            )
+        })?),
+        Some(v) => {
+            return Err(cfg(
+                "online.horizon",
+                format!("{v}: must be an integer ≥ 2 or \"auto\""),
+            ))
+        }
+    };
+    match (horizon, auto_key) {
+        (Some(_), Some(k)) => Err(cfg(format!("online.{k}"), "only with horizon = \"auto\"")),
+        (Some(horizon), None) => Ok(OnlineSettings {
+            horizon,
+            auto: None,
+        }),
+        (None, _) => {
+            let a = AutoHorizon::default();
+            Ok(OnlineSettings {
+                horizon: d.horizon,
+                auto: Some(AutoHorizon {
+                    probe: o.auto_probe.unwrap_or(a.probe),
+                    travel: o.auto_travel.unwrap_or(a.travel),
+                    omega: o.auto_omega.unwrap_or(a.omega),
+                    max_horizon: o.auto_max_horizon.unwrap_or(a.max_horizon),
+                }),
+            })
+        }
+    }
+}
 
 /// `candidates.branch` by default: the library's (GK1, GK2, GK3) = (1, 1, 1).
 fn d_branch() -> BranchChoice {

@@ -38,6 +38,14 @@ pub enum SettingField {
     StartPhi,
     /// `OnlineSettings::horizon`.
     Horizon,
+    /// `AutoHorizon::probe` (`horizon = "auto"`).
+    AutoProbe,
+    /// `AutoHorizon::travel`.
+    AutoTravel,
+    /// `AutoHorizon::omega`.
+    AutoOmega,
+    /// `AutoHorizon::max_horizon`.
+    AutoMaxHorizon,
     /// `CoarseSettings::knots`.
     CoarseKnots,
     /// `CoarseSettings::max_refinements`.
@@ -84,6 +92,10 @@ impl SettingField {
             SettingField::NullSpaceGain => "VelocitySettings::null_space_gain",
             SettingField::StartPhi => "VelocitySettings::start_phi",
             SettingField::Horizon => "OnlineSettings::horizon",
+            SettingField::AutoProbe => "AutoHorizon::probe",
+            SettingField::AutoTravel => "AutoHorizon::travel",
+            SettingField::AutoOmega => "AutoHorizon::omega",
+            SettingField::AutoMaxHorizon => "AutoHorizon::max_horizon",
             SettingField::CoarseKnots => "CoarseSettings::knots",
             SettingField::CoarseMaxRefinements => "CoarseSettings::max_refinements",
             SettingField::OnlineReferenceSamples => "OnlineResolver::n_ref",

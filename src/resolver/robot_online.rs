@@ -26,7 +26,7 @@ use std::collections::VecDeque;
 /// use redres::Pose;
 /// let robot = Robot::paper().with_tool(Pose::from_xyz_rpy([0.0, 0.0, 4.0, 0.0, 0.0, 0.0]).unwrap());
 /// let mut b = ResolverSettings::builder().grid(360).method(Method::Online);
-/// b.online = OnlineSettings { horizon: 5 };
+/// b.online = OnlineSettings { horizon: 5, auto: None };
 /// let settings = b.build().unwrap();
 /// let mut r = RobotOnlineResolver::new(&robot, &settings, 20).unwrap();
 /// let mut out = Vec::new();

@@ -20,7 +20,7 @@ mod forward;
 mod kernel;
 
 use kernel::RowModel;
-pub(crate) use kernel::{BandEdges, BandRelax, BandRow};
+pub(crate) use kernel::{BandCells, BandEdges, BandRelax, BandRow, BandV};
 
 use super::candidates::{evaluate_cell, CandidateGrid, Cell};
 use super::cost::{self, Weights};

@@ -38,7 +38,7 @@
 //!     .sample(40)
 //!     .unwrap();
 //! let settings = ResolverSettings::builder().grid(360).build().unwrap();
-//! let online = OnlineSettings { horizon: 10 };
+//! let online = OnlineSettings { horizon: 10, auto: None };
 //! let mut r = OnlineResolver::new(&Arm::paper(), &settings, online, samples.len()).unwrap();
 //! let mut out = Vec::new();
 //! for s in &samples {
@@ -49,12 +49,14 @@
 //! assert!(out.iter().all(|s| s.pos_err < 1e-9));
 //! ```
 
+pub mod auto;
 mod window_dp;
 
 use super::candidates::{self, evaluate_row, exclude_below, Cell, PathRows, RowOut, RowStats};
 use super::context::Context;
 use super::dp::{
-    circular_runs, joint_step_limit_dt, window, within_step, BandEdges, BandRelax, BandRow,
+    circular_runs, joint_step_limit_dt, window, within_step, BandCells, BandEdges, BandRelax,
+    BandRow, BandV,
 };
 use super::qp::{refine_rows, WindowProblem};
 use super::verify::resolved_sample;
@@ -68,16 +70,26 @@ use crate::trajectory::{Sample, TrajectoryError};
 use serde::Serialize;
 
 /// Settings of the online method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct OnlineSettings {
     /// H: samples of lookahead (≥ 2); the joints of a pose are emitted H − 1 poses later.
+    /// Unused with [`Self::auto`].
     pub horizon: usize,
+    /// `Some`: the horizon is chosen on the first samples of the path ([`auto`]; config
+    /// `[online] horizon = "auto"`). Only where the whole path is given
+    /// ([`super::resolve_model`], `redres plan`); a stream ([`OnlineResolver`]) needs a
+    /// horizon: choose it with [`auto::choose`] on the stream's first samples.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub auto: Option<auto::AutoHorizon>,
 }
 
 impl Default for OnlineSettings {
-    /// H = 50.
+    /// H = 50, no `auto`.
     fn default() -> Self {
-        OnlineSettings { horizon: 50 }
+        OnlineSettings {
+            horizon: 50,
+            auto: None,
+        }
     }
 }
 
@@ -85,7 +97,8 @@ impl Default for OnlineSettings {
 pub const MAX_HORIZON: usize = 100_000;
 
 impl OnlineSettings {
-    /// Check: 2 ≤ horizon ≤ [`MAX_HORIZON`]. Errors name the field
+    /// Check: 2 ≤ horizon ≤ [`MAX_HORIZON`], and `auto`'s settings
+    /// ([`auto::AutoHorizon::validate`]). Errors name the field
     /// (`OnlineSettings::horizon`).
     pub fn validate(&self) -> Result<()> {
         if self.horizon < 2 || self.horizon > MAX_HORIZON {
@@ -95,7 +108,10 @@ impl OnlineSettings {
                 format!("must be in 2..={MAX_HORIZON} samples"),
             ));
         }
-        Ok(())
+        match &self.auto {
+            Some(a) => a.validate(),
+            None => Ok(()),
+        }
     }
 }
 
@@ -112,6 +128,8 @@ struct Row {
     /// The window DP's edges from the sample before into this one (unused in the first
     /// row), computed when the row arrives: a row is part of H windows.
     edges: BandEdges,
+    /// Admissibility and ω in the window DP's layout (set once the ω floor is applied).
+    band_cells: BandCells,
     /// The admissible run around each column ([`circular_runs`]): the sample's interval
     /// wherever the window's DP path passes.
     runs: Vec<(u32, u32)>,
@@ -130,6 +148,10 @@ pub struct OnlineReport {
     pub cold_starts: usize,
     /// Samples at which the DP's path left the previous window's intervals.
     pub dp_switches: usize,
+    /// The horizon chosen by [`OnlineSettings::auto`] and what its probe measured (only
+    /// then).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub auto: Option<auto::AutoChoice>,
 }
 
 /// The streaming resolver (see the module docs).
@@ -153,8 +175,8 @@ pub struct OnlineResolver {
     spare: Vec<Row>,
     report: OnlineReport,
     /// DP scratch: V of the previous and current row, back pointers.
-    v: Vec<f64>,
-    v_next: Vec<f64>,
+    v: BandV,
+    v_next: BandV,
     back: Vec<i8>,
     /// Rows of the first window whose forward pass is done (see `fill`).
     filled: usize,
@@ -167,7 +189,7 @@ impl OnlineResolver {
     /// expected length: it sets the balance of the terms like the offline N).
     /// `settings.branch = Auto` takes the branch with the largest admissible ω at the first
     /// pose. Errors: bad horizon or `n_ref` < 2 ([`ResolveError::InvalidSetting`]), θ2 held
-    /// exactly ([`ResolveError::Unsupported`]).
+    /// exactly or `online.auto` set ([`ResolveError::Unsupported`]).
     pub fn new(
         arm: &Arm,
         settings: &ResolverSettings,
@@ -175,6 +197,12 @@ impl OnlineResolver {
         n_ref: usize,
     ) -> Result<Self> {
         online.validate()?;
+        if online.auto.is_some() {
+            return Err(ResolveError::Unsupported {
+                what: "OnlineSettings::auto (horizon = \"auto\") with a stream",
+                reason: "the horizon is chosen on the path's first samples: choose it with resolver::online::auto::choose on the stream's first samples and set OnlineSettings::horizon",
+            });
+        }
         if n_ref < 2 {
             return Err(ResolveError::setting(
                 SettingField::OnlineReferenceSamples,
@@ -206,8 +234,8 @@ impl OnlineResolver {
             received: 0,
             spare: Vec::new(),
             report: OnlineReport::default(),
-            v: vec![f64::INFINITY; m],
-            v_next: vec![f64::INFINITY; m],
+            v: BandV::new(m, k_win),
+            v_next: BandV::new(m, k_win),
             back: Vec::new(),
             filled: 0,
         })
@@ -288,6 +316,8 @@ impl OnlineResolver {
         }
         let cells = &row.cells;
         circular_runs(m, |c| cells[c] == Cell::Admissible, &mut row.runs);
+        row.band_cells
+            .load(|c| cells[c] == Cell::Admissible, &row.omega);
         self.rows.push(row);
         self.problems.push(problem);
         self.singular.push(set);
@@ -337,6 +367,7 @@ impl OnlineResolver {
             joints: vec![[0.0; 7]; m],
             soa: BandRow::new(m, self.k_win),
             edges: BandEdges::new(m, self.k_win),
+            band_cells: BandCells::new(m),
             runs: Vec::new(),
             emitted: None,
             phi: 0.0,
@@ -525,7 +556,19 @@ pub(crate) fn run(
     settings: &ResolverSettings,
     progress: &(dyn Fn() + Sync),
 ) -> Result<(Vec<ResolvedSample>, Vec<f64>, Branch, OnlineReport)> {
-    let mut r = OnlineResolver::new(arm, settings, settings.online, samples.len())?;
+    let (online, choice) = match &settings.online.auto {
+        Some(a) => {
+            let c = auto::choose(arm, samples, settings, a)?;
+            let online = OnlineSettings {
+                horizon: c.chosen.horizon,
+                auto: None,
+            };
+            (online, Some(c))
+        }
+        None => (settings.online, None),
+    };
+    let mut r = OnlineResolver::new(arm, settings, online, samples.len())?;
+    r.report.auto = choice;
     let mut out = Vec::with_capacity(samples.len());
     let mut phi = Vec::with_capacity(samples.len());
     for s in samples {

@@ -94,7 +94,10 @@ fn window_dp_is_the_full_width_scalar_dp_to_the_bit() {
         ),
     ];
     for (settings, horizon) in cases {
-        let online = OnlineSettings { horizon };
+        let online = OnlineSettings {
+            horizon,
+            auto: None,
+        };
         let mut r = OnlineResolver::new(&Arm::paper(), &settings, online, samples.len()).unwrap();
         let mut checked = 0;
         for s in &samples {
@@ -105,7 +108,7 @@ fn window_dp_is_the_full_width_scalar_dp_to_the_bit() {
             }
             r.dp(pinned).unwrap();
             let want = r.reference_last_v(pinned);
-            for (col, (a, b)) in r.v.iter().zip(&want).enumerate() {
+            for (col, (a, b)) in r.v.columns().iter().zip(&want).enumerate() {
                 assert_eq!(a.to_bits(), b.to_bits(), "column {col}: {a} vs {b}");
             }
             checked += 1;

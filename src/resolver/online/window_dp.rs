@@ -23,9 +23,9 @@ impl OnlineResolver {
             self.back.clear();
             self.back.resize(waiting * m, 0);
             let k = self.k_win as isize;
-            let mut v = std::mem::take(&mut self.v);
+            let mut v = vec![f64::INFINITY; m];
             let c = self.seed_first_row(pinned, &mut v);
-            self.v = v;
+            self.v.load(&v);
             self.relax_rows(pinned, 1..waiting, (c - k, c + k))?;
         } else {
             // Nothing emitted yet: the forward pass over the first window, relaxed row by
@@ -34,7 +34,7 @@ impl OnlineResolver {
         }
         let phis = self.batch.phis();
         let first = &self.rows[pinned];
-        if self.v.iter().all(|v| !v.is_finite()) {
+        if self.v.columns().iter().all(|v| !v.is_finite()) {
             return Err(ResolveError::NoAdmissiblePhi {
                 index: first.index,
                 t: first.sample.t,
@@ -54,7 +54,7 @@ impl OnlineResolver {
         let per_sample = self.settings.weights.manipulability / self.omega_ref / self.n_ref as f64;
         let tail = self.terminal_count() * per_sample;
         let end_value = |col: usize| {
-            let v = self.v[col];
+            let v = self.v.get(col);
             if v.is_finite() {
                 v - tail * last.omega[col]
             } else {
@@ -106,12 +106,13 @@ impl OnlineResolver {
             let per_sample =
                 self.settings.weights.manipulability / self.omega_ref / self.n_ref as f64;
             let first = &self.rows[0];
-            self.v.fill(f64::INFINITY);
+            let mut v = vec![f64::INFINITY; m];
             for col in 0..m {
                 if first.cells[col] == Cell::Admissible {
-                    self.v[col] = -per_sample * first.omega[col];
+                    v[col] = -per_sample * first.omega[col];
                 }
             }
+            self.v.load(&v);
             self.back.clear();
         }
         self.back.resize(rows * m, 0);
@@ -169,21 +170,35 @@ impl OnlineResolver {
         let per_sample = w.manipulability / self.omega_ref / self.n_ref as f64;
         let (mut lo, mut hi) = band;
         let relax = BandRelax::new(w, self.k_win, scale, [f64::INFINITY; 7], m);
-        let mut best = vec![0.0; m];
         let mut best_d = vec![0.0; m];
-        // V of the row being written is ∞ outside its band. The bands grow (each is the one
-        // before widened by K each way), so it is enough to reset the band itself before
-        // writing: what the buffer held, two rows back, lies inside it. Only the first row
-        // finds a buffer of unknown contents.
-        self.v_next.fill(f64::INFINITY);
+        let full = |(a, b): (isize, isize)| b - a + 1 >= m as isize;
+        // No V of the window is −∞ (which the kernel's unchecked pass requires): each is a
+        // sum of edges ≥ 0 (weights ≥ 0) less at most one ω reward per row, each at most
+        // per_sample·ω_ref (an admissible ω is at most ω_ref), so V is bounded below by
+        // −(rows + 1)·per_sample·ω_ref whenever that is finite (with room for rounding).
+        let bound = 2.0 * (self.rows.len() as f64 + 2.0) * per_sample.abs() * self.omega_ref;
+        let no_neg_inf = bound.is_finite();
+        // V of the row being written is ∞ outside its band. Each band is the columns the
+        // row before reached (the first to the last of its V that are not +∞) widened by K
+        // each way: what the DP can reach, so the same values as relaxing the whole cone
+        // (the cone's edges hold the cells only a path at the largest φ step reaches, often
+        // none). The buffer written holds the row two back, whose values not +∞ lie in its
+        // own reached range: that range is reset where the new band does not cover it.
+        // Only the first row finds a buffer of unknown contents.
+        self.v_next.clear();
+        let mut reached_in_next: Option<(isize, isize)> = None;
         for j in js {
-            let (before, after) = self.rows.split_at_mut(pinned + j);
-            let (prev, cur) = (&mut before[pinned + j - 1], &after[0]);
-            let (nlo, nhi) = if hi - lo + 1 + 2 * k >= m as isize {
+            let cur = &self.rows[pinned + j];
+            let (nlo, nhi) = if full((lo - k, hi + k)) {
                 (0, m as isize - 1)
             } else {
                 (lo - k, hi + k)
             };
+            if let Some(stale) = reached_in_next {
+                if !covers((nlo, nhi), stale, m) {
+                    self.v_next.clear_columns(stale);
+                }
+            }
             let back = &mut self.back[j * m..(j + 1) * m];
             // The band as at most two column ranges of 0..m.
             let start = nlo.rem_euclid(m as isize) as usize;
@@ -194,23 +209,24 @@ impl OnlineResolver {
                 if n == 0 {
                     continue;
                 }
-                let (b, bd) = (&mut best[..n], &mut best_d[..n]);
-                relax.relax_cached(&cur.edges, &mut prev.soa, &self.v, k0, b, bd);
                 // V = the least V + edge − ω's reward at an admissible cell reached, ∞
-                // elsewhere; its back pointer where it is written (straight-line code, no
-                // branch per cell).
-                let cells = &cur.cells[k0..k0 + n];
-                let omega = &cur.omega[k0..k0 + n];
-                let vn = &mut self.v_next[k0..k0 + n];
-                let bk = &mut back[k0..k0 + n];
-                for c in 0..n {
-                    let ok = (cells[c] == Cell::Admissible) & b[c].is_finite();
-                    let v = b[c] - per_sample * omega[c];
-                    vn[c] = if ok { v } else { f64::INFINITY };
-                    bk[c] = if ok { bd[c] as i8 } else { bk[c] };
-                    reached |= ok & v.is_finite();
+                // elsewhere, and its offset (the kernel's fused write-back).
+                let bd = &mut best_d[..n];
+                let (v, out) = (&self.v, &mut self.v_next);
+                reached |= relax.relax_cached(
+                    &cur.edges,
+                    v,
+                    &cur.band_cells,
+                    (per_sample, no_neg_inf),
+                    k0,
+                    out,
+                    bd,
+                );
+                for (b, &d) in back[k0..k0 + n].iter_mut().zip(bd.iter()) {
+                    *b = d as i8;
                 }
             }
+            self.v_next.wrap();
             #[cfg(test)]
             for col in 0..m {
                 // What the kernel did not reach, or reached at an excluded cell, is ∞, in the
@@ -218,23 +234,42 @@ impl OnlineResolver {
                 let written = cur.cells[col] == Cell::Admissible
                     && (col as isize - nlo).rem_euclid(m as isize) < len as isize;
                 assert!(
-                    written || self.v_next[col] == f64::INFINITY,
+                    written || self.v_next.get(col) == f64::INFINITY,
                     "row {j}, column {col}: V = {} left over",
-                    self.v_next[col]
+                    self.v_next.get(col)
                 );
             }
-            if !reached {
-                return Err(ResolveError::NoAdmissiblePhi {
-                    index: cur.index,
-                    t: cur.sample.t,
-                    reason: format!(
-                        "branch {}: no admissible phi within ResolverSettings::max_phi_step = {} rad of the emitted path",
-                        self.branch, self.settings.max_phi_step
-                    ),
-                });
-            }
+            // The reached range of this row: from its first to its last V not +∞.
+            let v_at = |t: usize| {
+                self.v_next
+                    .get((nlo + t as isize).rem_euclid(m as isize) as usize)
+            };
+            let first = (0..len).find(|&t| v_at(t) != f64::INFINITY);
+            let last = (0..len).rev().find(|&t| v_at(t) != f64::INFINITY);
+            let range = match (first, last) {
+                (Some(a), Some(b)) if reached => {
+                    let a = nlo + a as isize;
+                    let shift = a.div_euclid(m as isize) * m as isize;
+                    (a - shift, nlo + b as isize - shift)
+                }
+                _ => {
+                    return Err(ResolveError::NoAdmissiblePhi {
+                        index: cur.index,
+                        t: cur.sample.t,
+                        reason: format!(
+                            "branch {}: no admissible phi within ResolverSettings::max_phi_step = {} rad of the emitted path",
+                            self.branch, self.settings.max_phi_step
+                        ),
+                    });
+                }
+            };
             std::mem::swap(&mut self.v, &mut self.v_next);
-            (lo, hi) = (nlo, nhi);
+            reached_in_next = Some(if full((lo, hi)) {
+                (0, m as isize - 1)
+            } else {
+                (lo, hi)
+            });
+            (lo, hi) = range;
         }
         Ok(())
     }
@@ -255,6 +290,13 @@ impl OnlineResolver {
             .find(|r| r.emitted.is_some())
             .map_or(f64::NAN, |r| r.phi)
     }
+}
+
+/// Whether the band `(lo, hi)` (columns lo..=hi mod m, hi − lo < m unless it is every
+/// column) covers the range `(a, b)` (likewise, with 0 ≤ a < m).
+fn covers((lo, hi): (isize, isize), (a, b): (isize, isize), m: usize) -> bool {
+    let m = m as isize;
+    hi - lo + 1 >= m || [-m, 0, m].iter().any(|s| lo <= a + s && b + s <= hi)
 }
 
 /// The grid column nearest to φ ∈ (−π, π] (columns at −π + (k+1)·2π/M).

@@ -79,68 +79,191 @@ impl BandRelax<'_> {
         }
     }
 
-    /// [`Self::relax`] from stored edges ([`Self::edges`] of the step into this row):
-    /// columns `k0..k0 + best.len()` (within 0..m), the previous row's V being `v` (m
-    /// columns, +∞ where not reachable; copied into `prev` over the band). The same
-    /// minima and offsets as [`Self::relax`] with the scalar fallback, to the bit.
+    /// One row of the window DP from stored edges ([`Self::edges`] of the step into this
+    /// row), fused with its write-back: for columns `k0..k0 + back_d.len()` (within 0..m),
+    /// the least V + e over the predecessors of finite V (lowest offset on ties), the
+    /// relaxation of [`Self::relax`] with the scalar fallback to the bit; then, where the
+    /// cell is admissible and that least value finite, V = least − `per_sample`·ω into
+    /// `out` (+∞ elsewhere), and its offset into `back_d` (any value where V is +∞: such a
+    /// cell is on no path). The previous row's V is `v`. Returns whether some V written is
+    /// finite. `out`'s ghost columns are left to [`BandV::wrap`], once the row is written.
+    ///
+    /// Fused because the write-back as a separate scalar loop per cell was 11 % of a push
+    /// at H = 120 (its branchless selects on a byte enum did not vectorise), and V was
+    /// copied into the row buffer before each pass (7 %): the pass now reads V in place.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn relax_cached(
         &self,
         edges: &BandEdges,
-        prev: &mut BandRow,
-        v: &[f64],
+        v: &BandV,
+        cells: &BandCells,
+        (per_sample, no_neg_inf): (f64, bool),
         k0: usize,
-        best: &mut [f64],
-        best_d: &mut [f64],
-    ) {
+        out: &mut BandV,
+        back_d: &mut [f64],
+    ) -> bool {
         let k = self.model.k_win;
-        let t1 = k0 + best.len() + 2 * k + BLOCK;
-        prev.0.fill_v(self.m, v, k0, t1);
-        let pv = &prev.0.v;
-        let len = best.len();
+        let m = self.m;
+        let len = back_d.len();
         let blocks = len.div_ceil(BLOCK);
-        let fits = best_d.len() == len
+        let fits = k0 + len <= m
+            && v.m == m
+            && out.m == m
+            && v.k == k
+            && out.k == k
             && k0 + blocks * BLOCK <= edges.stride
             && edges.e.len() >= 2 * k * edges.stride + k0 + blocks * BLOCK
-            && pv.len() >= k0 + blocks * BLOCK + 2 * k;
+            && v.v.len() >= k0 + blocks * BLOCK + 2 * k
+            && out.v.len() >= k0 + k + len
+            && cells.gate.len() >= k0 + blocks * BLOCK
+            && cells.omega.len() >= k0 + blocks * BLOCK;
         let cached = Cached {
             e: &edges.e,
             stride: edges.stride,
             k_win: k,
-            pv,
+            pv: &v.v,
             k0,
+            gate: &cells.gate,
+            omega: &cells.omega,
+            per_sample,
         };
+        let out = &mut out.v[k0 + k..];
         match Isa::best() {
             #[cfg(target_arch = "x86_64")]
             Isa::Avx512 if fits => {
-                // SAFETY: `best` returned it, so the CPU has AVX-512F; every read lies
-                // within the buffers (`fits`, checked just above).
-                unsafe { min_plus_avx512(&cached, best, best_d) }
+                // SAFETY: `best` returned it, so the CPU has AVX-512F; every read and write
+                // lies within the buffers (`fits`, checked just above).
+                unsafe {
+                    if no_neg_inf {
+                        min_plus_avx512::<false>(&cached, out, back_d)
+                    } else {
+                        min_plus_avx512::<true>(&cached, out, back_d)
+                    }
+                }
             }
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 if fits => {
                 // SAFETY: as above, with AVX2.
-                unsafe { min_plus_avx2(&cached, best, best_d) }
+                unsafe {
+                    if no_neg_inf {
+                        min_plus_avx2::<false>(&cached, out, back_d)
+                    } else {
+                        min_plus_avx2::<true>(&cached, out, back_d)
+                    }
+                }
             }
-            _ => min_plus_portable(&cached, best, best_d),
+            _ => min_plus_portable(&cached, out, back_d),
         }
     }
 }
 
-/// The stored edges of one step, as a min-plus pass reads them: the edge table and its
-/// stride, K, the previous row's V in the row buffer's layout (position t: column
-/// (t − K) mod m) and the first column.
+/// V of one window row in the min-plus pass's layout: position t holds column
+/// (t − K) mod m (K ghost columns on each side, [`BLOCK`] spare positions at the end), so
+/// that the pass reads the predecessors of every column of the next row straight from it.
+pub(crate) struct BandV {
+    m: usize,
+    k: usize,
+    v: Vec<f64>,
+}
+
+impl BandV {
+    /// +∞ in every column of a row of `m` columns, for a window of ±`k_win` cells.
+    pub(crate) fn new(m: usize, k_win: usize) -> Self {
+        BandV {
+            m,
+            k: k_win,
+            v: vec![f64::INFINITY; m + 2 * k_win + BLOCK],
+        }
+    }
+
+    /// V of column `col` (< m).
+    pub(crate) fn get(&self, col: usize) -> f64 {
+        self.v[col + self.k]
+    }
+
+    /// The m columns, in order.
+    pub(crate) fn columns(&self) -> &[f64] {
+        &self.v[self.k..self.k + self.m]
+    }
+
+    /// Set every column from `cols` (m values), the ghost columns with them.
+    pub(crate) fn load(&mut self, cols: &[f64]) {
+        let (k, m) = (self.k, self.m);
+        self.v[k..k + m].copy_from_slice(&cols[..m]);
+        self.wrap();
+    }
+
+    /// +∞ everywhere.
+    pub(crate) fn clear(&mut self) {
+        self.v.fill(f64::INFINITY);
+    }
+
+    /// +∞ in columns a..=b (mod m; b − a < m), not yet in the ghost positions ([`Self::wrap`]).
+    pub(crate) fn clear_columns(&mut self, (a, b): (isize, isize)) {
+        let m = self.m as isize;
+        for c in a..=b.min(a + m - 1) {
+            self.v[c.rem_euclid(m) as usize + self.k] = f64::INFINITY;
+        }
+    }
+
+    /// The ghost positions from the columns they repeat (after a row is written).
+    pub(crate) fn wrap(&mut self) {
+        let (k, m) = (self.k, self.m as isize);
+        let ghosts = (0..k).chain(k + self.m..self.v.len());
+        for t in ghosts {
+            let col = (t as isize - k as isize).rem_euclid(m) as usize;
+            self.v[t] = self.v[col + k];
+        }
+    }
+}
+
+/// What the write-back needs of one row, in the min-plus pass's layout: per column 0 if
+/// the cell is admissible, +∞ if not (`gate`), and ω (`omega`), both with [`BLOCK`] spare
+/// values at the end for the last vector.
+pub(crate) struct BandCells {
+    gate: Vec<f64>,
+    omega: Vec<f64>,
+}
+
+impl BandCells {
+    /// Storage for a row of `m` columns.
+    pub(crate) fn new(m: usize) -> Self {
+        BandCells {
+            gate: vec![f64::INFINITY; m + BLOCK],
+            omega: vec![0.0; m + BLOCK],
+        }
+    }
+
+    /// The row's cells: `admissible(col)` and ω (m values).
+    pub(crate) fn load(&mut self, admissible: impl Fn(usize) -> bool, omega: &[f64]) {
+        let m = omega.len();
+        self.gate.resize(m + BLOCK, f64::INFINITY);
+        self.omega.resize(m + BLOCK, 0.0);
+        for (col, g) in self.gate[..m].iter_mut().enumerate() {
+            *g = if admissible(col) { 0.0 } else { f64::INFINITY };
+        }
+        self.omega[..m].copy_from_slice(omega);
+    }
+}
+
+/// One row's min-plus pass as it reads its inputs: the edge table and its stride, K, the
+/// previous row's V in [`BandV`]'s layout, the first column, and the row's cells.
 struct Cached<'a> {
     e: &'a [f64],
     stride: usize,
     k_win: usize,
     pv: &'a [f64],
     k0: usize,
+    gate: &'a [f64],
+    omega: &'a [f64],
+    per_sample: f64,
 }
 
-/// The min-plus pass in plain Rust (any target; also where the buffers do not fit the
-/// vector kernel's reads: every read here is in bounds for a table of stride ≥ m).
-fn min_plus_portable(c: &Cached, best: &mut [f64], best_d: &mut [f64]) {
-    for (o, (b, bd)) in best.iter_mut().zip(best_d.iter_mut()).enumerate() {
+/// The min-plus pass and its write-back in plain Rust (any target; also where the buffers
+/// do not fit the vector kernel's reads): `out[o]` is column k0 + o.
+fn min_plus_portable(c: &Cached, out: &mut [f64], back_d: &mut [f64]) -> bool {
+    let mut reached = false;
+    for (o, bd) in back_d.iter_mut().enumerate() {
         let col = c.k0 + o;
         let mut bb = f64::INFINITY;
         let mut dd = 0.0;
@@ -151,24 +274,38 @@ fn min_plus_portable(c: &Cached, best: &mut [f64], best_d: &mut [f64]) {
             bb = if ok { cand } else { bb };
             dd = if ok { off as f64 - c.k_win as f64 } else { dd };
         }
-        *b = bb;
+        let ok = bb.abs() < f64::INFINITY && c.gate[col] < 1.0;
+        let v = bb - c.per_sample * c.omega[col];
+        out[o] = if ok { v } else { f64::INFINITY };
         *bd = dd;
+        reached |= ok & (v.abs() < f64::INFINITY);
     }
+    reached
 }
 
-/// The min-plus pass with vector intrinsics: the operations of [`min_plus_portable`].
+/// The min-plus pass and its write-back with vector intrinsics: the operations of
+/// [`min_plus_portable`] (without the test that V is finite unless `CHECK`: see
+/// [`BandRelax::relax_cached`]).
 ///
 /// # Safety
 /// The CPU must support `S`'s instruction set; the table must hold
 /// 2K·stride + k0 + ⌈len / BLOCK⌉·BLOCK values, with k0 + ⌈len / BLOCK⌉·BLOCK ≤ stride,
-/// and V k0 + ⌈len / BLOCK⌉·BLOCK + 2K.
+/// V k0 + ⌈len / BLOCK⌉·BLOCK + 2K, the cells k0 + ⌈len / BLOCK⌉·BLOCK, `out` len.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn min_plus_simd<S: Simd>(s: S, c: &Cached, best: &mut [f64], best_d: &mut [f64]) {
-    let len = best.len();
+unsafe fn min_plus_simd<S: Simd, const CHECK: bool>(
+    s: S,
+    c: &Cached,
+    out: &mut [f64],
+    back_d: &mut [f64],
+) -> bool {
+    let len = back_d.len();
     let inf = s.splat(f64::INFINITY);
+    let one = s.splat(1.0);
+    let ps = s.splat(c.per_sample);
     let ep = c.e.as_ptr();
     let pv = c.pv.as_ptr();
+    let mut reach = s.none();
     for k in (0..len).step_by(S::LANES) {
         let col = c.k0 + k;
         let mut bb = inf;
@@ -184,21 +321,48 @@ unsafe fn min_plus_simd<S: Simd>(s: S, c: &Cached, best: &mut [f64], best_d: &mu
                 )
             };
             let cand = s.add(vp, e);
-            let ok = s.and(s.lt(s.abs(vp), inf), s.lt(cand, bb));
+            let ok = if CHECK {
+                s.and(s.lt(s.abs(vp), inf), s.lt(cand, bb))
+            } else {
+                s.lt(cand, bb)
+            };
             bb = s.select(ok, bb, cand);
             bd = s.select(ok, bd, d);
         }
-        let n_here = S::LANES.min(len - k);
-        let mut ob = [0.0; simd::MAX_LANES];
-        let mut od = [0.0; simd::MAX_LANES];
-        // SAFETY: `ob` and `od` hold MAX_LANES ≥ LANES values.
-        unsafe {
-            s.store(ob.as_mut_ptr(), bb);
-            s.store(od.as_mut_ptr(), bd);
+        // SAFETY: col + LANES ≤ k0 + ⌈len / BLOCK⌉·BLOCK, which the cells hold.
+        let (gate, omega) = unsafe {
+            (
+                s.load(c.gate.as_ptr().add(col)),
+                s.load(c.omega.as_ptr().add(col)),
+            )
+        };
+        let ok = s.and(s.lt(s.abs(bb), inf), s.lt(gate, one));
+        let v = s.sub(bb, s.mul(ps, omega));
+        let vn = s.select(ok, inf, v);
+        reach = s.or(reach, s.and(ok, s.lt(s.abs(v), inf)));
+        if k + S::LANES <= len {
+            // SAFETY: k + LANES ≤ len = the length of `back_d` and of `out` (or less).
+            unsafe {
+                s.store(out.as_mut_ptr().add(k), vn);
+                s.store(back_d.as_mut_ptr().add(k), bd);
+            }
+        } else {
+            let n_here = len - k;
+            let mut ov = [0.0; simd::MAX_LANES];
+            let mut od = [0.0; simd::MAX_LANES];
+            // SAFETY: `ov` and `od` hold MAX_LANES ≥ LANES values.
+            unsafe {
+                s.store(ov.as_mut_ptr(), vn);
+                s.store(od.as_mut_ptr(), bd);
+            }
+            out[k..k + n_here].copy_from_slice(&ov[..n_here]);
+            back_d[k..k + n_here].copy_from_slice(&od[..n_here]);
         }
-        best[k..k + n_here].copy_from_slice(&ob[..n_here]);
-        best_d[k..k + n_here].copy_from_slice(&od[..n_here]);
     }
+    let mut r = [0.0; simd::MAX_LANES];
+    // SAFETY: `r` holds MAX_LANES ≥ LANES values.
+    unsafe { s.store(r.as_mut_ptr(), s.select(reach, s.splat(0.0), one)) };
+    r.iter().any(|&x| x != 0.0)
 }
 
 /// [`min_plus_simd`] with AVX2.
@@ -207,9 +371,13 @@ unsafe fn min_plus_simd<S: Simd>(s: S, c: &Cached, best: &mut [f64], best_d: &mu
 /// The CPU must support AVX2; the reads as [`min_plus_simd`] requires.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn min_plus_avx2(c: &Cached, best: &mut [f64], best_d: &mut [f64]) {
+unsafe fn min_plus_avx2<const CHECK: bool>(
+    c: &Cached,
+    out: &mut [f64],
+    back_d: &mut [f64],
+) -> bool {
     // SAFETY: the caller guarantees AVX2 and the reads (this function's contract).
-    unsafe { min_plus_simd(simd::Avx2::new(), c, best, best_d) }
+    unsafe { min_plus_simd::<_, CHECK>(simd::Avx2::new(), c, out, back_d) }
 }
 
 /// [`min_plus_simd`] with AVX-512F.
@@ -218,9 +386,13 @@ unsafe fn min_plus_avx2(c: &Cached, best: &mut [f64], best_d: &mut [f64]) {
 /// The CPU must support AVX-512F; the reads as [`min_plus_simd`] requires.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn min_plus_avx512(c: &Cached, best: &mut [f64], best_d: &mut [f64]) {
+unsafe fn min_plus_avx512<const CHECK: bool>(
+    c: &Cached,
+    out: &mut [f64],
+    back_d: &mut [f64],
+) -> bool {
     // SAFETY: the caller guarantees AVX-512F and the reads (this function's contract).
-    unsafe { min_plus_simd(simd::Avx512::new(), c, best, best_d) }
+    unsafe { min_plus_simd::<_, CHECK>(simd::Avx512::new(), c, out, back_d) }
 }
 
 /// Every edge of a step into `out` with the kernel for `isa` (the portable one where the

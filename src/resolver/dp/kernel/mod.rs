@@ -175,7 +175,7 @@ macro_rules! dispatch_terms {
 
 // After `dispatch_terms`, which it uses.
 mod edges;
-pub(crate) use edges::BandEdges;
+pub(crate) use edges::{BandCells, BandEdges, BandV};
 
 impl RowModel<'_> {
     /// For `best.len()` consecutive columns of the current row, the first at position
