@@ -88,9 +88,16 @@ impl BandRelax<'_> {
     /// cell is on no path). The previous row's V is `v`. Returns whether some V written is
     /// finite. `out`'s ghost columns are left to [`BandV::wrap`], once the row is written.
     ///
+    /// `no_neg_inf`: the caller guarantees that `v` holds no −∞. The test that a
+    /// predecessor's V is finite is then left out, with the same result: V + e for V = +∞
+    /// is +∞ or NaN (e ≥ 0, +∞ or NaN), below no running minimum, and so is NaN + e; only
+    /// −∞ would win without the test. Three of the eight vector operations per edge; its
+    /// win was within the noise at load 11.5 (BENCHMARKS.md, "Online at 1 ms").
+    ///
     /// Fused because the write-back as a separate scalar loop per cell was 11 % of a push
-    /// at H = 120 (its branchless selects on a byte enum did not vectorise), and V was
-    /// copied into the row buffer before each pass (7 %): the pass now reads V in place.
+    /// at H = 120, and V was copied into the row buffer before each pass (7 %): the pass
+    /// now reads V in place. With the band trimmed to the columns reached, a push at
+    /// H = 120 took 0.71-0.91× main's in alternating runs (BENCHMARKS.md, "Online at 1 ms").
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn relax_cached(
         &self,
