@@ -131,15 +131,36 @@ struct Solve {
     iterations: u32,
 }
 
-/// Solve `model` once with `settings`.
+/// Clarabel's static regularisation for `model`: its default (10⁻⁸) times the model's
+/// [`shift_curvature`](model::shift_curvature).
+///
+/// Clarabel adds the static regularisation ε to P's diagonal (and −ε to the constraint
+/// block) before factorising the KKT system, and iterative refinement removes its effect
+/// only while ε is small against P's curvature along the step. After scaling P to a unit
+/// largest diagonal (the smoothness term's, ∝ N³), the curvature along the smooth
+/// directions a step moves in (ω, travel: ∝ 1/N) is ∝ N⁻⁴ of it: 2.2e-10 at N = 10 000 on
+/// Case 3, below the default ε = 10⁻⁸. Each QP then returned the step of a proximal
+/// method with weight ε, 12 % of the way to the model's minimiser, and the SQP converged
+/// linearly at rate 0.88 per iteration: 209 iterations at N = 10 000 against 5 at 1000
+/// (the model itself, a Gauss–Newton one, converges at rate ~0.1 at any N). With ε
+/// relative to that curvature, the regularisation weighs 10⁻⁸ of it at every N, and the
+/// SQP takes 5 iterations at N = 1000, 7 at 3000 and 8 at 10 000.
+fn regularisation(model: &Model) -> f64 {
+    const DEFAULT: f64 = 1e-8;
+    DEFAULT * model.shift_curvature
+}
+
+/// Solve `model` once with `settings` (their static regularisation set for `model`).
 fn solve(model: &Model, settings: &DefaultSettings<f64>) -> Result<Solve> {
+    let mut settings = settings.clone();
+    settings.static_regularization_constant = regularisation(model);
     let mut solver = DefaultSolver::new(
         &model.p,
         &model.q,
         &model.a,
         &model.b,
         &model.cones,
-        settings.clone(),
+        settings,
     )
     .map_err(|e| ResolveError::Solver {
         status: format!("problem data rejected: {e:?}"),

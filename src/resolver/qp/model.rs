@@ -311,6 +311,9 @@ pub(crate) struct Model {
     pub cones: Vec<SupportedConeT<f64>>,
     /// Constraint rows.
     pub rows: usize,
+    /// The curvature of a uniform shift of every δ_i relative to P's largest diagonal
+    /// entry, 1ᵀP1 / (n · max_i P_ii), in [ε_mach, 1] ([`shift_curvature`]).
+    pub shift_curvature: f64,
 }
 
 /// Assemble the QP of one iteration.
@@ -327,6 +330,7 @@ pub(crate) fn assemble(ctx: &Context, lin: &Linearisation, bounds: &Bounds) -> M
 /// The model of `obj` and `con` over `cols` variables: the equality rows first (zero
 /// cone), then the inequalities (nonnegative cone).
 fn model(obj: Objective, con: Constraints, cols: usize) -> Model {
+    let shift_curvature = shift_curvature(&obj.p, obj.q.len());
     let mut cones = Vec::new();
     if con.n_eq > 0 {
         cones.push(SupportedConeT::ZeroConeT(con.n_eq));
@@ -339,6 +343,32 @@ fn model(obj: Objective, con: Constraints, cols: usize) -> Model {
         b: con.b,
         cones,
         rows: con.rows,
+        shift_curvature,
+    }
+}
+
+/// 1ᵀP1 / (n · max_i P_ii) of the upper-triangle triplets `p` over `n` variables, clamped
+/// to [ε_mach, 1]: the curvature of the model along δ = (1, …, 1) (a uniform shift of φ)
+/// against its largest diagonal entry. The smoothness term, whose diagonal is the largest
+/// (∝ w_φ·N³), is exactly flat along a shift (its stencil sums to 0), so this is the scale
+/// of the curvature the ω, travel and proximal terms give the smooth directions a step
+/// moves along (∝ 1/N): on Case 3 2.4e-6 at N = 1000, 2.9e-8 at 3000, 2.2e-10 at 10 000
+/// (∝ N⁻⁴).
+pub(crate) fn shift_curvature(p: &[(usize, usize, f64)], n: usize) -> f64 {
+    let (mut sum, mut max_diag) = (0.0f64, 0.0f64);
+    for &(r, c, v) in p {
+        if r == c {
+            sum += v;
+            max_diag = max_diag.max(v);
+        } else {
+            sum += 2.0 * v;
+        }
+    }
+    let k = sum / (n.max(1) as f64 * max_diag);
+    if k.is_finite() {
+        k.clamp(f64::EPSILON, 1.0)
+    } else {
+        1.0
     }
 }
 
