@@ -12,7 +12,11 @@ use sha2::{Digest, Sha256};
 use std::f64::consts::TAU;
 use std::path::Path;
 
-/// SHA-256 of `trajectory.csv` before the refactor.
+/// SHA-256 of `trajectory.csv` before the refactor. Case 3's since 2026-12-25 (issue 24):
+/// Clarabel's static regularisation is now relative to the SQP model's curvature (the
+/// default 10⁻⁸ outweighed it from N ≈ 3000), which moves Case 3's plan by round-off, at most
+/// 3.3e-9 rad in φ and 4.4e-9 rad in a joint, to the same optimum (cost 2.9e-15 lower;
+/// BENCHMARKS.md, "SQP iterations against N"). Case 1 holds θ2 exactly and keeps the default.
 const BASELINE: [(&str, &str); 2] = [
     (
         "case1.toml",
@@ -20,7 +24,7 @@ const BASELINE: [(&str, &str); 2] = [
     ),
     (
         "case3.toml",
-        "55f1d33c5aa461e68e570ff29822239bcaabd2d6143a1caf965b85793e82805b",
+        "11e9037cc575f1faefa9130ff89c55938af590c6b2799b6159f2d739ab299b61",
     ),
 ];
 

@@ -145,9 +145,18 @@ struct Solve {
 /// (the model itself, a Gauss–Newton one, converges at rate ~0.1 at any N). With ε
 /// relative to that curvature, the regularisation weighs 10⁻⁸ of it at every N, and the
 /// SQP takes 5 iterations at N = 1000, 7 at 3000 and 8 at 10 000.
+///
+/// With equality rows (θ2 held exactly, pinned samples of an online window) the default
+/// stays: there ε is also what keeps the KKT system quasi-definite (the zero cone's block
+/// has no diagonal of its own), and ε = 2·10⁻¹³ made Clarabel stop with
+/// InsufficientProgress on Case 1 (its SQP then ended 1.5e-5 above its optimum).
 fn regularisation(model: &Model) -> f64 {
     const DEFAULT: f64 = 1e-8;
-    DEFAULT * model.shift_curvature
+    if model.equalities > 0 {
+        DEFAULT
+    } else {
+        DEFAULT * model.shift_curvature
+    }
 }
 
 /// Solve `model` once with `settings` (their static regularisation set for `model`).

@@ -314,6 +314,8 @@ pub(crate) struct Model {
     /// The curvature of a uniform shift of every δ_i relative to P's largest diagonal
     /// entry, 1ᵀP1 / (n · max_i P_ii), in [ε_mach, 1] ([`shift_curvature`]).
     pub shift_curvature: f64,
+    /// Equality rows (the zero cone, first).
+    pub equalities: usize,
 }
 
 /// Assemble the QP of one iteration.
@@ -344,6 +346,7 @@ fn model(obj: Objective, con: Constraints, cols: usize) -> Model {
         cones,
         rows: con.rows,
         shift_curvature,
+        equalities: con.n_eq,
     }
 }
 
