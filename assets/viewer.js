@@ -3,7 +3,8 @@
 // O, S, A, E, W (mm), the frame-7 axes, θ1..θ7, ω, σ_min and the nearest singular φ; and
 // the φ–ω map. On a robot with a base, a tool or a true chain, per sample also the world
 // points O, S, A, E, W, TCP and the TCP frame, and the base frame; with a collision check
-// the obstacles, link radii, min_clearance and per sample each link's clearance. It does
+// the obstacles, link radii, min_clearance and per sample each link's clearance (and, when
+// an obstacle moves, every obstacle where it is at the sample's time). It does
 // no kinematics: it draws what the scene holds. Draws the arm in 3-D on a 2-D canvas
 // (orthographic projection, orbit and zoom) with the obstacles and the link capsules
 // coloured by clearance (colour bar in mm), the map with the chosen φ(t) and a cursor,
@@ -80,7 +81,9 @@
   for (const s of S) for (const p of pts(s)) solid.push([p, 0]);
   const shapeOf = (o) => { const k = Object.keys(o)[0]; return [k, o[k]]; };
   if (col) {
-    for (const o of col.obstacles) {
+    // Moving obstacles: wherever a sample has them.
+    const all = col.obstacles.concat(...S.map((s) => s.obstacles || []));
+    for (const o of all) {
       const [k, g] = shapeOf(o);
       if (k === "Sphere") solid.push([g.center, g.radius]);
       else if (k === "Box") solid.push([g.center, Math.hypot(...g.half_extents)]);
@@ -352,10 +355,10 @@
       ac.fillText("base", q[0] - 36, q[1] + 14);
       drawn.base = q;
     }
-    // The obstacles.
+    // The obstacles (moving ones placed at this sample's time).
     drawn.obstacles = [];
     if (col) {
-      for (const o of col.obstacles) {
+      for (const o of s.obstacles || col.obstacles) {
         const poly = outline(o);
         if (poly) fillPoly(ac, poly, rgb(OBSTACLE));
         else fillPoly(ac, planePatch(shapeOf(o)[1]), rgb(OBSTACLE, 0.2));

@@ -85,7 +85,7 @@ mod time_optimal;
 mod trajectory;
 mod validate;
 
-pub use collision::{RawCollision, RawObstacle};
+pub use collision::{ObstaclePath, RawCollision, RawObstacle};
 pub use given::PathPoses;
 pub use keys::key_of_field;
 pub use raw::{

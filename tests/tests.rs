@@ -20,6 +20,7 @@ mod errors;
 mod kinematics;
 mod layers;
 mod limits;
+mod moving_obstacles;
 mod omega_floor;
 mod online;
 mod plot;

@@ -86,6 +86,31 @@ pub enum CollisionError {
         /// The IK's error, in words.
         reason: String,
     },
+    /// A number of an obstacle's motion is not finite.
+    #[error("motion {field}[{index}] is {value}: it must be finite")]
+    MotionNotFinite {
+        /// The field (`velocity`, `angular_velocity`, `start`, `poses`).
+        field: &'static str,
+        /// The component, 0-based (for `poses`: 6·waypoint + component).
+        index: usize,
+        /// The value given.
+        value: f64,
+    },
+    /// A motion by poses has not one pose per waypoint of the path.
+    #[error("{got} poses for {expected} waypoints: give one pose per waypoint of the path")]
+    PoseCount {
+        /// The poses given.
+        got: usize,
+        /// The path's waypoints.
+        expected: usize,
+    },
+    /// A motion by poses cannot be interpolated (as the path's trajectory refuses it), or
+    /// is asked outside the path's span.
+    #[error("the obstacle's poses: {reason}")]
+    MotionPath {
+        /// The trajectory's error, in words.
+        reason: String,
+    },
     /// A pair names an obstacle the scene does not have.
     #[error("obstacle {index} does not exist: the scene has {count}")]
     NoSuchObstacle {

@@ -7,7 +7,9 @@
 //!   frame, S, A, E, W the named points of [`crate::fk::points`] placed by the base frame,
 //!   TCP the tool centre point ([`crate::robot::Robot::fk`]); [`Skeleton::of`] computes them,
 //!   on a calibrated robot from its true chain.
-//! - Obstacles ([`Obstacle`]): spheres, boxes, capsules, cylinders and half-spaces.
+//! - Obstacles ([`Obstacle`]): spheres, boxes, capsules, cylinders and half-spaces, fixed
+//!   or moving rigidly with time ([`Motion`]: a velocity, or a pose per waypoint of the
+//!   path); [`Scene::at`] places them at a sample's time.
 //! - [`Scene::clearance`] is the least signed distance over every link–obstacle pair and
 //!   every self-collision pair (non-adjacent links, less an ignore list): negative when the
 //!   shapes overlap (by the penetration depth), with the pair and its witness points.
@@ -18,11 +20,13 @@
 //! cores (a deep penetration) go to parry's contact query (GJK/EPA).
 
 mod error;
+mod motion;
 mod obstacle;
 mod scene;
 mod sweep;
 
 pub use error::CollisionError;
+pub use motion::Motion;
 pub use obstacle::{Obstacle, Shape};
 pub use scene::{Clearance, Pair, Scene};
 pub(crate) use sweep::{Reach, RowSweep};

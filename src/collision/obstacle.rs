@@ -1,6 +1,6 @@
 //! The obstacles: their shapes as given (world frame, mm), checked, and their parry cores.
 
-use super::CollisionError;
+use super::{CollisionError, Motion};
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use parry3d_f64::math::{Pose, Rot3, Vector};
 use parry3d_f64::shape::{Ball, Cuboid, Cylinder, HalfSpace, Segment, Shape as ParryShape};
@@ -80,7 +80,10 @@ pub(super) enum Core {
     HalfSpace(HalfSpace),
 }
 
-/// A checked obstacle: its shape, and the core, pose, margin and bounds the queries use.
+/// A checked obstacle: its shape, and the core, pose, margin and bounds the queries use,
+/// and how it moves ([`Motion`]; static unless [`Obstacle::with_motion`]). Its shape,
+/// core and bounds are those of its placement as given; [`Obstacle::at`] places it at a
+/// time.
 ///
 /// ```
 /// use nalgebra::Vector3;
@@ -99,6 +102,7 @@ pub struct Obstacle {
     pub(super) margin: f64,
     /// The axis-aligned box around the obstacle (with its margin); `None`: unbounded.
     pub(super) bounds: Option<(Vector, Vector)>,
+    motion: Motion,
 }
 
 /// nalgebra → glam.
@@ -231,6 +235,7 @@ impl Obstacle {
             pose,
             margin,
             bounds: None,
+            motion: Motion::Static,
         };
         if !matches!(o.core, Core::HalfSpace(_)) {
             let b = o.parry().compute_aabb(&o.pose);
@@ -244,6 +249,29 @@ impl Obstacle {
     #[must_use]
     pub fn shape(&self) -> &Shape {
         &self.shape
+    }
+
+    /// The obstacle moving by `motion` from its placement as given.
+    #[must_use]
+    pub fn with_motion(mut self, motion: Motion) -> Self {
+        self.motion = motion;
+        self
+    }
+
+    /// How it moves.
+    #[must_use]
+    pub fn motion(&self) -> &Motion {
+        &self.motion
+    }
+
+    /// The obstacle placed at time `t` (s), static: its shape displaced by its motion
+    /// there ([`Shape::displaced`]), checked again ([`Obstacle::new`]); a clone of it when
+    /// it is static.
+    pub fn at(&self, t: f64) -> Result<Obstacle, CollisionError> {
+        match self.motion.displacement(t)? {
+            None => Ok(self.clone()),
+            Some((p, r)) => Obstacle::new(self.shape.displaced(&p, &r)),
+        }
     }
 
     /// The core as a parry shape.

@@ -216,6 +216,45 @@ impl Scene {
         self
     }
 
+    /// Whether every obstacle is static ([`super::Motion::Static`]): the scene is the same
+    /// at every time.
+    #[must_use]
+    pub fn is_static(&self) -> bool {
+        self.obstacles.iter().all(|o| o.motion().is_static())
+    }
+
+    /// The scene at time `t` (s): each moving obstacle placed there ([`Obstacle::at`],
+    /// static), the rest as they are. A static scene is itself (borrowed: the same
+    /// numbers, no work).
+    ///
+    /// ```
+    /// use nalgebra::Vector3;
+    /// use redres::collision::{LinkRadii, Motion, Obstacle, Scene, Shape};
+    /// let ball = Obstacle::new(Shape::Sphere { center: Vector3::new(0.0, 0.0, 50.0), radius: 5.0 })
+    ///     .unwrap()
+    ///     .with_motion(Motion::velocity(Vector3::new(0.0, 0.0, -2.0), Vector3::zeros(), 0.0).unwrap());
+    /// let scene = Scene::new(LinkRadii::DEFAULT, vec![ball]);
+    /// let later = scene.at(10.0).unwrap();
+    /// assert!(!scene.is_static() && later.is_static());
+    /// let Shape::Sphere { center, .. } = *later.obstacles()[0].shape() else { unreachable!() };
+    /// assert_eq!(center.z, 30.0);
+    /// ```
+    pub fn at(&self, t: f64) -> Result<std::borrow::Cow<'_, Scene>, CollisionError> {
+        if self.is_static() {
+            return Ok(std::borrow::Cow::Borrowed(self));
+        }
+        let obstacles = self
+            .obstacles
+            .iter()
+            .map(|o| o.at(t))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(std::borrow::Cow::Owned(Scene {
+            radii: self.radii,
+            obstacles,
+            self_pairs: self.self_pairs.clone(),
+        }))
+    }
+
     /// The link radii.
     #[must_use]
     pub fn radii(&self) -> &LinkRadii {

@@ -16,6 +16,19 @@
 //! half_extents = [10, 5, 5]
 //! rpy = [0, 0, 0.3]              # rad, optional (default 0)
 //!
+//! [[obstacles]]                  # moving: as given at the path's start, then
+//! shape = "sphere"               # 2 mm/s along -y (any shape; optional angular_velocity,
+//! center = [25, 20, 20]          # rad/s about its centre)
+//! radius = 2
+//! velocity = [0, -2, 0]
+//!
+//! [[obstacles]]                  # or one displacement [x, y, z, roll, pitch, yaw] (mm, rad)
+//! shape = "capsule"              # per waypoint, interpolated as the path's poses are
+//! a = [20, 0, 0]
+//! b = [20, 0, 10]
+//! radius = 1
+//! poses = [[0, 0, 0, 0, 0, 0], [0, 5, 0, 0, 0, 0.5]]
+//!
 //! [collision]
 //! ignore_pairs = [["O-S", "E-W"]]  # self-collision pairs not checked
 //! # self_collision = true          # false: no self-collision check at all
@@ -25,13 +38,17 @@
 //! ```
 //!
 //! The check is on when `[[obstacles]]` or `min_clearance` is given; otherwise nothing is
-//! computed and no output changes.
+//! computed and no output changes. A moving obstacle ([`Motion`]) is placed at each
+//! sample's time; it needs the plan's path (its start time, its waypoints for `poses`) and
+//! a time law the plan keeps (not `timing = "time_optimal"`, which retimes the samples
+//! after planning).
 
 use super::cfg;
 use super::raw::RawConfig;
-use crate::collision::{CollisionError, Link, LinkRadii, Obstacle, Scene, Shape};
+use crate::collision::{CollisionError, Link, LinkRadii, Motion, Obstacle, Scene, Shape};
 use crate::error::{Error, Result};
 use crate::resolver::ClearanceSettings;
+use crate::trajectory::{Timing, Trajectory};
 use nalgebra::Vector3;
 use serde::Deserialize;
 
@@ -57,6 +74,37 @@ pub struct RawObstacle {
     pub point: Option<Vec<f64>>,
     /// Half-space: the outward normal (into free space), any length > 0.
     pub normal: Option<Vec<f64>>,
+    /// Any shape, moving: its reference point's velocity, 3 numbers, mm/s.
+    pub velocity: Option<Vec<f64>>,
+    /// Any shape, moving: its angular velocity about its reference point, 3 numbers, rad/s.
+    pub angular_velocity: Option<Vec<f64>>,
+    /// Any shape, moving: its displacement `[x, y, z, roll, pitch, yaw]` (mm, rad) at each
+    /// waypoint of the path, one per waypoint.
+    pub poses: Option<Vec<Vec<f64>>>,
+}
+
+/// The path a moving obstacle moves along: its start time and time law, and its
+/// trajectory when it has waypoints (not a CSV path's rows), which `poses` needs.
+#[derive(Debug, Clone, Copy)]
+pub struct ObstaclePath<'a> {
+    /// The path's first time, s (a velocity's obstacle is as given there).
+    pub start: f64,
+    /// The path's time law.
+    pub timing: Timing,
+    /// The trajectory through the waypoints, `None` for a CSV path.
+    pub waypoints: Option<&'a Trajectory>,
+}
+
+impl<'a> ObstaclePath<'a> {
+    /// The path of a plan's trajectory; `waypoints`: whether its knots are waypoints.
+    #[must_use]
+    pub fn of(trajectory: &'a Trajectory, waypoints: bool) -> Self {
+        ObstaclePath {
+            start: trajectory.time_span().0,
+            timing: trajectory.timing(),
+            waypoints: waypoints.then_some(trajectory),
+        }
+    }
 }
 
 /// `[collision]`: the self-collision check.
@@ -101,8 +149,84 @@ impl RawObstacle {
         out
     }
 
-    /// The checked obstacle; errors name `obstacles[i].<key>`.
-    pub(crate) fn obstacle(&self, i: usize) -> Result<Obstacle> {
+    /// The checked obstacle, moving along `path` when it has motion keys; errors name
+    /// `obstacles[i].<key>`.
+    pub(crate) fn obstacle(&self, i: usize, path: Option<ObstaclePath>) -> Result<Obstacle> {
+        let o = self.fixed(i)?;
+        Ok(match self.motion(i, path)? {
+            Some(m) => o.with_motion(m),
+            None => o,
+        })
+    }
+
+    /// The motion of `velocity`, `angular_velocity` or `poses` along `path` (`None` for a
+    /// static obstacle).
+    fn motion(&self, i: usize, path: Option<ObstaclePath>) -> Result<Option<Motion>> {
+        let key = |k: &str| format!("obstacles[{i}].{k}");
+        let first = match (&self.velocity, &self.angular_velocity, &self.poses) {
+            (None, None, None) => return Ok(None),
+            (_, _, Some(_)) if self.velocity.is_some() || self.angular_velocity.is_some() => {
+                return Err(cfg(
+                    key("poses"),
+                    "give poses, or velocity (and angular_velocity), not both",
+                ))
+            }
+            (_, _, Some(_)) => "poses",
+            (Some(_), _, _) => "velocity",
+            _ => "angular_velocity",
+        };
+        let Some(path) = path else {
+            return Err(cfg(
+                key(first),
+                "a moving obstacle needs a plan's path (a config with [trajectory])",
+            ));
+        };
+        if path.timing == Timing::TimeOptimal {
+            return Err(cfg(
+                key(first),
+                "a moving obstacle is placed at the sample times, which trajectory.timing = \
+                 \"time_optimal\" changes after planning: use \"as_given\" or \"rest_to_rest\"",
+            ));
+        }
+        let err = |e: CollisionError| motion_error(i, e);
+        if let Some(poses) = &self.poses {
+            let Some(trajectory) = path.waypoints else {
+                return Err(cfg(
+                    key("poses"),
+                    "a CSV path has rows, not waypoints: give velocity (and angular_velocity)",
+                ));
+            };
+            let mut p = Vec::with_capacity(poses.len());
+            for (k, v) in poses.iter().enumerate() {
+                let six: [f64; 6] = v.as_slice().try_into().map_err(|_| {
+                    cfg(
+                        key(&format!("poses[{k}]")),
+                        format!(
+                            "expected 6 numbers (x, y, z mm, roll, pitch, yaw rad), got {}",
+                            v.len()
+                        ),
+                    )
+                })?;
+                p.push(six);
+            }
+            return Motion::poses(trajectory, &p).map(Some).map_err(err);
+        }
+        let vec3 = |k: &str, v: &Option<Vec<f64>>| -> Result<nalgebra::Vector3<f64>> {
+            match v {
+                None => Ok(nalgebra::Vector3::zeros()),
+                Some(v) if v.len() == 3 => Ok(nalgebra::Vector3::new(v[0], v[1], v[2])),
+                Some(v) => Err(cfg(key(k), format!("expected 3 numbers, got {}", v.len()))),
+            }
+        };
+        let linear = vec3("velocity", &self.velocity)?;
+        let angular = vec3("angular_velocity", &self.angular_velocity)?;
+        Motion::velocity(linear, angular, path.start)
+            .map(Some)
+            .map_err(err)
+    }
+
+    /// The obstacle as given (static); errors name `obstacles[i].<key>`.
+    fn fixed(&self, i: usize) -> Result<Obstacle> {
         let key = |k: &str| format!("obstacles[{i}].{k}");
         let Some(shape) = self.shape.as_deref() else {
             return Err(cfg(
@@ -195,6 +319,20 @@ fn obstacle_error(i: usize, e: CollisionError) -> Error {
     cfg(key, e.to_string())
 }
 
+/// A motion's error under its `obstacles[i].*` key.
+fn motion_error(i: usize, e: CollisionError) -> Error {
+    let key = match &e {
+        CollisionError::MotionNotFinite {
+            field: "poses",
+            index,
+            ..
+        } => format!("poses[{}][{}]", index / 6, index % 6),
+        CollisionError::MotionNotFinite { field, index, .. } => format!("{field}[{index}]"),
+        _ => "poses".into(),
+    };
+    cfg(format!("obstacles[{i}].{key}"), e.to_string())
+}
+
 /// A link by its name (`O-S`, …).
 fn link_named(name: &str) -> Option<Link> {
     Link::ALL.into_iter().find(|l| l.name() == name)
@@ -221,8 +359,17 @@ impl RawConfig {
     /// The collision check, when `[[obstacles]]` or `constraints.min_clearance` is given
     /// (`None` otherwise), from `[robot] link_radii`, `[[obstacles]]`, `[collision]` and
     /// `[constraints] min_clearance`; errors name the key (the Python `Arm.clearance`
-    /// reads its obstacles through it).
+    /// reads its obstacles through it). A moving obstacle is an error here: it needs the
+    /// plan's path ([`RawConfig::validate`] gives it).
     pub fn clearance_settings(&self) -> Result<Option<ClearanceSettings>> {
+        self.clearance_settings_on(None)
+    }
+
+    /// [`Self::clearance_settings`], moving obstacles along `path`.
+    pub fn clearance_settings_on(
+        &self,
+        path: Option<ObstaclePath>,
+    ) -> Result<Option<ClearanceSettings>> {
         let radii = match &self.robot.link_radii {
             None => self.urdf_link_radii()?,
             Some(v) => {
@@ -247,7 +394,7 @@ impl RawConfig {
             .obstacles
             .iter()
             .enumerate()
-            .map(|(i, o)| o.obstacle(i))
+            .map(|(i, o)| o.obstacle(i, path))
             .collect::<Result<Vec<_>>>()?;
         let min = self.constraints.min_clearance;
         let (band, weight) = (self.constraints.clearance_band, self.weights.clearance);

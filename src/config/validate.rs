@@ -184,7 +184,10 @@ impl RawConfig {
             (max_joint_speed, max_joint_acceleration)
         };
         let settings = self.resolver_settings(resolver_limits)?;
-        let collision = self.clearance_settings()?;
+        let collision = self.clearance_settings_on(Some(super::collision::ObstaclePath::of(
+            &trajectory,
+            kind != RawKind::Csv,
+        )))?;
         let o = self.output;
         let output = OutputSettings {
             dir: PathBuf::from(o.dir.unwrap_or_else(|| "out".into())),

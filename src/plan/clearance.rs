@@ -1,14 +1,15 @@
 //! `summary.json`'s collision check.
 
-use crate::collision::Shape;
+use crate::collision::{Motion, Obstacle, Shape};
 use crate::resolver::Resolution;
 use serde_json::json;
 
 /// `summary.json`'s `clearance` (with a collision check): `min` (mm), where (`sample`,
 /// `t`), which `pair`, its `witness` points (world, mm), and the check's `min_clearance`,
 /// `link_radii`, `obstacles` (count), `shapes` (each obstacle as its `[[obstacles]]` table
-/// gives it: `shape` and its keys; `redres view` draws them) and `self_pairs` (the
-/// self-collision pairs checked).
+/// gives it: `shape` and its keys, with `velocity` and `angular_velocity` or `poses` for a
+/// moving one; `redres view` draws them) and `self_pairs` (the self-collision pairs
+/// checked).
 pub(super) fn clearance_json(
     check: &crate::resolver::ClearanceSettings,
     res: &Resolution,
@@ -31,7 +32,7 @@ pub(super) fn clearance_json(
         "min_clearance": check.min_clearance(),
         "link_radii": scene.radii().to_array(),
         "obstacles": scene.obstacles().len(),
-        "shapes": scene.obstacles().iter().map(|o| shape_json(o.shape())).collect::<Vec<_>>(),
+        "shapes": scene.obstacles().iter().map(obstacle_json).collect::<Vec<_>>(),
         "self_pairs": pairs,
     });
     if let Some((i, c)) = worst {
@@ -44,7 +45,24 @@ pub(super) fn clearance_json(
     v
 }
 
-/// An obstacle as its `[[obstacles]]` table gives it (world frame, mm, rad).
+/// An obstacle as its `[[obstacles]]` table gives it: its shape, and its motion's keys.
+fn obstacle_json(o: &Obstacle) -> serde_json::Value {
+    let mut v = shape_json(o.shape());
+    let xyz = |x: &nalgebra::Vector3<f64>| [x.x, x.y, x.z];
+    match o.motion() {
+        Motion::Velocity {
+            linear, angular, ..
+        } => {
+            v["velocity"] = json!(xyz(linear));
+            v["angular_velocity"] = json!(xyz(angular));
+        }
+        Motion::Poses { poses, .. } => v["poses"] = json!(poses),
+        _ => {}
+    }
+    v
+}
+
+/// A shape as its `[[obstacles]]` table gives it (world frame, mm, rad).
 fn shape_json(s: &Shape) -> serde_json::Value {
     let v = |x: &nalgebra::Vector3<f64>| [x.x, x.y, x.z];
     match s {

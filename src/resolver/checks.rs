@@ -514,6 +514,7 @@ fn clearance_slope_along_the_self_motion_matches_finite_differences() {
         let check = GridClearance {
             robot: &robot,
             settings: &settings,
+            samples: &[],
         };
         let Some((c, slope)) = check.slope(&q, &dq).unwrap() else {
             continue;

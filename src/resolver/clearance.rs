@@ -13,6 +13,11 @@
 //! distance is bounded from its last measurement and how far its links can have moved
 //! (from the joints alone), so that most candidates cost no FK and no distance query; the
 //! cells are those of asking [`Scene::first_below`] at every candidate.
+//!
+//! Moving obstacles ([`crate::collision::Motion`]) are placed at each sample's time
+//! ([`ClearanceSettings::scene_at`]): the grid's row, the SQP's rows and checks and the
+//! verification of sample i measure the scene at t_i (the obstacle's placement there is
+//! fixed: ∂d/∂φ is the arm's alone). A static scene is used as it is.
 
 use super::candidates::{CandidateGrid, Cell, RowStats};
 use super::clearance_chain::{chain_point_velocities, placed};
@@ -24,6 +29,7 @@ use crate::robot::Robot;
 use crate::trajectory::Sample;
 use nalgebra::Vector3;
 use rayon::prelude::*;
+use std::borrow::Cow;
 
 /// What a collision-aware run checks: the scene (link radii, obstacles, self-collision
 /// pairs) and the least clearance every sample keeps, mm.
@@ -121,10 +127,15 @@ impl ClearanceSettings {
         (c * r * r, -2.0 * c * r / band)
     }
 
-    /// The scene.
+    /// The scene (its moving obstacles as given: [`Self::scene_at`] places them).
     #[must_use]
     pub fn scene(&self) -> &Scene {
         &self.scene
+    }
+
+    /// The scene at time `t` (s): [`Scene::at`], the scene itself when it is static.
+    pub fn scene_at(&self, t: f64) -> std::result::Result<Cow<'_, Scene>, CollisionError> {
+        self.scene.at(t)
     }
 
     /// The least clearance every sample keeps, mm.
@@ -139,6 +150,9 @@ impl ClearanceSettings {
 pub(crate) struct GridClearance<'a> {
     pub(crate) robot: &'a Robot,
     pub(crate) settings: &'a ClearanceSettings,
+    /// The samples the joints passed to it are of (sample i's moving obstacles are placed
+    /// at its time); unused with a static scene.
+    pub(crate) samples: &'a [Sample],
 }
 
 /// What one row's check found.
@@ -152,7 +166,22 @@ enum RowCheck {
     AllBlocked(Pair, f64),
 }
 
-impl GridClearance<'_> {
+impl<'a> GridClearance<'a> {
+    /// The scene at sample i's time ([`ClearanceSettings::scene_at`]); a static scene
+    /// whatever i.
+    fn scene_of(&self, i: usize) -> std::result::Result<Cow<'a, Scene>, CollisionError> {
+        let scene = &self.settings.scene;
+        if scene.is_static() {
+            return Ok(Cow::Borrowed(scene));
+        }
+        match self.samples.get(i) {
+            Some(s) => scene.at(s.t),
+            None => Err(CollisionError::MotionPath {
+                reason: format!("no time for sample {i} to place the obstacles at"),
+            }),
+        }
+    }
+
     /// The skeleton of the model's joints `q` at the robot's joints [`placed`] (`to_user(q)`
     /// on an ideal robot, whose points come from one pass of the frames:
     /// [`Robot::nominal_points`], the same numbers as [`Skeleton::of`], half its work).
@@ -165,8 +194,11 @@ impl GridClearance<'_> {
     }
 
     /// The closest of the pairs that no φ moves, at this skeleton.
-    fn fixed(&self, s: &Skeleton) -> std::result::Result<Option<Clearance>, CollisionError> {
-        let scene = &self.settings.scene;
+    fn fixed(
+        &self,
+        scene: &Scene,
+        s: &Skeleton,
+    ) -> std::result::Result<Option<Clearance>, CollisionError> {
         let mut pairs: Vec<Pair> = Vec::new();
         for link in [Link::BaseShoulder, Link::WristTcp] {
             pairs.extend(
@@ -190,9 +222,11 @@ impl GridClearance<'_> {
         Ok(best)
     }
 
-    /// Check one row: mark its admissible cells closer than the minimum as collisions.
+    /// Check one row against `scene` (the row's): mark its admissible cells closer than
+    /// the minimum as collisions.
     fn row(
         &self,
+        scene: &Scene,
         cells: &mut [Cell],
         joints: &[[f64; 7]],
         pairs: &mut [Option<(Pair, f64)>],
@@ -203,7 +237,7 @@ impl GridClearance<'_> {
         let Some(first) = cells.iter().position(|c| *c == Cell::Admissible) else {
             return Ok(RowCheck::Fine);
         };
-        if let Some(c) = self.fixed(&self.skeleton(&joints[first])?)? {
+        if let Some(c) = self.fixed(scene, &self.skeleton(&joints[first])?)? {
             if c.distance < min {
                 return Ok(RowCheck::Blocked(c.pair, c.distance));
             }
@@ -229,7 +263,7 @@ impl GridClearance<'_> {
         // clearance (the closest pair), in column order on ties.
         let mut best: Option<(Pair, f64)> = None;
         for k in (first..cells.len()).filter(|&k| cells[k] == Cell::Collision) {
-            if let Some(c) = self.settings.scene.clearance(&self.skeleton(&joints[k])?)? {
+            if let Some(c) = scene.clearance(&self.skeleton(&joints[k])?)? {
                 if best.is_none_or(|b| c.distance > b.1) {
                     best = Some((c.pair, c.distance));
                 }
@@ -258,6 +292,16 @@ fn point_velocity(core: Vector3<f64>, (a, b): (V3, V3), (va, vb): (V3, V3)) -> V
 type V3 = Vector3<f64>;
 
 impl GridClearance<'_> {
+    /// [`Self::slope_in`] in the scene as given (the tests' static scenes).
+    #[cfg(test)]
+    pub(crate) fn slope(
+        &self,
+        q: &[f64; 7],
+        dq: &[f64; 7],
+    ) -> std::result::Result<Option<(Clearance, f64)>, CollisionError> {
+        self.slope_in(&self.settings.scene, q, dq)
+    }
+
     /// The clearance at the model's joints `q` and its derivative along the self-motion,
     /// dd/dφ, from the witness points and the Jacobian: with `dq` = ∂θ/∂φ (model joints),
     /// each skeleton point P moves at Σ_j dq_j z_j × (P − o_j) over the joints j before it
@@ -270,14 +314,18 @@ impl GridClearance<'_> {
     /// joints, and `dq` is not used ([`super::clearance_chain`]).
     ///
     /// `None` where nothing is checked or the shapes touch or overlap (no unique normal).
-    pub(crate) fn slope(
+    ///
+    /// `scene` is the sample's: its obstacles placed at the sample's time, fixed there, so
+    /// the slope is the arm's motion alone.
+    fn slope_in(
         &self,
+        scene: &Scene,
         q: &[f64; 7],
         dq: &[f64; 7],
     ) -> std::result::Result<Option<(Clearance, f64)>, CollisionError> {
         let user = placed(self.robot, q)?;
         let s = Skeleton::of(self.robot, &user)?;
-        let Some(c) = self.settings.scene.clearance(&s)? else {
+        let Some(c) = scene.clearance(&s)? else {
             return Ok(None);
         };
         let gap = c.witness[1] - c.witness[0];
@@ -328,7 +376,7 @@ impl GridClearance<'_> {
 impl GridClearance<'_> {
     /// The linearised clearance rows of an SQP iteration at the model's joints `joints`
     /// with the derivatives `derivs` (∂θ/∂φ first): per sample (in parallel, collected in
-    /// order) whose closest pair has a slope ([`Self::slope`]), (sample, ∂d/∂φ, d − d_min)
+    /// order) whose closest pair has a slope ([`Self::slope_in`]), (sample, ∂d/∂φ, d − d_min)
     /// with d − d_min at least 0, so that δ = 0 stays feasible. A sample with no slope (a
     /// query error, or shapes touching) has no row: every step is checked on the true
     /// clearance anyway ([`Self::path_clear`]), and the result by [`verify`].
@@ -342,16 +390,18 @@ impl GridClearance<'_> {
             .par_iter()
             .zip(derivs)
             .enumerate()
-            .map(|(i, (q, d))| match self.slope(q, &d.0) {
-                Ok(Some((c, slope))) => Some((i, slope, (c.distance - min).max(0.0))),
-                _ => None,
-            })
+            .map(
+                |(i, (q, d))| match self.scene_of(i).and_then(|sc| self.slope_in(&sc, q, &d.0)) {
+                    Ok(Some((c, slope))) => Some((i, slope, (c.distance - min).max(0.0))),
+                    _ => None,
+                },
+            )
             .collect();
         rows.into_iter().flatten().collect()
     }
 
     /// The soft clearance cost's model at an SQP iterate (Gauss–Newton): per sample whose
-    /// closest pair has a slope s = ∂d/∂φ ([`Self::slope`], the clearance rows' own) and
+    /// closest pair has a slope s = ∂d/∂φ ([`Self::slope_in`], the clearance rows' own) and
     /// lies inside the band, (sample, gradient, curvature) of w_c·Δs·r(δ)², with
     /// r(δ) = (band − d − s·δ)/band linear in δ: gradient −2w_cΔs·r·s/band, curvature
     /// 2w_cΔs·s²/band². Empty when the term is off.
@@ -369,13 +419,15 @@ impl GridClearance<'_> {
             .par_iter()
             .zip(derivs)
             .enumerate()
-            .map(|(i, (q, d))| match self.slope(q, &d.0) {
-                Ok(Some((cl, slope))) if cl.distance < band => {
-                    let (_, dv) = self.settings.soft_term(cl.distance, n_ref);
-                    Some((i, dv * slope, 2.0 * c * slope * slope / (band * band)))
-                }
-                _ => None,
-            })
+            .map(
+                |(i, (q, d))| match self.scene_of(i).and_then(|sc| self.slope_in(&sc, q, &d.0)) {
+                    Ok(Some((cl, slope))) if cl.distance < band => {
+                        let (_, dv) = self.settings.soft_term(cl.distance, n_ref);
+                        Some((i, dv * slope, 2.0 * c * slope * slope / (band * band)))
+                    }
+                    _ => None,
+                },
+            )
             .collect();
         rows.into_iter().flatten().collect()
     }
@@ -388,10 +440,11 @@ impl GridClearance<'_> {
         }
         let per: Vec<f64> = joints
             .par_iter()
-            .map(|q| {
+            .enumerate()
+            .map(|(i, q)| {
                 match self
                     .skeleton(q)
-                    .and_then(|s| self.settings.scene.clearance(&s))
+                    .and_then(|s| self.scene_of(i)?.clearance(&s))
                 {
                     Ok(Some(c)) => self.settings.soft_term(c.distance, n_ref).0,
                     Ok(None) => 0.0,
@@ -405,11 +458,11 @@ impl GridClearance<'_> {
     /// Whether every sample of a path (the model's joints) keeps the minimum clearance (a
     /// query error counts as not clear).
     pub(crate) fn path_clear(&self, joints: &[[f64; 7]]) -> bool {
-        joints.par_iter().all(|q| {
+        joints.par_iter().enumerate().all(|(i, q)| {
             let min = self.settings.min_clearance;
             matches!(
                 self.skeleton(q)
-                    .and_then(|s| self.settings.scene.first_below(&s, min)),
+                    .and_then(|s| self.scene_of(i)?.first_below(&s, min)),
                 Ok(None)
             )
         })
@@ -448,7 +501,15 @@ impl CandidateGrid {
                 },
                 |(joints, sweep), (i, ((cells, pairs), stats))| {
                     grid.fill_joints(i, joints);
-                    let r = check.row(cells, joints, pairs, sweep);
+                    // A moving scene is the row's own, with a sweep of its own.
+                    let r = match check.at_samples(samples).scene_of(i) {
+                        Ok(Cow::Borrowed(scene)) => check.row(scene, cells, joints, pairs, sweep),
+                        Ok(Cow::Owned(scene)) => {
+                            let mut own = RowSweep::new(&scene, reach);
+                            check.row(&scene, cells, joints, pairs, &mut own)
+                        }
+                        Err(e) => Err(e),
+                    };
                     *stats = RowStats::of(cells, &grid.omega[i * m..(i + 1) * m]);
                     r
                 },
@@ -458,7 +519,7 @@ impl CandidateGrid {
         self.row_stats = stats;
         self.collisions = pairs;
         if check.settings.soft.is_some() {
-            self.fill_soft(check)?;
+            self.fill_soft(&check.at_samples(samples))?;
         }
         let min = check.settings.min_clearance;
         for (index, r) in rows.into_iter().enumerate() {
@@ -497,6 +558,16 @@ impl CandidateGrid {
     }
 }
 
+impl<'a> GridClearance<'a> {
+    /// The check on these samples (the rows of a grid, the samples of a path).
+    pub(crate) fn at_samples<'b>(&self, samples: &'b [Sample]) -> GridClearance<'b>
+    where
+        'a: 'b,
+    {
+        GridClearance { samples, ..*self }
+    }
+}
+
 impl CandidateGrid {
     /// Exclude the admissible cells closer than `settings`' minimum clearance for `robot`
     /// as [`Cell::Collision`], as [`super::resolve_with`] does after evaluating the grid
@@ -509,7 +580,14 @@ impl CandidateGrid {
         settings: &ClearanceSettings,
         samples: &[Sample],
     ) -> Result<()> {
-        self.exclude_collisions(&GridClearance { robot, settings }, samples)
+        self.exclude_collisions(
+            &GridClearance {
+                robot,
+                settings,
+                samples,
+            },
+            samples,
+        )
     }
 }
 
@@ -527,12 +605,13 @@ impl CandidateGrid {
                 || vec![[0.0; 7]; m],
                 |joints, (i, row)| {
                     grid.fill_joints(i, joints);
+                    let scene = check.scene_of(i)?;
                     for (k, out) in row.iter_mut().enumerate() {
                         if grid.cells[i * m + k] != Cell::Admissible {
                             continue;
                         }
                         let s = check.skeleton(&joints[k])?;
-                        if let Some(c) = check.settings.scene.clearance(&s)? {
+                        if let Some(c) = scene.clearance(&s)? {
                             *out = check.settings.soft_term(c.distance, n).0;
                         }
                     }
@@ -554,8 +633,8 @@ pub(crate) fn soft_total(check: Option<GridClearance>, joints: &[[f64; 7]], n_re
 }
 
 /// Recompute every resolved sample's clearance from its (the robot's) joints, by the
-/// scene alone (no grid, no optimiser), into [`Resolution::clearance`]; a sample below the
-/// minimum is [`ResolveError::Clearance`].
+/// scene alone (no grid, no optimiser; its obstacles placed at the sample's own time), into
+/// [`Resolution::clearance`]; a sample below the minimum is [`ResolveError::Clearance`].
 pub(crate) fn verify(
     robot: &Robot,
     settings: &ClearanceSettings,
@@ -566,7 +645,7 @@ pub(crate) fn verify(
         .par_iter()
         .map(|s| {
             settings
-                .scene
+                .scene_at(s.t)?
                 .clearance_of(robot, &Joints::new_unchecked(s.joints))
         })
         .collect();
@@ -658,6 +737,7 @@ mod tests {
             let check = GridClearance {
                 robot: &robot,
                 settings: &settings,
+                samples: &[],
             };
             let n_ref = 11;
             let model = check.soft_model(&[q], &[(dq, 0.0, 0.0)], n_ref);

@@ -156,6 +156,7 @@ mod tests {
             let check = GridClearance {
                 robot: &robot,
                 settings: &settings,
+                samples: &[],
             };
             // The model's dq/dφ is not used on a calibrated robot: zeros here.
             let Some((cl, slope)) = check.slope(&q, &[0.0; 7]).unwrap() else {

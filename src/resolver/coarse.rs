@@ -335,6 +335,8 @@ fn plan_knots(
     collision: Option<GridClearance>,
 ) -> Result<(Resolution, Vec<f64>)> {
     let sub: Vec<Sample> = knots.iter().map(|&i| samples[i]).collect();
+    // The check on the knots' samples (moving obstacles placed at their times).
+    let collision = collision.map(|c| c.at_samples(&sub));
     let limited = coarse.qp.max_joint_speed.is_some() || coarse.qp.max_joint_acceleration.is_some();
     let res = match position::resolve_position(arm, &sub, coarse, collision, &|| {}) {
         Err(e) if limited => position::limit_diagnosis(arm, &sub, coarse, collision, e),
@@ -423,7 +425,7 @@ fn check_rows(
             }
             if let Some(c) = collision {
                 let q = c.robot.to_user(&Joints::new_unchecked(r.joints));
-                if let Some(cl) = c.settings.scene().clearance_of(c.robot, &q)? {
+                if let Some(cl) = c.settings.scene_at(s.t)?.clearance_of(c.robot, &q)? {
                     if cl.distance < c.settings.min_clearance() {
                         return Ok(Err((
                             i,

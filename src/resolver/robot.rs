@@ -117,7 +117,13 @@ pub fn resolve_with(
     } else {
         Cow::Owned(samples.iter().map(|s| wrist_sample(robot, s)).collect())
     };
-    let grid_check = collision.map(|settings| GridClearance { robot, settings });
+    // Bound to the samples (moving obstacles are placed at their times; the wrist's have
+    // the same times).
+    let grid_check = collision.map(|settings| GridClearance {
+        robot,
+        settings,
+        samples,
+    });
     let mut res = resolve_model_with(&robot.model_arm(), &wrist, settings, grid_check, progress)?;
     let mut user: Vec<Joints> = res
         .samples

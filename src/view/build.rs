@@ -44,6 +44,7 @@ struct Kin {
     world: Option<[[f64; 3]; 6]>,
     tcp_axes: Option<[[f64; 3]; 3]>,
     link_clearance: Option<[Option<f64>; 5]>,
+    obstacles: Option<Vec<collision::Shape>>,
 }
 
 /// The model arm's kinematics at the model's joints.
@@ -66,6 +67,7 @@ fn model_kin(arm: &Arm, q: &Joints) -> Kin {
         world: None,
         tcp_axes: None,
         link_clearance: None,
+        obstacles: None,
     }
 }
 
@@ -89,8 +91,9 @@ fn link_clearance(
     Ok(out.map(|d| d.map(r6)))
 }
 
-/// The robot's kinematics at the user's joints `q`.
-fn robot_kin(robot: &Robot, q: &Joints, check: Option<&ClearanceSettings>) -> Result<Kin> {
+/// The robot's kinematics at the user's joints `q`, at time `t` (s; moving obstacles are
+/// placed there).
+fn robot_kin(robot: &Robot, q: &Joints, t: f64, check: Option<&ClearanceSettings>) -> Result<Kin> {
     let collision = |e: CollisionError| Error::from(ResolveError::from(e));
     let skeleton = Skeleton::of(robot, q).map_err(collision)?;
     let mut k = match robot.chain() {
@@ -111,6 +114,7 @@ fn robot_kin(robot: &Robot, q: &Joints, check: Option<&ClearanceSettings>) -> Re
                 world: Some(world.map(|p| v3(&p).map(r6))),
                 tcp_axes: Some(axes(f.tcp.rotation())),
                 link_clearance: None,
+                obstacles: None,
             }
         }
     };
@@ -119,7 +123,11 @@ fn robot_kin(robot: &Robot, q: &Joints, check: Option<&ClearanceSettings>) -> Re
         k.tcp_axes = Some(axes(robot.fk(q).tcp.rotation()));
     }
     if let Some(c) = check {
-        k.link_clearance = Some(link_clearance(c.scene(), &skeleton).map_err(collision)?);
+        let scene = c.scene_at(t).map_err(collision)?;
+        k.link_clearance = Some(link_clearance(&scene, &skeleton).map_err(collision)?);
+        if !c.scene().is_static() {
+            k.obstacles = Some(scene.obstacles().iter().map(|o| *o.shape()).collect());
+        }
     }
     Ok(k)
 }
@@ -144,7 +152,9 @@ impl Scene {
         check: Option<&ClearanceSettings>,
     ) -> Result<Scene> {
         let arm = robot.arm();
-        let mut scene = build(arm, branch, samples, &|_, q| robot_kin(robot, q, check))?;
+        let mut scene = build(arm, branch, samples, &|i, q| {
+            robot_kin(robot, q, samples[i].0, check)
+        })?;
         if scene.samples.iter().any(|s| s.world.is_some()) {
             let b = robot.base();
             let r = axes(b.rotation());
@@ -228,6 +238,7 @@ fn build(
             world: k.world,
             tcp_axes: k.tcp_axes,
             link_clearance: k.link_clearance,
+            obstacles: k.obstacles,
         });
         poses.push((k.pose, set));
     }

@@ -22,7 +22,8 @@
 //! - With a collision check, the scene holds the obstacles, the link radii and
 //!   `min_clearance` ([`Scene::collision`]), and each sample the least clearance of each
 //!   link over the checked pairs it is in ([`SceneSample::link_clearance`]), on the same
-//!   skeleton as the drawn points.
+//!   skeleton as the drawn points. Moving obstacles are placed at each sample's time: the
+//!   sample holds them there ([`SceneSample::obstacles`]), and its clearances are to them.
 //!
 //! Neither is written for a robot with the model's frames and no collision check: their
 //! scenes (and pages and GIFs) are those of [`Scene::new`] on the model arm, byte for byte.
@@ -96,6 +97,11 @@ pub struct SceneSample {
     /// clearance over the checked pairs it is in, mm (`None` for a link in no pair).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub link_clearance: Option<[Option<f64>; 5]>,
+    /// With moving obstacles: every obstacle placed at this sample's time (world, mm, as
+    /// [`SceneCollision::obstacles`]); `None` when every obstacle is static (they are
+    /// then [`SceneCollision::obstacles`] at every sample).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub obstacles: Option<Vec<Shape>>,
 }
 
 /// The φ–ω map of a scene at reduced resolution.
@@ -151,7 +157,9 @@ pub struct SceneCollision {
     pub link_radii: [f64; 5],
     /// The plan's minimum clearance, mm.
     pub min_clearance: f64,
-    /// The obstacles, world frame, mm (as [`crate::collision::Shape`] serialises).
+    /// The obstacles, world frame, mm (as [`crate::collision::Shape`] serialises); moving
+    /// ones as given (at the path's start for a velocity; [`SceneSample::obstacles`] has
+    /// them at each sample).
     pub obstacles: Vec<Shape>,
     /// The colour scale of the link clearances, mm: `[lo, hi]` with lo = min(0, least
     /// link clearance, min_clearance) and hi = the largest (at least lo + 1); every value

@@ -4,11 +4,11 @@
 
 use super::{html, Scene};
 use crate::collision::{Link, LinkRadii, Scene as CollisionScene};
-use crate::config::RobotSpec;
+use crate::config::{ObstaclePath, RobotSpec};
 use crate::error::{Error, KinematicsError, Result};
 use crate::resolver::ClearanceSettings;
 use crate::robot::Robot;
-use crate::trajectory::TrajectoryError;
+use crate::trajectory::{PathKind, Timing, Trajectory, TrajectoryError, Waypoint};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -50,10 +50,50 @@ fn link_pair(s: &str) -> Option<(Link, Link)> {
     Some((named(a)?, named(b)?))
 }
 
+/// The path of `summary.json`'s `trajectory` that moving obstacles move along: starting at
+/// `start` (the first sample's time), its `timing`, and with `waypoints` (not a CSV path)
+/// the trajectory through them.
+fn obstacle_path(
+    path: &Path,
+    summary: &Value,
+    start: f64,
+) -> Result<(f64, Timing, Option<Trajectory>)> {
+    let tr = summary.get("trajectory");
+    let timing: Timing = tr
+        .and_then(|t| t.get("timing"))
+        .and_then(|t| serde_json::from_value(t.clone()).ok())
+        .ok_or_else(|| bad(path, "trajectory.timing", "expected a time law"))?;
+    let Some(points) = tr
+        .and_then(|t| t.get("waypoints"))
+        .and_then(Value::as_array)
+    else {
+        return Ok((start, timing, None));
+    };
+    let kind: PathKind = tr
+        .and_then(|t| t.get("kind"))
+        .and_then(|k| serde_json::from_value(k.clone()).ok())
+        .ok_or_else(|| bad(path, "trajectory.kind", "expected a path kind"))?;
+    let mut waypoints = Vec::with_capacity(points.len());
+    for (k, w) in points.iter().enumerate() {
+        let key = format!("trajectory.waypoints[{k}]");
+        let t = w
+            .get("t")
+            .and_then(Value::as_f64)
+            .ok_or_else(|| bad(path, &key, "expected `t` (s)"))?;
+        let pose = numbers::<6>(path, &format!("{key}.pose"), w.get("pose"))?;
+        waypoints.push(Waypoint { t, pose });
+    }
+    let trajectory = Trajectory::new(kind, &waypoints)
+        .map_err(|e| bad(path, "trajectory.waypoints", e))?
+        .with_timing(timing);
+    Ok((start, timing, Some(trajectory)))
+}
+
 /// The collision check of `summary.json`'s `clearance` (`None` without one): its
-/// `link_radii`, `shapes` (the obstacles, as `[[obstacles]]` gives them), `self_pairs` and
+/// `link_radii`, `shapes` (the obstacles, as `[[obstacles]]` gives them, moving along the
+/// summary's path from `start`, the first sample's time), `self_pairs` and
 /// `min_clearance`.
-fn check_of(path: &Path, summary: &Value) -> Result<Option<ClearanceSettings>> {
+fn check_of(path: &Path, summary: &Value, start: f64) -> Result<Option<ClearanceSettings>> {
     let Some(c) = summary.get("clearance") else {
         return Ok(None);
     };
@@ -72,11 +112,26 @@ fn check_of(path: &Path, summary: &Value) -> Result<Option<ClearanceSettings>> {
             "missing: the plan was written by a redres that did not record its obstacles; plan it again",
         )
     })?;
+    let moving = shapes.iter().any(|s| {
+        ["velocity", "angular_velocity", "poses"]
+            .iter()
+            .any(|k| s.get(k).is_some())
+    });
+    let along = if moving {
+        Some(obstacle_path(path, summary, start)?)
+    } else {
+        None
+    };
+    let along = along.as_ref().map(|(start, timing, tr)| ObstaclePath {
+        start: *start,
+        timing: *timing,
+        waypoints: tr.as_ref(),
+    });
     let mut obstacles = Vec::with_capacity(shapes.len());
     for (i, s) in shapes.iter().enumerate() {
         let raw: crate::config::RawObstacle = serde_json::from_value(s.clone())
             .map_err(|e| bad(path, &format!("clearance.shapes[{i}]"), e))?;
-        obstacles.push(raw.obstacle(i).map_err(in_file)?);
+        obstacles.push(raw.obstacle(i, along).map_err(in_file)?);
     }
     let listed = c
         .get("self_pairs")
@@ -131,7 +186,8 @@ pub fn read_plan_dir(dir: &Path) -> Result<Scene> {
         reason: e.to_string(),
     })?;
     let robot = robot_of(&sp, &summary, out.geometry)?;
-    let check = check_of(&sp, &summary)?;
+    let start = out.rows.first().map_or(0.0, |r| r.t);
+    let check = check_of(&sp, &summary, start)?;
     let samples: Vec<(f64, f64, [f64; 7])> =
         out.rows.iter().map(|r| (r.t, r.phi, r.joints)).collect();
     Scene::of_robot(&robot, out.branch, &samples, check.as_ref()).map_err(|e| {

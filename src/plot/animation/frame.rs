@@ -39,7 +39,8 @@ pub(super) fn draw_frame(
         path(area, closed, PALETTE[2].mix(0.5).stroke_width(1))?;
     }
     if let Some(c) = &scene.collision {
-        shapes::draw_obstacles(area, c, lay)?;
+        let at = s.obstacles.as_deref().unwrap_or(&c.obstacles);
+        shapes::draw_obstacles(area, at, lay)?;
     }
     // Path so far, shadow, links, joints.
     path(

@@ -78,6 +78,10 @@ impl Layout {
         }
         if let Some(c) = &scene.collision {
             pts.extend(c.obstacles.iter().flat_map(solid_points));
+            // Moving obstacles: wherever a frame has them.
+            for s in &scene.samples {
+                pts.extend(s.obstacles.iter().flatten().flat_map(solid_points));
+            }
         }
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];

@@ -212,13 +212,13 @@ fn fill(
     path(area, closed, grey(60).stroke_width(1))
 }
 
-/// The obstacles (drawn once, in the background).
+/// The obstacles of a frame (moving ones placed at its time).
 pub(super) fn draw_obstacles(
     area: &Area,
-    c: &SceneCollision,
+    obstacles: &[Shape],
     lay: &Layout,
 ) -> std::result::Result<(), String> {
-    for s in &c.obstacles {
+    for s in obstacles {
         match (outline(lay, s), s) {
             (Some(poly), _) => fill(area, poly, lay, OBSTACLE.filled())?,
             (None, Shape::HalfSpace { point, normal }) => {
