@@ -5,8 +5,13 @@
 //!
 //! `cargo bench --bench chain`. A 0.1–0.3 m arm, every joint origin moved by up to 2 mm and
 //! 0.01 rad; the poses are FK of seeded random joints on the true chain.
+//!
+//! With `REDRES_BENCH_CPU_TIME=1` the benches measure the thread's CPU time
+//! (`CLOCK_THREAD_CPUTIME_ID`) instead of the wall clock: on a machine shared with other
+//! jobs the wall clock counts the time the process waits for a core.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::measurement::{Measurement, ValueFormatter};
+use criterion::{black_box, Criterion, Throughput};
 use nalgebra::{SMatrix, SVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -15,7 +20,7 @@ use redres::robot::Robot;
 use redres::{Geometry, Joints, Pose};
 use std::f64::consts::PI;
 
-fn bench(c: &mut Criterion) {
+fn bench<M: Measurement>(c: &mut Criterion<M>) {
     let ideal = Robot::new(Geometry::new(150.0, 280.0, 240.0, 120.0).unwrap())
         .with_base(Pose::from_xyz_rpy([10.0, -20.0, 30.0, 0.1, -0.05, 0.3]).unwrap())
         .with_tool(Pose::from_xyz_rpy([0.0, 5.0, 60.0, 0.0, 0.2, 0.0]).unwrap());
@@ -59,6 +64,21 @@ fn bench(c: &mut Criterion) {
         "chain: {} of {} cases solved by Newton from the nominal seed",
         direct.len(),
         cases.len()
+    );
+    // How many Newton iterations (and damped trial steps) those take from the seed.
+    let mut hist = [0usize; 8];
+    let mut damped = 0;
+    let mut slow = 0;
+    for (_, rc, _) in &direct {
+        let s = cal.nominal().ik(&rc.tcp, rc.phi, rc.branch, None).unwrap();
+        let ex = chain::solve(&chain, &rc.tcp, rc.phi, &s.joints.to_array()).unwrap();
+        hist[ex.iterations.min(7)] += 1;
+        damped += ex.damped_steps;
+        slow += usize::from(ex.damped_steps > 0);
+    }
+    println!(
+        "chain: Newton iterations from the seed (0..6, 7+): {hist:?}; {damped} damped (LM) trial \
+         steps, in {slow} cases"
     );
     // 7 × 7 systems of the Newton step's shape: the TCP Jacobian and a φ row.
     let systems: Vec<(SMatrix<f64, 7, 7>, SVector<f64, 7>)> = cases
@@ -137,5 +157,67 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
-criterion_main!(benches);
+/// The calling thread's CPU time, ns.
+fn thread_cpu_ns() -> u64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid clock id and a valid pointer to a timespec.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    t.tv_sec as u64 * 1_000_000_000 + t.tv_nsec as u64
+}
+
+/// Criterion's measurement by the thread's CPU time (module docs).
+struct CpuTime;
+
+struct Nanoseconds;
+
+impl ValueFormatter for Nanoseconds {
+    fn scale_values(&self, _typical: f64, _values: &mut [f64]) -> &'static str {
+        "ns (cpu)"
+    }
+    fn scale_throughputs(&self, _t: f64, _th: &Throughput, _values: &mut [f64]) -> &'static str {
+        "ns (cpu)"
+    }
+    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
+        "ns"
+    }
+}
+
+impl Measurement for CpuTime {
+    type Intermediate = u64;
+    type Value = u64;
+    fn start(&self) -> u64 {
+        thread_cpu_ns()
+    }
+    fn end(&self, i: u64) -> u64 {
+        thread_cpu_ns().saturating_sub(i)
+    }
+    fn add(&self, a: &u64, b: &u64) -> u64 {
+        a + b
+    }
+    fn zero(&self) -> u64 {
+        0
+    }
+    fn to_f64(&self, v: &u64) -> f64 {
+        *v as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        &Nanoseconds
+    }
+}
+
+fn main() {
+    if std::env::var_os("REDRES_BENCH_CPU_TIME").is_some() {
+        let mut c = Criterion::default()
+            .with_measurement(CpuTime)
+            .configure_from_args();
+        bench(&mut c);
+        c.final_summary();
+    } else {
+        let mut c = Criterion::default().configure_from_args();
+        bench(&mut c);
+        c.final_summary();
+    }
+}

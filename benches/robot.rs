@@ -1,5 +1,7 @@
 //! Robot-model benchmarks: the cost of base, tool, joint conventions and representatives
-//! over the bare arm (FK, IK all 8 branches), and a URDF import with its self-check.
+//! over the bare arm (FK, IK all 8 branches), a URDF import with its self-check, and Case 3
+//! resolved on the ideal arm and on a calibrated one (issue 21: the candidate grid runs on
+//! the nominal arm, then the path is polished by the exact IK on the true chain).
 #![allow(missing_docs)]
 //!
 //! `cargo bench --bench robot`. Inputs are seeded random joints.
@@ -10,6 +12,48 @@ use rand_chacha::ChaCha8Rng;
 use redres::robot::Robot;
 use redres::{fk, ik, urdf, urdf_import, Arm, JointLimit, Joints, Pose, Sign};
 use std::f64::consts::PI;
+use std::time::Duration;
+
+/// Case 3 (configs/case3.toml: 1000 samples × 1440 φ) resolved on the paper arm and on the
+/// same arm with every joint origin moved by up to 0.2 mm and 0.001 rad (seeded), one
+/// thread: the grid, DP and SQP (on the nominal arm) are the same work, the calibrated
+/// robot adds the polish (one exact IK per sample) and the chain's ω and verification.
+fn case3_calibrated(c: &mut Criterion) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml");
+    let plan = redres::config::load(&path).unwrap();
+    let samples = plan.trajectory.sample(plan.samples).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(2021);
+    let corr: [[f64; 6]; 7] = std::array::from_fn(|_| {
+        [
+            rng.gen_range(-0.115..0.115),
+            rng.gen_range(-0.115..0.115),
+            rng.gen_range(-0.115..0.115),
+            rng.gen_range(-0.00058..0.00058),
+            rng.gen_range(-0.00058..0.00058),
+            rng.gen_range(-0.00058..0.00058),
+        ]
+    });
+    let cal = plan.robot.with_corrections(&corr).unwrap();
+    assert!(cal.is_calibrated());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let mut g = c.benchmark_group("case3 resolve, 1 thread");
+    g.sample_size(10)
+        .measurement_time(Duration::from_secs(6))
+        .warm_up_time(Duration::from_secs(1));
+    for (name, robot) in [("ideal arm", &plan.robot), ("calibrated arm", &cal)] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                pool.install(|| {
+                    redres::resolver::resolve(robot, &samples, &plan.settings, &|| {}).unwrap()
+                })
+            })
+        });
+    }
+    g.finish();
+}
 
 fn bench(c: &mut Criterion) {
     let arm = Arm::paper();
@@ -68,5 +112,5 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+criterion_group!(benches, bench, case3_calibrated);
 criterion_main!(benches);

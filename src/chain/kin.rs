@@ -19,30 +19,60 @@ pub struct ChainFrames {
     pub tcp: Transform,
 }
 
-/// `t·RotZ(q)` from sin and cos.
+/// The sines and cosines of the seven joints, computed in one loop before the frames: the
+/// polynomials are independent of each other, so they pipeline (inlined into the serial
+/// chain of products they sat on its critical path; `benches/chain.rs`, "fk true chain").
+#[inline(always)]
+fn sin_cos7(q: &[f64; 7]) -> ([f64; 7], [f64; 7]) {
+    let mut s = [0.0; 7];
+    let mut c = [0.0; 7];
+    for i in 0..7 {
+        (s[i], c[i]) = sin_cos(q[i]);
+    }
+    (s, c)
+}
+
+/// `t·o` with the products and sums of nalgebra's `Matrix3 * Matrix3`, `Matrix3 * Vector3`
+/// (each entry summed left to right, then `+ t.p`): the same bits as [`Transform::then`],
+/// written out on the fixed entries (no generic loops).
+#[inline(always)]
+fn then_fixed(t: &Transform, o: &Transform) -> Transform {
+    let a = &t.r;
+    let b = &o.r;
+    let r = Matrix3::from_fn(|i, j| {
+        a[(i, 0)] * b[(0, j)] + a[(i, 1)] * b[(1, j)] + a[(i, 2)] * b[(2, j)]
+    });
+    let p = Vector3::from_fn(|i, _| {
+        a[(i, 0)] * o.p[0] + a[(i, 1)] * o.p[1] + a[(i, 2)] * o.p[2] + t.p[i]
+    });
+    Transform { r, p }
+}
+
+/// `t·RotZ(q)` from sin and cos: only the first two columns change.
 #[inline(always)]
 fn turn_z(t: &mut Transform, s: f64, c: f64) {
-    let x = t.r.column(0).into_owned();
-    let y = t.r.column(1).into_owned();
-    t.r.set_column(0, &(x * c + y * s));
-    t.r.set_column(1, &(y * c - x * s));
+    for k in 0..3 {
+        let (x, y) = (t.r[(k, 0)], t.r[(k, 1)]);
+        t.r[(k, 0)] = x * c + y * s;
+        t.r[(k, 1)] = y * c - x * s;
+    }
 }
 
 impl Chain {
     /// The axes and end frames at the user's joints `q` (rad).
     #[must_use]
     pub fn frames(&self, q: &[f64; 7]) -> ChainFrames {
+        let (sn, cs) = sin_cos7(q);
         let mut origins = [Vector3::zeros(); 7];
         let mut axes = [Vector3::zeros(); 7];
         let mut t = Transform::IDENTITY;
         for i in 0..7 {
-            t = t.then(&self.zframed[i]);
+            t = then_fixed(&t, &self.zframed[i]);
             origins[i] = t.p;
-            axes[i] = t.r.column(2).into_owned();
-            let (s, c) = sin_cos(q[i]);
-            turn_z(&mut t, s, c);
+            axes[i] = Vector3::new(t.r[(0, 2)], t.r[(1, 2)], t.r[(2, 2)]);
+            turn_z(&mut t, sn[i], cs[i]);
         }
-        let tcp = t.then(&self.ztool);
+        let tcp = then_fixed(&t, &self.ztool);
         let flange = Transform {
             r: t.r * self.q7.transpose(),
             p: t.p,
@@ -64,13 +94,13 @@ impl Chain {
     /// The TCP transform at `q` (no axes kept).
     #[must_use]
     pub fn tcp_transform(&self, q: &[f64; 7]) -> Transform {
+        let (sn, cs) = sin_cos7(q);
         let mut t = Transform::IDENTITY;
         for i in 0..7 {
-            t = t.then(&self.zframed[i]);
-            let (s, c) = sin_cos(q[i]);
-            turn_z(&mut t, s, c);
+            t = then_fixed(&t, &self.zframed[i]);
+            turn_z(&mut t, sn[i], cs[i]);
         }
-        t.then(&self.ztool)
+        then_fixed(&t, &self.ztool)
     }
 
     /// The geometric Jacobian at the TCP in the world, column i = [aᵢ; aᵢ × (p_tcp − oᵢ)]

@@ -8,7 +8,7 @@
 //! and φ residuals are ≤ [`TOLERANCE`] rad and the position residual ≤ [`TOLERANCE`]·L mm;
 //! otherwise [`ChainError::NotConverged`] with the iterations and the residual.
 
-use super::kin::{jacobian_of, log_so3};
+use super::kin::log_so3;
 use super::{Chain, ChainError, Transform};
 use crate::joints::wrap_to_pi;
 use crate::pose::Pose;
@@ -30,6 +30,9 @@ pub struct ExactIk {
     pub joints: [f64; 7],
     /// Newton / LM iterations made (0: the seed was already exact).
     pub iterations: usize,
+    /// Of the trial steps, those damped (Levenberg–Marquardt, λ > 0) because the full
+    /// Newton step did not reduce the residual.
+    pub damped_steps: usize,
     /// The final TCP position residual, mm.
     pub position_mm: f64,
     /// The final TCP orientation residual, rad.
@@ -53,6 +56,16 @@ pub(super) struct Eval {
     phi: f64,
 }
 
+impl Eval {
+    const ZERO: Eval = Eval {
+        r: V7::from_array_storage(nalgebra::ArrayStorage([[0.0; 7]; 1])),
+        jac: M7::from_array_storage(nalgebra::ArrayStorage([[0.0; 7]; 7])),
+        pos: 0.0,
+        rot: 0.0,
+        phi: 0.0,
+    };
+}
+
 impl Chain {
     pub(super) fn eval(
         &self,
@@ -62,6 +75,23 @@ impl Chain {
         seventh: Seventh,
         it: usize,
     ) -> Result<Eval, ChainError> {
+        let mut e = Eval::ZERO;
+        self.eval_into(q, target, w, seventh, it, &mut e)?;
+        Ok(e)
+    }
+
+    /// [`Self::eval`] written in place (the Newton loop keeps two of these and swaps
+    /// indices instead of moving 450-byte values; the Jacobian is built straight into the
+    /// 7 × 7 matrix, rows 3..6 scaled as they are written).
+    pub(super) fn eval_into(
+        &self,
+        q: &[f64; 7],
+        target: &Transform,
+        w: &Vector3<f64>,
+        seventh: Seventh,
+        it: usize,
+        e: &mut Eval,
+    ) -> Result<(), ChainError> {
         let f = self.frames(q);
         let (g, phi) = match seventh {
             Seventh::Phi(phi) => (
@@ -81,29 +111,29 @@ impl Chain {
         let ep = target.p - f.tcp.p;
         let eph = wrap_to_pi(phi - g.phi);
         let inv = 1.0 / self.scale;
-        let r = V7::from([er.x, er.y, er.z, ep.x * inv, ep.y * inv, ep.z * inv, eph]);
-        let j6 = jacobian_of(&f, &f.tcp.p);
-        let mut jac = M7::zeros();
+        e.r = V7::from([er.x, er.y, er.z, ep.x * inv, ep.y * inv, ep.z * inv, eph]);
+        // The columns of `jacobian_of(&f, &f.tcp.p)`, the linear rows times 1/L.
+        let p = f.tcp.p;
         for c in 0..7 {
+            let a = f.axes[c];
+            let v = a.cross(&(p - f.origins[c]));
             for k in 0..3 {
-                jac[(k, c)] = j6[(k, c)];
-                jac[(3 + k, c)] = j6[(3 + k, c)] * inv;
+                e.jac[(k, c)] = a[k];
+                e.jac[(3 + k, c)] = v[k] * inv;
             }
+            e.jac[(6, c)] = 0.0;
         }
         match seventh {
-            Seventh::Joint(j, _) if j >= 2 => jac[(6, j)] = 1.0,
+            Seventh::Joint(j, _) if j >= 2 => e.jac[(6, j)] = 1.0,
             _ => {
-                jac[(6, 0)] = g.d[0];
-                jac[(6, 1)] = g.d[1];
+                e.jac[(6, 0)] = g.d[0];
+                e.jac[(6, 1)] = g.d[1];
             }
         }
-        Ok(Eval {
-            r,
-            jac,
-            pos: ep.norm(),
-            rot: er.norm(),
-            phi: eph.abs(),
-        })
+        e.pos = ep.norm();
+        e.rot = er.norm();
+        e.phi = eph.abs();
+        Ok(())
     }
 }
 
@@ -137,6 +167,7 @@ pub fn solve_staged(
     let first = iterate(chain, &t, &w, Seventh::Joint(3, seed[3]), seed, 1e-9)?;
     let mut second = iterate(chain, &t, &w, Seventh::Phi(phi), &first.joints, TOLERANCE)?;
     second.iterations += first.iterations;
+    second.damped_steps += first.damped_steps;
     Ok(second)
 }
 
@@ -154,6 +185,16 @@ fn converged(e: &Eval, scale: f64, tol: f64) -> bool {
     e.rot <= tol && e.phi <= tol && e.pos <= tol * scale
 }
 
+/// The current and the trial evaluation of [`iterate`], one of two slots each.
+fn split(ev: &mut [Eval; 2], cur: usize) -> (&Eval, &mut Eval) {
+    let [a, b] = ev;
+    if cur == 0 {
+        (a, b)
+    } else {
+        (b, a)
+    }
+}
+
 pub(super) fn iterate(
     chain: &Chain,
     t: &Transform,
@@ -163,20 +204,25 @@ pub(super) fn iterate(
     tol: f64,
 ) -> Result<ExactIk, ChainError> {
     let mut q = *seed;
-    let mut e = chain.eval(&q, t, w, seventh, 0)?;
+    let mut ev = [Eval::ZERO, Eval::ZERO];
+    let mut cur = 0;
+    chain.eval_into(&q, t, w, seventh, 0, &mut ev[0])?;
     let mut lambda = 0.0f64;
     let mut it = 0;
-    while !converged(&e, chain.scale, tol) {
+    let mut damped = 0;
+    while !converged(&ev[cur], chain.scale, tol) {
         if it >= MAX_ITERATIONS {
-            return Err(not_converged(it, &e));
+            return Err(not_converged(it, &ev[cur]));
         }
         it += 1;
+        let (e, en) = split(&mut ev, cur);
         let cost = e.r.norm_squared();
         let mut accepted = false;
         for _ in 0..12 {
             let step = if lambda == 0.0 {
                 solve7(&e.jac, &e.r)
             } else {
+                damped += 1;
                 let jt = e.jac.transpose();
                 (jt * e.jac + M7::identity() * lambda)
                     .cholesky()
@@ -187,10 +233,9 @@ pub(super) fn iterate(
                 continue;
             };
             let qn: [f64; 7] = std::array::from_fn(|i| q[i] + dq[i]);
-            match chain.eval(&qn, t, w, seventh, it) {
-                Ok(en) if en.r.norm_squared() < cost || converged(&en, chain.scale, tol) => {
+            match chain.eval_into(&qn, t, w, seventh, it, en) {
+                Ok(()) if en.r.norm_squared() < cost || converged(en, chain.scale, tol) => {
                     q = qn;
-                    e = en;
                     lambda *= 0.1;
                     if lambda < 1e-12 {
                         lambda = 0.0;
@@ -202,12 +247,15 @@ pub(super) fn iterate(
             }
         }
         if !accepted {
-            return Err(not_converged(it, &e));
+            return Err(not_converged(it, &ev[cur]));
         }
+        cur = 1 - cur;
     }
+    let e = &ev[cur];
     Ok(ExactIk {
         joints: q,
         iterations: it,
+        damped_steps: damped,
         position_mm: e.pos,
         rotation_rad: e.rot,
         phi_rad: e.phi,
@@ -249,11 +297,16 @@ pub fn solve7(a: &SMatrix<f64, 7, 7>, b: &SVector<f64, 7>) -> Option<SVector<f64
         }
         m.swap(k, p);
         let inv = 1.0 / m[k][k];
-        for i in k + 1..7 {
-            let f = m[i][k] * inv;
+        let pivot = m[k];
+        for row in m.iter_mut().skip(k + 1) {
+            let f = row[k] * inv;
             if f != 0.0 {
-                for j in k + 1..8 {
-                    m[i][j] -= f * m[k][j];
+                // The whole row of 8, not columns k+1..8: a fixed length vectorises
+                // (`benches/chain.rs`, "7x7 solve"). Columns ≤ k are never read again
+                // (pivots read column k + 1 onwards, back substitution the columns right
+                // of the diagonal), and each entry right of k gets the same operations.
+                for (x, y) in row.iter_mut().zip(pivot.iter()) {
+                    *x -= f * y;
                 }
             }
         }

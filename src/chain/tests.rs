@@ -1,7 +1,7 @@
 //! Unit tests of the true chain.
 
 use super::*;
-use nalgebra::Vector3;
+use nalgebra::{SMatrix, SVector, Vector3};
 
 /// A skewed chain: the ideal paper arm with every origin moved a little.
 fn skewed() -> Chain {
@@ -105,4 +105,119 @@ fn solve7_agrees_with_nalgebra_lu() {
         &nalgebra::SVector::zeros()
     )
     .is_none());
+}
+
+/// The frames as they were computed before the hand-written products: nalgebra's
+/// `Transform::then` and column operations.
+fn frames_reference(c: &Chain, q: &[f64; 7]) -> ChainFrames {
+    let mut origins = [Vector3::zeros(); 7];
+    let mut axes = [Vector3::zeros(); 7];
+    let mut t = Transform::IDENTITY;
+    for i in 0..7 {
+        t = t.then(&c.zframed[i]);
+        origins[i] = t.p;
+        axes[i] = t.r.column(2).into_owned();
+        let (s, co) = crate::fastmath::sin_cos(q[i]);
+        let x = t.r.column(0).into_owned();
+        let y = t.r.column(1).into_owned();
+        t.r.set_column(0, &(x * co + y * s));
+        t.r.set_column(1, &(y * co - x * s));
+    }
+    let tcp = t.then(&c.ztool);
+    let flange = Transform {
+        r: t.r * c.q7.transpose(),
+        p: t.p,
+    };
+    ChainFrames {
+        origins,
+        axes,
+        flange,
+        tcp,
+    }
+}
+
+/// The hand-written FK (`frames`, `tcp_transform`) is the nalgebra one to the bit: the
+/// outputs of calibrated robots do not change with it.
+#[test]
+fn fast_frames_are_the_reference_bit_for_bit() {
+    let c = skewed();
+    let mut x = 0.37f64;
+    for _ in 0..2000 {
+        let q: [f64; 7] = std::array::from_fn(|_| {
+            x = (x * 9301.0 + 0.4927).fract();
+            (x * 2.0 - 1.0) * 7.0
+        });
+        let want = frames_reference(&c, &q);
+        assert_eq!(c.frames(&q), want);
+        assert_eq!(c.tcp_transform(&q), want.tcp);
+    }
+}
+
+/// The 7 × 7 solve with full-row updates is the column-range elimination to the bit.
+#[test]
+fn solve7_full_rows_is_the_column_range_elimination() {
+    fn reference(a: &SMatrix<f64, 7, 7>, b: &SVector<f64, 7>) -> Option<SVector<f64, 7>> {
+        let mut m = [[0.0f64; 8]; 7];
+        for (i, row) in m.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().take(7).enumerate() {
+                *v = a[(i, j)];
+            }
+            row[7] = b[i];
+        }
+        for k in 0..7 {
+            let mut p = k;
+            for i in k + 1..7 {
+                if m[i][k].abs() > m[p][k].abs() {
+                    p = i;
+                }
+            }
+            if !(m[p][k] != 0.0) {
+                return None;
+            }
+            m.swap(k, p);
+            let inv = 1.0 / m[k][k];
+            for i in k + 1..7 {
+                let f = m[i][k] * inv;
+                if f != 0.0 {
+                    for j in k + 1..8 {
+                        m[i][j] -= f * m[k][j];
+                    }
+                }
+            }
+        }
+        let mut x = SVector::<f64, 7>::zeros();
+        for k in (0..7).rev() {
+            let mut s = m[k][7];
+            for j in k + 1..7 {
+                s -= m[k][j] * x[j];
+            }
+            x[k] = s / m[k][k];
+        }
+        x.iter().all(|v| v.is_finite()).then_some(x)
+    }
+    let c = skewed();
+    let mut x = 0.61f64;
+    let mut next = || {
+        x = (x * 9301.0 + 0.4927).fract();
+        x * 2.0 - 1.0
+    };
+    for n in 0..2000 {
+        let q: [f64; 7] = std::array::from_fn(|_| next() * 3.2);
+        let j = c.jacobian(&q);
+        let mut a = SMatrix::<f64, 7, 7>::from_fn(|r, k| if r < 6 { j[(r, k)] } else { next() });
+        if n % 7 == 0 {
+            // Exact zeros below pivots, and a singular one.
+            a[(4, 0)] = 0.0;
+            if n % 14 == 0 {
+                let col = a.column(1).into_owned();
+                a.set_column(3, &col);
+            }
+        }
+        let b = SVector::<f64, 7>::from_fn(|_, _| next());
+        let (got, want) = (solve7(&a, &b), reference(&a, &b));
+        assert_eq!(
+            got.map(|v| v.map(f64::to_bits)),
+            want.map(|v| v.map(f64::to_bits))
+        );
+    }
 }
