@@ -239,6 +239,20 @@ impl JointLimit {
 /// ```
 #[must_use]
 pub fn representative_near(q: f64, seed: f64, limit: Option<JointLimit>) -> Option<f64> {
+    // The common case, an angle already within 3 rad of its seed (an IK joint near the
+    // default seed 0) and within its limits, is `q` itself: the general path below gives
+    // exactly that (|seed − q| < 3 < π makes `nearest` 0, so `q` is the first candidate
+    // and the others are ≥ 2π − 3 from the seed), without its divisions (7 of them per
+    // IK solution, ~5 % of a Python `Arm.ik` call in a perf profile of 2026-12-25).
+    // |seed − q| < 3 also means both are finite.
+    if (seed - q).abs() < 3.0 && limit.is_none_or(|l| l.min() <= q && q <= l.max()) {
+        return Some(q);
+    }
+    representative_general(q, seed, limit)
+}
+
+/// [`representative_near`] without its shortcut.
+fn representative_general(q: f64, seed: f64, limit: Option<JointLimit>) -> Option<f64> {
     if !(q.is_finite() && seed.is_finite()) {
         return None;
     }
@@ -327,5 +341,54 @@ mod tests {
             assert_eq!(floor_near_zero(x), x.floor(), "{x}");
         }
         assert!(floor_near_zero(f64::NAN).is_nan());
+    }
+
+    /// The shortcut of `representative_near` gives the general path's bits, or its `None`,
+    /// on angles around it (within 3 rad of the seed and beyond), with and without limits
+    /// (limits at the angle itself included).
+    #[test]
+    fn representative_shortcut_is_the_general_path() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut checked = 0;
+        for i in 0..200_000 {
+            let seed = if i % 3 == 0 {
+                0.0
+            } else {
+                (next() - 0.5) * 20.0
+            };
+            let q = seed + (next() - 0.5) * 8.0;
+            let limit = match i % 4 {
+                0 => None,
+                1 => JointLimit::new_any(1, q - next() * 3.0, q + next() * 3.0).ok(),
+                2 => JointLimit::new_any(1, q, q + next()).ok(),
+                _ => JointLimit::new_any(1, seed - 4.0, seed + 4.0).ok(),
+            };
+            let fast = representative_near(q, seed, limit);
+            let general = representative_general(q, seed, limit);
+            assert_eq!(
+                fast.map(f64::to_bits),
+                general.map(f64::to_bits),
+                "{q} {seed} {limit:?}"
+            );
+            checked += usize::from((seed - q).abs() < 3.0);
+        }
+        assert!(checked > 100_000);
+        for (q, seed) in [
+            (3.0, 0.0),
+            (-3.0, 0.0),
+            (f64::NAN, 0.0),
+            (0.0, f64::INFINITY),
+        ] {
+            assert_eq!(
+                representative_near(q, seed, None).map(f64::to_bits),
+                representative_general(q, seed, None).map(f64::to_bits)
+            );
+        }
     }
 }

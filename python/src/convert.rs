@@ -7,6 +7,7 @@
 
 use crate::error::{value, BindError, BindResult};
 use nalgebra::{Matrix3, Vector3};
+use numpy::npyffi::flags::NPY_ARRAY_ALIGNED;
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::intern;
 use pyo3::prelude::*;
@@ -32,16 +33,15 @@ fn copy_out(a: &Bound<'_, PyArrayDyn<f64>>) -> PyResult<Numbers> {
     let py = a.py();
     let shape = a.shape().to_vec();
     // `to_vec` copies in memory order, which is C order only for a C-contiguous array
-    // (a Fortran-ordered one is "contiguous" too): anything else gets a C copy by numpy.
-    let data = if a.is_c_contiguous() {
+    // (a Fortran-ordered one is "contiguous" too), and reads f64 values, which must be
+    // aligned: anything else gets an aligned C copy by numpy.
+    // SAFETY: `as_array_ptr` is a live PyArrayObject while `a` is (GIL held).
+    let aligned = unsafe { (*a.as_array_ptr()).flags } & NPY_ARRAY_ALIGNED != 0;
+    let data = if a.is_c_contiguous() && aligned {
         a.to_vec().map_err(|e| value(e.to_string()))?
     } else {
-        let np = py.import(intern!(py, "numpy"))?;
-        // asarray(·, float64, "C"), not ascontiguousarray: that one makes 0-d arrays 1-d.
-        let c = np.call_method1(
-            intern!(py, "asarray"),
-            (a, intern!(py, "float64"), intern!(py, "C")),
-        )?;
+        // ndarray.copy(): C order, aligned, the same shape (0-d stays 0-d).
+        let c = a.call_method0(intern!(py, "copy"))?;
         c.cast_into::<PyArrayDyn<f64>>()?
             .to_vec()
             .map_err(|e| value(e.to_string()))?

@@ -254,3 +254,139 @@ def test_a_wrong_out_is_refused_and_left_untouched(arm):
     assert (o == 5.0).all()
     # out=None is the default.
     assert np.array_equal(arm.ik(T, 0.5, out=None), arm.ik(T, 0.5))
+
+
+def raised(f, *args, **kw):
+    """(type, message) of the error f raises, or ("ok", result) when it returns."""
+    try:
+        return "ok", f(*args, **kw)
+    except Exception as e:  # noqa: BLE001 - the type is what is compared
+        return type(e), str(e)
+
+
+def same_outcome(a, b):
+    if a[0] == "ok" and b[0] == "ok":
+        return np.array_equal(a[1], b[1], equal_nan=True)
+    return a == b
+
+
+def unaligned_copy(x):
+    """x (float64) copied into a buffer at an odd byte offset: C-contiguous, not aligned."""
+    buf = bytearray(x.nbytes + 1)
+    u = np.frombuffer(buf, dtype=np.float64, count=x.size, offset=1).reshape(x.shape)
+    u[...] = x
+    assert (not u.flags.aligned or x.size == 0) and u.flags.c_contiguous
+    return u
+
+
+class Sub(np.ndarray):
+    pass
+
+
+def test_fast_path_raises_what_the_general_path_raises(arm):
+    """Bad poses as exact C-contiguous float64 arrays (the fast path) and as lists (the
+    general path) give the same error type and message: non-finite entries, a wrong bottom
+    row, not a rotation, out of reach, W on the joint-1 axis, and wrong shapes."""
+    T = arm.pose([30, 0, 10, 0.2, 0.3, 0.5])
+    bad = []
+    for (i, j), v in [((0, 0), np.nan), ((2, 3), np.inf), ((1, 2), -np.inf), ((3, 3), np.nan),
+                      ((3, 0), 0.5), ((3, 3), 2.0), ((0, 0), 0.9), ((0, 3), 1e6)]:
+        B = T.copy()
+        B[i, j] = v
+        bad.append(B)
+    axis = np.eye(4)
+    axis[2, 3] = 40.0  # W on the joint-1 axis
+    flip = T.copy()
+    flip[:3, 0] *= -1  # det -1
+    bad += [axis, flip, np.zeros((3, 4)), np.zeros((4, 4, 1)), np.zeros(16), np.zeros((1, 4, 4)),
+            np.zeros((2, 4, 4)), np.zeros((0, 4, 4)), np.float64(1.0) * np.ones(()), np.zeros(6) * np.nan]
+    for B in bad:
+        B = np.ascontiguousarray(B, dtype=np.float64)
+        for call in [lambda x: arm.ik(x, 0.5), lambda x: arm.ik(x, 0.5, (1, -1, 1)),
+                     lambda x: arm.ik_all(x, 0.5), lambda x: arm.ik(x, 0.5, out=np.empty(7)),
+                     lambda x: arm.ik_all(x, 0.5, out=np.empty((8, 7)))]:
+            # Byte-swapped: the same numbers, never the fast path; a list too (but an
+            # empty list has lost its shape).
+            fast, general = raised(call, B), raised(call, B.astype(">f8"))
+            assert fast[0] != "ok" or B.shape in [(4, 4), (6,)], B
+            assert same_outcome(fast, general), (B, fast, general)
+            if B.size:
+                assert same_outcome(fast, raised(call, B.tolist())), (B, fast)
+        # The same numbers through every other layout take the general path: same outcome.
+        for other in [np.asfortranarray(B), unaligned_copy(B), B.astype(">f8"), B.view(Sub)]:
+            assert same_outcome(raised(arm.ik, other, 0.5), raised(arm.ik, B, 0.5)), (B, other)
+    # Batches: a bad row is NaN with ok False on both paths; a bad shape the same error.
+    Ts = np.stack([T] + [b for b in bad[:10]])
+    fast, general = arm.ik_batch(Ts, 0.5), arm.ik_batch(Ts.tolist(), 0.5)
+    assert np.array_equal(fast[0], general[0], equal_nan=True)
+    assert fast[1].tolist() == general[1].tolist() == [True] + [False] * 10
+    for B in [np.zeros((3, 4, 3)), np.zeros((4, 4)), np.zeros((3, 5)), np.zeros((2, 2, 4, 4)), np.zeros(6)]:
+        assert same_outcome(raised(arm.ik_batch, B, 0.5), raised(arm.ik_batch, B.tolist(), 0.5)), B
+    for phis in [np.zeros(3), np.zeros((11, 1)), "x", None]:
+        assert same_outcome(raised(arm.ik_batch, Ts, phis), raised(arm.ik_batch, Ts.tolist(), phis))
+
+
+@pytest.mark.filterwarnings("ignore::PendingDeprecationWarning")  # np.asmatrix
+def test_every_input_layout_gives_the_fast_paths_bits(arm, joints_1000):
+    """Exact C-contiguous float64 input is read through its data pointer; read-only,
+    unaligned, subclassed (np.matrix, an ndarray subclass), Fortran-ordered, byte-swapped
+    and float32-widened copies of the same numbers must give the same bits."""
+    for q in joints_1000[100:160]:
+        T, phi, br = arm.recover(q)
+        ref, ref_all = arm.ik(T, phi, br), arm.ik_all(T, phi)
+        ro = T.copy()
+        ro.flags.writeable = False
+        for other in [ro, unaligned_copy(T), np.asmatrix(T), T.view(Sub), T.astype(">f8")]:
+            assert np.array_equal(arm.ik(other, phi, br), ref)
+            assert np.array_equal(arm.ik_all(other, phi), ref_all, equal_nan=True)
+        # A fresh result is an exact, writeable, C-ordered float64 ndarray of its own.
+        r = arm.ik(T, phi, br)
+        assert type(r) is np.ndarray and r.dtype == np.float64 and r.shape == (7,)
+        assert r.flags.c_contiguous and r.flags.writeable and r.flags.owndata
+        assert r is not arm.ik(T, phi, br)
+        r2 = arm.ik_all(T, phi)
+        assert type(r2) is np.ndarray and r2.shape == (8, 7) and r2.flags.owndata
+    Ts, phis = batch_inputs(arm, 300, 21)
+    Q, ok = arm.ik_batch(Ts, phis)
+    ro = Ts.copy()
+    ro.flags.writeable = False
+    for other in [ro, unaligned_copy(Ts), Ts.view(Sub)]:
+        Q2, ok2 = arm.ik_batch(other, phis)
+        assert np.array_equal(Q2, Q) and np.array_equal(ok2, ok)
+    assert type(Q) is np.ndarray and Q.shape == (300, 7) and Q.flags.c_contiguous
+    # xyzrpy rows (N, 6) through the fast path and as a list.
+    X = np.array([[30, 0, 10, 0.2, 0.3, 0.5], [25, 5, 12, -0.1, 0.4, 1.0]])
+    assert np.array_equal(arm.ik_batch(X, 0.5)[0], arm.ik_batch(X.tolist(), 0.5)[0])
+
+
+def test_ik_batch_out_sharing_memory_with_ts_reads_ts_first(arm):
+    """`out` may be a view of Ts's own buffer: every row is solved from Ts as it was
+    before the call (Ts is copied then), not from rows already overwritten."""
+    Ts, phis = batch_inputs(arm, 64, 22)
+    ref, _ = arm.ik_batch(Ts, phis)
+    n = len(Ts)
+    buf = np.empty(n * 16)
+    view = buf.reshape(n, 4, 4)
+    view[...] = Ts
+    out = buf[3 : 3 + n * 7].reshape(n, 7)  # overlaps rows 0 .. n*7/16 of view
+    Q, ok = arm.ik_batch(view, phis, out=out)
+    assert Q is out and ok.all()
+    assert np.array_equal(out, ref)
+
+
+def test_out_fast_check_still_refuses_what_it_must(arm):
+    """The header check on `out` accepts only an exact, native float64, C-contiguous,
+    aligned, writeable array of the shape; everything else goes through the full check,
+    which names the problem (or accepts a subclass, as before)."""
+    T = arm.pose([30, 0, 10, 0.2, 0.3, 0.5])
+    ref = arm.ik(T, 0.5)
+    with pytest.raises(TypeError, match="dtype >f8"):
+        arm.ik(T, 0.5, out=np.empty(7, ">f8"))
+    with pytest.raises(redres.RedresError, match="not aligned"):
+        arm.ik(T, 0.5, out=unaligned_copy(np.zeros(7)))
+    with pytest.raises(redres.RedresError, match=r"expected shape \(7,\), got \(\)"):
+        arm.ik(T, 0.5, out=np.empty(()))
+    sub = np.zeros(7).view(Sub)
+    assert arm.ik(T, 0.5, out=sub) is sub and np.array_equal(sub, ref)
+    o = np.zeros(7)
+    assert arm.ik(T, 0.5, out=o) is o and np.array_equal(o, ref)

@@ -415,9 +415,11 @@ impl PyArm {
     /// ``out``: a preallocated C-contiguous, writeable float64 array of shape (7,) to write
     /// q into (then returned, no new array is made); a wrong dtype is a TypeError, a wrong
     /// shape, a non-contiguous or read-only array a RedresError, raised before anything
-    /// is written. On a failed solve ``out`` is left as it was. A C-contiguous float64
-    /// (4, 4) ``T`` and a Python float ``phi`` are read directly (the fastest call); any
-    /// other array-like gives the same result through the general conversion.
+    /// is written. On a failed solve ``out`` is left as it was. A ``numpy.ndarray``
+    /// ``T`` of shape (4, 4), native float64, C-contiguous and aligned (what ``np.array``,
+    /// ``np.eye`` and ``fk`` make), and a Python float ``phi`` are read directly (the
+    /// fastest call); any other array-like (lists, other dtypes or strides, subclasses)
+    /// gives the same result, or raises the same error, through the general conversion.
     ///
     /// >>> a, q = redres.Arm(), np.empty(7)
     /// >>> a.ik([30, 0, 10, 0.2, 0.3, 0.5], 0.5, out=q) is q
@@ -477,6 +479,9 @@ impl PyArm {
     /// for bit. ``out``: a preallocated C-contiguous, writeable float64 (N, 7) array that
     /// becomes Q (checked as in ``ik``; every row is written, NaN where not ok); it is
     /// written with the GIL released, so no other thread may use it during the call.
+    /// A native float64 C-contiguous ``Ts`` is read in place with the GIL released too
+    /// (no copy; copied first when ``out`` shares its memory), so no other thread may
+    /// write it during the call either.
     ///
     /// >>> Ts = redres.Arm().fk(np.full((3, 7), 0.4))
     /// >>> Q = np.empty((3, 7))

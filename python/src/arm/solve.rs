@@ -5,12 +5,13 @@ use super::{build::seven, fast};
 use crate::convert::{
     branch as parse_branch, f64_array, joints, one_pose, pose_rows, scalar, PoseRow,
 };
-use crate::error::{value, BindError, BindResult};
-use numpy::{PyArray, PyArray1, PyArrayDyn, PyArrayMethods};
+use crate::error::{value, BindResult};
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
 use rayon::prelude::*;
 use redres::robot::{Limits, Robot, RobotError, RobotIkSolution};
-use redres::{Branch, JointLimit, Joints};
+use redres::{Branch, JointLimit, Joints, Pose};
+use std::borrow::Cow;
 
 /// `ik_batch`'s result: joints (N, 7) and ok (N,).
 pub type BatchOut<'py> = (Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArray1<bool>>);
@@ -42,8 +43,46 @@ fn solve_row(
     seed: Option<&Joints>,
 ) -> BindResult<[f64; 7]> {
     let pose = pose.to_pose()?;
-    let sol = robot.ik(&pose, phi, br, seed)?;
-    within_limits(robot, sol)
+    if robot.is_calibrated() {
+        return within_limits(robot, robot.ik(&pose, phi, br, seed)?);
+    }
+    // `Robot::ik` on an ideal arm (no true chain), its calls in its order (the same bits
+    // and errors), without moving its `Result` of a solution through two more frames
+    // (`memmove` and `Robot::ik` were ~6 % of a Python `Arm.ik` call in perf, 2026-12-25).
+    let problem = robot.ik_problem(&pose)?;
+    let sol = problem.solve(phi, br).map_err(RobotError::from)?;
+    within_limits(robot, robot.user_solution(&sol, seed))
+}
+
+/// `Robot::ik_all` written into `q` (8 rows of 7, in the order of `Branch::ALL`; a row
+/// whose joints do not all fit their limits is NaN); on an ideal arm with its calls in its
+/// order (the same bits and errors) and each row written where it goes, without its
+/// array of 8 solutions moved through the frames between (`memmove`, `try_map` and the
+/// map's closure were ~20 % of a Python `Arm.ik_all` call in perf, 2026-12-25).
+fn ik_all_into(
+    robot: &Robot,
+    pose: &Pose,
+    phi: f64,
+    seed: Option<&Joints>,
+    q: &mut [f64; 56],
+) -> BindResult<()> {
+    let put = |rows: &mut [f64; 56], i: usize, s: RobotIkSolution| {
+        if let (Ok(v), Some(row)) = (within_limits(robot, s), rows.chunks_exact_mut(7).nth(i)) {
+            row.copy_from_slice(&v);
+        }
+    };
+    if robot.is_calibrated() {
+        for (i, s) in robot.ik_all(pose, phi, seed)?.into_iter().enumerate() {
+            put(q, i, s);
+        }
+        return Ok(());
+    }
+    let problem = robot.ik_problem(pose)?;
+    let sols = problem.solve_all(phi).map_err(RobotError::from)?;
+    for (i, s) in sols.iter().enumerate() {
+        put(q, i, robot.user_solution(s, seed));
+    }
+    Ok(())
 }
 
 /// A seed for IK: 7 angles, rad.
@@ -74,7 +113,7 @@ fn out_of<'a, 'py>(
     shape: &[usize],
 ) -> PyResult<Option<&'a Bound<'py, PyArrayDyn<f64>>>> {
     match out.filter(|o| !o.is_none()) {
-        Some(o) => Ok(Some(fast::checked_out::<f64>(o, shape, "float64")?)),
+        Some(o) => Ok(Some(fast::checked_out(o, shape)?)),
         None => Ok(None),
     }
 }
@@ -93,11 +132,11 @@ fn output<'py>(
     out: Option<&Bound<'py, PyArrayDyn<f64>>>,
     shape: &[usize],
     data: &[f64],
-) -> Bound<'py, PyArrayDyn<f64>> {
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     match out {
         Some(a) => {
             fast::write(a, data);
-            a.clone()
+            Ok(a.clone())
         }
         None => fast::new_f64(py, shape, data),
     }
@@ -125,7 +164,7 @@ pub fn ik<'py>(
     // A wrong `out` is refused before the solve, whatever the solve gives.
     let out = out_of(out, &[7])?;
     let q = solve_row(robot, &row, phi, br, seed.as_ref())?;
-    Ok(output(py, out, &[7], &q))
+    output(py, out, &[7], &q)
 }
 
 /// `Arm.ik_all`.
@@ -144,25 +183,19 @@ pub fn ik_all<'py>(
     let phi = phi_of(phi)?;
     let seed = seed_of(seed)?;
     let out = out_of(out, &[8, 7])?;
-    let sols = robot
-        .ik_all(&pose, phi, seed.as_ref())
-        .map_err(BindError::from)?;
     let mut q = [f64::NAN; 56];
-    for (row, s) in q.chunks_exact_mut(7).zip(sols.iter()) {
-        if let Ok(v) = within_limits(robot, *s) {
-            row.copy_from_slice(&v);
-        }
-    }
-    Ok(output(py, out, &[8, 7], &q))
+    ik_all_into(robot, &pose, phi, seed.as_ref(), &mut q)?;
+    output(py, out, &[8, 7], &q)
 }
 
-/// The poses of a batch as flat numbers: `(n, matrix?, data)`, 16 or 6 numbers a pose.
-fn batch_poses(poses: &Bound<'_, PyAny>) -> PyResult<(usize, bool, Vec<f64>)> {
+/// The poses of a batch as flat numbers: `(n, matrix?, data)`, 16 or 6 numbers a pose;
+/// an exact C-contiguous float64 array is borrowed, anything else converted.
+fn batch_poses<'a>(poses: &'a Bound<'_, PyAny>) -> PyResult<(usize, bool, Cow<'a, [f64]>)> {
     if let Some((n, d)) = fast::batch(poses, &[4, 4]) {
-        return Ok((n, true, d));
+        return Ok((n, true, Cow::Borrowed(d)));
     }
     if let Some((n, d)) = fast::batch(poses, &[6]) {
-        return Ok((n, false, d));
+        return Ok((n, false, Cow::Borrowed(d)));
     }
     let rows = pose_rows(poses, "Ts")?;
     if !rows.batch {
@@ -180,7 +213,7 @@ fn batch_poses(poses: &Bound<'_, PyAny>) -> PyResult<(usize, bool, Vec<f64>)> {
             PoseRow::Xyzrpy(v) => d.extend_from_slice(v),
         }
     }
-    Ok((n, matrix, d))
+    Ok((n, matrix, Cow::Owned(d)))
 }
 
 /// The pose of one batch row: 16 numbers a matrix, 6 an xyzrpy (the only lengths
@@ -190,6 +223,17 @@ fn row_of(c: &[f64]) -> PoseRow {
         Ok(m) => PoseRow::Matrix(m),
         Err(_) => PoseRow::Xyzrpy(<[f64; 6]>::try_from(c).unwrap_or([f64::NAN; 6])),
     }
+}
+
+/// Whether `d` shares memory with the `len` float64 at `p`.
+fn overlaps(d: &[f64], p: *const f64, len: usize) -> bool {
+    let (a0, a1) = (
+        d.as_ptr() as usize,
+        d.as_ptr() as usize + std::mem::size_of_val(d),
+    );
+    let b0 = p as usize;
+    let b1 = b0 + len * std::mem::size_of::<f64>();
+    a0 < b1 && b0 < a1
 }
 
 /// `Arm.ik_batch`.
@@ -221,19 +265,27 @@ pub fn ik_batch<'py>(
     };
     let q = match out_of(out, &[n, 7])? {
         Some(o) => o.clone(),
-        // SAFETY: uninitialised until the solve below writes every element of it.
-        None => unsafe { PyArray::<f64, _>::new(py, [n, 7].as_slice(), false) },
+        // Uninitialised until the solve below writes every element of it.
+        None => fast::new_uninit_f64(py, &[n, 7])?,
     };
     let ok = PyArray1::<bool>::zeros(py, n, false);
     let width = if matrix { 16 } else { 6 };
     if n == 0 {
         return Ok((q, ok));
     }
+    // A caller's `out` that shares memory with a borrowed `Ts` (a view of its buffer)
+    // would be written while it is read: read a copy then.
+    let data = match data {
+        Cow::Borrowed(d) if overlaps(d, q.data().cast_const(), n * 7) => Cow::Owned(d.to_vec()),
+        d => d,
+    };
     // SAFETY: `q` is C-contiguous with n * 7 float64 elements (fresh, or checked by
     // `checked_out`) and `ok` a fresh C-ordered array of n bools; both stay alive (the
     // Bounds are held) while the slices are used. `q` is written without the GIL: a
     // fresh array is not yet visible to Python; a caller's `out` must not be used by
-    // another thread during the call (as with numpy's own `out=`).
+    // another thread during the call (as with numpy's own `out=`). A borrowed `Ts` is
+    // read without the GIL: it does not overlap `q` (checked above) and must not be
+    // written by another thread during the call either (documented).
     let (qs, oks) = unsafe {
         (
             std::slice::from_raw_parts_mut(q.data(), n * 7),
