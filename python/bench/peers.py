@@ -10,7 +10,8 @@ The same seeded random reachable poses (full 6-D: the FK of random joints) go to
 - EAIK (``eaik.IK_HP.HPRobot`` from the arm's joint axes and points at q = 0, joint 4
   locked with ``fixed_axes=[(3, q4)]``; all 8 solutions a call, and ``IK_batched`` with 2
   worker threads, the cores here) on poses whose q4 is that constant, beside redres
-  ``ik_all`` and ``ik_batch`` on the same poses;
+  ``ik_all`` and ``ik_batch`` on the same poses; each of EAIK's solutions is checked (not
+  timed) to map back to itself through redres ``recover`` -> ``ik``;
 - TRAC-IK (``pytracik``, Speed and Distance; ``timeout`` 5 ms, ``eps`` 1e-5) on the URDF of
   ``Arm.urdf()`` (metres, continuous joints) or of ``--urdf FILE``, seeded at q = 0;
 - the Robotics Toolbox ``ik_LM`` and ``ik_GN`` on a ``DHRobot`` of ``RevoluteMDH`` rows
@@ -323,6 +324,18 @@ def main():
     sols, us_e = best_of_two(None, n, B, (ik_e, [(T,) for T in Tee]))
     Qe = [np.asarray(s.Q) for s in sols]
     nls = sum(int(np.any(s.is_LS)) for s in sols)
+    # Untimed: each EAIK solution maps back to itself through redres recover -> ik (with
+    # its own seed exactly, within 1e-9 rad mod 2π from the default seed).
+    worst_back = worst_mod = 0.0
+    for Q in Qe:
+        for qe in Q:
+            T2, phi2, br2 = arm.recover(qe)
+            worst_back = max(worst_back, float(np.abs(arm.ik(T2, phi2, br2, seed=qe) - qe).max()))
+            d = (arm.ik(T2, phi2, br2) - qe + np.pi) % (2 * np.pi) - np.pi
+            worst_mod = max(worst_mod, float(np.abs(d).max()))
+    assert worst_back <= 1e-9 and worst_mod <= 1e-9, (worst_back, worst_mod)
+    round_trip = (f"EAIK round trip: {sum(len(Q) for Q in Qe)} solutions map back through "
+                  f"recover -> ik (worst {worst_back:.1e} rad with own seed, {worst_mod:.1e} mod 2π)")
     record("EAIK `IK` (per call, 8 solutions)", Qe, us_e,
            f"joint 4 locked at {args.q4}; poses with an LS solution: {nls}", all8=True)
     Qa, us_a = best_of_two(None, n, B, (ik_all, list(zip(Tel, phie))))
@@ -392,6 +405,7 @@ def main():
     print(f"{n} poses, seed {args.seed}; {platform.processor() or platform.machine()}, "
           f"{os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} at the end; "
           f"redres {redres.__version__}")
+    print(round_trip)
     print()
     print("| solver | median µs per solve | time / redres `ik` | time / redres `ik_batch` | time / EAIK `IK` | success (1e-6 mm, 1e-6 rad) | worst position error of returned solutions, mm | note |")
     print("|---|---:|---:|---:|---:|---:|---:|---|")
