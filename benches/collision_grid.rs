@@ -82,6 +82,19 @@ fn bench(c: &mut Criterion) {
         let mut g = grid();
         let before = g.cells().iter().filter(|c| **c == Cell::Admissible).count();
         g.exclude_collisions_of(&p.robot, &check, &samples).unwrap();
+        // The resolver's path (each row checked as it is evaluated): the same cells.
+        let fused = candidates::evaluate_excluding_collisions(
+            &arm,
+            &samples,
+            &problems,
+            &singular,
+            &p.settings,
+            branch,
+            &p.robot,
+            &check,
+        )
+        .unwrap();
+        assert_eq!(fused.cells(), g.cells());
         let collision = g.cells().iter().filter(|c| **c == Cell::Collision).count();
         let mut by_pair = std::collections::BTreeMap::new();
         for i in 0..g.rows() {
@@ -111,9 +124,17 @@ fn bench(c: &mut Criterion) {
             |b| {
                 b.iter(|| {
                     pl.install(|| {
-                        let mut g = grid();
-                        g.exclude_collisions_of(&p.robot, &check, &samples).unwrap();
-                        g
+                        candidates::evaluate_excluding_collisions(
+                            &arm,
+                            &samples,
+                            &problems,
+                            &singular,
+                            &p.settings,
+                            branch,
+                            &p.robot,
+                            &check,
+                        )
+                        .unwrap()
                     })
                 })
             },

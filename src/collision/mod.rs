@@ -17,11 +17,13 @@
 //! that segment–segment and segment–point distances are parry's closed forms; overlapping
 //! cores (a deep penetration) go to parry's contact query (GJK/EPA).
 
+mod elbow;
 mod error;
 mod obstacle;
 mod scene;
 mod sweep;
 
+pub(crate) use elbow::ElbowSweep;
 pub use error::CollisionError;
 pub use obstacle::{Obstacle, Shape};
 pub use scene::{Clearance, Pair, Scene};

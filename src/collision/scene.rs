@@ -124,6 +124,18 @@ impl LinkCore {
         }
     }
 
+    /// The core a–b (a point where a = b) inflated by `radius`: a region a link stays in.
+    pub(super) fn region(a: Vector, b: Vector, radius: f64) -> Self {
+        let m = Vector::splat(radius);
+        LinkCore {
+            segment: Segment::new(a, b),
+            point: Ball::new(0.0),
+            degenerate: a == b,
+            radius,
+            bounds: Some((a.min(b) - m, a.max(b) + m)),
+        }
+    }
+
     /// The core shape and its pose.
     fn shape(&self) -> (&dyn ParryShape, Pose) {
         if self.degenerate {

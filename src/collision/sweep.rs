@@ -15,6 +15,7 @@
 //! by at most the largest displacement of the ends of each link: every point of a segment
 //! is a convex combination of its ends.
 
+use super::elbow::near_pairs;
 use super::scene::LinkCore;
 use super::{CollisionError, Link, Pair, Scene, Skeleton};
 use crate::fk::dh_table;
@@ -63,6 +64,16 @@ impl Reach {
         })
     }
 
+    /// The lengths |SA|, |AE|, |EW| of the links that move along a row, mm.
+    pub(crate) fn lens(&self) -> [f64; 3] {
+        [self.len[2], self.len[3], self.len[4]]
+    }
+
+    /// The longest chain from the base to the TCP, mm.
+    pub(crate) fn scale(&self) -> f64 {
+        self.scale
+    }
+
     /// The bound of each point's displacement from the model's joints `a` to `b`.
     pub(crate) fn moves(&self, a: &[f64; 7], b: &[f64; 7]) -> [f64; 6] {
         // ang[i]: the bound of ∠ΔR_i (R_0 the base: 0); org[i]: of |Δo_i|.
@@ -101,6 +112,8 @@ pub(crate) struct RowSweep<'a> {
     lower: Vec<f64>,
     upper: Vec<f64>,
     prev: Option<[f64; 7]>,
+    /// The pairs the row checks ([`Self::start_row`]), in [`Scene::pairs`] order.
+    active: Vec<usize>,
     order: Vec<(f64, usize)>,
     refresh: Vec<usize>,
     /// How far above the threshold a pair is worth measuring once the skeleton is at
@@ -133,6 +146,7 @@ impl<'a> RowSweep<'a> {
             lower: vec![f64::NEG_INFINITY; n],
             upper: vec![f64::INFINITY; n],
             prev: None,
+            active: (0..n).collect(),
             order: Vec::with_capacity(n),
             refresh: Vec::with_capacity(n),
             cushion: reach.map_or(0.0, |r| r.scale / 20.0),
@@ -141,10 +155,42 @@ impl<'a> RowSweep<'a> {
     }
 
     /// Start a new row: nothing known.
-    pub(crate) fn reset(&mut self) {
+    fn reset(&mut self) {
         self.lower.fill(f64::NEG_INFINITY);
         self.upper.fill(f64::INFINITY);
         self.prev = None;
+    }
+
+    /// Start a new row whose skeleton at one candidate is `s`: nothing known, and the pairs
+    /// that no candidate of the row can bring below `threshold` are left out of it.
+    ///
+    /// ([`near_pairs`]: along a row O, S, W and the TCP stand still, A stays |SA| from S
+    /// and E stays |EW| from W.) On a robot with a true chain (no [`Reach`]) every pair is
+    /// kept.
+    pub(crate) fn start_row(&mut self, s: &Skeleton, threshold: f64) -> Result<(), CollisionError> {
+        self.reset();
+        self.active.clear();
+        let Some(reach) = self.reach else {
+            self.active.extend(0..self.pairs.len());
+            return Ok(());
+        };
+        near_pairs(
+            self.scene,
+            &self.pairs,
+            reach.lens(),
+            s,
+            threshold + self.margin,
+            &mut self.active,
+        )?;
+        let mut keep = self.active.iter().copied().peekable();
+        for k in 0..self.pairs.len() {
+            if keep.peek() == Some(&k) {
+                keep.next();
+            } else {
+                self.lower[k] = f64::INFINITY;
+            }
+        }
+        Ok(())
     }
 
     /// Move on to the candidate at the model's joints `q`: every bound widens by how far
@@ -164,7 +210,8 @@ impl<'a> RowSweep<'a> {
         let link: [f64; 5] = std::array::from_fn(|l| m[l].max(m[l + 1]));
         let mut least = f64::INFINITY;
         let mut below: Option<(usize, f64)> = None;
-        for (k, &(a, b)) in self.links.iter().enumerate() {
+        for &k in &self.active {
+            let (a, b) = self.links[k];
             let d = link[a] + b.map_or(0.0, |b| link[b]);
             self.lower[k] -= d;
             self.upper[k] += d;
@@ -206,11 +253,11 @@ impl<'a> RowSweep<'a> {
         self.order.clear();
         self.refresh.clear();
         let cushion = bar + self.cushion;
-        for (k, p) in self.pairs.iter().enumerate() {
+        for &k in &self.active {
             if self.lower[k] >= cushion {
                 continue;
             }
-            let lb = self.scene.bound(&links, *p);
+            let lb = self.scene.bound(&links, self.pairs[k]);
             if lb < threshold {
                 self.order.push((lb, k));
             } else {
@@ -374,6 +421,7 @@ mod tests {
                 let threshold = [0.0, 1.0, 3.0][rng.gen_range(0..3)];
                 let mut sweep = RowSweep::new(&scene, reach);
                 let branch = crate::Branch::ALL[rng.gen_range(0..8)];
+                let mut started = false;
                 for k in 0..720 {
                     let phi = -PI + (k as f64 + 0.5) * (2.0 * PI / 720.0);
                     let Ok(sol) = prob.solve(phi, branch) else {
@@ -381,6 +429,10 @@ mod tests {
                     };
                     let q = sol.joints.to_array();
                     let sk = || Skeleton::of(&robot, &robot.to_user(&Joints::new_unchecked(q)));
+                    if !started {
+                        sweep.start_row(&sk().unwrap(), threshold).unwrap();
+                        started = true;
+                    }
                     let want = scene.first_below(&sk().unwrap(), threshold).unwrap();
                     let mut called = false;
                     let got = sweep

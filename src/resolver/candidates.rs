@@ -3,6 +3,7 @@
 //! admissible. Rows are evaluated in parallel (rayon) and collected in order, so the grid
 //! does not depend on the thread count.
 
+use super::clearance::{GridClearance, RowOutcome};
 use super::ResolverSettings;
 use crate::arm::Arm;
 use crate::collision::Pair;
@@ -473,8 +474,65 @@ pub fn evaluate(
     branch: Branch,
     progress: &(dyn Fn() + Sync),
 ) -> CandidateGrid {
+    let rows = PathRows {
+        problems,
+        singular,
+        branch,
+    };
+    evaluate_with(arm, samples.len(), rows, settings, progress, None).0
+}
+
+/// [`evaluate`] and then [`CandidateGrid::exclude_collisions_of`], as the resolver does it:
+/// each row is checked as soon as it is evaluated, on its joints while they are at hand
+/// (the same cells and errors; the public entry of the benchmarks). `robot` places the
+/// model's candidates in the world; `samples` are the model's.
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_excluding_collisions(
+    arm: &Arm,
+    samples: &[Sample],
+    problems: &[IkProblem],
+    singular: &[SingularSet],
+    settings: &ResolverSettings,
+    branch: Branch,
+    robot: &crate::robot::Robot,
+    clearance: &super::ClearanceSettings,
+) -> Result<CandidateGrid> {
+    let rows = PathRows {
+        problems,
+        singular,
+        branch,
+    };
+    let check = GridClearance {
+        robot,
+        settings: clearance,
+    };
+    let (mut grid, outcomes) =
+        evaluate_with(arm, samples.len(), rows, settings, &|| {}, Some(&check));
+    grid.finish_exclusion(&check, samples, outcomes)?;
+    Ok(grid)
+}
+
+/// [`evaluate`], and with a collision check each row's check run as soon as the row is
+/// evaluated, on its joints while they are in the worker's buffer (the compact grid does
+/// not keep them: checking afterwards recomputes them, about the grid's own IK again). The
+/// cells and pairs are those of [`evaluate`] then [`CandidateGrid::exclude_collisions`]
+/// (the same joints, bit for bit, and the same row check); the rows' outcomes come back in
+/// order for [`CandidateGrid::finish_exclusion`] (empty without a check).
+pub(crate) fn evaluate_with(
+    arm: &Arm,
+    n: usize,
+    rows: PathRows,
+    settings: &ResolverSettings,
+    progress: &(dyn Fn() + Sync),
+    check: Option<&GridClearance>,
+) -> (CandidateGrid, Vec<RowOutcome>) {
+    let PathRows {
+        problems,
+        singular,
+        branch,
+    } = rows;
     let phis = phi_grid(settings.grid);
-    let (n, m) = (samples.len(), phis.len());
+    let m = phis.len();
     // sin φ and cos φ of the grid, once for all samples.
     let batch = PhiBatch::new(&phis);
     // Each row is written in place by one task: no per-row buffers, no sequential merge
@@ -488,15 +546,12 @@ pub fn evaluate(
     // Not yet touched: ask for 2 MB pages, so the writers take few page faults (the 4 kB
     // fault path was a fifth of the run's CPU time).
     crate::hugepages::advise(&mut omega);
-    let row_stats = cells
-        .par_chunks_mut(m)
-        .zip(omega.par_chunks_mut(m))
-        .enumerate()
-        .map(|(i, (cells, omega))| {
+    let eval =
+        |i: usize, cells: &mut [Cell], omega: &mut [f64], joints: Option<&mut [[f64; 7]]>| {
             let out = RowOut {
                 cells,
                 omega,
-                joints: None,
+                joints,
             };
             evaluate_row(
                 arm,
@@ -507,11 +562,43 @@ pub fn evaluate(
                 &batch,
                 out,
             );
-            progress();
-            RowStats::of(cells, omega)
-        })
-        .collect();
-    CandidateGrid {
+        };
+    let mut collisions = Vec::new();
+    let (row_stats, outcomes) = match check {
+        None => {
+            let stats = cells
+                .par_chunks_mut(m)
+                .zip(omega.par_chunks_mut(m))
+                .enumerate()
+                .map(|(i, (cells, omega))| {
+                    eval(i, cells, omega, None);
+                    progress();
+                    RowStats::of(cells, omega)
+                })
+                .collect();
+            (stats, Vec::new())
+        }
+        Some(check) => {
+            collisions = vec![None; n * m];
+            let both: Vec<(RowStats, RowOutcome)> = cells
+                .par_chunks_mut(m)
+                .zip(omega.par_chunks_mut(m))
+                .zip(collisions.par_chunks_mut(m))
+                .enumerate()
+                .map_init(
+                    || check.worker(&phis),
+                    |worker, (i, ((cells, omega), pairs))| {
+                        eval(i, cells, omega, Some(worker.joints()));
+                        let r = worker.row(check, cells, pairs);
+                        progress();
+                        (RowStats::of(cells, omega), r)
+                    },
+                )
+                .collect();
+            both.into_iter().unzip()
+        }
+    };
+    let grid = CandidateGrid {
         branch,
         phis,
         rows: n,
@@ -522,9 +609,10 @@ pub fn evaluate(
         singular: singular.to_vec(),
         problems: problems.to_vec(),
         row_stats,
-        collisions: Vec::new(),
+        collisions,
         soft: Vec::new(),
-    }
+    };
+    (grid, outcomes)
 }
 
 /// The first sample with no admissible cell, as an error naming the most common reason.

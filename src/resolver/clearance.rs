@@ -17,7 +17,9 @@
 use super::candidates::{CandidateGrid, Cell, RowStats};
 use super::clearance_chain::{chain_point_velocities, placed};
 use super::{Resolution, SettingField};
-use crate::collision::{Clearance, CollisionError, Link, Pair, Reach, RowSweep, Scene, Skeleton};
+use crate::collision::{
+    Clearance, CollisionError, ElbowSweep, Link, Pair, Reach, RowSweep, Scene, Skeleton,
+};
 use crate::joints::Joints;
 use crate::resolver::error::{ResolveError, Result};
 use crate::robot::Robot;
@@ -142,7 +144,7 @@ pub(crate) struct GridClearance<'a> {
 }
 
 /// What one row's check found.
-enum RowCheck {
+pub(crate) enum RowCheck {
     /// At least one candidate is clear (or none passed the other checks).
     Fine,
     /// A pair no φ moves is too close.
@@ -150,6 +152,54 @@ enum RowCheck {
     /// Every candidate that passed the other checks is too close; the closest pair and
     /// clearance of the best of them (the largest clearance).
     AllBlocked(Pair, f64),
+}
+
+/// One row's check's outcome, in the row order of the grid.
+pub(crate) type RowOutcome = std::result::Result<RowCheck, CollisionError>;
+
+/// A worker's buffers for checking rows: the row's joints and the sweeps (the elbow's on a
+/// nominal robot, the joints' where its points do not apply).
+pub(crate) struct RowWorker<'a> {
+    joints: Vec<[f64; 7]>,
+    sweep: RowSweep<'a>,
+    elbow: Option<ElbowSweep<'a>>,
+}
+
+impl RowWorker<'_> {
+    /// The buffer the row's joints go into (one per grid φ).
+    pub(crate) fn joints(&mut self) -> &mut [[f64; 7]] {
+        &mut self.joints
+    }
+
+    /// Check the row whose joints are in the buffer: its admissible cells closer than the
+    /// minimum become [`Cell::Collision`], with their pair in `pairs`.
+    pub(crate) fn row(
+        &mut self,
+        check: &GridClearance,
+        cells: &mut [Cell],
+        pairs: &mut [Option<(Pair, f64)>],
+    ) -> RowOutcome {
+        check.row(
+            cells,
+            &self.joints,
+            pairs,
+            &mut self.sweep,
+            self.elbow.as_mut(),
+        )
+    }
+}
+
+impl<'a> GridClearance<'a> {
+    /// A worker's buffers for rows over the grid `phis`.
+    pub(crate) fn worker(&self, phis: &[f64]) -> RowWorker<'a> {
+        let reach = Reach::of(self.robot);
+        let scene = &self.settings.scene;
+        RowWorker {
+            joints: vec![[0.0; 7]; phis.len()],
+            sweep: RowSweep::new(scene, reach),
+            elbow: reach.map(|r| ElbowSweep::new(scene, phis, r.lens(), r.scale())),
+        }
+    }
 }
 
 impl GridClearance<'_> {
@@ -197,25 +247,39 @@ impl GridClearance<'_> {
         joints: &[[f64; 7]],
         pairs: &mut [Option<(Pair, f64)>],
         sweep: &mut RowSweep,
+        elbow: Option<&mut ElbowSweep>,
     ) -> std::result::Result<RowCheck, CollisionError> {
         let min = self.settings.min_clearance;
         super::clearance_chain::mark_unplaced(self.robot, cells, joints);
         let Some(first) = cells.iter().position(|c| *c == Cell::Admissible) else {
             return Ok(RowCheck::Fine);
         };
-        if let Some(c) = self.fixed(&self.skeleton(&joints[first])?)? {
+        let s = self.skeleton(&joints[first])?;
+        if let Some(c) = self.fixed(&s)? {
             if c.distance < min {
                 return Ok(RowCheck::Blocked(c.pair, c.distance));
             }
         }
         let mut free = false;
-        sweep.reset();
+        let axis = self.robot.base().rotation().column(2).into_owned();
+        let axis = parry3d_f64::math::Vector::new(axis.x, axis.y, axis.z);
+        let mut elbow = match elbow {
+            Some(e) => e.start_row(&s, first, axis, min)?.then_some(e),
+            None => None,
+        };
+        if elbow.is_none() {
+            sweep.start_row(&s, min)?;
+        }
         for k in first..cells.len() {
             if cells[k] != Cell::Admissible {
                 continue;
             }
             let q = &joints[k];
-            let Some(c) = sweep.first_below(q, min, || self.skeleton(q))? else {
+            let found = match elbow {
+                Some(ref mut e) => e.first_below(k, || self.skeleton(q))?,
+                None => sweep.first_below(q, min, || self.skeleton(q))?,
+            };
+            let Some(c) = found else {
                 free = true;
                 continue;
             };
@@ -432,23 +496,21 @@ impl CandidateGrid {
         let mut pairs = vec![None; self.cells.len()];
         // The grid does not store the joints: each row's are recomputed into a buffer of
         // the worker's (from the problems and φ, not the cells taken out meanwhile).
+        // (The resolver checks each row as it is evaluated instead:
+        // [`super::candidates::evaluate_with`].)
         let mut cells = std::mem::take(&mut self.cells);
         let mut stats = std::mem::take(&mut self.row_stats);
         let grid = &*self;
-        let reach = Reach::of(check.robot);
-        let rows: Vec<std::result::Result<RowCheck, CollisionError>> = cells
+        let rows: Vec<RowOutcome> = cells
             .par_chunks_mut(m)
             .zip(pairs.par_chunks_mut(m))
             .zip(stats.par_iter_mut())
             .enumerate()
             .map_init(
-                || {
-                    let sweep = RowSweep::new(&check.settings.scene, reach);
-                    (vec![[0.0; 7]; m], sweep)
-                },
-                |(joints, sweep), (i, ((cells, pairs), stats))| {
-                    grid.fill_joints(i, joints);
-                    let r = check.row(cells, joints, pairs, sweep);
+                || check.worker(&grid.phis),
+                |worker, (i, ((cells, pairs), stats))| {
+                    grid.fill_joints(i, worker.joints());
+                    let r = worker.row(check, cells, pairs);
                     *stats = RowStats::of(cells, &grid.omega[i * m..(i + 1) * m]);
                     r
                 },
@@ -457,6 +519,18 @@ impl CandidateGrid {
         self.cells = cells;
         self.row_stats = stats;
         self.collisions = pairs;
+        self.finish_exclusion(check, samples, rows)
+    }
+
+    /// After the rows' checks (`rows`, in order): the soft cost of the admissible cells
+    /// when it is on, then the first row with no free candidate as its error
+    /// ([`Self::exclude_collisions`]).
+    pub(crate) fn finish_exclusion(
+        &mut self,
+        check: &GridClearance,
+        samples: &[Sample],
+        rows: Vec<RowOutcome>,
+    ) -> Result<()> {
         if check.settings.soft.is_some() {
             self.fill_soft(check)?;
         }

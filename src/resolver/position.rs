@@ -109,10 +109,16 @@ fn candidate_grids(
     let grids = branches
         .iter()
         .map(|&b| {
-            let mut g =
-                candidates::evaluate(arm, samples, &problems, &singular, settings, b, progress);
+            let rows = candidates::PathRows {
+                problems: &problems,
+                singular: &singular,
+                branch: b,
+            };
+            let n = samples.len();
+            let (mut g, checked) =
+                candidates::evaluate_with(arm, n, rows, settings, progress, collision.as_ref());
             let ok = match &collision {
-                Some(c) => g.exclude_collisions(c, samples),
+                Some(c) => g.finish_exclusion(c, samples, checked),
                 None => Ok(()),
             }
             .and_then(|()| candidates::check_every_row_admissible(&g, samples));
