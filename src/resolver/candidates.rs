@@ -505,6 +505,7 @@ pub fn evaluate_excluding_collisions(
     let check = GridClearance {
         robot,
         settings: clearance,
+        samples,
     };
     let (mut grid, outcomes) =
         evaluate_with(arm, samples.len(), rows, settings, &|| {}, Some(&check));
@@ -589,7 +590,7 @@ pub(crate) fn evaluate_with(
                     || check.worker(&phis),
                     |worker, (i, ((cells, omega), pairs))| {
                         eval(i, cells, omega, Some(worker.joints()));
-                        let r = worker.row(check, cells, pairs);
+                        let r = worker.row(check, i, cells, pairs);
                         progress();
                         (RowStats::of(cells, omega), r)
                     },

@@ -115,9 +115,11 @@ fn candidate_grids(
                 branch: b,
             };
             let n = samples.len();
+            // The check on the grid's rows (moving obstacles placed at each row's time).
+            let check = collision.as_ref().map(|c| c.at_samples(samples));
             let (mut g, checked) =
-                candidates::evaluate_with(arm, n, rows, settings, progress, collision.as_ref());
-            let ok = match &collision {
+                candidates::evaluate_with(arm, n, rows, settings, progress, check.as_ref());
+            let ok = match &check {
                 Some(c) => g.finish_exclusion(c, samples, checked),
                 None => Ok(()),
             }
