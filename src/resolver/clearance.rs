@@ -9,10 +9,13 @@
 //! W and the TCP are fixed by the pose): their pairs are checked once per sample, and one
 //! below the minimum is [`ResolveError::PathBlocked`] (no φ can avoid it).
 //!
-//! A row's candidates are swept in φ order ([`crate::collision::RowSweep`]): each pair's
-//! distance is bounded from its last measurement and how far its links can have moved
-//! (from the joints alone), so that most candidates cost no FK and no distance query; the
-//! cells are those of asking [`Scene::first_below`] at every candidate.
+//! A row's candidates are checked in φ order as soon as the row is evaluated (its joints
+//! still in the worker's buffer: `candidates::evaluate_with`). On a nominal robot from the
+//! row's closed-form points (`collision::ElbowSweep`: A on its circle about S, E where the
+//! triangle closes, the pairs culled per row, each measurement held while the links move
+//! less than its slack); elsewhere by the joint-based sweep (`collision::RowSweep`). Either
+//! way most candidates cost no FK and no distance query, and the cells are those of asking
+//! [`Scene::first_below`] at every candidate.
 //!
 //! Moving obstacles ([`crate::collision::Motion`]) are placed at each sample's time
 //! ([`ClearanceSettings::scene_at`]): the grid's row, the SQP's rows and checks and the
