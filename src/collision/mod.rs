@@ -19,12 +19,14 @@
 //! that segment–segment and segment–point distances are parry's closed forms; overlapping
 //! cores (a deep penetration) go to parry's contact query (GJK/EPA).
 
+mod elbow;
 mod error;
 mod motion;
 mod obstacle;
 mod scene;
 mod sweep;
 
+pub(crate) use elbow::ElbowSweep;
 pub use error::CollisionError;
 pub use motion::Motion;
 pub use obstacle::{Obstacle, Shape};

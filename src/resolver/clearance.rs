@@ -9,10 +9,13 @@
 //! W and the TCP are fixed by the pose): their pairs are checked once per sample, and one
 //! below the minimum is [`ResolveError::PathBlocked`] (no φ can avoid it).
 //!
-//! A row's candidates are swept in φ order ([`crate::collision::RowSweep`]): each pair's
-//! distance is bounded from its last measurement and how far its links can have moved
-//! (from the joints alone), so that most candidates cost no FK and no distance query; the
-//! cells are those of asking [`Scene::first_below`] at every candidate.
+//! A row's candidates are checked in φ order as soon as the row is evaluated (its joints
+//! still in the worker's buffer: `candidates::evaluate_with`). On a nominal robot from the
+//! row's closed-form points (`collision::ElbowSweep`: A on its circle about S, E where the
+//! triangle closes, the pairs culled per row, each measurement held while the links move
+//! less than its slack); elsewhere by the joint-based sweep (`collision::RowSweep`). Either
+//! way most candidates cost no FK and no distance query, and the cells are those of asking
+//! [`Scene::first_below`] at every candidate.
 //!
 //! Moving obstacles ([`crate::collision::Motion`]) are placed at each sample's time
 //! ([`ClearanceSettings::scene_at`]): the grid's row, the SQP's rows and checks and the
@@ -22,7 +25,9 @@
 use super::candidates::{CandidateGrid, Cell, RowStats};
 use super::clearance_chain::{chain_point_velocities, placed};
 use super::{Resolution, SettingField};
-use crate::collision::{Clearance, CollisionError, Link, Pair, Reach, RowSweep, Scene, Skeleton};
+use crate::collision::{
+    Clearance, CollisionError, ElbowSweep, Link, Pair, Reach, RowSweep, Scene, Skeleton,
+};
 use crate::joints::Joints;
 use crate::resolver::error::{ResolveError, Result};
 use crate::robot::Robot;
@@ -156,7 +161,7 @@ pub(crate) struct GridClearance<'a> {
 }
 
 /// What one row's check found.
-enum RowCheck {
+pub(crate) enum RowCheck {
     /// At least one candidate is clear (or none passed the other checks).
     Fine,
     /// A pair no φ moves is too close.
@@ -166,7 +171,76 @@ enum RowCheck {
     AllBlocked(Pair, f64),
 }
 
+/// One row's check's outcome, in the row order of the grid.
+pub(crate) type RowOutcome = std::result::Result<RowCheck, CollisionError>;
+
+/// A worker's buffers for checking rows: the row's joints and the sweeps (the elbow's on a
+/// nominal robot, the joints' where its points do not apply) of the static scene.
+pub(crate) struct RowWorker<'a> {
+    joints: Vec<[f64; 7]>,
+    phis: Vec<f64>,
+    reach: Option<Reach>,
+    sweep: RowSweep<'a>,
+    elbow: Option<ElbowSweep<'a>>,
+}
+
+impl RowWorker<'_> {
+    /// The buffer the row's joints go into (one per grid φ).
+    pub(crate) fn joints(&mut self) -> &mut [[f64; 7]] {
+        &mut self.joints
+    }
+
+    /// Check row `i`, whose joints are in the buffer, against the scene at its sample's
+    /// time: its admissible cells closer than the minimum become [`Cell::Collision`], with
+    /// their pair in `pairs`. A moving scene is the row's own, with sweeps of its own.
+    pub(crate) fn row(
+        &mut self,
+        check: &GridClearance,
+        i: usize,
+        cells: &mut [Cell],
+        pairs: &mut [Option<(Pair, f64)>],
+    ) -> RowOutcome {
+        match check.scene_of(i)? {
+            Cow::Borrowed(scene) => check.row(
+                scene,
+                cells,
+                &self.joints,
+                pairs,
+                &mut self.sweep,
+                self.elbow.as_mut(),
+            ),
+            Cow::Owned(scene) => {
+                let mut sweep = RowSweep::new(&scene, self.reach);
+                let mut elbow = self
+                    .reach
+                    .map(|r| ElbowSweep::new(&scene, &self.phis, r.lens(), r.scale()));
+                check.row(
+                    &scene,
+                    cells,
+                    &self.joints,
+                    pairs,
+                    &mut sweep,
+                    elbow.as_mut(),
+                )
+            }
+        }
+    }
+}
+
 impl<'a> GridClearance<'a> {
+    /// A worker's buffers for rows over the grid `phis`.
+    pub(crate) fn worker(&self, phis: &[f64]) -> RowWorker<'a> {
+        let reach = Reach::of(self.robot);
+        let scene = &self.settings.scene;
+        RowWorker {
+            joints: vec![[0.0; 7]; phis.len()],
+            phis: phis.to_vec(),
+            reach,
+            sweep: RowSweep::new(scene, reach),
+            elbow: reach.map(|r| ElbowSweep::new(scene, phis, r.lens(), r.scale())),
+        }
+    }
+
     /// The scene at sample i's time ([`ClearanceSettings::scene_at`]); a static scene
     /// whatever i.
     fn scene_of(&self, i: usize) -> std::result::Result<Cow<'a, Scene>, CollisionError> {
@@ -181,7 +255,6 @@ impl<'a> GridClearance<'a> {
             }),
         }
     }
-
     /// The skeleton of the model's joints `q` at the robot's joints [`placed`] (`to_user(q)`
     /// on an ideal robot, whose points come from one pass of the frames:
     /// [`Robot::nominal_points`], the same numbers as [`Skeleton::of`], half its work).
@@ -231,25 +304,39 @@ impl<'a> GridClearance<'a> {
         joints: &[[f64; 7]],
         pairs: &mut [Option<(Pair, f64)>],
         sweep: &mut RowSweep,
+        elbow: Option<&mut ElbowSweep>,
     ) -> std::result::Result<RowCheck, CollisionError> {
         let min = self.settings.min_clearance;
         super::clearance_chain::mark_unplaced(self.robot, cells, joints);
         let Some(first) = cells.iter().position(|c| *c == Cell::Admissible) else {
             return Ok(RowCheck::Fine);
         };
-        if let Some(c) = self.fixed(scene, &self.skeleton(&joints[first])?)? {
+        let s = self.skeleton(&joints[first])?;
+        if let Some(c) = self.fixed(scene, &s)? {
             if c.distance < min {
                 return Ok(RowCheck::Blocked(c.pair, c.distance));
             }
         }
         let mut free = false;
-        sweep.reset();
+        let axis = self.robot.base().rotation().column(2).into_owned();
+        let axis = parry3d_f64::math::Vector::new(axis.x, axis.y, axis.z);
+        let mut elbow = match elbow {
+            Some(e) => e.start_row(&s, first, axis, min)?.then_some(e),
+            None => None,
+        };
+        if elbow.is_none() {
+            sweep.start_row(&s, min)?;
+        }
         for k in first..cells.len() {
             if cells[k] != Cell::Admissible {
                 continue;
             }
             let q = &joints[k];
-            let Some(c) = sweep.first_below(q, min, || self.skeleton(q))? else {
+            let found = match elbow {
+                Some(ref mut e) => e.first_below(k, || self.skeleton(q))?,
+                None => sweep.first_below(q, min, || self.skeleton(q))?,
+            };
+            let Some(c) = found else {
                 free = true;
                 continue;
             };
@@ -485,31 +572,22 @@ impl CandidateGrid {
         let mut pairs = vec![None; self.cells.len()];
         // The grid does not store the joints: each row's are recomputed into a buffer of
         // the worker's (from the problems and φ, not the cells taken out meanwhile).
+        // (The resolver checks each row as it is evaluated instead:
+        // [`super::candidates::evaluate_with`].)
         let mut cells = std::mem::take(&mut self.cells);
         let mut stats = std::mem::take(&mut self.row_stats);
         let grid = &*self;
-        let reach = Reach::of(check.robot);
-        let rows: Vec<std::result::Result<RowCheck, CollisionError>> = cells
+        let check = check.at_samples(samples);
+        let rows: Vec<RowOutcome> = cells
             .par_chunks_mut(m)
             .zip(pairs.par_chunks_mut(m))
             .zip(stats.par_iter_mut())
             .enumerate()
             .map_init(
-                || {
-                    let sweep = RowSweep::new(&check.settings.scene, reach);
-                    (vec![[0.0; 7]; m], sweep)
-                },
-                |(joints, sweep), (i, ((cells, pairs), stats))| {
-                    grid.fill_joints(i, joints);
-                    // A moving scene is the row's own, with a sweep of its own.
-                    let r = match check.at_samples(samples).scene_of(i) {
-                        Ok(Cow::Borrowed(scene)) => check.row(scene, cells, joints, pairs, sweep),
-                        Ok(Cow::Owned(scene)) => {
-                            let mut own = RowSweep::new(&scene, reach);
-                            check.row(&scene, cells, joints, pairs, &mut own)
-                        }
-                        Err(e) => Err(e),
-                    };
+                || check.worker(&grid.phis),
+                |worker, (i, ((cells, pairs), stats))| {
+                    grid.fill_joints(i, worker.joints());
+                    let r = worker.row(&check, i, cells, pairs);
                     *stats = RowStats::of(cells, &grid.omega[i * m..(i + 1) * m]);
                     r
                 },
@@ -518,6 +596,18 @@ impl CandidateGrid {
         self.cells = cells;
         self.row_stats = stats;
         self.collisions = pairs;
+        self.finish_exclusion(&check, samples, rows)
+    }
+
+    /// After the rows' checks (`rows`, in order): the soft cost of the admissible cells
+    /// when it is on, then the first row with no free candidate as its error
+    /// ([`Self::exclude_collisions`]).
+    pub(crate) fn finish_exclusion(
+        &mut self,
+        check: &GridClearance,
+        samples: &[Sample],
+        rows: Vec<RowOutcome>,
+    ) -> Result<()> {
         if check.settings.soft.is_some() {
             self.fill_soft(&check.at_samples(samples))?;
         }

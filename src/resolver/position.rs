@@ -109,10 +109,18 @@ fn candidate_grids(
     let grids = branches
         .iter()
         .map(|&b| {
-            let mut g =
-                candidates::evaluate(arm, samples, &problems, &singular, settings, b, progress);
-            let ok = match &collision {
-                Some(c) => g.exclude_collisions(c, samples),
+            let rows = candidates::PathRows {
+                problems: &problems,
+                singular: &singular,
+                branch: b,
+            };
+            let n = samples.len();
+            // The check on the grid's rows (moving obstacles placed at each row's time).
+            let check = collision.as_ref().map(|c| c.at_samples(samples));
+            let (mut g, checked) =
+                candidates::evaluate_with(arm, n, rows, settings, progress, check.as_ref());
+            let ok = match &check {
+                Some(c) => g.finish_exclusion(c, samples, checked),
                 None => Ok(()),
             }
             .and_then(|()| candidates::check_every_row_admissible(&g, samples));
