@@ -234,7 +234,18 @@ fn jacobian_matches_finite_differences() {
 }
 
 /// What is near a failure: the distances to the singular sets.
-fn singular_report(cal: &Robot, q: &Joints) -> String {
+/// `branch`: the branch whose distance to the nominal singular set is given (default q's).
+fn singular_report(cal: &Robot, q: &Joints, branch: Option<Branch>) -> String {
+    let rec = cal.recover(q);
+    let predicted = rec
+        .as_ref()
+        .ok()
+        .and_then(|r| {
+            redres::singularity::predict(cal.arm(), &cal.wrist_pose(&r.tcp))
+                .ok()
+                .map(|set| set.distance(r.phi, branch.unwrap_or(r.branch)))
+        })
+        .unwrap_or(f64::NAN);
     let nominal = cal.nominal();
     let m = nominal.to_model(q).to_array();
     let d = cal.dexterity(q);
@@ -242,7 +253,7 @@ fn singular_report(cal: &Robot, q: &Joints) -> String {
     let s = cal.chain().unwrap().shoulder();
     let r = (w.position() - s).cross(&cal.chain().unwrap().z0()).norm() / (w.position() - s).norm();
     format!(
-        "σ_min {:.2e}, |sin θ6| {:.2e}, |cos θ4| {:.2e} (elbow), W off axis 1 {:.2e} (sin)",
+        "nominal singular set {predicted:.2e} rad away, σ_min {:.2e}, |sin θ6| {:.2e}, |cos θ4| {:.2e} (elbow), W off axis 1 {:.2e} (sin)",
         d.sigma_min,
         m[5].sin().abs(),
         m[3].cos().abs(),
@@ -271,6 +282,31 @@ const AXIS1_MARGIN: f64 = 10.0;
 /// ... and the nominal wrist at least this far from aligned (|sin θ6|).
 const WRIST_MARGIN: f64 = 0.05;
 
+/// Newton starts from random joints in [`random_start_solution`].
+const RANDOM_STARTS: usize = 64;
+
+/// An independent check that (tcp, φ, branch) has no solution on the chain: Newton on the
+/// true chain from random joints; the first solution found on the branch, if any.
+fn random_start_solution(
+    cal: &Robot,
+    chain: &Chain,
+    tcp: &Pose,
+    phi: f64,
+    b: Branch,
+    g: &mut ChaCha8Rng,
+) -> Option<Joints> {
+    for _ in 0..RANDOM_STARTS {
+        let q0 = random_q(g);
+        if let Ok(ex) = redres::chain::solve(chain, tcp, phi, &q0) {
+            let q = Joints::try_new(ex.joints).ok()?;
+            if cal.chain_branch(chain, &q).ok() == Some(b) {
+                return Some(q);
+            }
+        }
+    }
+    None
+}
+
 #[test]
 fn exact_ik_on_random_calibrated_chains() {
     use redres::chain::ChainError;
@@ -279,14 +315,15 @@ fn exact_ik_on_random_calibrated_chains() {
     let pairs_per_chain = 100;
     let (mut ok, mut total, mut ok_far, mut total_far) = (0usize, 0usize, 0usize, 0usize);
     let (mut own_ok, mut own_total) = (0usize, 0usize);
-    let mut infeasible = 0usize;
+    let mut nonexistent = 0usize;
+    let mut absent_fold = Vec::new();
     let (mut worst_pos, mut worst_rot, mut worst_phi) = (0.0f64, 0.0f64, 0.0f64);
     let mut failures = Vec::new();
-    let mut beyond = Vec::new();
     for seed in 0..chains {
         let (_, cal) = calibrated(1000 + seed);
         let chain = cal.chain().unwrap().clone();
         let mut g = rng(5000 + seed);
+        let mut starts_rng = rng(9000 + seed);
         let mut pairs = 0;
         while pairs < pairs_per_chain {
             let q = Joints::try_new(random_q(&mut g)).unwrap();
@@ -324,19 +361,24 @@ fn exact_ik_on_random_calibrated_chains() {
                         ok_far += usize::from(far);
                         own_ok += usize::from(own);
                     }
-                    // What following the self-motion found instead: a fold of the true
-                    // chain before φ, or only other branches' signatures at φ. Local
-                    // evidence, not a proof: on some own branches (where a solution exists
-                    // by construction) the curve followed was not the solution's.
-                    Err(RobotError::Chain(ChainError::NoSolutionNear {
-                        beyond_rad,
-                        rejected,
+                    // The global fallback walked every self-motion curve it found from
+                    // starts on all 8 branches, each once around, and met no solution at φ
+                    // on this branch: the (pose, φ, branch) does not exist on the chain —
+                    // checked here independently by Newton from random starts.
+                    Err(RobotError::Chain(ChainError::NoSolutionOnSelfMotion {
+                        curves,
+                        closed,
                         ..
-                    })) if !own => {
-                        assert!(beyond_rad.is_finite() || rejected > 0);
-                        infeasible += 1;
-                        if beyond_rad.is_finite() {
-                            beyond.push((beyond_rad, fold));
+                    })) if !own && curves > 0 && closed == curves => {
+                        match random_start_solution(&cal, &chain, &rec.tcp, rec.phi, b, &mut starts_rng) {
+                            None => {
+                                nonexistent += 1;
+                                absent_fold.push(fold);
+                            }
+                            Some(found) => failures.push((0.0, format!(
+                                "chain {seed}, branch {b}: the sweep reported no solution, random starts found one: {}",
+                                singular_report(&cal, &found, None)
+                            ))),
                         }
                     }
                     Err(e) => {
@@ -344,36 +386,36 @@ fn exact_ik_on_random_calibrated_chains() {
                             "chain {seed}, branch {b}{}: {} fold {fold:.2} mm, W from axis 1 {axis1:.2} mm, |sin θ6| {wrist:.3}; {}; {e}",
                             if own { " (own)" } else { "" },
                             if far { "FAR" } else { "near" },
-                            singular_report(&cal, &q)
+                            singular_report(&cal, &q, Some(b))
                         )));
                     }
                 }
             }
         }
     }
-    let feasible = total - infeasible;
+    let existing = total - nonexistent;
     println!(
         "exact IK over {} (pose, φ) pairs × 8 branches: {ok}/{total} converged ({:.3} %); \
-         on {infeasible} other branches the self-motion followed folds before φ or has only other \
-         branches' signatures at φ; {ok}/{feasible} ({:.3} %) of the rest; \
-         own branch {own_ok}/{own_total} ({:.3} %); {ok_far}/{total_far} ({:.3} %) of those at \
-         least {FOLD_MARGIN} mm from the nominal fold, {AXIS1_MARGIN} mm from axis 1 and \
-         |sin θ6| ≥ {WRIST_MARGIN}; worst {worst_pos:.2e} mm, {worst_rot:.2e} rad, φ {worst_phi:.2e} rad",
+         {nonexistent} (pose, φ, branch) do not exist on the true chain (every self-motion curve \
+         walked from starts on all 8 branches closed without a solution at φ on the branch, \
+         and Newton from {RANDOM_STARTS} random starts found none); {ok}/{existing} ({:.3} %) of \
+         those that exist; own branch {own_ok}/{own_total} ({:.3} %); {ok_far}/{total_far} \
+         ({:.3} %) of those at least {FOLD_MARGIN} mm from the nominal fold, {AXIS1_MARGIN} mm \
+         from axis 1 and |sin θ6| ≥ {WRIST_MARGIN}; worst {worst_pos:.2e} mm, {worst_rot:.2e} \
+         rad, φ {worst_phi:.2e} rad",
         chains as usize * pairs_per_chain,
         100.0 * ok as f64 / total as f64,
-        100.0 * ok as f64 / feasible as f64,
+        100.0 * ok as f64 / existing as f64,
         100.0 * own_ok as f64 / own_total as f64,
         100.0 * ok_far as f64 / total_far as f64
     );
-    beyond.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let fold_max = beyond.iter().map(|b| b.1).fold(0.0f64, f64::max);
-    if let (Some(lo), Some(hi)) = (beyond.first(), beyond.last()) {
+    absent_fold.sort_by(f64::total_cmp);
+    if let (Some(lo), Some(hi)) = (absent_fold.first(), absent_fold.last()) {
+        let near = absent_fold.iter().filter(|f| **f < 10.0).count();
         println!(
-            "  no-solution cases with a fold: φ lies {:.2e} to {:.2e} rad beyond it (median {:.2e}); \
-             all within {fold_max:.2} mm of the nominal fold",
-            lo.0,
-            hi.0,
-            beyond[beyond.len() / 2].0
+            "  the non-existent ones: nominal fold distance {lo:.2} to {hi:.2} mm (median {:.2}); \
+             {near} within 10 mm of it",
+            absent_fold[absent_fold.len() / 2]
         );
     }
     failures.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -397,13 +439,10 @@ fn exact_ik_on_random_calibrated_chains() {
         ok_far as f64 >= 0.999 * total_far as f64,
         "{ok_far}/{total_far}"
     );
-    // Measured (seeded, deterministic): 97.82 % of all, 99.71 % without the fold reports,
-    // 99.69 % of the own branches. The issue's 99.9 % is missed (BENCHMARKS.md); these
-    // guard the measurement.
-    assert!(ok as f64 >= 0.9775 * total as f64, "{ok}/{total}");
-    assert!(ok as f64 >= 0.996 * feasible as f64, "{ok}/{feasible}");
+    // The issue's target, over the (pose, φ, branch) that exist on the true chain.
+    assert!(ok as f64 >= 0.999 * existing as f64, "{ok}/{existing}");
     assert!(
-        own_ok as f64 >= 0.996 * own_total as f64,
+        own_ok as f64 >= 0.999 * own_total as f64,
         "{own_ok}/{own_total}"
     );
 }
@@ -1029,3 +1068,4 @@ fn rounded_urdfs_beyond_the_bound_are_refused_naming_the_pair_beyond_it() {
         "{e}"
     );
 }
+

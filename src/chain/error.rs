@@ -82,6 +82,21 @@ pub enum ChainError {
         /// Continuation steps made.
         steps: usize,
     },
+    /// Walking the whole self-motion curves of the pose from every start given (the global
+    /// fallback of the exact IK) met no solution at φ on the branch asked for.
+    #[error("exact IK: no solution at φ = {phi:.6} on this branch on {curves} self-motion curve(s) of the pose walked ({closed} closed, {rejected} solution(s) at φ on another branch, {steps} continuation steps)")]
+    NoSolutionOnSelfMotion {
+        /// The φ asked for.
+        phi: f64,
+        /// Curves walked.
+        curves: usize,
+        /// Of those, walked once around (back at their start).
+        closed: usize,
+        /// Solutions at φ found with another branch's signature.
+        rejected: usize,
+        /// Continuation steps made.
+        steps: usize,
+    },
     /// Following the self-motion of the pose failed (steps too small, or the tangent
     /// undefined) before reaching φ or a fold.
     #[error("exact IK: following the self-motion failed after {steps} continuation steps")]

@@ -55,7 +55,7 @@ pub use fit::{fit_nominal, NominalParts};
 pub use kin::ChainFrames;
 pub use motion::{LinkPoints, UndefinedPoint};
 pub use solve::{solve, solve7, solve_staged, ExactIk, MAX_ITERATIONS, TOLERANCE};
-pub use trace::{solve_pose_holding, solve_traced};
+pub use trace::{solve_on_self_motion, solve_pose_holding, solve_traced, LOOP_STEPS};
 
 use crate::arm::Geometry;
 use crate::fk::dh_table;

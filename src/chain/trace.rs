@@ -248,3 +248,169 @@ pub fn solve_pose_holding(
     let j = joint.min(6);
     iterate(chain, &t, &w, Seventh::Joint(j, seed[j]), seed, 1e-10)
 }
+
+/// Most continuation steps around one closed self-motion curve in
+/// [`solve_on_self_motion`].
+pub const LOOP_STEPS: usize = 3000;
+
+/// A fold of φ within this of φ* (rad) shortens the steps of [`walk_loop`] to
+/// [`FOLD_MIN_STEP`], so that crossings of φ* on both sides of the fold are not stepped over.
+const FOLD_NEAR: f64 = 0.05;
+/// The shortest step at a fold near φ*.
+const FOLD_MIN_STEP: f64 = 1e-6;
+
+/// What [`walk_loop`] saw.
+struct Walk {
+    /// Joint vectors visited (every step).
+    visited: Vec<[f64; 7]>,
+    /// Crossings of φ* polished and rejected.
+    rejected: usize,
+    /// Steps made.
+    steps: usize,
+    /// Whether the walk came back to its start.
+    closed: bool,
+}
+
+/// Joint-space distance modulo 2π per joint (the largest).
+fn wrapped_distance(a: &[f64; 7], b: &[f64; 7]) -> f64 {
+    (0..7)
+        .map(|i| wrap_to_pi(a[i] - b[i]).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Walk the whole closed self-motion curve through `start` (a solution of the pose) once
+/// around, polishing every crossing of φ* with full Newton; the first one `accept` takes
+/// is returned.
+fn walk_loop(
+    chain: &Chain,
+    t: &Transform,
+    w: &Vector3<f64>,
+    phi: f64,
+    start: &[f64; 7],
+    accept: &mut dyn FnMut(&[f64; 7]) -> bool,
+) -> Result<Result<ExactIk, Walk>, ChainError> {
+    let mut seen = Walk {
+        visited: vec![*start],
+        rejected: 0,
+        steps: 0,
+        closed: false,
+    };
+    let mut p = at(chain, *start, t, w, phi)?;
+    if p.pose_norm() > 1e-9 {
+        return Ok(Err(seen));
+    }
+    let grad = V7::from_fn(|i, _| p.jac[(6, i)]);
+    let Some(mut tau) = tangent(&p, &grad) else {
+        return Ok(Err(seen));
+    };
+    let mut h = STEP;
+    let mut arc = 0.0;
+    while seen.steps < LOOP_STEPS {
+        let pred: [f64; 7] = std::array::from_fn(|i| p.q[i] + h * tau[i]);
+        let Some(n) = correct(chain, pred, &tau, t, w, phi) else {
+            h *= 0.5;
+            if h < MIN_STEP {
+                break;
+            }
+            continue;
+        };
+        let (d0, d1) = (wrap_to_pi(p.r[6]), wrap_to_pi(n.r[6]));
+        if wrap_to_pi(d1 - d0).abs() > MAX_PHI_STEP && h > MIN_STEP {
+            h *= 0.5;
+            continue;
+        }
+        let Some(tau_n) = tangent(&n, &tau) else {
+            break;
+        };
+        // A fold of φ inside the step near φ*: both crossings of φ* may lie between p and
+        // n (same sign of φ* − φ at both ends). Shorten the step until one end lies
+        // between them or the fold is resolved.
+        if p.dphi(&tau) * n.dphi(&tau_n) < 0.0
+            && d0 * d1 > 0.0
+            && d0.abs().min(d1.abs()) < FOLD_NEAR
+            && h > FOLD_MIN_STEP
+        {
+            h *= 0.5;
+            continue;
+        }
+        seen.steps += 1;
+        arc += h;
+        if d0 * d1 <= 0.0 && (d0 - d1).abs() < 2.0 * MAX_PHI_STEP {
+            // Newton from the nearer end, then from the other: near a fold two crossings
+            // (one per elbow side) lie close together and one start may reach the wrong one.
+            let ends = if d0.abs() < d1.abs() {
+                [&p.q, &n.q]
+            } else {
+                [&n.q, &p.q]
+            };
+            let mut rejected = false;
+            for from in ends {
+                if let Ok(ex) = iterate(chain, t, w, Seventh::Phi(phi), from, TOLERANCE) {
+                    if accept(&ex.joints) {
+                        return Ok(Ok(ex));
+                    }
+                    rejected = true;
+                }
+            }
+            seen.rejected += usize::from(rejected);
+        }
+        seen.visited.push(n.q);
+        // Back at the start (modulo 2π per joint) after going some way: the loop is closed.
+        if arc > 4.0 * MAX_STEP && wrapped_distance(&n.q, start) < 1.5 * h.max(STEP) {
+            seen.closed = true;
+            break;
+        }
+        p = n;
+        tau = tau_n;
+        h = (h * 1.5).min(MAX_STEP);
+    }
+    Ok(Err(seen))
+}
+
+/// Exact IK by walking whole self-motion curves of `target` (the global fallback of the
+/// exact IK): each start (joints that put the TCP at `target` to 1e-9 scaled, at any φ;
+/// starts on a curve already walked are skipped) is followed once around its closed curve,
+/// and every crossing of φ = `phi` is polished to [`TOLERANCE`]; the first that `accept`
+/// (the caller's branch check) takes is returned. Otherwise
+/// [`ChainError::NoSolutionOnSelfMotion`] with the curves walked, how many of them closed,
+/// and the crossings rejected: when every curve closed and the starts covered every
+/// curve of the pose, the branch has no solution at `phi`.
+pub fn solve_on_self_motion(
+    chain: &Chain,
+    target: &crate::pose::Pose,
+    phi: f64,
+    starts: &[[f64; 7]],
+    accept: &mut dyn FnMut(&[f64; 7]) -> bool,
+) -> Result<ExactIk, ChainError> {
+    super::solve::check_inputs(phi, starts.first().unwrap_or(&[0.0; 7]))?;
+    let t = Transform::of(target);
+    let w = t.apply(&chain.wrist_in_tool);
+    let mut walked: Vec<[f64; 7]> = Vec::new();
+    let (mut curves, mut closed, mut rejected, mut steps) = (0usize, 0usize, 0usize, 0usize);
+    for s in starts {
+        // On a curve already walked: nothing new (steps are ≤ MAX_STEP per joint).
+        if walked.iter().any(|v| wrapped_distance(v, s) < MAX_STEP) {
+            continue;
+        }
+        match walk_loop(chain, &t, &w, phi, s, accept)? {
+            Ok(ex) => return Ok(ex),
+            Err(seen) => {
+                if seen.steps == 0 {
+                    continue;
+                }
+                curves += 1;
+                closed += usize::from(seen.closed);
+                rejected += seen.rejected;
+                steps += seen.steps;
+                walked.extend(seen.visited);
+            }
+        }
+    }
+    Err(ChainError::NoSolutionOnSelfMotion {
+        phi,
+        curves,
+        closed,
+        rejected,
+        steps,
+    })
+}

@@ -32,6 +32,10 @@ const TRACE_STARTS: [f64; 4] = [0.02, 0.1, 0.3, 0.6];
 /// calibrated chains (2 mm), summed over a few joints.
 pub const AXIS1_REFLECT: f64 = 20.0;
 
+/// φ's each side of 0 over the nominal feasible set, per branch, where the global fallback
+/// of the exact IK starts ([`Robot::swept_ik`]).
+const SWEEP_STARTS: usize = 6;
+
 /// Most corrections of the target in [`Robot::corrected_seed_ik`].
 const CORRECTED_SEED_ITERATIONS: usize = 8;
 
@@ -181,7 +185,12 @@ impl Robot {
             Ok(q) => Ok((q, seed.wrist_aligned)),
             Err(first) => match self.traced_ik(chain, problem, tcp, phi, branch) {
                 Ok(q) => Ok((q, seed.wrist_aligned)),
-                Err(e @ RobotError::Chain(ChainError::NoSolutionNear { .. })) => Err(e),
+                Err(
+                    e @ RobotError::Chain(
+                        ChainError::NoSolutionNear { .. }
+                        | ChainError::NoSolutionOnSelfMotion { .. },
+                    ),
+                ) => Err(e),
                 Err(_) => Err(first),
             },
         }
@@ -327,7 +336,64 @@ impl Robot {
                 return Ok(q);
             }
         }
-        Err(evidence.map_or(last, RobotError::from))
+        // Last, the global fallback: whole self-motion curves walked from starts on every
+        // branch spread over the nominal feasible set.
+        match self.swept_ik(chain, problem, tcp, phi, branch) {
+            Ok(q) => Ok(q),
+            Err(e @ ChainError::NoSolutionOnSelfMotion { curves, .. }) if curves > 0 => {
+                Err(e.into())
+            }
+            Err(_) => Err(evidence.map_or(last, RobotError::from)),
+        }
+    }
+
+    /// The global fallback of the exact IK ([`chain::solve_on_self_motion`]): starts that
+    /// solve the pose with the elbow held at the nominal closed form's, for every branch
+    /// (this one first) at [`SWEEP_STARTS`] φ each side spread over the nominal feasible
+    /// set; the self-motion curve through each is walked once around and its crossings of
+    /// φ on this branch taken. When every curve closes and no crossing is on this branch,
+    /// the error is the evidence that the (pose, φ, branch) does not exist on the chain.
+    pub(super) fn swept_ik(
+        &self,
+        chain: &Chain,
+        problem: &IkProblem,
+        tcp: &Pose,
+        phi: f64,
+        branch: Branch,
+    ) -> Result<Joints, ChainError> {
+        let f = problem.feasible();
+        let (lo, hi) = (f.lo().max(0.0), f.hi());
+        let mut others = Branch::ALL;
+        others.sort_by_key(|o| *o != branch);
+        let mut starts = Vec::new();
+        for &b in &others {
+            for k in 0..SWEEP_STARTS {
+                let a = lo + (k as f64 + 0.5) / SWEEP_STARTS as f64 * (hi - lo);
+                for p in [a, -a] {
+                    let Ok(seed) = problem.solve(p, b) else {
+                        continue;
+                    };
+                    let q0 = self.to_user(&seed.joints).to_array();
+                    // Joint 1 also turned by π: near axis 1 the nominal θ1 may be the
+                    // mirror of the true one.
+                    let mut mirrored = q0;
+                    mirrored[0] += PI;
+                    for from in [q0, mirrored] {
+                        if let Ok(ex) = chain::solve_pose_holding(chain, tcp, 3, &from) {
+                            starts.push(ex.joints);
+                        }
+                    }
+                }
+            }
+        }
+        let mut accept =
+            |q: &[f64; 7]| self.chain_branch(chain, &Joints::new_unchecked(*q)).ok() == Some(branch);
+        let ex = chain::solve_on_self_motion(chain, tcp, phi, &starts, &mut accept)?;
+        self.checked_branch(chain, ex.joints, branch)
+            .map_err(|_| ChainError::BranchChanged {
+                wanted: branch.to_string(),
+                got: String::from("another"),
+            })
     }
 
     /// The closed form at a corrected target (module docs): the nominal arm solved at T′
@@ -412,6 +478,44 @@ impl Robot {
             }
         }
         None
+    }
+
+    /// Exact IK where the nominal arm cannot reach the pose (the true chain may reach a
+    /// little farther): [`Self::moved_target_ik`], then the global fallback
+    /// ([`Self::swept_ik`]) with the nominal seeds of the target pulled into the nominal
+    /// reach. `Err(None)`: nothing could be tried (then the nominal arm's refusal stands).
+    pub(super) fn beyond_reach_ik(
+        &self,
+        chain: &Chain,
+        tcp: &Pose,
+        phi: f64,
+        branch: Branch,
+    ) -> Result<Joints, Option<RobotError>> {
+        if let Some(q) = self.moved_target_ik(chain, tcp, phi, branch) {
+            return Ok(q);
+        }
+        let w = self.wrist_pose(tcp);
+        let p = *w.position();
+        let g = self.arm.geometry();
+        let s = Vector3::new(0.0, 0.0, g.d1());
+        let (lo, hi) = crate::ik::reach(g);
+        let sw = p - s;
+        let len = sw.norm();
+        if !(len > 0.0) {
+            return Err(None);
+        }
+        let slack = 1e-9 * hi;
+        let to = len.clamp(lo + 2.0 * slack, hi - 2.0 * slack);
+        let rot = nalgebra::Rotation3::from_matrix_unchecked(*w.rotation());
+        let pulled = self.tcp_pose(&Pose::new_unchecked(rot, s + sw * (to / len)));
+        let problem = self.ik_problem(&pulled).map_err(|_| None)?;
+        match self.swept_ik(chain, &problem, tcp, phi, branch) {
+            Ok(q) => Ok(q),
+            Err(e @ ChainError::NoSolutionOnSelfMotion { curves, .. }) if curves > 0 => {
+                Err(Some(e.into()))
+            }
+            Err(_) => Err(None),
+        }
     }
 
     /// How far (mm) the nominal arm at (pose, φ) is from the fold of φ: from |AW| = d3 + d4

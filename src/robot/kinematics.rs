@@ -98,7 +98,9 @@ impl Robot {
             (Ok(p), _) => p,
             // Beyond the nominal reach, maybe not the true chain's.
             (Err(e), Some(c)) => {
-                let q = self.moved_target_ik(c, tcp, phi, branch).ok_or(e)?;
+                let q = self
+                    .beyond_reach_ik(c, tcp, phi, branch)
+                    .map_err(|found| found.unwrap_or(e))?;
                 return Ok(self.user_joints_solution(&q, false, seed));
             }
             (Err(e), None) => return Err(e),
@@ -123,9 +125,9 @@ impl Robot {
             (Err(e), Some(c)) => {
                 let mut out = Vec::with_capacity(8);
                 for b in Branch::ALL {
-                    match self.moved_target_ik(c, tcp, phi, b) {
-                        Some(q) => out.push(self.user_joints_solution(&q, false, seed)),
-                        None => return Err(e),
+                    match self.beyond_reach_ik(c, tcp, phi, b) {
+                        Ok(q) => out.push(self.user_joints_solution(&q, false, seed)),
+                        Err(found) => return Err(found.unwrap_or(e)),
                     }
                 }
                 return out.try_into().map_err(|_| e);
