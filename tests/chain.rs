@@ -1068,4 +1068,3 @@ fn rounded_urdfs_beyond_the_bound_are_refused_naming_the_pair_beyond_it() {
         "{e}"
     );
 }
-

@@ -386,8 +386,9 @@ impl Robot {
                 }
             }
         }
-        let mut accept =
-            |q: &[f64; 7]| self.chain_branch(chain, &Joints::new_unchecked(*q)).ok() == Some(branch);
+        let mut accept = |q: &[f64; 7]| {
+            self.chain_branch(chain, &Joints::new_unchecked(*q)).ok() == Some(branch)
+        };
         let ex = chain::solve_on_self_motion(chain, tcp, phi, &starts, &mut accept)?;
         self.checked_branch(chain, ex.joints, branch)
             .map_err(|_| ChainError::BranchChanged {
