@@ -10,8 +10,8 @@ use std::path::{Path, PathBuf};
 
 /// The core modules in the order of docs/ARCHITECTURE.md: (layer, position in its row).
 /// A module may import a module of a lower layer, or of its own layer listed before it.
-/// Layers: 0 helpers, 1 model, 2 kinematics, 3 robot (and its collision geometry), 4
-/// trajectory and resolver.
+/// Layers: 0 helpers, 1 model, 2 kinematics, 3 robot, 4 trajectory, collision geometry
+/// (its obstacles move along trajectories) and resolver.
 const CORE: &[(&str, (u8, u8))] = &[
     ("fastmath", (0, 0)),
     ("isa", (0, 1)),
@@ -27,11 +27,11 @@ const CORE: &[(&str, (u8, u8))] = &[
     ("singularity", (2, 3)),
     ("chain", (2, 4)),
     ("robot", (3, 0)),
-    ("collision", (3, 1)),
     ("trajectory", (4, 0)),
-    ("joint_trajectory", (4, 1)),
-    ("time_optimal", (4, 2)),
-    ("resolver", (4, 3)),
+    ("collision", (4, 1)),
+    ("joint_trajectory", (4, 2)),
+    ("time_optimal", (4, 3)),
+    ("resolver", (4, 4)),
 ];
 
 /// The crate root's re-exports (`crate::Joints`) and the module each comes from.
