@@ -217,7 +217,17 @@ fn method_lines(s: &mut String, p: &Plan, r: &PlanResult) {
                 s,
                 "online method: {} samples, horizon {}, branch {}, {:.3} s",
                 res.samples.len(),
-                p.settings.online.horizon,
+                // The horizon run: the chosen one with `horizon = "auto"`.
+                o.auto.as_ref().map_or_else(
+                    || p.settings.online.horizon.to_string(),
+                    |a| format!(
+                        "{} (auto: probe of {} samples, {} tried, tolerances {})",
+                        a.chosen.horizon,
+                        a.probe,
+                        a.tried,
+                        if a.met { "met" } else { "not met" }
+                    )
+                ),
                 res.branch,
                 r.seconds
             );
