@@ -144,6 +144,30 @@ struct Held {
     until: usize,
 }
 
+/// A and E in the row's plane (S at the origin, W at (|SW|, 0); `lens` = |SA|, |AE|,
+/// |EW|, |SW|) at the candidate with cos φ and sin φ, E on `side` of A–W, and whether they
+/// are good: the triangle A–E–W closes and is not nearly flat ([`FLAT`]), every number
+/// finite. Branch-free, so that [`ElbowSweep::start_row`]'s loop over a row runs on
+/// vectors.
+#[inline(always)]
+fn closed_form(cos: f64, sin: f64, side: f64, lens: [f64; 4]) -> (bool, [f64; 4]) {
+    let [sa, ae, ew, len] = lens;
+    let (d3, d4) = (ae * ae, ew * ew);
+    let (ax, ay) = (sa * cos, sa * sin);
+    // A→W, and its normal in the plane (k × (A→W)).
+    let (wx, wy) = (len - ax, -ay);
+    let m2 = wx * wx + wy * wy;
+    let k_tri = 0.5 * (d3 + m2 - d4);
+    let disc = d3 * m2 - k_tri * k_tri;
+    let inv = 1.0 / m2;
+    let along = k_tri * inv;
+    let across = side * disc.max(0.0).sqrt() * inv;
+    let ex = ax + wx * along - wy * across;
+    let ey = ay + wy * along + wx * across;
+    let good = m2 > 0.0 && disc >= FLAT * d3 * m2 && (ax + ay + ex + ey).is_finite();
+    (good, [ax, ay, ex, ey])
+}
+
 /// One row's check from its closed-form points (module docs). Nominal robots only: a
 /// robot with a true chain has no such points ([`crate::collision::Reach::of`] is `None`).
 pub(crate) struct ElbowSweep<'a> {
@@ -163,10 +187,18 @@ pub(crate) struct ElbowSweep<'a> {
     threshold: f64,
     /// O, S, W, TCP.
     fixed: [Vector; 4],
-    a: Vec<Vector>,
-    e: Vec<Vector>,
+    /// The row's plane: the unit vectors u along S→W and v = k × u (k its normal).
+    plane: [Vector; 2],
+    /// A and E of each candidate in the plane's coordinates about S (A = S + a_u·u +
+    /// a_v·v), side by side (the loop of [`Self::start_row`] runs on vectors).
+    au: Vec<f64>,
+    av: Vec<f64>,
+    eu: Vec<f64>,
+    ev: Vec<f64>,
     /// Whether the closed-form points of a candidate are good (else its FK decides).
     ok: Vec<bool>,
+    /// How far A and E move from the candidate before to each (0 across a bad one).
+    steps: [Vec<f64>; 2],
     /// Per moving link (S–A, A–E, E–W), the prefix sums of how far it can move from
     /// candidate to candidate (0 at the first).
     cum: [Vec<f64>; 3],
@@ -175,6 +207,8 @@ pub(crate) struct ElbowSweep<'a> {
     active: Vec<usize>,
     /// Per pair, the first candidate its last clear measurement does not cover.
     until: Vec<usize>,
+    /// The least of `until` over the active pairs: before it every pair holds clear.
+    next: usize,
     below: Option<Held>,
 }
 
@@ -219,13 +253,18 @@ impl<'a> ElbowSweep<'a> {
             margin: MARGIN + 1e-10 * scale,
             threshold: 0.0,
             fixed: [Vector::ZERO; 4],
-            a: vec![Vector::ZERO; m],
-            e: vec![Vector::ZERO; m],
+            plane: [Vector::ZERO; 2],
+            au: vec![0.0; m],
+            av: vec![0.0; m],
+            eu: vec![0.0; m],
+            ev: vec![0.0; m],
             ok: vec![false; m],
+            steps: std::array::from_fn(|_| vec![0.0; m]),
             cum: std::array::from_fn(|_| vec![0.0; m]),
             end: vec![m; m],
             active: Vec::with_capacity(pairs.len()),
             until: vec![0; pairs.len()],
+            next: 0,
             below: None,
             pairs,
         }
@@ -257,6 +296,7 @@ impl<'a> ElbowSweep<'a> {
             threshold + self.margin,
             &mut self.active,
         )?;
+        self.next = 0;
         let [sa, ae, ew] = self.lens;
         let sw = w - sh;
         let k = (w - o).cross(axis).normalize_or_zero();
@@ -264,65 +304,78 @@ impl<'a> ElbowSweep<'a> {
         if !(len > 0.0) || k == Vector::ZERO || first >= self.ok.len() {
             return Ok(false);
         }
-        let big_p = sw * (sa / len);
-        let big_q = k.cross(big_p);
-        let (d3, d4) = (ae * ae, ew * ew);
-        // The elbow at φ_k on side `side` of A–W (None where the triangle is open or flat).
-        let elbow = |a: Vector, side: f64| {
-            let aw = w - a;
-            let m2 = aw.dot(aw);
-            let k_tri = 0.5 * (d3 + m2 - d4);
-            let disc = d3 * m2 - k_tri * k_tri;
-            (m2 > 0.0 && disc >= FLAT * d3 * m2).then(|| {
-                let across = disc.sqrt() / m2;
-                a + aw * (k_tri / m2) + k.cross(aw) * (side * across)
-            })
-        };
+        // In the plane: S at the origin, W at (|SW|, 0), A on the circle of radius |SA|,
+        // E where the triangle A–E–W closes on the row's side.
+        let u = sw / len;
+        let v = k.cross(u);
+        self.plane = [u, v];
         let tol = 1e-7 + 1e-12 * (sa + ae + ew + len);
-        let at = |i: usize| sh + big_p * self.cos[i] + big_q * self.sin[i];
-        let (a0, e0) = (at(first), p[3]);
-        if !((a0 - p[2]).length() <= tol) {
-            return Ok(false);
-        }
-        let side = [1.0, -1.0]
-            .into_iter()
-            .find(|&side| elbow(a0, side).is_some_and(|e| (e - e0).length() <= tol));
+        let to_world = |x: f64, y: f64| sh + u * x + v * y;
+        let (a0, e0) = (p[2], p[3]);
+        let side = [1.0, -1.0].into_iter().find(|&side| {
+            let (ok, [ax, ay, ex, ey]) =
+                closed_form(self.cos[first], self.sin[first], side, [sa, ae, ew, len]);
+            ok && (to_world(ax, ay) - a0).length() <= tol && (to_world(ex, ey) - e0).length() <= tol
+        });
         let Some(side) = side else {
             return Ok(false);
         };
         let m = self.ok.len();
-        for i in first..m {
-            let a = at(i);
-            self.a[i] = a;
-            match elbow(a, side) {
-                Some(e) if a.is_finite() && e.is_finite() => {
-                    self.e[i] = e;
-                    self.ok[i] = true;
-                }
-                _ => self.ok[i] = false,
-            }
+        let r = first..m;
+        let (cos, sin) = (&self.cos[r.clone()], &self.sin[r.clone()]);
+        let (au, av) = (&mut self.au[r.clone()], &mut self.av[r.clone()]);
+        let (eu, ev) = (&mut self.eu[r.clone()], &mut self.ev[r.clone()]);
+        let ok = &mut self.ok[r.clone()];
+        for i in 0..cos.len() {
+            let (good, [ax, ay, ex, ey]) = closed_form(cos[i], sin[i], side, [sa, ae, ew, len]);
+            (au[i], av[i], eu[i], ev[i], ok[i]) = (ax, ay, ex, ey, good);
         }
-        // The moves from candidate to candidate, summed; a run ends at a bad candidate.
-        let mut next = m;
-        for i in (first..m).rev() {
-            self.end[i] = next;
-            if !self.ok[i] {
-                next = i;
-            }
-        }
-        self.cum.iter_mut().for_each(|c| c[first] = 0.0);
-        for i in first + 1..m {
-            let (da, de) = if self.ok[i] && self.ok[i - 1] {
-                (
-                    (self.a[i] - self.a[i - 1]).length(),
-                    (self.e[i] - self.e[i - 1]).length(),
-                )
+        // The moves from candidate to candidate (lengths in the plane are the world's),
+        // then their sums; a run ends at a bad candidate. (Every slice cut to the row's
+        // length n: the loops run without bounds checks.)
+        let n = m - first;
+        let ok = &self.ok[first..][..n];
+        let (au, av) = (&self.au[first..][..n], &self.av[first..][..n]);
+        let (eu, ev) = (&self.eu[first..][..n], &self.ev[first..][..n]);
+        let [da, de] = &mut self.steps;
+        let (da, de) = (&mut da[first..][..n], &mut de[first..][..n]);
+        da[0] = 0.0;
+        de[0] = 0.0;
+        for i in 1..n {
+            let both = ok[i] && ok[i - 1];
+            let (ax, ay) = (au[i] - au[i - 1], av[i] - av[i - 1]);
+            let (ex, ey) = (eu[i] - eu[i - 1], ev[i] - ev[i - 1]);
+            da[i] = if both {
+                (ax * ax + ay * ay).sqrt()
             } else {
-                (0.0, 0.0) // never summed across: runs end here
+                0.0
             };
-            self.cum[0][i] = self.cum[0][i - 1] + da;
-            self.cum[1][i] = self.cum[1][i - 1] + da.max(de);
-            self.cum[2][i] = self.cum[2][i - 1] + de;
+            de[i] = if both {
+                (ex * ex + ey * ey).sqrt()
+            } else {
+                0.0
+            };
+        }
+        let end = &mut self.end[first..][..n];
+        let mut next = m;
+        for i in (0..n).rev() {
+            end[i] = next;
+            if !ok[i] {
+                next = first + i;
+            }
+        }
+        let [c0, c1, c2] = &mut self.cum;
+        let (c0, c1, c2) = (
+            &mut c0[first..][..n],
+            &mut c1[first..][..n],
+            &mut c2[first..][..n],
+        );
+        let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
+        for i in 0..n {
+            s0 += da[i];
+            s1 += da[i].max(de[i]);
+            s2 += de[i];
+            (c0[i], c1[i], c2[i]) = (s0, s1, s2);
         }
         Ok(true)
     }
@@ -361,11 +414,14 @@ impl<'a> ElbowSweep<'a> {
     #[inline]
     fn segment(&self, l: usize, k: usize) -> (Vector, Vector) {
         let [o, s, w, tcp] = self.fixed;
+        let [u, v] = self.plane;
+        let a = || s + u * self.au[k] + v * self.av[k];
+        let e = || s + u * self.eu[k] + v * self.ev[k];
         match l {
             0 => (o, s),
-            1 => (s, self.a[k]),
-            2 => (self.a[k], self.e[k]),
-            3 => (self.e[k], w),
+            1 => (s, a()),
+            2 => (a(), e()),
+            3 => (e(), w),
             _ => (w, tcp),
         }
     }
@@ -398,18 +454,92 @@ impl<'a> ElbowSweep<'a> {
     /// threshold, or `None` when every pair is at least the threshold apart — the same
     /// `None`s as [`Scene::first_below`] on the candidate's skeleton (`skeleton`, computed
     /// only where the closed-form points do not decide).
+    #[cfg(test)]
     pub(crate) fn first_below(
         &mut self,
         k: usize,
         skeleton: impl FnOnce() -> Result<Skeleton, CollisionError>,
     ) -> Result<Option<(Pair, f64)>, CollisionError> {
+        // The two answers most candidates get, inlined into the caller's loop: a held
+        // measurement below, or every pair held clear (`next`: before it, every pair's
+        // `until` is ahead, and the points are good, every hold ending at a run's end).
+        if self.ok.get(k) == Some(&true) {
+            match self.below {
+                Some(h) if k < h.until && k > h.at => {
+                    let u = h.distance + self.moved(h.pair, h.at, k) + self.margin;
+                    return Ok(Some((self.pairs[h.pair], u)));
+                }
+                None if k < self.next => return Ok(None),
+                _ => {}
+            }
+        }
+        Ok(self
+            .measure_at(k, skeleton)?
+            .map(|(p, d)| (self.pairs[p], d)))
+    }
+
+    /// The row's check from candidate `first` on ([`Self::start_row`]'s): each cell of
+    /// `cells` that is `admissible` and [`Self::first_below`] finds a pair at becomes
+    /// `collision`, and `mark(k, pair, bound)` gets its pair (an index into
+    /// [`Scene::pairs`]) and bound (`skeleton(k)`: candidate k's skeleton, where the FK
+    /// decides). Whether some admissible cell is clear.
+    ///
+    /// The loop of [`Self::first_below`] over the row, its two common answers written in
+    /// place: returned one by one through its `Result`, the answers cost more than the
+    /// check (store-forwarding stalls on the copies, `perf annotate`, BENCHMARKS.md
+    /// 2026-12-25 "Row check, second pass").
+    pub(crate) fn check_row<C: Copy + PartialEq>(
+        &mut self,
+        first: usize,
+        (cells, admissible, collision): (&mut [C], C, C),
+        mut mark: impl FnMut(usize, usize, f64),
+        mut skeleton: impl FnMut(usize) -> Result<Skeleton, CollisionError>,
+    ) -> Result<bool, CollisionError> {
+        let mut free = false;
+        let m = cells.len().min(self.ok.len());
+        for k in first..m {
+            if cells[k] != admissible {
+                continue;
+            }
+            if self.ok[k] {
+                match self.below {
+                    Some(h) if k < h.until && k > h.at => {
+                        let u = h.distance + self.moved(h.pair, h.at, k) + self.margin;
+                        cells[k] = collision;
+                        mark(k, h.pair, u);
+                        continue;
+                    }
+                    None if k < self.next => {
+                        free = true;
+                        continue;
+                    }
+                    _ => {}
+                }
+            }
+            match self.measure_at(k, || skeleton(k))? {
+                Some((p, d)) => {
+                    cells[k] = collision;
+                    mark(k, p, d);
+                }
+                None => free = true,
+            }
+        }
+        Ok(free)
+    }
+
+    /// [`Self::first_below`] where a pair must be measured (or the FK decides).
+    fn measure_at(
+        &mut self,
+        k: usize,
+        skeleton: impl FnOnce() -> Result<Skeleton, CollisionError>,
+    ) -> Result<Option<(usize, f64)>, CollisionError> {
         if !self.ok.get(k).copied().unwrap_or(false) {
             return self.exact(&skeleton()?);
         }
         if let Some(h) = self.below {
             if k < h.until && k > h.at {
                 let u = h.distance + self.moved(h.pair, h.at, k) + self.margin;
-                return Ok(Some((self.pairs[h.pair], u)));
+                return Ok(Some((h.pair, u)));
             }
             self.below = None;
         }
@@ -437,23 +567,35 @@ impl<'a> ElbowSweep<'a> {
                     distance: d,
                     until: self.holds_until(p, k, lo - d),
                 });
-                return Ok(Some((self.pairs[p], d + self.margin)));
+                return Ok(Some((p, d + self.margin)));
             } else {
                 unsure = true;
             }
         }
+        // Every pair measured or held: the first candidate some pair must be measured at.
+        self.next = self
+            .active
+            .iter()
+            .map(|&p| self.until[p])
+            .min()
+            .unwrap_or(usize::MAX);
         if unsure {
             return self.exact(&skeleton()?);
         }
         Ok(None)
     }
 
-    /// [`Scene::first_below`] on a candidate's own skeleton: its pair and distance.
-    fn exact(&self, s: &Skeleton) -> Result<Option<(Pair, f64)>, CollisionError> {
-        Ok(self
-            .scene
-            .first_below(s, self.threshold)?
-            .map(|c| (c.pair, c.distance)))
+    /// [`Scene::first_below`] on a candidate's own skeleton: its pair (an index into
+    /// [`Scene::pairs`]) and distance.
+    fn exact(&self, s: &Skeleton) -> Result<Option<(usize, f64)>, CollisionError> {
+        let Some(c) = self.scene.first_below(s, self.threshold)? else {
+            return Ok(None);
+        };
+        let p = self.pairs.iter().position(|p| *p == c.pair);
+        Ok(Some((
+            p.ok_or(CollisionError::Unsupported { pair: c.pair })?,
+            c.distance,
+        )))
     }
 }
 
@@ -463,12 +605,9 @@ impl<'a> ElbowSweep<'a> {
 mod tests {
     use super::{segment_distance, ElbowSweep};
     use crate::collision::obstacle::to_glam;
-    use crate::collision::{LinkRadii, Obstacle, Pair, Reach, Scene, Shape, Skeleton};
-    use crate::ik::IkProblem;
+    use crate::collision::tests::{random_row, robots, RandomRow};
+    use crate::collision::{Pair, Reach, Skeleton};
     use crate::joints::Joints;
-    use crate::robot::Robot;
-    use crate::Pose;
-    use nalgebra::Vector3;
     use parry3d_f64::math::{Pose as PPose, Vector};
     use parry3d_f64::query;
     use parry3d_f64::shape::Segment;
@@ -532,80 +671,28 @@ mod tests {
         assert!(worst < 1e-6, "worst difference {worst}");
     }
 
-    fn robots() -> [Robot; 2] {
-        let tool = Pose::from_xyz_rpy([3.0, -2.0, 8.0, 0.1, 0.2, 0.3]).unwrap();
-        let base = Pose::from_xyz_rpy([5.0, -4.0, 2.0, 0.3, -0.2, 1.0]).unwrap();
-        [
-            Robot::paper(),
-            Robot::paper().with_tool(tool).with_base(base),
-        ]
-    }
-
     #[test]
     fn the_elbow_sweep_gives_first_below_s_answers() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-        let v = Vector3::new;
         let (mut rows, mut started, mut candidates, mut measured, mut below) = (0, 0, 0, 0, 0);
         let m = 720;
         let phis: Vec<f64> = (0..m)
             .map(|k| -PI + (k as f64 + 0.5) * (2.0 * PI / m as f64))
             .collect();
         for robot in robots() {
-            let arm = robot.model_arm();
             let reach = Reach::of(&robot).unwrap();
             let axis = robot.base().rotation().column(2).into_owned();
             for _ in 0..40 {
-                let q0: [f64; 7] = std::array::from_fn(|_| rng.gen_range(-PI..PI));
-                let pose = crate::fk::fk(&arm, &Joints::new_unchecked(q0));
-                let Ok(prob) = IkProblem::new(&arm, &pose) else {
+                let Some(RandomRow {
+                    prob,
+                    scene,
+                    threshold,
+                    branch,
+                }) = random_row(&mut rng, &robot)
+                else {
                     continue;
                 };
-                let user = robot.to_user(&Joints::new_unchecked(q0));
-                let p = *Skeleton::of(&robot, &user).unwrap().points();
-                let near = |rng: &mut rand_chacha::ChaCha8Rng| {
-                    p[rng.gen_range(1..6)]
-                        + v(
-                            rng.gen_range(-25.0..25.0),
-                            rng.gen_range(-25.0..25.0),
-                            rng.gen_range(-25.0..25.0),
-                        )
-                };
-                let shapes = [
-                    Shape::Sphere {
-                        center: near(&mut rng),
-                        radius: rng.gen_range(0.5..4.0),
-                    },
-                    Shape::Box {
-                        center: near(&mut rng),
-                        half_extents: v(3.0, 5.0, 2.0),
-                        rpy: [0.3, -0.4, 1.1],
-                    },
-                    Shape::Capsule {
-                        a: near(&mut rng),
-                        b: near(&mut rng),
-                        radius: 1.5,
-                    },
-                    Shape::Cylinder {
-                        a: near(&mut rng),
-                        b: near(&mut rng),
-                        radius: 2.0,
-                    },
-                    Shape::HalfSpace {
-                        point: near(&mut rng) - v(0.0, 0.0, 40.0),
-                        normal: v(0.2, -0.1, 1.0),
-                    },
-                ];
-                let obstacles = shapes.iter().map(|s| Obstacle::new(*s).unwrap()).collect();
-                let radii = [LinkRadii::DEFAULT, LinkRadii::try_new([0.5; 5]).unwrap()];
-                let scene = Scene::new(radii[rng.gen_range(0..2)], obstacles);
-                let scene = if rng.gen_bool(0.5) {
-                    scene.without_self_collision()
-                } else {
-                    scene
-                };
-                let threshold = [0.0, 1.0, 3.0][rng.gen_range(0..3)];
                 let mut sweep = ElbowSweep::new(&scene, &phis, reach.lens(), reach.scale());
-                let branch = crate::Branch::ALL[rng.gen_range(0..8)];
                 let joints: Vec<Option<[f64; 7]>> = phis
                     .iter()
                     .map(|&phi| prob.solve(phi, branch).ok().map(|s| s.joints.to_array()))
@@ -624,9 +711,40 @@ mod tests {
                     continue;
                 }
                 started += 1;
+                // The row loop too, on cells (1 admissible, 2 collision, 0 other; every
+                // seventh candidate left out as if another check had excluded it).
+                let mut row = ElbowSweep::new(&scene, &phis, reach.lens(), reach.scale());
+                assert!(row
+                    .start_row(&s0, first, to_glam(&axis), threshold)
+                    .unwrap());
+                let mut cells: Vec<u8> = (0..m)
+                    .map(|k| u8::from(joints[k].is_some() && k % 7 != 3))
+                    .collect();
+                let mut marks = vec![None; m];
+                let free = row
+                    .check_row(
+                        first,
+                        (&mut cells[..], 1u8, 2u8),
+                        |k, p, u| marks[k] = Some((p, u)),
+                        |k| sk(&joints[k].unwrap()),
+                    )
+                    .unwrap();
+                let mut any_free = false;
                 for (k, q) in joints.iter().enumerate().skip(first) {
                     let Some(q) = q else { continue };
                     let want = scene.first_below(&sk(q).unwrap(), threshold).unwrap();
+                    if k % 7 != 3 {
+                        assert_eq!(cells[k] == 2, want.is_some(), "row loop, phi {}", phis[k]);
+                        assert_eq!(marks[k].is_some(), want.is_some());
+                        if let Some((p, u)) = marks[k] {
+                            let pair = scene.pairs()[p];
+                            let d = scene.distance(&sk(q).unwrap(), pair).unwrap().distance;
+                            assert!(d <= u && u < threshold, "row loop {pair}: {d} > {u}");
+                        }
+                        any_free |= want.is_none();
+                    } else {
+                        assert_eq!(cells[k], 0);
+                    }
                     let mut called = false;
                     let got = sweep
                         .first_below(k, || {
@@ -649,6 +767,7 @@ mod tests {
                     measured += usize::from(called);
                     below += usize::from(want.is_some());
                 }
+                assert_eq!(free, any_free);
             }
         }
         println!("{rows} rows ({started} by the elbow), {candidates} candidates, {measured} by the FK, {below} below");

@@ -25,6 +25,8 @@ mod motion;
 mod obstacle;
 mod scene;
 mod sweep;
+#[cfg(test)]
+mod tests;
 
 pub(crate) use elbow::ElbowSweep;
 pub use error::CollisionError;

@@ -303,23 +303,12 @@ impl<'a> RowSweep<'a> {
 #[cfg(test)]
 mod tests {
     use super::{Reach, RowSweep};
-    use crate::collision::{LinkRadii, Obstacle, Scene, Shape, Skeleton};
-    use crate::ik::IkProblem;
+    use crate::collision::tests::{random_row, robots, RandomRow};
+    use crate::collision::Skeleton;
     use crate::joints::Joints;
-    use crate::robot::Robot;
-    use crate::Pose;
     use nalgebra::Vector3;
     use rand::{Rng, SeedableRng};
     use std::f64::consts::PI;
-
-    fn robots() -> [Robot; 2] {
-        let tool = Pose::from_xyz_rpy([3.0, -2.0, 8.0, 0.1, 0.2, 0.3]).unwrap();
-        let base = Pose::from_xyz_rpy([5.0, -4.0, 2.0, 0.3, -0.2, 1.0]).unwrap();
-        [
-            Robot::paper(),
-            Robot::paper().with_tool(tool).with_base(base),
-        ]
-    }
 
     #[test]
     fn the_reach_bounds_every_point_s_displacement() {
@@ -362,65 +351,20 @@ mod tests {
     #[test]
     fn the_sweep_gives_first_below_s_answers() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
-        let v = Vector3::new;
         let (mut candidates, mut measured, mut below, mut bounded) = (0, 0, 0, 0);
         for robot in robots() {
-            let arm = robot.model_arm();
             let reach = Reach::of(&robot);
             for _ in 0..40 {
-                let q0: [f64; 7] = std::array::from_fn(|_| rng.gen_range(-PI..PI));
-                let pose = crate::fk::fk(&arm, &Joints::new_unchecked(q0));
-                let Ok(prob) = IkProblem::new(&arm, &pose) else {
+                let Some(RandomRow {
+                    prob,
+                    scene,
+                    threshold,
+                    branch,
+                }) = random_row(&mut rng, &robot)
+                else {
                     continue;
                 };
-                let user = robot.to_user(&Joints::new_unchecked(q0));
-                let p = *Skeleton::of(&robot, &user).unwrap().points();
-                let near = |rng: &mut rand_chacha::ChaCha8Rng| {
-                    p[rng.gen_range(1..6)]
-                        + v(
-                            rng.gen_range(-25.0..25.0),
-                            rng.gen_range(-25.0..25.0),
-                            rng.gen_range(-25.0..25.0),
-                        )
-                };
-                let shapes = [
-                    Shape::Sphere {
-                        center: near(&mut rng),
-                        radius: rng.gen_range(0.5..4.0),
-                    },
-                    Shape::Box {
-                        center: near(&mut rng),
-                        half_extents: v(3.0, 5.0, 2.0),
-                        rpy: [0.3, -0.4, 1.1],
-                    },
-                    Shape::Capsule {
-                        a: near(&mut rng),
-                        b: near(&mut rng),
-                        radius: 1.5,
-                    },
-                    Shape::Cylinder {
-                        a: near(&mut rng),
-                        b: near(&mut rng),
-                        radius: 2.0,
-                    },
-                    Shape::HalfSpace {
-                        point: near(&mut rng) - v(0.0, 0.0, 40.0),
-                        normal: v(0.2, -0.1, 1.0),
-                    },
-                ];
-                let obstacles = shapes.iter().map(|s| Obstacle::new(*s).unwrap()).collect();
-                // Thin links (self-collision is rare) or the default, with or without
-                // the self pairs.
-                let radii = [LinkRadii::DEFAULT, LinkRadii::try_new([0.5; 5]).unwrap()];
-                let scene = Scene::new(radii[rng.gen_range(0..2)], obstacles);
-                let scene = if rng.gen_bool(0.5) {
-                    scene.without_self_collision()
-                } else {
-                    scene
-                };
-                let threshold = [0.0, 1.0, 3.0][rng.gen_range(0..3)];
                 let mut sweep = RowSweep::new(&scene, reach);
-                let branch = crate::Branch::ALL[rng.gen_range(0..8)];
                 let mut started = false;
                 for k in 0..720 {
                     let phi = -PI + (k as f64 + 0.5) * (2.0 * PI / 720.0);

@@ -3,7 +3,7 @@
 //! admissible. Rows are evaluated in parallel (rayon) and collected in order, so the grid
 //! does not depend on the thread count.
 
-use super::clearance::{GridClearance, RowOutcome};
+use super::clearance::{CollisionPairs, GridClearance, RowOutcome};
 use super::ResolverSettings;
 use crate::arm::Arm;
 use crate::collision::Pair;
@@ -92,7 +92,7 @@ pub struct CandidateGrid {
     /// Per cell, a pair below the minimum clearance and its distance (mm; or an upper
     /// bound of it, still below the minimum) where the cell is [`Cell::Collision`] (the
     /// collision check's row sweep); empty when no clearance was checked.
-    pub(crate) collisions: Vec<Option<(Pair, f64)>>,
+    pub(crate) collisions: CollisionPairs,
     /// Per cell, the weighted soft clearance cost of an admissible cell (the DP's node
     /// cost adds it); empty when the term is off.
     pub(crate) soft: Vec<f64>,
@@ -184,7 +184,7 @@ impl CandidateGrid {
     #[must_use]
     pub fn collision(&self, i: usize, k: usize) -> Option<(Pair, f64)> {
         if i < self.rows && k < self.phis.len() {
-            self.collisions.get(self.idx(i, k)).copied().flatten()
+            self.collisions.get(self.idx(i, k))
         } else {
             None
         }
@@ -471,7 +471,7 @@ pub(crate) fn evaluate_with(
                 out,
             );
         };
-    let mut collisions = Vec::new();
+    let mut collisions = CollisionPairs::default();
     let (row_stats, outcomes) = match check {
         None => {
             let stats = cells
@@ -487,17 +487,17 @@ pub(crate) fn evaluate_with(
             (stats, Vec::new())
         }
         Some(check) => {
-            collisions = vec![None; n * m];
+            collisions = CollisionPairs::new(check.settings.scene().pairs(), n * m);
             let both: Vec<(RowStats, RowOutcome)> = cells
                 .par_chunks_mut(m)
                 .zip(omega.par_chunks_mut(m))
-                .zip(collisions.par_chunks_mut(m))
+                .zip(collisions.rows_mut(m))
                 .enumerate()
                 .map_init(
                     || check.worker(&phis),
-                    |worker, (i, ((cells, omega), pairs))| {
+                    |worker, (i, ((cells, omega), mut pairs))| {
                         eval(i, cells, omega, Some(worker.joints()));
-                        let r = worker.row(check, i, cells, pairs);
+                        let r = worker.row(check, i, cells, &mut pairs);
                         progress();
                         (RowStats::of(cells, omega), r)
                     },

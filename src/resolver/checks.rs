@@ -307,7 +307,7 @@ fn random_grid(arm: &Arm, s: &[Sample], seed: u64) -> CandidateGrid {
         singular,
         problems,
         row_stats,
-        collisions: Vec::new(),
+        collisions: Default::default(),
         soft: Vec::new(),
     }
 }

@@ -38,7 +38,7 @@ use std::borrow::Cow;
 
 mod grid;
 
-pub(crate) use grid::{soft_total, verify};
+pub(crate) use grid::{soft_total, verify, CollisionPairs, RowPairs};
 
 /// What a collision-aware run checks: the scene (link radii, obstacles, self-collision
 /// pairs) and the least clearance every sample keeps, mm.
@@ -202,7 +202,7 @@ impl RowWorker<'_> {
         check: &GridClearance,
         i: usize,
         cells: &mut [Cell],
-        pairs: &mut [Option<(Pair, f64)>],
+        pairs: &mut RowPairs,
     ) -> RowOutcome {
         match check.scene_of(i)? {
             Cow::Borrowed(scene) => check.row(
@@ -306,7 +306,7 @@ impl<'a> GridClearance<'a> {
         scene: &Scene,
         cells: &mut [Cell],
         joints: &[[f64; 7]],
-        pairs: &mut [Option<(Pair, f64)>],
+        pairs: &mut RowPairs,
         sweep: &mut RowSweep,
         elbow: Option<&mut ElbowSweep>,
     ) -> std::result::Result<RowCheck, CollisionError> {
@@ -324,28 +324,33 @@ impl<'a> GridClearance<'a> {
         let mut free = false;
         let axis = self.robot.base().rotation().column(2).into_owned();
         let axis = parry3d_f64::math::Vector::new(axis.x, axis.y, axis.z);
-        let mut elbow = match elbow {
+        let elbow = match elbow {
             Some(e) => e.start_row(&s, first, axis, min)?.then_some(e),
             None => None,
         };
-        if elbow.is_none() {
+        if let Some(e) = elbow {
+            // (One joint vector per cell: the worker's buffer.)
+            let n = cells.len().min(joints.len());
+            let row = (&mut cells[..n], Cell::Admissible, Cell::Collision);
+            let mark = |k, pair, d| pairs.set(k, pair, d);
+            free = e.check_row(first, row, mark, |k| self.skeleton(&joints[k]))?;
+        } else {
             sweep.start_row(&s, min)?;
-        }
-        for k in first..cells.len() {
-            if cells[k] != Cell::Admissible {
-                continue;
+            let list = scene.pairs();
+            for k in first..cells.len() {
+                if cells[k] != Cell::Admissible {
+                    continue;
+                }
+                let q = &joints[k];
+                let Some(c) = sweep.first_below(q, min, || self.skeleton(q))? else {
+                    free = true;
+                    continue;
+                };
+                cells[k] = Cell::Collision;
+                if let Some(p) = list.iter().position(|p| *p == c.0) {
+                    pairs.set(k, p, c.1);
+                }
             }
-            let q = &joints[k];
-            let found = match elbow {
-                Some(ref mut e) => e.first_below(k, || self.skeleton(q))?,
-                None => sweep.first_below(q, min, || self.skeleton(q))?,
-            };
-            let Some(c) = found else {
-                free = true;
-                continue;
-            };
-            cells[k] = Cell::Collision;
-            pairs[k] = Some(c);
         }
         if free {
             return Ok(RowCheck::Fine);

@@ -3,6 +3,69 @@
 
 use super::*;
 
+/// Per cell of a grid, the pair the collision check found below the minimum clearance and
+/// its distance bound ([`CandidateGrid::collision`]): a pair's index (plus one; 0 where
+/// none) into the scene's pairs, and the bound, in zeroed buffers. An `Option<(Pair, f64)>`
+/// per cell was 24 bytes that had to be written (its `None` is not zero) before the rows
+/// started, one thread faulting in 35 MB on Case 3's grid: the check's system time
+/// (BENCHMARKS.md 2026-12-25 "Row check, second pass"). Zeroed buffers come from the
+/// allocator untouched; the rows' writers fault their own pages in, 2 MB at a time.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct CollisionPairs {
+    pairs: Vec<Pair>,
+    index: Vec<u32>,
+    distance: Vec<f64>,
+}
+
+/// One row of [`CollisionPairs`], written by the row's check.
+pub(crate) struct RowPairs<'a> {
+    index: &'a mut [u32],
+    distance: &'a mut [f64],
+}
+
+impl CollisionPairs {
+    /// No pair yet at any of `cells` cells, for a scene with these pairs.
+    pub(crate) fn new(pairs: Vec<Pair>, cells: usize) -> Self {
+        let mut index = vec![0u32; cells];
+        let mut distance = vec![0.0; cells];
+        crate::hugepages::advise(&mut index);
+        crate::hugepages::advise(&mut distance);
+        CollisionPairs {
+            pairs,
+            index,
+            distance,
+        }
+    }
+
+    /// The rows of `m` cells, for the rows' writers.
+    pub(crate) fn rows_mut(
+        &mut self,
+        m: usize,
+    ) -> impl IndexedParallelIterator<Item = RowPairs<'_>> {
+        self.index
+            .par_chunks_mut(m.max(1))
+            .zip(self.distance.par_chunks_mut(m.max(1)))
+            .map(|(index, distance)| RowPairs { index, distance })
+    }
+
+    /// The pair and bound at cell `c`, if any.
+    pub(crate) fn get(&self, c: usize) -> Option<(Pair, f64)> {
+        let i = (*self.index.get(c)? as usize).checked_sub(1)?;
+        Some((*self.pairs.get(i)?, *self.distance.get(c)?))
+    }
+}
+
+impl RowPairs<'_> {
+    /// Cell k's pair (its index into the scene's pairs) and bound. (A scene of 2³² − 1
+    /// pairs and more, far beyond any memory, would keep the cell's kind but not its pair.)
+    pub(crate) fn set(&mut self, k: usize, pair: usize, distance: f64) {
+        if let (Some(i), Some(d)) = (self.index.get_mut(k), self.distance.get_mut(k)) {
+            *i = u32::try_from(pair + 1).unwrap_or(0);
+            *d = distance;
+        }
+    }
+}
+
 impl CandidateGrid {
     /// Exclude the admissible cells closer than the minimum clearance as
     /// [`Cell::Collision`] (rows in parallel, each written in place: the same cells for
@@ -16,7 +79,7 @@ impl CandidateGrid {
         samples: &[Sample],
     ) -> Result<()> {
         let m = self.cols();
-        let mut pairs = vec![None; self.cells.len()];
+        let mut pairs = CollisionPairs::new(check.settings.scene().pairs(), self.cells.len());
         // The grid does not store the joints: each row's are recomputed into a buffer of
         // the worker's (from the problems and φ, not the cells taken out meanwhile).
         // (The resolver checks each row as it is evaluated instead:
@@ -27,14 +90,14 @@ impl CandidateGrid {
         let check = check.at_samples(samples);
         let rows: Vec<RowOutcome> = cells
             .par_chunks_mut(m)
-            .zip(pairs.par_chunks_mut(m))
+            .zip(pairs.rows_mut(m))
             .zip(stats.par_iter_mut())
             .enumerate()
             .map_init(
                 || check.worker(&grid.phis),
-                |worker, (i, ((cells, pairs), stats))| {
+                |worker, (i, ((cells, mut pairs), stats))| {
                     grid.fill_joints(i, worker.joints());
-                    let r = worker.row(&check, i, cells, pairs);
+                    let r = worker.row(&check, i, cells, &mut pairs);
                     *stats = RowStats::of(cells, &grid.omega[i * m..(i + 1) * m]);
                     r
                 },
