@@ -22,6 +22,7 @@
 //! ```
 
 use crate::error::{Error, Result};
+use rayon::prelude::*;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -64,10 +65,19 @@ pub fn write_set(
     if let Some(d) = dests.iter().find(|d| d.is_dir()) {
         return Err(Error::OutputBlocked { path: d.clone() });
     }
-    let mut temps = Vec::with_capacity(files.len());
-    for ((_, bytes), dest) in files.iter().zip(&dests) {
-        temps.push(write_temp(dir, bytes).map_err(|e| Error::io(dest, e))?);
-    }
+    // The temporary files written and synced in parallel (rayon): each sync waits for the
+    // disk, and the syncs of the set overlap instead of queueing (Case 3: three files of
+    // 0.6 MB, 0.55 MB and 4 kB, ~15 ms one after another, `strace -T`). The first error in
+    // the set's order is the one reported; every temporary file is removed on an error.
+    let written: Vec<std::io::Result<TempPath>> = files
+        .par_iter()
+        .map(|(_, bytes)| write_temp(dir, bytes))
+        .collect();
+    let temps = written
+        .into_iter()
+        .zip(&dests)
+        .map(|(t, dest)| t.map_err(|e| Error::io(dest, e)))
+        .collect::<Result<Vec<TempPath>>>()?;
     place(dir, temps, &dests)?;
     for name in previous {
         if plain_name(name) && !files.iter().any(|(n, _)| n == name) {

@@ -298,7 +298,27 @@ pub fn resolve_model(
 
 /// [`resolve_model`], the position method's grid without the candidates closer than the
 /// minimum clearance of `collision` (when given).
+///
+/// The resolution runs on a worker of rayon's pool (at once when called from one), so
+/// that the parallel loops of its stages fork from a worker. Called from outside the pool
+/// (the CLI's main thread, a Python thread), every one of them was a cold injection: the
+/// caller slept on a latch while the workers ran it, and woke for the sequential part
+/// between two loops. The DP forks twice per block of 16 rows; on Case 3 at 2 threads
+/// that was ~130 sleeps and wakes of the main thread per plan (`perf record -e
+/// sched:sched_switch`: a third of the plan's context switches, all in
+/// `Registry::in_worker_cold`). The result does not depend on the thread that runs it.
 pub(crate) fn resolve_model_with(
+    arm: &Arm,
+    samples: &[Sample],
+    settings: &ResolverSettings,
+    collision: Option<clearance::GridClearance>,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Resolution> {
+    rayon::scope(|_| resolve_model_in_pool(arm, samples, settings, collision, progress))
+}
+
+/// [`resolve_model_with`] on the thread it is called on.
+fn resolve_model_in_pool(
     arm: &Arm,
     samples: &[Sample],
     settings: &ResolverSettings,

@@ -10,7 +10,17 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 /// Run `redres plan`: the report (text, or the summary as JSON with `--json`).
+///
+/// On a worker of rayon's pool, so that the parallel loops of the figures and the output
+/// files fork from a worker instead of injecting each from the main thread (which then
+/// sleeps until it is done; `redres::resolver::resolve_model_with` does the same for the
+/// resolution).
 pub fn plan(a: &PlanArgs) -> Result<String, CliError> {
+    rayon::scope(|_| plan_in_pool(a))
+}
+
+/// [`plan`] on the thread it is called on.
+fn plan_in_pool(a: &PlanArgs) -> Result<String, CliError> {
     let p = load(a)?;
     let bar = progress_bar(&p);
     let mut r = redres::plan::run(&p, &|| bar.inc(1))?;
