@@ -54,6 +54,26 @@ import time
 # override.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import importlib.util  # noqa: E402
+import sys  # noqa: E402
+
+# Every peer is needed (no solver is silently left out of the table): name the missing
+# ones and the command that installs them, in one line, instead of a traceback midway.
+_NEEDED = {
+    "numpy": "numpy",
+    "scipy": "scipy",
+    "redres": "./python",
+    "pytracik": "pytracik==0.0.3",
+    "roboticstoolbox": "roboticstoolbox-python==1.5.0",
+    "eaik": "eaik==1.2.2",
+}
+_MISSING = [pkg for mod, pkg in _NEEDED.items() if importlib.util.find_spec(mod) is None]
+if _MISSING:
+    sys.exit(
+        f"peers.py: missing {', '.join(_MISSING)}: run `python3 -m pip install "
+        f"{' '.join(_MISSING)}` from the repository's root"
+    )
+
 import numpy as np  # noqa: E402
 from scipy.spatial.transform import Rotation  # noqa: E402
 
