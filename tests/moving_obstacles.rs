@@ -31,6 +31,16 @@ fn run(text: &str) -> Result<plan::PlanResult, Error> {
     plan::run(&p, &|| {})
 }
 
+/// The largest φ difference between two plans of the same path, sample by sample, rad.
+fn largest_phi_difference(a: &plan::PlanResult, b: &plan::PlanResult) -> f64 {
+    a.resolution
+        .samples
+        .iter()
+        .zip(&b.resolution.samples)
+        .map(|(a, b)| redres::wrap_to_pi(a.phi - b.phi).abs())
+        .fold(0.0, f64::max)
+}
+
 /// A ball of the config, read by this test: its centre as given, radius and velocity
 /// (mm/s, zero when it has none).
 struct Ball {
@@ -159,21 +169,9 @@ fn a_moving_ball_is_avoided_where_it_is_at_each_sample_and_a_still_ball_s_plan_w
         worst_still < min,
         "the still ball's plan keeps the moving ball's clearance: {worst_still}"
     );
-    let dphi = aware
-        .resolution
-        .samples
-        .iter()
-        .zip(&still.resolution.samples)
-        .map(|(a, b)| redres::wrap_to_pi(a.phi - b.phi).abs())
-        .fold(0.0, f64::max);
+    let dphi = largest_phi_difference(&aware, &still);
     assert!(dphi > 0.05, "the two plans agree to {dphi} rad");
-    let still_vs_free = free
-        .resolution
-        .samples
-        .iter()
-        .zip(&still.resolution.samples)
-        .map(|(a, b)| redres::wrap_to_pi(a.phi - b.phi).abs())
-        .fold(0.0, f64::max);
+    let still_vs_free = largest_phi_difference(&free, &still);
     let worst = own.iter().copied().fold(f64::INFINITY, f64::min);
     let (mf, ma) = (free.resolution.verification.omega_mean, v.omega_mean);
     println!(

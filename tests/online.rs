@@ -218,18 +218,25 @@ fn bad_horizons_and_unsupported_settings_are_refused() {
     assert!(e.contains("Sample::t"), "{e}");
 }
 
+/// configs/case3.toml's text.
+fn case3_text() -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml"))
+        .unwrap()
+}
+
+/// Case 3's config with `method = "online"` and an `[online]` table of `extra`, validated.
+fn online_config(base: &str, extra: &str) -> redres::Result<config::Plan> {
+    RawConfig::parse(&format!(
+        "{}\n[online]\n{extra}\n",
+        base.replace("method = \"position\"", "method = \"online\"")
+    ))
+    .and_then(RawConfig::validate)
+}
+
 #[test]
 fn online_config_keys() {
-    let base =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml"))
-            .unwrap();
-    let with = |extra: &str| {
-        RawConfig::parse(&format!(
-            "{}\n[online]\n{extra}\n",
-            base.replace("method = \"position\"", "method = \"online\"")
-        ))
-        .and_then(RawConfig::validate)
-    };
+    let base = case3_text();
+    let with = |extra: &str| online_config(&base, extra);
     let p = with("horizon = 7").unwrap();
     assert_eq!(p.settings.method, Method::Online);
     assert_eq!(p.settings.online.horizon, 7);
@@ -247,16 +254,8 @@ fn online_config_keys() {
 
 #[test]
 fn auto_horizon_config_keys_are_checked() {
-    let base =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case3.toml"))
-            .unwrap();
-    let with = |extra: &str| {
-        RawConfig::parse(&format!(
-            "{}\n[online]\n{extra}\n",
-            base.replace("method = \"position\"", "method = \"online\"")
-        ))
-        .and_then(RawConfig::validate)
-    };
+    let base = case3_text();
+    let with = |extra: &str| online_config(&base, extra);
     let p = with("horizon = \"auto\"").unwrap();
     assert_eq!(p.settings.online.auto, Some(AutoHorizon::default()));
     let p = with("horizon = \"auto\"\nauto_probe = 0.5\nauto_travel = 0.1\nauto_omega = 0.02\nauto_max_horizon = 60").unwrap();
