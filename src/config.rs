@@ -150,11 +150,45 @@ pub fn load_robot(path: &Path) -> Result<Robot> {
 /// assert!(e.contains(": unknown section (a robot file has only [robot]"), "{e}");
 /// ```
 pub fn load_robot_file(path: &Path) -> Result<Robot> {
+    match robot_file_kind(path)? {
+        (true, _) => Ok(load(path)?.robot),
+        (false, _) => load_robot(path),
+    }
+}
+
+/// [`load_robot_file`] and the link radii of the file's `[robot]` table
+/// ([`Plan::link_radii`]: `link_radii`, else the URDF's `<collision>` geometry, else the
+/// default), what the Python `Arm.from_toml` reads.
+///
+/// ```
+/// let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+/// let (robot, radii) =
+///     redres::config::load_robot_file_with_radii(&dir.join("configs/case4.toml")).unwrap();
+/// assert_eq!(robot, redres::robot::Robot::paper());
+/// assert_eq!(radii, *redres::config::load(&dir.join("configs/case4.toml")).unwrap()
+///     .collision.unwrap().scene().radii());
+/// ```
+pub fn load_robot_file_with_radii(path: &Path) -> Result<(Robot, crate::collision::LinkRadii)> {
+    let (is_plan, text) = robot_file_kind(path)?;
+    if is_plan {
+        let plan = load(path)?;
+        return Ok((plan.robot, plan.link_radii));
+    }
+    let in_file = |e| keys::with_file(keys::config_error(e, Some(&text)), path);
+    let spec = robot_spec(&text).map_err(|e| keys::with_file(e, path))?;
+    let robot = robot(&spec, path.parent()).map_err(in_file)?;
+    let radii = collision::link_radii_of(&spec, path.parent()).map_err(in_file)?;
+    Ok((robot, radii))
+}
+
+/// Whether the TOML file at `path` is a plan config (it has `[trajectory]`) or a robot
+/// file (`[robot]` alone: any other table is an error naming it), and its text.
+fn robot_file_kind(path: &Path) -> Result<(bool, String)> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let table: toml::Table =
         toml::from_str(&text).map_err(|e| keys::with_file(keys::parse_error(&text, &e), path))?;
     if table.contains_key("trajectory") {
-        return Ok(load(path)?.robot);
+        return Ok((true, text));
     }
     if let Some(k) = table.keys().find(|k| k.as_str() != "robot") {
         return Err(keys::with_file(
@@ -165,7 +199,7 @@ pub fn load_robot_file(path: &Path) -> Result<Robot> {
             path,
         ));
     }
-    load_robot(path)
+    Ok((false, text))
 }
 
 /// [`load_robot`] on text (a `urdf` file relative to the working directory).
@@ -175,15 +209,18 @@ pub fn parse_robot(text: &str) -> Result<Robot> {
 
 /// [`load_robot`] on text, a `urdf` file read relative to `dir`.
 fn parse_robot_in(text: &str, dir: Option<&Path>) -> Result<Robot> {
+    robot(&robot_spec(text)?, dir).map_err(|e| keys::config_error(e, Some(text)))
+}
+
+/// The `[robot]` table of a TOML text.
+fn robot_spec(text: &str) -> Result<RobotSpec> {
     #[derive(Deserialize)]
     struct RobotFile {
         robot: Option<RobotSpec>,
     }
     let file = toml::from_str::<RobotFile>(text).map_err(|e| keys::parse_error(text, &e))?;
-    let Some(spec) = file.robot else {
-        return Err(cfg("robot", "no [robot] table in this file"));
-    };
-    robot(&spec, dir).map_err(|e| keys::config_error(e, Some(text)))
+    file.robot
+        .ok_or_else(|| cfg("robot", "no [robot] table in this file"))
 }
 
 /// Read, parse and validate a config file. Errors name the file (and the key and line).

@@ -246,3 +246,35 @@ def test_plan_around_an_obstacle_at_the_free_plans_elbow(tmp_path):
     s = json.loads((cli / "summary.json").read_text())
     assert s["clearance"]["min"] == min(p.clearance) >= min_c
     assert s["clearance"]["link_radii"] == radii
+
+
+def test_from_toml_and_configs_carry_the_robots_link_radii(tmp_path):
+    """``Arm.from_toml`` and ``Config.arm`` read ``[robot] link_radii`` (and a URDF's
+    ``<collision>`` radii) with or without obstacles; they used to fall back to the default."""
+    radii = [3.0, 2.5, 2.0, 1.5, 1.0]
+    (tmp_path / "robot.toml").write_text(f"[robot]\nlink_radii = {radii}\n")
+    assert redres.Arm.from_toml(tmp_path / "robot.toml").link_radii == tuple(radii)
+    # A whole plan config without obstacles: the radii are the robot's all the same.
+    case3 = (REPO / "configs" / "case3.toml").read_text()
+    assert "link_radii" not in case3
+    cfg = tmp_path / "plan.toml"
+    cfg.write_text(case3.replace("[robot]\n", f"[robot]\nlink_radii = {radii}\n", 1))
+    assert redres.Arm.from_toml(cfg).link_radii == tuple(radii)
+    path = dict(kind="linear", waypoints=[[30, 20, 10, 0, 0.6, 0.4], [30, 10, 10, 0.6, 0.4, 1.2]],
+                samples=21, count=360)
+    assert redres.Config({"link_radii": radii}, **path).arm.link_radii == tuple(radii)
+    # A URDF robot: the radii of its <collision> geometry (the export's cylinders are
+    # max(d)/15 = 4 mm here), the same with and without obstacles, and not the default.
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(redres.Arm((20, 40, 60, 40)).urdf())
+    (tmp_path / "urdf.toml").write_text('[robot]\nurdf = "arm.urdf"\n')
+    from_urdf = redres.Arm.from_toml(tmp_path / "urdf.toml").link_radii
+    assert all(r >= 4.0 - 1e-9 for r in from_urdf), from_urdf
+    ball = [{"shape": "sphere", "center": [500, 500, 500], "radius": 1}]
+    assert redres.Config({"urdf": str(urdf)}, **path).arm.link_radii == from_urdf
+    assert redres.Config({"urdf": str(urdf)}, obstacles=ball, **path).arm.link_radii == from_urdf
+    # Bad radii in a robot file raise naming the file and the key.
+    (tmp_path / "bad.toml").write_text("[robot]\nlink_radii = [1, -2, 3, 4, 5]\n")
+    with pytest.raises(redres.RedresError) as e:
+        redres.Arm.from_toml(tmp_path / "bad.toml")
+    assert "bad.toml" in str(e.value) and "robot.link_radii[1]" in str(e.value), str(e.value)

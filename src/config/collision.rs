@@ -45,12 +45,14 @@
 
 use super::cfg;
 use super::raw::RawConfig;
+use super::robot::RobotSpec;
 use crate::collision::{CollisionError, Link, LinkRadii, Motion, Obstacle, Scene, Shape};
 use crate::error::{Error, Result};
 use crate::resolver::ClearanceSettings;
 use crate::trajectory::{Timing, Trajectory};
 use nalgebra::Vector3;
 use serde::Deserialize;
+use std::path::Path;
 
 /// One `[[obstacles]]` table, as read: `shape` and the keys of that shape.
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -338,22 +340,46 @@ fn link_named(name: &str) -> Option<Link> {
     Link::ALL.into_iter().find(|l| l.name() == name)
 }
 
-impl RawConfig {
-    /// The link radii of a robot without `link_radii`: those of its URDF's `<collision>`
-    /// geometry with `urdf = "file.urdf"` (the default for the links it has none for;
-    /// [`crate::urdf_import::CollisionImport`]), else the default.
-    fn urdf_link_radii(&self) -> Result<LinkRadii> {
-        let Some(file) = &self.robot.urdf else {
+/// The link radii of a `[robot]` table: `link_radii` when given (errors name the key and
+/// entry), else those of its URDF's `<collision>` geometry with `urdf = "file.urdf"` (the
+/// default for the links it has none for; [`crate::urdf_import::CollisionImport`]), else
+/// the default. `base_dir` resolves the URDF's path.
+pub(super) fn link_radii_of(spec: &RobotSpec, base_dir: Option<&Path>) -> Result<LinkRadii> {
+    let Some(v) = &spec.link_radii else {
+        let Some(file) = &spec.urdf else {
             return Ok(LinkRadii::DEFAULT);
         };
-        let path = super::trajectory::resolve_file(self.base_dir.as_deref(), file);
+        let path = super::trajectory::resolve_file(base_dir, file);
         let imp = crate::urdf_import::import_urdf_file(
             &path,
-            self.robot.base_link.as_deref(),
-            self.robot.tip_link.as_deref(),
+            spec.base_link.as_deref(),
+            spec.tip_link.as_deref(),
         )
         .map_err(|e| cfg("robot.urdf", format!("{}: {e}", path.display())))?;
-        Ok(imp.collision.link_radii().unwrap_or(LinkRadii::DEFAULT))
+        return Ok(imp.collision.link_radii().unwrap_or(LinkRadii::DEFAULT));
+    };
+    let r: [f64; 5] = v.as_slice().try_into().map_err(|_| {
+        cfg(
+            "robot.link_radii",
+            format!(
+                "expected 5 numbers (O-S, S-A, A-E, E-W, W-TCP, mm), got {}",
+                v.len()
+            ),
+        )
+    })?;
+    LinkRadii::try_new(r).map_err(|e| match e {
+        CollisionError::LinkRadius { link, .. } => {
+            cfg(format!("robot.link_radii[{}]", link.index()), e.to_string())
+        }
+        other => cfg("robot.link_radii", other.to_string()),
+    })
+}
+
+impl RawConfig {
+    /// The link radii of `[robot]` ([`link_radii_of`]), whether or not a collision check
+    /// is configured.
+    pub(super) fn link_radii(&self) -> Result<LinkRadii> {
+        link_radii_of(&self.robot, self.base_dir.as_deref())
     }
 
     /// The collision check, when `[[obstacles]]` or `constraints.min_clearance` is given
@@ -370,26 +396,15 @@ impl RawConfig {
         &self,
         path: Option<ObstaclePath>,
     ) -> Result<Option<ClearanceSettings>> {
-        let radii = match &self.robot.link_radii {
-            None => self.urdf_link_radii()?,
-            Some(v) => {
-                let r: [f64; 5] = v.as_slice().try_into().map_err(|_| {
-                    cfg(
-                        "robot.link_radii",
-                        format!(
-                            "expected 5 numbers (O-S, S-A, A-E, E-W, W-TCP, mm), got {}",
-                            v.len()
-                        ),
-                    )
-                })?;
-                LinkRadii::try_new(r).map_err(|e| match e {
-                    CollisionError::LinkRadius { link, .. } => {
-                        cfg(format!("robot.link_radii[{}]", link.index()), e.to_string())
-                    }
-                    other => cfg("robot.link_radii", other.to_string()),
-                })?
-            }
-        };
+        self.clearance_settings_with(self.link_radii()?, path)
+    }
+
+    /// [`Self::clearance_settings_on`] with the link radii already read.
+    pub(super) fn clearance_settings_with(
+        &self,
+        radii: LinkRadii,
+        path: Option<ObstaclePath>,
+    ) -> Result<Option<ClearanceSettings>> {
         let obstacles = self
             .obstacles
             .iter()

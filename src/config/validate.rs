@@ -72,6 +72,10 @@ pub struct Plan {
     /// `constraints.min_clearance`), when obstacles or a minimum clearance are given;
     /// `None` otherwise (nothing is computed and no output changes).
     pub collision: Option<crate::resolver::ClearanceSettings>,
+    /// The link radii of `[robot]` (`link_radii`, else the URDF's `<collision>` geometry,
+    /// else the default), with or without a collision check: those of `collision`'s scene
+    /// when there is one.
+    pub link_radii: crate::collision::LinkRadii,
 }
 
 impl RawConfig {
@@ -185,10 +189,14 @@ impl RawConfig {
             (max_joint_speed, max_joint_acceleration)
         };
         let settings = self.resolver_settings(resolver_limits)?;
-        let collision = self.clearance_settings_on(Some(super::collision::ObstaclePath::of(
-            &trajectory,
-            kind != RawKind::Csv,
-        )))?;
+        let link_radii = self.link_radii()?;
+        let collision = self.clearance_settings_with(
+            link_radii,
+            Some(super::collision::ObstaclePath::of(
+                &trajectory,
+                kind != RawKind::Csv,
+            )),
+        )?;
         let o = self.output;
         let output = OutputSettings {
             dir: PathBuf::from(o.dir.unwrap_or_else(|| "out".into())),
@@ -209,6 +217,7 @@ impl RawConfig {
             time_optimal,
             output,
             collision,
+            link_radii,
         })
     }
 

@@ -117,15 +117,13 @@ impl PyArm {
         }
     }
 
-    /// The arm of a validated config: its robot, and the link radii of its collision check
-    /// (the default without one).
+    /// The arm of a validated config: its robot, and the link radii of its `[robot]` table
+    /// (`link_radii`, the URDF's `<collision>` geometry or the default), with or without
+    /// a collision check.
     pub fn of_plan(plan: &redres::config::Plan) -> Self {
         PyArm {
             robot: plan.robot.clone(),
-            radii: plan
-                .collision
-                .as_ref()
-                .map_or(LinkRadii::DEFAULT, |c| *c.scene().radii()),
+            radii: plan.link_radii,
         }
     }
 }

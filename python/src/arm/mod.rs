@@ -196,7 +196,8 @@ impl PyArm {
     /// ``joint_offsets``, ``joint_directions``, ``limits``; or ``urdf = "arm.urdf"``, a
     /// ``[robot.chain]`` table, a ``[robot.calibration]`` table) alone, or
     /// a whole plan config (then validated as ``redres plan`` does). Errors name the file
-    /// and the key.
+    /// and the key. ``link_radii`` are the file's ``[robot] link_radii``, else those of its
+    /// URDF's ``<collision>`` geometry, else the default.
     ///
     /// A robot whose true chain is not an ideal arm (``is_calibrated``) keeps both models:
     /// ``fk``, ``jacobian``, ``manipulability``, ``ik``, ``ik_all``, ``ik_batch``,
@@ -207,9 +208,9 @@ impl PyArm {
     /// (``nominal()``).
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyResult<Self> {
-        Ok(PyArm::of(
-            redres::config::load_robot_file(&path).map_err(BindError::from)?,
-        ))
+        let (robot, radii) =
+            redres::config::load_robot_file_with_radii(&path).map_err(BindError::from)?;
+        Ok(PyArm { robot, radii })
     }
 
     /// Whether the arm has a true chain apart from its nominal arm (a ``[robot.calibration]``,
