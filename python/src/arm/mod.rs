@@ -194,10 +194,9 @@ impl PyArm {
     ///
     /// The arm of a TOML file: a ``[robot]`` section (``geometry``, ``base``, ``tool``,
     /// ``joint_offsets``, ``joint_directions``, ``limits``; or ``urdf = "arm.urdf"``, a
-    /// ``[robot.chain]`` table, a ``[robot.calibration]`` table) alone, or
-    /// a whole plan config (then validated as ``redres plan`` does). Errors name the file
-    /// and the key. ``link_radii`` are the file's ``[robot] link_radii``, else those of its
-    /// URDF's ``<collision>`` geometry, else the default.
+    /// ``[robot.chain]`` table, a ``[robot.calibration]`` table) alone, or a whole plan config
+    /// (then validated as ``redres plan`` does); errors name the file and the key. Its
+    /// ``link_radii``: ``[robot] link_radii``, else its URDF's ``<collision>`` radii, else 2 mm.
     ///
     /// A robot whose true chain is not an ideal arm (``is_calibrated``) keeps both models:
     /// ``fk``, ``jacobian``, ``manipulability``, ``ik``, ``ik_all``, ``ik_batch``,
