@@ -449,42 +449,14 @@ impl<'a> ElbowSweep<'a> {
         })
     }
 
-    /// The grid's question at candidate `k` of the row (in increasing order, each at most
-    /// once): a pair below the threshold and an upper bound of its distance, below the
-    /// threshold, or `None` when every pair is at least the threshold apart — the same
-    /// `None`s as [`Scene::first_below`] on the candidate's skeleton (`skeleton`, computed
-    /// only where the closed-form points do not decide).
-    #[cfg(test)]
-    pub(crate) fn first_below(
-        &mut self,
-        k: usize,
-        skeleton: impl FnOnce() -> Result<Skeleton, CollisionError>,
-    ) -> Result<Option<(Pair, f64)>, CollisionError> {
-        // The two answers most candidates get, inlined into the caller's loop: a held
-        // measurement below, or every pair held clear (`next`: before it, every pair's
-        // `until` is ahead, and the points are good, every hold ending at a run's end).
-        if self.ok.get(k) == Some(&true) {
-            match self.below {
-                Some(h) if k < h.until && k > h.at => {
-                    let u = h.distance + self.moved(h.pair, h.at, k) + self.margin;
-                    return Ok(Some((self.pairs[h.pair], u)));
-                }
-                None if k < self.next => return Ok(None),
-                _ => {}
-            }
-        }
-        Ok(self
-            .measure_at(k, skeleton)?
-            .map(|(p, d)| (self.pairs[p], d)))
-    }
-
     /// The row's check from candidate `first` on ([`Self::start_row`]'s): each cell of
-    /// `cells` that is `admissible` and [`Self::first_below`] finds a pair at becomes
+    /// `cells` that is `admissible` and has a pair below the threshold becomes
     /// `collision`, and `mark(k, pair, bound)` gets its pair (an index into
     /// [`Scene::pairs`]) and bound (`skeleton(k)`: candidate k's skeleton, where the FK
     /// decides). Whether some admissible cell is clear.
     ///
-    /// The loop of [`Self::first_below`] over the row, its two common answers written in
+    /// The grid's question at each candidate in increasing order (the same answers as
+    /// [`Scene::first_below`] on the candidate's skeleton), its two common answers written in
     /// place: returned one by one through its `Result`, the answers cost more than the
     /// check (store-forwarding stalls on the copies, `perf annotate`, BENCHMARKS.md
     /// 2026-12-25 "Row check, second pass").
@@ -527,7 +499,10 @@ impl<'a> ElbowSweep<'a> {
         Ok(free)
     }
 
-    /// [`Self::first_below`] where a pair must be measured (or the FK decides).
+    /// The question at candidate `k` where a pair must be measured (or the FK decides): a
+    /// pair (an index into [`Scene::pairs`]) below the threshold and an upper bound of its
+    /// distance, below the threshold, or `None` when every pair is at least the threshold
+    /// apart.
     fn measure_at(
         &mut self,
         k: usize,
@@ -606,13 +581,43 @@ mod tests {
     use super::{segment_distance, ElbowSweep};
     use crate::collision::obstacle::to_glam;
     use crate::collision::tests::{random_row, robots, RandomRow};
-    use crate::collision::{Pair, Reach, Skeleton};
+    use crate::collision::{CollisionError, Pair, Reach, Skeleton};
     use crate::joints::Joints;
     use parry3d_f64::math::{Pose as PPose, Vector};
     use parry3d_f64::query;
     use parry3d_f64::shape::Segment;
     use rand::{Rng, SeedableRng};
     use std::f64::consts::PI;
+
+    impl ElbowSweep<'_> {
+        /// The grid's question at candidate `k` of the row (in increasing order, each at most
+        /// once): a pair below the threshold and an upper bound of its distance, below the
+        /// threshold, or `None` when every pair is at least the threshold apart — the same
+        /// `None`s as [`Scene::first_below`] on the candidate's skeleton (`skeleton`, computed
+        /// only where the closed-form points do not decide).
+        pub(crate) fn first_below(
+            &mut self,
+            k: usize,
+            skeleton: impl FnOnce() -> Result<Skeleton, CollisionError>,
+        ) -> Result<Option<(Pair, f64)>, CollisionError> {
+            // The two answers most candidates get, inlined into the caller's loop: a held
+            // measurement below, or every pair held clear (`next`: before it, every pair's
+            // `until` is ahead, and the points are good, every hold ending at a run's end).
+            if self.ok.get(k) == Some(&true) {
+                match self.below {
+                    Some(h) if k < h.until && k > h.at => {
+                        let u = h.distance + self.moved(h.pair, h.at, k) + self.margin;
+                        return Ok(Some((self.pairs[h.pair], u)));
+                    }
+                    None if k < self.next => return Ok(None),
+                    _ => {}
+                }
+            }
+            Ok(self
+                .measure_at(k, skeleton)?
+                .map(|(p, d)| (self.pairs[p], d)))
+        }
+    }
 
     #[test]
     fn segment_distance_agrees_with_parry_also_nearly_parallel_and_degenerate() {
