@@ -80,6 +80,14 @@ fn bench<M: Measurement>(c: &mut Criterion<M>) {
         "chain: Newton iterations from the seed (0..6, 7+): {hist:?}; {damped} damped (LM) trial \
          steps, in {slow} cases"
     );
+    // The nominal seeds of the direct cases, for the Newton iteration alone.
+    let seeds: Vec<(Pose, f64, [f64; 7])> = direct
+        .iter()
+        .map(|(_, rc, _)| {
+            let s = cal.nominal().ik(&rc.tcp, rc.phi, rc.branch, None).unwrap();
+            (rc.tcp, rc.phi, s.joints.to_array())
+        })
+        .collect();
     // 7 × 7 systems of the Newton step's shape: the TCP Jacobian and a φ row.
     let systems: Vec<(SMatrix<f64, 7, 7>, SVector<f64, 7>)> = cases
         .iter()
@@ -128,6 +136,34 @@ fn bench<M: Measurement>(c: &mut Criterion<M>) {
             })
         },
     );
+    g.bench_function("newton from the seed (chain::solve)", |b| {
+        b.iter(|| {
+            i = (i + 1) % seeds.len();
+            let (p, phi, s) = &seeds[i];
+            black_box(chain::solve(&chain, black_box(p), *phi, s).unwrap())
+        })
+    });
+    g.bench_function("newton step parts: fk", |b| {
+        b.iter(|| {
+            i = (i + 1) % seeds.len();
+            let (p, phi, s) = &seeds[i];
+            black_box(chain::bench_step(&chain, black_box(p), *phi, s, 0))
+        })
+    });
+    g.bench_function("newton step parts: residual", |b| {
+        b.iter(|| {
+            i = (i + 1) % seeds.len();
+            let (p, phi, s) = &seeds[i];
+            black_box(chain::bench_step(&chain, black_box(p), *phi, s, 1))
+        })
+    });
+    g.bench_function("newton step parts: residual + factor + solve", |b| {
+        b.iter(|| {
+            i = (i + 1) % seeds.len();
+            let (p, phi, s) = &seeds[i];
+            black_box(chain::bench_step(&chain, black_box(p), *phi, s, 2))
+        })
+    });
     g.bench_function("7x7 solve, nalgebra lu", |b| {
         b.iter(|| {
             i = (i + 1) % systems.len();

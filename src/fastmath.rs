@@ -217,9 +217,122 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     (sign_s * s1, sign_c * c1)
 }
 
+/// [`sin_cos`] of four arguments in AVX vectors: the same IEEE operations lane by lane
+/// (the reduction's rounding by truncation as `round_pd` towards zero, the quadrant from
+/// q by float arithmetic, exact on these integers), so the same bits; lanes with |x| > 1e4
+/// or not finite go to libm as in [`sin_cos`]. The FK of the exact IK's Newton step calls
+/// it for its seven joints (`benches/chain.rs`, "newton step parts").
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+#[must_use]
+pub(crate) unsafe fn sin_cos_x4(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
+    use std::arch::x86_64::*;
+    // SAFETY: an unaligned load of four f64 from `x`, which lives for the whole call.
+    let vx = unsafe { _mm256_loadu_pd(x.as_ptr()) };
+    let set = _mm256_set1_pd;
+    let t = _mm256_mul_pd(vx, set(std::f64::consts::FRAC_2_PI));
+    let pos = _mm256_cmp_pd::<_CMP_GE_OQ>(t, _mm256_setzero_pd());
+    let half = _mm256_blendv_pd(set(-0.5), set(0.5), pos);
+    // `as i64` truncates; + 0.0 turns a −0 into the +0 the integer round trip gives.
+    let q = _mm256_add_pd(
+        _mm256_round_pd::<{ _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC }>(_mm256_add_pd(t, half)),
+        _mm256_setzero_pd(),
+    );
+    let z = _mm256_sub_pd(
+        _mm256_sub_pd(
+            _mm256_sub_pd(vx, _mm256_mul_pd(q, set(2.0 * DP1))),
+            _mm256_mul_pd(q, set(2.0 * DP2)),
+        ),
+        _mm256_mul_pd(q, set(2.0 * DP3)),
+    );
+    let zz = _mm256_mul_pd(z, z);
+    let poly = |c: &[f64; 6]| {
+        let mut acc = set(c[0]);
+        for &k in &c[1..] {
+            acc = _mm256_add_pd(_mm256_mul_pd(acc, zz), set(k));
+        }
+        acc
+    };
+    let s = _mm256_add_pd(z, _mm256_mul_pd(_mm256_mul_pd(z, zz), poly(&SINCOF)));
+    let c = _mm256_add_pd(
+        _mm256_sub_pd(set(1.0), _mm256_mul_pd(set(0.5), zz)),
+        _mm256_mul_pd(_mm256_mul_pd(zz, zz), poly(&COSCOF)),
+    );
+    // q mod 4 (exact: q is an integer below 2^15 here).
+    let q4 = _mm256_sub_pd(
+        q,
+        _mm256_mul_pd(
+            set(4.0),
+            _mm256_round_pd::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(_mm256_mul_pd(
+                q,
+                set(0.25),
+            )),
+        ),
+    );
+    let eq = |k: f64| _mm256_cmp_pd::<_CMP_EQ_OQ>(q4, set(k));
+    let swap = _mm256_or_pd(eq(1.0), eq(3.0));
+    let (s1, c1) = (_mm256_blendv_pd(s, c, swap), _mm256_blendv_pd(c, s, swap));
+    let neg_s = _mm256_cmp_pd::<_CMP_GE_OQ>(q4, set(2.0));
+    let neg_c = _mm256_or_pd(eq(1.0), eq(2.0));
+    let sign_s = _mm256_blendv_pd(set(1.0), set(-1.0), neg_s);
+    let sign_c = _mm256_blendv_pd(set(1.0), set(-1.0), neg_c);
+    let (mut so, mut co) = ([0.0; 4], [0.0; 4]);
+    // SAFETY: unaligned stores of four f64 into `so` and `co`, both `[f64; 4]`.
+    unsafe {
+        _mm256_storeu_pd(so.as_mut_ptr(), _mm256_mul_pd(sign_s, s1));
+        _mm256_storeu_pd(co.as_mut_ptr(), _mm256_mul_pd(sign_c, c1));
+    }
+    for l in 0..4 {
+        if !(x[l].abs() <= 1e4) {
+            (so[l], co[l]) = x[l].sin_cos();
+        }
+    }
+    (so, co)
+}
+
 #[cfg(test)]
 mod tests {
     use super::{atan2, sin_cos};
+
+    /// [`super::sin_cos_x4`] is [`sin_cos`] to the bit, edge lanes included.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn sin_cos_x4_is_sin_cos_bit_for_bit() {
+        if !crate::isa::Isa::Avx2.available() {
+            return;
+        }
+        let mut xs: Vec<f64> = (0..200_000)
+            .map(|i| -30.0 + 60.0 * i as f64 / 200_000.0)
+            .collect();
+        let pi = std::f64::consts::PI;
+        for k in -8..=8 {
+            let m = f64::from(k) * pi / 4.0;
+            xs.extend([m, m.next_up(), m.next_down()]);
+        }
+        xs.extend([0.0, -0.0, 1e-300, -1e-300, 9999.9, 1e4, -1e4, 2e4, 1e300]);
+        xs.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY]);
+        while xs.len() % 4 != 0 {
+            xs.push(0.5);
+        }
+        for c in xs.chunks(4) {
+            let x = [c[0], c[1], c[2], c[3]];
+            // SAFETY: the CPU has AVX2 (checked above).
+            let (s, co) = unsafe { super::sin_cos_x4(x) };
+            for l in 0..4 {
+                let (s0, c0) = sin_cos(x[l]);
+                assert_eq!(
+                    (s[l].to_bits(), co[l].to_bits()),
+                    (s0.to_bits(), c0.to_bits()),
+                    "{}",
+                    x[l]
+                );
+            }
+        }
+    }
 
     #[test]
     fn sin_cos_agrees_with_libm() {

@@ -46,6 +46,7 @@ mod error;
 mod fit;
 mod kin;
 mod motion;
+mod newton;
 mod phi;
 mod solve;
 mod trace;
@@ -54,6 +55,8 @@ pub use error::ChainError;
 pub use fit::{fit_nominal, NominalParts};
 pub use kin::ChainFrames;
 pub use motion::{LinkPoints, UndefinedPoint};
+#[doc(hidden)]
+pub use newton::bench_step;
 pub use solve::{solve, solve7, solve_staged, ExactIk, MAX_ITERATIONS, TOLERANCE};
 pub use trace::{solve_on_self_motion, solve_pose_holding, solve_traced, LOOP_STEPS};
 
@@ -249,6 +252,9 @@ pub struct Chain {
     zframed: [Transform; 7],
     /// Q₇ᵀ·T_tool.
     ztool: Transform,
+    /// `zframed` then `ztool` as 4-lane columns, for the Newton step's FK
+    /// ([`Chain::frames4`]).
+    zpad: [kin::Frame4; 8],
     /// Q₇ (link 7's frame is the z-framed frame 7 times Q₇ᵀ).
     q7: Matrix3<f64>,
     shoulder: Vector3<f64>,
@@ -284,11 +290,13 @@ impl Chain {
             r: qs[6].transpose() * tool.r,
             p: qs[6].transpose() * tool.p,
         };
+        let zpad = std::array::from_fn(|i| kin::frame4(if i < 7 { &zframed[i] } else { &ztool }));
         let mut chain = Chain {
             joints,
             tool,
             zframed,
             ztool,
+            zpad,
             q7: qs[6],
             shoulder: Vector3::zeros(),
             z0: Vector3::z(),

@@ -44,8 +44,23 @@ impl Chain {
     /// φ at the frames `f` with W at `w` (module docs); `None` where it is undefined (A
     /// undefined, or W on axis 1: k undefined).
     pub(super) fn phi_at(&self, f: &ChainFrames, w: &Vector3<f64>) -> Option<PhiGrad> {
+        let o = [f.origins[0], f.origins[1], f.origins[2]];
+        let a = [f.axes[0], f.axes[1], f.axes[2]];
+        self.phi_with(&o, &a, w, f64::atan2)
+    }
+
+    /// [`Self::phi_at`] from the origins `o` and axes `a` of joints 1-3 and with this
+    /// `atan2` (the Newton step of [`super::solve`] passes [`crate::fastmath::atan2`]).
+    #[inline(always)]
+    pub(super) fn phi_with(
+        &self,
+        o: &[Vector3<f64>; 3],
+        ax: &[Vector3<f64>; 3],
+        w: &Vector3<f64>,
+        atan2: impl Fn(f64, f64) -> f64,
+    ) -> Option<PhiGrad> {
         let s = self.shoulder;
-        let (o3, a3, n) = (f.origins[2], f.axes[2], f.axes[1]);
+        let (o3, a3, n) = (o[2], ax[2], ax[1]);
         let den = a3.dot(&n);
         if !(den.abs() > 1e-9) {
             return None;
@@ -64,12 +79,12 @@ impl Chain {
         let ksw = k.cross(&sw);
         let fv = sa.dot(&ksw);
         let gv = sa.dot(&sw);
-        let phi = fv.atan2(gv);
+        let phi = atan2(fv, gv);
         let h = fv * fv + gv * gv;
         // dA for a rotation about joint j: points x → aⱼ × (x − oⱼ), vectors v → aⱼ × v.
         let mut d = [0.0; 2];
         for (j, dj) in d.iter_mut().enumerate() {
-            let (aj, oj) = (f.axes[j], f.origins[j]);
+            let (aj, oj) = (ax[j], o[j]);
             let do3 = aj.cross(&(o3 - oj));
             let da3 = aj.cross(&a3);
             let dn = if j == 0 {

@@ -7,6 +7,9 @@
 //! the target's wrist centre (φ depends on q₁, q₂ only then). Converged when the rotation
 //! and φ residuals are ≤ [`TOLERANCE`] rad and the position residual ≤ [`TOLERANCE`]·L mm;
 //! otherwise [`ChainError::NotConverged`] with the iterations and the residual.
+//!
+//! [`solve`] runs the undamped iteration of `super::newton` first (the same residual and
+//! test, cheaper steps) and continues with the damped one here when a full step fails.
 
 use super::kin::log_so3;
 use super::{Chain, ChainError, Transform};
@@ -149,7 +152,12 @@ pub fn solve(
     check_inputs(phi, seed)?;
     let t = Transform::of(target);
     let w = t.apply(&chain.wrist_in_tool);
-    iterate(chain, &t, &w, Seventh::Phi(phi), seed, TOLERANCE)
+    #[cfg(target_arch = "x86_64")]
+    if crate::isa::Isa::Avx2.available() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { super::newton::newton_avx2(chain, &t, &w, phi, seed) };
+    }
+    super::newton::newton_on(chain, &t, &w, phi, seed, super::kin::PlainSinCos)
 }
 
 /// [`solve`] in two stages, for seeds near the fold of φ (the elbow nearly straight, where
@@ -203,12 +211,37 @@ pub(super) fn iterate(
     seed: &[f64; 7],
     tol: f64,
 ) -> Result<ExactIk, ChainError> {
+    iterate_from(chain, t, w, seventh, seed, tol, 0, 0.0)
+}
+
+/// [`iterate`] counting on from `done` iterations already made (at most
+/// [`MAX_ITERATIONS`] in all), its first step damped with λ = `lambda_rel` times the
+/// largest diagonal entry of JᵀJ if `lambda_rel` > 0 (a full step from `seed` is known
+/// to fail).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn iterate_from(
+    chain: &Chain,
+    t: &Transform,
+    w: &Vector3<f64>,
+    seventh: Seventh,
+    seed: &[f64; 7],
+    tol: f64,
+    done: usize,
+    lambda_rel: f64,
+) -> Result<ExactIk, ChainError> {
     let mut q = *seed;
     let mut ev = [Eval::ZERO, Eval::ZERO];
     let mut cur = 0;
-    chain.eval_into(&q, t, w, seventh, 0, &mut ev[0])?;
-    let mut lambda = 0.0f64;
-    let mut it = 0;
+    chain.eval_into(&q, t, w, seventh, done, &mut ev[0])?;
+    let mut lambda = if lambda_rel > 0.0 {
+        let d = (0..7)
+            .map(|c| ev[0].jac.column(c).norm_squared())
+            .fold(0.0f64, f64::max);
+        lambda_rel * d
+    } else {
+        0.0f64
+    };
+    let mut it = done;
     let mut damped = 0;
     while !converged(&ev[cur], chain.scale, tol) {
         if it >= MAX_ITERATIONS {

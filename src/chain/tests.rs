@@ -221,3 +221,39 @@ fn solve7_full_rows_is_the_column_range_elimination() {
         );
     }
 }
+
+/// The Newton step's FK (`frames4`: the products reassociated, 4-lane columns, either
+/// `sin_cos` copy) is `frames` to round-off.
+#[test]
+fn frames4_match_frames_to_round_off() {
+    let c = &skewed();
+    let mut x = 0.29f64;
+    let mut sincos: Vec<Box<dyn Fn(&[f64; 7]) -> kin::Frames4>> =
+        vec![Box::new(|q| c.frames4(q, kin::PlainSinCos))];
+    #[cfg(target_arch = "x86_64")]
+    if crate::isa::Isa::Avx2.available() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        let sc = unsafe { kin::AvxSinCos::new() };
+        sincos.push(Box::new(move |q| c.frames4(q, sc)));
+    }
+    let tol = 1e-13 * c.scale();
+    for _ in 0..2000 {
+        let q: [f64; 7] = std::array::from_fn(|_| {
+            x = (x * 9301.0 + 0.4927).fract();
+            (x * 2.0 - 1.0) * 7.0
+        });
+        let want = c.frames(&q);
+        for f in &sincos {
+            let got = f(&q);
+            for i in 0..7 {
+                assert!((got.origins[i].v3() - want.origins[i]).norm() <= tol);
+                assert!((got.axes[i].v3() - want.axes[i]).norm() <= 1e-14);
+            }
+            for j in 0..3 {
+                let col = want.tcp.r.column(j).into_owned();
+                assert!((got.tcp[j].v3() - col).norm() <= 1e-14);
+            }
+            assert!((got.tcp[3].v3() - want.tcp.p).norm() <= tol);
+        }
+    }
+}
