@@ -194,9 +194,9 @@ impl PyArm {
     ///
     /// The arm of a TOML file: a ``[robot]`` section (``geometry``, ``base``, ``tool``,
     /// ``joint_offsets``, ``joint_directions``, ``limits``; or ``urdf = "arm.urdf"``, a
-    /// ``[robot.chain]`` table, a ``[robot.calibration]`` table) alone, or
-    /// a whole plan config (then validated as ``redres plan`` does). Errors name the file
-    /// and the key.
+    /// ``[robot.chain]`` table, a ``[robot.calibration]`` table) alone, or a whole plan config
+    /// (then validated as ``redres plan`` does); errors name the file and the key. Its
+    /// ``link_radii``: ``[robot] link_radii``, else its URDF's ``<collision>`` radii, else 2 mm.
     ///
     /// A robot whose true chain is not an ideal arm (``is_calibrated``) keeps both models:
     /// ``fk``, ``jacobian``, ``manipulability``, ``ik``, ``ik_all``, ``ik_batch``,
@@ -207,9 +207,9 @@ impl PyArm {
     /// (``nominal()``).
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyResult<Self> {
-        Ok(PyArm::of(
-            redres::config::load_robot_file(&path).map_err(BindError::from)?,
-        ))
+        let (robot, radii) =
+            redres::config::load_robot_file_with_radii(&path).map_err(BindError::from)?;
+        Ok(PyArm { robot, radii })
     }
 
     /// Whether the arm has a true chain apart from its nominal arm (a ``[robot.calibration]``,
