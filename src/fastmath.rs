@@ -315,7 +315,7 @@ mod tests {
         }
         xs.extend([0.0, -0.0, 1e-300, -1e-300, 9999.9, 1e4, -1e4, 2e4, 1e300]);
         xs.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY]);
-        while xs.len() % 4 != 0 {
+        while !xs.len().is_multiple_of(4) {
             xs.push(0.5);
         }
         for c in xs.chunks(4) {

@@ -228,8 +228,8 @@ fn solve7_full_rows_is_the_column_range_elimination() {
 fn frames4_match_frames_to_round_off() {
     let c = &skewed();
     let mut x = 0.29f64;
-    let mut sincos: Vec<Box<dyn Fn(&[f64; 7]) -> kin::Frames4>> =
-        vec![Box::new(|q| c.frames4(q, kin::PlainSinCos))];
+    type Fk<'a> = Box<dyn Fn(&[f64; 7]) -> kin::Frames4 + 'a>;
+    let mut sincos: Vec<Fk> = vec![Box::new(|q| c.frames4(q, kin::PlainSinCos))];
     #[cfg(target_arch = "x86_64")]
     if crate::isa::Isa::Avx2.available() {
         // SAFETY: the CPU has AVX2 (checked just above).
