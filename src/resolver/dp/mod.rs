@@ -316,7 +316,10 @@ fn dp_with(
     for i in 1..n {
         phi[i] = phi[i - 1] - back.get(i * m + cols[i]) as f64 * dphi;
     }
+    // The intervals in parallel (one walk over its run per sample: ~2 % of the plan's CPU
+    // when it was the one sequential loop after the DP, `perf record` of Case 3).
     let intervals = (0..n)
+        .into_par_iter()
         .map(|i| run_interval(grid, i, cols[i], phi[i]))
         .collect();
     Ok(StartPath {
@@ -329,12 +332,28 @@ fn dp_with(
 /// On a circle of `m` cells, how many consecutive cells left and right of `k` satisfy
 /// `ok` (each at most m − 1).
 pub(crate) fn circular_run(m: usize, k: usize, ok: impl Fn(usize) -> bool) -> (usize, usize) {
+    // The neighbours k − 1, k − 2, … and k + 1, k + 2, … (mod m), wrapped by a compare
+    // instead of an integer division per step.
+    if m == 0 {
+        return (0, 0);
+    }
+    let k = k % m;
     let mut left = 0;
-    while left < m - 1 && ok((k + m - left - 1) % m) {
+    let mut c = k;
+    while left < m - 1 {
+        c = if c == 0 { m - 1 } else { c - 1 };
+        if !ok(c) {
+            break;
+        }
         left += 1;
     }
     let mut right = 0;
-    while right < m - 1 && ok((k + right + 1) % m) {
+    c = k;
+    while right < m - 1 {
+        c = if c + 1 == m { 0 } else { c + 1 };
+        if !ok(c) {
+            break;
+        }
         right += 1;
     }
     (left, right)
@@ -372,7 +391,9 @@ pub(crate) fn circular_runs(m: usize, ok: impl Fn(usize) -> bool, runs: &mut Vec
 /// unwrapped `phi` of that column (cell centres of the run's end cells).
 fn run_interval(grid: &CandidateGrid, i: usize, k: usize, phi: f64) -> [f64; 2] {
     let m = grid.cols();
-    interval_of_run(m, circular_run(m, k, |c| grid.admissible(i, c)), phi)
+    // Row i's cells (`grid.admissible(i, c)` without its bounds checks and index product).
+    let row = &grid.cells[i * m..(i + 1) * m];
+    interval_of_run(m, circular_run(m, k, |c| row[c] == Cell::Admissible), phi)
 }
 
 /// The interval of a run of `left` cells left and `right` right of a column at the
