@@ -1068,3 +1068,250 @@ fn rounded_urdfs_beyond_the_bound_are_refused_naming_the_pair_beyond_it() {
         "{e}"
     );
 }
+
+// ---- Singular φ refined on the true chain (issue 21, "Singularities") ----
+
+/// Random model joints of the nominal arm at singular condition `c`: 1 (θ6 = 0, θ3 = 0),
+/// 2 (θ6 = 0: s5·s6 = 0, the self-motion meets condition 2) or 4 (θ3 = 0, θ4 = ±π/2: S, A,
+/// E, W collinear).
+fn singular_theta(g: &mut ChaCha8Rng, c: u8) -> [f64; 7] {
+    let mut t = random_q(g);
+    match c {
+        1 => {
+            t[5] = 0.0;
+            t[2] = 0.0;
+        }
+        2 => t[5] = 0.0,
+        _ => {
+            t[2] = 0.0;
+            t[3] = if g.gen_bool(0.5) { PI / 2.0 } else { -PI / 2.0 };
+        }
+    }
+    t
+}
+
+/// The TCP pose of `robot`'s nominal arm at model joints `theta`.
+fn nominal_pose(robot: &Robot, theta: [f64; 7]) -> Pose {
+    let q = robot.to_user(&Joints::try_new(theta).unwrap());
+    robot.nominal_fk(&q).tcp
+}
+
+fn sigma_on_chain(chain: &Chain, q: &[f64; 7]) -> f64 {
+    redres::jacobian::sigma_min_of(&chain.jacobian_wrist(q))
+}
+
+#[test]
+fn singular_refinement_on_ideal_chains_returns_the_nominal_phi() {
+    let (mut checked, mut worst, mut worst_sigma) = (0usize, 0.0f64, 0.0f64);
+    let mut failures = Vec::new();
+    let mut shifts: [Vec<f64>; 3] = Default::default();
+    for seed in 0..8u64 {
+        let mut g = rng(7100 + seed);
+        let robot = random_ideal(&mut g);
+        assert!(!robot.is_calibrated());
+        for c in [1u8, 2, 4] {
+            for _ in 0..3 {
+                let tcp = nominal_pose(&robot, singular_theta(&mut g, c));
+                let Ok(set) = robot.singular_set(&tcp) else {
+                    continue;
+                };
+                for b in Branch::ALL {
+                    for (s, refined) in robot.refine_singular_set(&tcp, &set, b) {
+                        if s.half_width > 0.0 {
+                            continue;
+                        }
+                        match refined {
+                            Ok(points) => {
+                                // The deepest minimum found is the nominal singular point.
+                                let Some(p) =
+                                    points.iter().min_by(|a, b| a.sigma_min.total_cmp(&b.sigma_min))
+                                else {
+                                    continue;
+                                };
+                                checked += 1;
+                                let d = redres::wrap_to_pi(p.phi - s.phi).abs();
+                                shifts[usize::from(c == 4) + usize::from(c >= 2)].push(d);
+                                worst = worst.max(d);
+                                worst_sigma = worst_sigma.max(p.sigma_min);
+                            }
+                            Err(e) => failures.push(format!(
+                                "seed {seed}, condition {c}, φ₀ {:.6}, {b:?}: {e}",
+                                s.phi
+                            )),
+                        }
+                    }
+                }
+            }
+        }
+    }
+    for (i, c) in [1, 2, 4].into_iter().enumerate() {
+        let n = shifts[i].len();
+        let (med, p90, max) = spread(&mut shifts[i]);
+        println!(
+            "ideal chains, condition {c}: {n} refined, |φ − φ₀| median {med:.2e}, 90 % {p90:.2e}, max {max:.2e} rad"
+        );
+    }
+    println!(
+        "ideal chains: {checked} refined singular φ, max |φ − φ₀| {worst:.2e} rad, max σ_min {worst_sigma:.2e}; {} failed",
+        failures.len()
+    );
+    assert!(failures.is_empty(), "{failures:#?}");
+    assert!(checked >= 100, "{checked}");
+    // Round-off decides the bounds: the pose from FK at θ6 = 0 (or |SW| = d2 + d3 − d4)
+    // is singular only to ~1e-16, which separates the crossing by √1e-16 = 1e-8 (the
+    // square-root law of docs/CONVENTIONS.md), and the closed form's double root of
+    // condition 1 is itself only good to ~√1e-16 relative. At the refined point σ_min is
+    // that small: the singular configuration to round-off.
+    assert!(worst <= 1e-5, "{worst:e}");
+    assert!(worst_sigma <= 1e-5, "{worst_sigma:e}");
+}
+
+/// Median, 90 % and max of `v`.
+fn spread(v: &mut [f64]) -> (f64, f64, f64) {
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    v.sort_by(f64::total_cmp);
+    let at = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
+    (at(0.5), at(0.9), v[v.len() - 1])
+}
+
+#[test]
+fn singular_refinement_on_calibrated_chains_finds_local_minima_of_sigma_min() {
+    let arms = 20u64;
+    for (mm, rad) in [(0.2, 0.001), (2.0, 0.01)] {
+        let mut shifts: [Vec<f64>; 3] = Default::default();
+        // Of those, the deep minima: σ_min ≤ 0.2 × σ_min at the ends of the walk.
+        let mut deep: [Vec<f64>; 3] = Default::default();
+        let mut ratios = Vec::new();
+        let (mut refined, mut failed, mut no_start) = (0usize, Vec::new(), 0usize);
+        for seed in 0..arms {
+            let mut g = rng(7300 + seed);
+            let ideal = random_ideal(&mut g);
+            let c = random_corrections(&mut g, mm, rad);
+            let cal = ideal.with_corrections(&c).unwrap();
+            let chain = cal.chain().unwrap().clone();
+            for (ci, cond) in [1u8, 2, 4].into_iter().enumerate() {
+                for _ in 0..3 {
+                    let tcp = nominal_pose(&cal, singular_theta(&mut g, cond));
+                    let Ok(set) = cal.singular_set(&tcp) else {
+                        continue;
+                    };
+                    for b in Branch::ALL {
+                        for (s, r) in cal.refine_singular_set(&tcp, &set, b) {
+                            let points = match r {
+                                Ok(p) => p,
+                                // No solution on the branch near φ₀ (a gap of the true
+                                // chain): nothing there to exclude.
+                                Err(redres::robot::RobotError::Chain(e))
+                                    if !matches!(e, redres::chain::ChainError::NoSingularMinimum { .. }) =>
+                                {
+                                    no_start += 1;
+                                    continue;
+                                }
+                                Err(e) => {
+                                    failed.push(format!(
+                                        "seed {seed}, condition {cond}, φ₀ {:.6}, {b:?}: {e}",
+                                        s.phi
+                                    ));
+                                    continue;
+                                }
+                            };
+                            refined += 1;
+                            let mut best = f64::INFINITY;
+                            for p in &points {
+                                // On the pose, and a local minimum along the self-motion.
+                                let at = chain.fk(&p.joints);
+                                assert!(at.position_error(&tcp) < 1e-9, "{}", at.position_error(&tcp));
+                                assert!(at.rotation_error(&tcp) < 1e-9);
+                                assert!(p.sigma_min <= p.start_sigma_min);
+                                for h in [1e-4, 1e-3, -1e-4, -1e-3] {
+                                    let q = redres::chain::self_motion_step(&chain, &tcp, &p.joints, h)
+                                        .unwrap();
+                                    let sq = sigma_on_chain(&chain, &q);
+                                    assert!(
+                                        sq > p.sigma_min,
+                                        "seed {seed}, condition {cond}, {b:?}: σ_min {:.6e} at the refined point, {sq:.6e} at arc {h}",
+                                        p.sigma_min
+                                    );
+                                }
+                                let d = redres::wrap_to_pi(p.phi - s.phi).abs();
+                                shifts[ci].push(d);
+                                if p.sigma_min <= 0.2 * p.edge_sigma_min {
+                                    deep[ci].push(d);
+                                }
+                                best = best.min(p.sigma_min);
+                            }
+                            // No larger than the chain's σ_min at the nominal φ₀ on the branch.
+                            if let Ok(sol) = cal.ik(&tcp, s.phi, b, None) {
+                                let s0 = sigma_on_chain(&chain, &sol.joints.to_array());
+                                assert!(best <= s0, "seed {seed}, condition {cond}, {b:?}: {best:e} > {s0:e}");
+                                ratios.push(best / s0);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        for (ci, cond) in [1u8, 2, 4].into_iter().enumerate() {
+            let n = shifts[ci].len();
+            let (med, p90, max) = spread(&mut shifts[ci]);
+            let nd = deep[ci].len();
+            let (dmed, dp90, dmax) = spread(&mut deep[ci]);
+            println!(
+                "{mm} mm / {rad} rad, condition {cond}: {n} refined singular φ, |φ − φ₀| median {med:.2e}, 90 % {p90:.2e}, max {max:.2e} rad; the {nd} deep ones: median {dmed:.2e}, 90 % {dp90:.2e}, max {dmax:.2e} rad"
+            );
+        }
+        let (med, p90, max) = spread(&mut ratios);
+        println!(
+            "{mm} mm / {rad} rad: {refined} refined, {} with no bracketed minimum, {no_start} with no solution on the branch near φ₀; σ_min refined / at φ₀: median {med:.2e}, 90 % {p90:.2e}, max {max:.2e}",
+            failed.len()
+        );
+        for f in failed.iter().take(10) {
+            println!("  {f}");
+        }
+        assert!(refined >= 200, "{refined}");
+        assert!(failed.len() * 20 <= refined, "{} failed of {refined}", failed.len());
+        assert!(no_start * 20 <= refined, "{no_start} without a start of {refined}");
+    }
+}
+
+#[test]
+fn case3_on_a_calibrated_arm_keeps_the_margin_from_the_refined_singular_phi() {
+    use redres::resolver;
+    for (mm, rad) in [(0.2, 0.001), (2.0, 0.01)] {
+        let (plan, cal, _) = case3_calibrated(mm, rad);
+        let samples = plan.trajectory.sample(plan.samples).unwrap();
+        let res = resolver::resolve(&cal, &samples, &plan.settings, &|| {}).unwrap();
+        let chain = cal.chain().unwrap();
+        let margin = plan.settings.singular_margin;
+        let (mut with_set, mut refined, mut nearest) = (0usize, 0usize, f64::INFINITY);
+        for (i, (s, want)) in res.samples.iter().zip(&samples).enumerate() {
+            // Every sample exact on the true chain, and not singular there.
+            let tcp = chain.fk(&s.joints);
+            assert!(tcp.position_error(&want.pose) <= 1e-9 && tcp.rotation_error(&want.pose) <= 1e-9);
+            assert!(s.sigma_min >= 1e-6, "sample {i}: σ_min {:e}", s.sigma_min);
+            let set = cal.singular_set(&want.pose).unwrap();
+            if set.for_branch(res.branch).next().is_none() {
+                continue;
+            }
+            with_set += 1;
+            for (_, r) in cal.refine_singular_set(&want.pose, &set, res.branch) {
+                for p in r.unwrap_or_default() {
+                    refined += 1;
+                    let d = redres::wrap_to_pi(s.phi - p.phi).abs();
+                    nearest = nearest.min(d);
+                    assert!(
+                        d >= margin * (1.0 - 1e-9),
+                        "sample {i}: φ {:.6} is {d:.3e} rad from the refined singular φ {:.6}",
+                        s.phi,
+                        p.phi
+                    );
+                }
+            }
+        }
+        println!(
+            "Case 3, {mm} mm / {rad} rad: {with_set} samples with a predicted singular φ on the branch, {refined} refined φ, the path ≥ {nearest:.3} rad from them (margin {margin})"
+        );
+    }
+}

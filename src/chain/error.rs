@@ -104,4 +104,19 @@ pub enum ChainError {
         /// Continuation steps made.
         steps: usize,
     },
+    /// The refinement of a nominal singular φ on the true chain
+    /// ([`super::refine_singular`]) found no local minimum of σ_min along the self-motion
+    /// within its window.
+    #[error("singular φ near {phi0:.6} on the true chain: {reason} ({samples} samples of σ_min along the self-motion, window ±{window_rad} rad of φ)")]
+    NoSingularMinimum {
+        /// The nominal singular φ.
+        phi0: f64,
+        /// Why: the start is not on the pose, the tangent is undefined there, or σ_min
+        /// keeps decreasing to an end of the window.
+        reason: &'static str,
+        /// σ_min samples taken along the curve.
+        samples: usize,
+        /// The window's half-width in φ, rad.
+        window_rad: f64,
+    },
 }

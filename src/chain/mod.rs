@@ -47,6 +47,7 @@ mod fit;
 mod kin;
 mod motion;
 mod phi;
+mod singular;
 mod solve;
 mod trace;
 
@@ -54,6 +55,7 @@ pub use error::ChainError;
 pub use fit::{fit_nominal, NominalParts};
 pub use kin::ChainFrames;
 pub use motion::{LinkPoints, UndefinedPoint};
+pub use singular::{refine_singular, self_motion_step, ChainSingular, SingularWindow};
 pub use solve::{solve, solve7, solve_staged, ExactIk, MAX_ITERATIONS, TOLERANCE};
 pub use trace::{solve_on_self_motion, solve_pose_holding, solve_traced, LOOP_STEPS};
 

@@ -43,23 +43,29 @@ pub(super) struct Trace {
     pub(super) steps: usize,
 }
 
-/// The pose rows of the residual and Jacobian at q, and ∇φ, φ* − φ.
-struct Point {
-    q: [f64; 7],
-    r: V7,
-    jac: M7,
+/// The pose rows of the residual and Jacobian at q, and ∇φ, φ* − φ (shared with
+/// [`super::singular`], which walks the same curves).
+#[derive(Clone)]
+pub(super) struct Point {
+    pub(super) q: [f64; 7],
+    pub(super) r: V7,
+    pub(super) jac: M7,
 }
 
 impl Point {
-    fn pose_norm(&self) -> f64 {
+    pub(super) fn pose_norm(&self) -> f64 {
         self.r.fixed_rows::<6>(0).norm()
+    }
+    /// ∇φ (the seventh row of the Jacobian).
+    pub(super) fn phi_gradient(&self) -> V7 {
+        V7::from_fn(|i, _| self.jac[(6, i)])
     }
     fn dphi(&self, tau: &V7) -> f64 {
         (0..7).map(|c| self.jac[(6, c)] * tau[c]).sum()
     }
 }
 
-fn at(
+pub(super) fn at(
     chain: &Chain,
     q: [f64; 7],
     t: &Transform,
@@ -76,7 +82,7 @@ fn at(
 
 /// The unit tangent of the self-motion at p: the null vector of the six pose rows,
 /// oriented along `along`.
-fn tangent(p: &Point, along: &V7) -> Option<V7> {
+pub(super) fn tangent(p: &Point, along: &V7) -> Option<V7> {
     let mut m = p.jac;
     for c in 0..7 {
         m[(6, c)] = along[c];
@@ -96,7 +102,7 @@ fn tangent(p: &Point, along: &V7) -> Option<V7> {
 }
 
 /// Newton on the six pose equations and τ·(q − pred) = 0 from `pred`.
-fn correct(
+pub(super) fn correct(
     chain: &Chain,
     pred: [f64; 7],
     tau: &V7,

@@ -338,8 +338,8 @@ fn plan_knots(
     // The check on the knots' samples (moving obstacles placed at their times).
     let collision = collision.map(|c| c.at_samples(&sub));
     let limited = coarse.qp.max_joint_speed.is_some() || coarse.qp.max_joint_acceleration.is_some();
-    let res = match position::resolve_position(arm, &sub, coarse, collision, &|| {}) {
-        Err(e) if limited => position::limit_diagnosis(arm, &sub, coarse, collision, e),
+    let res = match position::resolve_position(arm, &sub, coarse, collision, None, &|| {}) {
+        Err(e) if limited => position::limit_diagnosis(arm, &sub, coarse, collision, None, e),
         r => r,
     }
     .map_err(|e| to_fine(e, knots))?;

@@ -43,6 +43,7 @@ pub mod qp;
 mod robot;
 mod robot_online;
 mod settings;
+mod true_singular;
 pub mod velocity;
 mod verify;
 
@@ -293,16 +294,18 @@ pub fn resolve_model(
     settings: &ResolverSettings,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Resolution> {
-    resolve_model_with(arm, samples, settings, None, progress)
+    resolve_model_with(arm, samples, settings, None, None, progress)
 }
 
 /// [`resolve_model`], the position method's grid without the candidates closer than the
-/// minimum clearance of `collision` (when given).
+/// minimum clearance of `collision` (when given) and, on a calibrated robot
+/// (`true_singular`), without those near the true chain's singular φ as well.
 pub(crate) fn resolve_model_with(
     arm: &Arm,
     samples: &[Sample],
     settings: &ResolverSettings,
     collision: Option<clearance::GridClearance>,
+    true_singular: Option<true_singular::TrueSingular>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Resolution> {
     if samples.len() < 2 {
@@ -348,8 +351,10 @@ pub(crate) fn resolve_model_with(
     }
     let limited =
         settings.qp.max_joint_speed.is_some() || settings.qp.max_joint_acceleration.is_some();
-    match position::resolve_position(arm, samples, settings, collision, progress) {
-        Err(e) if limited => position::limit_diagnosis(arm, samples, settings, collision, e),
+    match position::resolve_position(arm, samples, settings, collision, true_singular, progress) {
+        Err(e) if limited => {
+            position::limit_diagnosis(arm, samples, settings, collision, true_singular, e)
+        }
         r => r,
     }
 }

@@ -27,6 +27,7 @@
 //! of the order of the relative size of the calibration (ω ∝ length³ near the nominal arm).
 //! FK on the chain tracked every sample to 3.3e-14 mm (resp. 2.1e-11 mm).
 
+use super::verify::MIN_SIGMA_MIN;
 use super::{Resolution, ResolvedSample};
 use crate::jacobian::singular_index;
 use crate::joints::Joints;
@@ -73,7 +74,8 @@ pub(super) fn polish(
 }
 
 /// The verification of a polished path: every sample's tracking error on the true chain
-/// within 1e-9 (else [`ResolveError::Verification`] naming it), and the statistics of ω
+/// within 1e-9 and its σ_min on the true chain at least the nominal verification's
+/// singular threshold (else [`ResolveError::Verification`] naming it), and the statistics of ω
 /// and σ_min recomputed (the fraction of the grid maximum scaled by Σω_true / Σω_nominal).
 pub(super) fn verify(res: &mut Resolution, nominal_omega_sum: f64) -> Result<()> {
     for (i, s) in res.samples.iter().enumerate() {
@@ -84,6 +86,16 @@ pub(super) fn verify(res: &mut Resolution, nominal_omega_sum: f64) -> Result<()>
                 reason: format!(
                     "tracking error on the true chain {:e} mm / {:e} rad",
                     s.pos_err, s.rot_err
+                ),
+            });
+        }
+        if !(s.sigma_min >= MIN_SIGMA_MIN) {
+            return Err(ResolveError::Verification {
+                index: i,
+                t: s.t,
+                reason: format!(
+                    "sigma_min(J) on the true chain = {:e} < {MIN_SIGMA_MIN:e} at phi {:.6}: singular",
+                    s.sigma_min, s.phi
                 ),
             });
         }

@@ -5,6 +5,7 @@
 
 use super::branches;
 use super::clearance::GridClearance;
+use super::true_singular::TrueSingular;
 use super::context::Context;
 use super::{
     candidates, dp, qp, verify, BranchChoice, BranchOutcome, BranchReport, BranchSelection,
@@ -56,6 +57,7 @@ pub(super) fn resolve_position(
     samples: &[Sample],
     settings: &ResolverSettings,
     collision: Option<GridClearance>,
+    true_singular: Option<TrueSingular>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Resolution> {
     let mut timings = Timings::default();
@@ -66,6 +68,7 @@ pub(super) fn resolve_position(
         settings,
         &branches,
         collision,
+        true_singular,
         progress,
         &mut timings,
     )?;
@@ -87,20 +90,26 @@ pub(super) fn resolve_position(
     choose(runs, settings, timings)
 }
 
-/// The IK problems and singular sets of the samples, then the candidate grid of each
+/// The IK problems and singular sets of the samples (on a calibrated robot with the true
+/// chain's refined singular φ added: `true_singular`), then the candidate grid of each
 /// branch (a grid with a row of no admissible cell fails its branch); with a collision
 /// check, without the cells closer than its minimum clearance.
+#[allow(clippy::too_many_arguments)]
 fn candidate_grids(
     arm: &Arm,
     samples: &[Sample],
     settings: &ResolverSettings,
     branches: &[Branch],
     collision: Option<GridClearance>,
+    true_singular: Option<TrueSingular>,
     progress: &(dyn Fn() + Sync),
     timings: &mut Timings,
 ) -> Result<PerBranch<CandidateGrid>> {
     let t = Instant::now();
-    let (problems, singular) = candidates::prepare(arm, samples)?;
+    let (problems, mut singular) = candidates::prepare(arm, samples)?;
+    if let Some(chain) = true_singular {
+        chain.extend(&mut singular, branches);
+    }
     timings.prepare = t.elapsed().as_secs_f64();
     if branches.is_empty() {
         return Err(ResolveError::NoBranch);
@@ -297,6 +306,7 @@ pub(super) fn limit_diagnosis(
     samples: &[Sample],
     settings: &ResolverSettings,
     collision: Option<GridClearance>,
+    true_singular: Option<TrueSingular>,
     with_limit: ResolveError,
 ) -> Result<Resolution> {
     let Ok(free) = settings.modified(|s| {
@@ -305,7 +315,7 @@ pub(super) fn limit_diagnosis(
     }) else {
         return Err(with_limit);
     };
-    let Ok(res) = resolve_position(arm, samples, &free, collision, &|| {}) else {
+    let Ok(res) = resolve_position(arm, samples, &free, collision, true_singular, &|| {}) else {
         return Err(with_limit);
     };
     // Speed: (needed / allowed, joint, sample, needed)

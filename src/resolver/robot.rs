@@ -124,7 +124,18 @@ pub fn resolve_with(
         settings,
         samples,
     });
-    let mut res = resolve_model_with(&robot.model_arm(), &wrist, settings, grid_check, progress)?;
+    // On a calibrated robot the grid also excludes φ near the true chain's singular φ.
+    let true_singular = robot
+        .is_calibrated()
+        .then_some(super::true_singular::TrueSingular { robot, samples });
+    let mut res = resolve_model_with(
+        &robot.model_arm(),
+        &wrist,
+        settings,
+        grid_check,
+        true_singular,
+        progress,
+    )?;
     let mut user: Vec<Joints> = res
         .samples
         .iter()

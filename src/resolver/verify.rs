@@ -15,7 +15,7 @@ use crate::trajectory::Sample;
 /// does not count as singular.
 const MAX_POS_ERR: f64 = 1e-9;
 const MAX_ROT_ERR: f64 = 1e-9;
-const MIN_SIGMA_MIN: f64 = 1e-6;
+pub(super) const MIN_SIGMA_MIN: f64 = 1e-6;
 
 pub(super) fn verify(
     arm: &Arm,

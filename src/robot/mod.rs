@@ -60,6 +60,7 @@ mod calibrated;
 mod error;
 mod joint_map;
 mod kinematics;
+mod singular;
 
 pub use error::RobotError;
 pub use joint_map::JointMap;

@@ -46,6 +46,12 @@ impl BranchSet {
     /// No branch.
     pub const EMPTY: BranchSet = BranchSet(0);
 
+    /// The set of one branch.
+    #[must_use]
+    pub fn of(branch: Branch) -> BranchSet {
+        BranchSet(1 << branch.index())
+    }
+
     /// The 4 branches whose elbow side GK1·GK2 is `side` (GK3 free).
     #[must_use]
     pub fn elbow_side(side: Sign) -> BranchSet {
