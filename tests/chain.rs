@@ -1123,8 +1123,9 @@ fn singular_refinement_on_ideal_chains_returns_the_nominal_phi() {
                         match refined {
                             Ok(points) => {
                                 // The deepest minimum found is the nominal singular point.
-                                let Some(p) =
-                                    points.iter().min_by(|a, b| a.sigma_min.total_cmp(&b.sigma_min))
+                                let Some(p) = points
+                                    .iter()
+                                    .min_by(|a, b| a.sigma_min.total_cmp(&b.sigma_min))
                                 else {
                                     continue;
                                 };
@@ -1204,7 +1205,10 @@ fn singular_refinement_on_calibrated_chains_finds_local_minima_of_sigma_min() {
                                 // No solution on the branch near φ₀ (a gap of the true
                                 // chain): nothing there to exclude.
                                 Err(redres::robot::RobotError::Chain(e))
-                                    if !matches!(e, redres::chain::ChainError::NoSingularMinimum { .. }) =>
+                                    if !matches!(
+                                        e,
+                                        redres::chain::ChainError::NoSingularMinimum { .. }
+                                    ) =>
                                 {
                                     no_start += 1;
                                     continue;
@@ -1222,12 +1226,17 @@ fn singular_refinement_on_calibrated_chains_finds_local_minima_of_sigma_min() {
                             for p in &points {
                                 // On the pose, and a local minimum along the self-motion.
                                 let at = chain.fk(&p.joints);
-                                assert!(at.position_error(&tcp) < 1e-9, "{}", at.position_error(&tcp));
+                                assert!(
+                                    at.position_error(&tcp) < 1e-9,
+                                    "{}",
+                                    at.position_error(&tcp)
+                                );
                                 assert!(at.rotation_error(&tcp) < 1e-9);
                                 assert!(p.sigma_min <= p.start_sigma_min);
                                 for h in [1e-4, 1e-3, -1e-4, -1e-3] {
-                                    let q = redres::chain::self_motion_step(&chain, &tcp, &p.joints, h)
-                                        .unwrap();
+                                    let q =
+                                        redres::chain::self_motion_step(&chain, &tcp, &p.joints, h)
+                                            .unwrap();
                                     let sq = sigma_on_chain(&chain, &q);
                                     assert!(
                                         sq > p.sigma_min,
@@ -1245,7 +1254,10 @@ fn singular_refinement_on_calibrated_chains_finds_local_minima_of_sigma_min() {
                             // No larger than the chain's σ_min at the nominal φ₀ on the branch.
                             if let Ok(sol) = cal.ik(&tcp, s.phi, b, None) {
                                 let s0 = sigma_on_chain(&chain, &sol.joints.to_array());
-                                assert!(best <= s0, "seed {seed}, condition {cond}, {b:?}: {best:e} > {s0:e}");
+                                assert!(
+                                    best <= s0,
+                                    "seed {seed}, condition {cond}, {b:?}: {best:e} > {s0:e}"
+                                );
                                 ratios.push(best / s0);
                             }
                         }
@@ -1271,8 +1283,15 @@ fn singular_refinement_on_calibrated_chains_finds_local_minima_of_sigma_min() {
             println!("  {f}");
         }
         assert!(refined >= 200, "{refined}");
-        assert!(failed.len() * 20 <= refined, "{} failed of {refined}", failed.len());
-        assert!(no_start * 20 <= refined, "{no_start} without a start of {refined}");
+        assert!(
+            failed.len() * 20 <= refined,
+            "{} failed of {refined}",
+            failed.len()
+        );
+        assert!(
+            no_start * 20 <= refined,
+            "{no_start} without a start of {refined}"
+        );
     }
 }
 
@@ -1289,7 +1308,9 @@ fn case3_on_a_calibrated_arm_keeps_the_margin_from_the_refined_singular_phi() {
         for (i, (s, want)) in res.samples.iter().zip(&samples).enumerate() {
             // Every sample exact on the true chain, and not singular there.
             let tcp = chain.fk(&s.joints);
-            assert!(tcp.position_error(&want.pose) <= 1e-9 && tcp.rotation_error(&want.pose) <= 1e-9);
+            assert!(
+                tcp.position_error(&want.pose) <= 1e-9 && tcp.rotation_error(&want.pose) <= 1e-9
+            );
             assert!(s.sigma_min >= 1e-6, "sample {i}: σ_min {:e}", s.sigma_min);
             let set = cal.singular_set(&want.pose).unwrap();
             if set.for_branch(res.branch).next().is_none() {

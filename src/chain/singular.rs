@@ -189,7 +189,10 @@ pub fn refine_singular(
         return Err(fail("the start does not solve the pose", 0));
     }
     let Some(tau0) = start_tangent(&p0) else {
-        return Err(fail("the tangent of the self-motion is undefined at the start", 0));
+        return Err(fail(
+            "the tangent of the self-motion is undefined at the start",
+            0,
+        ));
     };
     let sigma0 = sigma_at(chain, start);
     let back = walk(chain, &t, &w, phi0, &p0, -tau0, window);
@@ -258,7 +261,10 @@ fn correct_long(
         if n.pose_norm() <= FINE_TOL && (dq.norm() < 1e-12 || n.pose_norm() >= p.pose_norm()) {
             return Some(if n.pose_norm() <= p.pose_norm() { n } else { p });
         }
-        if n.pose_norm() > 2.0 * p.pose_norm() && p.pose_norm() > CORRECTOR_TOL && p.pose_norm() < 1e-3 {
+        if n.pose_norm() > 2.0 * p.pose_norm()
+            && p.pose_norm() > CORRECTOR_TOL
+            && p.pose_norm() < 1e-3
+        {
             return None;
         }
         p = n;
@@ -390,9 +396,10 @@ pub fn self_motion_step(
     if !(p.pose_norm() <= START_TOL) {
         return Err(fail("the start does not solve the pose"));
     }
-    let tau = start_tangent(&p).ok_or(fail("the tangent of the self-motion is undefined"))?;
+    let tau =
+        start_tangent(&p).ok_or_else(|| fail("the tangent of the self-motion is undefined"))?;
     let pred: [f64; 7] = std::array::from_fn(|i| q[i] + h * tau[i]);
     correct(chain, pred, &tau, &t, &w, 0.0)
         .map(|n| n.q)
-        .ok_or(fail("the corrector did not converge"))
+        .ok_or_else(|| fail("the corrector did not converge"))
 }

@@ -8,7 +8,9 @@
 //! nominal joints; a sample where it fails (not converged, branch changed) is
 //! [`ResolveError::TrueChain`] naming the sample. ω, λ and σ_min are then the chain's, and
 //! the verification FK ([`Robot::fk`] on the chain) must track every sample to 1e-9 mm and
-//! 1e-9 rad.
+//! 1e-9 rad, and σ_min on the chain must not be below the nominal verification's singular
+//! threshold. The grid excluded φ near the chain's refined singular φ too
+//! (`true_singular`; docs/CONVENTIONS.md, "Singular φ on the true chain").
 //!
 //! # The nominal cost and the true one
 //!

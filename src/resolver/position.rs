@@ -5,8 +5,8 @@
 
 use super::branches;
 use super::clearance::GridClearance;
-use super::true_singular::TrueSingular;
 use super::context::Context;
+use super::true_singular::TrueSingular;
 use super::{
     candidates, dp, qp, verify, BranchChoice, BranchOutcome, BranchReport, BranchSelection,
     BranchStage, CandidateGrid, ChoiceRule, FeasibleBranch, HoldTheta2, MethodReport,

@@ -65,7 +65,8 @@ impl Robot {
                     continue;
                 }
             };
-            if d == 0.0 && !(crate::jacobian::sigma_min_of(&chain.jacobian_wrist(&q)) > START_SIGMA) {
+            if d == 0.0 && !(crate::jacobian::sigma_min_of(&chain.jacobian_wrist(&q)) > START_SIGMA)
+            {
                 continue;
             }
             above |= d > 0.0;
@@ -83,9 +84,9 @@ impl Robot {
             }
         }
         if found.is_empty() {
-            return Err(last.unwrap_or(RobotError::from(crate::chain::ChainError::TraceFailed {
-                steps: 0,
-            })));
+            return Err(last.unwrap_or_else(|| {
+                RobotError::from(crate::chain::ChainError::TraceFailed { steps: 0 })
+            }));
         }
         found.sort_by(|a, b| a.phi.total_cmp(&b.phi));
         Ok(found)
@@ -113,9 +114,7 @@ impl Robot {
                     .iter()
                     .enumerate()
                     .filter(|&(j, _)| j != i)
-                    .map(|(_, o)| {
-                        wrap_to_pi(o.phi - s.phi).abs() - o.half_width - s.half_width
-                    })
+                    .map(|(_, o)| wrap_to_pi(o.phi - s.phi).abs() - o.half_width - s.half_width)
                     .fold(f64::INFINITY, f64::min);
                 let window = SingularWindow {
                     phi: SingularWindow::DEFAULT.phi.min(0.5 * apart),
