@@ -1251,9 +1251,22 @@ fn singular_refinement_on_calibrated_chains_finds_local_minima_of_sigma_min() {
                                 }
                                 best = best.min(p.sigma_min);
                             }
-                            // No larger than the chain's σ_min at the nominal φ₀ on the branch.
-                            if let Ok(sol) = cal.ik(&tcp, s.phi, b, None) {
-                                let s0 = sigma_on_chain(&chain, &sol.joints.to_array());
+                            // No larger than the chain's σ_min at the nominal φ₀ on the branch
+                            // (the exact IK there by Newton from the nominal closed form).
+                            let at_phi0 = cal
+                                .ik_problem(&tcp)
+                                .and_then(|p| Ok(p.solve(s.phi, b)?))
+                                .ok()
+                                .and_then(|seed| {
+                                    let q0 = cal.to_user(&seed.joints).to_array();
+                                    redres::chain::solve(&chain, &tcp, s.phi, &q0).ok()
+                                })
+                                .filter(|ex| {
+                                    let q = Joints::try_new(ex.joints).unwrap();
+                                    cal.chain_branch(&chain, &q).ok() == Some(b)
+                                });
+                            if let Some(ex) = at_phi0 {
+                                let s0 = sigma_on_chain(&chain, &ex.joints);
                                 assert!(
                                     best <= s0,
                                     "seed {seed}, condition {cond}, {b:?}: {best:e} > {s0:e}"

@@ -4,7 +4,7 @@
 //! [`crate::chain::refine_singular`]; docs/CONVENTIONS.md, "Singular φ on the true chain").
 
 use super::*;
-use crate::chain::{refine_singular, ChainSingular, SingularWindow};
+use crate::chain::{refine_singular, Chain, ChainSingular, SingularWindow};
 use crate::joints::wrap_to_pi;
 use crate::singularity::{predict, SingularPhi, SingularSet};
 
@@ -30,7 +30,8 @@ impl Robot {
 
     /// The nominal singular φ₀ of `tcp` on `branch`, refined on the true chain (the ideal
     /// chain of the nominal arm for a robot without one): from the exact IK at φ₀ (when
-    /// not singular itself) and at the nearest φ on each side of φ₀ it solves, the minimum
+    /// not singular itself; Newton on the chain from the nominal closed form, branch
+    /// checked) and at the nearest φ on each side of φ₀ it solves, the minimum
     /// of σ_min along each self-motion curve within `window`
     /// ([`crate::chain::refine_singular`]). The distinct minima found (one or two: the two
     /// sides of a crossing the true chain separates), by φ; an error when no start solved
@@ -58,8 +59,8 @@ impl Robot {
             if (d > 0.0 && above) || (d < 0.0 && below) || d.abs() >= 0.5 * window.phi {
                 continue;
             }
-            let q = match self.ik(tcp, wrap_to_pi(phi0 + d), branch, None) {
-                Ok(sol) => sol.joints.to_array(),
+            let q = match self.singular_start(chain, tcp, wrap_to_pi(phi0 + d), branch) {
+                Ok(q) => q,
                 Err(e) => {
                     last = Some(e);
                     continue;
@@ -90,6 +91,36 @@ impl Robot {
         }
         found.sort_by(|a, b| a.phi.total_cmp(&b.phi));
         Ok(found)
+    }
+
+    /// A start of the refinement: the exact IK at `phi` on `branch` by Newton on the chain
+    /// from the nominal closed form (no fallback: where Newton fails, the next start is
+    /// tried; the fallbacks of [`Self::ik`] walk whole self-motion curves, far more work
+    /// than the refinement itself), the branch checked on the chain. On a robot without a
+    /// chain, the closed form.
+    fn singular_start(
+        &self,
+        chain: &Chain,
+        tcp: &Pose,
+        phi: f64,
+        branch: Branch,
+    ) -> Result<[f64; 7], RobotError> {
+        if self.chain.is_none() {
+            return Ok(self.ik(tcp, phi, branch, None)?.joints.to_array());
+        }
+        let seed = self.ik_problem(tcp)?.solve(phi, branch)?;
+        let q0 = self.to_user(&seed.joints).to_array();
+        let ex = crate::chain::solve(chain, tcp, phi, &q0)?;
+        let q = Joints::new_unchecked(ex.joints);
+        let got = self.chain_branch(chain, &q)?;
+        if got != branch {
+            return Err(crate::chain::ChainError::BranchChanged {
+                wanted: branch.to_string(),
+                got: got.to_string(),
+            }
+            .into());
+        }
+        Ok(ex.joints)
     }
 
     /// Every predicted singular φ₀ of `set` (the [`Self::singular_set`] of `tcp`) that
