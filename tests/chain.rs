@@ -1315,6 +1315,13 @@ fn case3_on_a_calibrated_arm_keeps_the_margin_from_the_refined_singular_phi() {
         let (plan, cal, _) = case3_calibrated(mm, rad);
         let samples = plan.trajectory.sample(plan.samples).unwrap();
         let res = resolver::resolve(&cal, &samples, &plan.settings, &|| {}).unwrap();
+        let nominal = resolver::resolve(&cal.nominal(), &samples, &plan.settings, &|| {}).unwrap();
+        // The refinement runs in the preparation stage.
+        let (tc, tn) = (res.timings, nominal.timings);
+        println!(
+            "Case 3, {mm} mm / {rad} rad: prepare {:.4} s (nominal robot {:.4} s), candidates {:.4} / {:.4}, DP {:.4} / {:.4}, SQP {:.4} / {:.4}, verify {:.4} / {:.4}",
+            tc.prepare, tn.prepare, tc.candidates, tn.candidates, tc.global, tn.global, tc.qp, tn.qp, tc.verify, tn.verify
+        );
         let chain = cal.chain().unwrap();
         let margin = plan.settings.singular_margin;
         let (mut with_set, mut refined, mut nearest) = (0usize, 0usize, f64::INFINITY);
