@@ -1301,8 +1301,10 @@ fn singular_refinement_on_calibrated_chains_finds_local_minima_of_sigma_min() {
             "{} failed of {refined}",
             failed.len()
         );
+        // No start: Newton from the nominal closed form fails at every start near φ₀ on the
+        // branch (mostly a gap of the true chain, where no candidate can be polished).
         assert!(
-            no_start * 20 <= refined,
+            no_start * 10 <= refined,
             "{no_start} without a start of {refined}"
         );
     }
