@@ -43,6 +43,7 @@ pub mod qp;
 mod robot;
 mod robot_online;
 mod settings;
+mod true_singular;
 pub mod velocity;
 mod verify;
 
@@ -293,11 +294,12 @@ pub fn resolve_model(
     settings: &ResolverSettings,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Resolution> {
-    resolve_model_with(arm, samples, settings, None, progress)
+    resolve_model_with(arm, samples, settings, None, None, progress)
 }
 
 /// [`resolve_model`], the position method's grid without the candidates closer than the
-/// minimum clearance of `collision` (when given).
+/// minimum clearance of `collision` (when given) and, on a calibrated robot
+/// (`true_singular`), without those near the true chain's singular φ as well.
 ///
 /// The resolution runs on a worker of rayon's pool (at once when called from one), so
 /// that the parallel loops of its stages fork from a worker. Called from outside the pool
@@ -312,9 +314,12 @@ pub(crate) fn resolve_model_with(
     samples: &[Sample],
     settings: &ResolverSettings,
     collision: Option<clearance::GridClearance>,
+    true_singular: Option<true_singular::TrueSingular>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Resolution> {
-    rayon::scope(|_| resolve_model_in_pool(arm, samples, settings, collision, progress))
+    rayon::scope(|_| {
+        resolve_model_in_pool(arm, samples, settings, collision, true_singular, progress)
+    })
 }
 
 /// [`resolve_model_with`] on the thread it is called on.
@@ -323,6 +328,7 @@ fn resolve_model_in_pool(
     samples: &[Sample],
     settings: &ResolverSettings,
     collision: Option<clearance::GridClearance>,
+    true_singular: Option<true_singular::TrueSingular>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Resolution> {
     if samples.len() < 2 {
@@ -368,8 +374,10 @@ fn resolve_model_in_pool(
     }
     let limited =
         settings.qp.max_joint_speed.is_some() || settings.qp.max_joint_acceleration.is_some();
-    match position::resolve_position(arm, samples, settings, collision, progress) {
-        Err(e) if limited => position::limit_diagnosis(arm, samples, settings, collision, e),
+    match position::resolve_position(arm, samples, settings, collision, true_singular, progress) {
+        Err(e) if limited => {
+            position::limit_diagnosis(arm, samples, settings, collision, true_singular, e)
+        }
         r => r,
     }
 }
