@@ -31,7 +31,7 @@
 //! it is the only 1-D minimiser needed, and its evaluations carry state (the points
 //! already on the curve, for the warm start) that a generic minimiser would not keep.
 
-use super::trace::{at, correct, tangent, Point};
+use super::trace::{at, correct, step, tangent, Point, Step};
 use super::{Chain, ChainError, Transform};
 use crate::jacobian::sigma_min_of;
 use crate::joints::wrap_to_pi;
@@ -45,9 +45,9 @@ type V7 = SVector<f64, 7>;
 pub const MAX_STEP: f64 = 0.01;
 /// The largest change of φ in one step, rad.
 pub const MAX_PHI_STEP: f64 = 0.01;
-/// The first step, and the smallest before the walk stops.
+/// The first step (the walk stops when a step must be shorter than the walks' common
+/// 1e-7 rad of arc, `trace::step`).
 const FIRST_STEP: f64 = 0.005;
-const MIN_STEP: f64 = 1e-7;
 /// Most samples per direction.
 const MAX_SAMPLES: usize = 600;
 /// The golden-section search stops when its bracket is this short (rad of arc).
@@ -131,21 +131,11 @@ fn walk(
     let (mut p, mut tau) = (start.clone(), tau0);
     let (mut h, mut arc) = (FIRST_STEP, 0.0);
     while out.len() < MAX_SAMPLES {
-        let pred: [f64; 7] = std::array::from_fn(|i| p.q[i] + h * tau[i]);
-        let Some(n) = correct(chain, pred, &tau, t, w, phi0) else {
-            h *= 0.5;
-            if h < MIN_STEP {
-                break;
-            }
-            continue;
-        };
-        // r[6] = φ₀ − φ, wrapped.
-        let (d0, d1) = (wrap_to_pi(p.r[6]), wrap_to_pi(n.r[6]));
-        if wrap_to_pi(d1 - d0).abs() > MAX_PHI_STEP && h > MIN_STEP {
-            h *= 0.5;
-            continue;
-        }
-        let Some(tau_n) = tangent(&n, &tau) else {
+        // d1 = φ₀ − φ at the new point, wrapped.
+        let Some(Step {
+            n, tau: tau_n, d1, ..
+        }) = step(chain, t, w, phi0, (&p, &tau), &mut h, MAX_PHI_STEP)
+        else {
             break;
         };
         arc += h;

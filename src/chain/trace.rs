@@ -132,6 +132,51 @@ pub(super) fn correct(
     (p.pose_norm() <= CORRECTOR_TOL).then_some(p)
 }
 
+/// One step of a self-motion walk: from `p` along `tau` by `*h`.
+pub(super) struct Step {
+    /// The next point on the curve.
+    pub(super) n: Point,
+    /// Its unit tangent, oriented along the previous one.
+    pub(super) tau: V7,
+    /// φ* − φ, wrapped, at `p` and at `n`.
+    pub(super) d0: f64,
+    pub(super) d1: f64,
+}
+
+/// One predictor–corrector step of a self-motion walk (the three walks' common part):
+/// predict from `p` along `tau` by `*h`, correct back onto the curve ([`correct`]; a
+/// failure halves h), and halve h while φ moves by more than `max_phi_step` in the step
+/// (down to [`MIN_STEP`]). `None`, the walk's end: h below [`MIN_STEP`], or no tangent at
+/// the new point.
+pub(super) fn step(
+    chain: &Chain,
+    t: &Transform,
+    w: &Vector3<f64>,
+    phi: f64,
+    (p, tau): (&Point, &V7),
+    h: &mut f64,
+    max_phi_step: f64,
+) -> Option<Step> {
+    loop {
+        let pred: [f64; 7] = std::array::from_fn(|i| p.q[i] + *h * tau[i]);
+        let Some(n) = correct(chain, pred, tau, t, w, phi) else {
+            *h *= 0.5;
+            if *h < MIN_STEP {
+                return None;
+            }
+            continue;
+        };
+        let (d0, d1) = (wrap_to_pi(p.r[6]), wrap_to_pi(n.r[6]));
+        // φ may turn fast along the curve (W near axis 1): keep its steps small.
+        if wrap_to_pi(d1 - d0).abs() > max_phi_step && *h > MIN_STEP {
+            *h *= 0.5;
+            continue;
+        }
+        let tau = tangent(&n, tau)?;
+        return Some(Step { n, tau, d0, d1 });
+    }
+}
+
 /// Follow the self-motion of the target from `start` (a solution of the pose, any φ) to φ
 /// = `phi`; the first crossing that full Newton solves and `accept` takes is returned.
 pub(super) fn trace(
@@ -162,21 +207,13 @@ pub(super) fn trace(
     let mut h = STEP;
     let mut folded = false;
     while seen.steps < MAX_STEPS {
-        let pred: [f64; 7] = std::array::from_fn(|i| p.q[i] + h * tau[i]);
-        let Some(n) = correct(chain, pred, &tau, t, w, phi) else {
-            h *= 0.5;
-            if h < MIN_STEP {
-                break;
-            }
-            continue;
-        };
-        let (d0, d1) = (wrap_to_pi(p.r[6]), wrap_to_pi(n.r[6]));
-        // φ may turn fast along the curve (W near axis 1): keep its steps small.
-        if wrap_to_pi(d1 - d0).abs() > MAX_PHI_STEP && h > MIN_STEP {
-            h *= 0.5;
-            continue;
-        }
-        let Some(tau_n) = tangent(&n, &tau) else {
+        let Some(Step {
+            n,
+            tau: tau_n,
+            d0,
+            d1,
+        }) = step(chain, t, w, phi, (&p, &tau), &mut h, MAX_PHI_STEP)
+        else {
             break;
         };
         seen.steps += 1;
@@ -312,20 +349,13 @@ fn walk_loop(
     let mut h = STEP;
     let mut arc = 0.0;
     while seen.steps < LOOP_STEPS {
-        let pred: [f64; 7] = std::array::from_fn(|i| p.q[i] + h * tau[i]);
-        let Some(n) = correct(chain, pred, &tau, t, w, phi) else {
-            h *= 0.5;
-            if h < MIN_STEP {
-                break;
-            }
-            continue;
-        };
-        let (d0, d1) = (wrap_to_pi(p.r[6]), wrap_to_pi(n.r[6]));
-        if wrap_to_pi(d1 - d0).abs() > MAX_PHI_STEP && h > MIN_STEP {
-            h *= 0.5;
-            continue;
-        }
-        let Some(tau_n) = tangent(&n, &tau) else {
+        let Some(Step {
+            n,
+            tau: tau_n,
+            d0,
+            d1,
+        }) = step(chain, t, w, phi, (&p, &tau), &mut h, MAX_PHI_STEP)
+        else {
             break;
         };
         // A fold of φ inside the step near φ*: both crossings of φ* may lie between p and
