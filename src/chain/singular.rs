@@ -31,7 +31,7 @@
 //! it is the only 1-D minimiser needed, and its evaluations carry state (the points
 //! already on the curve, for the warm start) that a generic minimiser would not keep.
 
-use super::trace::{at, correct, step, tangent, Point, Step};
+use super::trace::{at, correct, corrector_step, step, tangent, Point, Step};
 use super::{Chain, ChainError, Transform};
 use crate::jacobian::sigma_min_of;
 use crate::joints::wrap_to_pi;
@@ -239,15 +239,7 @@ fn correct_long(
 ) -> Option<Point> {
     let mut p = at(chain, pred, t, w, phi).ok()?;
     for _ in 0..LONG_ITERATIONS {
-        let mut m = p.jac;
-        let mut r = p.r;
-        for c in 0..7 {
-            m[(6, c)] = tau[c];
-        }
-        r[6] = -(0..7).map(|c| tau[c] * (p.q[c] - pred[c])).sum::<f64>();
-        let dq = m.lu().solve(&r)?;
-        let q: [f64; 7] = std::array::from_fn(|i| p.q[i] + dq[i]);
-        let n = at(chain, q, t, w, phi).ok()?;
+        let (n, dq) = corrector_step(chain, &p, pred, tau, t, w, phi)?;
         if n.pose_norm() <= FINE_TOL && (dq.norm() < 1e-12 || n.pose_norm() >= p.pose_norm()) {
             return Some(if n.pose_norm() <= p.pose_norm() { n } else { p });
         }

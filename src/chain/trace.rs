@@ -101,6 +101,28 @@ pub(super) fn tangent(p: &Point, along: &V7) -> Option<V7> {
     })
 }
 
+/// One Newton step of the correctors ([`correct`], `singular::correct_long`) from `p` on
+/// the six pose equations and τ·(q − pred) = 0: the new point and the step.
+pub(super) fn corrector_step(
+    chain: &Chain,
+    p: &Point,
+    pred: [f64; 7],
+    tau: &V7,
+    t: &Transform,
+    w: &Vector3<f64>,
+    phi: f64,
+) -> Option<(Point, V7)> {
+    let mut m = p.jac;
+    let mut r = p.r;
+    for c in 0..7 {
+        m[(6, c)] = tau[c];
+    }
+    r[6] = -(0..7).map(|c| tau[c] * (p.q[c] - pred[c])).sum::<f64>();
+    let dq = m.lu().solve(&r)?;
+    let q: [f64; 7] = std::array::from_fn(|i| p.q[i] + dq[i]);
+    Some((at(chain, q, t, w, phi).ok()?, dq))
+}
+
 /// Newton on the six pose equations and τ·(q − pred) = 0 from `pred`.
 pub(super) fn correct(
     chain: &Chain,
@@ -112,16 +134,9 @@ pub(super) fn correct(
 ) -> Option<Point> {
     let mut p = at(chain, pred, t, w, phi).ok()?;
     for _ in 0..8 {
-        let mut m = p.jac;
-        let mut r = p.r;
-        for c in 0..7 {
-            m[(6, c)] = tau[c];
-        }
-        r[6] = -(0..7).map(|c| tau[c] * (p.q[c] - pred[c])).sum::<f64>();
-        let dq = m.lu().solve(&r)?;
-        let q: [f64; 7] = std::array::from_fn(|i| p.q[i] + dq[i]);
         let before = p.pose_norm();
-        p = at(chain, q, t, w, phi).ok()?;
+        let (n, dq) = corrector_step(chain, &p, pred, tau, t, w, phi)?;
+        p = n;
         if p.pose_norm() <= CORRECTOR_TOL && dq.norm() < 1e-9 {
             return Some(p);
         }
