@@ -48,6 +48,7 @@ mod kin;
 mod motion;
 mod newton;
 mod phi;
+mod polar;
 mod singular;
 mod solve;
 mod trace;

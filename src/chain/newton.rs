@@ -15,12 +15,28 @@
 //!   the step, so the chord step's residual is ~ratio·|r(q)|, ratio = |r(q)| / |r(q_f)|
 //!   (from 5e-3 at the seed: two Newton steps, then one chord step to 1e-14).
 //!
+//! - when a full step does not lower the residual near an aligned pair of axes (shoulder
+//!   1-3, wrist 5-7), the same step in polar coordinates ([`super::polar`]);
+//! - if that fails too, a watchdog (Chamberlain et al.'s non-monotone line search in its
+//!   simplest form): the step is taken once if it raises |r|² by at most
+//!   [`WATCH_GROWTH`], and kept if [`WATCH_STEPS`] more steps bring |r|² below its value
+//!   before it, else the iteration goes back to the point before it. Where W is near
+//!   axis 1, φ hardly changes along the self-motion, the nominal seed is up to ~0.3 rad
+//!   off along it, and the straight Newton step to the solution passes a residual ~5×
+//!   the seed's (bench cases 223, 238).
+//!
+//! Together these took the damped (LM) trial steps over the bench's 246 direct cases from
+//! 292 in 11 cases to 10 in 1 (BENCHMARKS.md, "Exact IK on calibrated arms: polar steps
+//! and a watchdog").
+//!
 //! The residual, the convergence test and the tolerance are those of [`super::solve`],
-//! evaluated at the returned joints; a step is kept only if it lowers the residual (as
-//! there). When a full step does not, or the iteration is slow, the iteration continues
-//! from the point reached with the damped one of [`super::solve::iterate_from`].
+//! evaluated at the returned joints; apart from the watchdog's one step, a step is kept
+//! only if it lowers the residual (as there). When a full step does not, or the iteration
+//! is slow, the iteration continues with the damped one of
+//! [`super::solve::iterate_from`] from the best point reached.
 
 use super::kin::{log_so3_with, Frames4, PlainSinCos, SinCos7, V4};
+use super::polar;
 use super::solve::{iterate_from, Seventh, TOLERANCE};
 use super::{Chain, ChainError, ExactIk, Transform};
 use crate::fastmath::atan2;
@@ -38,6 +54,13 @@ const CHORD_PREDICTED: f64 = 2e-13;
 /// times the largest diagonal entry of JᵀJ (Nielsen's start; from 1e-9 it took ~6 failed
 /// trial steps, each an evaluation and a Cholesky solve, to reach a λ that damps).
 const LAMBDA_HANDOVER: f64 = 1e-3;
+
+/// The watchdog (module docs): a full step that raises |r|² by at most this factor is
+/// taken once, if [`WATCH_STEPS`] more steps then bring it below its value before.
+const WATCH_GROWTH: f64 = 100.0;
+
+/// Steps after the watchdog's step to get below the residual before it.
+const WATCH_STEPS: usize = 2;
 
 /// The target of one solve.
 struct Goal {
@@ -301,6 +324,9 @@ pub(super) fn newton_on(
     let mut fresh = false;
     let mut ratio = 1.0f64;
     let mut it = 0;
+    // The watchdog's saved point: q before the step that raised the residual, its |r|²,
+    // and the steps left to get below that.
+    let mut watch: Option<([f64; 7], f64, usize)> = None;
     // None: converged; Some(λ): hand over to the damped iteration starting at λ (relative).
     let handover = loop {
         let (e, en) = split(&mut ev, cur);
@@ -308,6 +334,9 @@ pub(super) fn newton_on(
             break None;
         }
         if it >= FAST_ITERATIONS {
+            if let Some((qs, _, _)) = watch {
+                q = qs;
+            }
             break Some(0.0);
         }
         it += 1;
@@ -321,9 +350,40 @@ pub(super) fn newton_on(
         if !dq.iter().all(|x| x.is_finite()) {
             break Some(LAMBDA_HANDOVER);
         }
-        let qn: [f64; 7] = std::array::from_fn(|i| q[i] + dq[i]);
-        let ok = chain.eval4(&qn, &goal, sc, en);
-        if ok && (en.cost < e.cost || converged(en, chain.scale)) {
+        let mut qn: [f64; 7] = std::array::from_fn(|i| q[i] + dq[i]);
+        let better = |en: &Eval4| en.cost < e.cost || converged(en, chain.scale);
+        let mut valid = chain.eval4(&qn, &goal, sc, en);
+        let mut ok = valid && better(en);
+        if !ok && !chord {
+            // Near an aligned pair of axes: the same step in polar coordinates
+            // (`super::polar`).
+            if let Some(qp) = polar::retract(&e.f, &q, &dq) {
+                qn = qp;
+                valid = chain.eval4(&qn, &goal, sc, en);
+                ok = valid && better(en);
+            }
+        }
+        // The watchdog (module docs): one step may raise the residual.
+        let mut relaxed = false;
+        if !ok && !chord && valid && watch.is_none() && en.cost < WATCH_GROWTH * e.cost {
+            watch = Some((q, e.cost, WATCH_STEPS));
+            ok = true;
+            relaxed = true;
+        }
+        if ok {
+            if !relaxed {
+                if let Some((qs, c0, left)) = &mut watch {
+                    if en.cost < *c0 {
+                        watch = None;
+                    } else if *left == 0 {
+                        // Not below the point before the watchdog's step: back there.
+                        q = *qs;
+                        break Some(LAMBDA_HANDOVER);
+                    } else {
+                        *left -= 1;
+                    }
+                }
+            }
             ratio = (en.cost / e.cost).sqrt();
             fresh = !chord;
             q = qn;
@@ -332,6 +392,9 @@ pub(super) fn newton_on(
             // A chord step that fails: factor afresh at q.
             fresh = false;
         } else {
+            if let Some((qs, _, _)) = watch {
+                q = qs;
+            }
             break Some(LAMBDA_HANDOVER);
         }
     };
@@ -548,5 +611,78 @@ mod tests {
                 (a, b) => panic!("{a:?} vs {b:?}"),
             }
         }
+    }
+
+    /// Near the wrist's alignment (|q₆| = 0.03) with the seed's split between q₅ and q₇
+    /// off by 0.8 rad along the circle (their sum kept), the full step in polar
+    /// coordinates (`super::polar`) lands far closer than the additive one: a check of
+    /// the chart, σ included (with the wrong sense of the alignment it is no better).
+    #[test]
+    fn polar_step_beats_the_additive_one_near_the_wrist_alignment() {
+        let ideal =
+            crate::robot::Robot::new(crate::Geometry::new(150.0, 280.0, 240.0, 120.0).unwrap())
+                .with_tool(crate::Pose::from_xyz_rpy([0.0, 5.0, 60.0, 0.0, 0.2, 0.0]).unwrap());
+        let corr: [[f64; 6]; 7] = std::array::from_fn(|i| {
+            let f = i as f64 + 1.0;
+            let v = |k: f64| (f * k).sin();
+            [
+                v(0.7),
+                v(1.1),
+                v(1.9),
+                0.005 * v(2.3),
+                0.005 * v(2.9),
+                0.005 * v(3.7),
+            ]
+        });
+        let c = ideal
+            .with_corrections(&corr)
+            .unwrap()
+            .chain()
+            .unwrap()
+            .clone();
+        let mut x = 0.43f64;
+        let mut next = || {
+            x = (x * 9301.0 + 0.4927).fract();
+            x * 2.0 - 1.0
+        };
+        let (mut tried, mut better) = (0, 0);
+        for k in 0..200 {
+            let mut sol: [f64; 7] = std::array::from_fn(|_| next() * 2.5);
+            sol[1] = 0.6 + 0.8 * next().abs();
+            sol[3] = 0.5 + next().abs();
+            sol[5] = if k % 2 == 0 { 0.03 } else { -0.03 };
+            let target = Transform::of(&c.fk(&sol));
+            let w = target.apply(&c.wrist_in_tool);
+            let Some(phi) = c.phi(&sol) else { continue };
+            let f = c.frames4(&sol, PlainSinCos);
+            let a = (f.axes[4].0, f.axes[6].0);
+            let sigma = (a.0[0] * a.1[0] + a.0[1] * a.1[1] + a.0[2] * a.1[2]).signum();
+            let mut seed = sol;
+            seed[4] += 0.8;
+            seed[6] -= sigma * 0.8;
+            let goal = goal_of(&target, &w, phi);
+            let mut e = Eval4::ZERO;
+            let mut lu = Lu::ZERO;
+            if !c.eval4(&seed, &goal, PlainSinCos, &mut e) || !lu.factor(&e, 1.0 / c.scale) {
+                continue;
+            }
+            let dq = lu.solve(&e.r);
+            let add: [f64; 7] = std::array::from_fn(|i| seed[i] + dq[i]);
+            let Some(pol) = polar::retract(&e.f, &seed, &dq) else {
+                continue;
+            };
+            let (mut ea, mut ep) = (Eval4::ZERO, Eval4::ZERO);
+            if !c.eval4(&add, &goal, PlainSinCos, &mut ea)
+                || !c.eval4(&pol, &goal, PlainSinCos, &mut ep)
+            {
+                continue;
+            }
+            tried += 1;
+            better += usize::from(16.0 * ep.cost < ea.cost && 100.0 * ep.cost < e.cost);
+        }
+        assert!(
+            tried > 150 && better * 10 >= tried * 9,
+            "{better} / {tried}"
+        );
     }
 }
