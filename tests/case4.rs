@@ -105,3 +105,25 @@ fn the_free_plan_collides_and_the_collision_aware_plan_keeps_min_clearance_at_95
     );
     assert!(ratio >= 0.95, "mean ω ratio {ratio} < 0.95");
 }
+
+/// Case 4's SQP ends by its model's stationarity (two rejected steps in a row whose QP
+/// predicted no decrease above the cost tolerance), not by rejecting steps until the trust
+/// region collapses: before that rule it took 14 iterations (3 accepted, then 11 rejected
+/// at the same iterate), with the same path.
+#[test]
+fn case4_s_sqp_stops_when_its_model_is_stationary() {
+    use redres::resolver::qp::{StopReason, STATIONARY_REJECTIONS};
+    let p =
+        config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/case4.toml")).unwrap();
+    let run = plan::run(&p, &|| {}).unwrap();
+    let qp = run.resolution.qp().unwrap();
+    assert_eq!(qp.stop, StopReason::ModelStationary, "{qp:?}");
+    assert!(qp.converged());
+    // The last STATIONARY_REJECTIONS iterations were the rejected ones.
+    assert!(
+        qp.iterations >= qp.accepted + STATIONARY_REJECTIONS,
+        "{qp:?}"
+    );
+    assert!(qp.iterations <= 8, "{} iterations", qp.iterations);
+    assert!(qp.fin.total < qp.initial.total);
+}

@@ -27,8 +27,10 @@
 //! the trust-region loop around them. After each solve the
 //! true cost is evaluated with the closed-form IK at φ̄ + δ: a step that lowers it and keeps
 //! every sample admissible is accepted and Δ doubles (up to 8× its start), otherwise Δ is
-//! quartered. The loop stops when max|δ| < tolerance, Δ < tolerance, or after
-//! `max_iterations`.
+//! quartered. The loop stops when max|δ| < tolerance, Δ < tolerance, an accepted step
+//! lowers the cost by less than [`COST_TOLERANCE`] (relative), two steps in a row are
+//! rejected whose QP predicted no decrease above that tolerance (the model stationary at
+//! the iterate), or after `max_iterations`.
 //!
 //! With a collision check ([`super::resolve_with`]), also d_i + (∂d/∂φ)_i δ_i ≥ d_min per
 //! sample (the clearance's slope from its witness points and the joints' motion along the
@@ -63,6 +65,10 @@ use std::time::Instant;
 
 /// Relative cost decrease below which an accepted step ends the SQP.
 pub const COST_TOLERANCE: f64 = 1e-10;
+
+/// Consecutive rejected steps whose QP predicted no decrease above [`COST_TOLERANCE`]
+/// (relative) that end the SQP with [`StopReason::ModelStationary`].
+pub const STATIONARY_REJECTIONS: usize = 2;
 
 /// The iterate's evaluation: joints, ω per sample.
 pub(crate) struct Eval {
@@ -371,6 +377,7 @@ fn refine_rows_limited(
         terminal: problem.terminal,
         acc,
     };
+    let mut stationary_rejections = 0;
     for _ in 0..max_iterations {
         report.iterations += 1;
         if it.derivs.is_empty() {
@@ -379,6 +386,8 @@ fn refine_rows_limited(
         let t0 = Instant::now();
         let model = iteration_model(ctx, problem, &it, trust, acc);
         let mut sol = solve(&model, &cl_settings)?;
+        // The cost model's predicted change at the step (≤ 0 up to the solver's accuracy).
+        let predicted = model.cost_scale.map(|scale| sol.objective * scale);
         // With the acceleration slack the solution has one more entry (s).
         sol.delta.truncate(n);
         report.solve_seconds.push(t0.elapsed().as_secs_f64());
@@ -404,6 +413,23 @@ fn refine_rows_limited(
             }
             None => None,
         };
+        // A rejected step whose QP predicted no decrease above the cost tolerance: the
+        // model is stationary at the iterate to that tolerance. Twice in a row (the second
+        // at a quarter of the trust region) ends the SQP; shrinking further only resamples
+        // the solver's noise (Case 4 rejected 11 such steps before the trust region fell
+        // below the tolerance, at the same iterate).
+        let stationary = gain.is_none()
+            && !restoring
+            && predicted.is_some_and(|p| -p <= COST_TOLERANCE * it.terms.total.abs().max(1.0));
+        stationary_rejections = if stationary {
+            stationary_rejections + 1
+        } else {
+            0
+        };
+        if stationary_rejections >= STATIONARY_REJECTIONS {
+            report.stop = StopReason::ModelStationary;
+            break;
+        }
         let outcome = Outcome {
             gain,
             restoring,

@@ -112,8 +112,8 @@ pub(crate) fn objective(
 
 /// Scale the objective so that P's largest diagonal entry is 1: the terms grow like N and
 /// N³, and Clarabel's absolute tolerances expect O(1) data (without this it stops with
-/// InsufficientProgress from N ≈ 3000).
-fn scale_objective(obj: &mut Objective) {
+/// InsufficientProgress from N ≈ 3000). Returns the divisor.
+fn scale_objective(obj: &mut Objective) -> f64 {
     let p_scale = obj
         .p
         .iter()
@@ -127,6 +127,7 @@ fn scale_objective(obj: &mut Objective) {
     for v in &mut obj.q {
         *v /= p_scale;
     }
+    p_scale
 }
 
 /// Constraint triplets of A, b, and the number of equality rows (first).
@@ -316,6 +317,10 @@ pub(crate) struct Model {
     pub shift_curvature: f64,
     /// Equality rows (the zero cone, first).
     pub equalities: usize,
+    /// The factor from the QP's objective to the cost model's change, ½δᵀPδ + qᵀδ: the
+    /// objective was divided by it ([`scale_objective`]). `None` when the objective is not
+    /// the cost model alone (the acceleration slack's, minimised first).
+    pub cost_scale: Option<f64>,
 }
 
 /// Assemble the QP of one iteration.
@@ -323,15 +328,15 @@ pub(crate) fn assemble(ctx: &Context, lin: &Linearisation, bounds: &Bounds) -> M
     let n = lin.phi.len();
     let mut obj = objective(ctx.weights, &ctx.settings.qp, ctx.omega_ref, lin);
     soft_clearance(ctx, lin, &mut obj);
-    scale_objective(&mut obj);
+    let scale = scale_objective(&mut obj);
     let mut con = constraints(ctx.arm, ctx.settings, lin, bounds);
     clearance_rows(ctx, lin, &mut con);
-    model(obj, con, n)
+    model(obj, con, n, Some(scale))
 }
 
 /// The model of `obj` and `con` over `cols` variables: the equality rows first (zero
-/// cone), then the inequalities (nonnegative cone).
-fn model(obj: Objective, con: Constraints, cols: usize) -> Model {
+/// cone), then the inequalities (nonnegative cone); `cost_scale` as [`Model::cost_scale`].
+fn model(obj: Objective, con: Constraints, cols: usize, cost_scale: Option<f64>) -> Model {
     let shift_curvature = shift_curvature(&obj.p, obj.q.len());
     let mut cones = Vec::new();
     if con.n_eq > 0 {
@@ -347,6 +352,7 @@ fn model(obj: Objective, con: Constraints, cols: usize) -> Model {
         rows: con.rows,
         shift_curvature,
         equalities: con.n_eq,
+        cost_scale,
     }
 }
 
@@ -404,7 +410,7 @@ pub(crate) fn assemble_with_acceleration(
     let n = lin.phi.len();
     let mut obj = objective(ctx.weights, &ctx.settings.qp, ctx.omega_ref, lin);
     soft_clearance(ctx, lin, &mut obj);
-    scale_objective(&mut obj);
+    let scale = scale_objective(&mut obj);
     let mut con = constraints(ctx.arm, ctx.settings, lin, bounds);
     clearance_rows(ctx, lin, &mut con);
     let slack = acc.violation > 0.0;
@@ -460,7 +466,7 @@ pub(crate) fn assemble_with_acceleration(
         n
     };
     con.rows = row;
-    model(obj, con, cols)
+    model(obj, con, cols, (!slack).then_some(scale))
 }
 
 #[cfg(test)]

@@ -16,6 +16,12 @@ pub enum StopReason {
     /// An accepted step lowered the cost by less than [`COST_TOLERANCE`](super::COST_TOLERANCE) (relative):
     /// converged in cost.
     CostTolerance,
+    /// Two steps in a row were rejected whose QP predicted no decrease of the cost above
+    /// [`COST_TOLERANCE`](super::COST_TOLERANCE) (relative): the iterate is stationary for
+    /// the convex model (whose gradient is the cost's) to that tolerance. Converged to first
+    /// order; the rejections mean the true cost's decrease, if any, is below the model's
+    /// accuracy.
+    ModelStationary,
     /// `max_iterations` reached.
     MaxIterations,
     /// Clarabel stopped without a solution (numerical trouble or its iteration limit); the
@@ -138,7 +144,7 @@ impl QpReport {
     pub fn converged(&self) -> bool {
         matches!(
             self.stop,
-            StopReason::StepTolerance | StopReason::CostTolerance
+            StopReason::StepTolerance | StopReason::CostTolerance | StopReason::ModelStationary
         )
     }
 }

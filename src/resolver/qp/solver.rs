@@ -3,11 +3,13 @@
 
 use super::*;
 
-/// One Clarabel solve: its status, the step δ and its interior-point iterations.
+/// One Clarabel solve: its status, the step δ, its interior-point iterations, and the
+/// objective at δ (Clarabel's `obj_val`, ½δᵀPδ + qᵀδ of the scaled model).
 pub(super) struct Solve {
     pub(super) status: SolveStatus,
     pub(super) delta: Vec<f64>,
     pub(super) iterations: u32,
+    pub(super) objective: f64,
 }
 
 /// Clarabel's static regularisation for `model`: its default (10⁻⁸) times the model's
@@ -58,6 +60,7 @@ pub(super) fn solve(model: &Model, settings: &DefaultSettings<f64>) -> Result<So
         status: SolveStatus::from(solver.solution.status),
         delta: solver.solution.x,
         iterations: solver.info.iterations,
+        objective: solver.solution.obj_val,
     })
 }
 
