@@ -36,7 +36,7 @@ fn grid(
 
 /// The batched, row-hoisted grid against the scalar `evaluate_cell`, cell by cell and
 /// bit by bit: Cases 1 and 3 as configured, and with joint limits tight enough to
-/// exclude cells, on every branch.
+/// exclude cells, on every branch (with and without the limits).
 #[test]
 fn evaluate_matches_evaluate_cell_to_the_bit() {
     let mut counts = [0usize; 5];
@@ -48,9 +48,14 @@ fn evaluate_matches_evaluate_cell_to_the_bit() {
             panic!("{name}: fixed branch expected")
         };
         let tight = p.robot.model_arm().with_limits(tight(-2.5, 2.0));
+        // The arm without limits on every branch too: its grid takes the ω-only kernel.
         for (arm, branch) in [(p.robot.model_arm(), b0), (tight.clone(), b0)]
             .into_iter()
-            .chain(Branch::ALL.into_iter().map(|b| (tight.clone(), b)))
+            .chain(
+                Branch::ALL
+                    .into_iter()
+                    .flat_map(|b| [(tight.clone(), b), (p.robot.model_arm(), b)]),
+            )
         {
             let (problems, singular, g) = grid(&arm, &samples, &settings, branch);
             for i in 0..g.rows() {

@@ -162,6 +162,35 @@ impl IkProblem {
         self.solve_batch_on::<true>(Isa::best(), phis, branch, |_| false, each);
     }
 
+    /// [`Self::solve_batch`]'s ω without the joints where the kernel can give it:
+    /// `each(k, Some((None, ω)))` on the kernel's lanes, whose joints (not computed) all lie
+    /// in [−π, π]; `each(k, Some((Some(solution), ω)))` where the scalar path solved the lane
+    /// (its joints as computed); `each(k, None)` where there is no solution. ω, and which
+    /// lanes have a solution, are those of [`Self::solve_batch`], bit for bit: the same
+    /// operations, and the same lanes handed to the scalar path (only the five atan2 of the
+    /// joints are left out, their edge tests kept). For the candidate grid of an arm without
+    /// joint limits, which keeps ω and the cells, never the joints: it cut the grid's IK by
+    /// about a third (BENCHMARKS.md, "Case 3's wall time, third pass").
+    pub(crate) fn solve_batch_omega(
+        &self,
+        phis: &PhiBatch,
+        branch: Branch,
+        each: impl FnMut(usize, Option<(Option<IkSolution>, f64)>),
+    ) {
+        self.solve_batch_omega_on(Isa::best(), phis, branch, each);
+    }
+
+    /// [`Self::solve_batch_omega`] with the copy of the loop compiled for `isa`.
+    pub(crate) fn solve_batch_omega_on(
+        &self,
+        isa: Isa,
+        phis: &PhiBatch,
+        branch: Branch,
+        each: impl FnMut(usize, Option<(Option<IkSolution>, f64)>),
+    ) {
+        self.solve_batch_isa::<true, false>(isa, phis, branch, |_| false, each);
+    }
+
     /// [`Self::solve_batch`]'s joints only, `each(k, Some(joints))` or `each(k, None)`:
     /// the same kernel without its ω step (the joints' operations are untouched, so the
     /// same bits; the compact grid's recomputation, which does not need ω). Where
@@ -189,20 +218,37 @@ impl IkProblem {
         phis: &PhiBatch,
         branch: Branch,
         skip: impl Fn(usize) -> bool,
-        each: impl FnMut(usize, Option<(IkSolution, f64)>),
+        mut each: impl FnMut(usize, Option<(IkSolution, f64)>),
+    ) {
+        // With the joints computed every solution carries them (`sol` is never `None`).
+        self.solve_batch_isa::<OMEGA, true>(isa, phis, branch, skip, |k, s| {
+            each(k, s.and_then(|(sol, w)| sol.map(|sol| (sol, w))));
+        });
+    }
+
+    /// The dispatch of [`Self::solve_batch_on`] and [`Self::solve_batch_omega_on`]: with
+    /// `JOINTS` false the kernel's lanes report no joints (`None`; the scalar path's lanes
+    /// still do).
+    fn solve_batch_isa<const OMEGA: bool, const JOINTS: bool>(
+        &self,
+        isa: Isa,
+        phis: &PhiBatch,
+        branch: Branch,
+        skip: impl Fn(usize) -> bool,
+        each: impl FnMut(usize, Option<(Option<IkSolution>, f64)>),
     ) {
         match isa {
             // SAFETY: the CPU has AVX-512F (`available` checked it).
             #[cfg(target_arch = "x86_64")]
             Isa::Avx512 if isa.available() => unsafe {
-                self.solve_batch_avx512::<OMEGA>(phis, branch, skip, each)
+                self.solve_batch_avx512::<OMEGA, JOINTS>(phis, branch, skip, each)
             },
             // SAFETY: the CPU has AVX2 (`available` checked it).
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 if isa.available() => unsafe {
-                self.solve_batch_avx2::<OMEGA>(phis, branch, skip, each)
+                self.solve_batch_avx2::<OMEGA, JOINTS>(phis, branch, skip, each)
             },
-            _ => self.solve_batch_lanes::<OMEGA>(phis, branch, skip, each),
+            _ => self.solve_batch_lanes::<OMEGA, JOINTS>(phis, branch, skip, each),
         }
     }
 
@@ -214,14 +260,14 @@ impl IkProblem {
     /// The CPU must support AVX-512F.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
-    unsafe fn solve_batch_avx512<const OMEGA: bool>(
+    unsafe fn solve_batch_avx512<const OMEGA: bool, const JOINTS: bool>(
         &self,
         phis: &PhiBatch,
         branch: Branch,
         skip: impl Fn(usize) -> bool,
-        each: impl FnMut(usize, Option<(IkSolution, f64)>),
+        each: impl FnMut(usize, Option<(Option<IkSolution>, f64)>),
     ) {
-        self.solve_batch_lanes::<OMEGA>(phis, branch, skip, each);
+        self.solve_batch_lanes::<OMEGA, JOINTS>(phis, branch, skip, each);
     }
 
     /// [`Self::solve_batch_lanes`] compiled for AVX2 (4-wide vectors instead of SSE2's
@@ -232,24 +278,24 @@ impl IkProblem {
     /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn solve_batch_avx2<const OMEGA: bool>(
+    unsafe fn solve_batch_avx2<const OMEGA: bool, const JOINTS: bool>(
         &self,
         phis: &PhiBatch,
         branch: Branch,
         skip: impl Fn(usize) -> bool,
-        each: impl FnMut(usize, Option<(IkSolution, f64)>),
+        each: impl FnMut(usize, Option<(Option<IkSolution>, f64)>),
     ) {
-        self.solve_batch_lanes::<OMEGA>(phis, branch, skip, each);
+        self.solve_batch_lanes::<OMEGA, JOINTS>(phis, branch, skip, each);
     }
 
     /// The body of [`Self::solve_batch`] for the instruction set of the caller.
     #[inline(always)]
-    pub(crate) fn solve_batch_lanes<const OMEGA: bool>(
+    pub(crate) fn solve_batch_lanes<const OMEGA: bool, const JOINTS: bool>(
         &self,
         phis: &PhiBatch,
         branch: Branch,
         skip: impl Fn(usize) -> bool,
-        mut each: impl FnMut(usize, Option<(IkSolution, f64)>),
+        mut each: impl FnMut(usize, Option<(Option<IkSolution>, f64)>),
     ) {
         let signs = BranchSigns {
             side: branch.elbow_side().as_f64(),
@@ -270,18 +316,19 @@ impl IkProblem {
                 }
                 continue;
             }
-            self.block::<OMEGA>(phi, sin, cos, signs, &mut out);
+            self.block::<OMEGA, JOINTS>(phi, sin, cos, signs, &mut out);
             for l in 0..LANES.min(phis.len - base) {
                 let got = if !out.feasible[l] {
                     None
                 } else if out.slow[l] {
-                    self.solve_with_manipulability(phi[l], branch).ok()
+                    self.solve_with_manipulability(phi[l], branch)
+                        .ok()
+                        .map(|(sol, w)| (Some(sol), w))
                 } else {
-                    let q = std::array::from_fn(|j| out.q[j][l]);
-                    let sol = IkSolution {
-                        joints: Joints::new_unchecked(q),
+                    let sol = JOINTS.then(|| IkSolution {
+                        joints: Joints::new_unchecked(std::array::from_fn(|j| out.q[j][l])),
                         wrist_aligned: false,
-                    };
+                    });
                     Some((sol, if OMEGA { out.omega[l] } else { f64::NAN }))
                 };
                 each(base + l, got);
@@ -292,7 +339,7 @@ impl IkProblem {
     /// The kernel: one block of [`LANES`] candidates, every step as in `planar`, `elbow`,
     /// `wrist`, `finish`/`assemble` and `solve_with_manipulability` (non-aligned path).
     #[inline(always)]
-    fn block<const OMEGA: bool>(
+    fn block<const OMEGA: bool, const JOINTS: bool>(
         &self,
         phi: &Lanes,
         sin: &Lanes,
@@ -329,12 +376,23 @@ impl IkProblem {
             let ew = [aw[0] - ae[0], aw[1] - ae[1]];
             let qn = (ew[0] * ew[0] + ew[1] * ew[1]) * inv_d4 * inv_d4;
             let inv_ew = inv_d4 * (1.5 - 0.5 * qn);
-            let theta3 = atan2_lane(
+            // Without the joints (`JOINTS` false) only the atan2's edge tests are kept, so
+            // that the same lanes go to the scalar path; the wraps left out cannot set `slow`
+            // (their arguments are finite and within ±3π: an atan2 plus at most π).
+            let angle = |y: f64, x: f64, slow: &mut bool| {
+                if JOINTS {
+                    atan2_lane(y, x, slow)
+                } else {
+                    *slow |= atan2_is_edge(y, x);
+                    0.0
+                }
+            };
+            let theta3 = angle(
                 a[0] * ae[1] - a[1] * ae[0],
                 a[0] * ae[0] + a[1] * ae[1],
                 &mut slow,
             );
-            let theta4 = atan2_lane(
+            let theta4 = angle(
                 ae[0] * ew[0] + ae[1] * ew[1],
                 -(ae[0] * ew[1] - ae[1] * ew[0]),
                 &mut slow,
@@ -352,8 +410,8 @@ impl IkProblem {
             slow |= s6_sq <= WRIST_ALIGNED_TOL * WRIST_ALIGNED_TOL;
             let n47 = [x4(n), y4(n), n.k];
             let o47 = [x4(o), y4(o), o.k];
-            let t6 = atan2_lane(s6_sq.sqrt(), ay, &mut slow);
-            let t5 = atan2_lane(az, ax, &mut slow);
+            let t6 = angle(s6_sq.sqrt(), ay, &mut slow);
+            let t5 = angle(az, ax, &mut slow);
             let inv_n6 = 1.5 - 0.5 * (s6_sq + ay * ay);
             let c6 = ay * inv_n6;
             let m0 = [ax * c6, -s6_sq * inv_n6, az * c6];
@@ -361,37 +419,39 @@ impl IkProblem {
             let dot3 = |p: [f64; 3], q: [f64; 3]| p[0] * q[0] + p[1] * q[1] + p[2] * q[2];
             let s7 = dot3(m2v, n47) - dot3(m0, o47);
             let c7 = dot3(m0, n47) + dot3(m2v, o47);
-            let t7 = atan2_lane(s7, c7, &mut slow);
-            // GK3 = −1: (θ5 + π, −θ6, θ7 + π).
-            let (t5, t6, t7) = if neg3 {
-                (wrap1(t5 + PI, &mut slow), -t6, wrap1(t7 + PI, &mut slow))
-            } else {
-                (t5, t6, t7)
-            };
-            // GK1 = −1: the mirror of plane P.
-            let q = if neg1 {
-                [
-                    self.theta1[1],
-                    wrap1(theta2_base[1] - ph, &mut slow),
-                    -theta3,
-                    wrap1(-theta4 - PI, &mut slow),
-                    wrap1(t5 + PI, &mut slow),
-                    t6,
-                    t7,
-                ]
-            } else {
-                [
-                    self.theta1[0],
-                    wrap1(ph + theta2_base[0], &mut slow),
-                    theta3,
-                    theta4,
-                    t5,
-                    t6,
-                    t7,
-                ]
-            };
-            for j in 0..7 {
-                out.q[j][l] = q[j];
+            let t7 = angle(s7, c7, &mut slow);
+            if JOINTS {
+                // GK3 = −1: (θ5 + π, −θ6, θ7 + π).
+                let (t5, t6, t7) = if neg3 {
+                    (wrap1(t5 + PI, &mut slow), -t6, wrap1(t7 + PI, &mut slow))
+                } else {
+                    (t5, t6, t7)
+                };
+                // GK1 = −1: the mirror of plane P.
+                let q = if neg1 {
+                    [
+                        self.theta1[1],
+                        wrap1(theta2_base[1] - ph, &mut slow),
+                        -theta3,
+                        wrap1(-theta4 - PI, &mut slow),
+                        wrap1(t5 + PI, &mut slow),
+                        t6,
+                        t7,
+                    ]
+                } else {
+                    [
+                        self.theta1[0],
+                        wrap1(ph + theta2_base[0], &mut slow),
+                        theta3,
+                        theta4,
+                        t5,
+                        t6,
+                        t7,
+                    ]
+                };
+                for j in 0..7 {
+                    out.q[j][l] = q[j];
+                }
             }
             // ω, non-aligned wrist.
             if OMEGA {
@@ -476,6 +536,35 @@ mod tests {
                     assert_eq!(bits(got), bits(want), "φ = {} on {branch}", phis[k]);
                 },
             );
+            assert_eq!(seen, phis.len());
+            // The ω-only copy: the same ω and the same lanes with a solution; its kernel
+            // lanes (no joints) have the scalar joints within [−π, π], its scalar lanes
+            // the scalar joints.
+            let mut seen = 0;
+            prob.solve_batch_omega_on(isa, &batch, branch, |k, got| {
+                assert_eq!(k, seen);
+                seen += 1;
+                let want = prob.solve_with_manipulability(phis[k], branch).ok();
+                match (got, want) {
+                    (Some((sol, wa)), Some((b, wb))) => {
+                        assert_eq!(wa.to_bits(), wb.to_bits(), "ω at φ = {}", phis[k]);
+                        let qb = b.joints.to_array();
+                        match sol {
+                            Some(a) => assert_eq!(
+                                a.joints.to_array().map(f64::to_bits),
+                                qb.map(f64::to_bits)
+                            ),
+                            None => assert!(
+                                qb.iter().all(|q| (-PI..=PI).contains(q)) && !b.wrist_aligned,
+                                "φ = {} on {branch}: {qb:?}",
+                                phis[k]
+                            ),
+                        }
+                    }
+                    (None, None) => {}
+                    (g, w) => panic!("φ = {} on {branch}: ω-only {g:?}, scalar {w:?}", phis[k]),
+                }
+            });
             assert_eq!(seen, phis.len());
         }
         (solved, none)

@@ -341,6 +341,20 @@ pub(crate) fn evaluate_row(
         omega,
         mut joints,
     } = out;
+    if row.unlimited && joints.is_none() {
+        // No limit needs the joints and none are kept: ω alone (the same ω and cells).
+        problem.solve_batch_omega(batch, branch, |k, solved| {
+            (cells[k], omega[k]) = match solved {
+                Some((None, w)) => (row.classify_free(phis[k], w), w),
+                Some((Some(sol), w)) => {
+                    let (c, w, _) = row.classify(phis[k], Some((sol, w)));
+                    (c, w)
+                }
+                None => (Cell::Infeasible, f64::NAN),
+            };
+        });
+        return;
+    }
     problem.solve_batch(batch, branch, |k, solved| {
         let (c, w, q) = row.classify(phis[k], solved);
         cells[k] = c;

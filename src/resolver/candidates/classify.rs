@@ -43,6 +43,9 @@ pub(super) struct RowClassifier<'a> {
     singular: Option<Vec<&'a SingularPhi>>,
     margin: f64,
     min_manipulability: f64,
+    /// Whether no joint is limited ([`Arm::is_unlimited`]): then joints within [−π, π]
+    /// are within every limit.
+    pub(super) unlimited: bool,
 }
 
 impl<'a> RowClassifier<'a> {
@@ -62,6 +65,7 @@ impl<'a> RowClassifier<'a> {
                 .then(|| set.for_branch(branch).collect()),
             margin: settings.singular_margin,
             min_manipulability: settings.min_manipulability,
+            unlimited: arm.is_unlimited(),
         }
     }
 
@@ -104,6 +108,21 @@ impl<'a> RowClassifier<'a> {
                 };
                 (cell, w, q)
             }
+        }
+    }
+
+    /// [`Self::classify`] of a solution whose joints were not computed but lie in
+    /// [−π, π] ([`IkProblem::solve_batch_omega`]'s kernel lanes), on an arm with no joint
+    /// limit (`unlimited`): such joints are within every limit (each is [−π, π] or wider),
+    /// so the same tests after the first give the same cell.
+    #[inline(always)]
+    pub(super) fn classify_free(&self, phi: f64, w: f64) -> Cell {
+        if self.distance(phi) < self.margin {
+            Cell::NearSingular
+        } else if w < self.min_manipulability {
+            Cell::LowManipulability
+        } else {
+            Cell::Admissible
         }
     }
 }
