@@ -180,6 +180,131 @@ impl IkProblem {
         self.solve_batch_omega_on(Isa::best(), phis, branch, each);
     }
 
+    /// [`Self::solve_batch_joints`] block by block, for the blocks `blocks` of `phis` (φ
+    /// `b·LANES..`, at most [`LANES`]; blocks past the end are left out): `each(b, &q)`
+    /// with `q[j][l]` joint j of φ `b·LANES + l`, NaN where there is no solution (lanes past
+    /// the last φ are not meaningful), the same bits. Where `skip(b)`, the whole block is
+    /// NaN unsolved. The DP's rows take the kernel's vectors as they are, each into its
+    /// place in the row buffers: no call per φ, no row of joints stored and transposed
+    /// after (BENCHMARKS.md, "Case 3's wall time, third pass").
+    pub(crate) fn joints_blocks(
+        &self,
+        phis: &PhiBatch,
+        branch: Branch,
+        blocks: std::ops::Range<usize>,
+        skip: impl Fn(usize) -> bool,
+        each: impl FnMut(usize, &[Lanes; 7]),
+    ) {
+        self.joints_blocks_isa(Isa::best(), phis, branch, blocks, skip, each);
+    }
+
+    /// [`Self::joints_blocks`] with the copy of the loop compiled for `isa`.
+    pub(crate) fn joints_blocks_isa(
+        &self,
+        isa: Isa,
+        phis: &PhiBatch,
+        branch: Branch,
+        blocks: std::ops::Range<usize>,
+        skip: impl Fn(usize) -> bool,
+        each: impl FnMut(usize, &[Lanes; 7]),
+    ) {
+        match isa {
+            // SAFETY: the CPU has AVX-512F (`available` checked it).
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 if isa.available() => unsafe {
+                self.joints_blocks_avx512(phis, branch, blocks, skip, each)
+            },
+            // SAFETY: the CPU has AVX2 (`available` checked it).
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 if isa.available() => unsafe {
+                self.joints_blocks_avx2(phis, branch, blocks, skip, each)
+            },
+            _ => self.joints_blocks_lanes(phis, branch, blocks, skip, each),
+        }
+    }
+
+    /// [`Self::joints_blocks_lanes`] compiled for AVX-512F.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn joints_blocks_avx512(
+        &self,
+        phis: &PhiBatch,
+        branch: Branch,
+        blocks: std::ops::Range<usize>,
+        skip: impl Fn(usize) -> bool,
+        each: impl FnMut(usize, &[Lanes; 7]),
+    ) {
+        self.joints_blocks_lanes(phis, branch, blocks, skip, each);
+    }
+
+    /// [`Self::joints_blocks_lanes`] compiled for AVX2.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn joints_blocks_avx2(
+        &self,
+        phis: &PhiBatch,
+        branch: Branch,
+        blocks: std::ops::Range<usize>,
+        skip: impl Fn(usize) -> bool,
+        each: impl FnMut(usize, &[Lanes; 7]),
+    ) {
+        self.joints_blocks_lanes(phis, branch, blocks, skip, each);
+    }
+
+    /// The body of [`Self::joints_blocks`]: the loop of [`Self::solve_batch_lanes`]
+    /// (joints only) over some blocks, the lanes without a solution set to NaN and those of
+    /// the scalar path solved by it, in the block.
+    #[inline(always)]
+    fn joints_blocks_lanes(
+        &self,
+        phis: &PhiBatch,
+        branch: Branch,
+        blocks: std::ops::Range<usize>,
+        skip: impl Fn(usize) -> bool,
+        mut each: impl FnMut(usize, &[Lanes; 7]),
+    ) {
+        let signs = BranchSigns {
+            side: branch.elbow_side().as_f64(),
+            neg1: branch.gk1 == Sign::Neg,
+            neg3: branch.gk3 == Sign::Neg,
+        };
+        let mut blk = Block {
+            q: [[0.0; LANES]; 7],
+            omega: [0.0; LANES],
+            feasible: [false; LANES],
+            slow: [false; LANES],
+        };
+        let end = blocks.end.min(phis.phi.len());
+        for b in blocks.start..end {
+            if skip(b) {
+                each(b, &[[f64::NAN; LANES]; 7]);
+                continue;
+            }
+            let phi = &phis.phi[b];
+            self.block::<false, true>(phi, &phis.sin[b], &phis.cos[b], signs, &mut blk);
+            for l in 0..LANES.min(phis.len - b * LANES) {
+                let q = if !blk.feasible[l] {
+                    [f64::NAN; 7]
+                } else if blk.slow[l] {
+                    let solved = self.solve_with_manipulability(phi[l], branch).ok();
+                    solved.map_or([f64::NAN; 7], |(s, _)| s.joints.to_array())
+                } else {
+                    continue;
+                };
+                for (j, qj) in q.into_iter().enumerate() {
+                    blk.q[j][l] = qj;
+                }
+            }
+            each(b, &blk.q);
+        }
+    }
+
     /// [`Self::solve_batch_omega`] with the copy of the loop compiled for `isa`.
     pub(crate) fn solve_batch_omega_on(
         &self,
@@ -537,6 +662,40 @@ mod tests {
                 },
             );
             assert_eq!(seen, phis.len());
+            // Block by block: the scalar joints, NaN where there is no solution; skipped
+            // blocks NaN; blocks past the end left out.
+            let nb = batch.phi.len();
+            let mut seen = 0;
+            prob.joints_blocks_isa(
+                isa,
+                &batch,
+                branch,
+                0..nb + 3,
+                |_| false,
+                |b, q| {
+                    assert_eq!(b, seen);
+                    seen += 1;
+                    for l in 0..LANES.min(phis.len() - b * LANES) {
+                        let phi = phis[b * LANES + l];
+                        let want = prob.solve_with_manipulability(phi, branch).ok();
+                        let want = want.map_or([f64::NAN; 7], |(s, _)| s.joints.to_array());
+                        for j in 0..7 {
+                            assert_eq!(q[j][l].to_bits(), want[j].to_bits(), "φ = {phi}");
+                        }
+                    }
+                },
+            );
+            assert_eq!(seen, nb);
+            prob.joints_blocks_isa(
+                isa,
+                &batch,
+                branch,
+                1..nb,
+                |_| true,
+                |b, q| {
+                    assert!(b >= 1 && q.as_flattened().iter().all(|x| x.is_nan()));
+                },
+            );
             // The ω-only copy: the same ω and the same lanes with a solution; its kernel
             // lanes (no joints) have the scalar joints within [−π, π], its scalar lanes
             // the scalar joints.

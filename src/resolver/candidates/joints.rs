@@ -6,7 +6,6 @@
 
 use super::{CandidateGrid, Cell};
 use crate::ik::LANES;
-use rayon::prelude::*;
 
 impl CandidateGrid {
     /// The joint angles of cell (i, k), NaN where IK has no solution (recomputed: the grid
@@ -64,14 +63,6 @@ impl CandidateGrid {
                 row[k] = s.unwrap_or([f64::NAN; 7]);
             });
         }
-    }
-
-    /// [`Self::fill_joints`] with the rows in parallel (the same values).
-    pub(crate) fn fill_joints_par(&self, i0: usize, out: &mut [[f64; 7]]) {
-        let m = self.cols();
-        out.par_chunks_mut(m)
-            .enumerate()
-            .for_each(|(r, row)| self.fill_joints(i0 + r, row));
     }
 
     /// Store the joints of every cell (for the tests that change them).

@@ -89,6 +89,9 @@ pub(super) struct Strip<'a> {
     best: Vec<f64>,
     best_d: Vec<f64>,
     vrow: Vec<f64>,
+    /// The row whose joints `prev` holds at the strip's own positions (all of them when
+    /// the strip is the whole circle) since the last block: the next block starts from it.
+    held: Option<usize>,
 }
 
 impl<'a> Strip<'a> {
@@ -136,19 +139,14 @@ impl<'a> Strip<'a> {
             best: vec![0.0; len],
             best_d: vec![0.0; len],
             vrow: vec![0.0; len],
+            held: None,
         }
     }
 
     /// Relax rows `i0..i1` (at most [`block_rows`] of them) from V of row `i0 − 1`
-    /// (`v_prev`, all m columns); `q` holds the joints of rows `i0 − 1..i1` (m cells each).
-    pub(super) fn run(
-        &mut self,
-        pass: &Pass,
-        i0: usize,
-        i1: usize,
-        v_prev: &[f64],
-        q: &[[f64; 7]],
-    ) -> Block {
+    /// (`v_prev`, all m columns). The joints of each row are solved into the row buffers
+    /// as they are needed (or copied where the grid stores them).
+    pub(super) fn run(&mut self, pass: &Pass, i0: usize, i1: usize, v_prev: &[f64]) -> Block {
         let grid = pass.grid;
         let m = grid.cols();
         let k = self.model.k_win;
@@ -165,9 +163,30 @@ impl<'a> Strip<'a> {
         };
         let lo = o - halo(0) - k;
         let hi = (o + w + halo(0) + k + BLOCK).min(buf);
-        // The joints of row i (i0 − 1 ≤ i < i1).
-        let row_q = |i: usize| &q[(i + 1 - i0) * m..(i + 2 - i0) * m];
-        self.prev.fill(m, row_q(i0 - 1), lo, hi);
+        // Positions t0..t1 of `row` get the joints of grid row i: copied where the grid
+        // stores them, else solved (`keep`: the other positions already hold row i).
+        let fill = |row: &mut RowSoa, i: usize, t0: usize, t1: usize, keep: bool| match grid
+            .joints
+            .get(i * m..(i + 1) * m)
+        {
+            Some(q) => row.fill(m, q, t0, t1),
+            None => {
+                let cells = grid.cells.get(i * m..(i + 1) * m).unwrap_or(&[]);
+                let p = &grid.problems[i];
+                row.fill_ik(p, &grid.batch, grid.branch, cells, t0, t1, keep);
+            }
+        };
+        let stored = !grid.joints.is_empty();
+        if self.held == Some(i0 - 1) && !stored {
+            // The last row of the block before is held at the own positions (everywhere
+            // when full): only the halo is solved again.
+            if !full {
+                fill(&mut self.prev, i0 - 1, lo, o, true);
+                fill(&mut self.prev, i0 - 1, o + w, hi, true);
+            }
+        } else {
+            fill(&mut self.prev, i0 - 1, lo, hi, false);
+        }
         self.prev.fill_v(m, v_prev, lo, hi);
         for r in 0..rows {
             let i = i0 + r;
@@ -180,7 +199,7 @@ impl<'a> Strip<'a> {
             let first = (self.first + m - e % m) % m;
             // (The kernel's last vector may read past the run: those lanes are dropped.)
             let (f0, f1) = if full { (0, buf) } else { (cp0, cp0 + len) };
-            self.cur.fill(m, row_q(i), f0, f1);
+            fill(&mut self.cur, i, f0, f1, false);
             self.model.speed_step = joint_step_limit(pass.samples, i, pass.settings);
             let best = &mut self.best[..len];
             let best_d = &mut self.best_d[..len];
@@ -193,8 +212,9 @@ impl<'a> Strip<'a> {
             let fallback = pass.scalar_only || self.model.relax(span, best, best_d);
             if fallback {
                 let v_prev = self.prev.v(pp0, pp0 + len + 2 * k);
+                let (prev_q, cur_q) = (grid.row_joints(i - 1), grid.row_joints(i));
                 self.model
-                    .relax_scalar(row_q(i - 1), row_q(i), first, v_prev, best, best_d);
+                    .relax_scalar(&prev_q, &cur_q, first, v_prev, best, best_d);
             }
             let back = &mut block.back[r * w..(r + 1) * w];
             let mut live = false;
@@ -231,8 +251,10 @@ impl<'a> Strip<'a> {
             }
             std::mem::swap(&mut self.prev, &mut self.cur);
         }
-        // The last row has no halo: its first w values are the strip's own.
+        // The last row has no halo: its first w values are the strip's own; `prev` holds
+        // its joints at the own positions (at all of them when full).
         block.v = self.vrow[..w].to_vec();
+        self.held = Some(i1 - 1);
         block
     }
 }

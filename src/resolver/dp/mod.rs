@@ -245,26 +245,20 @@ fn dp_with(
     let model = RowModel::new(weights, k_win, scale, [f64::INFINITY; 7], dphi);
     let mut strips = forward::Strip::split(m, strips, &model);
     let rows = forward::block_rows(strips.len());
-    // The joints of a block's rows and the row before (the grid does not store them):
-    // each block recomputes its own rows, the row before is the last one of the block
-    // before, moved to the front.
-    let mut block_q = vec![[0.0; 7]; (rows + 1) * m];
-    grid.fill_joints(0, &mut block_q[..m]);
+    // Each strip solves the joints of its rows into its own row buffers (the grid does
+    // not store them), the row before a block carried over from the block before.
     let mut i0 = 1;
     while i0 < n {
         let i1 = (i0 + rows).min(n);
-        let len = (i1 - i0 + 1) * m;
-        grid.fill_joints_par(i0, &mut block_q[m..len]);
-        let q = &block_q[..len];
         let blocks: Vec<forward::Block> = if strips.len() == 1 {
             strips
                 .iter_mut()
-                .map(|s| s.run(&pass, i0, i1, &v, q))
+                .map(|s| s.run(&pass, i0, i1, &v))
                 .collect()
         } else {
             strips
                 .par_iter_mut()
-                .map(|s| s.run(&pass, i0, i1, &v, q))
+                .map(|s| s.run(&pass, i0, i1, &v))
                 .collect()
         };
         for (s, b) in strips.iter().zip(&blocks) {
@@ -294,7 +288,6 @@ fn dp_with(
                 ),
             });
         }
-        block_q.copy_within(len - m..len, 0);
         i0 = i1;
     }
     // Best end cell (lowest index on ties), then backtrack.

@@ -1,6 +1,8 @@
 //! The kernel's row buffer: one row of the grid in structure-of-arrays form.
 
 use super::BLOCK;
+use crate::ik::{Branch, IkProblem, PhiBatch, LANES};
+use crate::resolver::candidates::Cell;
 use std::f64::consts::PI;
 
 /// One row of the grid in structure-of-arrays form (one array per joint): position t holds
@@ -70,6 +72,69 @@ impl RowSoa {
                 .as_flattened()
                 .iter()
                 .fold(true, |ok, x| ok & !(x.abs() > PI));
+            t += run;
+        }
+        self.in_range = in_range;
+    }
+
+    /// [`Self::fill`] with the joints solved here (the same bits as the grid's, as
+    /// [`CandidateGrid::fill_joints`](crate::resolver::candidates::CandidateGrid) recomputes
+    /// them): row `prob` of `m` columns whose cells are `cells` (a block of [`LANES`]
+    /// columns all [`Cell::Infeasible`] is NaN unsolved), by the batched IK block by block,
+    /// each block's vectors copied to their positions. With `keep`, the positions not
+    /// filled already hold this row's joints: whether all lie in [−π, π] then covers
+    /// them too. Solving the row into the buffer, instead of a block of rows solved first
+    /// and copied after, cut the DP's CPU (BENCHMARKS.md, "Case 3's wall time, third
+    /// pass"). Hand-written: the rows' positions wrap around the circle.
+    #[allow(clippy::too_many_arguments)]
+    pub(in crate::resolver::dp) fn fill_ik(
+        &mut self,
+        prob: &IkProblem,
+        batch: &PhiBatch,
+        branch: Branch,
+        cells: &[Cell],
+        t0: usize,
+        t1: usize,
+        keep: bool,
+    ) {
+        let m = batch.len();
+        let t1 = t1.min(self.v.len());
+        let mut in_range = !keep || self.in_range;
+        let skip = |b: usize| {
+            cells.len() == m
+                && cells
+                    .iter()
+                    .skip(b * LANES)
+                    .take(LANES)
+                    .all(|&c| c == Cell::Infeasible)
+        };
+        // Runs of consecutive columns (no wrap inside a run).
+        let mut t = t0;
+        while t < t1 {
+            let k = (t + m - self.pad % m) % m;
+            let run = (m - k).min(t1 - t);
+            let q = &mut self.q;
+            let blocks = k / LANES..(k + run).div_ceil(LANES);
+            prob.joints_blocks(batch, branch, blocks, skip, |b, lanes| {
+                // Columns c0..c1 of this block lie in the run, at positions from `at`.
+                let c0 = (b * LANES).max(k);
+                let c1 = ((b + 1) * LANES).min(k + run);
+                let at = t + c0 - k;
+                let l0 = c0 - b * LANES;
+                for (dst, src) in q.iter_mut().zip(lanes) {
+                    let src = &src[l0..l0 + (c1 - c0)];
+                    if let (Ok(d), Ok(s)) = (
+                        <&mut [f64; LANES]>::try_from(&mut dst[at..at + src.len()]),
+                        <&[f64; LANES]>::try_from(src),
+                    ) {
+                        // A whole vector: a fixed-size copy, not a call to memcpy.
+                        *d = *s;
+                    } else {
+                        dst[at..at + src.len()].copy_from_slice(src);
+                    }
+                    in_range &= src.iter().fold(true, |ok, x| ok & !(x.abs() > PI));
+                }
+            });
             t += run;
         }
         self.in_range = in_range;
