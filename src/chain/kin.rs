@@ -279,6 +279,29 @@ impl Chain {
 }
 
 /// How [`Chain::frames4`] computes its seven `sin_cos` (the same bits either way).
+impl Chain {
+    /// [`ChainFrames`] from the Newton step's [`Frames4`] (link 7's frame from the TCP's:
+    /// T₇ = T_tcp·T_toolᶻ⁻¹, then ·Q₇ᵀ).
+    pub(super) fn frames_of4(&self, f: &Frames4) -> ChainFrames {
+        let c = |k: usize| f.tcp[k].v3();
+        let tcp = Transform {
+            r: Matrix3::from_columns(&[c(0), c(1), c(2)]),
+            p: c(3),
+        };
+        let r7 = tcp.r * self.ztool.r.transpose();
+        let flange = Transform {
+            r: r7 * self.q7.transpose(),
+            p: tcp.p - r7 * self.ztool.p,
+        };
+        ChainFrames {
+            origins: f.origins.map(V4::v3),
+            axes: f.axes.map(V4::v3),
+            flange,
+            tcp,
+        }
+    }
+}
+
 pub(super) trait SinCos7: Copy {
     /// The sines and cosines of `q`.
     fn sin_cos7(self, q: &[f64; 7]) -> ([f64; 7], [f64; 7]);

@@ -60,6 +60,7 @@ pub use motion::{LinkPoints, UndefinedPoint};
 #[doc(hidden)]
 pub use newton::bench_step;
 pub use singular::{refine_singular, self_motion_step, ChainSingular, SingularWindow};
+pub(crate) use solve::solve_framed;
 pub use solve::{solve, solve7, solve_staged, ExactIk, MAX_ITERATIONS, TOLERANCE};
 pub use trace::{solve_on_self_motion, solve_pose_holding, solve_traced, LOOP_STEPS};
 

@@ -309,7 +309,7 @@ pub(super) fn newton_on(
     phi: f64,
     seed: &[f64; 7],
     sc: impl SinCos7,
-) -> Result<ExactIk, ChainError> {
+) -> Result<(ExactIk, Option<Frames4>), ChainError> {
     let goal = goal_of(t, w, phi);
     let inv = 1.0 / chain.scale;
     let mut q = *seed;
@@ -399,17 +399,19 @@ pub(super) fn newton_on(
         }
     };
     if let Some(lambda) = handover {
-        return iterate_from(chain, t, w, Seventh::Phi(phi), &q, TOLERANCE, it, lambda);
+        return iterate_from(chain, t, w, Seventh::Phi(phi), &q, TOLERANCE, it, lambda)
+            .map(|ex| (ex, None));
     }
     let e = &ev[cur];
-    Ok(ExactIk {
+    let ex = ExactIk {
         joints: q,
         iterations: it,
         damped_steps: 0,
         position_mm: e.pos,
         rotation_rad: e.rot,
         phi_rad: e.phi,
-    })
+    };
+    Ok((ex, Some(e.f)))
 }
 
 /// The pieces of [`newton_on`] for `benches/chain.rs`: `what` = 0: the FK (the TCP's
@@ -486,7 +488,7 @@ pub(super) unsafe fn newton_avx2(
     w: &Vector3<f64>,
     phi: f64,
     seed: &[f64; 7],
-) -> Result<ExactIk, ChainError> {
+) -> Result<(ExactIk, Option<Frames4>), ChainError> {
     // SAFETY: the caller guarantees AVX2 (this function's contract), all a token needs.
     newton_on(chain, t, w, phi, seed, unsafe {
         super::kin::AvxSinCos::new()
@@ -603,7 +605,7 @@ mod tests {
             // SAFETY: the CPU has AVX2 (checked above).
             let avx = unsafe { newton_avx2(&c, &target, &w, phi, &seed) };
             match (plain, avx) {
-                (Ok(a), Ok(b)) => {
+                (Ok((a, _)), Ok((b, _))) => {
                     assert_eq!(a.joints.map(f64::to_bits), b.joints.map(f64::to_bits));
                     assert_eq!(a.iterations, b.iterations);
                 }

@@ -11,7 +11,7 @@
 //! [`solve`] runs the undamped iteration of `super::newton` first (the same residual and
 //! test, cheaper steps) and continues with the damped one here when a full step fails.
 
-use super::kin::log_so3;
+use super::kin::{log_so3, ChainFrames, Frames4};
 use super::{Chain, ChainError, Transform};
 use crate::joints::wrap_to_pi;
 use crate::pose::Pose;
@@ -149,6 +149,27 @@ pub fn solve(
     phi: f64,
     seed: &[f64; 7],
 ) -> Result<ExactIk, ChainError> {
+    solve4(chain, target, phi, seed).map(|(ex, _)| ex)
+}
+
+/// [`solve`] with the frames at the returned joints (equal to [`Chain::frames`] there to
+/// round-off) when the undamped iteration converged, `None` after the damped one: the
+/// exact IK's branch check takes them instead of computing them again.
+pub(crate) fn solve_framed(
+    chain: &Chain,
+    target: &Pose,
+    phi: f64,
+    seed: &[f64; 7],
+) -> Result<(ExactIk, Option<ChainFrames>), ChainError> {
+    solve4(chain, target, phi, seed).map(|(ex, f)| (ex, f.map(|f| chain.frames_of4(&f))))
+}
+
+fn solve4(
+    chain: &Chain,
+    target: &Pose,
+    phi: f64,
+    seed: &[f64; 7],
+) -> Result<(ExactIk, Option<Frames4>), ChainError> {
     check_inputs(phi, seed)?;
     let t = Transform::of(target);
     let w = t.apply(&chain.wrist_in_tool);

@@ -172,9 +172,13 @@ impl Robot {
         let q0 = self.to_user(&seed.joints).to_array();
         // Newton from the seed; near the fold of φ (elbow nearly straight) it may stall or
         // cross to the other elbow: then the two-stage solve, which holds the elbow first.
-        let direct = chain::solve(chain, tcp, phi, &q0)
+        // The branch check from the iteration's own frames where it left them.
+        let direct = chain::solve_framed(chain, tcp, phi, &q0)
             .map_err(RobotError::from)
-            .and_then(|ex| self.checked_branch(chain, ex.joints, branch));
+            .and_then(|(ex, f)| match f {
+                Some(f) => self.checked_branch_at(chain, ex.joints, &f, branch),
+                None => self.checked_branch(chain, ex.joints, branch),
+            });
         let newton = match direct {
             Ok(q) => Ok(q),
             Err(_) => chain::solve_staged(chain, tcp, phi, &q0)
@@ -527,55 +531,6 @@ impl Robot {
         let aw = (self.wrist_pose(tcp).position() - a).norm();
         let room = ((g.d3() + g.d4()) - aw).min(aw - (g.d3() - g.d4()).abs());
         (room > 0.0).then_some(room)
-    }
-
-    fn checked_branch(
-        &self,
-        chain: &Chain,
-        q: [f64; 7],
-        branch: Branch,
-    ) -> Result<Joints, RobotError> {
-        let q = Joints::new_unchecked(q);
-        let got = self.chain_branch(chain, &q)?;
-        if got != branch {
-            return Err(ChainError::BranchChanged {
-                wanted: branch.to_string(),
-                got: got.to_string(),
-            }
-            .into());
-        }
-        Ok(q)
-    }
-
-    /// The branch signature of the user's joints on the true chain, from its own points
-    /// and axes (docs/CONVENTIONS.md, "The true chain"): GK1 = sign((z₀ × z₂)·SW), GK2 =
-    /// GK1·sign(k·(AW × AE)), GK3 = −sign((z₅ × z₇)·z₆), with zᵢ = directionᵢ·aᵢ the true
-    /// axes in the model's sense, E where axis 4 crosses the plane through S
-    /// perpendicular to axis 2. On an ideal chain these are the signs of
-    /// [`crate::ik::recover`].
-    pub fn chain_branch(&self, chain: &Chain, q: &Joints) -> Result<Branch, RobotError> {
-        let f = chain.frames(&q.to_array());
-        let d = |i: usize| self.joints[i].direction.as_f64();
-        let z = |i: usize| f.axes[i] * d(i);
-        let s = chain.shoulder();
-        let w = f.tcp.apply(&chain.wrist_in_tool());
-        let cross_p = |i: usize| {
-            let (o, a, n) = (f.origins[i], f.axes[i], f.axes[1]);
-            let den = a.dot(&n);
-            (den.abs() > 1e-9).then(|| o + a * ((s - o).dot(&n) / den))
-        };
-        let undefined = || RobotError::from(ChainError::PhiUndefined { iteration: 0 });
-        let (a, e) = (
-            cross_p(2).ok_or_else(undefined)?,
-            cross_p(3).ok_or_else(undefined)?,
-        );
-        let sw = w - s;
-        let k = sw.cross(&chain.z0());
-        let gk1 = Sign::of(chain.z0().cross(&z(1)).dot(&sw));
-        let gk2 = gk1.times(Sign::of(k.dot(&(w - a).cross(&(e - a)))));
-        let g3 = -(z(4).cross(&z(6))).dot(&z(5));
-        let gk3 = Sign::of(g3);
-        Ok(Branch::new(gk1, gk2, gk3))
     }
 
     /// The user's joints → (TCP, φ, branch) on the true chain: φ of the chain, the branch

@@ -57,6 +57,7 @@
 //! ```
 
 mod calibrated;
+mod chain_branch;
 mod error;
 mod joint_map;
 mod kinematics;
