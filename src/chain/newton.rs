@@ -35,7 +35,7 @@
 //! is slow, the iteration continues with the damped one of
 //! [`super::solve::iterate_from`] from the best point reached.
 
-use super::kin::{log_so3_with, Frames4, PlainSinCos, SinCos7, V4};
+use super::kin::{log_so3_with, ChainFrames, Frames4, PlainSinCos, SinCos7, V4};
 use super::polar;
 use super::solve::{iterate_from, Seventh, TOLERANCE};
 use super::{Chain, ChainError, ExactIk, Transform};
@@ -302,14 +302,18 @@ fn goal_of(t: &Transform, w: &Vector3<f64>, phi: f64) -> Goal {
 
 /// The iteration (module docs) from `seed` for the TCP at `t`, W at `w` and φ = `phi`.
 #[inline(always)]
-pub(super) fn newton_on(
+///
+/// With `FRAMES`, `frames` gets the frames at the returned joints when this iteration (not
+/// the damped one) converged (a constant: without it nothing is converted or written).
+pub(super) fn newton_on<const FRAMES: bool>(
     chain: &Chain,
     t: &Transform,
     w: &Vector3<f64>,
     phi: f64,
     seed: &[f64; 7],
     sc: impl SinCos7,
-) -> Result<(ExactIk, Option<Frames4>), ChainError> {
+    frames: &mut Option<ChainFrames>,
+) -> Result<ExactIk, ChainError> {
     let goal = goal_of(t, w, phi);
     let inv = 1.0 / chain.scale;
     let mut q = *seed;
@@ -399,19 +403,20 @@ pub(super) fn newton_on(
         }
     };
     if let Some(lambda) = handover {
-        return iterate_from(chain, t, w, Seventh::Phi(phi), &q, TOLERANCE, it, lambda)
-            .map(|ex| (ex, None));
+        return iterate_from(chain, t, w, Seventh::Phi(phi), &q, TOLERANCE, it, lambda);
     }
     let e = &ev[cur];
-    let ex = ExactIk {
+    if FRAMES {
+        *frames = Some(chain.frames_of4(&e.f));
+    }
+    Ok(ExactIk {
         joints: q,
         iterations: it,
         damped_steps: 0,
         position_mm: e.pos,
         rotation_rad: e.rot,
         phi_rad: e.phi,
-    };
-    Ok((ex, Some(e.f)))
+    })
 }
 
 /// The pieces of [`newton_on`] for `benches/chain.rs`: `what` = 0: the FK (the TCP's
@@ -482,17 +487,17 @@ pub fn bench_step(
 /// The CPU must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-pub(super) unsafe fn newton_avx2(
+pub(super) unsafe fn newton_avx2<const FRAMES: bool>(
     chain: &Chain,
     t: &Transform,
     w: &Vector3<f64>,
     phi: f64,
     seed: &[f64; 7],
-) -> Result<(ExactIk, Option<Frames4>), ChainError> {
+    frames: &mut Option<ChainFrames>,
+) -> Result<ExactIk, ChainError> {
     // SAFETY: the caller guarantees AVX2 (this function's contract), all a token needs.
-    newton_on(chain, t, w, phi, seed, unsafe {
-        super::kin::AvxSinCos::new()
-    })
+    let sc = unsafe { super::kin::AvxSinCos::new() };
+    newton_on::<FRAMES>(chain, t, w, phi, seed, sc, frames)
 }
 
 #[cfg(test)]
@@ -601,11 +606,11 @@ mod tests {
             let w = target.apply(&c.wrist_in_tool);
             let Some(phi) = c.phi(&q0) else { continue };
             let seed: [f64; 7] = std::array::from_fn(|i| q0[i] + 0.005 * next());
-            let plain = newton_on(&c, &target, &w, phi, &seed, PlainSinCos);
+            let plain = newton_on::<false>(&c, &target, &w, phi, &seed, PlainSinCos, &mut None);
             // SAFETY: the CPU has AVX2 (checked above).
-            let avx = unsafe { newton_avx2(&c, &target, &w, phi, &seed) };
+            let avx = unsafe { newton_avx2::<false>(&c, &target, &w, phi, &seed, &mut None) };
             match (plain, avx) {
-                (Ok((a, _)), Ok((b, _))) => {
+                (Ok(a), Ok(b)) => {
                     assert_eq!(a.joints.map(f64::to_bits), b.joints.map(f64::to_bits));
                     assert_eq!(a.iterations, b.iterations);
                 }

@@ -11,7 +11,7 @@
 //! [`solve`] runs the undamped iteration of `super::newton` first (the same residual and
 //! test, cheaper steps) and continues with the damped one here when a full step fails.
 
-use super::kin::{log_so3, ChainFrames, Frames4};
+use super::kin::{log_so3, ChainFrames};
 use super::{Chain, ChainError, Transform};
 use crate::joints::wrap_to_pi;
 use crate::pose::Pose;
@@ -149,7 +149,7 @@ pub fn solve(
     phi: f64,
     seed: &[f64; 7],
 ) -> Result<ExactIk, ChainError> {
-    solve4(chain, target, phi, seed).map(|(ex, _)| ex)
+    solve_into::<false>(chain, target, phi, seed, &mut None)
 }
 
 /// [`solve`] with the frames at the returned joints (equal to [`Chain::frames`] there to
@@ -161,24 +161,28 @@ pub(crate) fn solve_framed(
     phi: f64,
     seed: &[f64; 7],
 ) -> Result<(ExactIk, Option<ChainFrames>), ChainError> {
-    solve4(chain, target, phi, seed).map(|(ex, f)| (ex, f.map(|f| chain.frames_of4(&f))))
+    let mut frames = None;
+    let ex = solve_into::<true>(chain, target, phi, seed, &mut frames)?;
+    Ok((ex, frames))
 }
 
-fn solve4(
+fn solve_into<const FRAMES: bool>(
     chain: &Chain,
     target: &Pose,
     phi: f64,
     seed: &[f64; 7],
-) -> Result<(ExactIk, Option<Frames4>), ChainError> {
+    frames: &mut Option<ChainFrames>,
+) -> Result<ExactIk, ChainError> {
     check_inputs(phi, seed)?;
     let t = Transform::of(target);
     let w = t.apply(&chain.wrist_in_tool);
     #[cfg(target_arch = "x86_64")]
     if crate::isa::Isa::Avx2.available() {
         // SAFETY: the CPU has AVX2 (checked just above).
-        return unsafe { super::newton::newton_avx2(chain, &t, &w, phi, seed) };
+        return unsafe { super::newton::newton_avx2::<FRAMES>(chain, &t, &w, phi, seed, frames) };
     }
-    super::newton::newton_on(chain, &t, &w, phi, seed, super::kin::PlainSinCos)
+    let sc = super::kin::PlainSinCos;
+    super::newton::newton_on::<FRAMES>(chain, &t, &w, phi, seed, sc, frames)
 }
 
 /// [`solve`] in two stages, for seeds near the fold of φ (the elbow nearly straight, where
