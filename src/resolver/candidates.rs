@@ -3,7 +3,7 @@
 //! admissible. Rows are evaluated in parallel (rayon) and collected in order, so the grid
 //! does not depend on the thread count.
 
-use super::clearance::{CollisionPairs, GridClearance, RowOutcome};
+use super::clearance::{CollisionPairs, GridClearance, OnDemand, RowOutcome};
 use super::ResolverSettings;
 use crate::arm::Arm;
 use crate::collision::Pair;
@@ -502,6 +502,10 @@ pub(crate) fn evaluate_with(
         }
         Some(check) => {
             collisions = CollisionPairs::new(check.settings.scene().pairs(), n * m);
+            // Without joint limits the cells need no joints and an ideal robot's check asks
+            // for a few (`OnDemand`): the ω-only kernel, each joint vector asked for solved
+            // alone (`evaluate_cell`: the kernel's bits, tests/candidates.rs).
+            let on_demand = arm.is_unlimited() && !check.robot.is_calibrated();
             let both: Vec<(RowStats, RowOutcome)> = cells
                 .par_chunks_mut(m)
                 .zip(omega.par_chunks_mut(m))
@@ -510,8 +514,34 @@ pub(crate) fn evaluate_with(
                 .map_init(
                     || check.worker(&phis),
                     |worker, (i, ((cells, omega), mut pairs))| {
-                        eval(i, cells, omega, Some(worker.joints()));
-                        let r = worker.row(check, i, cells, &mut pairs);
+                        let r = if on_demand {
+                            eval(i, cells, omega, None);
+                            let (p, set) = (&problems[i], &singular[i]);
+                            let one = |k: usize| {
+                                let phi = phis.get(k).copied().unwrap_or(f64::NAN);
+                                evaluate_cell(arm, p, set, settings, phi, branch).2
+                            };
+                            let all = |out: &mut [[f64; 7]]| {
+                                p.solve_batch_joints(
+                                    &batch,
+                                    branch,
+                                    |_| false,
+                                    |k, s| {
+                                        if let Some(q) = out.get_mut(k) {
+                                            *q = s.unwrap_or([f64::NAN; 7]);
+                                        }
+                                    },
+                                );
+                            };
+                            let d = OnDemand {
+                                one: &one,
+                                all: &all,
+                            };
+                            worker.row(check, i, cells, &mut pairs, Some(d))
+                        } else {
+                            eval(i, cells, omega, Some(worker.joints()));
+                            worker.row(check, i, cells, &mut pairs, None)
+                        };
                         progress();
                         (RowStats::of(cells, omega), r)
                     },

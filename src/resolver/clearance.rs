@@ -37,8 +37,11 @@ use rayon::prelude::*;
 use std::borrow::Cow;
 
 mod grid;
+mod row_joints;
 
 pub(crate) use grid::{soft_total, verify, CollisionPairs, RowPairs};
+pub(crate) use row_joints::OnDemand;
+use row_joints::RowJoints;
 
 /// What a collision-aware run checks: the scene (link radii, obstacles, self-collision
 /// pairs) and the least clearance every sample keeps, mm.
@@ -194,8 +197,8 @@ impl RowWorker<'_> {
         &mut self.joints
     }
 
-    /// Check row `i`, whose joints are in the buffer, against the scene at its sample's
-    /// time: its admissible cells closer than the minimum become [`Cell::Collision`], with
+    /// Check row `i`, whose joints are in the buffer (or computed when asked: `on_demand`),
+    /// against the scene at its sample's time: its admissible cells closer than the minimum become [`Cell::Collision`], with
     /// their pair in `pairs`. A moving scene is the row's own, with sweeps of its own.
     pub(crate) fn row(
         &mut self,
@@ -203,12 +206,17 @@ impl RowWorker<'_> {
         i: usize,
         cells: &mut [Cell],
         pairs: &mut RowPairs,
+        on_demand: Option<OnDemand>,
     ) -> RowOutcome {
+        let mut joints = match on_demand {
+            None => RowJoints::Stored(&self.joints),
+            Some(d) => RowJoints::OnDemand(d, &mut self.joints),
+        };
         match check.scene_of(i)? {
             Cow::Borrowed(scene) => check.row(
                 scene,
                 cells,
-                &self.joints,
+                &mut joints,
                 pairs,
                 &mut self.sweep,
                 self.elbow.as_mut(),
@@ -221,7 +229,7 @@ impl RowWorker<'_> {
                 check.row(
                     &scene,
                     cells,
-                    &self.joints,
+                    &mut joints,
                     pairs,
                     &mut sweep,
                     elbow.as_mut(),
@@ -305,17 +313,19 @@ impl<'a> GridClearance<'a> {
         &self,
         scene: &Scene,
         cells: &mut [Cell],
-        joints: &[[f64; 7]],
+        joints: &mut RowJoints,
         pairs: &mut RowPairs,
         sweep: &mut RowSweep,
         elbow: Option<&mut ElbowSweep>,
     ) -> std::result::Result<RowCheck, CollisionError> {
         let min = self.settings.min_clearance;
-        super::clearance_chain::mark_unplaced(self.robot, cells, joints);
+        if self.robot.is_calibrated() {
+            super::clearance_chain::mark_unplaced(self.robot, cells, joints.all());
+        }
         let Some(first) = cells.iter().position(|c| *c == Cell::Admissible) else {
             return Ok(RowCheck::Fine);
         };
-        let s = self.skeleton(&joints[first])?;
+        let s = self.skeleton(&joints.get(first))?;
         if let Some(c) = self.fixed(scene, &s)? {
             if c.distance < min {
                 return Ok(RowCheck::Blocked(c.pair, c.distance));
@@ -333,8 +343,9 @@ impl<'a> GridClearance<'a> {
             let n = cells.len().min(joints.len());
             let row = (&mut cells[..n], Cell::Admissible, Cell::Collision);
             let mark = |k, pair, d| pairs.set(k, pair, d);
-            free = e.check_row(first, row, mark, |k| self.skeleton(&joints[k]))?;
+            free = e.check_row(first, row, mark, |k| self.skeleton(&joints.get(k)))?;
         } else {
+            let joints = joints.all();
             sweep.start_row(&s, min)?;
             let list = scene.pairs();
             for k in first..cells.len() {
@@ -359,7 +370,7 @@ impl<'a> GridClearance<'a> {
         // clearance (the closest pair), in column order on ties.
         let mut best: Option<(Pair, f64)> = None;
         for k in (first..cells.len()).filter(|&k| cells[k] == Cell::Collision) {
-            if let Some(c) = scene.clearance(&self.skeleton(&joints[k])?)? {
+            if let Some(c) = scene.clearance(&self.skeleton(&joints.get(k))?)? {
                 if best.is_none_or(|b| c.distance > b.1) {
                     best = Some((c.pair, c.distance));
                 }

@@ -97,7 +97,7 @@ impl CandidateGrid {
                 || check.worker(&grid.phis),
                 |worker, (i, ((cells, mut pairs), stats))| {
                     grid.fill_joints(i, worker.joints());
-                    let r = worker.row(&check, i, cells, &mut pairs);
+                    let r = worker.row(&check, i, cells, &mut pairs, None);
                     *stats = RowStats::of(cells, &grid.omega[i * m..(i + 1) * m]);
                     r
                 },
