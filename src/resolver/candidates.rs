@@ -18,6 +18,7 @@ use std::f64::consts::PI;
 
 mod classify;
 mod joints;
+use joints::joints_into;
 
 use classify::{classify, RowClassifier};
 
@@ -502,9 +503,7 @@ pub(crate) fn evaluate_with(
         }
         Some(check) => {
             collisions = CollisionPairs::new(check.settings.scene().pairs(), n * m);
-            // Without joint limits the cells need no joints and an ideal robot's check asks
-            // for a few (`OnDemand`): the ω-only kernel, each joint vector asked for solved
-            // alone (`evaluate_cell`: the kernel's bits, tests/candidates.rs).
+            // No joint limit: the ω-only kernel, the check's joints on demand (`OnDemand`).
             let on_demand = arm.is_unlimited() && !check.robot.is_calibrated();
             let both: Vec<(RowStats, RowOutcome)> = cells
                 .par_chunks_mut(m)
@@ -521,18 +520,7 @@ pub(crate) fn evaluate_with(
                                 let phi = phis.get(k).copied().unwrap_or(f64::NAN);
                                 evaluate_cell(arm, p, set, settings, phi, branch).2
                             };
-                            let all = |out: &mut [[f64; 7]]| {
-                                p.solve_batch_joints(
-                                    &batch,
-                                    branch,
-                                    |_| false,
-                                    |k, s| {
-                                        if let Some(q) = out.get_mut(k) {
-                                            *q = s.unwrap_or([f64::NAN; 7]);
-                                        }
-                                    },
-                                );
-                            };
+                            let all = |out: &mut [[f64; 7]]| joints_into(p, &batch, branch, out);
                             let d = OnDemand {
                                 one: &one,
                                 all: &all,

@@ -6,6 +6,7 @@
 
 use super::{CandidateGrid, Cell};
 use crate::ik::LANES;
+use crate::ik::{Branch, IkProblem, PhiBatch};
 
 impl CandidateGrid {
     /// The joint angles of cell (i, k), NaN where IK has no solution (recomputed: the grid
@@ -72,4 +73,19 @@ impl CandidateGrid {
         self.fill_joints(0, &mut q);
         self.joints = q;
     }
+}
+
+/// The joints of every φ of `phis` on `branch` into `out` (NaN where the IK has none), bit
+/// for bit as the grid's kernel computes them.
+pub(super) fn joints_into(p: &IkProblem, phis: &PhiBatch, branch: Branch, out: &mut [[f64; 7]]) {
+    p.solve_batch_joints(
+        phis,
+        branch,
+        |_| false,
+        |k, s| {
+            if let Some(q) = out.get_mut(k) {
+                *q = s.unwrap_or([f64::NAN; 7]);
+            }
+        },
+    );
 }
