@@ -3,7 +3,7 @@
 //! admissible. Rows are evaluated in parallel (rayon) and collected in order, so the grid
 //! does not depend on the thread count.
 
-use super::clearance::{CollisionPairs, GridClearance, RowOutcome};
+use super::clearance::{CollisionPairs, GridClearance, OnDemand, RowOutcome};
 use super::ResolverSettings;
 use crate::arm::Arm;
 use crate::collision::Pair;
@@ -18,6 +18,7 @@ use std::f64::consts::PI;
 
 mod classify;
 mod joints;
+use joints::joints_into;
 
 use classify::{classify, RowClassifier};
 
@@ -502,6 +503,8 @@ pub(crate) fn evaluate_with(
         }
         Some(check) => {
             collisions = CollisionPairs::new(check.settings.scene().pairs(), n * m);
+            // No joint limit: the ω-only kernel, the check's joints on demand (`OnDemand`).
+            let on_demand = arm.is_unlimited() && !check.robot.is_calibrated();
             let both: Vec<(RowStats, RowOutcome)> = cells
                 .par_chunks_mut(m)
                 .zip(omega.par_chunks_mut(m))
@@ -510,8 +513,23 @@ pub(crate) fn evaluate_with(
                 .map_init(
                     || check.worker(&phis),
                     |worker, (i, ((cells, omega), mut pairs))| {
-                        eval(i, cells, omega, Some(worker.joints()));
-                        let r = worker.row(check, i, cells, &mut pairs);
+                        let r = if on_demand {
+                            eval(i, cells, omega, None);
+                            let (p, set) = (&problems[i], &singular[i]);
+                            let one = |k: usize| {
+                                let phi = phis.get(k).copied().unwrap_or(f64::NAN);
+                                evaluate_cell(arm, p, set, settings, phi, branch).2
+                            };
+                            let all = |out: &mut [[f64; 7]]| joints_into(p, &batch, branch, out);
+                            let d = OnDemand {
+                                one: &one,
+                                all: &all,
+                            };
+                            worker.row(check, i, cells, &mut pairs, Some(d))
+                        } else {
+                            eval(i, cells, omega, Some(worker.joints()));
+                            worker.row(check, i, cells, &mut pairs, None)
+                        };
                         progress();
                         (RowStats::of(cells, omega), r)
                     },
