@@ -198,8 +198,9 @@ impl RowWorker<'_> {
     }
 
     /// Check row `i`, whose joints are in the buffer (or computed when asked: `on_demand`),
-    /// against the scene at its sample's time: its admissible cells closer than the minimum become [`Cell::Collision`], with
-    /// their pair in `pairs`. A moving scene is the row's own, with sweeps of its own.
+    /// against the scene at its sample's time: its admissible cells closer than the minimum
+    /// become [`Cell::Collision`], with their pair in `pairs`. A moving scene is the row's
+    /// own, with sweeps of its own.
     pub(crate) fn row(
         &mut self,
         check: &GridClearance,

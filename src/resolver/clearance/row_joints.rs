@@ -2,10 +2,11 @@
 //! check asks for them.
 
 /// A row's joints computed when the check asks: candidate k's (`one`, the bits of the
-/// grid's kernel), and the whole row's into a buffer (`all`). The elbow sweep asks for the
-/// first admissible candidate's and, on Case 3's grid with 5 obstacles and self-collision, 2
-/// more of 1.3 million; the grid then runs its ω-only kernel and the joints' five atan2 per
-/// cell are left out (BENCHMARKS.md, "The collision grid's joints on demand").
+/// grid's kernel), and the whole row's into a buffer (`all`, for the rows the elbow sweep
+/// does not take). The elbow sweep asks for the first admissible candidate's and, on Case
+/// 3's grid with 5 obstacles and self-collision, 2 more of 1.3 million; the grid then runs
+/// its ω-only kernel and the joints' five atan2 per cell are left out: the collision grid
+/// ×0.68-0.79 (BENCHMARKS.md, "Final quiet measurement", 2026-12-25).
 #[derive(Clone, Copy)]
 pub(crate) struct OnDemand<'a> {
     pub(crate) one: &'a dyn Fn(usize) -> [f64; 7],
