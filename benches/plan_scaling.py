@@ -16,19 +16,14 @@ import sys
 import tempfile
 import time
 
+from plan_wall import parse_builds
+
 
 def main():
     if len(sys.argv) < 3:
         sys.exit(__doc__.split("\n\n")[-1].strip())
     runs = int(sys.argv[1])
-    builds = []
-    for b in sys.argv[2:]:
-        if "=" not in b:
-            sys.exit(f"plan_scaling.py: {b!r} is not LABEL=BINARY")
-        label, path = b.split("=", 1)
-        if not os.access(path, os.X_OK):
-            sys.exit(f"plan_scaling.py: {path} is not an executable")
-        builds.append((label, path))
+    builds = parse_builds(sys.argv[2:], "plan_scaling.py")
     root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
     text = open(os.path.join(root, "configs", "case3.toml")).read()
     tmp = tempfile.mkdtemp(prefix="plan_scaling-")

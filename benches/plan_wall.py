@@ -19,6 +19,19 @@ import tempfile
 import time
 
 
+def parse_builds(args, script):
+    """`LABEL=BINARY` arguments as (label, path) pairs; exits naming the bad one."""
+    builds = []
+    for b in args:
+        if "=" not in b:
+            sys.exit(f"{script}: {b!r} is not LABEL=BINARY")
+        label, path = b.split("=", 1)
+        if not os.access(path, os.X_OK):
+            sys.exit(f"{script}: {path} is not an executable")
+        builds.append((label, path))
+    return builds
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("runs", type=int, help="alternations")
@@ -26,14 +39,7 @@ def main():
     ap.add_argument("--config", action="append", help="config (repeatable; default configs/case3.toml)")
     ap.add_argument("--no-figures-only", action="store_true", help="skip the runs with figures")
     a = ap.parse_args()
-    builds = []
-    for b in a.builds:
-        if "=" not in b:
-            sys.exit(f"plan_wall.py: {b!r} is not LABEL=BINARY")
-        label, path = b.split("=", 1)
-        if not os.access(path, os.X_OK):
-            sys.exit(f"plan_wall.py: {path} is not an executable")
-        builds.append((label, path))
+    builds = parse_builds(a.builds, "plan_wall.py")
     configs = a.config or ["configs/case3.toml"]
     modes = {"nofig": ["--no-figures"]} if a.no_figures_only else {"nofig": ["--no-figures"], "fig": []}
     res = {(l, c, m): [] for l, _ in builds for c in configs for m in modes}
